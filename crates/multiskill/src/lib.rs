@@ -1,0 +1,17 @@
+//! multiskill: whole-body humanoid motion planning by skill coordination, after Kallmann &
+//! Jiang, "A Motion Planning Framework for Skill Coordination and Learning" (2010).
+//!
+//! Layers, each using only those before it (see ARCHITECTURE.md):
+//! [`model`] → [`kinematics`] → [`limits`] → [`scene`] → [`collision`] → [`validity`].
+
+pub mod collision;
+pub mod error;
+pub mod kinematics;
+pub mod limits;
+pub mod math;
+pub mod model;
+pub mod scene;
+pub mod validity;
+
+pub use error::{Error, Result};
+pub use model::{Humanoid, LimbName};

@@ -1,0 +1,100 @@
+//! Joint limits exactly as validity checks them: hinge ranges per joint, and swing–twist for
+//! the ball joints of the limb map (swing inside an elliptic cone, twist inside a range).
+//! IK uses the same functions, so an IK answer never violates a limit validity would reject.
+
+use crate::math::{DQuat, DVec3};
+use crate::model::{BallLimit, Humanoid, ROOT_NQ};
+
+/// Slack on hinge limits, radians (or metres): values read back from files or produced by
+/// IK at exactly the limit must not be rejected by round-off.
+pub const LIMIT_EPS: f64 = 1e-9;
+
+/// Why a configuration breaks a limit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LimitViolation {
+    /// Joint `joint` is at `value`, outside `[lower, upper]`.
+    Hinge { joint: usize, value: f64, lower: f64, upper: f64 },
+    /// The ball's swing is outside its elliptic cone; `excess` = ellipse value − 1 (> 0).
+    Swing { ball: String, swing_x: f64, swing_y: f64, excess: f64 },
+    /// The ball's twist is outside its range.
+    Twist { ball: String, twist: f64, lower: f64, upper: f64 },
+    /// A joint value is NaN or infinite.
+    NotFinite { index: usize },
+}
+
+/// Swing–twist decomposition of a rotation about a unit `twist_axis`: `r = swing · twist`,
+/// returning (swing rotation vector, twist angle in (−π, π]).
+#[inline]
+pub fn swing_twist(r: DQuat, twist_axis: DVec3) -> (DVec3, f64) {
+    let r = if r.w < 0.0 { -r } else { r };
+    let proj = r.xyz().dot(twist_axis);
+    let twist_angle = 2.0 * proj.atan2(r.w);
+    let twist = if proj.abs() < 1e-300 && r.w.abs() < 1e-300 {
+        DQuat::IDENTITY // swing of exactly π: twist undefined, take none
+    } else {
+        let n = (proj * proj + r.w * r.w).sqrt();
+        DQuat::from_xyzw(twist_axis.x * proj / n, twist_axis.y * proj / n, twist_axis.z * proj / n, r.w / n)
+    };
+    let swing = r * twist.inverse();
+    let swing = if swing.w < 0.0 { -swing } else { swing };
+    let s = swing.xyz();
+    let sl = s.length();
+    let angle = 2.0 * sl.atan2(swing.w);
+    let vec = if sl > 1e-300 { s * (angle / sl) } else { DVec3::ZERO };
+    let twist_angle = if twist_angle > std::f64::consts::PI { twist_angle - 2.0 * std::f64::consts::PI } else { twist_angle };
+    (vec, twist_angle)
+}
+
+/// The ball's rotation `R_parent_distal(q)·rest⁻¹` from the three joint values.
+#[inline]
+pub fn ball_rotation(h: &Humanoid, ball: &BallLimit, q: &[f64]) -> DQuat {
+    let mut r = DQuat::IDENTITY;
+    for &j in &ball.joints {
+        let joint = &h.joints[j];
+        r = r * joint.origin.rotation * crate::math::axis_rotation(joint.axis, q[ROOT_NQ + j]);
+    }
+    r * ball.rest.inverse()
+}
+
+/// Elliptic-cone value of a swing vector: ≤ 1 inside.
+#[inline]
+pub fn swing_ellipse_value(ball: &BallLimit, swing: DVec3) -> (f64, f64, f64) {
+    let sx = swing.dot(ball.swing_x);
+    let sy = swing.dot(ball.swing_y);
+    let ax = if sx >= 0.0 { ball.swing[0] } else { ball.swing[1] };
+    let ay = if sy >= 0.0 { ball.swing[2] } else { ball.swing[3] };
+    ((sx / ax).powi(2) + (sy / ay).powi(2), sx, sy)
+}
+
+/// Checks one ball's swing–twist limit.
+#[inline]
+pub fn check_ball(h: &Humanoid, ball: &BallLimit, q: &[f64]) -> Result<(), LimitViolation> {
+    let (swing, twist) = swing_twist(ball_rotation(h, ball, q), ball.twist_axis);
+    let (v, sx, sy) = swing_ellipse_value(ball, swing);
+    if v > 1.0 + LIMIT_EPS {
+        return Err(LimitViolation::Swing { ball: ball.name.clone(), swing_x: sx, swing_y: sy, excess: v - 1.0 });
+    }
+    if twist < ball.twist[0] - LIMIT_EPS || twist > ball.twist[1] + LIMIT_EPS {
+        return Err(LimitViolation::Twist { ball: ball.name.clone(), twist, lower: ball.twist[0], upper: ball.twist[1] });
+    }
+    Ok(())
+}
+
+/// Checks every hinge range and every ball limit; the first violation, or `Ok`.
+pub fn check_limits(h: &Humanoid, q: &[f64]) -> Result<(), LimitViolation> {
+    if let Some(index) = q.iter().position(|v| !v.is_finite()) {
+        return Err(LimitViolation::NotFinite { index });
+    }
+    for (j, joint) in h.joints.iter().enumerate() {
+        let v = q[ROOT_NQ + j];
+        if v < joint.lower - LIMIT_EPS || v > joint.upper + LIMIT_EPS {
+            return Err(LimitViolation::Hinge { joint: j, value: v, lower: joint.lower, upper: joint.upper });
+        }
+    }
+    for limb in &h.limbs {
+        for ball in &limb.balls {
+            check_ball(h, ball, q)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! Collision geometry of the body, built once at load.
+//!
+//! Capsules (from the limb map) are the default for the built-in models: their pairwise
+//! distance is closed form. URDF primitives become parry shapes; URDF meshes (STL, COLLADA,
+//! OBJ, read by `mesh-loader`: pure Rust, reads all three formats URDFs use, applies COLLADA
+//! units and node transforms) become their convex hull, computed here once, so the hot path
+//! only ever sees convex shapes.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use parry3d_f64::shape::SharedShape;
+
+use super::limbs::CapsuleEntry;
+use super::urdf::{resolve_mesh_path, UrdfGeometry, UrdfRobot};
+use super::Frame;
+use crate::error::{Error, Result};
+use crate::math::{DQuat, DVec3, Pose};
+
+#[derive(Clone)]
+pub enum ShapeKind {
+    /// Segment end points in the body frame, and the radius.
+    Capsule { a: DVec3, b: DVec3, radius: f64 },
+    /// Any other convex shape (box, sphere, cylinder, convex hull), placed by `T_body_shape`.
+    Convex,
+}
+
+impl std::fmt::Debug for ShapeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShapeKind::Capsule { a, b, radius } => write!(f, "Capsule({a:?}, {b:?}, r={radius})"),
+            ShapeKind::Convex => write!(f, "Convex"),
+        }
+    }
+}
+
+/// One collision shape of the body.
+#[derive(Clone)]
+pub struct LinkShape {
+    /// Frame index of the URDF link it belongs to (frames `0..links` are the URDF links).
+    pub link: usize,
+    pub body: usize,
+    /// `T_body_shape`: identity for capsules (their end points are already in the body frame).
+    pub placement: Pose,
+    pub kind: ShapeKind,
+    /// The parry shape (capsules too, for queries against the scene).
+    pub shape: SharedShape,
+    /// A bounding sphere in the body frame, for culling far pairs.
+    pub bound_center: DVec3,
+    pub bound_radius: f64,
+    /// Where the geometry came from, for messages: "capsule", "box", a mesh path...
+    pub origin: String,
+}
+
+impl std::fmt::Debug for LinkShape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LinkShape")
+            .field("link", &self.link)
+            .field("body", &self.body)
+            .field("kind", &self.kind)
+            .field("origin", &self.origin)
+            .finish()
+    }
+}
+
+fn bounding_sphere(shape: &SharedShape, placement: &Pose) -> (DVec3, f64) {
+    let s = shape.compute_local_bounding_sphere();
+    (placement.transform_point(s.center()), s.radius())
+}
+
+pub(super) fn build_shapes(
+    robot: &UrdfRobot,
+    capsules: &[CapsuleEntry],
+    ignore: &[usize],
+    frames: &[Frame],
+    frame_index: &HashMap<String, usize>,
+    urdf_path: &Path,
+    limbs_path: &Path,
+) -> Result<Vec<LinkShape>> {
+    let mut shapes = Vec::new();
+    let mut capsule_links = Vec::new();
+    for (k, c) in capsules.iter().enumerate() {
+        let field = format!("collision.capsule[{k}]");
+        let link = frame_index
+            .get(&c.link)
+            .copied()
+            .filter(|&i| i < robot.links.len())
+            .ok_or_else(|| Error::parse(limbs_path, format!("{field}.link"), format!("no link \"{}\" in the URDF", c.link)))?;
+        if !(c.radius > 0.0) || !c.radius.is_finite() {
+            return Err(Error::parse(limbs_path, format!("{field}.radius"), format!("must be > 0, got {}", c.radius)));
+        }
+        let (from, to) = (DVec3::from_array(c.from), DVec3::from_array(c.to));
+        if !from.is_finite() || !to.is_finite() {
+            return Err(Error::parse(limbs_path, format!("{field}.from"), "end points must be finite"));
+        }
+        let f = &frames[link];
+        let (a, b) = (f.placement.transform_point(from), f.placement.transform_point(to));
+        let shape = SharedShape::capsule(a, b, c.radius);
+        let (bound_center, bound_radius) = (0.5 * (a + b), 0.5 * (b - a).length() + c.radius);
+        shapes.push(LinkShape {
+            link,
+            body: f.body,
+            placement: Pose::IDENTITY,
+            kind: ShapeKind::Capsule { a, b, radius: c.radius },
+            shape,
+            bound_center,
+            bound_radius,
+            origin: "capsule".into(),
+        });
+        capsule_links.push(link);
+    }
+
+    let mut mesh_cache: HashMap<PathBuf, Vec<DVec3>> = HashMap::new();
+    for (li, link) in robot.links.iter().enumerate() {
+        if capsule_links.contains(&li) || ignore.contains(&li) {
+            continue;
+        }
+        let f = &frames[li];
+        debug_assert_eq!(f.name, link.name);
+        for (k, col) in link.collisions.iter().enumerate() {
+            let field = format!("link[{}].collision[{k}]", link.name);
+            let placement = f.placement * col.origin;
+            let (shape, origin) = match &col.geometry {
+                UrdfGeometry::Box { size } => (SharedShape::cuboid(size.x * 0.5, size.y * 0.5, size.z * 0.5), "box".to_string()),
+                UrdfGeometry::Sphere { radius } => (SharedShape::ball(*radius), "sphere".into()),
+                // parry's cylinder and capsule are along y; URDF's along z.
+                UrdfGeometry::Cylinder { radius, length } => (SharedShape::cylinder(length * 0.5, *radius), "cylinder".into()),
+                UrdfGeometry::Capsule { radius, length } => (SharedShape::capsule_y(length * 0.5, *radius), "capsule".into()),
+                UrdfGeometry::Mesh { filename, scale } => {
+                    let file = resolve_mesh_path(filename, urdf_path).ok_or_else(|| {
+                        Error::parse(urdf_path, format!("{field}.geometry.mesh.filename"), format!("cannot find mesh \"{filename}\""))
+                    })?;
+                    if !mesh_cache.contains_key(&file) {
+                        let pts = read_mesh_points(&file)?;
+                        mesh_cache.insert(file.clone(), pts);
+                    }
+                    let pts: Vec<DVec3> = mesh_cache[&file].iter().map(|p| *p * *scale).collect();
+                    let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
+                        Error::parse(urdf_path, format!("{field}.geometry.mesh"), format!("{}: no convex hull (degenerate or empty mesh)", file.display()))
+                    })?;
+                    (hull, file.display().to_string())
+                }
+            };
+            let placement = match &col.geometry {
+                UrdfGeometry::Cylinder { .. } | UrdfGeometry::Capsule { .. } => {
+                    placement * Pose::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2))
+                }
+                _ => placement,
+            };
+            let (bound_center, bound_radius) = bounding_sphere(&shape, &placement);
+            shapes.push(LinkShape { link: li, body: f.body, placement, kind: ShapeKind::Convex, shape, bound_center, bound_radius, origin });
+        }
+    }
+    shapes.sort_by_key(|s| (s.body, s.link));
+    Ok(shapes)
+}
+
+/// All vertex positions of a mesh file (STL, DAE, OBJ), in the file's units converted to
+/// metres where the format says so (COLLADA `<unit>`).
+pub fn read_mesh_points(file: &Path) -> Result<Vec<DVec3>> {
+    let scene = mesh_loader::Loader::default().load(file).map_err(|e| Error::io(file, e))?;
+    let pts: Vec<DVec3> = scene
+        .meshes
+        .iter()
+        .flat_map(|m| m.vertices.iter().map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)))
+        .collect();
+    if pts.is_empty() {
+        return Err(Error::parse(file, "mesh", "has no vertices"));
+    }
+    Ok(pts)
+}

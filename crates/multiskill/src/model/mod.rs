@@ -1,0 +1,622 @@
+//! The humanoid model: a kinematic tree with a floating root, joint limits, masses, collision
+//! shapes and the limb map.
+//!
+//! Built from a URDF and a limb map. Fixed joints are merged at load time, so the tree has one
+//! *body* per moving joint plus the root body; every URDF link survives as a *frame* (a body
+//! plus a fixed placement), and so do the four end-effector frames `left_hand`, `right_hand`,
+//! `left_foot`, `right_foot`.
+//!
+//! Configuration layout (`q`, length `nq = 7 + joints.len()`):
+//! `[x, y, z, qx, qy, qz, qw, joint_0, joint_1, ...]` — the root position in the world, the
+//! root orientation as a unit quaternion (x, y, z, w: Pinocchio's free-flyer order), then one
+//! value per moving joint in `joints` order (radians or metres).
+
+mod builtin;
+mod geometry;
+pub mod limbs;
+pub mod urdf;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+pub use builtin::BUILTIN_MODELS;
+pub use geometry::{read_mesh_points, LinkShape, ShapeKind};
+use limbs::LimbMapFile;
+use urdf::{UrdfJointType, UrdfRobot};
+
+use crate::error::{Error, Result};
+use crate::math::{pose_from_xyz_rpy, DQuat, DVec2, DVec3, Pose};
+
+/// Index of the first joint value in `q`.
+pub const ROOT_NQ: usize = 7;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LimbName {
+    LeftArm,
+    RightArm,
+    LeftLeg,
+    RightLeg,
+}
+
+impl LimbName {
+    pub const ALL: [LimbName; 4] = [LimbName::LeftArm, LimbName::RightArm, LimbName::LeftLeg, LimbName::RightLeg];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LimbName::LeftArm => "left_arm",
+            LimbName::RightArm => "right_arm",
+            LimbName::LeftLeg => "left_leg",
+            LimbName::RightLeg => "right_leg",
+        }
+    }
+    /// The canonical end-effector frame name.
+    pub fn end_frame_name(self) -> &'static str {
+        match self {
+            LimbName::LeftArm => "left_hand",
+            LimbName::RightArm => "right_hand",
+            LimbName::LeftLeg => "left_foot",
+            LimbName::RightLeg => "right_foot",
+        }
+    }
+    pub fn parse(s: &str) -> Option<LimbName> {
+        LimbName::ALL.into_iter().find(|l| l.as_str() == s)
+    }
+    pub fn is_leg(self) -> bool {
+        matches!(self, LimbName::LeftLeg | LimbName::RightLeg)
+    }
+}
+
+/// Which IK solves a limb (see the `ik` module).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IkKind {
+    Arm7,
+    Leg7,
+    Leg6,
+    Arm5,
+    Numeric,
+}
+
+impl IkKind {
+    pub fn parse(s: &str) -> Option<IkKind> {
+        Some(match s {
+            "arm7" => IkKind::Arm7,
+            "leg7" => IkKind::Leg7,
+            "leg6" => IkKind::Leg6,
+            "arm5" => IkKind::Arm5,
+            "numeric" => IkKind::Numeric,
+            _ => return None,
+        })
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            IkKind::Arm7 => "arm7",
+            IkKind::Leg7 => "leg7",
+            IkKind::Leg6 => "leg6",
+            IkKind::Arm5 => "arm5",
+            IkKind::Numeric => "numeric",
+        }
+    }
+    fn dof(self) -> Option<usize> {
+        match self {
+            IkKind::Arm7 | IkKind::Leg7 => Some(7),
+            IkKind::Leg6 => Some(6),
+            IkKind::Arm5 => Some(5),
+            IkKind::Numeric => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Prismatic,
+}
+
+/// A moving joint. Joint `j` moves body `j + 1`.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// The body this joint hangs from (0 = root).
+    pub parent_body: usize,
+    /// `T_parentbody_joint` at q = 0.
+    pub origin: Pose,
+    /// Unit axis, in the joint (= child body) frame.
+    pub axis: DVec3,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+/// A rigid body of the merged tree: its mass and centre of mass (merged over fixed links).
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// The URDF link that the body's frame is (the moving joint's child, or the root link).
+    pub name: String,
+    pub parent: Option<usize>,
+    pub mass: f64,
+    /// Centre of mass in the body frame (zero if massless).
+    pub com: DVec3,
+}
+
+/// A named frame: a body plus a fixed placement `T_body_frame`.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    pub name: String,
+    pub body: usize,
+    pub placement: Pose,
+}
+
+/// Three consecutive revolute joints with intersecting axes, limited together by swing–twist.
+#[derive(Debug, Clone)]
+pub struct BallLimit {
+    pub name: String,
+    /// Joint indices (into `Humanoid::joints`), proximal first.
+    pub joints: [usize; 3],
+    /// Rotation of the distal body relative to the first joint's parent body at q = 0
+    /// (`R_parent_distal(0)`); the ball's rotation is `R_parent_distal(q)·rest⁻¹`.
+    pub rest: DQuat,
+    /// Unit twist axis (bone direction at q = 0), in the first joint's parent body frame.
+    pub twist_axis: DVec3,
+    /// Unit swing reference axes, perpendicular to `twist_axis`, same frame.
+    pub swing_x: DVec3,
+    pub swing_y: DVec3,
+    /// Elliptic cone half-axes, radians: [+x, −x, +y, −y].
+    pub swing: [f64; 4],
+    /// Twist range, radians.
+    pub twist: [f64; 2],
+}
+
+#[derive(Debug, Clone)]
+pub struct Limb {
+    pub name: LimbName,
+    /// Joint indices, base to tip.
+    pub joints: Vec<usize>,
+    pub ik: IkKind,
+    /// Frame index of the base (the parent link of the first joint).
+    pub base_frame: usize,
+    /// Frame index of the end effector (`left_hand`, ...).
+    pub end_frame: usize,
+    pub balls: Vec<BallLimit>,
+    /// Feet only: the sole rectangle [length along x, width along y], centred on the end frame.
+    pub sole_size: Option<DVec2>,
+}
+
+/// Where a model came from, so that a plan file can name it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelSource {
+    Builtin(String),
+    Files { urdf: PathBuf, limbs: PathBuf },
+}
+
+/// A humanoid ready for kinematics and validity. Immutable after loading.
+#[derive(Debug, Clone)]
+pub struct Humanoid {
+    pub name: String,
+    pub source: ModelSource,
+    pub joints: Vec<Joint>,
+    pub bodies: Vec<Body>,
+    pub frames: Vec<Frame>,
+    frame_index: HashMap<String, usize>,
+    joint_index: HashMap<String, usize>,
+    /// In `LimbName::ALL` order.
+    pub limbs: [Limb; 4],
+    pub total_mass: f64,
+    /// Collision shapes, grouped by body.
+    pub shapes: Vec<LinkShape>,
+    /// Link-name pairs from the limb map: never / always checked for self-collision.
+    pub collision_allow: Vec<(usize, usize)>,
+    pub collision_check: Vec<(usize, usize)>,
+    /// The default standing configuration (feet flat on z = 0, root above their midpoint).
+    pub standing: Vec<f64>,
+}
+
+impl Humanoid {
+    /// Loads a model from a URDF file and a limb-map file.
+    pub fn from_files(urdf_path: &Path, limbs_path: &Path) -> Result<Humanoid> {
+        let robot = urdf::read_urdf(urdf_path)?;
+        let map = limbs::read_limb_map(limbs_path)?;
+        let mut h = Humanoid::build(&robot, &map, urdf_path, limbs_path)?;
+        h.source = ModelSource::Files { urdf: urdf_path.to_path_buf(), limbs: limbs_path.to_path_buf() };
+        Ok(h)
+    }
+
+    /// Builds a model from parsed parts. Mesh paths resolve against `urdf_path`.
+    pub fn build(robot: &UrdfRobot, map: &LimbMapFile, urdf_path: &Path, limbs_path: &Path) -> Result<Humanoid> {
+        let model_err = |m: String| Error::Model { model: robot.name.clone(), message: m };
+        let lerr = |field: String, m: String| Error::parse(limbs_path, field, m);
+
+        // --- the tree: find the root, merge fixed joints, order bodies depth-first.
+        let link_idx: HashMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        let mut has_parent = vec![false; robot.links.len()];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            let p = *link_idx.get(j.parent.as_str()).ok_or_else(|| {
+                Error::parse(urdf_path, format!("joint[{}].parent", j.name), format!("unknown link \"{}\"", j.parent))
+            })?;
+            let c = *link_idx.get(j.child.as_str()).ok_or_else(|| {
+                Error::parse(urdf_path, format!("joint[{}].child", j.name), format!("unknown link \"{}\"", j.child))
+            })?;
+            if has_parent[c] {
+                return Err(Error::parse(urdf_path, format!("joint[{}].child", j.name), format!("link \"{}\" has two parent joints", j.child)));
+            }
+            has_parent[c] = true;
+            children[p].push(ji);
+        }
+        let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| !has_parent[i]).collect();
+        if roots.len() != 1 {
+            let names: Vec<&str> = roots.iter().map(|&i| robot.links[i].name.as_str()).collect();
+            return Err(model_err(format!("the URDF must be one tree with one root link; root links: {names:?}")));
+        }
+        let root_link = roots[0];
+
+        let mut joints: Vec<Joint> = Vec::new();
+        let mut bodies: Vec<Body> = vec![Body { name: robot.links[root_link].name.clone(), parent: None, mass: 0.0, com: DVec3::ZERO }];
+        let mut frames: Vec<Frame> = Vec::new();
+        // link index -> (body, T_body_link)
+        let mut link_place: Vec<Option<(usize, Pose)>> = vec![None; robot.links.len()];
+        let mut stack: Vec<(usize, usize, Pose)> = vec![(root_link, 0, Pose::IDENTITY)];
+        let mut visited = 0usize;
+        while let Some((link, body, t_body_link)) = stack.pop() {
+            visited += 1;
+            link_place[link] = Some((body, t_body_link));
+            frames.push(Frame { name: robot.links[link].name.clone(), body, placement: t_body_link });
+            // Push children in reverse so they pop in URDF order (depth-first, like Pinocchio).
+            for &ji in children[link].iter().rev() {
+                let j = &robot.joints[ji];
+                let c = link_idx[j.child.as_str()];
+                match j.kind {
+                    UrdfJointType::Fixed => stack.push((c, body, t_body_link * j.origin)),
+                    kind => {
+                        let (kind, lower, upper) = match kind {
+                            UrdfJointType::Revolute => (JointKind::Revolute, j.lower, j.upper),
+                            UrdfJointType::Continuous => (JointKind::Revolute, -std::f64::consts::PI, std::f64::consts::PI),
+                            _ => (JointKind::Prismatic, j.lower, j.upper),
+                        };
+                        // Body indices are assigned when popped; reserve by pushing a marker:
+                        // we create the joint/body now and push the child with its index.
+                        let nb = bodies.len();
+                        bodies.push(Body { name: j.child.clone(), parent: Some(body), mass: 0.0, com: DVec3::ZERO });
+                        joints.push(Joint { name: j.name.clone(), kind, parent_body: body, origin: t_body_link * j.origin, axis: j.axis, lower, upper });
+                        stack.push((c, nb, Pose::IDENTITY));
+                    }
+                }
+            }
+        }
+        if visited != robot.links.len() {
+            return Err(model_err("the URDF joint graph has a cycle".into()));
+        }
+        // Joints were created in push order, which is not depth-first; reorder bodies so that
+        // joint j moves body j + 1 and parents precede children (required by FK's single pass).
+        let (joints, bodies, frames, link_place) = reorder_depth_first(joints, bodies, frames, link_place);
+
+        // --- masses: merge each link's inertial into its body.
+        let bodies = merge_masses(robot, bodies, &link_place);
+        let total_mass: f64 = bodies.iter().map(|b| b.mass).sum();
+        if !(total_mass > 0.0) {
+            return Err(model_err("total mass is zero: the URDF needs <inertial> masses for balance".into()));
+        }
+
+        let mut frame_index: HashMap<String, usize> = frames.iter().enumerate().map(|(i, f)| (f.name.clone(), i)).collect();
+        let joint_index: HashMap<String, usize> = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+
+        // --- limbs.
+        let entries = [&map.limbs.left_arm, &map.limbs.right_arm, &map.limbs.left_leg, &map.limbs.right_leg];
+        let mut limbs_out: Vec<Limb> = Vec::with_capacity(4);
+        let mut frames = frames;
+        for (name, e) in LimbName::ALL.into_iter().zip(entries) {
+            let f = format!("limbs.{}", name.as_str());
+            let ik = IkKind::parse(&e.ik)
+                .ok_or_else(|| lerr(format!("{f}.ik"), format!("unknown IK kind \"{}\" (arm7, leg7, leg6, arm5, numeric)", e.ik)))?;
+            if e.joints.is_empty() {
+                return Err(lerr(format!("{f}.joints"), "is empty".into()));
+            }
+            if let Some(n) = ik.dof() {
+                if e.joints.len() != n {
+                    return Err(lerr(format!("{f}.joints"), format!("ik \"{}\" needs {n} joints, got {}", e.ik, e.joints.len())));
+                }
+            }
+            let mut jidx = Vec::new();
+            for (k, jn) in e.joints.iter().enumerate() {
+                let j = *joint_index.get(jn).ok_or_else(|| lerr(format!("{f}.joints[{k}]"), format!("no moving joint \"{jn}\" in the URDF")))?;
+                if jidx.contains(&j) {
+                    return Err(lerr(format!("{f}.joints[{k}]"), format!("joint \"{jn}\" listed twice")));
+                }
+                jidx.push(j);
+            }
+            // The joints must form a chain: each joint's parent body is the previous joint's body
+            // (or a fixed descendant of it — merged, so the same body).
+            for w in 1..jidx.len() {
+                if joints[jidx[w]].parent_body != jidx[w - 1] + 1 {
+                    return Err(lerr(format!("{f}.joints[{w}]"), format!("\"{}\" is not the child of \"{}\": the joints must form a chain", e.joints[w], e.joints[w - 1])));
+                }
+            }
+            if matches!(ik, IkKind::Arm7 | IkKind::Leg7 | IkKind::Leg6 | IkKind::Arm5)
+                && jidx.iter().any(|&j| joints[j].kind != JointKind::Revolute)
+            {
+                return Err(lerr(format!("{f}.ik"), "analytic IK kinds need revolute joints only".into()));
+            }
+            let base_frame = *frame_index.get(&e.base).ok_or_else(|| lerr(format!("{f}.base"), format!("no link \"{}\" in the URDF", e.base)))?;
+            if frames[base_frame].body != joints[jidx[0]].parent_body {
+                return Err(lerr(format!("{f}.base"), format!("\"{}\" is not the parent link of the first joint \"{}\"", e.base, e.joints[0])));
+            }
+            let end_link = *frame_index.get(&e.end).ok_or_else(|| lerr(format!("{f}.end"), format!("no link \"{}\" in the URDF", e.end)))?;
+            if frames[end_link].body != *jidx.last().unwrap() + 1 {
+                return Err(lerr(format!("{f}.end"), format!("\"{}\" is not moved rigidly by the last joint \"{}\"", e.end, e.joints.last().unwrap())));
+            }
+            let offset = pose_from_xyz_rpy(
+                DVec3::from_array(e.end_offset_xyz.unwrap_or([0.0; 3])),
+                DVec3::from_array(e.end_offset_rpy.unwrap_or([0.0; 3])),
+            );
+            if !offset.is_finite() {
+                return Err(lerr(format!("{f}.end_offset_xyz"), "must be finite".into()));
+            }
+            let end_frame = frames.len();
+            let canonical = name.end_frame_name();
+            if frame_index.contains_key(canonical) {
+                return Err(model_err(format!("the URDF already has a link named \"{canonical}\", which is reserved for the end-effector frame")));
+            }
+            frames.push(Frame { name: canonical.to_string(), body: frames[end_link].body, placement: frames[end_link].placement * offset });
+            frame_index.insert(canonical.to_string(), end_frame);
+
+            let sole_size = match (name.is_leg(), e.sole_size) {
+                (true, Some(s)) if s[0] > 0.0 && s[1] > 0.0 && s[0].is_finite() && s[1].is_finite() => Some(DVec2::from_array(s)),
+                (true, Some(_)) => return Err(lerr(format!("{f}.sole_size"), "both sizes must be > 0".into())),
+                (true, None) => return Err(lerr(format!("{f}.sole_size"), "a leg needs its sole rectangle".into())),
+                (false, Some(_)) => return Err(lerr(format!("{f}.sole_size"), "only legs have a sole".into())),
+                (false, None) => None,
+            };
+
+            let mut balls = Vec::new();
+            for (bi, b) in e.ball.iter().enumerate() {
+                let bf = format!("{f}.ball[{bi}]");
+                let mut bj = [0usize; 3];
+                for k in 0..3 {
+                    bj[k] = *joint_index.get(&b.joints[k]).filter(|j| jidx.contains(j)).ok_or_else(|| {
+                        lerr(format!("{bf}.joints[{k}]"), format!("\"{}\" is not a joint of this limb", b.joints[k]))
+                    })?;
+                    if joints[bj[k]].kind != JointKind::Revolute {
+                        return Err(lerr(format!("{bf}.joints[{k}]"), "ball joints are made of revolute joints".into()));
+                    }
+                }
+                if joints[bj[1]].parent_body != bj[0] + 1 || joints[bj[2]].parent_body != bj[1] + 1 {
+                    return Err(lerr(format!("{bf}.joints"), "the three joints must be consecutive in the chain".into()));
+                }
+                let t = DVec3::from_array(b.twist_axis);
+                let x = DVec3::from_array(b.swing_x_axis);
+                if !(t.length() > 1e-9) || !t.is_finite() {
+                    return Err(lerr(format!("{bf}.twist_axis"), "must be a non-zero vector".into()));
+                }
+                let t = t.normalize();
+                if !(x.length() > 1e-9) || !x.is_finite() || x.normalize().dot(t).abs() > 1e-6 {
+                    return Err(lerr(format!("{bf}.swing_x_axis"), "must be a non-zero vector perpendicular to twist_axis".into()));
+                }
+                let x = x.normalize();
+                if b.swing_deg.iter().any(|&a| !(a > 0.0 && a <= 180.0)) {
+                    return Err(lerr(format!("{bf}.swing_deg"), "each half-axis must be in (0, 180] degrees".into()));
+                }
+                if !(b.twist_deg[0] <= b.twist_deg[1]) || b.twist_deg.iter().any(|a| !(a.abs() <= 180.0)) {
+                    return Err(lerr(format!("{bf}.twist_deg"), "must be [low, high] with -180 <= low <= high <= 180".into()));
+                }
+                // Rest rotation of the distal body relative to the first joint's parent body.
+                let rest = joints[bj[0]].origin.rotation * joints[bj[1]].origin.rotation * joints[bj[2]].origin.rotation;
+                balls.push(BallLimit {
+                    name: b.name.clone(),
+                    joints: bj,
+                    rest,
+                    twist_axis: t,
+                    swing_x: x,
+                    swing_y: t.cross(x),
+                    swing: b.swing_deg.map(f64::to_radians),
+                    twist: b.twist_deg.map(f64::to_radians),
+                });
+            }
+            limbs_out.push(Limb { name, joints: jidx, ik, base_frame, end_frame, balls, sole_size });
+        }
+        let limbs: [Limb; 4] = limbs_out.try_into().expect("four limbs");
+        for a in 0..4 {
+            for b in a + 1..4 {
+                if limbs[a].joints.iter().any(|j| limbs[b].joints.contains(j)) {
+                    return Err(lerr(format!("limbs.{}.joints", limbs[b].name.as_str()), format!("shares joints with limbs.{}", limbs[a].name.as_str())));
+                }
+            }
+        }
+
+        // --- collision geometry.
+        let link_frame = |name: &str, field: String| -> Result<usize> {
+            frame_index.get(name).copied().filter(|&i| i < robot.links.len()).ok_or_else(|| lerr(field, format!("no link \"{name}\" in the URDF")))
+        };
+        let mut ignore = Vec::new();
+        for (k, n) in map.collision.ignore.iter().enumerate() {
+            ignore.push(link_frame(n, format!("collision.ignore[{k}]"))?);
+        }
+        let pairs = |list: &Vec<[String; 2]>, key: &str| -> Result<Vec<(usize, usize)>> {
+            let mut out = Vec::new();
+            for (k, [a, b]) in list.iter().enumerate() {
+                let ia = link_frame(a, format!("collision.{key}[{k}][0]"))?;
+                let ib = link_frame(b, format!("collision.{key}[{k}][1]"))?;
+                out.push((ia.min(ib), ia.max(ib)));
+            }
+            Ok(out)
+        };
+        let collision_allow = pairs(&map.collision.allow, "allow")?;
+        let collision_check = pairs(&map.collision.check, "check")?;
+        let shapes = geometry::build_shapes(robot, &map.collision.capsule, &ignore, &frames, &frame_index, urdf_path, limbs_path)?;
+
+        let mut h = Humanoid {
+            name: map.model.clone().unwrap_or_else(|| robot.name.clone()),
+            source: ModelSource::Files { urdf: urdf_path.to_path_buf(), limbs: limbs_path.to_path_buf() },
+            joints,
+            bodies,
+            frames,
+            frame_index,
+            joint_index,
+            limbs,
+            total_mass,
+            shapes,
+            collision_allow,
+            collision_check,
+            standing: Vec::new(),
+        };
+        h.standing = h.build_standing(map, limbs_path)?;
+        Ok(h)
+    }
+
+    /// Length of a configuration vector.
+    pub fn nq(&self) -> usize {
+        ROOT_NQ + self.joints.len()
+    }
+
+    /// Degrees of freedom: 6 for the floating root plus one per joint.
+    pub fn dof(&self) -> usize {
+        6 + self.joints.len()
+    }
+
+    pub fn frame(&self, name: &str) -> Option<usize> {
+        self.frame_index.get(name).copied()
+    }
+
+    pub fn joint(&self, name: &str) -> Option<usize> {
+        self.joint_index.get(name).copied()
+    }
+
+    pub fn limb(&self, name: LimbName) -> &Limb {
+        &self.limbs[name as usize]
+    }
+
+    /// Index in `q` of joint `j`.
+    #[inline]
+    pub fn q_index(j: usize) -> usize {
+        ROOT_NQ + j
+    }
+
+    /// Lower and upper bounds over `q` (the root's position is unbounded, its quaternion in
+    /// [−1, 1]).
+    pub fn q_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut lo = vec![f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, -1.0, -1.0, -1.0, -1.0];
+        let mut hi = vec![f64::INFINITY, f64::INFINITY, f64::INFINITY, 1.0, 1.0, 1.0, 1.0];
+        lo.extend(self.joints.iter().map(|j| j.lower));
+        hi.extend(self.joints.iter().map(|j| j.upper));
+        (lo, hi)
+    }
+
+    /// A configuration with the root at `T_world_root` and joint values `joint_q`.
+    pub fn config(&self, t_world_root: &Pose, joint_q: &[f64]) -> Vec<f64> {
+        let mut q = Vec::with_capacity(self.nq());
+        q.extend_from_slice(&t_world_root.translation.to_array());
+        q.extend_from_slice(&t_world_root.rotation.to_array());
+        q.extend_from_slice(joint_q);
+        q
+    }
+
+    /// The root pose encoded in `q` (quaternion normalised).
+    #[inline]
+    pub fn root_pose(q: &[f64]) -> Pose {
+        Pose::from_parts(DVec3::new(q[0], q[1], q[2]), DQuat::from_xyzw(q[3], q[4], q[5], q[6]).normalize())
+    }
+
+    /// The standing configuration placed at `(x, y)` on the floor, turned by `yaw` radians.
+    pub fn standing_at(&self, x: f64, y: f64, yaw: f64) -> Vec<f64> {
+        let mut q = self.standing.clone();
+        let root = Self::root_pose(&q);
+        let turn = Pose::from_parts(DVec3::new(x, y, 0.0), DQuat::from_rotation_z(yaw));
+        let placed = turn * root;
+        q[0..3].copy_from_slice(&placed.translation.to_array());
+        q[3..7].copy_from_slice(&placed.rotation.to_array());
+        q
+    }
+
+    fn build_standing(&self, map: &LimbMapFile, limbs_path: &Path) -> Result<Vec<f64>> {
+        let mut joint_q: Vec<f64> = self.joints.iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        for (name, &v) in &map.standing.joints {
+            let j = self.joint(name).ok_or_else(|| Error::parse(limbs_path, format!("standing.joints.{name}"), "no such moving joint"))?;
+            let jt = &self.joints[j];
+            if !(v >= jt.lower && v <= jt.upper) {
+                return Err(Error::parse(limbs_path, format!("standing.joints.{name}"), format!("{v} is outside the joint's limits [{}, {}]", jt.lower, jt.upper)));
+            }
+            joint_q[j] = v;
+        }
+        let q0 = self.config(&Pose::IDENTITY, &joint_q);
+        let poses = self.fk(&q0);
+        let left = self.frame_pose(&poses, self.limb(LimbName::LeftLeg).end_frame);
+        let right = self.frame_pose(&poses, self.limb(LimbName::RightLeg).end_frame);
+        for (foot, p) in [("left", &left), ("right", &right)] {
+            let tilt = (p.rotation * DVec3::Z).angle_between(DVec3::Z);
+            if tilt > 1e-3 {
+                return Err(Error::Model {
+                    model: self.name.clone(),
+                    message: format!("standing pose: the {foot} sole is tilted by {:.3} deg; the feet must be flat", tilt.to_degrees()),
+                });
+            }
+        }
+        if (left.translation.z - right.translation.z).abs() > 1e-3 {
+            return Err(Error::Model { model: self.name.clone(), message: "standing pose: the soles are at different heights".into() });
+        }
+        let mid = 0.5 * (left.translation + right.translation);
+        let root = Pose::from_translation(-mid);
+        Ok(self.config(&root, &joint_q))
+    }
+}
+
+/// Renumbers bodies depth-first (parents before children) so that joint `j` moves body `j+1`.
+#[allow(clippy::type_complexity)]
+fn reorder_depth_first(
+    joints: Vec<Joint>,
+    bodies: Vec<Body>,
+    frames: Vec<Frame>,
+    link_place: Vec<Option<(usize, Pose)>>,
+) -> (Vec<Joint>, Vec<Body>, Vec<Frame>, Vec<Option<(usize, Pose)>>) {
+    // Body b (b >= 1) was created together with joint b - 1.
+    let n = bodies.len();
+    let mut kids: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for b in 1..n {
+        kids[bodies[b].parent.unwrap()].push(b);
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut stack = vec![0usize];
+    while let Some(b) = stack.pop() {
+        order.push(b);
+        for &k in kids[b].iter().rev() {
+            stack.push(k);
+        }
+    }
+    let mut new_of = vec![0usize; n];
+    for (new, &old) in order.iter().enumerate() {
+        new_of[old] = new;
+    }
+    let mut nb: Vec<Body> = order.iter().map(|&old| bodies[old].clone()).collect();
+    for b in nb.iter_mut() {
+        b.parent = b.parent.map(|p| new_of[p]);
+    }
+    let nj: Vec<Joint> = order[1..]
+        .iter()
+        .map(|&old| {
+            let mut j = joints[old - 1].clone();
+            j.parent_body = new_of[j.parent_body];
+            j
+        })
+        .collect();
+    let nf = frames.into_iter().map(|mut f| {
+        f.body = new_of[f.body];
+        f
+    });
+    let nl = link_place.into_iter().map(|o| o.map(|(b, t)| (new_of[b], t))).collect();
+    (nj, nb, nf.collect(), nl)
+}
+
+fn merge_masses(robot: &UrdfRobot, mut bodies: Vec<Body>, link_place: &[Option<(usize, Pose)>]) -> Vec<Body> {
+    for b in bodies.iter_mut() {
+        b.mass = 0.0;
+        b.com = DVec3::ZERO;
+    }
+    for (li, link) in robot.links.iter().enumerate() {
+        if let (Some(inertial), Some((b, t))) = (link.inertial, link_place[li]) {
+            if inertial.mass > 0.0 {
+                let c = t.transform_point(inertial.origin.translation);
+                let body = &mut bodies[b];
+                let m = body.mass + inertial.mass;
+                body.com = (body.com * body.mass + c * inertial.mass) / m;
+                body.mass = m;
+            }
+        }
+    }
+    bodies
+}
