@@ -1,1 +1,30 @@
+//! Python bindings for the multiskill core: type and error conversion only, no algorithm.
+//!
+//! The extension module is `multiskill._native`; the public Python surface is the
+//! `multiskill` package, which re-exports (and for `Humanoid`, `Scene`, extends) these types.
 
+mod arrays;
+mod errors;
+mod humanoid;
+mod scene;
+mod validity;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+mod _native {
+    use pyo3::prelude::*;
+
+    #[pymodule_export]
+    use crate::humanoid::PyHumanoid;
+    #[pymodule_export]
+    use crate::scene::PyScene;
+    #[pymodule_export]
+    use crate::validity::{BatchCheck, CheckResult};
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        Ok(())
+    }
+}

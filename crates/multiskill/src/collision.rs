@@ -1,0 +1,306 @@
+//! Collision queries between the body, itself, the scene's obstacles and the floor.
+//!
+//! Capsule pairs (the built-in models' bodies) use the closed-form segment–segment
+//! distance: exact and about twenty times faster than parry's generic GJK. Everything else
+//! goes through parry. A bounding-sphere test culls far pairs first.
+//!
+//! A [`Workspace`] holds the world poses of every body and shape for one configuration; it
+//! is filled once per check and allocates nothing after construction.
+
+use parry3d_f64::query;
+
+use crate::math::{DVec3, Pose};
+use crate::model::{Humanoid, ShapeKind};
+use crate::scene::{Obstacle, Scene};
+
+/// Below this squared length a segment is treated as a point.
+const DEGENERATE2: f64 = 1e-24;
+
+/// Parameters `(s, t)` in `[0, 1]²` of the closest points `p1 + s·(q1 − p1)` and
+/// `p2 + t·(q2 − p2)` between two segments. Exact for parallel and degenerate (point)
+/// segments; after Ericson, *Real-Time Collision Detection*, §5.1.9.
+#[inline]
+pub fn closest_segment_params(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64) {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.length_squared();
+    let e = d2.length_squared();
+    let f = d2.dot(r);
+    if a <= DEGENERATE2 && e <= DEGENERATE2 {
+        return (0.0, 0.0);
+    }
+    if a <= DEGENERATE2 {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(r);
+    if e <= DEGENERATE2 {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    // Parallel: any s works for the infinite lines; s = 0 and the clamping below finds the
+    // true minimum over the segments. Nearly parallel: the objective is flat along the
+    // lines, so an ill-conditioned s costs only a second-order error in the distance.
+    let mut s = if denom > 0.0 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+/// Squared distance between segments `[p1, q1]` and `[p2, q2]`.
+#[inline]
+pub fn segment_distance_squared(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
+    let (s, t) = closest_segment_params(p1, q1, p2, q2);
+    let c1 = p1 + (q1 - p1) * s;
+    let c2 = p2 + (q2 - p2) * t;
+    (c1 - c2).length_squared()
+}
+
+/// Squared distance from point `p` to segment `[a, b]`.
+#[inline]
+pub fn point_segment_distance_squared(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    let l2 = d.length_squared();
+    let t = if l2 <= DEGENERATE2 { 0.0 } else { ((p - a).dot(d) / l2).clamp(0.0, 1.0) };
+    (a + d * t - p).length_squared()
+}
+
+/// Signed distance between two capsules (negative when they overlap: minus the overlap of
+/// their radii along the closest-point line).
+#[inline]
+pub fn capsule_distance(a0: DVec3, a1: DVec3, ra: f64, b0: DVec3, b1: DVec3, rb: f64) -> f64 {
+    segment_distance_squared(a0, a1, b0, b1).sqrt() - ra - rb
+}
+
+/// World poses of all bodies and shapes for one configuration.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// `T_world_body`, one per body.
+    pub body_poses: Vec<Pose>,
+    /// `T_world_shape`, one per `Humanoid::shapes` entry (what parry queries take).
+    pub shape_poses: Vec<Pose>,
+    /// World end points of capsule shapes (unused for other shapes).
+    pub segments: Vec<[DVec3; 2]>,
+    /// World centres of the shapes' bounding spheres (radii are `LinkShape::bound_radius`).
+    pub bound_centers: Vec<DVec3>,
+}
+
+impl Workspace {
+    /// Buffers sized for `h`.
+    pub fn new(h: &Humanoid) -> Workspace {
+        let n = h.shapes.len();
+        Workspace {
+            body_poses: vec![Pose::IDENTITY; h.bodies.len()],
+            shape_poses: vec![Pose::IDENTITY; n],
+            segments: vec![[DVec3::ZERO; 2]; n],
+            bound_centers: vec![DVec3::ZERO; n],
+        }
+    }
+
+    /// Forward kinematics of `q` and the world placement of every shape. No allocation.
+    #[inline]
+    pub fn update(&mut self, h: &Humanoid, q: &[f64]) {
+        h.fk_into(q, &mut self.body_poses);
+        self.update_shapes(h);
+    }
+
+    /// Places every shape from `body_poses` (already filled by the caller).
+    #[inline]
+    pub fn update_shapes(&mut self, h: &Humanoid) {
+        for (i, s) in h.shapes.iter().enumerate() {
+            let t = self.body_poses[s.body];
+            self.shape_poses[i] = t * s.placement;
+            self.bound_centers[i] = t.transform_point(s.bound_center);
+            if let ShapeKind::Capsule { a, b, .. } = s.kind {
+                self.segments[i] = [t.transform_point(a), t.transform_point(b)];
+            }
+        }
+    }
+}
+
+/// Whether body shapes `i` and `j` overlap (touching counts), given placed shapes.
+#[inline]
+pub fn shapes_intersect(h: &Humanoid, ws: &Workspace, i: usize, j: usize) -> bool {
+    let (si, sj) = (&h.shapes[i], &h.shapes[j]);
+    let rr = si.bound_radius + sj.bound_radius;
+    if ws.bound_centers[i].distance_squared(ws.bound_centers[j]) > rr * rr {
+        return false;
+    }
+    match (&si.kind, &sj.kind) {
+        (ShapeKind::Capsule { radius: ra, .. }, ShapeKind::Capsule { radius: rb, .. }) => {
+            let ([a0, a1], [b0, b1]) = (ws.segments[i], ws.segments[j]);
+            let r = ra + rb;
+            segment_distance_squared(a0, a1, b0, b1) <= r * r
+        }
+        _ => query::intersection_test(&ws.shape_poses[i], &*si.shape, &ws.shape_poses[j], &*sj.shape)
+            .map(|r| r.intersecting)
+            .unwrap_or(false),
+    }
+}
+
+/// Distance between body shapes `i` and `j`: signed for capsule pairs, parry's (0 when
+/// overlapping) otherwise.
+pub fn shape_distance(h: &Humanoid, ws: &Workspace, i: usize, j: usize) -> f64 {
+    let (si, sj) = (&h.shapes[i], &h.shapes[j]);
+    match (&si.kind, &sj.kind) {
+        (ShapeKind::Capsule { radius: ra, .. }, ShapeKind::Capsule { radius: rb, .. }) => {
+            let ([a0, a1], [b0, b1]) = (ws.segments[i], ws.segments[j]);
+            capsule_distance(a0, a1, *ra, b0, b1, *rb)
+        }
+        _ => query::distance(&ws.shape_poses[i], &*si.shape, &ws.shape_poses[j], &*sj.shape)
+            .map(|d| d.distance)
+            .unwrap_or(f64::INFINITY),
+    }
+}
+
+/// The self-collision pair list of a model (pairs of indices into `h.shapes`, `a < b`),
+/// as an SRDF would hold it. All pairs of shapes on different bodies, except:
+/// - pairs on adjacent bodies: a body and its nearest ancestor that carries geometry (a
+///   ball joint's intermediate bodies have none, so the upper arm is adjacent to the chest);
+/// - pairs of links listed in the limb map's `collision.allow`;
+/// - pairs already touching at the standing configuration (SRDF's "default" disable).
+///
+/// Pairs of links listed in `collision.check` are put back whatever the rules say (unless
+/// both shapes are on the same rigid body, where nothing can change).
+pub fn self_collision_pairs(h: &Humanoid) -> Vec<(usize, usize)> {
+    let n = h.shapes.len();
+    let has_geometry: Vec<bool> = (0..h.bodies.len()).map(|b| h.shapes.iter().any(|s| s.body == b)).collect();
+    let geometric_parent = |b: usize| -> Option<usize> {
+        let mut p = h.bodies[b].parent;
+        while let Some(pb) = p {
+            if has_geometry[pb] {
+                return Some(pb);
+            }
+            p = h.bodies[pb].parent;
+        }
+        None
+    };
+    let adjacent = |a: usize, b: usize| geometric_parent(a) == Some(b) || geometric_parent(b) == Some(a);
+    let link_pair = |i: usize, j: usize| {
+        let (a, b) = (h.shapes[i].link, h.shapes[j].link);
+        (a.min(b), a.max(b))
+    };
+
+    let mut ws = Workspace::new(h);
+    let standing_ok = h.standing.len() == h.nq();
+    if standing_ok {
+        ws.update(h, &h.standing);
+    }
+    let mut pairs = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let (si, sj) = (&h.shapes[i], &h.shapes[j]);
+            if si.body == sj.body {
+                continue;
+            }
+            let lp = link_pair(i, j);
+            let forced = h.collision_check.contains(&lp);
+            let excluded = adjacent(si.body, sj.body)
+                || h.collision_allow.contains(&lp)
+                || (standing_ok && shapes_intersect(h, &ws, i, j));
+            if forced || !excluded {
+                pairs.push((i, j));
+            }
+        }
+    }
+    pairs
+}
+
+/// The first colliding pair of the model's self-collision list, given placed shapes.
+#[inline]
+pub fn first_self_collision(h: &Humanoid, ws: &Workspace) -> Option<(usize, usize)> {
+    h.self_collision_pairs.iter().copied().find(|&(i, j)| shapes_intersect(h, ws, i, j))
+}
+
+/// Whether body shape `i` comes closer than `clearance` (≥ 0) to obstacle `o`.
+#[inline]
+pub fn shape_hits_obstacle(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle, clearance: f64) -> bool {
+    let s = &h.shapes[i];
+    let c = ws.bound_centers[i];
+    let r = s.bound_radius + clearance;
+    // Sphere against the obstacle's box (tighter than sphere–sphere for slabs and tables).
+    let clamped = c.clamp(o.aabb.mins, o.aabb.maxs);
+    if clamped.distance_squared(c) > r * r {
+        return false;
+    }
+    // A ball obstacle and a capsule: closed form.
+    if let (ShapeKind::Capsule { radius, .. }, Some(ball)) = (&s.kind, o.shape.as_ball()) {
+        let [a, b] = ws.segments[i];
+        let rr = radius + ball.radius + clearance;
+        return point_segment_distance_squared(o.shape_pose.translation, a, b) <= rr * rr;
+    }
+    if clearance > 0.0 {
+        query::distance(&ws.shape_poses[i], &*s.shape, &o.shape_pose, &*o.shape)
+            .map(|d| d.distance <= clearance)
+            .unwrap_or(false)
+    } else {
+        query::intersection_test(&ws.shape_poses[i], &*s.shape, &o.shape_pose, &*o.shape)
+            .map(|r| r.intersecting)
+            .unwrap_or(false)
+    }
+}
+
+/// The first (shape, obstacle index) in collision, skipping shapes for which `skip` is true.
+#[inline]
+pub fn first_obstacle_collision(
+    h: &Humanoid,
+    ws: &Workspace,
+    scene: &Scene,
+    clearance: f64,
+    mut skip: impl FnMut(usize) -> bool,
+) -> Option<(usize, usize)> {
+    if scene.obstacles.is_empty() {
+        return None;
+    }
+    for i in 0..h.shapes.len() {
+        if skip(i) {
+            continue;
+        }
+        for (k, o) in scene.obstacles.iter().enumerate() {
+            if shape_hits_obstacle(h, ws, i, o, clearance) {
+                return Some((i, k));
+            }
+        }
+    }
+    None
+}
+
+/// Height of the lowest point of body shape `i` (negative: below the floor).
+#[inline]
+pub fn lowest_point_z(h: &Humanoid, ws: &Workspace, i: usize) -> f64 {
+    let s = &h.shapes[i];
+    match &s.kind {
+        ShapeKind::Capsule { radius, .. } => {
+            let [a, b] = ws.segments[i];
+            a.z.min(b.z) - radius
+        }
+        ShapeKind::Convex => match s.shape.as_support_map() {
+            Some(sm) => sm.support_point(&ws.shape_poses[i], -DVec3::Z).z,
+            None => s.shape.compute_aabb(&ws.shape_poses[i]).mins.z,
+        },
+    }
+}
+
+/// The first body shape whose lowest point is below `z = −tolerance`, with that depth
+/// (> 0), skipping shapes for which `skip` is true.
+#[inline]
+pub fn first_floor_collision(h: &Humanoid, ws: &Workspace, tolerance: f64, mut skip: impl FnMut(usize) -> bool) -> Option<(usize, f64)> {
+    for i in 0..h.shapes.len() {
+        // Bounding sphere well above the floor: nothing to compute.
+        if ws.bound_centers[i].z - h.shapes[i].bound_radius > 0.0 || skip(i) {
+            continue;
+        }
+        let z = lowest_point_z(h, ws, i);
+        if z < -tolerance {
+            return Some((i, -z));
+        }
+    }
+    None
+}

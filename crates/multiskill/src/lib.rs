@@ -5,6 +5,7 @@
 //! [`model`] → [`kinematics`] → [`limits`] → [`scene`] → [`collision`] → [`validity`].
 
 pub mod collision;
+pub mod ik;
 pub mod error;
 pub mod kinematics;
 pub mod limits;

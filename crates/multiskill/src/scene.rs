@@ -1,0 +1,637 @@
+//! Scenes: the floor, named obstacles, where the humanoid stands and the reaching task.
+//!
+//! Read from TOML (format documented in `docs/scene-format.md`). Every field is checked on
+//! load and an error names the file, the dotted field (`obstacle[2].size`) and the problem.
+//! Obstacles are stored ready for queries: a parry shape, its pose and world bounding volumes,
+//! so that validity never recomputes anything per configuration.
+
+use std::collections::HashSet;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::shape::SharedShape;
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::math::{quat_from_rpy, DQuat, DVec2, DVec3, Pose};
+use crate::model::{Humanoid, BUILTIN_MODELS};
+
+/// Default hand-target tolerance, metres.
+pub const DEFAULT_TOLERANCE: f64 = 0.005;
+
+/// Which humanoid a scene asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelRef {
+    /// One of [`BUILTIN_MODELS`].
+    Builtin(String),
+    /// Any other name (e.g. `"romeo"`): resolved by the Python layer to an installed package.
+    Named(String),
+    /// A URDF and its limb map, paths already resolved against the scene file's folder.
+    Files { urdf: PathBuf, limbs: PathBuf },
+}
+
+impl ModelRef {
+    /// Loads the model. `Named` models cannot be resolved by the core and give
+    /// `Error::InvalidArgument`.
+    pub fn load(&self) -> Result<Humanoid> {
+        match self {
+            ModelRef::Builtin(n) => Humanoid::builtin(n),
+            ModelRef::Files { urdf, limbs } => Humanoid::from_files(urdf, limbs),
+            ModelRef::Named(n) => Err(Error::InvalidArgument(format!(
+                "model \"{n}\" is not built in ({}); load it from its URDF and limb map, or through the Python package",
+                BUILTIN_MODELS.join(", ")
+            ))),
+        }
+    }
+}
+
+/// Where and how the humanoid stands at the start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placement {
+    pub model: ModelRef,
+    /// Standing position on the floor (x, y), metres.
+    pub position: DVec2,
+    /// Heading about the vertical, radians.
+    pub yaw: f64,
+}
+
+impl Placement {
+    /// The model's standing configuration placed here.
+    pub fn standing(&self, h: &Humanoid) -> Vec<f64> {
+        h.standing_at(self.position.x, self.position.y, self.yaw)
+    }
+}
+
+/// Which hand a task may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Hand {
+    Left,
+    Right,
+    Either,
+}
+
+impl Hand {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Hand::Left => "left",
+            Hand::Right => "right",
+            Hand::Either => "either",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Hand> {
+        match s {
+            "left" => Some(Hand::Left),
+            "right" => Some(Hand::Right),
+            "either" => Some(Hand::Either),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Hand {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A reaching task: a hand, a target and a tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    pub hand: Hand,
+    /// Target position of the palm centre, world frame, metres.
+    pub target: DVec3,
+    /// Optional target orientation of the hand frame, world frame.
+    pub orientation: Option<DQuat>,
+    /// Accepted position error, metres (> 0).
+    pub tolerance: f64,
+}
+
+/// An obstacle's geometry, as described (the parry shape is built from it).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Full extents along the local x, y, z axes.
+    Box { size: DVec3 },
+    Sphere { radius: f64 },
+    /// Along the local z axis; `length` is the straight part (caps excluded).
+    Capsule { radius: f64, length: f64 },
+    /// Along the local z axis, centred.
+    Cylinder { radius: f64, length: f64 },
+    /// The convex hull of `points` (local frame, already scaled). `file` is where they came
+    /// from, if anywhere; after loading, `points` are the hull's vertices only.
+    ConvexHull { file: Option<PathBuf>, scale: DVec3, points: Vec<DVec3> },
+}
+
+impl Geometry {
+    /// The shape keyword used in scene files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Geometry::Box { .. } => "box",
+            Geometry::Sphere { .. } => "sphere",
+            Geometry::Capsule { .. } => "capsule",
+            Geometry::Cylinder { .. } => "cylinder",
+            Geometry::ConvexHull { .. } => "mesh",
+        }
+    }
+
+    /// The parry shape and `T_obstacle_shape` (parry's cylinder is along y, ours along z).
+    /// On failure: the offending sub-field and the problem.
+    fn build(&self) -> std::result::Result<(SharedShape, Pose), (&'static str, String)> {
+        let pos = |v: f64, what: &'static str| -> std::result::Result<f64, (&'static str, String)> {
+            if v > 0.0 && v.is_finite() {
+                Ok(v)
+            } else {
+                Err((what, format!("must be a finite number > 0, got {v}")))
+            }
+        };
+        Ok(match self {
+            Geometry::Box { size } => {
+                if !(size.min_element() > 0.0) || !size.is_finite() {
+                    return Err(("size", format!("all three extents must be finite and > 0, got {:?}", size.to_array())));
+                }
+                (SharedShape::cuboid(0.5 * size.x, 0.5 * size.y, 0.5 * size.z), Pose::IDENTITY)
+            }
+            Geometry::Sphere { radius } => (SharedShape::ball(pos(*radius, "radius")?), Pose::IDENTITY),
+            Geometry::Capsule { radius, length } => {
+                let (r, l) = (pos(*radius, "radius")?, pos(*length, "length")?);
+                (SharedShape::capsule_z(0.5 * l, r), Pose::IDENTITY)
+            }
+            Geometry::Cylinder { radius, length } => {
+                let (r, l) = (pos(*radius, "radius")?, pos(*length, "length")?);
+                (SharedShape::cylinder(0.5 * l, r), Pose::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)))
+            }
+            Geometry::ConvexHull { scale, points, .. } => {
+                if !(scale.min_element() > 0.0) || !scale.is_finite() {
+                    return Err(("scale", format!("must be finite and > 0, got {:?}", scale.to_array())));
+                }
+                if points.iter().any(|p| !p.is_finite()) {
+                    return Err(("vertices", "all vertices must be finite".into()));
+                }
+                let hull = SharedShape::convex_hull(points)
+                    .ok_or(("vertices", format!("the {} points have no 3-D convex hull (fewer than 4, or all in a plane)", points.len())))?;
+                // A flat hull is a valid parry shape but cannot be an obstacle with volume.
+                let aabb = hull.compute_local_aabb();
+                if !(aabb.extents().min_element() > 1e-9) {
+                    return Err(("vertices", "the points lie in a plane: the convex hull has no volume".into()));
+                }
+                (hull, Pose::IDENTITY)
+            }
+        })
+    }
+}
+
+/// An obstacle, ready for queries.
+#[derive(Clone)]
+pub struct Obstacle {
+    pub name: String,
+    pub geometry: Geometry,
+    /// `T_world_obstacle` (capsule and cylinder axes are its local z).
+    pub pose: Pose,
+    pub shape: SharedShape,
+    /// The parry shape's world pose (`pose` composed with the shape's own axis convention).
+    pub shape_pose: Pose,
+    /// World axis-aligned bounding box.
+    pub aabb: Aabb,
+    /// World bounding sphere.
+    pub bound_center: DVec3,
+    pub bound_radius: f64,
+}
+
+impl std::fmt::Debug for Obstacle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Obstacle")
+            .field("name", &self.name)
+            .field("geometry", &self.geometry)
+            .field("pose", &self.pose)
+            .finish()
+    }
+}
+
+impl Obstacle {
+    /// Builds an obstacle; an invalid geometry or pose is `Error::InvalidArgument`.
+    pub fn new(name: impl Into<String>, geometry: Geometry, pose: Pose) -> Result<Obstacle> {
+        let name = name.into();
+        Obstacle::build(name.clone(), geometry, pose).map_err(|(f, m)| Error::InvalidArgument(format!("obstacle \"{name}\": {f}: {m}")))
+    }
+
+    fn build(name: String, mut geometry: Geometry, pose: Pose) -> std::result::Result<Obstacle, (&'static str, String)> {
+        if !pose.is_finite() {
+            return Err(("position", "the pose must be finite".into()));
+        }
+        let pose = Pose::from_parts(pose.translation, pose.rotation.normalize());
+        let (shape, local) = geometry.build()?;
+        if let (Geometry::ConvexHull { points, .. }, Some(poly)) = (&mut geometry, shape.as_convex_polyhedron()) {
+            *points = poly.points().to_vec();
+        }
+        let shape_pose = pose * local;
+        let aabb = shape.compute_aabb(&shape_pose);
+        let sphere = shape.compute_bounding_sphere(&shape_pose);
+        Ok(Obstacle { name, geometry, pose, shape, shape_pose, aabb, bound_center: sphere.center(), bound_radius: sphere.radius() })
+    }
+
+    /// A triangle mesh of the obstacle in the world frame (for viewers and exports); curved
+    /// shapes are tessellated with `subdivisions` segments around (≥ 3).
+    pub fn to_trimesh(&self, subdivisions: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let n = subdivisions.max(3);
+        let s = &self.shape;
+        let (pts, idx) = if let Some(b) = s.as_cuboid() {
+            b.to_trimesh()
+        } else if let Some(b) = s.as_ball() {
+            b.to_trimesh(n, n.div_ceil(2).max(2))
+        } else if let Some(c) = s.as_capsule() {
+            c.to_trimesh(n, n.div_ceil(2).max(2))
+        } else if let Some(c) = s.as_cylinder() {
+            c.to_trimesh(n)
+        } else if let Some(c) = s.as_convex_polyhedron() {
+            c.to_trimesh()
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        (pts.into_iter().map(|p| self.shape_pose.transform_point(p)).collect(), idx)
+    }
+}
+
+/// A scene: floor, obstacles, optional humanoid placement and task.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub name: Option<String>,
+    /// The file it was read from, if any.
+    pub path: Option<PathBuf>,
+    /// Whether the floor (the half-space z ≤ 0) is an obstacle. The feet stand on z = 0
+    /// either way.
+    pub floor: bool,
+    pub humanoid: Option<Placement>,
+    pub obstacles: Vec<Obstacle>,
+    pub task: Option<Task>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene::empty()
+    }
+}
+
+impl Scene {
+    /// A floor and nothing else.
+    pub fn empty() -> Scene {
+        Scene { name: None, path: None, floor: true, humanoid: None, obstacles: Vec::new(), task: None }
+    }
+
+    /// Reads a scene file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::parse(&text, path)
+    }
+
+    /// Parses scene text. `path` names the file in errors, and relative file references
+    /// (meshes, URDFs) resolve against its folder.
+    pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let raw: SceneFile = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let perr = |field: String, msg: String| Error::parse(path, field, msg);
+
+        let humanoid = match raw.humanoid {
+            None => None,
+            Some(h) => {
+                let model = parse_model_ref(&h.model, dir).map_err(|(f, m)| perr(format!("humanoid.model{f}"), m))?;
+                let position = DVec2::from_array(h.position.unwrap_or([0.0; 2]));
+                if !position.is_finite() {
+                    return Err(perr("humanoid.position".into(), "must be finite".into()));
+                }
+                let yaw_deg = h.yaw_deg.unwrap_or(0.0);
+                if !yaw_deg.is_finite() {
+                    return Err(perr("humanoid.yaw_deg".into(), "must be finite".into()));
+                }
+                Some(Placement { model, position, yaw: yaw_deg.to_radians() })
+            }
+        };
+
+        let mut obstacles = Vec::with_capacity(raw.obstacle.len());
+        let mut names = HashSet::new();
+        for (i, o) in raw.obstacle.into_iter().enumerate() {
+            let f = format!("obstacle[{i}]");
+            let name = o.name.clone().unwrap_or_else(|| f.clone());
+            if name.is_empty() {
+                return Err(perr(format!("{f}.name"), "must not be empty".into()));
+            }
+            if !names.insert(name.clone()) {
+                return Err(perr(format!("{f}.name"), format!("duplicate obstacle name \"{name}\"")));
+            }
+            let geometry = obstacle_geometry(&o, dir).map_err(|(sub, m)| perr(format!("{f}.{sub}"), m))?;
+            let xyz = DVec3::from_array(o.position);
+            if !xyz.is_finite() {
+                return Err(perr(format!("{f}.position"), "must be finite".into()));
+            }
+            let rpy = DVec3::from_array(o.rpy_deg.unwrap_or([0.0; 3]));
+            if !rpy.is_finite() {
+                return Err(perr(format!("{f}.rpy_deg"), "must be finite".into()));
+            }
+            let pose = Pose::from_parts(xyz, quat_from_rpy(rpy * std::f64::consts::PI / 180.0));
+            let obstacle = Obstacle::build(name, geometry, pose).map_err(|(sub, m)| {
+                // A mesh's hull problem is the file's when the points came from one.
+                let sub = if sub == "vertices" && o.file.is_some() { "file" } else { sub };
+                perr(format!("{f}.{sub}"), m)
+            })?;
+            obstacles.push(obstacle);
+        }
+
+        let task = match raw.task {
+            None => None,
+            Some(t) => {
+                let hand = Hand::parse(&t.hand)
+                    .ok_or_else(|| perr("task.hand".into(), format!("is \"{}\", expected \"left\", \"right\" or \"either\"", t.hand)))?;
+                let target = DVec3::from_array(t.target);
+                if !target.is_finite() {
+                    return Err(perr("task.target".into(), "must be finite".into()));
+                }
+                let orientation = match t.orientation_rpy_deg {
+                    None => None,
+                    Some(r) => {
+                        let r = DVec3::from_array(r);
+                        if !r.is_finite() {
+                            return Err(perr("task.orientation_rpy_deg".into(), "must be finite".into()));
+                        }
+                        Some(quat_from_rpy(r * std::f64::consts::PI / 180.0))
+                    }
+                };
+                let tolerance = t.tolerance.unwrap_or(DEFAULT_TOLERANCE);
+                if !(tolerance > 0.0 && tolerance.is_finite()) {
+                    return Err(perr("task.tolerance".into(), format!("must be a finite number > 0 (metres), got {tolerance}")));
+                }
+                Some(Task { hand, target, orientation, tolerance })
+            }
+        };
+
+        Ok(Scene {
+            name: raw.name,
+            path: Some(path.to_path_buf()),
+            floor: raw.floor.map_or(true, |f| f.enabled),
+            humanoid,
+            obstacles,
+            task,
+        })
+    }
+
+    /// The obstacle named `name`.
+    pub fn obstacle(&self, name: &str) -> Option<&Obstacle> {
+        self.obstacles.iter().find(|o| o.name == name)
+    }
+
+    /// Adds an obstacle; a name already in use is `Error::InvalidArgument`.
+    pub fn add_obstacle(&mut self, o: Obstacle) -> Result<()> {
+        if self.obstacle(&o.name).is_some() {
+            return Err(Error::InvalidArgument(format!("duplicate obstacle name \"{}\"", o.name)));
+        }
+        self.obstacles.push(o);
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The file as read (serde), before checking.
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    floor: Option<FloorRaw>,
+    #[serde(default)]
+    humanoid: Option<HumanoidRaw>,
+    #[serde(default)]
+    obstacle: Vec<ObstacleRaw>,
+    #[serde(default)]
+    task: Option<TaskRaw>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FloorRaw {
+    #[serde(default = "yes")]
+    enabled: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HumanoidRaw {
+    // A name or a table: interpreted by hand for a clearer message than an untagged enum's.
+    model: toml::Value,
+    #[serde(default)]
+    position: Option<[f64; 2]>,
+    #[serde(default)]
+    yaw_deg: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleRaw {
+    #[serde(default)]
+    name: Option<String>,
+    shape: String,
+    position: [f64; 3],
+    #[serde(default)]
+    rpy_deg: Option<[f64; 3]>,
+    #[serde(default)]
+    size: Option<[f64; 3]>,
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    length: Option<f64>,
+    #[serde(default)]
+    file: Option<String>,
+    #[serde(default)]
+    vertices: Option<Vec<[f64; 3]>>,
+    // A number or three numbers.
+    #[serde(default)]
+    scale: Option<toml::Value>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskRaw {
+    hand: String,
+    target: [f64; 3],
+    #[serde(default)]
+    orientation_rpy_deg: Option<[f64; 3]>,
+    #[serde(default)]
+    tolerance: Option<f64>,
+}
+
+/// `Err((sub-field suffix, message))`, the suffix starting with `.` or empty.
+fn parse_model_ref(v: &toml::Value, dir: &Path) -> std::result::Result<ModelRef, (String, String)> {
+    match v {
+        toml::Value::String(s) if s.is_empty() => Err((String::new(), "must not be empty".into())),
+        toml::Value::String(s) if BUILTIN_MODELS.contains(&s.as_str()) => Ok(ModelRef::Builtin(s.clone())),
+        toml::Value::String(s) => Ok(ModelRef::Named(s.clone())),
+        toml::Value::Table(t) => {
+            for k in t.keys() {
+                if k != "urdf" && k != "limbs" {
+                    return Err((format!(".{k}"), "unknown key (expected `urdf` and `limbs`)".into()));
+                }
+            }
+            let file = |key: &str| -> std::result::Result<PathBuf, (String, String)> {
+                match t.get(key) {
+                    None => Err((String::new(), format!("missing `{key}` (a model table needs both `urdf` and `limbs` paths)"))),
+                    Some(toml::Value::String(s)) => {
+                        let p = dir.join(s);
+                        if p.is_file() {
+                            Ok(p)
+                        } else {
+                            Err((format!(".{key}"), format!("no such file: {}", p.display())))
+                        }
+                    }
+                    Some(other) => Err((format!(".{key}"), format!("must be a path (string), got a {}", other.type_str()))),
+                }
+            };
+            Ok(ModelRef::Files { urdf: file("urdf")?, limbs: file("limbs")? })
+        }
+        other => Err((
+            String::new(),
+            format!("must be a model name (\"human\", \"hoap3\", ...) or {{ urdf = \"...\", limbs = \"...\" }}, got a {}", other.type_str()),
+        )),
+    }
+}
+
+/// The geometry an obstacle entry describes; checks that exactly the shape's fields are
+/// present. `Err((sub-field, message))`.
+fn obstacle_geometry(o: &ObstacleRaw, dir: &Path) -> std::result::Result<Geometry, (&'static str, String)> {
+    let present: [(&'static str, bool); 6] = [
+        ("size", o.size.is_some()),
+        ("radius", o.radius.is_some()),
+        ("length", o.length.is_some()),
+        ("file", o.file.is_some()),
+        ("vertices", o.vertices.is_some()),
+        ("scale", o.scale.is_some()),
+    ];
+    let (required, optional): (&[&'static str], &[&'static str]) = match o.shape.as_str() {
+        "box" => (&["size"], &[]),
+        "sphere" => (&["radius"], &[]),
+        "capsule" | "cylinder" => (&["radius", "length"], &[]),
+        "mesh" => (&[], &["file", "vertices", "scale"]),
+        other => {
+            return Err(("shape", format!("unknown shape \"{other}\" (box, sphere, capsule, cylinder, mesh)")));
+        }
+    };
+    for (key, is) in present {
+        if is && !required.contains(&key) && !optional.contains(&key) {
+            return Err((key, format!("not allowed for shape \"{}\"", o.shape)));
+        }
+        if !is && required.contains(&key) {
+            return Err((key, format!("required for shape \"{}\"", o.shape)));
+        }
+    }
+    let (radius, length) = (o.radius.unwrap_or(0.0), o.length.unwrap_or(0.0));
+    Ok(match o.shape.as_str() {
+        "box" => Geometry::Box { size: DVec3::from_array(o.size.unwrap_or_default()) },
+        "sphere" => Geometry::Sphere { radius },
+        "capsule" => Geometry::Capsule { radius, length },
+        "cylinder" => Geometry::Cylinder { radius, length },
+        _ => {
+            let scale = match &o.scale {
+                None => DVec3::ONE,
+                Some(v) => parse_scale(v).ok_or(("scale", "must be a number or three numbers, each finite and > 0".into()))?,
+            };
+            let (file, points) = match (&o.file, &o.vertices) {
+                (Some(_), Some(_)) => return Err(("vertices", "give either `file` or `vertices`, not both".into())),
+                (None, None) => return Err(("file", "a mesh needs `file` (STL, OBJ or DAE) or `vertices`".into())),
+                (None, Some(v)) => (None, v.iter().map(|p| DVec3::from_array(*p)).collect::<Vec<_>>()),
+                (Some(f), None) => {
+                    let p = dir.join(f);
+                    if !p.is_file() {
+                        return Err(("file", format!("no such file: {}", p.display())));
+                    }
+                    let pts = crate::model::read_mesh_points(&p).map_err(|e| ("file", e.to_string()))?;
+                    (Some(p), pts)
+                }
+            };
+            Geometry::ConvexHull { file, scale, points: points.into_iter().map(|p| p * scale).collect() }
+        }
+    })
+}
+
+fn parse_scale(v: &toml::Value) -> Option<DVec3> {
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let s = match v {
+        toml::Value::Array(a) if a.len() == 3 => DVec3::new(num(&a[0])?, num(&a[1])?, num(&a[2])?),
+        v => DVec3::splat(num(v)?),
+    };
+    (s.min_element() > 0.0 && s.is_finite()).then_some(s)
+}
+
+// ---------------------------------------------------------------------------------------
+// TOML errors with a dotted field path.
+
+/// A TOML/serde error as a `Parse` error whose field is the dotted path of the offending key
+/// or value (`obstacle[2].size`), found from the error's span; the message ends with the
+/// line. Falls back to [`crate::model::limbs::toml_error`]'s form when no path is found.
+pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> Error {
+    let Some(span) = e.span() else {
+        return crate::model::limbs::toml_error(text, path, e);
+    };
+    let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+    match toml::de::DeTable::parse(text) {
+        Ok(doc) => {
+            let mut best: Option<(usize, String)> = None;
+            let mut cur = String::new();
+            find_span_path_table(doc.get_ref(), &span, &mut cur, &mut best);
+            match best {
+                Some((_, field)) if !field.is_empty() => Error::parse(path, field, format!("{} (line {line})", e.message().trim())),
+                _ => crate::model::limbs::toml_error(text, path, e),
+            }
+        }
+        Err(_) => crate::model::limbs::toml_error(text, path, e),
+    }
+}
+
+fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
+    outer.start <= inner.start && inner.end <= outer.end && outer.start < outer.end
+}
+
+// Table spans cover only their header, so every node is visited; the smallest span that
+// contains the error's is the most specific field.
+fn find_span_path_table(t: &toml::de::DeTable, span: &Range<usize>, cur: &mut String, best: &mut Option<(usize, String)>) {
+    for (k, v) in t.iter() {
+        let len = cur.len();
+        if !cur.is_empty() {
+            cur.push('.');
+        }
+        cur.push_str(k.get_ref());
+        for s in [k.span(), v.span()] {
+            if contains(&s, span) && best.as_ref().map_or(true, |(l, _)| s.len() <= *l) {
+                *best = Some((s.len(), cur.clone()));
+            }
+        }
+        find_span_path_value(v.get_ref(), span, cur, best);
+        cur.truncate(len);
+    }
+}
+
+fn find_span_path_value(v: &toml::de::DeValue, span: &Range<usize>, cur: &mut String, best: &mut Option<(usize, String)>) {
+    match v {
+        toml::de::DeValue::Table(t) => find_span_path_table(t, span, cur, best),
+        toml::de::DeValue::Array(a) => {
+            for (i, item) in a.iter().enumerate() {
+                let len = cur.len();
+                cur.push_str(&format!("[{i}]"));
+                let s = item.span();
+                if contains(&s, span) && best.as_ref().map_or(true, |(l, _)| s.len() <= *l) {
+                    *best = Some((s.len(), cur.clone()));
+                }
+                find_span_path_value(item.get_ref(), span, cur, best);
+                cur.truncate(len);
+            }
+        }
+        _ => {}
+    }
+}

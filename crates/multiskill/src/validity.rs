@@ -1,0 +1,700 @@
+//! Validity of configurations: the paper's C_free (§2, DESIGN §6), and contact modes.
+//!
+//! A configuration is valid when its values are well formed, joint limits hold, supporting
+//! feet are flat on the floor, the centre of mass projects inside the support polygon
+//! shrunk by a margin, and the body collides with neither itself (over the model's pair
+//! list), the floor, nor the scene's obstacles. The answer is `Ok` or the *first* failing
+//! [`Reason`], a value that names what failed.
+//!
+//! A [`Checker`] owns reusable buffers: checking allocates nothing unless it fails (building
+//! the `Reason` may).
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::collision::{first_floor_collision, first_obstacle_collision, first_self_collision, Workspace};
+use crate::error::{Error, Result};
+use crate::limits::{check_limits, LimitViolation};
+use crate::math::{DVec2, DVec3, Pose};
+use crate::model::{Humanoid, JointKind, LimbName};
+use crate::scene::Scene;
+
+/// The state of one end effector in a mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Contact {
+    /// `s`: supports the body.
+    Support,
+    /// `f`: free to move.
+    Free,
+    /// `m`: manipulating (holding) something.
+    Manipulating,
+}
+
+impl Contact {
+    pub fn as_char(self) -> char {
+        match self {
+            Contact::Support => 's',
+            Contact::Free => 'f',
+            Contact::Manipulating => 'm',
+        }
+    }
+    pub fn from_char(c: char) -> Option<Contact> {
+        match c {
+            's' => Some(Contact::Support),
+            'f' => Some(Contact::Free),
+            'm' => Some(Contact::Manipulating),
+            _ => None,
+        }
+    }
+}
+
+/// A humanoid mode (paper §2): the contact state of [left foot, right foot, left hand,
+/// right hand], written as four letters, e.g. `"ssff"` (standing) or `"fsff"` (on the right
+/// foot, left foot free).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Mode(pub [Contact; 4]);
+
+impl Mode {
+    /// `ssff`: standing on both feet, hands free.
+    pub const STANDING: Mode = Mode([Contact::Support, Contact::Support, Contact::Free, Contact::Free]);
+
+    /// Position of a limb's letter in the mode string.
+    pub fn slot(limb: LimbName) -> usize {
+        match limb {
+            LimbName::LeftLeg => 0,
+            LimbName::RightLeg => 1,
+            LimbName::LeftArm => 2,
+            LimbName::RightArm => 3,
+        }
+    }
+
+    /// The contact state of a limb's end effector.
+    pub fn get(self, limb: LimbName) -> Contact {
+        self.0[Mode::slot(limb)]
+    }
+
+    /// This mode with `limb` set to `c`.
+    pub fn with(mut self, limb: LimbName, c: Contact) -> Mode {
+        self.0[Mode::slot(limb)] = c;
+        self
+    }
+
+    /// Whether the [left, right] feet are in support.
+    pub fn supporting_feet(self) -> [bool; 2] {
+        [self.0[0] == Contact::Support, self.0[1] == Contact::Support]
+    }
+}
+
+impl Default for Mode {
+    fn default() -> Self {
+        Mode::STANDING
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for c in self.0 {
+            write!(f, "{}", c.as_char())?;
+        }
+        Ok(())
+    }
+}
+
+impl FromStr for Mode {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Mode> {
+        let bad = || {
+            Error::InvalidArgument(format!(
+                "mode \"{s}\": expected four letters [left foot, right foot, left hand, right hand], each s (support), f (free) or m (manipulating), e.g. \"ssff\""
+            ))
+        };
+        let chars: Vec<char> = s.chars().collect();
+        if chars.len() != 4 {
+            return Err(bad());
+        }
+        let mut m = [Contact::Free; 4];
+        for (k, c) in chars.into_iter().enumerate() {
+            m[k] = Contact::from_char(c).ok_or_else(bad)?;
+        }
+        Ok(Mode(m))
+    }
+}
+
+/// What validity checks and how strictly. Every check can be switched off.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    pub joint_limits: bool,
+    pub self_collision: bool,
+    pub obstacles: bool,
+    /// Body against the floor (also needs the scene's floor enabled).
+    pub floor: bool,
+    /// Supporting feet must be on the floor.
+    pub support: bool,
+    pub balance: bool,
+    /// Required distance of the COM projection inside the support polygon, metres. Also used
+    /// by [`Checker::mode`]: a foot is free only when the COM is this far inside the other sole.
+    pub balance_margin: f64,
+    /// A sole is on the floor when its height is within this of z = 0, metres; a body shape
+    /// collides with the floor when it reaches below z = −floor_tolerance.
+    pub floor_tolerance: f64,
+    /// A sole is on the floor when its normal is within this of vertical, radians.
+    pub tilt_tolerance: f64,
+    /// Minimum distance kept from obstacles, metres (0: touching is allowed).
+    pub clearance: f64,
+    /// Accepted deviation of the root quaternion's norm from 1.
+    pub quaternion_tolerance: f64,
+}
+
+impl Default for Options {
+    /// Margin 1 cm (about a tenth of a human sole's width, a sixth of HOAP-3's), floor
+    /// tolerance 1 mm, tilt 1°, no clearance.
+    fn default() -> Self {
+        Options {
+            joint_limits: true,
+            self_collision: true,
+            obstacles: true,
+            floor: true,
+            support: true,
+            balance: true,
+            balance_margin: 0.01,
+            floor_tolerance: 0.001,
+            tilt_tolerance: 1f64.to_radians(),
+            clearance: 0.0,
+            quaternion_tolerance: 1e-6,
+        }
+    }
+}
+
+/// Which foot.
+fn foot_name(i: usize) -> &'static str {
+    if i == 0 {
+        "left foot"
+    } else {
+        "right foot"
+    }
+}
+
+/// Why a configuration is not valid: the first failed check, naming what failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reason {
+    /// `q` has the wrong length.
+    WrongLength { expected: usize, got: usize },
+    /// `q[index]` is NaN or infinite.
+    NotFinite { index: usize },
+    /// The root quaternion `q[3..7]` is not unit.
+    RootNotUnit { norm: f64 },
+    /// A joint or ball-joint limit is broken. `name` is the joint's or the ball's name.
+    JointLimit { name: String, prismatic: bool, violation: LimitViolation },
+    /// No foot is in support (both feet off the floor, or a mode with no `s` foot).
+    NoSupport,
+    /// A foot that should support is not flat on the floor (height, m; tilt, radians).
+    FootNotOnFloor { foot: LimbName, height: f64, tilt: f64 },
+    /// Static balance fails: the COM ground projection `com` lies at `signed_distance` from
+    /// the support polygon's boundary (positive inside), less than `margin`.
+    Unbalanced { com: DVec2, signed_distance: f64, margin: f64 },
+    /// A body link (or a free foot's sole, named `left_foot`/`right_foot`) reaches `depth`
+    /// metres below the floor.
+    FloorCollision { link: String, depth: f64 },
+    /// Two body links collide.
+    SelfCollision { link_a: String, link_b: String },
+    /// A body link collides with a scene obstacle.
+    ObstacleCollision { link: String, obstacle: String },
+}
+
+impl Reason {
+    /// A short stable keyword for programs (JSON, statistics): `joint_limit`, `unbalanced`...
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Reason::WrongLength { .. } => "wrong_length",
+            Reason::NotFinite { .. } => "not_finite",
+            Reason::RootNotUnit { .. } => "root_not_unit",
+            Reason::JointLimit { .. } => "joint_limit",
+            Reason::NoSupport => "no_support",
+            Reason::FootNotOnFloor { .. } => "foot_not_on_floor",
+            Reason::Unbalanced { .. } => "unbalanced",
+            Reason::FloorCollision { .. } => "floor_collision",
+            Reason::SelfCollision { .. } => "self_collision",
+            Reason::ObstacleCollision { .. } => "obstacle_collision",
+        }
+    }
+}
+
+impl fmt::Display for Reason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Reason::WrongLength { expected, got } => write!(f, "configuration has {got} values, expected {expected}"),
+            Reason::NotFinite { index } => write!(f, "configuration value q[{index}] is not finite"),
+            Reason::RootNotUnit { norm } => write!(f, "root quaternion q[3..7] has norm {norm:.9}, not 1"),
+            Reason::JointLimit { name, prismatic, violation } => match violation {
+                LimitViolation::Hinge { value, lower, upper, .. } => {
+                    let by = if value < lower { lower - value } else { value - upper };
+                    if *prismatic {
+                        write!(f, "joint \"{name}\" is at {value:.4} m, outside [{lower:.4}, {upper:.4}] by {by:.4} m")
+                    } else {
+                        write!(
+                            f,
+                            "joint \"{name}\" is at {:.2}°, outside [{:.2}°, {:.2}°] by {:.2}°",
+                            value.to_degrees(),
+                            lower.to_degrees(),
+                            upper.to_degrees(),
+                            by.to_degrees()
+                        )
+                    }
+                }
+                LimitViolation::Swing { swing_x, swing_y, excess, .. } => write!(
+                    f,
+                    "ball joint \"{name}\": swing ({:.2}°, {:.2}°) is outside its elliptic cone (ellipse value {:.4} > 1)",
+                    swing_x.to_degrees(),
+                    swing_y.to_degrees(),
+                    1.0 + excess
+                ),
+                LimitViolation::Twist { twist, lower, upper, .. } => {
+                    let by = if twist < lower { lower - twist } else { twist - upper };
+                    write!(
+                        f,
+                        "ball joint \"{name}\": twist {:.2}° is outside [{:.2}°, {:.2}°] by {:.2}°",
+                        twist.to_degrees(),
+                        lower.to_degrees(),
+                        upper.to_degrees(),
+                        by.to_degrees()
+                    )
+                }
+                LimitViolation::NotFinite { index } => write!(f, "configuration value q[{index}] is not finite"),
+            },
+            Reason::NoSupport => write!(f, "no foot supports the body"),
+            Reason::FootNotOnFloor { foot, height, tilt } => write!(
+                f,
+                "the {} should support but is not flat on the floor (sole height {:.1} mm, tilt {:.2}°)",
+                foot_name(usize::from(*foot == LimbName::RightLeg)),
+                height * 1000.0,
+                tilt.to_degrees()
+            ),
+            Reason::Unbalanced { com, signed_distance, margin } => {
+                if *signed_distance < 0.0 {
+                    write!(
+                        f,
+                        "unbalanced: the centre of mass projection ({:.3}, {:.3}) is {:.1} cm outside the support polygon (margin {:.1} cm)",
+                        com.x,
+                        com.y,
+                        -signed_distance * 100.0,
+                        margin * 100.0
+                    )
+                } else {
+                    write!(
+                        f,
+                        "unbalanced: the centre of mass projection ({:.3}, {:.3}) is only {:.1} cm inside the support polygon, less than the {:.1} cm margin",
+                        com.x,
+                        com.y,
+                        signed_distance * 100.0,
+                        margin * 100.0
+                    )
+                }
+            }
+            Reason::FloorCollision { link, depth } => write!(f, "link \"{link}\" is {:.1} mm below the floor", depth * 1000.0),
+            Reason::SelfCollision { link_a, link_b } => write!(f, "self-collision between links \"{link_a}\" and \"{link_b}\""),
+            Reason::ObstacleCollision { link, obstacle } => write!(f, "link \"{link}\" collides with obstacle \"{obstacle}\""),
+        }
+    }
+}
+
+impl std::error::Error for Reason {}
+
+/// A foot's data, resolved once.
+#[derive(Debug, Clone, Copy)]
+struct Foot {
+    frame: usize,
+    half: DVec2,
+}
+
+/// Where the feet are for one configuration.
+#[derive(Debug, Clone, Copy)]
+struct FootState {
+    pose: Pose,
+    on_floor: bool,
+}
+
+/// Checks configurations of one humanoid in one scene. Holds reusable buffers; `check`
+/// allocates nothing on the valid path.
+#[derive(Debug, Clone)]
+pub struct Checker<'a> {
+    h: &'a Humanoid,
+    scene: &'a Scene,
+    /// The options in force (may be changed between calls).
+    pub options: Options,
+    ws: Workspace,
+    feet: [Foot; 2],
+    /// For each body shape: Some(0 | 1) if it belongs to the left / right foot (the foot
+    /// body or anything it carries), exempt from the floor test while that foot supports.
+    shape_foot: Vec<Option<u8>>,
+    checks: u64,
+}
+
+impl<'a> Checker<'a> {
+    /// A checker with default options.
+    pub fn new(h: &'a Humanoid, scene: &'a Scene) -> Checker<'a> {
+        Checker::with_options(h, scene, Options::default())
+    }
+
+    pub fn with_options(h: &'a Humanoid, scene: &'a Scene, options: Options) -> Checker<'a> {
+        let foot = |limb: LimbName| {
+            let l = h.limb(limb);
+            // Legs always have a sole (the model loader requires it).
+            Foot { frame: l.end_frame, half: 0.5 * l.sole_size.unwrap_or(DVec2::ZERO) }
+        };
+        let feet = [foot(LimbName::LeftLeg), foot(LimbName::RightLeg)];
+        let foot_bodies = [h.frames[feet[0].frame].body, h.frames[feet[1].frame].body];
+        let carried_by = |mut b: usize, root: usize| loop {
+            if b == root {
+                return true;
+            }
+            match h.bodies[b].parent {
+                Some(p) => b = p,
+                None => return false,
+            }
+        };
+        let shape_foot = h
+            .shapes
+            .iter()
+            .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
+            .collect();
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0 }
+    }
+
+    pub fn humanoid(&self) -> &'a Humanoid {
+        self.h
+    }
+
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
+    /// Number of configurations checked so far.
+    pub fn checks(&self) -> u64 {
+        self.checks
+    }
+
+    /// The poses computed by the last call (body and shape world poses).
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
+    /// Validity with the support feet taken from the configuration itself (the feet that are
+    /// flat on the floor).
+    pub fn check(&mut self, q: &[f64]) -> std::result::Result<(), Reason> {
+        self.run(q, None).map(|_| ())
+    }
+
+    /// Validity under `mode`: its `s` feet must be on the floor and balance is over them
+    /// alone; its `f` feet must be clear of the floor. Hand letters are not checked.
+    pub fn check_in_mode(&mut self, q: &[f64], mode: Mode) -> std::result::Result<(), Reason> {
+        self.run(q, Some(mode)).map(|_| ())
+    }
+
+    /// [`Checker::check`] and, when valid, the configuration's mode, for one kinematics pass.
+    pub fn check_and_mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
+        self.run(q, None)
+    }
+
+    /// The mode of a configuration (hands always `f`): a foot supports when its sole is flat
+    /// on the floor (height within `floor_tolerance`, tilt within `tilt_tolerance`); when both
+    /// do and the COM projection lies inside one sole (shrunk by `balance_margin`) and not in
+    /// the other, the other foot is free (paper Fig. 6: `ssff` → `fsff`). `Err` only for a
+    /// malformed `q`.
+    pub fn mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
+        self.well_formed(q)?;
+        self.ws.update(self.h, q);
+        let feet = self.foot_states();
+        let com = self.h.com(&self.ws.body_poses);
+        Ok(self.classify(&feet, com))
+    }
+
+    /// Whole-body centre of mass of `q` (world frame).
+    pub fn com(&mut self, q: &[f64]) -> std::result::Result<DVec3, Reason> {
+        self.well_formed(q)?;
+        self.ws.update(self.h, q);
+        Ok(self.h.com(&self.ws.body_poses))
+    }
+
+    /// The support polygon of `q` under `mode` (or the feet on the floor if `None`), counter-
+    /// clockwise on the floor plane, and the signed distance of the COM projection to it
+    /// (positive inside). An empty polygon and −∞ when no foot supports. For viewers; allocates.
+    pub fn support_polygon(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<(Vec<DVec2>, f64), Reason> {
+        self.well_formed(q)?;
+        self.ws.update(self.h, q);
+        let feet = self.foot_states();
+        let support = match mode {
+            Some(m) => m.supporting_feet(),
+            None => [feet[0].on_floor, feet[1].on_floor],
+        };
+        let com = self.h.com(&self.ws.body_poses);
+        let mut pts = [DVec2::ZERO; 8];
+        let n = self.support_corners(&feet, support, &mut pts);
+        if n == 0 {
+            return Ok((Vec::new(), f64::NEG_INFINITY));
+        }
+        let mut hull = [DVec2::ZERO; 16];
+        let m = convex_hull(&mut pts[..n], &mut hull);
+        let sd = polygon_signed_distance(&hull[..m], com.truncate());
+        Ok((hull[..m].to_vec(), sd))
+    }
+
+    /// Checks `n` configurations stored one after another in `qs` (length `n·nq`).
+    /// `Err` if the length is not a multiple of `nq`.
+    pub fn check_batch(&mut self, qs: &[f64], mode: Option<Mode>) -> Result<Vec<std::result::Result<(), Reason>>> {
+        let nq = self.h.nq();
+        if qs.len() % nq != 0 {
+            return Err(Error::InvalidArgument(format!("batch of {} values is not a whole number of configurations of {nq} values", qs.len())));
+        }
+        Ok(qs.chunks_exact(nq).map(|q| self.run(q, mode).map(|_| ())).collect())
+    }
+
+    /// Like [`Checker::check_batch`], writing only valid/invalid into `out` (length `n`);
+    /// allocates nothing for valid configurations.
+    pub fn valid_batch(&mut self, qs: &[f64], mode: Option<Mode>, out: &mut [bool]) -> Result<()> {
+        let nq = self.h.nq();
+        if qs.len() % nq != 0 || qs.len() / nq != out.len() {
+            return Err(Error::InvalidArgument(format!(
+                "batch of {} values for {} results: expected {} values ({nq} per configuration)",
+                qs.len(),
+                out.len(),
+                out.len() * nq
+            )));
+        }
+        for (q, o) in qs.chunks_exact(nq).zip(out.iter_mut()) {
+            *o = self.run(q, mode).is_ok();
+        }
+        Ok(())
+    }
+
+    // --- internals -----------------------------------------------------------------------
+
+    fn well_formed(&self, q: &[f64]) -> std::result::Result<(), Reason> {
+        let nq = self.h.nq();
+        if q.len() != nq {
+            return Err(Reason::WrongLength { expected: nq, got: q.len() });
+        }
+        if let Some(index) = q.iter().position(|v| !v.is_finite()) {
+            return Err(Reason::NotFinite { index });
+        }
+        let norm = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
+        if (norm - 1.0).abs() > self.options.quaternion_tolerance {
+            return Err(Reason::RootNotUnit { norm });
+        }
+        Ok(())
+    }
+
+    fn foot_states(&self) -> [FootState; 2] {
+        let cos_tilt = self.options.tilt_tolerance.cos();
+        self.feet.map(|f| {
+            let pose = self.h.frame_pose(&self.ws.body_poses, f.frame);
+            let up = (pose.rotation * DVec3::Z).z;
+            let on_floor = pose.translation.z.abs() <= self.options.floor_tolerance && up >= cos_tilt;
+            FootState { pose, on_floor }
+        })
+    }
+
+    /// Whether the COM ground projection lies inside foot `k`'s sole shrunk by `shrink`.
+    fn com_over_sole(&self, foot: &FootState, k: usize, com: DVec3, shrink: f64) -> bool {
+        // Project onto the sole plane vertically: the sole is near horizontal when on the floor.
+        let p = DVec3::new(com.x, com.y, foot.pose.translation.z);
+        let local = foot.pose.inverse_transform_point(p);
+        let half = self.feet[k].half - DVec2::splat(shrink);
+        local.x.abs() <= half.x && local.y.abs() <= half.y
+    }
+
+    fn classify(&self, feet: &[FootState; 2], com: DVec3) -> Mode {
+        let f = |on: bool| if on { Contact::Support } else { Contact::Free };
+        let mut m = Mode([f(feet[0].on_floor), f(feet[1].on_floor), Contact::Free, Contact::Free]);
+        if feet[0].on_floor && feet[1].on_floor {
+            let margin = self.options.balance_margin;
+            let over = [
+                self.com_over_sole(&feet[0], 0, com, margin) && !self.com_over_sole(&feet[1], 1, com, 0.0),
+                self.com_over_sole(&feet[1], 1, com, margin) && !self.com_over_sole(&feet[0], 0, com, 0.0),
+            ];
+            if over[0] {
+                m.0[1] = Contact::Free;
+            } else if over[1] {
+                m.0[0] = Contact::Free;
+            }
+        }
+        m
+    }
+
+    /// Sole corners (floor plane) of the supporting feet into `out`; returns their count.
+    fn support_corners(&self, feet: &[FootState; 2], support: [bool; 2], out: &mut [DVec2; 8]) -> usize {
+        let mut n = 0;
+        for k in 0..2 {
+            if !support[k] {
+                continue;
+            }
+            let h = self.feet[k].half;
+            for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
+                out[n] = feet[k].pose.transform_point(DVec3::new(sx * h.x, sy * h.y, 0.0)).truncate();
+                n += 1;
+            }
+        }
+        n
+    }
+
+    fn run(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<Mode, Reason> {
+        self.checks += 1;
+        self.well_formed(q)?;
+        let h = self.h;
+        let o = &self.options;
+        if o.joint_limits {
+            check_limits(h, q).map_err(|v| self.limit_reason(v))?;
+        }
+        self.ws.update(h, q);
+        let feet = self.foot_states();
+        let com = h.com(&self.ws.body_poses);
+        let o = &self.options;
+
+        let support = match mode {
+            Some(m) => {
+                let s = m.supporting_feet();
+                if o.support {
+                    for k in 0..2 {
+                        if s[k] && !feet[k].on_floor {
+                            let tilt = (feet[k].pose.rotation * DVec3::Z).z.clamp(-1.0, 1.0).acos();
+                            let foot = if k == 0 { LimbName::LeftLeg } else { LimbName::RightLeg };
+                            return Err(Reason::FootNotOnFloor { foot, height: feet[k].pose.translation.z, tilt });
+                        }
+                    }
+                }
+                s
+            }
+            None => [feet[0].on_floor, feet[1].on_floor],
+        };
+        if (o.support || o.balance) && !support[0] && !support[1] {
+            return Err(Reason::NoSupport);
+        }
+
+        if o.balance {
+            let mut pts = [DVec2::ZERO; 8];
+            let n = self.support_corners(&feet, support, &mut pts);
+            let mut hull = [DVec2::ZERO; 16];
+            let m = convex_hull(&mut pts[..n], &mut hull);
+            let p = com.truncate();
+            let sd = polygon_signed_distance(&hull[..m], p);
+            if !(sd >= o.balance_margin) {
+                return Err(Reason::Unbalanced { com: p, signed_distance: sd, margin: o.balance_margin });
+            }
+        }
+
+        if o.floor && self.scene.floor {
+            let tol = o.floor_tolerance;
+            // A free foot's sole must not go through the floor (its shapes may not reach the sole).
+            for k in 0..2 {
+                if support[k] {
+                    continue;
+                }
+                let half = self.feet[k].half;
+                for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
+                    let z = feet[k].pose.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).z;
+                    if z < -tol {
+                        let link = h.frames[self.feet[k].frame].name.clone();
+                        return Err(Reason::FloorCollision { link, depth: -z });
+                    }
+                }
+            }
+            let shape_foot = &self.shape_foot;
+            if let Some((i, depth)) =
+                first_floor_collision(h, &self.ws, tol, |i| shape_foot[i].is_some_and(|k| support[k as usize]))
+            {
+                return Err(Reason::FloorCollision { link: self.link_name(i), depth });
+            }
+        }
+
+        if o.self_collision {
+            if let Some((i, j)) = first_self_collision(h, &self.ws) {
+                return Err(Reason::SelfCollision { link_a: self.link_name(i), link_b: self.link_name(j) });
+            }
+        }
+
+        if o.obstacles {
+            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |_| false) {
+                return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
+            }
+        }
+
+        Ok(self.classify(&feet, com))
+    }
+
+    fn link_name(&self, shape: usize) -> String {
+        self.h.frames[self.h.shapes[shape].link].name.clone()
+    }
+
+    fn limit_reason(&self, v: LimitViolation) -> Reason {
+        let (name, prismatic) = match &v {
+            LimitViolation::Hinge { joint, .. } => (self.h.joints[*joint].name.clone(), self.h.joints[*joint].kind == JointKind::Prismatic),
+            LimitViolation::Swing { ball, .. } | LimitViolation::Twist { ball, .. } => (ball.clone(), false),
+            LimitViolation::NotFinite { index } => return Reason::NotFinite { index: *index },
+        };
+        Reason::JointLimit { name, prismatic, violation: v }
+    }
+}
+
+/// Convex hull (Andrew's monotone chain) of `pts` into `out`, counter-clockwise, no
+/// repeated first point, collinear points dropped; returns the vertex count. Sorts `pts`
+/// in place. `out` needs `2·pts.len()` slots.
+pub fn convex_hull(pts: &mut [DVec2], out: &mut [DVec2]) -> usize {
+    let n = pts.len();
+    if n < 3 {
+        out[..n].copy_from_slice(pts);
+        return n;
+    }
+    pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut k = 0;
+    for &p in pts.iter() {
+        while k >= 2 && cross(out[k - 2], out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = p;
+        k += 1;
+    }
+    let lower = k + 1;
+    for &p in pts.iter().rev().skip(1) {
+        while k >= lower && cross(out[k - 2], out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = p;
+        k += 1;
+    }
+    k - 1
+}
+
+/// Signed distance from `p` to the boundary of the convex counter-clockwise polygon `poly`:
+/// positive inside, negative outside; −∞ for an empty polygon.
+pub fn polygon_signed_distance(poly: &[DVec2], p: DVec2) -> f64 {
+    let n = poly.len();
+    if n == 0 {
+        return f64::NEG_INFINITY;
+    }
+    if n == 1 {
+        return -(p - poly[0]).length();
+    }
+    let mut inside = n >= 3;
+    let mut min_inside = f64::INFINITY;
+    let mut min_edge = f64::INFINITY;
+    for k in 0..n {
+        let a = poly[k];
+        let b = poly[(k + 1) % n];
+        let e = b - a;
+        let l = e.length();
+        let c = e.perp_dot(p - a);
+        if c < 0.0 {
+            inside = false;
+        }
+        if l > 0.0 {
+            min_inside = min_inside.min(c / l);
+        }
+        let t = if l > 0.0 { ((p - a).dot(e) / (l * l)).clamp(0.0, 1.0) } else { 0.0 };
+        min_edge = min_edge.min((a + e * t - p).length());
+    }
+    if inside {
+        min_inside
+    } else {
+        -min_edge
+    }
+}

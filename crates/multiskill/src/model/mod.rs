@@ -207,6 +207,9 @@ pub struct Humanoid {
     pub collision_check: Vec<(usize, usize)>,
     /// The default standing configuration (feet flat on z = 0, root above their midpoint).
     pub standing: Vec<f64>,
+    /// Shape index pairs (`a < b`) checked for self-collision, built once by
+    /// [`crate::collision::self_collision_pairs`].
+    pub self_collision_pairs: Vec<(usize, usize)>,
 }
 
 impl Humanoid {
@@ -247,46 +250,34 @@ impl Humanoid {
             return Err(model_err(format!("the URDF must be one tree with one root link; root links: {names:?}")));
         }
         let root_link = roots[0];
-
-        let mut joints: Vec<Joint> = Vec::new();
-        let mut bodies: Vec<Body> = vec![Body { name: robot.links[root_link].name.clone(), parent: None, mass: 0.0, com: DVec3::ZERO }];
-        let mut frames: Vec<Frame> = Vec::new();
-        // link index -> (body, T_body_link)
-        let mut link_place: Vec<Option<(usize, Pose)>> = vec![None; robot.links.len()];
-        let mut stack: Vec<(usize, usize, Pose)> = vec![(root_link, 0, Pose::IDENTITY)];
-        let mut visited = 0usize;
-        while let Some((link, body, t_body_link)) = stack.pop() {
-            visited += 1;
-            link_place[link] = Some((body, t_body_link));
-            frames.push(Frame { name: robot.links[link].name.clone(), body, placement: t_body_link });
-            // Push children in reverse so they pop in URDF order (depth-first, like Pinocchio).
-            for &ji in children[link].iter().rev() {
-                let j = &robot.joints[ji];
-                let c = link_idx[j.child.as_str()];
-                match j.kind {
-                    UrdfJointType::Fixed => stack.push((c, body, t_body_link * j.origin)),
-                    kind => {
-                        let (kind, lower, upper) = match kind {
-                            UrdfJointType::Revolute => (JointKind::Revolute, j.lower, j.upper),
-                            UrdfJointType::Continuous => (JointKind::Revolute, -std::f64::consts::PI, std::f64::consts::PI),
-                            _ => (JointKind::Prismatic, j.lower, j.upper),
-                        };
-                        // Body indices are assigned when popped; reserve by pushing a marker:
-                        // we create the joint/body now and push the child with its index.
-                        let nb = bodies.len();
-                        bodies.push(Body { name: j.child.clone(), parent: Some(body), mass: 0.0, com: DVec3::ZERO });
-                        joints.push(Joint { name: j.name.clone(), kind, parent_body: body, origin: t_body_link * j.origin, axis: j.axis, lower, upper });
-                        stack.push((c, nb, Pose::IDENTITY));
-                    }
-                }
+        if let Some(r) = &map.root {
+            if *r != robot.links[root_link].name {
+                return Err(lerr("root".into(), format!("is \"{r}\" but the URDF's root link is \"{}\"", robot.links[root_link].name)));
             }
         }
-        if visited != robot.links.len() {
-            return Err(model_err("the URDF joint graph has a cycle".into()));
+
+        // Depth-first over links, children in URDF order (as Pinocchio): bodies are created in
+        // that order, so parents precede children and joint j moves body j + 1.
+        let mut tree = TreeBuilder {
+            robot,
+            link_idx: &link_idx,
+            children: &children,
+            joints: Vec::new(),
+            bodies: vec![Body { name: robot.links[root_link].name.clone(), parent: None, mass: 0.0, com: DVec3::ZERO }],
+            frames: Vec::new(),
+            link_place: vec![None; robot.links.len()],
+        };
+        tree.visit(root_link, 0, Pose::IDENTITY);
+        let TreeBuilder { joints, bodies, frames, link_place, .. } = tree;
+        // Frames are indexed like URDF links (frame i = link i), which geometry relies on.
+        let mut frames_by_link: Vec<Option<Frame>> = vec![None; robot.links.len()];
+        for (li, f) in frames {
+            frames_by_link[li] = Some(f);
         }
-        // Joints were created in push order, which is not depth-first; reorder bodies so that
-        // joint j moves body j + 1 and parents precede children (required by FK's single pass).
-        let (joints, bodies, frames, link_place) = reorder_depth_first(joints, bodies, frames, link_place);
+        if let Some(li) = frames_by_link.iter().position(Option::is_none) {
+            return Err(model_err(format!("link \"{}\" is not connected to the root link (the joints form a cycle)", robot.links[li].name)));
+        }
+        let frames: Vec<Frame> = frames_by_link.into_iter().flatten().collect();
 
         // --- masses: merge each link's inertial into its body.
         let bodies = merge_masses(robot, bodies, &link_place);
@@ -455,8 +446,10 @@ impl Humanoid {
             collision_allow,
             collision_check,
             standing: Vec::new(),
+            self_collision_pairs: Vec::new(),
         };
         h.standing = h.build_standing(map, limbs_path)?;
+        h.self_collision_pairs = crate::collision::self_collision_pairs(&h);
         Ok(h)
     }
 
@@ -556,50 +549,38 @@ impl Humanoid {
     }
 }
 
-/// Renumbers bodies depth-first (parents before children) so that joint `j` moves body `j+1`.
-#[allow(clippy::type_complexity)]
-fn reorder_depth_first(
+struct TreeBuilder<'a> {
+    robot: &'a UrdfRobot,
+    link_idx: &'a HashMap<&'a str, usize>,
+    children: &'a [Vec<usize>],
     joints: Vec<Joint>,
     bodies: Vec<Body>,
-    frames: Vec<Frame>,
+    frames: Vec<(usize, Frame)>,
     link_place: Vec<Option<(usize, Pose)>>,
-) -> (Vec<Joint>, Vec<Body>, Vec<Frame>, Vec<Option<(usize, Pose)>>) {
-    // Body b (b >= 1) was created together with joint b - 1.
-    let n = bodies.len();
-    let mut kids: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for b in 1..n {
-        kids[bodies[b].parent.unwrap()].push(b);
-    }
-    let mut order = Vec::with_capacity(n);
-    let mut stack = vec![0usize];
-    while let Some(b) = stack.pop() {
-        order.push(b);
-        for &k in kids[b].iter().rev() {
-            stack.push(k);
+}
+
+impl TreeBuilder<'_> {
+    fn visit(&mut self, link: usize, body: usize, t_body_link: Pose) {
+        self.link_place[link] = Some((body, t_body_link));
+        self.frames.push((link, Frame { name: self.robot.links[link].name.clone(), body, placement: t_body_link }));
+        for &ji in &self.children[link] {
+            let j = &self.robot.joints[ji];
+            let c = self.link_idx[j.child.as_str()];
+            let (kind, lower, upper) = match j.kind {
+                UrdfJointType::Fixed => {
+                    self.visit(c, body, t_body_link * j.origin);
+                    continue;
+                }
+                UrdfJointType::Revolute => (JointKind::Revolute, j.lower, j.upper),
+                UrdfJointType::Continuous => (JointKind::Revolute, -std::f64::consts::PI, std::f64::consts::PI),
+                UrdfJointType::Prismatic => (JointKind::Prismatic, j.lower, j.upper),
+            };
+            let nb = self.bodies.len();
+            self.bodies.push(Body { name: j.child.clone(), parent: Some(body), mass: 0.0, com: DVec3::ZERO });
+            self.joints.push(Joint { name: j.name.clone(), kind, parent_body: body, origin: t_body_link * j.origin, axis: j.axis, lower, upper });
+            self.visit(c, nb, Pose::IDENTITY);
         }
     }
-    let mut new_of = vec![0usize; n];
-    for (new, &old) in order.iter().enumerate() {
-        new_of[old] = new;
-    }
-    let mut nb: Vec<Body> = order.iter().map(|&old| bodies[old].clone()).collect();
-    for b in nb.iter_mut() {
-        b.parent = b.parent.map(|p| new_of[p]);
-    }
-    let nj: Vec<Joint> = order[1..]
-        .iter()
-        .map(|&old| {
-            let mut j = joints[old - 1].clone();
-            j.parent_body = new_of[j.parent_body];
-            j
-        })
-        .collect();
-    let nf = frames.into_iter().map(|mut f| {
-        f.body = new_of[f.body];
-        f
-    });
-    let nl = link_place.into_iter().map(|o| o.map(|(b, t)| (new_of[b], t))).collect();
-    (nj, nb, nf.collect(), nl)
 }
 
 fn merge_masses(robot: &UrdfRobot, mut bodies: Vec<Body>, link_place: &[Option<(usize, Pose)>]) -> Vec<Body> {

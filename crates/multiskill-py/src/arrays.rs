@@ -1,0 +1,106 @@
+//! numpy in and out, with the shape checks that keep bad input from reaching the core.
+//!
+//! Every array argument is read into an owned `Vec<f64>` (row-major): the copy is small next
+//! to the work done on it, it accepts lists and non-contiguous or integer arrays alike, and it
+//! lets batch work run with the GIL released without aliasing memory Python could mutate.
+
+use numpy::ndarray::IxDyn;
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use multiskill::math::{pose_to_rows, Pose};
+
+use crate::errors::invalid_argument;
+
+type ArrayLikeDyn<'py> = PyArrayLike<'py, f64, IxDyn, AllowTypeChange>;
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        s => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Reads `obj` as a float array; returns (shape, row-major data).
+fn read(obj: &Bound<'_, PyAny>, arg: &str, expected: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    let py = obj.py();
+    let arr: ArrayLikeDyn<'_> = obj.extract().map_err(|e| {
+        invalid_argument(py, format!("{arg}: expected an array of floats of shape {expected}, got an object of type {} ({e})", type_name(obj)))
+    })?;
+    let shape = arr.shape().to_vec();
+    let data: Vec<f64> = arr.as_array().iter().copied().collect();
+    Ok((shape, data))
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+/// A configuration vector of length `nq`. The root quaternion must be non-zero; values must
+/// be finite when `finite` is set.
+pub fn config(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, finite: bool) -> PyResult<Vec<f64>> {
+    let py = obj.py();
+    let expected = format!("({nq},)");
+    let (shape, q) = read(obj, arg, &expected)?;
+    if shape != [nq] {
+        return Err(invalid_argument(py, format!("{arg}: expected shape {expected} (nq = 7 + joints), got shape {}", shape_str(&shape))));
+    }
+    check_row(py, &q, arg, None, finite)?;
+    Ok(q)
+}
+
+/// A batch of configurations, shape (n, nq). Returns (n, row-major data).
+pub fn configs(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, finite: bool) -> PyResult<(usize, Vec<f64>)> {
+    let py = obj.py();
+    let expected = format!("(n, {nq})");
+    let (shape, data) = read(obj, arg, &expected)?;
+    if shape.len() != 2 || shape[1] != nq {
+        return Err(invalid_argument(py, format!("{arg}: expected shape {expected} (one configuration per row), got shape {}", shape_str(&shape))));
+    }
+    for (i, row) in data.chunks_exact(nq).enumerate() {
+        check_row(py, row, arg, Some(i), finite)?;
+    }
+    Ok((shape[0], data))
+}
+
+fn check_row(py: Python<'_>, q: &[f64], arg: &str, row: Option<usize>, finite: bool) -> PyResult<()> {
+    let at = |what: String| match row {
+        Some(i) => format!("{arg}[{i}]: {what}"),
+        None => format!("{arg}: {what}"),
+    };
+    if finite {
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(invalid_argument(py, at(format!("value {i} is {} (values must be finite)", q[i]))));
+        }
+    }
+    let n2: f64 = q[3..7].iter().map(|v| v * v).sum();
+    if !(n2 > 1e-12) && !q[3..7].iter().any(|v| v.is_nan()) {
+        return Err(invalid_argument(py, at("the root quaternion q[3:7] = (qx, qy, qz, qw) is zero".into())));
+    }
+    Ok(())
+}
+
+/// A 1-D float array from a Vec.
+pub fn vec1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// An array of the given shape from row-major data (the length must match the shape).
+pub fn shaped<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    let flat = PyArray1::from_vec(py, data);
+    Ok(flat.reshape(shape.to_vec())?.into_any())
+}
+
+/// Appends the 16 row-major entries of a pose's homogeneous matrix.
+pub fn push_pose(out: &mut Vec<f64>, p: &Pose) {
+    for row in pose_to_rows(p) {
+        out.extend_from_slice(&row);
+    }
+}
+
+/// A pose as a (4, 4) array.
+pub fn pose4<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyAny>> {
+    let mut v = Vec::with_capacity(16);
+    push_pose(&mut v, p);
+    shaped(py, v, &[4, 4])
+}

@@ -1,0 +1,269 @@
+//! `multiskill._native.Scene`: a loaded scene (floor, obstacles, placement, task).
+//!
+//! Subclassable: `multiskill.Scene` adds, in Python, `load_humanoid` (which may need to find
+//! a robot in an installed package) and wraps obstacles and the task in small dataclasses.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyType};
+
+use multiskill::scene::{Geometry, ModelRef, Scene};
+use multiskill::validity::{Checker, Options};
+
+use crate::arrays::{config, configs, pose4, shaped, vec1};
+use crate::errors::{guard, invalid_argument, IntoPyResult};
+use crate::humanoid::PyHumanoid;
+use crate::validity::{options_dict, parse_mode, parse_options, BatchCheck, CheckResult};
+
+/// A scene: the floor (z = 0), named obstacles, where the humanoid stands, and the task.
+#[pyclass(name = "Scene", module = "multiskill._native", subclass, frozen)]
+pub struct PyScene {
+    pub inner: Arc<Scene>,
+}
+
+fn path_str(p: &std::path::Path) -> String {
+    p.display().to_string()
+}
+
+#[pymethods]
+impl PyScene {
+    /// A scene from a TOML file (``path=``), from TOML text (``text=``, with ``path`` naming
+    /// it in messages and anchoring relative file references), or empty (no arguments).
+    #[new]
+    #[pyo3(signature = (*, path=None, text=None))]
+    fn py_new(py: Python<'_>, path: Option<PathBuf>, text: Option<String>) -> PyResult<Self> {
+        guard(py, || {
+            let scene = match (path, text) {
+                (None, None) => Scene::empty(),
+                (Some(p), None) => py.detach(|| Scene::load(&p)).py_err(py)?,
+                (p, Some(t)) => {
+                    let p = p.unwrap_or_else(|| PathBuf::from("<string>"));
+                    py.detach(|| Scene::parse(&t, &p)).py_err(py)?
+                }
+            };
+            Ok(PyScene { inner: Arc::new(scene) })
+        })
+    }
+
+    /// Reads a scene file (TOML, format in docs/scene-format.md).
+    #[classmethod]
+    fn load<'py>(cls: &Bound<'py, PyType>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
+        let kw = PyDict::new(cls.py());
+        kw.set_item("path", path)?;
+        cls.call((), Some(&kw))
+    }
+
+    /// Parses scene text; ``path`` names it in messages and anchors relative file references.
+    #[classmethod]
+    #[pyo3(signature = (text, path=None))]
+    fn parse<'py>(cls: &Bound<'py, PyType>, text: String, path: Option<PathBuf>) -> PyResult<Bound<'py, PyAny>> {
+        let kw = PyDict::new(cls.py());
+        kw.set_item("text", text)?;
+        kw.set_item("path", path)?;
+        cls.call((), Some(&kw))
+    }
+
+    /// A floor and nothing else.
+    #[classmethod]
+    fn empty<'py>(cls: &Bound<'py, PyType>) -> PyResult<Bound<'py, PyAny>> {
+        cls.call0()
+    }
+
+    /// The scene's name, if the file gives one.
+    #[getter]
+    fn name(&self) -> Option<String> {
+        self.inner.name.clone()
+    }
+
+    /// The file the scene was read from, if any.
+    #[getter]
+    fn path(&self) -> Option<String> {
+        self.inner.path.as_deref().map(path_str)
+    }
+
+    /// Whether the floor (z ≤ 0) is an obstacle.
+    #[getter]
+    fn floor(&self) -> bool {
+        self.inner.floor
+    }
+
+    /// The humanoid the scene names and where it stands, or None:
+    /// ``{"model": {"builtin": "human"} | {"name": "romeo"} | {"urdf": path, "limbs": path},
+    /// "position": (x, y), "yaw": radians}``.
+    #[getter]
+    fn placement<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(p) = &self.inner.humanoid else { return Ok(None) };
+        let model = PyDict::new(py);
+        match &p.model {
+            ModelRef::Builtin(n) => model.set_item("builtin", n)?,
+            ModelRef::Named(n) => model.set_item("name", n)?,
+            ModelRef::Files { urdf, limbs } => {
+                model.set_item("urdf", path_str(urdf))?;
+                model.set_item("limbs", path_str(limbs))?;
+            }
+        }
+        let d = PyDict::new(py);
+        d.set_item("model", model)?;
+        d.set_item("position", (p.position.x, p.position.y))?;
+        d.set_item("yaw", p.yaw)?;
+        Ok(Some(d))
+    }
+
+    /// Obstacles as dicts: ``name``, ``shape`` (box, sphere, capsule, cylinder, mesh),
+    /// ``pose`` (4, 4) world pose, and the shape's parameters (``size`` full extents;
+    /// ``radius``; ``length``; for meshes ``vertices`` (m, 3), ``file``, ``scale``).
+    #[getter]
+    fn obstacle_dicts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let mut out = Vec::with_capacity(self.inner.obstacles.len());
+        for o in &self.inner.obstacles {
+            let d = PyDict::new(py);
+            d.set_item("name", &o.name)?;
+            d.set_item("shape", o.geometry.kind())?;
+            d.set_item("pose", pose4(py, &o.pose)?)?;
+            match &o.geometry {
+                Geometry::Box { size } => d.set_item("size", vec1(py, size.to_array().to_vec()))?,
+                Geometry::Sphere { radius } => d.set_item("radius", radius)?,
+                Geometry::Capsule { radius, length } | Geometry::Cylinder { radius, length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("length", length)?;
+                }
+                Geometry::ConvexHull { file, scale, points } => {
+                    d.set_item("file", file.as_deref().map(path_str))?;
+                    d.set_item("scale", vec1(py, scale.to_array().to_vec()))?;
+                    let flat: Vec<f64> = points.iter().flat_map(|p| p.to_array()).collect();
+                    d.set_item("vertices", shaped(py, flat, &[points.len(), 3])?)?;
+                }
+            }
+            out.push(d);
+        }
+        Ok(out)
+    }
+
+    /// The task as a dict (``hand``, ``target`` (3,), ``orientation`` (4, 4) or None,
+    /// ``tolerance`` metres), or None.
+    #[getter]
+    fn task_dict<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(t) = &self.inner.task else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("hand", t.hand.as_str())?;
+        d.set_item("target", vec1(py, t.target.to_array().to_vec()))?;
+        let orientation = match t.orientation {
+            None => None,
+            Some(r) => Some(pose4(py, &multiskill::math::Pose::from_rotation(r))?),
+        };
+        d.set_item("orientation", orientation)?;
+        d.set_item("tolerance", t.tolerance)?;
+        Ok(Some(d))
+    }
+
+    /// The humanoid's standing configuration at the scene's placement (the model's own
+    /// standing configuration at the origin if the scene places no humanoid).
+    fn start<'py>(&self, py: Python<'py>, humanoid: &Bound<'py, PyHumanoid>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let h = &humanoid.get().inner;
+        guard(py, || {
+            let q = match &self.inner.humanoid {
+                Some(p) => p.standing(h),
+                None => h.standing.clone(),
+            };
+            Ok(vec1(py, q))
+        })
+    }
+
+    /// The validity of configuration ``q`` of ``humanoid`` in this scene. With ``mode``
+    /// (``"ssff"``, ``"sfff"``...), its ``s`` feet must support and balance is over them
+    /// alone; otherwise the feet flat on the floor support. ``options`` overrides checker
+    /// options by name (see ``Scene.default_options()``).
+    #[pyo3(signature = (humanoid, q, *, mode=None, options=None))]
+    fn check<'py>(
+        &self,
+        py: Python<'py>,
+        humanoid: &Bound<'py, PyHumanoid>,
+        q: &Bound<'py, PyAny>,
+        mode: Option<&str>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<CheckResult> {
+        let h = &*humanoid.get().inner;
+        let q = config(q, "q", h.nq(), false)?;
+        let mode = parse_mode(py, mode)?;
+        let options = parse_options(py, options)?;
+        guard(py, || {
+            let mut checker = Checker::with_options(h, &self.inner, options);
+            let result = match mode {
+                Some(m) => checker.check_in_mode(&q, m).map(|_| m),
+                None => checker.check_and_mode(&q),
+            };
+            Ok(CheckResult { result })
+        })
+    }
+
+    /// The validity of each row of ``Q`` (n, nq), computed in one call with the GIL
+    /// released. Same ``mode`` and ``options`` as ``check``.
+    #[pyo3(signature = (humanoid, Q, *, mode=None, options=None))]
+    #[allow(non_snake_case)]
+    fn check_batch<'py>(
+        &self,
+        py: Python<'py>,
+        humanoid: &Bound<'py, PyHumanoid>,
+        Q: &Bound<'py, PyAny>,
+        mode: Option<&str>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<BatchCheck> {
+        let h = humanoid.get().inner.clone();
+        let (_, data) = configs(Q, "Q", h.nq(), false)?;
+        let mode = parse_mode(py, mode)?;
+        let options = parse_options(py, options)?;
+        let scene = self.inner.clone();
+        guard(py, || {
+            let results = py.detach(|| {
+                let mut checker = Checker::with_options(&h, &scene, options);
+                data.chunks_exact(h.nq())
+                    .map(|q| match mode {
+                        Some(m) => checker.check_in_mode(q, m).map(|_| m),
+                        None => checker.check_and_mode(q),
+                    })
+                    .collect()
+            });
+            Ok(BatchCheck { results })
+        })
+    }
+
+    /// The support polygon of ``q`` (counter-clockwise (m, 2) floor-plane vertices of the
+    /// convex hull of the supporting soles: those of ``mode``, else the feet flat on the
+    /// floor) and the signed distance of the COM projection to its boundary (positive
+    /// inside; -inf when no foot supports).
+    #[pyo3(signature = (humanoid, q, *, mode=None))]
+    fn support_polygon<'py>(
+        &self,
+        py: Python<'py>,
+        humanoid: &Bound<'py, PyHumanoid>,
+        q: &Bound<'py, PyAny>,
+        mode: Option<&str>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64)> {
+        let h = &*humanoid.get().inner;
+        let q = config(q, "q", h.nq(), true)?;
+        let mode = parse_mode(py, mode)?;
+        guard(py, || {
+            let mut checker = Checker::new(h, &self.inner);
+            let (poly, sd) = checker.support_polygon(&q, mode).map_err(|r| invalid_argument(py, format!("q: {r}")))?;
+            let flat: Vec<f64> = poly.iter().flat_map(|p| [p.x, p.y]).collect();
+            Ok((shaped(py, flat, &[poly.len(), 2])?, sd))
+        })
+    }
+
+    /// The checker's default options, by name (what ``options=`` overrides).
+    #[staticmethod]
+    fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        options_dict(py, &Options::default())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<Scene {} obstacles={} task={}>",
+            self.inner.name.as_deref().map_or_else(|| "(unnamed)".to_string(), |n| format!("{n:?}")),
+            self.inner.obstacles.len(),
+            if self.inner.task.is_some() { "yes" } else { "no" }
+        )
+    }
+}

@@ -1,0 +1,368 @@
+//! Feasible orbit-angle intervals for 7-DOF limbs (after Tolani, Goswami & Badler 2000).
+//!
+//! For a fixed target the elbow angle is fixed, and the shoulder rotation is
+//! `R_B_2(ψ) = R(v, ±ψ)·R₀`: every entry of it, and of the wrist rotation left over, is
+//! `A·cos ψ + B·sin ψ + C`. When consecutive joint axes of the shoulder (wrist) are
+//! perpendicular — true of every model here — each hinge angle reaching one of its limits is
+//! one such equation, solved in closed form (at most two roots); each twist limit is the same
+//! kind of equation in ψ/2. Between consecutive roots nothing changes, so one test per segment
+//! classifies it exactly. The elliptic swing cone is the one limit whose boundary is not of
+//! this form (the swing angle is an arc-cosine): its crossings are bracketed on a grid of
+//! `SWING_SAMPLES` and refined by bisection to 1e-13 rad. Non-perpendicular axes fall back to
+//! the same bracketing for their hinges.
+
+use glam::DMat3;
+
+use super::chain::LimbChain;
+use super::spherical::{Setup, Spherical7};
+use super::subproblems::{wrap_angle, ThreeAxis};
+use super::IkTarget;
+use crate::limits::{swing_ellipse_value, swing_twist};
+use crate::math::{DQuat, DVec3};
+use crate::model::{Humanoid, IkKind, LimbName};
+
+/// A closed interval of orbit angles, radians, `lo ≤ hi`, within [−π, π].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitInterval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+pub(crate) const MAX_INTERVALS: usize = 32;
+const MAX_ROOTS: usize = 160;
+const SWING_SAMPLES: usize = 96;
+const PI: f64 = std::f64::consts::PI;
+
+/// `N(ψ) = n0 + cos ψ·nc + sin ψ·ns`, a rotation matrix linear in (cos ψ, sin ψ).
+struct LinearRotation {
+    n0: DMat3,
+    nc: DMat3,
+    ns: DMat3,
+}
+
+impl LinearRotation {
+    /// `P·R(v, s·ψ)·Q`.
+    fn new(p: DMat3, v: DVec3, s: f64, q: DMat3) -> Self {
+        let vvt = DMat3::from_cols(v * v.x, v * v.y, v * v.z);
+        let skew = DMat3::from_cols(DVec3::new(0.0, v.z, -v.y), DVec3::new(-v.z, 0.0, v.x), DVec3::new(v.y, -v.x, 0.0));
+        LinearRotation { n0: p * vvt * q, nc: p * (DMat3::IDENTITY - vvt) * q, ns: p * (skew * s) * q }
+    }
+    /// Roots ψ of `uᵀ·N(ψ)·w = r`.
+    fn roots(&self, u: DVec3, w: DVec3, r: f64, out: &mut Roots) {
+        let a = u.dot(self.nc * w);
+        let b = u.dot(self.ns * w);
+        let c = u.dot(self.n0 * w) - r;
+        trig_roots(a, b, c, 1.0, out);
+    }
+}
+
+/// Roots x of `a·cos(x) + b·sin(x) + c = 0`, pushed as ψ = x·scale (wrapped).
+fn trig_roots(a: f64, b: f64, c: f64, scale: f64, out: &mut Roots) {
+    let rr = (a * a + b * b).sqrt();
+    if rr < 1e-14 || c.abs() > rr {
+        return;
+    }
+    let base = b.atan2(a);
+    let d = (-c / rr).clamp(-1.0, 1.0).acos();
+    out.push(wrap_angle((base + d) * scale));
+    out.push(wrap_angle((base - d) * scale));
+}
+
+struct Roots {
+    v: [f64; MAX_ROOTS],
+    n: usize,
+}
+
+impl Roots {
+    fn push(&mut self, x: f64) {
+        if self.n < MAX_ROOTS {
+            self.v[self.n] = x;
+            self.n += 1;
+        }
+    }
+}
+
+fn perpendicular_axes(t: &ThreeAxis) -> bool {
+    t.a.dot(t.b).abs() < 1e-9 && t.b.dot(t.c).abs() < 1e-9
+}
+
+/// Pushes the roots of "joint k of this three-axis group is at angle L" for its limits.
+fn hinge_roots(t: &ThreeAxis, n: &LinearRotation, limits: [(f64, f64); 3], out: &mut Roots) {
+    let (a, b, c) = (t.a, t.b, t.c);
+    let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
+    for (k, (lo, hi)) in limits.into_iter().enumerate() {
+        for l in [lo, hi] {
+            if !l.is_finite() || l.abs() > 4.0 * PI {
+                continue;
+            }
+            match k {
+                // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
+                0 => {
+                    let m = a.cross(DQuat::from_axis_angle(a, l) * a.cross(b));
+                    n.roots(m, c, 0.0, out);
+                }
+                // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
+                1 => n.roots(a, c, k1 * l.cos() + k2 * l.sin(), out),
+                // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
+                _ => {
+                    let w = c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b));
+                    n.roots(a, w, 0.0, out);
+                }
+            }
+        }
+    }
+}
+
+/// Twist-limit roots of a ball whose rotation is `L ⊗ q(v, s·ψ) ⊗ R` (quaternions).
+fn twist_roots(l: DQuat, v: DVec3, s: f64, r: DQuat, twist_axis: DVec3, limits: [f64; 2], out: &mut Roots) {
+    // q(φ) = cos(φ/2)·(L⊗R) + sin(φ/2)·(L⊗(v,0)⊗R): linear in the half angle.
+    let qc = l * r;
+    let qs = l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r;
+    for lim in limits {
+        // twist = lim ⇔ (t·vec) cos(lim/2) − w sin(lim/2) = 0
+        let (sl, cl) = (0.5 * lim).sin_cos();
+        let a = twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
+        let b = twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
+        // a cos x + b sin x = 0, x = φ/2 = s·ψ/2  ⇒ ψ = 2x/s
+        if a.abs() + b.abs() < 1e-14 {
+            continue;
+        }
+        let x = (-a).atan2(b);
+        out.push(wrap_angle(2.0 * x * s));
+    }
+}
+
+/// Brackets sign changes of `g` over [−π, π] and bisects them.
+fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots) {
+    let mut x0 = -PI;
+    let mut g0 = g(x0);
+    for i in 1..=samples {
+        let x1 = -PI + 2.0 * PI * i as f64 / samples as f64;
+        let g1 = g(x1);
+        if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
+            let (mut lo, mut hi, mut glo) = (x0, x1, g0);
+            while hi - lo > 1e-13 {
+                let mid = 0.5 * (lo + hi);
+                let gm = g(mid);
+                if (gm > 0.0) == (glo > 0.0) {
+                    lo = mid;
+                    glo = gm;
+                } else {
+                    hi = mid;
+                }
+            }
+            out.push(0.5 * (lo + hi));
+        }
+        x0 = x1;
+        g0 = g1;
+    }
+}
+
+/// Computes the feasible orbit intervals for a prepared target; returns how many were
+/// written to `out` (sorted, disjoint).
+pub(crate) fn intervals_for(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    seed: &[f64],
+    q: &mut [f64],
+    out: &mut [OrbitInterval; MAX_INTERVALS],
+) -> usize {
+    let mut roots = Roots { v: [0.0; MAX_ROOTS], n: 0 };
+    let balls = &h.limb(chain.limb).balls;
+    let sh_perp = perpendicular_axes(&s7.shoulder);
+    let wr_perp = perpendicular_axes(&s7.wrist);
+    let lim = |k: usize| (chain.lower[k], chain.upper[k]);
+    let (elbows, ne) = setup.elbows;
+    let sign = s7.orbit_sign;
+    let mut need_sampling = false;
+    for &theta in elbows.iter().take(ne) {
+        let (v, r0) = s7.orbit_frame(theta, setup.p_3, setup.p_target);
+        let sh = &s7.shoulder;
+        // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
+        let n_sh = LinearRotation::new(DMat3::from_quat(sh.pre.inverse()), v, sign, DMat3::from_quat(r0 * sh.post.inverse()));
+        if sh_perp {
+            hinge_roots(sh, &n_sh, [lim(0), lim(1), lim(2)], &mut roots);
+        } else {
+            need_sampling = true;
+        }
+        let k3 = s7.o3.rotation * crate::math::axis_rotation(s7.elbow_axis, theta);
+        if let (Some(r_last), IkKind::Arm7 | IkKind::Leg7) = (setup.r_last, chain.kind) {
+            let wr = &s7.wrist;
+            // Wrist: pre⁻¹·K3⁻¹·r0⁻¹·R(v, −sψ)·R_last·post⁻¹.
+            let n_wr = LinearRotation::new(
+                DMat3::from_quat(wr.pre.inverse() * k3.inverse() * r0.inverse()),
+                v,
+                -sign,
+                DMat3::from_quat(r_last * wr.post.inverse()),
+            );
+            if wr_perp {
+                hinge_roots(wr, &n_wr, [lim(4), lim(5), lim(6)], &mut roots);
+            } else {
+                need_sampling = true;
+            }
+        }
+        for ball in balls {
+            let first = chain.joints.iter().position(|&j| j == ball.joints[0]);
+            match first {
+                Some(0) => twist_roots(DQuat::IDENTITY, v, sign, r0 * ball.rest.inverse(), ball.twist_axis, ball.twist, &mut roots),
+                Some(4) if setup.r_last.is_some() => twist_roots(
+                    k3.inverse() * r0.inverse(),
+                    v,
+                    -sign,
+                    setup.r_last.unwrap() * ball.rest.inverse(),
+                    ball.twist_axis,
+                    ball.twist,
+                    &mut roots,
+                ),
+                Some(4) => {} // wrist held at the seed: constant
+                _ => need_sampling = true,
+            }
+        }
+    }
+    // Swing cones (and any limit without a closed form): bracket on a grid.
+    let has_swing = !balls.is_empty();
+    if has_swing || need_sampling {
+        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q, need_sampling) };
+        sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
+    }
+    // Sort, add the ends, and classify each segment by its midpoint.
+    let rs = &mut roots.v[..roots.n];
+    rs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mut n_out = 0usize;
+    let mut prev = -PI;
+    let mut open: Option<f64> = None;
+    let mut segment = |lo: f64, hi: f64, n_out: &mut usize, open: &mut Option<f64>, q: &mut [f64]| {
+        if hi - lo < 1e-12 {
+            return;
+        }
+        let mid = 0.5 * (lo + hi);
+        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q);
+        match (feasible, *open) {
+            (true, None) => *open = Some(lo),
+            (false, Some(start)) => {
+                if *n_out < MAX_INTERVALS {
+                    out[*n_out] = OrbitInterval { lo: start, hi: lo };
+                    *n_out += 1;
+                }
+                *open = None;
+            }
+            _ => {}
+        }
+    };
+    for i in 0..rs.len() {
+        let r = rs[i];
+        segment(prev, r, &mut n_out, &mut open, q);
+        prev = prev.max(r);
+    }
+    segment(prev, PI, &mut n_out, &mut open, q);
+    if let Some(start) = open {
+        if n_out < MAX_INTERVALS {
+            out[n_out] = OrbitInterval { lo: start, hi: PI };
+            n_out += 1;
+        }
+    }
+    // Joined across ±π: the circle's two end intervals are one.
+    n_out
+}
+
+/// Whether some candidate at ψ satisfies all limits (q's limb joints are restored).
+fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> bool {
+    let mut ok = false;
+    s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
+        if ok {
+            return;
+        }
+        let mut v = *vals;
+        if chain.fit_hinges(&mut v[..chain.dof()], seed).is_ok() && chain.check_balls(h, &v[..chain.dof()], q).is_ok() {
+            ok = true;
+        }
+    });
+    for (k, &j) in chain.joints.iter().enumerate() {
+        q[crate::model::ROOT_NQ + j] = seed[k];
+    }
+    ok
+}
+
+/// Largest over candidates of the smallest slack of the sampled limits at ψ (> 0 feasible).
+#[allow(clippy::too_many_arguments)]
+fn feasibility_margin(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    psi: f64,
+    seed: &[f64],
+    q: &mut [f64],
+    hinges_too: bool,
+) -> f64 {
+    let balls = &h.limb(chain.limb).balls;
+    let mut best = f64::NEG_INFINITY;
+    s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
+        let mut v = *vals;
+        let mut m = f64::INFINITY;
+        if hinges_too && chain.fit_hinges(&mut v[..chain.dof()], seed).is_err() {
+            m = -1.0;
+        }
+        for (k, &j) in chain.joints.iter().enumerate() {
+            q[crate::model::ROOT_NQ + j] = v[k];
+        }
+        for ball in balls {
+            let (swing, _) = swing_twist(crate::limits::ball_rotation(h, ball, q), ball.twist_axis);
+            let (val, _, _) = swing_ellipse_value(ball, swing);
+            m = m.min(1.0 - val);
+        }
+        best = best.max(m);
+    });
+    for (k, &j) in chain.joints.iter().enumerate() {
+        q[crate::model::ROOT_NQ + j] = seed[k];
+    }
+    best
+}
+
+/// The feasible ψ nearest `preferred` (circular distance), slightly inside its interval so
+/// that round-off at a boundary cannot break a limit.
+pub(crate) fn nearest_in(intervals: &[OrbitInterval], preferred: f64) -> Option<f64> {
+    let p = wrap_angle(preferred);
+    let mut best: Option<(f64, f64)> = None;
+    for iv in intervals {
+        let inset = (1e-9f64).min(0.5 * (iv.hi - iv.lo));
+        let (lo, hi) = (iv.lo + inset, iv.hi - inset);
+        let cand = if p >= lo && p <= hi {
+            p
+        } else {
+            let dl = wrap_angle(lo - p).abs();
+            let dh = wrap_angle(hi - p).abs();
+            if dl < dh { lo } else { hi }
+        };
+        let d = wrap_angle(cand - p).abs();
+        if best.map_or(true, |(bd, _)| d < bd) {
+            best = Some((d, cand));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// The feasible orbit intervals of a 7-DOF limb for `target`, with `q`'s limb joints as the
+/// seed (they choose the wrist for position-only targets). Empty: no ψ satisfies the limits.
+/// Errors: the target is out of reach, or the limb is not a 7-DOF analytic one.
+pub fn feasible_orbit_intervals(
+    ik: &super::BodyIk,
+    h: &Humanoid,
+    limb: LimbName,
+    target: &IkTarget,
+    q: &mut [f64],
+) -> Result<Vec<OrbitInterval>, super::IkFailure> {
+    let chain = ik.chain(limb);
+    let s7 = match (&chain.spherical, chain.kind) {
+        (Some(s), IkKind::Arm7 | IkKind::Leg7) => s,
+        _ => return Err(super::IkFailure::Unsupported("orbit intervals exist for 7-DOF analytic limbs only")),
+    };
+    let mut seed = [0.0; 7];
+    chain.read(q, &mut seed);
+    let setup = s7.setup(chain, target, &seed)?;
+    let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
+    let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
+    Ok(buf[..n].to_vec())
+}

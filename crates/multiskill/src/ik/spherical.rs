@@ -1,0 +1,538 @@
+//! Closed-form IK for limbs with a spherical base joint (three axes meeting at the shoulder
+//! or hip centre S), one elbow/knee hinge, and a spherical or two-axis distal joint meeting
+//! at the wrist/ankle centre W.
+//!
+//! Chain bodies are numbered by joint: body k is moved by joint k; `B` is the base body.
+//! The elbow is joint 3 in every kind (arm7, leg7, leg6, arm5).
+
+use super::chain::{lines_meet, Best, LimbChain};
+use super::subproblems::{rotation_angle_to, two_axis, ThreeAxis};
+use super::{IkFailure, IkResult, IkTarget, OrbitChoice};
+use crate::math::{axis_rotation, DQuat, DVec3, Pose};
+use crate::model::{Humanoid, IkKind, LimbName};
+
+/// Axes must meet within this distance for the closed form to be exact.
+const MEET_TOL: f64 = 1e-7;
+
+#[derive(Debug, Clone)]
+pub(crate) struct Spherical7 {
+    /// Shoulder centre in B, and in body 2.
+    pub s_b: DVec3,
+    pub s_2: DVec3,
+    /// Wrist centre in body 3 and in the last body (arm7/leg7/leg6; for arm5: the end point).
+    pub w_3: DVec3,
+    pub w_last: DVec3,
+    /// Elbow axis (unit, in the elbow joint frame) and `T_2_J3` (the elbow joint frame on body 2).
+    pub elbow_axis: DVec3,
+    pub o3: Pose,
+    /// S in the elbow joint frame (constant: S is fixed in body 2).
+    pub s_j3: DVec3,
+    pub shoulder: ThreeAxis,
+    /// arm7/leg7: the wrist as three axes; leg6: two axes (`wrist.c` unused).
+    pub wrist: ThreeAxis,
+    /// Reference direction for ψ = 0, in B: "down" for arms, "forward" for legs; a second one
+    /// for when the shoulder–wrist line is parallel to the first.
+    pub orbit_ref: DVec3,
+    pub orbit_ref2: DVec3,
+    /// +1 or −1 so that positive ψ moves the elbow/knee outward on both sides.
+    pub orbit_sign: f64,
+    /// Distance |S − W| range over the elbow's motion.
+    pub reach: (f64, f64),
+}
+
+fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
+    // Lines of the joint axes at the zero pose, in B.
+    let n = chain.dof();
+    let zeros = vec![0.0; n];
+    let mut poses = vec![Pose::IDENTITY; n];
+    chain.body_poses(&zeros, &mut poses);
+    range.map(|k| (poses[k].translation, poses[k].rotation * chain.axes[k])).collect()
+}
+
+impl Spherical7 {
+    pub fn new(h: &Humanoid, chain: &LimbChain) -> Result<Spherical7, String> {
+        let n = chain.dof();
+        let zeros = vec![0.0; n];
+        let mut z = vec![Pose::IDENTITY; n];
+        chain.body_poses(&zeros, &mut z);
+        let (s_b, miss) = lines_meet(&joint_lines(chain, 0..3));
+        if miss > MEET_TOL {
+            return Err(format!("the first three axes miss a common point by {:.3} mm", miss * 1e3));
+        }
+        let distal = match chain.kind {
+            IkKind::Arm7 | IkKind::Leg7 => 4..7,
+            IkKind::Leg6 => 4..6,
+            IkKind::Arm5 => 4..5,
+            IkKind::Numeric => unreachable!(),
+        };
+        let w_b = if chain.kind == IkKind::Arm5 {
+            // Forearm twist passes through the end point's line; use the end point itself.
+            let end = z[n - 1] * chain.t_last_end;
+            end.translation
+        } else {
+            let (w, miss) = lines_meet(&joint_lines(chain, distal.clone()));
+            if miss > MEET_TOL {
+                return Err(format!("the wrist/ankle axes miss a common point by {:.3} mm", miss * 1e3));
+            }
+            w
+        };
+        let last = z[n - 1];
+        let s_2 = z[2].inverse().transform_point(s_b);
+        let w_3 = z[3].inverse().transform_point(w_b);
+        let w_last = last.inverse().transform_point(w_b);
+        let o3 = chain.origins[3];
+        let s_j3 = o3.inverse().transform_point(s_2);
+        let elbow_axis = chain.axes[3];
+
+        let shoulder = ThreeAxis::new(
+            [chain.origins[0].rotation, chain.origins[1].rotation, chain.origins[2].rotation],
+            [chain.axes[0], chain.axes[1], chain.axes[2]],
+        );
+        let wrist = match chain.kind {
+            IkKind::Arm7 | IkKind::Leg7 => ThreeAxis::new(
+                [chain.origins[4].rotation, chain.origins[5].rotation, chain.origins[6].rotation],
+                [chain.axes[4], chain.axes[5], chain.axes[6]],
+            ),
+            IkKind::Leg6 => ThreeAxis::new(
+                [chain.origins[4].rotation, chain.origins[5].rotation, DQuat::IDENTITY],
+                [chain.axes[4], chain.axes[5], DVec3::Z],
+            ),
+            _ => ThreeAxis::new([chain.origins[4].rotation, DQuat::IDENTITY, DQuat::IDENTITY], [chain.axes[4], DVec3::X, DVec3::Y]),
+        };
+
+        // World "down" and "forward" expressed in B at the zero configuration.
+        let zero_q = h.config(&Pose::IDENTITY, &vec![0.0; h.joints.len()]);
+        let poses = h.fk(&zero_q);
+        let base_body = h.frames[h.limb(chain.limb).base_frame].body;
+        let r_wb = poses[base_body].rotation;
+        let down = r_wb.inverse() * -DVec3::Z;
+        let forward = r_wb.inverse() * DVec3::X;
+        let (orbit_ref, orbit_ref2) = if chain.limb.is_leg() { (forward, -down) } else { (down, -forward) };
+        let orbit_sign = match chain.limb {
+            LimbName::RightArm | LimbName::LeftLeg => -1.0,
+            LimbName::LeftArm | LimbName::RightLeg => 1.0,
+        };
+
+        let mut s = Spherical7 {
+            s_b,
+            s_2,
+            w_3,
+            w_last,
+            elbow_axis,
+            o3,
+            s_j3,
+            shoulder,
+            wrist,
+            orbit_ref,
+            orbit_ref2,
+            orbit_sign,
+            reach: (0.0, 0.0),
+        };
+        let (c, k, _) = s.elbow_terms(s.w_3);
+        s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
+        Ok(s)
+    }
+
+    /// Terms of |S − R(θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3: (C, K, θ₀).
+    #[inline]
+    fn elbow_terms(&self, p_3: DVec3) -> (f64, f64, f64) {
+        let a = self.elbow_axis;
+        let s_par = a.dot(self.s_j3);
+        let s_perp = self.s_j3 - a * s_par;
+        let w_par = a.dot(p_3);
+        let w_perp = p_3 - a * w_par;
+        let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
+        let k = 2.0 * s_perp.length() * w_perp.length();
+        let theta0 = rotation_angle_to(a, w_perp, s_perp);
+        (c, k, theta0)
+    }
+
+    /// Elbow angles putting point `p_3` (on body 3) at distance `d` from S: up to two, or the
+    /// signed distance by which `d` is out of range.
+    #[inline]
+    fn elbow_angles(&self, p_3: DVec3, d: f64) -> Result<([f64; 2], usize), f64> {
+        let (c, k, theta0) = self.elbow_terms(p_3);
+        if k < 1e-12 {
+            return Err(d - c.sqrt()); // no elbow: fixed length
+        }
+        let cosv = (c - d * d) / k;
+        if cosv < -1.0 - 1e-12 {
+            return Err(d - (c + k).sqrt());
+        }
+        if cosv > 1.0 + 1e-12 {
+            return Err(d - (c - k).max(0.0).sqrt());
+        }
+        let acos = cosv.clamp(-1.0, 1.0).acos();
+        if acos < 1e-12 {
+            Ok(([theta0, theta0], 1))
+        } else {
+            Ok(([theta0 - acos, theta0 + acos], 2))
+        }
+    }
+
+    /// The unit shoulder–wrist direction and the rotation `R_B_2` with orbit angle 0, for the
+    /// elbow at `theta` and the point `p_3` (on body 3) sent to `p_target` (in B).
+    #[inline]
+    pub(super) fn orbit_frame(&self, theta: f64, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
+        let p_2 = self.o3.transform_point(axis_rotation(self.elbow_axis, theta) * p_3);
+        let u = (p_2 - self.s_2).normalize();
+        let v = (p_target - self.s_b).normalize();
+        let r_align = DQuat::from_rotation_arc(u, v);
+        // Where the elbow is under r_align, measured about v from the reference direction.
+        let e = r_align * (self.o3.translation - self.s_2);
+        let e_perp = e - v * v.dot(e);
+        let reference = self.reference_perp(v);
+        let psi_align = self.orbit_sign * rotation_angle_to(v, reference, e_perp);
+        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align; at ψ = 0:
+        (v, DQuat::from_axis_angle(v, -self.orbit_sign * psi_align) * r_align)
+    }
+
+    #[inline]
+    fn reference_perp(&self, v: DVec3) -> DVec3 {
+        let r = self.orbit_ref - v * v.dot(self.orbit_ref);
+        if r.length_squared() > 1e-12 {
+            r
+        } else {
+            self.orbit_ref2 - v * v.dot(self.orbit_ref2)
+        }
+    }
+
+    /// The orbit angle of a chain configuration (the elbow's angle about the shoulder–wrist
+    /// line from the reference direction).
+    pub fn orbit_angle_of(&self, chain: &LimbChain, vals: &[f64]) -> f64 {
+        let mut poses = [Pose::IDENTITY; 16];
+        chain.body_poses(vals, &mut poses[..chain.dof()]);
+        let w = poses[3].transform_point(self.w_3);
+        let e = poses[2].transform_point(self.o3.translation);
+        let v = (w - self.s_b).normalize();
+        let e = e - self.s_b;
+        let e_perp = e - v * v.dot(e);
+        self.orbit_sign * rotation_angle_to(v, self.reference_perp(v), e_perp)
+    }
+
+    /// The 7-DOF solve.
+    pub fn solve7(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        target: &IkTarget,
+        orbit: OrbitChoice,
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        let mut seed = [0.0; 7];
+        chain.read(q, &mut seed);
+        let setup = match self.setup(chain, target, &seed) {
+            Ok(s) => s,
+            Err(f) => return Err(f),
+        };
+        match orbit {
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+            OrbitChoice::Search { preferred, step } => {
+                let step = step.abs().max(1e-3);
+                let mut first_failure = None;
+                let mut k = 0usize;
+                loop {
+                    // preferred, +step, −step, +2step, −2step, ...
+                    let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
+                    if off.abs() > std::f64::consts::PI + 1e-12 {
+                        break;
+                    }
+                    let psi = super::subproblems::wrap_angle(preferred + off);
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept) {
+                        Ok(s) => return Ok(s),
+                        Err(f) => {
+                            if first_failure.is_none() {
+                                first_failure = Some(f);
+                            }
+                        }
+                    }
+                    k += 1;
+                }
+                Err(match first_failure {
+                    Some(IkFailure::Limit(_)) | None => IkFailure::NoFeasibleOrbit,
+                    Some(f) => f,
+                })
+            }
+            OrbitChoice::Intervals { preferred } => {
+                let mut buf = [super::OrbitInterval { lo: 0.0, hi: 0.0 }; super::orbit::MAX_INTERVALS];
+                let n = super::orbit::intervals_for(self, chain, h, &setup, &seed, q, &mut buf);
+                match super::orbit::nearest_in(&buf[..n], preferred) {
+                    None => Err(IkFailure::NoFeasibleOrbit),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+                }
+            }
+        }
+    }
+
+    /// What a target fixes before ψ is chosen.
+    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
+        let (t, aim) = chain.target_in_body(target);
+        let (p_3, p_target, r_last, position_only) = match t {
+            IkTarget::Pose(p) => {
+                let t_b_last = p * chain.t_last_end.inverse();
+                (self.w_3, t_b_last.transform_point(self.w_last), Some(t_b_last.rotation), false)
+            }
+            IkTarget::Position(p) | IkTarget::Aim(p) => {
+                // The wrist keeps its seed angles: the end point is then rigid on body 3.
+                let mut t3_end = Pose::IDENTITY;
+                for k in 4..chain.dof() {
+                    t3_end = t3_end * chain.origins[k] * Pose::from_rotation(axis_rotation(chain.axes[k], seed[k]));
+                }
+                let t3_end = t3_end * chain.t_last_end;
+                (t3_end.translation, p, None, true)
+            }
+        };
+        let mut p_target = p_target;
+        let d = (p_target - self.s_b).length();
+        let mut shortfall = 0.0;
+        let elbows = match self.elbow_angles(p_3, d) {
+            Ok(e) => e,
+            Err(by) if aim => {
+                // Closest reachable point on the line from S towards the target.
+                let (c, k, _) = self.elbow_terms(p_3);
+                let dd = if by > 0.0 { (c + k).sqrt() * (1.0 - 1e-12) } else { (c - k).max(0.0).sqrt() * (1.0 + 1e-12) + 1e-12 };
+                let dir = (p_target - self.s_b).try_normalize().unwrap_or(self.orbit_ref);
+                let new_target = self.s_b + dir * dd;
+                shortfall = (new_target - p_target).length();
+                p_target = new_target;
+                self.elbow_angles(p_3, dd).map_err(|by| IkFailure::OutOfReach { by })?
+            }
+            Err(by) => return Err(IkFailure::OutOfReach { by }),
+        };
+        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall })
+    }
+
+    /// All candidate solutions at orbit angle ψ; the valid one nearest the seed is written to q.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn solve_at(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        setup: &Setup,
+        psi: f64,
+        seed: &[f64],
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        let mut best = Best::<7>::new();
+        self.candidates_at(chain, setup, psi, seed, &mut |vals| {
+            let mut v = *vals;
+            if let Err(e) = chain.fit_hinges(&mut v, seed) {
+                best.fail(IkFailure::Limit(e));
+                return;
+            }
+            if let Err(e) = chain.check_balls(h, &v, q) {
+                best.fail(IkFailure::Limit(e));
+                return;
+            }
+            best.offer(&v, seed);
+        });
+        if best.found {
+            // Restore the seed before the veto test so that `accept` sees only the winner.
+            let vals = best.vals;
+            for (k, &j) in chain.joints.iter().enumerate() {
+                q[crate::model::ROOT_NQ + j] = vals[k];
+            }
+            if !accept(q) {
+                for (k, &j) in chain.joints.iter().enumerate() {
+                    q[crate::model::ROOT_NQ + j] = seed[k];
+                }
+                return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+            }
+        } else {
+            // Leave q's limb joints at the seed.
+            for (k, &j) in chain.joints.iter().enumerate() {
+                q[crate::model::ROOT_NQ + j] = seed[k];
+            }
+        }
+        best.finish(chain, q, Some(psi), setup.shortfall)
+    }
+
+    /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
+    pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
+        let (elbows, ne) = setup.elbows;
+        for &theta in elbows.iter().take(ne) {
+            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
+            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
+            let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
+            for s in sh.iter().take(ns) {
+                let mut vals = [0.0; 7];
+                vals[..3].copy_from_slice(s);
+                vals[3] = theta;
+                match setup.r_last {
+                    None => {
+                        vals[4..chain.dof()].copy_from_slice(&seed[4..chain.dof()]);
+                        f(&vals);
+                    }
+                    Some(r_last) => {
+                        let r_b3 = r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+                        let r_3last = r_b3.inverse() * r_last;
+                        let (wr, nw) = self.wrist.solve(r_3last, seed[4]);
+                        for w in wr.iter().take(nw) {
+                            vals[4..7].copy_from_slice(w);
+                            f(&vals);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// 6-DOF leg: hip 3, knee, ankle 2. The hip position in the foot's frame fixes knee and
+    /// ankle (law of cosines, then two axes); the hip rotation is what is left.
+    pub fn solve6(&self, chain: &LimbChain, h: &Humanoid, target: &IkTarget, q: &mut [f64], accept: &mut dyn FnMut(&[f64]) -> bool) -> IkResult {
+        let mut seed = [0.0; 7];
+        chain.read(q, &mut seed[..6]);
+        let (t, _) = chain.target_in_body(target);
+        let p = match t {
+            IkTarget::Pose(p) => p,
+            _ => return Err(IkFailure::Unsupported("a 6-DOF leg takes a full sole pose")),
+        };
+        let t_b_last = p * chain.t_last_end.inverse();
+        let d = (t_b_last.transform_point(self.w_last) - self.s_b).length();
+        let (elbows, ne) = self.elbow_angles(self.w_3, d).map_err(|by| IkFailure::OutOfReach { by })?;
+        // In the last body's frame, S must be at s_last = T_B_last⁻¹·S. Walking back from the
+        // last body: s_last = R(a5,−q5)·O5⁻¹·R(a4,−q4)·O4⁻¹·(s in body 3 coordinates).
+        let s_last = t_b_last.inverse().transform_point(self.s_b);
+        let (o4, o5) = (chain.origins[4], chain.origins[5]);
+        let (a4, a5) = (chain.axes[4], chain.axes[5]);
+        let mut best = Best::<7>::new();
+        for &theta in elbows.iter().take(ne) {
+            // S in body 3: the elbow rotation applied to S's position in the elbow joint frame.
+            let s_3 = axis_rotation(self.elbow_axis, theta).inverse() * self.s_j3;
+            // Ankle centre W is on both ankle axes: work about it. In J4 coordinates, the
+            // rotation R(a4,q4)·O5·R(a5,q5) maps s_last − w_last onto O4⁻¹(s_3 − w_3).
+            let lhs = o4.inverse().transform_point(s_3) - o4.inverse().transform_point(self.w_3);
+            let rhs = s_last - self.w_last;
+            // R(a4,q4)·O5r·R(a5,q5)·rhs = lhs  ⇔  R(a4,q4)·R(O5r·a5,q5)·(O5r·rhs) = lhs
+            let b5 = o5.rotation * a5;
+            let (sols, ns) = two_axis(a4, b5, o5.rotation * rhs, lhs);
+            for &(q4, q5) in sols.iter().take(ns) {
+                // Hip: R_B_2 = R_B_last·(R_2_last)⁻¹, R_2_last = O3·R(a3,θ)·O4·R(a4,q4)·O5·R(a5,q5)
+                let r_2last = self.o3.rotation * axis_rotation(self.elbow_axis, theta) * o4.rotation * axis_rotation(a4, q4) * o5.rotation * axis_rotation(a5, q5);
+                let r_b2 = t_b_last.rotation * r_2last.inverse();
+                let (hip, nh) = self.shoulder.solve(r_b2, seed[0]);
+                for hsol in hip.iter().take(nh) {
+                    let mut vals = [hsol[0], hsol[1], hsol[2], theta, q4, q5, 0.0];
+                    if let Err(e) = chain.fit_hinges(&mut vals[..6], &seed[..6]) {
+                        best.fail(IkFailure::Limit(e));
+                        continue;
+                    }
+                    if let Err(e) = chain.check_balls(h, &vals[..6], q) {
+                        best.fail(IkFailure::Limit(e));
+                        continue;
+                    }
+                    best.offer(&vals, &seed);
+                }
+            }
+        }
+        finish_with_accept(best, chain, q, &seed, None, 0.0, accept)
+    }
+
+    /// 5-DOF arm: the position exactly (shoulder 3 + elbow, orbit angle ψ), and of the
+    /// orientation what the forearm twist allows: the twist that best aligns the hand with the
+    /// target orientation (the paper's "pre-defined constrained target orientation", §2.1).
+    pub fn solve5(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        target: &IkTarget,
+        orbit: OrbitChoice,
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        let mut seed = [0.0; 7];
+        chain.read(q, &mut seed[..5]);
+        let (pos_target, rot_target) = match *target {
+            IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(p.rotation)),
+            other => (other, None),
+        };
+        // Position with the seed twist: the end point lies off the twist axis only if the
+        // model puts it there; on the axis (the usual case) the twist does not move it.
+        let psi = match orbit {
+            OrbitChoice::Fixed(p) => p,
+            OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
+        };
+        let search = !matches!(orbit, OrbitChoice::Fixed(_));
+        let setup = self.setup(chain, &pos_target, &seed)?;
+        let mut tried = 0;
+        let step = 0.1;
+        loop {
+            let off = ((tried + 1) / 2) as f64 * step * if tried % 2 == 1 { 1.0 } else { -1.0 };
+            if off.abs() > std::f64::consts::PI {
+                return Err(IkFailure::NoFeasibleOrbit);
+            }
+            let psi_k = super::subproblems::wrap_angle(psi + off);
+            let mut best = Best::<7>::new();
+            self.candidates_at(chain, &setup, psi_k, &seed, &mut |vals| {
+                let mut v = *vals;
+                if let Some(r_t) = rot_target {
+                    // Twist about the forearm axis that best matches the target orientation.
+                    let mut poses = [Pose::IDENTITY; 5];
+                    let mut v0 = v;
+                    v0[4] = 0.0;
+                    chain.body_poses(&v0[..5], &mut poses);
+                    let r_end0 = (poses[4] * chain.t_last_end).rotation;
+                    let r_t_b = chain.t_b_base.rotation * r_t;
+                    let axis_b = poses[4].rotation * chain.axes[4];
+                    // Best twist: the rotation about axis_b closest to r_t_b·r_end0⁻¹.
+                    let d = r_t_b * r_end0.inverse();
+                    let proj = d.xyz().dot(axis_b);
+                    v[4] = 2.0 * proj.atan2(d.w);
+                }
+                if let Err(e) = chain.fit_hinges(&mut v[..5], &seed[..5]) {
+                    best.fail(IkFailure::Limit(e));
+                    return;
+                }
+                if let Err(e) = chain.check_balls(h, &v[..5], q) {
+                    best.fail(IkFailure::Limit(e));
+                    return;
+                }
+                best.offer(&v, &seed);
+            });
+            if best.found || !search {
+                return finish_with_accept(best, chain, q, &seed, Some(psi_k), setup.shortfall, accept);
+            }
+            tried += 1;
+        }
+    }
+}
+
+fn finish_with_accept<const N: usize>(
+    best: Best<N>,
+    chain: &LimbChain,
+    q: &mut [f64],
+    seed: &[f64],
+    psi: Option<f64>,
+    shortfall: f64,
+    accept: &mut dyn FnMut(&[f64]) -> bool,
+) -> IkResult {
+    if best.found {
+        for (k, &j) in chain.joints.iter().enumerate() {
+            q[crate::model::ROOT_NQ + j] = best.vals[k];
+        }
+        if !accept(q) {
+            for (k, &j) in chain.joints.iter().enumerate() {
+                q[crate::model::ROOT_NQ + j] = seed[k];
+            }
+            return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+        }
+    }
+    best.finish(chain, q, psi, shortfall)
+}
+
+/// What a 7-DOF target fixes before ψ is chosen.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Setup {
+    /// The point on body 3 that must reach `p_target`: the wrist centre, or for position-only
+    /// targets the end point with the wrist at its seed angles.
+    pub p_3: DVec3,
+    pub p_target: DVec3,
+    /// Target rotation of the last body in B (full pose targets).
+    pub r_last: Option<DQuat>,
+    #[allow(dead_code)]
+    pub position_only: bool,
+    pub elbows: ([f64; 2], usize),
+    pub shortfall: f64,
+}

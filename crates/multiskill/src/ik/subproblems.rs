@@ -1,0 +1,184 @@
+//! Geometric subproblems of closed-form IK (Paden–Kahan), for arbitrary unit axes through a
+//! common point, and the three-axis rotation decomposition built from them.
+
+use crate::math::{DMat3, DQuat, DVec3};
+
+/// Subproblem 1: the angle θ such that rotating `p` about unit `w` by θ brings it as close as
+/// possible to `q` (exact when both have the same component along `w` and the same length).
+#[inline]
+pub fn rotation_angle_to(w: DVec3, p: DVec3, q: DVec3) -> f64 {
+    let pp = p - w * w.dot(p);
+    let qp = q - w * w.dot(q);
+    w.dot(pp.cross(qp)).atan2(pp.dot(qp))
+}
+
+/// Subproblem 2: angles (α, β) with `R(a, α)·R(b, β)·p = q`, for unit axes `a`, `b` (not
+/// parallel). Up to two solutions; none if `q` is not reachable. `|p| = |q|` is assumed.
+#[inline]
+pub fn two_axis(a: DVec3, b: DVec3, p: DVec3, q: DVec3) -> ([(f64, f64); 2], usize) {
+    // z = R(b, β)·p = R(a, −α)·q lies on both circles: a·z = a·q, b·z = b·p, |z| = |p|.
+    let ab = a.dot(b);
+    let den = ab * ab - 1.0;
+    let (aq, bp) = (a.dot(q), b.dot(p));
+    let x1 = (ab * bp - aq) / den;
+    let x2 = (ab * aq - bp) / den;
+    let axb = a.cross(b);
+    let n2 = axb.length_squared();
+    let rem = p.length_squared() - x1 * x1 - x2 * x2 - 2.0 * x1 * x2 * ab;
+    // Round-off: a target exactly on the boundary can come out slightly negative.
+    let scale = p.length_squared().max(1e-300);
+    if rem < -1e-10 * scale {
+        return ([(0.0, 0.0); 2], 0);
+    }
+    let x3 = (rem.max(0.0) / n2).sqrt();
+    let mut out = [(0.0, 0.0); 2];
+    for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+        let z = a * x1 + b * x2 + axb * (sign * x3);
+        let beta = rotation_angle_to(b, p, z);
+        let alpha = rotation_angle_to(a, z, q);
+        out[k] = (alpha, beta);
+    }
+    (out, if x3 == 0.0 { 1 } else { 2 })
+}
+
+/// A chain of three revolute joints whose axes meet at one point, reduced to
+/// `R = R(a, α)·R(b, β)·R(c, γ)·K` with constant axes (all in the chain's base frame) and a
+/// constant rotation `K`. Built from the joints' origin rotations `O₁, O₂, O₃` and local
+/// axes: `O₁R(a₁,α)O₂R(a₂,β)O₃R(a₃,γ) = O₁·R(a, α)R(b, β)R(c, γ)·(O₂O₃)` with
+/// `a = a₁`, `b = O₂a₂`, `c = O₂O₃a₃`; `O₁` is kept apart.
+#[derive(Debug, Clone, Copy)]
+pub struct ThreeAxis {
+    pub pre: DQuat,
+    pub a: DVec3,
+    pub b: DVec3,
+    pub c: DVec3,
+    pub post: DQuat,
+}
+
+impl ThreeAxis {
+    pub fn new(origins: [DQuat; 3], axes: [DVec3; 3]) -> ThreeAxis {
+        let o23 = origins[1] * origins[2];
+        ThreeAxis { pre: origins[0], a: axes[0], b: origins[1] * axes[1], c: o23 * axes[2], post: o23 }
+    }
+
+    /// The rotation for angles `(α, β, γ)`.
+    pub fn rotation(&self, angles: [f64; 3]) -> DQuat {
+        self.pre
+            * DQuat::from_axis_angle(self.a, angles[0])
+            * DQuat::from_axis_angle(self.b, angles[1])
+            * DQuat::from_axis_angle(self.c, angles[2])
+            * self.post
+    }
+
+    /// All (up to two) angle triples producing rotation `r`. When the first and last axes line
+    /// up (a singular "gimbal" pose), α is taken from `alpha_hint` and one solution returned.
+    pub fn solve(&self, r: DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
+        let n = self.pre.inverse() * r * self.post.inverse();
+        let nm = DMat3::from_quat(n);
+        let q = nm * self.c;
+        let (sols, count) = two_axis(self.a, self.b, self.c, q);
+        let mut out = [[0.0; 3]; 2];
+        if count == 0 {
+            return (out, 0);
+        }
+        // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
+        let singular = {
+            let z = DQuat::from_axis_angle(self.b, sols[0].1) * self.c;
+            z.cross(self.a).length() < 1e-9
+        };
+        let mut k = 0;
+        let m = if singular { 1 } else { count };
+        for s in sols.iter().take(m) {
+            let (alpha, beta) = if singular { (alpha_hint, sols[0].1) } else { *s };
+            let rab = DQuat::from_axis_angle(self.a, alpha) * DQuat::from_axis_angle(self.b, beta);
+            let rc = rab.inverse() * n;
+            // γ: turn of a vector perpendicular to c.
+            let perp = self.c.any_orthonormal_vector();
+            let gamma = rotation_angle_to(self.c, perp, rc * perp);
+            out[k] = [alpha, beta, gamma];
+            k += 1;
+        }
+        (out, k)
+    }
+}
+
+/// Wraps an angle into (−π, π].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let mut x = a % t;
+    if x > std::f64::consts::PI {
+        x -= t;
+    } else if x <= -std::f64::consts::PI {
+        x += t;
+    }
+    x
+}
+
+/// The representative of angle `a` (mod 2π) inside `[lo, hi]`, or the nearest one to `near`
+/// when several fit (joint ranges wider than 2π); `None` if no representative fits.
+#[inline]
+pub fn angle_in_range(a: f64, lo: f64, hi: f64, near: f64, eps: f64) -> Option<f64> {
+    let t = std::f64::consts::TAU;
+    // Smallest representative ≥ lo − eps.
+    let base = a + ((lo - eps - a) / t).ceil() * t;
+    if base > hi + eps {
+        return None;
+    }
+    let mut best = base;
+    let mut x = base + t;
+    while x <= hi + eps {
+        if (x - near).abs() < (best - near).abs() {
+            best = x;
+        }
+        x += t;
+    }
+    Some(best.clamp(lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn rand_unit(rng: &mut ChaCha8Rng) -> DVec3 {
+        loop {
+            let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if v.length() > 0.1 && v.length() < 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
+    #[test]
+    fn three_axis_round_trip_random_axes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..5000 {
+            let origins = [0; 3].map(|_| DQuat::from_axis_angle(rand_unit(&mut rng), rng.random_range(-3.0..3.0)));
+            let axes = [0; 3].map(|_| rand_unit(&mut rng));
+            let t = ThreeAxis::new(origins, axes);
+            let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
+            let r = t.rotation(ang);
+            let (sols, n) = t.solve(r, ang[0]);
+            assert!(n >= 1);
+            let mut found = false;
+            for s in &sols[..n] {
+                let err = crate::math::rotation_angle_between(t.rotation(*s), r);
+                assert!(err < 1e-9, "err {err}");
+                found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
+            }
+            assert!(found, "the original angles are one of the solutions");
+        }
+    }
+
+    #[test]
+    fn angle_in_range_picks_representative() {
+        let pi = std::f64::consts::PI;
+        assert_eq!(angle_in_range(0.5, -1.0, 1.0, 0.0, 0.0), Some(0.5));
+        assert!((angle_in_range(0.5 + 2.0 * pi, -1.0, 1.0, 0.0, 0.0).unwrap() - 0.5).abs() < 1e-12);
+        assert_eq!(angle_in_range(2.0, -1.0, 1.0, 0.0, 0.0), None);
+        let wide = angle_in_range(0.1, -7.0, 7.0, 6.0, 0.0).unwrap();
+        assert!((wide - (0.1 + 2.0 * pi)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,684 @@
+//! Validity (DESIGN §6) on the built-in models: known valid and invalid configurations, each
+//! failing for the reason it should, and the closed-form capsule distance against parry.
+
+use std::path::{Path, PathBuf};
+
+use multiskill::collision::{self, point_segment_distance_squared, segment_distance_squared, Workspace};
+use multiskill::limits::LimitViolation;
+use multiskill::math::{DQuat, DVec3, Pose};
+use multiskill::scene::Scene;
+use multiskill::validity::{convex_hull, polygon_signed_distance, Checker, Contact, Mode, Options, Reason};
+use multiskill::{Humanoid, LimbName};
+use parry3d_f64::query;
+use parry3d_f64::shape::SharedShape;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn human() -> Humanoid {
+    Humanoid::builtin("human").unwrap()
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn set(h: &Humanoid, q: &mut [f64], joint: &str, v: f64) {
+    q[Humanoid::q_index(h.joint(joint).unwrap_or_else(|| panic!("no joint {joint}")))] = v;
+}
+
+fn get(h: &Humanoid, q: &[f64], joint: &str) -> f64 {
+    q[Humanoid::q_index(h.joint(joint).unwrap())]
+}
+
+fn frame_pos(h: &Humanoid, q: &[f64], frame: &str) -> DVec3 {
+    let poses = h.fk(q);
+    h.frame_pose(&poses, h.frame(frame).unwrap()).translation
+}
+
+fn set_root(q: &mut [f64], p: &Pose) {
+    q[0..3].copy_from_slice(&p.translation.to_array());
+    q[3..7].copy_from_slice(&p.rotation.to_array());
+}
+
+/// Moves the root so that the soles' mid-point is back where it is in `reference`.
+fn pin_feet(h: &Humanoid, q: &mut [f64], reference: &[f64]) {
+    let mid = |q: &[f64]| 0.5 * (frame_pos(h, q, "left_foot") + frame_pos(h, q, "right_foot"));
+    let shift = mid(reference) - mid(q);
+    for k in 0..3 {
+        q[k] += shift[k];
+    }
+}
+
+/// The human leaning forward by `theta` about the ankles, feet flat (an inverted pendulum):
+/// the root pitches, the ankles dorsiflex by the same angle.
+fn lean_forward(h: &Humanoid, theta: f64) -> Vec<f64> {
+    let mut q = h.standing.clone();
+    let root = Humanoid::root_pose(&q);
+    set_root(&mut q, &Pose::from_parts(root.translation, DQuat::from_rotation_y(theta) * root.rotation));
+    for j in ["l_ankle_flex", "r_ankle_flex"] {
+        let v = get(h, &q, j);
+        set(h, &mut q, j, v + theta);
+    }
+    pin_feet(h, &mut q, &h.standing);
+    q
+}
+
+/// The human's pelvis shifted sideways with the legs as a parallelogram (pelvis level, feet
+/// flat): `alpha > 0` moves the pelvis toward −y, over the right foot.
+fn shift_sideways(h: &Humanoid, alpha: f64) -> Vec<f64> {
+    let mut q = h.standing.clone();
+    for (j, s) in [("l_hip_abd", 1.0), ("l_ankle_inv", 1.0), ("r_hip_abd", -1.0), ("r_ankle_inv", -1.0)] {
+        let v = get(h, &q, j);
+        set(h, &mut q, j, v + s * alpha);
+    }
+    pin_feet(h, &mut q, &h.standing);
+    q
+}
+
+/// The human with both arms raised forward, horizontal.
+fn arms_forward(h: &Humanoid) -> Vec<f64> {
+    let mut q = h.standing.clone();
+    set(h, &mut q, "l_shoulder_flex", std::f64::consts::FRAC_PI_2);
+    set(h, &mut q, "r_shoulder_flex", std::f64::consts::FRAC_PI_2);
+    set(h, &mut q, "l_shoulder_abd", 0.0);
+    set(h, &mut q, "r_shoulder_abd", 0.0);
+    q
+}
+
+#[test]
+fn standing_is_valid_double_support() {
+    for name in ["human", "hoap3"] {
+        let h = Humanoid::builtin(name).unwrap();
+        let scene = Scene::empty();
+        let mut c = Checker::new(&h, &scene);
+        assert_eq!(c.check(&h.standing), Ok(()), "{name}");
+        assert_eq!(c.mode(&h.standing).unwrap(), Mode::STANDING, "{name}");
+        assert_eq!(c.check_in_mode(&h.standing, Mode::STANDING), Ok(()), "{name}");
+        assert_eq!(c.check_and_mode(&h.standing), Ok(Mode::STANDING), "{name}");
+        // Placed elsewhere and turned: still valid.
+        let q = h.standing_at(1.0, -2.0, 2.0);
+        assert_eq!(c.check(&q), Ok(()), "{name}");
+        assert!(!h.self_collision_pairs.is_empty(), "{name}");
+        // The standing pose touches nothing of the pair list (touching pairs were dropped).
+        let mut ws = Workspace::new(&h);
+        ws.update(&h, &h.standing);
+        assert_eq!(collision::first_self_collision(&h, &ws), None, "{name}");
+    }
+}
+
+#[test]
+fn mode_strings() {
+    for s in ["ssff", "fsff", "sfff", "ssmf", "ssfm", "ffff"] {
+        let m: Mode = s.parse().unwrap();
+        assert_eq!(m.to_string(), s);
+    }
+    let m: Mode = "fsmf".parse().unwrap();
+    assert_eq!(m.get(LimbName::LeftLeg), Contact::Free);
+    assert_eq!(m.get(LimbName::RightLeg), Contact::Support);
+    assert_eq!(m.get(LimbName::LeftArm), Contact::Manipulating);
+    assert_eq!(m.get(LimbName::RightArm), Contact::Free);
+    assert_eq!(Mode::STANDING.with(LimbName::LeftLeg, Contact::Free).to_string(), "fsff");
+    for bad in ["ssf", "ssfff", "sxff", ""] {
+        let e = bad.parse::<Mode>().unwrap_err();
+        assert!(e.to_string().contains("four letters"), "{e}");
+    }
+}
+
+#[test]
+fn self_collision_pair_list() {
+    let h = human();
+    let link = |i: usize| h.frames[h.shapes[i].link].name.as_str();
+    let has = |a: &str, b: &str| h.self_collision_pairs.iter().any(|&(i, j)| (link(i), link(j)) == (a, b) || (link(j), link(i)) == (a, b));
+    for &(i, j) in &h.self_collision_pairs {
+        assert!(i < j);
+        assert_ne!(h.shapes[i].body, h.shapes[j].body, "no pair within one rigid body");
+    }
+    // Adjacent bodies (across the elbow; across the wrist's massless frames).
+    assert!(!has("r_upper_arm", "r_forearm"));
+    assert!(!has("l_forearm", "l_hand"));
+    assert!(!has("l_thigh", "l_shank"));
+    // Listed in `collision.allow`.
+    assert!(!has("pelvis", "chest"));
+    assert!(!has("pelvis", "l_thigh"));
+    // Listed in `collision.check`: kept although the shoulder makes them adjacent.
+    assert!(has("chest", "r_upper_arm"));
+    assert!(has("chest", "l_upper_arm"));
+    // Ordinary pairs.
+    assert!(has("r_hand", "l_hand"));
+    assert!(has("r_forearm", "chest"));
+    assert!(has("l_hand", "l_thigh"));
+}
+
+#[test]
+fn arm_into_the_torso_collides_and_names_the_pair() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    let mut q = h.standing.clone();
+    // Right arm adducted through the trunk.
+    set(&h, &mut q, "r_shoulder_abd", -0.6);
+    match c.check(&q) {
+        Err(Reason::SelfCollision { link_a, link_b }) => {
+            let pair = [link_a.as_str(), link_b.as_str()];
+            assert!(pair.iter().any(|l| l.starts_with("r_")), "{pair:?}");
+            assert!(pair.iter().any(|l| ["chest", "pelvis"].contains(l)), "{pair:?}");
+            let msg = c.check(&q).unwrap_err().to_string();
+            assert!(msg.contains("self-collision") && msg.contains(&link_a) && msg.contains(&link_b), "{msg}");
+        }
+        r => panic!("expected a self-collision, got {r:?}"),
+    }
+    // Forearm folded onto the belly: elbow bent 90°, upper arm turned inward.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "r_shoulder_abd", 0.0);
+    set(&h, &mut q, "r_elbow", 1.57);
+    set(&h, &mut q, "r_shoulder_rot", 1.2);
+    match c.check(&q) {
+        Err(Reason::SelfCollision { link_a, link_b }) => {
+            let pair = [link_a.as_str(), link_b.as_str()];
+            assert!(pair.contains(&"r_forearm") || pair.contains(&"r_hand"), "{pair:?}");
+        }
+        r => panic!("expected a self-collision, got {r:?}"),
+    }
+    // The same arm moved away from the body is fine.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "r_shoulder_abd", 0.6);
+    assert_eq!(c.check(&q), Ok(()));
+    // The check can be switched off.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "r_shoulder_abd", -0.6);
+    c.options.self_collision = false;
+    assert_eq!(c.check(&q), Ok(()));
+}
+
+#[test]
+fn hinge_limit_names_the_joint_and_the_excess() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "l_elbow", 2.8);
+    let r = c.check(&q).unwrap_err();
+    match &r {
+        Reason::JointLimit { name, violation: LimitViolation::Hinge { value, upper, .. }, .. } => {
+            assert_eq!(name, "l_elbow");
+            assert_eq!(*value, 2.8);
+            assert!((upper - 2.5307).abs() < 1e-3);
+        }
+        r => panic!("{r:?}"),
+    }
+    let msg = r.to_string();
+    let by = (2.8f64 - 2.5307).to_degrees();
+    assert!(msg.contains("l_elbow") && msg.contains(&format!("by {by:.2}°")), "{msg}");
+    assert_eq!(r.kind(), "joint_limit");
+    // Below the lower limit.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "r_knee", -0.2);
+    assert!(matches!(c.check(&q), Err(Reason::JointLimit { ref name, .. }) if name == "r_knee"));
+}
+
+#[test]
+fn swing_and_twist_limits_name_the_ball() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    // Shoulder extension (arm backwards) of 75°: inside the hinge range (±180°), outside the
+    // 60° extension half-axis of the swing cone.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "l_shoulder_abd", 0.0);
+    set(&h, &mut q, "l_shoulder_flex", -75f64.to_radians());
+    match c.check(&q) {
+        Err(r @ Reason::JointLimit { violation: LimitViolation::Swing { .. }, .. }) => {
+            let Reason::JointLimit { name, violation: LimitViolation::Swing { excess, .. }, .. } = &r else { unreachable!() };
+            assert_eq!(name, "left_shoulder");
+            assert!(*excess > 0.0);
+            assert!(r.to_string().contains("left_shoulder") && r.to_string().contains("cone"), "{r}");
+        }
+        r => panic!("{r:?}"),
+    }
+    // 55° extension is inside the cone.
+    set(&h, &mut q, "l_shoulder_flex", -55f64.to_radians());
+    assert_eq!(c.check(&q), Ok(()));
+
+    // Twist of the upper arm beyond its range: internal rotation 80° > 70°.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "l_shoulder_rot", 80f64.to_radians());
+    match c.check(&q) {
+        Err(r @ Reason::JointLimit { violation: LimitViolation::Twist { .. }, .. }) => {
+            let Reason::JointLimit { name, violation: LimitViolation::Twist { twist, upper, .. }, .. } = &r else { unreachable!() };
+            assert_eq!(name, "left_shoulder");
+            assert!(twist > upper);
+            let msg = r.to_string();
+            assert!(msg.contains("twist") && msg.contains("by 10.00°"), "{msg}");
+        }
+        r => panic!("{r:?}"),
+    }
+    set(&h, &mut q, "l_shoulder_rot", 60f64.to_radians());
+    assert_eq!(c.check(&q), Ok(()));
+}
+
+#[test]
+fn malformed_configurations() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    assert_eq!(c.check(&h.standing[1..]), Err(Reason::WrongLength { expected: h.nq(), got: h.nq() - 1 }));
+    let mut q = h.standing.clone();
+    q[12] = f64::NAN;
+    assert_eq!(c.check(&q), Err(Reason::NotFinite { index: 12 }));
+    let mut q = h.standing.clone();
+    q[6] = 0.9;
+    assert!(matches!(c.check(&q), Err(Reason::RootNotUnit { .. })));
+    assert!(c.mode(&q).is_err());
+}
+
+#[test]
+fn leaning_forward_loses_balance_by_the_right_distance() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    // A small lean keeps the COM over the feet.
+    let q = lean_forward(&h, 0.05);
+    assert_eq!(c.check(&q), Ok(()));
+    assert_eq!(c.mode(&q).unwrap(), Mode::STANDING);
+
+    let q = lean_forward(&h, 0.3);
+    // The feet are still flat on the floor: only balance fails.
+    let poses = h.fk(&q);
+    for f in ["left_foot", "right_foot"] {
+        let p = h.frame_pose(&poses, h.frame(f).unwrap());
+        assert!(p.translation.z.abs() < 1e-9 && (p.rotation * DVec3::Z).z > 1.0 - 1e-9, "{f}");
+    }
+    let com = h.com(&poses);
+    let sole_front = frame_pos(&h, &q, "left_foot").x + 0.5 * h.limb(LimbName::LeftLeg).sole_size.unwrap().x;
+    assert!(com.x > sole_front, "the COM ({}) must be past the toes ({sole_front})", com.x);
+    match c.check(&q) {
+        Err(r @ Reason::Unbalanced { .. }) => {
+            let Reason::Unbalanced { signed_distance, margin, com: p } = r else { unreachable!() };
+            assert!((signed_distance - (sole_front - com.x)).abs() < 1e-9, "{signed_distance} vs {}", sole_front - com.x);
+            assert!((p.x - com.x).abs() < 1e-12);
+            assert_eq!(margin, Options::default().balance_margin);
+            let msg = r.to_string();
+            assert!(msg.contains(&format!("{:.1} cm outside", (com.x - sole_front) * 100.0)), "{msg}");
+        }
+        r => panic!("{r:?}"),
+    }
+    // Balance can be switched off.
+    c.options.balance = false;
+    assert_eq!(c.check(&q), Ok(()));
+}
+
+#[test]
+fn balance_margin_is_applied() {
+    let h = human();
+    let scene = Scene::empty();
+    // Find a lean that puts the COM 5 mm inside the toes: valid at margin 0, invalid at 1 cm.
+    let front = |q: &[f64]| frame_pos(&h, q, "left_foot").x + 0.5 * h.limb(LimbName::LeftLeg).sole_size.unwrap().x;
+    let inside = |q: &[f64]| front(q) - h.com(&h.fk(q)).x;
+    let (mut lo, mut hi) = (0.0, 0.3);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if inside(&lean_forward(&h, mid)) > 0.005 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let q = lean_forward(&h, lo);
+    assert!((inside(&q) - 0.005).abs() < 1e-6);
+    let mut c = Checker::with_options(&h, &scene, Options { balance_margin: 0.0, ..Options::default() });
+    assert_eq!(c.check(&q), Ok(()));
+    c.options.balance_margin = 0.01;
+    match c.check(&q) {
+        Err(r @ Reason::Unbalanced { .. }) => {
+            assert!(r.to_string().contains("only 0.5 cm inside"), "{r}");
+        }
+        r => panic!("{r:?}"),
+    }
+    let (poly, sd) = c.support_polygon(&q, None).unwrap();
+    assert_eq!(poly.len(), 4, "two parallel soles side by side: a rectangle");
+    assert!((sd - 0.005).abs() < 1e-6);
+}
+
+#[test]
+fn shifting_over_one_foot_frees_the_other() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    // Sweep the sideways shift: the mode goes ssff → fsff (over the right foot) and
+    // ssff → sfff (over the left foot).
+    let mut seen_right = None;
+    let mut seen_left = None;
+    for k in 1..40 {
+        let a = 0.005 * k as f64;
+        if seen_right.is_none() && c.mode(&shift_sideways(&h, a)).unwrap().to_string() == "fsff" {
+            seen_right = Some(a);
+        }
+        if seen_left.is_none() && c.mode(&shift_sideways(&h, -a)).unwrap().to_string() == "sfff" {
+            seen_left = Some(a);
+        }
+    }
+    let a = seen_right.expect("the pelvis over the right foot frees the left foot") + 0.02;
+    let q = shift_sideways(&h, a);
+    assert_eq!(c.mode(&q).unwrap().to_string(), "fsff");
+    assert_eq!(c.check(&q), Ok(()));
+    assert_eq!(c.check_in_mode(&q, "fsff".parse().unwrap()), Ok(()), "balanced on the right foot alone");
+    assert!(matches!(c.check_in_mode(&q, "sfff".parse().unwrap()), Err(Reason::Unbalanced { .. })));
+    let com = c.com(&q).unwrap();
+    assert!(com.y < 0.0);
+
+    let a = seen_left.expect("the pelvis over the left foot frees the right foot") + 0.02;
+    let q = shift_sideways(&h, -a);
+    assert_eq!(c.mode(&q).unwrap().to_string(), "sfff");
+    assert_eq!(c.check_in_mode(&q, "sfff".parse().unwrap()), Ok(()));
+
+    // Standing (COM between the feet): either foot alone is not enough.
+    for m in ["sfff", "fsff"] {
+        match c.check_in_mode(&h.standing, m.parse().unwrap()) {
+            Err(Reason::Unbalanced { signed_distance, .. }) => assert!(signed_distance < 0.0),
+            r => panic!("{m}: {r:?}"),
+        }
+    }
+}
+
+#[test]
+fn feet_off_the_floor() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    // Floating 3 cm up.
+    let mut q = h.standing.clone();
+    q[2] += 0.03;
+    assert_eq!(c.check(&q), Err(Reason::NoSupport));
+    assert_eq!(c.mode(&q).unwrap().to_string(), "ffff");
+    match c.check_in_mode(&q, Mode::STANDING) {
+        Err(r @ Reason::FootNotOnFloor { .. }) => {
+            let Reason::FootNotOnFloor { foot, height, .. } = r else { unreachable!() };
+            assert_eq!(foot, LimbName::LeftLeg);
+            assert!((height - 0.03).abs() < 1e-9);
+            assert!(r.to_string().contains("left foot") && r.to_string().contains("30.0 mm"), "{r}");
+        }
+        r => panic!("{r:?}"),
+    }
+    // Within the 1 mm tolerance: on the floor.
+    let mut q = h.standing.clone();
+    q[2] += 0.0008;
+    assert_eq!(c.check(&q), Ok(()));
+    // One foot tilted by 3° (ankle inversion): no longer flat, so not in support.
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "l_ankle_flex", get(&h, &q, "l_ankle_flex") - 3f64.to_radians());
+    assert_eq!(c.mode(&q).unwrap().0[0], Contact::Free);
+    assert!(matches!(c.check_in_mode(&q, Mode::STANDING), Err(Reason::FootNotOnFloor { foot: LimbName::LeftLeg, .. })));
+}
+
+#[test]
+fn body_through_the_floor() {
+    let h = human();
+    let mut q = h.standing.clone();
+    q[2] -= 0.05;
+    let scene = Scene::empty();
+    let opts = Options { support: false, balance: false, ..Options::default() };
+    let mut c = Checker::with_options(&h, &scene, opts.clone());
+    match c.check(&q) {
+        Err(Reason::FloorCollision { link, depth }) => {
+            assert!(link == "left_foot" || link == "right_foot", "{link}");
+            assert!((depth - 0.05).abs() < 0.005, "{depth}");
+        }
+        r => panic!("{r:?}"),
+    }
+    // No floor in the scene: nothing to hit.
+    let mut no_floor = Scene::empty();
+    no_floor.floor = false;
+    let mut c = Checker::with_options(&h, &no_floor, opts);
+    assert_eq!(c.check(&q), Ok(()));
+
+    // A hand below the floor while standing on it (a deep bend with the arm down would be
+    // needed; here: the body lowered with the feet counted as support).
+    let mut c = Checker::new(&h, &scene);
+    let mut q = h.standing.clone();
+    set(&h, &mut q, "l_shoulder_abd", 0.0);
+    set(&h, &mut q, "l_shoulder_flex", 0.0);
+    q[2] -= 0.85;
+    c.options.support = false;
+    c.options.balance = false;
+    assert!(matches!(c.check_in_mode(&q, Mode::STANDING), Err(Reason::FloorCollision { .. })));
+}
+
+/// Minimum distance from the body to an obstacle (parry, all shapes).
+fn body_gap(h: &Humanoid, q: &[f64], o: &multiskill::scene::Obstacle) -> (f64, String) {
+    let mut ws = Workspace::new(h);
+    ws.update(h, q);
+    let mut best = (f64::INFINITY, String::new());
+    for (i, s) in h.shapes.iter().enumerate() {
+        let d = query::distance(&ws.shape_poses[i], &*s.shape, &o.shape_pose, &*o.shape).unwrap().distance;
+        if d < best.0 {
+            best = (d, h.frames[s.link].name.clone());
+        }
+    }
+    best
+}
+
+fn obstacle_scene(shape: &str, at: DVec3) -> Scene {
+    let text = format!(
+        "[[obstacle]]\nname = \"thing\"\n{shape}\nposition = [{}, {}, {}]\nrpy_deg = [10, 20, 30]\n",
+        at.x, at.y, at.z
+    );
+    Scene::parse(&text, data("scene.toml")).unwrap()
+}
+
+#[test]
+fn hand_inside_each_obstacle_shape_collides_and_5_cm_away_does_not() {
+    let h = human();
+    let q = arms_forward(&h);
+    let palm = frame_pos(&h, &q, "right_hand");
+    let shapes = [
+        ("box", "shape = \"box\"\nsize = [0.06, 0.06, 0.06]"),
+        ("sphere", "shape = \"sphere\"\nradius = 0.03"),
+        ("capsule", "shape = \"capsule\"\nradius = 0.02\nlength = 0.04"),
+        ("cylinder", "shape = \"cylinder\"\nradius = 0.025\nlength = 0.05"),
+        ("mesh", "shape = \"mesh\"\nfile = \"cube.stl\"\nscale = 0.3"),
+        ("mesh vertices", "shape = \"mesh\"\nvertices = [[0.03,0,0],[-0.03,0,0],[0,0.03,0],[0,-0.03,0],[0,0,0.03],[0,0,-0.03]]"),
+    ];
+    for (kind, text) in shapes {
+        // Inside: centred on the palm.
+        let scene = obstacle_scene(text, palm);
+        let mut c = Checker::new(&h, &scene);
+        match c.check(&q) {
+            Err(Reason::ObstacleCollision { link, obstacle }) => {
+                assert_eq!(obstacle, "thing", "{kind}");
+                assert_eq!(link, "r_hand", "{kind}");
+            }
+            r => panic!("{kind}: expected a collision, got {r:?}"),
+        }
+        // 5 cm beyond the fingertips (along the arm, +x): move until the gap is 5 cm.
+        let mut s = 0.1;
+        for _ in 0..30 {
+            let scene = obstacle_scene(text, palm + DVec3::X * s);
+            let (gap, _) = body_gap(&h, &q, &scene.obstacles[0]);
+            s += 0.05 - gap;
+        }
+        let scene = obstacle_scene(text, palm + DVec3::X * s);
+        let (gap, nearest) = body_gap(&h, &q, &scene.obstacles[0]);
+        assert!((gap - 0.05).abs() < 1e-6, "{kind}: gap {gap}");
+        assert_eq!(nearest, "r_hand", "{kind}");
+        let mut c = Checker::new(&h, &scene);
+        assert_eq!(c.check(&q), Ok(()), "{kind}");
+        // ...but not with 6 cm of clearance.
+        c.options.clearance = 0.06;
+        assert!(matches!(c.check(&q), Err(Reason::ObstacleCollision { .. })), "{kind}");
+        c.options.clearance = 0.04;
+        assert_eq!(c.check(&q), Ok(()), "{kind}");
+    }
+}
+
+#[test]
+fn obstacle_check_can_be_switched_off_and_names_the_obstacle() {
+    let h = human();
+    let q = h.standing.clone();
+    let text = "[[obstacle]]\nname = \"wall\"\nshape = \"box\"\nsize = [0.1, 3, 3]\nposition = [0, 0, 1]\n";
+    let scene = Scene::parse(text, data("scene.toml")).unwrap();
+    let mut c = Checker::new(&h, &scene);
+    let r = c.check(&q).unwrap_err();
+    assert!(matches!(&r, Reason::ObstacleCollision { obstacle, .. } if obstacle == "wall"));
+    assert!(r.to_string().contains("obstacle \"wall\""), "{r}");
+    c.options.obstacles = false;
+    assert_eq!(c.check(&q), Ok(()));
+}
+
+#[test]
+fn batch_checks() {
+    let h = human();
+    let scene = Scene::empty();
+    let mut c = Checker::new(&h, &scene);
+    let mut bad = h.standing.clone();
+    set(&h, &mut bad, "l_elbow", 2.8);
+    let mut qs = h.standing.clone();
+    qs.extend_from_slice(&bad);
+    qs.extend_from_slice(&lean_forward(&h, 0.3));
+    let r = c.check_batch(&qs, None).unwrap();
+    assert_eq!(r.len(), 3);
+    assert_eq!(r[0], Ok(()));
+    assert!(matches!(r[1], Err(Reason::JointLimit { .. })));
+    assert!(matches!(r[2], Err(Reason::Unbalanced { .. })));
+    let mut out = [false; 3];
+    c.valid_batch(&qs, Some(Mode::STANDING), &mut out).unwrap();
+    assert_eq!(out, [true, false, false]);
+    assert!(c.check_batch(&qs[1..], None).is_err());
+    assert!(c.valid_batch(&qs, None, &mut [false; 2]).is_err());
+    assert_eq!(c.checks(), 6);
+}
+
+#[test]
+fn valid_path_is_repeatable_and_cheap() {
+    // The valid path allocates nothing (see `Checker`); here: many checks in a row give the
+    // same answers and reuse the same buffers.
+    let h = human();
+    let scene = Scene::parse(
+        "[[obstacle]]\nname = \"table\"\nshape = \"box\"\nsize = [0.8, 1.2, 0.04]\nposition = [0.75, 0.0, 0.73]\n",
+        data("scene.toml"),
+    )
+    .unwrap();
+    let mut c = Checker::new(&h, &scene);
+    let n: usize = std::env::var("MULTISKILL_CHECKS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
+    let q = h.standing.clone();
+    let before = c.workspace().body_poses.as_ptr();
+    for _ in 0..n {
+        assert!(c.check(&q).is_ok());
+    }
+    assert_eq!(c.workspace().body_poses.as_ptr(), before);
+}
+
+// --- closed-form distances ------------------------------------------------------------------
+
+fn random_point(rng: &mut ChaCha8Rng) -> DVec3 {
+    DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+}
+
+/// Segment pairs, many of them in the cases that break naive formulas.
+fn segment_pairs(n: usize) -> Vec<[DVec3; 4]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let (p1, q1) = (random_point(&mut rng), random_point(&mut rng));
+        let p2 = random_point(&mut rng);
+        let d = q1 - p1;
+        let pair = match k % 8 {
+            // Parallel, shifted (overlapping or not), same or opposite direction.
+            1 => [p1, q1, p2, p2 + d * rng.random_range(-1.5..1.5)],
+            // Collinear, overlapping or disjoint.
+            2 => {
+                let a = p1 + d * rng.random_range(-1.0..2.0);
+                [p1, q1, a, a + d * rng.random_range(-1.0..1.0)]
+            }
+            // Nearly parallel.
+            3 => {
+                let e = random_point(&mut rng) * 1e-7;
+                [p1, q1, p2, p2 + d + e]
+            }
+            // A point and a segment, or two points.
+            4 => [p1, q1, p2, p2],
+            5 => [p1, p1, p2, p2],
+            // Crossing (touching) segments.
+            6 => {
+                let c = p1 + d * rng.random_range(0.0..1.0);
+                let e = random_point(&mut rng);
+                [p1, q1, c - e * 0.3, c + e * 0.7]
+            }
+            _ => [p1, q1, p2, random_point(&mut rng)],
+        };
+        out.push(pair);
+    }
+    out
+}
+
+#[test]
+fn segment_distance_matches_parry() {
+    let mut worst: f64 = 0.0;
+    for [p1, q1, p2, q2] in segment_pairs(20_000) {
+        let ours = segment_distance_squared(p1, q1, p2, q2).sqrt();
+        let (s1, s2) = (SharedShape::segment(p1, q1), SharedShape::segment(p2, q2));
+        let theirs = query::distance(&Pose::IDENTITY, &*s1, &Pose::IDENTITY, &*s2).unwrap().distance;
+        let err = (ours - theirs).abs();
+        worst = worst.max(err);
+        assert!(err <= 1e-9, "segments {p1:?}-{q1:?} / {p2:?}-{q2:?}: ours {ours}, parry {theirs}");
+        // Symmetric.
+        let back = segment_distance_squared(q2, p2, q1, p1).sqrt();
+        assert!((back - ours).abs() <= 1e-9);
+    }
+    eprintln!("worst |closed form − parry| over segment pairs: {worst:e}");
+}
+
+#[test]
+fn capsule_distance_matches_parry() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut worst: f64 = 0.0;
+    for [p1, q1, p2, q2] in segment_pairs(5_000) {
+        let (ra, rb) = (rng.random_range(0.01..0.2), rng.random_range(0.01..0.2));
+        let ours = collision::capsule_distance(p1, q1, ra, p2, q2, rb).max(0.0);
+        let (a, b) = (SharedShape::capsule(p1, q1, ra), SharedShape::capsule(p2, q2, rb));
+        let theirs = query::distance(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().distance;
+        let err = (ours - theirs).abs();
+        worst = worst.max(err);
+        assert!(err <= 1e-6, "capsules {p1:?}-{q1:?} r{ra} / {p2:?}-{q2:?} r{rb}: ours {ours}, parry {theirs}");
+        let hit = query::intersection_test(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().intersecting;
+        if (ours - 0.0).abs() > 1e-9 || theirs > 1e-9 {
+            assert_eq!(hit, ours <= 0.0, "intersection disagrees at distance {ours}");
+        }
+    }
+    eprintln!("worst |closed form − parry GJK| over capsule pairs: {worst:e}");
+}
+
+#[test]
+fn point_segment_distance() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..2000 {
+        let (p, a, b) = (random_point(&mut rng), random_point(&mut rng), random_point(&mut rng));
+        let ours = point_segment_distance_squared(p, a, b).sqrt();
+        let theirs = segment_distance_squared(p, p, a, b).sqrt();
+        assert!((ours - theirs).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn support_polygon_geometry() {
+    // A unit square given as 8 points with duplicates and an inner point.
+    let mut pts = [
+        multiskill::math::DVec2::new(0.0, 0.0),
+        multiskill::math::DVec2::new(1.0, 0.0),
+        multiskill::math::DVec2::new(1.0, 1.0),
+        multiskill::math::DVec2::new(0.0, 1.0),
+        multiskill::math::DVec2::new(0.5, 0.5),
+        multiskill::math::DVec2::new(1.0, 0.0),
+        multiskill::math::DVec2::new(0.5, 0.0),
+        multiskill::math::DVec2::new(0.2, 0.7),
+    ];
+    let mut hull = [multiskill::math::DVec2::ZERO; 16];
+    let n = convex_hull(&mut pts, &mut hull);
+    assert_eq!(n, 4);
+    let poly = &hull[..n];
+    let sd = |x: f64, y: f64| polygon_signed_distance(poly, multiskill::math::DVec2::new(x, y));
+    assert!((sd(0.5, 0.5) - 0.5).abs() < 1e-12);
+    assert!((sd(0.9, 0.5) - 0.1).abs() < 1e-12);
+    assert!((sd(1.5, 0.5) + 0.5).abs() < 1e-12);
+    assert!((sd(2.0, 2.0) + 2f64.sqrt()).abs() < 1e-12);
+    assert!(polygon_signed_distance(&[], multiskill::math::DVec2::ZERO).is_infinite());
+}

@@ -1,0 +1,57 @@
+"""multiskill: whole-body humanoid motion planning by skill coordination.
+
+After Kallmann & Jiang, "A Motion Planning Framework for Skill Coordination and Learning"
+(2010). The planning core is Rust (``multiskill._native``); this package is its Python face.
+
+    >>> import multiskill as ms
+    >>> h = ms.Humanoid.builtin("human")
+    >>> scene = ms.Scene.empty()
+    >>> q = h.standing()
+    >>> bool(scene.check(h, q)), h.mode(q)
+    (True, 'ssff')
+
+Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` of length
+``h.nq``; modes are four letters [left foot, right foot, left hand, right hand], each ``s``
+(support), ``f`` (free) or ``m`` (manipulating): ``"ssff"`` is standing.
+"""
+
+from __future__ import annotations
+
+from . import errors, models, robots
+from ._humanoid import Humanoid
+from ._native import BatchCheck, CheckResult
+from ._native import __version__ as __version__
+from ._scene import Obstacle, Scene, Task
+from .errors import (
+    FileError,
+    InternalError,
+    InvalidArgumentError,
+    MissingPackageError,
+    ModelError,
+    MultiskillError,
+    ParseError,
+)
+
+__all__ = [
+    "__version__",
+    # models and scenes
+    "Humanoid",
+    "Scene",
+    "Obstacle",
+    "Task",
+    # validity
+    "CheckResult",
+    "BatchCheck",
+    # errors
+    "MultiskillError",
+    "FileError",
+    "ParseError",
+    "ModelError",
+    "InvalidArgumentError",
+    "MissingPackageError",
+    "InternalError",
+    # submodules
+    "errors",
+    "models",
+    "robots",
+]

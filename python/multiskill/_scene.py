@@ -1,0 +1,117 @@
+"""``multiskill.Scene``: the native scene plus Python-friendly views and model loading."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Union
+
+import numpy as np
+
+from ._humanoid import Humanoid
+from ._native import Scene as _NativeScene
+from .errors import InvalidArgumentError
+
+__all__ = ["Scene", "Obstacle", "Task"]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """One obstacle of a scene.
+
+    ``shape`` is ``"box"``, ``"sphere"``, ``"capsule"``, ``"cylinder"`` or ``"mesh"``;
+    ``pose`` its (4, 4) world pose (capsule and cylinder axes along its local z);
+    ``params`` the shape's parameters: ``size`` (full extents, (3,)) for a box, ``radius``,
+    ``length`` (the straight part) for capsules and cylinders, ``vertices`` ((m, 3), the
+    convex hull's, already scaled), ``file`` and ``scale`` for a mesh.
+    """
+
+    name: str
+    shape: str
+    pose: np.ndarray
+    params: Dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def position(self) -> np.ndarray:
+        """The obstacle's centre in the world, (3,)."""
+        return self.pose[:3, 3].copy()
+
+    def __repr__(self) -> str:
+        p = ", ".join(f"{k}={_short(v)}" for k, v in self.params.items() if k != "vertices")
+        return f"Obstacle({self.name!r}, {self.shape}, position={_short(self.position)}{', ' + p if p else ''})"
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A reaching task: ``hand`` (``"left"``, ``"right"``, ``"either"``), ``target`` palm
+    position (3,) in the world, optional ``orientation`` (4, 4 rotation) and ``tolerance``
+    (metres)."""
+
+    hand: str
+    target: np.ndarray
+    tolerance: float
+    orientation: Optional[np.ndarray] = None
+
+    def __repr__(self) -> str:
+        o = "" if self.orientation is None else ", with orientation"
+        return f"Task({self.hand} hand to {_short(self.target)}, tolerance={self.tolerance:g} m{o})"
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, np.ndarray):
+        return "[" + ", ".join(f"{x:.4g}" for x in v.ravel()) + "]"
+    return repr(v)
+
+
+class Scene(_NativeScene):
+    """A scene: the floor (z = 0), named obstacles, where the humanoid stands, the task.
+
+    ::
+
+        scene = Scene.load("examples/reach.toml")
+        h = scene.load_humanoid()
+        q = scene.start(h)                 # standing at the scene's placement
+        r = scene.check(h, q)              # r.valid, r.reason, r.kind, r.details
+    """
+
+    @property
+    def obstacles(self) -> List[Obstacle]:
+        """The obstacles, in file order."""
+        out = []
+        for d in self.obstacle_dicts:
+            d = dict(d)
+            out.append(Obstacle(name=d.pop("name"), shape=d.pop("shape"), pose=d.pop("pose"), params=d))
+        return out
+
+    @property
+    def task(self) -> Optional[Task]:
+        """The task, or None."""
+        d = self.task_dict
+        if d is None:
+            return None
+        return Task(hand=d["hand"], target=d["target"], tolerance=d["tolerance"], orientation=d["orientation"])
+
+    def load_humanoid(self, default: Optional[str] = None) -> Humanoid:
+        """The humanoid the scene names: a built-in model, a robot from its pip package
+        (``model = "romeo"``), or ``{ urdf = ..., limbs = ... }`` files.
+
+        If the scene names none, loads ``default`` (a model name, e.g. ``"human"``) or raises
+        :class:`~multiskill.errors.InvalidArgumentError` if that is None too.
+        """
+        p = self.placement
+        if p is None:
+            if default is None:
+                where = self.path or "the scene"
+                raise InvalidArgumentError(f"{where}: names no humanoid (add a [humanoid] table with `model`), and no default model was given")
+            return Humanoid.load(default)
+        m = p["model"]
+        if "builtin" in m:
+            return Humanoid.builtin(m["builtin"])
+        if "name" in m:
+            return Humanoid.robot(m["name"])
+        return Humanoid.from_urdf(m["urdf"], m["limbs"])
+
+    def __repr__(self) -> str:
+        return super().__repr__()
