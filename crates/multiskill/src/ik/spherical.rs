@@ -318,11 +318,12 @@ impl Spherical7 {
         let mut best = Best::<7>::new();
         self.candidates_at(chain, setup, psi, seed, &mut |vals| {
             let mut v = *vals;
-            if let Err(e) = chain.fit_hinges(&mut v, seed) {
+            let n = chain.dof();
+            if let Err(e) = chain.fit_hinges(&mut v[..n], &seed[..n]) {
                 best.fail(IkFailure::Limit(e));
                 return;
             }
-            if let Err(e) = chain.check_balls(h, &v, q) {
+            if let Err(e) = chain.check_balls(h, &v[..n], q) {
                 best.fail(IkFailure::Limit(e));
                 return;
             }
@@ -431,8 +432,11 @@ impl Spherical7 {
     }
 
     /// 5-DOF arm: the position exactly (shoulder 3 + elbow, orbit angle ψ), and of the
-    /// orientation what the forearm twist allows: the twist that best aligns the hand with the
-    /// target orientation (the paper's "pre-defined constrained target orientation", §2.1).
+    /// orientation what five joints allow (the paper's "constrained target orientation",
+    /// §2.1). With a full pose target, ψ is chosen in closed form to point the forearm-twist
+    /// axis along the target's (it sweeps a cone about the shoulder–wrist line:
+    /// `f(ψ)·f_t = A cos ψ + B sin ψ + C`), then the twist matches the rest of the orientation.
+    /// A reachable pose is met exactly; otherwise the nearest orientation is returned.
     pub fn solve5(
         &self,
         chain: &LimbChain,
@@ -445,41 +449,53 @@ impl Spherical7 {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed[..5]);
         let (pos_target, rot_target) = match *target {
-            IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(p.rotation)),
+            IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
             other => (other, None),
         };
-        // Position with the seed twist: the end point lies off the twist axis only if the
-        // model puts it there; on the axis (the usual case) the twist does not move it.
-        let psi = match orbit {
+        let setup = self.setup(chain, &pos_target, &seed)?;
+        let preferred = match orbit {
             OrbitChoice::Fixed(p) => p,
             OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
         };
-        let search = !matches!(orbit, OrbitChoice::Fixed(_));
-        let setup = self.setup(chain, &pos_target, &seed)?;
-        let mut tried = 0;
-        let step = 0.1;
-        loop {
-            let off = ((tried + 1) / 2) as f64 * step * if tried % 2 == 1 { 1.0 } else { -1.0 };
-            if off.abs() > std::f64::consts::PI {
-                return Err(IkFailure::NoFeasibleOrbit);
+        // Orbit angles to try, best first.
+        let mut psis = [0.0f64; 4];
+        let mut n_psi = 0;
+        if let (Some(r_t), false) = (rot_target, matches!(orbit, OrbitChoice::Fixed(_))) {
+            let a4 = chain.axes[4];
+            let f_t = r_t * (chain.t_last_end.rotation.inverse() * a4);
+            let (elbows, ne) = setup.elbows;
+            for &theta in elbows.iter().take(ne) {
+                let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
+                let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+                let f0 = r0 * k3 * chain.origins[4].rotation * a4;
+                let f0p = f0 - v * v.dot(f0);
+                let a = f0p.dot(f_t);
+                let b = self.orbit_sign * v.cross(f0).dot(f_t);
+                psis[n_psi] = b.atan2(a);
+                n_psi += 1;
             }
-            let psi_k = super::subproblems::wrap_angle(psi + off);
-            let mut best = Best::<7>::new();
-            self.candidates_at(chain, &setup, psi_k, &seed, &mut |vals| {
+        }
+        psis[n_psi] = preferred;
+        n_psi += 1;
+        let mut best = Best::<7>::new();
+        let mut best_rot_err = f64::INFINITY;
+        let mut best_psi = preferred;
+        for &psi in &psis[..n_psi] {
+            self.candidates_at(chain, &setup, psi, &seed, &mut |vals| {
                 let mut v = *vals;
+                let mut rot_err = 0.0;
                 if let Some(r_t) = rot_target {
-                    // Twist about the forearm axis that best matches the target orientation.
+                    // The twist about the forearm axis that best matches the target orientation.
                     let mut poses = [Pose::IDENTITY; 5];
                     let mut v0 = v;
                     v0[4] = 0.0;
                     chain.body_poses(&v0[..5], &mut poses);
                     let r_end0 = (poses[4] * chain.t_last_end).rotation;
-                    let r_t_b = chain.t_b_base.rotation * r_t;
                     let axis_b = poses[4].rotation * chain.axes[4];
-                    // Best twist: the rotation about axis_b closest to r_t_b·r_end0⁻¹.
-                    let d = r_t_b * r_end0.inverse();
-                    let proj = d.xyz().dot(axis_b);
-                    v[4] = 2.0 * proj.atan2(d.w);
+                    let d = r_t * r_end0.inverse();
+                    let d = if d.w < 0.0 { -d } else { d };
+                    v[4] = 2.0 * d.xyz().dot(axis_b).atan2(d.w);
+                    rot_err = crate::math::rotation_angle_between(DQuat::from_axis_angle(axis_b, v[4]) * r_end0, r_t);
                 }
                 if let Err(e) = chain.fit_hinges(&mut v[..5], &seed[..5]) {
                     best.fail(IkFailure::Limit(e));
@@ -489,13 +505,27 @@ impl Spherical7 {
                     best.fail(IkFailure::Limit(e));
                     return;
                 }
-                best.offer(&v, &seed);
+                // Orientation first (to 1e-9 rad), then nearness to the seed.
+                let cost: f64 = v[..5].iter().zip(&seed[..5]).map(|(a, b)| (a - b) * (a - b)).sum();
+                let better = !best.found
+                    || rot_err < best_rot_err - 1e-9
+                    || (rot_err <= best_rot_err + 1e-9 && cost < best.cost);
+                if better {
+                    best.vals = v;
+                    best.cost = cost;
+                    best.found = true;
+                    best_rot_err = rot_err;
+                    best_psi = psi;
+                }
             });
-            if best.found || !search {
-                return finish_with_accept(best, chain, q, &seed, Some(psi_k), setup.shortfall, accept);
-            }
-            tried += 1;
         }
+        if !best.found {
+            if let OrbitChoice::Search { preferred, step } = orbit {
+                // Position only, searching ψ as the paper does.
+                return self.solve7(chain, h, &pos_target, OrbitChoice::Search { preferred, step }, q, accept);
+            }
+        }
+        finish_with_accept(best, chain, q, &seed, Some(best_psi), setup.shortfall, accept)
     }
 }
 
