@@ -85,5 +85,26 @@ class Humanoid(_NativeHumanoid):
             return f"robot:{self._robot}"
         return super().source
 
+    def __reduce__(self):
+        """Pickles as the recipe that loads the model again (for process pools)."""
+        src = super().source
+        if self._robot is not None:
+            return (_load_robot, (type(self), self._robot))
+        if src.startswith("builtin:"):
+            return (_load_builtin, (type(self), src.split(":", 1)[1]))
+        return (_load_files, (type(self), self.urdf_path, self.limbs_path))
+
     def __repr__(self) -> str:
         return f"<Humanoid {self.name!r} dof={self.dof} nq={self.nq} source={self.source}>"
+
+
+def _load_builtin(cls: type, name: str) -> Humanoid:
+    return cls.builtin(name)
+
+
+def _load_robot(cls: type, name: str) -> Humanoid:
+    return cls.robot(name)
+
+
+def _load_files(cls: type, urdf: str, limbs: str) -> Humanoid:
+    return cls.from_files(urdf, limbs)

@@ -46,8 +46,8 @@ class Obstacle:
 @dataclass(frozen=True, eq=False)
 class Task:
     """A reaching task: ``hand`` (``"left"``, ``"right"``, ``"either"``), ``target`` palm
-    position (3,) in the world, optional ``orientation`` (4, 4 rotation) and ``tolerance``
-    (metres)."""
+    position (3,) in the world, optional hand ``orientation`` ((3, 3) rotation matrix, world
+    frame) and ``tolerance`` (metres)."""
 
     hand: str
     target: np.ndarray
@@ -112,6 +112,3 @@ class Scene(_NativeScene):
         if "name" in m:
             return Humanoid.robot(m["name"])
         return Humanoid.from_urdf(m["urdf"], m["limbs"])
-
-    def __repr__(self) -> str:
-        return super().__repr__()

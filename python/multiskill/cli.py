@@ -38,8 +38,15 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 
 
+class _UsageError(Exception):
+    """A combination of arguments argparse cannot reject by itself."""
+
+
 @dataclass(frozen=True)
 class Command:
+    """A subcommand: its name, one-line help, argument declarations and runner (which
+    returns the exit code)."""
+
     name: str
     help: str
     add_arguments: Callable[[argparse.ArgumentParser], None]
@@ -89,10 +96,14 @@ def _run_check(args: argparse.Namespace) -> int:
     com = h.com(q)
     mode = h.mode(q)
     task = scene.task
-    hand_error = None
-    if task is not None and task.hand in ("left", "right"):
-        hand = h.frame_pose(f"{task.hand}_hand", q)[:3, 3]
-        hand_error = float(np.linalg.norm(hand - task.target))
+    # Distance of the task's hand (the closer one for "either") from the target, at the start.
+    hand_error: Optional[float] = None
+    closest_hand: Optional[str] = None
+    if task is not None:
+        hands = ("left", "right") if task.hand == "either" else (task.hand,)
+        dists = {s: float(np.linalg.norm(h.frame_pose(f"{s}_hand", q)[:3, 3] - task.target)) for s in hands}
+        closest_hand = min(dists, key=dists.__getitem__)
+        hand_error = dists[closest_hand]
     placement = scene.placement
 
     if args.json:
@@ -123,6 +134,7 @@ def _run_check(args: argparse.Namespace) -> int:
                 "tolerance": task.tolerance,
                 "orientation": task.orientation,
                 "hand_distance": hand_error,
+                "closest_hand": closest_hand,
             },
         }
         print(json.dumps(_jsonable(out), indent=2, allow_nan=False))
@@ -153,7 +165,7 @@ def _run_check(args: argparse.Namespace) -> int:
                 line += ", with orientation"
             print(f"{'task':<{w}}{line}")
             if hand_error is not None:
-                print(f"{'':<{w}}the {task.hand} hand is {hand_error:.3f} m from the target at the start")
+                print(f"{'':<{w}}the {closest_hand} hand is {hand_error:.3f} m from the target at the start")
     return EXIT_OK if result.valid else EXIT_NO
 
 
@@ -188,10 +200,6 @@ COMMANDS: List[Command] = [
 
 
 # --- entry point -------------------------------------------------------------------------
-
-
-class _UsageError(Exception):
-    """A combination of arguments argparse cannot reject by itself."""
 
 
 def build_parser() -> argparse.ArgumentParser:

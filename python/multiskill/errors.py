@@ -45,9 +45,13 @@ class FileError(MultiskillError, OSError):
     def __init__(self, message: str, path: Optional[str] = None) -> None:
         super().__init__(message)
         self.path = path
+        self.filename = path
 
     def __str__(self) -> str:  # OSError's own __str__ formats errno/strerror, which we lack
         return str(self.args[0]) if self.args else ""
+
+    def __reduce__(self):  # keep the attributes across pickling (process pools)
+        return (type(self), (str(self), self.path))
 
 
 class ParseError(MultiskillError, ValueError):
@@ -64,6 +68,9 @@ class ParseError(MultiskillError, ValueError):
         self.path = path
         self.field = field
 
+    def __reduce__(self):
+        return (type(self), (str(self), self.path, self.field))
+
 
 class ModelError(MultiskillError, ValueError):
     """The model is inconsistent (a URDF and its limb map disagree...). ``.model`` names it."""
@@ -73,6 +80,9 @@ class ModelError(MultiskillError, ValueError):
     def __init__(self, message: str, model: Optional[str] = None) -> None:
         super().__init__(message)
         self.model = model
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.model))
 
 
 class InvalidArgumentError(MultiskillError, ValueError):
@@ -87,6 +97,9 @@ class MissingPackageError(MultiskillError, ImportError):
     def __init__(self, message: str, package: Optional[str] = None) -> None:
         super().__init__(message)
         self.package = package
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.package))
 
 
 class InternalError(MultiskillError, RuntimeError):

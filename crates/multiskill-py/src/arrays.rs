@@ -36,45 +36,50 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
 }
 
-/// A configuration vector of length `nq`. The root quaternion must be non-zero; values must
-/// be finite when `finite` is set.
-pub fn config(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, finite: bool) -> PyResult<Vec<f64>> {
+/// A configuration vector of length `nq`. With `kinematic` (FK, COM, Jacobians: functions
+/// that return numbers, not a verdict) the values must be finite and the root quaternion
+/// non-zero; otherwise (validity) such values reach the checker, which says why they are
+/// invalid.
+pub fn config(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, kinematic: bool) -> PyResult<Vec<f64>> {
     let py = obj.py();
     let expected = format!("({nq},)");
     let (shape, q) = read(obj, arg, &expected)?;
     if shape != [nq] {
         return Err(invalid_argument(py, format!("{arg}: expected shape {expected} (nq = 7 + joints), got shape {}", shape_str(&shape))));
     }
-    check_row(py, &q, arg, None, finite)?;
+    if kinematic {
+        check_row(py, &q, arg, None)?;
+    }
     Ok(q)
 }
 
-/// A batch of configurations, shape (n, nq). Returns (n, row-major data).
-pub fn configs(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, finite: bool) -> PyResult<(usize, Vec<f64>)> {
+/// A batch of configurations, shape (n, nq). Returns (n, row-major data). `kinematic` as
+/// for [`config`], per row.
+pub fn configs(obj: &Bound<'_, PyAny>, arg: &str, nq: usize, kinematic: bool) -> PyResult<(usize, Vec<f64>)> {
     let py = obj.py();
     let expected = format!("(n, {nq})");
     let (shape, data) = read(obj, arg, &expected)?;
     if shape.len() != 2 || shape[1] != nq {
         return Err(invalid_argument(py, format!("{arg}: expected shape {expected} (one configuration per row), got shape {}", shape_str(&shape))));
     }
-    for (i, row) in data.chunks_exact(nq).enumerate() {
-        check_row(py, row, arg, Some(i), finite)?;
+    if kinematic && nq > 0 {
+        for (i, row) in data.chunks_exact(nq).enumerate() {
+            check_row(py, row, arg, Some(i))?;
+        }
     }
     Ok((shape[0], data))
 }
 
-fn check_row(py: Python<'_>, q: &[f64], arg: &str, row: Option<usize>, finite: bool) -> PyResult<()> {
+fn check_row(py: Python<'_>, q: &[f64], arg: &str, row: Option<usize>) -> PyResult<()> {
     let at = |what: String| match row {
         Some(i) => format!("{arg}[{i}]: {what}"),
         None => format!("{arg}: {what}"),
     };
-    if finite {
-        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-            return Err(invalid_argument(py, at(format!("value {i} is {} (values must be finite)", q[i]))));
-        }
+    if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+        return Err(invalid_argument(py, at(format!("value {i} is {} (values must be finite)", q[i]))));
     }
     let n2: f64 = q[3..7].iter().map(|v| v * v).sum();
-    if !(n2 > 1e-12) && !q[3..7].iter().any(|v| v.is_nan()) {
+    if n2 <= 1e-12 {
         return Err(invalid_argument(py, at("the root quaternion q[3:7] = (qx, qy, qz, qw) is zero".into())));
     }
     Ok(())
@@ -103,4 +108,11 @@ pub fn pose4<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyAny>> {
     let mut v = Vec::with_capacity(16);
     push_pose(&mut v, p);
     shaped(py, v, &[4, 4])
+}
+
+/// A rotation as a (3, 3) matrix.
+pub fn rot3<'py>(py: Python<'py>, r: multiskill::math::DQuat) -> PyResult<Bound<'py, PyAny>> {
+    let rows = pose_to_rows(&Pose::from_rotation(r));
+    let v: Vec<f64> = rows[..3].iter().flat_map(|row| row[..3].iter().copied()).collect();
+    shaped(py, v, &[3, 3])
 }

@@ -55,7 +55,10 @@ pub fn to_py(py: Python<'_>, err: multiskill::Error) -> PyErr {
     use multiskill::Error as E;
     let message = err.to_string();
     match err {
-        E::Io { path, .. } => make(py, &FILE_ERROR, "FileError", message, &[("path", Some(path.display().to_string()))]),
+        E::Io { path, .. } => {
+            let p = Some(path.display().to_string());
+            make(py, &FILE_ERROR, "FileError", message, &[("path", p.clone()), ("filename", p)])
+        }
         E::Parse { path, field, .. } => make(
             py,
             &PARSE_ERROR,
@@ -102,4 +105,11 @@ pub fn guard<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> 
             ))
         }
     }
+}
+
+/// Test hook: panics inside [`guard`], to check that a Rust panic reaches Python as
+/// `multiskill.errors.InternalError` (and never as pyo3's `PanicException`).
+#[pyfunction]
+pub fn _panic_for_tests(py: Python<'_>, message: &str) -> PyResult<()> {
+    guard(py, || -> PyResult<()> { panic!("{message}") })
 }

@@ -60,7 +60,7 @@ impl PyHumanoid {
     fn py_new(py: Python<'_>, builtin: Option<String>, urdf: Option<PathBuf>, limbs: Option<PathBuf>) -> PyResult<Self> {
         guard(py, || {
             let h = match (builtin, urdf, limbs) {
-                (Some(name), None, None) => Humanoid::builtin(&name),
+                (Some(name), None, None) => py.detach(|| Humanoid::builtin(&name)),
                 (None, Some(u), Some(l)) => py.detach(|| Humanoid::from_files(&u, &l)),
                 (None, Some(_), None) => return Err(invalid_argument(py, "limbs: a URDF needs a limb map (limbs=path to a .limbs.toml file)")),
                 (None, None, Some(_)) => return Err(invalid_argument(py, "urdf: a limb map needs its URDF (urdf=path)")),

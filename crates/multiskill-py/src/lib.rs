@@ -16,6 +16,8 @@ mod _native {
     use pyo3::prelude::*;
 
     #[pymodule_export]
+    use crate::errors::_panic_for_tests;
+    #[pymodule_export]
     use crate::humanoid::PyHumanoid;
     #[pymodule_export]
     use crate::scene::PyScene;

@@ -12,7 +12,7 @@ use pyo3::types::{PyDict, PyType};
 use multiskill::scene::{Geometry, ModelRef, Scene};
 use multiskill::validity::{Checker, Options};
 
-use crate::arrays::{config, configs, pose4, shaped, vec1};
+use crate::arrays::{config, configs, pose4, rot3, shaped, vec1};
 use crate::errors::{guard, invalid_argument, IntoPyResult};
 use crate::humanoid::PyHumanoid;
 use crate::validity::{options_dict, parse_mode, parse_options, BatchCheck, CheckResult};
@@ -141,7 +141,7 @@ impl PyScene {
         Ok(out)
     }
 
-    /// The task as a dict (``hand``, ``target`` (3,), ``orientation`` (4, 4) or None,
+    /// The task as a dict (``hand``, ``target`` (3,), ``orientation`` (3, 3) rotation or None,
     /// ``tolerance`` metres), or None.
     #[getter]
     fn task_dict<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -151,7 +151,7 @@ impl PyScene {
         d.set_item("target", vec1(py, t.target.to_array().to_vec()))?;
         let orientation = match t.orientation {
             None => None,
-            Some(r) => Some(pose4(py, &multiskill::math::Pose::from_rotation(r))?),
+            Some(r) => Some(rot3(py, r)?),
         };
         d.set_item("orientation", orientation)?;
         d.set_item("tolerance", t.tolerance)?;

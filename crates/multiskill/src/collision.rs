@@ -16,9 +16,12 @@ use crate::scene::{Obstacle, Scene};
 /// Below this squared length a segment is treated as a point.
 const DEGENERATE2: f64 = 1e-24;
 
+/// Below this value of sin²(angle) two segments are treated as parallel.
+const PARALLEL_SIN2: f64 = 1e-20;
+
 /// Parameters `(s, t)` in `[0, 1]²` of the closest points `p1 + s·(q1 − p1)` and
 /// `p2 + t·(q2 − p2)` between two segments. Exact for parallel and degenerate (point)
-/// segments; after Ericson, *Real-Time Collision Detection*, §5.1.9.
+/// segments; the clamping follows Ericson, *Real-Time Collision Detection*, §5.1.9.
 #[inline]
 pub fn closest_segment_params(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64) {
     let d1 = q1 - p1;
@@ -38,11 +41,13 @@ pub fn closest_segment_params(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f6
         return ((-c / a).clamp(0.0, 1.0), 0.0);
     }
     let b = d1.dot(d2);
-    let denom = a * e - b * b;
-    // Parallel: any s works for the infinite lines; s = 0 and the clamping below finds the
-    // true minimum over the segments. Nearly parallel: the objective is flat along the
-    // lines, so an ill-conditioned s costs only a second-order error in the distance.
-    let mut s = if denom > 0.0 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+    // The lines' closest point from cross products rather than Ericson's (b·f − c·e) /
+    // (a·e − b²): relative error ~ε/sin θ instead of ~ε/sin²θ, which keeps nearly parallel
+    // segments exact to ~1e-15. Parallel: any s is a line optimum; s = 0 and the clamping
+    // below find the segments' one.
+    let n = d1.cross(d2);
+    let nn = n.length_squared();
+    let mut s = if nn > PARALLEL_SIN2 * a * e { ((-r).cross(d2).dot(n) / nn).clamp(0.0, 1.0) } else { 0.0 };
     let mut t = (b * s + f) / e;
     if t < 0.0 {
         t = 0.0;

@@ -49,6 +49,7 @@ impl ModelRef {
 /// Where and how the humanoid stands at the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Placement {
+    /// The model to load.
     pub model: ModelRef,
     /// Standing position on the floor (x, y), metres.
     pub position: DVec2,
@@ -72,6 +73,7 @@ pub enum Hand {
 }
 
 impl Hand {
+    /// The keyword used in scene files: `left`, `right`, `either`.
     pub fn as_str(self) -> &'static str {
         match self {
             Hand::Left => "left",
@@ -79,6 +81,7 @@ impl Hand {
             Hand::Either => "either",
         }
     }
+    /// The hand named by a keyword ([`Hand::as_str`]'s inverse).
     pub fn parse(s: &str) -> Option<Hand> {
         match s {
             "left" => Some(Hand::Left),
@@ -98,6 +101,7 @@ impl std::fmt::Display for Hand {
 /// A reaching task: a hand, a target and a tolerance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
+    /// The hand to reach with.
     pub hand: Hand,
     /// Target position of the palm centre, world frame, metres.
     pub target: DVec3,
@@ -112,6 +116,7 @@ pub struct Task {
 pub enum Geometry {
     /// Full extents along the local x, y, z axes.
     Box { size: DVec3 },
+    /// Centred on the obstacle's origin.
     Sphere { radius: f64 },
     /// Along the local z axis; `length` is the straight part (caps excluded).
     Capsule { radius: f64, length: f64 },
@@ -183,10 +188,13 @@ impl Geometry {
 /// An obstacle, ready for queries.
 #[derive(Clone)]
 pub struct Obstacle {
+    /// Unique within its scene; reasons name obstacles by it.
     pub name: String,
+    /// The geometry as described.
     pub geometry: Geometry,
     /// `T_world_obstacle` (capsule and cylinder axes are its local z).
     pub pose: Pose,
+    /// The parry shape queries use.
     pub shape: SharedShape,
     /// The parry shape's world pose (`pose` composed with the shape's own axis convention).
     pub shape_pose: Pose,
@@ -254,14 +262,18 @@ impl Obstacle {
 /// A scene: floor, obstacles, optional humanoid placement and task.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// Free text from the file's `name`.
     pub name: Option<String>,
     /// The file it was read from, if any.
     pub path: Option<PathBuf>,
     /// Whether the floor (the half-space z ≤ 0) is an obstacle. The feet stand on z = 0
     /// either way.
     pub floor: bool,
+    /// Who stands where, if the scene says.
     pub humanoid: Option<Placement>,
+    /// Obstacles in file order (unique names).
     pub obstacles: Vec<Obstacle>,
+    /// The reaching task, if the scene has one.
     pub task: Option<Task>,
 }
 
@@ -367,7 +379,7 @@ impl Scene {
         Ok(Scene {
             name: raw.name,
             path: Some(path.to_path_buf()),
-            floor: raw.floor.map_or(true, |f| f.enabled),
+            floor: raw.floor.map(|f| f.enabled).unwrap_or(true),
             humanoid,
             obstacles,
             task,
@@ -594,6 +606,14 @@ pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> Error 
     }
 }
 
+/// Whether `s` is at most as long as the best match so far (later, deeper matches win ties).
+fn shorter(s: &Range<usize>, best: &Option<(usize, String)>) -> bool {
+    match best {
+        None => true,
+        Some((l, _)) => s.len() <= *l,
+    }
+}
+
 fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
     outer.start <= inner.start && inner.end <= outer.end && outer.start < outer.end
 }
@@ -608,7 +628,7 @@ fn find_span_path_table(t: &toml::de::DeTable, span: &Range<usize>, cur: &mut St
         }
         cur.push_str(k.get_ref());
         for s in [k.span(), v.span()] {
-            if contains(&s, span) && best.as_ref().map_or(true, |(l, _)| s.len() <= *l) {
+            if contains(&s, span) && shorter(&s, best) {
                 *best = Some((s.len(), cur.clone()));
             }
         }
@@ -625,7 +645,7 @@ fn find_span_path_value(v: &toml::de::DeValue, span: &Range<usize>, cur: &mut St
                 let len = cur.len();
                 cur.push_str(&format!("[{i}]"));
                 let s = item.span();
-                if contains(&s, span) && best.as_ref().map_or(true, |(l, _)| s.len() <= *l) {
+                if contains(&s, span) && shorter(&s, best) {
                     *best = Some((s.len(), cur.clone()));
                 }
                 find_span_path_value(item.get_ref(), span, cur, best);

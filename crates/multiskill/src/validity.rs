@@ -31,6 +31,7 @@ pub enum Contact {
 }
 
 impl Contact {
+    /// The mode-string letter: `s`, `f` or `m`.
     pub fn as_char(self) -> char {
         match self {
             Contact::Support => 's',
@@ -38,6 +39,7 @@ impl Contact {
             Contact::Manipulating => 'm',
         }
     }
+    /// The state a mode-string letter stands for.
     pub fn from_char(c: char) -> Option<Contact> {
         match c {
             's' => Some(Contact::Support),
@@ -123,13 +125,17 @@ impl FromStr for Mode {
 /// What validity checks and how strictly. Every check can be switched off.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
+    /// Hinge ranges and ball-joint swing–twist limits.
     pub joint_limits: bool,
+    /// Body against body, over the model's pair list.
     pub self_collision: bool,
+    /// Body against the scene's obstacles.
     pub obstacles: bool,
     /// Body against the floor (also needs the scene's floor enabled).
     pub floor: bool,
     /// Supporting feet must be on the floor.
     pub support: bool,
+    /// Static balance: the COM projection inside the support polygon, with a margin.
     pub balance: bool,
     /// Required distance of the COM projection inside the support polygon, metres. Also used
     /// by [`Checker::mode`]: a foot is free only when the COM is this far inside the other sole.
@@ -146,7 +152,7 @@ pub struct Options {
 }
 
 impl Default for Options {
-    /// Margin 1 cm (about a tenth of a human sole's width, a sixth of HOAP-3's), floor
+    /// Margin 1 cm (a tenth of the human's sole width, an eighth of HOAP-3's), floor
     /// tolerance 1 mm, tilt 1°, no clearance.
     fn default() -> Self {
         Options {
@@ -335,6 +341,7 @@ impl<'a> Checker<'a> {
         Checker::with_options(h, scene, Options::default())
     }
 
+    /// A checker with the given options.
     pub fn with_options(h: &'a Humanoid, scene: &'a Scene, options: Options) -> Checker<'a> {
         let foot = |limb: LimbName| {
             let l = h.limb(limb);
@@ -360,10 +367,12 @@ impl<'a> Checker<'a> {
         Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0 }
     }
 
+    /// The model checked.
     pub fn humanoid(&self) -> &'a Humanoid {
         self.h
     }
 
+    /// The scene checked against.
     pub fn scene(&self) -> &'a Scene {
         self.scene
     }

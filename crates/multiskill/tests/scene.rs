@@ -208,6 +208,12 @@ fn examples_load() {
         if p.extension().is_some_and(|e| e == "toml") {
             let s = Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert!(s.humanoid.is_some() && s.task.is_some(), "{}", p.display());
+            // The humanoid's standing placement is valid in its scene.
+            let placement = s.humanoid.as_ref().unwrap();
+            let h = placement.model.load().unwrap();
+            let q = placement.standing(&h);
+            let mut c = multiskill::validity::Checker::new(&h, &s);
+            assert_eq!(c.check(&q), Ok(()), "{}", p.display());
             n += 1;
         }
     }

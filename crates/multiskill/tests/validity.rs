@@ -80,8 +80,6 @@ fn arms_forward(h: &Humanoid) -> Vec<f64> {
     let mut q = h.standing.clone();
     set(h, &mut q, "l_shoulder_flex", std::f64::consts::FRAC_PI_2);
     set(h, &mut q, "r_shoulder_flex", std::f64::consts::FRAC_PI_2);
-    set(h, &mut q, "l_shoulder_abd", 0.0);
-    set(h, &mut q, "r_shoulder_abd", 0.0);
     q
 }
 
@@ -167,15 +165,16 @@ fn arm_into_the_torso_collides_and_names_the_pair() {
         }
         r => panic!("expected a self-collision, got {r:?}"),
     }
-    // Forearm folded onto the belly: elbow bent 90°, upper arm turned inward.
+    // Forearm folded onto the belly: elbow bent 115°, upper arm turned inward by 70°.
     let mut q = h.standing.clone();
-    set(&h, &mut q, "r_shoulder_abd", 0.0);
-    set(&h, &mut q, "r_elbow", 1.57);
+    set(&h, &mut q, "r_shoulder_abd", 0.2);
+    set(&h, &mut q, "r_elbow", 2.0);
     set(&h, &mut q, "r_shoulder_rot", 1.2);
     match c.check(&q) {
         Err(Reason::SelfCollision { link_a, link_b }) => {
             let pair = [link_a.as_str(), link_b.as_str()];
-            assert!(pair.contains(&"r_forearm") || pair.contains(&"r_hand"), "{pair:?}");
+            assert!(pair.contains(&"r_forearm"), "{pair:?}");
+            assert!(pair.contains(&"chest") || pair.contains(&"pelvis"), "{pair:?}");
         }
         r => panic!("expected a self-collision, got {r:?}"),
     }
@@ -224,7 +223,6 @@ fn swing_and_twist_limits_name_the_ball() {
     // Shoulder extension (arm backwards) of 75°: inside the hinge range (±180°), outside the
     // 60° extension half-axis of the swing cone.
     let mut q = h.standing.clone();
-    set(&h, &mut q, "l_shoulder_abd", 0.0);
     set(&h, &mut q, "l_shoulder_flex", -75f64.to_radians());
     match c.check(&q) {
         Err(r @ Reason::JointLimit { violation: LimitViolation::Swing { .. }, .. }) => {
@@ -246,9 +244,10 @@ fn swing_and_twist_limits_name_the_ball() {
         Err(r @ Reason::JointLimit { violation: LimitViolation::Twist { .. }, .. }) => {
             let Reason::JointLimit { name, violation: LimitViolation::Twist { twist, upper, .. }, .. } = &r else { unreachable!() };
             assert_eq!(name, "left_shoulder");
-            assert!(twist > upper);
+            // About 80° − 70° (the standing abduction couples a little swing into the twist).
+            assert!(((twist - upper).to_degrees() - 10.0).abs() < 1.0, "{twist} {upper}");
             let msg = r.to_string();
-            assert!(msg.contains("twist") && msg.contains("by 10.00°"), "{msg}");
+            assert!(msg.contains("twist") && msg.contains(&format!("by {:.2}°", (twist - upper).to_degrees())), "{msg}");
         }
         r => panic!("{r:?}"),
     }
@@ -281,7 +280,7 @@ fn leaning_forward_loses_balance_by_the_right_distance() {
     assert_eq!(c.check(&q), Ok(()));
     assert_eq!(c.mode(&q).unwrap(), Mode::STANDING);
 
-    let q = lean_forward(&h, 0.3);
+    let q = lean_forward(&h, 0.22);
     // The feet are still flat on the floor: only balance fails.
     let poses = h.fk(&q);
     for f in ["left_foot", "right_foot"] {
@@ -314,7 +313,7 @@ fn balance_margin_is_applied() {
     // Find a lean that puts the COM 5 mm inside the toes: valid at margin 0, invalid at 1 cm.
     let front = |q: &[f64]| frame_pos(&h, q, "left_foot").x + 0.5 * h.limb(LimbName::LeftLeg).sole_size.unwrap().x;
     let inside = |q: &[f64]| front(q) - h.com(&h.fk(q)).x;
-    let (mut lo, mut hi) = (0.0, 0.3);
+    let (mut lo, mut hi) = (0.0, 0.22);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
         if inside(&lean_forward(&h, mid)) > 0.005 {
@@ -405,7 +404,8 @@ fn feet_off_the_floor() {
     assert_eq!(c.check(&q), Ok(()));
     // One foot tilted by 3° (ankle inversion): no longer flat, so not in support.
     let mut q = h.standing.clone();
-    set(&h, &mut q, "l_ankle_flex", get(&h, &q, "l_ankle_flex") - 3f64.to_radians());
+    let v = get(&h, &q, "l_ankle_flex");
+    set(&h, &mut q, "l_ankle_flex", v - 3f64.to_radians());
     assert_eq!(c.mode(&q).unwrap().0[0], Contact::Free);
     assert!(matches!(c.check_in_mode(&q, Mode::STANDING), Err(Reason::FootNotOnFloor { foot: LimbName::LeftLeg, .. })));
 }
@@ -431,16 +431,19 @@ fn body_through_the_floor() {
     let mut c = Checker::with_options(&h, &no_floor, opts);
     assert_eq!(c.check(&q), Ok(()));
 
-    // A hand below the floor while standing on it (a deep bend with the arm down would be
-    // needed; here: the body lowered with the feet counted as support).
-    let mut c = Checker::new(&h, &scene);
+    // Supporting feet are exempt from the floor test, free ones are not: soles 2 mm down
+    // (beyond the 1 mm tolerance, so not "on the floor" either).
     let mut q = h.standing.clone();
-    set(&h, &mut q, "l_shoulder_abd", 0.0);
-    set(&h, &mut q, "l_shoulder_flex", 0.0);
-    q[2] -= 0.85;
-    c.options.support = false;
-    c.options.balance = false;
-    assert!(matches!(c.check_in_mode(&q, Mode::STANDING), Err(Reason::FloorCollision { .. })));
+    q[2] -= 0.002;
+    let mut c = Checker::with_options(&h, &scene, Options { support: false, balance: false, ..Options::default() });
+    assert_eq!(c.check_in_mode(&q, Mode::STANDING), Ok(()));
+    match c.check_in_mode(&q, "ffff".parse().unwrap()) {
+        Err(Reason::FloorCollision { link, depth }) => {
+            assert_eq!(link, "left_foot");
+            assert!((depth - 0.002).abs() < 1e-9);
+        }
+        r => panic!("{r:?}"),
+    }
 }
 
 /// Minimum distance from the body to an obstacle (parry, all shapes).
@@ -469,7 +472,9 @@ fn obstacle_scene(shape: &str, at: DVec3) -> Scene {
 fn hand_inside_each_obstacle_shape_collides_and_5_cm_away_does_not() {
     let h = human();
     let q = arms_forward(&h);
-    let palm = frame_pos(&h, &q, "right_hand");
+    // A point among the fingers (7 cm past the palm centre along the hand), away from the wrist.
+    let poses = h.fk(&q);
+    let palm = h.frame_pose(&poses, h.frame("right_hand").unwrap()).transform_point(DVec3::new(0.0, 0.0, -0.07));
     let shapes = [
         ("box", "shape = \"box\"\nsize = [0.06, 0.06, 0.06]"),
         ("sphere", "shape = \"sphere\"\nradius = 0.03"),
@@ -533,7 +538,7 @@ fn batch_checks() {
     set(&h, &mut bad, "l_elbow", 2.8);
     let mut qs = h.standing.clone();
     qs.extend_from_slice(&bad);
-    qs.extend_from_slice(&lean_forward(&h, 0.3));
+    qs.extend_from_slice(&lean_forward(&h, 0.22));
     let r = c.check_batch(&qs, None).unwrap();
     assert_eq!(r.len(), 3);
     assert_eq!(r[0], Ok(()));
@@ -549,22 +554,29 @@ fn batch_checks() {
 
 #[test]
 fn valid_path_is_repeatable_and_cheap() {
-    // The valid path allocates nothing (see `Checker`); here: many checks in a row give the
-    // same answers and reuse the same buffers.
+    // The valid path allocates nothing (see `Checker`; checked with valgrind by running this
+    // test with MULTISKILL_CHECKS=1000 and =3000 and comparing the allocation counts). Here:
+    // many checks in a row, with obstacles close enough to the hands for the narrow phase
+    // (parry GJK for a box and a convex hull, closed form for a ball) to run every time.
+    use multiskill::scene::{Geometry, Obstacle};
     let h = human();
-    let scene = Scene::parse(
-        "[[obstacle]]\nname = \"table\"\nshape = \"box\"\nsize = [0.8, 1.2, 0.04]\nposition = [0.75, 0.0, 0.73]\n",
-        data("scene.toml"),
-    )
-    .unwrap();
-    let mut c = Checker::new(&h, &scene);
-    let n: usize = std::env::var("MULTISKILL_CHECKS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let q = h.standing.clone();
+    let (lh, rh) = (frame_pos(&h, &q, "left_hand"), frame_pos(&h, &q, "right_hand"));
+    let mut scene = Scene::empty();
+    let near = |p: DVec3, side: f64| Pose::from_translation(p + DVec3::new(0.0, side * 0.095, 0.0));
+    scene.add_obstacle(Obstacle::new("box", Geometry::Box { size: DVec3::splat(0.1) }, near(rh, -1.0)).unwrap()).unwrap();
+    let hull = Geometry::ConvexHull { file: None, scale: DVec3::ONE, points: vec![DVec3::new(0.0, 0.0, 0.05), DVec3::new(0.05, 0.0, -0.05), DVec3::new(-0.05, 0.05, -0.05), DVec3::new(-0.05, -0.05, -0.05)] };
+    scene.add_obstacle(Obstacle::new("hull", hull, near(lh, 1.0)).unwrap()).unwrap();
+    scene.add_obstacle(Obstacle::new("ball", Geometry::Sphere { radius: 0.05 }, Pose::from_translation(lh + DVec3::new(0.12, 0.0, 0.0))).unwrap()).unwrap();
+    let mut c = Checker::new(&h, &scene);
+    assert_eq!(c.check(&q), Ok(()), "the obstacles are near, not touching");
+    let n: usize = std::env::var("MULTISKILL_CHECKS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let before = c.workspace().body_poses.as_ptr();
     for _ in 0..n {
         assert!(c.check(&q).is_ok());
     }
     assert_eq!(c.workspace().body_poses.as_ptr(), before);
+    assert_eq!(c.checks(), n as u64 + 1);
 }
 
 // --- closed-form distances ------------------------------------------------------------------
@@ -573,8 +585,19 @@ fn random_point(rng: &mut ChaCha8Rng) -> DVec3 {
     DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
 }
 
-/// Segment pairs, many of them in the cases that break naive formulas.
-fn segment_pairs(n: usize) -> Vec<[DVec3; 4]> {
+/// Kinds of segment pairs, the cases that break naive formulas among them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PairKind {
+    General,
+    Parallel,
+    Collinear,
+    NearlyParallel,
+    PointSegment,
+    PointPoint,
+    Crossing,
+}
+
+fn segment_pairs(n: usize) -> Vec<(PairKind, [DVec3; 4])> {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
@@ -583,68 +606,112 @@ fn segment_pairs(n: usize) -> Vec<[DVec3; 4]> {
         let d = q1 - p1;
         let pair = match k % 8 {
             // Parallel, shifted (overlapping or not), same or opposite direction.
-            1 => [p1, q1, p2, p2 + d * rng.random_range(-1.5..1.5)],
+            1 => (PairKind::Parallel, [p1, q1, p2, p2 + d * rng.random_range(-1.5..1.5)]),
             // Collinear, overlapping or disjoint.
             2 => {
                 let a = p1 + d * rng.random_range(-1.0..2.0);
-                [p1, q1, a, a + d * rng.random_range(-1.0..1.0)]
+                (PairKind::Collinear, [p1, q1, a, a + d * rng.random_range(-1.0..1.0)])
             }
-            // Nearly parallel.
+            // Nearly parallel (directions 1e-7 apart).
             3 => {
                 let e = random_point(&mut rng) * 1e-7;
-                [p1, q1, p2, p2 + d + e]
+                (PairKind::NearlyParallel, [p1, q1, p2, p2 + d + e])
             }
             // A point and a segment, or two points.
-            4 => [p1, q1, p2, p2],
-            5 => [p1, p1, p2, p2],
+            4 => (PairKind::PointSegment, [p1, q1, p2, p2]),
+            5 => (PairKind::PointPoint, [p1, p1, p2, p2]),
             // Crossing (touching) segments.
             6 => {
                 let c = p1 + d * rng.random_range(0.0..1.0);
                 let e = random_point(&mut rng);
-                [p1, q1, c - e * 0.3, c + e * 0.7]
+                (PairKind::Crossing, [p1, q1, c - e * 0.3, c + e * 0.7])
             }
-            _ => [p1, q1, p2, random_point(&mut rng)],
+            _ => (PairKind::General, [p1, q1, p2, random_point(&mut rng)]),
         };
         out.push(pair);
     }
     out
 }
 
+/// Reference distance by brute force: min over s of the (exact) point–segment distance,
+/// convex in s, found by ternary search.
+fn reference_distance([p1, q1, p2, q2]: [DVec3; 4]) -> f64 {
+    let f = |s: f64| point_segment_distance_squared(p1 + (q1 - p1) * s, p2, q2);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+        if f(m1) < f(m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    f(0.5 * (lo + hi)).min(f(0.0)).min(f(1.0)).sqrt()
+}
+
 #[test]
 fn segment_distance_matches_parry() {
-    let mut worst: f64 = 0.0;
-    for [p1, q1, p2, q2] in segment_pairs(20_000) {
+    let (mut worst, mut worst_ref, mut worst_parry_nearly) = (0.0f64, 0.0f64, 0.0f64);
+    let pairs = segment_pairs(20_000);
+    for &(kind, seg) in &pairs {
+        let [p1, q1, p2, q2] = seg;
         let ours = segment_distance_squared(p1, q1, p2, q2).sqrt();
         let (s1, s2) = (SharedShape::segment(p1, q1), SharedShape::segment(p2, q2));
-        let theirs = query::distance(&Pose::IDENTITY, &*s1, &Pose::IDENTITY, &*s2).unwrap().distance;
-        let err = (ours - theirs).abs();
-        worst = worst.max(err);
-        assert!(err <= 1e-9, "segments {p1:?}-{q1:?} / {p2:?}-{q2:?}: ours {ours}, parry {theirs}");
-        // Symmetric.
+        let parry = query::distance(&Pose::IDENTITY, &*s1, &Pose::IDENTITY, &*s2).unwrap().distance;
+        let reference = reference_distance(seg);
+        let err_ref = (ours - reference).abs();
+        worst_ref = worst_ref.max(err_ref);
+        assert!(err_ref <= 1e-9, "{kind:?} {seg:?}: ours {ours}, reference {reference}");
+        if kind == PairKind::NearlyParallel {
+            // parry's own closest-point code rounds nearly parallel segments to parallel
+            // ones (errors up to ~1e-7 seen here); the reference decides.
+            worst_parry_nearly = worst_parry_nearly.max((parry - reference).abs());
+            assert!(err_ref <= (parry - reference).abs() + 1e-12, "{kind:?} {seg:?}");
+        } else {
+            let err = (ours - parry).abs();
+            worst = worst.max(err);
+            assert!(err <= 1e-9, "{kind:?} {seg:?}: ours {ours}, parry {parry}");
+        }
+        // Symmetric in the order of the segments and of their end points.
         let back = segment_distance_squared(q2, p2, q1, p1).sqrt();
-        assert!((back - ours).abs() <= 1e-9);
+        assert!((back - ours).abs() <= 1e-9, "{kind:?} {seg:?}");
     }
-    eprintln!("worst |closed form − parry| over segment pairs: {worst:e}");
+    for kind in [PairKind::General, PairKind::Parallel, PairKind::Collinear, PairKind::PointSegment, PairKind::PointPoint, PairKind::Crossing] {
+        assert!(pairs.iter().filter(|p| p.0 == kind).count() >= 2000);
+    }
+    eprintln!(
+        "segment pairs: worst |ours − parry| {worst:e}, |ours − reference| {worst_ref:e}; parry on nearly parallel pairs: {worst_parry_nearly:e}"
+    );
 }
 
 #[test]
 fn capsule_distance_matches_parry() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut worst: f64 = 0.0;
-    for [p1, q1, p2, q2] in segment_pairs(5_000) {
+    let (mut worst_gjk, mut worst_seg) = (0.0f64, 0.0f64);
+    for (kind, seg) in segment_pairs(5_000) {
+        let [p1, q1, p2, q2] = seg;
         let (ra, rb) = (rng.random_range(0.01..0.2), rng.random_range(0.01..0.2));
-        let ours = collision::capsule_distance(p1, q1, ra, p2, q2, rb).max(0.0);
+        let ours = collision::capsule_distance(p1, q1, ra, p2, q2, rb);
+        // Exact: the segment distance minus the radii.
+        let reference = reference_distance(seg) - ra - rb;
+        assert!((ours - reference).abs() <= 1e-9, "{kind:?}");
         let (a, b) = (SharedShape::capsule(p1, q1, ra), SharedShape::capsule(p2, q2, rb));
-        let theirs = query::distance(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().distance;
-        let err = (ours - theirs).abs();
-        worst = worst.max(err);
-        assert!(err <= 1e-6, "capsules {p1:?}-{q1:?} r{ra} / {p2:?}-{q2:?} r{rb}: ours {ours}, parry {theirs}");
-        let hit = query::intersection_test(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().intersecting;
-        if (ours - 0.0).abs() > 1e-9 || theirs > 1e-9 {
-            assert_eq!(hit, ours <= 0.0, "intersection disagrees at distance {ours}");
+        if kind != PairKind::NearlyParallel {
+            let (s1, s2) = (SharedShape::segment(p1, q1), SharedShape::segment(p2, q2));
+            let seg_parry = query::distance(&Pose::IDENTITY, &*s1, &Pose::IDENTITY, &*s2).unwrap().distance - ra - rb;
+            worst_seg = worst_seg.max((ours - seg_parry).abs());
+            assert!((ours - seg_parry).abs() <= 1e-9, "{kind:?}");
+        }
+        // parry's capsule–capsule distance goes through GJK: accurate to about 1e-5 only.
+        let gjk = query::distance(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().distance;
+        worst_gjk = worst_gjk.max((ours.max(0.0) - gjk).abs());
+        assert!((ours.max(0.0) - gjk).abs() <= 1e-4, "{kind:?}: ours {ours}, parry GJK {gjk}");
+        if ours.abs() > 1e-4 {
+            let hit = query::intersection_test(&Pose::IDENTITY, &*a, &Pose::IDENTITY, &*b).unwrap().intersecting;
+            assert_eq!(hit, ours <= 0.0, "{kind:?}: intersection disagrees at distance {ours}");
         }
     }
-    eprintln!("worst |closed form − parry GJK| over capsule pairs: {worst:e}");
+    eprintln!("capsule pairs: worst |ours − parry segment distance − radii| {worst_seg:e}; |ours − parry GJK| {worst_gjk:e}");
 }
 
 #[test]
@@ -681,4 +748,73 @@ fn support_polygon_geometry() {
     assert!((sd(1.5, 0.5) + 0.5).abs() < 1e-12);
     assert!((sd(2.0, 2.0) + 2f64.sqrt()).abs() < 1e-12);
     assert!(polygon_signed_distance(&[], multiskill::math::DVec2::ZERO).is_infinite());
+}
+
+// --- a model with URDF primitive and mesh shapes (parry paths) -------------------------------
+
+#[test]
+fn urdf_primitive_shapes_model() {
+    use multiskill::model::ShapeKind;
+    let scene = Scene::load(data("boxbot_scene.toml")).unwrap();
+    let placement = scene.humanoid.as_ref().unwrap();
+    let h = placement.model.load().unwrap();
+    assert!(h.shapes.iter().all(|s| matches!(s.kind, ShapeKind::Convex)));
+    let name = |i: usize| h.frames[h.shapes[i].link].name.as_str();
+    // The thighs touch the pelvis box at the hips and are its children: never checked;
+    // the hand meshes ride on the arm bodies, adjacent to the pelvis.
+    let pairs: Vec<(&str, &str)> = h.self_collision_pairs.iter().map(|&(i, j)| (name(i), name(j))).collect();
+    for other in ["l_thigh", "r_thigh", "l_arm", "l_hand", "r_arm", "r_hand"] {
+        assert!(!pairs.contains(&("pelvis", other)), "{other}: {pairs:?}");
+    }
+    assert!(pairs.contains(&("pelvis", "l_foot")), "{pairs:?}");
+    assert!(pairs.contains(&("l_thigh", "l_hand")) || pairs.contains(&("l_hand", "l_thigh")), "{pairs:?}");
+
+    let q = placement.standing(&h);
+    let mut c = Checker::new(&h, &scene);
+    assert_eq!(c.check(&q), Ok(()));
+    assert_eq!(c.mode(&q).unwrap(), Mode::STANDING);
+
+    // The left arm swung inward by 4°: its hand (a 10 cm mesh cube) hits the left thigh
+    // cylinder, the arm itself not yet.
+    let mut bent = q.clone();
+    set(&h, &mut bent, "l_shoulder", -0.07);
+    match c.check(&bent) {
+        Err(Reason::SelfCollision { link_a, link_b }) => {
+            let mut pair = [link_a, link_b];
+            pair.sort();
+            assert_eq!(pair, ["l_hand".to_string(), "l_thigh".to_string()]);
+        }
+        r => panic!("{r:?}"),
+    }
+    // Outward: free.
+    set(&h, &mut bent, "l_shoulder", 0.6);
+    assert_eq!(c.check(&bent), Ok(()));
+
+    // Lowered by 5 cm with the feet counted as support (exempt): the thigh cylinders' flat
+    // ends reach 1 cm below the floor (the foot boxes are 4 cm tall).
+    let mut low = q.clone();
+    low[2] -= 0.05;
+    c.options.support = false;
+    c.options.balance = false;
+    match c.check_in_mode(&low, Mode::STANDING) {
+        Err(Reason::FloorCollision { link, depth }) => {
+            assert!(link == "l_thigh" || link == "r_thigh", "{link}");
+            assert!((depth - 0.01).abs() < 1e-9, "{depth}");
+        }
+        r => panic!("{r:?}"),
+    }
+    c.options = Options::default();
+
+    // An obstacle at the right hand sphere.
+    let hand = frame_pos(&h, &q, "right_hand");
+    let mut near = scene.clone();
+    let ball = multiskill::scene::Obstacle::new("ball", multiskill::scene::Geometry::Sphere { radius: 0.02 }, Pose::from_translation(hand + DVec3::new(0.0, 0.0, -0.04))).unwrap();
+    near.add_obstacle(ball).unwrap();
+    let mut c = Checker::new(&h, &near);
+    assert_eq!(c.check(&q), Err(Reason::ObstacleCollision { link: "r_hand".into(), obstacle: "ball".into() }));
+    let mut far = scene.clone();
+    let ball = multiskill::scene::Obstacle::new("ball", multiskill::scene::Geometry::Sphere { radius: 0.02 }, Pose::from_translation(hand + DVec3::new(0.0, 0.0, -0.06))).unwrap();
+    far.add_obstacle(ball).unwrap();
+    let mut c = Checker::new(&h, &far);
+    assert_eq!(c.check(&q), Ok(()));
 }

@@ -73,9 +73,9 @@
     <visual><origin xyz="0 0 0.19" rpy="0 1.570796 1.570796"/><geometry><cylinder radius="0.11" length="0.07"/></geometry><material name="cloth"/></visual>
     <visual><origin xyz="0 -0.035 0.19" rpy="0 0 0"/><geometry><sphere radius="0.11"/></geometry><material name="cloth"/></visual>
     <visual><origin xyz="0 0.035 0.19" rpy="0 0 0"/><geometry><sphere radius="0.11"/></geometry><material name="cloth"/></visual>
-    <visual><origin xyz="0 0 0.32" rpy="0 1.570796 1.570796"/><geometry><cylinder radius="0.08" length="0.06"/></geometry><material name="cloth"/></visual>
-    <visual><origin xyz="0 -0.03 0.32" rpy="0 0 0"/><geometry><sphere radius="0.08"/></geometry><material name="cloth"/></visual>
-    <visual><origin xyz="0 0.03 0.32" rpy="0 0 0"/><geometry><sphere radius="0.08"/></geometry><material name="cloth"/></visual>
+    <visual><origin xyz="-0.03 0 0.32" rpy="0 1.570796 1.570796"/><geometry><cylinder radius="0.075" length="0.06"/></geometry><material name="cloth"/></visual>
+    <visual><origin xyz="-0.03 -0.03 0.32" rpy="0 0 0"/><geometry><sphere radius="0.075"/></geometry><material name="cloth"/></visual>
+    <visual><origin xyz="-0.03 0.03 0.32" rpy="0 0 0"/><geometry><sphere radius="0.075"/></geometry><material name="cloth"/></visual>
   </link>
 
   <!-- pure frame between the neck joints (no mass) -->

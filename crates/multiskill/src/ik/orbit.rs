@@ -132,29 +132,67 @@ fn twist_roots(l: DQuat, v: DVec3, s: f64, r: DQuat, twist_axis: DVec3, limits: 
     }
 }
 
-/// Brackets sign changes of `g` over [−π, π] and bisects them.
+/// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
+/// than the sample step, found by maximising `g` (golden section) around every sampled local
+/// maximum that is still negative, then bisected on both sides.
 fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots) {
-    let mut x0 = -PI;
-    let mut g0 = g(x0);
-    for i in 1..=samples {
-        let x1 = -PI + 2.0 * PI * i as f64 / samples as f64;
-        let g1 = g(x1);
-        if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
-            let (mut lo, mut hi, mut glo) = (x0, x1, g0);
-            while hi - lo > 1e-13 {
-                let mid = 0.5 * (lo + hi);
-                let gm = g(mid);
-                if (gm > 0.0) == (glo > 0.0) {
-                    lo = mid;
-                    glo = gm;
-                } else {
-                    hi = mid;
-                }
+    let x = |i: usize| -PI + 2.0 * PI * i as f64 / samples as f64;
+    let mut vals = [0.0f64; 256];
+    let samples = samples.min(255);
+    for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
+        *v = g(x(i));
+    }
+    let bisect = |g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64| -> f64 {
+        let pos = glo > 0.0;
+        while hi - lo > 1e-13 {
+            let mid = 0.5 * (lo + hi);
+            if (g(mid) > 0.0) == pos {
+                lo = mid;
+            } else {
+                hi = mid;
             }
-            out.push(0.5 * (lo + hi));
         }
-        x0 = x1;
-        g0 = g1;
+        0.5 * (lo + hi)
+    };
+    for i in 0..samples {
+        let (g0, g1) = (vals[i], vals[i + 1]);
+        if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
+            out.push(bisect(g, x(i), x(i + 1), g0));
+        }
+    }
+    // Hidden islands: a negative local maximum of the samples may hide a positive peak.
+    for i in 1..samples {
+        let (gl, gm, gr) = (vals[i - 1], vals[i], vals[i + 1]);
+        if !(gm <= 0.0 && gm >= gl && gm >= gr && gm.is_finite()) {
+            continue;
+        }
+        let (mut a, mut b) = (x(i - 1), x(i + 1));
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
+        let (mut gc, mut gd) = (g(c), g(d));
+        for _ in 0..60 {
+            if gc > 0.0 || gd > 0.0 || b - a < 1e-12 {
+                break;
+            }
+            if gc > gd {
+                b = d;
+                d = c;
+                gd = gc;
+                c = b - phi * (b - a);
+                gc = g(c);
+            } else {
+                a = c;
+                c = d;
+                gc = gd;
+                d = a + phi * (b - a);
+                gd = g(d);
+            }
+        }
+        let (peak, gp) = if gc > gd { (c, gc) } else { (d, gd) };
+        if gp > 0.0 {
+            out.push(bisect(g, x(i - 1), peak, gl));
+            out.push(bisect(g, peak, x(i + 1), gp));
+        }
     }
 }
 
@@ -203,28 +241,51 @@ pub(crate) fn intervals_for(
                 need_sampling = true;
             }
         }
+        // Ball limits: the twist limits in closed form; the swing cones by bracketing. A
+        // ball's rotation is the whole group's, the same for every Euler branch, so its swing
+        // depends on ψ alone (for this elbow branch) and is cheap to sample.
+        let wrist_rot = setup.r_last.filter(|_| matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7));
+        let mut swing_balls = false;
         for ball in balls {
-            let first = chain.joints.iter().position(|&j| j == ball.joints[0]);
-            match first {
-                Some(0) => twist_roots(DQuat::IDENTITY, v, sign, r0 * ball.rest.inverse(), ball.twist_axis, ball.twist, &mut roots),
-                Some(4) if setup.r_last.is_some() => twist_roots(
-                    k3.inverse() * r0.inverse(),
-                    v,
-                    -sign,
-                    setup.r_last.unwrap() * ball.rest.inverse(),
-                    ball.twist_axis,
-                    ball.twist,
-                    &mut roots,
-                ),
-                Some(4) => {} // wrist held at the seed: constant
+            match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                Some(0) => {
+                    twist_roots(DQuat::IDENTITY, v, sign, r0 * ball.rest.inverse(), ball.twist_axis, ball.twist, &mut roots);
+                    swing_balls = true;
+                }
+                Some(4) => {
+                    if let Some(r_last) = wrist_rot {
+                        twist_roots(k3.inverse() * r0.inverse(), v, -sign, r_last * ball.rest.inverse(), ball.twist_axis, ball.twist, &mut roots);
+                        swing_balls = true;
+                    } // else: the wrist is held at the seed, a constant the midpoint tests see
+                }
                 _ => need_sampling = true,
             }
         }
+        if swing_balls {
+            let mut g = |psi: f64| -> f64 {
+                let r_b2 = DQuat::from_axis_angle(v, sign * psi) * r0;
+                let mut m = f64::INFINITY;
+                for ball in balls {
+                    let rel = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                        Some(0) => r_b2 * ball.rest.inverse(),
+                        Some(4) => match wrist_rot {
+                            Some(r_last) => (r_b2 * k3).inverse() * r_last * ball.rest.inverse(),
+                            None => continue,
+                        },
+                        _ => continue,
+                    };
+                    let (swing, _) = swing_twist(rel, ball.twist_axis);
+                    m = m.min(1.0 - swing_ellipse_value(ball, swing).0);
+                }
+                m
+            };
+            sampled_roots(&mut g, SWING_SAMPLES, &mut roots);
+        }
     }
-    // Swing cones (and any limit without a closed form): bracket on a grid.
-    let has_swing = !balls.is_empty();
-    if has_swing || need_sampling {
-        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q, need_sampling) };
+    // Limits without a closed form here (non-perpendicular axes, balls elsewhere in the
+    // chain): bracket the margin of the best candidate.
+    if need_sampling {
+        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
     // Sort, add the ends, and classify each segment by its midpoint.
@@ -285,33 +346,22 @@ fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, 
     ok
 }
 
-/// Largest over candidates of the smallest slack of the sampled limits at ψ (> 0 feasible).
-#[allow(clippy::too_many_arguments)]
-fn feasibility_margin(
-    s7: &Spherical7,
-    chain: &LimbChain,
-    h: &Humanoid,
-    setup: &Setup,
-    psi: f64,
-    seed: &[f64],
-    q: &mut [f64],
-    hinges_too: bool,
-) -> f64 {
+/// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
+fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
     let balls = &h.limb(chain.limb).balls;
-    let mut best = f64::NEG_INFINITY;
+    let mut best = -1.0f64;
     s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
         let mut v = *vals;
-        let mut m = f64::INFINITY;
-        if hinges_too && chain.fit_hinges(&mut v[..chain.dof()], seed).is_err() {
-            m = -1.0;
+        if chain.fit_hinges(&mut v[..chain.dof()], seed).is_err() {
+            return;
         }
         for (k, &j) in chain.joints.iter().enumerate() {
             q[crate::model::ROOT_NQ + j] = v[k];
         }
+        let mut m = 1.0f64;
         for ball in balls {
             let (swing, _) = swing_twist(crate::limits::ball_rotation(h, ball, q), ball.twist_axis);
-            let (val, _, _) = swing_ellipse_value(ball, swing);
-            m = m.min(1.0 - val);
+            m = m.min(1.0 - swing_ellipse_value(ball, swing).0);
         }
         best = best.max(m);
     });

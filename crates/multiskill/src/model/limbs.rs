@@ -16,6 +16,9 @@ pub struct LimbMapFile {
     pub format: String,
     #[serde(default)]
     pub model: Option<String>,
+    /// Optional one-line description, shown to users.
+    #[serde(default)]
+    pub description: Option<String>,
     /// Optional: the floating-base link; if given it must be the URDF's root link.
     #[serde(default)]
     pub root: Option<String>,

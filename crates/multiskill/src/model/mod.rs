@@ -190,7 +190,10 @@ pub enum ModelSource {
 /// A humanoid ready for kinematics and validity. Immutable after loading.
 #[derive(Debug, Clone)]
 pub struct Humanoid {
+    /// Short name (the limb map's `model`, else the URDF's robot name).
     pub name: String,
+    /// One line about the model (the limb map's `description`), possibly empty.
+    pub description: String,
     pub source: ModelSource,
     pub joints: Vec<Joint>,
     pub bodies: Vec<Body>,
@@ -434,6 +437,7 @@ impl Humanoid {
 
         let mut h = Humanoid {
             name: map.model.clone().unwrap_or_else(|| robot.name.clone()),
+            description: map.description.clone().unwrap_or_default(),
             source: ModelSource::Files { urdf: urdf_path.to_path_buf(), limbs: limbs_path.to_path_buf() },
             joints,
             bodies,

@@ -1,0 +1,147 @@
+# Type stubs for the Rust extension module multiskill._native (crates/multiskill-py).
+# The public classes multiskill.Humanoid and multiskill.Scene subclass Humanoid and Scene
+# here; CheckResult and BatchCheck are exported as they are.
+
+import os
+from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+def _panic_for_tests(message: str) -> None:
+    """Test hook: a Rust panic, which must surface as multiskill.errors.InternalError."""
+
+_PathLike = Union[str, os.PathLike[str]]
+_ArrayLike = npt.ArrayLike
+_F64 = npt.NDArray[np.float64]
+_H = TypeVar("_H", bound="Humanoid")
+_S = TypeVar("_S", bound="Scene")
+
+class Humanoid:
+    """A humanoid model: kinematic tree, limits, masses, collision shapes and limb map.
+
+    q = [x, y, z, qx, qy, qz, qw, joint_0, ...], length nq = 7 + joints.
+    """
+
+    builtin_models: List[str]
+    def __new__(
+        cls: type[_H], *, builtin: Optional[str] = None, urdf: Optional[_PathLike] = None, limbs: Optional[_PathLike] = None
+    ) -> _H: ...
+    @classmethod
+    def builtin(cls: type[_H], name: str) -> _H: ...
+    @classmethod
+    def from_files(cls: type[_H], urdf: _PathLike, limbs: _PathLike) -> _H: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def urdf_path(self) -> Optional[str]: ...
+    @property
+    def limbs_path(self) -> Optional[str]: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def joint_names(self) -> List[str]: ...
+    @property
+    def frame_names(self) -> List[str]: ...
+    @property
+    def limb_names(self) -> List[str]: ...
+    @property
+    def total_mass(self) -> float: ...
+    def standing(self) -> _F64:
+        """(nq,) the default standing configuration (feet flat on z = 0)."""
+    def standing_at(self, x: float, y: float, yaw: float = 0.0) -> _F64:
+        """(nq,) the standing configuration at (x, y) on the floor, turned by yaw radians."""
+    def fk(self, q: _ArrayLike) -> Dict[str, _F64]:
+        """{frame name: (4, 4) world pose} for every frame."""
+    def frame_pose(self, name: str, q: _ArrayLike) -> _F64:
+        """(4, 4) world pose of one frame."""
+    def fk_batch(self, Q: _ArrayLike, frames: Optional[List[str]] = None) -> _F64:
+        """(n, k, 4, 4) world poses of `frames` (default: all) for each row of Q (n, nq)."""
+    def com(self, q: _ArrayLike) -> _F64:
+        """(3,) whole-body centre of mass, world frame."""
+    def com_batch(self, Q: _ArrayLike) -> _F64:
+        """(n, 3) centre of mass for each row of Q."""
+    def mode(self, q: _ArrayLike) -> str:
+        """The "ssff"-style mode: [left foot, right foot, left hand, right hand]."""
+    def joint_limits(self) -> Tuple[_F64, _F64]:
+        """(lower, upper), each (nq,)."""
+    def limb_joints(self, limb: str) -> List[int]:
+        """Indices into q of the limb's joints, base to tip."""
+    def limb_info(self, limb: str) -> Dict[str, Any]:
+        """name, joints, q_indices, ik, base_frame, end_frame, balls, sole_size."""
+    def limb_jacobian(self, limb: str, q: _ArrayLike) -> _F64:
+        """(6, n) world-aligned Jacobian of the limb's end frame, rows [v; w]."""
+
+class CheckResult:
+    """Validity of one configuration; truthy when valid."""
+
+    @property
+    def valid(self) -> bool: ...
+    @property
+    def reason(self) -> Optional[str]: ...
+    @property
+    def kind(self) -> Optional[str]: ...
+    @property
+    def details(self) -> Dict[str, Any]: ...
+    @property
+    def mode(self) -> Optional[str]: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def __bool__(self) -> bool: ...
+
+class BatchCheck:
+    """Validity of a batch of configurations (Scene.check_batch)."""
+
+    @property
+    def valid(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def reasons(self) -> List[Optional[str]]: ...
+    @property
+    def kinds(self) -> List[Optional[str]]: ...
+    @property
+    def modes(self) -> List[Optional[str]]: ...
+    @property
+    def n_valid(self) -> int: ...
+    def __len__(self) -> int: ...
+    def __getitem__(self, i: int) -> CheckResult: ...
+
+class Scene:
+    """A scene: floor at z = 0, named obstacles, humanoid placement, task."""
+
+    def __new__(cls: type[_S], *, path: Optional[_PathLike] = None, text: Optional[str] = None) -> _S: ...
+    @classmethod
+    def load(cls: type[_S], path: _PathLike) -> _S: ...
+    @classmethod
+    def parse(cls: type[_S], text: str, path: Optional[_PathLike] = None) -> _S: ...
+    @classmethod
+    def empty(cls: type[_S]) -> _S: ...
+    @property
+    def name(self) -> Optional[str]: ...
+    @property
+    def path(self) -> Optional[str]: ...
+    @property
+    def floor(self) -> bool: ...
+    @property
+    def placement(self) -> Optional[Dict[str, Any]]:
+        """{"model": {"builtin": n} | {"name": n} | {"urdf": p, "limbs": p}, "position": (x, y), "yaw": rad}."""
+    @property
+    def obstacle_dicts(self) -> List[Dict[str, Any]]: ...
+    @property
+    def task_dict(self) -> Optional[Dict[str, Any]]: ...
+    def start(self, humanoid: Humanoid) -> _F64:
+        """(nq,) the humanoid standing at the scene's placement."""
+    def check(
+        self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
+    ) -> CheckResult: ...
+    def check_batch(
+        self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
+    ) -> BatchCheck: ...
+    def support_polygon(self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None) -> Tuple[_F64, float]:
+        """((m, 2) counter-clockwise support polygon, signed COM distance, positive inside)."""
+    @staticmethod
+    def default_options() -> Dict[str, Union[bool, float]]: ...
