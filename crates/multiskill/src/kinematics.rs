@@ -4,8 +4,48 @@
 //! write into caller-owned buffers and allocate nothing: they are the ones the planner's
 //! inner loop uses.
 
-use crate::math::{axis_rotation, DVec3, Pose};
-use crate::model::{Humanoid, JointKind, LimbName, ROOT_NQ};
+use crate::math::{DQuat, DVec3, Pose};
+use crate::model::{Humanoid, Joint, JointKind, LimbName, ROOT_NQ};
+
+/// What FK needs of a joint, packed (the `Joint` records carry names and limits too).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KinJoint {
+    origin_rot: DQuat,
+    origin_trans: DVec3,
+    axis: DVec3,
+    parent: u32,
+    /// 0, 1, 2: revolute about x, y, z (one sine-cosine, a sparse product); 3: other axis;
+    /// 4: prismatic.
+    code: u8,
+}
+
+impl KinJoint {
+    pub(crate) fn new(j: &Joint) -> KinJoint {
+        let a = j.axis;
+        let code = match j.kind {
+            JointKind::Prismatic => 4,
+            JointKind::Revolute if a == DVec3::X => 0,
+            JointKind::Revolute if a == DVec3::Y => 1,
+            JointKind::Revolute if a == DVec3::Z => 2,
+            JointKind::Revolute => 3,
+        };
+        KinJoint { origin_rot: j.origin.rotation, origin_trans: j.origin.translation, axis: a, parent: j.parent_body as u32, code }
+    }
+}
+
+/// `r · (axis rotation by v)` for a coordinate axis: the product with a quaternion that has
+/// two non-zero components.
+#[inline(always)]
+fn rotate_about(r: DQuat, code: u8, axis: DVec3, v: f64) -> DQuat {
+    let (s, c) = (0.5 * v).sin_cos();
+    let (x, y, z, w) = (r.x, r.y, r.z, r.w);
+    match code {
+        0 => DQuat::from_xyzw(w * s + x * c, y * c + z * s, z * c - y * s, w * c - x * s),
+        1 => DQuat::from_xyzw(x * c - z * s, w * s + y * c, z * c + x * s, w * c - y * s),
+        2 => DQuat::from_xyzw(x * c + y * s, y * c - x * s, w * s + z * c, w * c - z * s),
+        _ => r * DQuat::from_xyzw(axis.x * s, axis.y * s, axis.z * s, c),
+    }
+}
 
 impl Humanoid {
     /// World poses of every body (`T_world_body`), written into `out` (length = bodies).
@@ -14,17 +54,18 @@ impl Humanoid {
         debug_assert_eq!(q.len(), self.nq());
         debug_assert_eq!(out.len(), self.bodies.len());
         out[0] = Self::root_pose(q);
-        for (j, joint) in self.joints.iter().enumerate() {
-            let parent = out[joint.parent_body];
-            let v = q[ROOT_NQ + j];
-            let t_parent_child = match joint.kind {
-                JointKind::Revolute => Pose::from_parts(joint.origin.translation, joint.origin.rotation * axis_rotation(joint.axis, v)),
-                JointKind::Prismatic => Pose::from_parts(
-                    joint.origin.translation + joint.origin.rotation * (joint.axis * v),
-                    joint.origin.rotation,
-                ),
+        let vals = &q[ROOT_NQ..ROOT_NQ + self.kin.len()];
+        for (j, (k, &v)) in self.kin.iter().zip(vals).enumerate() {
+            let parent = out[k.parent as usize];
+            let child = if k.code == 4 {
+                // Prismatic: slide along the axis in the joint frame.
+                let rot = parent.rotation * k.origin_rot;
+                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans + rot * (k.axis * v), rot)
+            } else {
+                let rot = rotate_about(parent.rotation * k.origin_rot, k.code, k.axis, v);
+                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans, rot)
             };
-            out[j + 1] = parent * t_parent_child;
+            out[j + 1] = child;
         }
     }
 

@@ -213,6 +213,8 @@ pub struct Humanoid {
     /// Shape index pairs (`a < b`) checked for self-collision, built once by
     /// [`crate::collision::self_collision_pairs`].
     pub self_collision_pairs: Vec<(usize, usize)>,
+    /// The joints' data FK needs, packed contiguously (derived from `joints`).
+    pub(crate) kin: Vec<crate::kinematics::KinJoint>,
 }
 
 impl Humanoid {
@@ -435,6 +437,7 @@ impl Humanoid {
         let collision_check = pairs(&map.collision.check, "check")?;
         let shapes = geometry::build_shapes(robot, &map.collision.capsule, &ignore, &frames, &frame_index, urdf_path, limbs_path)?;
 
+        let kin = joints.iter().map(crate::kinematics::KinJoint::new).collect();
         let mut h = Humanoid {
             name: map.model.clone().unwrap_or_else(|| robot.name.clone()),
             description: map.description.clone().unwrap_or_default(),
@@ -451,6 +454,7 @@ impl Humanoid {
             collision_check,
             standing: Vec::new(),
             self_collision_pairs: Vec::new(),
+            kin,
         };
         h.standing = h.build_standing(map, limbs_path)?;
         h.self_collision_pairs = crate::collision::self_collision_pairs(&h);
