@@ -763,7 +763,11 @@ def test_native_stubs_match_the_extension():
                 elif isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name):
                     names.add(item.target.id)
             stubbed[node.name] = names
-    assert set(stubbed) == {"Humanoid", "Scene", "CheckResult", "BatchCheck"}
+    classes = {n for n, v in vars(_native).items() if isinstance(v, type) and not n.startswith("__")}
+    assert set(stubbed) == classes
+    functions = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    runtime_functions = {n for n, v in vars(_native).items() if callable(v) and not isinstance(v, type)}
+    assert functions == runtime_functions
     for cls_name, names in stubbed.items():
         cls = getattr(_native, cls_name)
         runtime = {n for n in vars(cls) if not n.startswith("_")}

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from . import errors, models, robots
 from ._humanoid import Humanoid
-from ._native import BatchCheck, CheckResult
+from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
 from ._scene import Obstacle, Scene, Task
 from .errors import (
@@ -39,6 +39,8 @@ __all__ = [
     "Scene",
     "Obstacle",
     "Task",
+    # inverse kinematics
+    "IkResult",
     # validity
     "CheckResult",
     "BatchCheck",

@@ -6,8 +6,11 @@ import os
 from pathlib import Path
 from typing import Optional, Union
 
-from . import _robots
+import numpy as np
+
+from . import _native, _robots
 from ._native import Humanoid as _NativeHumanoid
+from ._native import IkResult
 from .errors import InvalidArgumentError
 
 __all__ = ["Humanoid"]
@@ -84,6 +87,77 @@ class Humanoid(_NativeHumanoid):
         if self._robot is not None:
             return f"robot:{self._robot}"
         return super().source
+
+    # --- inverse kinematics -------------------------------------------------------------
+
+    def limb_target(self, limb: str, q) -> np.ndarray:
+        """The (4, 4) pose that ``q`` gives the limb's end-effector frame, in the limb's base
+        frame (the chest for arms, the pelvis for legs): the frame :meth:`ik` takes targets in.
+        """
+        return _native._limb_target(self, limb, q)
+
+    def ik(
+        self,
+        limb: str,
+        target,
+        psi: Optional[float] = None,
+        seed_q=None,
+        *,
+        aim: bool = False,
+        strategy: str = "intervals",
+        preferred_psi: float = 0.0,
+        step: float = 0.05,
+    ) -> IkResult:
+        """Inverse kinematics of one limb.
+
+        ``target`` is in the limb's base frame (see :meth:`limb_target`): a (4, 4) pose, or a
+        (3,) position (the wrist then keeps the seed's angles). ``aim=True`` with a position
+        reaches the closest point on the line from the shoulder (hip) when the target is out
+        of reach, and reports the ``shortfall``.
+
+        The orbit (swivel) angle of 7-DOF limbs: ``psi`` fixes it; otherwise ``strategy``
+        chooses it: ``"intervals"`` (the feasible ψ nearest ``preferred_psi``, from exact
+        feasible intervals; an empty set is an exact "no solution within limits") or
+        ``"search"`` (the paper's: ``preferred_psi``, then ± ``step``, ± 2 ``step``, ...).
+        ψ = 0 puts the elbow down (arms) or the knee forward (legs); positive ψ moves it
+        outward. ``seed_q`` (default: the standing configuration) supplies the rest of the
+        body and picks, among the closed-form branches, the one nearest to it.
+
+        Returns an :class:`IkResult`: ``.ok``, ``.q`` (the limb's joint values in
+        :meth:`limb_joints` order), ``.q_full`` (``seed_q`` with them written in), ``.psi``,
+        ``.reason`` / ``.kind`` / ``.details`` when not ok.
+        """
+        return _native._ik_solve(
+            self, limb, np.asarray(target, dtype=float), psi, seed_q, aim, strategy, preferred_psi, step
+        )
+
+    def ik_batch(
+        self,
+        limb: str,
+        targets,
+        seed_q=None,
+        *,
+        aim: bool = False,
+        strategy: str = "intervals",
+        preferred_psi: float = 0.0,
+        step: float = 0.05,
+    ):
+        """:meth:`ik` for many targets, (n, 4, 4) poses or (n, 3) positions, each from the
+        same seed, in one call (Rust, GIL released). Returns ``(ok, q, reasons)``: a bool
+        array (n,), the limb's joint values (n, k), and a list of reasons (None where ok).
+        """
+        return _native._ik_batch(
+            self, limb, np.asarray(targets, dtype=float), seed_q, aim, strategy, preferred_psi, step
+        )
+
+    def orbit_intervals(self, limb: str, target, seed_q=None) -> "list[tuple[float, float]]":
+        """The feasible orbit-angle intervals ``[(lo, hi), ...]`` (radians, within [-π, π])
+        of a 7-DOF limb for a pose target: every ψ inside satisfies all joint limits."""
+        return _native._orbit_intervals(self, limb, np.asarray(target, dtype=float), seed_q)
+
+    def orbit_angle(self, limb: str, q) -> Optional[float]:
+        """The orbit angle ψ of the limb in ``q`` (None for limbs without one)."""
+        return _native._orbit_angle(self, limb, q)
 
     def __reduce__(self):
         """Pickles as the recipe that loads the model again (for process pools)."""

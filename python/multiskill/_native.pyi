@@ -145,3 +145,54 @@ class Scene:
         """((m, 2) counter-clockwise support polygon, signed COM distance, positive inside)."""
     @staticmethod
     def default_options() -> Dict[str, Union[bool, float]]: ...
+
+class IkResult:
+    """The result of one IK solve; truthy when ok."""
+
+    @property
+    def ok(self) -> bool: ...
+    @property
+    def q(self) -> _F64:
+        """The limb's joint values, in Humanoid.limb_joints(limb) order."""
+    @property
+    def q_full(self) -> _F64:
+        """The seed configuration with the limb's joints replaced."""
+    @property
+    def psi(self) -> Optional[float]: ...
+    @property
+    def reason(self) -> Optional[str]: ...
+    @property
+    def kind(self) -> Optional[str]:
+        """out_of_reach, joint_limit, no_feasible_orbit, did_not_converge, unsupported."""
+    @property
+    def details(self) -> Dict[str, Any]: ...
+    @property
+    def shortfall(self) -> float: ...
+    @property
+    def iterations(self) -> int: ...
+    def __bool__(self) -> bool: ...
+
+def _ik_solve(
+    h: Humanoid,
+    limb: str,
+    target: _F64,
+    psi: Optional[float] = None,
+    seed_q: Optional[_ArrayLike] = None,
+    aim: bool = False,
+    strategy: str = "intervals",
+    preferred_psi: float = 0.0,
+    step: float = 0.05,
+) -> IkResult: ...
+def _ik_batch(
+    h: Humanoid,
+    limb: str,
+    targets: _F64,
+    seed_q: Optional[_ArrayLike] = None,
+    aim: bool = False,
+    strategy: str = "intervals",
+    preferred_psi: float = 0.0,
+    step: float = 0.05,
+) -> Tuple[npt.NDArray[np.bool_], _F64, List[Optional[str]]]: ...
+def _limb_target(h: Humanoid, limb: str, q: _ArrayLike) -> _F64: ...
+def _orbit_intervals(h: Humanoid, limb: str, target: _F64, seed_q: Optional[_ArrayLike] = None) -> List[Tuple[float, float]]: ...
+def _orbit_angle(h: Humanoid, limb: str, q: _ArrayLike) -> Optional[float]: ...

@@ -26,6 +26,8 @@ use crate::errors::{guard, invalid_argument, IntoPyResult};
 #[pyclass(name = "Humanoid", module = "multiskill._native", subclass, frozen)]
 pub struct PyHumanoid {
     pub inner: Arc<Humanoid>,
+    /// The limbs' IK data, built on first use (`crate::ik`).
+    pub ik: std::sync::OnceLock<Result<Arc<multiskill::ik::BodyIk>, String>>,
 }
 
 pub fn parse_limb(py: Python<'_>, limb: &str) -> PyResult<LimbName> {
@@ -68,7 +70,7 @@ impl PyHumanoid {
                 (Some(_), _, _) => return Err(invalid_argument(py, "Humanoid(): builtin= excludes urdf= and limbs=")),
             }
             .py_err(py)?;
-            Ok(PyHumanoid { inner: Arc::new(h) })
+            Ok(PyHumanoid { inner: Arc::new(h), ik: std::sync::OnceLock::new() })
         })
     }
 

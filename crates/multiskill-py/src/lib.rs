@@ -6,6 +6,7 @@
 mod arrays;
 mod errors;
 mod humanoid;
+mod ik;
 mod scene;
 mod validity;
 
@@ -19,6 +20,8 @@ mod _native {
     use crate::errors::_panic_for_tests;
     #[pymodule_export]
     use crate::humanoid::PyHumanoid;
+    #[pymodule_export]
+    use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
     #[pymodule_export]
     use crate::scene::PyScene;
     #[pymodule_export]

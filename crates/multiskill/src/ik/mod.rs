@@ -112,6 +112,19 @@ impl BodyIk {
         &self.chains[limb as usize]
     }
 
+    /// The orbit angle ψ of the limb in configuration `q` (7- and 5-DOF analytic limbs): pass
+    /// it as the preferred ψ of the next solve to keep an interpolated motion continuous.
+    pub fn orbit_angle(&self, limb: LimbName, q: &[f64]) -> Option<f64> {
+        let chain = self.chain(limb);
+        let s = chain.spherical.as_ref()?;
+        if !matches!(chain.kind, crate::model::IkKind::Arm7 | crate::model::IkKind::Leg7 | crate::model::IkKind::Arm5) {
+            return None;
+        }
+        let mut vals = [0.0; 16];
+        chain.read(q, &mut vals[..chain.dof()]);
+        Some(s.orbit_angle_of(chain, &vals[..chain.dof()]))
+    }
+
     /// Solves `limb` for `target`, writing the limb's joints into `q` (whose current values
     /// are the seed: branches nearest to them are preferred). The rest of `q` is untouched.
     pub fn solve(&self, h: &Humanoid, limb: LimbName, target: &IkTarget, orbit: OrbitChoice, q: &mut [f64]) -> IkResult {

@@ -199,7 +199,7 @@ impl Spherical7 {
 
     /// The orbit angle of a chain configuration (the elbow's angle about the shoulder–wrist
     /// line from the reference direction).
-    pub fn orbit_angle_of(&self, chain: &LimbChain, vals: &[f64]) -> f64 {
+    pub(super) fn orbit_angle_of(&self, chain: &LimbChain, vals: &[f64]) -> f64 {
         let mut poses = [Pose::IDENTITY; 16];
         chain.body_poses(vals, &mut poses[..chain.dof()]);
         let w = poses[3].transform_point(self.w_3);
