@@ -13,6 +13,9 @@ __version__: str
 def _panic_for_tests(message: str) -> None:
     """Test hook: a Rust panic, which must surface as multiskill.errors.InternalError."""
 
+def _build_profile() -> str:
+    """Either "debug" or "release": whether the extension was built with debug assertions."""
+
 _PathLike = Union[str, os.PathLike[str]]
 _ArrayLike = npt.ArrayLike
 _F64 = npt.NDArray[np.float64]
@@ -77,6 +80,14 @@ class Humanoid:
         """name, joints, q_indices, ik, base_frame, end_frame, balls, sole_size."""
     def limb_jacobian(self, limb: str, q: _ArrayLike) -> _F64:
         """(6, n) world-aligned Jacobian of the limb's end frame, rows [v; w]."""
+    def collision_shapes(self) -> List[Dict[str, Any]]:
+        """One dict per collision shape (the order self_collision_pairs indexes): index, link,
+        body_frame (the URDF link whose frame the coordinates are in), origin, kind
+        ("capsule": a, b (3,) body frame, radius; "convex": vertices (n, 3) / triangles (m, 3)
+        in the shape frame or None, primitive None or {"type": "box" | "sphere" | "cylinder" |
+        "capsule", ...}), placement (4, 4) T_body_shape, bound_center (3,), bound_radius."""
+    def self_collision_pairs(self) -> List[Tuple[int, int]]:
+        """(i, j) indices into collision_shapes(), i < j, checked for self-collision."""
 
 class CheckResult:
     """Validity of one configuration; truthy when valid."""

@@ -65,6 +65,22 @@ ROBOTS: Dict[str, RobotEntry] = {
             license="Apache-2.0",
             description="Fourier GR2 (T2), from fourier-robot-descriptions",
         ),
+        RobotEntry(
+            name="talos",
+            package="example-robot-data",
+            urdf="cmeel.prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf",
+            limbs="talos",
+            license="Apache-2.0",
+            description="PAL Talos (1.75 m; offset shoulder: numerical arm IK), from example-robot-data",
+        ),
+        RobotEntry(
+            name="g1",
+            package="example-robot-data",
+            urdf="cmeel.prefix/share/example-robot-data/robots/g1_description/urdf/g1_29dof_rev_1_0.urdf",
+            limbs="g1",
+            license="BSD-3-Clause",
+            description="Unitree G1 (1.3 m; offset joints: numerical IK), from example-robot-data",
+        ),
     ]
 }
 

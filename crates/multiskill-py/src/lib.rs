@@ -5,6 +5,7 @@
 
 mod arrays;
 mod errors;
+mod geometry;
 mod humanoid;
 mod ik;
 mod scene;
@@ -18,6 +19,8 @@ mod _native {
 
     #[pymodule_export]
     use crate::errors::_panic_for_tests;
+    #[pymodule_export]
+    use crate::geometry::_build_profile;
     #[pymodule_export]
     use crate::humanoid::PyHumanoid;
     #[pymodule_export]

@@ -3,6 +3,9 @@
 //! their ranges every step, seeded from the current pose, with bounded iterations and a few
 //! deterministic restarts. No allocation: fixed-size arrays (limbs of at most `MAX_DOF`).
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
 use super::chain::LimbChain;
 use super::{IkFailure, IkResult, IkSolution, IkTarget};
 use crate::math::{DVec3, Pose};
@@ -10,7 +13,11 @@ use crate::model::{Humanoid, ROOT_NQ};
 
 pub const MAX_DOF: usize = 12;
 const MAX_ITERATIONS: usize = 100;
-const RESTARTS: usize = 4;
+/// Restarts after the seeded attempt, from points drawn uniformly in the joint ranges by a
+/// fixed-seed generator (the same target always gets the same answer).
+const RESTARTS: usize = 12;
+/// Largest change of one joint per iteration, radians.
+const MAX_STEP: f64 = 0.4;
 /// Converged when the position error is below this (m) and the rotation error too (rad).
 pub const TOLERANCE: f64 = 1e-10;
 
@@ -23,8 +30,10 @@ fn error(chain: &LimbChain, vals: &[f64], target: &IkTarget, poses: &mut [Pose])
             let dp = t.translation - end.translation;
             let dr = (t.rotation * end.rotation.inverse()).normalize();
             let dr = if dr.w < 0.0 { -dr } else { dr };
-            let (axis, angle) = dr.to_axis_angle();
-            let w = axis * angle;
+            // Rotation vector by atan2: acos(w) loses all precision for small angles.
+            let v = dr.xyz();
+            let sv = v.length();
+            let w = if sv > 1e-300 { v * (2.0 * sv.atan2(dr.w) / sv) } else { DVec3::ZERO };
             e = [dp.x, dp.y, dp.z, w.x, w.y, w.z];
             let n = (dp.length_squared() + w.length_squared()).sqrt();
             (e, 6, n)
@@ -86,15 +95,12 @@ pub fn solve(chain: &LimbChain, h: &Humanoid, target: &IkTarget, q: &mut [f64], 
     let mut total_iterations = 0;
     let mut best_err = f64::INFINITY;
     let mut last_limit = None;
+    let mut rng = ChaCha8Rng::seed_from_u64(0x6d73_6b6c);
     for restart in 0..=RESTARTS {
         let mut vals = [0.0; MAX_DOF];
         for k in 0..n {
-            let (lo, hi) = (chain.lower[k], chain.upper[k]);
-            // Restart r blends the seed towards alternating points of the range.
-            let f = restart as f64 / (RESTARTS as f64 + 1.0);
-            let alt = if (k + restart) % 2 == 0 { lo } else { hi };
-            let alt = if alt.is_finite() { alt } else { seed[k] };
-            vals[k] = (seed[k] * (1.0 - f) + alt * f * 0.8 + seed[k] * f * 0.2).clamp(lo, hi);
+            let (lo, hi) = (chain.lower[k].max(-std::f64::consts::PI), chain.upper[k].min(std::f64::consts::PI));
+            vals[k] = if restart == 0 { seed[k] } else { rng.random_range(lo..=hi) }.clamp(chain.lower[k], chain.upper[k]);
         }
         let mut lambda = 1e-3;
         let (mut e, m, mut err) = error(chain, &vals[..n], &t, &mut poses[..n]);
@@ -111,23 +117,49 @@ pub fn solve(chain: &LimbChain, h: &Humanoid, target: &IkTarget, q: &mut [f64], 
                 let v = axis.cross(p_end - poses[k].translation);
                 jac[k] = [v.x, v.y, v.z, axis.x, axis.y, axis.z];
             }
-            // (J Jᵀ + λ I) y = e ;  Δ = Jᵀ y
-            let mut a = [[0.0; 6]; 6];
-            for r in 0..m {
-                for c in 0..m {
-                    a[r][c] = (0..n).map(|k| jac[k][r] * jac[k][c]).sum::<f64>();
+            // (J Jᵀ + λ I) y = e ;  Δ = Jᵀ y. Joints resting on a limit that the step would push
+            // further out are frozen (their column dropped) and the step solved again, so the
+            // other joints do the work instead of stalling against the clamp.
+            let mut frozen = [false; MAX_DOF];
+            let mut delta = [0.0; MAX_DOF];
+            let mut solved = false;
+            for _pass in 0..2 {
+                let mut a = [[0.0; 6]; 6];
+                for r in 0..m {
+                    for c in 0..m {
+                        a[r][c] = (0..n).filter(|&k| !frozen[k]).map(|k| jac[k][r] * jac[k][c]).sum::<f64>();
+                    }
+                    a[r][r] += lambda;
                 }
-                a[r][r] += lambda;
+                let mut y = e;
+                if !solve_spd(&mut a, &mut y, m) {
+                    break;
+                }
+                solved = true;
+                let mut refreeze = false;
+                for k in 0..n {
+                    delta[k] = if frozen[k] { 0.0 } else { (0..m).map(|r| jac[k][r] * y[r]).sum() };
+                    let at_lo = vals[k] <= chain.lower[k] + 1e-12 && delta[k] < 0.0;
+                    let at_hi = vals[k] >= chain.upper[k] - 1e-12 && delta[k] > 0.0;
+                    if !frozen[k] && (at_lo || at_hi) {
+                        frozen[k] = true;
+                        refreeze = true;
+                    }
+                }
+                if !refreeze {
+                    break;
+                }
             }
-            let mut y = e;
-            if !solve_spd(&mut a, &mut y, m) {
+            if !solved {
                 lambda *= 10.0;
                 continue;
             }
+            // Steps are capped (a linearisation is only trusted so far), then clamped into range.
+            let biggest = delta[..n].iter().fold(0.0f64, |b, d| b.max(d.abs()));
+            let scale = if biggest > MAX_STEP { MAX_STEP / biggest } else { 1.0 };
             let mut trial = vals;
             for k in 0..n {
-                let d: f64 = (0..m).map(|r| jac[k][r] * y[r]).sum();
-                trial[k] = (vals[k] + d).clamp(chain.lower[k], chain.upper[k]);
+                trial[k] = (vals[k] + scale * delta[k]).clamp(chain.lower[k], chain.upper[k]);
             }
             let (e2, _, err2) = error(chain, &trial[..n], &t, &mut poses[..n]);
             if err2 < err {
