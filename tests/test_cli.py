@@ -150,7 +150,7 @@ def test_models_listing():
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert d["builtin"] == ["human", "hoap3"]
-    assert [r["name"] for r in d["robots"]] == ["gr2t2", "jvrc1", "romeo"]
+    assert [r["name"] for r in d["robots"]] == ["g1", "gr2t2", "jvrc1", "romeo", "talos"]
     assert all(isinstance(r["installed"], bool) and r["package"] for r in d["robots"])
     p = run("models")
     assert p.returncode == 0 and "built-in models: human, hoap3" in p.stdout
