@@ -12,6 +12,7 @@ pub mod limits;
 pub mod math;
 pub mod model;
 pub mod scene;
+pub mod skills;
 pub mod validity;
 
 pub use error::{Error, Result};

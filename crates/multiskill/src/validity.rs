@@ -399,6 +399,11 @@ impl<'a> Checker<'a> {
         self.run(q, Some(mode)).map(|_| ())
     }
 
+    /// [`Checker::check_in_mode`] when `mode` is given, else [`Checker::check`].
+    pub fn check_in_mode_opt(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<(), Reason> {
+        self.run(q, mode).map(|_| ())
+    }
+
     /// [`Checker::check`] and, when valid, the configuration's mode, for one kinematics pass.
     pub fn check_and_mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
         self.run(q, None)

@@ -576,13 +576,13 @@
 
   <!-- left ankle: flex (+ = dorsiflexion, toes up) -> rot (+ = adduction, toes toward the midline) -> inv -->
   <!-- (+ = inversion, sole toward the midline). Axes intersect at the ankle centre, 0.08 m above the sole. -->
-  <!-- Hinge ranges = envelope of the swing-twist limit in the limb map. -->
+  <!-- Hinge ranges: a loose envelope (+-55 deg flexion, +-40 deg for the others); the anatomical limit is the swing-twist cone in the limb map (Euler angles of a 3-axis ankle do not bound its swing). -->
   <joint name="l_ankle_flex" type="revolute">
     <parent link="l_shank"/>
     <child link="l_ankle_flex_link"/>
     <origin xyz="0 0 -0.4362" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.9599" upper="0.4363" effort="150" velocity="8"/>
+    <limit lower="-0.9599" upper="0.9599" effort="150" velocity="8"/>
   </joint>
 
   <joint name="l_ankle_rot" type="revolute">
@@ -590,7 +590,7 @@
     <child link="l_ankle_rot_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-0.2618" upper="0.4363" effort="80" velocity="8"/>
+    <limit lower="-0.6981" upper="0.6981" effort="80" velocity="8"/>
   </joint>
 
   <joint name="l_ankle_inv" type="revolute">
@@ -598,7 +598,7 @@
     <child link="l_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="-0.4363" upper="0.6981" effort="80" velocity="8"/>
+    <limit lower="-0.6981" upper="0.6981" effort="80" velocity="8"/>
   </joint>
 
   <!-- right shoulder: flex (+ = arm forward/up) -> abd (+ = arm away from the body) -> rot (+ = internal rotation). -->
@@ -704,13 +704,13 @@
 
   <!-- right ankle: flex (+ = dorsiflexion, toes up) -> rot (+ = adduction, toes toward the midline) -> inv -->
   <!-- (+ = inversion, sole toward the midline). Axes intersect at the ankle centre, 0.08 m above the sole. -->
-  <!-- Hinge ranges = envelope of the swing-twist limit in the limb map. -->
+  <!-- Hinge ranges: a loose envelope (+-55 deg flexion, +-40 deg for the others); the anatomical limit is the swing-twist cone in the limb map (Euler angles of a 3-axis ankle do not bound its swing). -->
   <joint name="r_ankle_flex" type="revolute">
     <parent link="r_shank"/>
     <child link="r_ankle_flex_link"/>
     <origin xyz="0 0 -0.4362" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.9599" upper="0.4363" effort="150" velocity="8"/>
+    <limit lower="-0.9599" upper="0.9599" effort="150" velocity="8"/>
   </joint>
 
   <joint name="r_ankle_rot" type="revolute">
@@ -718,7 +718,7 @@
     <child link="r_ankle_rot_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.2618" upper="0.4363" effort="80" velocity="8"/>
+    <limit lower="-0.6981" upper="0.6981" effort="80" velocity="8"/>
   </joint>
 
   <joint name="r_ankle_inv" type="revolute">
@@ -726,6 +726,6 @@
     <child link="r_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.4363" upper="0.6981" effort="80" velocity="8"/>
+    <limit lower="-0.6981" upper="0.6981" effort="80" velocity="8"/>
   </joint>
 </robot>

@@ -65,6 +65,15 @@ impl LimbChain {
         Ok(chain)
     }
 
+    /// The shoulder (hip) centre in the base body frame and an upper bound of the distance from
+    /// it to the end-effector frame's origin over all postures (analytic limbs only).
+    pub fn spherical_summary(&self) -> Option<(DVec3, f64)> {
+        self.spherical.as_ref().map(|s| {
+            let wrist_to_end = (self.t_last_end.translation - s.w_last).length();
+            (s.s_b, s.reach.1 + wrist_to_end)
+        })
+    }
+
     pub fn dof(&self) -> usize {
         self.joints.len()
     }

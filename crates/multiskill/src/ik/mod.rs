@@ -115,6 +115,12 @@ impl BodyIk {
     /// The orbit angle ψ of the limb in configuration `q` (7- and 5-DOF analytic limbs): pass
     /// it as the preferred ψ of the next solve to keep an interpolated motion continuous.
     pub fn orbit_angle(&self, limb: LimbName, q: &[f64]) -> Option<f64> {
+        self.orbit_angle_for(limb, q, false)
+    }
+
+    /// [`BodyIk::orbit_angle`] about the line that position-only targets use (shoulder to end
+    /// point, wrist as it is in `q`) when `position_only`.
+    pub fn orbit_angle_for(&self, limb: LimbName, q: &[f64], position_only: bool) -> Option<f64> {
         let chain = self.chain(limb);
         let s = chain.spherical.as_ref()?;
         if !matches!(chain.kind, crate::model::IkKind::Arm7 | crate::model::IkKind::Leg7 | crate::model::IkKind::Arm5) {
@@ -122,7 +128,8 @@ impl BodyIk {
         }
         let mut vals = [0.0; 16];
         chain.read(q, &mut vals[..chain.dof()]);
-        Some(s.orbit_angle_of(chain, &vals[..chain.dof()]))
+        let position_only = position_only || chain.kind == crate::model::IkKind::Arm5;
+        Some(s.orbit_angle_of(chain, &vals[..chain.dof()], position_only))
     }
 
     /// Solves `limb` for `target`, writing the limb's joints into `q` (whose current values

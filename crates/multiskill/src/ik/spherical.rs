@@ -197,17 +197,29 @@ impl Spherical7 {
         }
     }
 
-    /// The orbit angle of a chain configuration (the elbow's angle about the shoulder–wrist
-    /// line from the reference direction).
-    pub(super) fn orbit_angle_of(&self, chain: &LimbChain, vals: &[f64]) -> f64 {
+    /// The orbit angle of a chain configuration: the ψ with which the IK reproduces it. For a
+    /// bent limb this is the elbow's angle about the shoulder–wrist line; for a straight one
+    /// (where the elbow is on the line) it is the upper arm's turn about that line, so that
+    /// motions starting straight continue smoothly. `position_only`: measured about the
+    /// shoulder–end-point line with the wrist as it is (the line position targets use).
+    pub(super) fn orbit_angle_of(&self, chain: &LimbChain, vals: &[f64], position_only: bool) -> f64 {
         let mut poses = [Pose::IDENTITY; 16];
         chain.body_poses(vals, &mut poses[..chain.dof()]);
-        let w = poses[3].transform_point(self.w_3);
-        let e = poses[2].transform_point(self.o3.translation);
-        let v = (w - self.s_b).normalize();
-        let e = e - self.s_b;
-        let e_perp = e - v * v.dot(e);
-        self.orbit_sign * rotation_angle_to(v, self.reference_perp(v), e_perp)
+        let p_3 = if position_only {
+            let mut t3_end = Pose::IDENTITY;
+            for k in 4..chain.dof() {
+                t3_end = t3_end * chain.origins[k] * Pose::from_rotation(axis_rotation(chain.axes[k], vals[k]));
+            }
+            (t3_end * chain.t_last_end).translation
+        } else {
+            self.w_3
+        };
+        let p_target = poses[3].transform_point(p_3);
+        let (v, r0) = self.orbit_frame(vals[3], p_3, p_target);
+        let r_b2 = poses[2].rotation;
+        let d = (r_b2 * r0.inverse()).normalize();
+        let d = if d.w < 0.0 { -d } else { d };
+        self.orbit_sign * 2.0 * d.xyz().dot(v).atan2(d.w)
     }
 
     /// The 7-DOF solve.

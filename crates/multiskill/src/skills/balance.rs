@@ -1,0 +1,335 @@
+//! The balance skill (paper §2.3): the root moves to a new pose (lower, shifted, turned,
+//! bent forward) while leg IK keeps both feet where they are; the support mode follows the
+//! centre of mass along the motion (a foot is free when the COM is over the other sole
+//! alone: Fig. 6, `ssff` → `fsff`). With 7-DOF legs the knee orbit opens the legs when the
+//! root goes down and the ankles reach their limits.
+
+use std::sync::Arc;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{interpolate_pose, minimum_jerk, mode_of, write_root, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use crate::math::{DQuat, DVec3, Pose};
+use crate::model::{Humanoid, IkKind, LimbName};
+use crate::validity::Mode;
+
+/// The root's range of motion relative to the leg length L, and speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BalanceSettings {
+    /// How far the root may go down / up, × L.
+    pub down: f64,
+    pub up: f64,
+    /// Horizontal shift, × L.
+    pub shift: f64,
+    /// Largest turn (yaw), forward bend (pitch) and backward bend, side lean (roll), rad.
+    pub max_yaw: f64,
+    pub max_pitch: f64,
+    pub min_pitch: f64,
+    pub max_roll: f64,
+    /// Mean root speed, m/s; angular speed, rad/s; shortest motion, s.
+    pub root_speed: f64,
+    pub turn_speed: f64,
+    pub min_duration: f64,
+    /// Weight of root rotation in the motion length, m per rad.
+    pub rotation_weight: f64,
+}
+
+impl Default for BalanceSettings {
+    fn default() -> Self {
+        BalanceSettings {
+            down: 0.4,
+            up: 0.05,
+            shift: 0.5,
+            max_yaw: 30f64.to_radians(),
+            max_pitch: 70f64.to_radians(),
+            min_pitch: -15f64.to_radians(),
+            max_roll: 15f64.to_radians(),
+            root_speed: 0.3,
+            turn_speed: 1.0,
+            min_duration: 0.4,
+            rotation_weight: 0.3,
+        }
+    }
+}
+
+/// Balance: move the root, keep the feet. Parameters `[dz, dx, dy, yaw, pitch, roll]`: the
+/// root's displacement (m) in its heading frame (x forward, y left, z up) and its rotation
+/// (rad) relative to its current orientation: yaw about z, pitch about y (positive bends
+/// forward), roll about x.
+pub struct Balance {
+    pub settings: BalanceSettings,
+    space: ParamSpace,
+}
+
+impl Balance {
+    pub fn new(settings: BalanceSettings) -> Balance {
+        let pi = std::f64::consts::PI;
+        let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
+        let space = ParamSpace {
+            params: vec![
+                d("dz", "m", -2.0, 2.0),
+                d("dx", "m", -2.0, 2.0),
+                d("dy", "m", -2.0, 2.0),
+                d("yaw", "rad", -pi, pi),
+                d("pitch", "rad", -pi / 2.0, pi / 2.0),
+                d("roll", "rad", -pi / 2.0, pi / 2.0),
+            ],
+        };
+        Balance { settings, space }
+    }
+
+    fn leg_length(ctx: &Context) -> f64 {
+        ctx.ik.chain(LimbName::LeftLeg).spherical_summary().map_or(0.8, |(_, r)| r)
+    }
+
+    fn check_region(&self, ctx: &Context, v: &[f64]) -> Result<(), SkillFailure> {
+        let s = &self.settings;
+        let l = Balance::leg_length(ctx);
+        let out = |name: &str, val: f64, lo: f64, hi: f64| {
+            Err(SkillFailure::BadParam(format!("{name} = {val:.3} is outside the balance range [{lo:.3}, {hi:.3}]")))
+        };
+        if v[0] < -s.down * l || v[0] > s.up * l {
+            return out("dz", v[0], -s.down * l, s.up * l);
+        }
+        for (k, name) in [(1, "dx"), (2, "dy")] {
+            if v[k].abs() > s.shift * l {
+                return out(name, v[k], -s.shift * l, s.shift * l);
+            }
+        }
+        if v[3].abs() > s.max_yaw {
+            return out("yaw", v[3], -s.max_yaw, s.max_yaw);
+        }
+        if v[4] < s.min_pitch || v[4] > s.max_pitch {
+            return out("pitch", v[4], s.min_pitch, s.max_pitch);
+        }
+        if v[5].abs() > s.max_roll {
+            return out("roll", v[5], -s.max_roll, s.max_roll);
+        }
+        Ok(())
+    }
+
+    /// The new root pose for parameter `v` from root pose `r0`.
+    pub fn target_root(r0: &Pose, v: &[f64]) -> Pose {
+        let fwd = r0.rotation * DVec3::X;
+        let heading = DQuat::from_rotation_z(fwd.y.atan2(fwd.x));
+        let shift = heading * DVec3::new(v[1], v[2], v[0]);
+        // Rotations in the root frame: yaw, then pitch, then roll.
+        let rot = r0.rotation * DQuat::from_rotation_z(v[3]) * DQuat::from_rotation_y(v[4]) * DQuat::from_rotation_x(v[5]);
+        Pose::from_parts(r0.translation + shift, rot.normalize())
+    }
+
+    fn feet_on_floor(ctx: &Context, q: &[f64]) -> Result<[Pose; 2], SkillFailure> {
+        let h = &*ctx.humanoid;
+        let poses = h.fk(q);
+        let mut out = [Pose::IDENTITY; 2];
+        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            let f = h.frame_pose(&poses, h.limb(leg).end_frame);
+            if f.translation.z.abs() > 1e-3 || (f.rotation * DVec3::Z).z < 1f64.to_radians().cos() {
+                return Err(SkillFailure::NotApplicable(format!("the {} foot is not flat on the floor", if k == 0 { "left" } else { "right" })));
+            }
+            out[k] = f;
+        }
+        Ok(out)
+    }
+}
+
+impl Skill for Balance {
+    fn name(&self) -> &str {
+        "balance"
+    }
+    fn kind(&self) -> SkillKind {
+        SkillKind::Mobility
+    }
+    fn explorative(&self) -> bool {
+        false
+    }
+    fn param_space(&self) -> &ParamSpace {
+        &self.space
+    }
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        Balance::feet_on_floor(ctx, &state.q).is_ok()
+    }
+
+    /// A third of the samples shift the pelvis over one foot (to free the other for a step);
+    /// the rest move the shoulders towards the target: shift and turn towards it, lower and
+    /// bend forward when it is low or far.
+    fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+        let s = &self.settings;
+        let l = Balance::leg_length(ctx);
+        let h = &*ctx.humanoid;
+        let poses = h.fk(&state.q);
+        let r0 = poses[0];
+        let fwd = r0.rotation * DVec3::X;
+        let heading = DQuat::from_rotation_z(fwd.y.atan2(fwd.x));
+        for _ in 0..32 {
+            let v = if rng.random_bool(1.0 / 3.0) {
+                // Over one foot: the sole centre, in the heading frame, relative to the root.
+                let leg = if rng.random_bool(0.5) { LimbName::LeftLeg } else { LimbName::RightLeg };
+                let foot = h.frame_pose(&poses, h.limb(leg).end_frame).translation;
+                let d = heading.inverse() * (foot - r0.translation);
+                let k = rng.random_range(0.8..=1.1);
+                [rng.random_range(-0.1..=0.0) * l, d.x * k, d.y * k, 0.0, rng.random_range(0.0..=0.15), 0.0]
+            } else {
+                let shoulders = 0.5
+                    * (h.frame_pose(&poses, h.limb(LimbName::LeftArm).base_frame).translation
+                        + h.frame_pose(&poses, h.limb(LimbName::RightArm).base_frame).translation);
+                let to = heading.inverse() * (goal.target - shoulders);
+                let horiz = (to.x * to.x + to.y * to.y).sqrt();
+                let dir = if horiz > 1e-9 { (to.x / horiz, to.y / horiz) } else { (0.0, 0.0) };
+                let amount = rng.random_range(0.0..=1.0) * s.shift * l;
+                let low = (-to.z / l).clamp(0.0, 1.0);
+                let far = (horiz / l).clamp(0.0, 1.0);
+                [
+                    -rng.random_range(0.0..=1.0) * s.down * l * low,
+                    dir.0 * amount,
+                    dir.1 * amount,
+                    to.y.atan2(to.x.max(1e-9)).clamp(-s.max_yaw, s.max_yaw) * rng.random_range(0.0..=1.0),
+                    rng.random_range(0.0..=1.0) * s.max_pitch * (0.5 * low + 0.5 * far),
+                    rng.random_range(-0.3..=0.3) * s.max_roll,
+                ]
+            };
+            if self.check_region(ctx, &v).is_ok() {
+                return Param::new(&v);
+            }
+        }
+        Param::new(&[0.0; 6])
+    }
+
+    fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.space.check(p)?;
+        let v = p.as_slice();
+        self.check_region(ctx, v)?;
+        let feet = Balance::feet_on_floor(ctx, &state.q)?;
+        let h = &*ctx.humanoid;
+        let r0 = Humanoid::root_pose(&state.q);
+        let r1 = Balance::target_root(&r0, v);
+        let mut psi0 = [None; 2];
+        let mut psi1 = [None; 2];
+        let mut q1 = state.q.clone();
+        write_root(&mut q1, &r1);
+        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            let seven = matches!(ctx.ik.chain(leg).kind, IkKind::Leg7);
+            psi0[k] = if seven { ctx.ik.orbit_angle(leg, &state.q) } else { None };
+            let target = leg_target(h, &q1, leg, &feet[k]);
+            let orbit = OrbitChoice::Intervals { preferred: psi0[k].unwrap_or(0.0) };
+            let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
+            psi1[k] = if seven { sol.psi } else { None };
+        }
+        let travel = (r1.translation - r0.translation).length();
+        let angle = crate::math::rotation_angle_between(r0.rotation, r1.rotation);
+        let length = travel + self.settings.rotation_weight * angle;
+        let duration = (travel / self.settings.root_speed + angle / self.settings.turn_speed).max(self.settings.min_duration);
+        let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
+        let hands = [h.limb(LimbName::LeftArm).end_frame, h.limb(LimbName::RightArm).end_frame];
+        Ok(Box::new(BalanceMotion {
+            param: *p,
+            start: state.q.clone(),
+            end: q1,
+            r0,
+            r1,
+            feet,
+            psi0,
+            dpsi: [0, 1].map(|k| match (psi0[k], psi1[k]) {
+                (Some(a), Some(b)) => crate::ik::subproblems::wrap_angle(b - a),
+                _ => 0.0,
+            }),
+            mode: state.mode,
+            end_mode,
+            duration,
+            length,
+            hands,
+            humanoid: ctx.humanoid.clone(),
+            ik: ctx.ik.clone(),
+        }))
+    }
+}
+
+/// The leg's IK target (sole pose in the leg's base frame) with the root as in `q`.
+fn leg_target(h: &Humanoid, q: &[f64], leg: LimbName, foot_world: &Pose) -> Pose {
+    let root = Humanoid::root_pose(q);
+    let base = &h.frames[h.limb(leg).base_frame];
+    // The legs' base frames are on the root body in every humanoid here (the pelvis);
+    // otherwise the chain between the root and the hip is taken from FK.
+    let t_w_base = if base.body == 0 { root * base.placement } else { h.frame_pose(&h.fk(q), h.limb(leg).base_frame) };
+    t_w_base.inverse() * *foot_world
+}
+
+/// A balance motion: the root from `r0` to `r1`, the feet fixed at `feet`.
+pub struct BalanceMotion {
+    param: Param,
+    start: Vec<f64>,
+    end: Vec<f64>,
+    r0: Pose,
+    r1: Pose,
+    feet: [Pose; 2],
+    psi0: [Option<f64>; 2],
+    dpsi: [f64; 2],
+    mode: Mode,
+    end_mode: Mode,
+    duration: f64,
+    length: f64,
+    hands: [usize; 2],
+    humanoid: Arc<Humanoid>,
+    ik: Arc<BodyIk>,
+}
+
+impl Motion for BalanceMotion {
+    fn skill(&self) -> &str {
+        "balance"
+    }
+    fn param(&self) -> &Param {
+        &self.param
+    }
+    fn start(&self) -> &[f64] {
+        &self.start
+    }
+    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        if s <= 0.0 {
+            q.copy_from_slice(&self.start);
+            return Ok(());
+        }
+        if s >= 1.0 {
+            q.copy_from_slice(&self.end);
+            return Ok(());
+        }
+        q.copy_from_slice(&self.start);
+        let sigma = minimum_jerk(s);
+        write_root(q, &interpolate_pose(&self.r0, &self.r1, sigma));
+        let h = &*self.humanoid;
+        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            super::seed_blend(h, leg, &self.start, &self.end, sigma, q);
+            let target = IkTarget::Pose(leg_target(h, q, leg, &self.feet[k]));
+            let psi = self.psi0[k].map(|p0| p0 + self.dpsi[k] * sigma);
+            let r = self.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi.unwrap_or(0.0)), q);
+            if r.is_err() {
+                self.ik
+                    .solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi.unwrap_or(0.0) }, q)
+                    .map_err(|failure| SkillFailure::Ik { s, failure })?;
+            }
+        }
+        Ok(())
+    }
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+    fn length(&self) -> f64 {
+        self.length
+    }
+    fn start_mode(&self) -> Mode {
+        self.mode
+    }
+    fn end_mode(&self) -> Mode {
+        self.end_mode
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        out[0] = self.hands[0];
+        out[1] = self.hands[1];
+        2
+    }
+    /// Support follows the centre of mass: validity takes it from the configuration.
+    fn check_mode(&self, _s: f64) -> Option<Mode> {
+        None
+    }
+}

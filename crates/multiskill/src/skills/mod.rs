@@ -1,0 +1,217 @@
+//! Skills (paper §2, DESIGN §5): controllers with their own parameter spaces that turn a
+//! parameter into a whole-body motion on s ∈ [0, 1].
+//!
+//! The planner sees skills only through [`Skill`] and [`Motion`]: adding a skill (a walk, a
+//! two-hand reach, a kneel) adds a file here and touches nothing else.
+
+mod balance;
+mod reach;
+mod step;
+pub mod validate;
+
+pub use balance::{Balance, BalanceSettings};
+pub use reach::{Reach, ReachSettings};
+pub use step::{Step, StepSettings};
+pub use validate::{validate_motion, MotionCheck, Resolution};
+
+use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::ik::{BodyIk, IkFailure};
+use crate::math::{DVec3, Pose};
+use crate::model::{Humanoid, LimbName};
+use crate::scene::Scene;
+use crate::validity::Mode;
+
+/// Mobility skills move the body (discrete expansion in the planner); manipulation skills
+/// move a hand to the goal (the planner grows RRTs in their parameter space).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SkillKind {
+    Mobility,
+    Manipulation,
+}
+
+/// A state of the planning problem: configuration, time and mode (paper §2: x = (q, t)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    pub q: Vec<f64>,
+    pub t: f64,
+    pub mode: Mode,
+}
+
+/// What a skill works with: the model, its IK, the scene. Shared (motions keep the model
+/// and IK they were made with, for evaluation at any s).
+#[derive(Clone)]
+pub struct Context {
+    pub humanoid: Arc<Humanoid>,
+    pub ik: Arc<BodyIk>,
+    pub scene: Arc<Scene>,
+}
+
+impl Context {
+    /// A context for a model and scene (builds the model's IK).
+    pub fn new(humanoid: Arc<Humanoid>, scene: Arc<Scene>) -> crate::Result<Context> {
+        let ik = Arc::new(BodyIk::new(&humanoid)?);
+        Ok(Context { humanoid, ik, scene })
+    }
+}
+
+/// The goal a skill may sample towards (the task's hand target).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// World-frame target of the palm centre.
+    pub target: DVec3,
+    /// Which hand; `None` = either.
+    pub hand: Option<LimbName>,
+}
+
+/// Up to eight real parameters; each skill documents its layout in its [`ParamSpace`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Param {
+    pub values: [f64; 8],
+    pub len: usize,
+}
+
+impl Param {
+    pub fn new(v: &[f64]) -> Param {
+        let mut values = [0.0; 8];
+        values[..v.len()].copy_from_slice(v);
+        Param { values, len: v.len() }
+    }
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
+/// One declared parameter: its name, unit and range (declared once; CLI, viewer and
+/// benchmarks read the same declaration).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamDecl {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpace {
+    pub params: Vec<ParamDecl>,
+}
+
+impl ParamSpace {
+    /// `Ok` if `p` has the declared length and every value is finite and in range.
+    pub fn check(&self, p: &Param) -> Result<(), SkillFailure> {
+        if p.len != self.params.len() {
+            return Err(SkillFailure::BadParam(format!("expected {} parameters ({}), got {}", self.params.len(), self.names(), p.len)));
+        }
+        for (d, &v) in self.params.iter().zip(p.as_slice()) {
+            if !v.is_finite() || v < d.lower || v > d.upper {
+                return Err(SkillFailure::BadParam(format!("{} = {v} is outside [{}, {}] {}", d.name, d.lower, d.upper, d.unit)));
+            }
+        }
+        Ok(())
+    }
+    pub fn names(&self) -> String {
+        self.params.iter().map(|d| d.name).collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// Why a skill produced no motion.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SkillFailure {
+    /// The skill does not apply in this state (e.g. a step with no free foot).
+    NotApplicable(String),
+    /// A parameter is out of its declared range.
+    BadParam(String),
+    /// The final (or an intermediate) posture has no IK solution.
+    Ik { s: f64, failure: IkFailure },
+}
+
+impl std::fmt::Display for SkillFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SkillFailure::NotApplicable(m) => write!(f, "not applicable: {m}"),
+            SkillFailure::BadParam(m) => write!(f, "bad parameter: {m}"),
+            SkillFailure::Ik { s, failure } => write!(f, "no IK solution at s = {s:.3}: {failure}"),
+        }
+    }
+}
+
+/// A motion produced by a skill: σˣ(p, ·) of the paper, defined on s ∈ [0, 1] with
+/// `eval(0)` = the start configuration.
+pub trait Motion: Send + Sync {
+    /// The skill's name.
+    fn skill(&self) -> &str;
+    /// The parameter it was made from.
+    fn param(&self) -> &Param;
+    /// The start configuration.
+    fn start(&self) -> &[f64];
+    /// The configuration at phase `s`, written into `q` (length nq). No allocation.
+    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure>;
+    /// Duration in seconds.
+    fn duration(&self) -> f64;
+    /// Length: the edge cost in the planner (distance travelled by what the skill moves).
+    fn length(&self) -> f64;
+    /// Mode at the start and the end (mobility skills recompute support from the COM).
+    fn start_mode(&self) -> Mode;
+    fn end_mode(&self) -> Mode;
+    /// The points whose travel bounds the validation resolution (e.g. the moving hand),
+    /// written into `out`; returns how many (at most 4).
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize;
+    /// The mode under which validity checks the configuration at `s` (`None`: from the
+    /// configuration itself, as the balance skill does).
+    fn check_mode(&self, s: f64) -> Option<Mode>;
+}
+
+/// A skill: a controller with its own parameter space (paper §2).
+pub trait Skill: Send + Sync {
+    fn name(&self) -> &str;
+    fn kind(&self) -> SkillKind;
+    /// Explorative skills may be re-instantiated at intermediate states (RRT expansion).
+    fn explorative(&self) -> bool;
+    fn param_space(&self) -> &ParamSpace;
+    /// Whether the skill can take control in `state`.
+    fn applicable(&self, ctx: &Context, state: &State) -> bool;
+    /// A parameter for a motion from `state`, sampled with `rng` (and biased towards the goal
+    /// where the skill knows how).
+    fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param;
+    /// The motion from `state` for parameter `p`, or why not.
+    fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure>;
+}
+
+/// Minimum-jerk time law (Flash & Hogan): 10s³ − 15s⁴ + 6s⁵, a bell-shaped velocity profile
+/// that is zero at both ends.
+#[inline]
+pub fn minimum_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+}
+
+/// Root-pose interpolation: position linearly, orientation by slerp.
+#[inline]
+pub(crate) fn interpolate_pose(a: &Pose, b: &Pose, t: f64) -> Pose {
+    Pose::from_parts(a.translation.lerp(b.translation, t), a.rotation.slerp(b.rotation, t))
+}
+
+/// Writes a root pose into q.
+#[inline]
+pub(crate) fn write_root(q: &mut [f64], p: &Pose) {
+    q[0..3].copy_from_slice(&p.translation.to_array());
+    q[3..7].copy_from_slice(&p.rotation.normalize().to_array());
+}
+
+/// The mode of a configuration in the context's scene (support from the feet and the COM).
+pub(crate) fn mode_of(ctx: &Context, q: &[f64]) -> Option<Mode> {
+    crate::validity::Checker::new(&ctx.humanoid, &ctx.scene).mode(q).ok()
+}
+
+/// Writes into `q` the limb's joints blended between two postures (a seed for IK: the
+/// closed-form branch nearest to it is the one a motion between them is on).
+#[inline]
+pub(crate) fn seed_blend(h: &Humanoid, limb: LimbName, a: &[f64], b: &[f64], t: f64, q: &mut [f64]) {
+    for &j in &h.limb(limb).joints {
+        let i = crate::model::ROOT_NQ + j;
+        q[i] = a[i] + (b[i] - a[i]) * t;
+    }
+}

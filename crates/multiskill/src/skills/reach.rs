@@ -1,0 +1,293 @@
+//! The reaching skill (paper §2.1): the hand moves on a straight line to its target, the
+//! orientation by slerp, the orbit angle linearly, IK at every sample, and time through a
+//! minimum-jerk (bell-shaped) velocity profile. Explorative: the planner re-instantiates it
+//! at intermediate states to grow RRTs in its parameter space.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{minimum_jerk, seed_blend, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use std::sync::Arc;
+
+use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use crate::math::{DQuat, DVec3, Pose};
+use crate::model::{Humanoid, IkKind, LimbName};
+use crate::validity::Mode;
+
+/// Tunable speeds and margins of the reaching skill.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReachSettings {
+    /// Mean hand speed, m/s (the minimum-jerk peak is 1.875 times it).
+    pub hand_speed: f64,
+    /// Shortest reach duration, s.
+    pub min_duration: f64,
+    /// Targets up to this much beyond the arm's full extension count as in range, m.
+    pub range_margin: f64,
+    /// Weight of hand rotation in the motion length, m per rad.
+    pub rotation_weight: f64,
+}
+
+impl Default for ReachSettings {
+    fn default() -> Self {
+        ReachSettings { hand_speed: 0.5, min_duration: 0.3, range_margin: 0.02, rotation_weight: 0.1 }
+    }
+}
+
+/// Reach with one arm. Parameters, world frame: `[x, y, z, psi]` (a palm position; the wrist
+/// keeps its angles) or `[x, y, z, rx, ry, rz, psi]` (a palm pose, the rotation as a
+/// rotation vector). `psi` = the final orbit angle, or NaN to choose the feasible one nearest
+/// the current (a 5-DOF arm takes positions only).
+pub struct Reach {
+    pub arm: LimbName,
+    pub settings: ReachSettings,
+    name: String,
+    space: ParamSpace,
+}
+
+impl Reach {
+    pub fn new(arm: LimbName, settings: ReachSettings) -> Reach {
+        assert!(!arm.is_leg(), "Reach takes an arm");
+        let pi = std::f64::consts::PI;
+        let big = 1e3;
+        let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
+        let space = ParamSpace {
+            params: vec![
+                d("x", "m", -big, big),
+                d("y", "m", -big, big),
+                d("z", "m", -big, big),
+                d("rx", "rad", -pi, pi),
+                d("ry", "rad", -pi, pi),
+                d("rz", "rad", -pi, pi),
+                d("psi", "rad (NaN: automatic)", -pi, pi),
+            ],
+        };
+        let name = format!("reach_{}", if arm == LimbName::LeftArm { "left" } else { "right" });
+        Reach { arm, settings, name, space }
+    }
+
+    /// A position parameter.
+    pub fn position_param(p: DVec3, psi: Option<f64>) -> Param {
+        Param::new(&[p.x, p.y, p.z, psi.unwrap_or(f64::NAN)])
+    }
+
+    /// A pose parameter.
+    pub fn pose_param(p: &Pose, psi: Option<f64>) -> Param {
+        let r = p.rotation.to_scaled_axis();
+        Param::new(&[p.translation.x, p.translation.y, p.translation.z, r.x, r.y, r.z, psi.unwrap_or(f64::NAN)])
+    }
+
+    fn check_param(&self, p: &Param) -> Result<(), SkillFailure> {
+        let decl = &self.space.params;
+        let idx: &[usize] = match p.len {
+            4 => &[0, 1, 2, 6],
+            7 => &[0, 1, 2, 3, 4, 5, 6],
+            n => return Err(SkillFailure::BadParam(format!("reach takes 4 values (x, y, z, psi) or 7 (x, y, z, rx, ry, rz, psi), got {n}"))),
+        };
+        for (k, &i) in idx.iter().enumerate() {
+            let v = p.values[k];
+            let d = &decl[i];
+            if d.name == "psi" && v.is_nan() {
+                continue;
+            }
+            if !v.is_finite() || v < d.lower || v > d.upper {
+                return Err(SkillFailure::BadParam(format!("{} = {v} is outside [{}, {}] {}", d.name, d.lower, d.upper, d.unit)));
+            }
+        }
+        Ok(())
+    }
+
+    /// Shoulder centre (world) and arm reach (m) in configuration q.
+    fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
+        let h = &*ctx.humanoid;
+        let poses = h.fk(q);
+        let limb = h.limb(self.arm);
+        let t_w_base = h.frame_pose(&poses, limb.base_frame);
+        let chain = ctx.ik.chain(self.arm);
+        let (s_b, reach) = match chain.spherical_summary() {
+            Some((s, r)) => (s, r),
+            None => (chain.t_b_base.translation, f64::INFINITY),
+        };
+        // s_b is in the base body frame; the base frame sits on that body.
+        let t_w_body = t_w_base * chain.t_b_base.inverse();
+        (t_w_body.transform_point(s_b), reach, t_w_base)
+    }
+}
+
+impl Skill for Reach {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn kind(&self) -> SkillKind {
+        SkillKind::Manipulation
+    }
+    fn explorative(&self) -> bool {
+        true
+    }
+    fn param_space(&self) -> &ParamSpace {
+        &self.space
+    }
+
+    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
+        // Needs the body standing on at least one foot; the hand must be free or holding.
+        let m = state.mode;
+        m.supporting_feet().iter().any(|&s| s)
+    }
+
+    /// Samples a landmark for RRT growth: a palm position uniform in the ball of the arm's
+    /// reach around the shoulder, and a uniform orbit angle.
+    fn sample(&self, ctx: &Context, state: &State, _goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+        let (shoulder, reach, _) = self.shoulder(ctx, &state.q);
+        let r = if reach.is_finite() { reach } else { 1.0 };
+        let p = loop {
+            let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if v.length_squared() <= 1.0 {
+                break shoulder + v * r;
+            }
+        };
+        let psi = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        Reach::position_param(p, Some(psi))
+    }
+
+    fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.check_param(p)?;
+        if !self.applicable(ctx, state) {
+            return Err(SkillFailure::NotApplicable(format!("mode {} has no supporting foot", state.mode)));
+        }
+        let h = &*ctx.humanoid;
+        let chain = ctx.ik.chain(self.arm);
+        let position_only = p.len == 4 || chain.kind == IkKind::Arm5;
+        let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
+        let v = p.as_slice();
+        let target_w = DVec3::new(v[0], v[1], v[2]);
+        if (target_w - shoulder).length() > reach + self.settings.range_margin {
+            return Err(SkillFailure::NotApplicable(format!(
+                "the target is {:.3} m from the shoulder, beyond the arm's reach of {:.3} m",
+                (target_w - shoulder).length(),
+                reach
+            )));
+        }
+        let psi = v[p.len - 1];
+        let t0 = h.limb_target(&h.fk(&state.q), self.arm);
+        let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
+        let target_b = if p.len == 7 {
+            let rot_w = DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
+            IkTarget::Pose(t_w_base.inverse() * Pose::from_parts(target_w, rot_w))
+        } else {
+            IkTarget::Position(t_w_base.inverse_transform_point(target_w))
+        };
+        let target_b = match (target_b, chain.kind) {
+            (IkTarget::Pose(t), IkKind::Arm5) => IkTarget::Position(t.translation),
+            (t, _) => t,
+        };
+        let orbit = if psi.is_nan() { OrbitChoice::Intervals { preferred: psi0 } } else { OrbitChoice::Fixed(psi) };
+        let mut q1 = state.q.clone();
+        let sol = ctx.ik.solve(h, self.arm, &target_b, orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
+        let psi1 = sol.psi.unwrap_or(psi0);
+        let t1 = h.limb_target(&h.fk(&q1), self.arm);
+        let dist = (t1.translation - t0.translation).length();
+        let angle = crate::math::rotation_angle_between(t0.rotation, t1.rotation);
+        let length = dist + self.settings.rotation_weight * angle;
+        let duration = (length / self.settings.hand_speed).max(self.settings.min_duration);
+        Ok(Box::new(ReachMotion {
+            skill: self.name.clone(),
+            param: *p,
+            arm: self.arm,
+            start: state.q.clone(),
+            end: q1,
+            t0,
+            t1,
+            psi0,
+            dpsi: crate::ik::subproblems::wrap_angle(psi1 - psi0),
+            position_only,
+            mode: state.mode,
+            duration,
+            length,
+            end_frame: h.limb(self.arm).end_frame,
+            humanoid: ctx.humanoid.clone(),
+            ik: ctx.ik.clone(),
+        }))
+    }
+}
+
+/// A reach motion: the hand from its start pose `t0` to `t1` (base frame) on a straight line.
+pub struct ReachMotion {
+    skill: String,
+    param: Param,
+    arm: LimbName,
+    start: Vec<f64>,
+    end: Vec<f64>,
+    t0: Pose,
+    t1: Pose,
+    psi0: f64,
+    dpsi: f64,
+    position_only: bool,
+    mode: Mode,
+    duration: f64,
+    length: f64,
+    end_frame: usize,
+    humanoid: Arc<Humanoid>,
+    ik: Arc<BodyIk>,
+}
+
+impl Motion for ReachMotion {
+    fn skill(&self) -> &str {
+        &self.skill
+    }
+    fn param(&self) -> &Param {
+        &self.param
+    }
+    fn start(&self) -> &[f64] {
+        &self.start
+    }
+    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        q.copy_from_slice(&self.start);
+        if s <= 0.0 {
+            return Ok(());
+        }
+        if s >= 1.0 {
+            q.copy_from_slice(&self.end);
+            return Ok(());
+        }
+        let sigma = minimum_jerk(s);
+        let p = self.t0.translation.lerp(self.t1.translation, sigma);
+        let psi = self.psi0 + self.dpsi * sigma;
+        let target = if self.position_only {
+            IkTarget::Position(p)
+        } else {
+            IkTarget::Pose(Pose::from_parts(p, self.t0.rotation.slerp(self.t1.rotation, sigma)))
+        };
+        let h = &*self.humanoid;
+        // Seed the branch choice with the joint-space blend of the end postures, so that each
+        // sample picks the branch the motion is on.
+        seed_blend(h, self.arm, &self.start, &self.end, sigma, q);
+        // The orbit angle moves linearly; where it would break a limit on the way, the
+        // feasible one nearest to it is taken (validation catches any jump that causes).
+        match self.ik.solve(h, self.arm, &target, OrbitChoice::Fixed(psi), q) {
+            Ok(_) => Ok(()),
+            Err(_) => self
+                .ik
+                .solve(h, self.arm, &target, OrbitChoice::Intervals { preferred: psi }, q)
+                .map(|_| ())
+                .map_err(|failure| SkillFailure::Ik { s, failure }),
+        }
+    }
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+    fn length(&self) -> f64 {
+        self.length
+    }
+    fn start_mode(&self) -> Mode {
+        self.mode
+    }
+    fn end_mode(&self) -> Mode {
+        self.mode
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        out[0] = self.end_frame;
+        1
+    }
+    fn check_mode(&self, _s: f64) -> Option<Mode> {
+        Some(self.mode)
+    }
+}

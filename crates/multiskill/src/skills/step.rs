@@ -1,0 +1,360 @@
+//! The stepping skill (paper §2.2): the free foot moves to a new placement on the floor on a
+//! straight line with a bell-shaped vertical lift, its yaw by slerp, leg IK at every sample;
+//! the rest of the body holds, and the body stays balanced on the support foot. Applicable
+//! only in single support (a foot is free: the balance skill frees it).
+
+use std::sync::Arc;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{minimum_jerk, mode_of, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::model::{Humanoid, IkKind, LimbName};
+use crate::validity::{Contact, Mode};
+
+/// The step region and speeds, relative to the leg length L (hip to ankle, straight).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepSettings {
+    /// Forward / backward reach of the free foot's centre from the support foot's, × L.
+    pub forward: f64,
+    pub backward: f64,
+    /// Largest lateral distance between the sole centres, × L (the smallest is the sole
+    /// width plus `gap`).
+    pub max_width: f64,
+    /// Smallest gap kept between the two soles, m.
+    pub gap: f64,
+    /// Largest turn of the foot relative to the support foot, rad.
+    pub max_turn: f64,
+    /// Peak height of the foot's arc, × L.
+    pub lift: f64,
+    /// Mean foot speed, m/s, and shortest step, s.
+    pub foot_speed: f64,
+    pub min_duration: f64,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        StepSettings {
+            forward: 0.45,
+            backward: 0.25,
+            max_width: 0.5,
+            gap: 0.02,
+            max_turn: 30f64.to_radians(),
+            lift: 0.08,
+            foot_speed: 0.6,
+            min_duration: 0.4,
+        }
+    }
+}
+
+/// Step with one foot (or whichever is free). Parameters `[dx, dy, dyaw]`: the free foot's
+/// new sole centre in the support sole's frame — `dx` forward, `dy` sideways away from the
+/// support foot (metres, > 0), `dyaw` the turn relative to the support foot (rad).
+pub struct Step {
+    pub foot: Option<LimbName>,
+    pub settings: StepSettings,
+    name: String,
+    space: ParamSpace,
+}
+
+impl Step {
+    pub fn new(foot: Option<LimbName>, settings: StepSettings) -> Step {
+        if let Some(f) = foot {
+            assert!(f.is_leg(), "Step takes a leg");
+        }
+        let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
+        let space = ParamSpace {
+            params: vec![d("dx", "m", -2.0, 2.0), d("dy", "m", 0.0, 2.0), d("dyaw", "rad", -std::f64::consts::PI, std::f64::consts::PI)],
+        };
+        let name = match foot {
+            Some(LimbName::LeftLeg) => "step_left".to_string(),
+            Some(_) => "step_right".to_string(),
+            None => "step".to_string(),
+        };
+        Step { foot, settings, name, space }
+    }
+
+    /// (free leg, support leg) in this state, if the skill applies.
+    fn legs(&self, mode: Mode) -> Option<(LimbName, LimbName)> {
+        let l = mode.get(LimbName::LeftLeg);
+        let r = mode.get(LimbName::RightLeg);
+        let free = match (l, r) {
+            (Contact::Free, Contact::Support) => LimbName::LeftLeg,
+            (Contact::Support, Contact::Free) => LimbName::RightLeg,
+            _ => return None,
+        };
+        if self.foot.is_some_and(|f| f != free) {
+            return None;
+        }
+        let support = if free == LimbName::LeftLeg { LimbName::RightLeg } else { LimbName::LeftLeg };
+        Some((free, support))
+    }
+
+    fn leg_length(ctx: &Context, leg: LimbName) -> f64 {
+        ctx.ik.chain(leg).spherical_summary().map_or(0.8, |(_, r)| r)
+    }
+
+    /// The support sole flattened onto the floor (its yaw only), and the free foot's new
+    /// placement for parameter `v`.
+    fn placement(ctx: &Context, q: &[f64], free: LimbName, support: LimbName, v: &[f64]) -> (Pose, Pose) {
+        let h = &*ctx.humanoid;
+        let poses = h.fk(q);
+        let sp = h.frame_pose(&poses, h.limb(support).end_frame);
+        let fwd = sp.rotation * DVec3::X;
+        let yaw = fwd.y.atan2(fwd.x);
+        let flat = Pose::from_parts(DVec3::new(sp.translation.x, sp.translation.y, 0.0), DQuat::from_rotation_z(yaw));
+        let side = if free == LimbName::LeftLeg { 1.0 } else { -1.0 };
+        let target = flat * Pose::from_parts(DVec3::new(v[0], side * v[1], 0.0), DQuat::from_rotation_z(v[2]));
+        (flat, target)
+    }
+
+    /// The model-scaled region check.
+    fn check_region(&self, ctx: &Context, free: LimbName, support: LimbName, v: &[f64]) -> Result<(), SkillFailure> {
+        let h = &*ctx.humanoid;
+        let s = &self.settings;
+        let l = Step::leg_length(ctx, free);
+        let sole_f = h.limb(free).sole_size.unwrap_or(DVec2::ZERO);
+        let sole_s = h.limb(support).sole_size.unwrap_or(DVec2::ZERO);
+        let min_width = 0.5 * (sole_f.y + sole_s.y) + s.gap;
+        let bad = |m: String| Err(SkillFailure::BadParam(m));
+        if v[0] > s.forward * l || v[0] < -s.backward * l {
+            return bad(format!("dx = {:.3} m is outside the step region [{:.3}, {:.3}] m", v[0], -s.backward * l, s.forward * l));
+        }
+        if v[1] > s.max_width * l || v[1] < min_width {
+            return bad(format!("dy = {:.3} m is outside the step region [{:.3}, {:.3}] m", v[1], min_width, s.max_width * l));
+        }
+        if v[2].abs() > s.max_turn {
+            return bad(format!("dyaw = {:.3} rad turns more than {:.3} rad", v[2], s.max_turn));
+        }
+        // No overlap of the soles (each grown by half the gap): separating axes of two
+        // rectangles in the plane.
+        let a = (DVec2::ZERO, 0.0f64, 0.5 * sole_s + DVec2::splat(0.5 * s.gap));
+        let side = if free == LimbName::LeftLeg { 1.0 } else { -1.0 };
+        let b = (DVec2::new(v[0], side * v[1]), v[2], 0.5 * sole_f + DVec2::splat(0.5 * s.gap));
+        if rectangles_overlap(a, b) {
+            return bad("the soles would overlap".to_string());
+        }
+        Ok(())
+    }
+}
+
+/// Whether two rectangles (centre, yaw, half extents) overlap.
+fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
+    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
+    let (aa, ba) = (axes(a.1), axes(b.1));
+    let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
+    for ax in aa.iter().chain(ba.iter()) {
+        let d = (b.0 - a.0).dot(*ax).abs();
+        if d > radius(*ax, &a, &aa) + radius(*ax, &b, &ba) {
+            return false;
+        }
+    }
+    true
+}
+
+impl Skill for Step {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn kind(&self) -> SkillKind {
+        SkillKind::Mobility
+    }
+    fn explorative(&self) -> bool {
+        false
+    }
+    fn param_space(&self) -> &ParamSpace {
+        &self.space
+    }
+    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
+        self.legs(state.mode).is_some()
+    }
+
+    /// Half the samples uniform in the region; half towards the goal: the free foot placed
+    /// on the support foot's side of the line to the target, as far as the region allows.
+    fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+        let Some((free, support)) = self.legs(state.mode) else {
+            return Param::new(&[0.0, 0.0, 0.0]);
+        };
+        let s = &self.settings;
+        let l = Step::leg_length(ctx, free);
+        let h = &*ctx.humanoid;
+        let min_width = 0.5 * (h.limb(free).sole_size.unwrap_or_default().y + h.limb(support).sole_size.unwrap_or_default().y) + s.gap;
+        let (flat, _) = Step::placement(ctx, &state.q, free, support, &[0.0, 0.0, 0.0]);
+        let local = flat.inverse_transform_point(goal.target);
+        let side = if free == LimbName::LeftLeg { 1.0 } else { -1.0 };
+        for _ in 0..32 {
+            let (dx, dy, dyaw) = if rng.random_bool(0.5) {
+                (
+                    rng.random_range(-s.backward * l..=s.forward * l),
+                    rng.random_range(min_width..=s.max_width * l),
+                    rng.random_range(-s.max_turn..=s.max_turn),
+                )
+            } else {
+                let dir = DVec2::new(local.x, local.y).normalize_or_zero();
+                let reach = rng.random_range(0.3..=1.0) * s.forward * l;
+                let heading = (local.y).atan2(local.x.max(1e-9)).clamp(-s.max_turn, s.max_turn);
+                (
+                    (dir.x * reach).clamp(-s.backward * l, s.forward * l),
+                    (side * dir.y * reach).clamp(min_width, s.max_width * l).max(min_width + rng.random_range(0.0..0.05) * l),
+                    heading * rng.random_range(0.0..=1.0),
+                )
+            };
+            let v = [dx, dy, dyaw];
+            if self.check_region(ctx, free, support, &v).is_ok() {
+                return Param::new(&v);
+            }
+        }
+        Param::new(&[0.0, min_width + 0.1 * l, 0.0])
+    }
+
+    fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.space.check(p)?;
+        let Some((free, support)) = self.legs(state.mode) else {
+            return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
+        };
+        let v = p.as_slice();
+        self.check_region(ctx, free, support, v)?;
+        let h = &*ctx.humanoid;
+        let poses = h.fk(&state.q);
+        let f0 = h.frame_pose(&poses, h.limb(free).end_frame);
+        let (_, f1) = Step::placement(ctx, &state.q, free, support, v);
+        let t_w_base = h.frame_pose(&poses, h.limb(free).base_frame);
+        let l = Step::leg_length(ctx, free);
+        let chain = ctx.ik.chain(free);
+        let psi0 = ctx.ik.orbit_angle(free, &state.q);
+        let mut q1 = state.q.clone();
+        let orbit = OrbitChoice::Intervals { preferred: psi0.unwrap_or(0.0) };
+        let sol = ctx
+            .ik
+            .solve(h, free, &IkTarget::Pose(t_w_base.inverse() * f1), orbit, &mut q1)
+            .map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
+        let travel = (f1.translation - f0.translation).length();
+        let lift = self.settings.lift * l;
+        let length = travel + 2.0 * lift;
+        let duration = (length / self.settings.foot_speed).max(self.settings.min_duration);
+        let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
+        let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
+        Ok(Box::new(StepMotion {
+            skill: self.name.clone(),
+            param: *p,
+            free,
+            start: state.q.clone(),
+            end: q1,
+            t_w_base,
+            f0,
+            f1,
+            lift,
+            psi0: if leg7 { psi0 } else { None },
+            dpsi: match (psi0, sol.psi) {
+                (Some(a), Some(b)) if leg7 => crate::ik::subproblems::wrap_angle(b - a),
+                _ => 0.0,
+            },
+            mode: state.mode,
+            end_mode,
+            duration,
+            length,
+            end_frame: h.limb(free).end_frame,
+            humanoid: ctx.humanoid.clone(),
+            ik: ctx.ik.clone(),
+        }))
+    }
+}
+
+/// A step: the free foot from `f0` to `f1` (world) on a straight line plus a vertical arc.
+pub struct StepMotion {
+    skill: String,
+    param: Param,
+    free: LimbName,
+    start: Vec<f64>,
+    end: Vec<f64>,
+    t_w_base: Pose,
+    f0: Pose,
+    f1: Pose,
+    lift: f64,
+    psi0: Option<f64>,
+    dpsi: f64,
+    mode: Mode,
+    end_mode: Mode,
+    duration: f64,
+    length: f64,
+    end_frame: usize,
+    humanoid: Arc<Humanoid>,
+    ik: Arc<BodyIk>,
+}
+
+impl StepMotion {
+    /// The foot's world pose at phase s.
+    pub fn foot_pose(&self, s: f64) -> Pose {
+        let sigma = minimum_jerk(s);
+        let mut p = self.f0.translation.lerp(self.f1.translation, sigma);
+        // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
+        p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
+        Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, sigma))
+    }
+}
+
+impl Motion for StepMotion {
+    fn skill(&self) -> &str {
+        &self.skill
+    }
+    fn param(&self) -> &Param {
+        &self.param
+    }
+    fn start(&self) -> &[f64] {
+        &self.start
+    }
+    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        if s <= 0.0 {
+            q.copy_from_slice(&self.start);
+            return Ok(());
+        }
+        if s >= 1.0 {
+            q.copy_from_slice(&self.end);
+            return Ok(());
+        }
+        q.copy_from_slice(&self.start);
+        let target = IkTarget::Pose(self.t_w_base.inverse() * self.foot_pose(s));
+        let h = &*self.humanoid;
+        super::seed_blend(h, self.free, &self.start, &self.end, minimum_jerk(s), q);
+        let orbit = match self.psi0 {
+            Some(p0) => OrbitChoice::Fixed(p0 + self.dpsi * minimum_jerk(s)),
+            None => OrbitChoice::Fixed(0.0),
+        };
+        match self.ik.solve(h, self.free, &target, orbit, q) {
+            Ok(_) => Ok(()),
+            Err(_) => {
+                let preferred = self.psi0.map_or(0.0, |p0| p0 + self.dpsi * minimum_jerk(s));
+                self.ik
+                    .solve(h, self.free, &target, OrbitChoice::Intervals { preferred }, q)
+                    .map(|_| ())
+                    .map_err(|failure| SkillFailure::Ik { s, failure })
+            }
+        }
+    }
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+    fn length(&self) -> f64 {
+        self.length
+    }
+    fn start_mode(&self) -> Mode {
+        self.mode
+    }
+    fn end_mode(&self) -> Mode {
+        self.end_mode
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        out[0] = self.end_frame;
+        1
+    }
+    /// In the air the body stands on the support foot alone; at landing, the feet say.
+    fn check_mode(&self, s: f64) -> Option<Mode> {
+        if s >= 1.0 {
+            None
+        } else {
+            Some(self.mode)
+        }
+    }
+}

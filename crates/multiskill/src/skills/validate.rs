@@ -1,0 +1,134 @@
+//! Motion validation (DESIGN §6): a motion is valid when its samples are, at a resolution
+//! bounded in end-effector travel and in joint change. The step adapts: it halves where the
+//! motion moves faster than the bounds allow, so the bounds hold between every pair of
+//! consecutive samples. Allocation happens once per call (two configurations), none per sample.
+
+use super::{Motion, SkillFailure};
+use crate::math::Pose;
+use crate::model::ROOT_NQ;
+use crate::validity::{Checker, Reason};
+
+/// The sampling resolution of motion checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolution {
+    /// Largest travel of a tracked end effector (or the root) between samples, metres.
+    pub max_travel: f64,
+    /// Largest change of any joint between samples, radians.
+    pub max_joint: f64,
+}
+
+impl Default for Resolution {
+    /// 1 cm and 1° (DESIGN §6).
+    fn default() -> Self {
+        Resolution { max_travel: 0.01, max_joint: 1f64.to_radians() }
+    }
+}
+
+/// Why a motion is not valid, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MotionFailure {
+    /// The configuration at `s` is not valid.
+    Invalid { s: f64, reason: Reason },
+    /// The skill could not produce the configuration at `s` (IK failed).
+    Skill { s: f64, failure: SkillFailure },
+    /// Between `s` and a step of 1e-6 later, joint `joint` jumps by `jump` radians: the
+    /// motion is not continuous there (an IK branch switch).
+    Discontinuous { s: f64, joint: usize, jump: f64 },
+}
+
+impl MotionFailure {
+    pub fn s(&self) -> f64 {
+        match self {
+            MotionFailure::Invalid { s, .. } | MotionFailure::Skill { s, .. } | MotionFailure::Discontinuous { s, .. } => *s,
+        }
+    }
+}
+
+impl std::fmt::Display for MotionFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MotionFailure::Invalid { s, reason } => write!(f, "invalid at s = {s:.4}: {reason}"),
+            MotionFailure::Skill { s, failure } => write!(f, "at s = {s:.4}: {failure}"),
+            MotionFailure::Discontinuous { s, joint, jump } => {
+                write!(f, "discontinuous at s = {s:.4}: joint {joint} jumps by {jump:.3} rad")
+            }
+        }
+    }
+}
+
+/// The outcome of a valid check: how many samples were checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionCheck {
+    pub samples: usize,
+}
+
+const MIN_STEP: f64 = 1e-6;
+
+/// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
+pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
+    let h = checker.humanoid();
+    let nq = h.nq();
+    let mut frames = [0usize; 4];
+    let nf = motion.tracked_frames(&mut frames);
+    let mut q_prev = motion.start().to_vec();
+    let mut q = vec![0.0; nq];
+    let mut poses = vec![Pose::IDENTITY; h.bodies.len()];
+    let mut p_prev = [crate::math::DVec3::ZERO; 5];
+    let mut p = [crate::math::DVec3::ZERO; 5];
+    let track = |q: &[f64], out: &mut [crate::math::DVec3; 5], poses: &mut [Pose]| {
+        h.fk_into(q, poses);
+        for k in 0..nf {
+            out[k] = h.frame_pose(poses, frames[k]).translation;
+        }
+        out[nf] = poses[0].translation;
+    };
+    track(&q_prev, &mut p_prev, &mut poses);
+    checker
+        .check_in_mode_opt(&q_prev, motion.check_mode(0.0))
+        .map_err(|reason| MotionFailure::Invalid { s: 0.0, reason })?;
+    let mut samples = 1usize;
+
+    // First step from the end points' difference; refined where the motion is faster.
+    motion.eval(1.0, &mut q).map_err(|failure| MotionFailure::Skill { s: 1.0, failure })?;
+    track(&q, &mut p, &mut poses);
+    let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
+    let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);
+    let mut ds = 1.0 / n0;
+    let mut s_prev = 0.0f64;
+    while s_prev < 1.0 {
+        let s = (s_prev + ds).min(1.0);
+        motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
+        track(&q, &mut p, &mut poses);
+        let (travel, joint, which) = change(&q_prev, &q, &p_prev, &p, nf);
+        if travel > res.max_travel * (1.0 + 1e-9) || joint > res.max_joint * (1.0 + 1e-9) {
+            if s - s_prev <= MIN_STEP {
+                return Err(MotionFailure::Discontinuous { s: s_prev, joint: which, jump: joint });
+            }
+            ds = 0.5 * (s - s_prev);
+            continue;
+        }
+        checker.check_in_mode_opt(&q, motion.check_mode(s)).map_err(|reason| MotionFailure::Invalid { s, reason })?;
+        samples += 1;
+        s_prev = s;
+        std::mem::swap(&mut q_prev, &mut q);
+        p_prev = p;
+        // Grow back after a refinement, up to the first estimate.
+        ds = (ds * 2.0).min(1.0 / n0);
+    }
+    Ok(MotionCheck { samples })
+}
+
+/// Largest tracked-point travel, largest joint change, and the joint index of the latter.
+fn change(a: &[f64], b: &[f64], pa: &[crate::math::DVec3; 5], pb: &[crate::math::DVec3; 5], nf: usize) -> (f64, f64, usize) {
+    let travel = (0..=nf).map(|k| pa[k].distance(pb[k])).fold(0.0, f64::max);
+    let mut joint = 0.0f64;
+    let mut which = 0;
+    for k in ROOT_NQ..a.len() {
+        let d = (a[k] - b[k]).abs();
+        if d > joint {
+            joint = d;
+            which = k - ROOT_NQ;
+        }
+    }
+    (travel, joint, which)
+}

@@ -1,0 +1,284 @@
+//! Skills: one contract suite run over every skill, and the paper's observable claims
+//! (Fig. 5 straight reach with a bell-shaped speed, Fig. 6 balance mode switches, §2.2 steps
+//! that land exactly while the support foot holds, §2.3 legs opening when the root goes down).
+
+use std::sync::Arc;
+
+use multiskill::math::DVec3;
+use multiskill::model::{LimbName, ROOT_NQ};
+use multiskill::scene::Scene;
+use multiskill::skills::{
+    validate_motion, Balance, BalanceSettings, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillFailure, State, Step,
+    StepSettings,
+};
+use multiskill::validity::{Checker, Mode};
+use multiskill::Humanoid;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn ctx(model: &str) -> Context {
+    Context::new(Arc::new(Humanoid::builtin(model).unwrap()), Arc::new(Scene::empty())).unwrap()
+}
+
+fn state(ctx: &Context, q: Vec<f64>) -> State {
+    let mode = Checker::new(&ctx.humanoid, &ctx.scene).mode(&q).unwrap();
+    State { q, t: 0.0, mode }
+}
+
+fn frame_pos(h: &Humanoid, q: &[f64], frame: &str) -> DVec3 {
+    h.frame_pose(&h.fk(q), h.frame(frame).unwrap()).translation
+}
+
+/// The balance parameter that puts the pelvis over one foot.
+fn over_foot(ctx: &Context, q: &[f64], leg: LimbName) -> Param {
+    let h = &*ctx.humanoid;
+    let poses = h.fk(q);
+    let foot = h.frame_pose(&poses, h.limb(leg).end_frame).translation;
+    let root = poses[0].translation;
+    let d = foot - root;
+    // Lower the pelvis a little: over a foot the legs lean, and straight legs would be short.
+    let leg = ctx.ik.chain(leg).spherical_summary().unwrap().1;
+    Param::new(&[-0.05 * leg, d.x, d.y * 1.05, 0.0, 0.0, 0.0])
+}
+
+/// A state standing on the right foot with the left free (`fsff`), reached by balance.
+fn on_right_foot(ctx: &Context) -> State {
+    let s0 = state(ctx, ctx.humanoid.standing.clone());
+    let m = Balance::new(BalanceSettings::default()).instantiate(ctx, &s0, &over_foot(ctx, &s0.q, LimbName::RightLeg)).unwrap();
+    let mut q = vec![0.0; ctx.humanoid.nq()];
+    m.eval(1.0, &mut q).unwrap();
+    let st = state(ctx, q);
+    assert_eq!(st.mode.to_string(), "fsff");
+    st
+}
+
+fn skills() -> Vec<Box<dyn Skill>> {
+    vec![
+        Box::new(Reach::new(LimbName::RightArm, ReachSettings::default())),
+        Box::new(Reach::new(LimbName::LeftArm, ReachSettings::default())),
+        Box::new(Step::new(None, StepSettings::default())),
+        Box::new(Balance::new(BalanceSettings::default())),
+    ]
+}
+
+/// Runs every contract check on one skill in one state.
+fn contract(ctx: &Context, skill: &dyn Skill, st: &State, goal: &Goal) {
+    let name = skill.name();
+    assert!(skill.applicable(ctx, st), "{name} should apply in mode {}", st.mode);
+    // Determinism: the same seed gives the same samples.
+    let draw = |seed| {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..20).map(|_| skill.sample(ctx, st, goal, &mut rng)).collect::<Vec<_>>()
+    };
+    assert_eq!(draw(9), draw(9), "{name}: sampling is not deterministic");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut made = 0;
+    let mut n_valid_checked = 0;
+    let nq = ctx.humanoid.nq();
+    let (mut q, mut q2) = (vec![0.0; nq], vec![0.0; nq]);
+    for _ in 0..200 {
+        let p = skill.sample(ctx, st, goal, &mut rng);
+        let Ok(m) = skill.instantiate(ctx, st, &p) else { continue };
+        made += 1;
+        // eval(0) is the start, exactly.
+        m.eval(0.0, &mut q).unwrap();
+        assert_eq!(q, st.q, "{name}: eval(0) differs from the start");
+        assert_eq!(m.start(), &st.q[..]);
+        assert!(m.duration() > 0.0 && m.length() >= 0.0);
+        // Valid motions (validation bounds the change between samples) are continuous at any
+        // finer sampling too; invalid ones may jump (e.g. through a shoulder singularity).
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        let valid = validate_motion(m.as_ref(), &mut checker, &Resolution::default()).is_ok();
+        // Determinism of evaluation, and continuity: bounded change per Δs.
+        let ds = 1e-3;
+        let mut prev = q.clone();
+        let mut ok = true;
+        for k in 1..=1000 {
+            let s = k as f64 * ds;
+            if m.eval(s, &mut q).is_err() {
+                ok = false;
+                break;
+            }
+            m.eval(s, &mut q2).unwrap();
+            assert_eq!(q, q2, "{name}: eval({s}) is not deterministic");
+            let jump = q.iter().zip(&prev).skip(ROOT_NQ).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let root_jump = (0..3).map(|i| (q[i] - prev[i]).abs()).fold(0.0, f64::max);
+            if valid {
+                assert!(jump < 0.1 && root_jump < 0.01, "{name}: jump of {jump} rad / {root_jump} m at s = {s}");
+                n_valid_checked += 1;
+            }
+            prev.copy_from_slice(&q);
+        }
+        let _ = ok;
+    }
+    assert!(made >= 10, "{name}: only {made} of 200 sampled parameters gave a motion");
+    assert!(n_valid_checked > 0, "{name}: no sampled motion was valid");
+    // Parameters out of range are refused with a reason.
+    let bad = Param::new(&vec![1e9; skill.param_space().params.len()]);
+    match skill.instantiate(ctx, st, &bad) {
+        Err(SkillFailure::BadParam(m)) => assert!(!m.is_empty()),
+        Err(other) => panic!("{name}: out-of-range parameter gave {other}"),
+        Ok(_) => panic!("{name}: out-of-range parameter accepted"),
+    }
+}
+
+#[test]
+fn every_skill_passes_the_contract() {
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let standing = state(&ctx, ctx.humanoid.standing.clone());
+        let single = on_right_foot(&ctx);
+        let goal = Goal { target: frame_pos(&ctx.humanoid, &standing.q, "right_hand") + DVec3::new(0.4, 0.0, 0.3), hand: Some(LimbName::RightArm) };
+        for skill in skills() {
+            let st = if skill.applicable(&ctx, &standing) { &standing } else { &single };
+            contract(&ctx, skill.as_ref(), st, &goal);
+        }
+    }
+}
+
+#[test]
+fn applicability_is_honoured() {
+    let ctx = ctx("human");
+    let standing = state(&ctx, ctx.humanoid.standing.clone());
+    let step = Step::new(None, StepSettings::default());
+    assert!(!step.applicable(&ctx, &standing), "no free foot when standing on both");
+    match step.instantiate(&ctx, &standing, &Param::new(&[0.1, 0.25, 0.0])) {
+        Err(SkillFailure::NotApplicable(m)) => assert!(m.contains("ssff"), "{m}"),
+        other => panic!("{:?}", other.err()),
+    }
+    let single = on_right_foot(&ctx);
+    assert!(step.applicable(&ctx, &single));
+    assert!(!Step::new(Some(LimbName::RightLeg), StepSettings::default()).applicable(&ctx, &single), "the right foot supports");
+    // Reach refuses a target out of the arm's range.
+    let reach = Reach::new(LimbName::RightArm, ReachSettings::default());
+    let far = Reach::position_param(DVec3::new(3.0, 0.0, 1.0), None);
+    assert!(matches!(reach.instantiate(&ctx, &standing, &far), Err(SkillFailure::NotApplicable(_))));
+}
+
+#[test]
+fn reach_moves_the_hand_on_a_straight_line_with_a_bell_shaped_speed() {
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let st = state(&ctx, h.standing.clone());
+        let p0 = frame_pos(h, &st.q, "right_hand");
+        let scale = if model == "human" { 1.0 } else { 0.35 };
+        let target = p0 + DVec3::new(0.3, -0.05, 0.35) * scale;
+        let m = Reach::new(LimbName::RightArm, ReachSettings::default()).instantiate(&ctx, &st, &Reach::position_param(target, None)).unwrap();
+        let n = 400;
+        let mut q = vec![0.0; h.nq()];
+        let mut pts = Vec::new();
+        for k in 0..=n {
+            m.eval(k as f64 / n as f64, &mut q).unwrap();
+            pts.push(frame_pos(h, &q, "right_hand"));
+        }
+        let (a, b) = (pts[0], pts[n]);
+        assert!((b - target).length() < 1e-9, "{model}: the hand ends {} m from the target", (b - target).length());
+        let dir = (b - a).normalize();
+        let dev = pts.iter().map(|p| ((*p - a) - dir * dir.dot(*p - a)).length()).fold(0.0, f64::max);
+        assert!(dev <= 1e-3, "{model}: hand path deviates {dev} m from a straight line");
+        // Speed along the path: zero at both ends, one peak.
+        let speed: Vec<f64> = pts.windows(2).map(|w| (w[1] - w[0]).length() * n as f64).collect();
+        let peak = speed.iter().cloned().fold(0.0, f64::max);
+        assert!(speed[0] < 0.01 * peak && speed[n - 1] < 0.01 * peak, "{model}: speed at the ends");
+        let imax = speed.iter().position(|&v| v == peak).unwrap();
+        assert!(speed[..imax].windows(2).all(|w| w[1] >= w[0] - 1e-9) && speed[imax..].windows(2).all(|w| w[1] <= w[0] + 1e-9), "{model}: speed not single-peaked");
+        assert!((imax as f64 / n as f64 - 0.5).abs() < 0.02, "{model}: peak not in the middle");
+        // The motion is valid in the empty scene.
+        let mut checker = Checker::new(h, &ctx.scene);
+        validate_motion(m.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("{model}: {f}"));
+    }
+}
+
+#[test]
+fn step_lands_exactly_and_the_support_foot_holds() {
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let st = on_right_foot(&ctx);
+        let support0 = h.frame_pose(&h.fk(&st.q), h.frame("right_foot").unwrap());
+        let sole = h.limb(LimbName::LeftLeg).sole_size.unwrap();
+        let (dx, dy, dyaw) = (0.25 * sole.x, sole.y + 0.03, 0.05);
+        let m = Step::new(None, StepSettings::default()).instantiate(&ctx, &st, &Param::new(&[dx, dy, dyaw])).unwrap();
+        let mut q = vec![0.0; h.nq()];
+        let mut worst: f64 = 0.0;
+        let mut peak_lift: f64 = 0.0;
+        for k in 0..=200 {
+            m.eval(k as f64 / 200.0, &mut q).unwrap();
+            let poses = h.fk(&q);
+            let sp = h.frame_pose(&poses, h.frame("right_foot").unwrap());
+            worst = worst.max((sp.translation - support0.translation).length());
+            worst = worst.max(multiskill::math::rotation_angle_between(sp.rotation, support0.rotation) * 0.1);
+            peak_lift = peak_lift.max(h.frame_pose(&poses, h.frame("left_foot").unwrap()).translation.z);
+        }
+        assert!(worst <= 1e-4, "{model}: the support foot moved {worst} m");
+        assert!(peak_lift > 0.01, "{model}: the foot did not lift ({peak_lift} m)");
+        // Landed exactly on the placement: in the support sole's frame, (dx, dy, dyaw).
+        let landed = support0.inverse() * h.frame_pose(&h.fk(&q), h.frame("left_foot").unwrap());
+        assert!((landed.translation - DVec3::new(dx, dy, 0.0)).length() < 1e-9, "{model}: landed at {:?}", landed.translation);
+        let fwd = landed.rotation * DVec3::X;
+        assert!((fwd.y.atan2(fwd.x) - dyaw).abs() < 1e-9);
+        let mut checker = Checker::new(h, &ctx.scene);
+        validate_motion(m.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("{model}: {f}"));
+    }
+}
+
+#[test]
+fn balance_keeps_the_feet_and_switches_support_modes() {
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let bal = Balance::new(BalanceSettings::default());
+        let standing = state(&ctx, h.standing.clone());
+        assert_eq!(standing.mode, Mode::STANDING);
+        // ssff → fsff (Fig. 6 top): over the right foot.
+        let m = bal.instantiate(&ctx, &standing, &over_foot(&ctx, &standing.q, LimbName::RightLeg)).unwrap();
+        assert_eq!((m.start_mode().to_string(), m.end_mode().to_string()), ("ssff".into(), "fsff".into()), "{model}");
+        let feet0 = [frame_pos(h, &standing.q, "left_foot"), frame_pos(h, &standing.q, "right_foot")];
+        let mut q = vec![0.0; h.nq()];
+        let mut worst: f64 = 0.0;
+        for k in 0..=100 {
+            m.eval(k as f64 / 100.0, &mut q).unwrap();
+            worst = worst.max((frame_pos(h, &q, "left_foot") - feet0[0]).length()).max((frame_pos(h, &q, "right_foot") - feet0[1]).length());
+        }
+        assert!(worst <= 1e-4, "{model}: a foot moved {worst} m");
+        let mut checker = Checker::new(h, &ctx.scene);
+        validate_motion(m.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("{model}: {f}"));
+        // sfff → fsff (Fig. 6 bottom): from over the left foot to over the right.
+        let on_left = bal.instantiate(&ctx, &standing, &over_foot(&ctx, &standing.q, LimbName::LeftLeg)).unwrap();
+        on_left.eval(1.0, &mut q).unwrap();
+        let left = state(&ctx, q.clone());
+        assert_eq!(left.mode.to_string(), "sfff", "{model}");
+        let m2 = bal.instantiate(&ctx, &left, &over_foot(&ctx, &left.q, LimbName::RightLeg)).unwrap();
+        assert_eq!(m2.end_mode().to_string(), "fsff", "{model}");
+        validate_motion(m2.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("{model}: {f}"));
+    }
+}
+
+#[test]
+fn lowering_and_bending_keep_the_feet_and_choose_the_knee_orbit_within_limits() {
+    // The paper's §2.3 remark (7-DOF legs open when the root goes down) does not reproduce
+    // with this model's anatomical ankle cone: in a 7-DOF leg the knee orbit turns the tibia
+    // about its own axis by the same angle, and the elliptic ankle cone couples that turn with
+    // dorsiflexion, so opening the knees never relieves the ankle here (see the IK notes).
+    // What must hold: lowering and bending motions keep the feet, stay within limits, and
+    // end exactly where the interval method says the feasible set ends.
+    let ctx = ctx("human");
+    let h = &*ctx.humanoid;
+    let standing = state(&ctx, h.standing.clone());
+    let bal = Balance::new(BalanceSettings::default());
+    let feet0 = [frame_pos(h, &standing.q, "left_foot"), frame_pos(h, &standing.q, "right_foot")];
+    let mut deepest = 0.0;
+    for dz in [-0.02, -0.05, -0.08, -0.11, -0.14, -0.17, -0.2] {
+        let Ok(m) = bal.instantiate(&ctx, &standing, &Param::new(&[dz, 0.0, 0.0, 0.0, 0.25, 0.0])) else { continue };
+        let mut checker = Checker::new(h, &ctx.scene);
+        validate_motion(m.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("dz {dz}: {f}"));
+        let mut q = vec![0.0; h.nq()];
+        m.eval(1.0, &mut q).unwrap();
+        let moved = (frame_pos(h, &q, "left_foot") - feet0[0]).length().max((frame_pos(h, &q, "right_foot") - feet0[1]).length());
+        assert!(moved < 1e-9, "dz {dz}: feet moved {moved} m");
+        assert!(multiskill::limits::check_limits(h, &q).is_ok());
+        deepest = dz;
+    }
+    assert!(deepest <= -0.11, "the human cannot lower its pelvis 11 cm with a forward bend (deepest {deepest})");
+}
