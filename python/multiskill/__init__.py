@@ -17,11 +17,12 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, models, robots
+from . import errors, export, models, robots, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
 from ._scene import Obstacle, Scene, Task
+from .trajectory import Trajectory
 from .errors import (
     FileError,
     InternalError,
@@ -39,6 +40,8 @@ __all__ = [
     "Scene",
     "Obstacle",
     "Task",
+    # motions
+    "Trajectory",
     # inverse kinematics
     "IkResult",
     # validity
@@ -54,6 +57,8 @@ __all__ = [
     "InternalError",
     # submodules
     "errors",
+    "export",
     "models",
     "robots",
+    "viewer",
 ]

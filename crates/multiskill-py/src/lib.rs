@@ -9,6 +9,7 @@ mod geometry;
 mod humanoid;
 mod ik;
 mod scene;
+mod skills;
 mod validity;
 
 use pyo3::prelude::*;
@@ -27,6 +28,8 @@ mod _native {
     use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
     #[pymodule_export]
     use crate::scene::PyScene;
+    #[pymodule_export]
+    use crate::skills::{PyMotion, PySkill};
     #[pymodule_export]
     use crate::validity::{BatchCheck, CheckResult};
 

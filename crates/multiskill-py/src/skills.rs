@@ -1,0 +1,367 @@
+//! Skills and motions (`multiskill.skills`): conversion only; the skills are the core's.
+
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+use numpy::PyUntypedArrayMethods;
+use pyo3::types::PyDict;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use multiskill::math::{pose_from_rows, DVec3};
+use multiskill::model::LimbName;
+use multiskill::skills::{
+    validate_motion, Balance, BalanceSettings, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State, Step,
+    StepSettings,
+};
+use multiskill::validity::Checker;
+
+use crate::arrays::{config, shaped, vec1};
+use crate::errors::{guard, invalid_argument};
+use crate::humanoid::PyHumanoid;
+use crate::scene::PyScene;
+use crate::validity::parse_mode;
+
+/// A skill: a controller with its own parameter space that turns a parameter into a motion.
+#[pyclass(name = "Skill", module = "multiskill._native", frozen)]
+pub struct PySkill {
+    inner: Arc<dyn Skill>,
+}
+
+fn side(py: Python<'_>, arg: &str, v: &str, arm: bool) -> PyResult<Option<LimbName>> {
+    Ok(Some(match (v, arm) {
+        ("left", true) => LimbName::LeftArm,
+        ("right", true) => LimbName::RightArm,
+        ("left", false) => LimbName::LeftLeg,
+        ("right", false) => LimbName::RightLeg,
+        ("either", false) => return Ok(None),
+        _ => {
+            let allowed = if arm { "\"left\" or \"right\"" } else { "\"left\", \"right\" or \"either\"" };
+            return Err(invalid_argument(py, format!("{arg}: \"{v}\" (expected {allowed})")));
+        }
+    }))
+}
+
+fn context(py: Python<'_>, h: &PyHumanoid, scene: &PyScene) -> PyResult<Context> {
+    Ok(Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: scene.inner.clone() })
+}
+
+fn start_state(py: Python<'_>, ctx: &Context, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<State> {
+    let q = config(q, "q", ctx.humanoid.nq(), true)?;
+    let mode = match parse_mode(py, mode)? {
+        Some(m) => m,
+        None => Checker::new(&ctx.humanoid, &ctx.scene)
+            .mode(&q)
+            .map_err(|r| invalid_argument(py, format!("q: {r}")))?,
+    };
+    Ok(State { q, t: 0.0, mode })
+}
+
+#[pymethods]
+impl PySkill {
+    /// The reaching skill for one arm (``"left"`` or ``"right"``).
+    #[staticmethod]
+    fn reach(py: Python<'_>, hand: &str) -> PyResult<Self> {
+        let arm = side(py, "hand", hand, true)?.expect("an arm");
+        Ok(PySkill { inner: Arc::new(Reach::new(arm, ReachSettings::default())) })
+    }
+
+    /// The stepping skill for one foot, or ``"either"`` (whichever is free).
+    #[staticmethod]
+    #[pyo3(signature = (foot="either"))]
+    fn step(py: Python<'_>, foot: &str) -> PyResult<Self> {
+        Ok(PySkill { inner: Arc::new(Step::new(side(py, "foot", foot, false)?, StepSettings::default())) })
+    }
+
+    /// The balance skill.
+    #[staticmethod]
+    fn balance() -> Self {
+        PySkill { inner: Arc::new(Balance::new(BalanceSettings::default())) }
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+
+    /// ``"mobility"`` or ``"manipulation"``.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.inner.kind() {
+            SkillKind::Mobility => "mobility",
+            SkillKind::Manipulation => "manipulation",
+        }
+    }
+
+    #[getter]
+    fn explorative(&self) -> bool {
+        self.inner.explorative()
+    }
+
+    /// The declared parameters: a list of dicts with name, unit, lower, upper.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .param_space()
+            .params
+            .iter()
+            .map(|d| {
+                let o = PyDict::new(py);
+                o.set_item("name", d.name)?;
+                o.set_item("unit", d.unit)?;
+                o.set_item("lower", d.lower)?;
+                o.set_item("upper", d.upper)?;
+                Ok(o)
+            })
+            .collect()
+    }
+
+    /// Whether the skill can take control from configuration ``q`` (mode from ``q`` unless given).
+    #[pyo3(signature = (h, scene, q, mode=None))]
+    fn applicable(&self, py: Python<'_>, h: &PyHumanoid, scene: &PyScene, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<bool> {
+        guard(py, || {
+            let ctx = context(py, h, scene)?;
+            let st = start_state(py, &ctx, q, mode)?;
+            Ok(self.inner.applicable(&ctx, &st))
+        })
+    }
+
+    /// ``n`` parameters sampled from ``q`` towards ``goal`` (a world point, default: the
+    /// scene's task target), reproducibly from ``seed``: an (n, k) array.
+    #[pyo3(signature = (h, scene, q, n=1, goal=None, seed=0, mode=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        h: &PyHumanoid,
+        scene: &PyScene,
+        q: &Bound<'py, PyAny>,
+        n: usize,
+        goal: Option<[f64; 3]>,
+        seed: u64,
+        mode: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        guard(py, || {
+            let ctx = context(py, h, scene)?;
+            let st = start_state(py, &ctx, q, mode)?;
+            let target = match goal {
+                Some(g) => DVec3::from_array(g),
+                None => ctx.scene.task.as_ref().map(|t| t.target).ok_or_else(|| invalid_argument(py, "goal: the scene has no task; give goal=[x, y, z]"))?,
+            };
+            let goal = Goal { target, hand: None };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut out = Vec::new();
+            let mut k = 0;
+            for _ in 0..n {
+                let p = self.inner.sample(&ctx, &st, &goal, &mut rng);
+                k = p.len;
+                out.extend_from_slice(p.as_slice());
+            }
+            shaped(py, out, &[n, k])
+        })
+    }
+
+    /// The motion from ``q`` for ``param``. For a reach, ``param`` is a (3,) palm position or
+    /// a (4, 4) palm pose in the world frame, with ``psi`` the final orbit angle (None:
+    /// automatic); for a step ``[dx, dy, dyaw]``; for balance ``[dz, dx, dy, yaw, pitch, roll]``.
+    #[pyo3(signature = (h, scene, q, param, psi=None, mode=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn instantiate(
+        &self,
+        py: Python<'_>,
+        h: &PyHumanoid,
+        scene: &PyScene,
+        q: &Bound<'_, PyAny>,
+        param: &Bound<'_, PyAny>,
+        psi: Option<f64>,
+        mode: Option<&str>,
+    ) -> PyResult<PyMotion> {
+        guard(py, || {
+            let ctx = context(py, h, scene)?;
+            let st = start_state(py, &ctx, q, mode)?;
+            let arr = py
+                .import("numpy")?
+                .call_method1("asarray", (param, "float64"))
+                .map_err(|_| invalid_argument(py, "param: expected an array of numbers"))?;
+            let arr: numpy::PyReadonlyArrayDyn<'_, f64> = arr.extract()?;
+            let shape = arr.shape().to_vec();
+            let flat: Vec<f64> = arr.as_array().iter().copied().collect();
+            let p = self.to_param(py, &shape, &flat, psi)?;
+            let motion = self.inner.instantiate(&ctx, &st, &p);
+            Ok(PyMotion { ctx, motion: motion.map(Arc::from).map_err(|f| f.to_string()), nq: st.q.len(), start: st.q, check: std::sync::OnceLock::new() })
+        })
+    }
+}
+
+impl PySkill {
+    fn to_param(&self, py: Python<'_>, shape: &[usize], flat: &[f64], psi: Option<f64>) -> PyResult<Param> {
+        let psi = psi.unwrap_or(f64::NAN);
+        if flat.iter().any(|v| !v.is_finite()) {
+            return Err(invalid_argument(py, "param: values must be finite"));
+        }
+        if self.inner.kind() == SkillKind::Manipulation {
+            return match shape {
+                [3] => Ok(Reach::position_param(DVec3::new(flat[0], flat[1], flat[2]), Some(psi).filter(|p| !p.is_nan()))),
+                [4, 4] => {
+                    let m = [
+                        [flat[0], flat[1], flat[2], flat[3]],
+                        [flat[4], flat[5], flat[6], flat[7]],
+                        [flat[8], flat[9], flat[10], flat[11]],
+                        [flat[12], flat[13], flat[14], flat[15]],
+                    ];
+                    let pose = pose_from_rows(&m).ok_or_else(|| invalid_argument(py, "param: not a rigid transform"))?;
+                    Ok(Reach::pose_param(&pose, Some(psi).filter(|p| !p.is_nan())))
+                }
+                _ => Err(invalid_argument(py, "param: a reach takes a (3,) position or a (4, 4) pose")),
+            };
+        }
+        let k = self.inner.param_space().params.len();
+        if shape != [k] {
+            return Err(invalid_argument(py, format!("param: {} takes {k} values ({})", self.inner.name(), self.inner.param_space().names())));
+        }
+        Ok(Param::new(&flat))
+    }
+}
+
+/// A motion produced by a skill, on s in [0, 1]; or, if the skill refused, the reason.
+#[pyclass(name = "Motion", module = "multiskill._native", frozen)]
+pub struct PyMotion {
+    ctx: Context,
+    motion: Result<Arc<dyn Motion>, String>,
+    start: Vec<f64>,
+    nq: usize,
+    check: std::sync::OnceLock<Result<usize, (String, String, f64)>>,
+}
+
+impl PyMotion {
+    fn motion(&self, py: Python<'_>) -> PyResult<&Arc<dyn Motion>> {
+        self.motion.as_ref().map_err(|m| invalid_argument(py, format!("this motion was not produced: {m}")))
+    }
+    fn checked(&self) -> &Result<usize, (String, String, f64)> {
+        self.check.get_or_init(|| match &self.motion {
+            Err(m) => Err((m.clone(), "not_produced".into(), 0.0)),
+            Ok(m) => {
+                let mut checker = Checker::new(&self.ctx.humanoid, &self.ctx.scene);
+                match validate_motion(m.as_ref(), &mut checker, &Resolution::default()) {
+                    Ok(c) => Ok(c.samples),
+                    Err(f) => {
+                        let kind = match &f {
+                            multiskill::skills::validate::MotionFailure::Invalid { reason, .. } => reason.kind().to_string(),
+                            multiskill::skills::validate::MotionFailure::Skill { .. } => "ik".to_string(),
+                            multiskill::skills::validate::MotionFailure::Discontinuous { .. } => "discontinuous".to_string(),
+                        };
+                        Err((f.to_string(), kind, f.s()))
+                    }
+                }
+            }
+        })
+    }
+}
+
+#[pymethods]
+impl PyMotion {
+    /// True when the skill produced the motion (``reason`` says why not otherwise).
+    #[getter]
+    fn produced(&self) -> bool {
+        self.motion.is_ok()
+    }
+
+    /// True when the motion was produced and every sample is valid (1 cm / 1° resolution).
+    #[getter]
+    fn valid(&self, py: Python<'_>) -> bool {
+        py.detach(|| self.checked().is_ok())
+    }
+
+    /// Why the motion is not valid (None when valid).
+    #[getter]
+    fn reason(&self, py: Python<'_>) -> Option<String> {
+        py.detach(|| self.checked().as_ref().err().map(|e| e.0.clone()))
+    }
+
+    /// A short code for ``reason`` (None when valid).
+    #[getter]
+    fn kind(&self, py: Python<'_>) -> Option<String> {
+        py.detach(|| self.checked().as_ref().err().map(|e| e.1.clone()))
+    }
+
+    /// The phase s of the first invalid sample (None when valid).
+    #[getter]
+    fn failure_s(&self, py: Python<'_>) -> Option<f64> {
+        py.detach(|| self.checked().as_ref().err().map(|e| e.2))
+    }
+
+    /// Number of samples validation checked (None when invalid).
+    #[getter]
+    fn samples_checked(&self, py: Python<'_>) -> Option<usize> {
+        py.detach(|| self.checked().as_ref().ok().copied())
+    }
+
+    #[getter]
+    fn skill(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(self.motion(py)?.skill().to_string())
+    }
+    #[getter]
+    fn duration(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self.motion(py)?.duration())
+    }
+    #[getter]
+    fn length(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self.motion(py)?.length())
+    }
+    #[getter]
+    fn start_mode(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(self.motion(py)?.start_mode().to_string())
+    }
+    #[getter]
+    fn end_mode(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(self.motion(py)?.end_mode().to_string())
+    }
+    #[getter]
+    fn param<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(vec1(py, self.motion(py)?.param().as_slice().to_vec()).into_any())
+    }
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        vec1(py, self.start.clone()).into_any()
+    }
+
+    /// The configuration at phase ``s`` in [0, 1].
+    fn eval<'py>(&self, py: Python<'py>, s: f64) -> PyResult<Bound<'py, PyAny>> {
+        guard(py, || {
+            if !(0.0..=1.0).contains(&s) {
+                return Err(invalid_argument(py, format!("s: {s} is outside [0, 1]")));
+            }
+            let m = self.motion(py)?;
+            let mut q = vec![0.0; self.nq];
+            m.eval(s, &mut q).map_err(|f| invalid_argument(py, format!("s = {s}: {f}")))?;
+            Ok(vec1(py, q).into_any())
+        })
+    }
+
+    /// ``n`` configurations uniform in s (s = 0 and s = 1 included): an (n, nq) array.
+    fn sample<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyAny>> {
+        guard(py, || {
+            if n < 2 {
+                return Err(invalid_argument(py, "n: at least 2 samples (the two ends)"));
+            }
+            let m = self.motion(py)?.clone();
+            let nq = self.nq;
+            let out = py.detach(|| {
+                let mut out = vec![0.0; n * nq];
+                for k in 0..n {
+                    let s = k as f64 / (n - 1) as f64;
+                    m.eval(s, &mut out[k * nq..(k + 1) * nq]).map_err(|f| format!("s = {s}: {f}"))?;
+                }
+                Ok::<_, String>(out)
+            });
+            shaped(py, out.map_err(|m| invalid_argument(py, m))?, &[n, nq])
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.motion {
+            Ok(m) => format!("<Motion {} duration={:.3}s {}→{}>", m.skill(), m.duration(), m.start_mode(), m.end_mode()),
+            Err(r) => format!("<Motion not produced: {r}>"),
+        }
+    }
+}
