@@ -161,9 +161,9 @@ impl Strategy {
     }
 }
 
-/// Times and checks one strategy on one limb's targets; returns the case's JSON record and
-/// the per-target success flags.
-fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, case: &str) -> (Value, Vec<bool>) {
+/// Times and checks one strategy on one limb's targets; returns the case's JSON record, the
+/// per-target success flags and the per-target times (ns).
+fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, case: &str) -> (Value, Vec<bool>, Vec<f64>) {
     let h = &m.h;
     let chain = m.ik.chain(limb);
     let joints: Vec<usize> = h.limb(limb).joints.iter().map(|&j| ROOT_NQ + j).collect();
@@ -261,7 +261,7 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
         rec["mean_iterations"] = json!(iterations.iter().sum::<f64>() / iterations.len().max(1) as f64);
         rec["max_iterations"] = json!(iterations.iter().cloned().fold(0.0, f64::max));
     }
-    (rec, ok)
+    (rec, ok, ns)
 }
 
 /// The number of ψ the search (preferred, +step, −step, +2·step, ...) evaluates before it
@@ -280,7 +280,7 @@ fn search_tries(off: f64, step: f64) -> f64 {
 
 /// The peer's view of one case: the model, the limb and, per target, the world pose of the
 /// limb's end link.
-fn peer_case(m: &Model, limb: LimbName, targets: &[Target], ours_ok: &[bool], case: &str) -> Value {
+fn peer_case(m: &Model, limb: LimbName, targets: &[Target], ours: &serde_json::Map<String, Value>, case: &str) -> Value {
     let h = &m.h;
     let map = read_limb_map(&m.limbs).unwrap_or_else(|e| die(&e.to_string()));
     let entry = match limb {
@@ -315,7 +315,7 @@ fn peer_case(m: &Model, limb: LimbName, targets: &[Target], ours_ok: &[bool], ca
         "standing_joints": standing_joints,
         "T_world_link": poses,
         "q_true": q_true,
-        "ours_success": ours_ok,
+        "ours": ours,
     })
 }
 
@@ -351,15 +351,14 @@ fn main() {
     }
     for (m, name) in arms7 {
         let targets = make_targets(m, LimbName::RightArm, n, args.seed);
-        let mut ours_ok = Vec::new();
+        let mut ours = serde_json::Map::new();
         for (s, tag) in [(search, "search"), (intervals, "intervals"), (fixed0, "fixed0"), (Strategy::FixedTrue, "fixed_true")] {
-            let (rec, ok) = run_case(m, LimbName::RightArm, &targets, s, &format!("{name}.right_arm.arm7.{tag}"));
-            if tag == "intervals" {
-                ours_ok = ok;
-            }
+            let case = format!("{name}.right_arm.arm7.{tag}");
+            let (rec, ok, ns) = run_case(m, LimbName::RightArm, &targets, s, &case);
+            ours.insert(case, json!({ "success": ok, "ns": ns }));
             emit(rec);
         }
-        peer.push(peer_case(m, LimbName::RightArm, &targets, &ours_ok, &format!("{name}.right_arm.arm7")));
+        peer.push(peer_case(m, LimbName::RightArm, &targets, &ours, &format!("{name}.right_arm.arm7")));
     }
     // The other closed forms.
     let mut others: Vec<(&Model, &str, LimbName, Strategy)> = vec![
@@ -379,15 +378,17 @@ fn main() {
             ("leg7", _) => ".search",
             _ => "",
         };
-        let (rec, _) = run_case(m, limb, &targets, s, &format!("{name}.{}.{kind}{tag}", limb.as_str()));
+        let (rec, _, _) = run_case(m, limb, &targets, s, &format!("{name}.{}.{kind}{tag}", limb.as_str()));
         emit(rec);
     }
     // Numerical fallback.
     if let Some(t) = talos.as_ref() {
         let targets = make_targets(t, LimbName::RightArm, (n / 5).max(100), args.seed);
-        let (rec, ok) = run_case(t, LimbName::RightArm, &targets, search, "talos.right_arm.numeric");
+        let case = "talos.right_arm.numeric";
+        let (rec, ok, ns) = run_case(t, LimbName::RightArm, &targets, search, case);
         emit(rec);
-        peer.push(peer_case(t, LimbName::RightArm, &targets, &ok, "talos.right_arm.numeric"));
+        let ours = serde_json::Map::from_iter([(case.to_string(), json!({ "success": ok, "ns": ns }))]);
+        peer.push(peer_case(t, LimbName::RightArm, &targets, &ours, case));
     }
     if let Some(path) = &args.targets_out {
         let text = serde_json::to_string(&json!({ "format": "multiskill.ik-targets/1", "seed": args.seed, "cases": peer })).unwrap();

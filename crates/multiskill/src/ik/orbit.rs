@@ -196,17 +196,10 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     }
 }
 
-/// Computes the feasible orbit intervals for a prepared target; returns how many were
-/// written to `out` (sorted, disjoint).
-pub(crate) fn intervals_for(
-    s7: &Spherical7,
-    chain: &LimbChain,
-    h: &Humanoid,
-    setup: &Setup,
-    seed: &[f64],
-    q: &mut [f64],
-    out: &mut [OrbitInterval; MAX_INTERVALS],
-) -> usize {
+/// Every ψ where some limit may change between satisfied and broken, sorted: the closed-form
+/// roots and the bracketed swing-cone crossings. Between two consecutive ones feasibility is
+/// constant.
+fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, seed: &[f64], q: &mut [f64]) -> Roots {
     let mut roots = Roots { v: [0.0; MAX_ROOTS], n: 0 };
     let balls = &h.limb(chain.limb).balls;
     let sh_perp = perpendicular_axes(&s7.shoulder);
@@ -288,9 +281,25 @@ pub(crate) fn intervals_for(
         let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
-    // Sort, add the ends, and classify each segment by its midpoint.
     let rs = &mut roots.v[..roots.n];
     rs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    roots
+}
+
+/// Computes the feasible orbit intervals for a prepared target; returns how many were
+/// written to `out` (sorted, disjoint).
+pub(crate) fn intervals_for(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    seed: &[f64],
+    q: &mut [f64],
+    out: &mut [OrbitInterval; MAX_INTERVALS],
+) -> usize {
+    let roots = boundaries(s7, chain, h, setup, seed, q);
+    let rs = &roots.v[..roots.n];
+    // Classify each segment between consecutive boundaries by its midpoint.
     let mut n_out = 0usize;
     let mut prev = -PI;
     let mut open: Option<f64> = None;
@@ -326,6 +335,50 @@ pub(crate) fn intervals_for(
     }
     // Joined across ±π: the circle's two end intervals are one.
     n_out
+}
+
+/// The feasible ψ nearest `preferred` without computing the whole feasible set: `preferred`
+/// itself if it is feasible (one evaluation); otherwise the segments between boundaries are
+/// tested nearest first, and the first feasible one gives its boundary point nearest
+/// `preferred` (moved inside by 1e-9 rad). `None`: no ψ is feasible.
+pub(crate) fn nearest_feasible(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    seed: &[f64],
+    q: &mut [f64],
+    preferred: f64,
+) -> Option<f64> {
+    let p = wrap_angle(preferred);
+    if feasible_at(s7, chain, h, setup, p, seed, q) {
+        return Some(p);
+    }
+    let roots = boundaries(s7, chain, h, setup, seed, q);
+    let rs = &roots.v[..roots.n];
+    // Segments of the circle [−π, π] cut at the boundaries.
+    let mut segs = [(0.0f64, 0.0f64); MAX_ROOTS + 1];
+    let mut n = 0;
+    let mut prev = -PI;
+    for &r in rs.iter().chain(std::iter::once(&PI)) {
+        if r - prev > 1e-12 {
+            segs[n] = (prev, r);
+            n += 1;
+        }
+        prev = prev.max(r);
+    }
+    let dist = |x: f64| wrap_angle(x - p).abs();
+    let seg_dist = |(lo, hi): (f64, f64)| if p >= lo && p <= hi { 0.0 } else { dist(lo).min(dist(hi)) };
+    let segs = &mut segs[..n];
+    segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
+    for &(lo, hi) in segs.iter() {
+        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q) {
+            let inset = (1e-9f64).min(0.25 * (hi - lo));
+            let (a, b) = (lo + inset, hi - inset);
+            return Some(if dist(a) <= dist(b) { a } else { b });
+        }
+    }
+    None
 }
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are restored).
@@ -369,29 +422,6 @@ fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &
         q[crate::model::ROOT_NQ + j] = seed[k];
     }
     best
-}
-
-/// The feasible ψ nearest `preferred` (circular distance), slightly inside its interval so
-/// that round-off at a boundary cannot break a limit.
-pub(crate) fn nearest_in(intervals: &[OrbitInterval], preferred: f64) -> Option<f64> {
-    let p = wrap_angle(preferred);
-    let mut best: Option<(f64, f64)> = None;
-    for iv in intervals {
-        let inset = (1e-9f64).min(0.5 * (iv.hi - iv.lo));
-        let (lo, hi) = (iv.lo + inset, iv.hi - inset);
-        let cand = if p >= lo && p <= hi {
-            p
-        } else {
-            let dl = wrap_angle(lo - p).abs();
-            let dh = wrap_angle(hi - p).abs();
-            if dl < dh { lo } else { hi }
-        };
-        let d = wrap_angle(cand - p).abs();
-        if best.map_or(true, |(bd, _)| d < bd) {
-            best = Some((d, cand));
-        }
-    }
-    best.map(|(_, c)| c)
 }
 
 /// The feasible orbit intervals of a 7-DOF limb for `target`, with `q`'s limb joints as the

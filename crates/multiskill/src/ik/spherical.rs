@@ -267,9 +267,12 @@ impl Spherical7 {
                 })
             }
             OrbitChoice::Intervals { preferred } => {
-                let mut buf = [super::OrbitInterval { lo: 0.0, hi: 0.0 }; super::orbit::MAX_INTERVALS];
-                let n = super::orbit::intervals_for(self, chain, h, &setup, &seed, q, &mut buf);
-                match super::orbit::nearest_in(&buf[..n], preferred) {
+                // The preferred ψ itself first: when it is feasible nothing else is needed.
+                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept);
+                if first.is_ok() {
+                    return first;
+                }
+                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
                 }
