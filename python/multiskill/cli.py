@@ -2,6 +2,9 @@
 
     multiskill check SCENE.toml [--json] [--model NAME|URDF] [--limbs PATH]
     multiskill models [--json]
+    multiskill view SCENE.toml|TRAJ.csv [--trajectory TRAJ.csv] [--model NAME] [--scene SCENE.toml] [--port N]
+    multiskill render SCENE.toml|TRAJ.csv [--out PNG] [--html HTML] [--frames N] ...
+    multiskill export TRAJ.csv --model NAME [--csv OUT.csv] [--bvh OUT.bvh] [--gltf OUT.glb] [--fps F]
 
 Exit codes (every subcommand):
 
@@ -11,7 +14,8 @@ Exit codes (every subcommand):
     3  internal error (a bug: please report it)
 
 Errors print ``error: <message>`` on stderr, without a traceback. Subcommands are entries
-of ``COMMANDS``; ``plan``, ``view``, ``export`` and ``bench`` will join them.
+of ``COMMANDS``; ``plan`` and ``bench`` will join them. ``view``, ``render`` and ``export``
+live in ``_motion_cli.py``.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, robots
+from . import __version__, _motion_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -196,6 +200,9 @@ def _run_models(args: argparse.Namespace) -> int:
 COMMANDS: List[Command] = [
     Command("check", "check a scene's start configuration and show the model and task", _add_check, _run_check),
     Command("models", "list the built-in models and the known robots", _add_models, _run_models),
+    Command("view", "serve the 3-D viewer of a scene or trajectory (prints the URL)", _motion_cli.add_view, _motion_cli.run_view),
+    Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
+    Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
 ]
 
 

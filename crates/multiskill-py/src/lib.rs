@@ -8,6 +8,7 @@ mod errors;
 mod geometry;
 mod humanoid;
 mod ik;
+mod planner;
 mod scene;
 mod skills;
 mod validity;
@@ -26,6 +27,8 @@ mod _native {
     use crate::humanoid::PyHumanoid;
     #[pymodule_export]
     use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
+    #[pymodule_export]
+    use crate::planner::{PyPlanResult, _plan};
     #[pymodule_export]
     use crate::scene::PyScene;
     #[pymodule_export]

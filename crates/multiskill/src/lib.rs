@@ -9,6 +9,7 @@ pub mod ik;
 pub mod error;
 pub mod kinematics;
 pub mod limits;
+pub mod planner;
 pub mod math;
 pub mod model;
 pub mod scene;

@@ -90,6 +90,9 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
 
     // First step from the end points' difference; refined where the motion is faster.
     motion.eval(1.0, &mut q).map_err(|failure| MotionFailure::Skill { s: 1.0, failure })?;
+    // The end first: a motion that ends invalid (the common failure of sampled motions) is
+    // rejected after one check instead of a march.
+    checker.check_in_mode_opt(&q, motion.check_mode(1.0)).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
     track(&q, &mut p, &mut poses);
     let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
     let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);

@@ -1,0 +1,441 @@
+//! The multi-skill planner (paper §3, Algorithm 1; DESIGN §7).
+//!
+//! A tree `T` of states and a priority queue `Q` ordered by
+//! `f = d_c + w_g·d_g + w_e·n` (cost-to-come as summed motion lengths; `d_g` the distance
+//! from the target to the shoulders' mid-point; `n` the RRT nodes already spent from that
+//! state). Popping a state expands every applicable skill: a mobility skill by `k2` sampled
+//! motions, each valid one a child; a manipulation skill, when the target is in range, by a
+//! bidirectional RRT in its parameter space (one tree at the state, one at the goal posture,
+//! every extension a motion the skill itself produces) for `k1` extensions. On failure the
+//! trees stay with the state, which goes back into `Q` with its `n`; popping it again resumes
+//! the same trees. The planner sees skills only through [`Skill`] and [`Motion`].
+
+mod rrt;
+mod stop;
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+pub use rrt::ReachTrees;
+pub use stop::StopCondition;
+
+use crate::math::DVec3;
+use crate::model::LimbName;
+use crate::scene::{Hand, Task};
+use crate::skills::{validate_motion, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State};
+use crate::validity::{Checker, Reason};
+
+/// Planner settings, with their defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerSettings {
+    /// RRT extensions per manipulation expansion (the paper's k1).
+    pub k1: usize,
+    /// Sampled motions per mobility skill and expansion (the paper's k2).
+    pub k2: usize,
+    /// Weight of the distance to go (m per m) and of the manipulation effort (m per RRT node).
+    pub w_g: f64,
+    pub w_e: f64,
+    /// Seed of every random choice: the same seed gives the same plan.
+    pub seed: u64,
+    /// Wall-clock limit, seconds.
+    pub time_limit: f64,
+    /// Largest number of expansions (states popped from Q).
+    pub max_expansions: usize,
+    /// Largest palm travel of one RRT extension, m.
+    pub rrt_step: f64,
+    /// Probability that an RRT extension aims at the other tree's newest node.
+    pub connect_bias: f64,
+    /// Motion validation resolution during the search, and for the final re-check.
+    pub resolution: Resolution,
+    pub final_resolution: Resolution,
+    /// Shortcut the reach part of the plan (validated).
+    pub shortcut: bool,
+    /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
+    pub max_mobility: usize,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSettings {
+            k1: 60,
+            k2: 8,
+            w_g: 2.0,
+            w_e: 0.01,
+            seed: 0,
+            time_limit: 10.0,
+            max_expansions: 100_000,
+            rrt_step: 0.15,
+            connect_bias: 0.3,
+            resolution: Resolution::default(),
+            final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
+            shortcut: true,
+            max_mobility: 12,
+        }
+    }
+}
+
+/// How a plan ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    Solved,
+    TimedOut,
+    ExpansionLimit,
+    Cancelled,
+    /// The start configuration is not valid (why).
+    InfeasibleStart(Reason),
+    /// The search ran out of states without the target ever coming in range.
+    TargetNeverInRange,
+    /// The search ran out of states (the target was in range from some, but no reach was found).
+    Exhausted,
+}
+
+impl Status {
+    pub fn code(&self) -> &'static str {
+        match self {
+            Status::Solved => "solved",
+            Status::TimedOut => "timed_out",
+            Status::ExpansionLimit => "expansion_limit",
+            Status::Cancelled => "cancelled",
+            Status::InfeasibleStart(_) => "infeasible_start",
+            Status::TargetNeverInRange => "target_never_in_range",
+            Status::Exhausted => "exhausted",
+        }
+    }
+}
+
+/// Counters of one search.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlanStats {
+    pub expansions: usize,
+    pub rrt_nodes: usize,
+    pub motions_tried: usize,
+    pub motions_valid: usize,
+    pub collision_checks: u64,
+    pub mobility_expansions: usize,
+    pub manipulation_expansions: usize,
+    pub time_mobility: Duration,
+    pub time_manipulation: Duration,
+    pub time_post: Duration,
+    pub time_total: Duration,
+    /// Number of states in the tree T.
+    pub tree_states: usize,
+}
+
+/// One skill instance of a plan.
+#[derive(Clone)]
+pub struct PlannedSkill {
+    pub motion: Arc<dyn Motion>,
+    pub start_time: f64,
+}
+
+impl PlannedSkill {
+    pub fn skill(&self) -> &str {
+        self.motion.skill()
+    }
+    pub fn duration(&self) -> f64 {
+        self.motion.duration()
+    }
+}
+
+/// The planner's answer: how it ended, the skill sequence (when solved), statistics, and
+/// for viewers the RRT trees of the final manipulation search.
+#[derive(Clone)]
+pub struct PlanResult {
+    pub status: Status,
+    pub skills: Vec<PlannedSkill>,
+    pub stats: PlanStats,
+    pub settings: PlannerSettings,
+    /// Palm positions of the start and goal RRT trees of the solving search, as
+    /// (child, parent) segments, for display (Fig. 8d).
+    pub rrt_edges: Vec<(DVec3, DVec3)>,
+    pub start: Vec<f64>,
+}
+
+impl PlanResult {
+    pub fn duration(&self) -> f64 {
+        self.skills.last().map_or(0.0, |s| s.start_time + s.duration())
+    }
+
+    /// The configuration at time t (clamped to the plan).
+    pub fn config_at(&self, t: f64, q: &mut [f64]) {
+        if self.skills.is_empty() {
+            q.copy_from_slice(&self.start);
+            return;
+        }
+        for s in &self.skills {
+            if t <= s.start_time + s.duration() {
+                let phase = ((t - s.start_time) / s.duration()).clamp(0.0, 1.0);
+                if s.motion.eval(phase, q).is_ok() {
+                    return;
+                }
+            }
+        }
+        let last = self.skills.last().unwrap();
+        let _ = last.motion.eval(1.0, q);
+    }
+
+    /// The trajectory sampled at `fps` (both ends included): times and configurations.
+    pub fn trajectory(&self, fps: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+        let total = self.duration();
+        let n = ((total * fps).ceil() as usize).max(1);
+        let mut times = Vec::with_capacity(n + 1);
+        let mut qs = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            let t = (k as f64 / fps).min(total);
+            let mut q = self.start.clone();
+            self.config_at(t, &mut q);
+            times.push(t);
+            qs.push(q);
+        }
+        (times, qs)
+    }
+}
+
+struct Node {
+    state: State,
+    parent: Option<usize>,
+    motion: Option<Arc<dyn Motion>>,
+    cost: f64,
+    depth_mobility: usize,
+    /// Manipulation searches attached to this state, one per manipulation skill.
+    trees: Vec<Option<ReachTrees>>,
+    spent: usize,
+    /// Whether the motion from the parent has been validated. Mobility children are checked
+    /// at their end state when generated and in full only when popped (lazy validation: most
+    /// are never popped); the plan only ever contains validated motions.
+    validated: bool,
+}
+
+#[derive(PartialEq)]
+struct Entry {
+    f: f64,
+    node: usize,
+}
+impl Eq for Entry {}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on f; ties by node index (older first), for determinism.
+        o.f.partial_cmp(&self.f).unwrap_or(Ordering::Equal).then_with(|| o.node.cmp(&self.node))
+    }
+}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// The default skill base: reach with the task's hand(s), balance, step.
+pub fn default_skills(task: &Task) -> Vec<Box<dyn Skill>> {
+    let mut skills: Vec<Box<dyn Skill>> = Vec::new();
+    match task.hand {
+        Hand::Left => skills.push(Box::new(Reach::new(LimbName::LeftArm, ReachSettings::default()))),
+        Hand::Right => skills.push(Box::new(Reach::new(LimbName::RightArm, ReachSettings::default()))),
+        Hand::Either => {
+            skills.push(Box::new(Reach::new(LimbName::RightArm, ReachSettings::default())));
+            skills.push(Box::new(Reach::new(LimbName::LeftArm, ReachSettings::default())));
+        }
+    }
+    skills.push(Box::new(crate::skills::Balance::new(Default::default())));
+    skills.push(Box::new(crate::skills::Step::new(None, Default::default())));
+    skills
+}
+
+/// Plans from `start` to put a hand on `task.target` (Algorithm 1 until a stop condition).
+pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task, settings: &PlannerSettings, stop: &StopCondition) -> PlanResult {
+    let t0 = Instant::now();
+    let mut stats = PlanStats::default();
+    let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+    let finish = |status, skills, mut stats: PlanStats, rrt_edges, checks: u64| {
+        stats.time_total = t0.elapsed();
+        stats.collision_checks = checks;
+        PlanResult { status, skills, stats, settings: settings.clone(), rrt_edges, start: start.q.clone() }
+    };
+    if let Err(r) = checker.check_in_mode(&start.q, start.mode) {
+        return finish(Status::InfeasibleStart(r), Vec::new(), stats, Vec::new(), checker.checks());
+    }
+    let stop = stop.clone().with_time_limit(settings.time_limit).with_max_expansions(settings.max_expansions);
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let goal = Goal { target: task.target, hand: None };
+    let n_manip = skills.iter().filter(|s| s.kind() == SkillKind::Manipulation).count();
+    let mut nodes: Vec<Node> = vec![Node {
+        state: start.clone(),
+        parent: None,
+        motion: None,
+        cost: 0.0,
+        depth_mobility: 0,
+        trees: (0..n_manip).map(|_| None).collect(),
+        spent: 0,
+        validated: true,
+    }];
+    let mut queue = BinaryHeap::new();
+    let f0 = settings.w_g * shoulder_distance(ctx, &start.q, task.target);
+    queue.push(Entry { f: f0, node: 0 });
+    let mut ever_in_range = false;
+    let mut status = Status::Exhausted;
+    'search: while let Some(Entry { node: x, .. }) = queue.pop() {
+        if let Some(s) = stop.check(stats.expansions) {
+            status = s;
+            break;
+        }
+        stats.expansions += 1;
+        if !nodes[x].validated {
+            let m = nodes[x].motion.clone().expect("a child has a motion");
+            if validate_motion(m.as_ref(), &mut checker, &settings.resolution).is_err() {
+                continue; // dropped: its motion is not valid
+            }
+            stats.motions_valid += 1;
+            nodes[x].validated = true;
+        }
+        let state = nodes[x].state.clone();
+        let mut manip_k = 0;
+        let mut requeue = false;
+        for skill in skills {
+            if !skill.applicable(ctx, &state) {
+                if skill.kind() == SkillKind::Manipulation {
+                    manip_k += 1;
+                }
+                continue;
+            }
+            match skill.kind() {
+                SkillKind::Manipulation => {
+                    let k = manip_k;
+                    manip_k += 1;
+                    let t = Instant::now();
+                    stats.manipulation_expansions += 1;
+                    if nodes[x].trees[k].is_none() {
+                        // x_g ← σ(p_g, 1): the goal posture from this state, if in range.
+                        let goal_param = Reach::position_param(task.target, None);
+                        stats.motions_tried += 1;
+                        match skill.instantiate(ctx, &state, &goal_param) {
+                            Ok(m) => {
+                                ever_in_range = true;
+                                let mut goal_q = vec![0.0; state.q.len()];
+                                if m.eval(1.0, &mut goal_q).is_err() || checker.check_in_mode(&goal_q, state.mode).is_err() {
+                                    stats.time_manipulation += t.elapsed();
+                                    continue;
+                                }
+                                nodes[x].trees[k] = Some(ReachTrees::new(ctx, skill.as_ref(), &state, goal_q, goal_param));
+                            }
+                            Err(_) => {
+                                stats.time_manipulation += t.elapsed();
+                                continue;
+                            }
+                        }
+                    }
+                    let trees = nodes[x].trees[k].as_mut().unwrap();
+                    let before = trees.nodes();
+                    let found = trees.grow(ctx, skill.as_ref(), &mut checker, settings, &mut rng, &stop, stats.expansions, &mut stats);
+                    let added = trees.nodes() - before;
+                    stats.rrt_nodes += added;
+                    nodes[x].spent += trees.iterations_last();
+                    stats.time_manipulation += t.elapsed();
+                    if let Some(path) = found {
+                        // The solution: the mobility skills to x, then the reach motions.
+                        let mut chain = Vec::new();
+                        let mut n = Some(x);
+                        while let Some(i) = n {
+                            if let Some(m) = &nodes[i].motion {
+                                chain.push(m.clone());
+                            }
+                            n = nodes[i].parent;
+                        }
+                        chain.reverse();
+                        let edges = nodes[x].trees[k].as_ref().unwrap().edges();
+                        let tp = Instant::now();
+                        let reach = if settings.shortcut { rrt::shortcut(ctx, skill.as_ref(), &mut checker, settings, path) } else { path };
+                        chain.extend(reach);
+                        // Independent re-check at the final resolution.
+                        let recheck_ok = chain.iter().all(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_ok());
+                        stats.time_post += tp.elapsed();
+                        if !recheck_ok {
+                            // Rare: a sample between the search's checks fails. Keep searching.
+                            requeue = true;
+                            continue;
+                        }
+                        let mut t_acc = 0.0;
+                        let planned = chain
+                            .into_iter()
+                            .map(|m| {
+                                let p = PlannedSkill { start_time: t_acc, motion: m };
+                                t_acc += p.duration();
+                                p
+                            })
+                            .collect();
+                        stats.tree_states = nodes.len();
+                        return finish(Status::Solved, planned, stats, edges, checker.checks());
+                    }
+                    requeue = true;
+                    if stop.check(stats.expansions).is_some() {
+                        continue 'search;
+                    }
+                }
+                SkillKind::Mobility => {
+                    if settings.max_mobility > 0 && nodes[x].depth_mobility >= settings.max_mobility {
+                        continue;
+                    }
+                    let t = Instant::now();
+                    stats.mobility_expansions += 1;
+                    for _ in 0..settings.k2 {
+                        if stop.check(stats.expansions).is_some() {
+                            break;
+                        }
+                        let p: Param = skill.sample(ctx, &state, &goal, &mut rng);
+                        stats.motions_tried += 1;
+                        let Ok(m) = skill.instantiate(ctx, &state, &p) else { continue };
+                        let mut q1 = vec![0.0; state.q.len()];
+                        if m.eval(1.0, &mut q1).is_err() || checker.check_in_mode_opt(&q1, m.check_mode(1.0)).is_err() {
+                            continue;
+                        }
+                        let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
+                        let cost = nodes[x].cost + m.length();
+                        let f = cost + settings.w_g * shoulder_distance(ctx, &child.q, task.target);
+                        nodes.push(Node {
+                            state: child,
+                            parent: Some(x),
+                            motion: Some(Arc::from(m)),
+                            cost,
+                            depth_mobility: nodes[x].depth_mobility + 1,
+                            trees: (0..n_manip).map(|_| None).collect(),
+                            spent: 0,
+                            validated: false,
+                        });
+                        queue.push(Entry { f, node: nodes.len() - 1 });
+                    }
+                    stats.time_mobility += t.elapsed();
+                }
+            }
+        }
+        if requeue {
+            let f = nodes[x].cost + settings.w_g * shoulder_distance(ctx, &state.q, task.target) + settings.w_e * nodes[x].spent as f64;
+            queue.push(Entry { f, node: x });
+        }
+    }
+    if queue.is_empty() && status == Status::Exhausted && !ever_in_range {
+        status = Status::TargetNeverInRange;
+    }
+    stats.tree_states = nodes.len();
+    finish(status, Vec::new(), stats, Vec::new(), checker.checks())
+}
+
+/// Distance from the target to the shoulders' mid-point (the paper's d_g).
+pub fn shoulder_distance(ctx: &Context, q: &[f64], target: DVec3) -> f64 {
+    let h = &*ctx.humanoid;
+    let poses = h.fk(q);
+    let l = h.frame_pose(&poses, h.limb(LimbName::LeftArm).base_frame).translation;
+    let r = h.frame_pose(&poses, h.limb(LimbName::RightArm).base_frame).translation;
+    // The arm base frames are on the chest; the shoulder centres are offset from them.
+    let mid = match (ctx.ik.chain(LimbName::LeftArm).spherical_summary(), ctx.ik.chain(LimbName::RightArm).spherical_summary()) {
+        (Some((sl, _)), Some((sr, _))) => {
+            let bl = poses[h.frames[h.limb(LimbName::LeftArm).base_frame].body];
+            let br = poses[h.frames[h.limb(LimbName::RightArm).base_frame].body];
+            0.5 * (bl.transform_point(sl) + br.transform_point(sr))
+        }
+        _ => 0.5 * (l + r),
+    };
+    (target - mid).length()
+}

@@ -1,0 +1,54 @@
+//! Stop conditions that combine: a deadline, an expansion budget, a cancel flag (set from
+//! another thread, e.g. Ctrl-C in Python).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use super::Status;
+
+#[derive(Debug, Clone, Default)]
+pub struct StopCondition {
+    deadline: Option<Instant>,
+    max_expansions: Option<usize>,
+    cancel: Option<Arc<AtomicBool>>,
+}
+
+impl StopCondition {
+    /// Never stops by itself.
+    pub fn none() -> StopCondition {
+        StopCondition::default()
+    }
+    /// Also stop `seconds` from now (the earlier deadline wins).
+    pub fn with_time_limit(mut self, seconds: f64) -> StopCondition {
+        if seconds.is_finite() && seconds >= 0.0 {
+            let d = Instant::now() + Duration::from_secs_f64(seconds);
+            self.deadline = Some(self.deadline.map_or(d, |e| e.min(d)));
+        }
+        self
+    }
+    /// Also stop after `n` expansions.
+    pub fn with_max_expansions(mut self, n: usize) -> StopCondition {
+        self.max_expansions = Some(self.max_expansions.map_or(n, |e| e.min(n)));
+        self
+    }
+    /// Also stop when `flag` becomes true.
+    pub fn with_cancel(mut self, flag: Arc<AtomicBool>) -> StopCondition {
+        self.cancel = Some(flag);
+        self
+    }
+    /// Why to stop now, if so.
+    #[inline]
+    pub fn check(&self, expansions: usize) -> Option<Status> {
+        if self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Some(Status::Cancelled);
+        }
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            return Some(Status::TimedOut);
+        }
+        if self.max_expansions.is_some_and(|m| expansions >= m) {
+            return Some(Status::ExpansionLimit);
+        }
+        None
+    }
+}
