@@ -622,8 +622,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"pin {props['pinocchio']}, coal {props['coal']}. Medians; scene `examples/table_reach.toml`. "
             "Ours, Rust: `cargo bench -p multiskill --bench kinematics` (its validity figure is over all its "
             "samples, valid or not; the minimum of its medians over "
-            f"{'one run' if args.quick else 'two runs'}). Ours, Python: one call per configuration, and the batch "
-            "call on 10,000 valid configurations, per configuration. Method and caveats: bench/README.md.",
+            f"{'one run' if args.quick else 'two runs'}). Ours, Python: one call per configuration over "
+            f"{max((r.get('n_configs_loop', 0) for r in rows), default=0):,}, and the batch call on "
+            f"{max((r.get('n_configs_batch', 0) for r in rows), default=0):,} valid configurations, per configuration. "
+            "Method and caveats: bench/README.md.",
             table(rows),
             "One call into Pinocchio from Python (forwardKinematics on a free-flyer-only model), part of every peer "
             "figure above, and the load average while each model ran (other processes share the 2 cores): "

@@ -47,6 +47,7 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
             "k2" => s.k2 = count("a number of samples (int >= 0)")?,
             "w_g" => s.w_g = num("a float")?,
             "w_e" => s.w_e = num("a float")?,
+            "w_skill" => s.w_skill = num("a float")?,
             "max_expansions" => s.max_expansions = count("an int")?,
             "rrt_step" => s.rrt_step = positive(num("a float (m)")?)?,
             "connect_bias" => {
@@ -64,7 +65,7 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility)"
                     ),
                 ))
             }
@@ -79,6 +80,7 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("k2", s.k2)?;
     d.set_item("w_g", s.w_g)?;
     d.set_item("w_e", s.w_e)?;
+    d.set_item("w_skill", s.w_skill)?;
     d.set_item("seed", s.seed)?;
     d.set_item("time_limit", s.time_limit)?;
     d.set_item("max_expansions", s.max_expansions)?;

@@ -40,6 +40,9 @@ pub struct PlannerSettings {
     /// Weight of the distance to go (m per m) and of the manipulation effort (m per RRT node).
     pub w_g: f64,
     pub w_e: f64,
+    /// Cost of each mobility skill instance on top of its length (m): without it a chain of
+    /// tiny balance motions is as cheap as one.
+    pub w_skill: f64,
     /// Seed of every random choice: the same seed gives the same plan.
     pub seed: u64,
     /// Wall-clock limit, seconds.
@@ -66,6 +69,7 @@ impl Default for PlannerSettings {
             k2: 8,
             w_g: 2.0,
             w_e: 0.01,
+            w_skill: 0.2,
             seed: 0,
             time_limit: 10.0,
             max_expansions: 100_000,
@@ -392,7 +396,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             continue;
                         }
                         let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
-                        let cost = nodes[x].cost + m.length();
+                        let cost = nodes[x].cost + m.length() + settings.w_skill;
                         let f = cost + settings.w_g * shoulder_distance(ctx, &child.q, task.target);
                         nodes.push(Node {
                             state: child,
