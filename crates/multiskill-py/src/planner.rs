@@ -61,11 +61,12 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
             "resolution_deg" => s.resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
             "shortcut" => s.shortcut = v.extract::<bool>().map_err(|_| invalid_argument(py, "shortcut: expected a bool"))?,
             "max_mobility" => s.max_mobility = count("an int")?,
+            "mobility" => s.mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "mobility: expected a bool"))?,
             other => {
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility)"
                     ),
                 ))
             }
@@ -92,6 +93,7 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("final_resolution_deg", s.final_resolution.max_joint.to_degrees())?;
     d.set_item("shortcut", s.shortcut)?;
     d.set_item("max_mobility", s.max_mobility)?;
+    d.set_item("mobility", s.mobility)?;
     Ok(d)
 }
 

@@ -60,6 +60,8 @@ pub struct PlannerSettings {
     pub shortcut: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
     pub max_mobility: usize,
+    /// Use the mobility skills at all (false: the reaching search alone, from the start).
+    pub mobility: bool,
 }
 
 impl Default for PlannerSettings {
@@ -79,6 +81,7 @@ impl Default for PlannerSettings {
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
             shortcut: true,
             max_mobility: 12,
+            mobility: true,
         }
     }
 }
@@ -379,6 +382,9 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                     }
                 }
                 SkillKind::Mobility => {
+                    if !settings.mobility {
+                        continue;
+                    }
                     if settings.max_mobility > 0 && nodes[x].depth_mobility >= settings.max_mobility {
                         continue;
                     }
