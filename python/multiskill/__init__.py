@@ -23,6 +23,7 @@ from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
 from ._scene import Obstacle, Scene, Task
 from .trajectory import Trajectory
+from .planning import Plan, plan
 from .errors import (
     FileError,
     InternalError,
@@ -37,6 +38,9 @@ __all__ = [
     "__version__",
     # models and scenes
     "Humanoid",
+    # planning
+    "plan",
+    "Plan",
     "Scene",
     "Obstacle",
     "Task",

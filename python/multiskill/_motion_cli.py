@@ -46,7 +46,12 @@ def _load(args: argparse.Namespace) -> Tuple[Humanoid, Optional[Scene], Optional
     if args.limbs is not None and args.model is None:
         raise _usage("--limbs needs --model URDF")
     if suffix == ".json":
-        raise InvalidArgumentError(f"{path}: plan files (.json) are not supported yet: the planner writes them (give a SCENE.toml or TRAJ.csv)")
+        from .planning import Plan
+
+        plan = Plan.load(path)
+        h = Humanoid.load(args.model, args.limbs) if args.model is not None else plan.humanoid
+        scene_p = Scene.load(args.scene) if getattr(args, "scene", None) else plan.scene
+        return h, scene_p, plan.trajectory()
     scene: Optional[Scene] = None
     traj_path: Optional[str] = None
     if suffix == ".toml":

@@ -299,4 +299,5 @@ def _plan(
     time_limit: float = 10.0,
     settings: Optional[Dict[str, Any]] = None,
     mode: Optional[str] = None,
+    progress: Optional[Any] = None,
 ) -> PlanResult: ...

@@ -197,9 +197,93 @@ def _run_models(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --- plan ---------------------------------------------------------------------------------
+
+
+def _add_plan(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", help="scene file (TOML) with a [task]")
+    p.add_argument("--out", metavar="PLAN.json", help="write the plan file (JSON, multiskill.plan/1)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (the same seed gives the same plan; default 0)")
+    p.add_argument("--time-limit", type=float, default=10.0, metavar="S", help="seconds (default 10)")
+    p.add_argument("--fps", type=float, default=60.0, help="trajectory rate in the plan file (default 60)")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="a planner setting, e.g. --set k1=200 --set mobility=false (see multiskill.plan)",
+    )
+    p.add_argument("--model", help="override the scene's model (built-in name, robot name or URDF)")
+    p.add_argument("--limbs", help="limb map for --model URDF")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _setting_value(text: str) -> Any:
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        raise _UsageError(f"--set: {text!r} is not a number or a bool") from None
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    from .planning import plan as run_plan
+
+    scene = Scene.load(args.scene)
+    if args.limbs is not None and args.model is None:
+        raise _UsageError("--limbs needs --model URDF")
+    h = Humanoid.load(args.model, args.limbs) if args.model is not None else scene.load_humanoid()
+    settings: Dict[str, Any] = {}
+    for item in args.set:
+        if "=" not in item:
+            raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        settings[k.strip()] = _setting_value(v.strip())
+
+    def progress(t: float) -> None:
+        if t >= 1.0 and not args.json:
+            print(f"  planning... {t:.1f} s", file=sys.stderr, flush=True)
+
+    result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, **settings)
+    if args.out:
+        result.save(args.out, fps=args.fps)
+    st = result.stats
+    if args.json:
+        out = {
+            "scene": scene.path,
+            "model": h.name,
+            "status": result.status,
+            "duration": result.duration,
+            "skills": result.skills,
+            "stats": st,
+            "settings": result.settings,
+            "out": args.out,
+        }
+        print(json.dumps(_jsonable(out), indent=2, allow_nan=False))
+    else:
+        print(f"{'scene':<9}{scene.path}")
+        print(f"{'model':<9}{h.name}  ({h.source})")
+        print(f"{'status':<9}{result.status}" + (f": {result._data.get('start_reason')}" if result._data.get("start_reason") else ""))
+        if result.skills:
+            print(f"{'plan':<9}{len(result.skills)} skills, {result.duration:.2f} s of motion")
+            for s in result.skills:
+                print(f"{'':<9}{s['start_time']:6.2f} s  {s['skill']:<12} {s['duration']:5.2f} s  {s['mode_before']} -> {s['mode_after']}")
+        print(
+            f"{'search':<9}{st['time_total'] * 1e3:.1f} ms: {st['expansions']} expansions, {st['rrt_nodes']} RRT nodes, "
+            f"{st['motions_tried']} motions tried, {st['collision_checks']} checks (seed {args.seed})"
+        )
+        if args.out:
+            print(f"{'wrote':<9}{args.out}")
+    return EXIT_OK if result.status == "solved" else EXIT_NO
+
+
 COMMANDS: List[Command] = [
     Command("check", "check a scene's start configuration and show the model and task", _add_check, _run_check),
     Command("models", "list the built-in models and the known robots", _add_models, _run_models),
+    Command("plan", "plan the scene's task (reach, step, balance) and write the plan file", _add_plan, _run_plan),
     Command("view", "serve the 3-D viewer of a scene or trajectory (prints the URL)", _motion_cli.add_view, _motion_cli.run_view),
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),

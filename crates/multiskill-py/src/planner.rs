@@ -100,7 +100,7 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
 /// Plans a reaching task (Algorithm 1). Runs in a Rust thread; Ctrl-C in Python cancels it
 /// cleanly (the result then has status "cancelled").
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, seed=0, time_limit=10.0, settings=None, mode=None))]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, seed=0, time_limit=10.0, settings=None, mode=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -114,6 +114,7 @@ pub fn _plan(
     time_limit: f64,
     settings: Option<&Bound<'_, PyDict>>,
     mode: Option<&str>,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
         let settings = settings_from(py, settings, seed, time_limit)?;
@@ -158,10 +159,21 @@ pub fn _plan(
         let (result, interrupted) = std::thread::scope(|s| {
             let handle = s.spawn(|| plan(&ctx, &skills, &start, &task, &settings, &stop));
             let mut interrupted = None;
+            let t0 = std::time::Instant::now();
+            let mut next_report = 0.5;
             while !handle.is_finished() {
                 py.detach(|| std::thread::sleep(Duration::from_millis(5)));
                 if interrupted.is_none() {
                     if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        interrupted = Some(e);
+                    }
+                }
+                let elapsed = t0.elapsed().as_secs_f64();
+                if let (Some(cb), true, None) = (progress, elapsed >= next_report, &interrupted) {
+                    next_report += 0.5;
+                    if let Err(e) = cb.call1((elapsed,)) {
+                        // A failing callback (or Ctrl-C inside it) stops the search.
                         cancel.store(true, Ordering::Relaxed);
                         interrupted = Some(e);
                     }

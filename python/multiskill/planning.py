@@ -1,0 +1,316 @@
+"""``multiskill.plan`` and :class:`Plan`: the multi-skill planner (paper §3, Algorithm 1).
+
+::
+
+    import multiskill as ms
+    h = ms.Humanoid.builtin("human")
+    scene = ms.Scene.load("examples/table_reach.toml")
+    plan = ms.plan(h, scene, seed=0)      # plan.status == "solved"
+    plan.save("plan.json")
+    plan.trajectory(fps=60).to_bvh("plan.bvh")
+
+The plan file (``plan.save(path)``, ``Plan.load(path)``) is JSON, format
+``"multiskill.plan/1"``: the model reference, the scene path, the task, the settings, the
+skill sequence, the trajectory (60 fps by default) and the statistics. See
+``docs/plan-format.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Optional, Union
+
+import numpy as np
+
+from . import _native
+from ._humanoid import Humanoid
+from ._scene import Scene, Task
+from .errors import FileError, InvalidArgumentError, ParseError
+from .trajectory import Trajectory
+
+__all__ = ["plan", "Plan", "PLAN_FORMAT"]
+
+PLAN_FORMAT = "multiskill.plan/1"
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _task_args(scene: Scene, task: Any) -> Dict[str, Any]:
+    if task is None:
+        if scene.task is None:
+            raise InvalidArgumentError("task: the scene has no [task]; pass task=dict(hand=..., target=[x, y, z])")
+        return {}
+    if isinstance(task, Task):
+        return {"hand": task.hand, "target": [float(v) for v in task.target], "tolerance": float(task.tolerance)}
+    if isinstance(task, Mapping):
+        unknown = set(task) - {"hand", "target", "tolerance"}
+        if unknown:
+            raise InvalidArgumentError(f"task: unknown keys {sorted(unknown)} (hand, target, tolerance)")
+        if "target" not in task:
+            raise InvalidArgumentError("task: needs a target [x, y, z]")
+        t = np.asarray(task["target"], dtype=float)
+        if t.shape != (3,):
+            raise InvalidArgumentError(f"task.target: expected 3 numbers, got shape {t.shape}")
+        out: Dict[str, Any] = {"target": [float(v) for v in t]}
+        if "hand" in task:
+            out["hand"] = str(task["hand"])
+        if "tolerance" in task:
+            out["tolerance"] = float(task["tolerance"])
+        return out
+    raise InvalidArgumentError(f"task: expected None, a Task or a dict, got {type(task).__name__}")
+
+
+def plan(
+    h: Humanoid,
+    scene: Scene,
+    task: Any = None,
+    seed: int = 0,
+    time_limit: float = 10.0,
+    q=None,
+    progress=None,
+    **settings: Any,
+) -> "Plan":
+    """Plans a reaching task: whether to reach, bend and reach, or step first.
+
+    ``task``: None (the scene's ``[task]``), a :class:`Task`, or ``dict(hand=, target=,
+    tolerance=)``. ``q``: the start configuration (default: standing where the scene places
+    the humanoid). ``seed``: the same seed gives the same plan. ``time_limit`` (s) is always
+    honoured; Ctrl-C stops the search cleanly (KeyboardInterrupt). ``progress``: called with
+    the elapsed seconds about twice a second on long searches.
+
+    Settings (defaults in ``Plan.settings``): ``k1`` (RRT extensions per manipulation
+    expansion), ``k2`` (samples per mobility skill and expansion), ``w_g``, ``w_e``,
+    ``w_skill`` (cost weights), ``max_expansions``, ``rrt_step`` (m), ``connect_bias``,
+    ``resolution_m``, ``resolution_deg`` (motion checks), ``shortcut``, ``max_mobility``,
+    ``mobility`` (False: the reaching search alone).
+
+    Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
+    """
+    args = _task_args(scene, task)
+    result = _native._plan(h, scene, q=q, seed=seed, time_limit=time_limit, settings=settings or None, progress=progress, **args)
+    t = args.get("target")
+    task_d = (
+        {"hand": args.get("hand", scene.task.hand if scene.task else "either"), "target": t, "tolerance": args.get("tolerance", 0.005)}
+        if t is not None
+        else {"hand": scene.task.hand, "target": [float(v) for v in scene.task.target], "tolerance": float(scene.task.tolerance)}
+    )
+    return Plan._from_result(result, h, scene, task_d, seed)
+
+
+class Plan:
+    """A planned motion: ``status``, the skill sequence ``skills``, ``trajectory(fps)``,
+    ``stats``, ``settings``; ``save(path)`` / ``Plan.load(path)``; ``show()`` opens the viewer.
+    """
+
+    def __init__(self, data: Dict[str, Any], humanoid: Optional[Humanoid] = None, scene: Optional[Scene] = None, result=None):
+        self._data = data
+        self._h = humanoid
+        self._scene = scene
+        self._result = result
+
+    @classmethod
+    def _from_result(cls, result, h: Humanoid, scene: Scene, task: Dict[str, Any], seed: int) -> "Plan":
+        data = {
+            "format": PLAN_FORMAT,
+            "multiskill_version": _native.__version__,
+            "model": {
+                "name": h.name,
+                "source": h.source,
+                "urdf": h.urdf_path,
+                "limbs": h.limbs_path,
+                "nq": h.nq,
+                "joint_names": list(h.joint_names),
+            },
+            "scene": {"path": scene.path, "name": scene.name},
+            "task": task,
+            "seed": seed,
+            "settings": dict(result.settings),
+            "status": result.status,
+            "start_reason": result.start_reason,
+            "skills": [dict(s) for s in result.skills],
+            "stats": dict(result.stats),
+            "duration": result.duration,
+            "start": [float(v) for v in result.start],
+            "rrt_edges": np.asarray(result.rrt_edges).tolist(),
+        }
+        return cls(data, h, scene, result)
+
+    # --- what the plan says ---------------------------------------------------------------
+
+    @property
+    def status(self) -> str:
+        """``"solved"``, ``"timed_out"``, ``"expansion_limit"``, ``"cancelled"``,
+        ``"infeasible_start"``, ``"target_never_in_range"`` or ``"exhausted"``."""
+        return self._data["status"]
+
+    @property
+    def solved(self) -> bool:
+        return self.status == "solved"
+
+    @property
+    def skills(self) -> List[Dict[str, Any]]:
+        """The skill sequence: skill, param, start_time, duration, length, mode_before, mode_after."""
+        return [dict(s) for s in self._data["skills"]]
+
+    @property
+    def stats(self) -> Dict[str, Any]:
+        return dict(self._data["stats"])
+
+    @property
+    def settings(self) -> Dict[str, Any]:
+        return dict(self._data["settings"])
+
+    @property
+    def duration(self) -> float:
+        return float(self._data["duration"])
+
+    @property
+    def task(self) -> Dict[str, Any]:
+        return dict(self._data["task"])
+
+    @property
+    def rrt_edges(self) -> np.ndarray:
+        """The solving reach search's RRT trees as palm segments, (n, 2, 3) (Fig. 8d)."""
+        return np.asarray(self._data["rrt_edges"], dtype=float).reshape(-1, 2, 3)
+
+    @property
+    def humanoid(self) -> Humanoid:
+        if self._h is None:
+            self._h = _load_model(self._data["model"])
+        return self._h
+
+    @property
+    def scene(self) -> Optional[Scene]:
+        if self._scene is None and self._data["scene"].get("path"):
+            self._scene = Scene.load(self._data["scene"]["path"])
+        return self._scene
+
+    def trajectory(self, fps: float = 60.0) -> Trajectory:
+        """The whole-body motion sampled at ``fps``, with the skill list attached."""
+        if not (fps > 0):
+            raise InvalidArgumentError(f"fps: must be > 0, got {fps}")
+        skills = [
+            {"name": s["skill"], "start": s["start_time"], "duration": s["duration"], "mode_before": s["mode_before"], "mode_after": s["mode_after"]}
+            for s in self._data["skills"]
+        ]
+        if self._result is not None:
+            times, Q = self._result.trajectory(fps)
+        else:
+            tr = self._data.get("trajectory")
+            if tr is None:
+                raise InvalidArgumentError("this plan file holds no trajectory")
+            stored = Trajectory(self.humanoid, tr["times"], tr["q"], skills=skills)
+            return stored if abs(float(tr["fps"]) - fps) < 1e-12 else stored.sample(fps)
+        if len(times) < 2:  # a zero-length plan: hold the start for one frame
+            times = np.array([0.0, 1.0 / fps])
+            Q = np.vstack([Q[:1], Q[:1]])
+        return Trajectory(self.humanoid, times, Q, skills=skills)
+
+    def recheck(self, resolution_m: float = 0.005, resolution_deg: float = 0.5) -> Optional[str]:
+        """Re-validates the planned motions (live plans) or the stored trajectory's samples
+        (loaded plans): None if valid, else the first failure."""
+        if self._result is not None:
+            return self._result.recheck(self.humanoid, self.scene, resolution_m, resolution_deg)
+        traj = self.trajectory()
+        for i, (t, q) in enumerate(zip(traj.times, traj.Q)):
+            r = self.scene.check(self.humanoid, q)
+            if not r.valid:
+                return f"sample {i} (t = {t:.3f} s): {r.reason}"
+        return None
+
+    # --- files ------------------------------------------------------------------------------
+
+    def to_dict(self, fps: float = 60.0) -> Dict[str, Any]:
+        d = dict(self._data)
+        if self.solved or self._result is not None:
+            traj = self.trajectory(fps) if (self._result is not None or "trajectory" in d) else None
+            if traj is not None:
+                d["trajectory"] = {"fps": fps, "times": traj.times.tolist(), "q": traj.Q.tolist()}
+        return d
+
+    def save(self, path: PathLike, fps: float = 60.0) -> None:
+        """Writes the plan file (JSON, format ``multiskill.plan/1``) with the trajectory at ``fps``."""
+        p = Path(path)
+        try:
+            p.write_text(json.dumps(self.to_dict(fps), indent=1))
+        except OSError as e:
+            raise FileError(f"{p}: cannot write: {e}") from e
+
+    @classmethod
+    def load(cls, path: PathLike) -> "Plan":
+        """Reads a plan file; every field is checked and a bad one named."""
+        p = Path(path)
+        try:
+            text = p.read_text()
+        except OSError as e:
+            raise FileError(f"{p}: cannot read: {e}") from e
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise _parse_error(p, "json", f"not JSON: {e}") from e
+        _check_plan(p, data)
+        return cls(data)
+
+    def show(self, **kwargs: Any):
+        """Opens the 3-D viewer on the plan (prints the URL); keyword arguments go to
+        :func:`multiskill.viewer.show`."""
+        from . import viewer
+
+        kwargs.setdefault("block", True)
+        block = kwargs.pop("block")
+        v = viewer.show(self.humanoid, self.scene, self.trajectory(), block=False, **kwargs)
+        edges = self.rrt_edges
+        if len(edges) and hasattr(v, "add_tree"):
+            nodes = edges.reshape(-1, 3)
+            v.add_tree("rrt", nodes, [(2 * i, 2 * i + 1) for i in range(len(edges))])
+        if block:
+            v.wait()
+        return v
+
+    def __repr__(self) -> str:
+        seq = " → ".join(s["skill"] for s in self._data["skills"]) or "-"
+        return f"<Plan {self.status} {self.duration:.2f}s: {seq}>"
+
+
+def _parse_error(path: Path, field: str, message: str) -> ParseError:
+    e = ParseError(f"{path}: {field}: {message}")
+    e.path, e.field = str(path), field
+    return e
+
+
+def _check_plan(path: Path, d: Any) -> None:
+    """Checks a plan file's fields (names the first bad one)."""
+    if not isinstance(d, dict):
+        raise _parse_error(path, "(top level)", "expected a JSON object")
+    if d.get("format") != PLAN_FORMAT:
+        raise _parse_error(path, "format", f"is {d.get('format')!r}, expected {PLAN_FORMAT!r}")
+    need = {"model": dict, "scene": dict, "task": dict, "settings": dict, "status": str, "skills": list, "stats": dict, "duration": (int, float), "start": list}
+    for k, t in need.items():
+        if k not in d:
+            raise _parse_error(path, k, "missing")
+        if not isinstance(d[k], t):
+            raise _parse_error(path, k, f"expected {t if isinstance(t, type) else 'a number'}")
+    for k in ("source", "nq", "joint_names"):
+        if k not in d["model"]:
+            raise _parse_error(path, f"model.{k}", "missing")
+    for i, s in enumerate(d["skills"]):
+        for k in ("skill", "param", "start_time", "duration", "mode_before", "mode_after"):
+            if not isinstance(s, dict) or k not in s:
+                raise _parse_error(path, f"skills[{i}].{k}", "missing")
+    tr = d.get("trajectory")
+    if tr is not None:
+        if not isinstance(tr, dict) or not {"fps", "times", "q"} <= set(tr):
+            raise _parse_error(path, "trajectory", "needs fps, times and q")
+        nq = d["model"]["nq"]
+        if len(tr["times"]) != len(tr["q"]) or any(len(row) != nq for row in tr["q"]):
+            raise _parse_error(path, "trajectory.q", f"expected one row of {nq} values per time")
+
+
+def _load_model(m: Dict[str, Any]) -> Humanoid:
+    src = m["source"]
+    if src.startswith("builtin:"):
+        return Humanoid.builtin(src.split(":", 1)[1])
+    if src.startswith("robot:"):
+        return Humanoid.robot(src.split(":", 1)[1])
+    return Humanoid.from_files(m["urdf"], m["limbs"])
