@@ -69,7 +69,14 @@ pub fn swing_ellipse_value(ball: &BallLimit, swing: DVec3) -> (f64, f64, f64) {
 /// Checks one ball's swing–twist limit.
 #[inline]
 pub fn check_ball(h: &Humanoid, ball: &BallLimit, q: &[f64]) -> Result<(), LimitViolation> {
-    let (swing, twist) = swing_twist(ball_rotation(h, ball, q), ball.twist_axis);
+    check_ball_rotation(ball, ball_rotation(h, ball, q))
+}
+
+/// Checks one ball's swing–twist limit for its rotation `rel` (`R_parent_distal·rest⁻¹`),
+/// when the caller has it already (IK does: it is the rotation it decomposes).
+#[inline]
+pub fn check_ball_rotation(ball: &BallLimit, rel: DQuat) -> Result<(), LimitViolation> {
+    let (swing, twist) = swing_twist(rel, ball.twist_axis);
     let (v, sx, sy) = swing_ellipse_value(ball, swing);
     if v > 1.0 + LIMIT_EPS {
         return Err(LimitViolation::Swing { ball: ball.name.clone(), swing_x: sx, swing_y: sy, excess: v - 1.0 });

@@ -118,6 +118,20 @@ impl LimbChain {
         Ok(())
     }
 
+    /// [`LimbChain::fit_hinges`] for the joints `range` of the chain only.
+    #[inline]
+    pub(super) fn fit_hinges_range(&self, vals: &mut [f64], seed: &[f64], range: std::ops::Range<usize>) -> Result<(), LimitViolation> {
+        for k in range {
+            match angle_in_range(vals[k], self.lower[k], self.upper[k], seed[k], LIMIT_EPS) {
+                Some(v) => vals[k] = v,
+                None => {
+                    return Err(LimitViolation::Hinge { joint: self.joints[k], value: vals[k], lower: self.lower[k], upper: self.upper[k] })
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Checks the limb's ball limits with `vals` written into `q`.
     pub(super) fn check_balls(&self, h: &Humanoid, vals: &[f64], q: &mut [f64]) -> Result<(), LimitViolation> {
         let balls = &h.limb(self.limb).balls;

@@ -30,7 +30,10 @@ pub struct OrbitInterval {
 
 pub(crate) const MAX_INTERVALS: usize = 32;
 const MAX_ROOTS: usize = 160;
-const SWING_SAMPLES: usize = 96;
+const SWING_SAMPLES: usize = 48;
+/// Largest depth below zero of a sampled local maximum of the swing margin that is searched
+/// for a hidden feasible peak.
+const HIDDEN_PEAK: f64 = 0.25;
 const PI: f64 = std::f64::consts::PI;
 
 /// `N(ψ) = n0 + cos ψ·nc + sin ψ·ns`, a rotation matrix linear in (cos ψ, sin ψ).
@@ -163,15 +166,17 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     // Hidden islands: a negative local maximum of the samples may hide a positive peak.
     for i in 1..samples {
         let (gl, gm, gr) = (vals[i - 1], vals[i], vals[i + 1]);
-        if !(gm <= 0.0 && gm >= gl && gm >= gr && gm.is_finite()) {
+        // Only a maximum close below zero can hide a positive peak between samples a step apart
+        // (the margin is smooth, its curvature bounded by a few units per rad²).
+        if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
         let (mut a, mut b) = (x(i - 1), x(i + 1));
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
         let (mut gc, mut gd) = (g(c), g(d));
-        for _ in 0..60 {
-            if gc > 0.0 || gd > 0.0 || b - a < 1e-12 {
+        for _ in 0..40 {
+            if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
                 break;
             }
             if gc > gd {
@@ -381,22 +386,9 @@ pub(crate) fn nearest_feasible(
     None
 }
 
-/// Whether some candidate at ψ satisfies all limits (q's limb joints are restored).
+/// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> bool {
-    let mut ok = false;
-    s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
-        if ok {
-            return;
-        }
-        let mut v = *vals;
-        if chain.fit_hinges(&mut v[..chain.dof()], seed).is_ok() && chain.check_balls(h, &v[..chain.dof()], q).is_ok() {
-            ok = true;
-        }
-    });
-    for (k, &j) in chain.joints.iter().enumerate() {
-        q[crate::model::ROOT_NQ + j] = seed[k];
-    }
-    ok
+    s7.best_at(chain, h, setup, psi, seed, q).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).

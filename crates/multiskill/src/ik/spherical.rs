@@ -7,7 +7,7 @@
 
 use super::chain::{lines_meet, Best, LimbChain};
 use super::subproblems::{rotation_angle_to, two_axis, ThreeAxis};
-use super::{IkFailure, IkResult, IkTarget, OrbitChoice};
+use super::{IkFailure, IkResult, IkSolution, IkTarget, OrbitChoice};
 use crate::math::{axis_rotation, DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 
@@ -318,7 +318,119 @@ impl Spherical7 {
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall })
     }
 
-    /// All candidate solutions at orbit angle ψ; the valid one nearest the seed is written to q.
+    /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
+    /// shoulder (hip) and wrist (ankle) groups are independent once ψ and the elbow are
+    /// fixed: their rotations, and so their ball limits, are the same for every Euler branch;
+    /// so each group's branch is chosen on its own, and ball limits are checked once per
+    /// elbow branch from the rotations at hand (no trigonometry).
+    pub(super) fn best_at(&self, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> Result<[f64; 7], IkFailure> {
+        let n = chain.dof();
+        let balls = &h.limb(chain.limb).balls;
+        let (elbows, ne) = setup.elbows;
+        let mut best: Option<([f64; 7], f64)> = None;
+        let mut failure: Option<IkFailure> = None;
+        let fail = |f: IkFailure, failure: &mut Option<IkFailure>| {
+            if failure.is_none() {
+                *failure = Some(f);
+            }
+        };
+        let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+        'elbow: for &theta in elbows.iter().take(ne) {
+            let mut vals = [0.0; 7];
+            vals[3] = theta;
+            // The elbow hinge.
+            if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
+                fail(IkFailure::Limit(e), &mut failure);
+                continue;
+            }
+            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
+            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
+            let r_3last = setup.r_last.map(|r_last| (r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, vals[3])).inverse() * r_last);
+            // Ball limits of the two groups, from their rotations.
+            let mut other_balls = false;
+            for ball in balls {
+                let rel = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                    Some(0) => r_b2 * ball.rest.inverse(),
+                    Some(4) if r_3last.is_some() => r_3last.unwrap() * ball.rest.inverse(),
+                    _ => {
+                        other_balls = true;
+                        continue;
+                    }
+                };
+                if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
+                    fail(IkFailure::Limit(e), &mut failure);
+                    continue 'elbow;
+                }
+            }
+            // Shoulder branch: the in-range one nearest the seed.
+            let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
+            let mut shoulder: Option<([f64; 3], f64)> = None;
+            for s in sh.iter().take(ns) {
+                let mut c = vals;
+                c[..3].copy_from_slice(s);
+                match chain.fit_hinges_range(&mut c, seed, 0..3) {
+                    Ok(()) => {
+                        let d = dist(&c[..3], &seed[..3]);
+                        if shoulder.is_none_or(|(_, bd)| d < bd) {
+                            shoulder = Some(([c[0], c[1], c[2]], d));
+                        }
+                    }
+                    Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                }
+            }
+            let Some((sh_best, d_sh)) = shoulder else { continue };
+            vals[..3].copy_from_slice(&sh_best);
+            // Wrist branch (or the seed's wrist for position targets).
+            let d_wr = match r_3last {
+                None => {
+                    vals[4..n].copy_from_slice(&seed[4..n]);
+                    0.0
+                }
+                Some(r) => {
+                    let (wr, nw) = self.wrist.solve(r, seed[4]);
+                    let mut wrist: Option<([f64; 3], f64)> = None;
+                    for w in wr.iter().take(nw) {
+                        let mut c = vals;
+                        c[4..7].copy_from_slice(w);
+                        match chain.fit_hinges_range(&mut c, seed, 4..7) {
+                            Ok(()) => {
+                                let d = dist(&c[4..7], &seed[4..7]);
+                                if wrist.is_none_or(|(_, bd)| d < bd) {
+                                    wrist = Some(([c[4], c[5], c[6]], d));
+                                }
+                            }
+                            Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                        }
+                    }
+                    let Some((w, d)) = wrist else { continue };
+                    vals[4..7].copy_from_slice(&w);
+                    d
+                }
+            };
+            if other_balls || (r_3last.is_none() && balls.iter().any(|b| chain.joints.iter().position(|&j| j == b.joints[0]) == Some(4))) {
+                if let Err(e) = chain.check_balls(h, &vals[..n], q) {
+                    for (k, &j) in chain.joints.iter().enumerate() {
+                        q[crate::model::ROOT_NQ + j] = seed[k];
+                    }
+                    fail(IkFailure::Limit(e), &mut failure);
+                    continue;
+                }
+                for (k, &j) in chain.joints.iter().enumerate() {
+                    q[crate::model::ROOT_NQ + j] = seed[k];
+                }
+            }
+            let cost = d_sh + d_wr + (vals[3] - seed[3]).powi(2);
+            if best.is_none_or(|(_, c)| cost < c) {
+                best = Some((vals, cost));
+            }
+        }
+        match best {
+            Some((v, _)) => Ok(v),
+            None => Err(failure.unwrap_or(IkFailure::NoFeasibleOrbit)),
+        }
+    }
+
+    /// The valid solution at orbit angle ψ nearest the seed, written to q.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn solve_at(
         &self,
@@ -330,39 +442,21 @@ impl Spherical7 {
         q: &mut [f64],
         accept: &mut dyn FnMut(&[f64]) -> bool,
     ) -> IkResult {
-        let mut best = Best::<7>::new();
-        self.candidates_at(chain, setup, psi, seed, &mut |vals| {
-            let mut v = *vals;
-            let n = chain.dof();
-            if let Err(e) = chain.fit_hinges(&mut v[..n], &seed[..n]) {
-                best.fail(IkFailure::Limit(e));
-                return;
-            }
-            if let Err(e) = chain.check_balls(h, &v[..n], q) {
-                best.fail(IkFailure::Limit(e));
-                return;
-            }
-            best.offer(&v, seed);
-        });
-        if best.found {
-            // Restore the seed before the veto test so that `accept` sees only the winner.
-            let vals = best.vals;
-            for (k, &j) in chain.joints.iter().enumerate() {
-                q[crate::model::ROOT_NQ + j] = vals[k];
-            }
-            if !accept(q) {
+        match self.best_at(chain, h, setup, psi, seed, q) {
+            Ok(vals) => {
                 for (k, &j) in chain.joints.iter().enumerate() {
-                    q[crate::model::ROOT_NQ + j] = seed[k];
+                    q[crate::model::ROOT_NQ + j] = vals[k];
                 }
-                return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+                if !accept(q) {
+                    for (k, &j) in chain.joints.iter().enumerate() {
+                        q[crate::model::ROOT_NQ + j] = seed[k];
+                    }
+                    return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+                }
+                Ok(IkSolution { psi: Some(psi), shortfall: setup.shortfall, iterations: 0 })
             }
-        } else {
-            // Leave q's limb joints at the seed.
-            for (k, &j) in chain.joints.iter().enumerate() {
-                q[crate::model::ROOT_NQ + j] = seed[k];
-            }
+            Err(f) => Err(f),
         }
-        best.finish(chain, q, Some(psi), setup.shortfall)
     }
 
     /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
