@@ -1,0 +1,89 @@
+//! The planner's contract: same seed same plan, stop conditions honoured, infeasibility as a
+//! status, every returned motion valid at the final resolution.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Instant;
+
+use multiskill::math::DVec3;
+use multiskill::planner::{default_skills, plan, PlannerSettings, Status, StopCondition};
+use multiskill::scene::{Hand, Scene, Task};
+use multiskill::skills::{validate_motion, Context, State};
+use multiskill::validity::Checker;
+
+
+fn setup(scene: &str) -> (Context, State, Task) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(scene);
+    let scene = Arc::new(Scene::load(&path).unwrap());
+    let placement = scene.humanoid.clone().unwrap();
+    let h = Arc::new(placement.model.load().unwrap());
+    let q = placement.standing(&h);
+    let mode = Checker::new(&h, &scene).mode(&q).unwrap();
+    let task = scene.task.clone().unwrap();
+    (Context::new(h, scene).unwrap(), State { q, t: 0.0, mode }, task)
+}
+
+#[test]
+fn the_same_seed_gives_the_same_plan_and_it_is_valid() {
+    let (ctx, start, task) = setup("table_reach.toml");
+    let skills = default_skills(&task);
+    for seed in 0..3 {
+        let s = PlannerSettings { seed, ..Default::default() };
+        let a = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
+        let b = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
+        assert_eq!(a.status, Status::Solved, "seed {seed}");
+        let names = |r: &multiskill::planner::PlanResult| r.skills.iter().map(|s| (s.skill().to_string(), *s.motion.param())).collect::<Vec<_>>();
+        assert_eq!(names(&a), names(&b), "seed {seed}: different plans");
+        assert_eq!(a.trajectory(30.0), b.trajectory(30.0));
+        // Independent re-check at a finer resolution than the planner's own.
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        let fine = multiskill::skills::Resolution { max_travel: 0.003, max_joint: 0.3f64.to_radians() };
+        for s in &a.skills {
+            validate_motion(s.motion.as_ref(), &mut checker, &fine).unwrap_or_else(|f| panic!("seed {seed}: {} {f}", s.skill()));
+        }
+        // The hand ends on the target.
+        let mut q = start.q.clone();
+        a.config_at(a.duration(), &mut q);
+        let h = &ctx.humanoid;
+        let hand = h.frame_pose(&h.fk(&q), h.frame("right_hand").unwrap()).translation;
+        assert!((hand - task.target).length() <= task.tolerance, "seed {seed}: hand {} m from the target", (hand - task.target).length());
+    }
+}
+
+#[test]
+fn stop_conditions_end_the_search_with_their_status() {
+    let (ctx, start, mut task) = setup("table_reach.toml");
+    task.target = DVec3::new(30.0, 0.0, 1.0); // far away: the search can only walk
+    task.hand = Hand::Right;
+    let skills = default_skills(&task);
+    let t = Instant::now();
+    let s = PlannerSettings { time_limit: 0.2, ..Default::default() };
+    let r = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
+    let took = t.elapsed().as_secs_f64();
+    assert!(matches!(r.status, Status::TimedOut | Status::TargetNeverInRange | Status::Exhausted), "{:?}", r.status);
+    assert!(took < 0.2 + 0.05, "took {took} s for a 0.2 s limit");
+    let s = PlannerSettings { max_expansions: 3, ..Default::default() };
+    let r = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::ExpansionLimit);
+    assert!(r.stats.expansions <= 3);
+    let flag = Arc::new(AtomicBool::new(true));
+    let r = plan(&ctx, &skills, &start, &task, &PlannerSettings::default(), &StopCondition::none().with_cancel(flag));
+    assert_eq!(r.status, Status::Cancelled);
+}
+
+#[test]
+fn an_invalid_start_is_a_status() {
+    let (ctx, mut start, task) = setup("table_reach.toml");
+    start.q[2] += 0.3; // floating: no foot on the floor
+    let r = plan(&ctx, &default_skills(&task), &start, &task, &PlannerSettings::default(), &StopCondition::none());
+    assert!(matches!(r.status, Status::InfeasibleStart(_)), "{:?}", r.status);
+    assert!(r.skills.is_empty());
+}
+
+#[test]
+fn without_mobility_an_out_of_range_target_is_never_in_range() {
+    let (ctx, start, task) = setup("table_reach.toml");
+    let s = PlannerSettings { mobility: false, ..Default::default() };
+    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::TargetNeverInRange, "the table target is beyond the arm from the start");
+}
