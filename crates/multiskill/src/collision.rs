@@ -144,10 +144,53 @@ pub fn shapes_intersect(h: &Humanoid, ws: &Workspace, i: usize, j: usize) -> boo
             let r = ra + rb;
             segment_distance_squared(a0, a1, b0, b1) <= r * r
         }
-        _ => query::intersection_test(&ws.shape_poses[i], &*si.shape, &ws.shape_poses[j], &*sj.shape)
-            .map(|r| r.intersecting)
-            .unwrap_or(false),
+        _ => {
+            // Oriented boxes first: a hull's vertex scan per support point makes the exact
+            // test microseconds; the box test is tens of nanoseconds and culls most pairs that
+            // pass the spheres (Romeo: 15 of 166 pairs reach here).
+            if !boxes_overlap(&ws.shape_poses[i], si.box_center, si.box_half, &ws.shape_poses[j], sj.box_center, sj.box_half) {
+                return false;
+            }
+            query::intersection_test(&ws.shape_poses[i], &*si.shape, &ws.shape_poses[j], &*sj.shape)
+                .map(|r| r.intersecting)
+                .unwrap_or(false)
+        }
     }
+}
+
+/// Whether two oriented boxes (a pose, the centre and half extents in its frame) overlap:
+/// the separating-axis test over the 15 axes.
+#[inline]
+pub fn boxes_overlap(pa: &Pose, ca: DVec3, ha: DVec3, pb: &Pose, cb: DVec3, hb: DVec3) -> bool {
+    let ra = glam::DMat3::from_quat(pa.rotation);
+    let rb = glam::DMat3::from_quat(pb.rotation);
+    let a = [ra.x_axis, ra.y_axis, ra.z_axis];
+    let b = [rb.x_axis, rb.y_axis, rb.z_axis];
+    let t = pb.transform_point(cb) - pa.transform_point(ca);
+    let (ha, hb) = (ha.to_array(), hb.to_array());
+    let proj = |axis: DVec3| -> bool {
+        let l2 = axis.length_squared();
+        if l2 < 1e-18 {
+            return false; // parallel edges: covered by the face axes
+        }
+        let r_a: f64 = (0..3).map(|k| ha[k] * a[k].dot(axis).abs()).sum();
+        let r_b: f64 = (0..3).map(|k| hb[k] * b[k].dot(axis).abs()).sum();
+        // A small slack keeps touching boxes (within round-off) overlapping.
+        t.dot(axis).abs() > r_a + r_b + 1e-9 * l2.sqrt()
+    };
+    for k in 0..3 {
+        if proj(a[k]) || proj(b[k]) {
+            return false;
+        }
+    }
+    for i in 0..3 {
+        for j in 0..3 {
+            if proj(a[i].cross(b[j])) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// Distance between body shapes `i` and `j`: signed for capsule pairs, parry's (0 when

@@ -48,6 +48,10 @@ pub struct LinkShape {
     /// A bounding sphere in the body frame, for culling far pairs.
     pub bound_center: DVec3,
     pub bound_radius: f64,
+    /// The shape's box in its own frame (centre, half extents): a tighter second cull,
+    /// as an oriented box, before the exact test on convex hulls.
+    pub box_center: DVec3,
+    pub box_half: DVec3,
     /// Where the geometry came from, for messages: "capsule", "box", a mesh path...
     pub origin: String,
 }
@@ -66,6 +70,11 @@ impl std::fmt::Debug for LinkShape {
 fn bounding_sphere(shape: &SharedShape, placement: &Pose) -> (DVec3, f64) {
     let s = shape.compute_local_bounding_sphere();
     (placement.transform_point(s.center()), s.radius())
+}
+
+fn local_box(shape: &SharedShape) -> (DVec3, DVec3) {
+    let b = shape.compute_local_aabb();
+    (0.5 * (b.mins + b.maxs), 0.5 * (b.maxs - b.mins))
 }
 
 pub(super) fn build_shapes(
@@ -97,6 +106,7 @@ pub(super) fn build_shapes(
         let (a, b) = (f.placement.transform_point(from), f.placement.transform_point(to));
         let shape = SharedShape::capsule(a, b, c.radius);
         let (bound_center, bound_radius) = (0.5 * (a + b), 0.5 * (b - a).length() + c.radius);
+        let (box_center, box_half) = local_box(&shape);
         shapes.push(LinkShape {
             link,
             body: f.body,
@@ -105,6 +115,8 @@ pub(super) fn build_shapes(
             shape,
             bound_center,
             bound_radius,
+            box_center,
+            box_half,
             origin: "capsule".into(),
         });
         capsule_links.push(link);
@@ -148,7 +160,8 @@ pub(super) fn build_shapes(
                 _ => placement,
             };
             let (bound_center, bound_radius) = bounding_sphere(&shape, &placement);
-            shapes.push(LinkShape { link: li, body: f.body, placement, kind: ShapeKind::Convex, shape, bound_center, bound_radius, origin });
+            let (box_center, box_half) = local_box(&shape);
+            shapes.push(LinkShape { link: li, body: f.body, placement, kind: ShapeKind::Convex, shape, bound_center, bound_radius, box_center, box_half, origin });
         }
     }
     shapes.sort_by_key(|s| (s.body, s.link));
