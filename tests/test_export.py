@@ -483,8 +483,8 @@ def test_export_command_errors(human, tmp_path):
     assert_usage_error(run("export", src, "--csv", tmp_path / "o.csv"), "--model")
     assert_clean_error(run("export", tmp_path / "none.csv", "--model", "human", "--csv", tmp_path / "o.csv"), "none.csv")
     plan = tmp_path / "plan.json"
-    plan.write_text("{}")
-    assert_clean_error(run("export", plan, "--model", "human", "--csv", tmp_path / "o.csv"), "plan files")
+    plan.write_text("{}")  # not a plan file: the loader names the field
+    assert_clean_error(run("export", plan, "--model", "human", "--csv", tmp_path / "o.csv"), "format")
 
 
 def test_trajectory_docstring_example_runs():

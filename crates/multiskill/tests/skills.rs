@@ -8,7 +8,7 @@ use multiskill::math::DVec3;
 use multiskill::model::{LimbName, ROOT_NQ};
 use multiskill::scene::Scene;
 use multiskill::skills::{
-    validate_motion, Balance, BalanceSettings, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillFailure, State, Step,
+    validate_motion, Balance, BalanceSettings, Context, Goal, Param, Reach, ReachSettings, Resolution, Skill, SkillFailure, State, Step,
     StepSettings,
 };
 use multiskill::validity::{Checker, Mode};

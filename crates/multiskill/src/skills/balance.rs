@@ -4,13 +4,11 @@
 //! alone: Fig. 6, `ssff` → `fsff`). With 7-DOF legs the knee orbit opens the legs when the
 //! root goes down and the ankles reach their limits.
 
-use std::sync::Arc;
-
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{interpolate_pose, minimum_jerk, mode_of, write_root, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
-use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 use crate::validity::Mode;
@@ -224,9 +222,18 @@ impl Skill for Balance {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let hands = [h.limb(LimbName::LeftArm).end_frame, h.limb(LimbName::RightArm).end_frame];
         Ok(Box::new(BalanceMotion {
-            param: *p,
-            start: state.q.clone(),
-            end: q1,
+            base: MotionBase {
+                skill: "balance".to_string(),
+                param: *p,
+                start: state.q.clone(),
+                end: q1,
+                start_mode: state.mode,
+                end_mode,
+                duration,
+                length,
+                humanoid: ctx.humanoid.clone(),
+                ik: ctx.ik.clone(),
+            },
             r0,
             r1,
             feet,
@@ -235,13 +242,7 @@ impl Skill for Balance {
                 (Some(a), Some(b)) => crate::ik::subproblems::wrap_angle(b - a),
                 _ => 0.0,
             }),
-            mode: state.mode,
-            end_mode,
-            duration,
-            length,
             hands,
-            humanoid: ctx.humanoid.clone(),
-            ik: ctx.ik.clone(),
         }))
     }
 }
@@ -258,70 +259,30 @@ fn leg_target(h: &Humanoid, q: &[f64], leg: LimbName, foot_world: &Pose) -> Pose
 
 /// A balance motion: the root from `r0` to `r1`, the feet fixed at `feet`.
 pub struct BalanceMotion {
-    param: Param,
-    start: Vec<f64>,
-    end: Vec<f64>,
+    base: MotionBase,
     r0: Pose,
     r1: Pose,
     feet: [Pose; 2],
     psi0: [Option<f64>; 2],
     dpsi: [f64; 2],
-    mode: Mode,
-    end_mode: Mode,
-    duration: f64,
-    length: f64,
     hands: [usize; 2],
-    humanoid: Arc<Humanoid>,
-    ik: Arc<BodyIk>,
 }
 
 impl Motion for BalanceMotion {
-    fn skill(&self) -> &str {
-        "balance"
+    fn base(&self) -> &MotionBase {
+        &self.base
     }
-    fn param(&self) -> &Param {
-        &self.param
-    }
-    fn start(&self) -> &[f64] {
-        &self.start
-    }
-    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
-        if s <= 0.0 {
-            q.copy_from_slice(&self.start);
-            return Ok(());
-        }
-        if s >= 1.0 {
-            q.copy_from_slice(&self.end);
-            return Ok(());
-        }
-        q.copy_from_slice(&self.start);
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
         let sigma = minimum_jerk(s);
         write_root(q, &interpolate_pose(&self.r0, &self.r1, sigma));
-        let h = &*self.humanoid;
+        let h = &*self.base.humanoid;
         for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
-            super::seed_blend(h, leg, &self.start, &self.end, sigma, q);
+            super::seed_blend(h, leg, &self.base.start, &self.base.end, sigma, q);
             let target = IkTarget::Pose(leg_target(h, q, leg, &self.feet[k]));
-            let psi = self.psi0[k].map(|p0| p0 + self.dpsi[k] * sigma);
-            let r = self.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi.unwrap_or(0.0)), q);
-            if r.is_err() {
-                self.ik
-                    .solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi.unwrap_or(0.0) }, q)
-                    .map_err(|failure| SkillFailure::Ik { s, failure })?;
-            }
+            let psi = self.psi0[k].map_or(0.0, |p0| p0 + self.dpsi[k] * sigma);
+            solve_sample(&self.base, leg, &target, psi, s, q)?;
         }
         Ok(())
-    }
-    fn duration(&self) -> f64 {
-        self.duration
-    }
-    fn length(&self) -> f64 {
-        self.length
-    }
-    fn start_mode(&self) -> Mode {
-        self.mode
-    }
-    fn end_mode(&self) -> Mode {
-        self.end_mode
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         out[0] = self.hands[0];

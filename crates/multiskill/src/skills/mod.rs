@@ -138,30 +138,89 @@ impl std::fmt::Display for SkillFailure {
     }
 }
 
+/// What every motion has: its skill's name and parameter, its end postures and modes, its
+/// duration and length, and the model and IK it was made with (shared, so that it can be
+/// evaluated at any s later).
+pub struct MotionBase {
+    pub skill: String,
+    pub param: Param,
+    pub start: Vec<f64>,
+    pub end: Vec<f64>,
+    pub start_mode: Mode,
+    pub end_mode: Mode,
+    pub duration: f64,
+    pub length: f64,
+    pub humanoid: Arc<Humanoid>,
+    pub ik: Arc<BodyIk>,
+}
+
 /// A motion produced by a skill: σˣ(p, ·) of the paper, defined on s ∈ [0, 1] with
-/// `eval(0)` = the start configuration.
+/// `eval(0)` = the start configuration and `eval(1)` = the end one.
 pub trait Motion: Send + Sync {
-    /// The skill's name.
-    fn skill(&self) -> &str;
-    /// The parameter it was made from.
-    fn param(&self) -> &Param;
-    /// The start configuration.
-    fn start(&self) -> &[f64];
-    /// The configuration at phase `s`, written into `q` (length nq). No allocation.
-    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure>;
-    /// Duration in seconds.
-    fn duration(&self) -> f64;
-    /// Length: the edge cost in the planner (distance travelled by what the skill moves).
-    fn length(&self) -> f64;
-    /// Mode at the start and the end (mobility skills recompute support from the COM).
-    fn start_mode(&self) -> Mode;
-    fn end_mode(&self) -> Mode;
+    fn base(&self) -> &MotionBase;
+    /// The configuration at 0 < s < 1, written into `q`, which holds the start. No allocation.
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure>;
     /// The points whose travel bounds the validation resolution (e.g. the moving hand),
     /// written into `out`; returns how many (at most 4).
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize;
     /// The mode under which validity checks the configuration at `s` (`None`: from the
     /// configuration itself, as the balance skill does).
     fn check_mode(&self, s: f64) -> Option<Mode>;
+
+    /// The configuration at phase `s`, written into `q` (length nq). No allocation.
+    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        let b = self.base();
+        if s >= 1.0 {
+            q.copy_from_slice(&b.end);
+            return Ok(());
+        }
+        q.copy_from_slice(&b.start);
+        if s <= 0.0 {
+            return Ok(());
+        }
+        self.eval_inside(s, q)
+    }
+    /// The skill's name.
+    fn skill(&self) -> &str {
+        &self.base().skill
+    }
+    /// The parameter it was made from.
+    fn param(&self) -> &Param {
+        &self.base().param
+    }
+    /// The start configuration.
+    fn start(&self) -> &[f64] {
+        &self.base().start
+    }
+    /// Duration in seconds.
+    fn duration(&self) -> f64 {
+        self.base().duration
+    }
+    /// Length: the edge cost in the planner (distance travelled by what the skill moves).
+    fn length(&self) -> f64 {
+        self.base().length
+    }
+    /// Mode at the start and the end (mobility skills recompute support from the COM).
+    fn start_mode(&self) -> Mode {
+        self.base().start_mode
+    }
+    fn end_mode(&self) -> Mode {
+        self.base().end_mode
+    }
+}
+
+/// IK for one sample of a motion: the orbit angle `psi` the motion prescribes, or where that
+/// breaks a limit, the feasible one nearest to it (validation catches any jump it causes).
+pub(crate) fn solve_sample(base: &MotionBase, limb: LimbName, target: &crate::ik::IkTarget, psi: f64, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+    use crate::ik::OrbitChoice;
+    let h = &*base.humanoid;
+    if base.ik.solve(h, limb, target, OrbitChoice::Fixed(psi), q).is_ok() {
+        return Ok(());
+    }
+    base.ik
+        .solve(h, limb, target, OrbitChoice::Intervals { preferred: psi }, q)
+        .map(|_| ())
+        .map_err(|failure| SkillFailure::Ik { s, failure })
 }
 
 /// A skill: a controller with its own parameter space (paper §2).

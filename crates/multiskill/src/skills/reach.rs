@@ -6,12 +6,10 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{minimum_jerk, seed_blend, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
-use std::sync::Arc;
-
-use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use super::{minimum_jerk, seed_blend, solve_sample, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec3, Pose};
-use crate::model::{Humanoid, IkKind, LimbName};
+use crate::model::{IkKind, LimbName};
 use crate::validity::Mode;
 
 /// Tunable speeds and margins of the reaching skill.
@@ -189,105 +187,63 @@ impl Skill for Reach {
         let length = dist + self.settings.rotation_weight * angle;
         let duration = (length / self.settings.hand_speed).max(self.settings.min_duration);
         Ok(Box::new(ReachMotion {
-            skill: self.name.clone(),
-            param: *p,
+            base: MotionBase {
+                skill: self.name.clone(),
+                param: *p,
+                start: state.q.clone(),
+                end: q1,
+                start_mode: state.mode,
+                end_mode: state.mode,
+                duration,
+                length,
+                humanoid: ctx.humanoid.clone(),
+                ik: ctx.ik.clone(),
+            },
             arm: self.arm,
-            start: state.q.clone(),
-            end: q1,
             t0,
             t1,
             psi0,
             dpsi: crate::ik::subproblems::wrap_angle(psi1 - psi0),
             position_only,
-            mode: state.mode,
-            duration,
-            length,
             end_frame: h.limb(self.arm).end_frame,
-            humanoid: ctx.humanoid.clone(),
-            ik: ctx.ik.clone(),
         }))
     }
 }
 
 /// A reach motion: the hand from its start pose `t0` to `t1` (base frame) on a straight line.
 pub struct ReachMotion {
-    skill: String,
-    param: Param,
+    base: MotionBase,
     arm: LimbName,
-    start: Vec<f64>,
-    end: Vec<f64>,
     t0: Pose,
     t1: Pose,
     psi0: f64,
     dpsi: f64,
     position_only: bool,
-    mode: Mode,
-    duration: f64,
-    length: f64,
     end_frame: usize,
-    humanoid: Arc<Humanoid>,
-    ik: Arc<BodyIk>,
 }
 
 impl Motion for ReachMotion {
-    fn skill(&self) -> &str {
-        &self.skill
+    fn base(&self) -> &MotionBase {
+        &self.base
     }
-    fn param(&self) -> &Param {
-        &self.param
-    }
-    fn start(&self) -> &[f64] {
-        &self.start
-    }
-    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
-        q.copy_from_slice(&self.start);
-        if s <= 0.0 {
-            return Ok(());
-        }
-        if s >= 1.0 {
-            q.copy_from_slice(&self.end);
-            return Ok(());
-        }
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
         let sigma = minimum_jerk(s);
         let p = self.t0.translation.lerp(self.t1.translation, sigma);
-        let psi = self.psi0 + self.dpsi * sigma;
         let target = if self.position_only {
             IkTarget::Position(p)
         } else {
             IkTarget::Pose(Pose::from_parts(p, self.t0.rotation.slerp(self.t1.rotation, sigma)))
         };
-        let h = &*self.humanoid;
         // Seed the branch choice with the joint-space blend of the end postures, so that each
         // sample picks the branch the motion is on.
-        seed_blend(h, self.arm, &self.start, &self.end, sigma, q);
-        // The orbit angle moves linearly; where it would break a limit on the way, the
-        // feasible one nearest to it is taken (validation catches any jump that causes).
-        match self.ik.solve(h, self.arm, &target, OrbitChoice::Fixed(psi), q) {
-            Ok(_) => Ok(()),
-            Err(_) => self
-                .ik
-                .solve(h, self.arm, &target, OrbitChoice::Intervals { preferred: psi }, q)
-                .map(|_| ())
-                .map_err(|failure| SkillFailure::Ik { s, failure }),
-        }
-    }
-    fn duration(&self) -> f64 {
-        self.duration
-    }
-    fn length(&self) -> f64 {
-        self.length
-    }
-    fn start_mode(&self) -> Mode {
-        self.mode
-    }
-    fn end_mode(&self) -> Mode {
-        self.mode
+        seed_blend(&self.base.humanoid, self.arm, &self.base.start, &self.base.end, sigma, q);
+        solve_sample(&self.base, self.arm, &target, self.psi0 + self.dpsi * sigma, s, q)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         out[0] = self.end_frame;
         1
     }
     fn check_mode(&self, _s: f64) -> Option<Mode> {
-        Some(self.mode)
+        Some(self.base.start_mode)
     }
 }

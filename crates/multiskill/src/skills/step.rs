@@ -3,15 +3,13 @@
 //! the rest of the body holds, and the body stays balanced on the support foot. Applicable
 //! only in single support (a foot is free: the balance skill frees it).
 
-use std::sync::Arc;
-
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{minimum_jerk, mode_of, Context, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
-use crate::ik::{BodyIk, IkTarget, OrbitChoice};
+use super::{minimum_jerk, mode_of, solve_sample, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
-use crate::model::{Humanoid, IkKind, LimbName};
+use crate::model::{IkKind, LimbName};
 use crate::validity::{Contact, Mode};
 
 /// The step region and speeds, relative to the leg length L (hip to ankle, straight).
@@ -237,11 +235,19 @@ impl Skill for Step {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
         Ok(Box::new(StepMotion {
-            skill: self.name.clone(),
-            param: *p,
+            base: MotionBase {
+                skill: self.name.clone(),
+                param: *p,
+                start: state.q.clone(),
+                end: q1,
+                start_mode: state.mode,
+                end_mode,
+                duration,
+                length,
+                humanoid: ctx.humanoid.clone(),
+                ik: ctx.ik.clone(),
+            },
             free,
-            start: state.q.clone(),
-            end: q1,
             t_w_base,
             f0,
             f1,
@@ -251,37 +257,22 @@ impl Skill for Step {
                 (Some(a), Some(b)) if leg7 => crate::ik::subproblems::wrap_angle(b - a),
                 _ => 0.0,
             },
-            mode: state.mode,
-            end_mode,
-            duration,
-            length,
             end_frame: h.limb(free).end_frame,
-            humanoid: ctx.humanoid.clone(),
-            ik: ctx.ik.clone(),
         }))
     }
 }
 
 /// A step: the free foot from `f0` to `f1` (world) on a straight line plus a vertical arc.
 pub struct StepMotion {
-    skill: String,
-    param: Param,
+    base: MotionBase,
     free: LimbName,
-    start: Vec<f64>,
-    end: Vec<f64>,
     t_w_base: Pose,
     f0: Pose,
     f1: Pose,
     lift: f64,
     psi0: Option<f64>,
     dpsi: f64,
-    mode: Mode,
-    end_mode: Mode,
-    duration: f64,
-    length: f64,
     end_frame: usize,
-    humanoid: Arc<Humanoid>,
-    ik: Arc<BodyIk>,
 }
 
 impl StepMotion {
@@ -296,54 +287,15 @@ impl StepMotion {
 }
 
 impl Motion for StepMotion {
-    fn skill(&self) -> &str {
-        &self.skill
+    fn base(&self) -> &MotionBase {
+        &self.base
     }
-    fn param(&self) -> &Param {
-        &self.param
-    }
-    fn start(&self) -> &[f64] {
-        &self.start
-    }
-    fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
-        if s <= 0.0 {
-            q.copy_from_slice(&self.start);
-            return Ok(());
-        }
-        if s >= 1.0 {
-            q.copy_from_slice(&self.end);
-            return Ok(());
-        }
-        q.copy_from_slice(&self.start);
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
         let target = IkTarget::Pose(self.t_w_base.inverse() * self.foot_pose(s));
-        let h = &*self.humanoid;
-        super::seed_blend(h, self.free, &self.start, &self.end, minimum_jerk(s), q);
-        let orbit = match self.psi0 {
-            Some(p0) => OrbitChoice::Fixed(p0 + self.dpsi * minimum_jerk(s)),
-            None => OrbitChoice::Fixed(0.0),
-        };
-        match self.ik.solve(h, self.free, &target, orbit, q) {
-            Ok(_) => Ok(()),
-            Err(_) => {
-                let preferred = self.psi0.map_or(0.0, |p0| p0 + self.dpsi * minimum_jerk(s));
-                self.ik
-                    .solve(h, self.free, &target, OrbitChoice::Intervals { preferred }, q)
-                    .map(|_| ())
-                    .map_err(|failure| SkillFailure::Ik { s, failure })
-            }
-        }
-    }
-    fn duration(&self) -> f64 {
-        self.duration
-    }
-    fn length(&self) -> f64 {
-        self.length
-    }
-    fn start_mode(&self) -> Mode {
-        self.mode
-    }
-    fn end_mode(&self) -> Mode {
-        self.end_mode
+        let sigma = minimum_jerk(s);
+        super::seed_blend(&self.base.humanoid, self.free, &self.base.start, &self.base.end, sigma, q);
+        let psi = self.psi0.map_or(0.0, |p0| p0 + self.dpsi * sigma);
+        solve_sample(&self.base, self.free, &target, psi, s, q)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         out[0] = self.end_frame;
@@ -354,7 +306,7 @@ impl Motion for StepMotion {
         if s >= 1.0 {
             None
         } else {
-            Some(self.mode)
+            Some(self.base.start_mode)
         }
     }
 }
