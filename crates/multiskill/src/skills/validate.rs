@@ -77,10 +77,7 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
     let mut p = [crate::math::DVec3::ZERO; 5];
     let track = |q: &[f64], out: &mut [crate::math::DVec3; 5], poses: &mut [Pose]| {
         h.fk_into(q, poses);
-        for k in 0..nf {
-            out[k] = h.frame_pose(poses, frames[k]).translation;
-        }
-        out[nf] = poses[0].translation;
+        positions(h, poses, &frames[..nf], out);
     };
     track(&q_prev, &mut p_prev, &mut poses);
     checker
@@ -101,16 +98,37 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
     while s_prev < 1.0 {
         let s = (s_prev + ds).min(1.0);
         motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
-        track(&q, &mut p, &mut poses);
-        let (travel, joint, which) = change(&q_prev, &q, &p_prev, &p, nf);
-        if travel > res.max_travel * (1.0 + 1e-9) || joint > res.max_joint * (1.0 + 1e-9) {
+        let (joint, which) = joint_change(&q_prev, &q);
+        let refine = |ds: &mut f64| -> bool {
             if s - s_prev <= MIN_STEP {
+                return false;
+            }
+            *ds = 0.5 * (s - s_prev);
+            true
+        };
+        if joint > res.max_joint * (1.0 + 1e-9) {
+            if refine(&mut ds) {
+                continue;
+            }
+            return Err(MotionFailure::Discontinuous { s: s_prev, joint: which, jump: joint });
+        }
+        // Check first (it computes the kinematics the travel bound needs); the end was
+        // checked already.
+        let checked = if s >= 1.0 { Ok(()) } else { checker.check_in_mode_opt(&q, motion.check_mode(s)) };
+        match &checked {
+            Ok(()) if s < 1.0 => positions(h, &checker.workspace().body_poses, &frames[..nf], &mut p),
+            _ => track(&q, &mut p, &mut poses),
+        }
+        let travel = (0..=nf).map(|k| p_prev[k].distance(p[k])).fold(0.0, f64::max);
+        if travel > res.max_travel * (1.0 + 1e-9) {
+            if refine(&mut ds) {
+                continue;
+            }
+            if checked.is_ok() {
                 return Err(MotionFailure::Discontinuous { s: s_prev, joint: which, jump: joint });
             }
-            ds = 0.5 * (s - s_prev);
-            continue;
         }
-        checker.check_in_mode_opt(&q, motion.check_mode(s)).map_err(|reason| MotionFailure::Invalid { s, reason })?;
+        checked.map_err(|reason| MotionFailure::Invalid { s, reason })?;
         samples += 1;
         s_prev = s;
         std::mem::swap(&mut q_prev, &mut q);
@@ -119,6 +137,30 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         ds = (ds * 2.0).min(1.0 / n0);
     }
     Ok(MotionCheck { samples })
+}
+
+/// Tracked frame positions and the root position from body poses.
+#[inline]
+fn positions(h: &crate::model::Humanoid, poses: &[Pose], frames: &[usize], out: &mut [crate::math::DVec3; 5]) {
+    for (k, &f) in frames.iter().enumerate() {
+        out[k] = h.frame_pose(poses, f).translation;
+    }
+    out[frames.len()] = poses[0].translation;
+}
+
+/// Largest joint change and its joint index.
+#[inline]
+fn joint_change(a: &[f64], b: &[f64]) -> (f64, usize) {
+    let mut joint = 0.0f64;
+    let mut which = 0;
+    for k in ROOT_NQ..a.len() {
+        let d = (a[k] - b[k]).abs();
+        if d > joint {
+            joint = d;
+            which = k - ROOT_NQ;
+        }
+    }
+    (joint, which)
 }
 
 /// Largest tracked-point travel, largest joint change, and the joint index of the latter.
