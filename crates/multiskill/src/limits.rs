@@ -76,6 +76,16 @@ pub fn check_ball(h: &Humanoid, ball: &BallLimit, q: &[f64]) -> Result<(), Limit
 /// when the caller has it already (IK does: it is the rotation it decomposes).
 #[inline]
 pub fn check_ball_rotation(ball: &BallLimit, rel: DQuat) -> Result<(), LimitViolation> {
+    // Fast path, exact: with rel = swing·twist (w ≥ 0), the twist angle is 2·atan2(p, w) for
+    // p = vec·axis, so it is in range iff w·tan(lo/2) ≤ p ≤ w·tan(hi/2); and cos(swing/2) =
+    // √(w² + p²), so the swing is inside the cone whenever that is at least the cosine of the
+    // smallest half-axis' half. Only postures near a limit pay for the angles.
+    let r = if rel.w < 0.0 { -rel } else { rel };
+    let p = r.xyz().dot(ball.twist_axis);
+    let cos_half_swing = (r.w * r.w + p * p).sqrt() / r.length();
+    if cos_half_swing >= ball.swing_inner_cos_half && r.w * ball.twist_tan_half[0] <= p && p <= r.w * ball.twist_tan_half[1] {
+        return Ok(());
+    }
     let (swing, twist) = swing_twist(rel, ball.twist_axis);
     let (v, sx, sy) = swing_ellipse_value(ball, swing);
     if v > 1.0 + LIMIT_EPS {
@@ -104,4 +114,33 @@ pub fn check_limits(h: &Humanoid, q: &[f64]) -> Result<(), LimitViolation> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The fast path never accepts what the angle computation rejects.
+    #[test]
+    fn fast_path_agrees_with_the_angles() {
+        let h = Humanoid::builtin("human").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let mut checked = 0;
+        for limb in &h.limbs {
+            for ball in &limb.balls {
+                for _ in 0..20_000 {
+                    let axis = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                    let Some(axis) = axis.try_normalize() else { continue };
+                    let r = DQuat::from_axis_angle(axis, rng.random_range(-3.1..3.1));
+                    let (swing, twist) = swing_twist(r, ball.twist_axis);
+                    let (v, _, _) = swing_ellipse_value(ball, swing);
+                    let full = v <= 1.0 + LIMIT_EPS && twist >= ball.twist[0] - LIMIT_EPS && twist <= ball.twist[1] + LIMIT_EPS;
+                    assert_eq!(check_ball_rotation(ball, r).is_ok(), full, "{} at {r:?}", ball.name);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100_000);
+    }
 }

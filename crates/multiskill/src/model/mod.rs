@@ -163,6 +163,10 @@ pub struct BallLimit {
     pub swing: [f64; 4],
     /// Twist range, radians.
     pub twist: [f64; 2],
+    /// tan(twist/2) of the range ends, and cos(smallest swing half-axis / 2): the limit test's
+    /// fast path (no trigonometry for postures well inside).
+    pub twist_tan_half: [f64; 2],
+    pub swing_inner_cos_half: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -403,6 +407,8 @@ impl Humanoid {
                     swing_y: t.cross(x),
                     swing: b.swing_deg.map(f64::to_radians),
                     twist: b.twist_deg.map(f64::to_radians),
+                    twist_tan_half: b.twist_deg.map(|d| (0.5 * d.to_radians()).tan()),
+                    swing_inner_cos_half: (0.5 * b.swing_deg.iter().cloned().fold(f64::INFINITY, f64::min).to_radians()).cos(),
                 });
             }
             limbs_out.push(Limb { name, joints: jidx, ik, base_frame, end_frame, balls, sole_size });
