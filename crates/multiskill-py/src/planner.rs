@@ -61,12 +61,23 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
             "resolution_deg" => s.resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
             "shortcut" => s.shortcut = v.extract::<bool>().map_err(|_| invalid_argument(py, "shortcut: expected a bool"))?,
             "max_mobility" => s.max_mobility = count("an int")?,
+            "concurrent" => {
+                if v.is_none() {
+                    s.concurrent = None;
+                } else {
+                    let x = num("a phase in [0, 1) or None")?;
+                    if !(0.0..1.0).contains(&x) {
+                        return Err(invalid_argument(py, format!("concurrent: must be in [0, 1), got {x}")));
+                    }
+                    s.concurrent = Some(x);
+                }
+            }
             "mobility" => s.mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "mobility: expected a bool"))?,
             other => {
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility, concurrent)"
                     ),
                 ))
             }
@@ -94,6 +105,7 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("shortcut", s.shortcut)?;
     d.set_item("max_mobility", s.max_mobility)?;
     d.set_item("mobility", s.mobility)?;
+    d.set_item("concurrent", s.concurrent)?;
     Ok(d)
 }
 

@@ -87,3 +87,24 @@ fn without_mobility_an_out_of_range_target_is_never_in_range() {
     let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::TargetNeverInRange, "the table target is beyond the arm from the start");
 }
+
+#[test]
+fn concurrent_reach_shortens_the_plan_and_stays_valid() {
+    let (ctx, start, task) = setup("table_reach.toml");
+    let skills = default_skills(&task);
+    let mut shorter = 0;
+    for seed in 0..3 {
+        let seq = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+        let con = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, concurrent: Some(0.5), ..Default::default() }, &StopCondition::none());
+        assert_eq!(con.status, Status::Solved);
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        for s in &con.skills {
+            validate_motion(s.motion.as_ref(), &mut checker, &con.settings.final_resolution).unwrap();
+        }
+        if con.skills.iter().any(|s| s.skill().contains('+')) {
+            assert!(con.duration() < seq.duration(), "seed {seed}: {} vs {}", con.duration(), seq.duration());
+            shorter += 1;
+        }
+    }
+    assert!(shorter > 0, "no plan overlapped its reach with the last mobility motion");
+}

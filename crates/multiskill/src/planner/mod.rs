@@ -10,6 +10,7 @@
 //! trees stay with the state, which goes back into `Q` with its `n`; popping it again resumes
 //! the same trees. The planner sees skills only through [`Skill`] and [`Motion`].
 
+mod concurrent;
 mod rrt;
 mod stop;
 
@@ -21,6 +22,7 @@ use std::time::{Duration, Instant};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+pub use concurrent::ConcurrentMotion;
 pub use rrt::ReachTrees;
 pub use stop::StopCondition;
 
@@ -62,6 +64,9 @@ pub struct PlannerSettings {
     pub max_mobility: usize,
     /// Use the mobility skills at all (false: the reaching search alone, from the start).
     pub mobility: bool,
+    /// Beyond the paper: start the reach while the last mobility motion runs, from this
+    /// phase of it (e.g. 0.5), when the composite is valid. `None`: in sequence.
+    pub concurrent: Option<f64>,
 }
 
 impl Default for PlannerSettings {
@@ -82,6 +87,7 @@ impl Default for PlannerSettings {
             shortcut: true,
             max_mobility: 12,
             mobility: true,
+            concurrent: None,
         }
     }
 }
@@ -355,6 +361,18 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
                         let tp = Instant::now();
                         let reach = if settings.shortcut { rrt::shortcut(ctx, skill.as_ref(), &mut checker, settings, path) } else { path };
+                        let mut reach = reach.into_iter();
+                        match (settings.concurrent, chain.pop(), reach.next()) {
+                            (Some(from), Some(last), Some(first_reach)) => {
+                                let joined = ConcurrentMotion::new(last.clone(), first_reach.clone(), from)
+                                    .filter(|c| c.saving() > 0.0 && validate_motion(c, &mut checker, &settings.resolution).is_ok());
+                                match joined {
+                                    Some(c) => chain.push(Arc::new(c)),
+                                    None => chain.extend([last, first_reach]),
+                                }
+                            }
+                            (_, last, first_reach) => chain.extend(last.into_iter().chain(first_reach)),
+                        }
                         chain.extend(reach);
                         // Independent re-check at the final resolution.
                         let recheck_ok = chain.iter().all(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_ok());
