@@ -74,7 +74,7 @@ impl Default for PlannerSettings {
         PlannerSettings {
             k1: 60,
             k2: 8,
-            w_g: 2.0,
+            w_g: 5.0,
             w_e: 0.01,
             w_skill: 0.2,
             seed: 0,

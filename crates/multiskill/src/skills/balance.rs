@@ -11,7 +11,7 @@ use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, C
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
-use crate::validity::Mode;
+use crate::validity::{Contact, Mode};
 
 /// The root's range of motion relative to the leg length L, and speeds.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,7 +164,14 @@ impl Skill for Balance {
         for _ in 0..32 {
             let v = if rng.random_bool(1.0 / 3.0) {
                 // Over one foot: the sole centre, in the heading frame, relative to the root.
-                let leg = if rng.random_bool(0.5) { LimbName::LeftLeg } else { LimbName::RightLeg };
+                // Walking alternates: standing on one foot (the other just stepped), shift
+                // onto the other; on both, either.
+                let leg = match (state.mode.get(LimbName::LeftLeg), state.mode.get(LimbName::RightLeg)) {
+                    (Contact::Free, Contact::Support) => LimbName::LeftLeg,
+                    (Contact::Support, Contact::Free) => LimbName::RightLeg,
+                    _ if rng.random_bool(0.5) => LimbName::LeftLeg,
+                    _ => LimbName::RightLeg,
+                };
                 let foot = h.frame_pose(&poses, h.limb(leg).end_frame).translation;
                 let d = heading.inverse() * (foot - r0.translation);
                 let k = rng.random_range(0.8..=1.1);
