@@ -1,6 +1,8 @@
 //! Scene files: good ones load into query-ready obstacles, bad ones give errors that name
 //! the file, the field and the problem.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use multiskill::math::DVec3;
@@ -210,7 +212,14 @@ fn examples_load() {
             assert!(s.humanoid.is_some() && s.task.is_some(), "{}", p.display());
             // The humanoid's standing placement is valid in its scene.
             let placement = s.humanoid.as_ref().unwrap();
-            let h = placement.model.load().unwrap();
+            // Robots named by the scene (e.g. "romeo") come from their PyPI packages.
+            let h = match &placement.model {
+                ModelRef::Named(name) => match common::robot(name) {
+                    Some(h) => h,
+                    None => continue,
+                },
+                m => m.load().unwrap(),
+            };
             let q = placement.standing(&h);
             let mut c = multiskill::validity::Checker::new(&h, &s);
             assert_eq!(c.check(&q), Ok(()), "{}", p.display());
