@@ -30,26 +30,20 @@ from conftest import package_installed
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
-#: Scene name → (seeds it is solved with, each well inside the 10 s limit on a loaded 2-core
-#: machine; whether the reach alone solves it from the standing pose; planner settings).
-#: The two multi-step HOAP-3 scenes are not solved with the default w_g = 2 (bench/planner.py:
-#: 0 and about 1 in 10 seeds within 3 s): with w_g = 2 a HOAP-3 step costs more (length +
-#: w_skill = 0.2 m) than the distance to go it saves, and the search drowns in cheap balance
-#: states. They are tested with w_g = 10 until the planner's defaults handle them.
+#: Scene name → (seeds it is solved with at the planner's defaults, each well inside the 10 s
+#: limit on a loaded 2-core machine; whether the reach alone solves it from the standing pose).
 SCENARIOS = {
-    "book_shelf": ([1, 2], False, {}),
-    "table_reach": ([0, 1], False, {}),
-    "low_target": ([1, 3], False, {}),
-    "complex_reach": ([2, 3], True, {}),
-    "hoap3_obstacles": ([1, 4], False, {"w_g": 10.0}),
-    "hoap3_marker": ([0, 1], False, {"w_g": 10.0}),
-    "human_obstacles": ([5], False, {}),
-    "human_marker": ([1, 3], False, {}),
-    "romeo_table": ([7], False, {}),
-    "hoap3_box": ([2, 3], False, {}),
+    "book_shelf": ([5, 9], False),
+    "table_reach": ([0, 3], False),
+    "low_target": ([2, 4], False),
+    "complex_reach": ([2, 3], True),
+    "hoap3_obstacles": ([3, 9], False),
+    "hoap3_marker": ([0, 3], False),
+    "human_obstacles": ([2, 7], False),
+    "human_marker": ([7, 9], False),
+    "romeo_table": ([5, 8], False),
+    "hoap3_box": ([8, 9], False),
 }
-
-STATUSES = {"solved", "timed_out", "expansion_limit", "cancelled", "infeasible_start", "target_never_in_range", "exhausted"}
 
 
 def _needs(name: str):
@@ -80,11 +74,11 @@ def test_scene_loads_with_a_valid_start(name):
 
 
 @pytest.mark.parametrize(
-    "name,seed", [pytest.param(n, s, marks=_needs(n), id=f"{n}-{s}") for n, (seeds, _, _) in SCENARIOS.items() for s in seeds]
+    "name,seed", [pytest.param(n, s, marks=_needs(n), id=f"{n}-{s}") for n, (seeds, _) in SCENARIOS.items() for s in seeds]
 )
 def test_scene_is_solved_and_rechecked(name, seed):
     scene, h = _load(name)
-    r = _native._plan(h, scene, seed=seed, time_limit=10.0, settings=SCENARIOS[name][2])
+    r = _native._plan(h, scene, seed=seed, time_limit=10.0)
     assert r.status == "solved", (r.status, r.stats)
     assert r.recheck(h, scene) is None
     skills = [k["skill"] for k in r.skills]
@@ -106,7 +100,7 @@ def test_reach_alone_from_the_start(name):
     """The hard scenes need mobility: the reaching search alone cannot start (the target is
     out of range). The reach-only ones are solved by it."""
     scene, h = _load(name)
-    _, reach_alone, _ = SCENARIOS[name]
+    _, reach_alone = SCENARIOS[name]
     r = _native._plan(h, scene, seed=0, time_limit=5.0, settings={"mobility": False})
     if reach_alone:
         assert r.status == "solved", (r.status, r.stats)
@@ -278,3 +272,18 @@ def test_smaller_k1_recruits_more_mobility():
         counts[k1] = mob
     assert statistics.mean(counts[5]) > statistics.mean(counts[200]), counts
     assert sum(1 for m in counts[5] if m > 0) > sum(1 for m in counts[200] if m > 0), counts
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known planner weakness: a state whose k2 mobility samples are all refused by the skills is "
+    "never expanded again; at the root that ends the search at once with target_never_in_range "
+    "(book_shelf seeds 29, 30, 44, 52, 99 in bench/planner.py). Remove this mark when fixed.",
+)
+def test_root_without_a_valid_mobility_sample_is_not_the_end():
+    """With seed 29 the root's eight balance samples in book_shelf are all out of the legs'
+    reach: the planner stops after one expansion, though other samples from the same state
+    would do (every other seed solves the scene)."""
+    scene, h = _load("book_shelf")
+    r = _native._plan(h, scene, seed=29, time_limit=10.0)
+    assert r.status == "solved", (r.status, r.stats)
