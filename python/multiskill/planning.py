@@ -83,7 +83,9 @@ def plan(
     expansion), ``k2`` (samples per mobility skill and expansion), ``w_g``, ``w_e``,
     ``w_skill`` (cost weights), ``max_expansions``, ``rrt_step`` (m), ``connect_bias``,
     ``resolution_m``, ``resolution_deg`` (motion checks), ``shortcut``, ``max_mobility``,
-    ``mobility`` (False: the reaching search alone), ``concurrent`` (a phase in [0, 1): start
+    ``mobility`` (False: the reaching search alone), ``max_repeat`` (most motions of one
+    mobility skill in a row, 0 = no bound; one step of a foot at a time), ``sample_attempts``
+    (draws per produced mobility motion at most), ``concurrent`` (a phase in [0, 1): start
     the reach while the last mobility motion runs from that phase on, when valid).
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.

@@ -73,11 +73,13 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
                 }
             }
             "mobility" => s.mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "mobility: expected a bool"))?,
+            "max_repeat" => s.max_repeat = count("an int")?,
+            "sample_attempts" => s.sample_attempts = count("an int")?,
             other => {
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility, concurrent)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility, max_repeat, sample_attempts, concurrent)"
                     ),
                 ))
             }
@@ -105,6 +107,8 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("shortcut", s.shortcut)?;
     d.set_item("max_mobility", s.max_mobility)?;
     d.set_item("mobility", s.mobility)?;
+    d.set_item("max_repeat", s.max_repeat)?;
+    d.set_item("sample_attempts", s.sample_attempts)?;
     d.set_item("concurrent", s.concurrent)?;
     Ok(d)
 }
@@ -254,6 +258,7 @@ impl PyPlanResult {
         d.set_item("mobility_expansions", s.mobility_expansions)?;
         d.set_item("manipulation_expansions", s.manipulation_expansions)?;
         d.set_item("tree_states", s.tree_states)?;
+        d.set_item("recheck_failures", s.recheck_failures)?;
         d.set_item("time_mobility", s.time_mobility.as_secs_f64())?;
         d.set_item("time_manipulation", s.time_manipulation.as_secs_f64())?;
         d.set_item("time_post", s.time_post.as_secs_f64())?;

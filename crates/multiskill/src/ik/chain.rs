@@ -74,6 +74,18 @@ impl LimbChain {
         })
     }
 
+    /// For an end-effector target in the limb's base frame (analytic limbs only): the shoulder
+    /// (hip) centre and the wrist (ankle) centre that the target implies, both in the base frame,
+    /// and the range of their distance that the elbow (knee) allows. Lets a caller see, before
+    /// any IK, how far a target is out of reach and in which direction.
+    pub fn centres_for(&self, target: &Pose) -> Option<(DVec3, DVec3, (f64, f64))> {
+        let s = self.spherical.as_ref()?;
+        let base_inv = self.t_b_base.inverse();
+        let shoulder = base_inv.transform_point(s.s_b);
+        let wrist = (*target * self.t_last_end.inverse()).transform_point(s.w_last);
+        Some((shoulder, wrist, s.reach))
+    }
+
     pub fn dof(&self) -> usize {
         self.joints.len()
     }

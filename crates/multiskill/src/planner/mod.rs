@@ -39,6 +39,9 @@ pub struct PlannerSettings {
     pub k1: usize,
     /// Sampled motions per mobility skill and expansion (the paper's k2).
     pub k2: usize,
+    /// Most draws per mobility skill and expansion, × k2: beyond k2 draws only while fewer
+    /// than k2 / 2 motions were produced (the skill refused the parameters).
+    pub sample_attempts: usize,
     /// Weight of the distance to go (m per m) and of the manipulation effort (m per RRT node).
     pub w_g: f64,
     pub w_e: f64,
@@ -55,7 +58,8 @@ pub struct PlannerSettings {
     pub rrt_step: f64,
     /// Probability that an RRT extension aims at the other tree's newest node.
     pub connect_bias: f64,
-    /// Motion validation resolution during the search, and for the final re-check.
+    /// Motion validation resolution during the search, and for the final re-check that
+    /// certifies the plan.
     pub resolution: Resolution,
     pub final_resolution: Resolution,
     /// Shortcut the reach part of the plan (validated).
@@ -64,6 +68,11 @@ pub struct PlannerSettings {
     pub max_mobility: usize,
     /// Use the mobility skills at all (false: the reaching search alone, from the start).
     pub mobility: bool,
+    /// Most motions of one mobility skill in a row (0 = no bound); one for a skill that says
+    /// a repeat is redundant (a step after a step of the same foot). Two balance motions in
+    /// a row can go further than one (its region is relative to the current root); three
+    /// were seldom needed and tripled the plateaus of the multi-step scenes.
+    pub max_repeat: usize,
     /// Beyond the paper: start the reach while the last mobility motion runs, from this
     /// phase of it (e.g. 0.5), when the composite is valid. `None`: in sequence.
     pub concurrent: Option<f64>,
@@ -74,6 +83,7 @@ impl Default for PlannerSettings {
         PlannerSettings {
             k1: 60,
             k2: 8,
+            sample_attempts: 4,
             w_g: 5.0,
             w_e: 0.01,
             w_skill: 0.2,
@@ -82,11 +92,16 @@ impl Default for PlannerSettings {
             max_expansions: 100_000,
             rrt_step: 0.15,
             connect_bias: 0.3,
-            resolution: Resolution::default(),
+            // The search checks motions at 3 cm / 3°, a filter; every plan it returns is
+            // certified at 5 mm / 0.5°, and a refused one only costs more search (none was
+            // refused over 60 runs of three scenes at 4 cm / 4°). At the skills' 1 cm / 1°
+            // the multi-step scenes took two to three times as long, with the same success.
+            resolution: Resolution { max_travel: 0.03, max_joint: 3f64.to_radians() },
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
             shortcut: true,
             max_mobility: 12,
             mobility: true,
+            max_repeat: 2,
             concurrent: None,
         }
     }
@@ -137,6 +152,8 @@ pub struct PlanStats {
     pub time_total: Duration,
     /// Number of states in the tree T.
     pub tree_states: usize,
+    /// Solutions the final re-check refused (a sample between the search's checks failed).
+    pub recheck_failures: usize,
 }
 
 /// One skill instance of a plan.
@@ -222,6 +239,11 @@ struct Node {
     /// at their end state when generated and in full only when popped (lazy validation: most
     /// are never popped); the plan only ever contains validated motions.
     validated: bool,
+    /// Its motion failed the final re-check: the state and its subtree are out of the search.
+    dead: bool,
+    /// Times this state went back into Q because its mobility samples failed: none was
+    /// valid at its end, or a child's motion failed validation.
+    barren: usize,
 }
 
 #[derive(PartialEq)]
@@ -241,6 +263,9 @@ impl PartialOrd for Entry {
         Some(self.cmp(o))
     }
 }
+
+/// How many more times a state is expanded because its mobility samples failed.
+const BARREN_RETRIES: usize = 4;
 
 /// The default skill base: reach with the task's hand(s), balance, step.
 pub fn default_skills(task: &Task) -> Vec<Box<dyn Skill>> {
@@ -284,6 +309,8 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
         trees: (0..n_manip).map(|_| None).collect(),
         spent: 0,
         validated: true,
+        dead: false,
+        barren: 0,
     }];
     let mut queue = BinaryHeap::new();
     let f0 = settings.w_g * shoulder_distance(ctx, &start.q, task.target);
@@ -295,11 +322,26 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
             status = s;
             break;
         }
+        if in_dead_subtree(&nodes, x) {
+            continue;
+        }
         stats.expansions += 1;
         if !nodes[x].validated {
             let m = nodes[x].motion.clone().expect("a child has a motion");
             if validate_motion(m.as_ref(), &mut checker, &settings.resolution).is_err() {
-                continue; // dropped: its motion is not valid
+                // Dropped: its motion is not valid. Its parent may sample again (as when all
+                // its samples fail), so that the search does not run dry on bad draws.
+                let parent = nodes[x].parent.expect("a child has a parent");
+                if nodes[parent].barren < BARREN_RETRIES {
+                    nodes[parent].barren += 1;
+                    let pq = &nodes[parent].state.q;
+                    let f = nodes[parent].cost
+                        + settings.w_g * shoulder_distance(ctx, pq, task.target)
+                        + settings.w_e * nodes[parent].spent as f64
+                        + settings.w_skill * nodes[parent].barren as f64;
+                    queue.push(Entry { f, node: parent });
+                }
+                continue;
             }
             stats.motions_valid += 1;
             nodes[x].validated = true;
@@ -307,6 +349,8 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
         let state = nodes[x].state.clone();
         let mut manip_k = 0;
         let mut requeue = false;
+        let mut children = 0;
+        let mut mobility_tried = false;
         for skill in skills {
             if !skill.applicable(ctx, &state) {
                 if skill.kind() == SkillKind::Manipulation {
@@ -350,14 +394,17 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                     if let Some(path) = found {
                         // The solution: the mobility skills to x, then the reach motions.
                         let mut chain = Vec::new();
+                        let mut chain_nodes = Vec::new();
                         let mut n = Some(x);
                         while let Some(i) = n {
                             if let Some(m) = &nodes[i].motion {
                                 chain.push(m.clone());
+                                chain_nodes.push(i);
                             }
                             n = nodes[i].parent;
                         }
                         chain.reverse();
+                        chain_nodes.reverse();
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
                         let tp = Instant::now();
                         let reach = if settings.shortcut { rrt::shortcut(ctx, skill.as_ref(), &mut checker, settings, path) } else { path };
@@ -367,7 +414,10 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                                 let joined = ConcurrentMotion::new(last.clone(), first_reach.clone(), from)
                                     .filter(|c| c.saving() > 0.0 && validate_motion(c, &mut checker, &settings.resolution).is_ok());
                                 match joined {
-                                    Some(c) => chain.push(Arc::new(c)),
+                                    Some(c) => {
+                                        chain.push(Arc::new(c));
+                                        chain_nodes.pop(); // its motion is now part of a composite
+                                    }
                                     None => chain.extend([last, first_reach]),
                                 }
                             }
@@ -375,10 +425,17 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         }
                         chain.extend(reach);
                         // Independent re-check at the final resolution.
-                        let recheck_ok = chain.iter().all(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_ok());
+                        let failed = chain.iter().position(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_err());
                         stats.time_post += tp.elapsed();
-                        if !recheck_ok {
-                            // Rare: a sample between the search's checks fails. Keep searching.
+                        if let Some(i) = failed {
+                            stats.recheck_failures += 1;
+                            // Rare: a sample between the search's checks fails. Keep searching;
+                            // a mobility motion that fails takes its state and subtree out
+                            // (else the same chain would be found again and again).
+                            if let Some(&bad) = chain_nodes.get(i) {
+                                nodes[bad].dead = true;
+                                continue 'search;
+                            }
                             requeue = true;
                             continue;
                         }
@@ -406,15 +463,40 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                     if settings.max_mobility > 0 && nodes[x].depth_mobility >= settings.max_mobility {
                         continue;
                     }
+                    // Chains of one mobility skill widen the search more than they help:
+                    // at most `max_repeat` in a row, and one when the skill says a repeat is
+                    // redundant (two steps of the same free foot are one step).
+                    if settings.max_repeat > 0 {
+                        let cap = if skill.repeat_is_redundant() { 1 } else { settings.max_repeat };
+                        let mut run = 0;
+                        let mut n = x;
+                        while let (Some(m), Some(p)) = (&nodes[n].motion, nodes[n].parent) {
+                            if m.skill() != skill.name() {
+                                break;
+                            }
+                            run += 1;
+                            n = p;
+                        }
+                        if run >= cap {
+                            continue;
+                        }
+                    }
                     let t = Instant::now();
                     stats.mobility_expansions += 1;
-                    for _ in 0..settings.k2 {
-                        if stop.check(stats.expansions).is_some() {
+                    mobility_tried = true;
+                    // k2 draws; where the skill refuses most of them (its IK finds no posture
+                    // within limits: up to all of the balance samples after some steps), more
+                    // draws, until half of k2 motions are produced or `sample_attempts`× k2
+                    // draws are spent. Drawing more everywhere widened the search for nothing.
+                    let mut produced = 0;
+                    for draw in 0..settings.k2 * settings.sample_attempts.max(1) {
+                        if (draw >= settings.k2 && 2 * produced >= settings.k2) || stop.check(stats.expansions).is_some() {
                             break;
                         }
                         let p: Param = skill.sample(ctx, &state, &goal, &mut rng);
                         stats.motions_tried += 1;
                         let Ok(m) = skill.instantiate(ctx, &state, &p) else { continue };
+                        produced += 1;
                         let mut q1 = vec![0.0; state.q.len()];
                         if m.eval(1.0, &mut q1).is_err() || checker.check_in_mode_opt(&q1, m.check_mode(1.0)).is_err() {
                             continue;
@@ -431,15 +513,28 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             trees: (0..n_manip).map(|_| None).collect(),
                             spent: 0,
                             validated: false,
+                            dead: false,
+                            barren: 0,
                         });
+                        children += 1;
                         queue.push(Entry { f, node: nodes.len() - 1 });
                     }
                     stats.time_mobility += t.elapsed();
                 }
             }
         }
+        // A state whose k2 samples per mobility skill all failed goes back too, a few times
+        // and each time costlier: otherwise an unlucky draw at the root ends the search as
+        // if the target could never come in range.
+        if children == 0 && mobility_tried && !requeue && nodes[x].barren < BARREN_RETRIES {
+            nodes[x].barren += 1;
+            requeue = true;
+        }
         if requeue {
-            let f = nodes[x].cost + settings.w_g * shoulder_distance(ctx, &state.q, task.target) + settings.w_e * nodes[x].spent as f64;
+            let f = nodes[x].cost
+                + settings.w_g * shoulder_distance(ctx, &state.q, task.target)
+                + settings.w_e * nodes[x].spent as f64
+                + settings.w_skill * nodes[x].barren as f64;
             queue.push(Entry { f, node: x });
         }
     }
@@ -448,6 +543,18 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
     }
     stats.tree_states = nodes.len();
     finish(status, Vec::new(), stats, Vec::new(), checker.checks())
+}
+
+fn in_dead_subtree(nodes: &[Node], mut x: usize) -> bool {
+    loop {
+        if nodes[x].dead {
+            return true;
+        }
+        match nodes[x].parent {
+            Some(p) => x = p,
+            None => return false,
+        }
+    }
 }
 
 /// Distance from the target to the shoulders' mid-point (the paper's d_g).

@@ -9,9 +9,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
-use crate::math::{DQuat, DVec3, Pose};
+use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
-use crate::validity::{Contact, Mode};
+use crate::validity::{convex_hull, polygon_signed_distance, Contact, Mode};
 
 /// The root's range of motion relative to the leg length L, and speeds.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,6 +118,43 @@ impl Balance {
         Pose::from_parts(r0.translation + shift, rot.normalize())
     }
 
+    /// Moves the sampled root height `v[0]` the least so that both legs reach their fixed
+    /// feet with the knees a little bent; false when no height does. Without it most samples
+    /// that shift the pelvis of a standing body are beyond the reach of its straight legs
+    /// (68 % for `human`): each hip centre must stay within the straight leg's distance of its
+    /// ankle centre, which for a vertical root move is an interval of heights per leg. (The
+    /// fully bent knee's bound is left to the IK: the region's depth keeps clear of it.)
+    fn fit_height(ctx: &Context, q: &[f64], v: &mut [f64; 6]) -> bool {
+        const STRETCH: f64 = 0.99; // at most 99 % of the full hip–ankle distance
+        let h = &*ctx.humanoid;
+        let Ok(feet) = Balance::feet_on_floor(ctx, q) else { return true };
+        let r1 = Balance::target_root(&Humanoid::root_pose(q), v);
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            let base = &h.frames[h.limb(leg).base_frame];
+            if base.body != 0 {
+                return true; // the hip is not on the root body: leave the height to the IK
+            }
+            let t_w_base = r1 * base.placement;
+            let Some((hip, ankle, (_, far))) = ctx.ik.chain(leg).centres_for(&(t_w_base.inverse() * feet[k])) else { return true };
+            // |d + u t| ≤ STRETCH·far for a root move t along the world vertical.
+            let d = hip - ankle;
+            let u = t_w_base.rotation.inverse() * DVec3::Z;
+            let b = d.dot(u);
+            let disc = b * b - d.length_squared() + (STRETCH * far).powi(2);
+            if disc < 0.0 {
+                return false;
+            }
+            lo = lo.max(-b - disc.sqrt());
+            hi = hi.min(-b + disc.sqrt());
+        }
+        if lo > hi {
+            return false;
+        }
+        v[0] += 0.0f64.clamp(lo, hi);
+        true
+    }
+
     fn feet_on_floor(ctx: &Context, q: &[f64]) -> Result<[Pose; 2], SkillFailure> {
         let h = &*ctx.humanoid;
         let poses = h.fk(q);
@@ -150,9 +187,10 @@ impl Skill for Balance {
         Balance::feet_on_floor(ctx, &state.q).is_ok()
     }
 
-    /// A third of the samples shift the pelvis over one foot (to free the other for a step);
-    /// the rest move the shoulders towards the target: shift and turn towards it, lower and
-    /// bend forward when it is low or far.
+    /// A third of the samples put the centre of mass over one foot (to free the other for a
+    /// step); the rest move the shoulders towards the target: shift and turn towards it, lower
+    /// and bend forward when it is low or far, with the hips going back as far as the centre
+    /// of mass needs to stay over the feet. The root height is then fitted to the legs.
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
         let s = &self.settings;
         let l = Balance::leg_length(ctx);
@@ -162,20 +200,22 @@ impl Skill for Balance {
         let fwd = r0.rotation * DVec3::X;
         let heading = DQuat::from_rotation_z(fwd.y.atan2(fwd.x));
         for _ in 0..32 {
+            // Where the centre of mass should go, if anywhere in particular.
+            let mut com_goal = None;
             let v = if rng.random_bool(1.0 / 3.0) {
-                // Over one foot: the sole centre, in the heading frame, relative to the root.
-                // Walking alternates: standing on one foot (the other just stepped), shift
-                // onto the other; on both, either.
+                // Over one foot, to free the other for a step. Walking alternates: standing on
+                // one foot (the other just stepped), shift onto the other; on both, either.
                 let leg = match (state.mode.get(LimbName::LeftLeg), state.mode.get(LimbName::RightLeg)) {
                     (Contact::Free, Contact::Support) => LimbName::LeftLeg,
                     (Contact::Support, Contact::Free) => LimbName::RightLeg,
                     _ if rng.random_bool(0.5) => LimbName::LeftLeg,
                     _ => LimbName::RightLeg,
                 };
-                let foot = h.frame_pose(&poses, h.limb(leg).end_frame).translation;
-                let d = heading.inverse() * (foot - r0.translation);
-                let k = rng.random_range(0.8..=1.1);
-                [rng.random_range(-0.1..=0.0) * l, d.x * k, d.y * k, 0.0, rng.random_range(0.0..=0.15), 0.0]
+                let sole = h.frame_pose(&poses, h.limb(leg).end_frame);
+                let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
+                let local = DVec3::new(rng.random_range(-0.3..=0.3) * half.x, rng.random_range(-0.3..=0.3) * half.y, 0.0);
+                com_goal = Some(sole.transform_point(local).truncate());
+                [rng.random_range(-0.1..=0.0) * l, 0.0, 0.0, 0.0, rng.random_range(0.0..=0.15), 0.0]
             } else {
                 let shoulders = 0.5
                     * (h.frame_pose(&poses, h.limb(LimbName::LeftArm).base_frame).translation
@@ -195,7 +235,11 @@ impl Skill for Balance {
                     rng.random_range(-0.3..=0.3) * s.max_roll,
                 ]
             };
-            if self.check_region(ctx, &v).is_ok() {
+            let mut v = v;
+            if !com_over_support(h, &poses, &r0, heading, com_goal, &mut v) {
+                continue;
+            }
+            if Balance::fit_height(ctx, &state.q, &mut v) && self.check_region(ctx, &v).is_ok() {
                 return Param::new(&v);
             }
         }
@@ -252,6 +296,83 @@ impl Skill for Balance {
             hands,
         }))
     }
+}
+
+/// Margin by which sampling keeps the predicted centre of mass inside the support polygon:
+/// wider than validity's, for the prediction's error.
+const COM_SAMPLING_MARGIN: f64 = 0.03;
+
+/// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass lands at
+/// `goal` (on the floor), or, without one, inside the polygon of both soles when the shift
+/// would take it out. False when there is no polygon. The prediction: the bodies above the
+/// hips move with the root, the legs (whose ends stay) by half of its travel; validity has the
+/// exact centre of mass, this only spares most samples a certain failure.
+fn com_over_support(h: &Humanoid, poses: &[Pose], r0: &Pose, heading: DQuat, goal: Option<DVec2>, v: &mut [f64; 6]) -> bool {
+    let legs = [LimbName::LeftLeg, LimbName::RightLeg];
+    let in_leg = |b: usize| legs.iter().any(|&leg| h.limb(leg).joints.iter().any(|&j| j + 1 == b));
+    let (mut upper, mut m_upper, mut lower, mut m_lower) = (DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
+    for (b, body) in h.bodies.iter().enumerate() {
+        if body.mass <= 0.0 {
+            continue;
+        }
+        let c = body.mass * poses[b].transform_point(body.com);
+        if in_leg(b) {
+            lower += c;
+            m_lower += body.mass;
+        } else {
+            upper += c;
+            m_upper += body.mass;
+        }
+    }
+    let total = m_upper + m_lower;
+    if total <= 0.0 {
+        return true;
+    }
+    let r1 = Balance::target_root(r0, v);
+    let moved = r1 * r0.inverse();
+    let upper1 = if m_upper > 0.0 { moved.transform_point(upper / m_upper) } else { DVec3::ZERO };
+    let lower1 = if m_lower > 0.0 { lower / m_lower + 0.5 * (r1.translation - r0.translation) } else { DVec3::ZERO };
+    let com = ((m_upper * upper1 + m_lower * lower1) / total).truncate();
+    // How far the centre of mass moves per metre of root shift.
+    let gain = (m_upper + 0.5 * m_lower) / total;
+    let target = match goal {
+        Some(g) => g,
+        None => {
+            let mut pts = [DVec2::ZERO; 8];
+            for (k, &leg) in legs.iter().enumerate() {
+                let sole = h.frame_pose(poses, h.limb(leg).end_frame);
+                let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
+                for (i, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].into_iter().enumerate() {
+                    pts[4 * k + i] = sole.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).truncate();
+                }
+            }
+            let mut hull = [DVec2::ZERO; 16];
+            let n = convex_hull(&mut pts, &mut hull);
+            let poly = &hull[..n];
+            if polygon_signed_distance(poly, com) >= COM_SAMPLING_MARGIN {
+                return true;
+            }
+            // The least move towards the polygon's centre that brings it inside (bisection).
+            let centre = poly.iter().copied().sum::<DVec2>() / n as f64;
+            if polygon_signed_distance(poly, centre) < COM_SAMPLING_MARGIN {
+                return false;
+            }
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..12 {
+                let mid = 0.5 * (lo + hi);
+                if polygon_signed_distance(poly, com.lerp(centre, mid)) >= COM_SAMPLING_MARGIN {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            com.lerp(centre, hi)
+        }
+    };
+    let d = heading.inverse() * ((target - com) / gain).extend(0.0);
+    v[1] += d.x;
+    v[2] += d.y;
+    true
 }
 
 /// The leg's IK target (sole pose in the leg's base frame) with the root as in `q`.

@@ -229,6 +229,13 @@ pub trait Skill: Send + Sync {
     fn kind(&self) -> SkillKind;
     /// Explorative skills may be re-instantiated at intermediate states (RRT expansion).
     fn explorative(&self) -> bool;
+    /// Whether two consecutive motions of this skill reach nothing that one cannot: true when
+    /// the parameter region is anchored to something the motion does not move (a step's
+    /// region is relative to the support foot). The planner then does not apply the skill
+    /// right after itself. Balance is not: its region is relative to the current root.
+    fn repeat_is_redundant(&self) -> bool {
+        false
+    }
     fn param_space(&self) -> &ParamSpace;
     /// Whether the skill can take control in `state`.
     fn applicable(&self, ctx: &Context, state: &State) -> bool;

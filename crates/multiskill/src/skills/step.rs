@@ -169,6 +169,12 @@ impl Skill for Step {
         self.legs(state.mode).is_some()
     }
 
+    /// The region is relative to the support foot, which a step does not move, and the free
+    /// foot stays free: a second step of it is one step from where the first began.
+    fn repeat_is_redundant(&self) -> bool {
+        true
+    }
+
     /// Half the samples uniform in the region; half towards the goal: the free foot placed
     /// on the support foot's side of the line to the target, as far as the region allows.
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
