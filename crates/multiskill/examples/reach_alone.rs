@@ -1,0 +1,56 @@
+//! The reaching search alone on the benchmark's arm problems (bench/planner.py's OMPL
+//! comparison), seeds 0..N: medians of time, search time, post time and collision checks.
+//! A development aid: cargo run --release -p multiskill --example reach_alone -- [SEEDS] [REPEAT]
+use std::sync::Arc;
+
+use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
+use multiskill::scene::Scene;
+use multiskill::skills::{Context, State};
+use multiskill::validity::Checker;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let seeds: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let repeat: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let complex = Scene::load(&root.join("complex_reach.toml")).unwrap();
+    let text = std::fs::read_to_string(root.join("book_shelf.toml")).unwrap();
+    let moved = text.replace("position = [0.0, 0.0]\nyaw_deg = 0.0", "position = [0.30, 0.0]\nyaw_deg = 0.0");
+    assert_ne!(moved, text);
+    let book = Scene::parse(&moved, root.join("book_shelf.toml")).unwrap();
+    for (name, scene) in [("complex_reach", complex), ("book_shelf_close", book)] {
+        let scene = Arc::new(scene);
+        let placement = scene.humanoid.as_ref().unwrap();
+        let h = Arc::new(placement.model.load().unwrap());
+        let q = placement.standing(&h);
+        let ctx = Context::new(h.clone(), scene.clone()).unwrap();
+        let mode = Checker::new(&h, &scene).mode(&q).unwrap();
+        let task = scene.task.clone().unwrap();
+        let skills = default_skills(&task);
+        let (mut t, mut ts, mut tp, mut c, mut nodes, mut motions, mut nsk) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut solved = 0;
+        for _ in 0..repeat {
+            for seed in 0..seeds {
+                let settings = PlannerSettings { seed, mobility: false, ..Default::default() };
+                let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
+                solved += (r.status.code() == "solved") as usize;
+                t.push(r.stats.time_total.as_secs_f64() * 1e3);
+                ts.push(r.stats.time_manipulation.as_secs_f64() * 1e3);
+                tp.push(r.stats.time_post.as_secs_f64() * 1e3);
+                c.push(r.stats.collision_checks as f64);
+                nodes.push(r.stats.rrt_nodes as f64);
+                motions.push(r.stats.motions_tried as f64);
+                nsk.push(r.skills.len() as f64);
+            }
+        }
+        println!(
+            "{name:>17}: solved {solved}/{} total {:.2} ms (search {:.2}, post {:.2}) checks {:.0} nodes {:.0} motions {:.0} skills {:.0}",
+            seeds as usize * repeat, median(t), median(ts), median(tp), median(c), median(nodes), median(motions), median(nsk)
+        );
+    }
+}
