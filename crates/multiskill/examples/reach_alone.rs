@@ -46,6 +46,27 @@ fn main() {
                 nodes.push(r.stats.rrt_nodes as f64);
                 motions.push(r.stats.motions_tried as f64);
                 nsk.push(r.skills.len() as f64);
+                if std::env::var("DETAIL").is_ok() && seed == 0 {
+                    let mut ch = Checker::new(&h, &scene);
+                    for s in &r.skills {
+                        let t = std::time::Instant::now();
+                        let fine = multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution);
+                        let dt = t.elapsed().as_secs_f64() * 1e3;
+                        let coarse = multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.resolution);
+                        let nq = h.nq();
+                        let (mut a, mut b) = (vec![0.0; nq], vec![0.0; nq]);
+                        let mut tv = vec![0.0f64; nq];
+                        s.motion.eval(0.0, &mut a).unwrap();
+                        for k in 1..=2000 {
+                            s.motion.eval(k as f64 / 2000.0, &mut b).unwrap();
+                            for i in 7..nq { tv[i] += (b[i] - a[i]).abs(); }
+                            std::mem::swap(&mut a, &mut b);
+                        }
+                        let big: Vec<String> = (7..nq).filter(|&i| tv[i] > 0.05).map(|i| format!("j{}:{:.0}°", i - 7, tv[i].to_degrees())).collect();
+                        println!("    joint travel {}", big.join(" "));
+                        println!("  {}: fine {:?} {:.2} ms, coarse {:?}, length {:.3}", s.skill(), fine.map(|c| c.samples), dt, coarse.map(|c| c.samples), s.motion.length());
+                    }
+                }
             }
         }
         println!(

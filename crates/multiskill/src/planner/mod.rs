@@ -360,7 +360,13 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         chain.reverse();
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
                         let tp = Instant::now();
-                        let reach = if settings.shortcut { rrt::shortcut(ctx, skill.as_ref(), &mut checker, settings, path) } else { path };
+                        // Shortcut, and validated at the final resolution (None: it fails there).
+                        let Some(reach) = rrt::finish(ctx, skill.as_ref(), &mut checker, settings, path) else {
+                            stats.time_post += tp.elapsed();
+                            requeue = true;
+                            continue;
+                        };
+                        let fine: Vec<*const ()> = reach.iter().map(|m| Arc::as_ptr(m) as *const ()).collect();
                         let mut reach = reach.into_iter();
                         match (settings.concurrent, chain.pop(), reach.next()) {
                             (Some(from), Some(last), Some(first_reach)) => {
@@ -374,8 +380,11 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             (_, last, first_reach) => chain.extend(last.into_iter().chain(first_reach)),
                         }
                         chain.extend(reach);
-                        // Independent re-check at the final resolution.
-                        let recheck_ok = chain.iter().all(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_ok());
+                        // Independent re-check at the final resolution (of what `finish` has not checked).
+                        let recheck_ok = chain
+                            .iter()
+                            .filter(|m| !fine.contains(&(Arc::as_ptr(m) as *const ())))
+                            .all(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_ok());
                         stats.time_post += tp.elapsed();
                         if !recheck_ok {
                             // Rare: a sample between the search's checks fails. Keep searching.

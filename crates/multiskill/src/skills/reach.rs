@@ -205,6 +205,7 @@ impl Skill for Reach {
             psi0,
             dpsi: crate::ik::subproblems::wrap_angle(psi1 - psi0),
             position_only,
+            fixed_psi: !psi.is_nan(),
             end_frame: h.limb(self.arm).end_frame,
         }))
     }
@@ -219,6 +220,10 @@ pub struct ReachMotion {
     psi0: f64,
     dpsi: f64,
     position_only: bool,
+    /// The parameter gave ψ: every sample takes the interpolated ψ itself, and a sample
+    /// where it breaks a limit fails (no ψ search per sample). Automatic ψ (NaN): the
+    /// feasible ψ nearest the interpolated one.
+    fixed_psi: bool,
     end_frame: usize,
 }
 
@@ -237,7 +242,12 @@ impl Motion for ReachMotion {
         // Seed the branch choice with the joint-space blend of the end postures, so that each
         // sample picks the branch the motion is on.
         seed_blend(&self.base.humanoid, self.arm, &self.base.start, &self.base.end, sigma, q);
-        solve_sample(&self.base, self.arm, &target, self.psi0 + self.dpsi * sigma, s, q)
+        let psi = self.psi0 + self.dpsi * sigma;
+        if self.fixed_psi {
+            let b = &self.base;
+            return b.ik.solve(&b.humanoid, self.arm, &target, OrbitChoice::Fixed(psi), q).map(|_| ()).map_err(|failure| SkillFailure::Ik { s, failure });
+        }
+        solve_sample(&self.base, self.arm, &target, psi, s, q)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         out[0] = self.end_frame;

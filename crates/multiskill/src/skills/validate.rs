@@ -1,7 +1,7 @@
 //! Motion validation (DESIGN §6): a motion is valid when its samples are, at a resolution
-//! bounded in end-effector travel and in joint change. The step adapts: it halves where the
-//! motion moves faster than the bounds allow, so the bounds hold between every pair of
-//! consecutive samples. Allocation happens once per call (two configurations), none per sample.
+//! bounded in end-effector travel and in joint change. The step adapts: each one is sized
+//! from the last one's rate of change to just within the bounds, and one that goes over a
+//! bound is retried shorter, so the bounds hold between every pair of consecutive samples. Allocation happens once per call (two configurations), none per sample.
 
 use super::{Motion, SkillFailure};
 use crate::math::Pose;
@@ -63,6 +63,8 @@ pub struct MotionCheck {
 }
 
 const MIN_STEP: f64 = 1e-6;
+/// The fraction of the bounds a step aims at (the rate of change varies along a motion).
+const STEP_AIM: f64 = 0.9;
 
 /// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
@@ -99,15 +101,18 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         let s = (s_prev + ds).min(1.0);
         motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
         let (joint, which) = joint_change(&q_prev, &q);
-        let refine = |ds: &mut f64| -> bool {
+        // A step over a bound is retried shorter: scaled to where the bound would just hold
+        // if the motion were uniform over the step, at most half, at least a tenth.
+        let refine = |ds: &mut f64, over: f64| -> bool {
             if s - s_prev <= MIN_STEP {
                 return false;
             }
-            *ds = 0.5 * (s - s_prev);
+            *ds = (s - s_prev) * (STEP_AIM / over).clamp(0.1, 0.5);
             true
         };
+        let joint_ratio = joint / res.max_joint;
         if joint > res.max_joint * (1.0 + 1e-9) {
-            if refine(&mut ds) {
+            if refine(&mut ds, joint_ratio) {
                 continue;
             }
             return Err(MotionFailure::Discontinuous { s: s_prev, joint: which, jump: joint });
@@ -120,8 +125,9 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
             _ => track(&q, &mut p, &mut poses),
         }
         let travel = (0..=nf).map(|k| p_prev[k].distance(p[k])).fold(0.0, f64::max);
+        let travel_ratio = travel / res.max_travel;
         if travel > res.max_travel * (1.0 + 1e-9) {
-            if refine(&mut ds) {
+            if refine(&mut ds, travel_ratio) {
                 continue;
             }
             if checked.is_ok() {
@@ -130,11 +136,15 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         }
         checked.map_err(|reason| MotionFailure::Invalid { s, reason })?;
         samples += 1;
+        let s_prev_old = s_prev;
         s_prev = s;
         std::mem::swap(&mut q_prev, &mut q);
         p_prev = p;
-        // Grow back after a refinement, up to the first estimate.
-        ds = (ds * 2.0).min(1.0 / n0);
+        // The next step from this one's rate of change (at most twice as long, and no
+        // longer than the first estimate): close to the bounds without going over them.
+        let used = s - s_prev_old;
+        let ratio = joint_ratio.max(travel_ratio);
+        ds = (used * if ratio > 0.0 { (STEP_AIM / ratio).min(2.0) } else { 2.0 }).min(1.0 / n0);
     }
     Ok(MotionCheck { samples })
 }
