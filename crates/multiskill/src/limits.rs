@@ -116,6 +116,25 @@ pub fn check_limits(h: &Humanoid, q: &[f64]) -> Result<(), LimitViolation> {
     Ok(())
 }
 
+/// [`check_limits`] for one limb's joints and ball limits only (the others are not read,
+/// except that every value must be finite).
+pub fn check_limb_limits(h: &Humanoid, q: &[f64], limb: crate::model::LimbName) -> Result<(), LimitViolation> {
+    if let Some(index) = q.iter().position(|v| !v.is_finite()) {
+        return Err(LimitViolation::NotFinite { index });
+    }
+    let l = h.limb(limb);
+    for &j in &l.joints {
+        let (v, joint) = (q[ROOT_NQ + j], &h.joints[j]);
+        if v < joint.lower - LIMIT_EPS || v > joint.upper + LIMIT_EPS {
+            return Err(LimitViolation::Hinge { joint: j, value: v, lower: joint.lower, upper: joint.upper });
+        }
+    }
+    for ball in &l.balls {
+        check_ball(h, ball, q)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,7 +12,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::collision::{first_floor_collision, first_obstacle_collision, first_self_collision, Workspace};
+use crate::collision::{first_floor_collision, first_obstacle_collision, Workspace};
 use crate::error::{Error, Result};
 use crate::limits::{check_limits, LimitViolation};
 use crate::math::{DVec2, DVec3, Pose};
@@ -333,6 +333,32 @@ pub struct Checker<'a> {
     /// body or anything it carries), exempt from the floor test while that foot supports.
     shape_foot: Vec<Option<u8>>,
     checks: u64,
+    /// Per limb slot: what moves with that limb (built on first use).
+    moving: [Option<Moving>; 4],
+}
+
+/// What a limb's joints move: the shapes on the bodies below its first joint, and the
+/// self-collision pairs with at least one of them.
+#[derive(Debug, Clone)]
+struct Moving {
+    limb: LimbName,
+    shapes: Vec<bool>,
+    pairs: Vec<(usize, usize)>,
+}
+
+impl Moving {
+    fn new(h: &Humanoid, limb: LimbName) -> Moving {
+        let joints = &h.limb(limb).joints;
+        // Joint j moves body j + 1; bodies come after their parents.
+        let mut bodies = vec![false; h.bodies.len()];
+        for b in 0..h.bodies.len() {
+            let by_joint = b > 0 && joints.contains(&(b - 1));
+            bodies[b] = by_joint || h.bodies[b].parent.is_some_and(|p| bodies[p]);
+        }
+        let shapes: Vec<bool> = h.shapes.iter().map(|s| bodies[s.body]).collect();
+        let pairs = h.self_collision_pairs.iter().copied().filter(|&(i, j)| shapes[i] || shapes[j]).collect();
+        Moving { limb, shapes, pairs }
+    }
 }
 
 impl<'a> Checker<'a> {
@@ -364,7 +390,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0 }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None] }
     }
 
     /// The model checked.
@@ -402,6 +428,18 @@ impl<'a> Checker<'a> {
     /// [`Checker::check_in_mode`] when `mode` is given, else [`Checker::check`].
     pub fn check_in_mode_opt(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<(), Reason> {
         self.run(q, mode).map(|_| ())
+    }
+
+    /// [`Checker::check_in_mode_opt`] of a configuration that differs from one already found
+    /// valid (under the same mode) only in `limb`'s joints: the limits, collisions and floor
+    /// contacts that those joints cannot change are not tested again (support and balance
+    /// are). The caller answers for the premise; motion validation checks it per sample.
+    pub fn check_moving_limb(&mut self, q: &[f64], mode: Option<Mode>, limb: LimbName) -> std::result::Result<(), Reason> {
+        let slot = Mode::slot(limb);
+        if self.moving[slot].is_none() {
+            self.moving[slot] = Some(Moving::new(self.h, limb));
+        }
+        self.run_restricted(q, mode, Some(slot)).map(|_| ())
     }
 
     /// [`Checker::check`] and, when valid, the configuration's mode, for one kinematics pass.
@@ -551,12 +589,22 @@ impl<'a> Checker<'a> {
     }
 
     fn run(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<Mode, Reason> {
+        self.run_restricted(q, mode, None)
+    }
+
+    /// `run`, with the tests that only `moving`'s limb can fail when it is given.
+    fn run_restricted(&mut self, q: &[f64], mode: Option<Mode>, moving: Option<usize>) -> std::result::Result<Mode, Reason> {
         self.checks += 1;
         self.well_formed(q)?;
         let h = self.h;
         let o = &self.options;
+        let moving = moving.map(|k| self.moving[k].as_ref().expect("built by check_moving_limb"));
         if o.joint_limits {
-            check_limits(h, q).map_err(|v| self.limit_reason(v))?;
+            match moving {
+                None => check_limits(h, q),
+                Some(m) => crate::limits::check_limb_limits(h, q, m.limb),
+            }
+            .map_err(|v| self.limit_reason(v))?;
         }
         self.ws.update(h, q);
         let feet = self.foot_states();
@@ -612,21 +660,23 @@ impl<'a> Checker<'a> {
                 }
             }
             let shape_foot = &self.shape_foot;
-            if let Some((i, depth)) =
-                first_floor_collision(h, &self.ws, tol, |i| shape_foot[i].is_some_and(|k| support[k as usize]))
+            if let Some((i, depth)) = first_floor_collision(h, &self.ws, tol, |i| {
+                shape_foot[i].is_some_and(|k| support[k as usize]) || moving.is_some_and(|m| !m.shapes[i])
+            })
             {
                 return Err(Reason::FloorCollision { link: self.link_name(i), depth });
             }
         }
 
         if o.self_collision {
-            if let Some((i, j)) = first_self_collision(h, &self.ws) {
+            let pairs = moving.map_or(&h.self_collision_pairs[..], |m| &m.pairs[..]);
+            if let Some((i, j)) = pairs.iter().copied().find(|&(i, j)| crate::collision::shapes_intersect(h, &self.ws, i, j)) {
                 return Err(Reason::SelfCollision { link_a: self.link_name(i), link_b: self.link_name(j) });
             }
         }
 
         if o.obstacles {
-            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |_| false) {
+            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
                 return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
             }
         }

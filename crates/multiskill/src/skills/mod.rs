@@ -166,6 +166,11 @@ pub trait Motion: Send + Sync {
     /// The mode under which validity checks the configuration at `s` (`None`: from the
     /// configuration itself, as the balance skill does).
     fn check_mode(&self, s: f64) -> Option<Mode>;
+    /// The one limb whose joints are all that the motion changes (a reach), if there is one:
+    /// validation then re-tests only what those joints move. `None`: anything may change.
+    fn moving_limb(&self) -> Option<LimbName> {
+        None
+    }
 
     /// The configuration at phase `s`, written into `q` (length nq). No allocation.
     fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {

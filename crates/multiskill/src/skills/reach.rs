@@ -256,4 +256,7 @@ impl Motion for ReachMotion {
     fn check_mode(&self, _s: f64) -> Option<Mode> {
         Some(self.base.start_mode)
     }
+    fn moving_limb(&self) -> Option<LimbName> {
+        Some(self.arm)
+    }
 }

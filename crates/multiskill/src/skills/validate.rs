@@ -1,7 +1,8 @@
 //! Motion validation (DESIGN §6): a motion is valid when its samples are, at a resolution
 //! bounded in end-effector travel and in joint change. The step adapts: each one is sized
 //! from the last one's rate of change to just within the bounds, and one that goes over a
-//! bound is retried shorter, so the bounds hold between every pair of consecutive samples. Allocation happens once per call (two configurations), none per sample.
+//! bound is retried shorter, so the bounds hold between every pair of consecutive samples.
+//! Allocation happens once per call (two configurations), none per sample.
 
 use super::{Motion, SkillFailure};
 use crate::math::Pose;
@@ -86,12 +87,28 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         .check_in_mode_opt(&q_prev, motion.check_mode(0.0))
         .map_err(|reason| MotionFailure::Invalid { s: 0.0, reason })?;
     let mut samples = 1usize;
+    // A motion that moves one limb only: once the start is valid, a sample that differs from
+    // it only in that limb's joints (verified here) needs only what they move re-tested.
+    let limb = motion.moving_limb().filter(|_| motion.check_mode(0.0).is_some());
+    let mut fixed = vec![true; if limb.is_some() { nq } else { 0 }];
+    if let Some(l) = limb {
+        for &j in &h.limb(l).joints {
+            fixed[ROOT_NQ + j] = false;
+        }
+    }
+    let start = motion.start();
+    let check = |checker: &mut Checker, q: &[f64], s: f64| match limb {
+        Some(l) if motion.check_mode(s) == motion.check_mode(0.0) && (0..nq).all(|k| !fixed[k] || q[k] == start[k]) => {
+            checker.check_moving_limb(q, motion.check_mode(s), l)
+        }
+        _ => checker.check_in_mode_opt(q, motion.check_mode(s)),
+    };
 
     // First step from the end points' difference; refined where the motion is faster.
     motion.eval(1.0, &mut q).map_err(|failure| MotionFailure::Skill { s: 1.0, failure })?;
     // The end first: a motion that ends invalid (the common failure of sampled motions) is
     // rejected after one check instead of a march.
-    checker.check_in_mode_opt(&q, motion.check_mode(1.0)).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
+    check(checker, &q, 1.0).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
     track(&q, &mut p, &mut poses);
     let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
     let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);
@@ -119,7 +136,7 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         }
         // Check first (it computes the kinematics the travel bound needs); the end was
         // checked already.
-        let checked = if s >= 1.0 { Ok(()) } else { checker.check_in_mode_opt(&q, motion.check_mode(s)) };
+        let checked = if s >= 1.0 { Ok(()) } else { check(checker, &q, s) };
         match &checked {
             Ok(()) if s < 1.0 => positions(h, &checker.workspace().body_poses, &frames[..nf], &mut p),
             _ => track(&q, &mut p, &mut poses),
