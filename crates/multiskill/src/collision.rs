@@ -119,7 +119,25 @@ impl Workspace {
     /// Places every shape from `body_poses` (already filled by the caller).
     #[inline]
     pub fn update_shapes(&mut self, h: &Humanoid) {
-        for (i, s) in h.shapes.iter().enumerate() {
+        for i in 0..h.shapes.len() {
+            self.place_shape(h, i);
+        }
+    }
+
+    /// [`Workspace::update`] for a `q` that differs from the one in the workspace only in
+    /// the joints moving `bodies` (ascending), which carry `shapes`.
+    #[inline]
+    pub fn update_subset(&mut self, h: &Humanoid, q: &[f64], bodies: &[usize], shapes: &[usize]) {
+        h.fk_bodies_into(q, &mut self.body_poses, bodies);
+        for &i in shapes {
+            self.place_shape(h, i);
+        }
+    }
+
+    #[inline]
+    fn place_shape(&mut self, h: &Humanoid, i: usize) {
+        {
+            let s = &h.shapes[i];
             let t = self.body_poses[s.body];
             self.shape_poses[i] = t * s.placement;
             self.bound_centers[i] = t.transform_point(s.bound_center);

@@ -69,6 +69,24 @@ impl Humanoid {
         }
     }
 
+    /// [`Humanoid::fk_into`] for the listed bodies only (ascending, none the root); the
+    /// others in `out` are read as they are (each listed body's parent must be right).
+    #[inline]
+    pub fn fk_bodies_into(&self, q: &[f64], out: &mut [Pose], bodies: &[usize]) {
+        for &b in bodies {
+            let (j, k) = (b - 1, &self.kin[b - 1]);
+            let v = q[ROOT_NQ + j];
+            let parent = out[k.parent as usize];
+            out[b] = if k.code == 4 {
+                let rot = parent.rotation * k.origin_rot;
+                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans + rot * (k.axis * v), rot)
+            } else {
+                let rot = rotate_about(parent.rotation * k.origin_rot, k.code, k.axis, v);
+                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans, rot)
+            };
+        }
+    }
+
     /// World poses of every body.
     pub fn fk(&self, q: &[f64]) -> Vec<Pose> {
         let mut out = vec![Pose::IDENTITY; self.bodies.len()];

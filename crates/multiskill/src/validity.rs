@@ -335,6 +335,8 @@ pub struct Checker<'a> {
     checks: u64,
     /// Per limb slot: what moves with that limb (built on first use).
     moving: [Option<Moving>; 4],
+    /// The configuration whose kinematics `ws` holds (NaN: none yet).
+    ws_q: Vec<f64>,
 }
 
 /// What a limb's joints move: the shapes on the bodies below its first joint, and the
@@ -344,6 +346,11 @@ struct Moving {
     limb: LimbName,
     shapes: Vec<bool>,
     pairs: Vec<(usize, usize)>,
+    /// The moving bodies and shapes, ascending.
+    body_list: Vec<usize>,
+    shape_list: Vec<usize>,
+    /// Per configuration coordinate: not one of the limb's joints.
+    fixed_q: Vec<bool>,
 }
 
 impl Moving {
@@ -357,7 +364,13 @@ impl Moving {
         }
         let shapes: Vec<bool> = h.shapes.iter().map(|s| bodies[s.body]).collect();
         let pairs = h.self_collision_pairs.iter().copied().filter(|&(i, j)| shapes[i] || shapes[j]).collect();
-        Moving { limb, shapes, pairs }
+        let body_list = (0..bodies.len()).filter(|&b| bodies[b]).collect();
+        let shape_list = (0..shapes.len()).filter(|&i| shapes[i]).collect();
+        let mut fixed_q = vec![true; h.nq()];
+        for &j in joints {
+            fixed_q[crate::model::ROOT_NQ + j] = false;
+        }
+        Moving { limb, shapes, pairs, body_list, shape_list, fixed_q }
     }
 }
 
@@ -390,7 +403,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None] }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()] }
     }
 
     /// The model checked.
@@ -454,7 +467,7 @@ impl<'a> Checker<'a> {
     /// malformed `q`.
     pub fn mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         let feet = self.foot_states();
         let com = self.h.com(&self.ws.body_poses);
         Ok(self.classify(&feet, com))
@@ -463,7 +476,7 @@ impl<'a> Checker<'a> {
     /// Whole-body centre of mass of `q` (world frame).
     pub fn com(&mut self, q: &[f64]) -> std::result::Result<DVec3, Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         Ok(self.h.com(&self.ws.body_poses))
     }
 
@@ -472,7 +485,7 @@ impl<'a> Checker<'a> {
     /// (positive inside). An empty polygon and −∞ when no foot supports. For viewers; allocates.
     pub fn support_polygon(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<(Vec<DVec2>, f64), Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         let feet = self.foot_states();
         let support = match mode {
             Some(m) => m.supporting_feet(),
@@ -593,20 +606,20 @@ impl<'a> Checker<'a> {
     }
 
     /// `run`, with the tests that only `moving`'s limb can fail when it is given.
-    fn run_restricted(&mut self, q: &[f64], mode: Option<Mode>, moving: Option<usize>) -> std::result::Result<Mode, Reason> {
+    fn run_restricted(&mut self, q: &[f64], mode: Option<Mode>, moving_slot: Option<usize>) -> std::result::Result<Mode, Reason> {
         self.checks += 1;
         self.well_formed(q)?;
         let h = self.h;
         let o = &self.options;
-        let moving = moving.map(|k| self.moving[k].as_ref().expect("built by check_moving_limb"));
         if o.joint_limits {
-            match moving {
+            match moving_slot.and_then(|k| self.moving[k].as_ref()) {
                 None => check_limits(h, q),
                 Some(m) => crate::limits::check_limb_limits(h, q, m.limb),
             }
             .map_err(|v| self.limit_reason(v))?;
         }
-        self.ws.update(h, q);
+        self.update_ws(q, moving_slot);
+        let moving = moving_slot.map(|k| self.moving[k].as_ref().expect("built by check_moving_limb"));
         let feet = self.foot_states();
         let com = h.com(&self.ws.body_poses);
         let o = &self.options;
@@ -682,6 +695,19 @@ impl<'a> Checker<'a> {
         }
 
         Ok(self.classify(&feet, com))
+    }
+
+    /// The kinematics of `q` into the workspace: only what a limb moves when `q` differs from
+    /// the workspace's configuration in that limb's joints alone.
+    fn update_ws(&mut self, q: &[f64], moving_slot: Option<usize>) {
+        let m = moving_slot.and_then(|k| self.moving[k].as_ref());
+        match m {
+            Some(m) if (0..q.len()).all(|k| !m.fixed_q[k] || q[k] == self.ws_q[k]) => {
+                self.ws.update_subset(self.h, q, &m.body_list, &m.shape_list);
+            }
+            _ => self.ws.update(self.h, q),
+        }
+        self.ws_q.copy_from_slice(q);
     }
 
     fn link_name(&self, shape: usize) -> String {
