@@ -242,6 +242,7 @@ impl ReachTrees {
                 continue;
             }
             if let Some(path) = self.connect(ctx, skill, checker, settings, stats, s_idx, g_idx) {
+                if std::env::var("LAZYDBG").is_ok() { eprintln!("{:?} start {} goal {} checks {}", self.lazy, self.start.len(), self.goal.len(), checker.checks()); }
                 return Some(path);
             }
         }
@@ -329,7 +330,9 @@ fn reach_arm(skill: &dyn Skill) -> crate::model::LimbName {
 /// motion gets to replaces the motions between. A candidate is screened at the search
 /// resolution before its final check (most fail, and fail sooner there); a motion of the
 /// path that is kept unchanged is not re-made. Each returned motion is checked at the final
-/// resolution exactly once.
+/// resolution exactly once. `path` is one from [`ReachTrees::grow`]: when it has more than
+/// one motion, grow has found the direct reach from its start to its end not valid, so that
+/// shortcut (the same motion, made the same way) is not tried again.
 pub fn finish(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, path: Vec<Arc<dyn Motion>>) -> Option<Vec<Arc<dyn Motion>>> {
     let fine = |m: &dyn Motion, checker: &mut Checker| validate_motion(m, checker, &settings.final_resolution).is_ok();
     if !settings.shortcut || path.len() < 2 {
@@ -343,6 +346,9 @@ pub fn finish(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings:
     while i < path.len() {
         let mut advanced = false;
         for j in (i + 1..path.len()).rev() {
+            if i == 0 && j == path.len() - 1 {
+                continue; // the direct reach: known not valid
+            }
             let st = State { q: q.clone(), t: 0.0, mode };
             let Ok(m) = skill.instantiate(ctx, &st, path[j].param()) else { continue };
             if m.eval(1.0, &mut end).is_ok() && validate_motion(m.as_ref(), checker, &settings.resolution).is_ok() && fine(m.as_ref(), checker) {

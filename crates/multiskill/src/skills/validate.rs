@@ -66,6 +66,10 @@ pub struct MotionCheck {
 const MIN_STEP: f64 = 1e-6;
 /// The fraction of the bounds a step aims at (the rate of change varies along a motion).
 const STEP_AIM: f64 = 0.9;
+/// Bisection screening: levels (1 sample, then 2, then 4), at most one screening sample per
+/// this many resolution steps of the first estimate.
+const SCREEN_LEVELS: u32 = 3;
+const SCREEN_SPACING: f64 = 8.0;
 
 /// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
@@ -112,6 +116,18 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
     track(&q, &mut p, &mut poses);
     let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
     let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);
+    // Screen: a few samples spread over the motion in bisection order (1/2, 1/4, 3/4, ...),
+    // so that a motion that collides somewhere is rejected after a few checks instead of a
+    // march up to the collision; the march below then checks at the full resolution.
+    let levels = ((n0 / SCREEN_SPACING).log2().floor().max(0.0) as u32).min(SCREEN_LEVELS);
+    for l in 1..=levels {
+        let den = (1u32 << l) as f64;
+        for k in 0..1u32 << (l - 1) {
+            let s = (2 * k + 1) as f64 / den;
+            motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
+            check(checker, &q, s).map_err(|reason| MotionFailure::Invalid { s, reason })?;
+        }
+    }
     let mut ds = 1.0 / n0;
     let mut s_prev = 0.0f64;
     while s_prev < 1.0 {
