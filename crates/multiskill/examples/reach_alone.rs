@@ -36,7 +36,12 @@ fn main() {
         let mut solved = 0;
         for _ in 0..repeat {
             for seed in 0..seeds {
-                let settings = PlannerSettings { seed, mobility: false, ..Default::default() };
+                let mut settings = PlannerSettings { seed, mobility: false, ..Default::default() };
+                if let Ok(r) = std::env::var("RES") {
+                    let f: f64 = r.parse().unwrap();
+                    settings.resolution.max_travel *= f;
+                    settings.resolution.max_joint *= f;
+                }
                 let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
                 solved += (r.status.code() == "solved") as usize;
                 t.push(r.stats.time_total.as_secs_f64() * 1e3);

@@ -108,3 +108,49 @@ fn concurrent_reach_shortens_the_plan_and_stays_valid() {
     }
     assert!(shorter > 0, "no plan overlapped its reach with the last mobility motion");
 }
+
+#[test]
+fn the_lazy_reach_search_returns_only_validated_motions() {
+    // complex_reach: the straight reach hits the board, so the trees grow and many of their
+    // lazily added edges turn out invalid when a path through them is tried. Whatever was
+    // cut off, each returned path is a chain of valid reach motions from the start posture
+    // to the goal posture, and fewer motions were validated than nodes were added.
+    use multiskill::planner::{PlanStats, ReachTrees};
+    use multiskill::skills::{Reach, Skill};
+    use rand::SeedableRng;
+    let (ctx, start, task) = setup("complex_reach.toml");
+    let skill = Reach::new(multiskill::LimbName::RightArm, Default::default());
+    let settings = PlannerSettings::default();
+    let goal_param = Reach::position_param(task.target, None);
+    let mut goal_q = start.q.clone();
+    skill.instantiate(&ctx, &start, &goal_param).unwrap().eval(1.0, &mut goal_q).unwrap();
+    let (mut cut, mut solved) = (0, 0);
+    for seed in 0..6 {
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        let mut trees = ReachTrees::new(&ctx, &skill, &start, goal_q.clone(), goal_param);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut stats = PlanStats::default();
+        let stop = StopCondition::none();
+        let path = (0..20).find_map(|e| trees.grow(&ctx, &skill, &mut checker, &settings, &mut rng, &stop, e, &mut stats));
+        let Some(path) = path else { continue };
+        solved += 1;
+        let lazy = trees.lazy_stats();
+        cut += lazy.edges_invalid;
+        assert!(path.len() >= 2, "seed {seed}: the direct reach is not valid here");
+        let mut fresh = Checker::new(&ctx.humanoid, &ctx.scene);
+        let mut q = start.q.clone();
+        for (k, m) in path.iter().enumerate() {
+            assert_eq!(m.start(), &q[..], "seed {seed}: motion {k} does not start where the previous ends");
+            validate_motion(m.as_ref(), &mut fresh, &settings.resolution).unwrap_or_else(|f| panic!("seed {seed}: motion {k}: {f}"));
+            m.eval(1.0, &mut q).unwrap();
+        }
+        let h = &ctx.humanoid;
+        let hand = h.frame_pose(&h.fk(&q), h.limb(multiskill::LimbName::RightArm).end_frame).translation;
+        assert!((hand - task.target).length() <= task.tolerance, "seed {seed}: the path ends {} m from the target", (hand - task.target).length());
+        // Lazy: start-tree edges are validated once at most, and only on candidate paths.
+        assert!(lazy.edges_validated < lazy.nodes_added, "seed {seed}: {lazy:?}: not lazy");
+        assert!(lazy.forward_motions + lazy.edges_validated >= lazy.connections, "seed {seed}: {lazy:?}");
+    }
+    assert!(solved >= 5, "{solved}/6 seeds solved");
+    assert!(cut > 0, "no edge was ever found invalid: the test does not exercise the cut-off");
+}

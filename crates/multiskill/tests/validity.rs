@@ -818,3 +818,49 @@ fn urdf_primitive_shapes_model() {
     let mut c = Checker::new(&h, &far);
     assert_eq!(c.check(&q), Ok(()));
 }
+
+#[test]
+fn a_one_limb_check_agrees_with_the_full_check() {
+    // The shelf of examples/complex_reach.toml in front of the standing human: random right
+    // arm postures (joint values within their ranges) collide with it, with the body, break
+    // ball limits, or are valid; the restricted check must say the same as the full one, and
+    // leave the same kinematics in the workspace (it updates only the arm's subtree).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/complex_reach.toml");
+    let scene = Scene::load(&path).unwrap();
+    let h = scene.humanoid.as_ref().unwrap().model.load().unwrap();
+    let q0 = scene.humanoid.as_ref().unwrap().standing(&h);
+    let mode: Mode = "ssff".parse().unwrap();
+    let mut full = Checker::new(&h, &scene);
+    let mut restricted = Checker::new(&h, &scene);
+    restricted.check_in_mode(&q0, mode).expect("the standing pose is valid");
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut valid, mut invalid) = (0, 0);
+    for k in 0..600 {
+        let mut q = q0.clone();
+        for &j in &h.limb(LimbName::RightArm).joints {
+            let joint = &h.joints[j];
+            q[Humanoid::q_index(j)] = rng.random_range(joint.lower..=joint.upper);
+        }
+        if k % 50 == 0 {
+            // Now and then a full check of another posture in between (the workspace then
+            // holds it, and the next restricted check starts from there).
+            restricted.check_in_mode(&q0, mode).unwrap();
+        }
+        let a = full.check_in_mode(&q, mode);
+        let b = restricted.check_moving_limb(&q, Some(mode), LimbName::RightArm);
+        assert_eq!(a.is_ok(), b.is_ok(), "sample {k}: full {a:?}, restricted {b:?}");
+        if a.is_ok() {
+            valid += 1;
+        } else {
+            invalid += 1;
+        }
+        if b.is_ok() {
+            // (A limit failure returns before the kinematics; then the workspace is older.)
+            let fk = h.fk(&q);
+            for (x, y) in restricted.workspace().body_poses.iter().zip(&fk) {
+                assert!(x.translation.distance(y.translation) < 1e-12 && x.rotation.dot(y.rotation).abs() > 1.0 - 1e-12, "sample {k}: stale body pose");
+            }
+        }
+    }
+    assert!(valid > 20 && invalid > 20, "{valid} valid, {invalid} invalid: the test needs both");
+}

@@ -43,9 +43,12 @@ impl RNode {
 pub struct LazyStats {
     /// Nodes added with only their end posture checked.
     pub nodes_added: usize,
-    /// Edges (whole motions) validated when a path through them was a candidate.
+    /// Start-tree edges (whole motions) validated when a path through them was a candidate;
+    /// each at most once.
     pub edges_validated: usize,
-    /// Of those, found invalid (their subtree was cut off).
+    /// Forward motions through the goal tree made and validated at connections.
+    pub forward_motions: usize,
+    /// Edges found invalid, of either kind (their subtree was cut off).
     pub edges_invalid: usize,
     /// Candidate paths (tree connections) tried.
     pub connections: usize,
@@ -242,7 +245,6 @@ impl ReachTrees {
                 continue;
             }
             if let Some(path) = self.connect(ctx, skill, checker, settings, stats, s_idx, g_idx) {
-                if std::env::var("LAZYDBG").is_ok() { eprintln!("{:?} start {} goal {} checks {}", self.lazy, self.start.len(), self.goal.len(), checker.checks()); }
                 return Some(path);
             }
         }
@@ -296,7 +298,7 @@ impl ReachTrees {
         let mut n = Some(g);
         while let Some(i) = n {
             let target = (self.goal[i].pos, self.goal[i].psi);
-            self.lazy.edges_validated += 1;
+            self.lazy.forward_motions += 1;
             let Some((m, end)) = self.motion(ctx, skill, checker, settings, stats, &q, target, true) else {
                 if let Some(c) = prev {
                     self.lazy.edges_invalid += 1;
