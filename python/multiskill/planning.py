@@ -82,7 +82,9 @@ def plan(
     Settings (defaults in ``Plan.settings``): ``k1`` (RRT extensions per manipulation
     expansion), ``k2`` (samples per mobility skill and expansion), ``w_g``, ``w_e``,
     ``w_skill`` (cost weights), ``max_expansions``, ``rrt_step`` (m), ``connect_bias``,
-    ``resolution_m``, ``resolution_deg`` (motion checks), ``shortcut``, ``max_mobility``,
+    ``resolution_m``, ``resolution_deg`` (motion checks), ``reach_resolution_m``,
+    ``reach_resolution_deg`` (motion checks of the reaching search, coarser: every returned
+    motion is re-checked at 5 mm / 0.5°), ``shortcut``, ``max_mobility``,
     ``mobility`` (False: the reaching search alone), ``concurrent`` (a phase in [0, 1): start
     the reach while the last mobility motion runs from that phase on, when valid).
 

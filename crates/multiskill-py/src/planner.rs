@@ -59,6 +59,8 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
             }
             "resolution_m" => s.resolution.max_travel = positive(num("a float (m)")?)?,
             "resolution_deg" => s.resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
+            "reach_resolution_m" => s.reach_resolution.max_travel = positive(num("a float (m)")?)?,
+            "reach_resolution_deg" => s.reach_resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
             "shortcut" => s.shortcut = v.extract::<bool>().map_err(|_| invalid_argument(py, "shortcut: expected a bool"))?,
             "max_mobility" => s.max_mobility = count("an int")?,
             "concurrent" => {
@@ -77,7 +79,7 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, shortcut, max_mobility, mobility, concurrent)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, reach_resolution_m, reach_resolution_deg, shortcut, max_mobility, mobility, concurrent)"
                     ),
                 ))
             }
@@ -100,6 +102,8 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("connect_bias", s.connect_bias)?;
     d.set_item("resolution_m", s.resolution.max_travel)?;
     d.set_item("resolution_deg", s.resolution.max_joint.to_degrees())?;
+    d.set_item("reach_resolution_m", s.reach_resolution.max_travel)?;
+    d.set_item("reach_resolution_deg", s.reach_resolution.max_joint.to_degrees())?;
     d.set_item("final_resolution_m", s.final_resolution.max_travel)?;
     d.set_item("final_resolution_deg", s.final_resolution.max_joint.to_degrees())?;
     d.set_item("shortcut", s.shortcut)?;

@@ -141,7 +141,7 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
         let mut q = start.q.clone();
         for (k, m) in path.iter().enumerate() {
             assert_eq!(m.start(), &q[..], "seed {seed}: motion {k} does not start where the previous ends");
-            validate_motion(m.as_ref(), &mut fresh, &settings.resolution).unwrap_or_else(|f| panic!("seed {seed}: motion {k}: {f}"));
+            validate_motion(m.as_ref(), &mut fresh, &settings.reach_resolution).unwrap_or_else(|f| panic!("seed {seed}: motion {k}: {f}"));
             m.eval(1.0, &mut q).unwrap();
         }
         let h = &ctx.humanoid;

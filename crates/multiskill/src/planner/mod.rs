@@ -58,6 +58,10 @@ pub struct PlannerSettings {
     /// Motion validation resolution during the search, and for the final re-check.
     pub resolution: Resolution,
     pub final_resolution: Resolution,
+    /// Motion validation resolution of the reaching search (RRT edges, shortcut screening);
+    /// coarser than `resolution`: every reach motion returned is checked at
+    /// `final_resolution`, and one that fails there lets the search go on.
+    pub reach_resolution: Resolution,
     /// Shortcut the reach part of the plan (validated).
     pub shortcut: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
@@ -84,6 +88,7 @@ impl Default for PlannerSettings {
             connect_bias: 0.3,
             resolution: Resolution::default(),
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
+            reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },
             shortcut: true,
             max_mobility: 12,
             mobility: true,

@@ -150,7 +150,7 @@ impl ReachTrees {
         let mut end = vec![0.0; q.len()];
         m.eval(1.0, &mut end).ok()?;
         if full {
-            validate_motion(m.as_ref(), checker, &settings.resolution).ok()?;
+            validate_motion(m.as_ref(), checker, &settings.reach_resolution).ok()?;
             stats.motions_valid += 1;
         } else {
             checker.check_in_mode_opt(&end, m.check_mode(1.0)).ok()?;
@@ -173,7 +173,8 @@ impl ReachTrees {
     }
 
     /// Grows the trees by `settings.k1` extensions; on a connection, the reach motions from
-    /// the start posture to the goal posture, every one validated at the search resolution.
+    /// the start posture to the goal posture, every one validated at the search resolution
+    /// (`settings.reach_resolution`).
     #[allow(clippy::too_many_arguments)]
     pub fn grow(
         &mut self,
@@ -281,7 +282,7 @@ impl ReachTrees {
             let m = self.start[i].motion.clone().expect("a start-tree edge has its motion");
             if !self.start[i].edge_valid {
                 self.lazy.edges_validated += 1;
-                if validate_motion(m.as_ref(), checker, &settings.resolution).is_err() {
+                if validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_err() {
                     self.lazy.edges_invalid += 1;
                     cut_off(&mut self.start, i);
                     return None;
@@ -330,7 +331,7 @@ fn reach_arm(skill: &dyn Skill) -> crate::model::LimbName {
 ///
 /// Greedy shortcutting: from each waypoint, the farthest later waypoint that one valid reach
 /// motion gets to replaces the motions between. A candidate is screened at the search
-/// resolution before its final check (most fail, and fail sooner there); a motion of the
+/// resolution (`settings.reach_resolution`) before its final check (most fail, and fail sooner there); a motion of the
 /// path that is kept unchanged is not re-made. Each returned motion is checked at the final
 /// resolution exactly once. `path` is one from [`ReachTrees::grow`]: when it has more than
 /// one motion, grow has found the direct reach from its start to its end not valid, so that
@@ -353,7 +354,7 @@ pub fn finish(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings:
             }
             let st = State { q: q.clone(), t: 0.0, mode };
             let Ok(m) = skill.instantiate(ctx, &st, path[j].param()) else { continue };
-            if m.eval(1.0, &mut end).is_ok() && validate_motion(m.as_ref(), checker, &settings.resolution).is_ok() && fine(m.as_ref(), checker) {
+            if m.eval(1.0, &mut end).is_ok() && validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_ok() && fine(m.as_ref(), checker) {
                 out.push(Arc::from(m));
                 std::mem::swap(&mut q, &mut end);
                 i = j + 1;
@@ -368,7 +369,7 @@ pub fn finish(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings:
             } else {
                 let st = State { q: q.clone(), t: 0.0, mode };
                 let m = skill.instantiate(ctx, &st, path[i].param()).ok()?;
-                if validate_motion(m.as_ref(), checker, &settings.resolution).is_err() {
+                if validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_err() {
                     return None;
                 }
                 Arc::from(m)

@@ -96,10 +96,14 @@ impl Reach {
 
     /// Shoulder centre (world) and arm reach (m) in configuration q.
     fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
+        self.shoulder_at(ctx, &ctx.humanoid.fk(q))
+    }
+
+    /// [`Reach::shoulder`] from the body poses of the configuration.
+    fn shoulder_at(&self, ctx: &Context, poses: &[Pose]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
-        let poses = h.fk(q);
         let limb = h.limb(self.arm);
-        let t_w_base = h.frame_pose(&poses, limb.base_frame);
+        let t_w_base = h.frame_pose(poses, limb.base_frame);
         let chain = ctx.ik.chain(self.arm);
         let (s_b, reach) = match chain.spherical_summary() {
             Some((s, r)) => (s, r),
@@ -154,7 +158,8 @@ impl Skill for Reach {
         let h = &*ctx.humanoid;
         let chain = ctx.ik.chain(self.arm);
         let position_only = p.len == 4 || chain.kind == IkKind::Arm5;
-        let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
+        let poses0 = h.fk(&state.q);
+        let (shoulder, reach, t_w_base) = self.shoulder_at(ctx, &poses0);
         let v = p.as_slice();
         let target_w = DVec3::new(v[0], v[1], v[2]);
         if (target_w - shoulder).length() > reach + self.settings.range_margin {
@@ -165,7 +170,7 @@ impl Skill for Reach {
             )));
         }
         let psi = v[p.len - 1];
-        let t0 = h.limb_target(&h.fk(&state.q), self.arm);
+        let t0 = h.limb_target(&poses0, self.arm);
         let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
         let target_b = if p.len == 7 {
             let rot_w = DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
