@@ -51,6 +51,17 @@ fn main() {
                 nodes.push(r.stats.rrt_nodes as f64);
                 motions.push(r.stats.motions_tried as f64);
                 nsk.push(r.skills.len() as f64);
+                if std::env::var("PROF").is_ok() && seed == 0 {
+                    let mut ch = Checker::new(&h, &scene);
+                    let t = std::time::Instant::now();
+                    let mut n = 0;
+                    for _ in 0..300 {
+                        for s in &r.skills {
+                            n += multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution).unwrap().samples;
+                        }
+                    }
+                    println!("  fine validation: {:.2} µs per sample", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+                }
                 if std::env::var("DETAIL").is_ok() && seed == 0 {
                     let mut ch = Checker::new(&h, &scene);
                     for s in &r.skills {

@@ -337,6 +337,10 @@ pub struct Checker<'a> {
     moving: [Option<Moving>; 4],
     /// The configuration whose kinematics `ws` holds (NaN: none yet).
     ws_q: Vec<f64>,
+    /// The feet of `ws_q`, and the support polygon of the last balance test (for which
+    /// supporting feet), reused while a one-limb check leaves the feet where they are.
+    feet_cache: Option<[FootState; 2]>,
+    hull_cache: Option<([bool; 2], [DVec2; 16], usize)>,
 }
 
 /// What a limb's joints move: the shapes on the bodies below its first joint, and the
@@ -351,6 +355,8 @@ struct Moving {
     shape_list: Vec<usize>,
     /// Per configuration coordinate: not one of the limb's joints.
     fixed_q: Vec<bool>,
+    /// Whether a foot is among the moving bodies.
+    moves_feet: bool,
 }
 
 impl Moving {
@@ -370,7 +376,8 @@ impl Moving {
         for &j in joints {
             fixed_q[crate::model::ROOT_NQ + j] = false;
         }
-        Moving { limb, shapes, pairs, body_list, shape_list, fixed_q }
+        let moves_feet = [LimbName::LeftLeg, LimbName::RightLeg].iter().any(|&l| bodies[h.frames[h.limb(l).end_frame].body]);
+        Moving { limb, shapes, pairs, body_list, shape_list, fixed_q, moves_feet }
     }
 }
 
@@ -403,7 +410,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()] }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None }
     }
 
     /// The model checked.
@@ -618,9 +625,18 @@ impl<'a> Checker<'a> {
             }
             .map_err(|v| self.limit_reason(v))?;
         }
-        self.update_ws(q, moving_slot);
+        let incremental = self.update_ws(q, moving_slot);
         let moving = moving_slot.map(|k| self.moving[k].as_ref().expect("built by check_moving_limb"));
-        let feet = self.foot_states();
+        // Feet and support polygon as before when only a limb that carries no foot moved.
+        let feet_kept = incremental && moving.is_some_and(|m| !m.moves_feet);
+        let feet = match self.feet_cache {
+            Some(f) if feet_kept => f,
+            _ => {
+                let f = self.foot_states();
+                self.feet_cache = Some(f);
+                f
+            }
+        };
         let com = h.com(&self.ws.body_poses);
         let o = &self.options;
 
@@ -645,10 +661,18 @@ impl<'a> Checker<'a> {
         }
 
         if o.balance {
-            let mut pts = [DVec2::ZERO; 8];
-            let n = self.support_corners(&feet, support, &mut pts);
-            let mut hull = [DVec2::ZERO; 16];
-            let m = convex_hull(&mut pts[..n], &mut hull);
+            let (hull, m) = match self.hull_cache {
+                Some((s, hull, m)) if feet_kept && s == support => (hull, m),
+                _ => {
+                    let mut pts = [DVec2::ZERO; 8];
+                    let n = self.support_corners(&feet, support, &mut pts);
+                    let mut hull = [DVec2::ZERO; 16];
+                    let m = convex_hull(&mut pts[..n], &mut hull);
+                    self.hull_cache = Some((support, hull, m));
+                    (hull, m)
+                }
+            };
+            let o = &self.options;
             let p = com.truncate();
             let sd = polygon_signed_distance(&hull[..m], p);
             if !(sd >= o.balance_margin) {
@@ -699,15 +723,23 @@ impl<'a> Checker<'a> {
 
     /// The kinematics of `q` into the workspace: only what a limb moves when `q` differs from
     /// the workspace's configuration in that limb's joints alone.
-    fn update_ws(&mut self, q: &[f64], moving_slot: Option<usize>) {
+    /// Whether the update was such a partial one.
+    fn update_ws(&mut self, q: &[f64], moving_slot: Option<usize>) -> bool {
         let m = moving_slot.and_then(|k| self.moving[k].as_ref());
-        match m {
+        let partial = match m {
             Some(m) if (0..q.len()).all(|k| !m.fixed_q[k] || q[k] == self.ws_q[k]) => {
                 self.ws.update_subset(self.h, q, &m.body_list, &m.shape_list);
+                true
             }
-            _ => self.ws.update(self.h, q),
-        }
+            _ => {
+                self.ws.update(self.h, q);
+                self.feet_cache = None;
+                self.hull_cache = None;
+                false
+            }
+        };
         self.ws_q.copy_from_slice(q);
+        partial
     }
 
     fn link_name(&self, shape: usize) -> String {

@@ -845,6 +845,14 @@ fn a_one_limb_check_agrees_with_the_full_check() {
             // Now and then a full check of another posture in between (the workspace then
             // holds it, and the next restricted check starts from there).
             restricted.check_in_mode(&q0, mode).unwrap();
+        } else if k % 50 == 25 {
+            // Or a check of the body 0.3 m aside (other feet, another support polygon), then
+            // the kinematics of the start posture by another call: nothing of the aside
+            // posture may be reused.
+            let mut aside = q0.clone();
+            aside[0] += 0.3;
+            let _ = restricted.check_in_mode(&aside, mode);
+            restricted.mode(&q0).unwrap();
         }
         let a = full.check_in_mode(&q, mode);
         let b = restricted.check_moving_limb(&q, Some(mode), LimbName::RightArm);
