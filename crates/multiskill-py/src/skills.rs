@@ -163,7 +163,7 @@ impl PySkill {
 
     /// The motion from ``q`` for ``param``. For a reach, ``param`` is a (3,) palm position or
     /// a (4, 4) palm pose in the world frame, with ``psi`` the final orbit angle (None:
-    /// automatic); for a step ``[dx, dy, dyaw]``; for balance ``[dz, dx, dy, yaw, pitch, roll]``.
+    /// automatic; given, every sample takes the interpolated angle or the motion fails there); for a step ``[dx, dy, dyaw]``; for balance ``[dz, dx, dy, yaw, pitch, roll]``.
     #[pyo3(signature = (h, scene, q, param, psi=None, mode=None))]
     #[allow(clippy::too_many_arguments)]
     fn instantiate(

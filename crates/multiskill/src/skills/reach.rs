@@ -34,7 +34,10 @@ impl Default for ReachSettings {
 /// Reach with one arm. Parameters, world frame: `[x, y, z, psi]` (a palm position; the wrist
 /// keeps its angles) or `[x, y, z, rx, ry, rz, psi]` (a palm pose, the rotation as a
 /// rotation vector). `psi` = the final orbit angle, or NaN to choose the feasible one nearest
-/// the current (a 5-DOF arm takes positions only).
+/// the current (a 5-DOF arm takes positions only). The orbit angle goes linearly from the
+/// start's to the final one; with `psi` given, a sample where that angle breaks a joint limit
+/// fails the motion (no search for another ψ per sample); with NaN, such a sample takes the
+/// feasible ψ nearest to it.
 pub struct Reach {
     pub arm: LimbName,
     pub settings: ReachSettings,
