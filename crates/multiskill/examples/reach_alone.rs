@@ -1,6 +1,9 @@
 //! The reaching search alone on the benchmark's arm problems (bench/planner.py's OMPL
 //! comparison), seeds 0..N: medians of time, search time, post time and collision checks.
 //! A development aid: cargo run --release -p multiskill --example reach_alone -- [SEEDS] [REPEAT]
+//! Environment: RES=f scales the reach search resolution by f; DETAIL=1 prints, for seed 0,
+//! each planned motion's samples at the final and search resolutions and its joint travel;
+//! PROF=1 times validation at the final resolution (µs per sample) on seed 0's plan.
 use std::sync::Arc;
 
 use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
@@ -18,7 +21,7 @@ fn main() {
     let seeds: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
     let repeat: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let complex = Scene::load(&root.join("complex_reach.toml")).unwrap();
+    let complex = Scene::load(root.join("complex_reach.toml")).unwrap();
     let text = std::fs::read_to_string(root.join("book_shelf.toml")).unwrap();
     let moved = text.replace("position = [0.0, 0.0]\nyaw_deg = 0.0", "position = [0.30, 0.0]\nyaw_deg = 0.0");
     assert_ne!(moved, text);
@@ -39,8 +42,8 @@ fn main() {
                 let mut settings = PlannerSettings { seed, mobility: false, ..Default::default() };
                 if let Ok(r) = std::env::var("RES") {
                     let f: f64 = r.parse().unwrap();
-                    settings.resolution.max_travel *= f;
-                    settings.resolution.max_joint *= f;
+                    settings.reach_resolution.max_travel *= f;
+                    settings.reach_resolution.max_joint *= f;
                 }
                 let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
                 solved += (r.status.code() == "solved") as usize;
