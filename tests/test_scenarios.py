@@ -274,16 +274,14 @@ def test_smaller_k1_recruits_more_mobility():
     assert sum(1 for m in counts[5] if m > 0) > sum(1 for m in counts[200] if m > 0), counts
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known planner weakness: a state whose k2 mobility samples are all refused by the skills is "
-    "never expanded again; at the root that ends the search at once with target_never_in_range "
-    "(book_shelf seeds 29, 30, 44, 52, 99 in bench/planner.py). Remove this mark when fixed.",
-)
-def test_root_without_a_valid_mobility_sample_is_not_the_end():
-    """With seed 29 the root's eight balance samples in book_shelf are all out of the legs'
-    reach: the planner stops after one expansion, though other samples from the same state
-    would do (every other seed solves the scene)."""
+def test_book_shelf_seeds_that_once_ended_at_the_root_are_solved():
+    """These seeds of book_shelf once ended after one expansion with target_never_in_range:
+    all the root's balance samples were out of the legs' reach, and a state whose samples all
+    failed was never expanded again. Balance samples are now fitted to the legs and the
+    feet, and such a state is expanded again (crates/multiskill/tests/planner.rs tests that
+    mechanism with a skill that refuses its first draws)."""
     scene, h = _load("book_shelf")
-    r = _native._plan(h, scene, seed=29, time_limit=10.0)
-    assert r.status == "solved", (r.status, r.stats)
+    for seed in (29, 30, 44, 52, 99):
+        r = _native._plan(h, scene, seed=seed, time_limit=10.0)
+        assert r.status == "solved", (seed, r.status, r.stats)
+        assert r.stats["expansions"] > 1, (seed, r.stats)

@@ -82,10 +82,12 @@ def plan(
     Settings (defaults in ``Plan.settings``): ``k1`` (RRT extensions per manipulation
     expansion), ``k2`` (samples per mobility skill and expansion), ``w_g``, ``w_e``,
     ``w_skill`` (cost weights), ``max_expansions``, ``rrt_step`` (m), ``connect_bias``,
-    ``resolution_m``, ``resolution_deg`` (motion checks), ``shortcut``, ``max_mobility``,
-    ``mobility`` (False: the reaching search alone), ``max_repeat`` (most motions of one
-    mobility skill in a row, 0 = no bound; one step of a foot at a time), ``sample_attempts``
-    (draws per produced mobility motion at most), ``concurrent`` (a phase in [0, 1): start
+    ``resolution_m``, ``resolution_deg`` (motion checks of the mobility search),
+    ``reach_resolution_m``, ``reach_resolution_deg`` (motion checks of the reaching search;
+    both coarse: every returned motion is re-checked at 5 mm / 0.5°), ``shortcut``,
+    ``max_mobility``, ``mobility`` (False: the reaching search alone), ``max_repeat`` (most
+    motions of one mobility skill in a row, 0 = no bound; one step of a foot at a time),
+    ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``concurrent`` (a phase in [0, 1): start
     the reach while the last mobility motion runs from that phase on, when valid).
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.

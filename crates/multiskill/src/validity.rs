@@ -12,7 +12,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::collision::{first_floor_collision, first_obstacle_collision, first_self_collision, Workspace};
+use crate::collision::{first_floor_collision, first_obstacle_collision, Workspace};
 use crate::error::{Error, Result};
 use crate::limits::{check_limits, LimitViolation};
 use crate::math::{DVec2, DVec3, Pose};
@@ -333,6 +333,52 @@ pub struct Checker<'a> {
     /// body or anything it carries), exempt from the floor test while that foot supports.
     shape_foot: Vec<Option<u8>>,
     checks: u64,
+    /// Per limb slot: what moves with that limb (built on first use).
+    moving: [Option<Moving>; 4],
+    /// The configuration whose kinematics `ws` holds (NaN: none yet).
+    ws_q: Vec<f64>,
+    /// The feet of `ws_q`, and the support polygon of the last balance test (for which
+    /// supporting feet), reused while a one-limb check leaves the feet where they are.
+    feet_cache: Option<[FootState; 2]>,
+    hull_cache: Option<([bool; 2], [DVec2; 16], usize)>,
+}
+
+/// What a limb's joints move: the shapes on the bodies below its first joint, and the
+/// self-collision pairs with at least one of them.
+#[derive(Debug, Clone)]
+struct Moving {
+    limb: LimbName,
+    shapes: Vec<bool>,
+    pairs: Vec<(usize, usize)>,
+    /// The moving bodies and shapes, ascending.
+    body_list: Vec<usize>,
+    shape_list: Vec<usize>,
+    /// Per configuration coordinate: not one of the limb's joints.
+    fixed_q: Vec<bool>,
+    /// Whether a foot is among the moving bodies.
+    moves_feet: bool,
+}
+
+impl Moving {
+    fn new(h: &Humanoid, limb: LimbName) -> Moving {
+        let joints = &h.limb(limb).joints;
+        // Joint j moves body j + 1; bodies come after their parents.
+        let mut bodies = vec![false; h.bodies.len()];
+        for b in 0..h.bodies.len() {
+            let by_joint = b > 0 && joints.contains(&(b - 1));
+            bodies[b] = by_joint || h.bodies[b].parent.is_some_and(|p| bodies[p]);
+        }
+        let shapes: Vec<bool> = h.shapes.iter().map(|s| bodies[s.body]).collect();
+        let pairs = h.self_collision_pairs.iter().copied().filter(|&(i, j)| shapes[i] || shapes[j]).collect();
+        let body_list = (0..bodies.len()).filter(|&b| bodies[b]).collect();
+        let shape_list = (0..shapes.len()).filter(|&i| shapes[i]).collect();
+        let mut fixed_q = vec![true; h.nq()];
+        for &j in joints {
+            fixed_q[crate::model::ROOT_NQ + j] = false;
+        }
+        let moves_feet = [LimbName::LeftLeg, LimbName::RightLeg].iter().any(|&l| bodies[h.frames[h.limb(l).end_frame].body]);
+        Moving { limb, shapes, pairs, body_list, shape_list, fixed_q, moves_feet }
+    }
 }
 
 impl<'a> Checker<'a> {
@@ -364,7 +410,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0 }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None }
     }
 
     /// The model checked.
@@ -404,6 +450,18 @@ impl<'a> Checker<'a> {
         self.run(q, mode).map(|_| ())
     }
 
+    /// [`Checker::check_in_mode_opt`] of a configuration that differs from one already found
+    /// valid (under the same mode) only in `limb`'s joints: the limits, collisions and floor
+    /// contacts that those joints cannot change are not tested again (support and balance
+    /// are). The caller answers for the premise; motion validation checks it per sample.
+    pub fn check_moving_limb(&mut self, q: &[f64], mode: Option<Mode>, limb: LimbName) -> std::result::Result<(), Reason> {
+        let slot = Mode::slot(limb);
+        if self.moving[slot].is_none() {
+            self.moving[slot] = Some(Moving::new(self.h, limb));
+        }
+        self.run_restricted(q, mode, Some(slot)).map(|_| ())
+    }
+
     /// [`Checker::check`] and, when valid, the configuration's mode, for one kinematics pass.
     pub fn check_and_mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
         self.run(q, None)
@@ -416,7 +474,7 @@ impl<'a> Checker<'a> {
     /// malformed `q`.
     pub fn mode(&mut self, q: &[f64]) -> std::result::Result<Mode, Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         let feet = self.foot_states();
         let com = self.h.com(&self.ws.body_poses);
         Ok(self.classify(&feet, com))
@@ -425,7 +483,7 @@ impl<'a> Checker<'a> {
     /// Whole-body centre of mass of `q` (world frame).
     pub fn com(&mut self, q: &[f64]) -> std::result::Result<DVec3, Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         Ok(self.h.com(&self.ws.body_poses))
     }
 
@@ -434,7 +492,7 @@ impl<'a> Checker<'a> {
     /// (positive inside). An empty polygon and −∞ when no foot supports. For viewers; allocates.
     pub fn support_polygon(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<(Vec<DVec2>, f64), Reason> {
         self.well_formed(q)?;
-        self.ws.update(self.h, q);
+        self.update_ws(q, None);
         let feet = self.foot_states();
         let support = match mode {
             Some(m) => m.supporting_feet(),
@@ -551,15 +609,34 @@ impl<'a> Checker<'a> {
     }
 
     fn run(&mut self, q: &[f64], mode: Option<Mode>) -> std::result::Result<Mode, Reason> {
+        self.run_restricted(q, mode, None)
+    }
+
+    /// `run`, with the tests that only `moving`'s limb can fail when it is given.
+    fn run_restricted(&mut self, q: &[f64], mode: Option<Mode>, moving_slot: Option<usize>) -> std::result::Result<Mode, Reason> {
         self.checks += 1;
         self.well_formed(q)?;
         let h = self.h;
         let o = &self.options;
         if o.joint_limits {
-            check_limits(h, q).map_err(|v| self.limit_reason(v))?;
+            match moving_slot.and_then(|k| self.moving[k].as_ref()) {
+                None => check_limits(h, q),
+                Some(m) => crate::limits::check_limb_limits(h, q, m.limb),
+            }
+            .map_err(|v| self.limit_reason(v))?;
         }
-        self.ws.update(h, q);
-        let feet = self.foot_states();
+        let incremental = self.update_ws(q, moving_slot);
+        let moving = moving_slot.map(|k| self.moving[k].as_ref().expect("built by check_moving_limb"));
+        // Feet and support polygon as before when only a limb that carries no foot moved.
+        let feet_kept = incremental && moving.is_some_and(|m| !m.moves_feet);
+        let feet = match self.feet_cache {
+            Some(f) if feet_kept => f,
+            _ => {
+                let f = self.foot_states();
+                self.feet_cache = Some(f);
+                f
+            }
+        };
         let com = h.com(&self.ws.body_poses);
         let o = &self.options;
 
@@ -584,10 +661,18 @@ impl<'a> Checker<'a> {
         }
 
         if o.balance {
-            let mut pts = [DVec2::ZERO; 8];
-            let n = self.support_corners(&feet, support, &mut pts);
-            let mut hull = [DVec2::ZERO; 16];
-            let m = convex_hull(&mut pts[..n], &mut hull);
+            let (hull, m) = match self.hull_cache {
+                Some((s, hull, m)) if feet_kept && s == support => (hull, m),
+                _ => {
+                    let mut pts = [DVec2::ZERO; 8];
+                    let n = self.support_corners(&feet, support, &mut pts);
+                    let mut hull = [DVec2::ZERO; 16];
+                    let m = convex_hull(&mut pts[..n], &mut hull);
+                    self.hull_cache = Some((support, hull, m));
+                    (hull, m)
+                }
+            };
+            let o = &self.options;
             let p = com.truncate();
             let sd = polygon_signed_distance(&hull[..m], p);
             if !(sd >= o.balance_margin) {
@@ -612,26 +697,49 @@ impl<'a> Checker<'a> {
                 }
             }
             let shape_foot = &self.shape_foot;
-            if let Some((i, depth)) =
-                first_floor_collision(h, &self.ws, tol, |i| shape_foot[i].is_some_and(|k| support[k as usize]))
+            if let Some((i, depth)) = first_floor_collision(h, &self.ws, tol, |i| {
+                shape_foot[i].is_some_and(|k| support[k as usize]) || moving.is_some_and(|m| !m.shapes[i])
+            })
             {
                 return Err(Reason::FloorCollision { link: self.link_name(i), depth });
             }
         }
 
         if o.self_collision {
-            if let Some((i, j)) = first_self_collision(h, &self.ws) {
+            let pairs = moving.map_or(&h.self_collision_pairs[..], |m| &m.pairs[..]);
+            if let Some((i, j)) = pairs.iter().copied().find(|&(i, j)| crate::collision::shapes_intersect(h, &self.ws, i, j)) {
                 return Err(Reason::SelfCollision { link_a: self.link_name(i), link_b: self.link_name(j) });
             }
         }
 
         if o.obstacles {
-            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |_| false) {
+            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
                 return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
             }
         }
 
         Ok(self.classify(&feet, com))
+    }
+
+    /// The kinematics of `q` into the workspace: only what a limb moves when `q` differs from
+    /// the workspace's configuration in that limb's joints alone.
+    /// Whether the update was such a partial one.
+    fn update_ws(&mut self, q: &[f64], moving_slot: Option<usize>) -> bool {
+        let m = moving_slot.and_then(|k| self.moving[k].as_ref());
+        let partial = match m {
+            Some(m) if (0..q.len()).all(|k| !m.fixed_q[k] || q[k] == self.ws_q[k]) => {
+                self.ws.update_subset(self.h, q, &m.body_list, &m.shape_list);
+                true
+            }
+            _ => {
+                self.ws.update(self.h, q);
+                self.feet_cache = None;
+                self.hull_cache = None;
+                false
+            }
+        };
+        self.ws_q.copy_from_slice(q);
+        partial
     }
 
     fn link_name(&self, shape: usize) -> String {

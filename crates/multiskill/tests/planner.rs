@@ -108,3 +108,151 @@ fn concurrent_reach_shortens_the_plan_and_stays_valid() {
     }
     assert!(shorter > 0, "no plan overlapped its reach with the last mobility motion");
 }
+
+#[test]
+fn the_lazy_reach_search_returns_only_validated_motions() {
+    // complex_reach: the straight reach hits the board, so the trees grow and many of their
+    // lazily added edges turn out invalid when a path through them is tried. Whatever was
+    // cut off, each returned path is a chain of valid reach motions from the start posture
+    // to the goal posture, and fewer motions were validated than nodes were added.
+    use multiskill::planner::{PlanStats, ReachTrees};
+    use multiskill::skills::{Reach, Skill};
+    use rand::SeedableRng;
+    let (ctx, start, task) = setup("complex_reach.toml");
+    let skill = Reach::new(multiskill::LimbName::RightArm, Default::default());
+    let settings = PlannerSettings::default();
+    let goal_param = Reach::position_param(task.target, None);
+    let mut goal_q = start.q.clone();
+    skill.instantiate(&ctx, &start, &goal_param).unwrap().eval(1.0, &mut goal_q).unwrap();
+    let (mut cut, mut solved) = (0, 0);
+    for seed in 0..6 {
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        let mut trees = ReachTrees::new(&ctx, &skill, &start, goal_q.clone(), goal_param);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut stats = PlanStats::default();
+        let stop = StopCondition::none();
+        let path = (0..20).find_map(|e| trees.grow(&ctx, &skill, &mut checker, &settings, &mut rng, &stop, e, &mut stats));
+        let Some(path) = path else { continue };
+        solved += 1;
+        let lazy = trees.lazy_stats();
+        cut += lazy.edges_invalid;
+        assert!(path.len() >= 2, "seed {seed}: the direct reach is not valid here");
+        let mut fresh = Checker::new(&ctx.humanoid, &ctx.scene);
+        let mut q = start.q.clone();
+        for (k, m) in path.iter().enumerate() {
+            assert_eq!(m.start(), &q[..], "seed {seed}: motion {k} does not start where the previous ends");
+            validate_motion(m.as_ref(), &mut fresh, &settings.reach_resolution).unwrap_or_else(|f| panic!("seed {seed}: motion {k}: {f}"));
+            m.eval(1.0, &mut q).unwrap();
+        }
+        let h = &ctx.humanoid;
+        let hand = h.frame_pose(&h.fk(&q), h.limb(multiskill::LimbName::RightArm).end_frame).translation;
+        assert!((hand - task.target).length() <= task.tolerance, "seed {seed}: the path ends {} m from the target", (hand - task.target).length());
+        // Lazy: start-tree edges are validated once at most, and only on candidate paths.
+        assert!(lazy.edges_validated < lazy.nodes_added, "seed {seed}: {lazy:?}: not lazy");
+        assert!(lazy.forward_motions + lazy.edges_validated >= lazy.connections, "seed {seed}: {lazy:?}");
+    }
+    assert!(solved >= 5, "{solved}/6 seeds solved");
+    assert!(cut > 0, "no edge was ever found invalid: the test does not exercise the cut-off");
+}
+
+/// Balance that refuses its first `refuse` instantiations: a state whose mobility samples are
+/// all refused, as the root of some seeds once was.
+struct Refusing {
+    inner: multiskill::skills::Balance,
+    refuse: usize,
+    calls: Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl multiskill::skills::Skill for Refusing {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn kind(&self) -> multiskill::skills::SkillKind {
+        self.inner.kind()
+    }
+    fn explorative(&self) -> bool {
+        self.inner.explorative()
+    }
+    fn param_space(&self) -> &multiskill::skills::ParamSpace {
+        self.inner.param_space()
+    }
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        self.inner.applicable(ctx, state)
+    }
+    fn sample(&self, ctx: &Context, state: &State, goal: &multiskill::skills::Goal, rng: &mut rand_chacha::ChaCha8Rng) -> multiskill::skills::Param {
+        self.inner.sample(ctx, state, goal, rng)
+    }
+    fn instantiate(&self, ctx: &Context, state: &State, p: &multiskill::skills::Param) -> Result<Box<dyn multiskill::skills::Motion>, multiskill::skills::SkillFailure> {
+        if self.calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed) < self.refuse {
+            return Err(multiskill::skills::SkillFailure::NotApplicable("refused by the test".into()));
+        }
+        self.inner.instantiate(ctx, state, p)
+    }
+}
+
+fn with_refusing_balance(task: &Task, refuse: usize) -> Vec<Box<dyn multiskill::skills::Skill>> {
+    with_refusing_balance_counted(task, refuse, Default::default())
+}
+
+fn with_refusing_balance_counted(task: &Task, refuse: usize, calls: Arc<std::sync::atomic::AtomicUsize>) -> Vec<Box<dyn multiskill::skills::Skill>> {
+    default_skills(task)
+        .into_iter()
+        .map(|s| -> Box<dyn multiskill::skills::Skill> {
+            if s.name() == "balance" {
+                Box::new(Refusing { inner: multiskill::skills::Balance::new(Default::default()), refuse, calls: calls.clone() })
+            } else {
+                s
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn a_state_whose_samples_are_all_refused_is_expanded_again() {
+    // book_shelf needs mobility; at the root only balance applies (both feet support).
+    let (ctx, start, task) = setup("book_shelf.toml");
+    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, ..Default::default() };
+    // Every draw of the root's first expansion (k2 = 4) and of its next is refused.
+    let r = plan(&ctx, &with_refusing_balance(&task, 8), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::Solved, "{:?}", r.stats);
+    assert!(r.stats.expansions >= 3, "the root was expanded {} times", r.stats.expansions);
+    // Refused more often than the retries allow: a status, not a hang.
+    let r = plan(&ctx, &with_refusing_balance(&task, 1_000_000), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::TargetNeverInRange);
+    assert!(r.stats.expansions <= 10, "{} expansions", r.stats.expansions);
+}
+
+#[test]
+fn refused_draws_are_drawn_again_up_to_the_attempts() {
+    let (ctx, start, task) = setup("book_shelf.toml");
+    // k2 = 4, 3 attempts: the root may draw 12; the first 6 are refused, so it draws on until
+    // half of k2 is produced (2 more), and no re-expansion is needed.
+    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 3, max_expansions: 2, ..Default::default() };
+    let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let r = plan(&ctx, &with_refusing_balance_counted(&task, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
+    assert!(r.stats.tree_states > 1, "no child after the refused draws: {:?}", r.stats);
+    // The second expansion stops at its first draw (the expansion limit): 8 draws in all.
+    assert_eq!(calls.load(std::sync::atomic::Ordering::Relaxed), 8, "{:?}", r.stats);
+    // With one attempt, the same refusals leave the root barren: it is expanded again.
+    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, max_expansions: 3, ..Default::default() };
+    let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let r = plan(&ctx, &with_refusing_balance_counted(&task, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.stats.tree_states, 1 + 2, "{:?}", r.stats); // draws 7 and 8 of the second expansion
+}
+
+#[test]
+fn a_foot_does_not_step_twice_in_a_row_and_balance_at_most_twice() {
+    let (ctx, start, task) = setup("human_marker.toml");
+    let skills = default_skills(&task);
+    for seed in 0..4 {
+        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+        assert_eq!(r.status, Status::Solved, "seed {seed}");
+        let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
+        for w in names.windows(2) {
+            assert!(!(w[0] == "step" && w[1] == "step"), "seed {seed}: {names:?}");
+        }
+        for w in names.windows(3) {
+            assert!(!(w[0] == "balance" && w[1] == "balance" && w[2] == "balance"), "seed {seed}: {names:?}");
+        }
+    }
+}

@@ -62,6 +62,10 @@ pub struct PlannerSettings {
     /// certifies the plan.
     pub resolution: Resolution,
     pub final_resolution: Resolution,
+    /// Motion validation resolution of the reaching search (RRT edges, shortcut screening);
+    /// coarser than `resolution`: every reach motion returned is checked at
+    /// `final_resolution`, and one that fails there lets the search go on.
+    pub reach_resolution: Resolution,
     /// Shortcut the reach part of the plan (validated).
     pub shortcut: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
@@ -98,6 +102,7 @@ impl Default for PlannerSettings {
             // the multi-step scenes took two to three times as long, with the same success.
             resolution: Resolution { max_travel: 0.03, max_joint: 3f64.to_radians() },
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
+            reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },
             shortcut: true,
             max_mobility: 12,
             mobility: true,
@@ -407,7 +412,13 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         chain_nodes.reverse();
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
                         let tp = Instant::now();
-                        let reach = if settings.shortcut { rrt::shortcut(ctx, skill.as_ref(), &mut checker, settings, path) } else { path };
+                        // Shortcut, and validated at the final resolution (None: it fails there).
+                        let Some(reach) = rrt::finish(ctx, skill.as_ref(), &mut checker, settings, path) else {
+                            stats.time_post += tp.elapsed();
+                            requeue = true;
+                            continue;
+                        };
+                        let fine: Vec<*const ()> = reach.iter().map(|m| Arc::as_ptr(m) as *const ()).collect();
                         let mut reach = reach.into_iter();
                         match (settings.concurrent, chain.pop(), reach.next()) {
                             (Some(from), Some(last), Some(first_reach)) => {
@@ -424,8 +435,10 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             (_, last, first_reach) => chain.extend(last.into_iter().chain(first_reach)),
                         }
                         chain.extend(reach);
-                        // Independent re-check at the final resolution.
-                        let failed = chain.iter().position(|m| validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_err());
+                        // Independent re-check at the final resolution (of what `finish` has not checked).
+                        let failed = chain.iter().position(|m| {
+                            !fine.contains(&(Arc::as_ptr(m) as *const ())) && validate_motion(m.as_ref(), &mut checker, &settings.final_resolution).is_err()
+                        });
                         stats.time_post += tp.elapsed();
                         if let Some(i) = failed {
                             stats.recheck_failures += 1;

@@ -34,7 +34,10 @@ impl Default for ReachSettings {
 /// Reach with one arm. Parameters, world frame: `[x, y, z, psi]` (a palm position; the wrist
 /// keeps its angles) or `[x, y, z, rx, ry, rz, psi]` (a palm pose, the rotation as a
 /// rotation vector). `psi` = the final orbit angle, or NaN to choose the feasible one nearest
-/// the current (a 5-DOF arm takes positions only).
+/// the current (a 5-DOF arm takes positions only). The orbit angle goes linearly from the
+/// start's to the final one; with `psi` given, a sample where that angle breaks a joint limit
+/// fails the motion (no search for another ψ per sample); with NaN, such a sample takes the
+/// feasible ψ nearest to it.
 pub struct Reach {
     pub arm: LimbName,
     pub settings: ReachSettings,
@@ -96,10 +99,14 @@ impl Reach {
 
     /// Shoulder centre (world) and arm reach (m) in configuration q.
     fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
+        self.shoulder_at(ctx, &ctx.humanoid.fk(q))
+    }
+
+    /// [`Reach::shoulder`] from the body poses of the configuration.
+    fn shoulder_at(&self, ctx: &Context, poses: &[Pose]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
-        let poses = h.fk(q);
         let limb = h.limb(self.arm);
-        let t_w_base = h.frame_pose(&poses, limb.base_frame);
+        let t_w_base = h.frame_pose(poses, limb.base_frame);
         let chain = ctx.ik.chain(self.arm);
         let (s_b, reach) = match chain.spherical_summary() {
             Some((s, r)) => (s, r),
@@ -154,7 +161,8 @@ impl Skill for Reach {
         let h = &*ctx.humanoid;
         let chain = ctx.ik.chain(self.arm);
         let position_only = p.len == 4 || chain.kind == IkKind::Arm5;
-        let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
+        let poses0 = h.fk(&state.q);
+        let (shoulder, reach, t_w_base) = self.shoulder_at(ctx, &poses0);
         let v = p.as_slice();
         let target_w = DVec3::new(v[0], v[1], v[2]);
         if (target_w - shoulder).length() > reach + self.settings.range_margin {
@@ -165,7 +173,7 @@ impl Skill for Reach {
             )));
         }
         let psi = v[p.len - 1];
-        let t0 = h.limb_target(&h.fk(&state.q), self.arm);
+        let t0 = h.limb_target(&poses0, self.arm);
         let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
         let target_b = if p.len == 7 {
             let rot_w = DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
@@ -205,6 +213,7 @@ impl Skill for Reach {
             psi0,
             dpsi: crate::ik::subproblems::wrap_angle(psi1 - psi0),
             position_only,
+            fixed_psi: !psi.is_nan(),
             end_frame: h.limb(self.arm).end_frame,
         }))
     }
@@ -219,6 +228,10 @@ pub struct ReachMotion {
     psi0: f64,
     dpsi: f64,
     position_only: bool,
+    /// The parameter gave ψ: every sample takes the interpolated ψ itself, and a sample
+    /// where it breaks a limit fails (no ψ search per sample). Automatic ψ (NaN): the
+    /// feasible ψ nearest the interpolated one.
+    fixed_psi: bool,
     end_frame: usize,
 }
 
@@ -237,7 +250,12 @@ impl Motion for ReachMotion {
         // Seed the branch choice with the joint-space blend of the end postures, so that each
         // sample picks the branch the motion is on.
         seed_blend(&self.base.humanoid, self.arm, &self.base.start, &self.base.end, sigma, q);
-        solve_sample(&self.base, self.arm, &target, self.psi0 + self.dpsi * sigma, s, q)
+        let psi = self.psi0 + self.dpsi * sigma;
+        if self.fixed_psi {
+            let b = &self.base;
+            return b.ik.solve(&b.humanoid, self.arm, &target, OrbitChoice::Fixed(psi), q).map(|_| ()).map_err(|failure| SkillFailure::Ik { s, failure });
+        }
+        solve_sample(&self.base, self.arm, &target, psi, s, q)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         out[0] = self.end_frame;
@@ -245,5 +263,8 @@ impl Motion for ReachMotion {
     }
     fn check_mode(&self, _s: f64) -> Option<Mode> {
         Some(self.base.start_mode)
+    }
+    fn moving_limb(&self) -> Option<LimbName> {
+        Some(self.arm)
     }
 }

@@ -1,7 +1,8 @@
 //! Motion validation (DESIGN §6): a motion is valid when its samples are, at a resolution
-//! bounded in end-effector travel and in joint change. The step adapts: it halves where the
-//! motion moves faster than the bounds allow, so the bounds hold between every pair of
-//! consecutive samples. Allocation happens once per call (two configurations), none per sample.
+//! bounded in end-effector travel and in joint change. The step adapts: each one is sized
+//! from the last one's rate of change to just within the bounds, and one that goes over a
+//! bound is retried shorter, so the bounds hold between every pair of consecutive samples.
+//! Allocation happens once per call (two configurations), none per sample.
 
 use super::{Motion, SkillFailure};
 use crate::math::Pose;
@@ -63,6 +64,12 @@ pub struct MotionCheck {
 }
 
 const MIN_STEP: f64 = 1e-6;
+/// The fraction of the bounds a step aims at (the rate of change varies along a motion).
+const STEP_AIM: f64 = 0.9;
+/// Bisection screening: levels (1 sample, then 2, then 4), at most one screening sample per
+/// this many resolution steps of the first estimate.
+const SCREEN_LEVELS: u32 = 3;
+const SCREEN_SPACING: f64 = 8.0;
 
 /// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
@@ -84,44 +91,76 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         .check_in_mode_opt(&q_prev, motion.check_mode(0.0))
         .map_err(|reason| MotionFailure::Invalid { s: 0.0, reason })?;
     let mut samples = 1usize;
+    // A motion that moves one limb only: once the start is valid, a sample that differs from
+    // it only in that limb's joints (verified here) needs only what they move re-tested.
+    let limb = motion.moving_limb().filter(|_| motion.check_mode(0.0).is_some());
+    let mut fixed = vec![true; if limb.is_some() { nq } else { 0 }];
+    if let Some(l) = limb {
+        for &j in &h.limb(l).joints {
+            fixed[ROOT_NQ + j] = false;
+        }
+    }
+    let start = motion.start();
+    let check = |checker: &mut Checker, q: &[f64], s: f64| match limb {
+        Some(l) if motion.check_mode(s) == motion.check_mode(0.0) && (0..nq).all(|k| !fixed[k] || q[k] == start[k]) => {
+            checker.check_moving_limb(q, motion.check_mode(s), l)
+        }
+        _ => checker.check_in_mode_opt(q, motion.check_mode(s)),
+    };
 
     // First step from the end points' difference; refined where the motion is faster.
     motion.eval(1.0, &mut q).map_err(|failure| MotionFailure::Skill { s: 1.0, failure })?;
     // The end first: a motion that ends invalid (the common failure of sampled motions) is
     // rejected after one check instead of a march.
-    checker.check_in_mode_opt(&q, motion.check_mode(1.0)).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
+    check(checker, &q, 1.0).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
     track(&q, &mut p, &mut poses);
     let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
     let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);
+    // Screen: a few samples spread over the motion in bisection order (1/2, 1/4, 3/4, ...),
+    // so that a motion that collides somewhere is rejected after a few checks instead of a
+    // march up to the collision; the march below then checks at the full resolution.
+    let levels = ((n0 / SCREEN_SPACING).log2().floor().max(0.0) as u32).min(SCREEN_LEVELS);
+    for l in 1..=levels {
+        let den = (1u32 << l) as f64;
+        for k in 0..1u32 << (l - 1) {
+            let s = (2 * k + 1) as f64 / den;
+            motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
+            check(checker, &q, s).map_err(|reason| MotionFailure::Invalid { s, reason })?;
+        }
+    }
     let mut ds = 1.0 / n0;
     let mut s_prev = 0.0f64;
     while s_prev < 1.0 {
         let s = (s_prev + ds).min(1.0);
         motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
         let (joint, which) = joint_change(&q_prev, &q);
-        let refine = |ds: &mut f64| -> bool {
+        // A step over a bound is retried shorter: scaled to where the bound would just hold
+        // if the motion were uniform over the step, at most half, at least a tenth.
+        let refine = |ds: &mut f64, over: f64| -> bool {
             if s - s_prev <= MIN_STEP {
                 return false;
             }
-            *ds = 0.5 * (s - s_prev);
+            *ds = (s - s_prev) * (STEP_AIM / over).clamp(0.1, 0.5);
             true
         };
+        let joint_ratio = joint / res.max_joint;
         if joint > res.max_joint * (1.0 + 1e-9) {
-            if refine(&mut ds) {
+            if refine(&mut ds, joint_ratio) {
                 continue;
             }
             return Err(MotionFailure::Discontinuous { s: s_prev, joint: which, jump: joint });
         }
         // Check first (it computes the kinematics the travel bound needs); the end was
         // checked already.
-        let checked = if s >= 1.0 { Ok(()) } else { checker.check_in_mode_opt(&q, motion.check_mode(s)) };
+        let checked = if s >= 1.0 { Ok(()) } else { check(checker, &q, s) };
         match &checked {
             Ok(()) if s < 1.0 => positions(h, &checker.workspace().body_poses, &frames[..nf], &mut p),
             _ => track(&q, &mut p, &mut poses),
         }
         let travel = (0..=nf).map(|k| p_prev[k].distance(p[k])).fold(0.0, f64::max);
+        let travel_ratio = travel / res.max_travel;
         if travel > res.max_travel * (1.0 + 1e-9) {
-            if refine(&mut ds) {
+            if refine(&mut ds, travel_ratio) {
                 continue;
             }
             if checked.is_ok() {
@@ -130,11 +169,15 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         }
         checked.map_err(|reason| MotionFailure::Invalid { s, reason })?;
         samples += 1;
+        let s_prev_old = s_prev;
         s_prev = s;
         std::mem::swap(&mut q_prev, &mut q);
         p_prev = p;
-        // Grow back after a refinement, up to the first estimate.
-        ds = (ds * 2.0).min(1.0 / n0);
+        // The next step from this one's rate of change (at most twice as long, and no
+        // longer than the first estimate): close to the bounds without going over them.
+        let used = s - s_prev_old;
+        let ratio = joint_ratio.max(travel_ratio);
+        ds = (used * if ratio > 0.0 { (STEP_AIM / ratio).min(2.0) } else { 2.0 }).min(1.0 / n0);
     }
     Ok(MotionCheck { samples })
 }
