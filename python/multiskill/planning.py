@@ -87,7 +87,8 @@ def plan(
     both coarse: every returned motion is re-checked at 5 mm / 0.5°), ``shortcut``,
     ``max_mobility``, ``mobility`` (False: the reaching search alone), ``max_repeat`` (most
     motions of one mobility skill in a row, 0 = no bound; one step of a foot at a time),
-    ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``concurrent`` (a phase in [0, 1): start
+    ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``refills``
+    (rounds of one more expansion of every live state when the queue runs dry), ``concurrent`` (a phase in [0, 1): start
     the reach while the last mobility motion runs from that phase on, when valid).
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.

@@ -211,15 +211,24 @@ fn with_refusing_balance_counted(task: &Task, refuse: usize, calls: Arc<std::syn
 fn a_state_whose_samples_are_all_refused_is_expanded_again() {
     // book_shelf needs mobility; at the root only balance applies (both feet support).
     let (ctx, start, task) = setup("book_shelf.toml");
-    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, ..Default::default() };
+    // No refills: only the re-expansion of a barren state is at work.
+    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, refills: 0, ..Default::default() };
     // Every draw of the root's first expansion (k2 = 4) and of its next is refused.
     let r = plan(&ctx, &with_refusing_balance(&task, 8), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::Solved, "{:?}", r.stats);
     assert!(r.stats.expansions >= 3, "the root was expanded {} times", r.stats.expansions);
-    // Refused more often than the retries allow: a status, not a hang.
+    // Refused more often than the retries allow: a status, not a hang (1 + 4 retries).
     let r = plan(&ctx, &with_refusing_balance(&task, 1_000_000), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::TargetNeverInRange);
-    assert!(r.stats.expansions <= 10, "{} expansions", r.stats.expansions);
+    assert_eq!(r.stats.expansions, 5);
+    // Refills: when Q runs dry every live state is expanded once more, 8 rounds by default.
+    let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, ..Default::default() };
+    let r = plan(&ctx, &with_refusing_balance(&task, 1_000_000), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::TargetNeverInRange);
+    assert_eq!(r.stats.expansions, 5 + s.refills);
+    // Refused for longer than the retries, then no more: the refills carry the search on.
+    let r = plan(&ctx, &with_refusing_balance(&task, 4 * 7), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::Solved, "{:?}", r.stats);
 }
 
 #[test]

@@ -39,6 +39,8 @@ pub struct PlannerSettings {
     pub k1: usize,
     /// Sampled motions per mobility skill and expansion (the paper's k2).
     pub k2: usize,
+    /// Rounds of one more expansion for every live state when Q runs dry (0: end there).
+    pub refills: usize,
     /// Most draws per mobility skill and expansion, × k2: beyond k2 draws only while fewer
     /// than k2 / 2 motions were produced (the skill refused the parameters).
     pub sample_attempts: usize,
@@ -86,9 +88,10 @@ impl Default for PlannerSettings {
     fn default() -> Self {
         PlannerSettings {
             k1: 60,
-            k2: 8,
+            k2: 4,
             sample_attempts: 4,
-            w_g: 5.0,
+            refills: 8,
+            w_g: 8.0,
             w_e: 0.01,
             w_skill: 0.2,
             seed: 0,
@@ -322,7 +325,24 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
     queue.push(Entry { f: f0, node: 0 });
     let mut ever_in_range = false;
     let mut status = Status::Exhausted;
-    'search: while let Some(Entry { node: x, .. }) = queue.pop() {
+    let mut refills = 0;
+    'search: loop {
+        // Q ran dry (every state expanded, its children all refused or failed): each live
+        // state gets one more expansion, with fresh samples, a bounded number of rounds;
+        // otherwise a few unlucky draws end a search that more samples would finish.
+        if queue.is_empty() && refills < settings.refills {
+            refills += 1;
+            for (i, n) in nodes.iter().enumerate() {
+                if n.validated && !in_dead_subtree(&nodes, i) {
+                    let f = n.cost
+                        + settings.w_g * shoulder_distance(ctx, &n.state.q, task.target)
+                        + settings.w_e * n.spent as f64
+                        + settings.w_skill * (n.barren + refills) as f64;
+                    queue.push(Entry { f, node: i });
+                }
+            }
+        }
+        let Some(Entry { node: x, .. }) = queue.pop() else { break };
         if let Some(s) = stop.check(stats.expansions) {
             status = s;
             break;
@@ -514,8 +534,8 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         if m.eval(1.0, &mut q1).is_err() || checker.check_in_mode_opt(&q1, m.check_mode(1.0)).is_err() {
                             continue;
                         }
-                        let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
                         let cost = nodes[x].cost + m.length() + settings.w_skill;
+                        let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
                         let f = cost + settings.w_g * shoulder_distance(ctx, &child.q, task.target);
                         nodes.push(Node {
                             state: child,
