@@ -23,7 +23,8 @@ with `settings={"mobility": False}` and OMPL's RRTConnect plans in the 7 right-a
 (bounds: the joint limits) with a validity callback that writes the 7 values into the
 standing configuration and returns `scene.check(h, q, mode="ssff").valid` — our own
 validity check, called from Python. OMPL's checking resolution is set to 1° of joint-space
-distance, ours is 1 cm of palm travel / 1° per joint. Reported: both median times, both
+distance; ours searches at 2 cm of palm travel / 2° per joint (`reach_resolution`) and
+checks every returned motion at 5 mm / 0.5°, which OMPL does not. Reported: both median times, both
 collision-check counts (ours: `stats["collision_checks"]`, which includes the shortcut and
 the final fine re-check; OMPL: callback calls), the ratio, and the callback's own cost
 measured separately (µs per call on OMPL's kind of samples × calls), so that the share of
