@@ -325,6 +325,11 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
     queue.push(Entry { f: f0, node: 0 });
     let mut ever_in_range = false;
     let mut status = Status::Exhausted;
+    // The priority of a state going back into Q: the paper's f, plus w_skill per time it
+    // went back for want of samples (`retries`), so that such states wait their turn.
+    let priority = |n: &Node, retries: usize| {
+        n.cost + settings.w_g * shoulder_distance(ctx, &n.state.q, task.target) + settings.w_e * n.spent as f64 + settings.w_skill * retries as f64
+    };
     let mut refills = 0;
     'search: loop {
         // Q ran dry (every state expanded, its children all refused or failed): each live
@@ -334,11 +339,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
             refills += 1;
             for (i, n) in nodes.iter().enumerate() {
                 if n.validated && !in_dead_subtree(&nodes, i) {
-                    let f = n.cost
-                        + settings.w_g * shoulder_distance(ctx, &n.state.q, task.target)
-                        + settings.w_e * n.spent as f64
-                        + settings.w_skill * (n.barren + refills) as f64;
-                    queue.push(Entry { f, node: i });
+                    queue.push(Entry { f: priority(n, n.barren + refills), node: i });
                 }
             }
         }
@@ -359,12 +360,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                 let parent = nodes[x].parent.expect("a child has a parent");
                 if nodes[parent].barren < BARREN_RETRIES {
                     nodes[parent].barren += 1;
-                    let pq = &nodes[parent].state.q;
-                    let f = nodes[parent].cost
-                        + settings.w_g * shoulder_distance(ctx, pq, task.target)
-                        + settings.w_e * nodes[parent].spent as f64
-                        + settings.w_skill * nodes[parent].barren as f64;
-                    queue.push(Entry { f, node: parent });
+                    queue.push(Entry { f: priority(&nodes[parent], nodes[parent].barren), node: parent });
                 }
                 continue;
             }
@@ -564,11 +560,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
             requeue = true;
         }
         if requeue {
-            let f = nodes[x].cost
-                + settings.w_g * shoulder_distance(ctx, &state.q, task.target)
-                + settings.w_e * nodes[x].spent as f64
-                + settings.w_skill * nodes[x].barren as f64;
-            queue.push(Entry { f, node: x });
+            queue.push(Entry { f: priority(&nodes[x], nodes[x].barren), node: x });
         }
     }
     if queue.is_empty() && status == Status::Exhausted && !ever_in_range {
