@@ -257,12 +257,9 @@ fn balance_keeps_the_feet_and_switches_support_modes() {
 
 #[test]
 fn lowering_and_bending_keep_the_feet_and_choose_the_knee_orbit_within_limits() {
-    // The paper's §2.3 remark (7-DOF legs open when the root goes down) does not reproduce
-    // with this model's anatomical ankle cone: in a 7-DOF leg the knee orbit turns the tibia
-    // about its own axis by the same angle, and the elliptic ankle cone couples that turn with
-    // dorsiflexion, so opening the knees never relieves the ankle here (see the IK notes).
-    // What must hold: lowering and bending motions keep the feet, stay within limits, and
-    // end exactly where the interval method says the feasible set ends.
+    // From the standing pose (feet parallel) the feasible knee orbit stays centred on ψ = 0
+    // as the root goes down: the legs open only when the feet turn out (next test). What must
+    // hold here: lowering and bending motions keep the feet and stay within limits.
     let ctx = ctx("human");
     let h = &*ctx.humanoid;
     let standing = state(&ctx, h.standing.clone());
@@ -281,4 +278,75 @@ fn lowering_and_bending_keep_the_feet_and_choose_the_knee_orbit_within_limits() 
         deepest = dz;
     }
     assert!(deepest <= -0.11, "the human cannot lower its pelvis 11 cm with a forward bend (deepest {deepest})");
+}
+
+/// The standing human with both feet turned out by `deg` about their soles (as people
+/// stand), by leg IK; the pelvis as before.
+fn toe_out(ctx: &Context, deg: f64) -> Vec<f64> {
+    use multiskill::ik::{IkTarget, OrbitChoice};
+    let h = &*ctx.humanoid;
+    let mut q = h.standing.clone();
+    for (leg, side) in [(LimbName::LeftLeg, 1.0), (LimbName::RightLeg, -1.0)] {
+        let target = h.limb_target(&h.fk(&q), leg) * multiskill::math::Pose::from_rotation(multiskill::math::DQuat::from_rotation_z(side * deg.to_radians()));
+        ctx.ik.solve(h, leg, &IkTarget::Pose(target), OrbitChoice::Intervals { preferred: 0.0 }, &mut q).unwrap();
+    }
+    q
+}
+
+#[test]
+fn lowering_the_root_opens_the_legs_when_the_feet_turn_out() {
+    // §2.3: "the automatic opening of the legs (for avoiding ankle joint limits) when the root
+    // joint is lowered". With the feet turned out, the knee flexes best over the toes: as the
+    // pelvis goes down the ankle cone forbids the knee straight ahead (ψ = 0), and the orbit
+    // angle nearest the previous one that the limits allow moves outward (ψ > 0 is outward on
+    // both sides). With parallel feet the feasible set stays centred on ψ = 0: no opening.
+    use multiskill::ik::{IkTarget, OrbitChoice};
+    let ctx = ctx("human");
+    let h = &*ctx.humanoid;
+    let bal = Balance::new(BalanceSettings::default());
+    let legs = [LimbName::LeftLeg, LimbName::RightLeg];
+    for (deg, opens) in [(20.0, true), (0.0, false)] {
+        let start = state(&ctx, toe_out(&ctx, deg));
+        let feet0 = [frame_pos(h, &start.q, "left_foot"), frame_pos(h, &start.q, "right_foot")];
+        let mut last = [0.0f64; 2];
+        for dz in [-0.04, -0.08, -0.12, -0.15] {
+            // Straight down, the hips a little back (the knees go forward).
+            let m = bal.instantiate(&ctx, &start, &Param::new(&[dz, -0.05, 0.0, 0.0, 0.0, 0.0])).unwrap_or_else(|f| panic!("{deg}° dz {dz}: {f}"));
+            let mut checker = Checker::new(h, &ctx.scene);
+            validate_motion(m.as_ref(), &mut checker, &Resolution::default()).unwrap_or_else(|f| panic!("{deg}° dz {dz}: {f}"));
+            let mut q = vec![0.0; h.nq()];
+            m.eval(1.0, &mut q).unwrap();
+            let moved = (frame_pos(h, &q, "left_foot") - feet0[0]).length().max((frame_pos(h, &q, "right_foot") - feet0[1]).length());
+            assert!(moved < 1e-9, "{deg}° dz {dz}: feet moved {moved} m");
+            for (k, &leg) in legs.iter().enumerate() {
+                let psi = ctx.ik.orbit_angle(leg, &q).unwrap();
+                assert!(psi >= last[k] - 1e-6, "{deg}° dz {dz} {leg:?}: ψ went back from {} to {psi}", last[k]);
+                last[k] = psi;
+                if !opens {
+                    assert!(psi.abs() < 1e-6, "{deg}° dz {dz} {leg:?}: ψ = {psi} with parallel feet");
+                }
+            }
+        }
+        if opens {
+            for (k, &leg) in legs.iter().enumerate() {
+                assert!(last[k] > 0.15, "{deg}°: the {leg:?} knee opened only to ψ = {}", last[k]);
+            }
+            // The knees (the shank bodies' origins) end well apart, more than at the start.
+            let knees = |q: &[f64]| {
+                let p = h.fk(q);
+                let b = |name| p[h.bodies.iter().position(|b| b.name == name).unwrap()].translation;
+                (b("l_shank") - b("r_shank")).truncate().length()
+            };
+            // And it is the ankle's limit that forbids the knee straight ahead down there.
+            let m = bal.instantiate(&ctx, &start, &Param::new(&[-0.15, -0.05, 0.0, 0.0, 0.0, 0.0])).unwrap();
+            let mut q = vec![0.0; h.nq()];
+            m.eval(1.0, &mut q).unwrap();
+            assert!(knees(&q) > knees(&start.q) + 0.05, "knees {} m apart, {} at the start", knees(&q), knees(&start.q));
+            for leg in legs {
+                let target = h.limb_target(&h.fk(&q), leg);
+                let mut q2 = q.clone();
+                assert!(ctx.ik.solve(h, leg, &IkTarget::Pose(target), OrbitChoice::Fixed(0.0), &mut q2).is_err(), "{leg:?}: ψ = 0 is feasible");
+            }
+        }
+    }
 }

@@ -1,8 +1,9 @@
 //! The balance skill (paper §2.3): the root moves to a new pose (lower, shifted, turned,
 //! bent forward) while leg IK keeps both feet where they are; the support mode follows the
 //! centre of mass along the motion (a foot is free when the COM is over the other sole
-//! alone: Fig. 6, `ssff` → `fsff`). With 7-DOF legs the knee orbit opens the legs when the
-//! root goes down and the ankles reach their limits.
+//! alone: Fig. 6, `ssff` → `fsff`). With 7-DOF legs and the feet turned out, the knee orbit
+//! opens the legs when the root goes down and the ankles reach their limits (the orbit angle
+//! nearest the previous one that the limits allow moves outward).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
