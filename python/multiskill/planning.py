@@ -88,7 +88,8 @@ def plan(
     ``max_mobility``, ``mobility`` (False: the reaching search alone), ``max_repeat`` (most
     motions of one mobility skill in a row, 0 = no bound; one step of a foot at a time),
     ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``refills``
-    (rounds of one more expansion of every live state when the queue runs dry), ``concurrent`` (a phase in [0, 1): start
+    (rounds of one more expansion of every live state when the queue runs dry),
+    ``merge_mobility`` (merge consecutive balance motions of the plan into one when valid), ``concurrent`` (a phase in [0, 1): start
     the reach while the last mobility motion runs from that phase on, when valid).
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.

@@ -78,11 +78,12 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
             "max_repeat" => s.max_repeat = count("an int")?,
             "sample_attempts" => s.sample_attempts = count("an int")?,
             "refills" => s.refills = count("an int")?,
+            "merge_mobility" => s.merge_mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "merge_mobility: expected a bool"))?,
             other => {
                 return Err(invalid_argument(
                     py,
                     format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, reach_resolution_m, reach_resolution_deg, shortcut, max_mobility, mobility, max_repeat, sample_attempts, refills, concurrent)"
+                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, reach_resolution_m, reach_resolution_deg, shortcut, max_mobility, mobility, max_repeat, sample_attempts, refills, merge_mobility, concurrent)"
                     ),
                 ))
             }
@@ -115,6 +116,7 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     d.set_item("max_repeat", s.max_repeat)?;
     d.set_item("sample_attempts", s.sample_attempts)?;
     d.set_item("refills", s.refills)?;
+    d.set_item("merge_mobility", s.merge_mobility)?;
     d.set_item("concurrent", s.concurrent)?;
     Ok(d)
 }

@@ -265,3 +265,32 @@ fn a_foot_does_not_step_twice_in_a_row_and_balance_at_most_twice() {
         }
     }
 }
+
+#[test]
+fn merged_balance_motions_shorten_the_plan_and_keep_it_continuous_and_valid() {
+    let (ctx, start, task) = setup("table_reach.toml");
+    let skills = default_skills(&task);
+    let fine = multiskill::skills::Resolution { max_travel: 0.003, max_joint: 0.3f64.to_radians() };
+    let mut fewer = 0;
+    for seed in 0..5 {
+        let merged = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+        let plain = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, merge_mobility: false, ..Default::default() }, &StopCondition::none());
+        assert_eq!(merged.status, Status::Solved, "seed {seed}");
+        assert_eq!(plain.status, Status::Solved, "seed {seed}");
+        // The same search: merging only rewrites the solution it found.
+        assert_eq!(merged.stats.expansions, plain.stats.expansions, "seed {seed}");
+        assert!(merged.skills.len() <= plain.skills.len(), "seed {seed}");
+        fewer += usize::from(merged.skills.len() < plain.skills.len());
+        // Each motion starts where the previous one ended (a merged motion ends within 1e-9
+        // of the pair it replaces: a re-made IK solution, equal up to rounding), and is valid.
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        let mut end = start.q.clone();
+        for s in &merged.skills {
+            let gap = s.motion.start().iter().zip(&end).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(gap <= 1e-9, "seed {seed}: {} starts {gap} away from where the plan is", s.skill());
+            validate_motion(s.motion.as_ref(), &mut checker, &fine).unwrap_or_else(|f| panic!("seed {seed}: {} {f}", s.skill()));
+            s.motion.eval(1.0, &mut end).unwrap();
+        }
+    }
+    assert!(fewer > 0, "no plan had two balance motions to merge");
+}

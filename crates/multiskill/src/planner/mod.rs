@@ -79,6 +79,9 @@ pub struct PlannerSettings {
     /// a row can go further than one (its region is relative to the current root); three
     /// were seldom needed and tripled the plateaus of the multi-step scenes.
     pub max_repeat: usize,
+    /// Merge consecutive motions of one mobility skill in the returned plan when one motion
+    /// of the skill does the same (validated at the final resolution).
+    pub merge_mobility: bool,
     /// Beyond the paper: start the reach while the last mobility motion runs, from this
     /// phase of it (e.g. 0.5), when the composite is valid. `None`: in sequence.
     pub concurrent: Option<f64>,
@@ -110,6 +113,7 @@ impl Default for PlannerSettings {
             max_mobility: 12,
             mobility: true,
             max_repeat: 2,
+            merge_mobility: true,
             concurrent: None,
         }
     }
@@ -420,12 +424,19 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         while let Some(i) = n {
                             if let Some(m) = &nodes[i].motion {
                                 chain.push(m.clone());
-                                chain_nodes.push(i);
+                                chain_nodes.push(Some(i));
                             }
                             n = nodes[i].parent;
                         }
                         chain.reverse();
                         chain_nodes.reverse();
+                        // Motions already validated at the final resolution (merged ones, then
+                        // the reach motions `finish` returns): the re-check skips them.
+                        let mut fine: Vec<*const ()> = Vec::new();
+                        if settings.merge_mobility {
+                            merge_repeats(ctx, skills, &mut checker, settings, &mut chain, &mut chain_nodes);
+                            fine.extend(chain_nodes.iter().zip(&chain).filter(|(n, _)| n.is_none()).map(|(_, m)| Arc::as_ptr(m) as *const ()));
+                        }
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
                         let tp = Instant::now();
                         // Shortcut, and validated at the final resolution (None: it fails there).
@@ -434,7 +445,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             requeue = true;
                             continue;
                         };
-                        let fine: Vec<*const ()> = reach.iter().map(|m| Arc::as_ptr(m) as *const ()).collect();
+                        fine.extend(reach.iter().map(|m| Arc::as_ptr(m) as *const ()));
                         let mut reach = reach.into_iter();
                         match (settings.concurrent, chain.pop(), reach.next()) {
                             (Some(from), Some(last), Some(first_reach)) => {
@@ -461,7 +472,8 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             // Rare: a sample between the search's checks fails. Keep searching;
                             // a mobility motion that fails takes its state and subtree out
                             // (else the same chain would be found again and again).
-                            if let Some(&bad) = chain_nodes.get(i) {
+                            // (A merged motion has no state, but it passed this very check.)
+                            if let Some(&Some(bad)) = chain_nodes.get(i) {
                                 nodes[bad].dead = true;
                                 continue 'search;
                             }
@@ -568,6 +580,48 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
     }
     stats.tree_states = nodes.len();
     finish(status, Vec::new(), stats, Vec::new(), checker.checks())
+}
+
+/// Beyond the paper, a post-pass: two consecutive motions of one mobility skill become one
+/// when the skill can give the parameter between their ends, the merged motion ends exactly
+/// where the second did (same configuration and mode) and it is valid at the final
+/// resolution. The greedy search often bends first and shifts the weight next; one motion
+/// does both. A merged motion is not tied to a tree state (`chain_nodes` gets `None`).
+fn merge_repeats(
+    ctx: &Context,
+    skills: &[Box<dyn Skill>],
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    chain: &mut Vec<Arc<dyn Motion>>,
+    chain_nodes: &mut Vec<Option<usize>>,
+) {
+    let mut i = 0;
+    while i + 1 < chain.len() {
+        let (a, b) = (&chain[i], &chain[i + 1]);
+        let merged = (a.skill() == b.skill())
+            .then(|| skills.iter().find(|s| s.name() == a.skill() && s.kind() == SkillKind::Mobility))
+            .flatten()
+            .and_then(|skill| {
+                let from = State { q: a.start().to_vec(), t: 0.0, mode: a.start_mode() };
+                let mut end_b = vec![0.0; from.q.len()];
+                b.eval(1.0, &mut end_b).ok()?;
+                let p = skill.param_between(ctx, &from, &end_b)?;
+                let m = skill.instantiate(ctx, &from, &p).ok()?;
+                let mut end = vec![0.0; end_b.len()];
+                m.eval(1.0, &mut end).ok()?;
+                let same = m.end_mode() == b.end_mode() && end.iter().zip(&end_b).all(|(x, y)| (x - y).abs() <= 1e-9);
+                (same && validate_motion(m.as_ref(), checker, &settings.final_resolution).is_ok()).then(|| Arc::<dyn Motion>::from(m))
+            });
+        match merged {
+            Some(m) => {
+                chain[i] = m;
+                chain.remove(i + 1);
+                chain_nodes[i] = None;
+                chain_nodes.remove(i + 1);
+            }
+            None => i += 1,
+        }
+    }
 }
 
 fn in_dead_subtree(nodes: &[Node], mut x: usize) -> bool {

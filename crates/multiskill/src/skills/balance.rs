@@ -188,6 +188,18 @@ impl Skill for Balance {
         Balance::feet_on_floor(ctx, &state.q).is_ok()
     }
 
+    /// The inverse of `target_root`: the root's displacement in the start's heading frame
+    /// and its rotation relative to the start as yaw, pitch, roll.
+    fn param_between(&self, _ctx: &Context, from: &State, to: &[f64]) -> Option<Param> {
+        let r0 = Humanoid::root_pose(&from.q);
+        let r1 = Humanoid::root_pose(to);
+        let fwd = r0.rotation * DVec3::X;
+        let heading = DQuat::from_rotation_z(fwd.y.atan2(fwd.x));
+        let d = heading.inverse() * (r1.translation - r0.translation);
+        let (yaw, pitch, roll) = (r0.rotation.inverse() * r1.rotation).to_euler(glam::EulerRot::ZYX);
+        Some(Param::new(&[d.z, d.x, d.y, yaw, pitch, roll]))
+    }
+
     /// A third of the samples put the centre of mass over one foot (to free the other for a
     /// step); the rest move the shoulders towards the target: shift and turn towards it, lower
     /// and bend forward when it is low or far, with the hips going back as far as the centre

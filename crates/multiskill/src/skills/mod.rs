@@ -241,6 +241,12 @@ pub trait Skill: Send + Sync {
     fn repeat_is_redundant(&self) -> bool {
         false
     }
+    /// The parameter of this skill's motion from `from` to configuration `to`, when the
+    /// skill can say (balance: the root's relative pose). The planner uses it to merge two
+    /// consecutive motions of the skill into one. `None`: no merging.
+    fn param_between(&self, _ctx: &Context, _from: &State, _to: &[f64]) -> Option<Param> {
+        None
+    }
     fn param_space(&self) -> &ParamSpace;
     /// Whether the skill can take control in `state`.
     fn applicable(&self, ctx: &Context, state: &State) -> bool;
