@@ -317,7 +317,8 @@ const COM_SAMPLING_MARGIN: f64 = 0.03;
 
 /// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass lands at
 /// `goal` (on the floor), or, without one, inside the polygon of both soles when the shift
-/// would take it out. False when there is no polygon. The prediction: the bodies above the
+/// would take it out. False when the polygon is too small to hold it with the margin. The
+/// prediction: the bodies above the
 /// hips move with the root, the legs (whose ends stay) by half of its travel; validity has the
 /// exact centre of mass, this only spares most samples a certain failure.
 fn com_over_support(h: &Humanoid, poses: &[Pose], r0: &Pose, heading: DQuat, goal: Option<DVec2>, v: &mut [f64; 6]) -> bool {
