@@ -213,8 +213,9 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     let (elbows, ne) = setup.elbows;
     let sign = s7.orbit_sign;
     let mut need_sampling = false;
-    for &theta in elbows.iter().take(ne) {
-        let (v, r0) = s7.orbit_frame(theta, setup.p_3, setup.p_target);
+    for (ei, _) in elbows.iter().enumerate().take(ne) {
+        let fr = &setup.frames[ei];
+        let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
         let sh = &s7.shoulder;
         // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
         let n_sh = LinearRotation::new(DMat3::from_quat(sh.pre.inverse()), v, sign, DMat3::from_quat(r0 * sh.post.inverse()));
@@ -223,7 +224,6 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
         } else {
             need_sampling = true;
         }
-        let k3 = s7.o3.rotation * crate::math::axis_rotation(s7.elbow_axis, theta);
         if let (Some(r_last), IkKind::Arm7 | IkKind::Leg7) = (setup.r_last, chain.kind) {
             let wr = &s7.wrist;
             // Wrist: pre⁻¹·K3⁻¹·r0⁻¹·R(v, −sψ)·R_last·post⁻¹.

@@ -315,7 +315,14 @@ impl Spherical7 {
             }
             Err(by) => return Err(IkFailure::OutOfReach { by }),
         };
-        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall })
+        let mut frames = [ElbowFrame::NONE; 2];
+        for (f, &theta) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)) {
+            let (v, r0) = self.orbit_frame(theta, p_3, p_target);
+            let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+            let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
+            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow };
+        }
+        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -335,17 +342,24 @@ impl Spherical7 {
             }
         };
         let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
-        'elbow: for &theta in elbows.iter().take(ne) {
+        'elbow: for (ei, &theta) in elbows.iter().enumerate().take(ne) {
+            let fr = &setup.frames[ei];
             let mut vals = [0.0; 7];
-            vals[3] = theta;
-            // The elbow hinge.
-            if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
-                fail(IkFailure::Limit(e), &mut failure);
-                continue;
+            // The elbow hinge (mapped into its range once per target).
+            match fr.elbow {
+                Some(e) => vals[3] = e,
+                None => {
+                    vals[3] = theta;
+                    if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
+                        fail(IkFailure::Limit(e), &mut failure);
+                    }
+                    continue;
+                }
             }
-            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
-            let r_3last = setup.r_last.map(|r_last| (r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, vals[3])).inverse() * r_last);
+            // Only the turn about v depends on ψ.
+            let turn = axis_rotation(fr.v, self.orbit_sign * psi);
+            let r_b2 = turn * fr.r0;
+            let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
             let mut other_balls = false;
             for ball in balls {
@@ -462,9 +476,10 @@ impl Spherical7 {
     /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
     pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
         let (elbows, ne) = setup.elbows;
-        for &theta in elbows.iter().take(ne) {
-            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
+        for (ei, &theta) in elbows.iter().enumerate().take(ne) {
+            let fr = &setup.frames[ei];
+            let turn = axis_rotation(fr.v, self.orbit_sign * psi);
+            let r_b2 = turn * fr.r0;
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
             for s in sh.iter().take(ns) {
                 let mut vals = [0.0; 7];
@@ -476,8 +491,7 @@ impl Spherical7 {
                         f(&vals);
                     }
                     Some(r_last) => {
-                        let r_b3 = r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, theta);
-                        let r_3last = r_b3.inverse() * r_last;
+                        let r_3last = fr.r0k3_inv * (turn.conjugate() * r_last);
                         let (wr, nw) = self.wrist.solve(r_3last, seed[4]);
                         for w in wr.iter().take(nw) {
                             vals[4..7].copy_from_slice(w);
@@ -674,4 +688,23 @@ pub(crate) struct Setup {
     pub position_only: bool,
     pub elbows: ([f64; 2], usize),
     pub shortfall: f64,
+    /// Per elbow branch, what does not depend on ψ (computed once per target).
+    pub frames: [ElbowFrame; 2],
+}
+
+/// The ψ-independent part of one elbow branch: the orbit axis `v`, the shoulder rotation at
+/// ψ = 0 (`r0`), the elbow's rotation `k3 = O3·R(axis, θ)` and `(r0·k3)⁻¹`; the elbow angle
+/// mapped into its range (nearest the seed), `None` when outside it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ElbowFrame {
+    pub v: DVec3,
+    pub r0: DQuat,
+    pub k3: DQuat,
+    pub r0k3_inv: DQuat,
+    pub elbow: Option<f64>,
+}
+
+impl ElbowFrame {
+    const NONE: ElbowFrame =
+        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None };
 }

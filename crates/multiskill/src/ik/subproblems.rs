@@ -76,29 +76,67 @@ impl ThreeAxis {
         let n = self.pre.inverse() * r * self.post.inverse();
         let nm = DMat3::from_quat(n);
         let q = nm * self.c;
-        let (sols, count) = two_axis(self.a, self.b, self.c, q);
+        let (a, b, c) = (self.a, self.b, self.c);
         let mut out = [[0.0; 3]; 2];
-        if count == 0 {
+        // Subproblem 2 for R(a, α)·R(b, β)·c = q (as `two_axis`), keeping the intersection
+        // points z = R(b, β)·c and cos β, sin β for γ.
+        let ab = a.dot(b);
+        let den = ab * ab - 1.0;
+        let (aq, bp) = (a.dot(q), b.dot(c));
+        let x1 = (ab * bp - aq) / den;
+        let x2 = (ab * aq - bp) / den;
+        let axb = a.cross(b);
+        let n2 = axb.length_squared();
+        let rem = c.length_squared() - x1 * x1 - x2 * x2 - 2.0 * x1 * x2 * ab;
+        let scale = c.length_squared().max(1e-300);
+        if rem < -1e-10 * scale {
             return (out, 0);
         }
-        // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
-        let singular = {
-            let z = DQuat::from_axis_angle(self.b, sols[0].1) * self.c;
-            z.cross(self.a).length() < 1e-9
+        let x3 = (rem.max(0.0) / n2).sqrt();
+        let count = if x3 == 0.0 { 1 } else { 2 };
+        // β: the turn about b from c to z (subproblem 1, with its cosine and sine kept).
+        let cp = c - b * b.dot(c);
+        let z0 = a * x1 + b * x2;
+        let z_of = |sign: f64| z0 + axb * (sign * x3);
+        let beta_of = |z: DVec3| {
+            let zp = z - b * b.dot(z);
+            let (y, x) = (b.dot(cp.cross(zp)), cp.dot(zp));
+            let rr = (x * x + y * y).sqrt();
+            (y.atan2(x), x / rr, y / rr)
         };
-        let mut k = 0;
-        let m = if singular { 1 } else { count };
-        for s in sols.iter().take(m) {
-            let (alpha, beta) = if singular { (alpha_hint, sols[0].1) } else { *s };
-            let rab = DQuat::from_axis_angle(self.a, alpha) * DQuat::from_axis_angle(self.b, beta);
-            let rc = rab.inverse() * n;
-            // γ: turn of a vector perpendicular to c.
-            let perp = self.c.any_orthonormal_vector();
-            let gamma = rotation_angle_to(self.c, perp, rc * perp);
-            out[k] = [alpha, beta, gamma];
-            k += 1;
+        // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
+        let z1 = z_of(1.0);
+        if z1.cross(a).length() < 1e-9 {
+            let beta = beta_of(z1).0;
+            out[0] = self.gamma_slow(n, alpha_hint, beta);
+            return (out, 1);
         }
-        (out, k)
+        let nta = nm.transpose() * a;
+        let bxa = b.cross(a);
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate().take(count) {
+            let z = if k == 0 { z1 } else { z_of(sign) };
+            let (beta, cb, sb) = beta_of(z);
+            let alpha = rotation_angle_to(a, z, q);
+            // Nᵀa = R(c, −γ)·R(b, −β)·a: γ by subproblem 1 about c, unless R(b, −β)·a is
+            // nearly along c (close to the singular pose), where another vector is better.
+            let u = a * cb - bxa * sb + b * (ab * (1.0 - cb));
+            out[k] = if u.cross(c).length_squared() > 1e-2 {
+                [alpha, beta, -rotation_angle_to(c, u, nta)]
+            } else {
+                self.gamma_slow(n, alpha, beta)
+            };
+        }
+        (out, count)
+    }
+
+    /// (α, β, γ) with γ from the rotation left after R(a, α)·R(b, β).
+    #[inline]
+    fn gamma_slow(&self, n: DQuat, alpha: f64, beta: f64) -> [f64; 3] {
+        let rab = DQuat::from_axis_angle(self.a, alpha) * DQuat::from_axis_angle(self.b, beta);
+        let rc = rab.inverse() * n;
+        // γ: turn of a vector perpendicular to c.
+        let perp = self.c.any_orthonormal_vector();
+        [alpha, beta, rotation_angle_to(self.c, perp, rc * perp)]
     }
 }
 
