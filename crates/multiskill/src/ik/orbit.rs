@@ -145,14 +145,66 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
         *v = g(x(i));
     }
+    // The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
+    // the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
+    // end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
+    // when the false-position point stalls.
     let bisect = |g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64| -> f64 {
         let pos = glo > 0.0;
+        let mut flo = glo;
+        let mut fhi = g(hi);
+        if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
+            fhi = f64::NAN; // no usable values: plain bisection
+        }
+        let mut side = 0i32;
+        let mut iters = 0;
+        let mut slow = 0;
         while hi - lo > 1e-13 {
-            let mid = 0.5 * (lo + hi);
-            if (g(mid) > 0.0) == pos {
+            iters += 1;
+            let w = hi - lo;
+            let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
+            if !(mid > lo && mid < hi) {
+                mid = 0.5 * (lo + hi);
+            }
+            let gm = g(mid);
+            if gm == 0.0 {
+                return mid;
+            }
+            if (gm > 0.0) == pos {
                 lo = mid;
+                flo = gm;
+                if side == -1 {
+                    fhi *= 0.5;
+                }
+                side = -1;
             } else {
                 hi = mid;
+                fhi = gm;
+                if side == 1 {
+                    flo *= 0.5;
+                }
+                side = 1;
+            }
+            if !flo.is_finite() || !fhi.is_finite() {
+                fhi = f64::NAN;
+            }
+            // Two false-position steps in a row that did not halve the bracket: bisect once.
+            slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
+            if slow >= 2 && !fhi.is_nan() {
+                slow = 0;
+                let m2 = 0.5 * (lo + hi);
+                let g2 = g(m2);
+                if g2 == 0.0 {
+                    return m2;
+                }
+                if (g2 > 0.0) == pos {
+                    lo = m2;
+                    flo = g2;
+                } else {
+                    hi = m2;
+                    fhi = g2;
+                }
+                side = 0;
             }
         }
         0.5 * (lo + hi)
@@ -346,6 +398,7 @@ pub(crate) fn intervals_for(
 /// itself if it is feasible (one evaluation); otherwise the segments between boundaries are
 /// tested nearest first, and the first feasible one gives its boundary point nearest
 /// `preferred` (moved inside by 1e-9 rad). `None`: no ψ is feasible.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn nearest_feasible(
     s7: &Spherical7,
     chain: &LimbChain,
@@ -354,9 +407,10 @@ pub(crate) fn nearest_feasible(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
+    preferred_infeasible: bool,
 ) -> Option<f64> {
     let p = wrap_angle(preferred);
-    if feasible_at(s7, chain, h, setup, p, seed, q) {
+    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q) {
         return Some(p);
     }
     let roots = boundaries(s7, chain, h, setup, seed, q);

@@ -269,10 +269,13 @@ impl Spherical7 {
             OrbitChoice::Intervals { preferred } => {
                 // The preferred ψ itself first: when it is feasible nothing else is needed.
                 let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept);
-                if first.is_ok() {
-                    return first;
+                match first {
+                    // Feasible (and accepted, or vetoed by the acceptance test: then the
+                    // nearest feasible ψ is this one again, vetoed again).
+                    Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
+                    Err(_) => {}
                 }
-                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred) {
+                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
                 }
