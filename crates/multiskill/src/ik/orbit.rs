@@ -135,6 +135,27 @@ fn twist_roots(l: DQuat, v: DVec3, s: f64, r: DQuat, twist_axis: DVec3, limits: 
     }
 }
 
+/// The swing part of [`swing_twist`] alone (as a rotation vector), written out: with
+/// `r = (w, x)`, `w ≥ 0`, `p = x·t`, `n = √(w² + p²)`, the swing quaternion is
+/// `(n, (w·(x − p·t) − p·(x × t)) / n)`; one arc tangent instead of two.
+#[inline]
+fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
+    let r = if r.w < 0.0 { -r } else { r };
+    let x = r.xyz();
+    let p = x.dot(twist_axis);
+    let n = (p * p + r.w * r.w).sqrt();
+    if n < 1e-150 {
+        return swing_twist(r, twist_axis).0;
+    }
+    let s = ((x - twist_axis * p) * r.w - x.cross(twist_axis) * p) / n;
+    let sl = s.length();
+    if sl > 1e-300 {
+        s * (2.0 * sl.atan2(n) / sl)
+    } else {
+        DVec3::ZERO
+    }
+}
+
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
 /// maximum that is still negative, then bisected on both sides.
@@ -324,8 +345,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                         },
                         _ => continue,
                     };
-                    let (swing, _) = swing_twist(rel, ball.twist_axis);
-                    m = m.min(1.0 - swing_ellipse_value(ball, swing).0);
+                    m = m.min(1.0 - swing_ellipse_value(ball, swing_of(rel, ball.twist_axis)).0);
                 }
                 m
             };
@@ -491,4 +511,24 @@ pub fn feasible_orbit_intervals(
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
     let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn swing_of_matches_swing_twist() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..20_000 {
+            let axis = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let t = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let (Some(axis), Some(t)) = (axis.try_normalize(), t.try_normalize()) else { continue };
+            let r = DQuat::from_axis_angle(axis, rng.random_range(-3.14..3.14));
+            let a = swing_of(r, t);
+            let b = swing_twist(r, t).0;
+            assert!((a - b).length() < 1e-12, "{a:?} vs {b:?}");
+        }
+    }
 }
