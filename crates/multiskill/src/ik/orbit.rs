@@ -333,7 +333,50 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
             }
         }
         if swing_balls {
+            // The swing angle θ is the angle between the twist axis t and rel·t, so cos θ is
+            // `A·cos ψ + B·sin ψ + C` (t·R(v, ±ψ)·w). Inside the cone's inscribed circle
+            // (θ below the smallest half-axis) the ball's margin is surely positive, outside
+            // its circumscribed one surely negative: where every ball is sure, the margin's
+            // sign is known without the swing decomposition (±1 stands in for the value).
+            let mut bands = [(0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64); 4];
+            let mut nb = 0usize;
+            let mut use_bands = true;
+            for ball in balls {
+                let (u, w, s) = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                    Some(0) => (ball.twist_axis, r0 * (ball.rest.inverse() * ball.twist_axis), sign),
+                    Some(4) => match wrist_rot {
+                        Some(r_last) => ((r0 * k3) * ball.twist_axis, r_last * (ball.rest.inverse() * ball.twist_axis), -sign),
+                        None => continue,
+                    },
+                    _ => continue,
+                };
+                if nb == bands.len() {
+                    use_bands = false;
+                    break;
+                }
+                let (uv, wv) = (u.dot(v), w.dot(v));
+                let a_min = ball.swing.iter().cloned().fold(f64::INFINITY, f64::min);
+                let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+                let cos_in = if a_min > 0.0 { a_min.min(PI).cos() } else { f64::INFINITY };
+                let cos_out = if a_max < PI { a_max.cos() } else { f64::NEG_INFINITY };
+                bands[nb] = (u.dot(w) - uv * wv, s * u.dot(v.cross(w)), uv * wv, cos_in, cos_out);
+                nb += 1;
+            }
             let mut g = |psi: f64| -> f64 {
+                if use_bands {
+                    let (sp, cp) = psi.sin_cos();
+                    let mut all_in = true;
+                    for &(a, b, c, cos_in, cos_out) in &bands[..nb] {
+                        let ct = a * cp + b * sp + c;
+                        if ct < cos_out - 1e-12 {
+                            return -1.0;
+                        }
+                        all_in &= ct > cos_in + 1e-12;
+                    }
+                    if all_in {
+                        return 1.0;
+                    }
+                }
                 let r_b2 = DQuat::from_axis_angle(v, sign * psi) * r0;
                 let mut m = f64::INFINITY;
                 for ball in balls {
