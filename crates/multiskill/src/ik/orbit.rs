@@ -135,6 +135,22 @@ fn twist_roots(l: DQuat, v: DVec3, s: f64, r: DQuat, twist_axis: DVec3, limits: 
     }
 }
 
+/// A ball's `rel·t` as `p + cos ψ·q + sin ψ·s`, with the cosines of its cone's inscribed and
+/// circumscribed circles.
+#[derive(Clone, Copy)]
+struct SwingForm {
+    p: DVec3,
+    q: DVec3,
+    s: DVec3,
+    ball: usize,
+    cos_in: f64,
+    cos_out: f64,
+}
+
+impl SwingForm {
+    const NONE: SwingForm = SwingForm { p: DVec3::ZERO, q: DVec3::ZERO, s: DVec3::ZERO, ball: 0, cos_in: 0.0, cos_out: 0.0 };
+}
+
 /// The swing part of [`swing_twist`] alone (as a rotation vector), written out: with
 /// `r = (w, x)`, `w ≥ 0`, `p = x·t`, `n = √(w² + p²)`, the swing quaternion is
 /// `(n, (w·(x − p·t) − p·(x × t)) / n)`; one arc tangent instead of two.
@@ -333,49 +349,71 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
             }
         }
         if swing_balls {
-            // The swing angle θ is the angle between the twist axis t and rel·t, so cos θ is
-            // `A·cos ψ + B·sin ψ + C` (t·R(v, ±ψ)·w). Inside the cone's inscribed circle
-            // (θ below the smallest half-axis) the ball's margin is surely positive, outside
-            // its circumscribed one surely negative: where every ball is sure, the margin's
-            // sign is known without the swing decomposition (±1 stands in for the value).
-            let mut bands = [(0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64); 4];
+            // A ball's swing is the turn taking its twist axis t to m = rel·t about t × m, by
+            // the angle θ between them; and m(ψ) = P + cos ψ·Q + sin ψ·S (a vector turning
+            // about a fixed axis), so each sample costs one sine–cosine and, per ball, one arc
+            // tangent. Inside the cone's inscribed circle (θ below the smallest half-axis) the
+            // margin is surely positive, outside its circumscribed one surely negative: where
+            // every ball is sure, ±1 stands in for the value (its sign is exact).
+            let mut forms = [SwingForm::NONE; 4];
             let mut nb = 0usize;
-            let mut use_bands = true;
-            for ball in balls {
-                let (u, w, s) = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
-                    Some(0) => (ball.twist_axis, r0 * (ball.rest.inverse() * ball.twist_axis), sign),
+            let mut exact_only = false;
+            for (bi, ball) in balls.iter().enumerate() {
+                let t = ball.twist_axis;
+                // rel·t = R(ax, s·ψ)·w.
+                let (ax, w, s) = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                    Some(0) => (v, r0 * (ball.rest.inverse() * t), sign),
                     Some(4) => match wrist_rot {
-                        Some(r_last) => ((r0 * k3) * ball.twist_axis, r_last * (ball.rest.inverse() * ball.twist_axis), -sign),
+                        Some(r_last) => {
+                            let m_inv = (r0 * k3).inverse();
+                            (m_inv * v, m_inv * (r_last * (ball.rest.inverse() * t)), -sign)
+                        }
                         None => continue,
                     },
                     _ => continue,
                 };
-                if nb == bands.len() {
-                    use_bands = false;
+                if nb == forms.len() {
+                    exact_only = true;
                     break;
                 }
-                let (uv, wv) = (u.dot(v), w.dot(v));
+                let p = ax * ax.dot(w);
                 let a_min = ball.swing.iter().cloned().fold(f64::INFINITY, f64::min);
                 let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
-                let cos_in = if a_min > 0.0 { a_min.min(PI).cos() } else { f64::INFINITY };
-                let cos_out = if a_max < PI { a_max.cos() } else { f64::NEG_INFINITY };
-                bands[nb] = (u.dot(w) - uv * wv, s * u.dot(v.cross(w)), uv * wv, cos_in, cos_out);
+                forms[nb] = SwingForm {
+                    p,
+                    q: w - p,
+                    s: ax.cross(w) * s,
+                    ball: bi,
+                    cos_in: if a_min > 0.0 { a_min.min(PI).cos() } else { f64::INFINITY },
+                    cos_out: if a_max < PI { a_max.cos() } else { f64::NEG_INFINITY },
+                };
                 nb += 1;
             }
             let mut g = |psi: f64| -> f64 {
-                if use_bands {
+                if !exact_only {
                     let (sp, cp) = psi.sin_cos();
+                    let mut ms = [DVec3::ZERO; 4];
                     let mut all_in = true;
-                    for &(a, b, c, cos_in, cos_out) in &bands[..nb] {
-                        let ct = a * cp + b * sp + c;
-                        if ct < cos_out - 1e-12 {
+                    for (f, m) in forms[..nb].iter().zip(ms.iter_mut()) {
+                        *m = f.p + f.q * cp + f.s * sp;
+                        let ct = balls[f.ball].twist_axis.dot(*m);
+                        if ct < f.cos_out - 1e-12 {
                             return -1.0;
                         }
-                        all_in &= ct > cos_in + 1e-12;
+                        all_in &= ct > f.cos_in + 1e-12;
                     }
                     if all_in {
                         return 1.0;
                     }
+                    let mut worst = f64::INFINITY;
+                    for (f, m) in forms[..nb].iter().zip(&ms) {
+                        let ball = &balls[f.ball];
+                        let n = ball.twist_axis.cross(*m);
+                        let sl = n.length();
+                        let swing = if sl > 1e-300 { n * (sl.atan2(ball.twist_axis.dot(*m)) / sl) } else { DVec3::ZERO };
+                        worst = worst.min(1.0 - swing_ellipse_value(ball, swing).0);
+                    }
+                    return worst;
                 }
                 let r_b2 = DQuat::from_axis_angle(v, sign * psi) * r0;
                 let mut m = f64::INFINITY;
