@@ -461,12 +461,13 @@ pub(crate) fn intervals_for(
     let mut n_out = 0usize;
     let mut prev = -PI;
     let mut open: Option<f64> = None;
+    let mut wrist_first = false;
     let mut segment = |lo: f64, hi: f64, n_out: &mut usize, open: &mut Option<f64>, q: &mut [f64]| {
         if hi - lo < 1e-12 {
             return;
         }
         let mid = 0.5 * (lo + hi);
-        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q);
+        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q, &mut wrist_first);
         match (feasible, *open) {
             (true, None) => *open = Some(lo),
             (false, Some(start)) => {
@@ -511,7 +512,8 @@ pub(crate) fn nearest_feasible(
     preferred_infeasible: bool,
 ) -> Option<f64> {
     let p = wrap_angle(preferred);
-    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q) {
+    let mut wrist_first = false;
+    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q, &mut wrist_first) {
         return Some(p);
     }
     let roots = boundaries(s7, chain, h, setup, seed, q);
@@ -532,7 +534,7 @@ pub(crate) fn nearest_feasible(
     let segs = &mut segs[..n];
     segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
     for &(lo, hi) in segs.iter() {
-        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q) {
+        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
             let inset = (1e-9f64).min(0.25 * (hi - lo));
             let (a, b) = (lo + inset, hi - inset);
             return Some(if dist(a) <= dist(b) { a } else { b });
@@ -542,8 +544,8 @@ pub(crate) fn nearest_feasible(
 }
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
-fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> bool {
-    s7.best_at(chain, h, setup, psi, seed, q).is_ok()
+fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
+    s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).

@@ -239,11 +239,12 @@ impl Spherical7 {
             Err(f) => return Err(f),
         };
         match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
                 let step = step.abs().max(1e-3);
                 let mut first_failure = None;
                 let mut k = 0usize;
+                let mut wrist_first = false;
                 loop {
                     // preferred, +step, −step, +2step, −2step, ...
                     let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
@@ -251,7 +252,7 @@ impl Spherical7 {
                         break;
                     }
                     let psi = super::subproblems::wrap_angle(preferred + off);
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
                         Ok(s) => return Ok(s),
                         Err(f) => {
                             if first_failure.is_none() {
@@ -268,7 +269,7 @@ impl Spherical7 {
             }
             OrbitChoice::Intervals { preferred } => {
                 // The preferred ψ itself first: when it is feasible nothing else is needed.
-                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept);
+                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None);
                 match first {
                     // Feasible (and accepted, or vetoed by the acceptance test: then the
                     // nearest feasible ψ is this one again, vetoed again).
@@ -277,7 +278,7 @@ impl Spherical7 {
                 }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
                 }
             }
         }
@@ -333,7 +334,21 @@ impl Spherical7 {
     /// fixed: their rotations, and so their ball limits, are the same for every Euler branch;
     /// so each group's branch is chosen on its own, and ball limits are checked once per
     /// elbow branch from the rotations at hand (no trigonometry).
-    pub(super) fn best_at(&self, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> Result<[f64; 7], IkFailure> {
+    ///
+    /// `wrist_first`: `None` tests the shoulder group first; `Some(flag)` tests first the group
+    /// that rejected the last elbow branch (a search's neighbouring ψ tend to fail alike) and
+    /// updates the flag. Only which failure is reported first depends on the order.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn best_at(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        setup: &Setup,
+        psi: f64,
+        seed: &[f64],
+        q: &mut [f64],
+        mut wrist_first: Option<&mut bool>,
+    ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
         let balls = &h.limb(chain.limb).balls;
         let (elbows, ne) = setup.elbows;
@@ -379,6 +394,32 @@ impl Spherical7 {
                     continue 'elbow;
                 }
             }
+            // The wrist group (full pose targets): its in-range branch nearest the seed.
+            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>| -> Option<([f64; 3], f64)> {
+                let (wr, nw) = self.wrist.solve(r, seed[4]);
+                let mut wrist: Option<([f64; 3], f64)> = None;
+                let mut c = [0.0; 7];
+                for w in wr.iter().take(nw) {
+                    c[4..7].copy_from_slice(w);
+                    match chain.fit_hinges_range(&mut c, seed, 4..7) {
+                        Ok(()) => {
+                            let d = dist(&c[4..7], &seed[4..7]);
+                            if wrist.is_none_or(|(_, bd)| d < bd) {
+                                wrist = Some(([c[4], c[5], c[6]], d));
+                            }
+                        }
+                        Err(e) => fail(IkFailure::Limit(e), failure),
+                    }
+                }
+                wrist
+            };
+            let mut wrist_done: Option<([f64; 3], f64)> = None;
+            if let (Some(true), Some(r)) = (wrist_first.as_deref(), r_3last) {
+                match wrist_group(r, &mut failure) {
+                    Some(w) => wrist_done = Some(w),
+                    None => continue,
+                }
+            }
             // Shoulder branch: the in-range one nearest the seed.
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
             let mut shoulder: Option<([f64; 3], f64)> = None;
@@ -395,7 +436,12 @@ impl Spherical7 {
                     Err(e) => fail(IkFailure::Limit(e), &mut failure),
                 }
             }
-            let Some((sh_best, d_sh)) = shoulder else { continue };
+            let Some((sh_best, d_sh)) = shoulder else {
+                if let Some(f) = wrist_first.as_deref_mut() {
+                    *f = false;
+                }
+                continue;
+            };
             vals[..3].copy_from_slice(&sh_best);
             // Wrist branch (or the seed's wrist for position targets).
             let d_wr = match r_3last {
@@ -404,22 +450,16 @@ impl Spherical7 {
                     0.0
                 }
                 Some(r) => {
-                    let (wr, nw) = self.wrist.solve(r, seed[4]);
-                    let mut wrist: Option<([f64; 3], f64)> = None;
-                    for w in wr.iter().take(nw) {
-                        let mut c = vals;
-                        c[4..7].copy_from_slice(w);
-                        match chain.fit_hinges_range(&mut c, seed, 4..7) {
-                            Ok(()) => {
-                                let d = dist(&c[4..7], &seed[4..7]);
-                                if wrist.is_none_or(|(_, bd)| d < bd) {
-                                    wrist = Some(([c[4], c[5], c[6]], d));
-                                }
-                            }
-                            Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                    let found = match wrist_done {
+                        Some(w) => Some(w),
+                        None => wrist_group(r, &mut failure),
+                    };
+                    let Some((w, d)) = found else {
+                        if let Some(f) = wrist_first.as_deref_mut() {
+                            *f = true;
                         }
-                    }
-                    let Some((w, d)) = wrist else { continue };
+                        continue;
+                    };
                     vals[4..7].copy_from_slice(&w);
                     d
                 }
@@ -458,8 +498,9 @@ impl Spherical7 {
         seed: &[f64],
         q: &mut [f64],
         accept: &mut dyn FnMut(&[f64]) -> bool,
+        wrist_first: Option<&mut bool>,
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q) {
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first) {
             Ok(vals) => {
                 for (k, &j) in chain.joints.iter().enumerate() {
                     q[crate::model::ROOT_NQ + j] = vals[k];
