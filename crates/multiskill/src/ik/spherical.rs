@@ -38,6 +38,33 @@ pub(crate) struct Spherical7 {
     pub orbit_sign: f64,
     /// Distance |S − W| range over the elbow's motion.
     pub reach: (f64, f64),
+    /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
+    /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
+    /// either Euler branch (a test without trigonometry).
+    pub mid_range: [(f64, f64); 2],
+}
+
+/// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
+fn middle_joint_range(t: &ThreeAxis, lo: f64, hi: f64) -> (f64, f64) {
+    let (a, b, c) = (t.a, t.b, t.c);
+    let k0 = a.dot(b) * b.dot(c);
+    let (k1, k2) = (a.dot(c) - k0, a.dot(b.cross(c)));
+    let r = (k1 * k1 + k2 * k2).sqrt();
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo >= std::f64::consts::TAU {
+        return (k0 - r, k0 + r);
+    }
+    let f = |x: f64| k0 + k1 * x.cos() + k2 * x.sin();
+    let (mut mn, mut mx) = (f(lo).min(f(hi)), f(lo).max(f(hi)));
+    // Critical points: β* = atan2(k2, k1) + m·π.
+    let base = k2.atan2(k1);
+    let pi = std::f64::consts::PI;
+    let mut x = base + ((lo - base) / pi).ceil() * pi;
+    while x <= hi {
+        mn = mn.min(f(x));
+        mx = mx.max(f(x));
+        x += pi;
+    }
+    (mn, mx)
 }
 
 fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
@@ -127,7 +154,16 @@ impl Spherical7 {
             orbit_ref2,
             orbit_sign,
             reach: (0.0, 0.0),
+            mid_range: [(0.0, 0.0); 2],
         };
+        s.mid_range = [
+            middle_joint_range(&s.shoulder, chain.lower[1], chain.upper[1]),
+            if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
+                middle_joint_range(&s.wrist, chain.lower[5], chain.upper[5])
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            },
+        ];
         let (c, k, _) = s.elbow_terms(s.w_3);
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
         Ok(s)
@@ -324,7 +360,20 @@ impl Spherical7 {
             let (v, r0) = self.orbit_frame(theta, p_3, p_target);
             let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
-            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow };
+            // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
+            let form = |u: DVec3, w: DVec3, s: f64| {
+                let k0 = u.dot(v) * v.dot(w);
+                [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
+            };
+            let (sh, wr) = (&self.shoulder, &self.wrist);
+            let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
+            let mid_wr = match r_last {
+                Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                    form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
+                }
+                _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
+            };
+            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr] };
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
     }
@@ -375,7 +424,31 @@ impl Spherical7 {
                 }
             }
             // Only the turn about v depends on ψ.
-            let turn = axis_rotation(fr.v, self.orbit_sign * psi);
+            let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
+            let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
+            if wrist_first.is_some() {
+                // Early rejection: a middle joint that no branch can put in range.
+                let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+                for (g, f) in fr.mid_forms.iter().enumerate() {
+                    let val = f[0] + f[1] * cp + f[2] * sp;
+                    let (lo, hi) = self.mid_range[g];
+                    if val < lo - 1e-7 || val > hi + 1e-7 {
+                        if failure.is_none() {
+                            let k = 1 + 4 * g;
+                            failure = Some(IkFailure::Limit(crate::limits::LimitViolation::Hinge {
+                                joint: chain.joints[k],
+                                value: f64::NAN,
+                                lower: chain.lower[k],
+                                upper: chain.upper[k],
+                            }));
+                        }
+                        if let Some(w) = wrist_first.as_deref_mut() {
+                            *w = g == 1;
+                        }
+                        continue 'elbow;
+                    }
+                }
+            }
             let r_b2 = turn * fr.r0;
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
@@ -746,9 +819,12 @@ pub(crate) struct ElbowFrame {
     pub k3: DQuat,
     pub r0k3_inv: DQuat,
     pub elbow: Option<f64>,
+    /// The middle joints' `a·N(φ)·c` as `f0 + f1·cos φ + f2·sin φ`, φ = sign·ψ: shoulder,
+    /// wrist (full pose targets; otherwise never rejecting).
+    pub mid_forms: [[f64; 3]; 2],
 }
 
 impl ElbowFrame {
     const NONE: ElbowFrame =
-        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None };
+        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2] };
 }
