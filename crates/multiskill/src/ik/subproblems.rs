@@ -53,12 +53,21 @@ pub struct ThreeAxis {
     pub b: DVec3,
     pub c: DVec3,
     pub post: DQuat,
+    /// For a ⊥ b ⊥ c (both pairs): `s` with the second Euler branch's β = s − β.
+    pub second_branch_beta: Option<f64>,
 }
 
 impl ThreeAxis {
     pub fn new(origins: [DQuat; 3], axes: [DVec3; 3]) -> ThreeAxis {
         let o23 = origins[1] * origins[2];
-        ThreeAxis { pre: origins[0], a: axes[0], b: origins[1] * axes[1], c: o23 * axes[2], post: o23 }
+        let (a, b, c) = (axes[0], origins[1] * axes[1], o23 * axes[2]);
+        // R(a, π)·R(c, π) = (−a·c, a × c) as a quaternion, a turn about ±b when both are ⊥ b.
+        let second_branch_beta = if a.dot(b).abs() < 1e-12 && b.dot(c).abs() < 1e-12 {
+            Some(2.0 * b.dot(a.cross(c)).atan2(-a.dot(c)))
+        } else {
+            None
+        };
+        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta }
     }
 
     /// The rotation for angles `(α, β, γ)`.
@@ -113,6 +122,18 @@ impl ThreeAxis {
         }
         let nta = nm.transpose() * a;
         let bxa = b.cross(a);
+        if let (Some(s), 2) = (self.second_branch_beta, count) {
+            // a ⊥ b ⊥ c: the second branch is (α + π, s − β, γ + π), since
+            // R(a, π)·R(b, x)·R(c, π) = R(b, s − x).
+            let (beta, cb, sb) = beta_of(z1);
+            let alpha = rotation_angle_to(a, z1, q);
+            let u = a * cb - bxa * sb + b * (ab * (1.0 - cb));
+            out[0] = if u.cross(c).length_squared() > 1e-2 { [alpha, beta, -rotation_angle_to(c, u, nta)] } else { self.gamma_slow(n, alpha, beta) };
+            let pi = std::f64::consts::PI;
+            let [a0, b0, g0] = out[0];
+            out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
+            return (out, 2);
+        }
         for (k, sign) in [1.0, -1.0].into_iter().enumerate().take(count) {
             let z = if k == 0 { z1 } else { z_of(sign) };
             let (beta, cb, sb) = beta_of(z);
@@ -208,6 +229,37 @@ mod tests {
             }
             assert!(found, "the original angles are one of the solutions");
         }
+    }
+
+    /// Perpendicular consecutive axes (every model's shoulders and wrists): the second branch
+    /// is derived from the first; both reproduce the rotation.
+    #[test]
+    fn three_axis_round_trip_perpendicular_axes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let frames = [DVec3::X, DVec3::Y, DVec3::Z];
+        let mut derived = 0;
+        for i in 0..5000 {
+            let origins = [0; 3].map(|_| DQuat::from_axis_angle(rand_unit(&mut rng), rng.random_range(-3.0..3.0)));
+            // Local axes chosen so that b = O₂a₂ ⊥ a and c = O₂O₃a₃ ⊥ b (a ∥ c every third case).
+            let a = frames[i % 3];
+            let b = frames[(i + 1) % 3];
+            let c = if i % 3 == 0 { a } else { frames[(i + 2) % 3] };
+            let origins = [origins[0], DQuat::IDENTITY, DQuat::IDENTITY];
+            let t = ThreeAxis::new(origins, [a, b, c]);
+            derived += t.second_branch_beta.is_some() as usize;
+            let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
+            let r = t.rotation(ang);
+            let (sols, n) = t.solve(r, ang[0]);
+            assert!(n >= 1);
+            let mut found = false;
+            for s in &sols[..n] {
+                let err = crate::math::rotation_angle_between(t.rotation(*s), r);
+                assert!(err < 1e-9, "err {err}");
+                found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
+            }
+            assert!(found, "the original angles are one of the solutions");
+        }
+        assert_eq!(derived, 5000);
     }
 
     #[test]
