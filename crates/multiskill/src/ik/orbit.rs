@@ -89,30 +89,43 @@ fn perpendicular_axes(t: &ThreeAxis) -> bool {
     t.a.dot(t.b).abs() < 1e-9 && t.b.dot(t.c).abs() < 1e-9
 }
 
-/// Pushes the roots of "joint k of this three-axis group is at angle L" for its limits.
-fn hinge_roots(t: &ThreeAxis, n: &LinearRotation, limits: [(f64, f64); 3], out: &mut Roots) {
-    let (a, b, c) = (t.a, t.b, t.c);
-    let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-    for (k, (lo, hi)) in limits.into_iter().enumerate() {
-        for l in [lo, hi] {
-            if !l.is_finite() || l.abs() > 4.0 * PI {
-                continue;
-            }
-            match k {
-                // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
-                0 => {
-                    let m = a.cross(DQuat::from_axis_angle(a, l) * a.cross(b));
-                    n.roots(m, c, 0.0, out);
+/// The equations "joint k of this three-axis group is at angle L", one per finite limit L,
+/// as `uᵀ·N·w = r` (target-independent: computed once per limb).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HingeEquations {
+    eqs: [(DVec3, DVec3, f64); 6],
+    n: usize,
+}
+
+impl HingeEquations {
+    pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
+        let (a, b, c) = (t.a, t.b, t.c);
+        let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
+        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], n: 0 };
+        for (k, (lo, hi)) in limits.into_iter().enumerate() {
+            for l in [lo, hi] {
+                if !l.is_finite() || l.abs() > 4.0 * PI {
+                    continue;
                 }
-                // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
-                1 => n.roots(a, c, k1 * l.cos() + k2 * l.sin(), out),
-                // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
-                _ => {
-                    let w = c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b));
-                    n.roots(a, w, 0.0, out);
-                }
+                e.eqs[e.n] = match k {
+                    // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
+                    0 => (a.cross(DQuat::from_axis_angle(a, l) * a.cross(b)), c, 0.0),
+                    // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
+                    1 => (a, c, k1 * l.cos() + k2 * l.sin()),
+                    // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
+                    _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
+                };
+                e.n += 1;
             }
         }
+        e
+    }
+}
+
+/// Pushes the roots of the group's hinge-limit equations.
+fn hinge_roots(e: &HingeEquations, n: &LinearRotation, out: &mut Roots) {
+    for &(u, w, r) in &e.eqs[..e.n] {
+        n.roots(u, w, r, out);
     }
 }
 
@@ -170,6 +183,29 @@ fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
     } else {
         DVec3::ZERO
     }
+}
+
+/// `psi.sin_cos()`, from a table at the sampling grid's points (the same values).
+#[inline]
+fn grid_sin_cos(psi: f64) -> (f64, f64) {
+    static GRID: std::sync::OnceLock<[(f64, f64, f64); SWING_SAMPLES + 1]> = std::sync::OnceLock::new();
+    let grid = GRID.get_or_init(|| {
+        let mut t = [(0.0, 0.0, 0.0); SWING_SAMPLES + 1];
+        for (i, e) in t.iter_mut().enumerate() {
+            let x = -PI + 2.0 * PI * i as f64 / SWING_SAMPLES as f64;
+            let (sx, cx) = x.sin_cos();
+            *e = (x, sx, cx);
+        }
+        t
+    });
+    let i = ((psi + PI) * (SWING_SAMPLES as f64 / (2.0 * PI))).round();
+    if (0.0..=SWING_SAMPLES as f64).contains(&i) {
+        let (x, sx, cx) = grid[i as usize];
+        if x == psi {
+            return (sx, cx);
+        }
+    }
+    psi.sin_cos()
 }
 
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
@@ -298,7 +334,6 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     let balls = &h.limb(chain.limb).balls;
     let sh_perp = perpendicular_axes(&s7.shoulder);
     let wr_perp = perpendicular_axes(&s7.wrist);
-    let lim = |k: usize| (chain.lower[k], chain.upper[k]);
     let (elbows, ne) = setup.elbows;
     let sign = s7.orbit_sign;
     let mut need_sampling = false;
@@ -309,7 +344,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
         // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
         let n_sh = LinearRotation::new(DMat3::from_quat(sh.pre.inverse()), v, sign, DMat3::from_quat(r0 * sh.post.inverse()));
         if sh_perp {
-            hinge_roots(sh, &n_sh, [lim(0), lim(1), lim(2)], &mut roots);
+            hinge_roots(&s7.hinge_eqs[0], &n_sh, &mut roots);
         } else {
             need_sampling = true;
         }
@@ -323,7 +358,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                 DMat3::from_quat(r_last * wr.post.inverse()),
             );
             if wr_perp {
-                hinge_roots(wr, &n_wr, [lim(4), lim(5), lim(6)], &mut roots);
+                hinge_roots(&s7.hinge_eqs[1], &n_wr, &mut roots);
             } else {
                 need_sampling = true;
             }
@@ -391,7 +426,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
             }
             let mut g = |psi: f64| -> f64 {
                 if !exact_only {
-                    let (sp, cp) = psi.sin_cos();
+                    let (sp, cp) = grid_sin_cos(psi);
                     let mut ms = [DVec3::ZERO; 4];
                     let mut all_in = true;
                     for (f, m) in forms[..nb].iter().zip(ms.iter_mut()) {

@@ -42,6 +42,8 @@ pub(crate) struct Spherical7 {
     /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
     /// either Euler branch (a test without trigonometry).
     pub mid_range: [(f64, f64); 2],
+    /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
+    pub hinge_eqs: [super::orbit::HingeEquations; 2],
 }
 
 /// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
@@ -155,6 +157,14 @@ impl Spherical7 {
             orbit_sign,
             reach: (0.0, 0.0),
             mid_range: [(0.0, 0.0); 2],
+            hinge_eqs: [
+                super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
+                if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
+                    super::orbit::HingeEquations::new(&wrist, [(chain.lower[4], chain.upper[4]), (chain.lower[5], chain.upper[5]), (chain.lower[6], chain.upper[6])])
+                } else {
+                    super::orbit::HingeEquations::new(&wrist, [(f64::INFINITY, f64::INFINITY); 3])
+                },
+            ],
         };
         s.mid_range = [
             middle_joint_range(&s.shoulder, chain.lower[1], chain.upper[1]),
