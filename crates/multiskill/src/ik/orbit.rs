@@ -185,6 +185,21 @@ fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
     }
 }
 
+/// `atan2(y, x)` for `y ≥ 0` (in [0, π]) within 1.2e-5 rad (Abramowitz & Stegun 4.4.49).
+#[inline]
+fn atan2_approx(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (z, swap) = if ay <= ax { (ay / ax.max(1e-300), false) } else { (ax / ay, true) };
+    let z2 = z * z;
+    let t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
+    let t = if swap { 0.5 * PI - t } else { t };
+    if x < 0.0 {
+        PI - t
+    } else {
+        t
+    }
+}
+
 /// `psi.sin_cos()`, from a table at the sampling grid's points (the same values).
 #[inline]
 fn grid_sin_cos(psi: f64) -> (f64, f64) {
@@ -424,6 +439,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                 };
                 nb += 1;
             }
+            let approx_ok = balls.iter().all(|b| b.swing.iter().all(|&x| x >= 0.05));
             let mut g = |psi: f64| -> f64 {
                 if !exact_only {
                     let (sp, cp) = grid_sin_cos(psi);
@@ -440,15 +456,28 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                     if all_in {
                         return 1.0;
                     }
-                    let mut worst = f64::INFINITY;
-                    for (f, m) in forms[..nb].iter().zip(&ms) {
-                        let ball = &balls[f.ball];
-                        let n = ball.twist_axis.cross(*m);
-                        let sl = n.length();
-                        let swing = if sl > 1e-300 { n * (sl.atan2(ball.twist_axis.dot(*m)) / sl) } else { DVec3::ZERO };
-                        worst = worst.min(1.0 - swing_ellipse_value(ball, swing).0);
+                    // First with an arc tangent good to 1.2e-5 rad: with every half-axis at
+                    // least 0.05 rad the margin is then off by under 1e-3 wherever it is within
+                    // 1 of zero (2·δ·θ/ρ²); the exact value only where that leaves the sign, or
+                    // the side of the hidden-peak threshold, in doubt.
+                    let margin = |approx: bool| {
+                        let mut worst = f64::INFINITY;
+                        for (f, m) in forms[..nb].iter().zip(&ms) {
+                            let ball = &balls[f.ball];
+                            let n = ball.twist_axis.cross(*m);
+                            let sl = n.length();
+                            let ct = ball.twist_axis.dot(*m);
+                            let theta = if approx { atan2_approx(sl, ct) } else { sl.atan2(ct) };
+                            let swing = if sl > 1e-300 { n * (theta / sl) } else { DVec3::ZERO };
+                            worst = worst.min(1.0 - swing_ellipse_value(ball, swing).0);
+                        }
+                        worst
+                    };
+                    let m = margin(true);
+                    if approx_ok && m.abs() > 1e-3 && (m + HIDDEN_PEAK).abs() > 1e-3 && m.is_finite() {
+                        return m;
                     }
-                    return worst;
+                    return margin(false);
                 }
                 let r_b2 = DQuat::from_axis_angle(v, sign * psi) * r0;
                 let mut m = f64::INFINITY;
@@ -635,6 +664,19 @@ pub fn feasible_orbit_intervals(
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn atan2_approx_is_within_its_bound() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let a = PI * i as f64 / 200_000.0;
+            for r in [1e-3, 1.0, 7.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((atan2_approx(y.abs(), x) - y.abs().atan2(x)).abs());
+            }
+        }
+        assert!(worst < 1.2e-5, "worst {worst}");
+    }
 
     #[test]
     fn swing_of_matches_swing_twist() {
