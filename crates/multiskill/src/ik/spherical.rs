@@ -44,6 +44,13 @@ pub(crate) struct Spherical7 {
     pub mid_range: [(f64, f64); 2],
     /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
     pub hinge_eqs: [super::orbit::HingeEquations; 2],
+    /// Per ball limit of the limb (at most 4, else `n_balls = 0`): its group (0 shoulder,
+    /// 4 wrist, else none) and the cosine of its cone's largest half-axis.
+    pub ball_group: [Option<usize>; 4],
+    pub ball_cos_out: [f64; 4],
+    pub n_balls: usize,
+    /// Per ball: its twist axis t, and rest⁻¹·t.
+    pub ball_axes: [(DVec3, DVec3); 4],
 }
 
 /// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
@@ -157,6 +164,10 @@ impl Spherical7 {
             orbit_sign,
             reach: (0.0, 0.0),
             mid_range: [(0.0, 0.0); 2],
+            ball_group: [None; 4],
+            ball_cos_out: [f64::NEG_INFINITY; 4],
+            n_balls: 0,
+            ball_axes: [(DVec3::Z, DVec3::Z); 4],
             hinge_eqs: [
                 super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
                 if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
@@ -166,6 +177,16 @@ impl Spherical7 {
                 },
             ],
         };
+        let balls = &h.limb(chain.limb).balls;
+        if balls.len() <= 4 {
+            s.n_balls = balls.len();
+            for (i, b) in balls.iter().enumerate() {
+                s.ball_group[i] = chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4);
+                let a_max = b.swing.iter().cloned().fold(0.0, f64::max);
+                s.ball_axes[i] = (b.twist_axis, b.rest.inverse() * b.twist_axis);
+                s.ball_cos_out[i] = if a_max < std::f64::consts::PI { a_max.cos() } else { f64::NEG_INFINITY };
+            }
+        }
         s.mid_range = [
             middle_joint_range(&s.shoulder, chain.lower[1], chain.upper[1]),
             if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
@@ -383,7 +404,17 @@ impl Spherical7 {
                 }
                 _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
             };
-            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr] };
+            let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
+            for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
+                ball_forms[i] = match (self.ball_group[i], r_last) {
+                    (Some(0), _) => form(t, r0 * rest_t, 1.0),
+                    (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                        form((r0 * k3) * t, r_last * rest_t, -1.0)
+                    }
+                    _ => [1.0, 0.0, 0.0],
+                };
+            }
+            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms };
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
     }
@@ -454,6 +485,16 @@ impl Spherical7 {
                         }
                         if let Some(w) = wrist_first.as_deref_mut() {
                             *w = g == 1;
+                        }
+                        continue 'elbow;
+                    }
+                }
+                // A swing surely outside its cone: beyond the largest half-axis (by 1e-7 in
+                // the cosine, far more than the limit's slack).
+                for (f, &cos_out) in fr.ball_forms.iter().zip(&self.ball_cos_out).take(self.n_balls) {
+                    if f[0] + f[1] * cp + f[2] * sp < cos_out - 1e-7 {
+                        if failure.is_none() {
+                            failure = Some(IkFailure::NoFeasibleOrbit);
                         }
                         continue 'elbow;
                     }
@@ -832,9 +873,12 @@ pub(crate) struct ElbowFrame {
     /// The middle joints' `a·N(φ)·c` as `f0 + f1·cos φ + f2·sin φ`, φ = sign·ψ: shoulder,
     /// wrist (full pose targets; otherwise never rejecting).
     pub mid_forms: [[f64; 3]; 2],
+    /// Per ball: the cosine of its swing angle, `t·rel·t`, in the same form (`[1, 0, 0]`
+    /// where not known: never rejecting).
+    pub ball_forms: [[f64; 3]; 4],
 }
 
 impl ElbowFrame {
     const NONE: ElbowFrame =
-        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2] };
+        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2], ball_forms: [[1.0, 0.0, 0.0]; 4] };
 }
