@@ -608,6 +608,7 @@ pub(crate) fn nearest_feasible(
 }
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
+#[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
     s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
 }
@@ -685,7 +686,7 @@ mod tests {
             let axis = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let t = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let (Some(axis), Some(t)) = (axis.try_normalize(), t.try_normalize()) else { continue };
-            let r = DQuat::from_axis_angle(axis, rng.random_range(-3.14..3.14));
+            let r = DQuat::from_axis_angle(axis, rng.random_range(-3.1..3.1));
             let a = swing_of(r, t);
             let b = swing_twist(r, t).0;
             assert!((a - b).length() < 1e-12, "{a:?} vs {b:?}");
