@@ -655,7 +655,7 @@ pub fn feasible_orbit_intervals(
     };
     let mut seed = [0.0; 7];
     chain.read(q, &mut seed);
-    let setup = s7.setup(chain, target, &seed)?;
+    let setup = s7.setup(chain, target, &seed, true)?;
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
     let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())

@@ -301,7 +301,7 @@ impl Spherical7 {
     ) -> IkResult {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed);
-        let setup = match self.setup(chain, target, &seed) {
+        let setup = match self.setup(chain, target, &seed, !matches!(orbit, OrbitChoice::Fixed(_))) {
             Ok(s) => s,
             Err(f) => return Err(f),
         };
@@ -352,7 +352,9 @@ impl Spherical7 {
     }
 
     /// What a target fixes before ψ is chosen.
-    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
+    /// `forms`: also the early-rejection forms (for evaluating many ψ); without them those
+    /// never reject.
+    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64], forms: bool) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
             IkTarget::Pose(p) => {
@@ -396,6 +398,12 @@ impl Spherical7 {
                 let k0 = u.dot(v) * v.dot(w);
                 [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
             };
+            if !forms {
+                let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
+                let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
+                *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
+                continue;
+            }
             let (sh, wr) = (&self.shoulder, &self.wrist);
             let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
             let mid_wr = match r_last {
@@ -743,7 +751,7 @@ impl Spherical7 {
             IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
             other => (other, None),
         };
-        let setup = self.setup(chain, &pos_target, &seed)?;
+        let setup = self.setup(chain, &pos_target, &seed, false)?;
         let preferred = match orbit {
             OrbitChoice::Fixed(p) => p,
             OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
