@@ -89,30 +89,43 @@ fn perpendicular_axes(t: &ThreeAxis) -> bool {
     t.a.dot(t.b).abs() < 1e-9 && t.b.dot(t.c).abs() < 1e-9
 }
 
-/// Pushes the roots of "joint k of this three-axis group is at angle L" for its limits.
-fn hinge_roots(t: &ThreeAxis, n: &LinearRotation, limits: [(f64, f64); 3], out: &mut Roots) {
-    let (a, b, c) = (t.a, t.b, t.c);
-    let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-    for (k, (lo, hi)) in limits.into_iter().enumerate() {
-        for l in [lo, hi] {
-            if !l.is_finite() || l.abs() > 4.0 * PI {
-                continue;
-            }
-            match k {
-                // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
-                0 => {
-                    let m = a.cross(DQuat::from_axis_angle(a, l) * a.cross(b));
-                    n.roots(m, c, 0.0, out);
+/// The equations "joint k of this three-axis group is at angle L", one per finite limit L,
+/// as `uᵀ·N·w = r` (target-independent: computed once per limb).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HingeEquations {
+    eqs: [(DVec3, DVec3, f64); 6],
+    n: usize,
+}
+
+impl HingeEquations {
+    pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
+        let (a, b, c) = (t.a, t.b, t.c);
+        let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
+        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], n: 0 };
+        for (k, (lo, hi)) in limits.into_iter().enumerate() {
+            for l in [lo, hi] {
+                if !l.is_finite() || l.abs() > 4.0 * PI {
+                    continue;
                 }
-                // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
-                1 => n.roots(a, c, k1 * l.cos() + k2 * l.sin(), out),
-                // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
-                _ => {
-                    let w = c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b));
-                    n.roots(a, w, 0.0, out);
-                }
+                e.eqs[e.n] = match k {
+                    // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
+                    0 => (a.cross(DQuat::from_axis_angle(a, l) * a.cross(b)), c, 0.0),
+                    // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
+                    1 => (a, c, k1 * l.cos() + k2 * l.sin()),
+                    // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
+                    _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
+                };
+                e.n += 1;
             }
         }
+        e
+    }
+}
+
+/// Pushes the roots of the group's hinge-limit equations.
+fn hinge_roots(e: &HingeEquations, n: &LinearRotation, out: &mut Roots) {
+    for &(u, w, r) in &e.eqs[..e.n] {
+        n.roots(u, w, r, out);
     }
 }
 
@@ -135,6 +148,81 @@ fn twist_roots(l: DQuat, v: DVec3, s: f64, r: DQuat, twist_axis: DVec3, limits: 
     }
 }
 
+/// A ball's `rel·t` as `p + cos ψ·q + sin ψ·s`, with the cosines of its cone's inscribed and
+/// circumscribed circles.
+#[derive(Clone, Copy)]
+struct SwingForm {
+    p: DVec3,
+    q: DVec3,
+    s: DVec3,
+    ball: usize,
+    cos_in: f64,
+    cos_out: f64,
+}
+
+impl SwingForm {
+    const NONE: SwingForm = SwingForm { p: DVec3::ZERO, q: DVec3::ZERO, s: DVec3::ZERO, ball: 0, cos_in: 0.0, cos_out: 0.0 };
+}
+
+/// The swing part of [`swing_twist`] alone (as a rotation vector), written out: with
+/// `r = (w, x)`, `w ≥ 0`, `p = x·t`, `n = √(w² + p²)`, the swing quaternion is
+/// `(n, (w·(x − p·t) − p·(x × t)) / n)`; one arc tangent instead of two.
+#[inline]
+fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
+    let r = if r.w < 0.0 { -r } else { r };
+    let x = r.xyz();
+    let p = x.dot(twist_axis);
+    let n = (p * p + r.w * r.w).sqrt();
+    if n < 1e-150 {
+        return swing_twist(r, twist_axis).0;
+    }
+    let s = ((x - twist_axis * p) * r.w - x.cross(twist_axis) * p) / n;
+    let sl = s.length();
+    if sl > 1e-300 {
+        s * (2.0 * sl.atan2(n) / sl)
+    } else {
+        DVec3::ZERO
+    }
+}
+
+/// `atan2(y, x)` for `y ≥ 0` (in [0, π]) within 1.2e-5 rad (Abramowitz & Stegun 4.4.49).
+#[inline]
+fn atan2_approx(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (z, swap) = if ay <= ax { (ay / ax.max(1e-300), false) } else { (ax / ay, true) };
+    let z2 = z * z;
+    let t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
+    let t = if swap { 0.5 * PI - t } else { t };
+    if x < 0.0 {
+        PI - t
+    } else {
+        t
+    }
+}
+
+/// `psi.sin_cos()`, from a table at the sampling grid's points (the same values).
+#[inline]
+fn grid_sin_cos(psi: f64) -> (f64, f64) {
+    static GRID: std::sync::OnceLock<[(f64, f64, f64); SWING_SAMPLES + 1]> = std::sync::OnceLock::new();
+    let grid = GRID.get_or_init(|| {
+        let mut t = [(0.0, 0.0, 0.0); SWING_SAMPLES + 1];
+        for (i, e) in t.iter_mut().enumerate() {
+            let x = -PI + 2.0 * PI * i as f64 / SWING_SAMPLES as f64;
+            let (sx, cx) = x.sin_cos();
+            *e = (x, sx, cx);
+        }
+        t
+    });
+    let i = ((psi + PI) * (SWING_SAMPLES as f64 / (2.0 * PI))).round();
+    if (0.0..=SWING_SAMPLES as f64).contains(&i) {
+        let (x, sx, cx) = grid[i as usize];
+        if x == psi {
+            return (sx, cx);
+        }
+    }
+    psi.sin_cos()
+}
+
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
 /// maximum that is still negative, then bisected on both sides.
@@ -145,14 +233,66 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
         *v = g(x(i));
     }
+    // The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
+    // the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
+    // end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
+    // when the false-position point stalls.
     let bisect = |g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64| -> f64 {
         let pos = glo > 0.0;
+        let mut flo = glo;
+        let mut fhi = g(hi);
+        if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
+            fhi = f64::NAN; // no usable values: plain bisection
+        }
+        let mut side = 0i32;
+        let mut iters = 0;
+        let mut slow = 0;
         while hi - lo > 1e-13 {
-            let mid = 0.5 * (lo + hi);
-            if (g(mid) > 0.0) == pos {
+            iters += 1;
+            let w = hi - lo;
+            let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
+            if !(mid > lo && mid < hi) {
+                mid = 0.5 * (lo + hi);
+            }
+            let gm = g(mid);
+            if gm == 0.0 {
+                return mid;
+            }
+            if (gm > 0.0) == pos {
                 lo = mid;
+                flo = gm;
+                if side == -1 {
+                    fhi *= 0.5;
+                }
+                side = -1;
             } else {
                 hi = mid;
+                fhi = gm;
+                if side == 1 {
+                    flo *= 0.5;
+                }
+                side = 1;
+            }
+            if !flo.is_finite() || !fhi.is_finite() {
+                fhi = f64::NAN;
+            }
+            // Two false-position steps in a row that did not halve the bracket: bisect once.
+            slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
+            if slow >= 2 && !fhi.is_nan() {
+                slow = 0;
+                let m2 = 0.5 * (lo + hi);
+                let g2 = g(m2);
+                if g2 == 0.0 {
+                    return m2;
+                }
+                if (g2 > 0.0) == pos {
+                    lo = m2;
+                    flo = g2;
+                } else {
+                    hi = m2;
+                    fhi = g2;
+                }
+                side = 0;
             }
         }
         0.5 * (lo + hi)
@@ -209,21 +349,20 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     let balls = &h.limb(chain.limb).balls;
     let sh_perp = perpendicular_axes(&s7.shoulder);
     let wr_perp = perpendicular_axes(&s7.wrist);
-    let lim = |k: usize| (chain.lower[k], chain.upper[k]);
     let (elbows, ne) = setup.elbows;
     let sign = s7.orbit_sign;
     let mut need_sampling = false;
-    for &theta in elbows.iter().take(ne) {
-        let (v, r0) = s7.orbit_frame(theta, setup.p_3, setup.p_target);
+    for (ei, _) in elbows.iter().enumerate().take(ne) {
+        let fr = &setup.frames[ei];
+        let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
         let sh = &s7.shoulder;
         // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
         let n_sh = LinearRotation::new(DMat3::from_quat(sh.pre.inverse()), v, sign, DMat3::from_quat(r0 * sh.post.inverse()));
         if sh_perp {
-            hinge_roots(sh, &n_sh, [lim(0), lim(1), lim(2)], &mut roots);
+            hinge_roots(&s7.hinge_eqs[0], &n_sh, &mut roots);
         } else {
             need_sampling = true;
         }
-        let k3 = s7.o3.rotation * crate::math::axis_rotation(s7.elbow_axis, theta);
         if let (Some(r_last), IkKind::Arm7 | IkKind::Leg7) = (setup.r_last, chain.kind) {
             let wr = &s7.wrist;
             // Wrist: pre⁻¹·K3⁻¹·r0⁻¹·R(v, −sψ)·R_last·post⁻¹.
@@ -234,7 +373,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                 DMat3::from_quat(r_last * wr.post.inverse()),
             );
             if wr_perp {
-                hinge_roots(wr, &n_wr, [lim(4), lim(5), lim(6)], &mut roots);
+                hinge_roots(&s7.hinge_eqs[1], &n_wr, &mut roots);
             } else {
                 need_sampling = true;
             }
@@ -260,7 +399,86 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
             }
         }
         if swing_balls {
+            // A ball's swing is the turn taking its twist axis t to m = rel·t about t × m, by
+            // the angle θ between them; and m(ψ) = P + cos ψ·Q + sin ψ·S (a vector turning
+            // about a fixed axis), so each sample costs one sine–cosine and, per ball, one arc
+            // tangent. Inside the cone's inscribed circle (θ below the smallest half-axis) the
+            // margin is surely positive, outside its circumscribed one surely negative: where
+            // every ball is sure, ±1 stands in for the value (its sign is exact).
+            let mut forms = [SwingForm::NONE; 4];
+            let mut nb = 0usize;
+            let mut exact_only = false;
+            for (bi, ball) in balls.iter().enumerate() {
+                let t = ball.twist_axis;
+                // rel·t = R(ax, s·ψ)·w.
+                let (ax, w, s) = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                    Some(0) => (v, r0 * (ball.rest.inverse() * t), sign),
+                    Some(4) => match wrist_rot {
+                        Some(r_last) => {
+                            let m_inv = (r0 * k3).inverse();
+                            (m_inv * v, m_inv * (r_last * (ball.rest.inverse() * t)), -sign)
+                        }
+                        None => continue,
+                    },
+                    _ => continue,
+                };
+                if nb == forms.len() {
+                    exact_only = true;
+                    break;
+                }
+                let p = ax * ax.dot(w);
+                let a_min = ball.swing.iter().cloned().fold(f64::INFINITY, f64::min);
+                let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+                forms[nb] = SwingForm {
+                    p,
+                    q: w - p,
+                    s: ax.cross(w) * s,
+                    ball: bi,
+                    cos_in: if a_min > 0.0 { a_min.min(PI).cos() } else { f64::INFINITY },
+                    cos_out: if a_max < PI { a_max.cos() } else { f64::NEG_INFINITY },
+                };
+                nb += 1;
+            }
+            let approx_ok = balls.iter().all(|b| b.swing.iter().all(|&x| x >= 0.05));
             let mut g = |psi: f64| -> f64 {
+                if !exact_only {
+                    let (sp, cp) = grid_sin_cos(psi);
+                    let mut ms = [DVec3::ZERO; 4];
+                    let mut all_in = true;
+                    for (f, m) in forms[..nb].iter().zip(ms.iter_mut()) {
+                        *m = f.p + f.q * cp + f.s * sp;
+                        let ct = balls[f.ball].twist_axis.dot(*m);
+                        if ct < f.cos_out - 1e-12 {
+                            return -1.0;
+                        }
+                        all_in &= ct > f.cos_in + 1e-12;
+                    }
+                    if all_in {
+                        return 1.0;
+                    }
+                    // First with an arc tangent good to 1.2e-5 rad: with every half-axis at
+                    // least 0.05 rad the margin is then off by under 1e-3 wherever it is within
+                    // 1 of zero (2·δ·θ/ρ²); the exact value only where that leaves the sign, or
+                    // the side of the hidden-peak threshold, in doubt.
+                    let margin = |approx: bool| {
+                        let mut worst = f64::INFINITY;
+                        for (f, m) in forms[..nb].iter().zip(&ms) {
+                            let ball = &balls[f.ball];
+                            let n = ball.twist_axis.cross(*m);
+                            let sl = n.length();
+                            let ct = ball.twist_axis.dot(*m);
+                            let theta = if approx { atan2_approx(sl, ct) } else { sl.atan2(ct) };
+                            let swing = if sl > 1e-300 { n * (theta / sl) } else { DVec3::ZERO };
+                            worst = worst.min(1.0 - swing_ellipse_value(ball, swing).0);
+                        }
+                        worst
+                    };
+                    let m = margin(true);
+                    if approx_ok && m.abs() > 1e-3 && (m + HIDDEN_PEAK).abs() > 1e-3 && m.is_finite() {
+                        return m;
+                    }
+                    return margin(false);
+                }
                 let r_b2 = DQuat::from_axis_angle(v, sign * psi) * r0;
                 let mut m = f64::INFINITY;
                 for ball in balls {
@@ -272,8 +490,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                         },
                         _ => continue,
                     };
-                    let (swing, _) = swing_twist(rel, ball.twist_axis);
-                    m = m.min(1.0 - swing_ellipse_value(ball, swing).0);
+                    m = m.min(1.0 - swing_ellipse_value(ball, swing_of(rel, ball.twist_axis)).0);
                 }
                 m
             };
@@ -308,12 +525,13 @@ pub(crate) fn intervals_for(
     let mut n_out = 0usize;
     let mut prev = -PI;
     let mut open: Option<f64> = None;
+    let mut wrist_first = false;
     let mut segment = |lo: f64, hi: f64, n_out: &mut usize, open: &mut Option<f64>, q: &mut [f64]| {
         if hi - lo < 1e-12 {
             return;
         }
         let mid = 0.5 * (lo + hi);
-        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q);
+        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q, &mut wrist_first);
         match (feasible, *open) {
             (true, None) => *open = Some(lo),
             (false, Some(start)) => {
@@ -346,6 +564,7 @@ pub(crate) fn intervals_for(
 /// itself if it is feasible (one evaluation); otherwise the segments between boundaries are
 /// tested nearest first, and the first feasible one gives its boundary point nearest
 /// `preferred` (moved inside by 1e-9 rad). `None`: no ψ is feasible.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn nearest_feasible(
     s7: &Spherical7,
     chain: &LimbChain,
@@ -354,9 +573,11 @@ pub(crate) fn nearest_feasible(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
+    preferred_infeasible: bool,
 ) -> Option<f64> {
     let p = wrap_angle(preferred);
-    if feasible_at(s7, chain, h, setup, p, seed, q) {
+    let mut wrist_first = false;
+    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q, &mut wrist_first) {
         return Some(p);
     }
     let roots = boundaries(s7, chain, h, setup, seed, q);
@@ -377,7 +598,7 @@ pub(crate) fn nearest_feasible(
     let segs = &mut segs[..n];
     segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
     for &(lo, hi) in segs.iter() {
-        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q) {
+        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
             let inset = (1e-9f64).min(0.25 * (hi - lo));
             let (a, b) = (lo + inset, hi - inset);
             return Some(if dist(a) <= dist(b) { a } else { b });
@@ -387,8 +608,9 @@ pub(crate) fn nearest_feasible(
 }
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
-fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> bool {
-    s7.best_at(chain, h, setup, psi, seed, q).is_ok()
+#[allow(clippy::too_many_arguments)]
+fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
+    s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -433,8 +655,41 @@ pub fn feasible_orbit_intervals(
     };
     let mut seed = [0.0; 7];
     chain.read(q, &mut seed);
-    let setup = s7.setup(chain, target, &seed)?;
+    let setup = s7.setup(chain, target, &seed, true)?;
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
     let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn atan2_approx_is_within_its_bound() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let a = PI * i as f64 / 200_000.0;
+            for r in [1e-3, 1.0, 7.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((atan2_approx(y.abs(), x) - y.abs().atan2(x)).abs());
+            }
+        }
+        assert!(worst < 1.2e-5, "worst {worst}");
+    }
+
+    #[test]
+    fn swing_of_matches_swing_twist() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..20_000 {
+            let axis = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let t = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let (Some(axis), Some(t)) = (axis.try_normalize(), t.try_normalize()) else { continue };
+            let r = DQuat::from_axis_angle(axis, rng.random_range(-3.1..3.1));
+            let a = swing_of(r, t);
+            let b = swing_twist(r, t).0;
+            assert!((a - b).length() < 1e-12, "{a:?} vs {b:?}");
+        }
+    }
 }

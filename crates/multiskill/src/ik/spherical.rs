@@ -38,6 +38,42 @@ pub(crate) struct Spherical7 {
     pub orbit_sign: f64,
     /// Distance |S − W| range over the elbow's motion.
     pub reach: (f64, f64),
+    /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
+    /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
+    /// either Euler branch (a test without trigonometry).
+    pub mid_range: [(f64, f64); 2],
+    /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
+    pub hinge_eqs: [super::orbit::HingeEquations; 2],
+    /// Per ball limit of the limb (at most 4, else `n_balls = 0`): its group (0 shoulder,
+    /// 4 wrist, else none) and the cosine of its cone's largest half-axis.
+    pub ball_group: [Option<usize>; 4],
+    pub ball_cos_out: [f64; 4],
+    pub n_balls: usize,
+    /// Per ball: its twist axis t, and rest⁻¹·t.
+    pub ball_axes: [(DVec3, DVec3); 4],
+}
+
+/// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
+fn middle_joint_range(t: &ThreeAxis, lo: f64, hi: f64) -> (f64, f64) {
+    let (a, b, c) = (t.a, t.b, t.c);
+    let k0 = a.dot(b) * b.dot(c);
+    let (k1, k2) = (a.dot(c) - k0, a.dot(b.cross(c)));
+    let r = (k1 * k1 + k2 * k2).sqrt();
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo >= std::f64::consts::TAU {
+        return (k0 - r, k0 + r);
+    }
+    let f = |x: f64| k0 + k1 * x.cos() + k2 * x.sin();
+    let (mut mn, mut mx) = (f(lo).min(f(hi)), f(lo).max(f(hi)));
+    // Critical points: β* = atan2(k2, k1) + m·π.
+    let base = k2.atan2(k1);
+    let pi = std::f64::consts::PI;
+    let mut x = base + ((lo - base) / pi).ceil() * pi;
+    while x <= hi {
+        mn = mn.min(f(x));
+        mx = mx.max(f(x));
+        x += pi;
+    }
+    (mn, mx)
 }
 
 fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
@@ -127,7 +163,38 @@ impl Spherical7 {
             orbit_ref2,
             orbit_sign,
             reach: (0.0, 0.0),
+            mid_range: [(0.0, 0.0); 2],
+            ball_group: [None; 4],
+            ball_cos_out: [f64::NEG_INFINITY; 4],
+            n_balls: 0,
+            ball_axes: [(DVec3::Z, DVec3::Z); 4],
+            hinge_eqs: [
+                super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
+                if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
+                    super::orbit::HingeEquations::new(&wrist, [(chain.lower[4], chain.upper[4]), (chain.lower[5], chain.upper[5]), (chain.lower[6], chain.upper[6])])
+                } else {
+                    super::orbit::HingeEquations::new(&wrist, [(f64::INFINITY, f64::INFINITY); 3])
+                },
+            ],
         };
+        let balls = &h.limb(chain.limb).balls;
+        if balls.len() <= 4 {
+            s.n_balls = balls.len();
+            for (i, b) in balls.iter().enumerate() {
+                s.ball_group[i] = chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4);
+                let a_max = b.swing.iter().cloned().fold(0.0, f64::max);
+                s.ball_axes[i] = (b.twist_axis, b.rest.inverse() * b.twist_axis);
+                s.ball_cos_out[i] = if a_max < std::f64::consts::PI { a_max.cos() } else { f64::NEG_INFINITY };
+            }
+        }
+        s.mid_range = [
+            middle_joint_range(&s.shoulder, chain.lower[1], chain.upper[1]),
+            if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
+                middle_joint_range(&s.wrist, chain.lower[5], chain.upper[5])
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            },
+        ];
         let (c, k, _) = s.elbow_terms(s.w_3);
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
         Ok(s)
@@ -234,16 +301,17 @@ impl Spherical7 {
     ) -> IkResult {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed);
-        let setup = match self.setup(chain, target, &seed) {
+        let setup = match self.setup(chain, target, &seed, !matches!(orbit, OrbitChoice::Fixed(_))) {
             Ok(s) => s,
             Err(f) => return Err(f),
         };
         match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
                 let step = step.abs().max(1e-3);
                 let mut first_failure = None;
                 let mut k = 0usize;
+                let mut wrist_first = false;
                 loop {
                     // preferred, +step, −step, +2step, −2step, ...
                     let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
@@ -251,7 +319,7 @@ impl Spherical7 {
                         break;
                     }
                     let psi = super::subproblems::wrap_angle(preferred + off);
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
                         Ok(s) => return Ok(s),
                         Err(f) => {
                             if first_failure.is_none() {
@@ -268,20 +336,25 @@ impl Spherical7 {
             }
             OrbitChoice::Intervals { preferred } => {
                 // The preferred ψ itself first: when it is feasible nothing else is needed.
-                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept);
-                if first.is_ok() {
-                    return first;
+                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None);
+                match first {
+                    // Feasible (and accepted, or vetoed by the acceptance test: then the
+                    // nearest feasible ψ is this one again, vetoed again).
+                    Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
+                    Err(_) => {}
                 }
-                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred) {
+                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
                 }
             }
         }
     }
 
     /// What a target fixes before ψ is chosen.
-    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
+    /// `forms`: also the early-rejection forms (for evaluating many ψ); without them those
+    /// never reject.
+    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64], forms: bool) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
             IkTarget::Pose(p) => {
@@ -315,7 +388,43 @@ impl Spherical7 {
             }
             Err(by) => return Err(IkFailure::OutOfReach { by }),
         };
-        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall })
+        let mut frames = [ElbowFrame::NONE; 2];
+        for (f, &theta) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)) {
+            let (v, r0) = self.orbit_frame(theta, p_3, p_target);
+            let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+            let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
+            // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
+            let form = |u: DVec3, w: DVec3, s: f64| {
+                let k0 = u.dot(v) * v.dot(w);
+                [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
+            };
+            if !forms {
+                let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
+                let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
+                *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
+                continue;
+            }
+            let (sh, wr) = (&self.shoulder, &self.wrist);
+            let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
+            let mid_wr = match r_last {
+                Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                    form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
+                }
+                _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
+            };
+            let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
+            for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
+                ball_forms[i] = match (self.ball_group[i], r_last) {
+                    (Some(0), _) => form(t, r0 * rest_t, 1.0),
+                    (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                        form((r0 * k3) * t, r_last * rest_t, -1.0)
+                    }
+                    _ => [1.0, 0.0, 0.0],
+                };
+            }
+            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms };
+        }
+        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -323,7 +432,21 @@ impl Spherical7 {
     /// fixed: their rotations, and so their ball limits, are the same for every Euler branch;
     /// so each group's branch is chosen on its own, and ball limits are checked once per
     /// elbow branch from the rotations at hand (no trigonometry).
-    pub(super) fn best_at(&self, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> Result<[f64; 7], IkFailure> {
+    ///
+    /// `wrist_first`: `None` tests the shoulder group first; `Some(flag)` tests first the group
+    /// that rejected the last elbow branch (a search's neighbouring ψ tend to fail alike) and
+    /// updates the flag. Only which failure is reported first depends on the order.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn best_at(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        setup: &Setup,
+        psi: f64,
+        seed: &[f64],
+        q: &mut [f64],
+        mut wrist_first: Option<&mut bool>,
+    ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
         let balls = &h.limb(chain.limb).balls;
         let (elbows, ne) = setup.elbows;
@@ -335,17 +458,58 @@ impl Spherical7 {
             }
         };
         let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
-        'elbow: for &theta in elbows.iter().take(ne) {
+        'elbow: for (ei, &theta) in elbows.iter().enumerate().take(ne) {
+            let fr = &setup.frames[ei];
             let mut vals = [0.0; 7];
-            vals[3] = theta;
-            // The elbow hinge.
-            if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
-                fail(IkFailure::Limit(e), &mut failure);
-                continue;
+            // The elbow hinge (mapped into its range once per target).
+            match fr.elbow {
+                Some(e) => vals[3] = e,
+                None => {
+                    vals[3] = theta;
+                    if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
+                        fail(IkFailure::Limit(e), &mut failure);
+                    }
+                    continue;
+                }
             }
-            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
-            let r_3last = setup.r_last.map(|r_last| (r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, vals[3])).inverse() * r_last);
+            // Only the turn about v depends on ψ.
+            let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
+            let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
+            if wrist_first.is_some() {
+                // Early rejection: a middle joint that no branch can put in range.
+                let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+                for (g, f) in fr.mid_forms.iter().enumerate() {
+                    let val = f[0] + f[1] * cp + f[2] * sp;
+                    let (lo, hi) = self.mid_range[g];
+                    if val < lo - 1e-7 || val > hi + 1e-7 {
+                        if failure.is_none() {
+                            let k = 1 + 4 * g;
+                            failure = Some(IkFailure::Limit(crate::limits::LimitViolation::Hinge {
+                                joint: chain.joints[k],
+                                value: f64::NAN,
+                                lower: chain.lower[k],
+                                upper: chain.upper[k],
+                            }));
+                        }
+                        if let Some(w) = wrist_first.as_deref_mut() {
+                            *w = g == 1;
+                        }
+                        continue 'elbow;
+                    }
+                }
+                // A swing surely outside its cone: beyond the largest half-axis (by 1e-7 in
+                // the cosine, far more than the limit's slack).
+                for (f, &cos_out) in fr.ball_forms.iter().zip(&self.ball_cos_out).take(self.n_balls) {
+                    if f[0] + f[1] * cp + f[2] * sp < cos_out - 1e-7 {
+                        if failure.is_none() {
+                            failure = Some(IkFailure::NoFeasibleOrbit);
+                        }
+                        continue 'elbow;
+                    }
+                }
+            }
+            let r_b2 = turn * fr.r0;
+            let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
             let mut other_balls = false;
             for ball in balls {
@@ -360,6 +524,32 @@ impl Spherical7 {
                 if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
                     fail(IkFailure::Limit(e), &mut failure);
                     continue 'elbow;
+                }
+            }
+            // The wrist group (full pose targets): its in-range branch nearest the seed.
+            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>| -> Option<([f64; 3], f64)> {
+                let (wr, nw) = self.wrist.solve(r, seed[4]);
+                let mut wrist: Option<([f64; 3], f64)> = None;
+                let mut c = [0.0; 7];
+                for w in wr.iter().take(nw) {
+                    c[4..7].copy_from_slice(w);
+                    match chain.fit_hinges_range(&mut c, seed, 4..7) {
+                        Ok(()) => {
+                            let d = dist(&c[4..7], &seed[4..7]);
+                            if wrist.is_none_or(|(_, bd)| d < bd) {
+                                wrist = Some(([c[4], c[5], c[6]], d));
+                            }
+                        }
+                        Err(e) => fail(IkFailure::Limit(e), failure),
+                    }
+                }
+                wrist
+            };
+            let mut wrist_done: Option<([f64; 3], f64)> = None;
+            if let (Some(true), Some(r)) = (wrist_first.as_deref(), r_3last) {
+                match wrist_group(r, &mut failure) {
+                    Some(w) => wrist_done = Some(w),
+                    None => continue,
                 }
             }
             // Shoulder branch: the in-range one nearest the seed.
@@ -378,7 +568,12 @@ impl Spherical7 {
                     Err(e) => fail(IkFailure::Limit(e), &mut failure),
                 }
             }
-            let Some((sh_best, d_sh)) = shoulder else { continue };
+            let Some((sh_best, d_sh)) = shoulder else {
+                if let Some(f) = wrist_first.as_deref_mut() {
+                    *f = false;
+                }
+                continue;
+            };
             vals[..3].copy_from_slice(&sh_best);
             // Wrist branch (or the seed's wrist for position targets).
             let d_wr = match r_3last {
@@ -387,22 +582,16 @@ impl Spherical7 {
                     0.0
                 }
                 Some(r) => {
-                    let (wr, nw) = self.wrist.solve(r, seed[4]);
-                    let mut wrist: Option<([f64; 3], f64)> = None;
-                    for w in wr.iter().take(nw) {
-                        let mut c = vals;
-                        c[4..7].copy_from_slice(w);
-                        match chain.fit_hinges_range(&mut c, seed, 4..7) {
-                            Ok(()) => {
-                                let d = dist(&c[4..7], &seed[4..7]);
-                                if wrist.is_none_or(|(_, bd)| d < bd) {
-                                    wrist = Some(([c[4], c[5], c[6]], d));
-                                }
-                            }
-                            Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                    let found = match wrist_done {
+                        Some(w) => Some(w),
+                        None => wrist_group(r, &mut failure),
+                    };
+                    let Some((w, d)) = found else {
+                        if let Some(f) = wrist_first.as_deref_mut() {
+                            *f = true;
                         }
-                    }
-                    let Some((w, d)) = wrist else { continue };
+                        continue;
+                    };
                     vals[4..7].copy_from_slice(&w);
                     d
                 }
@@ -441,8 +630,9 @@ impl Spherical7 {
         seed: &[f64],
         q: &mut [f64],
         accept: &mut dyn FnMut(&[f64]) -> bool,
+        wrist_first: Option<&mut bool>,
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q) {
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first) {
             Ok(vals) => {
                 for (k, &j) in chain.joints.iter().enumerate() {
                     q[crate::model::ROOT_NQ + j] = vals[k];
@@ -462,9 +652,10 @@ impl Spherical7 {
     /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
     pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
         let (elbows, ne) = setup.elbows;
-        for &theta in elbows.iter().take(ne) {
-            let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-            let r_b2 = DQuat::from_axis_angle(v, self.orbit_sign * psi) * r0;
+        for (ei, &theta) in elbows.iter().enumerate().take(ne) {
+            let fr = &setup.frames[ei];
+            let turn = axis_rotation(fr.v, self.orbit_sign * psi);
+            let r_b2 = turn * fr.r0;
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
             for s in sh.iter().take(ns) {
                 let mut vals = [0.0; 7];
@@ -476,8 +667,7 @@ impl Spherical7 {
                         f(&vals);
                     }
                     Some(r_last) => {
-                        let r_b3 = r_b2 * self.o3.rotation * axis_rotation(self.elbow_axis, theta);
-                        let r_3last = r_b3.inverse() * r_last;
+                        let r_3last = fr.r0k3_inv * (turn.conjugate() * r_last);
                         let (wr, nw) = self.wrist.solve(r_3last, seed[4]);
                         for w in wr.iter().take(nw) {
                             vals[4..7].copy_from_slice(w);
@@ -561,7 +751,7 @@ impl Spherical7 {
             IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
             other => (other, None),
         };
-        let setup = self.setup(chain, &pos_target, &seed)?;
+        let setup = self.setup(chain, &pos_target, &seed, false)?;
         let preferred = match orbit {
             OrbitChoice::Fixed(p) => p,
             OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
@@ -674,4 +864,29 @@ pub(crate) struct Setup {
     pub position_only: bool,
     pub elbows: ([f64; 2], usize),
     pub shortfall: f64,
+    /// Per elbow branch, what does not depend on ψ (computed once per target).
+    pub frames: [ElbowFrame; 2],
+}
+
+/// The ψ-independent part of one elbow branch: the orbit axis `v`, the shoulder rotation at
+/// ψ = 0 (`r0`), the elbow's rotation `k3 = O3·R(axis, θ)` and `(r0·k3)⁻¹`; the elbow angle
+/// mapped into its range (nearest the seed), `None` when outside it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ElbowFrame {
+    pub v: DVec3,
+    pub r0: DQuat,
+    pub k3: DQuat,
+    pub r0k3_inv: DQuat,
+    pub elbow: Option<f64>,
+    /// The middle joints' `a·N(φ)·c` as `f0 + f1·cos φ + f2·sin φ`, φ = sign·ψ: shoulder,
+    /// wrist (full pose targets; otherwise never rejecting).
+    pub mid_forms: [[f64; 3]; 2],
+    /// Per ball: the cosine of its swing angle, `t·rel·t`, in the same form (`[1, 0, 0]`
+    /// where not known: never rejecting).
+    pub ball_forms: [[f64; 3]; 4],
+}
+
+impl ElbowFrame {
+    const NONE: ElbowFrame =
+        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2], ball_forms: [[1.0, 0.0, 0.0]; 4] };
 }

@@ -53,12 +53,21 @@ pub struct ThreeAxis {
     pub b: DVec3,
     pub c: DVec3,
     pub post: DQuat,
+    /// For a ⊥ b ⊥ c (both pairs): `s` with the second Euler branch's β = s − β.
+    pub second_branch_beta: Option<f64>,
 }
 
 impl ThreeAxis {
     pub fn new(origins: [DQuat; 3], axes: [DVec3; 3]) -> ThreeAxis {
         let o23 = origins[1] * origins[2];
-        ThreeAxis { pre: origins[0], a: axes[0], b: origins[1] * axes[1], c: o23 * axes[2], post: o23 }
+        let (a, b, c) = (axes[0], origins[1] * axes[1], o23 * axes[2]);
+        // R(a, π)·R(c, π) = (−a·c, a × c) as a quaternion, a turn about ±b when both are ⊥ b.
+        let second_branch_beta = if a.dot(b).abs() < 1e-12 && b.dot(c).abs() < 1e-12 {
+            Some(2.0 * b.dot(a.cross(c)).atan2(-a.dot(c)))
+        } else {
+            None
+        };
+        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta }
     }
 
     /// The rotation for angles `(α, β, γ)`.
@@ -76,29 +85,79 @@ impl ThreeAxis {
         let n = self.pre.inverse() * r * self.post.inverse();
         let nm = DMat3::from_quat(n);
         let q = nm * self.c;
-        let (sols, count) = two_axis(self.a, self.b, self.c, q);
+        let (a, b, c) = (self.a, self.b, self.c);
         let mut out = [[0.0; 3]; 2];
-        if count == 0 {
+        // Subproblem 2 for R(a, α)·R(b, β)·c = q (as `two_axis`), keeping the intersection
+        // points z = R(b, β)·c and cos β, sin β for γ.
+        let ab = a.dot(b);
+        let den = ab * ab - 1.0;
+        let (aq, bp) = (a.dot(q), b.dot(c));
+        let x1 = (ab * bp - aq) / den;
+        let x2 = (ab * aq - bp) / den;
+        let axb = a.cross(b);
+        let n2 = axb.length_squared();
+        let rem = c.length_squared() - x1 * x1 - x2 * x2 - 2.0 * x1 * x2 * ab;
+        let scale = c.length_squared().max(1e-300);
+        if rem < -1e-10 * scale {
             return (out, 0);
         }
-        // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
-        let singular = {
-            let z = DQuat::from_axis_angle(self.b, sols[0].1) * self.c;
-            z.cross(self.a).length() < 1e-9
+        let x3 = (rem.max(0.0) / n2).sqrt();
+        let count = if x3 == 0.0 { 1 } else { 2 };
+        // β: the turn about b from c to z (subproblem 1, with its cosine and sine kept).
+        let cp = c - b * b.dot(c);
+        let z0 = a * x1 + b * x2;
+        let z_of = |sign: f64| z0 + axb * (sign * x3);
+        let beta_of = |z: DVec3| {
+            let zp = z - b * b.dot(z);
+            let (y, x) = (b.dot(cp.cross(zp)), cp.dot(zp));
+            let rr = (x * x + y * y).sqrt();
+            (y.atan2(x), x / rr, y / rr)
         };
-        let mut k = 0;
-        let m = if singular { 1 } else { count };
-        for s in sols.iter().take(m) {
-            let (alpha, beta) = if singular { (alpha_hint, sols[0].1) } else { *s };
-            let rab = DQuat::from_axis_angle(self.a, alpha) * DQuat::from_axis_angle(self.b, beta);
-            let rc = rab.inverse() * n;
-            // γ: turn of a vector perpendicular to c.
-            let perp = self.c.any_orthonormal_vector();
-            let gamma = rotation_angle_to(self.c, perp, rc * perp);
-            out[k] = [alpha, beta, gamma];
-            k += 1;
+        // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
+        let z1 = z_of(1.0);
+        if z1.cross(a).length() < 1e-9 {
+            let beta = beta_of(z1).0;
+            out[0] = self.gamma_slow(n, alpha_hint, beta);
+            return (out, 1);
         }
-        (out, k)
+        let nta = nm.transpose() * a;
+        let bxa = b.cross(a);
+        if let (Some(s), 2) = (self.second_branch_beta, count) {
+            // a ⊥ b ⊥ c: the second branch is (α + π, s − β, γ + π), since
+            // R(a, π)·R(b, x)·R(c, π) = R(b, s − x).
+            let (beta, cb, sb) = beta_of(z1);
+            let alpha = rotation_angle_to(a, z1, q);
+            let u = a * cb - bxa * sb + b * (ab * (1.0 - cb));
+            out[0] = if u.cross(c).length_squared() > 1e-2 { [alpha, beta, -rotation_angle_to(c, u, nta)] } else { self.gamma_slow(n, alpha, beta) };
+            let pi = std::f64::consts::PI;
+            let [a0, b0, g0] = out[0];
+            out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
+            return (out, 2);
+        }
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate().take(count) {
+            let z = if k == 0 { z1 } else { z_of(sign) };
+            let (beta, cb, sb) = beta_of(z);
+            let alpha = rotation_angle_to(a, z, q);
+            // Nᵀa = R(c, −γ)·R(b, −β)·a: γ by subproblem 1 about c, unless R(b, −β)·a is
+            // nearly along c (close to the singular pose), where another vector is better.
+            let u = a * cb - bxa * sb + b * (ab * (1.0 - cb));
+            out[k] = if u.cross(c).length_squared() > 1e-2 {
+                [alpha, beta, -rotation_angle_to(c, u, nta)]
+            } else {
+                self.gamma_slow(n, alpha, beta)
+            };
+        }
+        (out, count)
+    }
+
+    /// (α, β, γ) with γ from the rotation left after R(a, α)·R(b, β).
+    #[inline]
+    fn gamma_slow(&self, n: DQuat, alpha: f64, beta: f64) -> [f64; 3] {
+        let rab = DQuat::from_axis_angle(self.a, alpha) * DQuat::from_axis_angle(self.b, beta);
+        let rc = rab.inverse() * n;
+        // γ: turn of a vector perpendicular to c.
+        let perp = self.c.any_orthonormal_vector();
+        [alpha, beta, rotation_angle_to(self.c, perp, rc * perp)]
     }
 }
 
@@ -170,6 +229,37 @@ mod tests {
             }
             assert!(found, "the original angles are one of the solutions");
         }
+    }
+
+    /// Perpendicular consecutive axes (every model's shoulders and wrists): the second branch
+    /// is derived from the first; both reproduce the rotation.
+    #[test]
+    fn three_axis_round_trip_perpendicular_axes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let frames = [DVec3::X, DVec3::Y, DVec3::Z];
+        let mut derived = 0;
+        for i in 0..5000 {
+            let origins = [0; 3].map(|_| DQuat::from_axis_angle(rand_unit(&mut rng), rng.random_range(-3.0..3.0)));
+            // Local axes chosen so that b = O₂a₂ ⊥ a and c = O₂O₃a₃ ⊥ b (a ∥ c every third case).
+            let a = frames[i % 3];
+            let b = frames[(i + 1) % 3];
+            let c = if i % 3 == 0 { a } else { frames[(i + 2) % 3] };
+            let origins = [origins[0], DQuat::IDENTITY, DQuat::IDENTITY];
+            let t = ThreeAxis::new(origins, [a, b, c]);
+            derived += t.second_branch_beta.is_some() as usize;
+            let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
+            let r = t.rotation(ang);
+            let (sols, n) = t.solve(r, ang[0]);
+            assert!(n >= 1);
+            let mut found = false;
+            for s in &sols[..n] {
+                let err = crate::math::rotation_angle_between(t.rotation(*s), r);
+                assert!(err < 1e-9, "err {err}");
+                found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
+            }
+            assert!(found, "the original angles are one of the solutions");
+        }
+        assert_eq!(derived, 5000);
     }
 
     #[test]
