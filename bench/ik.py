@@ -33,10 +33,8 @@ is driven from Python, one call per iteration, as placo is meant to be used.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -45,6 +43,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Dict, List, Optional
+
+from _runinfo import base_properties, run
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "bench" / "results"
@@ -59,36 +59,11 @@ TARGET_RATIO = 100.0
 # --- run properties --------------------------------------------------------------------------
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _run(*cmd: str, cwd: Path = REPO) -> Optional[str]:
-    try:
-        return subprocess.run(list(cmd), cwd=cwd, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def run_properties(quick: bool) -> Dict[str, object]:
     """Taken at the start of the run; the peer's versions are added when it has run."""
-    dirty = _run("git", "status", "--porcelain", "--untracked-files=no")
     return {
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "git_commit": _run("git", "rev-parse", "HEAD"),
-        "git_dirty": bool(dirty) if dirty is not None else None,
-        "cpu": _cpu_model(),
-        "cores": os.cpu_count(),
-        "load_avg_1min_start": os.getloadavg()[0],
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "rustc": _run("rustc", "--version"),
+        **base_properties(),
+        "rustc": run("rustc", "--version"),
         "rust_bench_build": "cargo bench (profile bench = release, thin LTO)",
         "quick": quick,
         "seed": SEED,

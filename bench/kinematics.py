@@ -28,11 +28,9 @@ Method (bench/README.md says more):
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import gc
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -44,6 +42,8 @@ import numpy as np
 
 import multiskill as ms
 from multiskill import _native
+
+from _runinfo import base_properties
 
 REPO = Path(__file__).resolve().parent.parent
 SCENE = REPO / "examples" / "table_reach.toml"
@@ -93,37 +93,12 @@ def round_robin_ns(tasks: Dict[str, Task], rounds: int) -> Dict[str, float]:
 # --- run properties --------------------------------------------------------------------------
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _git(*args: str) -> Optional[str]:
-    try:
-        return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def run_properties(profile: str, quick: bool) -> Dict[str, object]:
     import coal
     import pinocchio as pin
 
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
     return {
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "git_commit": _git("rev-parse", "HEAD"),
-        "git_dirty": bool(dirty) if dirty is not None else None,
-        "cpu": _cpu_model(),
-        "cores": os.cpu_count(),
-        "load_avg_1min_start": os.getloadavg()[0],
-        "platform": platform.platform(),
-        "python": platform.python_version(),
+        **base_properties(),
         "numpy": np.__version__,
         "pinocchio": pin.__version__,
         "coal": coal.__version__,

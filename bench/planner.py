@@ -39,16 +39,12 @@ from __future__ import annotations
 
 import argparse
 import collections
-import datetime as _dt
 import json
 import os
-import platform
 import statistics
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
@@ -56,6 +52,8 @@ import numpy as np
 
 import multiskill as ms
 from multiskill import _native
+
+from _runinfo import base_properties, version
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "bench" / "results"
@@ -88,45 +86,13 @@ SCENARIOS = [
 # --- run properties --------------------------------------------------------------------------
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _git(*args: str) -> Optional[str]:
-    try:
-        return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
-def _version(pkg: str) -> Optional[str]:
-    try:
-        return metadata.version(pkg)
-    except metadata.PackageNotFoundError:
-        return None
-
-
 def run_properties(args) -> Dict[str, object]:
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
     return {
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "git_commit": _git("rev-parse", "HEAD"),
-        "git_dirty": bool(dirty) if dirty is not None else None,
-        "cpu": _cpu_model(),
-        "cores": os.cpu_count(),
-        "load_avg_1min_start": os.getloadavg()[0],
-        "platform": platform.platform(),
-        "python": platform.python_version(),
+        **base_properties(),
         "numpy": np.__version__,
         "multiskill": ms.__version__,
-        "ompl": _version("ompl"),
-        "example_robot_data": _version("example-robot-data"),
+        "ompl": version("ompl"),
+        "example_robot_data": version("example-robot-data"),
         "extension_build": _native._build_profile(),
         "seeds": args.seeds,
         "time_limit_s": args.time_limit,
