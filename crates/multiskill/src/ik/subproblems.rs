@@ -210,6 +210,20 @@ mod tests {
         }
     }
 
+    /// Every solution reproduces the rotation of `ang`, and `ang` is one of them.
+    fn assert_round_trip(t: &ThreeAxis, ang: [f64; 3]) {
+        let r = t.rotation(ang);
+        let (sols, n) = t.solve(r, ang[0]);
+        assert!(n >= 1);
+        let mut found = false;
+        for s in &sols[..n] {
+            let err = crate::math::rotation_angle_between(t.rotation(*s), r);
+            assert!(err < 1e-9, "err {err}");
+            found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
+        }
+        assert!(found, "the original angles are one of the solutions");
+    }
+
     #[test]
     fn three_axis_round_trip_random_axes() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -218,16 +232,7 @@ mod tests {
             let axes = [0; 3].map(|_| rand_unit(&mut rng));
             let t = ThreeAxis::new(origins, axes);
             let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
-            let r = t.rotation(ang);
-            let (sols, n) = t.solve(r, ang[0]);
-            assert!(n >= 1);
-            let mut found = false;
-            for s in &sols[..n] {
-                let err = crate::math::rotation_angle_between(t.rotation(*s), r);
-                assert!(err < 1e-9, "err {err}");
-                found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
-            }
-            assert!(found, "the original angles are one of the solutions");
+            assert_round_trip(&t, ang);
         }
     }
 
@@ -248,16 +253,7 @@ mod tests {
             let t = ThreeAxis::new(origins, [a, b, c]);
             derived += t.second_branch_beta.is_some() as usize;
             let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
-            let r = t.rotation(ang);
-            let (sols, n) = t.solve(r, ang[0]);
-            assert!(n >= 1);
-            let mut found = false;
-            for s in &sols[..n] {
-                let err = crate::math::rotation_angle_between(t.rotation(*s), r);
-                assert!(err < 1e-9, "err {err}");
-                found |= s.iter().zip(&ang).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7);
-            }
-            assert!(found, "the original angles are one of the solutions");
+            assert_round_trip(&t, ang);
         }
         assert_eq!(derived, 5000);
     }

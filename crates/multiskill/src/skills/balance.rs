@@ -125,11 +125,10 @@ impl Balance {
     /// (68 % for `human`): each hip centre must stay within the straight leg's distance of its
     /// ankle centre, which for a vertical root move is an interval of heights per leg. (The
     /// fully bent knee's bound is left to the IK: the region's depth keeps clear of it.)
-    fn fit_height(ctx: &Context, q: &[f64], v: &mut [f64; 6]) -> bool {
+    fn fit_height(ctx: &Context, r0: &Pose, feet: &[Pose; 2], v: &mut [f64; 6]) -> bool {
         const STRETCH: f64 = 0.99; // at most 99 % of the full hip–ankle distance
         let h = &*ctx.humanoid;
-        let Ok(feet) = Balance::feet_on_floor(ctx, q) else { return true };
-        let r1 = Balance::target_root(&Humanoid::root_pose(q), v);
+        let r1 = Balance::target_root(r0, v);
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
             let base = &h.frames[h.limb(leg).base_frame];
@@ -157,11 +156,14 @@ impl Balance {
     }
 
     fn feet_on_floor(ctx: &Context, q: &[f64]) -> Result<[Pose; 2], SkillFailure> {
-        let h = &*ctx.humanoid;
-        let poses = h.fk(q);
+        Balance::feet_on_floor_in(&ctx.humanoid, &ctx.humanoid.fk(q))
+    }
+
+    /// The sole poses from body poses, if both are flat on the floor.
+    fn feet_on_floor_in(h: &Humanoid, poses: &[Pose]) -> Result<[Pose; 2], SkillFailure> {
         let mut out = [Pose::IDENTITY; 2];
         for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
-            let f = h.frame_pose(&poses, h.limb(leg).end_frame);
+            let f = h.frame_pose(poses, h.limb(leg).end_frame);
             if f.translation.z.abs() > 1e-3 || (f.rotation * DVec3::Z).z < 1f64.to_radians().cos() {
                 return Err(SkillFailure::NotApplicable(format!("the {} foot is not flat on the floor", if k == 0 { "left" } else { "right" })));
             }
@@ -212,6 +214,10 @@ impl Skill for Balance {
         let r0 = poses[0];
         let fwd = r0.rotation * DVec3::X;
         let heading = DQuat::from_rotation_z(fwd.y.atan2(fwd.x));
+        // What the fitting needs of the start, once for all the tries.
+        let feet = Balance::feet_on_floor_in(h, &poses).ok();
+        let root = Humanoid::root_pose(&state.q);
+        let support = StartSupport::new(h, &poses);
         for _ in 0..32 {
             // Where the centre of mass should go, if anywhere in particular.
             let mut com_goal = None;
@@ -249,10 +255,11 @@ impl Skill for Balance {
                 ]
             };
             let mut v = v;
-            if !com_over_support(h, &poses, &r0, heading, com_goal, &mut v) {
+            if !support.com_over_support(&r0, heading, com_goal, &mut v) {
                 continue;
             }
-            if Balance::fit_height(ctx, &state.q, &mut v) && self.check_region(ctx, &v).is_ok() {
+            let fitted = feet.as_ref().is_none_or(|feet| Balance::fit_height(ctx, &root, feet, &mut v));
+            if fitted && self.check_region(ctx, &v).is_ok() {
                 return Param::new(&v);
             }
         }
@@ -286,18 +293,7 @@ impl Skill for Balance {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let hands = [h.limb(LimbName::LeftArm).end_frame, h.limb(LimbName::RightArm).end_frame];
         Ok(Box::new(BalanceMotion {
-            base: MotionBase {
-                skill: "balance".to_string(),
-                param: *p,
-                start: state.q.clone(),
-                end: q1,
-                start_mode: state.mode,
-                end_mode,
-                duration,
-                length,
-                humanoid: ctx.humanoid.clone(),
-                ik: ctx.ik.clone(),
-            },
+            base: MotionBase::from_state(ctx, "balance".to_string(), *p, state, q1, end_mode, duration, length),
             r0,
             r1,
             feet,
@@ -315,78 +311,96 @@ impl Skill for Balance {
 /// wider than validity's, for the prediction's error.
 const COM_SAMPLING_MARGIN: f64 = 0.03;
 
-/// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass lands at
-/// `goal` (on the floor), or, without one, inside the polygon of both soles when the shift
-/// would take it out. False when the polygon is too small to hold it with the margin. The
-/// prediction: the bodies above the
-/// hips move with the root, the legs (whose ends stay) by half of its travel; validity has the
-/// exact centre of mass, this only spares most samples a certain failure.
-fn com_over_support(h: &Humanoid, poses: &[Pose], r0: &Pose, heading: DQuat, goal: Option<DVec2>, v: &mut [f64; 6]) -> bool {
-    let legs = [LimbName::LeftLeg, LimbName::RightLeg];
-    let in_leg = |b: usize| legs.iter().any(|&leg| h.limb(leg).joints.iter().any(|&j| j + 1 == b));
-    let (mut upper, mut m_upper, mut lower, mut m_lower) = (DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
-    for (b, body) in h.bodies.iter().enumerate() {
-        if body.mass <= 0.0 {
-            continue;
+/// What balance sampling needs of the start posture: the mass above the hips and the legs'
+/// mass, each with its centre, and the support polygon of both soles.
+struct StartSupport {
+    upper: DVec3,
+    m_upper: f64,
+    lower: DVec3,
+    m_lower: f64,
+    hull: [DVec2; 16],
+    n: usize,
+}
+
+impl StartSupport {
+    fn new(h: &Humanoid, poses: &[Pose]) -> StartSupport {
+        let legs = [LimbName::LeftLeg, LimbName::RightLeg];
+        let in_leg = |b: usize| legs.iter().any(|&leg| h.limb(leg).joints.iter().any(|&j| j + 1 == b));
+        let (mut upper, mut m_upper, mut lower, mut m_lower) = (DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
+        for (b, body) in h.bodies.iter().enumerate() {
+            if body.mass <= 0.0 {
+                continue;
+            }
+            let c = body.mass * poses[b].transform_point(body.com);
+            if in_leg(b) {
+                lower += c;
+                m_lower += body.mass;
+            } else {
+                upper += c;
+                m_upper += body.mass;
+            }
         }
-        let c = body.mass * poses[b].transform_point(body.com);
-        if in_leg(b) {
-            lower += c;
-            m_lower += body.mass;
-        } else {
-            upper += c;
-            m_upper += body.mass;
+        let mut pts = [DVec2::ZERO; 8];
+        for (k, &leg) in legs.iter().enumerate() {
+            let sole = h.frame_pose(poses, h.limb(leg).end_frame);
+            let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
+            for (i, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].into_iter().enumerate() {
+                pts[4 * k + i] = sole.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).truncate();
+            }
         }
+        let mut hull = [DVec2::ZERO; 16];
+        let n = convex_hull(&mut pts, &mut hull);
+        StartSupport { upper, m_upper, lower, m_lower, hull, n }
     }
-    let total = m_upper + m_lower;
-    if total <= 0.0 {
-        return true;
-    }
-    let r1 = Balance::target_root(r0, v);
-    let moved = r1 * r0.inverse();
-    let upper1 = if m_upper > 0.0 { moved.transform_point(upper / m_upper) } else { DVec3::ZERO };
-    let lower1 = if m_lower > 0.0 { lower / m_lower + 0.5 * (r1.translation - r0.translation) } else { DVec3::ZERO };
-    let com = ((m_upper * upper1 + m_lower * lower1) / total).truncate();
-    // How far the centre of mass moves per metre of root shift.
-    let gain = (m_upper + 0.5 * m_lower) / total;
-    let target = match goal {
-        Some(g) => g,
-        None => {
-            let mut pts = [DVec2::ZERO; 8];
-            for (k, &leg) in legs.iter().enumerate() {
-                let sole = h.frame_pose(poses, h.limb(leg).end_frame);
-                let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
-                for (i, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].into_iter().enumerate() {
-                    pts[4 * k + i] = sole.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).truncate();
-                }
-            }
-            let mut hull = [DVec2::ZERO; 16];
-            let n = convex_hull(&mut pts, &mut hull);
-            let poly = &hull[..n];
-            if polygon_signed_distance(poly, com) >= COM_SAMPLING_MARGIN {
-                return true;
-            }
-            // The least move towards the polygon's centre that brings it inside (bisection).
-            let centre = poly.iter().copied().sum::<DVec2>() / n as f64;
-            if polygon_signed_distance(poly, centre) < COM_SAMPLING_MARGIN {
-                return false;
-            }
-            let (mut lo, mut hi) = (0.0, 1.0);
-            for _ in 0..12 {
-                let mid = 0.5 * (lo + hi);
-                if polygon_signed_distance(poly, com.lerp(centre, mid)) >= COM_SAMPLING_MARGIN {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            com.lerp(centre, hi)
+
+    /// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass
+    /// lands at `goal` (on the floor), or, without one, inside the polygon of both soles when
+    /// the shift would take it out. False when the polygon is too small to hold it with the
+    /// margin. The prediction: the bodies above the hips move with the root, the legs (whose
+    /// ends stay) by half of its travel; validity has the exact centre of mass, this only
+    /// spares most samples a certain failure.
+    fn com_over_support(&self, r0: &Pose, heading: DQuat, goal: Option<DVec2>, v: &mut [f64; 6]) -> bool {
+        let (m_upper, m_lower) = (self.m_upper, self.m_lower);
+        let total = m_upper + m_lower;
+        if total <= 0.0 {
+            return true;
         }
-    };
-    let d = heading.inverse() * ((target - com) / gain).extend(0.0);
-    v[1] += d.x;
-    v[2] += d.y;
-    true
+        let r1 = Balance::target_root(r0, v);
+        let moved = r1 * r0.inverse();
+        let upper1 = if m_upper > 0.0 { moved.transform_point(self.upper / m_upper) } else { DVec3::ZERO };
+        let lower1 = if m_lower > 0.0 { self.lower / m_lower + 0.5 * (r1.translation - r0.translation) } else { DVec3::ZERO };
+        let com = ((m_upper * upper1 + m_lower * lower1) / total).truncate();
+        // How far the centre of mass moves per metre of root shift.
+        let gain = (m_upper + 0.5 * m_lower) / total;
+        let target = match goal {
+            Some(g) => g,
+            None => {
+                let poly = &self.hull[..self.n];
+                if polygon_signed_distance(poly, com) >= COM_SAMPLING_MARGIN {
+                    return true;
+                }
+                // The least move towards the polygon's centre that brings it inside (bisection).
+                let centre = poly.iter().copied().sum::<DVec2>() / self.n as f64;
+                if polygon_signed_distance(poly, centre) < COM_SAMPLING_MARGIN {
+                    return false;
+                }
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..12 {
+                    let mid = 0.5 * (lo + hi);
+                    if polygon_signed_distance(poly, com.lerp(centre, mid)) >= COM_SAMPLING_MARGIN {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                com.lerp(centre, hi)
+            }
+        };
+        let d = heading.inverse() * ((target - com) / gain).extend(0.0);
+        v[1] += d.x;
+        v[2] += d.y;
+        true
+    }
 }
 
 /// The leg's IK target (sole pose in the leg's base frame) with the root as in `q`.

@@ -154,6 +154,25 @@ pub struct MotionBase {
     pub ik: Arc<BodyIk>,
 }
 
+impl MotionBase {
+    /// The base of a skill's motion from `state` to `end`, with the context's model and IK.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_state(ctx: &Context, skill: String, param: Param, state: &State, end: Vec<f64>, end_mode: Mode, duration: f64, length: f64) -> MotionBase {
+        MotionBase {
+            skill,
+            param,
+            start: state.q.clone(),
+            end,
+            start_mode: state.mode,
+            end_mode,
+            duration,
+            length,
+            humanoid: ctx.humanoid.clone(),
+            ik: ctx.ik.clone(),
+        }
+    }
+}
+
 /// A motion produced by a skill: σˣ(p, ·) of the paper, defined on s ∈ [0, 1] with
 /// `eval(0)` = the start configuration and `eval(1)` = the end one.
 pub trait Motion: Send + Sync {

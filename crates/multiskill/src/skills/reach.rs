@@ -195,18 +195,7 @@ impl Skill for Reach {
         let length = dist + self.settings.rotation_weight * angle;
         let duration = (length / self.settings.hand_speed).max(self.settings.min_duration);
         Ok(Box::new(ReachMotion {
-            base: MotionBase {
-                skill: self.name.clone(),
-                param: *p,
-                start: state.q.clone(),
-                end: q1,
-                start_mode: state.mode,
-                end_mode: state.mode,
-                duration,
-                length,
-                humanoid: ctx.humanoid.clone(),
-                ik: ctx.ik.clone(),
-            },
+            base: MotionBase::from_state(ctx, self.name.clone(), *p, state, q1, state.mode, duration, length),
             arm: self.arm,
             t0,
             t1,

@@ -241,18 +241,7 @@ impl Skill for Step {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
         Ok(Box::new(StepMotion {
-            base: MotionBase {
-                skill: self.name.clone(),
-                param: *p,
-                start: state.q.clone(),
-                end: q1,
-                start_mode: state.mode,
-                end_mode,
-                duration,
-                length,
-                humanoid: ctx.humanoid.clone(),
-                ik: ctx.ik.clone(),
-            },
+            base: MotionBase::from_state(ctx, self.name.clone(), *p, state, q1, end_mode, duration, length),
             free,
             t_w_base,
             f0,

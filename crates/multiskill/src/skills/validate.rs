@@ -209,14 +209,6 @@ fn joint_change(a: &[f64], b: &[f64]) -> (f64, usize) {
 /// Largest tracked-point travel, largest joint change, and the joint index of the latter.
 fn change(a: &[f64], b: &[f64], pa: &[crate::math::DVec3; 5], pb: &[crate::math::DVec3; 5], nf: usize) -> (f64, f64, usize) {
     let travel = (0..=nf).map(|k| pa[k].distance(pb[k])).fold(0.0, f64::max);
-    let mut joint = 0.0f64;
-    let mut which = 0;
-    for k in ROOT_NQ..a.len() {
-        let d = (a[k] - b[k]).abs();
-        if d > joint {
-            joint = d;
-            which = k - ROOT_NQ;
-        }
-    }
+    let (joint, which) = joint_change(a, b);
     (travel, joint, which)
 }
