@@ -1,5 +1,5 @@
 //! Plans a scene file from the command line (a development aid):
-//! cargo run --release -p multiskill --example plan_scene -- SCENE.toml [SEEDS]
+//! cargo run --release -p multiskill --example plan_scene -- SCENE.toml [SEEDS] [k1=N] [k2=N] [w_g=X] [w_skill=X] [max_repeat=N] [mobility=0]
 use std::sync::Arc;
 
 use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
@@ -20,7 +20,18 @@ fn main() {
     let skills = default_skills(&task);
     let mut times = Vec::new();
     for seed in 0..seeds {
-        let settings = PlannerSettings { seed, ..Default::default() };
+        let mut settings = PlannerSettings { seed, ..Default::default() };
+        for kv in args.iter().skip(3) {
+            match kv.split_once('=') {
+                Some(("k1", v)) => settings.k1 = v.parse().expect("k1=N"),
+                Some(("k2", v)) => settings.k2 = v.parse().expect("k2=N"),
+                Some(("w_g", v)) => settings.w_g = v.parse().expect("w_g=X"),
+                Some(("w_skill", v)) => settings.w_skill = v.parse().expect("w_skill=X"),
+                Some(("max_repeat", v)) => settings.max_repeat = v.parse().expect("max_repeat=N"),
+                Some(("mobility", v)) => settings.mobility = v != "0",
+                _ => panic!("unknown setting {kv} (k1=N, k2=N, w_g=X, w_skill=X, max_repeat=N, mobility=0|1)"),
+            }
+        }
         let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
         let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
         println!("seed {seed}: {} {:.1} ms {:?}", r.status.code(), r.stats.time_total.as_secs_f64() * 1e3, names);

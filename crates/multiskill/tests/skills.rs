@@ -256,6 +256,44 @@ fn balance_keeps_the_feet_and_switches_support_modes() {
 }
 
 #[test]
+fn balance_samples_bring_a_shoulder_within_reach_of_a_target_just_beyond_it() {
+    // A target low in front, beyond the standing right arm's reach (by a fifth of it): a bend
+    // brings it well within reach, and the sampler aims a third of its samples at that (the
+    // rest shift the weight, or lean towards it by random amounts). Measured with seed 7:
+    // 68 (human) and 88 (hoap3) motions end with the shoulder within 90 % of the reach;
+    // without the aimed third, 37 for the human.
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let st = state(&ctx, h.standing.clone());
+        let reach = Reach::new(LimbName::RightArm, ReachSettings::default());
+        let (s_b, arm) = ctx.ik.chain(LimbName::RightArm).spherical_summary().unwrap();
+        let shoulder = |q: &[f64]| {
+            let chain = ctx.ik.chain(LimbName::RightArm);
+            (h.frame_pose(&h.fk(q), h.limb(LimbName::RightArm).base_frame) * chain.t_b_base.inverse()).transform_point(s_b)
+        };
+        let s0 = shoulder(&st.q);
+        let dir = DVec3::new(1.0, 0.0, -1.0).normalize();
+        let goal = Goal { target: s0 + dir * (1.2 * arm), hand: Some(LimbName::RightArm) };
+        assert!(!reach.instantiate(&ctx, &st, &Reach::position_param(goal.target, None)).is_ok(), "{model}: in reach already");
+        let bal = Balance::new(BalanceSettings::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (mut produced, mut within) = (0, 0);
+        let mut q = vec![0.0; h.nq()];
+        for _ in 0..300 {
+            let Ok(m) = bal.instantiate(&ctx, &st, &bal.sample(&ctx, &st, &goal, &mut rng)) else { continue };
+            produced += 1;
+            m.eval(1.0, &mut q).unwrap();
+            if (shoulder(&q) - goal.target).length() <= 0.9 * arm {
+                within += 1;
+            }
+        }
+        assert!(produced >= 200, "{model}: {produced} of 300 samples produced a motion");
+        assert!(within >= 55, "{model}: {within} of {produced} motions bring the shoulder within 90 % of the reach");
+    }
+}
+
+#[test]
 fn lowering_and_bending_keep_the_feet_and_choose_the_knee_orbit_within_limits() {
     // From the standing pose (feet parallel) the feasible knee orbit stays centred on ψ = 0
     // as the root goes down: the legs open only when the feet turn out (next test). What must

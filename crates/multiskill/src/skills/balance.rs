@@ -155,6 +155,74 @@ impl Balance {
         true
     }
 
+    /// The arm to aim at the target (the task's hand, or the one whose shoulder is nearer)
+    /// when a balance motion could bring its shoulder within reach: its shoulder centre is
+    /// at most the arm's reach plus the most a balance motion moves it away (the root's
+    /// shift, plus the shoulder's distance from the root for the bend).
+    fn aim_arm(&self, ctx: &Context, poses: &[Pose], r0: Pose, goal: &Goal) -> Option<AimArm> {
+        let h = &*ctx.humanoid;
+        let arms = match goal.hand {
+            Some(hand) => [Some(hand), None],
+            None => [Some(LimbName::LeftArm), Some(LimbName::RightArm)],
+        };
+        let mut best: Option<AimArm> = None;
+        for arm in arms.into_iter().flatten() {
+            let chain = ctx.ik.chain(arm);
+            let Some((s_b, reach)) = chain.spherical_summary() else { continue };
+            let t_w_body = h.frame_pose(poses, h.limb(arm).base_frame) * chain.t_b_base.inverse();
+            let shoulder = t_w_body.transform_point(s_b);
+            let gain = self.settings.shift * Balance::leg_length(ctx) + (shoulder - r0.translation).length();
+            let d = (goal.target - shoulder).length();
+            if d <= reach + gain && best.as_ref().is_none_or(|b| d < (goal.target - b.shoulder).length()) {
+                best = Some(AimArm { shoulder, reach });
+            }
+        }
+        best
+    }
+
+    /// A root motion that puts the aimed shoulder a sampled distance inside the arm's reach
+    /// from the target, where one exists on a small grid: turned towards the target, bent
+    /// forward by one of nine pitches, shifted towards it by none, half or all of the range;
+    /// each with the hips moved back as far as the centre of mass needs and the height fitted
+    /// to the legs. Of the candidates that bring the target within 95 % of the reach, the one
+    /// whose shoulder lands nearest that distance; None when there is none (then bending
+    /// towards a target that is still far only leads the search away from stepping).
+    /// (Random bends and shifts rarely bring the shoulder within reach of a target just
+    /// beyond it, which is where a search for a reach spends its time.)
+    #[allow(clippy::too_many_arguments)]
+    fn aim_shoulder(&self, ctx: &Context, aim: &AimArm, r0: &Pose, heading: DQuat, support: &StartSupport, feet: Option<&[Pose; 2]>, target: DVec3, rng: &mut ChaCha8Rng) -> Option<[f64; 6]> {
+        let s = &self.settings;
+        let l = Balance::leg_length(ctx);
+        let want = rng.random_range(0.6..=0.9) * aim.reach;
+        let to = heading.inverse() * (target - aim.shoulder);
+        let horiz = (to.x * to.x + to.y * to.y).sqrt();
+        let dir = if horiz > 1e-9 { (to.x / horiz, to.y / horiz) } else { (0.0, 0.0) };
+        let yaw = to.y.atan2(to.x.max(1e-9)).clamp(-s.max_yaw, s.max_yaw) * rng.random_range(0.0..=1.0);
+        let dz = -rng.random_range(0.0..=1.0) * s.down * l * (-to.z / l).clamp(0.0, 1.0);
+        let mut best: Option<(f64, [f64; 6])> = None;
+        for k in 0..9 {
+            let pitch = s.min_pitch.max(0.0) + (s.max_pitch - s.min_pitch.max(0.0)) * k as f64 / 8.0;
+            for shift in [0.0, 0.5, 1.0] {
+                let amount = shift * s.shift * l;
+                let mut v = [dz, dir.0 * amount, dir.1 * amount, yaw, pitch, 0.0];
+                if !support.com_over_support(r0, heading, None, &mut v) {
+                    continue;
+                }
+                if feet.is_some_and(|feet| !Balance::fit_height(ctx, r0, feet, &mut v)) || self.check_region(ctx, &v).is_err() {
+                    continue;
+                }
+                // The upper body turns with the root (the spine holds).
+                let moved = Balance::target_root(r0, &v) * r0.inverse();
+                let d = (target - moved.transform_point(aim.shoulder)).length();
+                let err = (d - want).abs();
+                if d <= 0.95 * aim.reach && best.is_none_or(|(e, _)| err < e) {
+                    best = Some((err, v));
+                }
+            }
+        }
+        best.map(|(_, v)| v)
+    }
+
     fn feet_on_floor(ctx: &Context, q: &[f64]) -> Result<[Pose; 2], SkillFailure> {
         Balance::feet_on_floor_in(&ctx.humanoid, &ctx.humanoid.fk(q))
     }
@@ -218,10 +286,18 @@ impl Skill for Balance {
         let feet = Balance::feet_on_floor_in(h, &poses).ok();
         let root = Humanoid::root_pose(&state.q);
         let support = StartSupport::new(h, &poses);
+        let mut aim = self.aim_arm(ctx, &poses, r0, goal);
         for _ in 0..32 {
             // Where the centre of mass should go, if anywhere in particular.
             let mut com_goal = None;
-            let v = if rng.random_bool(1.0 / 3.0) {
+            let branch: f64 = rng.random();
+            if let (Some(a), true) = (&aim, (1.0 / 3.0..2.0 / 3.0).contains(&branch)) {
+                match self.aim_shoulder(ctx, a, &r0, heading, &support, feet.as_ref(), goal.target, rng) {
+                    Some(v) => return Param::new(&v),
+                    None => aim = None, // out of a balance motion's range from here
+                }
+            }
+            let v = if branch < 1.0 / 3.0 {
                 // Over one foot, to free the other for a step. Walking alternates: standing on
                 // one foot (the other just stepped), shift onto the other; on both, either.
                 let leg = match (state.mode.get(LimbName::LeftLeg), state.mode.get(LimbName::RightLeg)) {
@@ -313,6 +389,12 @@ const COM_SAMPLING_MARGIN: f64 = 0.03;
 
 /// What balance sampling needs of the start posture: the mass above the hips and the legs'
 /// mass, each with its centre, and the support polygon of both soles.
+/// The arm a balance sample aims at the target: its shoulder centre now, and its reach.
+struct AimArm {
+    shoulder: DVec3,
+    reach: f64,
+}
+
 struct StartSupport {
     upper: DVec3,
     m_upper: f64,
@@ -379,21 +461,12 @@ impl StartSupport {
                 if polygon_signed_distance(poly, com) >= COM_SAMPLING_MARGIN {
                     return true;
                 }
-                // The least move towards the polygon's centre that brings it inside (bisection).
+                // The least move towards the polygon's centre that brings it inside.
                 let centre = poly.iter().copied().sum::<DVec2>() / self.n as f64;
-                if polygon_signed_distance(poly, centre) < COM_SAMPLING_MARGIN {
-                    return false;
+                match entry_towards(poly, com, centre, COM_SAMPLING_MARGIN) {
+                    Some(t) => com.lerp(centre, t),
+                    None => return false,
                 }
-                let (mut lo, mut hi) = (0.0, 1.0);
-                for _ in 0..12 {
-                    let mid = 0.5 * (lo + hi);
-                    if polygon_signed_distance(poly, com.lerp(centre, mid)) >= COM_SAMPLING_MARGIN {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                com.lerp(centre, hi)
             }
         };
         let d = heading.inverse() * ((target - com) / gain).extend(0.0);
@@ -401,6 +474,34 @@ impl StartSupport {
         v[2] += d.y;
         true
     }
+}
+
+/// The least `t ∈ [0, 1]` for which `from + t·(to − from)` is inside the convex polygon
+/// (counter-clockwise) by at least `margin`, or None when `to` itself is not. Inside by the
+/// margin means on the inner side of every edge by it, and each edge's signed distance is
+/// linear along the segment: so each edge that `from` violates bounds t from below.
+fn entry_towards(poly: &[DVec2], from: DVec2, to: DVec2, margin: f64) -> Option<f64> {
+    let n = poly.len();
+    if n < 3 {
+        return None;
+    }
+    let mut t: f64 = 0.0;
+    for k in 0..n {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let e = b - a;
+        let l = e.length();
+        if l == 0.0 {
+            continue;
+        }
+        let (d0, d1) = (e.perp_dot(from - a) / l, e.perp_dot(to - a) / l);
+        if d1 < margin {
+            return None;
+        }
+        if d0 < margin {
+            t = t.max((margin - d0) / (d1 - d0));
+        }
+    }
+    Some(t.min(1.0))
 }
 
 /// The leg's IK target (sole pose in the leg's base frame) with the root as in `q`.
@@ -448,5 +549,26 @@ impl Motion for BalanceMotion {
     /// Support follows the centre of mass: validity takes it from the configuration.
     fn check_mode(&self, _s: f64) -> Option<Mode> {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::entry_towards;
+    use crate::math::DVec2;
+
+    #[test]
+    fn entry_towards_is_where_the_segment_gets_inside_by_the_margin() {
+        // The unit square, counter-clockwise; from (−1, 0.5) towards the centre (0.5, 0.5):
+        // inside by 0.1 from x = 0.1, i.e. t = 1.1 / 1.5.
+        let sq = [DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0), DVec2::new(0.0, 1.0)];
+        let t = entry_towards(&sq, DVec2::new(-1.0, 0.5), DVec2::new(0.5, 0.5), 0.1).unwrap();
+        assert!((t - 1.1 / 1.5).abs() < 1e-12, "{t}");
+        // Already inside: no move. A corner start: the later of the two edges.
+        assert_eq!(entry_towards(&sq, DVec2::new(0.4, 0.6), DVec2::new(0.5, 0.5), 0.1), Some(0.0));
+        let t = entry_towards(&sq, DVec2::new(-1.0, -2.0), DVec2::new(0.5, 0.5), 0.1).unwrap();
+        assert!((t - 2.1 / 2.5).abs() < 1e-12, "{t}");
+        // The goal itself too close to an edge: none.
+        assert_eq!(entry_towards(&sq, DVec2::new(-1.0, 0.5), DVec2::new(0.95, 0.5), 0.1), None);
     }
 }
