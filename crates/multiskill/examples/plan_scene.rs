@@ -19,6 +19,8 @@ fn main() {
     let task = scene.task.clone().expect("a [task]");
     let skills = default_skills(&task);
     let mut times = Vec::new();
+    let mut expansions = Vec::new();
+    let mut checks = Vec::new();
     for seed in 0..seeds {
         let mut settings = PlannerSettings { seed, ..Default::default() };
         for kv in args.iter().skip(3) {
@@ -36,7 +38,12 @@ fn main() {
         let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
         println!("seed {seed}: {} {:.1} ms {:?}", r.status.code(), r.stats.time_total.as_secs_f64() * 1e3, names);
         times.push(r.stats.time_total.as_secs_f64() * 1e3);
+        expansions.push(r.stats.expansions);
+        checks.push(r.stats.collision_checks);
     }
     times.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    println!("median {:.1} ms", times[times.len() / 2]);
+    expansions.sort();
+    checks.sort();
+    // Counts do not depend on the machine's load: compare search changes by them.
+    println!("median {:.1} ms, {} expansions, {} collision checks", times[times.len() / 2], expansions[expansions.len() / 2], checks[checks.len() / 2]);
 }

@@ -251,17 +251,22 @@ fn refused_draws_are_drawn_again_up_to_the_attempts() {
 
 #[test]
 fn a_foot_does_not_step_twice_in_a_row_and_balance_at_most_twice() {
-    let (ctx, start, task) = setup("human_marker.toml");
-    let skills = default_skills(&task);
-    for seed in 0..4 {
-        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
-        assert_eq!(r.status, Status::Solved, "seed {seed}");
-        let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
-        for w in names.windows(2) {
-            assert!(!(w[0] == "step" && w[1] == "step"), "seed {seed}: {names:?}");
-        }
-        for w in names.windows(3) {
-            assert!(!(w[0] == "balance" && w[1] == "balance" && w[2] == "balance"), "seed {seed}: {names:?}");
+    for scene in ["human_marker.toml", "hoap3_marker.toml", "human_obstacles.toml", "table_reach.toml"] {
+        let (ctx, start, task) = setup(scene);
+        let skills = default_skills(&task);
+        for seed in 0..20 {
+            let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+            assert_eq!(r.status, Status::Solved, "{scene} seed {seed}");
+            let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
+            for w in names.windows(3) {
+                assert!(!(w[0] == "balance" && w[1] == "balance" && w[2] == "balance"), "{scene} seed {seed}: {names:?}");
+            }
+            // The feet alternate: a step never starts from the mode the previous step started
+            // from (the same foot free), whatever balance motions came between.
+            let starts: Vec<_> = r.skills.iter().filter(|s| s.skill() == "step").map(|s| s.motion.start_mode()).collect();
+            for w in starts.windows(2) {
+                assert_ne!(w[0], w[1], "{scene} seed {seed}: the same foot steps twice: {names:?}");
+            }
         }
     }
 }

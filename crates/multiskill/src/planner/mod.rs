@@ -507,8 +507,21 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                     // Chains of one mobility skill widen the search more than they help:
                     // at most `max_repeat` in a row, and one when the skill says a repeat is
                     // redundant (two steps of the same free foot are one step).
-                    if settings.max_repeat > 0 {
-                        let cap = if skill.repeat_is_redundant() { 1 } else { settings.max_repeat };
+                    if skill.repeat_is_redundant() {
+                        // Its last motion in the chain, whatever came after, started from
+                        // this support mode: the same limb would act again from the same
+                        // support (a foot stepping twice while the other stands).
+                        let mut n = x;
+                        while let (Some(m), Some(p)) = (&nodes[n].motion, nodes[n].parent) {
+                            if m.skill() == skill.name() {
+                                break;
+                            }
+                            n = p;
+                        }
+                        if nodes[n].motion.as_ref().is_some_and(|m| m.skill() == skill.name() && m.start_mode() == state.mode) {
+                            continue;
+                        }
+                    } else if settings.max_repeat > 0 {
                         let mut run = 0;
                         let mut n = x;
                         while let (Some(m), Some(p)) = (&nodes[n].motion, nodes[n].parent) {
@@ -518,7 +531,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                             run += 1;
                             n = p;
                         }
-                        if run >= cap {
+                        if run >= settings.max_repeat {
                             continue;
                         }
                     }

@@ -189,8 +189,15 @@ impl Balance {
     /// towards a target that is still far only leads the search away from stepping).
     /// (Random bends and shifts rarely bring the shoulder within reach of a target just
     /// beyond it, which is where a search for a reach spends its time.)
+    ///
+    /// The grid is screened first with the root moves alone (no centre-of-mass fit, which
+    /// mostly takes the hips and so the shoulder back, by less than a tenth of the reach):
+    /// most calls come from states where no bend gets close, and the screen answers those for
+    /// the cost of nine rotations.
     #[allow(clippy::too_many_arguments)]
     fn aim_shoulder(&self, ctx: &Context, aim: &AimArm, r0: &Pose, heading: DQuat, support: &StartSupport, feet: Option<&[Pose; 2]>, target: DVec3, rng: &mut ChaCha8Rng) -> Option<[f64; 6]> {
+        const PITCHES: usize = 9;
+        const SHIFTS: [f64; 3] = [0.0, 0.5, 1.0];
         let s = &self.settings;
         let l = Balance::leg_length(ctx);
         let want = rng.random_range(0.6..=0.9) * aim.reach;
@@ -199,12 +206,28 @@ impl Balance {
         let dir = if horiz > 1e-9 { (to.x / horiz, to.y / horiz) } else { (0.0, 0.0) };
         let yaw = to.y.atan2(to.x.max(1e-9)).clamp(-s.max_yaw, s.max_yaw) * rng.random_range(0.0..=1.0);
         let dz = -rng.random_range(0.0..=1.0) * s.down * l * (-to.z / l).clamp(0.0, 1.0);
+        let p0 = s.min_pitch.max(0.0);
+        let candidate = |k: usize, shift: f64| {
+            let amount = shift * s.shift * l;
+            [dz, dir.0 * amount, dir.1 * amount, yaw, p0 + (s.max_pitch - p0) * k as f64 / (PITCHES - 1) as f64, 0.0]
+        };
+        // The screen: the shoulder relative to the root, turned as target_root turns it.
+        let rel = r0.inverse().transform_point(aim.shoulder);
+        let turn = r0.rotation * DQuat::from_rotation_z(yaw);
+        let near = (0..PITCHES).any(|k| {
+            let rotated = turn * (DQuat::from_rotation_y(candidate(k, 0.0)[4]) * rel);
+            SHIFTS.iter().any(|&shift| {
+                let v = candidate(k, shift);
+                (target - (r0.translation + heading * DVec3::new(v[1], v[2], v[0]) + rotated)).length() <= 1.1 * aim.reach
+            })
+        });
+        if !near {
+            return None;
+        }
         let mut best: Option<(f64, [f64; 6])> = None;
-        for k in 0..9 {
-            let pitch = s.min_pitch.max(0.0) + (s.max_pitch - s.min_pitch.max(0.0)) * k as f64 / 8.0;
-            for shift in [0.0, 0.5, 1.0] {
-                let amount = shift * s.shift * l;
-                let mut v = [dz, dir.0 * amount, dir.1 * amount, yaw, pitch, 0.0];
+        for k in 0..PITCHES {
+            for shift in SHIFTS {
+                let mut v = candidate(k, shift);
                 if !support.com_over_support(r0, heading, None, &mut v) {
                     continue;
                 }

@@ -253,10 +253,12 @@ pub trait Skill: Send + Sync {
     fn kind(&self) -> SkillKind;
     /// Explorative skills may be re-instantiated at intermediate states (RRT expansion).
     fn explorative(&self) -> bool;
-    /// Whether two consecutive motions of this skill reach nothing that one cannot: true when
-    /// the parameter region is anchored to something the motion does not move (a step's
-    /// region is relative to the support foot). The planner then does not apply the skill
-    /// right after itself. Balance is not: its region is relative to the current root.
+    /// Whether a second motion of this skill from the support mode its last one started
+    /// from reaches nothing that the last one could not: true when the parameter region is
+    /// anchored to something the motion does not move (a step's region is relative to the
+    /// support foot, so stepping the same foot again, before the other foot has stepped, is
+    /// the first step placed elsewhere). The planner then does not apply the skill in that
+    /// mode again. Balance is not: its region is relative to the current root.
     fn repeat_is_redundant(&self) -> bool {
         false
     }
