@@ -24,7 +24,8 @@ with `settings={"mobility": False}` and OMPL's RRTConnect plans in the 7 right-a
 standing configuration and returns `scene.check(h, q, mode="ssff").valid` — our own
 validity check, called from Python. OMPL's checking resolution is set to 1° of joint-space
 distance; ours searches at 2 cm of palm travel / 2° per joint (`reach_resolution`) and
-checks every returned motion at 5 mm / 0.5°, which OMPL does not. Reported: both median times, both
+checks every returned motion at 5 mm / 0.5°, which OMPL does not; so OMPL also runs at 0.5°
+throughout, the same guarantee for its path. Reported: both median times, both
 collision-check counts (ours: `stats["collision_checks"]`, which includes the shortcut and
 the final fine re-check; OMPL: callback calls), the ratio, and the callback's own cost
 measured separately (µs per call on OMPL's kind of samples × calls), so that the share of
@@ -263,27 +264,35 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         bounds.setLow(k, float(lo[i]))
         bounds.setHigh(k, float(hi[i]))
     space.setBounds(bounds)
+
+    def run_ompl(resolution_deg: float) -> List[Dict[str, object]]:
+        runs = []
+        for seed in range(args.ompl_runs):
+            ss = og.SimpleSetup(space)
+            fn = ArmValidity(h, scene, q0, idx)
+            ss.setStateValidityChecker(fn)
+            si = ss.getSpaceInformation()
+            si.setStateValidityCheckingResolution(np.radians(resolution_deg) / space.getMaximumExtent())
+            start, goal = space.allocState(), space.allocState()
+            for k, i in enumerate(idx):
+                start[k] = float(q0[i])
+                goal[k] = float(q_goal[i])
+            ss.setStartAndGoalStates(start, goal)
+            ss.setPlanner(og.RRTConnect(si))
+            ss.setup()
+            fn.calls = 0  # setup() may validate the start and goal: count the search only
+            t = time.perf_counter()
+            ss.solve(ob.timedPlannerTerminationCondition(args.time_limit))
+            wall = time.perf_counter() - t
+            runs.append({"seed": seed, "solved": bool(ss.haveExactSolutionPath()), "time_s": wall,
+                         "time_ompl_s": ss.getLastPlanComputationTime(), "validity_calls": fn.calls})
+        return runs
+
     resolution = np.radians(1.0) / space.getMaximumExtent()
-    peer = []
-    for seed in range(args.ompl_runs):
-        ss = og.SimpleSetup(space)
-        fn = ArmValidity(h, scene, q0, idx)
-        ss.setStateValidityChecker(fn)
-        si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(resolution)
-        start, goal = space.allocState(), space.allocState()
-        for k, i in enumerate(idx):
-            start[k] = float(q0[i])
-            goal[k] = float(q_goal[i])
-        ss.setStartAndGoalStates(start, goal)
-        ss.setPlanner(og.RRTConnect(si))
-        ss.setup()
-        fn.calls = 0  # setup() may validate the start and goal: count the search only
-        t = time.perf_counter()
-        ss.solve(ob.timedPlannerTerminationCondition(args.time_limit))
-        wall = time.perf_counter() - t
-        peer.append({"seed": seed, "solved": bool(ss.haveExactSolutionPath()), "time_s": wall,
-                     "time_ompl_s": ss.getLastPlanComputationTime(), "validity_calls": fn.calls})
+    peer = run_ompl(1.0)
+    # Ours certifies every returned motion at 0.5° per joint; OMPL checked at 0.5° throughout
+    # gives its path the same guarantee (it has no separate final check).
+    peer_fine = run_ompl(0.5)
 
     # The callback's own cost: per call, on OMPL's kind of samples (uniform in the joint
     # limits, about as many valid as OMPL's; and the straight segment start → goal).
@@ -322,6 +331,7 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
     ours_t = _median([r["time_s"] for r in ours])
     peer_t = _median([r["time_s"] for r in peer])
     peer_calls = _median([r["validity_calls"] for r in peer])
+    peer_fine_t = _median([r["time_s"] for r in peer_fine])
     return {
         "kind": "arm_problem",
         "problem": name,
@@ -341,6 +351,12 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "ompl_callback_time_median_s": (peer_calls or 0) * cb_us * 1e-6,
         "ratio_time": (peer_t / ours_t) if ours_t else None,
         "ratio_time_without_callback_cost": ((peer_t - (peer_calls or 0) * cb_us * 1e-6) / ours_t) if ours_t else None,
+        "ompl_fine_resolution": np.radians(0.5) / space.getMaximumExtent(),
+        "ompl_fine_solved": sum(r["solved"] for r in peer_fine),
+        "ompl_fine_time_median_s": peer_fine_t,
+        "ompl_fine_validity_calls_median": _median([r["validity_calls"] for r in peer_fine]),
+        "ratio_time_fine": (peer_fine_t / ours_t) if ours_t and peer_fine_t else None,
+        "ompl_fine_runs": peer_fine,
         "ours_runs": ours,
         "ompl_runs": peer,
     }
@@ -350,8 +366,8 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
     lines = [
         "| arm problem | ours solved | ours median time (search only) | ours collision checks | OMPL RRTConnect solved | OMPL median time "
         "| OMPL validity calls | callback µs/call (check alone) | callback share of OMPL time | OMPL ÷ ours (time) "
-        "| (OMPL − callbacks) ÷ ours |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| (OMPL − callbacks) ÷ ours | OMPL at 0.5°: solved, median time, validity calls | OMPL at 0.5° ÷ ours |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
 
     def x(v: Optional[float]) -> str:
@@ -364,7 +380,9 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
             f"| {_n(r['ours_collision_checks_median'])} "
             f"| {r['ompl_solved']}/{r['runs']} | {_ms(r['ompl_time_median_s'])} | {_n(r['ompl_validity_calls_median'])} "
             f"| {r['callback_us']:.1f} ({r['check_from_python_us']:.1f}) | {'—' if share is None else f'{share:.0%}'} "
-            f"| {x(r['ratio_time'])} | {x(r['ratio_time_without_callback_cost'])} |"
+            f"| {x(r['ratio_time'])} | {x(r['ratio_time_without_callback_cost'])} "
+            f"| {r['ompl_fine_solved']}/{r['runs']}, {_ms(r['ompl_fine_time_median_s'])}, {_n(r['ompl_fine_validity_calls_median'])} "
+            f"| {x(r['ratio_time_fine'])} |"
         )
     return "\n".join(lines)
 
@@ -482,7 +500,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             "7 right-arm joints calls it from Python (`scene.check(h, q, mode=\"ssff\")` through a callback). "
             "OMPL pays a Python crossing per check: the callback's own cost is measured separately "
             "(µs per call, in brackets our check alone from Python) and multiplied by OMPL's call count; "
-            "the last column takes it out of OMPL's time. OMPL: no path simplification; ours: shortcut on.\n\n"
+            "the next column takes it out of OMPL's time. OMPL: no path simplification; ours: shortcut on. "
+            "OMPL checks motions at 1° of joint-space distance; ours certifies its returned path at 0.5°, so the last two "
+            "columns run OMPL at 0.5° throughout, which gives its path the same guarantee.\n\n"
             + ompl_table(arm_rows) + "\n"
         )
     (args.out / "planner.md").write_text("\n".join(parts))
