@@ -295,7 +295,7 @@ impl PyHumanoid {
         d.set_item("ik", l.ik.as_str())?;
         d.set_item("base_frame", &h.frames[l.base_frame].name)?;
         d.set_item("end_frame", &h.frames[l.end_frame].name)?;
-        d.set_item("balls", l.balls.iter().map(|b| b.name.clone()).collect::<Vec<_>>())?;
+        d.set_item("balls", l.balls.iter().map(|b| b.name.to_string()).collect::<Vec<_>>())?;
         d.set_item("sole_size", l.sole_size.map(|s| (s.x, s.y)))?;
         Ok(d)
     }

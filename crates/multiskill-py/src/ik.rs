@@ -102,11 +102,11 @@ fn failure_details<'py>(py: Python<'py>, h: &multiskill::Humanoid, f: &IkFailure
             d.set_item("upper", *upper)?;
         }
         IkFailure::Limit(LimitViolation::Swing { ball, excess, .. }) => {
-            d.set_item("ball", ball)?;
+            d.set_item("ball", &**ball)?;
             d.set_item("excess", *excess)?;
         }
         IkFailure::Limit(LimitViolation::Twist { ball, twist, lower, upper }) => {
-            d.set_item("ball", ball)?;
+            d.set_item("ball", &**ball)?;
             d.set_item("twist", *twist)?;
             d.set_item("lower", *lower)?;
             d.set_item("upper", *upper)?;

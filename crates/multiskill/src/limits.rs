@@ -2,6 +2,8 @@
 //! the ball joints of the limb map (swing inside an elliptic cone, twist inside a range).
 //! IK uses the same functions, so an IK answer never violates a limit validity would reject.
 
+use std::sync::Arc;
+
 use crate::math::{DQuat, DVec3};
 use crate::model::{BallLimit, Humanoid, ROOT_NQ};
 
@@ -15,9 +17,9 @@ pub enum LimitViolation {
     /// Joint `joint` is at `value`, outside `[lower, upper]`.
     Hinge { joint: usize, value: f64, lower: f64, upper: f64 },
     /// The ball's swing is outside its elliptic cone; `excess` = ellipse value − 1 (> 0).
-    Swing { ball: String, swing_x: f64, swing_y: f64, excess: f64 },
+    Swing { ball: Arc<str>, swing_x: f64, swing_y: f64, excess: f64 },
     /// The ball's twist is outside its range.
-    Twist { ball: String, twist: f64, lower: f64, upper: f64 },
+    Twist { ball: Arc<str>, twist: f64, lower: f64, upper: f64 },
     /// A joint value is NaN or infinite.
     NotFinite { index: usize },
 }

@@ -749,7 +749,7 @@ impl<'a> Checker<'a> {
     fn limit_reason(&self, v: LimitViolation) -> Reason {
         let (name, prismatic) = match &v {
             LimitViolation::Hinge { joint, .. } => (self.h.joints[*joint].name.clone(), self.h.joints[*joint].kind == JointKind::Prismatic),
-            LimitViolation::Swing { ball, .. } | LimitViolation::Twist { ball, .. } => (ball.clone(), false),
+            LimitViolation::Swing { ball, .. } | LimitViolation::Twist { ball, .. } => (ball.to_string(), false),
             LimitViolation::NotFinite { index } => return Reason::NotFinite { index: *index },
         };
         Reason::JointLimit { name, prismatic, violation: v }

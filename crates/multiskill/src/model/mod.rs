@@ -148,7 +148,8 @@ pub struct Frame {
 /// Three consecutive revolute joints with intersecting axes, limited together by swing–twist.
 #[derive(Debug, Clone)]
 pub struct BallLimit {
-    pub name: String,
+    /// Shared with the violations that name it, so that reporting one allocates nothing.
+    pub name: std::sync::Arc<str>,
     /// Joint indices (into `Humanoid::joints`), proximal first.
     pub joints: [usize; 3],
     /// Rotation of the distal body relative to the first joint's parent body at q = 0
@@ -399,7 +400,7 @@ impl Humanoid {
                 // Rest rotation of the distal body relative to the first joint's parent body.
                 let rest = joints[bj[0]].origin.rotation * joints[bj[1]].origin.rotation * joints[bj[2]].origin.rotation;
                 balls.push(BallLimit {
-                    name: b.name.clone(),
+                    name: b.name.as_str().into(),
                     joints: bj,
                     rest,
                     twist_axis: t,
