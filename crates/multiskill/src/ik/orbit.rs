@@ -225,7 +225,8 @@ fn grid_sin_cos(psi: f64) -> (f64, f64) {
 
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
-/// maximum that is still negative, then bisected on both sides.
+/// maximum that is still negative, then bisected on both sides. `g` is 2π-periodic: the
+/// samples at −π and π are one point, whose neighbours are on both sides of the seam.
 fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots) {
     let x = |i: usize| -PI + 2.0 * PI * i as f64 / samples as f64;
     let mut vals = [0.0f64; 256];
@@ -304,14 +305,16 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         }
     }
     // Hidden islands: a negative local maximum of the samples may hide a positive peak.
-    for i in 1..samples {
-        let (gl, gm, gr) = (vals[i - 1], vals[i], vals[i + 1]);
+    for i in 1..=samples {
+        // At the seam (i = samples, ψ = π) the right neighbour is sample 1, one step past π.
+        let gr = if i == samples { vals[1] } else { vals[i + 1] };
+        let (gl, gm) = (vals[i - 1], vals[i]);
         // Only a maximum close below zero can hide a positive peak between samples a step apart
         // (the margin is smooth, its curvature bounded by a few units per rad²).
         if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
-        let (mut a, mut b) = (x(i - 1), x(i + 1));
+        let (mut a, mut b) = (x(i - 1), x(i) + 2.0 * PI / samples as f64);
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
         let (mut gc, mut gd) = (g(c), g(d));
@@ -335,8 +338,8 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         }
         let (peak, gp) = if gc > gd { (c, gc) } else { (d, gd) };
         if gp > 0.0 {
-            out.push(bisect(g, x(i - 1), peak, gl));
-            out.push(bisect(g, peak, x(i + 1), gp));
+            out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
+            out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
         }
     }
 }
@@ -677,6 +680,23 @@ mod tests {
             }
         }
         assert!(worst < 1.2e-5, "worst {worst}");
+    }
+
+    /// A positive island narrower than the sample step, just past π: found across the seam.
+    #[test]
+    fn sampled_roots_find_an_island_across_the_seam() {
+        let d0 = 0.065;
+        let mut g = |psi: f64| 0.001 - (wrap_angle(psi - PI) - d0).powi(2);
+        let mut roots = Roots { v: [0.0; MAX_ROOTS], n: 0 };
+        sampled_roots(&mut g, SWING_SAMPLES, &mut roots);
+        let mut found = roots.v[..roots.n].to_vec();
+        found.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let half = 0.001f64.sqrt();
+        let expected = [-PI + d0 - half, -PI + d0 + half];
+        assert_eq!(found.len(), 2, "{found:?}");
+        for (f, e) in found.iter().zip(expected) {
+            assert!((f - e).abs() < 1e-10, "{found:?} vs {expected:?}");
+        }
     }
 
     #[test]
