@@ -14,7 +14,7 @@
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{Setup, Spherical7};
+use super::spherical::{ElbowFrame, Setup, Spherical7};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{swing_ellipse_value, swing_twist};
@@ -357,6 +357,9 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     let mut need_sampling = false;
     for (ei, _) in elbows.iter().enumerate().take(ne) {
         let fr = &setup.frames[ei];
+        if fr.elbow.is_none() {
+            continue; // no solution on this branch
+        }
         let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
         let sh = &s7.shoulder;
         // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
@@ -503,7 +506,8 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     // Limits without a closed form here (non-perpendicular axes, balls elsewhere in the
     // chain): bracket the margin of the best candidate.
     if need_sampling {
-        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q) };
+        let frames = s7.complete_frames(chain, setup);
+        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, &frames, psi, seed, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
     let rs = &mut roots.v[..roots.n];
@@ -617,10 +621,11 @@ fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, 
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
-fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
+#[allow(clippy::too_many_arguments)]
+fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, frames: &[ElbowFrame; 2], psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
     let balls = &h.limb(chain.limb).balls;
     let mut best = -1.0f64;
-    s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
+    s7.candidates_at(chain, setup, frames, psi, seed, &mut |vals| {
         let mut v = *vals;
         if chain.fit_hinges(&mut v[..chain.dof()], seed).is_err() {
             return;

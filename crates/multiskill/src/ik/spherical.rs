@@ -38,6 +38,8 @@ pub(crate) struct Spherical7 {
     pub orbit_sign: f64,
     /// Distance |S − W| range over the elbow's motion.
     pub reach: (f64, f64),
+    /// [`Spherical7::elbow_terms`] of the wrist centre (the point full-pose targets place).
+    pub wrist_terms: (f64, f64, f64),
     /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
     /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
     /// either Euler branch (a test without trigonometry).
@@ -74,6 +76,19 @@ fn middle_joint_range(t: &ThreeAxis, lo: f64, hi: f64) -> (f64, f64) {
         x += pi;
     }
     (mn, mx)
+}
+
+/// Terms of |S − R(a, θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3 (S at `s_j3` in the
+/// elbow joint frame, elbow axis `a`): (C, K, θ₀).
+fn elbow_terms(a: DVec3, s_j3: DVec3, p_3: DVec3) -> (f64, f64, f64) {
+    let s_par = a.dot(s_j3);
+    let s_perp = s_j3 - a * s_par;
+    let w_par = a.dot(p_3);
+    let w_perp = p_3 - a * w_par;
+    let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
+    let k = 2.0 * s_perp.length() * w_perp.length();
+    let theta0 = rotation_angle_to(a, w_perp, s_perp);
+    (c, k, theta0)
 }
 
 fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
@@ -163,6 +178,7 @@ impl Spherical7 {
             orbit_ref2,
             orbit_sign,
             reach: (0.0, 0.0),
+            wrist_terms: (0.0, 0.0, 0.0),
             mid_range: [(0.0, 0.0); 2],
             ball_group: [None; 4],
             ball_cos_out: [f64::NEG_INFINITY; 4],
@@ -195,23 +211,19 @@ impl Spherical7 {
                 (f64::NEG_INFINITY, f64::INFINITY)
             },
         ];
-        let (c, k, _) = s.elbow_terms(s.w_3);
+        s.wrist_terms = elbow_terms(s.elbow_axis, s.s_j3, s.w_3);
+        let (c, k, _) = s.wrist_terms;
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
         Ok(s)
     }
 
-    /// Terms of |S − R(θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3: (C, K, θ₀).
+    /// [`elbow_terms`] for a point on body 3 (the wrist centre's are precomputed).
     #[inline]
     fn elbow_terms(&self, p_3: DVec3) -> (f64, f64, f64) {
-        let a = self.elbow_axis;
-        let s_par = a.dot(self.s_j3);
-        let s_perp = self.s_j3 - a * s_par;
-        let w_par = a.dot(p_3);
-        let w_perp = p_3 - a * w_par;
-        let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
-        let k = 2.0 * s_perp.length() * w_perp.length();
-        let theta0 = rotation_angle_to(a, w_perp, s_perp);
-        (c, k, theta0)
+        if p_3 == self.w_3 {
+            return self.wrist_terms;
+        }
+        elbow_terms(self.elbow_axis, self.s_j3, p_3)
     }
 
     /// Elbow angles putting point `p_3` (on body 3) at distance `d` from S: up to two, or the
@@ -390,41 +402,50 @@ impl Spherical7 {
         };
         let mut frames = [ElbowFrame::NONE; 2];
         for (f, &theta) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)) {
-            let (v, r0) = self.orbit_frame(theta, p_3, p_target);
-            let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+            // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
-            // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
-            let form = |u: DVec3, w: DVec3, s: f64| {
-                let k0 = u.dot(v) * v.dot(w);
-                [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
-            };
-            if !forms {
-                let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
-                let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
-                *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
-                continue;
+            if elbow.is_some() {
+                *f = self.elbow_frame(chain, theta, elbow, p_3, p_target, r_last, forms);
             }
-            let (sh, wr) = (&self.shoulder, &self.wrist);
-            let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
-            let mid_wr = match r_last {
-                Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                    form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
-                }
-                _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
-            };
-            let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
-            for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
-                ball_forms[i] = match (self.ball_group[i], r_last) {
-                    (Some(0), _) => form(t, r0 * rest_t, 1.0),
-                    (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                        form((r0 * k3) * t, r_last * rest_t, -1.0)
-                    }
-                    _ => [1.0, 0.0, 0.0],
-                };
-            }
-            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms };
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
+    }
+
+    /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
+    /// its range); `forms` as in [`Spherical7::setup`].
+    #[allow(clippy::too_many_arguments)]
+    fn elbow_frame(&self, chain: &LimbChain, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, r_last: Option<DQuat>, forms: bool) -> ElbowFrame {
+        let (v, r0) = self.orbit_frame(theta, p_3, p_target);
+        let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+        // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
+        let form = |u: DVec3, w: DVec3, s: f64| {
+            let k0 = u.dot(v) * v.dot(w);
+            [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
+        };
+        if !forms {
+            let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
+            let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
+            return ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
+        }
+        let (sh, wr) = (&self.shoulder, &self.wrist);
+        let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
+        let mid_wr = match r_last {
+            Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
+            }
+            _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
+        };
+        let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
+        for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
+            ball_forms[i] = match (self.ball_group[i], r_last) {
+                (Some(0), _) => form(t, r0 * rest_t, 1.0),
+                (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
+                    form((r0 * k3) * t, r_last * rest_t, -1.0)
+                }
+                _ => [1.0, 0.0, 0.0],
+            };
+        }
+        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms }
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -465,9 +486,9 @@ impl Spherical7 {
             match fr.elbow {
                 Some(e) => vals[3] = e,
                 None => {
-                    vals[3] = theta;
-                    if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
-                        fail(IkFailure::Limit(e), &mut failure);
+                    if failure.is_none() {
+                        vals[3] = theta;
+                        failure = chain.fit_hinges_range(&mut vals, seed, 3..4).err().map(IkFailure::Limit);
                     }
                     continue;
                 }
@@ -649,11 +670,25 @@ impl Spherical7 {
         }
     }
 
-    /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
-    pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
+    /// The setup's elbow frames, with those it leaves out (an elbow outside its range)
+    /// computed: for [`Spherical7::candidates_at`], which offers every raw candidate.
+    pub(super) fn complete_frames(&self, chain: &LimbChain, setup: &Setup) -> [ElbowFrame; 2] {
+        let mut frames = setup.frames;
         let (elbows, ne) = setup.elbows;
-        for (ei, &theta) in elbows.iter().enumerate().take(ne) {
-            let fr = &setup.frames[ei];
+        for (f, &theta) in frames.iter_mut().zip(&elbows[..ne]) {
+            if f.elbow.is_none() {
+                *f = self.elbow_frame(chain, theta, None, setup.p_3, setup.p_target, setup.r_last, false);
+            }
+        }
+        frames
+    }
+
+    /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ,
+    /// on every elbow branch (`frames` from [`Spherical7::complete_frames`]).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, frames: &[ElbowFrame; 2], psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
+        let (elbows, ne) = setup.elbows;
+        for (fr, &theta) in frames.iter().zip(elbows.iter()).take(ne) {
             let turn = axis_rotation(fr.v, self.orbit_sign * psi);
             let r_b2 = turn * fr.r0;
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
@@ -779,8 +814,9 @@ impl Spherical7 {
         let mut best = Best::<7>::new();
         let mut best_rot_err = f64::INFINITY;
         let mut best_psi = preferred;
+        let frames = self.complete_frames(chain, &setup);
         for &psi in &psis[..n_psi] {
-            self.candidates_at(chain, &setup, psi, &seed, &mut |vals| {
+            self.candidates_at(chain, &setup, &frames, psi, &seed, &mut |vals| {
                 let mut v = *vals;
                 let mut rot_err = 0.0;
                 if let Some(r_t) = rot_target {
@@ -870,7 +906,8 @@ pub(crate) struct Setup {
 
 /// The ψ-independent part of one elbow branch: the orbit axis `v`, the shoulder rotation at
 /// ψ = 0 (`r0`), the elbow's rotation `k3 = O3·R(axis, θ)` and `(r0·k3)⁻¹`; the elbow angle
-/// mapped into its range (nearest the seed), `None` when outside it.
+/// mapped into its range (nearest the seed), `None` when outside it (then the branch has no
+/// solution and the setup leaves the rest unset, [`ElbowFrame::NONE`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ElbowFrame {
     pub v: DVec3,
