@@ -8,7 +8,7 @@
 use super::chain::{lines_meet, Best, LimbChain};
 use super::subproblems::{rotation_angle_to, two_axis, ThreeAxis};
 use super::{IkFailure, IkResult, IkSolution, IkTarget, OrbitChoice};
-use crate::math::{axis_rotation, DQuat, DVec3, Pose};
+use crate::math::{axis_rotation, DMat3, DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 
 /// Axes must meet within this distance for the closed form to be exact.
@@ -46,13 +46,81 @@ pub(crate) struct Spherical7 {
     pub mid_range: [(f64, f64); 2],
     /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
     pub hinge_eqs: [super::orbit::HingeEquations; 2],
-    /// Per ball limit of the limb (at most 4, else `n_balls = 0`): its group (0 shoulder,
-    /// 4 wrist, else none) and the cosine of its cone's largest half-axis.
-    pub ball_group: [Option<usize>; 4],
-    pub ball_cos_out: [f64; 4],
+    /// The outer joints' ranges (first, last) of the shoulder and wrist groups as line tests,
+    /// where the group's axes are perpendicular and the range narrower than π.
+    pub outer_ranges: [[Option<LineRange>; 2]; 2],
+    /// Per group, the vectors its screen forms pair up: `pre·{a, a×b, −b}` and
+    /// `post⁻¹·{c, c×b, b}` (see [`ThreeAxis::outer_angle_terms`]).
+    pub group_vectors: [([DVec3; 3], [DVec3; 3]); 2],
+    /// Per ball limit of the limb (at most 4, else `n_balls = 0`), what the screen needs.
+    pub balls: [BallScreen; 4],
     pub n_balls: usize,
-    /// Per ball: its twist axis t, and rest⁻¹·t.
-    pub ball_axes: [(DVec3, DVec3); 4],
+}
+
+/// The per-ψ screen rejects only what breaks a limit by more than this (radians, or in a
+/// cosine or tangent): far beyond the limits' slack and round-off, so it never rejects what
+/// the exact test would accept.
+const SCREEN_SLACK: f64 = 1e-7;
+
+/// A hinge range narrower than π, as a test on a direction (x, y) whose angle is the joint's
+/// modulo π (the two Euler branches of perpendicular axes differ by π in both outer angles):
+/// the range's middle and half-width (widened by [`SCREEN_SLACK`]) as cosine and sine.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LineRange {
+    mid: (f64, f64),
+    half: (f64, f64),
+}
+
+impl LineRange {
+    fn new(lo: f64, hi: f64) -> Option<LineRange> {
+        let half = 0.5 * (hi - lo) + SCREEN_SLACK;
+        if !(lo.is_finite() && hi.is_finite()) || half >= std::f64::consts::FRAC_PI_2 {
+            return None; // θ or θ + π is always in range
+        }
+        let (sm, cm) = (0.5 * (lo + hi)).sin_cos();
+        let (sh, ch) = half.sin_cos();
+        Some(LineRange { mid: (cm, sm), half: (ch, sh) })
+    }
+
+    /// Whether neither atan2(y, x) nor it + π is in the (widened) range. A direction too
+    /// short to have an angle (a singular pose) is never excluded.
+    #[inline]
+    fn excludes(&self, x: f64, y: f64) -> bool {
+        let xr = x * self.mid.0 + y * self.mid.1;
+        let yr = y * self.mid.0 - x * self.mid.1;
+        yr.abs() * self.half.0 > xr.abs() * self.half.1 + 1e-9
+    }
+}
+
+/// What the per-ψ screen needs of one ball limit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BallScreen {
+    /// The group whose rotation the ball limits: 0 shoulder, 4 wrist, else none.
+    pub group: Option<usize>,
+    pub twist_axis: DVec3,
+    pub rest_inv: DQuat,
+    /// The cosine of the cone's largest half-axis.
+    pub cos_out: f64,
+    /// tan of half the twist range's ends, widened by [`SCREEN_SLACK`] (±∞: never rejects).
+    pub twist_tan: [f64; 2],
+}
+
+impl BallScreen {
+    const NONE: BallScreen =
+        BallScreen { group: None, twist_axis: DVec3::Z, rest_inv: DQuat::IDENTITY, cos_out: f64::NEG_INFINITY, twist_tan: [f64::NEG_INFINITY, f64::INFINITY] };
+
+    fn new(ball: &crate::model::BallLimit, group: Option<usize>) -> BallScreen {
+        let pi = std::f64::consts::PI;
+        let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+        let (lo, hi) = (ball.twist[0] - SCREEN_SLACK, ball.twist[1] + SCREEN_SLACK);
+        BallScreen {
+            group,
+            twist_axis: ball.twist_axis,
+            rest_inv: ball.rest.inverse(),
+            cos_out: if a_max < pi { a_max.cos() } else { f64::NEG_INFINITY },
+            twist_tan: [if lo > -pi { (0.5 * lo).tan() } else { f64::NEG_INFINITY }, if hi < pi { (0.5 * hi).tan() } else { f64::INFINITY }],
+        }
+    }
 }
 
 /// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
@@ -180,10 +248,13 @@ impl Spherical7 {
             reach: (0.0, 0.0),
             wrist_terms: (0.0, 0.0, 0.0),
             mid_range: [(0.0, 0.0); 2],
-            ball_group: [None; 4],
-            ball_cos_out: [f64::NEG_INFINITY; 4],
+            outer_ranges: [[None; 2]; 2],
+            group_vectors: [shoulder, wrist].map(|t| {
+                let (u, w) = t.outer_angle_terms();
+                (u.map(|u| t.pre * u), w.map(|w| t.post.inverse() * w))
+            }),
+            balls: [BallScreen::NONE; 4],
             n_balls: 0,
-            ball_axes: [(DVec3::Z, DVec3::Z); 4],
             hinge_eqs: [
                 super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
                 if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
@@ -197,10 +268,14 @@ impl Spherical7 {
         if balls.len() <= 4 {
             s.n_balls = balls.len();
             for (i, b) in balls.iter().enumerate() {
-                s.ball_group[i] = chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4);
-                let a_max = b.swing.iter().cloned().fold(0.0, f64::max);
-                s.ball_axes[i] = (b.twist_axis, b.rest.inverse() * b.twist_axis);
-                s.ball_cos_out[i] = if a_max < std::f64::consts::PI { a_max.cos() } else { f64::NEG_INFINITY };
+                s.balls[i] = BallScreen::new(b, chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4));
+            }
+        }
+        let seven = matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7);
+        for (g, t) in [(0, &s.shoulder), (1, &s.wrist)] {
+            if t.second_branch_beta.is_some() && (g == 0 || seven) {
+                let k = 4 * g;
+                s.outer_ranges[g] = [LineRange::new(chain.lower[k], chain.upper[k]), LineRange::new(chain.lower[k + 2], chain.upper[k + 2])];
             }
         }
         s.mid_range = [
@@ -412,40 +487,93 @@ impl Spherical7 {
     }
 
     /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
-    /// its range); `forms` as in [`Spherical7::setup`].
+    /// its range); with `forms`, also the screen's forms.
     #[allow(clippy::too_many_arguments)]
     fn elbow_frame(&self, chain: &LimbChain, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, r_last: Option<DQuat>, forms: bool) -> ElbowFrame {
         let (v, r0) = self.orbit_frame(theta, p_3, p_target);
         let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
-        // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
+        let r0k3_inv = (r0 * k3).inverse();
+        let screen = if forms { Some(self.screen_forms(chain, v, r0, k3, r0k3_inv, r_last)) } else { None };
+        ElbowFrame { v, r0, k3, r0k3_inv, elbow, screen }
+    }
+
+    /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
+    /// ψ = 0, elbow rotation `k3`). Every value the screen tests is `u·R(v, ±φ)·w` for
+    /// vectors fixed by the target, `φ = sign·ψ`, or for the twists linear in the half angle.
+    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, k3: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>) -> ScreenForms {
+        // u·R(v, s·φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·s·u·(v × w).
         let form = |u: DVec3, w: DVec3, s: f64| {
             let k0 = u.dot(v) * v.dot(w);
             [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
         };
-        if !forms {
-            let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
-            let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
-            return ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
-        }
-        let (sh, wr) = (&self.shoulder, &self.wrist);
-        let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
-        let mid_wr = match r_last {
-            Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
+        // A group's N = pre⁻¹·R_group·post⁻¹: the shoulder's R_group = R(v, φ)·r0, the wrist's
+        // (r0·k3)⁻¹·R(v, −φ)·R_last; so u·N·w = (L·pre·u)·R(v, ±φ)·(M·post⁻¹·w).
+        let wrist = r_last.filter(|_| matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7));
+        let mut f = ScreenForms::NEVER;
+        f.groups[1][0] = [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0];
+        for (g, l, m, s) in [(0, DQuat::IDENTITY, Some(r0), 1.0), (1, r0 * k3, wrist, -1.0)] {
+            let Some(m) = m else { continue };
+            let (us, ws) = &self.group_vectors[g];
+            let (lm, mm) = (DMat3::from_quat(l), DMat3::from_quat(m));
+            let (us, ws) = (us.map(|u| lm * u), ws.map(|w| mm * w));
+            // [mid, α x, α y, γ x, γ y] as pairs of (u, w) indices.
+            for (out, (i, j)) in f.groups[g].iter_mut().zip([(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)]) {
+                *out = form(us[i], ws[j], s);
             }
-            _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
-        };
-        let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
-        for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
-            ball_forms[i] = match (self.ball_group[i], r_last) {
-                (Some(0), _) => form(t, r0 * rest_t, 1.0),
-                (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                    form((r0 * k3) * t, r_last * rest_t, -1.0)
-                }
-                _ => [1.0, 0.0, 0.0],
-            };
         }
-        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms }
+        for (i, b) in self.balls.iter().enumerate().take(self.n_balls) {
+            let t = b.twist_axis;
+            // The ball's rotation L ⊗ (cos(φ/2), s·sin(φ/2)·v) ⊗ R.
+            let (l, s, r) = match (b.group, wrist) {
+                (Some(0), _) => (DQuat::IDENTITY, 1.0, r0 * b.rest_inv),
+                (Some(4), Some(r_last)) => (r0k3_inv, -1.0, r_last * b.rest_inv),
+                _ => continue,
+            };
+            let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x * s, v.y * s, v.z * s, 0.0) * r);
+            f.twist[i] = [qc.w, qs.w, t.dot(qc.xyz()), t.dot(qs.xyz())];
+            // cos(swing) = t·rel·t = (l⁻¹·t)·R(v, s·φ)·(r·t).
+            f.swing[i] = form(l.inverse() * t, r * t, s);
+        }
+        f
+    }
+
+    /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
+    /// of φ/2): the middle joints (a value no Euler branch can put in range), the outer joints
+    /// (an angle neither branch can), each ball's cone beyond its largest half-axis and its
+    /// twist. Which limit is surely broken, or `None` when the exact test must decide.
+    #[inline]
+    fn screen(&self, f: &ScreenForms, ch: f64, sh: f64) -> Option<Screened> {
+        let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+        let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        for (g, forms) in f.groups.iter().enumerate() {
+            let val = at(&forms[0]);
+            let (lo, hi) = self.mid_range[g];
+            if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
+                return Some(Screened::Hinge(1 + 4 * g));
+            }
+        }
+        for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+            if at(swing) < b.cos_out - SCREEN_SLACK {
+                return Some(Screened::Ball);
+            }
+            // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
+            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2).
+            let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
+            let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+            if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
+                return Some(Screened::Ball);
+            }
+        }
+        for (g, forms) in f.groups.iter().enumerate() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate() {
+                if let Some(r) = range {
+                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
+                        return Some(Screened::Hinge(4 * g + 2 * j));
+                    }
+                }
+            }
+        }
+        None
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -496,37 +624,23 @@ impl Spherical7 {
             // Only the turn about v depends on ψ.
             let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
-            if wrist_first.is_some() {
-                // Early rejection: a middle joint that no branch can put in range.
-                let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
-                for (g, f) in fr.mid_forms.iter().enumerate() {
-                    let val = f[0] + f[1] * cp + f[2] * sp;
-                    let (lo, hi) = self.mid_range[g];
-                    if val < lo - 1e-7 || val > hi + 1e-7 {
-                        if failure.is_none() {
-                            let k = 1 + 4 * g;
-                            failure = Some(IkFailure::Limit(crate::limits::LimitViolation::Hinge {
+            if let Some(forms) = &fr.screen {
+                if let Some(why) = self.screen(forms, ch, sh) {
+                    if failure.is_none() {
+                        failure = Some(match why {
+                            Screened::Hinge(k) => IkFailure::Limit(crate::limits::LimitViolation::Hinge {
                                 joint: chain.joints[k],
                                 value: f64::NAN,
                                 lower: chain.lower[k],
                                 upper: chain.upper[k],
-                            }));
-                        }
-                        if let Some(w) = wrist_first.as_deref_mut() {
-                            *w = g == 1;
-                        }
-                        continue 'elbow;
+                            }),
+                            Screened::Ball => IkFailure::NoFeasibleOrbit,
+                        });
                     }
-                }
-                // A swing surely outside its cone: beyond the largest half-axis (by 1e-7 in
-                // the cosine, far more than the limit's slack).
-                for (f, &cos_out) in fr.ball_forms.iter().zip(&self.ball_cos_out).take(self.n_balls) {
-                    if f[0] + f[1] * cp + f[2] * sp < cos_out - 1e-7 {
-                        if failure.is_none() {
-                            failure = Some(IkFailure::NoFeasibleOrbit);
-                        }
-                        continue 'elbow;
+                    if let (Screened::Hinge(k), Some(w)) = (why, wrist_first.as_deref_mut()) {
+                        *w = k >= 4;
                     }
+                    continue 'elbow;
                 }
             }
             let r_b2 = turn * fr.r0;
@@ -915,15 +1029,115 @@ pub(crate) struct ElbowFrame {
     pub k3: DQuat,
     pub r0k3_inv: DQuat,
     pub elbow: Option<f64>,
-    /// The middle joints' `a·N(φ)·c` as `f0 + f1·cos φ + f2·sin φ`, φ = sign·ψ: shoulder,
-    /// wrist (full pose targets; otherwise never rejecting).
-    pub mid_forms: [[f64; 3]; 2],
-    /// Per ball: the cosine of its swing angle, `t·rel·t`, in the same form (`[1, 0, 0]`
-    /// where not known: never rejecting).
-    pub ball_forms: [[f64; 3]; 4],
+    /// The per-ψ screen's forms (setups for evaluating many ψ).
+    pub screen: Option<ScreenForms>,
 }
 
 impl ElbowFrame {
-    const NONE: ElbowFrame =
-        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2], ball_forms: [[1.0, 0.0, 0.0]; 4] };
+    const NONE: ElbowFrame = ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, screen: None };
+}
+
+/// Values the screen tests, each as `f0 + f1·cos φ + f2·sin φ` (φ = sign·ψ) or, for the
+/// twists, linear in (cos φ/2, sin φ/2). The defaults never reject (for what the target does
+/// not fix: the wrist of a position target).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ScreenForms {
+    /// Per group (shoulder, wrist): the middle joint's `a·N·c`, then the (x, y) whose
+    /// direction is the first joint's angle modulo π, then the last joint's.
+    pub groups: [[[f64; 3]; 5]; 2],
+    /// Per ball: the cosine of its swing, `t·rel·t`.
+    pub swing: [[f64; 3]; 4],
+    /// Per ball: its rotation's w and twist-axis component p as `[w_c, w_s, p_c, p_s]`.
+    pub twist: [[f64; 4]; 4],
+}
+
+impl ScreenForms {
+    const NEVER: ScreenForms = ScreenForms { groups: [[[0.0; 3]; 5]; 2], swing: [[1.0, 0.0, 0.0]; 4], twist: [[0.0; 4]; 4] };
+}
+
+/// Why the screen rejected a ψ: chain joint `k` out of range, or a ball limit.
+#[derive(Debug, Clone, Copy)]
+enum Screened {
+    Hinge(usize),
+    Ball,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ik::subproblems::{angle_in_range, wrap_angle};
+    use crate::model::LimbName;
+    use rand::{Rng, SeedableRng};
+
+    /// The screen rejects no ψ that the exact test accepts (and rejects most of those it
+    /// rejects): on FK-made targets of both human arms and legs, over a grid of ψ.
+    #[test]
+    fn screen_never_rejects_a_feasible_orbit_angle() {
+        let h = Humanoid::builtin("human").unwrap();
+        let ik = crate::ik::BodyIk::new(&h).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut feasible, mut infeasible, mut screened) = (0, 0, 0);
+        for limb in LimbName::ALL {
+            let chain = ik.chain(limb);
+            let s7 = chain.spherical.as_ref().unwrap();
+            let l = h.limb(limb);
+            for _ in 0..300 {
+                let mut q = h.standing.clone();
+                for &j in &l.joints {
+                    q[crate::model::ROOT_NQ + j] = rng.random_range(h.joints[j].lower..=h.joints[j].upper);
+                }
+                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let mut seed = [0.0; 7];
+                chain.read(&h.standing, &mut seed);
+                let mut q = h.standing.clone();
+                let exact = s7.setup(chain, &target, &seed, false).unwrap();
+                let with_screen = s7.setup(chain, &target, &seed, true).unwrap();
+                for i in 0..200 {
+                    let psi = -std::f64::consts::PI + i as f64 * 0.0314;
+                    let ok = s7.best_at(chain, &h, &exact, psi, &seed, &mut q, None).is_ok();
+                    let passed = (0..exact.elbows.1).any(|e| {
+                        let (sh, ch) = (0.5 * s7.orbit_sign * psi).sin_cos();
+                        with_screen.frames[e].screen.as_ref().is_some_and(|f| s7.screen(f, ch, sh).is_none())
+                    });
+                    assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
+                    assert_eq!(ok, s7.best_at(chain, &h, &with_screen, psi, &seed, &mut q, None).is_ok());
+                    if ok {
+                        feasible += 1;
+                    } else {
+                        infeasible += 1;
+                        screened += !passed as usize;
+                    }
+                }
+            }
+        }
+        assert!(feasible > 10_000 && screened * 2 > infeasible, "{feasible} feasible, {screened} of {infeasible} screened");
+    }
+
+    /// `LineRange` excludes a direction only when neither of its angles (θ, θ + π) is within
+    /// the range, and excludes every direction farther out than twice its slack.
+    #[test]
+    fn line_range_excludes_exactly_the_directions_outside() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let pi = std::f64::consts::PI;
+        let (mut excluded, mut kept) = (0, 0);
+        for _ in 0..200_000 {
+            let lo = rng.random_range(-4.0..3.0);
+            let hi = lo + rng.random_range(0.0..1.2 * pi);
+            let theta: f64 = rng.random_range(-pi..pi);
+            let r = rng.random_range(1e-3..2.0);
+            let Some(range) = LineRange::new(lo, hi) else {
+                assert!(hi - lo + 2.0 * SCREEN_SLACK >= pi);
+                continue;
+            };
+            let within = |eps: f64| [theta, theta + pi].iter().any(|&t| angle_in_range(wrap_angle(t), lo, hi, 0.0, eps).is_some());
+            if range.excludes(r * theta.cos(), r * theta.sin()) {
+                excluded += 1;
+                assert!(!within(SCREEN_SLACK * 0.5), "excluded θ = {theta} from [{lo}, {hi}]");
+            } else {
+                kept += 1;
+                assert!(within(2.0 * SCREEN_SLACK + 1e-8 / r), "kept θ = {theta} outside [{lo}, {hi}]");
+            }
+        }
+        assert!(excluded > 10_000 && kept > 10_000, "{excluded} / {kept}");
+    }
 }

@@ -79,6 +79,17 @@ impl ThreeAxis {
             * self.post
     }
 
+    /// For a ⊥ b ⊥ c: vectors `(u₁, u₂, u₃)` and `(w₁, w₂, w₃)` such that, with
+    /// `N = pre⁻¹·r·post⁻¹` and `f(i, j) = uᵢ·N·wⱼ`, the first angle α is atan2(f(3, 1), f(2, 1))
+    /// and the last angle γ is atan2(f(1, 3), f(1, 2)), each modulo π (one per Euler branch).
+    /// Subproblem 2 for `R(a, α)·R(b, β)·c = q = N·c` puts R(b, β)·c along ±(a × b) off the
+    /// a-axis, so α turns a × b to q's part ⊥ a: atan2(−b·q, (a×b)·q); γ likewise from
+    /// `Nᵀ·a = R(c, −γ)·R(b, −β)·a`.
+    pub fn outer_angle_terms(&self) -> ([DVec3; 3], [DVec3; 3]) {
+        let (a, b, c) = (self.a, self.b, self.c);
+        ([a, a.cross(b), -b], [c, c.cross(b), b])
+    }
+
     /// All (up to two) angle triples producing rotation `r`. When the first and last axes line
     /// up (a singular "gimbal" pose), α is taken from `alpha_hint` and one solution returned.
     pub fn solve(&self, r: DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
@@ -256,6 +267,32 @@ mod tests {
             assert_round_trip(&t, ang);
         }
         assert_eq!(derived, 5000);
+    }
+
+    /// The outer angles of every solution, modulo π, from `outer_angle_terms`.
+    #[test]
+    fn outer_angle_terms_give_the_outer_angles() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let frames = [DVec3::X, DVec3::Y, DVec3::Z];
+        for i in 0..3000 {
+            let o = [0; 3].map(|_| DQuat::from_axis_angle(rand_unit(&mut rng), rng.random_range(-3.0..3.0)));
+            let (a, b) = (frames[i % 3], frames[(i + 1) % 3]);
+            let c = if i % 3 == 0 { a } else { frames[(i + 2) % 3] };
+            // Perpendicular local axes, then a turn of the middle and last frames about the
+            // axes that keeps them perpendicular.
+            let t = ThreeAxis::new([o[0], DQuat::from_axis_angle(a, rng.random_range(-3.0..3.0)), DQuat::from_axis_angle(b, rng.random_range(-3.0..3.0))], [a, b, c]);
+            assert!(t.second_branch_beta.is_some());
+            let ang = [0; 3].map(|_| rng.random_range(-3.1..3.1));
+            let n = t.pre.inverse() * t.rotation(ang) * t.post.inverse();
+            let (u, w) = t.outer_angle_terms();
+            let f = |i: usize, j: usize| u[i].dot(n * w[j]);
+            let mod_pi = |x: f64| {
+                let d = wrap_angle(x).rem_euclid(std::f64::consts::PI);
+                d.min(std::f64::consts::PI - d)
+            };
+            assert!(mod_pi(f(2, 0).atan2(f(1, 0)) - ang[0]) < 1e-9, "α");
+            assert!(mod_pi(f(0, 2).atan2(f(0, 1)) - ang[2]) < 1e-9, "γ");
+        }
     }
 
     #[test]
