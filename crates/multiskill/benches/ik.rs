@@ -196,12 +196,12 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
     let mut worst = (0.0f64, 0.0f64);
     let mut failures: std::collections::BTreeMap<String, usize> = Default::default();
     for (i, t) in targets.iter().enumerate() {
+        if let (Strategy::Orbit(OrbitChoice::Search { preferred, step }), IkKind::Arm7 | IkKind::Leg7) = (strategy, kind) {
+            tries.push(search_tries(m, limb, t, preferred, step));
+        }
         let res = solve(&mut q, t);
         let good = match res {
             Ok(sol) => {
-                if let (Strategy::Orbit(OrbitChoice::Search { preferred, step }), Some(psi)) = (strategy, sol.psi) {
-                    tries.push(search_tries(psi - preferred, step));
-                }
                 let reached = h.limb_target(&h.fk(&q), limb);
                 let ep = (reached.translation - t.pose.translation).length();
                 let er = rotation_angle_between(reached.rotation, t.pose.rotation);
@@ -215,9 +215,6 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
                 within
             }
             Err(e) => {
-                if let Strategy::Orbit(OrbitChoice::Search { step, .. }) = strategy {
-                    tries.push(2.0 * (std::f64::consts::PI / step.abs().max(1e-3)).floor() + 1.0);
-                }
                 let key = format!("{e}");
                 let key = key.split(|c: char| c == '{' || c == '(' || c.is_ascii_digit()).next().unwrap_or("").trim().to_string();
                 *failures.entry(key).or_default() += 1;
@@ -251,8 +248,8 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
         "tolerance": TOL,
         "source_dir": env!("CARGO_MANIFEST_DIR"),
     });
-    if !tries.is_empty() && matches!(kind, IkKind::Arm7 | IkKind::Leg7) {
-        // How many ψ the search evaluated (from the ψ it returned; a failure tried them all).
+    if !tries.is_empty() {
+        // How many ψ the search evaluated.
         rec["median_orbit_tries"] = json!(median(&mut tries.clone()));
         rec["mean_orbit_tries"] = json!(tries.iter().sum::<f64>() / tries.len() as f64);
     }
@@ -264,18 +261,17 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
     (rec, ok, ns)
 }
 
-/// The number of ψ the search (preferred, +step, −step, +2·step, ...) evaluates before it
-/// reaches the offset `off` from the preferred angle.
-fn search_tries(off: f64, step: f64) -> f64 {
-    let off = multiskill::ik::subproblems::wrap_angle(off);
-    let m = (off.abs() / step).round();
-    if m == 0.0 {
-        1.0
-    } else if off > 0.0 {
-        2.0 * m
-    } else {
-        2.0 * m + 1.0
-    }
+/// The number of ψ the search evaluates on target `t`: its schedule replayed with one
+/// fixed-ψ solve (from the standing pose, as the timed solves) per ψ it asks about.
+fn search_tries(m: &Model, limb: LimbName, t: &Target, preferred: f64, step: f64) -> f64 {
+    let mut q = m.h.standing.clone();
+    let mut n = 0;
+    multiskill::ik::search_orbit(preferred, step, &mut |psi| {
+        n += 1;
+        q.copy_from_slice(&m.h.standing);
+        m.ik.solve(&m.h, limb, &IkTarget::Pose(t.pose), OrbitChoice::Fixed(psi), &mut q).is_ok()
+    });
+    n as f64
 }
 
 /// The peer's view of one case: the model, the limb and, per target, the world pose of the

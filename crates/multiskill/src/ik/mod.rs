@@ -19,7 +19,7 @@ mod spherical;
 pub mod subproblems;
 
 pub use chain::LimbChain;
-pub use orbit::{feasible_orbit_intervals, OrbitInterval};
+pub use orbit::{feasible_orbit_intervals, search_orbit, OrbitInterval};
 
 use crate::limits::LimitViolation;
 use crate::math::{DVec3, Pose};
@@ -42,8 +42,10 @@ pub enum IkTarget {
 pub enum OrbitChoice {
     /// Exactly this ψ (radians).
     Fixed(f64),
-    /// The paper's search: start at `preferred`, then ±step, ±2·step... up to ±π; the first
-    /// ψ within limits (and accepted by the callback, if any) wins.
+    /// The paper's search: start at `preferred`, then alternate sides at offsets growing by
+    /// `step` (+step, −step, +2·step, ... up to ±π); the first ψ within limits (and accepted
+    /// by the callback, if any) wins. [`search_orbit`] is the schedule, and says why the
+    /// increment is constant.
     Search { preferred: f64, step: f64 },
     /// The feasible-ψ intervals of all limits, intersected; the feasible ψ nearest
     /// `preferred`. An empty intersection is an exact "no solution within limits".

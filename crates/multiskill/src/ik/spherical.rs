@@ -395,28 +395,21 @@ impl Spherical7 {
         match orbit {
             OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
-                let step = step.abs().max(1e-3);
                 let mut first_failure = None;
-                let mut k = 0usize;
                 let mut wrist_first = false;
-                loop {
-                    // preferred, +step, −step, +2step, −2step, ...
-                    let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
-                    if off.abs() > std::f64::consts::PI + 1e-12 {
-                        break;
+                // The search stops at the first feasible ψ: its answer is in q.
+                let mut found = None;
+                super::orbit::search_orbit(preferred, step, &mut |psi| match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
+                    Ok(sol) => {
+                        found = Some(sol);
+                        true
                     }
-                    let psi = super::subproblems::wrap_angle(preferred + off);
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
-                        Ok(s) => return Ok(s),
-                        Err(f) => {
-                            if first_failure.is_none() {
-                                first_failure = Some(f);
-                            }
-                        }
+                    Err(f) => {
+                        first_failure.get_or_insert(f);
+                        false
                     }
-                    k += 1;
-                }
-                Err(match first_failure {
+                });
+                found.ok_or(match first_failure {
                     Some(IkFailure::Limit(_)) | None => IkFailure::NoFeasibleOrbit,
                     Some(f) => f,
                 })
