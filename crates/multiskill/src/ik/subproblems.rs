@@ -175,12 +175,16 @@ impl ThreeAxis {
 /// Wraps an angle into (−π, π].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut x = a % t;
-    if x > std::f64::consts::PI {
-        x -= t;
-    } else if x <= -std::f64::consts::PI {
-        x += t;
+    let (pi, t) = (std::f64::consts::PI, std::f64::consts::TAU);
+    // Below 4π in magnitude, at most two turns off: subtracting them is exact (Sterbenz), as
+    // the remainder is, and far cheaper.
+    let mut x = if a.abs() < 2.0 * t { a } else { a % t };
+    for _ in 0..2 {
+        if x > pi {
+            x -= t;
+        } else if x <= -pi {
+            x += t;
+        }
     }
     x
 }
@@ -292,6 +296,29 @@ mod tests {
             };
             assert!(mod_pi(f(2, 0).atan2(f(1, 0)) - ang[0]) < 1e-9, "α");
             assert!(mod_pi(f(0, 2).atan2(f(0, 1)) - ang[2]) < 1e-9, "γ");
+        }
+    }
+
+    /// The same values as the plain remainder formula (up to the sign of a zero).
+    #[test]
+    fn wrap_angle_matches_the_remainder() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let (pi, t) = (std::f64::consts::PI, std::f64::consts::TAU);
+        let reference = |a: f64| {
+            let x = a % t;
+            if x > pi {
+                x - t
+            } else if x <= -pi {
+                x + t
+            } else {
+                x
+            }
+        };
+        let edges = [pi, -pi, t, -t, 3.0 * pi, -3.0 * pi, 2.0 * t, -2.0 * t, 0.0];
+        for a in edges.into_iter().chain((0..200_000).map(|_| rng.random_range(-30.0..30.0))) {
+            for x in [a, a.next_up(), a.next_down()] {
+                assert_eq!(wrap_angle(x), reference(x), "{x}");
+            }
         }
     }
 
