@@ -266,7 +266,7 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
 fn search_tries(m: &Model, limb: LimbName, t: &Target, preferred: f64, step: f64) -> f64 {
     let mut q = m.h.standing.clone();
     let mut n = 0;
-    multiskill::ik::search_orbit(preferred, step, &mut |psi| {
+    multiskill::ik::search_orbit(preferred, step, &mut |psi, _| {
         n += 1;
         q.copy_from_slice(&m.h.standing);
         m.ik.solve(&m.h, limb, &IkTarget::Pose(t.pose), OrbitChoice::Fixed(psi), &mut q).is_ok()

@@ -506,7 +506,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     // Limits without a closed form here (non-perpendicular axes, balls elsewhere in the
     // chain): bracket the margin of the best candidate.
     if need_sampling {
-        let frames = s7.complete_frames(chain, setup);
+        let frames = s7.complete_frames(setup);
         let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, &frames, psi, seed, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
@@ -663,7 +663,8 @@ pub fn feasible_orbit_intervals(
     };
     let mut seed = [0.0; 7];
     chain.read(q, &mut seed);
-    let setup = s7.setup(chain, target, &seed, true)?;
+    let mut setup = s7.setup(chain, target, &seed)?;
+    s7.add_screen(chain, &mut setup);
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
     let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())
@@ -671,8 +672,9 @@ pub fn feasible_orbit_intervals(
 
 /// The paper's orbit-angle search (DESIGN §4, [`super::OrbitChoice::Search`]): `preferred`
 /// first, then alternating sides at offsets growing by `step` (+step, −step, +2·step,
-/// −2·step, ... up to ±π); the first ψ for which `feasible(ψ)` (called with wrapped angles)
-/// holds is returned, `None` if none does.
+/// −2·step, ... up to ±π); the first ψ for which `feasible(ψ, half)` holds is returned, `None`
+/// if none does. ψ is wrapped; `half` is (sin, cos) of half the unwrapped angle, by recurrence
+/// (no trigonometry per try; within ~1e-14, and equal to the wrapped ψ's up to a common sign).
 ///
 /// Why a constant increment and not a step that itself grows: the increment is the search's
 /// resolution, and feasible sets are often narrow (a few hundredths of a radian to a few
@@ -686,14 +688,24 @@ pub fn feasible_orbit_intervals(
 /// The answer is the first feasible lattice point nearest `preferred`, within `step` of the
 /// feasible set's edge: the planner passes the previous sample's ψ as `preferred`, so reach
 /// motions stay continuous.
-pub fn search_orbit(preferred: f64, step: f64, feasible: &mut dyn FnMut(f64) -> bool) -> Option<f64> {
+pub fn search_orbit(preferred: f64, step: f64, feasible: &mut dyn FnMut(f64, (f64, f64)) -> bool) -> Option<f64> {
     let step = step.abs().max(1e-3);
     let rings = (PI / step + 1e-9).floor() as usize;
-    for k in 0..=2 * rings {
-        let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
-        let psi = wrap_angle(preferred + off);
-        if feasible(psi) {
-            return Some(psi);
+    let half = (0.5 * preferred).sin_cos();
+    let (sd, cd) = (0.5 * step).sin_cos();
+    // (sin, cos) of the half angles on the + and − sides, each turned by ±step/2 per ring.
+    let (mut plus, mut minus) = (half, half);
+    if feasible(wrap_angle(preferred), half) {
+        return Some(wrap_angle(preferred));
+    }
+    for m in 1..=rings {
+        plus = (plus.0 * cd + plus.1 * sd, plus.1 * cd - plus.0 * sd);
+        minus = (minus.0 * cd - minus.1 * sd, minus.1 * cd + minus.0 * sd);
+        for (off, h) in [(m as f64 * step, plus), (-(m as f64) * step, minus)] {
+            let psi = wrap_angle(preferred + off);
+            if feasible(psi, h) {
+                return Some(psi);
+            }
         }
     }
     None
@@ -723,8 +735,11 @@ mod tests {
     fn search_orbit_tries_offsets_in_order() {
         let step = 0.05;
         let mut tried = Vec::new();
-        assert_eq!(search_orbit(0.3, step, &mut |psi| {
+        assert_eq!(search_orbit(0.3, step, &mut |psi, half| {
             tried.push(psi);
+            // The half angle's sine and cosine, up to a common sign.
+            let (s, c) = (0.5 * psi).sin_cos();
+            assert!((half.0 * c - half.1 * s).abs() < 1e-13 && (half.0 * s + half.1 * c).abs() > 1.0 - 1e-13, "ψ = {psi}");
             false
         }), None);
         // Offsets 0, ±1, ..., ±62 steps (62·0.05 = 3.1 ≤ π < 63·0.05).
@@ -737,7 +752,7 @@ mod tests {
         // steps, the 15th.
         for (side, tries) in [(1.0, 14), (-1.0, 15)] {
             let mut n = 0;
-            let found = search_orbit(0.0, step, &mut |psi| {
+            let found = search_orbit(0.0, step, &mut |psi, _| {
                 n += 1;
                 (0.31..=0.4).contains(&(side * psi))
             });
@@ -745,7 +760,7 @@ mod tests {
             assert_eq!(n, tries);
         }
         // Across the seam: from ψ₀ = 3.1, +2 steps is −π + 0.0584.
-        let found = search_orbit(3.1, step, &mut |psi| (-3.1..-3.0).contains(&psi)).unwrap();
+        let found = search_orbit(3.1, step, &mut |psi, _| (-3.1..-3.0).contains(&psi)).unwrap();
         assert!((found - wrap_angle(3.2)).abs() < 1e-12);
     }
 

@@ -388,25 +388,35 @@ impl Spherical7 {
     ) -> IkResult {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed);
-        let setup = match self.setup(chain, target, &seed, !matches!(orbit, OrbitChoice::Fixed(_))) {
-            Ok(s) => s,
-            Err(f) => return Err(f),
-        };
+        let mut setup = self.setup(chain, target, &seed)?;
         match orbit {
             OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
-                // The search stops at the first feasible ψ: its answer is in q.
+                // The search stops at the first feasible ψ: its answer is in q. The screen's
+                // forms pay off only when the preferred ψ fails; then a ψ the screen rejects on
+                // every elbow branch needs no exact test.
                 let mut found = None;
-                super::orbit::search_orbit(preferred, step, &mut |psi| match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
-                    Ok(sol) => {
-                        found = Some(sol);
-                        true
+                let mut tries = 0;
+                super::orbit::search_orbit(preferred, step, &mut |psi, half| {
+                    tries += 1;
+                    if tries == 2 {
+                        self.add_screen(chain, &mut setup);
                     }
-                    Err(f) => {
-                        first_failure.get_or_insert(f);
-                        false
+                    if self.screened_out(&setup, half) {
+                        first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
+                        return false;
+                    }
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
+                        Ok(sol) => {
+                            found = Some(sol);
+                            true
+                        }
+                        Err(f) => {
+                            first_failure.get_or_insert(f);
+                            false
+                        }
                     }
                 });
                 found.ok_or(match first_failure {
@@ -423,6 +433,7 @@ impl Spherical7 {
                     Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
                     Err(_) => {}
                 }
+                self.add_screen(chain, &mut setup);
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
@@ -431,10 +442,9 @@ impl Spherical7 {
         }
     }
 
-    /// What a target fixes before ψ is chosen.
-    /// `forms`: also the early-rejection forms (for evaluating many ψ); without them those
-    /// never reject.
-    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64], forms: bool) -> Result<Setup, IkFailure> {
+    /// What a target fixes before ψ is chosen (without the screen's forms: see
+    /// [`Spherical7::add_screen`]).
+    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
             IkTarget::Pose(p) => {
@@ -473,21 +483,40 @@ impl Spherical7 {
             // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
             if elbow.is_some() {
-                *f = self.elbow_frame(chain, theta, elbow, p_3, p_target, r_last, forms);
+                *f = self.elbow_frame(theta, elbow, p_3, p_target);
             }
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
     }
 
     /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
-    /// its range); with `forms`, also the screen's forms.
-    #[allow(clippy::too_many_arguments)]
-    fn elbow_frame(&self, chain: &LimbChain, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, r_last: Option<DQuat>, forms: bool) -> ElbowFrame {
+    /// its range).
+    fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3) -> ElbowFrame {
         let (v, r0) = self.orbit_frame(theta, p_3, p_target);
         let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
-        let r0k3_inv = (r0 * k3).inverse();
-        let screen = if forms { Some(self.screen_forms(chain, v, r0, k3, r0k3_inv, r_last)) } else { None };
-        ElbowFrame { v, r0, k3, r0k3_inv, elbow, screen }
+        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, screen: None }
+    }
+
+    /// Adds the screen's forms to the setup's elbow branches (for evaluating many ψ: they cost
+    /// about a quarter of one exact evaluation).
+    pub(super) fn add_screen(&self, chain: &LimbChain, setup: &mut Setup) {
+        for f in setup.frames.iter_mut().take(setup.elbows.1) {
+            if f.elbow.is_some() && f.screen.is_none() {
+                f.screen = Some(self.screen_forms(chain, f.v, f.r0, f.k3, f.r0k3_inv, setup.r_last));
+            }
+        }
+    }
+
+    /// Whether the screen rejects ψ on every elbow branch that has a solution (false where a
+    /// branch has no forms); `half`: (sin, cos) of ψ/2, up to a common sign.
+    #[inline]
+    pub(super) fn screened_out(&self, setup: &Setup, half: (f64, f64)) -> bool {
+        let (sh, ch) = (self.orbit_sign * half.0, half.1);
+        setup.frames[..setup.elbows.1].iter().all(|f| match (f.elbow, &f.screen) {
+            (None, _) => true,
+            (Some(_), Some(forms)) => self.screen(forms, ch, sh).is_some(),
+            (Some(_), None) => false,
+        })
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
@@ -531,7 +560,7 @@ impl Spherical7 {
     }
 
     /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
-    /// of φ/2): the middle joints (a value no Euler branch can put in range), the outer joints
+    /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value no Euler branch can put in range), the outer joints
     /// (an angle neither branch can), each ball's cone beyond its largest half-axis and its
     /// twist. Which limit is surely broken, or `None` when the exact test must decide.
     #[inline]
@@ -779,12 +808,12 @@ impl Spherical7 {
 
     /// The setup's elbow frames, with those it leaves out (an elbow outside its range)
     /// computed: for [`Spherical7::candidates_at`], which offers every raw candidate.
-    pub(super) fn complete_frames(&self, chain: &LimbChain, setup: &Setup) -> [ElbowFrame; 2] {
+    pub(super) fn complete_frames(&self, setup: &Setup) -> [ElbowFrame; 2] {
         let mut frames = setup.frames;
         let (elbows, ne) = setup.elbows;
         for (f, &theta) in frames.iter_mut().zip(&elbows[..ne]) {
             if f.elbow.is_none() {
-                *f = self.elbow_frame(chain, theta, None, setup.p_3, setup.p_target, setup.r_last, false);
+                *f = self.elbow_frame(theta, None, setup.p_3, setup.p_target);
             }
         }
         frames
@@ -893,7 +922,7 @@ impl Spherical7 {
             IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
             other => (other, None),
         };
-        let setup = self.setup(chain, &pos_target, &seed, false)?;
+        let setup = self.setup(chain, &pos_target, &seed)?;
         let preferred = match orbit {
             OrbitChoice::Fixed(p) => p,
             OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
@@ -921,7 +950,7 @@ impl Spherical7 {
         let mut best = Best::<7>::new();
         let mut best_rot_err = f64::INFINITY;
         let mut best_psi = preferred;
-        let frames = self.complete_frames(chain, &setup);
+        let frames = self.complete_frames(&setup);
         for &psi in &psis[..n_psi] {
             self.candidates_at(chain, &setup, &frames, psi, &seed, &mut |vals| {
                 let mut v = *vals;
@@ -1083,8 +1112,9 @@ mod tests {
                 let mut seed = [0.0; 7];
                 chain.read(&h.standing, &mut seed);
                 let mut q = h.standing.clone();
-                let exact = s7.setup(chain, &target, &seed, false).unwrap();
-                let with_screen = s7.setup(chain, &target, &seed, true).unwrap();
+                let exact = s7.setup(chain, &target, &seed).unwrap();
+                let mut with_screen = exact;
+                s7.add_screen(chain, &mut with_screen);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
                     let ok = s7.best_at(chain, &h, &exact, psi, &seed, &mut q, None).is_ok();
