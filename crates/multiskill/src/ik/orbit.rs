@@ -14,7 +14,7 @@
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{ElbowFrame, Setup, Spherical7};
+use super::spherical::{ElbowFrame, Screens, Setup, Spherical7};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{swing_ellipse_value, swing_twist};
@@ -517,11 +517,13 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
 
 /// Computes the feasible orbit intervals for a prepared target; returns how many were
 /// written to `out` (sorted, disjoint).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn intervals_for(
     s7: &Spherical7,
     chain: &LimbChain,
     h: &Humanoid,
     setup: &Setup,
+    screens: &Screens,
     seed: &[f64],
     q: &mut [f64],
     out: &mut [OrbitInterval; MAX_INTERVALS],
@@ -538,7 +540,7 @@ pub(crate) fn intervals_for(
             return;
         }
         let mid = 0.5 * (lo + hi);
-        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q, &mut wrist_first);
+        let feasible = feasible_at(s7, chain, h, setup, screens, mid, seed, q, &mut wrist_first);
         match (feasible, *open) {
             (true, None) => *open = Some(lo),
             (false, Some(start)) => {
@@ -577,6 +579,7 @@ pub(crate) fn nearest_feasible(
     chain: &LimbChain,
     h: &Humanoid,
     setup: &Setup,
+    screens: &Screens,
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
@@ -584,7 +587,7 @@ pub(crate) fn nearest_feasible(
 ) -> Option<f64> {
     let p = wrap_angle(preferred);
     let mut wrist_first = false;
-    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q, &mut wrist_first) {
+    if !preferred_infeasible && feasible_at(s7, chain, h, setup, screens, p, seed, q, &mut wrist_first) {
         return Some(p);
     }
     let roots = boundaries(s7, chain, h, setup, seed, q);
@@ -605,7 +608,7 @@ pub(crate) fn nearest_feasible(
     let segs = &mut segs[..n];
     segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
     for &(lo, hi) in segs.iter() {
-        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
+        if feasible_at(s7, chain, h, setup, screens, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
             let inset = (1e-9f64).min(0.25 * (hi - lo));
             let (a, b) = (lo + inset, hi - inset);
             return Some(if dist(a) <= dist(b) { a } else { b });
@@ -616,8 +619,8 @@ pub(crate) fn nearest_feasible(
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
-fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
+fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
+    !s7.screened_out(screens, (0.5 * psi).sin_cos()) && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -663,10 +666,10 @@ pub fn feasible_orbit_intervals(
     };
     let mut seed = [0.0; 7];
     chain.read(q, &mut seed);
-    let mut setup = s7.setup(chain, target, &seed)?;
-    s7.add_screen(chain, &mut setup);
+    let setup = s7.setup(chain, target, &seed)?;
+    let screens = s7.screens(chain, &setup);
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
-    let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
+    let n = intervals_for(s7, chain, h, &setup, &screens, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())
 }
 

@@ -388,23 +388,24 @@ impl Spherical7 {
     ) -> IkResult {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed);
-        let mut setup = self.setup(chain, target, &seed)?;
+        let setup = self.setup(chain, target, &seed)?;
         match orbit {
             OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
                 // The search stops at the first feasible ψ: its answer is in q. The screen's
-                // forms pay off only when the preferred ψ fails; then a ψ the screen rejects on
-                // every elbow branch needs no exact test.
+                // forms are made once a try has failed (they pay off only then); a ψ the screen
+                // rejects on every elbow branch then needs no exact test.
                 let mut found = None;
-                let mut tries = 0;
+                let mut screens = None;
                 super::orbit::search_orbit(preferred, step, &mut |psi, half| {
-                    tries += 1;
-                    if tries == 2 {
-                        self.add_screen(chain, &mut setup);
-                    }
-                    if self.screened_out(&setup, half) {
+                    let screens = match &screens {
+                        None if first_failure.is_none() => None,
+                        None => Some(&*screens.insert(self.screens(chain, &setup))),
+                        Some(s) => Some(s),
+                    };
+                    if screens.is_some_and(|s| self.screened_out(s, half)) {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
                         return false;
                     }
@@ -433,8 +434,8 @@ impl Spherical7 {
                     Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
                     Err(_) => {}
                 }
-                self.add_screen(chain, &mut setup);
-                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
+                let screens = self.screens(chain, &setup);
+                match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
                 }
@@ -494,29 +495,27 @@ impl Spherical7 {
     fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3) -> ElbowFrame {
         let (v, r0) = self.orbit_frame(theta, p_3, p_target);
         let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
-        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, screen: None }
+        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow }
     }
 
-    /// Adds the screen's forms to the setup's elbow branches (for evaluating many ψ: they cost
-    /// about a quarter of one exact evaluation).
-    pub(super) fn add_screen(&self, chain: &LimbChain, setup: &mut Setup) {
-        for f in setup.frames.iter_mut().take(setup.elbows.1) {
-            if f.elbow.is_some() && f.screen.is_none() {
-                f.screen = Some(self.screen_forms(chain, f.v, f.r0, f.k3, f.r0k3_inv, setup.r_last));
+    /// The screen's forms of the setup's elbow branches (`None`: a branch without solution),
+    /// for evaluating many ψ: they cost about a quarter of one exact evaluation.
+    pub(super) fn screens(&self, chain: &LimbChain, setup: &Setup) -> Screens {
+        let mut out = [None, None];
+        for (o, f) in out.iter_mut().zip(&setup.frames[..setup.elbows.1]) {
+            if f.elbow.is_some() {
+                *o = Some(self.screen_forms(chain, f.v, f.r0, f.k3, f.r0k3_inv, setup.r_last));
             }
         }
+        out
     }
 
-    /// Whether the screen rejects ψ on every elbow branch that has a solution (false where a
-    /// branch has no forms); `half`: (sin, cos) of ψ/2, up to a common sign.
+    /// Whether the screen rejects ψ on every elbow branch that has a solution; `half`: (sin,
+    /// cos) of ψ/2, up to a common sign.
     #[inline]
-    pub(super) fn screened_out(&self, setup: &Setup, half: (f64, f64)) -> bool {
+    pub(super) fn screened_out(&self, screens: &Screens, half: (f64, f64)) -> bool {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
-        setup.frames[..setup.elbows.1].iter().all(|f| match (f.elbow, &f.screen) {
-            (None, _) => true,
-            (Some(_), Some(forms)) => self.screen(forms, ch, sh).is_some(),
-            (Some(_), None) => false,
-        })
+        screens.iter().all(|f| f.as_ref().is_none_or(|f| self.rejects(f, ch, sh)))
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
@@ -562,40 +561,40 @@ impl Spherical7 {
     /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
     /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value no Euler branch can put in range), the outer joints
     /// (an angle neither branch can), each ball's cone beyond its largest half-axis and its
-    /// twist. Which limit is surely broken, or `None` when the exact test must decide.
+    /// twist. True: some limit is surely broken; false: the exact test must decide.
     #[inline]
-    fn screen(&self, f: &ScreenForms, ch: f64, sh: f64) -> Option<Screened> {
+    fn rejects(&self, f: &ScreenForms, ch: f64, sh: f64) -> bool {
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
             if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
-                return Some(Screened::Hinge(1 + 4 * g));
+                return true;
             }
         }
         for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
             if at(swing) < b.cos_out - SCREEN_SLACK {
-                return Some(Screened::Ball);
+                return true;
             }
             // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
             // w·tan(lo/2) ≤ p ≤ w·tan(hi/2).
             let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
             let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
             if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
-                return Some(Screened::Ball);
+                return true;
             }
         }
         for (g, forms) in f.groups.iter().enumerate() {
             for (j, range) in self.outer_ranges[g].iter().enumerate() {
                 if let Some(r) = range {
                     if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
-                        return Some(Screened::Hinge(4 * g + 2 * j));
+                        return true;
                     }
                 }
             }
         }
-        None
+        false
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -646,25 +645,6 @@ impl Spherical7 {
             // Only the turn about v depends on ψ.
             let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
-            if let Some(forms) = &fr.screen {
-                if let Some(why) = self.screen(forms, ch, sh) {
-                    if failure.is_none() {
-                        failure = Some(match why {
-                            Screened::Hinge(k) => IkFailure::Limit(crate::limits::LimitViolation::Hinge {
-                                joint: chain.joints[k],
-                                value: f64::NAN,
-                                lower: chain.lower[k],
-                                upper: chain.upper[k],
-                            }),
-                            Screened::Ball => IkFailure::NoFeasibleOrbit,
-                        });
-                    }
-                    if let (Screened::Hinge(k), Some(w)) = (why, wrist_first.as_deref_mut()) {
-                        *w = k >= 4;
-                    }
-                    continue 'elbow;
-                }
-            }
             let r_b2 = turn * fr.r0;
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
@@ -1051,12 +1031,10 @@ pub(crate) struct ElbowFrame {
     pub k3: DQuat,
     pub r0k3_inv: DQuat,
     pub elbow: Option<f64>,
-    /// The per-ψ screen's forms (setups for evaluating many ψ).
-    pub screen: Option<ScreenForms>,
 }
 
 impl ElbowFrame {
-    const NONE: ElbowFrame = ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, screen: None };
+    const NONE: ElbowFrame = ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None };
 }
 
 /// Values the screen tests, each as `f0 + f1·cos φ + f2·sin φ` (φ = sign·ψ) or, for the
@@ -1077,12 +1055,8 @@ impl ScreenForms {
     const NEVER: ScreenForms = ScreenForms { groups: [[[0.0; 3]; 5]; 2], swing: [[1.0, 0.0, 0.0]; 4], twist: [[0.0; 4]; 4] };
 }
 
-/// Why the screen rejected a ψ: chain joint `k` out of range, or a ball limit.
-#[derive(Debug, Clone, Copy)]
-enum Screened {
-    Hinge(usize),
-    Ball,
-}
+/// The screen's forms per elbow branch of a setup (`None`: no solution on that branch).
+pub(crate) type Screens = [Option<ScreenForms>; 2];
 
 #[cfg(test)]
 mod tests {
@@ -1112,18 +1086,13 @@ mod tests {
                 let mut seed = [0.0; 7];
                 chain.read(&h.standing, &mut seed);
                 let mut q = h.standing.clone();
-                let exact = s7.setup(chain, &target, &seed).unwrap();
-                let mut with_screen = exact;
-                s7.add_screen(chain, &mut with_screen);
+                let setup = s7.setup(chain, &target, &seed).unwrap();
+                let screens = s7.screens(chain, &setup);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
-                    let ok = s7.best_at(chain, &h, &exact, psi, &seed, &mut q, None).is_ok();
-                    let passed = (0..exact.elbows.1).any(|e| {
-                        let (sh, ch) = (0.5 * s7.orbit_sign * psi).sin_cos();
-                        with_screen.frames[e].screen.as_ref().is_some_and(|f| s7.screen(f, ch, sh).is_none())
-                    });
+                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None).is_ok();
+                    let passed = !s7.screened_out(&screens, (0.5 * psi).sin_cos());
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
-                    assert_eq!(ok, s7.best_at(chain, &h, &with_screen, psi, &seed, &mut q, None).is_ok());
                     if ok {
                         feasible += 1;
                     } else {
