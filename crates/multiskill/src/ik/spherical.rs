@@ -98,7 +98,9 @@ pub(crate) struct BallScreen {
     /// The group whose rotation the ball limits: 0 shoulder, 4 wrist, else none.
     pub group: Option<usize>,
     pub twist_axis: DVec3,
+    /// rest⁻¹, and rest⁻¹·t.
     pub rest_inv: DQuat,
+    pub rest_inv_axis: DVec3,
     /// The cosine of the cone's largest half-axis.
     pub cos_out: f64,
     /// tan of half the twist range's ends, widened by [`SCREEN_SLACK`] (±∞: never rejects).
@@ -107,7 +109,7 @@ pub(crate) struct BallScreen {
 
 impl BallScreen {
     const NONE: BallScreen =
-        BallScreen { group: None, twist_axis: DVec3::Z, rest_inv: DQuat::IDENTITY, cos_out: f64::NEG_INFINITY, twist_tan: [f64::NEG_INFINITY, f64::INFINITY] };
+        BallScreen { group: None, twist_axis: DVec3::Z, rest_inv: DQuat::IDENTITY, rest_inv_axis: DVec3::Z, cos_out: f64::NEG_INFINITY, twist_tan: [f64::NEG_INFINITY, f64::INFINITY] };
 
     fn new(ball: &crate::model::BallLimit, group: Option<usize>) -> BallScreen {
         let pi = std::f64::consts::PI;
@@ -117,6 +119,7 @@ impl BallScreen {
             group,
             twist_axis: ball.twist_axis,
             rest_inv: ball.rest.inverse(),
+            rest_inv_axis: ball.rest.inverse() * ball.twist_axis,
             cos_out: if a_max < pi { a_max.cos() } else { f64::NEG_INFINITY },
             twist_tan: [if lo > -pi { (0.5 * lo).tan() } else { f64::NEG_INFINITY }, if hi < pi { (0.5 * hi).tan() } else { f64::INFINITY }],
         }
@@ -394,18 +397,14 @@ impl Spherical7 {
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
-                // The search stops at the first feasible ψ: its answer is in q. The screen's
-                // forms are made once a try has failed (they pay off only then); a ψ the screen
-                // rejects on every elbow branch then needs no exact test.
+                // The search stops at the first feasible ψ: its answer is in q. A ψ the screen
+                // rejects on every elbow branch needs no exact test. Its forms cost a quarter of
+                // an exact test that fails, and a search is for when the caller does not know
+                // a feasible ψ (else Fixed), so they are made before the first try.
                 let mut found = None;
-                let mut screens = None;
+                let screens = self.screens(chain, &setup);
                 super::orbit::search_orbit(preferred, step, &mut |psi, half| {
-                    let screens = match &screens {
-                        None if first_failure.is_none() => None,
-                        None => Some(&*screens.insert(self.screens(chain, &setup))),
-                        Some(s) => Some(s),
-                    };
-                    if screens.is_some_and(|s| self.screened_out(s, half)) {
+                    if self.screened_out(&screens, half) {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
                         return false;
                     }
@@ -504,7 +503,7 @@ impl Spherical7 {
         let mut out = [None, None];
         for (o, f) in out.iter_mut().zip(&setup.frames[..setup.elbows.1]) {
             if f.elbow.is_some() {
-                *o = Some(self.screen_forms(chain, f.v, f.r0, f.k3, f.r0k3_inv, setup.r_last));
+                *o = Some(self.screen_forms(chain, f.v, f.r0, f.r0k3_inv, setup.r_last));
             }
         }
         out
@@ -519,41 +518,43 @@ impl Spherical7 {
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
-    /// ψ = 0, elbow rotation `k3`). Every value the screen tests is `u·R(v, ±φ)·w` for
-    /// vectors fixed by the target, `φ = sign·ψ`, or for the twists linear in the half angle.
-    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, k3: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>) -> ScreenForms {
-        // u·R(v, s·φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·s·u·(v × w).
-        let form = |u: DVec3, w: DVec3, s: f64| {
-            let k0 = u.dot(v) * v.dot(w);
-            [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
-        };
-        // A group's N = pre⁻¹·R_group·post⁻¹: the shoulder's R_group = R(v, φ)·r0, the wrist's
-        // (r0·k3)⁻¹·R(v, −φ)·R_last; so u·N·w = (L·pre·u)·R(v, ±φ)·(M·post⁻¹·w).
+    /// ψ = 0, `(r0·k3)⁻¹`), `φ = sign·ψ`.
+    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>) -> ScreenForms {
+        // Each group's rotation as R(v_g, s·φ)·M_g: the shoulder's R(v, φ)·r0; the wrist's
+        // (r0·k3)⁻¹·R(v, −φ)·R_last = R(v₁, −φ)·(r0·k3)⁻¹·R_last, v₁ = (r0·k3)⁻¹·v. So every
+        // value is u·R(v_g, s·φ)·(M_g·w) for vectors u, w fixed per limb, and with
+        // u·R(v, s·φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·s·u·(v × w) a form.
         let wrist = r_last.filter(|_| matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7));
+        let frames = [Some((v, r0, 1.0)), wrist.map(|r_last| (r0k3_inv * v, r0k3_inv * r_last, -1.0))];
         let mut f = ScreenForms::NEVER;
         f.groups[1][0] = [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0];
-        for (g, l, m, s) in [(0, DQuat::IDENTITY, Some(r0), 1.0), (1, r0 * k3, wrist, -1.0)] {
-            let Some(m) = m else { continue };
+        for (g, frame) in frames.into_iter().enumerate() {
+            let Some((vg, m, s)) = frame else { continue };
+            let mm = DMat3::from_quat(m);
+            let form = |u: DVec3, w: DVec3, vw: f64, vxw: DVec3| {
+                let k0 = u.dot(vg) * vw;
+                [k0, u.dot(w) - k0, s * u.dot(vxw)]
+            };
             let (us, ws) = &self.group_vectors[g];
-            let (lm, mm) = (DMat3::from_quat(l), DMat3::from_quat(m));
-            let (us, ws) = (us.map(|u| lm * u), ws.map(|w| mm * w));
+            let ws = ws.map(|w| mm * w);
+            let (vw, vxw) = (ws.map(|w| vg.dot(w)), ws.map(|w| vg.cross(w)));
             // [mid, α x, α y, γ x, γ y] as pairs of (u, w) indices.
             for (out, (i, j)) in f.groups[g].iter_mut().zip([(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)]) {
-                *out = form(us[i], ws[j], s);
+                *out = form(us[i], ws[j], vw[j], vxw[j]);
             }
-        }
-        for (i, b) in self.balls.iter().enumerate().take(self.n_balls) {
-            let t = b.twist_axis;
-            // The ball's rotation L ⊗ (cos(φ/2), s·sin(φ/2)·v) ⊗ R.
-            let (l, s, r) = match (b.group, wrist) {
-                (Some(0), _) => (DQuat::IDENTITY, 1.0, r0 * b.rest_inv),
-                (Some(4), Some(r_last)) => (r0k3_inv, -1.0, r_last * b.rest_inv),
-                _ => continue,
-            };
-            let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x * s, v.y * s, v.z * s, 0.0) * r);
-            f.twist[i] = [qc.w, qs.w, t.dot(qc.xyz()), t.dot(qs.xyz())];
-            // cos(swing) = t·rel·t = (l⁻¹·t)·R(v, s·φ)·(r·t).
-            f.swing[i] = form(l.inverse() * t, r * t, s);
+            for (i, b) in self.balls.iter().enumerate().take(self.n_balls) {
+                if b.group != Some(4 * g) {
+                    continue;
+                }
+                // The ball's rotation (cos(φ/2), s·sin(φ/2)·v_g) ⊗ q: w and p = t·xyz linear
+                // in the half angle.
+                let (t, q) = (b.twist_axis, m * b.rest_inv);
+                let x = q.xyz();
+                f.twist[i] = [q.w, -s * vg.dot(x), t.dot(x), s * (q.w * t.dot(vg) + t.dot(vg.cross(x)))];
+                // cos(swing) = t·rel·t.
+                let w = mm * b.rest_inv_axis;
+                f.swing[i] = form(t, w, vg.dot(w), vg.cross(w));
+            }
         }
         f
     }
