@@ -339,9 +339,17 @@ impl Spherical7 {
         let e = r_align * (self.o3.translation - self.s_2);
         let e_perp = e - v * v.dot(e);
         let reference = self.reference_perp(v);
-        let psi_align = self.orbit_sign * rotation_angle_to(v, reference, e_perp);
-        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align; at ψ = 0:
-        (v, DQuat::from_axis_angle(v, -self.orbit_sign * psi_align) * r_align)
+        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align, ψ_align = sign·θ for the turn θ about v
+        // from the reference to e_perp; at ψ = 0 it is R(v, −θ)·r_align. Its half-angle
+        // quaternion straight from (cos θ, sin θ)·r, without the angle.
+        let (x, y) = (reference.dot(e_perp), v.dot(reference.cross(e_perp)));
+        let r = (x * x + y * y).sqrt();
+        // (r + x, y) and (y, r − x) are both along (cos θ/2, sin θ/2) (the second up to sign);
+        // each is well-conditioned on its side of x = 0.
+        let (c, s) = if x >= 0.0 { (r + x, y) } else { (y, r - x) };
+        let n = (c * c + s * s).sqrt();
+        let back = if n > 0.0 { DQuat::from_xyzw(-v.x * s / n, -v.y * s / n, -v.z * s / n, c / n) } else { DQuat::IDENTITY };
+        (v, back * r_align)
     }
 
     #[inline]
