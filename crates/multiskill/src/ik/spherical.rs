@@ -450,8 +450,8 @@ impl Spherical7 {
         }
     }
 
-    /// What a target fixes before ψ is chosen (without the screen's forms: see
-    /// [`Spherical7::add_screen`]).
+    /// What a target fixes before ψ is chosen (the screen's forms, for evaluating many ψ, are
+    /// apart: [`Spherical7::screens`]).
     pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
@@ -568,9 +568,10 @@ impl Spherical7 {
     }
 
     /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
-    /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value no Euler branch can put in range), the outer joints
-    /// (an angle neither branch can), each ball's cone beyond its largest half-axis and its
-    /// twist. True: some limit is surely broken; false: the exact test must decide.
+    /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value
+    /// no Euler branch can put in range), each ball's cone beyond its largest half-axis and its
+    /// twist, the outer joints (an angle neither branch can). True: some limit is surely
+    /// broken; false: the exact test must decide.
     #[inline]
     fn rejects(&self, f: &ScreenForms, ch: f64, sh: f64) -> bool {
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
@@ -1047,8 +1048,8 @@ impl ElbowFrame {
 }
 
 /// Values the screen tests, each as `f0 + f1·cos φ + f2·sin φ` (φ = sign·ψ) or, for the
-/// twists, linear in (cos φ/2, sin φ/2). The defaults never reject (for what the target does
-/// not fix: the wrist of a position target).
+/// twists, linear in (cos φ/2, sin φ/2). What the target does not fix (the wrist of a
+/// position target) is left as values that never reject.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ScreenForms {
     /// Per group (shoulder, wrist): the middle joint's `a·N·c`, then the (x, y) whose
