@@ -327,11 +327,18 @@ impl Spherical7 {
         }
     }
 
-    /// The unit shoulder–wrist direction and the rotation `R_B_2` with orbit angle 0, for the
-    /// elbow at `theta` and the point `p_3` (on body 3) sent to `p_target` (in B).
+    /// The elbow's rotation `k3 = O3·R(axis, θ)` (body 3 in body 2).
     #[inline]
-    pub(super) fn orbit_frame(&self, theta: f64, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
-        let p_2 = self.o3.transform_point(axis_rotation(self.elbow_axis, theta) * p_3);
+    fn elbow_rotation(&self, theta: f64) -> DQuat {
+        self.o3.rotation * axis_rotation(self.elbow_axis, theta)
+    }
+
+    /// The unit shoulder–wrist direction and the rotation `R_B_2` with orbit angle 0, for the
+    /// elbow rotation `k3` ([`Spherical7::elbow_rotation`]) and the point `p_3` (on body 3)
+    /// sent to `p_target` (in B).
+    #[inline]
+    pub(super) fn orbit_frame(&self, k3: DQuat, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
+        let p_2 = k3 * p_3 + self.o3.translation;
         let u = (p_2 - self.s_2).normalize();
         let v = (p_target - self.s_b).normalize();
         let r_align = DQuat::from_rotation_arc(u, v);
@@ -380,7 +387,7 @@ impl Spherical7 {
             self.w_3
         };
         let p_target = poses[3].transform_point(p_3);
-        let (v, r0) = self.orbit_frame(vals[3], p_3, p_target);
+        let (v, r0) = self.orbit_frame(self.elbow_rotation(vals[3]), p_3, p_target);
         let r_b2 = poses[2].rotation;
         let d = (r_b2 * r0.inverse()).normalize();
         let d = if d.w < 0.0 { -d } else { d };
@@ -500,8 +507,8 @@ impl Spherical7 {
     /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
     /// its range).
     fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3) -> ElbowFrame {
-        let (v, r0) = self.orbit_frame(theta, p_3, p_target);
-        let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+        let k3 = self.elbow_rotation(theta);
+        let (v, r0) = self.orbit_frame(k3, p_3, p_target);
         ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow }
     }
 
@@ -871,7 +878,7 @@ impl Spherical7 {
             let (sols, ns) = two_axis(a4, b5, o5.rotation * rhs, lhs);
             for &(q4, q5) in sols.iter().take(ns) {
                 // Hip: R_B_2 = R_B_last·(R_2_last)⁻¹, R_2_last = O3·R(a3,θ)·O4·R(a4,q4)·O5·R(a5,q5)
-                let r_2last = self.o3.rotation * axis_rotation(self.elbow_axis, theta) * o4.rotation * axis_rotation(a4, q4) * o5.rotation * axis_rotation(a5, q5);
+                let r_2last = self.elbow_rotation(theta) * o4.rotation * axis_rotation(a4, q4) * o5.rotation * axis_rotation(a5, q5);
                 let r_b2 = t_b_last.rotation * r_2last.inverse();
                 let (hip, nh) = self.shoulder.solve(r_b2, seed[0]);
                 for hsol in hip.iter().take(nh) {
@@ -925,8 +932,8 @@ impl Spherical7 {
             let f_t = r_t * (chain.t_last_end.rotation.inverse() * a4);
             let (elbows, ne) = setup.elbows;
             for &theta in elbows.iter().take(ne) {
-                let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-                let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+                let k3 = self.elbow_rotation(theta);
+                let (v, r0) = self.orbit_frame(k3, setup.p_3, setup.p_target);
                 let f0 = r0 * k3 * chain.origins[4].rotation * a4;
                 let f0p = f0 - v * v.dot(f0);
                 let a = f0p.dot(f_t);
