@@ -748,7 +748,7 @@ mod tests {
         // Offsets 0, ±1, ..., ±62 steps (62·0.05 = 3.1 ≤ π < 63·0.05).
         assert_eq!(tried.len(), 1 + 2 * 62);
         for (k, &psi) in tried.iter().enumerate() {
-            let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
+            let off = k.div_ceil(2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
             assert!((wrap_angle(psi - 0.3 - off)).abs() < 1e-12 && psi.abs() <= PI, "try {k}: ψ = {psi}");
         }
         // A feasible interval at +[0.31, 0.4]: +7 steps, the 14th try; at −[0.31, 0.4]: −7
