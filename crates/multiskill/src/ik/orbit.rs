@@ -14,7 +14,7 @@
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{Setup, Spherical7};
+use super::spherical::{ElbowFrame, Screens, Setup, Spherical7};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{swing_ellipse_value, swing_twist};
@@ -225,7 +225,8 @@ fn grid_sin_cos(psi: f64) -> (f64, f64) {
 
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
-/// maximum that is still negative, then bisected on both sides.
+/// maximum that is still negative, then bisected on both sides. `g` is 2π-periodic: the
+/// samples at −π and π are one point, whose neighbours are on both sides of the seam.
 fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots) {
     let x = |i: usize| -PI + 2.0 * PI * i as f64 / samples as f64;
     let mut vals = [0.0f64; 256];
@@ -304,14 +305,16 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         }
     }
     // Hidden islands: a negative local maximum of the samples may hide a positive peak.
-    for i in 1..samples {
-        let (gl, gm, gr) = (vals[i - 1], vals[i], vals[i + 1]);
+    for i in 1..=samples {
+        // At the seam (i = samples, ψ = π) the right neighbour is sample 1, one step past π.
+        let gr = if i == samples { vals[1] } else { vals[i + 1] };
+        let (gl, gm) = (vals[i - 1], vals[i]);
         // Only a maximum close below zero can hide a positive peak between samples a step apart
         // (the margin is smooth, its curvature bounded by a few units per rad²).
         if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
-        let (mut a, mut b) = (x(i - 1), x(i + 1));
+        let (mut a, mut b) = (x(i - 1), x(i) + 2.0 * PI / samples as f64);
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
         let (mut gc, mut gd) = (g(c), g(d));
@@ -335,8 +338,8 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         }
         let (peak, gp) = if gc > gd { (c, gc) } else { (d, gd) };
         if gp > 0.0 {
-            out.push(bisect(g, x(i - 1), peak, gl));
-            out.push(bisect(g, peak, x(i + 1), gp));
+            out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
+            out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
         }
     }
 }
@@ -354,6 +357,9 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     let mut need_sampling = false;
     for (ei, _) in elbows.iter().enumerate().take(ne) {
         let fr = &setup.frames[ei];
+        if fr.elbow.is_none() {
+            continue; // no solution on this branch
+        }
         let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
         let sh = &s7.shoulder;
         // Shoulder: N(ψ) = pre⁻¹·R(v, sψ)·r0·post⁻¹.
@@ -500,7 +506,8 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     // Limits without a closed form here (non-perpendicular axes, balls elsewhere in the
     // chain): bracket the margin of the best candidate.
     if need_sampling {
-        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, psi, seed, q) };
+        let frames = s7.complete_frames(setup);
+        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, &frames, psi, seed, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
     let rs = &mut roots.v[..roots.n];
@@ -510,11 +517,13 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
 
 /// Computes the feasible orbit intervals for a prepared target; returns how many were
 /// written to `out` (sorted, disjoint).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn intervals_for(
     s7: &Spherical7,
     chain: &LimbChain,
     h: &Humanoid,
     setup: &Setup,
+    screens: &Screens,
     seed: &[f64],
     q: &mut [f64],
     out: &mut [OrbitInterval; MAX_INTERVALS],
@@ -531,7 +540,7 @@ pub(crate) fn intervals_for(
             return;
         }
         let mid = 0.5 * (lo + hi);
-        let feasible = feasible_at(s7, chain, h, setup, mid, seed, q, &mut wrist_first);
+        let feasible = feasible_at(s7, chain, h, setup, screens, mid, seed, q, &mut wrist_first);
         match (feasible, *open) {
             (true, None) => *open = Some(lo),
             (false, Some(start)) => {
@@ -570,6 +579,7 @@ pub(crate) fn nearest_feasible(
     chain: &LimbChain,
     h: &Humanoid,
     setup: &Setup,
+    screens: &Screens,
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
@@ -577,7 +587,7 @@ pub(crate) fn nearest_feasible(
 ) -> Option<f64> {
     let p = wrap_angle(preferred);
     let mut wrist_first = false;
-    if !preferred_infeasible && feasible_at(s7, chain, h, setup, p, seed, q, &mut wrist_first) {
+    if !preferred_infeasible && feasible_at(s7, chain, h, setup, screens, p, seed, q, &mut wrist_first) {
         return Some(p);
     }
     let roots = boundaries(s7, chain, h, setup, seed, q);
@@ -598,7 +608,7 @@ pub(crate) fn nearest_feasible(
     let segs = &mut segs[..n];
     segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
     for &(lo, hi) in segs.iter() {
-        if feasible_at(s7, chain, h, setup, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
+        if feasible_at(s7, chain, h, setup, screens, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
             let inset = (1e-9f64).min(0.25 * (hi - lo));
             let (a, b) = (lo + inset, hi - inset);
             return Some(if dist(a) <= dist(b) { a } else { b });
@@ -609,15 +619,16 @@ pub(crate) fn nearest_feasible(
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
-fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
+fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
+    !s7.screened_out(screens, (0.5 * psi).sin_cos()) && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
-fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
+#[allow(clippy::too_many_arguments)]
+fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, frames: &[ElbowFrame; 2], psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
     let balls = &h.limb(chain.limb).balls;
     let mut best = -1.0f64;
-    s7.candidates_at(chain, setup, psi, seed, &mut |vals| {
+    s7.candidates_at(chain, setup, frames, psi, seed, &mut |vals| {
         let mut v = *vals;
         if chain.fit_hinges(&mut v[..chain.dof()], seed).is_err() {
             return;
@@ -655,10 +666,52 @@ pub fn feasible_orbit_intervals(
     };
     let mut seed = [0.0; 7];
     chain.read(q, &mut seed);
-    let setup = s7.setup(chain, target, &seed, true)?;
+    let setup = s7.setup(chain, target, &seed)?;
+    let screens = s7.screens(chain, &setup);
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
-    let n = intervals_for(s7, chain, h, &setup, &seed, q, &mut buf);
+    let n = intervals_for(s7, chain, h, &setup, &screens, &seed, q, &mut buf);
     Ok(buf[..n].to_vec())
+}
+
+/// The paper's orbit-angle search (DESIGN §4, [`super::OrbitChoice::Search`]): `preferred`
+/// first, then alternating sides at offsets growing by `step` (+step, −step, +2·step,
+/// −2·step, ... up to ±π); the first ψ for which `feasible(ψ, half)` holds is returned, `None`
+/// if none does. ψ is wrapped; `half` is (sin, cos) of half the unwrapped angle, by recurrence
+/// (no trigonometry per try; within ~1e-14, and equal to the wrapped ψ's up to a common sign).
+///
+/// Why a constant increment and not a step that itself grows: the increment is the search's
+/// resolution, and feasible sets are often narrow (a few hundredths of a radian to a few
+/// tenths, e.g. between a twist limit and a hinge limit), so wider gaps between tries step over
+/// them. Measured on the benchmark's 5000 FK-made human-arm targets (bench/ik.py, step 0.05,
+/// ψ₀ = 0): this schedule finds a feasible ψ for 99.9 %; rings of widths 1, 2, 3, ... × step
+/// (offsets ±1, ±3, ±6, ...), each bisected back to within `step` once its outer edge is
+/// feasible, for 97.0 % (widths capped at 2·step: 99.7 %), below the 99.9 %, for a
+/// median of 10–11 tries instead of 16. Each try the limits reject is cheap (the per-ψ screen
+/// rejects ~95 % of them without trigonometry), so the extra tries cost less than the misses.
+/// The answer is the first feasible lattice point nearest `preferred`, within `step` of the
+/// feasible set's edge: the planner passes the previous sample's ψ as `preferred`, so reach
+/// motions stay continuous.
+pub fn search_orbit(preferred: f64, step: f64, feasible: &mut dyn FnMut(f64, (f64, f64)) -> bool) -> Option<f64> {
+    let step = step.abs().max(1e-3);
+    let rings = (PI / step + 1e-9).floor() as usize;
+    let half = (0.5 * preferred).sin_cos();
+    let (sd, cd) = (0.5 * step).sin_cos();
+    // (sin, cos) of the half angles on the + and − sides, each turned by ±step/2 per ring.
+    let (mut plus, mut minus) = (half, half);
+    if feasible(wrap_angle(preferred), half) {
+        return Some(wrap_angle(preferred));
+    }
+    for m in 1..=rings {
+        plus = (plus.0 * cd + plus.1 * sd, plus.1 * cd - plus.0 * sd);
+        minus = (minus.0 * cd - minus.1 * sd, minus.1 * cd + minus.0 * sd);
+        for (off, h) in [(m as f64 * step, plus), (-(m as f64) * step, minus)] {
+            let psi = wrap_angle(preferred + off);
+            if feasible(psi, h) {
+                return Some(psi);
+            }
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -677,6 +730,58 @@ mod tests {
             }
         }
         assert!(worst < 1.2e-5, "worst {worst}");
+    }
+
+    /// The search's schedule: the preferred ψ, then +step, −step, +2·step, ... up to ±π, each
+    /// once; the first feasible one is returned, after exactly the tries before it.
+    #[test]
+    fn search_orbit_tries_offsets_in_order() {
+        let step = 0.05;
+        let mut tried = Vec::new();
+        assert_eq!(search_orbit(0.3, step, &mut |psi, half| {
+            tried.push(psi);
+            // The half angle's sine and cosine, up to a common sign.
+            let (s, c) = (0.5 * psi).sin_cos();
+            assert!((half.0 * c - half.1 * s).abs() < 1e-13 && (half.0 * s + half.1 * c).abs() > 1.0 - 1e-13, "ψ = {psi}");
+            false
+        }), None);
+        // Offsets 0, ±1, ..., ±62 steps (62·0.05 = 3.1 ≤ π < 63·0.05).
+        assert_eq!(tried.len(), 1 + 2 * 62);
+        for (k, &psi) in tried.iter().enumerate() {
+            let off = k.div_ceil(2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
+            assert!((wrap_angle(psi - 0.3 - off)).abs() < 1e-12 && psi.abs() <= PI, "try {k}: ψ = {psi}");
+        }
+        // A feasible interval at +[0.31, 0.4]: +7 steps, the 14th try; at −[0.31, 0.4]: −7
+        // steps, the 15th.
+        for (side, tries) in [(1.0, 14), (-1.0, 15)] {
+            let mut n = 0;
+            let found = search_orbit(0.0, step, &mut |psi, _| {
+                n += 1;
+                (0.31..=0.4).contains(&(side * psi))
+            });
+            assert!((found.unwrap() - side * 0.35).abs() < 1e-12);
+            assert_eq!(n, tries);
+        }
+        // Across the seam: from ψ₀ = 3.1, +2 steps is −π + 0.0584.
+        let found = search_orbit(3.1, step, &mut |psi, _| (-3.1..-3.0).contains(&psi)).unwrap();
+        assert!((found - wrap_angle(3.2)).abs() < 1e-12);
+    }
+
+    /// A positive island narrower than the sample step, just past π: found across the seam.
+    #[test]
+    fn sampled_roots_find_an_island_across_the_seam() {
+        let d0 = 0.065;
+        let mut g = |psi: f64| 0.001 - (wrap_angle(psi - PI) - d0).powi(2);
+        let mut roots = Roots { v: [0.0; MAX_ROOTS], n: 0 };
+        sampled_roots(&mut g, SWING_SAMPLES, &mut roots);
+        let mut found = roots.v[..roots.n].to_vec();
+        found.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let half = 0.001f64.sqrt();
+        let expected = [-PI + d0 - half, -PI + d0 + half];
+        assert_eq!(found.len(), 2, "{found:?}");
+        for (f, e) in found.iter().zip(expected) {
+            assert!((f - e).abs() < 1e-10, "{found:?} vs {expected:?}");
+        }
     }
 
     #[test]

@@ -8,7 +8,7 @@
 use super::chain::{lines_meet, Best, LimbChain};
 use super::subproblems::{rotation_angle_to, two_axis, ThreeAxis};
 use super::{IkFailure, IkResult, IkSolution, IkTarget, OrbitChoice};
-use crate::math::{axis_rotation, DQuat, DVec3, Pose};
+use crate::math::{axis_rotation, DMat3, DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 
 /// Axes must meet within this distance for the closed form to be exact.
@@ -38,19 +38,92 @@ pub(crate) struct Spherical7 {
     pub orbit_sign: f64,
     /// Distance |S − W| range over the elbow's motion.
     pub reach: (f64, f64),
+    /// [`Spherical7::elbow_terms`] of the wrist centre (the point full-pose targets place).
+    pub wrist_terms: (f64, f64, f64),
     /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
     /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
     /// either Euler branch (a test without trigonometry).
     pub mid_range: [(f64, f64); 2],
     /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
     pub hinge_eqs: [super::orbit::HingeEquations; 2],
-    /// Per ball limit of the limb (at most 4, else `n_balls = 0`): its group (0 shoulder,
-    /// 4 wrist, else none) and the cosine of its cone's largest half-axis.
-    pub ball_group: [Option<usize>; 4],
-    pub ball_cos_out: [f64; 4],
+    /// The outer joints' ranges (first, last) of the shoulder and wrist groups as line tests,
+    /// where the group's axes are perpendicular and the range narrower than π.
+    pub outer_ranges: [[Option<LineRange>; 2]; 2],
+    /// Per group, the vectors its screen forms pair up: `pre·{a, a×b, −b}` and
+    /// `post⁻¹·{c, c×b, b}` (see [`ThreeAxis::outer_angle_terms`]).
+    pub group_vectors: [([DVec3; 3], [DVec3; 3]); 2],
+    /// Per ball limit of the limb (at most 4, else `n_balls = 0`), what the screen needs.
+    pub balls: [BallScreen; 4],
     pub n_balls: usize,
-    /// Per ball: its twist axis t, and rest⁻¹·t.
-    pub ball_axes: [(DVec3, DVec3); 4],
+}
+
+/// The per-ψ screen rejects only what breaks a limit by more than this (radians, or in a
+/// cosine or tangent): far beyond the limits' slack and round-off, so it never rejects what
+/// the exact test would accept.
+const SCREEN_SLACK: f64 = 1e-7;
+
+/// A hinge range narrower than π, as a test on a direction (x, y) whose angle is the joint's
+/// modulo π (the two Euler branches of perpendicular axes differ by π in both outer angles):
+/// the range's middle and half-width (widened by [`SCREEN_SLACK`]) as cosine and sine.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LineRange {
+    mid: (f64, f64),
+    half: (f64, f64),
+}
+
+impl LineRange {
+    fn new(lo: f64, hi: f64) -> Option<LineRange> {
+        let half = 0.5 * (hi - lo) + SCREEN_SLACK;
+        if !(lo.is_finite() && hi.is_finite()) || half >= std::f64::consts::FRAC_PI_2 {
+            return None; // θ or θ + π is always in range
+        }
+        let (sm, cm) = (0.5 * (lo + hi)).sin_cos();
+        let (sh, ch) = half.sin_cos();
+        Some(LineRange { mid: (cm, sm), half: (ch, sh) })
+    }
+
+    /// Whether neither atan2(y, x) nor it + π is in the (widened) range. A direction too
+    /// short to have an angle (a singular pose) is never excluded.
+    #[inline]
+    fn excludes(&self, x: f64, y: f64) -> bool {
+        let xr = x * self.mid.0 + y * self.mid.1;
+        let yr = y * self.mid.0 - x * self.mid.1;
+        yr.abs() * self.half.0 > xr.abs() * self.half.1 + 1e-9
+    }
+}
+
+/// What the per-ψ screen needs of one ball limit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BallScreen {
+    /// The group whose rotation the ball limits: 0 shoulder, 4 wrist, else none.
+    pub group: Option<usize>,
+    pub twist_axis: DVec3,
+    /// rest⁻¹, and rest⁻¹·t.
+    pub rest_inv: DQuat,
+    pub rest_inv_axis: DVec3,
+    /// The cosine of the cone's largest half-axis.
+    pub cos_out: f64,
+    /// tan of half the twist range's ends, widened by [`SCREEN_SLACK`] (±∞: never rejects).
+    pub twist_tan: [f64; 2],
+}
+
+impl BallScreen {
+    const NONE: BallScreen =
+        BallScreen { group: None, twist_axis: DVec3::Z, rest_inv: DQuat::IDENTITY, rest_inv_axis: DVec3::Z, cos_out: f64::NEG_INFINITY, twist_tan: [f64::NEG_INFINITY, f64::INFINITY] };
+
+    fn new(ball: &crate::model::BallLimit, group: Option<usize>) -> BallScreen {
+        let pi = std::f64::consts::PI;
+        let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+        let (lo, hi) = (ball.twist[0] - SCREEN_SLACK, ball.twist[1] + SCREEN_SLACK);
+        BallScreen {
+            group,
+            twist_axis: ball.twist_axis,
+            rest_inv: ball.rest.inverse(),
+            rest_inv_axis: ball.rest.inverse() * ball.twist_axis,
+            cos_out: if a_max < pi { a_max.cos() } else { f64::NEG_INFINITY },
+            twist_tan: [if lo > -pi { (0.5 * lo).tan() } else { f64::NEG_INFINITY }, if hi < pi { (0.5 * hi).tan() } else { f64::INFINITY }],
+        }
+    }
 }
 
 /// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
@@ -74,6 +147,19 @@ fn middle_joint_range(t: &ThreeAxis, lo: f64, hi: f64) -> (f64, f64) {
         x += pi;
     }
     (mn, mx)
+}
+
+/// Terms of |S − R(a, θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3 (S at `s_j3` in the
+/// elbow joint frame, elbow axis `a`): (C, K, θ₀).
+fn elbow_terms(a: DVec3, s_j3: DVec3, p_3: DVec3) -> (f64, f64, f64) {
+    let s_par = a.dot(s_j3);
+    let s_perp = s_j3 - a * s_par;
+    let w_par = a.dot(p_3);
+    let w_perp = p_3 - a * w_par;
+    let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
+    let k = 2.0 * s_perp.length() * w_perp.length();
+    let theta0 = rotation_angle_to(a, w_perp, s_perp);
+    (c, k, theta0)
 }
 
 fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
@@ -163,11 +249,15 @@ impl Spherical7 {
             orbit_ref2,
             orbit_sign,
             reach: (0.0, 0.0),
+            wrist_terms: (0.0, 0.0, 0.0),
             mid_range: [(0.0, 0.0); 2],
-            ball_group: [None; 4],
-            ball_cos_out: [f64::NEG_INFINITY; 4],
+            outer_ranges: [[None; 2]; 2],
+            group_vectors: [shoulder, wrist].map(|t| {
+                let (u, w) = t.outer_angle_terms();
+                (u.map(|u| t.pre * u), w.map(|w| t.post.inverse() * w))
+            }),
+            balls: [BallScreen::NONE; 4],
             n_balls: 0,
-            ball_axes: [(DVec3::Z, DVec3::Z); 4],
             hinge_eqs: [
                 super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
                 if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
@@ -181,10 +271,14 @@ impl Spherical7 {
         if balls.len() <= 4 {
             s.n_balls = balls.len();
             for (i, b) in balls.iter().enumerate() {
-                s.ball_group[i] = chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4);
-                let a_max = b.swing.iter().cloned().fold(0.0, f64::max);
-                s.ball_axes[i] = (b.twist_axis, b.rest.inverse() * b.twist_axis);
-                s.ball_cos_out[i] = if a_max < std::f64::consts::PI { a_max.cos() } else { f64::NEG_INFINITY };
+                s.balls[i] = BallScreen::new(b, chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4));
+            }
+        }
+        let seven = matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7);
+        for (g, t) in [(0, &s.shoulder), (1, &s.wrist)] {
+            if t.second_branch_beta.is_some() && (g == 0 || seven) {
+                let k = 4 * g;
+                s.outer_ranges[g] = [LineRange::new(chain.lower[k], chain.upper[k]), LineRange::new(chain.lower[k + 2], chain.upper[k + 2])];
             }
         }
         s.mid_range = [
@@ -195,23 +289,19 @@ impl Spherical7 {
                 (f64::NEG_INFINITY, f64::INFINITY)
             },
         ];
-        let (c, k, _) = s.elbow_terms(s.w_3);
+        s.wrist_terms = elbow_terms(s.elbow_axis, s.s_j3, s.w_3);
+        let (c, k, _) = s.wrist_terms;
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
         Ok(s)
     }
 
-    /// Terms of |S − R(θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3: (C, K, θ₀).
+    /// [`elbow_terms`] for a point on body 3 (the wrist centre's are precomputed).
     #[inline]
     fn elbow_terms(&self, p_3: DVec3) -> (f64, f64, f64) {
-        let a = self.elbow_axis;
-        let s_par = a.dot(self.s_j3);
-        let s_perp = self.s_j3 - a * s_par;
-        let w_par = a.dot(p_3);
-        let w_perp = p_3 - a * w_par;
-        let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
-        let k = 2.0 * s_perp.length() * w_perp.length();
-        let theta0 = rotation_angle_to(a, w_perp, s_perp);
-        (c, k, theta0)
+        if p_3 == self.w_3 {
+            return self.wrist_terms;
+        }
+        elbow_terms(self.elbow_axis, self.s_j3, p_3)
     }
 
     /// Elbow angles putting point `p_3` (on body 3) at distance `d` from S: up to two, or the
@@ -237,11 +327,18 @@ impl Spherical7 {
         }
     }
 
-    /// The unit shoulder–wrist direction and the rotation `R_B_2` with orbit angle 0, for the
-    /// elbow at `theta` and the point `p_3` (on body 3) sent to `p_target` (in B).
+    /// The elbow's rotation `k3 = O3·R(axis, θ)` (body 3 in body 2).
     #[inline]
-    pub(super) fn orbit_frame(&self, theta: f64, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
-        let p_2 = self.o3.transform_point(axis_rotation(self.elbow_axis, theta) * p_3);
+    fn elbow_rotation(&self, theta: f64) -> DQuat {
+        self.o3.rotation * axis_rotation(self.elbow_axis, theta)
+    }
+
+    /// The unit shoulder–wrist direction and the rotation `R_B_2` with orbit angle 0, for the
+    /// elbow rotation `k3` ([`Spherical7::elbow_rotation`]) and the point `p_3` (on body 3)
+    /// sent to `p_target` (in B).
+    #[inline]
+    pub(super) fn orbit_frame(&self, k3: DQuat, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
+        let p_2 = k3 * p_3 + self.o3.translation;
         let u = (p_2 - self.s_2).normalize();
         let v = (p_target - self.s_b).normalize();
         let r_align = DQuat::from_rotation_arc(u, v);
@@ -249,9 +346,17 @@ impl Spherical7 {
         let e = r_align * (self.o3.translation - self.s_2);
         let e_perp = e - v * v.dot(e);
         let reference = self.reference_perp(v);
-        let psi_align = self.orbit_sign * rotation_angle_to(v, reference, e_perp);
-        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align; at ψ = 0:
-        (v, DQuat::from_axis_angle(v, -self.orbit_sign * psi_align) * r_align)
+        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align, ψ_align = sign·θ for the turn θ about v
+        // from the reference to e_perp; at ψ = 0 it is R(v, −θ)·r_align. Its half-angle
+        // quaternion straight from (cos θ, sin θ)·r, without the angle.
+        let (x, y) = (reference.dot(e_perp), v.dot(reference.cross(e_perp)));
+        let r = (x * x + y * y).sqrt();
+        // (r + x, y) and (y, r − x) are both along (cos θ/2, sin θ/2) (the second up to sign);
+        // each is well-conditioned on its side of x = 0.
+        let (c, s) = if x >= 0.0 { (r + x, y) } else { (y, r - x) };
+        let n = (c * c + s * s).sqrt();
+        let back = if n > 0.0 { DQuat::from_xyzw(-v.x * s / n, -v.y * s / n, -v.z * s / n, c / n) } else { DQuat::IDENTITY };
+        (v, back * r_align)
     }
 
     #[inline]
@@ -282,7 +387,7 @@ impl Spherical7 {
             self.w_3
         };
         let p_target = poses[3].transform_point(p_3);
-        let (v, r0) = self.orbit_frame(vals[3], p_3, p_target);
+        let (v, r0) = self.orbit_frame(self.elbow_rotation(vals[3]), p_3, p_target);
         let r_b2 = poses[2].rotation;
         let d = (r_b2 * r0.inverse()).normalize();
         let d = if d.w < 0.0 { -d } else { d };
@@ -301,35 +406,35 @@ impl Spherical7 {
     ) -> IkResult {
         let mut seed = [0.0; 7];
         chain.read(q, &mut seed);
-        let setup = match self.setup(chain, target, &seed, !matches!(orbit, OrbitChoice::Fixed(_))) {
-            Ok(s) => s,
-            Err(f) => return Err(f),
-        };
+        let setup = self.setup(chain, target, &seed)?;
         match orbit {
             OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
             OrbitChoice::Search { preferred, step } => {
-                let step = step.abs().max(1e-3);
                 let mut first_failure = None;
-                let mut k = 0usize;
                 let mut wrist_first = false;
-                loop {
-                    // preferred, +step, −step, +2step, −2step, ...
-                    let off = ((k + 1) / 2) as f64 * step * if k % 2 == 1 { 1.0 } else { -1.0 };
-                    if off.abs() > std::f64::consts::PI + 1e-12 {
-                        break;
+                // The search stops at the first feasible ψ: its answer is in q. A ψ the screen
+                // rejects on every elbow branch needs no exact test. Its forms cost a quarter of
+                // an exact test that fails, and a search is for when the caller does not know
+                // a feasible ψ (else Fixed), so they are made before the first try.
+                let mut found = None;
+                let screens = self.screens(chain, &setup);
+                super::orbit::search_orbit(preferred, step, &mut |psi, half| {
+                    if self.screened_out(&screens, half) {
+                        first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
+                        return false;
                     }
-                    let psi = super::subproblems::wrap_angle(preferred + off);
                     match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
-                        Ok(s) => return Ok(s),
+                        Ok(sol) => {
+                            found = Some(sol);
+                            true
+                        }
                         Err(f) => {
-                            if first_failure.is_none() {
-                                first_failure = Some(f);
-                            }
+                            first_failure.get_or_insert(f);
+                            false
                         }
                     }
-                    k += 1;
-                }
-                Err(match first_failure {
+                });
+                found.ok_or(match first_failure {
                     Some(IkFailure::Limit(_)) | None => IkFailure::NoFeasibleOrbit,
                     Some(f) => f,
                 })
@@ -343,7 +448,8 @@ impl Spherical7 {
                     Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
                     Err(_) => {}
                 }
-                match super::orbit::nearest_feasible(self, chain, h, &setup, &seed, q, preferred, true) {
+                let screens = self.screens(chain, &setup);
+                match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
                 }
@@ -351,10 +457,9 @@ impl Spherical7 {
         }
     }
 
-    /// What a target fixes before ψ is chosen.
-    /// `forms`: also the early-rejection forms (for evaluating many ψ); without them those
-    /// never reject.
-    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64], forms: bool) -> Result<Setup, IkFailure> {
+    /// What a target fixes before ψ is chosen (the screen's forms, for evaluating many ψ, are
+    /// apart: [`Spherical7::screens`]).
+    pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
             IkTarget::Pose(p) => {
@@ -390,41 +495,123 @@ impl Spherical7 {
         };
         let mut frames = [ElbowFrame::NONE; 2];
         for (f, &theta) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)) {
-            let (v, r0) = self.orbit_frame(theta, p_3, p_target);
-            let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+            // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
-            // u·R(v, φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·u·(v × w).
-            let form = |u: DVec3, w: DVec3, s: f64| {
-                let k0 = u.dot(v) * v.dot(w);
-                [k0, u.dot(w) - k0, s * u.dot(v.cross(w))]
-            };
-            if !forms {
-                let mid = |(lo, hi): (f64, f64)| if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else { 0.0 };
-                let never = [[mid(self.mid_range[0]), 0.0, 0.0], [mid(self.mid_range[1]), 0.0, 0.0]];
-                *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: never, ball_forms: [[1.0, 0.0, 0.0]; 4] };
-                continue;
+            if elbow.is_some() {
+                *f = self.elbow_frame(theta, elbow, p_3, p_target);
             }
-            let (sh, wr) = (&self.shoulder, &self.wrist);
-            let mid_sh = form(sh.pre * sh.a, r0 * (sh.post.inverse() * sh.c), 1.0);
-            let mid_wr = match r_last {
-                Some(r_last) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                    form((r0 * k3 * wr.pre) * wr.a, r_last * (wr.post.inverse() * wr.c), -1.0)
-                }
-                _ => [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0],
-            };
-            let mut ball_forms = [[1.0, 0.0, 0.0]; 4];
-            for (i, &(t, rest_t)) in self.ball_axes.iter().enumerate().take(self.n_balls) {
-                ball_forms[i] = match (self.ball_group[i], r_last) {
-                    (Some(0), _) => form(t, r0 * rest_t, 1.0),
-                    (Some(4), Some(r_last)) if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) => {
-                        form((r0 * k3) * t, r_last * rest_t, -1.0)
-                    }
-                    _ => [1.0, 0.0, 0.0],
-                };
-            }
-            *f = ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow, mid_forms: [mid_sh, mid_wr], ball_forms };
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
+    }
+
+    /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
+    /// its range).
+    fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3) -> ElbowFrame {
+        let k3 = self.elbow_rotation(theta);
+        let (v, r0) = self.orbit_frame(k3, p_3, p_target);
+        ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow }
+    }
+
+    /// The screen's forms of the setup's elbow branches (`None`: a branch without solution),
+    /// for evaluating many ψ: they cost about a quarter of one exact evaluation.
+    pub(super) fn screens(&self, chain: &LimbChain, setup: &Setup) -> Screens {
+        let mut out = [None, None];
+        for (o, f) in out.iter_mut().zip(&setup.frames[..setup.elbows.1]) {
+            if f.elbow.is_some() {
+                *o = Some(self.screen_forms(chain, f.v, f.r0, f.r0k3_inv, setup.r_last));
+            }
+        }
+        out
+    }
+
+    /// Whether the screen rejects ψ on every elbow branch that has a solution; `half`: (sin,
+    /// cos) of ψ/2, up to a common sign.
+    #[inline]
+    pub(super) fn screened_out(&self, screens: &Screens, half: (f64, f64)) -> bool {
+        let (sh, ch) = (self.orbit_sign * half.0, half.1);
+        screens.iter().all(|f| f.as_ref().is_none_or(|f| self.rejects(f, ch, sh)))
+    }
+
+    /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
+    /// ψ = 0, `(r0·k3)⁻¹`), `φ = sign·ψ`.
+    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>) -> ScreenForms {
+        // Each group's rotation as R(v_g, s·φ)·M_g: the shoulder's R(v, φ)·r0; the wrist's
+        // (r0·k3)⁻¹·R(v, −φ)·R_last = R(v₁, −φ)·(r0·k3)⁻¹·R_last, v₁ = (r0·k3)⁻¹·v. So every
+        // value is u·R(v_g, s·φ)·(M_g·w) for vectors u, w fixed per limb, and with
+        // u·R(v, s·φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·s·u·(v × w) a form.
+        let wrist = r_last.filter(|_| matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7));
+        let frames = [Some((v, r0, 1.0)), wrist.map(|r_last| (r0k3_inv * v, r0k3_inv * r_last, -1.0))];
+        let mut f = ScreenForms::NEVER;
+        f.groups[1][0] = [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0];
+        for (g, frame) in frames.into_iter().enumerate() {
+            let Some((vg, m, s)) = frame else { continue };
+            let mm = DMat3::from_quat(m);
+            let form = |u: DVec3, w: DVec3, vw: f64, vxw: DVec3| {
+                let k0 = u.dot(vg) * vw;
+                [k0, u.dot(w) - k0, s * u.dot(vxw)]
+            };
+            let (us, ws) = &self.group_vectors[g];
+            let ws = ws.map(|w| mm * w);
+            let (vw, vxw) = (ws.map(|w| vg.dot(w)), ws.map(|w| vg.cross(w)));
+            // [mid, α x, α y, γ x, γ y] as pairs of (u, w) indices.
+            for (out, (i, j)) in f.groups[g].iter_mut().zip([(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)]) {
+                *out = form(us[i], ws[j], vw[j], vxw[j]);
+            }
+            for (i, b) in self.balls.iter().enumerate().take(self.n_balls) {
+                if b.group != Some(4 * g) {
+                    continue;
+                }
+                // The ball's rotation (cos(φ/2), s·sin(φ/2)·v_g) ⊗ q: w and p = t·xyz linear
+                // in the half angle.
+                let (t, q) = (b.twist_axis, m * b.rest_inv);
+                let x = q.xyz();
+                f.twist[i] = [q.w, -s * vg.dot(x), t.dot(x), s * (q.w * t.dot(vg) + t.dot(vg.cross(x)))];
+                // cos(swing) = t·rel·t.
+                let w = mm * b.rest_inv_axis;
+                f.swing[i] = form(t, w, vg.dot(w), vg.cross(w));
+            }
+        }
+        f
+    }
+
+    /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
+    /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value
+    /// no Euler branch can put in range), each ball's cone beyond its largest half-axis and its
+    /// twist, the outer joints (an angle neither branch can). True: some limit is surely
+    /// broken; false: the exact test must decide.
+    #[inline]
+    fn rejects(&self, f: &ScreenForms, ch: f64, sh: f64) -> bool {
+        let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+        let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        for (g, forms) in f.groups.iter().enumerate() {
+            let val = at(&forms[0]);
+            let (lo, hi) = self.mid_range[g];
+            if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
+                return true;
+            }
+        }
+        for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+            if at(swing) < b.cos_out - SCREEN_SLACK {
+                return true;
+            }
+            // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
+            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2).
+            let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
+            let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+            if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
+                return true;
+            }
+        }
+        for (g, forms) in f.groups.iter().enumerate() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate() {
+                if let Some(r) = range {
+                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -465,9 +652,9 @@ impl Spherical7 {
             match fr.elbow {
                 Some(e) => vals[3] = e,
                 None => {
-                    vals[3] = theta;
-                    if let Err(e) = chain.fit_hinges_range(&mut vals, seed, 3..4) {
-                        fail(IkFailure::Limit(e), &mut failure);
+                    if failure.is_none() {
+                        vals[3] = theta;
+                        failure = chain.fit_hinges_range(&mut vals, seed, 3..4).err().map(IkFailure::Limit);
                     }
                     continue;
                 }
@@ -475,39 +662,6 @@ impl Spherical7 {
             // Only the turn about v depends on ψ.
             let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
-            if wrist_first.is_some() {
-                // Early rejection: a middle joint that no branch can put in range.
-                let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
-                for (g, f) in fr.mid_forms.iter().enumerate() {
-                    let val = f[0] + f[1] * cp + f[2] * sp;
-                    let (lo, hi) = self.mid_range[g];
-                    if val < lo - 1e-7 || val > hi + 1e-7 {
-                        if failure.is_none() {
-                            let k = 1 + 4 * g;
-                            failure = Some(IkFailure::Limit(crate::limits::LimitViolation::Hinge {
-                                joint: chain.joints[k],
-                                value: f64::NAN,
-                                lower: chain.lower[k],
-                                upper: chain.upper[k],
-                            }));
-                        }
-                        if let Some(w) = wrist_first.as_deref_mut() {
-                            *w = g == 1;
-                        }
-                        continue 'elbow;
-                    }
-                }
-                // A swing surely outside its cone: beyond the largest half-axis (by 1e-7 in
-                // the cosine, far more than the limit's slack).
-                for (f, &cos_out) in fr.ball_forms.iter().zip(&self.ball_cos_out).take(self.n_balls) {
-                    if f[0] + f[1] * cp + f[2] * sp < cos_out - 1e-7 {
-                        if failure.is_none() {
-                            failure = Some(IkFailure::NoFeasibleOrbit);
-                        }
-                        continue 'elbow;
-                    }
-                }
-            }
             let r_b2 = turn * fr.r0;
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
@@ -649,11 +803,25 @@ impl Spherical7 {
         }
     }
 
-    /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ.
-    pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
+    /// The setup's elbow frames, with those it leaves out (an elbow outside its range)
+    /// computed: for [`Spherical7::candidates_at`], which offers every raw candidate.
+    pub(super) fn complete_frames(&self, setup: &Setup) -> [ElbowFrame; 2] {
+        let mut frames = setup.frames;
         let (elbows, ne) = setup.elbows;
-        for (ei, &theta) in elbows.iter().enumerate().take(ne) {
-            let fr = &setup.frames[ei];
+        for (f, &theta) in frames.iter_mut().zip(&elbows[..ne]) {
+            if f.elbow.is_none() {
+                *f = self.elbow_frame(theta, None, setup.p_3, setup.p_target);
+            }
+        }
+        frames
+    }
+
+    /// Calls `f` with each raw candidate (angles not yet mapped into ranges) at orbit angle ψ,
+    /// on every elbow branch (`frames` from [`Spherical7::complete_frames`]).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn candidates_at(&self, chain: &LimbChain, setup: &Setup, frames: &[ElbowFrame; 2], psi: f64, seed: &[f64], f: &mut dyn FnMut(&[f64; 7])) {
+        let (elbows, ne) = setup.elbows;
+        for (fr, &theta) in frames.iter().zip(elbows.iter()).take(ne) {
             let turn = axis_rotation(fr.v, self.orbit_sign * psi);
             let r_b2 = turn * fr.r0;
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
@@ -710,7 +878,7 @@ impl Spherical7 {
             let (sols, ns) = two_axis(a4, b5, o5.rotation * rhs, lhs);
             for &(q4, q5) in sols.iter().take(ns) {
                 // Hip: R_B_2 = R_B_last·(R_2_last)⁻¹, R_2_last = O3·R(a3,θ)·O4·R(a4,q4)·O5·R(a5,q5)
-                let r_2last = self.o3.rotation * axis_rotation(self.elbow_axis, theta) * o4.rotation * axis_rotation(a4, q4) * o5.rotation * axis_rotation(a5, q5);
+                let r_2last = self.elbow_rotation(theta) * o4.rotation * axis_rotation(a4, q4) * o5.rotation * axis_rotation(a5, q5);
                 let r_b2 = t_b_last.rotation * r_2last.inverse();
                 let (hip, nh) = self.shoulder.solve(r_b2, seed[0]);
                 for hsol in hip.iter().take(nh) {
@@ -751,7 +919,7 @@ impl Spherical7 {
             IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
             other => (other, None),
         };
-        let setup = self.setup(chain, &pos_target, &seed, false)?;
+        let setup = self.setup(chain, &pos_target, &seed)?;
         let preferred = match orbit {
             OrbitChoice::Fixed(p) => p,
             OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
@@ -764,8 +932,8 @@ impl Spherical7 {
             let f_t = r_t * (chain.t_last_end.rotation.inverse() * a4);
             let (elbows, ne) = setup.elbows;
             for &theta in elbows.iter().take(ne) {
-                let (v, r0) = self.orbit_frame(theta, setup.p_3, setup.p_target);
-                let k3 = self.o3.rotation * axis_rotation(self.elbow_axis, theta);
+                let k3 = self.elbow_rotation(theta);
+                let (v, r0) = self.orbit_frame(k3, setup.p_3, setup.p_target);
                 let f0 = r0 * k3 * chain.origins[4].rotation * a4;
                 let f0p = f0 - v * v.dot(f0);
                 let a = f0p.dot(f_t);
@@ -779,8 +947,9 @@ impl Spherical7 {
         let mut best = Best::<7>::new();
         let mut best_rot_err = f64::INFINITY;
         let mut best_psi = preferred;
+        let frames = self.complete_frames(&setup);
         for &psi in &psis[..n_psi] {
-            self.candidates_at(chain, &setup, psi, &seed, &mut |vals| {
+            self.candidates_at(chain, &setup, &frames, psi, &seed, &mut |vals| {
                 let mut v = *vals;
                 let mut rot_err = 0.0;
                 if let Some(r_t) = rot_target {
@@ -870,7 +1039,8 @@ pub(crate) struct Setup {
 
 /// The ψ-independent part of one elbow branch: the orbit axis `v`, the shoulder rotation at
 /// ψ = 0 (`r0`), the elbow's rotation `k3 = O3·R(axis, θ)` and `(r0·k3)⁻¹`; the elbow angle
-/// mapped into its range (nearest the seed), `None` when outside it.
+/// mapped into its range (nearest the seed), `None` when outside it (then the branch has no
+/// solution and the setup leaves the rest unset, [`ElbowFrame::NONE`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ElbowFrame {
     pub v: DVec3,
@@ -878,15 +1048,105 @@ pub(crate) struct ElbowFrame {
     pub k3: DQuat,
     pub r0k3_inv: DQuat,
     pub elbow: Option<f64>,
-    /// The middle joints' `a·N(φ)·c` as `f0 + f1·cos φ + f2·sin φ`, φ = sign·ψ: shoulder,
-    /// wrist (full pose targets; otherwise never rejecting).
-    pub mid_forms: [[f64; 3]; 2],
-    /// Per ball: the cosine of its swing angle, `t·rel·t`, in the same form (`[1, 0, 0]`
-    /// where not known: never rejecting).
-    pub ball_forms: [[f64; 3]; 4],
 }
 
 impl ElbowFrame {
-    const NONE: ElbowFrame =
-        ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None, mid_forms: [[0.0; 3]; 2], ball_forms: [[1.0, 0.0, 0.0]; 4] };
+    const NONE: ElbowFrame = ElbowFrame { v: DVec3::ZERO, r0: DQuat::IDENTITY, k3: DQuat::IDENTITY, r0k3_inv: DQuat::IDENTITY, elbow: None };
+}
+
+/// Values the screen tests, each as `f0 + f1·cos φ + f2·sin φ` (φ = sign·ψ) or, for the
+/// twists, linear in (cos φ/2, sin φ/2). What the target does not fix (the wrist of a
+/// position target) is left as values that never reject.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ScreenForms {
+    /// Per group (shoulder, wrist): the middle joint's `a·N·c`, then the (x, y) whose
+    /// direction is the first joint's angle modulo π, then the last joint's.
+    pub groups: [[[f64; 3]; 5]; 2],
+    /// Per ball: the cosine of its swing, `t·rel·t`.
+    pub swing: [[f64; 3]; 4],
+    /// Per ball: its rotation's w and twist-axis component p as `[w_c, w_s, p_c, p_s]`.
+    pub twist: [[f64; 4]; 4],
+}
+
+impl ScreenForms {
+    const NEVER: ScreenForms = ScreenForms { groups: [[[0.0; 3]; 5]; 2], swing: [[1.0, 0.0, 0.0]; 4], twist: [[0.0; 4]; 4] };
+}
+
+/// The screen's forms per elbow branch of a setup (`None`: no solution on that branch).
+pub(crate) type Screens = [Option<ScreenForms>; 2];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ik::subproblems::{angle_in_range, wrap_angle};
+    use crate::model::LimbName;
+    use rand::{Rng, SeedableRng};
+
+    /// The screen rejects no ψ that the exact test accepts (and rejects most of those it
+    /// rejects): on FK-made targets of both human arms and legs, over a grid of ψ.
+    #[test]
+    fn screen_never_rejects_a_feasible_orbit_angle() {
+        let h = Humanoid::builtin("human").unwrap();
+        let ik = crate::ik::BodyIk::new(&h).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut feasible, mut infeasible, mut screened) = (0, 0, 0);
+        for limb in LimbName::ALL {
+            let chain = ik.chain(limb);
+            let s7 = chain.spherical.as_ref().unwrap();
+            let l = h.limb(limb);
+            for _ in 0..300 {
+                let mut q = h.standing.clone();
+                for &j in &l.joints {
+                    q[crate::model::ROOT_NQ + j] = rng.random_range(h.joints[j].lower..=h.joints[j].upper);
+                }
+                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let mut seed = [0.0; 7];
+                chain.read(&h.standing, &mut seed);
+                let mut q = h.standing.clone();
+                let setup = s7.setup(chain, &target, &seed).unwrap();
+                let screens = s7.screens(chain, &setup);
+                for i in 0..200 {
+                    let psi = -std::f64::consts::PI + i as f64 * 0.0314;
+                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None).is_ok();
+                    let passed = !s7.screened_out(&screens, (0.5 * psi).sin_cos());
+                    assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
+                    if ok {
+                        feasible += 1;
+                    } else {
+                        infeasible += 1;
+                        screened += !passed as usize;
+                    }
+                }
+            }
+        }
+        assert!(feasible > 10_000 && screened * 2 > infeasible, "{feasible} feasible, {screened} of {infeasible} screened");
+    }
+
+    /// `LineRange` excludes a direction only when neither of its angles (θ, θ + π) is within
+    /// the range, and excludes every direction farther out than twice its slack.
+    #[test]
+    fn line_range_excludes_exactly_the_directions_outside() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let pi = std::f64::consts::PI;
+        let (mut excluded, mut kept) = (0, 0);
+        for _ in 0..200_000 {
+            let lo = rng.random_range(-4.0..3.0);
+            let hi = lo + rng.random_range(0.0..1.2 * pi);
+            let theta: f64 = rng.random_range(-pi..pi);
+            let r = rng.random_range(1e-3..2.0);
+            let Some(range) = LineRange::new(lo, hi) else {
+                assert!(hi - lo + 2.0 * SCREEN_SLACK >= pi);
+                continue;
+            };
+            let within = |eps: f64| [theta, theta + pi].iter().any(|&t| angle_in_range(wrap_angle(t), lo, hi, 0.0, eps).is_some());
+            if range.excludes(r * theta.cos(), r * theta.sin()) {
+                excluded += 1;
+                assert!(!within(SCREEN_SLACK * 0.5), "excluded θ = {theta} from [{lo}, {hi}]");
+            } else {
+                kept += 1;
+                assert!(within(2.0 * SCREEN_SLACK + 1e-8 / r), "kept θ = {theta} outside [{lo}, {hi}]");
+            }
+        }
+        assert!(excluded > 10_000 && kept > 10_000, "{excluded} / {kept}");
+    }
 }
