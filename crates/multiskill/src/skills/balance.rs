@@ -231,12 +231,16 @@ impl Balance {
                 if !support.com_over_support(r0, heading, None, &mut v) {
                     continue;
                 }
+                // The upper body turns with the root (the spine holds).
+                let landing = |v: &[f64; 6]| (target - (Balance::target_root(r0, v) * r0.inverse()).transform_point(aim.shoulder)).length();
+                // The height fit moves the shoulder by centimetres: far candidates skip it.
+                if landing(&v) > 1.1 * aim.reach {
+                    continue;
+                }
                 if feet.is_some_and(|feet| !Balance::fit_height(ctx, r0, feet, &mut v)) || self.check_region(ctx, &v).is_err() {
                     continue;
                 }
-                // The upper body turns with the root (the spine holds).
-                let moved = Balance::target_root(r0, &v) * r0.inverse();
-                let d = (target - moved.transform_point(aim.shoulder)).length();
+                let d = landing(&v);
                 let err = (d - want).abs();
                 if d <= 0.95 * aim.reach && best.is_none_or(|(e, _)| err < e) {
                     best = Some((err, v));
