@@ -298,9 +298,11 @@ impl Skill for Balance {
     }
 
     /// A third of the samples put the centre of mass over one foot (to free the other for a
-    /// step); the rest move the shoulders towards the target: shift and turn towards it, lower
-    /// and bend forward when it is low or far, with the hips going back as far as the centre
-    /// of mass needs to stay over the feet. The root height is then fitted to the legs.
+    /// step); a third, when a bend or a shift can bring the target within an arm's reach,
+    /// aim the shoulder at it (`aim_shoulder`); the rest (all of them, when none can) move
+    /// the shoulders towards the target: shift and turn towards it, lower and bend forward
+    /// when it is low or far, with the hips going back as far as the centre of mass needs to
+    /// stay over the feet. The root height is then fitted to the legs.
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
         let s = &self.settings;
         let l = Balance::leg_length(ctx);
@@ -414,14 +416,14 @@ impl Skill for Balance {
 /// wider than validity's, for the prediction's error.
 const COM_SAMPLING_MARGIN: f64 = 0.03;
 
-/// What balance sampling needs of the start posture: the mass above the hips and the legs'
-/// mass, each with its centre, and the support polygon of both soles.
 /// The arm a balance sample aims at the target: its shoulder centre now, and its reach.
 struct AimArm {
     shoulder: DVec3,
     reach: f64,
 }
 
+/// What balance sampling needs of the start posture: the mass above the hips and the legs'
+/// mass, each with its centre, and the support polygon of both soles.
 struct StartSupport {
     upper: DVec3,
     m_upper: f64,
