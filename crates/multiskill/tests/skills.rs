@@ -258,10 +258,10 @@ fn balance_keeps_the_feet_and_switches_support_modes() {
 #[test]
 fn balance_samples_bring_a_shoulder_within_reach_of_a_target_just_beyond_it() {
     // A target low in front, beyond the standing right arm's reach (by a fifth of it): a bend
-    // brings it well within reach, and the sampler aims a third of its samples at that (the
+    // brings it well within reach, and the sampler aims half of its samples at that (the
     // rest shift the weight, or lean towards it by random amounts). Measured with seed 7:
-    // 68 (human) and 88 (hoap3) motions end with the shoulder within 90 % of the reach;
-    // without the aimed third, 37 for the human.
+    // 104 (human) and 120 (hoap3) motions end with the shoulder within 90 % of the reach;
+    // without the aimed samples, 37 for the human.
     for model in ["human", "hoap3"] {
         let ctx = ctx(model);
         let h = &*ctx.humanoid;
@@ -289,7 +289,7 @@ fn balance_samples_bring_a_shoulder_within_reach_of_a_target_just_beyond_it() {
             }
         }
         assert!(produced >= 200, "{model}: {produced} of 300 samples produced a motion");
-        assert!(within >= 55, "{model}: {within} of {produced} motions bring the shoulder within 90 % of the reach");
+        assert!(within >= 70, "{model}: {within} of {produced} motions bring the shoulder within 90 % of the reach");
     }
 }
 

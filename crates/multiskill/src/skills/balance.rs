@@ -298,8 +298,9 @@ impl Skill for Balance {
     }
 
     /// A third of the samples put the centre of mass over one foot (to free the other for a
-    /// step); a third, when a bend or a shift can bring the target within an arm's reach,
-    /// aim the shoulder at it (`aim_shoulder`); the rest (all of them, when none can) move
+    /// step); half, when a bend or a shift can bring the target within an arm's reach, aim
+    /// the shoulder at it (`aim_shoulder`; a third measured 1.5x the expansions on
+    /// hoap3_obstacles); the rest (all of them, when none can) move
     /// the shoulders towards the target: shift and turn towards it, lower and bend forward
     /// when it is low or far, with the hips going back as far as the centre of mass needs to
     /// stay over the feet. The root height is then fitted to the legs.
@@ -320,7 +321,7 @@ impl Skill for Balance {
             // Where the centre of mass should go, if anywhere in particular.
             let mut com_goal = None;
             let branch: f64 = rng.random();
-            if let (Some(a), true) = (&aim, (1.0 / 3.0..2.0 / 3.0).contains(&branch)) {
+            if let (Some(a), true) = (&aim, (1.0 / 3.0..5.0 / 6.0).contains(&branch)) {
                 match self.aim_shoulder(ctx, a, &r0, heading, &support, feet.as_ref(), goal.target, rng) {
                     Some(v) => return Param::new(&v),
                     None => aim = None, // out of a balance motion's range from here
