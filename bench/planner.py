@@ -350,7 +350,9 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "check_from_python_us": check_us,
         "ompl_callback_time_median_s": (peer_calls or 0) * cb_us * 1e-6,
         "ratio_time": (peer_t / ours_t) if ours_t else None,
-        "ratio_time_without_callback_cost": ((peer_t - (peer_calls or 0) * cb_us * 1e-6) / ours_t) if ours_t else None,
+        # None when the callback's cost, measured apart, is not below OMPL's time (noise).
+        "ratio_time_without_callback_cost": ((peer_t - (peer_calls or 0) * cb_us * 1e-6) / ours_t)
+        if ours_t and peer_t and peer_t > (peer_calls or 0) * cb_us * 1e-6 else None,
         "ompl_fine_resolution": np.radians(0.5) / space.getMaximumExtent(),
         "ompl_fine_solved": sum(r["solved"] for r in peer_fine),
         "ompl_fine_time_median_s": peer_fine_t,
