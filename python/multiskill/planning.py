@@ -86,7 +86,7 @@ def plan(
     ``reach_resolution_m``, ``reach_resolution_deg`` (motion checks of the reaching search;
     both coarse: every returned motion is re-checked at 5 mm / 0.5°), ``shortcut``,
     ``max_mobility``, ``mobility`` (False: the reaching search alone), ``max_repeat`` (most
-    motions of one mobility skill in a row, 0 = no bound; one step of a foot at a time),
+    motions of one mobility skill in a row, 0 = no bound; the feet alternate),
     ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``refills``
     (rounds of one more expansion of every live state when the queue runs dry),
     ``merge_mobility`` (merge consecutive balance motions of the plan into one when valid), ``concurrent`` (a phase in [0, 1): start

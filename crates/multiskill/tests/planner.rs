@@ -250,7 +250,7 @@ fn refused_draws_are_drawn_again_up_to_the_attempts() {
 }
 
 #[test]
-fn a_foot_does_not_step_twice_in_a_row_and_balance_at_most_twice() {
+fn the_feet_alternate_and_balance_runs_at_most_twice() {
     for scene in ["human_marker.toml", "hoap3_marker.toml", "human_obstacles.toml", "table_reach.toml"] {
         let (ctx, start, task) = setup(scene);
         let skills = default_skills(&task);

@@ -74,8 +74,9 @@ pub struct PlannerSettings {
     pub max_mobility: usize,
     /// Use the mobility skills at all (false: the reaching search alone, from the start).
     pub mobility: bool,
-    /// Most motions of one mobility skill in a row (0 = no bound); one for a skill that says
-    /// a repeat is redundant (a step after a step of the same foot). Two balance motions in
+    /// Most motions of one mobility skill in a row (0 = no bound, for every skill); a skill
+    /// that says a repeat is redundant is not applied again from the mode its last motion
+    /// started in (a foot does not step again before the other has stepped). Two balance motions in
     /// a row can go further than one (its region is relative to the current root); three
     /// were seldom needed and tripled the plateaus of the multi-step scenes.
     pub max_repeat: usize,
@@ -505,9 +506,11 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         continue;
                     }
                     // Chains of one mobility skill widen the search more than they help:
-                    // at most `max_repeat` in a row, and one when the skill says a repeat is
-                    // redundant (two steps of the same free foot are one step).
-                    if skill.repeat_is_redundant() {
+                    // at most `max_repeat` in a row (0: no bound), and a skill that says a
+                    // repeat is redundant not again from the mode its last motion started in.
+                    if settings.max_repeat == 0 {
+                        // no bound
+                    } else if skill.repeat_is_redundant() {
                         // Its last motion in the chain, whatever came after, started from
                         // this support mode: the same limb would act again from the same
                         // support (a foot stepping twice while the other stands).
@@ -521,7 +524,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         if nodes[n].motion.as_ref().is_some_and(|m| m.skill() == skill.name() && m.start_mode() == state.mode) {
                             continue;
                         }
-                    } else if settings.max_repeat > 0 {
+                    } else {
                         let mut run = 0;
                         let mut n = x;
                         while let (Some(m), Some(p)) = (&nodes[n].motion, nodes[n].parent) {

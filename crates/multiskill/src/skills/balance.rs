@@ -224,6 +224,8 @@ impl Balance {
         if !near {
             return None;
         }
+        // The upper body turns with the root (the spine holds).
+        let landing = |v: &[f64; 6]| (target - (Balance::target_root(r0, v) * r0.inverse()).transform_point(aim.shoulder)).length();
         let mut best: Option<(f64, [f64; 6])> = None;
         for k in 0..PITCHES {
             for shift in SHIFTS {
@@ -231,8 +233,6 @@ impl Balance {
                 if !support.com_over_support(r0, heading, None, &mut v) {
                     continue;
                 }
-                // The upper body turns with the root (the spine holds).
-                let landing = |v: &[f64; 6]| (target - (Balance::target_root(r0, v) * r0.inverse()).transform_point(aim.shoulder)).length();
                 // The height fit moves the shoulder by centimetres: far candidates skip it.
                 if landing(&v) > 1.1 * aim.reach {
                     continue;
