@@ -179,14 +179,24 @@ pub fn _plan(
         let cancel = Arc::new(AtomicBool::new(false));
         let stop = StopCondition::none().with_cancel(cancel.clone());
         let skills = default_skills(&task);
-        // The search runs in its own thread so that this one can watch for Ctrl-C.
+        // The search runs in its own thread so that this one can watch for Ctrl-C. It wakes
+        // this one when done, so that the caller is not kept waiting out a polling interval
+        // (a 3 ms plan would otherwise return after 5 ms).
+        let done = AtomicBool::new(false);
+        let caller = std::thread::current();
         let (result, interrupted) = std::thread::scope(|s| {
-            let handle = s.spawn(|| plan(&ctx, &skills, &start, &task, &settings, &stop));
+            let handle = s.spawn(|| {
+                let r = plan(&ctx, &skills, &start, &task, &settings, &stop);
+                done.store(true, Ordering::Release);
+                caller.unpark();
+                r
+            });
             let mut interrupted = None;
             let t0 = std::time::Instant::now();
             let mut next_report = 0.5;
-            while !handle.is_finished() {
-                py.detach(|| std::thread::sleep(Duration::from_millis(5)));
+            // `is_finished` too: a thread that panicked never sets `done`.
+            while !done.load(Ordering::Acquire) && !handle.is_finished() {
+                py.detach(|| std::thread::park_timeout(Duration::from_millis(5)));
                 if interrupted.is_none() {
                     if let Err(e) = py.check_signals() {
                         cancel.store(true, Ordering::Relaxed);
