@@ -87,6 +87,44 @@ impl Humanoid {
         }
     }
 
+    /// World pose of body `body` from `q`, computing only the bodies on its path from the
+    /// root (a shoulder is 4 bodies of the human's 41), the same operations as
+    /// [`Humanoid::fk_into`]: for skills that need one or two frames per motion. No
+    /// allocation for trees up to 64 bodies deep.
+    pub fn body_pose_of(&self, q: &[f64], body: usize) -> Pose {
+        debug_assert_eq!(q.len(), self.nq());
+        let mut path = [0usize; 64];
+        let mut n = 0;
+        let mut b = body;
+        while b != 0 {
+            if n == path.len() {
+                return self.fk(q)[body];
+            }
+            path[n] = b;
+            n += 1;
+            b = self.kin[b - 1].parent as usize;
+        }
+        let mut pose = Self::root_pose(q);
+        for &b in path[..n].iter().rev() {
+            let k = &self.kin[b - 1];
+            let v = q[ROOT_NQ + b - 1];
+            pose = if k.code == 4 {
+                let rot = pose.rotation * k.origin_rot;
+                Pose::from_parts(pose.translation + pose.rotation * k.origin_trans + rot * (k.axis * v), rot)
+            } else {
+                let rot = rotate_about(pose.rotation * k.origin_rot, k.code, k.axis, v);
+                Pose::from_parts(pose.translation + pose.rotation * k.origin_trans, rot)
+            };
+        }
+        pose
+    }
+
+    /// World pose of frame `frame` from `q` ([`Humanoid::body_pose_of`] its body).
+    pub fn frame_pose_of(&self, q: &[f64], frame: usize) -> Pose {
+        let f = &self.frames[frame];
+        self.body_pose_of(q, f.body) * f.placement
+    }
+
     /// World poses of every body.
     pub fn fk(&self, q: &[f64]) -> Vec<Pose> {
         let mut out = vec![Pose::IDENTITY; self.bodies.len()];

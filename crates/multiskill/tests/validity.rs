@@ -872,3 +872,31 @@ fn a_one_limb_check_agrees_with_the_full_check() {
     }
     assert!(valid > 20 && invalid > 20, "{valid} valid, {invalid} invalid: the test needs both");
 }
+
+#[test]
+fn one_body_pose_equals_the_full_forward_pass() {
+    // body_pose_of walks only the path from the root; the skills rely on it giving exactly
+    // what fk gives (the same operations), so that plans do not change with it.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    for name in ["human", "hoap3"] {
+        let h = Humanoid::builtin(name).unwrap();
+        let (lo, hi) = h.q_bounds();
+        for _ in 0..20 {
+            let mut q = h.standing.clone();
+            q[0] = rng.random_range(-1.0..1.0);
+            q[1] = rng.random_range(-1.0..1.0);
+            let r = DQuat::from_rotation_z(rng.random_range(-3.0..3.0)) * DQuat::from_rotation_x(rng.random_range(-0.5..0.5));
+            q[3..7].copy_from_slice(&[r.x, r.y, r.z, r.w]);
+            for k in 7..q.len() {
+                q[k] = rng.random_range(lo[k]..=hi[k]);
+            }
+            let poses = h.fk(&q);
+            for (b, p) in poses.iter().enumerate() {
+                assert_eq!(h.body_pose_of(&q, b), *p, "{name}: body {b}");
+            }
+            for f in 0..h.frames.len() {
+                assert_eq!(h.frame_pose_of(&q, f), h.frame_pose(&poses, f), "{name}: frame {}", h.frames[f].name);
+            }
+        }
+    }
+}

@@ -655,17 +655,11 @@ fn in_dead_subtree(nodes: &[Node], mut x: usize) -> bool {
 /// Distance from the target to the shoulders' mid-point (the paper's d_g).
 pub fn shoulder_distance(ctx: &Context, q: &[f64], target: DVec3) -> f64 {
     let h = &*ctx.humanoid;
-    let poses = h.fk(q);
-    let l = h.frame_pose(&poses, h.limb(LimbName::LeftArm).base_frame).translation;
-    let r = h.frame_pose(&poses, h.limb(LimbName::RightArm).base_frame).translation;
     // The arm base frames are on the chest; the shoulder centres are offset from them.
+    let on_base_body = |arm: LimbName, p: DVec3| h.body_pose_of(q, h.frames[h.limb(arm).base_frame].body).transform_point(p);
     let mid = match (ctx.ik.chain(LimbName::LeftArm).spherical_summary(), ctx.ik.chain(LimbName::RightArm).spherical_summary()) {
-        (Some((sl, _)), Some((sr, _))) => {
-            let bl = poses[h.frames[h.limb(LimbName::LeftArm).base_frame].body];
-            let br = poses[h.frames[h.limb(LimbName::RightArm).base_frame].body];
-            0.5 * (bl.transform_point(sl) + br.transform_point(sr))
-        }
-        _ => 0.5 * (l + r),
+        (Some((sl, _)), Some((sr, _))) => 0.5 * (on_base_body(LimbName::LeftArm, sl) + on_base_body(LimbName::RightArm, sr)),
+        _ => 0.5 * (h.frame_pose_of(q, h.limb(LimbName::LeftArm).base_frame).translation + h.frame_pose_of(q, h.limb(LimbName::RightArm).base_frame).translation),
     };
     (target - mid).length()
 }

@@ -93,7 +93,7 @@ impl ReachTrees {
         let h = &*ctx.humanoid;
         let arm = reach_arm(skill);
         let frame = h.limb(arm).end_frame;
-        let palm = |q: &[f64]| h.frame_pose(&h.fk(q), frame).translation;
+        let palm = |q: &[f64]| h.frame_pose_of(q, frame).translation;
         let psi = |q: &[f64]| ctx.ik.orbit_angle_for(arm, q, true).unwrap_or(0.0);
         let root = RNode::new(palm(&state.q), psi(&state.q), state.q.clone(), None, None);
         let groot = RNode::new(palm(&goal_q), psi(&goal_q), goal_q, None, None);

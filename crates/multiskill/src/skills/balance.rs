@@ -540,7 +540,7 @@ fn leg_target(h: &Humanoid, q: &[f64], leg: LimbName, foot_world: &Pose) -> Pose
     let base = &h.frames[h.limb(leg).base_frame];
     // The legs' base frames are on the root body in every humanoid here (the pelvis);
     // otherwise the chain between the root and the hip is taken from FK.
-    let t_w_base = if base.body == 0 { root * base.placement } else { h.frame_pose(&h.fk(q), h.limb(leg).base_frame) };
+    let t_w_base = if base.body == 0 { root * base.placement } else { h.frame_pose_of(q, h.limb(leg).base_frame) };
     t_w_base.inverse() * *foot_world
 }
 

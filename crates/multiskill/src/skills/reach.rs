@@ -97,16 +97,11 @@ impl Reach {
         Ok(())
     }
 
-    /// Shoulder centre (world) and arm reach (m) in configuration q.
+    /// Shoulder centre (world), arm reach (m) and the arm's base frame (world) in
+    /// configuration q (the base frame's path alone: this runs per RRT extension).
     fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
-        self.shoulder_at(ctx, &ctx.humanoid.fk(q))
-    }
-
-    /// [`Reach::shoulder`] from the body poses of the configuration.
-    fn shoulder_at(&self, ctx: &Context, poses: &[Pose]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
-        let limb = h.limb(self.arm);
-        let t_w_base = h.frame_pose(poses, limb.base_frame);
+        let t_w_base = h.frame_pose_of(q, h.limb(self.arm).base_frame);
         let chain = ctx.ik.chain(self.arm);
         let (s_b, reach) = match chain.spherical_summary() {
             Some((s, r)) => (s, r),
@@ -161,8 +156,7 @@ impl Skill for Reach {
         let h = &*ctx.humanoid;
         let chain = ctx.ik.chain(self.arm);
         let position_only = p.len == 4 || chain.kind == IkKind::Arm5;
-        let poses0 = h.fk(&state.q);
-        let (shoulder, reach, t_w_base) = self.shoulder_at(ctx, &poses0);
+        let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
         let v = p.as_slice();
         let target_w = DVec3::new(v[0], v[1], v[2]);
         if (target_w - shoulder).length() > reach + self.settings.range_margin {
@@ -173,7 +167,9 @@ impl Skill for Reach {
             )));
         }
         let psi = v[p.len - 1];
-        let t0 = h.limb_target(&poses0, self.arm);
+        // The arm's joints do not move its base frame: T_base_end from the end frame alone.
+        let end_frame = h.limb(self.arm).end_frame;
+        let t0 = t_w_base.inv_mul(&h.frame_pose_of(&state.q, end_frame));
         let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
         let target_b = if p.len == 7 {
             let rot_w = DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
@@ -189,7 +185,7 @@ impl Skill for Reach {
         let mut q1 = state.q.clone();
         let sol = ctx.ik.solve(h, self.arm, &target_b, orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
         let psi1 = sol.psi.unwrap_or(psi0);
-        let t1 = h.limb_target(&h.fk(&q1), self.arm);
+        let t1 = t_w_base.inv_mul(&h.frame_pose_of(&q1, end_frame));
         let dist = (t1.translation - t0.translation).length();
         let angle = crate::math::rotation_angle_between(t0.rotation, t1.rotation);
         let length = dist + self.settings.rotation_weight * angle;
@@ -203,7 +199,7 @@ impl Skill for Reach {
             dpsi: crate::ik::subproblems::wrap_angle(psi1 - psi0),
             position_only,
             fixed_psi: !psi.is_nan(),
-            end_frame: h.limb(self.arm).end_frame,
+            end_frame,
         }))
     }
 }
