@@ -29,7 +29,10 @@ throughout, the same guarantee for its path. Reported: both median times, both
 collision-check counts (ours: `stats["collision_checks"]`, which includes the shortcut and
 the final fine re-check; OMPL: callback calls), the ratio, and the callback's own cost
 measured separately (µs per call on OMPL's kind of samples × calls), so that the share of
-OMPL's time that is Python crossing and our check is visible.
+OMPL's time that is Python crossing and our check is visible. And the certification alone:
+the time to re-check our returned path once at 5 mm / 0.5° (`PlanResult.recheck`), the
+work our final check does on it with no search at all; OMPL's time over it bounds the ratio
+that any search certifying its path that way could reach.
 
 Writes one JSON line per scenario and per arm problem to bench/results/planner.jsonl, each
 with the run's properties (date, git commit, CPU, cores, load average, versions), and the
@@ -253,8 +256,17 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
     for seed in range(args.ompl_runs):
         r = _native._plan(h, scene, seed=seed, time_limit=args.time_limit, settings={"mobility": False})
         st = r.stats
+        # The certification alone: the returned path re-checked once at 5 mm / 0.5°, the work
+        # our final check does on it, without any search. No search that certifies its path
+        # this way can take less, so OMPL's time over this bounds the ratio any search reaches.
+        cert = None
+        if r.status == "solved":
+            t = time.perf_counter()
+            failure = r.recheck(h, scene)
+            cert = time.perf_counter() - t
+            assert failure is None, f"{name} seed {seed}: the returned path fails the re-check: {failure}"
         ours.append({"seed": seed, "status": r.status, "time_s": st["time_total"], "time_search_s": st["time_manipulation"],
-                     "time_post_s": st["time_post"], "collision_checks": st["collision_checks"], "rrt_nodes": st["rrt_nodes"]})
+                     "time_post_s": st["time_post"], "time_certify_s": cert, "collision_checks": st["collision_checks"], "rrt_nodes": st["rrt_nodes"]})
 
     # OMPL RRTConnect in the arm's 7 joints.
     n = len(idx)
@@ -332,6 +344,7 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
     peer_t = _median([r["time_s"] for r in peer])
     peer_calls = _median([r["validity_calls"] for r in peer])
     peer_fine_t = _median([r["time_s"] for r in peer_fine])
+    cert_t = _median([r["time_certify_s"] for r in ours if r["time_certify_s"] is not None])
     return {
         "kind": "arm_problem",
         "problem": name,
@@ -340,6 +353,7 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "ours_solved": len(ours_solved),
         "ours_time_median_s": ours_t,
         "ours_search_time_median_s": _median([r["time_search_s"] for r in ours]),
+        "ours_certify_time_median_s": cert_t,
         "ours_collision_checks_median": _median([r["collision_checks"] for r in ours]),
         "ours_rrt_nodes_median": _median([r["rrt_nodes"] for r in ours]),
         "ompl_solved": len(peer_solved),
@@ -358,6 +372,9 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "ompl_fine_time_median_s": peer_fine_t,
         "ompl_fine_validity_calls_median": _median([r["validity_calls"] for r in peer_fine]),
         "ratio_time_fine": (peer_fine_t / ours_t) if ours_t and peer_fine_t else None,
+        # The most any search certified at 0.5° could reach: OMPL's time over the certification alone.
+        "ratio_bound": (peer_t / cert_t) if cert_t and peer_t else None,
+        "ratio_bound_fine": (peer_fine_t / cert_t) if cert_t and peer_fine_t else None,
         "ompl_fine_runs": peer_fine,
         "ours_runs": ours,
         "ompl_runs": peer,
@@ -368,8 +385,9 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
     lines = [
         "| arm problem | ours solved | ours median time (search only) | ours collision checks | OMPL RRTConnect solved | OMPL median time "
         "| OMPL validity calls | callback µs/call (check alone) | callback share of OMPL time | OMPL ÷ ours (time) "
-        "| (OMPL − callbacks) ÷ ours | OMPL at 0.5°: solved, median time, validity calls | OMPL at 0.5° ÷ ours |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| (OMPL − callbacks) ÷ ours | OMPL at 0.5°: solved, median time, validity calls | OMPL at 0.5° ÷ ours "
+        "| ours: the returned path's re-check alone | bound: OMPL ÷ re-check alone (at 1°, at 0.5°) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
 
     def x(v: Optional[float]) -> str:
@@ -384,7 +402,8 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
             f"| {r['callback_us']:.1f} ({r['check_from_python_us']:.1f}) | {'—' if share is None else f'{share:.0%}'} "
             f"| {x(r['ratio_time'])} | {x(r['ratio_time_without_callback_cost'])} "
             f"| {r['ompl_fine_solved']}/{r['runs']}, {_ms(r['ompl_fine_time_median_s'])}, {_n(r['ompl_fine_validity_calls_median'])} "
-            f"| {x(r['ratio_time_fine'])} |"
+            f"| {x(r['ratio_time_fine'])} | {_ms(r['ours_certify_time_median_s'])} "
+            f"| {x(r['ratio_bound'])}, {x(r['ratio_bound_fine'])} |"
         )
     return "\n".join(lines)
 
@@ -503,8 +522,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             "OMPL pays a Python crossing per check: the callback's own cost is measured separately "
             "(µs per call, in brackets our check alone from Python) and multiplied by OMPL's call count; "
             "the next column takes it out of OMPL's time. OMPL: no path simplification; ours: shortcut on. "
-            "OMPL checks motions at 1° of joint-space distance; ours certifies its returned path at 0.5°, so the last two "
-            "columns run OMPL at 0.5° throughout, which gives its path the same guarantee.\n\n"
+            "OMPL checks motions at 1° of joint-space distance; ours certifies its returned path at 0.5°, so two "
+            "columns run OMPL at 0.5° throughout, which gives its path the same guarantee. The last two: the time to "
+            "re-check our returned path once at 5 mm / 0.5° (`PlanResult.recheck`, no search), and OMPL's times over it, "
+            "the most that any search certifying its path that way could reach.\n\n"
             + ompl_table(arm_rows) + "\n"
         )
     (args.out / "planner.md").write_text("\n".join(parts))
