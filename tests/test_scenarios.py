@@ -16,7 +16,10 @@ The planner is called as `multiskill._native._plan` (the public `ms.plan` wraps 
 
 from __future__ import annotations
 
+import signal
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -255,6 +258,63 @@ def test_every_motion_colliding_ends_by_the_time_limit(human, limit):
     assert st["motions_tried"] > 0
     # Almost nothing the skills produce is valid in the closet.
     assert st["motions_valid"] <= 0.2 * st["motions_tried"], st
+
+
+# The table scene with a box around the target: the hand can never get there, and the
+# search goes on until it is stopped.
+CAGED_TARGET = """
+[[obstacle]]
+name = "cage"
+shape = "box"
+size = [0.1, 0.1, 0.1]
+position = [0.70, -0.15, 0.90]
+"""
+
+
+def test_ctrl_c_stops_the_search_cleanly():
+    script = f"""
+import sys, time
+import multiskill as ms
+scene = ms.Scene.parse(open({str(EXAMPLES / "table_reach.toml")!r}).read() + {CAGED_TARGET!r})
+h = scene.load_humanoid()
+print("started", flush=True)
+t = time.perf_counter()
+try:
+    ms.plan(h, scene, seed=0, time_limit=60.0)
+except KeyboardInterrupt:
+    print("interrupted after", time.perf_counter() - t, flush=True)
+    sys.exit(0)
+print("not interrupted", flush=True)
+sys.exit(1)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "started", proc.stderr.read()
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, (out, err)
+    assert out.startswith("interrupted after"), (out, err)
+    # Stopped within a polling interval and a sample's work, not at the 60 s limit.
+    assert float(out.split()[-1]) < 5.0, out
+
+
+def test_a_failing_progress_callback_stops_the_search():
+    scene = ms.Scene.parse((EXAMPLES / "table_reach.toml").read_text() + CAGED_TARGET)
+    h = scene.load_humanoid()
+    calls = []
+
+    def progress(elapsed):
+        calls.append(elapsed)
+        if len(calls) == 2:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        ms.plan(h, scene, seed=0, time_limit=60.0, progress=progress)
+    # Called every 0.5 s of the search, with the time elapsed.
+    assert len(calls) == 2 and 0.5 <= calls[0] < calls[1], calls
 
 
 def test_smaller_k1_recruits_more_mobility():
