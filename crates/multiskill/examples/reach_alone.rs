@@ -3,7 +3,8 @@
 //! A development aid: cargo run --release -p multiskill --example reach_alone -- [SEEDS] [REPEAT]
 //! Environment: RES=f scales the reach search resolution by f; DETAIL=1 prints, for seed 0,
 //! each planned motion's samples at the final and search resolutions and its joint travel;
-//! PROF=1 times validation at the final resolution (µs per sample) on seed 0's plan.
+//! PROF=1 times validation at the final resolution (µs per sample) on seed 0's plan, and
+//! with the checks switched on one by one (what each costs).
 use std::sync::Arc;
 
 use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
@@ -64,6 +65,31 @@ fn main() {
                         }
                     }
                     println!("  fine validation: {:.2} µs per sample", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+                    // The same samples with the checks switched on one by one: what each costs.
+                    let none = multiskill::validity::Options { joint_limits: false, self_collision: false, obstacles: false, floor: false, support: false, balance: false, ..Default::default() };
+                    let steps: [(&str, fn(&mut multiskill::validity::Options)); 6] = [
+                        ("IK, FK, bookkeeping", |_| {}),
+                        ("+ limits", |o| o.joint_limits = true),
+                        ("+ support, balance", |o| { o.support = true; o.balance = true }),
+                        ("+ floor", |o| o.floor = true),
+                        ("+ self-collision", |o| o.self_collision = true),
+                        ("+ obstacles", |o| o.obstacles = true),
+                    ];
+                    let mut o = none;
+                    let mut line = String::from("  split (µs per sample):");
+                    for (label, f) in steps {
+                        f(&mut o);
+                        let mut ch = Checker::with_options(&h, &scene, o.clone());
+                        let t = std::time::Instant::now();
+                        let mut n = 0;
+                        for _ in 0..300 {
+                            for s in &r.skills {
+                                n += multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution).unwrap().samples;
+                            }
+                        }
+                        line += &format!(" {label} {:.2};", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+                    }
+                    println!("{line}");
                 }
                 if std::env::var("DETAIL").is_ok() && seed == 0 {
                     let mut ch = Checker::new(&h, &scene);
