@@ -36,7 +36,7 @@ fn main() {
         let mode = Checker::new(&h, &scene).mode(&q).unwrap();
         let task = scene.task.clone().unwrap();
         let skills = default_skills(&task);
-        let (mut t, mut ts, mut tp, mut c, mut nodes, mut motions, mut nsk) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+        let (mut t, mut ts, mut tp, mut c, mut nodes, mut motions, mut nsk, mut cert) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
         let mut solved = 0;
         for _ in 0..repeat {
             for seed in 0..seeds {
@@ -55,6 +55,9 @@ fn main() {
                 nodes.push(r.stats.rrt_nodes as f64);
                 motions.push(r.stats.motions_tried as f64);
                 nsk.push(r.skills.len() as f64);
+                // The returned path's samples at the final resolution (its certification's cost).
+                let mut ch = Checker::new(&h, &scene);
+                cert.push(r.skills.iter().map(|s| multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution).map_or(0, |c| c.samples)).sum::<usize>() as f64);
                 if std::env::var("PROF").is_ok() && seed == 0 {
                     let mut ch = Checker::new(&h, &scene);
                     let t = std::time::Instant::now();
@@ -115,8 +118,8 @@ fn main() {
             }
         }
         println!(
-            "{name:>17}: solved {solved}/{} total {:.2} ms (search {:.2}, post {:.2}) checks {:.0} nodes {:.0} motions {:.0} skills {:.0}",
-            seeds as usize * repeat, median(t), median(ts), median(tp), median(c), median(nodes), median(motions), median(nsk)
+            "{name:>17}: solved {solved}/{} total {:.2} ms (search {:.2}, post {:.2}) checks {:.0} nodes {:.0} motions {:.0} skills {:.0} final samples {:.0}",
+            seeds as usize * repeat, median(t), median(ts), median(tp), median(c), median(nodes), median(motions), median(nsk), median(cert)
         );
     }
 }
