@@ -36,7 +36,23 @@ fn main() {
         }
         let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
         let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
-        println!("seed {seed}: {} {:.1} ms {:?}", r.status.code(), r.stats.time_total.as_secs_f64() * 1e3, names);
+        let st = &r.stats;
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        println!(
+            "seed {seed}: {} {:.1} ms {:?} | {} expansions ({} mobility, {} manipulation), {} RRT nodes, {} states, {} re-check failures; mobility {:.1} ms, manipulation {:.1} ms, post {:.1} ms",
+            r.status.code(),
+            ms(st.time_total),
+            names,
+            st.expansions,
+            st.mobility_expansions,
+            st.manipulation_expansions,
+            st.rrt_nodes,
+            st.tree_states,
+            st.recheck_failures,
+            ms(st.time_mobility),
+            ms(st.time_manipulation),
+            ms(st.time_post)
+        );
         times.push(r.stats.time_total.as_secs_f64() * 1e3);
         expansions.push(r.stats.expansions);
         checks.push(r.stats.collision_checks);
