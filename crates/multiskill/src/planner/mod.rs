@@ -159,8 +159,12 @@ pub struct PlanStats {
     pub collision_checks: u64,
     pub mobility_expansions: usize,
     pub manipulation_expansions: usize,
+    /// Mobility skills: sampling, instantiating and checking motions, and each child's full
+    /// validation when it is expanded.
     pub time_mobility: Duration,
+    /// The reaching skill: goal postures and the RRTs.
     pub time_manipulation: Duration,
+    /// Shortcutting, merging and the final re-check of a solution.
     pub time_post: Duration,
     pub time_total: Duration,
     /// Number of states in the tree T.
@@ -359,7 +363,11 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
         stats.expansions += 1;
         if !nodes[x].validated {
             let m = nodes[x].motion.clone().expect("a child has a motion");
-            if validate_motion(m.as_ref(), &mut checker, &settings.resolution).is_err() {
+            // A mobility motion's (lazy) validation is mobility time.
+            let t = Instant::now();
+            let valid = validate_motion(m.as_ref(), &mut checker, &settings.resolution).is_ok();
+            stats.time_mobility += t.elapsed();
+            if !valid {
                 // Dropped: its motion is not valid. Its parent may sample again (as when all
                 // its samples fail), so that the search does not run dry on bad draws.
                 let parent = nodes[x].parent.expect("a child has a parent");
