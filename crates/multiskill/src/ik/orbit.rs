@@ -71,6 +71,20 @@ fn trig_roots(a: f64, b: f64, c: f64, scale: f64, out: &mut Roots) {
     out.push(wrap_angle((base - d) * scale));
 }
 
+/// How far from ψ = x, going in direction `dir` (±1), the nearest root ψ = u·scale of
+/// `a·cos u + b·sin u + c = 0` lies, in [0, 2π); ∞: none.
+#[inline]
+pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f64) -> f64 {
+    let rr = (a * a + b * b).sqrt();
+    if rr < 1e-14 || c.abs() > rr {
+        return f64::INFINITY;
+    }
+    let base = b.atan2(a);
+    let d = (-c / rr).clamp(-1.0, 1.0).acos();
+    let ahead = |r: f64| (dir * (r * scale - x)).rem_euclid(2.0 * PI);
+    ahead(base + d).min(ahead(base - d))
+}
+
 struct Roots {
     v: [f64; MAX_ROOTS],
     n: usize,
@@ -94,6 +108,8 @@ fn perpendicular_axes(t: &ThreeAxis) -> bool {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct HingeEquations {
     eqs: [(DVec3, DVec3, f64); 6],
+    /// The group's joint (0, 1, 2) each equation is about.
+    joint: [usize; 6],
     n: usize,
 }
 
@@ -101,7 +117,7 @@ impl HingeEquations {
     pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
         let (a, b, c) = (t.a, t.b, t.c);
         let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], n: 0 };
+        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], joint: [0; 6], n: 0 };
         for (k, (lo, hi)) in limits.into_iter().enumerate() {
             for l in [lo, hi] {
                 if !l.is_finite() || l.abs() > 4.0 * PI {
@@ -115,6 +131,7 @@ impl HingeEquations {
                     // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
                     _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
                 };
+                e.joint[e.n] = k;
                 e.n += 1;
             }
         }
@@ -223,6 +240,102 @@ fn grid_sin_cos(psi: f64) -> (f64, f64) {
     psi.sin_cos()
 }
 
+/// The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
+/// the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
+/// end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
+/// when the false-position point stalls.
+fn crossing(g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64) -> f64 {
+    let pos = glo > 0.0;
+    let mut flo = glo;
+    let mut fhi = g(hi);
+    if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
+        fhi = f64::NAN; // no usable values: plain bisection
+    }
+    let mut side = 0i32;
+    let mut iters = 0;
+    let mut slow = 0;
+    while hi - lo > 1e-13 {
+        iters += 1;
+        let w = hi - lo;
+        let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
+        if !(mid > lo && mid < hi) {
+            mid = 0.5 * (lo + hi);
+        }
+        let gm = g(mid);
+        if gm == 0.0 {
+            return mid;
+        }
+        if (gm > 0.0) == pos {
+            lo = mid;
+            flo = gm;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = mid;
+            fhi = gm;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        }
+        if !flo.is_finite() || !fhi.is_finite() {
+            fhi = f64::NAN;
+        }
+        // Two false-position steps in a row that did not halve the bracket: bisect once.
+        slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
+        if slow >= 2 && !fhi.is_nan() {
+            slow = 0;
+            let m2 = 0.5 * (lo + hi);
+            let g2 = g(m2);
+            if g2 == 0.0 {
+                return m2;
+            }
+            if (g2 > 0.0) == pos {
+                lo = m2;
+                flo = g2;
+            } else {
+                hi = m2;
+                fhi = g2;
+            }
+            side = 0;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The maximum of `g` on [a, b] by golden section, stopping as soon as a positive value is
+/// seen (a hidden island found) or the bracket is below 1e-9: (where, value).
+fn golden_max(g: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..40 {
+        if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
+            break;
+        }
+        if gc > gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - phi * (b - a);
+            gc = g(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + phi * (b - a);
+            gd = g(d);
+        }
+    }
+    if gc > gd {
+        (c, gc)
+    } else {
+        (d, gd)
+    }
+}
+
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
 /// maximum that is still negative, then bisected on both sides. `g` is 2π-periodic: the
@@ -234,70 +347,7 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
         *v = g(x(i));
     }
-    // The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
-    // the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
-    // end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
-    // when the false-position point stalls.
-    let bisect = |g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64| -> f64 {
-        let pos = glo > 0.0;
-        let mut flo = glo;
-        let mut fhi = g(hi);
-        if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
-            fhi = f64::NAN; // no usable values: plain bisection
-        }
-        let mut side = 0i32;
-        let mut iters = 0;
-        let mut slow = 0;
-        while hi - lo > 1e-13 {
-            iters += 1;
-            let w = hi - lo;
-            let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
-            if !(mid > lo && mid < hi) {
-                mid = 0.5 * (lo + hi);
-            }
-            let gm = g(mid);
-            if gm == 0.0 {
-                return mid;
-            }
-            if (gm > 0.0) == pos {
-                lo = mid;
-                flo = gm;
-                if side == -1 {
-                    fhi *= 0.5;
-                }
-                side = -1;
-            } else {
-                hi = mid;
-                fhi = gm;
-                if side == 1 {
-                    flo *= 0.5;
-                }
-                side = 1;
-            }
-            if !flo.is_finite() || !fhi.is_finite() {
-                fhi = f64::NAN;
-            }
-            // Two false-position steps in a row that did not halve the bracket: bisect once.
-            slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
-            if slow >= 2 && !fhi.is_nan() {
-                slow = 0;
-                let m2 = 0.5 * (lo + hi);
-                let g2 = g(m2);
-                if g2 == 0.0 {
-                    return m2;
-                }
-                if (g2 > 0.0) == pos {
-                    lo = m2;
-                    flo = g2;
-                } else {
-                    hi = m2;
-                    fhi = g2;
-                }
-                side = 0;
-            }
-        }
-        0.5 * (lo + hi)
-    };
+    let bisect = crossing;
     for i in 0..samples {
         let (g0, g1) = (vals[i], vals[i + 1]);
         if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
@@ -314,29 +364,7 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
-        let (mut a, mut b) = (x(i - 1), x(i) + 2.0 * PI / samples as f64);
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
-        let (mut gc, mut gd) = (g(c), g(d));
-        for _ in 0..40 {
-            if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
-                break;
-            }
-            if gc > gd {
-                b = d;
-                d = c;
-                gd = gc;
-                c = b - phi * (b - a);
-                gc = g(c);
-            } else {
-                a = c;
-                c = d;
-                gc = gd;
-                d = a + phi * (b - a);
-                gd = g(d);
-            }
-        }
-        let (peak, gp) = if gc > gd { (c, gc) } else { (d, gd) };
+        let (peak, gp) = golden_max(g, x(i - 1), x(i) + 2.0 * PI / samples as f64);
         if gp > 0.0 {
             out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
             out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
@@ -617,6 +645,204 @@ pub(crate) fn nearest_feasible(
     None
 }
 
+/// Steps of the march after which it gives up (the full boundaries decide).
+const MARCH_STEPS: usize = 64;
+
+/// Whether [`march_nearest`] can certify every limit of this limb and target: full pose,
+/// perpendicular shoulder and wrist axes, ball limits at those groups only.
+pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup) -> bool {
+    setup.r_last.is_some()
+        && matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7)
+        && perpendicular_axes(&s7.shoulder)
+        && perpendicular_axes(&s7.wrist)
+        && s7.shoulder.second_branch_beta.is_some()
+        && s7.wrist.second_branch_beta.is_some()
+        && h.limb(chain.limb).balls.iter().all(|b| matches!(chain.joints.iter().position(|&j| j == b.joints[0]), Some(0 | 4)))
+}
+
+/// The feasible ψ nearest `preferred` (known infeasible), by marching out from it on both
+/// sides, the nearer side first: at an infeasible ψ, a limit that one branch breaks stays
+/// broken until the next root of its equation (screen forms, hinge equations, twists, the
+/// swing cone's circumscribed circle: all closed form), so the march jumps there; the first
+/// feasible ψ reached (1e-9 past a root, as the intervals' inset) is the nearest. A few
+/// roots instead of the whole circle's boundaries. `Err`: a limit it cannot certify (a swing
+/// broken inside the cone's circumscribed circle, a singular group): the caller decides by
+/// the boundaries. `Ok(None)`: the circle is covered, no ψ is feasible.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn march_nearest(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    screens: &Screens,
+    seed: &[f64],
+    q: &mut [f64],
+    preferred: f64,
+) -> Result<Option<(f64, [f64; 7])>, &'static str> {
+    let p = wrap_angle(preferred);
+    // Distance marched on the + and − sides; p itself is known infeasible.
+    let mut t = [0.0f64; 2];
+    let mut at_p = [true; 2];
+    for _ in 0..MARCH_STEPS {
+        let side = (t[1] < t[0]) as usize;
+        if t[0] + t[1] >= 2.0 * PI {
+            return Ok(None);
+        }
+        let dir = if side == 0 { 1.0 } else { -1.0 };
+        let x = wrap_angle(p + dir * t[side]);
+        if !std::mem::take(&mut at_p[side]) && !s7.screened_out(screens, (0.5 * x).sin_cos()) {
+            if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None) {
+                return Ok(Some((x, vals)));
+            }
+        }
+        let mut span = f64::INFINITY;
+        for (ei, f) in screens.iter().enumerate() {
+            let Some(f) = f else { continue };
+            let s = match s7.screen_span(f, x, dir) {
+                Some(s) => s,
+                None => branch_span(s7, chain, h, setup, ei, x, dir, seed)?,
+            };
+            span = span.min(s);
+        }
+        if !(span > 0.0) {
+            return Err("no span"); // a branch the exact test rejected looks feasible here
+        }
+        t[side] += span + 1e-9;
+    }
+    Err("steps")
+}
+
+/// For an elbow branch with no solution at ψ (full pose target): how far in direction `dir`
+/// the first limit found broken stays broken. 0: nothing found broken; `Err`: not certain.
+#[allow(clippy::too_many_arguments)]
+fn branch_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, psi: f64, dir: f64, seed: &[f64]) -> Result<f64, &'static str> {
+    let fr = &setup.frames[ei];
+    let (Some(elbow), Some(r_last)) = (fr.elbow, setup.r_last) else { return Ok(f64::INFINITY) };
+    let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
+    let sign = s7.orbit_sign;
+    let (sh, ch) = (0.5 * sign * psi).sin_cos();
+    let turn = DQuat::from_xyzw(v.x * sh, v.y * sh, v.z * sh, ch);
+    let r_b2 = turn * r0;
+    let r_3last = fr.r0k3_inv * (turn.conjugate() * r_last);
+    // Each group's rotation as L·q(v, s·ψ)·R (quaternions), as in `boundaries`.
+    let m_inv = (r0 * k3).inverse();
+    for ball in &h.limb(chain.limb).balls {
+        let g = chain.joints.iter().position(|&j| j == ball.joints[0]);
+        let (rel, l, s, r) = match g {
+            Some(0) => (r_b2 * ball.rest.inverse(), DQuat::IDENTITY, sign, r0 * ball.rest.inverse()),
+            Some(4) => (r_3last * ball.rest.inverse(), m_inv, -sign, r_last * ball.rest.inverse()),
+            _ => return Err("ball elsewhere"),
+        };
+        match crate::limits::check_ball_rotation(ball, rel) {
+            Ok(()) => {}
+            Err(crate::limits::LimitViolation::Twist { .. }) => {
+                let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r);
+                // Where w changes sign the twist passes ±π: a change of the limit broken.
+                let mut span = trig_root_ahead(qc.w, qs.w, 0.0, 2.0 * s, psi, dir);
+                for lim in ball.twist {
+                    let (sl, cl) = (0.5 * lim).sin_cos();
+                    let a = ball.twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
+                    let b = ball.twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
+                    span = span.min(trig_root_ahead(a, b, 0.0, 2.0 * s, psi, dir));
+                }
+                return Ok(span);
+            }
+            Err(_) => {
+                // Swing: rel·t = R(ax, s·ψ)·w = P + cos ψ·Q + sin ψ·S. Beyond the cone's
+                // circumscribed circle (cos θ = t·rel·t, a form in ψ, below the largest
+                // half-axis' cosine) it stays broken until the circle; inside, the margin is
+                // followed as the boundaries do (samples a 48th of a turn apart, hidden peaks,
+                // false position).
+                let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+                let t = ball.twist_axis;
+                let (ax, w) = if g == Some(0) { (v, r0 * (ball.rest.inverse() * t)) } else { (m_inv * v, m_inv * (r_last * (ball.rest.inverse() * t))) };
+                let pp = ax * ax.dot(w);
+                let (qq, ss) = (w - pp, ax.cross(w) * s);
+                if a_max < PI && t.dot(rel * t) < a_max.cos() {
+                    return Ok(trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir));
+                }
+                let mut margin = |tau: f64| {
+                    let (sp, cp) = (psi + dir * tau).sin_cos();
+                    let m = pp + qq * cp + ss * sp;
+                    let n = t.cross(m);
+                    let sl = n.length();
+                    let swing = if sl > 1e-300 { n * (sl.atan2(t.dot(m)) / sl) } else { DVec3::ZERO };
+                    1.0 - swing_ellipse_value(ball, swing).0
+                };
+                return Ok(margin_span(&mut margin));
+            }
+        }
+    }
+    // Hinges: a group without an in-range Euler branch stays so until a joint that breaks its
+    // range on some branch reaches one of its limits (or the group turns singular, a root of
+    // the outer joints' equations).
+    for g in 0..2 {
+        let (group, r, off) = if g == 0 { (&s7.shoulder, r_b2, 0) } else { (&s7.wrist, r_3last, 4) };
+        let (sols, ns) = group.solve(r, seed[off]);
+        if ns != 2 {
+            return Err("singular");
+        }
+        let mut broken = [false; 3];
+        let mut ok = false;
+        for sol in &sols {
+            let mut c = [0.0; 7];
+            c[off..off + 3].copy_from_slice(sol);
+            c[3] = elbow;
+            match chain.fit_hinges_range(&mut c, seed, off..off + 3) {
+                Ok(()) => ok = true,
+                Err(crate::limits::LimitViolation::Hinge { joint, .. }) => match chain.joints.iter().position(|&j| j == joint) {
+                    Some(k) if (off..off + 3).contains(&k) => broken[k - off] = true,
+                    _ => return Err("hinge"),
+                },
+                Err(_) => return Err("hinge"),
+            }
+        }
+        if ok {
+            continue;
+        }
+        let n = if g == 0 {
+            LinearRotation::new(DMat3::from_quat(group.pre.inverse()), v, sign, DMat3::from_quat(r0 * group.post.inverse()))
+        } else {
+            LinearRotation::new(DMat3::from_quat(group.pre.inverse() * m_inv), v, -sign, DMat3::from_quat(r_last * group.post.inverse()))
+        };
+        let e = &s7.hinge_eqs[g];
+        let mut span = f64::INFINITY;
+        for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
+            if broken[k] || (broken[1] && k != 1) {
+                span = span.min(trig_root_ahead(u.dot(n.nc * w), u.dot(n.ns * w), u.dot(n.n0 * w) - rr, 1.0, psi, dir));
+            }
+        }
+        return Ok(span);
+    }
+    Ok(0.0)
+}
+
+/// How far ahead `g` (negative at 0) first turns positive, as [`sampled_roots`] would see it:
+/// samples a 48th of a turn apart, each sampled local maximum close below zero searched for a
+/// hidden peak, the crossing refined by false position. ∞: negative over the whole turn.
+fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
+    let step = 2.0 * PI / SWING_SAMPLES as f64;
+    let (mut prev, mut cur) = (g(-step), (0.0, g(0.0)));
+    for k in 1..=SWING_SAMPLES {
+        let tau = k as f64 * step;
+        let gk = g(tau);
+        if gk > 0.0 {
+            return crossing(g, cur.0, tau, cur.1);
+        }
+        if cur.1 >= prev && cur.1 >= gk && cur.1 > -HIDDEN_PEAK && cur.1.is_finite() {
+            let left = (cur.0 - step).max(0.0);
+            let (peak, gp) = golden_max(g, left, tau);
+            if gp > 0.0 {
+                let gl = g(left);
+                return crossing(g, left, peak, gl);
+            }
+        }
+        prev = cur.1;
+        cur = (tau, gk);
+    }
+    f64::INFINITY
+}
+
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
@@ -765,6 +991,64 @@ mod tests {
         // Across the seam: from ψ₀ = 3.1, +2 steps is −π + 0.0584.
         let found = search_orbit(3.1, step, &mut |psi, _| (-3.1..-3.0).contains(&psi)).unwrap();
         assert!((found - wrap_angle(3.2)).abs() < 1e-12);
+    }
+
+    /// The march finds the feasible ψ nearest the preferred one that the full boundaries
+    /// find (or none when they find none), on FK-made targets of every 7-DOF human limb, with
+    /// preferred ψ that break a limit; it gives up on few.
+    #[test]
+    fn march_agrees_with_the_boundaries() {
+        let h = Humanoid::builtin("human").unwrap();
+        let ik = crate::ik::BodyIk::new(&h).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut marched, mut gave_up, mut none) = (0, 0, 0);
+        let mut reasons = std::collections::BTreeMap::new();
+        for limb in LimbName::ALL {
+            let chain = ik.chain(limb);
+            let s7 = chain.spherical.as_ref().unwrap();
+            let l = h.limb(limb);
+            for _ in 0..3000 {
+                let mut q = h.standing.clone();
+                for &j in &l.joints {
+                    let jt = &h.joints[j];
+                    q[crate::model::ROOT_NQ + j] = rng.random_range(jt.lower.max(-PI)..=jt.upper.min(PI));
+                }
+                if l.balls.iter().any(|b| crate::limits::check_ball(&h, b, &q).is_err()) {
+                    continue;
+                }
+                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let mut seed = [0.0; 7];
+                chain.read(&h.standing, &mut seed);
+                let mut q = h.standing.clone();
+                let setup = s7.setup(chain, &target, &seed).unwrap();
+                let screens = s7.screens(chain, &setup);
+                let preferred = rng.random_range(-PI..PI);
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None).is_ok() {
+                    continue;
+                }
+                assert!(march_applies(s7, chain, &h, &setup));
+                let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred) {
+                    Err(why) => {
+                        gave_up += 1;
+                        *reasons.entry(why).or_insert(0) += 1;
+                    }
+                    Ok(m) => {
+                        marched += 1;
+                        none += m.is_none() as usize;
+                        let d = |x: f64| wrap_angle(x - preferred).abs();
+                        match (m, full) {
+                            (None, None) => {}
+                            (Some((a, _)), Some(b)) => assert!((d(a) - d(b)).abs() < 1e-8, "{limb:?}: march {a} vs boundaries {b} from {preferred}"),
+                            (m, f) => panic!("{limb:?}: march {:?} vs boundaries {f:?} from {preferred}", m.map(|m| m.0)),
+                        }
+                    }
+                }
+                assert_eq!(q, h.standing);
+            }
+        }
+        println!("marched {marched}, gave up {gave_up} {reasons:?}, none {none}");
+        assert!(gave_up * 5 < marched, "marched {marched}, gave up {gave_up}");
     }
 
     /// A positive island narrower than the sample step, just past π: found across the seam.

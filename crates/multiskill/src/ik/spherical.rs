@@ -449,6 +449,13 @@ impl Spherical7 {
                     Err(_) => {}
                 }
                 let screens = self.screens(chain, &setup);
+                if super::orbit::march_applies(self, chain, h, &setup) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred) {
+                        Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
+                        Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
+                        Err(_) => {}
+                    }
+                }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
@@ -612,6 +619,63 @@ impl Spherical7 {
             }
         }
         false
+    }
+
+    /// For a ψ that [`Spherical7::rejects`] on this branch: how far from ψ, in direction `dir`
+    /// (±1), the first test that rejects it keeps rejecting (the next root of its form; ∞:
+    /// none). `None`: not rejected. Every test's rejected set is bounded by roots of forms in φ.
+    pub(super) fn screen_span(&self, f: &ScreenForms, psi: f64, dir: f64) -> Option<f64> {
+        use super::orbit::trig_root_ahead as ahead;
+        let sg = self.orbit_sign;
+        let (sh, ch) = (0.5 * sg * psi).sin_cos();
+        let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+        let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        // Where the form equals `thr` (ψ = sign·φ).
+        let until = |f: &[f64; 3], thr: f64| ahead(f[1], f[2], f[0] - thr, sg, psi, dir);
+        for (g, forms) in f.groups.iter().enumerate() {
+            let val = at(&forms[0]);
+            let (lo, hi) = self.mid_range[g];
+            if val < lo - SCREEN_SLACK {
+                return Some(until(&forms[0], lo - SCREEN_SLACK));
+            }
+            if val > hi + SCREEN_SLACK {
+                return Some(until(&forms[0], hi + SCREEN_SLACK));
+            }
+        }
+        for ((b, swing), tw) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+            if at(swing) < b.cos_out - SCREEN_SLACK {
+                return Some(until(swing, b.cos_out - SCREEN_SLACK));
+            }
+            let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
+            let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+            // In the half angle x = φ/2: p − w·T (one limit) and w (whose sign change swaps
+            // the limit tested) are A·cos x + B·sin x.
+            let w_zero = ahead(tw[0], tw[1], 0.0, 2.0 * sg, psi, dir);
+            for (k, t) in b.twist_tan.iter().enumerate() {
+                if (k == 0 && p < w * t) || (k == 1 && p > w * t) {
+                    return Some(ahead(tw[2] - t * tw[0], tw[3] - t * tw[1], 0.0, 2.0 * sg, psi, dir).min(w_zero));
+                }
+            }
+        }
+        for (g, forms) in f.groups.iter().enumerate() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate() {
+                let Some(r) = range else { continue };
+                let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
+                if r.excludes(at(fx), at(fy)) {
+                    // The excluded double cone is bounded by two lines through the origin:
+                    // yr·h₀ = ±xr·h₁, each a combination of the two forms.
+                    let ((cm, sm), (h0, h1)) = (r.mid, r.half);
+                    let mut span = f64::INFINITY;
+                    for s in [1.0, -1.0] {
+                        let (kx, ky) = (-sm * h0 - s * cm * h1, cm * h0 - s * sm * h1);
+                        let l = [kx * fx[0] + ky * fy[0], kx * fx[1] + ky * fy[1], kx * fx[2] + ky * fy[2]];
+                        span = span.min(until(&l, 0.0));
+                    }
+                    return Some(span);
+                }
+            }
+        }
+        None
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -787,20 +851,24 @@ impl Spherical7 {
         wrist_first: Option<&mut bool>,
     ) -> IkResult {
         match self.best_at(chain, h, setup, psi, seed, q, wrist_first) {
-            Ok(vals) => {
-                for (k, &j) in chain.joints.iter().enumerate() {
-                    q[crate::model::ROOT_NQ + j] = vals[k];
-                }
-                if !accept(q) {
-                    for (k, &j) in chain.joints.iter().enumerate() {
-                        q[crate::model::ROOT_NQ + j] = seed[k];
-                    }
-                    return Err(IkFailure::Unsupported("rejected by the acceptance test"));
-                }
-                Ok(IkSolution { psi: Some(psi), shortfall: setup.shortfall, iterations: 0 })
-            }
+            Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
             Err(f) => Err(f),
         }
+    }
+
+    /// Writes a valid solution at ψ into q, unless `accept` vetoes it (then q keeps the seed).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn commit(&self, chain: &LimbChain, setup: &Setup, psi: f64, vals: &[f64; 7], seed: &[f64], q: &mut [f64], accept: &mut dyn FnMut(&[f64]) -> bool) -> IkResult {
+        for (k, &j) in chain.joints.iter().enumerate() {
+            q[crate::model::ROOT_NQ + j] = vals[k];
+        }
+        if !accept(q) {
+            for (k, &j) in chain.joints.iter().enumerate() {
+                q[crate::model::ROOT_NQ + j] = seed[k];
+            }
+            return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+        }
+        Ok(IkSolution { psi: Some(psi), shortfall: setup.shortfall, iterations: 0 })
     }
 
     /// The setup's elbow frames, with those it leaves out (an elbow outside its range)
