@@ -657,7 +657,8 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
         && perpendicular_axes(&s7.wrist)
         && s7.shoulder.second_branch_beta.is_some()
         && s7.wrist.second_branch_beta.is_some()
-        && h.limb(chain.limb).balls.iter().all(|b| matches!(chain.joints.iter().position(|&j| j == b.joints[0]), Some(0 | 4)))
+        && s7.n_balls == h.limb(chain.limb).balls.len()
+        && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
 }
 
 /// The feasible ψ nearest `preferred` (known infeasible), by marching out from it on both
@@ -698,8 +699,8 @@ pub(crate) fn march_nearest(
         let mut span = f64::INFINITY;
         for (ei, f) in screens.iter().enumerate() {
             let Some(f) = f else { continue };
-            let s = match s7.screen_span(f, x, dir) {
-                Some(s) => s,
+            let s = match s7.screen_reason(f, x) {
+                Some(broken) => span_of(s7, chain, h, setup, ei, broken, x, dir),
                 None => branch_span(s7, chain, h, setup, ei, x, dir, seed)?,
             };
             span = span.min(s);
@@ -712,55 +713,115 @@ pub(crate) fn march_nearest(
     Err("steps")
 }
 
-/// For an elbow branch with no solution at ψ (full pose target): how far in direction `dir`
-/// the first limit found broken stays broken. 0: nothing found broken; `Err`: not certain.
+/// A limit that an elbow branch breaks at some ψ.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Broken {
+    /// No Euler branch of the group (0 shoulder, 1 wrist) has its joints in range; `joints`:
+    /// those out of range on some branch.
+    Hinges { group: usize, joints: [bool; 3] },
+    /// The twist of the limb's ball `i`.
+    Twist(usize),
+    /// The swing of ball `i`, beyond its cone's circumscribed circle.
+    Circle(usize),
+}
+
+/// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays
+/// broken: the next root of its equations, all closed form.
+#[allow(clippy::too_many_arguments)]
+fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, broken: Broken, psi: f64, dir: f64) -> f64 {
+    let fr = &setup.frames[ei];
+    let r_last = setup.r_last.unwrap_or(DQuat::IDENTITY);
+    let (v, r0, m_inv, sign) = (fr.v, fr.r0, fr.r0k3_inv, s7.orbit_sign);
+    // A ball's rotation as L·q(v, s·ψ)·R.
+    let ball_terms = |i: usize| {
+        let ball = &h.limb(chain.limb).balls[i];
+        if s7.balls[i].group == Some(0) {
+            (ball, DQuat::IDENTITY, sign, r0 * ball.rest.inverse())
+        } else {
+            (ball, m_inv, -sign, r_last * ball.rest.inverse())
+        }
+    };
+    match broken {
+        Broken::Hinges { group, joints } => {
+            let t = if group == 0 { &s7.shoulder } else { &s7.wrist };
+            let n = if group == 0 {
+                LinearRotation::new(DMat3::from_quat(t.pre.inverse()), v, sign, DMat3::from_quat(r0 * t.post.inverse()))
+            } else {
+                LinearRotation::new(DMat3::from_quat(t.pre.inverse() * m_inv), v, -sign, DMat3::from_quat(r_last * t.post.inverse()))
+            };
+            // A middle joint out of range on both branches: the outer joints' equations too
+            // (their roots include where the group turns singular).
+            let e = &s7.hinge_eqs[group];
+            let mut span = f64::INFINITY;
+            for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
+                if joints[k] || joints[1] {
+                    span = span.min(trig_root_ahead(u.dot(n.nc * w), u.dot(n.ns * w), u.dot(n.n0 * w) - rr, 1.0, psi, dir));
+                }
+            }
+            span
+        }
+        Broken::Twist(i) => {
+            let (ball, l, s, r) = ball_terms(i);
+            let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r);
+            // Where w changes sign the twist passes ±π: a change of the limit broken.
+            let mut span = trig_root_ahead(qc.w, qs.w, 0.0, 2.0 * s, psi, dir);
+            for lim in ball.twist {
+                let (sl, cl) = (0.5 * lim).sin_cos();
+                let a = ball.twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
+                let b = ball.twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
+                span = span.min(trig_root_ahead(a, b, 0.0, 2.0 * s, psi, dir));
+            }
+            span
+        }
+        Broken::Circle(i) => {
+            let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+            let t = ball.twist_axis;
+            let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+            trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir)
+        }
+    }
+}
+
+/// Ball `i`'s `rel·t = R(ax, s·ψ)·w` on branch `ei` as `P + cos ψ·Q + sin ψ·S`.
+fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &Setup, ei: usize, i: usize) -> (DVec3, DVec3, DVec3, &'a crate::model::BallLimit) {
+    let fr = &setup.frames[ei];
+    let ball = &h.limb(chain.limb).balls[i];
+    let t = ball.twist_axis;
+    let (ax, w, s) = if s7.balls[i].group == Some(0) {
+        (fr.v, fr.r0 * (ball.rest.inverse() * t), s7.orbit_sign)
+    } else {
+        let r_last = setup.r_last.unwrap_or(DQuat::IDENTITY);
+        (fr.r0k3_inv * fr.v, fr.r0k3_inv * (r_last * (ball.rest.inverse() * t)), -s7.orbit_sign)
+    };
+    let pp = ax * ax.dot(w);
+    (pp, w - pp, ax.cross(w) * s, ball)
+}
+
+/// For an elbow branch with no solution at ψ (full pose target) that the screen let through:
+/// how far in direction `dir` the first limit found broken stays broken. `Err`: nothing found
+/// broken, or a singular group.
 #[allow(clippy::too_many_arguments)]
 fn branch_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, psi: f64, dir: f64, seed: &[f64]) -> Result<f64, &'static str> {
     let fr = &setup.frames[ei];
     let (Some(elbow), Some(r_last)) = (fr.elbow, setup.r_last) else { return Ok(f64::INFINITY) };
-    let (v, r0, k3) = (fr.v, fr.r0, fr.k3);
     let sign = s7.orbit_sign;
     let (sh, ch) = (0.5 * sign * psi).sin_cos();
-    let turn = DQuat::from_xyzw(v.x * sh, v.y * sh, v.z * sh, ch);
-    let r_b2 = turn * r0;
+    let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
+    let r_b2 = turn * fr.r0;
     let r_3last = fr.r0k3_inv * (turn.conjugate() * r_last);
-    // Each group's rotation as L·q(v, s·ψ)·R (quaternions), as in `boundaries`.
-    let m_inv = (r0 * k3).inverse();
-    for ball in &h.limb(chain.limb).balls {
-        let g = chain.joints.iter().position(|&j| j == ball.joints[0]);
-        let (rel, l, s, r) = match g {
-            Some(0) => (r_b2 * ball.rest.inverse(), DQuat::IDENTITY, sign, r0 * ball.rest.inverse()),
-            Some(4) => (r_3last * ball.rest.inverse(), m_inv, -sign, r_last * ball.rest.inverse()),
-            _ => return Err("ball elsewhere"),
-        };
+    for (i, ball) in h.limb(chain.limb).balls.iter().enumerate() {
+        let rel = if s7.balls[i].group == Some(0) { r_b2 * ball.rest.inverse() } else { r_3last * ball.rest.inverse() };
         match crate::limits::check_ball_rotation(ball, rel) {
             Ok(()) => {}
-            Err(crate::limits::LimitViolation::Twist { .. }) => {
-                let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r);
-                // Where w changes sign the twist passes ±π: a change of the limit broken.
-                let mut span = trig_root_ahead(qc.w, qs.w, 0.0, 2.0 * s, psi, dir);
-                for lim in ball.twist {
-                    let (sl, cl) = (0.5 * lim).sin_cos();
-                    let a = ball.twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
-                    let b = ball.twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
-                    span = span.min(trig_root_ahead(a, b, 0.0, 2.0 * s, psi, dir));
-                }
-                return Ok(span);
-            }
+            Err(crate::limits::LimitViolation::Twist { .. }) => return Ok(span_of(s7, chain, h, setup, ei, Broken::Twist(i), psi, dir)),
             Err(_) => {
-                // Swing: rel·t = R(ax, s·ψ)·w = P + cos ψ·Q + sin ψ·S. Beyond the cone's
-                // circumscribed circle (cos θ = t·rel·t, a form in ψ, below the largest
-                // half-axis' cosine) it stays broken until the circle; inside, the margin is
-                // followed as the boundaries do (samples a 48th of a turn apart, hidden peaks,
-                // false position).
                 let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
                 let t = ball.twist_axis;
-                let (ax, w) = if g == Some(0) { (v, r0 * (ball.rest.inverse() * t)) } else { (m_inv * v, m_inv * (r_last * (ball.rest.inverse() * t))) };
-                let pp = ax * ax.dot(w);
-                let (qq, ss) = (w - pp, ax.cross(w) * s);
                 if a_max < PI && t.dot(rel * t) < a_max.cos() {
-                    return Ok(trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir));
+                    return Ok(span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir));
                 }
+                // Inside the circle: the margin followed as the boundaries sample it.
+                let (pp, qq, ss, _) = swing_terms(s7, chain, h, setup, ei, i);
                 let mut margin = |tau: f64| {
                     let (sp, cp) = (psi + dir * tau).sin_cos();
                     let m = pp + qq * cp + ss * sp;
@@ -774,15 +835,14 @@ fn branch_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, 
         }
     }
     // Hinges: a group without an in-range Euler branch stays so until a joint that breaks its
-    // range on some branch reaches one of its limits (or the group turns singular, a root of
-    // the outer joints' equations).
-    for g in 0..2 {
-        let (group, r, off) = if g == 0 { (&s7.shoulder, r_b2, 0) } else { (&s7.wrist, r_3last, 4) };
-        let (sols, ns) = group.solve(r, seed[off]);
+    // range on some branch reaches one of its limits.
+    for group in 0..2 {
+        let (t, r, off) = if group == 0 { (&s7.shoulder, r_b2, 0) } else { (&s7.wrist, r_3last, 4) };
+        let (sols, ns) = t.solve(r, seed[off]);
         if ns != 2 {
             return Err("singular");
         }
-        let mut broken = [false; 3];
+        let mut joints = [false; 3];
         let mut ok = false;
         for sol in &sols {
             let mut c = [0.0; 7];
@@ -791,30 +851,17 @@ fn branch_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, 
             match chain.fit_hinges_range(&mut c, seed, off..off + 3) {
                 Ok(()) => ok = true,
                 Err(crate::limits::LimitViolation::Hinge { joint, .. }) => match chain.joints.iter().position(|&j| j == joint) {
-                    Some(k) if (off..off + 3).contains(&k) => broken[k - off] = true,
+                    Some(k) if (off..off + 3).contains(&k) => joints[k - off] = true,
                     _ => return Err("hinge"),
                 },
                 Err(_) => return Err("hinge"),
             }
         }
-        if ok {
-            continue;
+        if !ok {
+            return Ok(span_of(s7, chain, h, setup, ei, Broken::Hinges { group, joints }, psi, dir));
         }
-        let n = if g == 0 {
-            LinearRotation::new(DMat3::from_quat(group.pre.inverse()), v, sign, DMat3::from_quat(r0 * group.post.inverse()))
-        } else {
-            LinearRotation::new(DMat3::from_quat(group.pre.inverse() * m_inv), v, -sign, DMat3::from_quat(r_last * group.post.inverse()))
-        };
-        let e = &s7.hinge_eqs[g];
-        let mut span = f64::INFINITY;
-        for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
-            if broken[k] || (broken[1] && k != 1) {
-                span = span.min(trig_root_ahead(u.dot(n.nc * w), u.dot(n.ns * w), u.dot(n.n0 * w) - rr, 1.0, psi, dir));
-            }
-        }
-        return Ok(span);
     }
-    Ok(0.0)
+    Err("nothing broken")
 }
 
 /// How far ahead `g` (negative at 0) first turns positive, as [`sampled_roots`] would see it:

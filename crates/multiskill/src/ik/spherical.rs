@@ -621,57 +621,36 @@ impl Spherical7 {
         false
     }
 
-    /// For a ψ that [`Spherical7::rejects`] on this branch: how far from ψ, in direction `dir`
-    /// (±1), the first test that rejects it keeps rejecting (the next root of its form; ∞:
-    /// none). `None`: not rejected. Every test's rejected set is bounded by roots of forms in φ.
-    pub(super) fn screen_span(&self, f: &ScreenForms, psi: f64, dir: f64) -> Option<f64> {
-        use super::orbit::trig_root_ahead as ahead;
-        let sg = self.orbit_sign;
-        let (sh, ch) = (0.5 * sg * psi).sin_cos();
+    /// Which limit [`Spherical7::rejects`] finds broken at ψ on this branch (the first test that
+    /// rejects, as the exact limit it implies broken); `None`: not rejected.
+    pub(super) fn screen_reason(&self, f: &ScreenForms, psi: f64) -> Option<super::orbit::Broken> {
+        use super::orbit::Broken;
+        let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
-        // Where the form equals `thr` (ψ = sign·φ).
-        let until = |f: &[f64; 3], thr: f64| ahead(f[1], f[2], f[0] - thr, sg, psi, dir);
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
-            if val < lo - SCREEN_SLACK {
-                return Some(until(&forms[0], lo - SCREEN_SLACK));
-            }
-            if val > hi + SCREEN_SLACK {
-                return Some(until(&forms[0], hi + SCREEN_SLACK));
+            if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
+                return Some(Broken::Hinges { group: g, joints: [false, true, false] });
             }
         }
-        for ((b, swing), tw) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+        for (i, ((b, swing), tw)) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls).enumerate() {
             if at(swing) < b.cos_out - SCREEN_SLACK {
-                return Some(until(swing, b.cos_out - SCREEN_SLACK));
+                return Some(Broken::Circle(i));
             }
             let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
             let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
-            // In the half angle x = φ/2: p − w·T (one limit) and w (whose sign change swaps
-            // the limit tested) are A·cos x + B·sin x.
-            let w_zero = ahead(tw[0], tw[1], 0.0, 2.0 * sg, psi, dir);
-            for (k, t) in b.twist_tan.iter().enumerate() {
-                if (k == 0 && p < w * t) || (k == 1 && p > w * t) {
-                    return Some(ahead(tw[2] - t * tw[0], tw[3] - t * tw[1], 0.0, 2.0 * sg, psi, dir).min(w_zero));
-                }
+            if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
+                return Some(Broken::Twist(i));
             }
         }
         for (g, forms) in f.groups.iter().enumerate() {
             for (j, range) in self.outer_ranges[g].iter().enumerate() {
-                let Some(r) = range else { continue };
-                let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
-                if r.excludes(at(fx), at(fy)) {
-                    // The excluded double cone is bounded by two lines through the origin:
-                    // yr·h₀ = ±xr·h₁, each a combination of the two forms.
-                    let ((cm, sm), (h0, h1)) = (r.mid, r.half);
-                    let mut span = f64::INFINITY;
-                    for s in [1.0, -1.0] {
-                        let (kx, ky) = (-sm * h0 - s * cm * h1, cm * h0 - s * sm * h1);
-                        let l = [kx * fx[0] + ky * fy[0], kx * fx[1] + ky * fy[1], kx * fx[2] + ky * fy[2]];
-                        span = span.min(until(&l, 0.0));
+                if let Some(r) = range {
+                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
+                        return Some(Broken::Hinges { group: g, joints: [j == 0, false, j == 1] });
                     }
-                    return Some(span);
                 }
             }
         }
