@@ -691,9 +691,12 @@ pub(crate) fn march_nearest(
         }
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
-        if !std::mem::take(&mut at_p[side]) && !s7.screened_out(screens, (0.5 * x).sin_cos()) {
-            if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None) {
-                return Ok(Some((x, vals)));
+        if !std::mem::take(&mut at_p[side]) {
+            let skip = s7.screened(screens, (0.5 * x).sin_cos());
+            if skip != [true; 2] {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip) {
+                    return Ok(Some((x, vals)));
+                }
             }
         }
         let mut span = f64::INFINITY;
@@ -893,7 +896,8 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    !s7.screened_out(screens, (0.5 * psi).sin_cos()) && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
+    let skip = s7.screened(screens, (0.5 * psi).sin_cos());
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -1070,7 +1074,7 @@ mod tests {
                 let setup = s7.setup(chain, &target, &seed).unwrap();
                 let screens = s7.screens(chain, &setup);
                 let preferred = rng.random_range(-PI..PI);
-                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None).is_ok() {
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2]).is_ok() {
                     continue;
                 }
                 assert!(march_applies(s7, chain, &h, &setup));

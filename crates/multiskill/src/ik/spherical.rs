@@ -408,7 +408,7 @@ impl Spherical7 {
         chain.read(q, &mut seed);
         let setup = self.setup(chain, target, &seed)?;
         match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
@@ -419,11 +419,12 @@ impl Spherical7 {
                 let mut found = None;
                 let screens = self.screens(chain, &setup);
                 super::orbit::search_orbit(preferred, step, &mut |psi, half| {
-                    if self.screened_out(&screens, half) {
+                    let skip = self.screened(&screens, half);
+                    if skip == [true; 2] {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
                         return false;
                     }
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip) {
                         Ok(sol) => {
                             found = Some(sol);
                             true
@@ -441,7 +442,7 @@ impl Spherical7 {
             }
             OrbitChoice::Intervals { preferred } => {
                 // The preferred ψ itself first: when it is feasible nothing else is needed.
-                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None);
+                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None, [false; 2]);
                 match first {
                     // Feasible (and accepted, or vetoed by the acceptance test: then the
                     // nearest feasible ψ is this one again, vetoed again).
@@ -458,7 +459,7 @@ impl Spherical7 {
                 }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
                 }
             }
         }
@@ -535,8 +536,16 @@ impl Spherical7 {
     /// cos) of ψ/2, up to a common sign.
     #[inline]
     pub(super) fn screened_out(&self, screens: &Screens, half: (f64, f64)) -> bool {
+        self.screened(screens, half) == [true; 2]
+    }
+
+    /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution).
+    #[inline]
+    pub(super) fn screened(&self, screens: &Screens, half: (f64, f64)) -> [bool; 2] {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
-        screens.iter().all(|f| f.as_ref().is_none_or(|f| self.rejects(f, ch, sh)))
+        let out0 = screens[0].as_ref().is_none_or(|f| self.rejects(f, ch, sh));
+        let out1 = screens[1].as_ref().is_none_or(|f| self.rejects(f, ch, sh));
+        [out0, out1]
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
@@ -676,6 +685,7 @@ impl Spherical7 {
         seed: &[f64],
         q: &mut [f64],
         mut wrist_first: Option<&mut bool>,
+        skip: [bool; 2],
     ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
         let balls = &h.limb(chain.limb).balls;
@@ -688,8 +698,13 @@ impl Spherical7 {
             }
         };
         let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+        let half = (0.5 * self.orbit_sign * psi).sin_cos();
         'elbow: for (ei, &theta) in elbows.iter().enumerate().take(ne) {
             let fr = &setup.frames[ei];
+            if skip[ei] && fr.elbow.is_some() {
+                fail(IkFailure::NoFeasibleOrbit, &mut failure);
+                continue; // the screen found a limit broken
+            }
             let mut vals = [0.0; 7];
             // The elbow hinge (mapped into its range once per target).
             match fr.elbow {
@@ -703,7 +718,7 @@ impl Spherical7 {
                 }
             }
             // Only the turn about v depends on ψ.
-            let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
+            let (sh, ch) = half;
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
             let r_b2 = turn * fr.r0;
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
@@ -828,8 +843,9 @@ impl Spherical7 {
         q: &mut [f64],
         accept: &mut dyn FnMut(&[f64]) -> bool,
         wrist_first: Option<&mut bool>,
+        skip: [bool; 2],
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q, wrist_first) {
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip) {
             Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
             Err(f) => Err(f),
         }
@@ -1154,7 +1170,7 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
-                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None).is_ok();
+                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2]).is_ok();
                     let passed = !s7.screened_out(&screens, (0.5 * psi).sin_cos());
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
                     if ok {
