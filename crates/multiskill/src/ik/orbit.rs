@@ -14,7 +14,7 @@
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{ElbowFrame, Screens, Setup, Spherical7};
+use super::spherical::{ElbowFrame, Screens, Setup, Spherical7, Why};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{swing_ellipse_value, swing_twist};
@@ -81,7 +81,17 @@ pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f
     }
     let base = b.atan2(a);
     let d = (-c / rr).clamp(-1.0, 1.0).acos();
-    let ahead = |r: f64| (dir * (r * scale - x)).rem_euclid(2.0 * PI);
+    // Into [0, 2π) by whole turns (a few at most; rem_euclid is a library call).
+    let ahead = |r: f64| {
+        let mut d = dir * (r * scale - x);
+        while d < 0.0 {
+            d += 2.0 * PI;
+        }
+        while d >= 2.0 * PI {
+            d -= 2.0 * PI;
+        }
+        d
+    };
     ahead(base + d).min(ahead(base - d))
 }
 
@@ -244,10 +254,16 @@ fn grid_sin_cos(psi: f64) -> (f64, f64) {
 /// the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
 /// end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
 /// when the false-position point stalls.
-fn crossing(g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64) -> f64 {
+fn crossing(g: &mut dyn FnMut(f64) -> f64, lo: f64, hi: f64, glo: f64) -> f64 {
+    let ghi = g(hi);
+    crossing_from(g, lo, hi, glo, ghi)
+}
+
+/// [`crossing`] with g(hi) known.
+fn crossing_from(g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64, ghi: f64) -> f64 {
     let pos = glo > 0.0;
     let mut flo = glo;
-    let mut fhi = g(hi);
+    let mut fhi = ghi;
     if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
         fhi = f64::NAN; // no usable values: plain bisection
     }
@@ -306,14 +322,22 @@ fn crossing(g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64) -
 }
 
 /// The maximum of `g` on [a, b] by golden section, stopping as soon as a positive value is
-/// seen (a hidden island found) or the bracket is below 1e-9: (where, value).
-fn golden_max(g: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+/// seen (a hidden island found) or the bracket is below 1e-9: (where, value). With `window`,
+/// also once the smoothness [`HIDDEN_PEAK`] assumes (a peak at most that far above any value
+/// within `window` of it, so at most HIDDEN_PEAK·(w/window)² above a value w away) leaves
+/// the peak below zero.
+fn golden_max(g: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64, window: Option<f64>) -> (f64, f64) {
     let phi = 0.5 * (5f64.sqrt() - 1.0);
     let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
     let (mut gc, mut gd) = (g(c), g(d));
     for _ in 0..40 {
         if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
             break;
+        }
+        if let Some(wd) = window {
+            if gc.max(gd) + HIDDEN_PEAK * ((b - a) / wd).powi(2) < 0.0 {
+                break;
+            }
         }
         if gc > gd {
             b = d;
@@ -364,7 +388,7 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
-        let (peak, gp) = golden_max(g, x(i - 1), x(i) + 2.0 * PI / samples as f64);
+        let (peak, gp) = golden_max(g, x(i - 1), x(i) + 2.0 * PI / samples as f64, None);
         if gp > 0.0 {
             out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
             out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
@@ -661,14 +685,14 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
         && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
 }
 
-/// The feasible ψ nearest `preferred` (known infeasible), by marching out from it on both
-/// sides, the nearer side first: at an infeasible ψ, a limit that one branch breaks stays
-/// broken until the next root of its equation (screen forms, hinge equations, twists, the
-/// swing cone's circumscribed circle: all closed form), so the march jumps there; the first
-/// feasible ψ reached (1e-9 past a root, as the intervals' inset) is the nearest. A few
-/// roots instead of the whole circle's boundaries. `Err`: a limit it cannot certify (a swing
-/// broken inside the cone's circumscribed circle, a singular group): the caller decides by
-/// the boundaries. `Ok(None)`: the circle is covered, no ψ is feasible.
+/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch),
+/// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
+/// that one branch breaks stays broken until the next root of its equation (hinge equations,
+/// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
+/// margin is followed as the boundaries sample it), so the march jumps there; the first
+/// feasible ψ reached (1e-9 past a root, as the intervals' inset) is the nearest. A few roots
+/// instead of the whole circle's boundaries. `Err`: a limit it cannot follow (a singular
+/// group): the caller decides by the boundaries. `Ok(None)`: no ψ is feasible.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn march_nearest(
     s7: &Spherical7,
@@ -679,9 +703,10 @@ pub(crate) fn march_nearest(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
+    why_p: [Why; 2],
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
     let p = wrap_angle(preferred);
-    // Distance marched on the + and − sides; p itself is known infeasible.
+    // Distance marched on the + and − sides.
     let mut t = [0.0f64; 2];
     let mut at_p = [true; 2];
     for _ in 0..MARCH_STEPS {
@@ -691,25 +716,38 @@ pub(crate) fn march_nearest(
         }
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
-        if !std::mem::take(&mut at_p[side]) {
+        let (why, skip) = if std::mem::take(&mut at_p[side]) {
+            (why_p, [false; 2])
+        } else {
             let skip = s7.screened(screens, (0.5 * x).sin_cos());
+            let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
-                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip) {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(&mut why)) {
                     return Ok(Some((x, vals)));
                 }
             }
-        }
+            (why, skip)
+        };
         let mut span = f64::INFINITY;
         for (ei, f) in screens.iter().enumerate() {
             let Some(f) = f else { continue };
-            let s = match s7.screen_reason(f, x) {
-                Some(broken) => span_of(s7, chain, h, setup, ei, broken, x, dir),
-                None => branch_span(s7, chain, h, setup, ei, x, dir, seed)?,
+            let broken = if skip[ei] {
+                s7.screen_reason(f, x).ok_or("screen")?
+            } else {
+                match why[ei] {
+                    Why::Ball(i, true) => Broken::Twist(i),
+                    Why::Ball(i, false) => {
+                        span = span.min(swing_span(s7, chain, h, setup, ei, i, x, dir));
+                        continue;
+                    }
+                    Why::Hinges(group, joints) => Broken::Hinges { group, joints },
+                    _ => return Err("unsure"),
+                }
             };
-            span = span.min(s);
+            span = span.min(span_of(s7, chain, h, setup, ei, broken, x, dir));
         }
         if !(span > 0.0) {
-            return Err("no span"); // a branch the exact test rejected looks feasible here
+            return Err("no span");
         }
         t[side] += span + 1e-9;
     }
@@ -746,19 +784,19 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: 
     };
     match broken {
         Broken::Hinges { group, joints } => {
+            // The group's N(ψ) = P·R(v, s·ψ)·Q as in `boundaries`; uᵀ·N·w from Pᵀu and Q·w.
+            // Only the broken joints' equations: away from the singular pose (a root of the
+            // outer joints' equations) each Euler branch's angles move continuously, and the
+            // middle joint's two values do as a pair through it.
             let t = if group == 0 { &s7.shoulder } else { &s7.wrist };
-            let n = if group == 0 {
-                LinearRotation::new(DMat3::from_quat(t.pre.inverse()), v, sign, DMat3::from_quat(r0 * t.post.inverse()))
-            } else {
-                LinearRotation::new(DMat3::from_quat(t.pre.inverse() * m_inv), v, -sign, DMat3::from_quat(r_last * t.post.inverse()))
-            };
-            // A middle joint out of range on both branches: the outer joints' equations too
-            // (their roots include where the group turns singular).
+            let (pt, qt, s) = if group == 0 { (t.pre, r0 * t.post.inverse(), sign) } else { (fr.r0 * fr.k3 * t.pre, r_last * t.post.inverse(), -sign) };
             let e = &s7.hinge_eqs[group];
             let mut span = f64::INFINITY;
             for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
-                if joints[k] || joints[1] {
-                    span = span.min(trig_root_ahead(u.dot(n.nc * w), u.dot(n.ns * w), u.dot(n.n0 * w) - rr, 1.0, psi, dir));
+                if joints[k] {
+                    let (pu, qw) = (pt * u, qt * w);
+                    let k0 = pu.dot(v) * v.dot(qw);
+                    span = span.min(trig_root_ahead(pu.dot(qw) - k0, s * pu.dot(v.cross(qw)), k0 - rr, 1.0, psi, dir));
                 }
             }
             span
@@ -800,71 +838,40 @@ fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &
     (pp, w - pp, ax.cross(w) * s, ball)
 }
 
-/// For an elbow branch with no solution at ψ (full pose target) that the screen let through:
-/// how far in direction `dir` the first limit found broken stays broken. `Err`: nothing found
-/// broken, or a singular group.
+/// How far in direction `dir` ball `i`'s swing, broken at ψ on branch `ei`, stays broken:
+/// beyond the cone's circumscribed circle until the circle (closed form); inside it, the
+/// margin followed as the boundaries sample it.
 #[allow(clippy::too_many_arguments)]
-fn branch_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, psi: f64, dir: f64, seed: &[f64]) -> Result<f64, &'static str> {
-    let fr = &setup.frames[ei];
-    let (Some(elbow), Some(r_last)) = (fr.elbow, setup.r_last) else { return Ok(f64::INFINITY) };
-    let sign = s7.orbit_sign;
-    let (sh, ch) = (0.5 * sign * psi).sin_cos();
-    let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
-    let r_b2 = turn * fr.r0;
-    let r_3last = fr.r0k3_inv * (turn.conjugate() * r_last);
-    for (i, ball) in h.limb(chain.limb).balls.iter().enumerate() {
-        let rel = if s7.balls[i].group == Some(0) { r_b2 * ball.rest.inverse() } else { r_3last * ball.rest.inverse() };
-        match crate::limits::check_ball_rotation(ball, rel) {
-            Ok(()) => {}
-            Err(crate::limits::LimitViolation::Twist { .. }) => return Ok(span_of(s7, chain, h, setup, ei, Broken::Twist(i), psi, dir)),
-            Err(_) => {
-                let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
-                let t = ball.twist_axis;
-                if a_max < PI && t.dot(rel * t) < a_max.cos() {
-                    return Ok(span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir));
-                }
-                // Inside the circle: the margin followed as the boundaries sample it.
-                let (pp, qq, ss, _) = swing_terms(s7, chain, h, setup, ei, i);
-                let mut margin = |tau: f64| {
-                    let (sp, cp) = (psi + dir * tau).sin_cos();
-                    let m = pp + qq * cp + ss * sp;
-                    let n = t.cross(m);
-                    let sl = n.length();
-                    let swing = if sl > 1e-300 { n * (sl.atan2(t.dot(m)) / sl) } else { DVec3::ZERO };
-                    1.0 - swing_ellipse_value(ball, swing).0
-                };
-                return Ok(margin_span(&mut margin));
+fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
+    let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+    let t = ball.twist_axis;
+    let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+    let (sp, cp) = psi.sin_cos();
+    if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
+        return span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir);
+    }
+    // First with the arc tangent good to 1.2e-5 rad, exact where that leaves the sign or the
+    // hidden-peak threshold in doubt (as the boundaries' sampling does).
+    let approx_ok = ball.swing.iter().all(|&x| x >= 0.05);
+    let mut margin = |tau: f64| {
+        let (sp, cp) = (psi + dir * tau).sin_cos();
+        let m = pp + qq * cp + ss * sp;
+        let n = t.cross(m);
+        let sl = n.length();
+        let ct = t.dot(m);
+        let value = |theta: f64| {
+            let swing = if sl > 1e-300 { n * (theta / sl) } else { DVec3::ZERO };
+            1.0 - swing_ellipse_value(ball, swing).0
+        };
+        if approx_ok {
+            let v = value(atan2_approx(sl, ct));
+            if v.abs() > 1e-3 && (v + HIDDEN_PEAK).abs() > 1e-3 && v.is_finite() {
+                return v;
             }
         }
-    }
-    // Hinges: a group without an in-range Euler branch stays so until a joint that breaks its
-    // range on some branch reaches one of its limits.
-    for group in 0..2 {
-        let (t, r, off) = if group == 0 { (&s7.shoulder, r_b2, 0) } else { (&s7.wrist, r_3last, 4) };
-        let (sols, ns) = t.solve(r, seed[off]);
-        if ns != 2 {
-            return Err("singular");
-        }
-        let mut joints = [false; 3];
-        let mut ok = false;
-        for sol in &sols {
-            let mut c = [0.0; 7];
-            c[off..off + 3].copy_from_slice(sol);
-            c[3] = elbow;
-            match chain.fit_hinges_range(&mut c, seed, off..off + 3) {
-                Ok(()) => ok = true,
-                Err(crate::limits::LimitViolation::Hinge { joint, .. }) => match chain.joints.iter().position(|&j| j == joint) {
-                    Some(k) if (off..off + 3).contains(&k) => joints[k - off] = true,
-                    _ => return Err("hinge"),
-                },
-                Err(_) => return Err("hinge"),
-            }
-        }
-        if !ok {
-            return Ok(span_of(s7, chain, h, setup, ei, Broken::Hinges { group, joints }, psi, dir));
-        }
-    }
-    Err("nothing broken")
+        value(sl.atan2(ct))
+    };
+    margin_span(&mut margin)
 }
 
 /// How far ahead `g` (negative at 0) first turns positive, as [`sampled_roots`] would see it:
@@ -877,14 +884,14 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
         let tau = k as f64 * step;
         let gk = g(tau);
         if gk > 0.0 {
-            return crossing(g, cur.0, tau, cur.1);
+            return crossing_from(g, cur.0, tau, cur.1, gk);
         }
         if cur.1 >= prev && cur.1 >= gk && cur.1 > -HIDDEN_PEAK && cur.1.is_finite() {
             let left = (cur.0 - step).max(0.0);
-            let (peak, gp) = golden_max(g, left, tau);
+            let (peak, gp) = golden_max(g, left, tau, Some(2.0 * step));
             if gp > 0.0 {
-                let gl = g(left);
-                return crossing(g, left, peak, gl);
+                let gl = if left == cur.0 { cur.1 } else { g(left) };
+                return crossing_from(g, left, peak, gl, gp);
             }
         }
         prev = cur.1;
@@ -897,7 +904,7 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
     let skip = s7.screened(screens, (0.5 * psi).sin_cos());
-    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip).is_ok()
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -1044,15 +1051,15 @@ mod tests {
         assert!((found - wrap_angle(3.2)).abs() < 1e-12);
     }
 
-    /// The march finds the feasible ψ nearest the preferred one that the full boundaries
-    /// find (or none when they find none), on FK-made targets of every 7-DOF human limb, with
-    /// preferred ψ that break a limit; it gives up on few.
+    /// The march finds the feasible ψ nearest the preferred one that the full boundaries find
+    /// (rarely a nearer one they miss; none only when they find none), on FK-made targets of
+    /// every 7-DOF human limb, with preferred ψ that break a limit; it gives up on few.
     #[test]
     fn march_agrees_with_the_boundaries() {
         let h = Humanoid::builtin("human").unwrap();
         let ik = crate::ik::BodyIk::new(&h).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let (mut marched, mut gave_up, mut none) = (0, 0, 0);
+        let (mut marched, mut gave_up, mut none, mut nearer) = (0, 0, 0, 0);
         let mut reasons = std::collections::BTreeMap::new();
         for limb in LimbName::ALL {
             let chain = ik.chain(limb);
@@ -1074,12 +1081,13 @@ mod tests {
                 let setup = s7.setup(chain, &target, &seed).unwrap();
                 let screens = s7.screens(chain, &setup);
                 let preferred = rng.random_range(-PI..PI);
-                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2]).is_ok() {
+                let mut why = [Why::Untested; 2];
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], Some(&mut why)).is_ok() {
                     continue;
                 }
                 assert!(march_applies(s7, chain, &h, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred) {
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, why) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;
@@ -1088,17 +1096,24 @@ mod tests {
                         marched += 1;
                         none += m.is_none() as usize;
                         let d = |x: f64| wrap_angle(x - preferred).abs();
+                        // Never farther (what it returns the exact test accepted); nearer only
+                        // where the boundaries' sampling missed a piece.
                         match (m, full) {
                             (None, None) => {}
-                            (Some((a, _)), Some(b)) => assert!((d(a) - d(b)).abs() < 1e-8, "{limb:?}: march {a} vs boundaries {b} from {preferred}"),
-                            (m, f) => panic!("{limb:?}: march {:?} vs boundaries {f:?} from {preferred}", m.map(|m| m.0)),
+                            (Some((a, _)), Some(b)) => {
+                                assert!(d(a) <= d(b) + 1e-8, "{limb:?}: march {a} vs boundaries {b} from {preferred}");
+                                nearer += (d(a) < d(b) - 1e-8) as usize;
+                            }
+                            (Some(_), None) => nearer += 1,
+                            (None, f) => panic!("{limb:?}: march found none, the boundaries {f:?} from {preferred}"),
                         }
                     }
                 }
                 assert_eq!(q, h.standing);
             }
         }
-        println!("marched {marched}, gave up {gave_up} {reasons:?}, none {none}");
+        println!("marched {marched} ({nearer} nearer than the boundaries), gave up {gave_up} {reasons:?}, none {none}");
+        assert!(nearer * 100 < marched);
         assert!(gave_up * 5 < marched, "marched {marched}, gave up {gave_up}");
     }
 

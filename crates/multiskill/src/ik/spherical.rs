@@ -441,17 +441,16 @@ impl Spherical7 {
                 })
             }
             OrbitChoice::Intervals { preferred } => {
-                // The preferred ψ itself first: when it is feasible nothing else is needed.
-                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None, [false; 2]);
-                match first {
-                    // Feasible (and accepted, or vetoed by the acceptance test: then the
-                    // nearest feasible ψ is this one again, vetoed again).
-                    Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
-                    Err(_) => {}
+                // The preferred ψ itself first: when it is feasible nothing else is needed
+                // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
+                let p = super::subproblems::wrap_angle(preferred);
+                let mut why = [Why::Untested; 2];
+                if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, [false; 2], Some(&mut why)) {
+                    return self.commit(chain, &setup, p, &vals, &seed, q, accept);
                 }
                 let screens = self.screens(chain, &setup);
                 if super::orbit::march_applies(self, chain, h, &setup) {
-                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, why) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
                         Err(_) => {}
@@ -530,13 +529,6 @@ impl Spherical7 {
             }
         }
         out
-    }
-
-    /// Whether the screen rejects ψ on every elbow branch that has a solution; `half`: (sin,
-    /// cos) of ψ/2, up to a common sign.
-    #[inline]
-    pub(super) fn screened_out(&self, screens: &Screens, half: (f64, f64)) -> bool {
-        self.screened(screens, half) == [true; 2]
     }
 
     /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution).
@@ -686,8 +678,14 @@ impl Spherical7 {
         q: &mut [f64],
         mut wrist_first: Option<&mut bool>,
         skip: [bool; 2],
+        mut why: Option<&mut [Why; 2]>,
     ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
+        let mut note = |ei: usize, w: Why| {
+            if let Some(why) = why.as_deref_mut() {
+                why[ei] = w;
+            }
+        };
         let balls = &h.limb(chain.limb).balls;
         let (elbows, ne) = setup.elbows;
         let mut best: Option<([f64; 7], f64)> = None;
@@ -724,7 +722,7 @@ impl Spherical7 {
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
             let mut other_balls = false;
-            for ball in balls {
+            for (bi, ball) in balls.iter().enumerate() {
                 let rel = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
                     Some(0) => r_b2 * ball.rest.inverse(),
                     Some(4) if r_3last.is_some() => r_3last.unwrap() * ball.rest.inverse(),
@@ -734,12 +732,22 @@ impl Spherical7 {
                     }
                 };
                 if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
+                    note(ei, Why::Ball(bi, matches!(e, crate::limits::LimitViolation::Twist { .. })));
                     fail(IkFailure::Limit(e), &mut failure);
                     continue 'elbow;
                 }
             }
+            // Which of a group's joints (offset `off`) a violation names; singular groups
+            // (one Euler branch) are noted as such.
+            let broken = |e: &crate::limits::LimitViolation, off: usize, mask: &mut [bool; 3]| {
+                if let crate::limits::LimitViolation::Hinge { joint, .. } = e {
+                    if let Some(k) = chain.joints[off..off + 3].iter().position(|j| j == joint) {
+                        mask[k] = true;
+                    }
+                }
+            };
             // The wrist group (full pose targets): its in-range branch nearest the seed.
-            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>| -> Option<([f64; 3], f64)> {
+            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>, mask: &mut [bool; 3]| -> Option<([f64; 3], f64)> {
                 let (wr, nw) = self.wrist.solve(r, seed[4]);
                 let mut wrist: Option<([f64; 3], f64)> = None;
                 let mut c = [0.0; 7];
@@ -752,21 +760,33 @@ impl Spherical7 {
                                 wrist = Some(([c[4], c[5], c[6]], d));
                             }
                         }
-                        Err(e) => fail(IkFailure::Limit(e), failure),
+                        Err(e) => {
+                            broken(&e, 4, mask);
+                            fail(IkFailure::Limit(e), failure)
+                        }
                     }
+                }
+                if nw != 2 {
+                    *mask = [true; 3];
                 }
                 wrist
             };
+            let group_why = |g: usize, mask: [bool; 3]| if mask == [true; 3] { Why::Unsure } else { Why::Hinges(g, mask) };
             let mut wrist_done: Option<([f64; 3], f64)> = None;
             if let (Some(true), Some(r)) = (wrist_first.as_deref(), r_3last) {
-                match wrist_group(r, &mut failure) {
+                let mut mask = [false; 3];
+                match wrist_group(r, &mut failure, &mut mask) {
                     Some(w) => wrist_done = Some(w),
-                    None => continue,
+                    None => {
+                        note(ei, group_why(1, mask));
+                        continue;
+                    }
                 }
             }
             // Shoulder branch: the in-range one nearest the seed.
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
             let mut shoulder: Option<([f64; 3], f64)> = None;
+            let mut mask = [false; 3];
             for s in sh.iter().take(ns) {
                 let mut c = vals;
                 c[..3].copy_from_slice(s);
@@ -777,10 +797,14 @@ impl Spherical7 {
                             shoulder = Some(([c[0], c[1], c[2]], d));
                         }
                     }
-                    Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                    Err(e) => {
+                        broken(&e, 0, &mut mask);
+                        fail(IkFailure::Limit(e), &mut failure)
+                    }
                 }
             }
             let Some((sh_best, d_sh)) = shoulder else {
+                note(ei, group_why(0, if ns == 2 { mask } else { [true; 3] }));
                 if let Some(f) = wrist_first.as_deref_mut() {
                     *f = false;
                 }
@@ -794,11 +818,13 @@ impl Spherical7 {
                     0.0
                 }
                 Some(r) => {
+                    let mut mask = [false; 3];
                     let found = match wrist_done {
                         Some(w) => Some(w),
-                        None => wrist_group(r, &mut failure),
+                        None => wrist_group(r, &mut failure, &mut mask),
                     };
                     let Some((w, d)) = found else {
+                        note(ei, group_why(1, mask));
                         if let Some(f) = wrist_first.as_deref_mut() {
                             *f = true;
                         }
@@ -810,6 +836,7 @@ impl Spherical7 {
             };
             if other_balls || (r_3last.is_none() && balls.iter().any(|b| chain.joints.iter().position(|&j| j == b.joints[0]) == Some(4))) {
                 if let Err(e) = chain.check_balls(h, &vals[..n], q) {
+                    note(ei, Why::Unsure);
                     for (k, &j) in chain.joints.iter().enumerate() {
                         q[crate::model::ROOT_NQ + j] = seed[k];
                     }
@@ -820,6 +847,7 @@ impl Spherical7 {
                     q[crate::model::ROOT_NQ + j] = seed[k];
                 }
             }
+            note(ei, Why::Feasible);
             let cost = d_sh + d_wr + (vals[3] - seed[3]).powi(2);
             if best.is_none_or(|(_, c)| cost < c) {
                 best = Some((vals, cost));
@@ -845,7 +873,7 @@ impl Spherical7 {
         wrist_first: Option<&mut bool>,
         skip: [bool; 2],
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip) {
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip, None) {
             Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
             Err(f) => Err(f),
         }
@@ -1083,6 +1111,21 @@ fn finish_with_accept<const N: usize>(
     best.finish(chain, q, psi, shortfall)
 }
 
+/// What [`Spherical7::best_at`] found on one elbow branch at a ψ (for the orbit march).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Why {
+    /// Not tested (skipped, or no solution on the branch at any ψ).
+    Untested,
+    Feasible,
+    /// Ball `i` broken: its twist (true) or its swing.
+    Ball(usize, bool),
+    /// No Euler branch of the group (0 shoulder, 1 wrist) in range; the joints out of range
+    /// on some branch.
+    Hinges(usize, [bool; 3]),
+    /// Broken in a way the march cannot follow (a singular group, a ball elsewhere).
+    Unsure,
+}
+
 /// What a 7-DOF target fixes before ψ is chosen.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Setup {
@@ -1170,8 +1213,8 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
-                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2]).is_ok();
-                    let passed = !s7.screened_out(&screens, (0.5 * psi).sin_cos());
+                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None).is_ok();
+                    let passed = s7.screened(&screens, (0.5 * psi).sin_cos()) != [true; 2];
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
                     if ok {
                         feasible += 1;
