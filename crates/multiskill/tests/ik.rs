@@ -69,6 +69,7 @@ fn round_trips(h: &Humanoid, ik: &BodyIk, limb: LimbName, n: usize, seed: u64) -
             IkKind::Arm7 | IkKind::Leg7 => ik.solve(h, limb, &IkTarget::Pose(target), OrbitChoice::Intervals { preferred: 0.0 }, &mut q),
             _ => ik.solve(h, limb, &IkTarget::Pose(target), OrbitChoice::Search { preferred: 0.0, step: 0.05 }, &mut q),
         };
+        let res_psi = res.as_ref().ok().and_then(|s| s.psi);
         if let Ok(_sol) = res {
             let (ep, er) = pose_error(&target_of(h, &q, limb), &target);
             t.worst_p = t.worst_p.max(ep);
@@ -88,6 +89,9 @@ fn round_trips(h: &Humanoid, ik: &BodyIk, limb: LimbName, n: usize, seed: u64) -
                     let psi = sol.psi.unwrap();
                     let inside = intervals.iter().any(|iv| psi >= iv.lo - 1e-9 && psi <= iv.hi + 1e-9);
                     assert!(inside, "{limb:?}: the search found ψ = {psi} outside the intervals {intervals:?}");
+                    // The interval strategy finds a ψ too, and none farther from the preferred 0.
+                    let pi = res_psi.unwrap_or_else(|| panic!("{limb:?}: the search found ψ = {psi}, the intervals none"));
+                    assert!(pi.abs() <= psi.abs() + 1e-9, "{limb:?}: intervals' ψ = {pi} farther than the search's {psi}");
                     assert!(check_limits(h, &qs).is_ok());
                     let (ep, er) = pose_error(&target_of(h, &qs, limb), &target);
                     assert!(ep <= TOL && er <= TOL, "search answer off by {ep} m, {er} rad");

@@ -10,6 +10,10 @@
 //! this form (the swing angle is an arc-cosine): its crossings are bracketed on a grid of
 //! `SWING_SAMPLES` and refined by bisection to 1e-13 rad. Non-perpendicular axes fall back to
 //! the same bracketing for their hinges.
+//!
+//! The nearest feasible ψ alone (`OrbitChoice::Intervals`) needs few of these boundaries:
+//! [`march_nearest`] walks out from the preferred ψ, jumping past each broken limit to the
+//! next root of its own equation; the whole set is computed only where it cannot follow one.
 
 use glam::DMat3;
 
