@@ -750,7 +750,7 @@ pub(crate) fn march_nearest(
             };
             span = span.min(span_of(s7, chain, h, setup, ei, broken, x, dir));
         }
-        if !(span > 0.0) {
+        if span.is_nan() || span <= 0.0 {
             return Err("no span");
         }
         t[side] += span + 1e-9;
