@@ -194,20 +194,8 @@ pub fn wrap_angle(a: f64) -> f64 {
 #[inline]
 pub fn angle_in_range(a: f64, lo: f64, hi: f64, near: f64, eps: f64) -> Option<f64> {
     let t = std::f64::consts::TAU;
-    // Smallest representative ≥ lo − eps (ceil by truncation: without SSE4.1 `ceil` is a
-    // library call, and this is on every candidate's path).
-    let k = (lo - eps - a) / t;
-    let k = if k.abs() < 1e15 {
-        let r = k as i64 as f64;
-        if r < k {
-            r + 1.0
-        } else {
-            r
-        }
-    } else {
-        k.ceil()
-    };
-    let base = a + k * t;
+    // Smallest representative ≥ lo − eps.
+    let base = a + ((lo - eps - a) / t).ceil() * t;
     if base > hi + eps {
         return None;
     }
