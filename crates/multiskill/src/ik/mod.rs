@@ -19,7 +19,7 @@ mod spherical;
 pub mod subproblems;
 
 pub use chain::LimbChain;
-pub use orbit::{feasible_orbit_intervals, search_orbit, OrbitInterval};
+pub use orbit::{feasible_orbit_intervals, search_orbit, search_orbit_skipping, OrbitInterval};
 
 use crate::limits::LimitViolation;
 use crate::math::{DVec3, Pose};

@@ -980,22 +980,36 @@ pub fn feasible_orbit_intervals(
 /// feasible set's edge: the planner passes the previous sample's ψ as `preferred`, so reach
 /// motions stay continuous.
 pub fn search_orbit(preferred: f64, step: f64, feasible: &mut dyn FnMut(f64, (f64, f64)) -> bool) -> Option<f64> {
+    search_orbit_skipping(preferred, step, &mut |psi, half| if feasible(psi, half) { None } else { Some(0.0) })
+}
+
+/// [`search_orbit`] where a try may also say how far around it nothing is feasible:
+/// `tried(ψ, half)` is `None` to accept ψ, `Some(r)` when every ψ within r of it is
+/// infeasible; the tries on that side within r are then not made (the answer is the same).
+pub fn search_orbit_skipping(preferred: f64, step: f64, tried: &mut dyn FnMut(f64, (f64, f64)) -> Option<f64>) -> Option<f64> {
     let step = step.abs().max(1e-3);
     let rings = (PI / step + 1e-9).floor() as usize;
     let half = (0.5 * preferred).sin_cos();
     let (sd, cd) = (0.5 * step).sin_cos();
+    // Tries within r of one at ring m: rings up to m + ⌊r/step⌋ (a hair less, for round-off).
+    let reach = |m: usize, r: f64| m + ((r / step) * (1.0 - 1e-9)).min(rings as f64) as usize;
     // (sin, cos) of the half angles on the + and − sides, each turned by ±step/2 per ring.
     let (mut plus, mut minus) = (half, half);
-    if feasible(wrap_angle(preferred), half) {
-        return Some(wrap_angle(preferred));
-    }
+    let mut clear = match tried(wrap_angle(preferred), half) {
+        None => return Some(wrap_angle(preferred)),
+        Some(r) => [reach(0, r); 2],
+    };
     for m in 1..=rings {
         plus = (plus.0 * cd + plus.1 * sd, plus.1 * cd - plus.0 * sd);
         minus = (minus.0 * cd - minus.1 * sd, minus.1 * cd + minus.0 * sd);
-        for (off, h) in [(m as f64 * step, plus), (-(m as f64) * step, minus)] {
+        for (side, (off, h)) in [(m as f64 * step, plus), (-(m as f64) * step, minus)].into_iter().enumerate() {
+            if m <= clear[side] {
+                continue;
+            }
             let psi = wrap_angle(preferred + off);
-            if feasible(psi, h) {
-                return Some(psi);
+            match tried(psi, h) {
+                None => return Some(psi),
+                Some(r) => clear[side] = reach(m, r),
             }
         }
     }

@@ -86,9 +86,16 @@ impl LineRange {
     /// short to have an angle (a singular pose) is never excluded.
     #[inline]
     fn excludes(&self, x: f64, y: f64) -> bool {
+        self.exclusion(x, y) > 0.0
+    }
+
+    /// Positive where [`LineRange::excludes`]: |yr|·cos h − |xr|·sin h − 1e-9 in the frame of
+    /// the range's middle.
+    #[inline]
+    fn exclusion(&self, x: f64, y: f64) -> f64 {
         let xr = x * self.mid.0 + y * self.mid.1;
         let yr = y * self.mid.0 - x * self.mid.1;
-        yr.abs() * self.half.0 > xr.abs() * self.half.1 + 1e-9
+        yr.abs() * self.half.0 - xr.abs() * self.half.1 - 1e-9
     }
 }
 
@@ -418,20 +425,22 @@ impl Spherical7 {
                 // a feasible ψ (else Fixed), so they are made before the first try.
                 let mut found = None;
                 let screens = self.screens(chain, &setup);
-                super::orbit::search_orbit(preferred, step, &mut |psi, half| {
-                    let skip = self.screened(&screens, half);
+                // A ψ the screen rejects comes with a radius of ψ rejected too: the schedule
+                // skips the tries within it (the same answer, fewer tests).
+                super::orbit::search_orbit_skipping(preferred, step, &mut |psi, half| {
+                    let (skip, radius) = self.screened_radius(&screens, half);
                     if skip == [true; 2] {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
-                        return false;
+                        return Some(radius);
                     }
                     match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip) {
                         Ok(sol) => {
                             found = Some(sol);
-                            true
+                            None
                         }
                         Err(f) => {
                             first_failure.get_or_insert(f);
-                            false
+                            Some(0.0)
                         }
                     }
                 });
@@ -534,10 +543,17 @@ impl Spherical7 {
     /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution).
     #[inline]
     pub(super) fn screened(&self, screens: &Screens, half: (f64, f64)) -> [bool; 2] {
+        let (skip, _) = self.screened_radius(screens, half);
+        skip
+    }
+
+    /// [`Spherical7::screened`], and when both branches are rejected the radius in ψ within
+    /// which they stay so (0 otherwise).
+    #[inline]
+    pub(super) fn screened_radius(&self, screens: &Screens, half: (f64, f64)) -> ([bool; 2], f64) {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
-        let out0 = screens[0].as_ref().is_none_or(|f| self.rejects(f, ch, sh));
-        let out1 = screens[1].as_ref().is_none_or(|f| self.rejects(f, ch, sh));
-        [out0, out1]
+        let r = screens.each_ref().map(|f| f.as_ref().map_or(f64::INFINITY, |f| self.reject_radius(f, ch, sh)));
+        ([r[0] > 0.0, r[1] > 0.0], if r[0] > 0.0 && r[1] > 0.0 { r[0].min(r[1]) } else { 0.0 })
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
@@ -587,42 +603,56 @@ impl Spherical7 {
     /// no Euler branch can put in range), each ball's cone beyond its largest half-axis and its
     /// twist, the outer joints (an angle neither branch can). True: some limit is surely
     /// broken; false: the exact test must decide.
+    ///
+    /// As a radius: 0 when not rejected, else how far in ψ the test that rejects keeps
+    /// rejecting at least (its distance to its threshold over a bound of its rate: a form's
+    /// amplitude √(f₁² + f₂²)).
     #[inline]
-    fn rejects(&self, f: &ScreenForms, ch: f64, sh: f64) -> bool {
+    fn reject_radius(&self, f: &ScreenForms, ch: f64, sh: f64) -> f64 {
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        let amp = |f: &[f64; 3]| (f[1] * f[1] + f[2] * f[2]).sqrt();
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
-            if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
-                return true;
+            let depth = (lo - SCREEN_SLACK - val).max(val - hi - SCREEN_SLACK);
+            if depth > 0.0 {
+                return depth / amp(&forms[0]);
             }
         }
         for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
-            if at(swing) < b.cos_out - SCREEN_SLACK {
-                return true;
+            let depth = b.cos_out - SCREEN_SLACK - at(swing);
+            if depth > 0.0 {
+                return depth / amp(swing);
             }
             // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
-            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2).
+            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2). In the half angle, w and p − w·T are forms whose
+            // signs hold the rejection: radius twice the nearer one's.
             let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
-            let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
-            if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
-                return true;
+            let (wn, pn) = if w < 0.0 { (-w, -p) } else { (w, p) };
+            for (k, &t) in b.twist_tan.iter().enumerate() {
+                if (k == 0 && pn < wn * t) || (k == 1 && pn > wn * t) {
+                    let hw = (twist[0] * twist[0] + twist[1] * twist[1]).sqrt();
+                    let (h0, h1) = (twist[2] - t * twist[0], twist[3] - t * twist[1]);
+                    return 2.0 * (w.abs() / hw).min((p - t * w).abs() / (h0 * h0 + h1 * h1).sqrt());
+                }
             }
         }
         for (g, forms) in f.groups.iter().enumerate() {
             for (j, range) in self.outer_ranges[g].iter().enumerate() {
                 if let Some(r) = range {
-                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
-                        return true;
+                    let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
+                    let m = r.exclusion(at(fx), at(fy));
+                    if m > 0.0 {
+                        return m / ((r.half.0 + r.half.1) * (amp(fx) + amp(fy)));
                     }
                 }
             }
         }
-        false
+        0.0
     }
 
-    /// Which limit [`Spherical7::rejects`] finds broken at ψ on this branch (the first test that
+    /// Which limit [`Spherical7::reject_radius`] finds broken at ψ on this branch (the first test that
     /// rejects, as the exact limit it implies broken); `None`: not rejected.
     pub(super) fn screen_reason(&self, f: &ScreenForms, psi: f64) -> Option<super::orbit::Broken> {
         use super::orbit::Broken;
@@ -1214,8 +1244,14 @@ mod tests {
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
                     let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None).is_ok();
-                    let passed = s7.screened(&screens, (0.5 * psi).sin_cos()) != [true; 2];
+                    let (skip, radius) = s7.screened_radius(&screens, (0.5 * psi).sin_cos());
+                    let passed = skip != [true; 2];
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
+                    // Nothing within the radius it gives is feasible either.
+                    for f in [-0.999, -0.5, 0.5, 0.999] {
+                        let x = psi + f * radius.min(std::f64::consts::PI);
+                        assert!(passed || s7.best_at(chain, &h, &setup, x, &seed, &mut q, None, [false; 2], None).is_err(), "{limb:?}: ψ = {x} within {radius} of the rejected {psi} is feasible");
+                    }
                     if ok {
                         feasible += 1;
                     } else {
