@@ -10,11 +10,15 @@
 //! this form (the swing angle is an arc-cosine): its crossings are bracketed on a grid of
 //! `SWING_SAMPLES` and refined by bisection to 1e-13 rad. Non-perpendicular axes fall back to
 //! the same bracketing for their hinges.
+//!
+//! The nearest feasible ψ alone (`OrbitChoice::Intervals`) needs few of these boundaries:
+//! [`march_nearest`] walks out from the preferred ψ, jumping past each broken limit to the
+//! next root of its own equation; the whole set is computed only where it cannot follow one.
 
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{ElbowFrame, Screens, Setup, Spherical7};
+use super::spherical::{ElbowFrame, Screens, Setup, Spherical7, Why};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{swing_ellipse_value, swing_twist};
@@ -71,6 +75,30 @@ fn trig_roots(a: f64, b: f64, c: f64, scale: f64, out: &mut Roots) {
     out.push(wrap_angle((base - d) * scale));
 }
 
+/// How far from ψ = x, going in direction `dir` (±1), the nearest root ψ = u·scale of
+/// `a·cos u + b·sin u + c = 0` lies, in [0, 2π); ∞: none.
+#[inline]
+pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f64) -> f64 {
+    let rr = (a * a + b * b).sqrt();
+    if rr < 1e-14 || c.abs() > rr {
+        return f64::INFINITY;
+    }
+    let base = b.atan2(a);
+    let d = (-c / rr).clamp(-1.0, 1.0).acos();
+    // Into [0, 2π) by whole turns (a few at most; rem_euclid is a library call).
+    let ahead = |r: f64| {
+        let mut d = dir * (r * scale - x);
+        while d < 0.0 {
+            d += 2.0 * PI;
+        }
+        while d >= 2.0 * PI {
+            d -= 2.0 * PI;
+        }
+        d
+    };
+    ahead(base + d).min(ahead(base - d))
+}
+
 struct Roots {
     v: [f64; MAX_ROOTS],
     n: usize,
@@ -94,6 +122,8 @@ fn perpendicular_axes(t: &ThreeAxis) -> bool {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct HingeEquations {
     eqs: [(DVec3, DVec3, f64); 6],
+    /// The group's joint (0, 1, 2) each equation is about.
+    joint: [usize; 6],
     n: usize,
 }
 
@@ -101,7 +131,7 @@ impl HingeEquations {
     pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
         let (a, b, c) = (t.a, t.b, t.c);
         let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], n: 0 };
+        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], joint: [0; 6], n: 0 };
         for (k, (lo, hi)) in limits.into_iter().enumerate() {
             for l in [lo, hi] {
                 if !l.is_finite() || l.abs() > 4.0 * PI {
@@ -115,6 +145,7 @@ impl HingeEquations {
                     // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
                     _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
                 };
+                e.joint[e.n] = k;
                 e.n += 1;
             }
         }
@@ -223,6 +254,116 @@ fn grid_sin_cos(psi: f64) -> (f64, f64) {
     psi.sin_cos()
 }
 
+/// The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
+/// the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
+/// end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
+/// when the false-position point stalls.
+fn crossing(g: &mut dyn FnMut(f64) -> f64, lo: f64, hi: f64, glo: f64) -> f64 {
+    let ghi = g(hi);
+    crossing_from(g, lo, hi, glo, ghi)
+}
+
+/// [`crossing`] with g(hi) known.
+fn crossing_from(g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64, ghi: f64) -> f64 {
+    let pos = glo > 0.0;
+    let mut flo = glo;
+    let mut fhi = ghi;
+    if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
+        fhi = f64::NAN; // no usable values: plain bisection
+    }
+    let mut side = 0i32;
+    let mut iters = 0;
+    let mut slow = 0;
+    while hi - lo > 1e-13 {
+        iters += 1;
+        let w = hi - lo;
+        let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
+        if !(mid > lo && mid < hi) {
+            mid = 0.5 * (lo + hi);
+        }
+        let gm = g(mid);
+        if gm == 0.0 {
+            return mid;
+        }
+        if (gm > 0.0) == pos {
+            lo = mid;
+            flo = gm;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = mid;
+            fhi = gm;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        }
+        if !flo.is_finite() || !fhi.is_finite() {
+            fhi = f64::NAN;
+        }
+        // Two false-position steps in a row that did not halve the bracket: bisect once.
+        slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
+        if slow >= 2 && !fhi.is_nan() {
+            slow = 0;
+            let m2 = 0.5 * (lo + hi);
+            let g2 = g(m2);
+            if g2 == 0.0 {
+                return m2;
+            }
+            if (g2 > 0.0) == pos {
+                lo = m2;
+                flo = g2;
+            } else {
+                hi = m2;
+                fhi = g2;
+            }
+            side = 0;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The maximum of `g` on [a, b] by golden section, stopping as soon as a positive value is
+/// seen (a hidden island found) or the bracket is below 1e-9: (where, value). With `window`,
+/// also once the smoothness [`HIDDEN_PEAK`] assumes (a peak at most that far above any value
+/// within `window` of it, so at most HIDDEN_PEAK·(w/window)² above a value w away) leaves
+/// the peak below zero.
+fn golden_max(g: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64, window: Option<f64>) -> (f64, f64) {
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
+    let (mut gc, mut gd) = (g(c), g(d));
+    for _ in 0..40 {
+        if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
+            break;
+        }
+        if let Some(wd) = window {
+            if gc.max(gd) + HIDDEN_PEAK * ((b - a) / wd).powi(2) < 0.0 {
+                break;
+            }
+        }
+        if gc > gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - phi * (b - a);
+            gc = g(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + phi * (b - a);
+            gd = g(d);
+        }
+    }
+    if gc > gd {
+        (c, gc)
+    } else {
+        (d, gd)
+    }
+}
+
 /// Roots of `g` over [−π, π]: sign changes between samples, bisected; and islands narrower
 /// than the sample step, found by maximising `g` (golden section) around every sampled local
 /// maximum that is still negative, then bisected on both sides. `g` is 2π-periodic: the
@@ -234,70 +375,7 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
         *v = g(x(i));
     }
-    // The crossing in [lo, hi] (g(lo) = glo and g(hi) of opposite signs): regula falsi with
-    // the Illinois modification (superlinear; the bracket is kept, so the sign of g at each
-    // end is as before), ending when the bracket is narrower than 1e-13 rad; bisection steps
-    // when the false-position point stalls.
-    let bisect = |g: &mut dyn FnMut(f64) -> f64, mut lo: f64, mut hi: f64, glo: f64| -> f64 {
-        let pos = glo > 0.0;
-        let mut flo = glo;
-        let mut fhi = g(hi);
-        if !flo.is_finite() || !fhi.is_finite() || (fhi > 0.0) == pos {
-            fhi = f64::NAN; // no usable values: plain bisection
-        }
-        let mut side = 0i32;
-        let mut iters = 0;
-        let mut slow = 0;
-        while hi - lo > 1e-13 {
-            iters += 1;
-            let w = hi - lo;
-            let mut mid = if fhi.is_nan() || iters > 60 { 0.5 * (lo + hi) } else { (lo * fhi - hi * flo) / (fhi - flo) };
-            if !(mid > lo && mid < hi) {
-                mid = 0.5 * (lo + hi);
-            }
-            let gm = g(mid);
-            if gm == 0.0 {
-                return mid;
-            }
-            if (gm > 0.0) == pos {
-                lo = mid;
-                flo = gm;
-                if side == -1 {
-                    fhi *= 0.5;
-                }
-                side = -1;
-            } else {
-                hi = mid;
-                fhi = gm;
-                if side == 1 {
-                    flo *= 0.5;
-                }
-                side = 1;
-            }
-            if !flo.is_finite() || !fhi.is_finite() {
-                fhi = f64::NAN;
-            }
-            // Two false-position steps in a row that did not halve the bracket: bisect once.
-            slow = if hi - lo > 0.5 * w { slow + 1 } else { 0 };
-            if slow >= 2 && !fhi.is_nan() {
-                slow = 0;
-                let m2 = 0.5 * (lo + hi);
-                let g2 = g(m2);
-                if g2 == 0.0 {
-                    return m2;
-                }
-                if (g2 > 0.0) == pos {
-                    lo = m2;
-                    flo = g2;
-                } else {
-                    hi = m2;
-                    fhi = g2;
-                }
-                side = 0;
-            }
-        }
-        0.5 * (lo + hi)
-    };
+    let bisect = crossing;
     for i in 0..samples {
         let (g0, g1) = (vals[i], vals[i + 1]);
         if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
@@ -314,29 +392,7 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         if !(gm <= 0.0 && gm > -HIDDEN_PEAK && gm >= gl && gm >= gr && gm.is_finite()) {
             continue;
         }
-        let (mut a, mut b) = (x(i - 1), x(i) + 2.0 * PI / samples as f64);
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut c, mut d) = (b - phi * (b - a), a + phi * (b - a));
-        let (mut gc, mut gd) = (g(c), g(d));
-        for _ in 0..40 {
-            if gc > 0.0 || gd > 0.0 || b - a < 1e-9 {
-                break;
-            }
-            if gc > gd {
-                b = d;
-                d = c;
-                gd = gc;
-                c = b - phi * (b - a);
-                gc = g(c);
-            } else {
-                a = c;
-                c = d;
-                gc = gd;
-                d = a + phi * (b - a);
-                gd = g(d);
-            }
-        }
-        let (peak, gp) = if gc > gd { (c, gc) } else { (d, gd) };
+        let (peak, gp) = golden_max(g, x(i - 1), x(i) + 2.0 * PI / samples as f64, None);
         if gp > 0.0 {
             out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
             out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
@@ -617,10 +673,242 @@ pub(crate) fn nearest_feasible(
     None
 }
 
+/// Steps of the march after which it gives up (the full boundaries decide).
+const MARCH_STEPS: usize = 64;
+
+/// Whether [`march_nearest`] can certify every limit of this limb and target: full pose,
+/// perpendicular shoulder and wrist axes, ball limits at those groups only.
+pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup) -> bool {
+    setup.r_last.is_some()
+        && matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7)
+        && perpendicular_axes(&s7.shoulder)
+        && perpendicular_axes(&s7.wrist)
+        && s7.shoulder.second_branch_beta.is_some()
+        && s7.wrist.second_branch_beta.is_some()
+        && s7.n_balls == h.limb(chain.limb).balls.len()
+        && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
+}
+
+/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch),
+/// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
+/// that one branch breaks stays broken until the next root of its equation (hinge equations,
+/// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
+/// margin is followed as the boundaries sample it), so the march jumps there; the first
+/// feasible ψ reached (1e-9 past a root, as the intervals' inset) is the nearest. A few roots
+/// instead of the whole circle's boundaries. `Err`: a limit it cannot follow (a singular
+/// group): the caller decides by the boundaries. `Ok(None)`: no ψ is feasible.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn march_nearest(
+    s7: &Spherical7,
+    chain: &LimbChain,
+    h: &Humanoid,
+    setup: &Setup,
+    screens: &Screens,
+    seed: &[f64],
+    q: &mut [f64],
+    preferred: f64,
+    why_p: [Why; 2],
+) -> Result<Option<(f64, [f64; 7])>, &'static str> {
+    let p = wrap_angle(preferred);
+    // Distance marched on the + and − sides.
+    let mut t = [0.0f64; 2];
+    let mut at_p = [true; 2];
+    for _ in 0..MARCH_STEPS {
+        let side = (t[1] < t[0]) as usize;
+        if t[0] + t[1] >= 2.0 * PI {
+            return Ok(None);
+        }
+        let dir = if side == 0 { 1.0 } else { -1.0 };
+        let x = wrap_angle(p + dir * t[side]);
+        let (why, skip) = if std::mem::take(&mut at_p[side]) {
+            (why_p, [false; 2])
+        } else {
+            let skip = s7.screened(screens, (0.5 * x).sin_cos());
+            let mut why = [Why::Untested; 2];
+            if skip != [true; 2] {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(&mut why)) {
+                    return Ok(Some((x, vals)));
+                }
+            }
+            (why, skip)
+        };
+        let mut span = f64::INFINITY;
+        for (ei, f) in screens.iter().enumerate() {
+            let Some(f) = f else { continue };
+            let broken = if skip[ei] {
+                s7.screen_reason(f, x).ok_or("screen")?
+            } else {
+                match why[ei] {
+                    Why::Ball(i, true) => Broken::Twist(i),
+                    Why::Ball(i, false) => {
+                        span = span.min(swing_span(s7, chain, h, setup, ei, i, x, dir));
+                        continue;
+                    }
+                    Why::Hinges(group, joints) => Broken::Hinges { group, joints },
+                    _ => return Err("unsure"),
+                }
+            };
+            span = span.min(span_of(s7, chain, h, setup, ei, broken, x, dir));
+        }
+        if span.is_nan() || span <= 0.0 {
+            return Err("no span");
+        }
+        t[side] += span + 1e-9;
+    }
+    Err("steps")
+}
+
+/// A limit that an elbow branch breaks at some ψ.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Broken {
+    /// No Euler branch of the group (0 shoulder, 1 wrist) has its joints in range; `joints`:
+    /// those out of range on some branch.
+    Hinges { group: usize, joints: [bool; 3] },
+    /// The twist of the limb's ball `i`.
+    Twist(usize),
+    /// The swing of ball `i`, beyond its cone's circumscribed circle.
+    Circle(usize),
+}
+
+/// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays
+/// broken: the next root of its equations, all closed form.
+#[allow(clippy::too_many_arguments)]
+fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, broken: Broken, psi: f64, dir: f64) -> f64 {
+    let fr = &setup.frames[ei];
+    let r_last = setup.r_last.unwrap_or(DQuat::IDENTITY);
+    let (v, r0, m_inv, sign) = (fr.v, fr.r0, fr.r0k3_inv, s7.orbit_sign);
+    // A ball's rotation as L·q(v, s·ψ)·R.
+    let ball_terms = |i: usize| {
+        let ball = &h.limb(chain.limb).balls[i];
+        if s7.balls[i].group == Some(0) {
+            (ball, DQuat::IDENTITY, sign, r0 * ball.rest.inverse())
+        } else {
+            (ball, m_inv, -sign, r_last * ball.rest.inverse())
+        }
+    };
+    match broken {
+        Broken::Hinges { group, joints } => {
+            // The group's N(ψ) = P·R(v, s·ψ)·Q as in `boundaries`; uᵀ·N·w from Pᵀu and Q·w.
+            // Only the broken joints' equations: away from the singular pose (a root of the
+            // outer joints' equations) each Euler branch's angles move continuously, and the
+            // middle joint's two values do as a pair through it.
+            let t = if group == 0 { &s7.shoulder } else { &s7.wrist };
+            let (pt, qt, s) = if group == 0 { (t.pre, r0 * t.post.inverse(), sign) } else { (fr.r0 * fr.k3 * t.pre, r_last * t.post.inverse(), -sign) };
+            let e = &s7.hinge_eqs[group];
+            let mut span = f64::INFINITY;
+            for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
+                if joints[k] {
+                    let (pu, qw) = (pt * u, qt * w);
+                    let k0 = pu.dot(v) * v.dot(qw);
+                    span = span.min(trig_root_ahead(pu.dot(qw) - k0, s * pu.dot(v.cross(qw)), k0 - rr, 1.0, psi, dir));
+                }
+            }
+            span
+        }
+        Broken::Twist(i) => {
+            let (ball, l, s, r) = ball_terms(i);
+            let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r);
+            // Where w changes sign the twist passes ±π: a change of the limit broken.
+            let mut span = trig_root_ahead(qc.w, qs.w, 0.0, 2.0 * s, psi, dir);
+            for lim in ball.twist {
+                let (sl, cl) = (0.5 * lim).sin_cos();
+                let a = ball.twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
+                let b = ball.twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
+                span = span.min(trig_root_ahead(a, b, 0.0, 2.0 * s, psi, dir));
+            }
+            span
+        }
+        Broken::Circle(i) => {
+            let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+            let t = ball.twist_axis;
+            let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+            trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir)
+        }
+    }
+}
+
+/// Ball `i`'s `rel·t = R(ax, s·ψ)·w` on branch `ei` as `P + cos ψ·Q + sin ψ·S`.
+fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &Setup, ei: usize, i: usize) -> (DVec3, DVec3, DVec3, &'a crate::model::BallLimit) {
+    let fr = &setup.frames[ei];
+    let ball = &h.limb(chain.limb).balls[i];
+    let t = ball.twist_axis;
+    let (ax, w, s) = if s7.balls[i].group == Some(0) {
+        (fr.v, fr.r0 * (ball.rest.inverse() * t), s7.orbit_sign)
+    } else {
+        let r_last = setup.r_last.unwrap_or(DQuat::IDENTITY);
+        (fr.r0k3_inv * fr.v, fr.r0k3_inv * (r_last * (ball.rest.inverse() * t)), -s7.orbit_sign)
+    };
+    let pp = ax * ax.dot(w);
+    (pp, w - pp, ax.cross(w) * s, ball)
+}
+
+/// How far in direction `dir` ball `i`'s swing, broken at ψ on branch `ei`, stays broken:
+/// beyond the cone's circumscribed circle until the circle (closed form); inside it, the
+/// margin followed as the boundaries sample it.
+#[allow(clippy::too_many_arguments)]
+fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
+    let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+    let t = ball.twist_axis;
+    let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+    let (sp, cp) = psi.sin_cos();
+    if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
+        return span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir);
+    }
+    // First with the arc tangent good to 1.2e-5 rad, exact where that leaves the sign or the
+    // hidden-peak threshold in doubt (as the boundaries' sampling does).
+    let approx_ok = ball.swing.iter().all(|&x| x >= 0.05);
+    let mut margin = |tau: f64| {
+        let (sp, cp) = (psi + dir * tau).sin_cos();
+        let m = pp + qq * cp + ss * sp;
+        let n = t.cross(m);
+        let sl = n.length();
+        let ct = t.dot(m);
+        let value = |theta: f64| {
+            let swing = if sl > 1e-300 { n * (theta / sl) } else { DVec3::ZERO };
+            1.0 - swing_ellipse_value(ball, swing).0
+        };
+        if approx_ok {
+            let v = value(atan2_approx(sl, ct));
+            if v.abs() > 1e-3 && (v + HIDDEN_PEAK).abs() > 1e-3 && v.is_finite() {
+                return v;
+            }
+        }
+        value(sl.atan2(ct))
+    };
+    margin_span(&mut margin)
+}
+
+/// How far ahead `g` (negative at 0) first turns positive, as [`sampled_roots`] would see it:
+/// samples a 48th of a turn apart, each sampled local maximum close below zero searched for a
+/// hidden peak, the crossing refined by false position. ∞: negative over the whole turn.
+fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
+    let step = 2.0 * PI / SWING_SAMPLES as f64;
+    let (mut prev, mut cur) = (g(-step), (0.0, g(0.0)));
+    for k in 1..=SWING_SAMPLES {
+        let tau = k as f64 * step;
+        let gk = g(tau);
+        if gk > 0.0 {
+            return crossing_from(g, cur.0, tau, cur.1, gk);
+        }
+        if cur.1 >= prev && cur.1 >= gk && cur.1 > -HIDDEN_PEAK && cur.1.is_finite() {
+            let left = (cur.0 - step).max(0.0);
+            let (peak, gp) = golden_max(g, left, tau, Some(2.0 * step));
+            if gp > 0.0 {
+                let gl = if left == cur.0 { cur.1 } else { g(left) };
+                return crossing_from(g, left, peak, gl, gp);
+            }
+        }
+        prev = cur.1;
+        cur = (tau, gk);
+    }
+    f64::INFINITY
+}
+
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    !s7.screened_out(screens, (0.5 * psi).sin_cos()) && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first)).is_ok()
+    let skip = s7.screened(screens, (0.5 * psi).sin_cos());
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -692,22 +980,36 @@ pub fn feasible_orbit_intervals(
 /// feasible set's edge: the planner passes the previous sample's ψ as `preferred`, so reach
 /// motions stay continuous.
 pub fn search_orbit(preferred: f64, step: f64, feasible: &mut dyn FnMut(f64, (f64, f64)) -> bool) -> Option<f64> {
+    search_orbit_skipping(preferred, step, &mut |psi, half| if feasible(psi, half) { None } else { Some(0.0) })
+}
+
+/// [`search_orbit`] where a try may also say how far around it nothing is feasible:
+/// `tried(ψ, half)` is `None` to accept ψ, `Some(r)` when every ψ within r of it is
+/// infeasible; the tries on that side within r are then not made (the answer is the same).
+pub fn search_orbit_skipping(preferred: f64, step: f64, tried: &mut dyn FnMut(f64, (f64, f64)) -> Option<f64>) -> Option<f64> {
     let step = step.abs().max(1e-3);
     let rings = (PI / step + 1e-9).floor() as usize;
     let half = (0.5 * preferred).sin_cos();
     let (sd, cd) = (0.5 * step).sin_cos();
+    // Tries within r of one at ring m: rings up to m + ⌊r/step⌋ (a hair less, for round-off).
+    let reach = |m: usize, r: f64| m + ((r / step) * (1.0 - 1e-9)).min(rings as f64) as usize;
     // (sin, cos) of the half angles on the + and − sides, each turned by ±step/2 per ring.
     let (mut plus, mut minus) = (half, half);
-    if feasible(wrap_angle(preferred), half) {
-        return Some(wrap_angle(preferred));
-    }
+    let mut clear = match tried(wrap_angle(preferred), half) {
+        None => return Some(wrap_angle(preferred)),
+        Some(r) => [reach(0, r); 2],
+    };
     for m in 1..=rings {
         plus = (plus.0 * cd + plus.1 * sd, plus.1 * cd - plus.0 * sd);
         minus = (minus.0 * cd - minus.1 * sd, minus.1 * cd + minus.0 * sd);
-        for (off, h) in [(m as f64 * step, plus), (-(m as f64) * step, minus)] {
+        for (side, (off, h)) in [(m as f64 * step, plus), (-(m as f64) * step, minus)].into_iter().enumerate() {
+            if m <= clear[side] {
+                continue;
+            }
             let psi = wrap_angle(preferred + off);
-            if feasible(psi, h) {
-                return Some(psi);
+            match tried(psi, h) {
+                None => return Some(psi),
+                Some(r) => clear[side] = reach(m, r),
             }
         }
     }
@@ -765,6 +1067,72 @@ mod tests {
         // Across the seam: from ψ₀ = 3.1, +2 steps is −π + 0.0584.
         let found = search_orbit(3.1, step, &mut |psi, _| (-3.1..-3.0).contains(&psi)).unwrap();
         assert!((found - wrap_angle(3.2)).abs() < 1e-12);
+    }
+
+    /// The march finds the feasible ψ nearest the preferred one that the full boundaries find
+    /// (rarely a nearer one they miss; none only when they find none), on FK-made targets of
+    /// every 7-DOF human limb, with preferred ψ that break a limit; it gives up on few.
+    #[test]
+    fn march_agrees_with_the_boundaries() {
+        let h = Humanoid::builtin("human").unwrap();
+        let ik = crate::ik::BodyIk::new(&h).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut marched, mut gave_up, mut none, mut nearer) = (0, 0, 0, 0);
+        let mut reasons = std::collections::BTreeMap::new();
+        for limb in LimbName::ALL {
+            let chain = ik.chain(limb);
+            let s7 = chain.spherical.as_ref().unwrap();
+            let l = h.limb(limb);
+            for _ in 0..3000 {
+                let mut q = h.standing.clone();
+                for &j in &l.joints {
+                    let jt = &h.joints[j];
+                    q[crate::model::ROOT_NQ + j] = rng.random_range(jt.lower.max(-PI)..=jt.upper.min(PI));
+                }
+                if l.balls.iter().any(|b| crate::limits::check_ball(&h, b, &q).is_err()) {
+                    continue;
+                }
+                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let mut seed = [0.0; 7];
+                chain.read(&h.standing, &mut seed);
+                let mut q = h.standing.clone();
+                let setup = s7.setup(chain, &target, &seed).unwrap();
+                let screens = s7.screens(chain, &setup);
+                let preferred = rng.random_range(-PI..PI);
+                let mut why = [Why::Untested; 2];
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], Some(&mut why)).is_ok() {
+                    continue;
+                }
+                assert!(march_applies(s7, chain, &h, &setup));
+                let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, why) {
+                    Err(why) => {
+                        gave_up += 1;
+                        *reasons.entry(why).or_insert(0) += 1;
+                    }
+                    Ok(m) => {
+                        marched += 1;
+                        none += m.is_none() as usize;
+                        let d = |x: f64| wrap_angle(x - preferred).abs();
+                        // Never farther (what it returns the exact test accepted); nearer only
+                        // where the boundaries' sampling missed a piece.
+                        match (m, full) {
+                            (None, None) => {}
+                            (Some((a, _)), Some(b)) => {
+                                assert!(d(a) <= d(b) + 1e-8, "{limb:?}: march {a} vs boundaries {b} from {preferred}");
+                                nearer += (d(a) < d(b) - 1e-8) as usize;
+                            }
+                            (Some(_), None) => nearer += 1,
+                            (None, f) => panic!("{limb:?}: march found none, the boundaries {f:?} from {preferred}"),
+                        }
+                    }
+                }
+                assert_eq!(q, h.standing);
+            }
+        }
+        println!("marched {marched} ({nearer} nearer than the boundaries), gave up {gave_up} {reasons:?}, none {none}");
+        assert!(nearer * 100 < marched);
+        assert!(gave_up * 5 < marched, "marched {marched}, gave up {gave_up}");
     }
 
     /// A positive island narrower than the sample step, just past π: found across the seam.

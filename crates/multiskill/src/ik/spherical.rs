@@ -86,9 +86,16 @@ impl LineRange {
     /// short to have an angle (a singular pose) is never excluded.
     #[inline]
     fn excludes(&self, x: f64, y: f64) -> bool {
+        self.exclusion(x, y) > 0.0
+    }
+
+    /// Positive where [`LineRange::excludes`]: |yr|·cos h − |xr|·sin h − 1e-9 in the frame of
+    /// the range's middle.
+    #[inline]
+    fn exclusion(&self, x: f64, y: f64) -> f64 {
         let xr = x * self.mid.0 + y * self.mid.1;
         let yr = y * self.mid.0 - x * self.mid.1;
-        yr.abs() * self.half.0 > xr.abs() * self.half.1 + 1e-9
+        yr.abs() * self.half.0 - xr.abs() * self.half.1 - 1e-9
     }
 }
 
@@ -408,7 +415,7 @@ impl Spherical7 {
         chain.read(q, &mut seed);
         let setup = self.setup(chain, target, &seed)?;
         match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
@@ -418,19 +425,22 @@ impl Spherical7 {
                 // a feasible ψ (else Fixed), so they are made before the first try.
                 let mut found = None;
                 let screens = self.screens(chain, &setup);
-                super::orbit::search_orbit(preferred, step, &mut |psi, half| {
-                    if self.screened_out(&screens, half) {
+                // A ψ the screen rejects comes with a radius of ψ rejected too: the schedule
+                // skips the tries within it (the same answer, fewer tests).
+                super::orbit::search_orbit_skipping(preferred, step, &mut |psi, half| {
+                    let (skip, radius) = self.screened_radius(&screens, half);
+                    if skip == [true; 2] {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
-                        return false;
+                        return Some(radius);
                     }
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first)) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip) {
                         Ok(sol) => {
                             found = Some(sol);
-                            true
+                            None
                         }
                         Err(f) => {
                             first_failure.get_or_insert(f);
-                            false
+                            Some(0.0)
                         }
                     }
                 });
@@ -440,18 +450,24 @@ impl Spherical7 {
                 })
             }
             OrbitChoice::Intervals { preferred } => {
-                // The preferred ψ itself first: when it is feasible nothing else is needed.
-                let first = self.solve_at(chain, h, &setup, super::subproblems::wrap_angle(preferred), &seed, q, accept, None);
-                match first {
-                    // Feasible (and accepted, or vetoed by the acceptance test: then the
-                    // nearest feasible ψ is this one again, vetoed again).
-                    Ok(_) | Err(IkFailure::Unsupported(_)) => return first,
-                    Err(_) => {}
+                // The preferred ψ itself first: when it is feasible nothing else is needed
+                // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
+                let p = super::subproblems::wrap_angle(preferred);
+                let mut why = [Why::Untested; 2];
+                if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, [false; 2], Some(&mut why)) {
+                    return self.commit(chain, &setup, p, &vals, &seed, q, accept);
                 }
                 let screens = self.screens(chain, &setup);
+                if super::orbit::march_applies(self, chain, h, &setup) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, why) {
+                        Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
+                        Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
+                        Err(_) => {}
+                    }
+                }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
                 }
             }
         }
@@ -524,12 +540,20 @@ impl Spherical7 {
         out
     }
 
-    /// Whether the screen rejects ψ on every elbow branch that has a solution; `half`: (sin,
-    /// cos) of ψ/2, up to a common sign.
+    /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution).
     #[inline]
-    pub(super) fn screened_out(&self, screens: &Screens, half: (f64, f64)) -> bool {
+    pub(super) fn screened(&self, screens: &Screens, half: (f64, f64)) -> [bool; 2] {
+        let (skip, _) = self.screened_radius(screens, half);
+        skip
+    }
+
+    /// [`Spherical7::screened`], and when both branches are rejected the radius in ψ within
+    /// which they stay so (0 otherwise).
+    #[inline]
+    pub(super) fn screened_radius(&self, screens: &Screens, half: (f64, f64)) -> ([bool; 2], f64) {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
-        screens.iter().all(|f| f.as_ref().is_none_or(|f| self.rejects(f, ch, sh)))
+        let r = screens.each_ref().map(|f| f.as_ref().map_or(f64::INFINITY, |f| self.reject_radius(f, ch, sh)));
+        ([r[0] > 0.0, r[1] > 0.0], if r[0] > 0.0 && r[1] > 0.0 { r[0].min(r[1]) } else { 0.0 })
     }
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
@@ -579,39 +603,89 @@ impl Spherical7 {
     /// no Euler branch can put in range), each ball's cone beyond its largest half-axis and its
     /// twist, the outer joints (an angle neither branch can). True: some limit is surely
     /// broken; false: the exact test must decide.
+    ///
+    /// As a radius: 0 when not rejected, else how far in ψ the test that rejects keeps
+    /// rejecting at least (its distance to its threshold over a bound of its rate: a form's
+    /// amplitude √(f₁² + f₂²)).
     #[inline]
-    fn rejects(&self, f: &ScreenForms, ch: f64, sh: f64) -> bool {
+    fn reject_radius(&self, f: &ScreenForms, ch: f64, sh: f64) -> f64 {
+        let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+        let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        let amp = |f: &[f64; 3]| (f[1] * f[1] + f[2] * f[2]).sqrt();
+        for (g, forms) in f.groups.iter().enumerate() {
+            let val = at(&forms[0]);
+            let (lo, hi) = self.mid_range[g];
+            let depth = (lo - SCREEN_SLACK - val).max(val - hi - SCREEN_SLACK);
+            if depth > 0.0 {
+                return depth / amp(&forms[0]);
+            }
+        }
+        for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+            let depth = b.cos_out - SCREEN_SLACK - at(swing);
+            if depth > 0.0 {
+                return depth / amp(swing);
+            }
+            // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
+            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2). In the half angle, w and p − w·T are forms whose
+            // signs hold the rejection: radius twice the nearer one's.
+            let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
+            let (wn, pn) = if w < 0.0 { (-w, -p) } else { (w, p) };
+            for (k, &t) in b.twist_tan.iter().enumerate() {
+                if (k == 0 && pn < wn * t) || (k == 1 && pn > wn * t) {
+                    let hw = (twist[0] * twist[0] + twist[1] * twist[1]).sqrt();
+                    let (h0, h1) = (twist[2] - t * twist[0], twist[3] - t * twist[1]);
+                    return 2.0 * (w.abs() / hw).min((p - t * w).abs() / (h0 * h0 + h1 * h1).sqrt());
+                }
+            }
+        }
+        for (g, forms) in f.groups.iter().enumerate() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate() {
+                if let Some(r) = range {
+                    let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
+                    let m = r.exclusion(at(fx), at(fy));
+                    if m > 0.0 {
+                        return m / ((r.half.0 + r.half.1) * (amp(fx) + amp(fy)));
+                    }
+                }
+            }
+        }
+        0.0
+    }
+
+    /// Which limit [`Spherical7::reject_radius`] finds broken at ψ on this branch (the first test that
+    /// rejects, as the exact limit it implies broken); `None`: not rejected.
+    pub(super) fn screen_reason(&self, f: &ScreenForms, psi: f64) -> Option<super::orbit::Broken> {
+        use super::orbit::Broken;
+        let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
             if val < lo - SCREEN_SLACK || val > hi + SCREEN_SLACK {
-                return true;
+                return Some(Broken::Hinges { group: g, joints: [false, true, false] });
             }
         }
-        for ((b, swing), twist) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls) {
+        for (i, ((b, swing), tw)) in self.balls.iter().zip(&f.swing).zip(&f.twist).take(self.n_balls).enumerate() {
             if at(swing) < b.cos_out - SCREEN_SLACK {
-                return true;
+                return Some(Broken::Circle(i));
             }
-            // With the rotation's w ≥ 0, twist = 2·atan2(p, w): in range iff
-            // w·tan(lo/2) ≤ p ≤ w·tan(hi/2).
-            let (w, p) = (twist[0] * ch + twist[1] * sh, twist[2] * ch + twist[3] * sh);
+            let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
             let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
             if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
-                return true;
+                return Some(Broken::Twist(i));
             }
         }
         for (g, forms) in f.groups.iter().enumerate() {
             for (j, range) in self.outer_ranges[g].iter().enumerate() {
                 if let Some(r) = range {
                     if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
-                        return true;
+                        return Some(Broken::Hinges { group: g, joints: [j == 0, false, j == 1] });
                     }
                 }
             }
         }
-        false
+        None
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, or why there is none. The
@@ -633,8 +707,15 @@ impl Spherical7 {
         seed: &[f64],
         q: &mut [f64],
         mut wrist_first: Option<&mut bool>,
+        skip: [bool; 2],
+        mut why: Option<&mut [Why; 2]>,
     ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
+        let mut note = |ei: usize, w: Why| {
+            if let Some(why) = why.as_deref_mut() {
+                why[ei] = w;
+            }
+        };
         let balls = &h.limb(chain.limb).balls;
         let (elbows, ne) = setup.elbows;
         let mut best: Option<([f64; 7], f64)> = None;
@@ -645,8 +726,13 @@ impl Spherical7 {
             }
         };
         let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+        let half = (0.5 * self.orbit_sign * psi).sin_cos();
         'elbow: for (ei, &theta) in elbows.iter().enumerate().take(ne) {
             let fr = &setup.frames[ei];
+            if skip[ei] && fr.elbow.is_some() {
+                fail(IkFailure::NoFeasibleOrbit, &mut failure);
+                continue; // the screen found a limit broken
+            }
             let mut vals = [0.0; 7];
             // The elbow hinge (mapped into its range once per target).
             match fr.elbow {
@@ -660,13 +746,13 @@ impl Spherical7 {
                 }
             }
             // Only the turn about v depends on ψ.
-            let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
+            let (sh, ch) = half;
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
             let r_b2 = turn * fr.r0;
             let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
             // Ball limits of the two groups, from their rotations.
             let mut other_balls = false;
-            for ball in balls {
+            for (bi, ball) in balls.iter().enumerate() {
                 let rel = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
                     Some(0) => r_b2 * ball.rest.inverse(),
                     Some(4) if r_3last.is_some() => r_3last.unwrap() * ball.rest.inverse(),
@@ -676,12 +762,22 @@ impl Spherical7 {
                     }
                 };
                 if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
+                    note(ei, Why::Ball(bi, matches!(e, crate::limits::LimitViolation::Twist { .. })));
                     fail(IkFailure::Limit(e), &mut failure);
                     continue 'elbow;
                 }
             }
+            // Which of a group's joints (offset `off`) a violation names; singular groups
+            // (one Euler branch) are noted as such.
+            let broken = |e: &crate::limits::LimitViolation, off: usize, mask: &mut [bool; 3]| {
+                if let crate::limits::LimitViolation::Hinge { joint, .. } = e {
+                    if let Some(k) = chain.joints[off..off + 3].iter().position(|j| j == joint) {
+                        mask[k] = true;
+                    }
+                }
+            };
             // The wrist group (full pose targets): its in-range branch nearest the seed.
-            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>| -> Option<([f64; 3], f64)> {
+            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>, mask: &mut [bool; 3]| -> Option<([f64; 3], f64)> {
                 let (wr, nw) = self.wrist.solve(r, seed[4]);
                 let mut wrist: Option<([f64; 3], f64)> = None;
                 let mut c = [0.0; 7];
@@ -694,21 +790,33 @@ impl Spherical7 {
                                 wrist = Some(([c[4], c[5], c[6]], d));
                             }
                         }
-                        Err(e) => fail(IkFailure::Limit(e), failure),
+                        Err(e) => {
+                            broken(&e, 4, mask);
+                            fail(IkFailure::Limit(e), failure)
+                        }
                     }
+                }
+                if nw != 2 {
+                    *mask = [true; 3];
                 }
                 wrist
             };
+            let group_why = |g: usize, mask: [bool; 3]| if mask == [true; 3] { Why::Unsure } else { Why::Hinges(g, mask) };
             let mut wrist_done: Option<([f64; 3], f64)> = None;
             if let (Some(true), Some(r)) = (wrist_first.as_deref(), r_3last) {
-                match wrist_group(r, &mut failure) {
+                let mut mask = [false; 3];
+                match wrist_group(r, &mut failure, &mut mask) {
                     Some(w) => wrist_done = Some(w),
-                    None => continue,
+                    None => {
+                        note(ei, group_why(1, mask));
+                        continue;
+                    }
                 }
             }
             // Shoulder branch: the in-range one nearest the seed.
             let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
             let mut shoulder: Option<([f64; 3], f64)> = None;
+            let mut mask = [false; 3];
             for s in sh.iter().take(ns) {
                 let mut c = vals;
                 c[..3].copy_from_slice(s);
@@ -719,10 +827,14 @@ impl Spherical7 {
                             shoulder = Some(([c[0], c[1], c[2]], d));
                         }
                     }
-                    Err(e) => fail(IkFailure::Limit(e), &mut failure),
+                    Err(e) => {
+                        broken(&e, 0, &mut mask);
+                        fail(IkFailure::Limit(e), &mut failure)
+                    }
                 }
             }
             let Some((sh_best, d_sh)) = shoulder else {
+                note(ei, group_why(0, if ns == 2 { mask } else { [true; 3] }));
                 if let Some(f) = wrist_first.as_deref_mut() {
                     *f = false;
                 }
@@ -736,11 +848,13 @@ impl Spherical7 {
                     0.0
                 }
                 Some(r) => {
+                    let mut mask = [false; 3];
                     let found = match wrist_done {
                         Some(w) => Some(w),
-                        None => wrist_group(r, &mut failure),
+                        None => wrist_group(r, &mut failure, &mut mask),
                     };
                     let Some((w, d)) = found else {
+                        note(ei, group_why(1, mask));
                         if let Some(f) = wrist_first.as_deref_mut() {
                             *f = true;
                         }
@@ -752,6 +866,7 @@ impl Spherical7 {
             };
             if other_balls || (r_3last.is_none() && balls.iter().any(|b| chain.joints.iter().position(|&j| j == b.joints[0]) == Some(4))) {
                 if let Err(e) = chain.check_balls(h, &vals[..n], q) {
+                    note(ei, Why::Unsure);
                     for (k, &j) in chain.joints.iter().enumerate() {
                         q[crate::model::ROOT_NQ + j] = seed[k];
                     }
@@ -762,6 +877,7 @@ impl Spherical7 {
                     q[crate::model::ROOT_NQ + j] = seed[k];
                 }
             }
+            note(ei, Why::Feasible);
             let cost = d_sh + d_wr + (vals[3] - seed[3]).powi(2);
             if best.is_none_or(|(_, c)| cost < c) {
                 best = Some((vals, cost));
@@ -785,22 +901,27 @@ impl Spherical7 {
         q: &mut [f64],
         accept: &mut dyn FnMut(&[f64]) -> bool,
         wrist_first: Option<&mut bool>,
+        skip: [bool; 2],
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q, wrist_first) {
-            Ok(vals) => {
-                for (k, &j) in chain.joints.iter().enumerate() {
-                    q[crate::model::ROOT_NQ + j] = vals[k];
-                }
-                if !accept(q) {
-                    for (k, &j) in chain.joints.iter().enumerate() {
-                        q[crate::model::ROOT_NQ + j] = seed[k];
-                    }
-                    return Err(IkFailure::Unsupported("rejected by the acceptance test"));
-                }
-                Ok(IkSolution { psi: Some(psi), shortfall: setup.shortfall, iterations: 0 })
-            }
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip, None) {
+            Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
             Err(f) => Err(f),
         }
+    }
+
+    /// Writes a valid solution at ψ into q, unless `accept` vetoes it (then q keeps the seed).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn commit(&self, chain: &LimbChain, setup: &Setup, psi: f64, vals: &[f64; 7], seed: &[f64], q: &mut [f64], accept: &mut dyn FnMut(&[f64]) -> bool) -> IkResult {
+        for (k, &j) in chain.joints.iter().enumerate() {
+            q[crate::model::ROOT_NQ + j] = vals[k];
+        }
+        if !accept(q) {
+            for (k, &j) in chain.joints.iter().enumerate() {
+                q[crate::model::ROOT_NQ + j] = seed[k];
+            }
+            return Err(IkFailure::Unsupported("rejected by the acceptance test"));
+        }
+        Ok(IkSolution { psi: Some(psi), shortfall: setup.shortfall, iterations: 0 })
     }
 
     /// The setup's elbow frames, with those it leaves out (an elbow outside its range)
@@ -1020,6 +1141,21 @@ fn finish_with_accept<const N: usize>(
     best.finish(chain, q, psi, shortfall)
 }
 
+/// What [`Spherical7::best_at`] found on one elbow branch at a ψ (for the orbit march).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Why {
+    /// Not tested (skipped, or no solution on the branch at any ψ).
+    Untested,
+    Feasible,
+    /// Ball `i` broken: its twist (true) or its swing.
+    Ball(usize, bool),
+    /// No Euler branch of the group (0 shoulder, 1 wrist) in range; the joints out of range
+    /// on some branch.
+    Hinges(usize, [bool; 3]),
+    /// Broken in a way the march cannot follow (a singular group, a ball elsewhere).
+    Unsure,
+}
+
 /// What a 7-DOF target fixes before ψ is chosen.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Setup {
@@ -1107,9 +1243,15 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
-                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None).is_ok();
-                    let passed = !s7.screened_out(&screens, (0.5 * psi).sin_cos());
+                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None).is_ok();
+                    let (skip, radius) = s7.screened_radius(&screens, (0.5 * psi).sin_cos());
+                    let passed = skip != [true; 2];
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
+                    // Nothing within the radius it gives is feasible either.
+                    for f in [-0.999, -0.5, 0.5, 0.999] {
+                        let x = psi + f * radius.min(std::f64::consts::PI);
+                        assert!(passed || s7.best_at(chain, &h, &setup, x, &seed, &mut q, None, [false; 2], None).is_err(), "{limb:?}: ψ = {x} within {radius} of the rejected {psi} is feasible");
+                    }
                     if ok {
                         feasible += 1;
                     } else {
