@@ -29,7 +29,7 @@ pub use stop::StopCondition;
 use crate::math::DVec3;
 use crate::model::LimbName;
 use crate::scene::{Hand, Task};
-use crate::skills::{validate_motion, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State};
+use crate::skills::{validate_motion, validate_motion_skipping, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State};
 use crate::validity::{Checker, Reason};
 
 /// Planner settings, with their defaults.
@@ -365,7 +365,8 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
             let m = nodes[x].motion.clone().expect("a child has a motion");
             // A mobility motion's (lazy) validation is mobility time.
             let t = Instant::now();
-            let valid = validate_motion(m.as_ref(), &mut checker, &settings.resolution).is_ok();
+            // Its end and middle were checked when it was made.
+            let valid = validate_motion_skipping(m.as_ref(), &mut checker, &settings.resolution, &[0.5, 1.0]).is_ok();
             stats.time_mobility += t.elapsed();
             if !valid {
                 // Dropped: its motion is not valid. Its parent may sample again (as when all

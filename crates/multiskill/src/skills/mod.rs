@@ -12,7 +12,7 @@ pub mod validate;
 pub use balance::{Balance, BalanceSettings};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
-pub use validate::{validate_motion, MotionCheck, Resolution};
+pub use validate::{validate_motion, validate_motion_skipping, MotionCheck, Resolution};
 
 use std::sync::Arc;
 

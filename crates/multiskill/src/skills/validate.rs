@@ -73,6 +73,14 @@ const SCREEN_SPACING: f64 = 8.0;
 
 /// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
+    validate_motion_skipping(motion, checker, res, &[])
+}
+
+/// [`validate_motion`], where the samples at the phases in `checked` (1 and the screening
+/// phases 1/2, 1/4, 3/4, ...) are known valid, checked by the caller with this checker's
+/// settings in the motion's check mode: they are not checked again.
+pub fn validate_motion_skipping(motion: &dyn Motion, checker: &mut Checker, res: &Resolution, checked: &[f64]) -> Result<MotionCheck, MotionFailure> {
+    let known = |s: f64| checked.contains(&s);
     let h = checker.humanoid();
     let nq = h.nq();
     let mut frames = [0usize; 4];
@@ -112,7 +120,9 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
     motion.eval(1.0, &mut q).map_err(|failure| MotionFailure::Skill { s: 1.0, failure })?;
     // The end first: a motion that ends invalid (the common failure of sampled motions) is
     // rejected after one check instead of a march.
-    check(checker, &q, 1.0).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
+    if !known(1.0) {
+        check(checker, &q, 1.0).map_err(|reason| MotionFailure::Invalid { s: 1.0, reason })?;
+    }
     track(&q, &mut p, &mut poses);
     let (travel, joint, _) = change(&q_prev, &q, &p_prev, &p, nf);
     let n0 = (travel / res.max_travel).max(joint / res.max_joint).ceil().max(1.0);
@@ -124,6 +134,9 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
         let den = (1u32 << l) as f64;
         for k in 0..1u32 << (l - 1) {
             let s = (2 * k + 1) as f64 / den;
+            if known(s) {
+                continue;
+            }
             motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
             check(checker, &q, s).map_err(|reason| MotionFailure::Invalid { s, reason })?;
         }
