@@ -30,9 +30,9 @@ collision-check counts (ours: `stats["collision_checks"]`, which includes the sh
 the final fine re-check; OMPL: callback calls), the ratio, and the callback's own cost
 measured separately (µs per call on OMPL's kind of samples × calls), so that the share of
 OMPL's time that is Python crossing and our check is visible. And the certification alone:
-the time to re-check our returned path once at 5 mm / 0.5° (`PlanResult.recheck`), the
-work our final check does on it with no search at all; OMPL's time over it bounds the ratio
-that any search certifying its path that way could reach.
+the time to re-check our returned path at 5 mm / 0.5° (`PlanResult.recheck`, best of 3),
+the work our final check does on it with no search at all; OMPL's time over it is the most
+our planner could gain on that path if its search cost nothing.
 
 Writes one JSON line per scenario and per arm problem to bench/results/planner.jsonl, each
 with the run's properties (date, git commit, CPU, cores, load average, versions), and the
@@ -256,17 +256,21 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
     for seed in range(args.ompl_runs):
         r = _native._plan(h, scene, seed=seed, time_limit=args.time_limit, settings={"mobility": False})
         st = r.stats
-        # The certification alone: the returned path re-checked once at 5 mm / 0.5°, the work
-        # our final check does on it, without any search. No search that certifies its path
-        # this way can take less, so OMPL's time over this bounds the ratio any search reaches.
-        cert = None
+        # The certification alone: the returned path re-checked at 5 mm / 0.5°, the work our
+        # final check does on it, without any search (the best of 3, each from Python with a
+        # fresh checker: a little more than the planner pays for it). OMPL's time over this
+        # is the most our planner could gain on this path if its search cost nothing.
+        cert, recheck_failure = None, None
         if r.status == "solved":
-            t = time.perf_counter()
-            failure = r.recheck(h, scene)
-            cert = time.perf_counter() - t
-            assert failure is None, f"{name} seed {seed}: the returned path fails the re-check: {failure}"
+            times = []
+            for _ in range(3):
+                t = time.perf_counter()
+                recheck_failure = r.recheck(h, scene)
+                times.append(time.perf_counter() - t)
+            cert = None if recheck_failure else min(times)
         ours.append({"seed": seed, "status": r.status, "time_s": st["time_total"], "time_search_s": st["time_manipulation"],
-                     "time_post_s": st["time_post"], "time_certify_s": cert, "collision_checks": st["collision_checks"], "rrt_nodes": st["rrt_nodes"]})
+                     "time_post_s": st["time_post"], "time_certify_s": cert, "recheck_failure": recheck_failure,
+                     "collision_checks": st["collision_checks"], "rrt_nodes": st["rrt_nodes"]})
 
     # OMPL RRTConnect in the arm's 7 joints.
     n = len(idx)
@@ -353,7 +357,9 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "ours_solved": len(ours_solved),
         "ours_time_median_s": ours_t,
         "ours_search_time_median_s": _median([r["time_search_s"] for r in ours]),
+        # Over the solved runs whose path passed the re-check (the other medians: all runs).
         "ours_certify_time_median_s": cert_t,
+        "ours_recheck_failures": sum(r["recheck_failure"] is not None for r in ours),
         "ours_collision_checks_median": _median([r["collision_checks"] for r in ours]),
         "ours_rrt_nodes_median": _median([r["rrt_nodes"] for r in ours]),
         "ompl_solved": len(peer_solved),
@@ -372,7 +378,8 @@ def run_arm_problem(name: str, desc: str, scene: ms.Scene, args) -> Dict[str, ob
         "ompl_fine_time_median_s": peer_fine_t,
         "ompl_fine_validity_calls_median": _median([r["validity_calls"] for r in peer_fine]),
         "ratio_time_fine": (peer_fine_t / ours_t) if ours_t and peer_fine_t else None,
-        # The most any search certified at 0.5° could reach: OMPL's time over the certification alone.
+        # The most our planner could reach on its path if its search cost nothing: OMPL's time
+        # (at 1°; at 0.5°, the same guarantee) over the certification alone.
         "ratio_bound": (peer_t / cert_t) if cert_t and peer_t else None,
         "ratio_bound_fine": (peer_fine_t / cert_t) if cert_t and peer_fine_t else None,
         "ompl_fine_runs": peer_fine,
@@ -386,7 +393,7 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
         "| arm problem | ours solved | ours median time (search only) | ours collision checks | OMPL RRTConnect solved | OMPL median time "
         "| OMPL validity calls | callback µs/call (check alone) | callback share of OMPL time | OMPL ÷ ours (time) "
         "| (OMPL − callbacks) ÷ ours | OMPL at 0.5°: solved, median time, validity calls | OMPL at 0.5° ÷ ours "
-        "| ours: the returned path's re-check alone | bound: OMPL ÷ re-check alone (at 1°, at 0.5°) |",
+        "| ours: the returned path's re-check alone | OMPL ÷ re-check alone: at 1°, at 0.5° |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
 
@@ -396,7 +403,7 @@ def ompl_table(rows: List[Dict[str, object]]) -> str:
     for r in rows:
         share = r["ompl_callback_time_median_s"] / r["ompl_time_median_s"] if r["ompl_time_median_s"] else None
         lines.append(
-            f"| {r['problem']} | {r['ours_solved']}/{r['runs']} | {_ms(r['ours_time_median_s'])} ({_ms(r['ours_search_time_median_s'])}) "
+            f"| {r['problem']} | {r['ours_solved']}/{r['runs']}{f' ({fails} fail the re-check)' if (fails := r['ours_recheck_failures']) else ''} | {_ms(r['ours_time_median_s'])} ({_ms(r['ours_search_time_median_s'])}) "
             f"| {_n(r['ours_collision_checks_median'])} "
             f"| {r['ompl_solved']}/{r['runs']} | {_ms(r['ompl_time_median_s'])} | {_n(r['ompl_validity_calls_median'])} "
             f"| {r['callback_us']:.1f} ({r['check_from_python_us']:.1f}) | {'—' if share is None else f'{share:.0%}'} "
@@ -524,8 +531,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             "the next column takes it out of OMPL's time. OMPL: no path simplification; ours: shortcut on. "
             "OMPL checks motions at 1° of joint-space distance; ours certifies its returned path at 0.5°, so two "
             "columns run OMPL at 0.5° throughout, which gives its path the same guarantee. The last two: the time to "
-            "re-check our returned path once at 5 mm / 0.5° (`PlanResult.recheck`, no search), and OMPL's times over it, "
-            "the most that any search certifying its path that way could reach.\n\n"
+            "re-check our returned path at 5 mm / 0.5° (`PlanResult.recheck`, no search; best of 3, over the solved runs), "
+            "and OMPL's times over it: the most our planner could gain on that path if its search cost nothing.\n\n"
             + ompl_table(arm_rows) + "\n"
         )
     (args.out / "planner.md").write_text("\n".join(parts))

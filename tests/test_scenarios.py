@@ -9,13 +9,16 @@ it cannot succeed.
 - a target 30 m away ends with a status, not an exception; a world where nothing is valid
   ends at once (infeasible start), one where almost every motion collides by its time limit
   (within 50 ms of it);
-- a smaller k1 recruits more mobility skills (the paper's remark on Fig. 10).
+- a smaller k1 recruits more mobility skills (the paper's remark on Fig. 10);
+- Ctrl-C stops a search that would run for a minute (KeyboardInterrupt within seconds), and
+  so does a progress callback that raises.
 
 The planner is called as `multiskill._native._plan` (the public `ms.plan` wraps it).
 """
 
 from __future__ import annotations
 
+import select
 import signal
 import statistics
 import subprocess
@@ -271,34 +274,46 @@ position = [0.70, -0.15, 0.90]
 """
 
 
+def _line_within(proc: subprocess.Popen, seconds: float) -> str:
+    """The child's next line of output, or "" if none comes within `seconds`."""
+    ready, _, _ = select.select([proc.stdout], [], [], seconds)
+    return proc.stdout.readline().strip() if ready else ""
+
+
 def test_ctrl_c_stops_the_search_cleanly():
+    # The child reports once the native search is running (its first progress call, 0.5 s
+    # in); SIGINT then; the search must stop within its polling interval (5 ms) plus a
+    # sample's work, and ms.plan raise KeyboardInterrupt.
     script = f"""
-import sys, time
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # also when started with SIGINT ignored
 import multiskill as ms
 scene = ms.Scene.parse(open({str(EXAMPLES / "table_reach.toml")!r}).read() + {CAGED_TARGET!r})
 h = scene.load_humanoid()
-print("started", flush=True)
-t = time.perf_counter()
+def progress(elapsed):
+    if elapsed < 1.0:
+        print("searching", flush=True)
 try:
-    ms.plan(h, scene, seed=0, time_limit=60.0)
+    ms.plan(h, scene, seed=0, time_limit=60.0, progress=progress)
 except KeyboardInterrupt:
-    print("interrupted after", time.perf_counter() - t, flush=True)
+    print("interrupted", flush=True)
     sys.exit(0)
 print("not interrupted", flush=True)
 sys.exit(1)
 """
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert proc.stdout.readline().strip() == "started", proc.stderr.read()
-        time.sleep(0.5)
+        assert _line_within(proc, 30.0) == "searching", proc.stderr.read() if proc.poll() is not None else "no progress"
+        t = time.perf_counter()
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
+        line = _line_within(proc, 10.0)
+        stopped_after = time.perf_counter() - t
+        assert line == "interrupted", (line, proc.stderr.read() if proc.poll() is not None else "")
+        assert proc.wait(timeout=10) == 0
     finally:
         proc.kill()
-    assert proc.returncode == 0, (out, err)
-    assert out.startswith("interrupted after"), (out, err)
-    # Stopped within a polling interval and a sample's work, not at the 60 s limit.
-    assert float(out.split()[-1]) < 5.0, out
+    # Generous for a loaded machine; a search that ignored the flag would run to 60 s.
+    assert stopped_after < 2.0, stopped_after
 
 
 def test_a_failing_progress_callback_stops_the_search():
@@ -311,10 +326,14 @@ def test_a_failing_progress_callback_stops_the_search():
         if len(calls) == 2:
             raise RuntimeError("enough")
 
+    t = time.perf_counter()
     with pytest.raises(RuntimeError, match="enough"):
         ms.plan(h, scene, seed=0, time_limit=60.0, progress=progress)
-    # Called every 0.5 s of the search, with the time elapsed.
-    assert len(calls) == 2 and 0.5 <= calls[0] < calls[1], calls
+    wall = time.perf_counter() - t
+    # Called every 0.5 s of the search with the time elapsed; the raise stops the search
+    # (it would otherwise run to its 60 s limit).
+    assert len(calls) == 2 and calls[0] >= 0.5 and calls[1] - calls[0] >= 0.45, calls
+    assert wall < calls[1] + 2.0, (wall, calls)
 
 
 def test_smaller_k1_recruits_more_mobility():

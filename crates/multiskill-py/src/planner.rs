@@ -121,8 +121,8 @@ pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Boun
     Ok(d)
 }
 
-/// Plans a reaching task (Algorithm 1). Runs in a Rust thread; Ctrl-C in Python cancels it
-/// cleanly (the result then has status "cancelled").
+/// Plans a reaching task (Algorithm 1). Runs in a Rust thread; Ctrl-C in Python stops it
+/// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress`.
 #[pyfunction]
 #[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, seed=0, time_limit=10.0, settings=None, mode=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
@@ -185,6 +185,8 @@ pub fn _plan(
         let done = AtomicBool::new(false);
         let caller = std::thread::current();
         let (result, interrupted) = std::thread::scope(|s| {
+            // (A wakeup this loop does not consume leaves a token: one spurious return from a
+            // later park on this thread, which parks tolerate.)
             let handle = s.spawn(|| {
                 let r = plan(&ctx, &skills, &start, &task, &settings, &stop);
                 done.store(true, Ordering::Release);
@@ -215,7 +217,8 @@ pub fn _plan(
             }
             (handle.join(), interrupted)
         });
-        let result = result.map_err(|_| invalid_argument(py, "the planner thread panicked"))?;
+        // A panic in the planner thread: re-raised here, where `guard` makes it an InternalError.
+        let result = result.unwrap_or_else(|payload| std::panic::resume_unwind(payload));
         if let Some(e) = interrupted {
             // Ctrl-C: the search stopped cleanly; re-raise KeyboardInterrupt for the caller.
             return Err(e);

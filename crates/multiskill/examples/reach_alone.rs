@@ -57,7 +57,7 @@ fn main() {
                 nsk.push(r.skills.len() as f64);
                 // The returned path's samples at the final resolution (its certification's cost).
                 let mut ch = Checker::new(&h, &scene);
-                cert.push(r.skills.iter().map(|s| multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution).map_or(0, |c| c.samples)).sum::<usize>() as f64);
+                cert.push(r.skills.iter().map(|s| multiskill::skills::validate_motion(s.motion.as_ref(), &mut ch, &settings.final_resolution).expect("a returned motion passes the final check").samples).sum::<usize>() as f64);
                 if std::env::var("PROF").is_ok() && seed == 0 {
                     let mut ch = Checker::new(&h, &scene);
                     let t = std::time::Instant::now();

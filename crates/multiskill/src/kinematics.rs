@@ -31,6 +31,20 @@ impl KinJoint {
         };
         KinJoint { origin_rot: j.origin.rotation, origin_trans: j.origin.translation, axis: a, parent: j.parent_body as u32, code }
     }
+
+    /// The pose of this joint's child body at joint value `v`, given its parent's: the one
+    /// expression every FK form uses, so that they agree bitwise.
+    #[inline(always)]
+    fn child_pose(&self, parent: Pose, v: f64) -> Pose {
+        if self.code == 4 {
+            // Prismatic: slide along the axis in the joint frame.
+            let rot = parent.rotation * self.origin_rot;
+            Pose::from_parts(parent.translation + parent.rotation * self.origin_trans + rot * (self.axis * v), rot)
+        } else {
+            let rot = rotate_about(parent.rotation * self.origin_rot, self.code, self.axis, v);
+            Pose::from_parts(parent.translation + parent.rotation * self.origin_trans, rot)
+        }
+    }
 }
 
 /// `r · (axis rotation by v)` for a coordinate axis: the product with a quaternion that has
@@ -56,16 +70,7 @@ impl Humanoid {
         out[0] = Self::root_pose(q);
         let vals = &q[ROOT_NQ..ROOT_NQ + self.kin.len()];
         for (j, (k, &v)) in self.kin.iter().zip(vals).enumerate() {
-            let parent = out[k.parent as usize];
-            let child = if k.code == 4 {
-                // Prismatic: slide along the axis in the joint frame.
-                let rot = parent.rotation * k.origin_rot;
-                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans + rot * (k.axis * v), rot)
-            } else {
-                let rot = rotate_about(parent.rotation * k.origin_rot, k.code, k.axis, v);
-                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans, rot)
-            };
-            out[j + 1] = child;
+            out[j + 1] = k.child_pose(out[k.parent as usize], v);
         }
     }
 
@@ -74,21 +79,13 @@ impl Humanoid {
     #[inline]
     pub fn fk_bodies_into(&self, q: &[f64], out: &mut [Pose], bodies: &[usize]) {
         for &b in bodies {
-            let (j, k) = (b - 1, &self.kin[b - 1]);
-            let v = q[ROOT_NQ + j];
-            let parent = out[k.parent as usize];
-            out[b] = if k.code == 4 {
-                let rot = parent.rotation * k.origin_rot;
-                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans + rot * (k.axis * v), rot)
-            } else {
-                let rot = rotate_about(parent.rotation * k.origin_rot, k.code, k.axis, v);
-                Pose::from_parts(parent.translation + parent.rotation * k.origin_trans, rot)
-            };
+            let k = &self.kin[b - 1];
+            out[b] = k.child_pose(out[k.parent as usize], q[ROOT_NQ + b - 1]);
         }
     }
 
     /// World pose of body `body` from `q`, computing only the bodies on its path from the
-    /// root (a shoulder is 4 bodies of the human's 41), the same operations as
+    /// root (a shoulder is 4 bodies of the human's 35), the same operations as
     /// [`Humanoid::fk_into`]: for skills that need one or two frames per motion. No
     /// allocation for trees up to 64 bodies deep.
     pub fn body_pose_of(&self, q: &[f64], body: usize) -> Pose {
@@ -106,15 +103,7 @@ impl Humanoid {
         }
         let mut pose = Self::root_pose(q);
         for &b in path[..n].iter().rev() {
-            let k = &self.kin[b - 1];
-            let v = q[ROOT_NQ + b - 1];
-            pose = if k.code == 4 {
-                let rot = pose.rotation * k.origin_rot;
-                Pose::from_parts(pose.translation + pose.rotation * k.origin_trans + rot * (k.axis * v), rot)
-            } else {
-                let rot = rotate_about(pose.rotation * k.origin_rot, k.code, k.axis, v);
-                Pose::from_parts(pose.translation + pose.rotation * k.origin_trans, rot)
-            };
+            pose = self.kin[b - 1].child_pose(pose, q[ROOT_NQ + b - 1]);
         }
         pose
     }

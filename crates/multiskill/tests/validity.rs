@@ -877,7 +877,7 @@ fn a_one_limb_check_agrees_with_the_full_check() {
 fn one_body_pose_equals_the_full_forward_pass() {
     // body_pose_of walks only the path from the root; the skills rely on it giving exactly
     // what fk gives (the same operations), so that plans do not change with it.
-    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
     for name in ["human", "hoap3"] {
         let h = Humanoid::builtin(name).unwrap();
         let (lo, hi) = h.q_bounds();

@@ -253,7 +253,7 @@ struct Node {
     trees: Vec<Option<ReachTrees>>,
     spent: usize,
     /// Whether the motion from the parent has been validated. Mobility children are checked
-    /// at their end state when generated and in full only when popped (lazy validation: most
+    /// at their end and middle when generated and in full only when popped (lazy validation: most
     /// are never popped); the plan only ever contains validated motions.
     validated: bool,
     /// Its motion failed the final re-check: the state and its subtree are out of the search.
@@ -299,6 +299,10 @@ pub fn default_skills(task: &Task) -> Vec<Box<dyn Skill>> {
     skills.push(Box::new(crate::skills::Step::new(None, Default::default())));
     skills
 }
+
+/// The phases of a mobility motion checked when its child state is made: the end (the
+/// child's configuration; first) and the middle. Its full validation on expansion skips them.
+const CHECKED_WHEN_MADE: [f64; 2] = [1.0, 0.5];
 
 /// Plans from `start` to put a hand on `task.target` (Algorithm 1 until a stop condition).
 pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task, settings: &PlannerSettings, stop: &StopCondition) -> PlanResult {
@@ -365,8 +369,7 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
             let m = nodes[x].motion.clone().expect("a child has a motion");
             // A mobility motion's (lazy) validation is mobility time.
             let t = Instant::now();
-            // Its end and middle were checked when it was made.
-            let valid = validate_motion_skipping(m.as_ref(), &mut checker, &settings.resolution, &[0.5, 1.0]).is_ok();
+            let valid = validate_motion_skipping(m.as_ref(), &mut checker, &settings.resolution, &CHECKED_WHEN_MADE).is_ok();
             stats.time_mobility += t.elapsed();
             if !valid {
                 // Dropped: its motion is not valid. Its parent may sample again (as when all
@@ -443,12 +446,12 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         // Motions already validated at the final resolution (merged ones, then
                         // the reach motions `finish` returns): the re-check skips them.
                         let mut fine: Vec<*const ()> = Vec::new();
+                        let tp = Instant::now();
                         if settings.merge_mobility {
                             merge_repeats(ctx, skills, &mut checker, settings, &mut chain, &mut chain_nodes);
                             fine.extend(chain_nodes.iter().zip(&chain).filter(|(n, _)| n.is_none()).map(|(_, m)| Arc::as_ptr(m) as *const ()));
                         }
                         let edges = nodes[x].trees[k].as_ref().unwrap().edges();
-                        let tp = Instant::now();
                         // Shortcut, and validated at the final resolution (None: it fails there).
                         let Some(reach) = rrt::finish(ctx, skill.as_ref(), &mut checker, settings, path) else {
                             stats.time_post += tp.elapsed();
@@ -565,16 +568,17 @@ pub fn plan(ctx: &Context, skills: &[Box<dyn Skill>], start: &State, task: &Task
                         let Ok(m) = skill.instantiate(ctx, &state, &p) else { continue };
                         produced += 1;
                         let mut q1 = vec![0.0; state.q.len()];
-                        if m.eval(1.0, &mut q1).is_err() || checker.check_in_mode_opt(&q1, m.check_mode(1.0)).is_err() {
+                        // The end and the middle, before the child goes into Q (its full
+                        // check waits for its expansion, which skips these): steps that end
+                        // valid mostly fail mid-swing (the leg's IK, or the COM near the
+                        // sole's edge with the foot up), and such children, each dropped only
+                        // when expanded, had made the tail of the search (over 100 seeds,
+                        // book_shelf's most expansions 8,746 -> 3,804, hoap3_marker's
+                        // 7,841 -> 1,461).
+                        if m.eval(CHECKED_WHEN_MADE[0], &mut q1).is_err() || checker.check_in_mode_opt(&q1, m.check_mode(CHECKED_WHEN_MADE[0])).is_err() {
                             continue;
                         }
-                        // The middle too, before the child goes into Q (its full check waits
-                        // for its expansion): steps that end valid mostly fail mid-swing (the
-                        // leg's IK, or the COM near the sole's edge with the foot up), and
-                        // such children, each dropped only when expanded, had made the tail of
-                        // the search (over 100 seeds, book_shelf's most expansions 8,746 ->
-                        // 3,804, hoap3_marker's 7,841 -> 1,461).
-                        if m.eval(0.5, &mut q_mid).is_err() || checker.check_in_mode_opt(&q_mid, m.check_mode(0.5)).is_err() {
+                        if m.eval(CHECKED_WHEN_MADE[1], &mut q_mid).is_err() || checker.check_in_mode_opt(&q_mid, m.check_mode(CHECKED_WHEN_MADE[1])).is_err() {
                             continue;
                         }
                         let cost = nodes[x].cost + m.length() + settings.w_skill;

@@ -167,7 +167,9 @@ impl Skill for Reach {
             )));
         }
         let psi = v[p.len - 1];
-        // The arm's joints do not move its base frame: T_base_end from the end frame alone.
+        // The arm's joints do not move its base frame (the loader requires the base frame's
+        // body to be the first limb joint's parent, model/mod.rs): T_base_end from the end
+        // frame's pose alone, before and after the IK.
         let end_frame = h.limb(self.arm).end_frame;
         let t0 = t_w_base.inv_mul(&h.frame_pose_of(&state.q, end_frame));
         let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
@@ -186,6 +188,7 @@ impl Skill for Reach {
         let sol = ctx.ik.solve(h, self.arm, &target_b, orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
         let psi1 = sol.psi.unwrap_or(psi0);
         let t1 = t_w_base.inv_mul(&h.frame_pose_of(&q1, end_frame));
+        debug_assert_eq!(t1, h.limb_target(&h.fk(&q1), self.arm));
         let dist = (t1.translation - t0.translation).length();
         let angle = crate::math::rotation_angle_between(t0.rotation, t1.rotation);
         let length = dist + self.settings.rotation_weight * angle;

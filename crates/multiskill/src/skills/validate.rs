@@ -78,7 +78,9 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
 
 /// [`validate_motion`], where the samples at the phases in `checked` (1 and the screening
 /// phases 1/2, 1/4, 3/4, ...) are known valid, checked by the caller with this checker's
-/// settings in the motion's check mode: they are not checked again.
+/// settings in the motion's check mode: they are not checked again. The start is always
+/// checked; other phases in `checked` are ignored (the march's samples are not on a grid).
+/// A skipped end still counts in [`MotionCheck::samples`].
 pub fn validate_motion_skipping(motion: &dyn Motion, checker: &mut Checker, res: &Resolution, checked: &[f64]) -> Result<MotionCheck, MotionFailure> {
     let known = |s: f64| checked.contains(&s);
     let h = checker.humanoid();
