@@ -55,6 +55,10 @@ pub struct ThreeAxis {
     pub post: DQuat,
     /// For a ⊥ b ⊥ c (both pairs): `s` with the second Euler branch's β = s − β.
     pub second_branch_beta: Option<f64>,
+    /// For a ⊥ b ⊥ c: a × b, c × b and the angle of c from a towards a × b (β's offset).
+    axb: DVec3,
+    cxb: DVec3,
+    sigma: f64,
 }
 
 impl ThreeAxis {
@@ -67,7 +71,9 @@ impl ThreeAxis {
         } else {
             None
         };
-        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta }
+        let (axb, cxb) = (a.cross(b), c.cross(b));
+        let sigma = axb.dot(c).atan2(a.dot(c));
+        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta, axb, cxb, sigma }
     }
 
     /// The rotation for angles `(α, β, γ)`.
@@ -97,6 +103,11 @@ impl ThreeAxis {
         let nm = DMat3::from_quat(n);
         let q = nm * self.c;
         let (a, b, c) = (self.a, self.b, self.c);
+        if let Some(s) = self.second_branch_beta {
+            let nta = nm.transpose() * a;
+            let f = [a.dot(q), self.axb.dot(q), -b.dot(q), self.cxb.dot(nta), b.dot(nta)];
+            return self.solve_perpendicular(f, s, n, alpha_hint);
+        }
         let mut out = [[0.0; 3]; 2];
         // Subproblem 2 for R(a, α)·R(b, β)·c = q (as `two_axis`), keeping the intersection
         // points z = R(b, β)·c and cos β, sin β for γ.
@@ -133,18 +144,6 @@ impl ThreeAxis {
         }
         let nta = nm.transpose() * a;
         let bxa = b.cross(a);
-        if let (Some(s), 2) = (self.second_branch_beta, count) {
-            // a ⊥ b ⊥ c: the second branch is (α + π, s − β, γ + π), since
-            // R(a, π)·R(b, x)·R(c, π) = R(b, s − x).
-            let (beta, cb, sb) = beta_of(z1);
-            let alpha = rotation_angle_to(a, z1, q);
-            let u = a * cb - bxa * sb + b * (ab * (1.0 - cb));
-            out[0] = if u.cross(c).length_squared() > 1e-2 { [alpha, beta, -rotation_angle_to(c, u, nta)] } else { self.gamma_slow(n, alpha, beta) };
-            let pi = std::f64::consts::PI;
-            let [a0, b0, g0] = out[0];
-            out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
-            return (out, 2);
-        }
         for (k, sign) in [1.0, -1.0].into_iter().enumerate().take(count) {
             let z = if k == 0 { z1 } else { z_of(sign) };
             let (beta, cb, sb) = beta_of(z);
@@ -159,6 +158,30 @@ impl ThreeAxis {
             };
         }
         (out, count)
+    }
+
+    /// [`ThreeAxis::solve`] for a ⊥ b ⊥ c from the five values `f = [a·Nc, (a×b)·Nc, −b·Nc,
+    /// a·N(c×b), a·Nb]` (those of [`ThreeAxis::outer_angle_terms`]). R(a, −α) sends Nc into the
+    /// plane ⊥ b, onto `(a·Nc)·a + ρ·(a×b)` with ρ the length of Nc's part ⊥ a, so each angle
+    /// is one arc tangent of values at hand (no rotation built): α = atan2(−b·Nc, (a×b)·Nc),
+    /// β = σ − atan2(ρ, a·Nc), and γ likewise from Nᵀa (its sign fixed by ρ > 0).
+    #[inline]
+    pub(crate) fn solve_perpendicular(&self, f: [f64; 5], s: f64, n: DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
+        let mut out = [[0.0; 3]; 2];
+        let rho = (f[1] * f[1] + f[2] * f[2]).sqrt();
+        let beta = wrap_angle(self.sigma - rho.atan2(f[0]));
+        if rho < 1e-9 {
+            // Singular: c is carried onto ±a, α and γ turn about one line.
+            out[0] = self.gamma_slow(n, alpha_hint, beta);
+            return (out, 1);
+        }
+        let alpha = f[2].atan2(f[1]);
+        // Near the singular pose γ is taken from the rotation left, as α fixes it.
+        out[0] = if rho * rho > 1e-2 { [alpha, beta, (-f[4]).atan2(-f[3])] } else { self.gamma_slow(n, alpha, beta) };
+        let pi = std::f64::consts::PI;
+        let [a0, b0, g0] = out[0];
+        out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
+        (out, 2)
     }
 
     /// (α, β, γ) with γ from the rotation left after R(a, α)·R(b, β).
@@ -194,8 +217,10 @@ pub fn wrap_angle(a: f64) -> f64 {
 #[inline]
 pub fn angle_in_range(a: f64, lo: f64, hi: f64, near: f64, eps: f64) -> Option<f64> {
     let t = std::f64::consts::TAU;
-    // Smallest representative ≥ lo − eps.
-    let base = a + ((lo - eps - a) / t).ceil() * t;
+    // Smallest representative ≥ lo − eps (a itself when less than half a turn above: ceil
+    // is a library call on the baseline target, and that is the common case).
+    let below = lo - eps - a;
+    let base = if below <= 0.0 && below > -0.5 * t { a } else { a + (below / t).ceil() * t };
     if base > hi + eps {
         return None;
     }
