@@ -726,7 +726,7 @@ pub(crate) fn march_nearest(
             let skip = s7.screened(screens, (0.5 * x).sin_cos());
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
-                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(&mut why)) {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(screens), Some(&mut why)) {
                     return Ok(Some((x, vals)));
                 }
             }
@@ -908,7 +908,7 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
     let skip = s7.screened(screens, (0.5 * psi).sin_cos());
-    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, None).is_ok()
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, Some(screens), None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -1100,7 +1100,7 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 let preferred = rng.random_range(-PI..PI);
                 let mut why = [Why::Untested; 2];
-                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], Some(&mut why)).is_ok() {
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], None, Some(&mut why)).is_ok() {
                     continue;
                 }
                 assert!(march_applies(s7, chain, &h, &setup));

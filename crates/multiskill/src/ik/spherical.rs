@@ -348,18 +348,45 @@ impl Spherical7 {
         let p_2 = k3 * p_3 + self.o3.translation;
         let u = (p_2 - self.s_2).normalize();
         let v = (p_target - self.s_b).normalize();
-        let r_align = DQuat::from_rotation_arc(u, v);
-        // Where the elbow is under r_align, measured about v from the reference direction.
-        let e = r_align * (self.o3.translation - self.s_2);
+        let dot = u.dot(v);
+        if dot < -1.0 + 1e-6 {
+            return self.orbit_frame_antiparallel(u, v);
+        }
+        // The arc rotation from u to v as the unnormalised (u × v, 1 + u·v), which turns a
+        // vector and scales it by its squared norm: only directions are measured from it, and
+        // one normalisation at the end serves both quaternions (fewer chained square roots).
+        let (xa, wa) = (u.cross(v), 1.0 + dot);
+        let e0 = self.o3.translation - self.s_2;
+        // Where the elbow is under the arc (scaled), measured about v from the reference.
+        let e = e0 * (wa * wa - xa.length_squared()) + xa * (2.0 * xa.dot(e0)) + xa.cross(e0) * (2.0 * wa);
         let e_perp = e - v * v.dot(e);
         let reference = self.reference_perp(v);
-        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·r_align, ψ_align = sign·θ for the turn θ about v
-        // from the reference to e_perp; at ψ = 0 it is R(v, −θ)·r_align. Its half-angle
+        // R_B_2(ψ) = R(v, sign·(ψ − ψ_align))·arc, ψ_align = sign·θ for the turn θ about v
+        // from the reference to e_perp; at ψ = 0 it is R(v, −θ)·arc. Its half-angle
         // quaternion straight from (cos θ, sin θ)·r, without the angle.
         let (x, y) = (reference.dot(e_perp), v.dot(reference.cross(e_perp)));
         let r = (x * x + y * y).sqrt();
         // (r + x, y) and (y, r − x) are both along (cos θ/2, sin θ/2) (the second up to sign);
         // each is well-conditioned on its side of x = 0.
+        let (c, s) = if x >= 0.0 { (r + x, y) } else { (y, r - x) };
+        let arc = DQuat::from_xyzw(xa.x, xa.y, xa.z, wa);
+        let nn = (c * c + s * s) * (wa * wa + xa.length_squared());
+        if !(nn > 0.0) {
+            return (v, arc.normalize());
+        }
+        let back = DQuat::from_xyzw(-v.x * s, -v.y * s, -v.z * s, c);
+        (v, (back * arc) * (1.0 / nn.sqrt()))
+    }
+
+    /// [`Spherical7::orbit_frame`] when u and v are (nearly) opposite: the arc normalised first.
+    #[cold]
+    fn orbit_frame_antiparallel(&self, u: DVec3, v: DVec3) -> (DVec3, DQuat) {
+        let r_align = DQuat::from_rotation_arc(u, v);
+        let e = r_align * (self.o3.translation - self.s_2);
+        let e_perp = e - v * v.dot(e);
+        let reference = self.reference_perp(v);
+        let (x, y) = (reference.dot(e_perp), v.dot(reference.cross(e_perp)));
+        let r = (x * x + y * y).sqrt();
         let (c, s) = if x >= 0.0 { (r + x, y) } else { (y, r - x) };
         let n = (c * c + s * s).sqrt();
         let back = if n > 0.0 { DQuat::from_xyzw(-v.x * s / n, -v.y * s / n, -v.z * s / n, c / n) } else { DQuat::IDENTITY };
@@ -415,7 +442,7 @@ impl Spherical7 {
         chain.read(q, &mut seed);
         let setup = self.setup(chain, target, &seed)?;
         match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], None),
             OrbitChoice::Search { preferred, step } => {
                 let mut first_failure = None;
                 let mut wrist_first = false;
@@ -433,7 +460,7 @@ impl Spherical7 {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
                         return Some(radius);
                     }
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip, Some(&screens)) {
                         Ok(sol) => {
                             found = Some(sol);
                             None
@@ -454,7 +481,7 @@ impl Spherical7 {
                 // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
                 let p = super::subproblems::wrap_angle(preferred);
                 let mut why = [Why::Untested; 2];
-                if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, [false; 2], Some(&mut why)) {
+                if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, [false; 2], None, Some(&mut why)) {
                     return self.commit(chain, &setup, p, &vals, &seed, q, accept);
                 }
                 let screens = self.screens(chain, &setup);
@@ -467,14 +494,15 @@ impl Spherical7 {
                 }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2]),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some(&screens)),
                 }
             }
         }
     }
 
     /// What a target fixes before ψ is chosen (the screen's forms, for evaluating many ψ, are
-    /// apart: [`Spherical7::screens`]).
+    /// apart: [`Spherical7::screens`]). Inlined: returned by value it was copied twice.
+    #[inline]
     pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
         let (t, aim) = chain.target_in_body(target);
         let (p_3, p_target, r_last, position_only) = match t {
@@ -708,6 +736,7 @@ impl Spherical7 {
         q: &mut [f64],
         mut wrist_first: Option<&mut bool>,
         skip: [bool; 2],
+        screens: Option<&Screens>,
         mut why: Option<&mut [Why; 2]>,
     ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
@@ -748,19 +777,38 @@ impl Spherical7 {
             // Only the turn about v depends on ψ.
             let (sh, ch) = half;
             let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
-            let r_b2 = turn * fr.r0;
-            let r_3last = setup.r_last.map(|r_last| fr.r0k3_inv * (turn.conjugate() * r_last));
+            let r_b2 = || turn * fr.r0;
+            let r_3last = setup.r_last.map(|r_last| move || fr.r0k3_inv * (turn.conjugate() * r_last));
+            // With the screen's forms at hand (a search, the intervals), the values the
+            // decompositions and ball tests need are forms evaluated at ψ: no rotation is built
+            // unless a test is too close to call.
+            let forms = screens.and_then(|s| s[ei].as_ref());
+            let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+            let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
             // Ball limits of the two groups, from their rotations.
             let mut other_balls = false;
             for (bi, ball) in balls.iter().enumerate() {
-                let rel = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
-                    Some(0) => r_b2 * ball.rest.inverse(),
-                    Some(4) if r_3last.is_some() => r_3last.unwrap() * ball.rest.inverse(),
+                let shoulder_ball = match chain.joints.iter().position(|&j| j == ball.joints[0]) {
+                    Some(0) => true,
+                    Some(4) if r_3last.is_some() => false,
                     _ => {
                         other_balls = true;
                         continue;
                     }
                 };
+                if let Some(f) = forms.filter(|_| self.n_balls == balls.len()) {
+                    // check_ball_rotation's own sufficient test on the form's (w, p), with a
+                    // margin far above their round-off.
+                    let tw = &f.twist[bi];
+                    let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
+                    let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+                    const M: f64 = 1e-12;
+                    let ci = ball.swing_inner_cos_half;
+                    if w * w + p * p >= ci * ci + M && w * ball.twist_tan_half[0] + M <= p && p <= w * ball.twist_tan_half[1] - M {
+                        continue;
+                    }
+                }
+                let rel = if shoulder_ball { r_b2() } else { r_3last.unwrap()() } * ball.rest.inverse();
                 if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
                     note(ei, Why::Ball(bi, matches!(e, crate::limits::LimitViolation::Twist { .. })));
                     fail(IkFailure::Limit(e), &mut failure);
@@ -777,8 +825,11 @@ impl Spherical7 {
                 }
             };
             // The wrist group (full pose targets): its in-range branch nearest the seed.
-            let wrist_group = |r: DQuat, failure: &mut Option<IkFailure>, mask: &mut [bool; 3]| -> Option<([f64; 3], f64)> {
-                let (wr, nw) = self.wrist.solve(r, seed[4]);
+            let wrist_sols = |r: &dyn Fn() -> DQuat| match (forms, self.wrist.second_branch_beta) {
+                (Some(f), Some(s)) => self.wrist.solve_perpendicular(f.groups[1].each_ref().map(at), s, || self.wrist.pre.inverse() * r() * self.wrist.post.inverse(), seed[4]),
+                _ => self.wrist.solve(r(), seed[4]),
+            };
+            let wrist_group = |(wr, nw): ([[f64; 3]; 2], usize), failure: &mut Option<IkFailure>, mask: &mut [bool; 3]| -> Option<([f64; 3], f64)> {
                 let mut wrist: Option<([f64; 3], f64)> = None;
                 let mut c = [0.0; 7];
                 for w in wr.iter().take(nw) {
@@ -803,9 +854,9 @@ impl Spherical7 {
             };
             let group_why = |g: usize, mask: [bool; 3]| if mask == [true; 3] { Why::Unsure } else { Why::Hinges(g, mask) };
             let mut wrist_done: Option<([f64; 3], f64)> = None;
-            if let (Some(true), Some(r)) = (wrist_first.as_deref(), r_3last) {
+            if let (Some(true), Some(r)) = (wrist_first.as_deref(), &r_3last) {
                 let mut mask = [false; 3];
-                match wrist_group(r, &mut failure, &mut mask) {
+                match wrist_group(wrist_sols(r), &mut failure, &mut mask) {
                     Some(w) => wrist_done = Some(w),
                     None => {
                         note(ei, group_why(1, mask));
@@ -814,7 +865,10 @@ impl Spherical7 {
                 }
             }
             // Shoulder branch: the in-range one nearest the seed.
-            let (sh, ns) = self.shoulder.solve(r_b2, seed[0]);
+            let (sh, ns) = match (forms, self.shoulder.second_branch_beta) {
+                (Some(f), Some(s)) => self.shoulder.solve_perpendicular(f.groups[0].each_ref().map(at), s, || self.shoulder.pre.inverse() * r_b2() * self.shoulder.post.inverse(), seed[0]),
+                _ => self.shoulder.solve(r_b2(), seed[0]),
+            };
             let mut shoulder: Option<([f64; 3], f64)> = None;
             let mut mask = [false; 3];
             for s in sh.iter().take(ns) {
@@ -842,7 +896,7 @@ impl Spherical7 {
             };
             vals[..3].copy_from_slice(&sh_best);
             // Wrist branch (or the seed's wrist for position targets).
-            let d_wr = match r_3last {
+            let d_wr = match &r_3last {
                 None => {
                     vals[4..n].copy_from_slice(&seed[4..n]);
                     0.0
@@ -851,7 +905,7 @@ impl Spherical7 {
                     let mut mask = [false; 3];
                     let found = match wrist_done {
                         Some(w) => Some(w),
-                        None => wrist_group(r, &mut failure, &mut mask),
+                        None => wrist_group(wrist_sols(r), &mut failure, &mut mask),
                     };
                     let Some((w, d)) = found else {
                         note(ei, group_why(1, mask));
@@ -902,8 +956,9 @@ impl Spherical7 {
         accept: &mut dyn FnMut(&[f64]) -> bool,
         wrist_first: Option<&mut bool>,
         skip: [bool; 2],
+        screens: Option<&Screens>,
     ) -> IkResult {
-        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip, None) {
+        match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip, screens, None) {
             Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
             Err(f) => Err(f),
         }
@@ -1243,14 +1298,22 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 for i in 0..200 {
                     let psi = -std::f64::consts::PI + i as f64 * 0.0314;
-                    let ok = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None).is_ok();
+                    let exact = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None, None);
+                    let ok = exact.is_ok();
+                    // From the screen's forms: the same answer.
+                    let formed = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], Some(&screens), None);
+                    match (&exact, &formed) {
+                        (Ok(a), Ok(b)) => assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9), "{limb:?}: ψ = {psi}: {a:?} vs {b:?}"),
+                        (Err(_), Err(_)) => {}
+                        _ => panic!("{limb:?}: ψ = {psi}: {exact:?} vs {formed:?} from the forms"),
+                    }
                     let (skip, radius) = s7.screened_radius(&screens, (0.5 * psi).sin_cos());
                     let passed = skip != [true; 2];
                     assert!(passed || !ok, "{limb:?}: the screen rejected the feasible ψ = {psi}");
                     // Nothing within the radius it gives is feasible either.
                     for f in [-0.999, -0.5, 0.5, 0.999] {
                         let x = psi + f * radius.min(std::f64::consts::PI);
-                        assert!(passed || s7.best_at(chain, &h, &setup, x, &seed, &mut q, None, [false; 2], None).is_err(), "{limb:?}: ψ = {x} within {radius} of the rejected {psi} is feasible");
+                        assert!(passed || s7.best_at(chain, &h, &setup, x, &seed, &mut q, None, [false; 2], None, None).is_err(), "{limb:?}: ψ = {x} within {radius} of the rejected {psi} is feasible");
                     }
                     if ok {
                         feasible += 1;

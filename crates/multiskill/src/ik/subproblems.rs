@@ -106,7 +106,7 @@ impl ThreeAxis {
         if let Some(s) = self.second_branch_beta {
             let nta = nm.transpose() * a;
             let f = [a.dot(q), self.axb.dot(q), -b.dot(q), self.cxb.dot(nta), b.dot(nta)];
-            return self.solve_perpendicular(f, s, n, alpha_hint);
+            return self.solve_perpendicular(f, s, || n, alpha_hint);
         }
         let mut out = [[0.0; 3]; 2];
         // Subproblem 2 for R(a, α)·R(b, β)·c = q (as `two_axis`), keeping the intersection
@@ -166,18 +166,18 @@ impl ThreeAxis {
     /// is one arc tangent of values at hand (no rotation built): α = atan2(−b·Nc, (a×b)·Nc),
     /// β = σ − atan2(ρ, a·Nc), and γ likewise from Nᵀa (its sign fixed by ρ > 0).
     #[inline]
-    pub(crate) fn solve_perpendicular(&self, f: [f64; 5], s: f64, n: DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
+    pub(crate) fn solve_perpendicular(&self, f: [f64; 5], s: f64, n: impl FnOnce() -> DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
         let mut out = [[0.0; 3]; 2];
         let rho = (f[1] * f[1] + f[2] * f[2]).sqrt();
         let beta = wrap_angle(self.sigma - rho.atan2(f[0]));
         if rho < 1e-9 {
             // Singular: c is carried onto ±a, α and γ turn about one line.
-            out[0] = self.gamma_slow(n, alpha_hint, beta);
+            out[0] = self.gamma_slow(n(), alpha_hint, beta);
             return (out, 1);
         }
         let alpha = f[2].atan2(f[1]);
         // Near the singular pose γ is taken from the rotation left, as α fixes it.
-        out[0] = if rho * rho > 1e-2 { [alpha, beta, (-f[4]).atan2(-f[3])] } else { self.gamma_slow(n, alpha, beta) };
+        out[0] = if rho * rho > 1e-2 { [alpha, beta, (-f[4]).atan2(-f[3])] } else { self.gamma_slow(n(), alpha, beta) };
         let pi = std::f64::consts::PI;
         let [a0, b0, g0] = out[0];
         out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
