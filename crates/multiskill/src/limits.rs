@@ -88,6 +88,26 @@ pub fn check_ball_rotation(ball: &BallLimit, rel: DQuat) -> Result<(), LimitViol
     if cos_half_swing >= ball.swing_inner_cos_half && r.w * ball.twist_tan_half[0] <= p && p <= r.w * ball.twist_tan_half[1] {
         return Ok(());
     }
+    // Second sufficient test, for swings beyond the inscribed circle (common at shoulders and
+    // hips): the twist as above, and the swing's angle bounded from above by an approximate
+    // arc tangent plus its error bound, inside the cone. Spares the two arc tangents.
+    if r.w * ball.twist_tan_half[0] <= p && p <= r.w * ball.twist_tan_half[1] {
+        let rn = r * (1.0 / r.length());
+        let x = rn.xyz();
+        let (pn, n) = (p / r.length(), (rn.w * rn.w + (p / r.length()).powi(2)).sqrt());
+        if n > 1e-6 {
+            // The swing's vector part (see swing_twist), its length and an angle bound.
+            let s = ((x - ball.twist_axis * pn) * rn.w - x.cross(ball.twist_axis) * pn) * (1.0 / n);
+            let sl = s.length();
+            let angle = 2.0 * (atan2_approx(sl, n) + 1.3e-5);
+            let (sx, sy) = (s.dot(ball.swing_x), s.dot(ball.swing_y));
+            let ax = if sx >= 0.0 { ball.swing[0] } else { ball.swing[1] };
+            let ay = if sy >= 0.0 { ball.swing[2] } else { ball.swing[3] };
+            if sl > 0.0 && angle * angle * ((sx / ax).powi(2) + (sy / ay).powi(2)) <= sl * sl * (1.0 - 1e-12) {
+                return Ok(());
+            }
+        }
+    }
     let (swing, twist) = swing_twist(rel, ball.twist_axis);
     let (v, sx, sy) = swing_ellipse_value(ball, swing);
     if v > 1.0 + LIMIT_EPS {
@@ -97,6 +117,21 @@ pub fn check_ball_rotation(ball: &BallLimit, rel: DQuat) -> Result<(), LimitViol
         return Err(LimitViolation::Twist { ball: ball.name.clone(), twist, lower: ball.twist[0], upper: ball.twist[1] });
     }
     Ok(())
+}
+
+/// `atan2(y, x)` for `y ≥ 0` (in [0, π]) within 1.2e-5 rad (Abramowitz & Stegun 4.4.49).
+#[inline]
+pub(crate) fn atan2_approx(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (z, swap) = if ay <= ax { (ay / ax.max(1e-300), false) } else { (ax / ay, true) };
+    let z2 = z * z;
+    let t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
+    let t = if swap { 0.5 * std::f64::consts::PI - t } else { t };
+    if x < 0.0 {
+        std::f64::consts::PI - t
+    } else {
+        t
+    }
 }
 
 /// Checks every hinge range and every ball limit; the first violation, or `Ok`.
@@ -163,5 +198,42 @@ mod tests {
             }
         }
         assert!(checked > 100_000);
+    }
+
+    /// Near the cone's edge (ellipse values within 1e-5 of 1, twists in range) the sufficient
+    /// tests accept nothing the angles reject either.
+    #[test]
+    fn fast_paths_agree_at_the_cone_edge() {
+        let h = Humanoid::builtin("human").unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut inside, mut outside) = (0, 0);
+        for limb in &h.limbs {
+            for ball in &limb.balls {
+                for _ in 0..20_000 {
+                    let phi: f64 = rng.random_range(-3.1416..3.1416);
+                    let dir = ball.swing_x * phi.cos() + ball.swing_y * phi.sin();
+                    let (sx, sy) = (phi.cos(), phi.sin());
+                    let ax = if sx >= 0.0 { ball.swing[0] } else { ball.swing[1] };
+                    let ay = if sy >= 0.0 { ball.swing[2] } else { ball.swing[3] };
+                    let edge = 1.0 / ((sx / ax).powi(2) + (sy / ay).powi(2)).sqrt();
+                    let angle = edge * (1.0 + rng.random_range(-1e-5..1e-5));
+                    if angle >= 3.1 {
+                        continue;
+                    }
+                    let twist = rng.random_range(ball.twist[0]..=ball.twist[1]);
+                    let r = DQuat::from_scaled_axis(dir * angle) * DQuat::from_axis_angle(ball.twist_axis, twist);
+                    let (swing, tw) = swing_twist(r, ball.twist_axis);
+                    let (v, _, _) = swing_ellipse_value(ball, swing);
+                    let full = v <= 1.0 + LIMIT_EPS && tw >= ball.twist[0] - LIMIT_EPS && tw <= ball.twist[1] + LIMIT_EPS;
+                    assert_eq!(check_ball_rotation(ball, r).is_ok(), full, "{} at {r:?}", ball.name);
+                    if full {
+                        inside += 1;
+                    } else {
+                        outside += 1;
+                    }
+                }
+            }
+        }
+        assert!(inside > 10_000 && outside > 10_000, "{inside} / {outside}");
     }
 }

@@ -21,7 +21,7 @@ use super::chain::LimbChain;
 use super::spherical::{ElbowFrame, Screens, Setup, Spherical7, Why};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
-use crate::limits::{swing_ellipse_value, swing_twist};
+use crate::limits::{atan2_approx, swing_ellipse_value, swing_twist};
 use crate::math::{DQuat, DVec3};
 use crate::model::{Humanoid, IkKind, LimbName};
 
@@ -213,21 +213,6 @@ fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
         s * (2.0 * sl.atan2(n) / sl)
     } else {
         DVec3::ZERO
-    }
-}
-
-/// `atan2(y, x)` for `y ≥ 0` (in [0, π]) within 1.2e-5 rad (Abramowitz & Stegun 4.4.49).
-#[inline]
-fn atan2_approx(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let (z, swap) = if ay <= ax { (ay / ax.max(1e-300), false) } else { (ax / ay, true) };
-    let z2 = z * z;
-    let t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
-    let t = if swap { 0.5 * PI - t } else { t };
-    if x < 0.0 {
-        PI - t
-    } else {
-        t
     }
 }
 
