@@ -558,11 +558,13 @@ impl Spherical7 {
 
     /// The screen's forms of the setup's elbow branches (`None`: a branch without solution),
     /// for evaluating many ψ: they cost about a quarter of one exact evaluation.
+    #[inline]
     pub(super) fn screens(&self, chain: &LimbChain, setup: &Setup) -> Screens {
         let mut out = [None, None];
         for (o, f) in out.iter_mut().zip(&setup.frames[..setup.elbows.1]) {
             if f.elbow.is_some() {
-                *o = Some(self.screen_forms(chain, f.v, f.r0, f.r0k3_inv, setup.r_last));
+                // Filled in place (a returned ScreenForms was copied twice).
+                self.screen_forms(chain, f.v, f.r0, f.r0k3_inv, setup.r_last, o.insert(ScreenForms::NEVER));
             }
         }
         out
@@ -586,14 +588,13 @@ impl Spherical7 {
 
     /// The screen's forms for one elbow branch (orbit axis `v`, shoulder rotation `r0` at
     /// ψ = 0, `(r0·k3)⁻¹`), `φ = sign·ψ`.
-    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>) -> ScreenForms {
+    fn screen_forms(&self, chain: &LimbChain, v: DVec3, r0: DQuat, r0k3_inv: DQuat, r_last: Option<DQuat>, f: &mut ScreenForms) {
         // Each group's rotation as R(v_g, s·φ)·M_g: the shoulder's R(v, φ)·r0; the wrist's
         // (r0·k3)⁻¹·R(v, −φ)·R_last = R(v₁, −φ)·(r0·k3)⁻¹·R_last, v₁ = (r0·k3)⁻¹·v. So every
         // value is u·R(v_g, s·φ)·(M_g·w) for vectors u, w fixed per limb, and with
         // u·R(v, s·φ)·w = (u·v)(v·w) + cos φ·(u·w − (u·v)(v·w)) + sin φ·s·u·(v × w) a form.
         let wrist = r_last.filter(|_| matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7));
         let frames = [Some((v, r0, 1.0)), wrist.map(|r_last| (r0k3_inv * v, r0k3_inv * r_last, -1.0))];
-        let mut f = ScreenForms::NEVER;
         f.groups[1][0] = [self.mid_range[1].0.max(-1.0).min(self.mid_range[1].1), 0.0, 0.0];
         for (g, frame) in frames.into_iter().enumerate() {
             let Some((vg, m, s)) = frame else { continue };
@@ -623,7 +624,6 @@ impl Spherical7 {
                 f.swing[i] = form(t, w, vg.dot(w), vg.cross(w));
             }
         }
-        f
     }
 
     /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine

@@ -55,10 +55,11 @@ pub struct ThreeAxis {
     pub post: DQuat,
     /// For a ⊥ b ⊥ c (both pairs): `s` with the second Euler branch's β = s − β.
     pub second_branch_beta: Option<f64>,
-    /// For a ⊥ b ⊥ c: a × b, c × b and the angle of c from a towards a × b (β's offset).
-    axb: DVec3,
-    cxb: DVec3,
+    /// For a ⊥ b ⊥ c: the angle of c from a towards a × b (β's offset).
     sigma: f64,
+    /// `pre·{a, a×b, −b}` and `post⁻¹·{c, c×b, b}`: the five values straight from `r`.
+    pu: [DVec3; 3],
+    pw: [DVec3; 3],
 }
 
 impl ThreeAxis {
@@ -73,7 +74,8 @@ impl ThreeAxis {
         };
         let (axb, cxb) = (a.cross(b), c.cross(b));
         let sigma = axb.dot(c).atan2(a.dot(c));
-        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta, axb, cxb, sigma }
+        let (pu, pw) = ([a, axb, -b].map(|u| origins[0] * u), [c, cxb, b].map(|w| o23.inverse() * w));
+        ThreeAxis { pre: origins[0], a, b, c, post: o23, second_branch_beta, sigma, pu, pw }
     }
 
     /// The rotation for angles `(α, β, γ)`.
@@ -99,15 +101,18 @@ impl ThreeAxis {
     /// All (up to two) angle triples producing rotation `r`. When the first and last axes line
     /// up (a singular "gimbal" pose), α is taken from `alpha_hint` and one solution returned.
     pub fn solve(&self, r: DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
+        if let Some(s) = self.second_branch_beta {
+            // u·N·w = (pre·u)·r·(post⁻¹·w): pre and post folded into the vectors.
+            let rm = DMat3::from_quat(r);
+            let (rw, rtu) = (rm * self.pw[0], rm.transpose() * self.pu[0]);
+            let (u, w) = (&self.pu, &self.pw);
+            let f = [u[0].dot(rw), u[1].dot(rw), u[2].dot(rw), rtu.dot(w[1]), rtu.dot(w[2])];
+            return self.solve_perpendicular(f, s, || self.pre.inverse() * r * self.post.inverse(), alpha_hint);
+        }
         let n = self.pre.inverse() * r * self.post.inverse();
         let nm = DMat3::from_quat(n);
         let q = nm * self.c;
         let (a, b, c) = (self.a, self.b, self.c);
-        if let Some(s) = self.second_branch_beta {
-            let nta = nm.transpose() * a;
-            let f = [a.dot(q), self.axb.dot(q), -b.dot(q), self.cxb.dot(nta), b.dot(nta)];
-            return self.solve_perpendicular(f, s, || n, alpha_hint);
-        }
         let mut out = [[0.0; 3]; 2];
         // Subproblem 2 for R(a, α)·R(b, β)·c = q (as `two_axis`), keeping the intersection
         // points z = R(b, β)·c and cos β, sin β for γ.
