@@ -708,10 +708,11 @@ pub(crate) fn march_nearest(
         let (why, skip) = if std::mem::take(&mut at_p[side]) {
             (why_p, [false; 2])
         } else {
-            let skip = s7.screened(screens, (0.5 * x).sin_cos());
+            let hx = (0.5 * x).sin_cos();
+            let skip = s7.screened(screens, hx);
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
-                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(screens), Some(&mut why)) {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some((screens, hx)), Some(&mut why)) {
                     return Ok(Some((x, vals)));
                 }
             }
@@ -892,8 +893,9 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    let skip = s7.screened(screens, (0.5 * psi).sin_cos());
-    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, Some(screens), None).is_ok()
+    let half = (0.5 * psi).sin_cos();
+    let skip = s7.screened(screens, half);
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, Some((screens, half)), None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).

@@ -460,7 +460,7 @@ impl Spherical7 {
                         first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
                         return Some(radius);
                     }
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip, Some(&screens)) {
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip, Some((&screens, half))) {
                         Ok(sol) => {
                             found = Some(sol);
                             None
@@ -494,7 +494,7 @@ impl Spherical7 {
                 }
                 match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some(&screens)),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some((&screens, (0.5 * psi).sin_cos()))),
                 }
             }
         }
@@ -736,7 +736,7 @@ impl Spherical7 {
         q: &mut [f64],
         mut wrist_first: Option<&mut bool>,
         skip: [bool; 2],
-        screens: Option<&Screens>,
+        screens: Option<(&Screens, (f64, f64))>,
         mut why: Option<&mut [Why; 2]>,
     ) -> Result<[f64; 7], IkFailure> {
         let n = chain.dof();
@@ -755,7 +755,13 @@ impl Spherical7 {
             }
         };
         let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
-        let half = (0.5 * self.orbit_sign * psi).sin_cos();
+        // (sin, cos) of φ/2, φ = sign·ψ: the caller's with the forms (the same ψ, or up to a
+        // common sign, which changes no rotation).
+        let half = match screens {
+            Some((_, (s, c))) => (self.orbit_sign * s, c),
+            None => (0.5 * self.orbit_sign * psi).sin_cos(),
+        };
+        let screens = screens.map(|(s, _)| s);
         'elbow: for (ei, &theta) in elbows.iter().enumerate().take(ne) {
             let fr = &setup.frames[ei];
             if skip[ei] && fr.elbow.is_some() {
@@ -956,7 +962,7 @@ impl Spherical7 {
         accept: &mut dyn FnMut(&[f64]) -> bool,
         wrist_first: Option<&mut bool>,
         skip: [bool; 2],
-        screens: Option<&Screens>,
+        screens: Option<(&Screens, (f64, f64))>,
     ) -> IkResult {
         match self.best_at(chain, h, setup, psi, seed, q, wrist_first, skip, screens, None) {
             Ok(vals) => self.commit(chain, setup, psi, &vals, seed, q, accept),
@@ -1301,7 +1307,7 @@ mod tests {
                     let exact = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], None, None);
                     let ok = exact.is_ok();
                     // From the screen's forms: the same answer.
-                    let formed = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], Some(&screens), None);
+                    let formed = s7.best_at(chain, &h, &setup, psi, &seed, &mut q, None, [false; 2], Some((&screens, (0.5 * psi).sin_cos())), None);
                     match (&exact, &formed) {
                         (Ok(a), Ok(b)) => assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9), "{limb:?}: ψ = {psi}: {a:?} vs {b:?}"),
                         (Err(_), Err(_)) => {}
