@@ -674,7 +674,8 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
         && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
 }
 
-/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch),
+/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch
+/// the screen did not reject, `skip_p` which it did),
 /// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
 /// that one branch breaks stays broken until the next root of its equation (hinge equations,
 /// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
@@ -692,7 +693,7 @@ pub(crate) fn march_nearest(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
-    why_p: [Why; 2],
+    (why_p, skip_p): ([Why; 2], [bool; 2]),
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
     let p = wrap_angle(preferred);
     // Distance marched on the + and − sides.
@@ -706,7 +707,7 @@ pub(crate) fn march_nearest(
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
         let (why, skip) = if std::mem::take(&mut at_p[side]) {
-            (why_p, [false; 2])
+            (why_p, skip_p)
         } else {
             let hx = (0.5 * x).sin_cos();
             let skip = s7.screened(screens, hx);
@@ -1092,7 +1093,7 @@ mod tests {
                 }
                 assert!(march_applies(s7, chain, &h, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, why) {
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2])) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;

@@ -479,14 +479,20 @@ impl Spherical7 {
             OrbitChoice::Intervals { preferred } => {
                 // The preferred ψ itself first: when it is feasible nothing else is needed
                 // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
+                // Screened first: most infeasible ones are rejected without the exact test (the
+                // march needs the forms anyway, and its first step the screen's reason).
                 let p = super::subproblems::wrap_angle(preferred);
-                let mut why = [Why::Untested; 2];
-                if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, [false; 2], None, Some(&mut why)) {
-                    return self.commit(chain, &setup, p, &vals, &seed, q, accept);
-                }
                 let screens = self.screens(chain, &setup);
+                let hp = (0.5 * p).sin_cos();
+                let skip = self.screened(&screens, hp);
+                let mut why = [Why::Untested; 2];
+                if skip != [true; 2] {
+                    if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, skip, Some((&screens, hp)), Some(&mut why)) {
+                        return self.commit(chain, &setup, p, &vals, &seed, q, accept);
+                    }
+                }
                 if super::orbit::march_applies(self, chain, h, &setup) {
-                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, why) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip)) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
                         Err(_) => {}
