@@ -371,7 +371,7 @@ impl Spherical7 {
         let (c, s) = if x >= 0.0 { (r + x, y) } else { (y, r - x) };
         let arc = DQuat::from_xyzw(xa.x, xa.y, xa.z, wa);
         let nn = (c * c + s * s) * (wa * wa + xa.length_squared());
-        if !(nn > 0.0) {
+        if nn.is_nan() || nn <= 0.0 {
             return (v, arc.normalize());
         }
         let back = DQuat::from_xyzw(-v.x * s, -v.y * s, -v.z * s, c);
