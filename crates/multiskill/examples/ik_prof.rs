@@ -19,7 +19,7 @@ fn main() {
             let mut q = h.standing.clone();
             for &j in &l.joints {
                 let jt = &h.joints[j];
-                q[ROOT_NQ + j] = rng.random_range(jt.lower.max(-3.14159)..=jt.upper.min(3.14159));
+                q[ROOT_NQ + j] = rng.random_range(jt.lower.max(-std::f64::consts::PI)..=jt.upper.min(std::f64::consts::PI));
             }
             if l.balls.iter().all(|b| multiskill::limits::check_ball(&h, b, &q).is_ok()) {
                 break (IkTarget::Pose(h.limb_target(&h.fk(&q), limb)), ik.orbit_angle(limb, &q).unwrap());

@@ -210,7 +210,7 @@ mod tests {
         for limb in &h.limbs {
             for ball in &limb.balls {
                 for _ in 0..20_000 {
-                    let phi: f64 = rng.random_range(-3.1416..3.1416);
+                    let phi: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
                     let dir = ball.swing_x * phi.cos() + ball.swing_y * phi.sin();
                     let (sx, sy) = (phi.cos(), phi.sin());
                     let ax = if sx >= 0.0 { ball.swing[0] } else { ball.swing[1] };
