@@ -21,7 +21,7 @@ use super::chain::LimbChain;
 use super::spherical::{ElbowFrame, Screens, Setup, Spherical7, Why};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
-use crate::limits::{swing_ellipse_value, swing_twist};
+use crate::limits::{atan2_approx, swing_ellipse_value, swing_twist};
 use crate::math::{DQuat, DVec3};
 use crate::model::{Humanoid, IkKind, LimbName};
 
@@ -213,21 +213,6 @@ fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
         s * (2.0 * sl.atan2(n) / sl)
     } else {
         DVec3::ZERO
-    }
-}
-
-/// `atan2(y, x)` for `y ≥ 0` (in [0, π]) within 1.2e-5 rad (Abramowitz & Stegun 4.4.49).
-#[inline]
-fn atan2_approx(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let (z, swap) = if ay <= ax { (ay / ax.max(1e-300), false) } else { (ax / ay, true) };
-    let z2 = z * z;
-    let t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
-    let t = if swap { 0.5 * PI - t } else { t };
-    if x < 0.0 {
-        PI - t
-    } else {
-        t
     }
 }
 
@@ -689,7 +674,8 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
         && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
 }
 
-/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch),
+/// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch
+/// the screen did not reject, `skip_p` which it did),
 /// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
 /// that one branch breaks stays broken until the next root of its equation (hinge equations,
 /// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
@@ -707,7 +693,7 @@ pub(crate) fn march_nearest(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
-    why_p: [Why; 2],
+    (why_p, skip_p): ([Why; 2], [bool; 2]),
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
     let p = wrap_angle(preferred);
     // Distance marched on the + and − sides.
@@ -721,12 +707,13 @@ pub(crate) fn march_nearest(
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
         let (why, skip) = if std::mem::take(&mut at_p[side]) {
-            (why_p, [false; 2])
+            (why_p, skip_p)
         } else {
-            let skip = s7.screened(screens, (0.5 * x).sin_cos());
+            let hx = (0.5 * x).sin_cos();
+            let skip = s7.screened(screens, hx);
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
-                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some(&mut why)) {
+                if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some((screens, hx)), Some(&mut why)) {
                     return Ok(Some((x, vals)));
                 }
             }
@@ -907,8 +894,9 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
 #[allow(clippy::too_many_arguments)]
 fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
-    let skip = s7.screened(screens, (0.5 * psi).sin_cos());
-    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, None).is_ok()
+    let half = (0.5 * psi).sin_cos();
+    let skip = s7.screened(screens, half);
+    skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, Some((screens, half)), None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
@@ -1100,12 +1088,12 @@ mod tests {
                 let screens = s7.screens(chain, &setup);
                 let preferred = rng.random_range(-PI..PI);
                 let mut why = [Why::Untested; 2];
-                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], Some(&mut why)).is_ok() {
+                if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], None, Some(&mut why)).is_ok() {
                     continue;
                 }
                 assert!(march_applies(s7, chain, &h, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, why) {
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2])) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;
