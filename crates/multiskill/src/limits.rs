@@ -58,6 +58,14 @@ pub fn ball_rotation(h: &Humanoid, ball: &BallLimit, q: &[f64]) -> DQuat {
     r * ball.rest.inverse()
 }
 
+impl BallLimit {
+    /// The widest of the swing cone's half-axes: the half-angle of the circle around the cone.
+    #[inline]
+    pub fn widest_swing(&self) -> f64 {
+        self.swing.iter().cloned().fold(0.0, f64::max)
+    }
+}
+
 /// Elliptic-cone value of a swing vector: ≤ 1 inside.
 #[inline]
 pub fn swing_ellipse_value(ball: &BallLimit, swing: DVec3) -> (f64, f64, f64) {

@@ -267,11 +267,10 @@ fn balance_samples_bring_a_shoulder_within_reach_of_a_target_just_beyond_it() {
         let h = &*ctx.humanoid;
         let st = state(&ctx, h.standing.clone());
         let reach = Reach::new(LimbName::RightArm, ReachSettings::default());
-        let (s_b, arm) = ctx.ik.chain(LimbName::RightArm).spherical_summary().unwrap();
-        let shoulder = |q: &[f64]| {
-            let chain = ctx.ik.chain(LimbName::RightArm);
-            (h.frame_pose(&h.fk(q), h.limb(LimbName::RightArm).base_frame) * chain.t_b_base.inverse()).transform_point(s_b)
-        };
+        let chain = ctx.ik.chain(LimbName::RightArm);
+        let shoulder_and_reach = |q: &[f64]| chain.shoulder_in_world(&h.frame_pose_of(q, h.limb(LimbName::RightArm).base_frame)).unwrap();
+        let arm = shoulder_and_reach(&st.q).1;
+        let shoulder = |q: &[f64]| shoulder_and_reach(q).0;
         let s0 = shoulder(&st.q);
         let dir = DVec3::new(1.0, 0.0, -1.0).normalize();
         let goal = Goal { target: s0 + dir * (1.2 * arm), hand: Some(LimbName::RightArm) };

@@ -74,6 +74,13 @@ impl LimbChain {
         })
     }
 
+    /// The shoulder (hip) centre in the world, given the world pose of the limb's base frame,
+    /// and the reach of [`LimbChain::spherical_summary`] (analytic limbs only).
+    pub fn shoulder_in_world(&self, t_w_base: &Pose) -> Option<(DVec3, f64)> {
+        // The centre is in the base body frame; the base frame sits on that body.
+        self.spherical_summary().map(|(s_b, reach)| ((*t_w_base * self.t_b_base.inverse()).transform_point(s_b), reach))
+    }
+
     /// For an end-effector target in the limb's base frame (analytic limbs only): the shoulder
     /// (hip) centre and the wrist (ankle) centre that the target implies, both in the base frame,
     /// and the range of their distance that the elbow (knee) allows. Lets a caller see, before

@@ -360,11 +360,10 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     for (i, v) in vals.iter_mut().enumerate().take(samples + 1) {
         *v = g(x(i));
     }
-    let bisect = crossing;
     for i in 0..samples {
         let (g0, g1) = (vals[i], vals[i + 1]);
         if g0.is_finite() && g1.is_finite() && (g0 > 0.0) != (g1 > 0.0) {
-            out.push(bisect(g, x(i), x(i + 1), g0));
+            out.push(crossing(g, x(i), x(i + 1), g0));
         }
     }
     // Hidden islands: a negative local maximum of the samples may hide a positive peak.
@@ -379,8 +378,8 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
         }
         let (peak, gp) = golden_max(g, x(i - 1), x(i) + 2.0 * PI / samples as f64, None);
         if gp > 0.0 {
-            out.push(wrap_angle(bisect(g, x(i - 1), peak, gl)));
-            out.push(wrap_angle(bisect(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
+            out.push(wrap_angle(crossing(g, x(i - 1), peak, gl)));
+            out.push(wrap_angle(crossing(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
         }
     }
 }
@@ -475,7 +474,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
                 }
                 let p = ax * ax.dot(w);
                 let a_min = ball.swing.iter().cloned().fold(f64::INFINITY, f64::min);
-                let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+                let a_max = ball.widest_swing();
                 forms[nb] = SwingForm {
                     p,
                     q: w - p,
@@ -808,7 +807,7 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: 
         Broken::Circle(i) => {
             let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
             let t = ball.twist_axis;
-            let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+            let a_max = ball.widest_swing();
             trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir)
         }
     }
@@ -836,7 +835,7 @@ fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &
 fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
     let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
     let t = ball.twist_axis;
-    let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+    let a_max = ball.widest_swing();
     let (sp, cp) = psi.sin_cos();
     if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
         return span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir);

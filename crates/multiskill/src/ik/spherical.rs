@@ -120,7 +120,7 @@ impl BallScreen {
 
     fn new(ball: &crate::model::BallLimit, group: Option<usize>) -> BallScreen {
         let pi = std::f64::consts::PI;
-        let a_max = ball.swing.iter().cloned().fold(0.0, f64::max);
+        let a_max = ball.widest_swing();
         let (lo, hi) = (ball.twist[0] - SCREEN_SLACK, ball.twist[1] + SCREEN_SLACK);
         BallScreen {
             group,

@@ -167,10 +167,7 @@ impl Balance {
         };
         let mut best: Option<AimArm> = None;
         for arm in arms.into_iter().flatten() {
-            let chain = ctx.ik.chain(arm);
-            let Some((s_b, reach)) = chain.spherical_summary() else { continue };
-            let t_w_body = h.frame_pose(poses, h.limb(arm).base_frame) * chain.t_b_base.inverse();
-            let shoulder = t_w_body.transform_point(s_b);
+            let Some((shoulder, reach)) = ctx.ik.chain(arm).shoulder_in_world(&h.frame_pose(poses, h.limb(arm).base_frame)) else { continue };
             let gain = self.settings.shift * Balance::leg_length(ctx) + (shoulder - r0.translation).length();
             let d = (goal.target - shoulder).length();
             if d <= reach + gain && best.as_ref().is_none_or(|b| d < (goal.target - b.shoulder).length()) {

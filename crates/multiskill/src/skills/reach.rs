@@ -102,14 +102,9 @@ impl Reach {
     fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
         let t_w_base = h.frame_pose_of(q, h.limb(self.arm).base_frame);
-        let chain = ctx.ik.chain(self.arm);
-        let (s_b, reach) = match chain.spherical_summary() {
-            Some((s, r)) => (s, r),
-            None => (chain.t_b_base.translation, f64::INFINITY),
-        };
-        // s_b is in the base body frame; the base frame sits on that body.
-        let t_w_body = t_w_base * chain.t_b_base.inverse();
-        (t_w_body.transform_point(s_b), reach, t_w_base)
+        // A non-analytic arm: its base frame's origin, and no bound on the reach.
+        let (shoulder, reach) = ctx.ik.chain(self.arm).shoulder_in_world(&t_w_base).unwrap_or((t_w_base.translation, f64::INFINITY));
+        (shoulder, reach, t_w_base)
     }
 }
 
