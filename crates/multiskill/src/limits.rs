@@ -30,7 +30,7 @@ pub enum LimitViolation {
 pub fn swing_twist(r: DQuat, twist_axis: DVec3) -> (DVec3, f64) {
     let r = if r.w < 0.0 { -r } else { r };
     let proj = r.xyz().dot(twist_axis);
-    let twist_angle = 2.0 * proj.atan2(r.w);
+    let twist_angle = 2.0 * crate::math::atan2(proj, r.w);
     let twist = if proj.abs() < 1e-300 && r.w.abs() < 1e-300 {
         DQuat::IDENTITY // swing of exactly π: twist undefined, take none
     } else {
@@ -41,7 +41,7 @@ pub fn swing_twist(r: DQuat, twist_axis: DVec3) -> (DVec3, f64) {
     let swing = if swing.w < 0.0 { -swing } else { swing };
     let s = swing.xyz();
     let sl = s.length();
-    let angle = 2.0 * sl.atan2(swing.w);
+    let angle = 2.0 * crate::math::atan2(sl, swing.w);
     let vec = if sl > 1e-300 { s * (angle / sl) } else { DVec3::ZERO };
     let twist_angle = if twist_angle > std::f64::consts::PI { twist_angle - 2.0 * std::f64::consts::PI } else { twist_angle };
     (vec, twist_angle)

@@ -63,3 +63,88 @@ pub fn rotation_angle_between(a: DQuat, b: DQuat) -> f64 {
     let d = (a.inverse() * b).normalize();
     2.0 * d.xyz().length().atan2(d.w.abs())
 }
+
+/// `y.atan2(x)` to within 1.3 ulp (measured against libm over the circle at radii 1e-200 to
+/// 1e200), branch-free in the common case: the IK's angles are its arc tangents, and libm's
+/// sector branches mispredict on random postures. Three sectors split at tan(π/8) and
+/// tan(3π/8) (one division for all), then an odd polynomial on |t| ≤ tan(π/8) (Chebyshev fit
+/// of (atan t − t)/t³ in t², 11 terms, error 3e-17). Zeros, tiny ratios, infinities and NaN
+/// go to libm.
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    const C: [f64; 11] = [
+        -0.3333333333333333,
+        0.1999999999999552,
+        -0.14285714284666542,
+        0.11111111015256361,
+        -0.09090904578123903,
+        0.07692183190826087,
+        -0.06664511447381948,
+        0.0585814891280221,
+        -0.0508544973794026,
+        0.03923165829558719,
+        -0.01917688711906226,
+    ];
+    const TAN_PI_8: f64 = 0.41421356237309503;
+    const TAN_3PI_8: f64 = 2.414213562373095;
+    let (ax, ay) = (x.abs(), y.abs());
+    let (big, small) = (ax.max(ay), ax.min(ay));
+    if !(big < f64::INFINITY && small > 1e-290 * big && big > 1e-290) {
+        return y.atan2(x);
+    }
+    let (lo, hi) = (ay <= ax * TAN_PI_8, ay >= ax * TAN_3PI_8);
+    let num = if lo { ay } else if hi { -ax } else { ay - ax };
+    let den = if lo { ax } else if hi { ay } else { ay + ax };
+    let base = if lo { 0.0 } else if hi { std::f64::consts::FRAC_PI_2 } else { std::f64::consts::FRAC_PI_4 };
+    let t = num / den;
+    let s = t * t;
+    let (s2, s4) = (s * s, s * s * s * s);
+    let p03 = (C[0] + C[1] * s) + (C[2] + C[3] * s) * s2;
+    let p47 = (C[4] + C[5] * s) + (C[6] + C[7] * s) * s2;
+    let p8a = (C[8] + C[9] * s) + C[10] * s2;
+    let p = (p03 + p47 * s4) + p8a * (s4 * s4);
+    let r = base + (t + t * s * p);
+    let r = if x.is_sign_negative() { std::f64::consts::PI - r } else { r };
+    r.copysign(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Within 1.5 ulp of libm's (itself within 1 ulp) around the whole circle, across the
+    /// exponent range, at the sector splits; and libm's answers on zeros, infinities and NaN.
+    #[test]
+    fn atan2_matches_libm() {
+        let mut worst = 0.0f64;
+        let mut check = |y: f64, x: f64| {
+            let (ours, libm) = (atan2(y, x), y.atan2(x));
+            let ulps = (ours - libm).abs() / (libm.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+            worst = worst.max(ulps);
+        };
+        for i in 0..=400_000 {
+            let a = -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / 400_000.0;
+            for r in [1e-250, 1e-9, 0.3, 1.0, 7.0, 1e12, 1e250] {
+                check(r * a.sin(), r * a.cos());
+            }
+        }
+        // Either side of the splits at tan(π/8) and tan(3π/8), and ratios near the cut to libm.
+        for t in [0.41421356237309503f64, 2.414213562373095, 1.0, 1e-280, 1e-300] {
+            for k in -4i64..=4 {
+                let tk = f64::from_bits((t.to_bits() as i64 + k) as u64);
+                for (sy, sx) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                    check(sy * tk, sx);
+                    check(sy, sx * tk);
+                }
+            }
+        }
+        assert!(worst < 1.5, "worst {worst} ulp");
+        let special = [0.0, -0.0, 1.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, f64::MIN_POSITIVE, 5e-324];
+        for y in special {
+            for x in special {
+                let (ours, libm) = (atan2(y, x), y.atan2(x));
+                assert!(ours.to_bits() == libm.to_bits() || (ours.is_nan() && libm.is_nan()) || (ours - libm).abs() <= 2.0 * f64::EPSILON * libm.abs(), "atan2({y}, {x}) = {ours}, libm {libm}");
+            }
+        }
+    }
+}

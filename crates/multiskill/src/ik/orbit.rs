@@ -69,7 +69,7 @@ fn trig_roots(a: f64, b: f64, c: f64, scale: f64, out: &mut Roots) {
     if rr < 1e-14 || c.abs() > rr {
         return;
     }
-    let base = b.atan2(a);
+    let base = crate::math::atan2(b, a);
     let d = (-c / rr).clamp(-1.0, 1.0).acos();
     out.push(wrap_angle((base + d) * scale));
     out.push(wrap_angle((base - d) * scale));
@@ -83,7 +83,7 @@ pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f
     if rr < 1e-14 || c.abs() > rr {
         return f64::INFINITY;
     }
-    let base = b.atan2(a);
+    let base = crate::math::atan2(b, a);
     let d = (-c / rr).clamp(-1.0, 1.0).acos();
     // Into [0, 2π) by whole turns (a few at most; rem_euclid is a library call).
     let ahead = |r: f64| {
@@ -210,7 +210,7 @@ fn swing_of(r: DQuat, twist_axis: DVec3) -> DVec3 {
     let s = ((x - twist_axis * p) * r.w - x.cross(twist_axis) * p) / n;
     let sl = s.length();
     if sl > 1e-300 {
-        s * (2.0 * sl.atan2(n) / sl)
+        s * (2.0 * crate::math::atan2(sl, n) / sl)
     } else {
         DVec3::ZERO
     }

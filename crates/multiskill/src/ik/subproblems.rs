@@ -9,7 +9,7 @@ use crate::math::{DMat3, DQuat, DVec3};
 pub fn rotation_angle_to(w: DVec3, p: DVec3, q: DVec3) -> f64 {
     let pp = p - w * w.dot(p);
     let qp = q - w * w.dot(q);
-    w.dot(pp.cross(qp)).atan2(pp.dot(qp))
+    crate::math::atan2(w.dot(pp.cross(qp)), pp.dot(qp))
 }
 
 /// Subproblem 2: angles (α, β) with `R(a, α)·R(b, β)·p = q`, for unit axes `a`, `b` (not
@@ -138,7 +138,7 @@ impl ThreeAxis {
             let zp = z - b * b.dot(z);
             let (y, x) = (b.dot(cp.cross(zp)), cp.dot(zp));
             let rr = (x * x + y * y).sqrt();
-            (y.atan2(x), x / rr, y / rr)
+            (crate::math::atan2(y, x), x / rr, y / rr)
         };
         // Singular: c is carried onto a by R(b, β), so α and γ turn about the same line.
         let z1 = z_of(1.0);
@@ -174,15 +174,15 @@ impl ThreeAxis {
     pub(crate) fn solve_perpendicular(&self, f: [f64; 5], s: f64, n: impl FnOnce() -> DQuat, alpha_hint: f64) -> ([[f64; 3]; 2], usize) {
         let mut out = [[0.0; 3]; 2];
         let rho = (f[1] * f[1] + f[2] * f[2]).sqrt();
-        let beta = wrap_angle(self.sigma - rho.atan2(f[0]));
+        let beta = wrap_angle(self.sigma - crate::math::atan2(rho, f[0]));
         if rho < 1e-9 {
             // Singular: c is carried onto ±a, α and γ turn about one line.
             out[0] = self.gamma_slow(n(), alpha_hint, beta);
             return (out, 1);
         }
-        let alpha = f[2].atan2(f[1]);
+        let alpha = crate::math::atan2(f[2], f[1]);
         // Near the singular pose γ is taken from the rotation left, as α fixes it.
-        out[0] = if rho * rho > 1e-2 { [alpha, beta, (-f[4]).atan2(-f[3])] } else { self.gamma_slow(n(), alpha, beta) };
+        out[0] = if rho * rho > 1e-2 { [alpha, beta, crate::math::atan2(-f[4], -f[3])] } else { self.gamma_slow(n(), alpha, beta) };
         let pi = std::f64::consts::PI;
         let [a0, b0, g0] = out[0];
         out[1] = [wrap_angle(a0 + pi), wrap_angle(s - b0), wrap_angle(g0 + pi)];
