@@ -22,6 +22,10 @@ pub(crate) struct Spherical7 {
     /// Wrist centre in body 3 and in the last body (arm7/leg7/leg6; for arm5: the end point).
     pub w_3: DVec3,
     pub w_last: DVec3,
+    /// The wrist centre in the end-effector frame, and the last body's rotation in it
+    /// (`T_last_end⁻¹`'s): a full-pose target gives both straight.
+    pub w_end: DVec3,
+    pub r_end_last: DQuat,
     /// Elbow axis (unit, in the elbow joint frame) and `T_2_J3` (the elbow joint frame on body 2).
     pub elbow_axis: DVec3,
     pub o3: Pose,
@@ -247,6 +251,8 @@ impl Spherical7 {
             s_2,
             w_3,
             w_last,
+            w_end: chain.t_last_end.inverse().transform_point(w_last),
+            r_end_last: chain.t_last_end.rotation.inverse(),
             elbow_axis,
             o3,
             s_j3,
@@ -346,8 +352,13 @@ impl Spherical7 {
     #[inline]
     pub(super) fn orbit_frame(&self, k3: DQuat, p_3: DVec3, p_target: DVec3) -> (DVec3, DQuat) {
         let p_2 = k3 * p_3 + self.o3.translation;
-        let u = (p_2 - self.s_2).normalize();
-        let v = (p_target - self.s_b).normalize();
+        self.orbit_frame_of((p_2 - self.s_2).normalize(), (p_target - self.s_b).normalize())
+    }
+
+    /// [`Spherical7::orbit_frame`] from the unit shoulder–point directions in body 2 (`u`) and
+    /// in B (`v`).
+    #[inline]
+    fn orbit_frame_of(&self, u: DVec3, v: DVec3) -> (DVec3, DQuat) {
         let dot = u.dot(v);
         if dot < -1.0 + 1e-6 {
             return self.orbit_frame_antiparallel(u, v);
@@ -510,11 +521,16 @@ impl Spherical7 {
     /// apart: [`Spherical7::screens`]). Inlined: returned by value it was copied twice.
     #[inline]
     pub(super) fn setup(&self, chain: &LimbChain, target: &IkTarget, seed: &[f64]) -> Result<Setup, IkFailure> {
-        let (t, aim) = chain.target_in_body(target);
+        let (t, aim) = match *target {
+            // The wrist centre and the last body's rotation straight from the target, without
+            // the target's pose in B (two rotations of a point instead of four).
+            IkTarget::Pose(p) => (IkTarget::Pose(p), false),
+            _ => chain.target_in_body(target),
+        };
         let (p_3, p_target, r_last, position_only) = match t {
             IkTarget::Pose(p) => {
-                let t_b_last = p * chain.t_last_end.inverse();
-                (self.w_3, t_b_last.transform_point(self.w_last), Some(t_b_last.rotation), false)
+                let r_b_last = chain.t_b_base.rotation * p.rotation * self.r_end_last;
+                (self.w_3, chain.t_b_base.transform_point(p.transform_point(self.w_end)), Some(r_b_last), false)
             }
             IkTarget::Position(p) | IkTarget::Aim(p) => {
                 // The wrist keeps its seed angles: the end point is then rigid on body 3.
@@ -527,7 +543,7 @@ impl Spherical7 {
             }
         };
         let mut p_target = p_target;
-        let d = (p_target - self.s_b).length();
+        let mut d = (p_target - self.s_b).length();
         let mut shortfall = 0.0;
         let elbows = match self.elbow_angles(p_3, d) {
             Ok(e) => e,
@@ -539,6 +555,7 @@ impl Spherical7 {
                 let new_target = self.s_b + dir * dd;
                 shortfall = (new_target - p_target).length();
                 p_target = new_target;
+                d = dd;
                 self.elbow_angles(p_3, dd).map_err(|by| IkFailure::OutOfReach { by })?
             }
             Err(by) => return Err(IkFailure::OutOfReach { by }),
@@ -548,7 +565,7 @@ impl Spherical7 {
             // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
             if elbow.is_some() {
-                *f = self.elbow_frame(theta, elbow, p_3, p_target);
+                *f = self.elbow_frame(theta, elbow, p_3, p_target, 1.0 / d);
             }
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
@@ -556,9 +573,13 @@ impl Spherical7 {
 
     /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
     /// its range).
-    fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3) -> ElbowFrame {
+    ///
+    /// `inv_d` is 1 / |p_target − S|: the elbow angle puts `p_3` at that distance from S, so
+    /// both directions are that difference scaled by it (no square roots of their own).
+    fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, inv_d: f64) -> ElbowFrame {
         let k3 = self.elbow_rotation(theta);
-        let (v, r0) = self.orbit_frame(k3, p_3, p_target);
+        let p_2 = k3 * p_3 + self.o3.translation;
+        let (v, r0) = self.orbit_frame_of((p_2 - self.s_2) * inv_d, (p_target - self.s_b) * inv_d);
         ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow }
     }
 
@@ -996,9 +1017,10 @@ impl Spherical7 {
     pub(super) fn complete_frames(&self, setup: &Setup) -> [ElbowFrame; 2] {
         let mut frames = setup.frames;
         let (elbows, ne) = setup.elbows;
+        let inv_d = 1.0 / (setup.p_target - self.s_b).length();
         for (f, &theta) in frames.iter_mut().zip(&elbows[..ne]) {
             if f.elbow.is_none() {
-                *f = self.elbow_frame(theta, None, setup.p_3, setup.p_target);
+                *f = self.elbow_frame(theta, None, setup.p_3, setup.p_target, inv_d);
             }
         }
         frames
