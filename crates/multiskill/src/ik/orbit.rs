@@ -979,7 +979,9 @@ pub fn search_orbit_skipping(preferred: f64, step: f64, tried: &mut dyn FnMut(f6
     let half = (0.5 * preferred).sin_cos();
     let (sd, cd) = (0.5 * step).sin_cos();
     // Tries within r of one at ring m: rings up to m + ⌊r/step⌋ (a hair less, for round-off).
-    let reach = |m: usize, r: f64| m + ((r / step) * (1.0 - 1e-9)).min(rings as f64) as usize;
+    // (No division per try: it sat on the chain from one try's verdict to the next.)
+    let per_step = (1.0 - 1e-9) / step;
+    let reach = |m: usize, r: f64| m + (r * per_step).min(rings as f64) as usize;
     // (sin, cos) of the half angles on the + and − sides, each turned by ±step/2 per ring.
     let (mut plus, mut minus) = (half, half);
     let mut clear = match tried(wrap_angle(preferred), half) {
