@@ -59,6 +59,10 @@ pub(crate) struct Spherical7 {
     /// Per ball limit of the limb (at most 4, else `n_balls = 0`), what the screen needs.
     pub balls: [BallScreen; 4],
     pub n_balls: usize,
+    /// Whether, for full-pose targets, the screen's forms give everything an exact test needs
+    /// (a 7-DOF limb, both groups' axes perpendicular, every ball on a group): then
+    /// [`Spherical7::best_at`] takes [`Spherical7::best_from_forms`].
+    pub forms_decide: bool,
 }
 
 /// The per-ψ screen rejects only what breaks a limit by more than this (radians, or in a
@@ -271,6 +275,7 @@ impl Spherical7 {
             }),
             balls: [BallScreen::NONE; 4],
             n_balls: 0,
+            forms_decide: false,
             hinge_eqs: [
                 super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
                 if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
@@ -302,6 +307,11 @@ impl Spherical7 {
                 (f64::NEG_INFINITY, f64::INFINITY)
             },
         ];
+        s.forms_decide = seven
+            && s.shoulder.second_branch_beta.is_some()
+            && s.wrist.second_branch_beta.is_some()
+            && s.n_balls == balls.len()
+            && s.balls[..s.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)));
         s.wrist_terms = elbow_terms(s.elbow_axis, s.s_j3, s.w_3);
         let (c, k, _) = s.wrist_terms;
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
@@ -654,9 +664,9 @@ impl Spherical7 {
     }
 
     /// The per-ψ screen of one elbow branch, without trigonometry (`(ch, sh)`: cosine and sine
-    /// of φ/2, or both negated: every test is invariant to that): the middle joints (a value
-    /// no Euler branch can put in range), each ball's cone beyond its largest half-axis and its
-    /// twist, the outer joints (an angle neither branch can). True: some limit is surely
+    /// of φ/2, or both negated: every test is invariant to that): the outer joints (an angle
+    /// neither branch can put in range), the middle joints (a value no Euler branch can), each
+    /// ball's cone beyond its largest half-axis and its twist. True: some limit is surely
     /// broken; false: the exact test must decide.
     ///
     /// As a radius: 0 when not rejected, else how far in ψ the test that rejects keeps
@@ -667,6 +677,20 @@ impl Spherical7 {
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
         let amp = |f: &[f64; 3]| (f[1] * f[1] + f[2] * f[2]).sqrt();
+        // The outer joints first, the wrist's last joint first: on FK-made targets of the
+        // human arm they reject 44 % of the ψ the search screens (and were tested last).
+        // Any test that rejects gives a valid radius.
+        for (g, forms) in f.groups.iter().enumerate().rev() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate().rev() {
+                if let Some(r) = range {
+                    let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
+                    let m = r.exclusion(at(fx), at(fy));
+                    if m > 0.0 {
+                        return m / ((r.half.0 + r.half.1) * (amp(fx) + amp(fy)));
+                    }
+                }
+            }
+        }
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
@@ -690,17 +714,6 @@ impl Spherical7 {
                     let hw = (twist[0] * twist[0] + twist[1] * twist[1]).sqrt();
                     let (h0, h1) = (twist[2] - t * twist[0], twist[3] - t * twist[1]);
                     return 2.0 * (w.abs() / hw).min((p - t * w).abs() / (h0 * h0 + h1 * h1).sqrt());
-                }
-            }
-        }
-        for (g, forms) in f.groups.iter().enumerate() {
-            for (j, range) in self.outer_ranges[g].iter().enumerate() {
-                if let Some(r) = range {
-                    let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
-                    let m = r.exclusion(at(fx), at(fy));
-                    if m > 0.0 {
-                        return m / ((r.half.0 + r.half.1) * (amp(fx) + amp(fy)));
-                    }
                 }
             }
         }
@@ -766,6 +779,9 @@ impl Spherical7 {
         screens: Option<(&Screens, (f64, f64))>,
         mut why: Option<&mut [Why; 2]>,
     ) -> Result<[f64; 7], IkFailure> {
+        if let Some((scr, half)) = screens.filter(|_| self.forms_decide && setup.r_last.is_some()) {
+            return self.best_from_forms(chain, h, setup, scr, half, seed, skip, why).ok_or(IkFailure::NoFeasibleOrbit);
+        }
         let n = chain.dof();
         let mut note = |ei: usize, w: Why| {
             if let Some(why) = why.as_deref_mut() {
@@ -974,6 +990,94 @@ impl Spherical7 {
             Some((v, _)) => Ok(v),
             None => Err(failure.unwrap_or(IkFailure::NoFeasibleOrbit)),
         }
+    }
+
+    /// [`Spherical7::best_at`] where the screen's forms give every value it needs
+    /// ([`Spherical7::forms_decide`] and a full-pose target): the same answer and the same
+    /// `why`, without its failure bookkeeping (a search maps every limit failure to "no
+    /// feasible orbit" anyway) or any rotation built, unless a ball is too close to call.
+    /// `None`: no elbow branch is feasible at ψ.
+    #[allow(clippy::too_many_arguments)]
+    fn best_from_forms(&self, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, half: (f64, f64), seed: &[f64], skip: [bool; 2], mut why: Option<&mut [Why; 2]>) -> Option<[f64; 7]> {
+        let balls = &h.limb(chain.limb).balls;
+        let r_last = setup.r_last?;
+        let (sh, ch) = (self.orbit_sign * half.0, half.1);
+        let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
+        let at = |x: &[f64; 3]| x[0] + x[1] * cp + x[2] * sp;
+        let mut best: Option<([f64; 7], f64)> = None;
+        'elbow: for ei in 0..setup.elbows.1 {
+            let fr = &setup.frames[ei];
+            let (Some(e), Some(f)) = (fr.elbow, screens[ei].as_ref()) else { continue };
+            if skip[ei] {
+                continue;
+            }
+            let mut note = |w: Why| {
+                if let Some(why) = why.as_deref_mut() {
+                    why[ei] = w;
+                }
+            };
+            let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
+            let r_b2 = || turn * fr.r0;
+            let r_3last = || fr.r0k3_inv * (turn.conjugate() * r_last);
+            for (i, ball) in balls.iter().enumerate() {
+                // check_ball_rotation's own sufficient test on the form's (w, p), with a margin
+                // far above their round-off; the exact test on the rotation otherwise.
+                let tw = &f.twist[i];
+                let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
+                let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+                const M: f64 = 1e-12;
+                let ci = ball.swing_inner_cos_half;
+                if w * w + p * p >= ci * ci + M && w * ball.twist_tan_half[0] + M <= p && p <= w * ball.twist_tan_half[1] - M {
+                    continue;
+                }
+                let rel = if self.balls[i].group == Some(0) { r_b2() } else { r_3last() } * ball.rest.inverse();
+                if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
+                    note(Why::Ball(i, matches!(e, crate::limits::LimitViolation::Twist { .. })));
+                    continue 'elbow;
+                }
+            }
+            let mut vals = [0.0; 7];
+            vals[3] = e;
+            let mut cost = (e - seed[3]) * (e - seed[3]);
+            for g in 0..2 {
+                let t = if g == 0 { &self.shoulder } else { &self.wrist };
+                let Some(second) = t.second_branch_beta else { return None };
+                let rot = || t.pre.inverse() * if g == 0 { r_b2() } else { r_3last() } * t.post.inverse();
+                let (sols, n) = t.solve_perpendicular(f.groups[g].each_ref().map(at), second, rot, seed[4 * g]);
+                // The group's in-range branch nearest the seed; else which joints broke.
+                let off = 4 * g;
+                let mut group: Option<([f64; 3], f64)> = None;
+                let mut mask = [false; 3];
+                'branch: for sol in &sols[..n] {
+                    let mut c = [0.0; 3];
+                    for k in 0..3 {
+                        let j = off + k;
+                        match super::subproblems::angle_in_range(sol[k], chain.lower[j], chain.upper[j], seed[j], crate::limits::LIMIT_EPS) {
+                            Some(v) => c[k] = v,
+                            None => {
+                                mask[k] = true;
+                                continue 'branch;
+                            }
+                        }
+                    }
+                    let d = (c[0] - seed[off]).powi(2) + (c[1] - seed[off + 1]).powi(2) + (c[2] - seed[off + 2]).powi(2);
+                    if group.is_none_or(|(_, bd)| d < bd) {
+                        group = Some((c, d));
+                    }
+                }
+                let Some((c, d)) = group else {
+                    note(if n != 2 || mask == [true; 3] { Why::Unsure } else { Why::Hinges(g, mask) });
+                    continue 'elbow;
+                };
+                vals[off..off + 3].copy_from_slice(&c);
+                cost += d;
+            }
+            note(Why::Feasible);
+            if best.is_none_or(|(_, c)| cost < c) {
+                best = Some((vals, cost));
+            }
+        }
+        best.map(|(v, _)| v)
     }
 
     /// The valid solution at orbit angle ψ nearest the seed, written to q.
