@@ -18,7 +18,7 @@
 use glam::DMat3;
 
 use super::chain::LimbChain;
-use super::spherical::{ElbowFrame, Screens, Setup, Spherical7, Why};
+use super::spherical::{ElbowFrame, ScreenForms, Screens, Setup, Spherical7, Why};
 use super::subproblems::{wrap_angle, ThreeAxis};
 use super::IkTarget;
 use crate::limits::{atan2_approx, swing_ellipse_value, swing_twist};
@@ -122,6 +122,10 @@ fn perpendicular_axes(t: &ThreeAxis) -> bool {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct HingeEquations {
     eqs: [(DVec3, DVec3, f64); 6],
+    /// For perpendicular axes, each equation's `uᵀ·N·w` as a combination of the screen's
+    /// group forms `[mid, α x, α y, γ x, γ y]` (see `Spherical7::screen_forms`): u and w lie
+    /// in the spans of the vectors those forms pair up. Zero otherwise.
+    form_coefs: [[f64; 5]; 6],
     /// The group's joint (0, 1, 2) each equation is about.
     joint: [usize; 6],
     n: usize,
@@ -131,7 +135,9 @@ impl HingeEquations {
     pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
         let (a, b, c) = (t.a, t.b, t.c);
         let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], joint: [0; 6], n: 0 };
+        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], form_coefs: [[0.0; 5]; 6], joint: [0; 6], n: 0 };
+        let (us, ws) = t.outer_angle_terms();
+        let perpendicular = perpendicular_axes(t);
         for (k, (lo, hi)) in limits.into_iter().enumerate() {
             for l in [lo, hi] {
                 if !l.is_finite() || l.abs() > 4.0 * PI {
@@ -145,6 +151,13 @@ impl HingeEquations {
                     // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
                     _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
                 };
+                if perpendicular {
+                    // The forms' (u, w) index pairs; both sets of vectors are orthonormal.
+                    let (u, w, _) = e.eqs[e.n];
+                    for (c, (i, j)) in e.form_coefs[e.n].iter_mut().zip([(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)]) {
+                        *c = u.dot(us[i]) * w.dot(ws[j]);
+                    }
+                }
                 e.joint[e.n] = k;
                 e.n += 1;
             }
@@ -705,10 +718,10 @@ pub(crate) fn march_nearest(
         }
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
+        let hx = (0.5 * x).sin_cos();
         let (why, skip) = if std::mem::take(&mut at_p[side]) {
             (why_p, skip_p)
         } else {
-            let hx = (0.5 * x).sin_cos();
             let skip = s7.screened(screens, hx);
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
@@ -722,19 +735,19 @@ pub(crate) fn march_nearest(
         for (ei, f) in screens.iter().enumerate() {
             let Some(f) = f else { continue };
             let broken = if skip[ei] {
-                s7.screen_reason(f, x).ok_or("screen")?
+                s7.screen_reason(f, hx).ok_or("screen")?
             } else {
                 match why[ei] {
                     Why::Ball(i, true) => Broken::Twist(i),
                     Why::Ball(i, false) => {
-                        span = span.min(swing_span(s7, chain, h, setup, ei, i, x, dir));
+                        span = span.min(swing_span(s7, chain, h, setup, f, ei, i, x, dir));
                         continue;
                     }
                     Why::Hinges(group, joints) => Broken::Hinges { group, joints },
                     _ => return Err("unsure"),
                 }
             };
-            span = span.min(span_of(s7, chain, h, setup, ei, broken, x, dir));
+            span = span.min(span_of(s7, chain, h, setup, f, ei, broken, x, dir));
         }
         if span.is_nan() || span <= 0.0 {
             return Err("no span");
@@ -759,48 +772,39 @@ pub(super) enum Broken {
 /// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays
 /// broken: the next root of its equations, all closed form.
 #[allow(clippy::too_many_arguments)]
-fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, broken: Broken, psi: f64, dir: f64) -> f64 {
-    let fr = &setup.frames[ei];
-    let r_last = setup.r_last.unwrap_or(DQuat::IDENTITY);
-    let (v, r0, m_inv, sign) = (fr.v, fr.r0, fr.r0k3_inv, s7.orbit_sign);
-    // A ball's rotation as L·q(v, s·ψ)·R.
-    let ball_terms = |i: usize| {
-        let ball = &h.limb(chain.limb).balls[i];
-        if s7.balls[i].group == Some(0) {
-            (ball, DQuat::IDENTITY, sign, r0 * ball.rest.inverse())
-        } else {
-            (ball, m_inv, -sign, r_last * ball.rest.inverse())
-        }
-    };
+fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, broken: Broken, psi: f64, dir: f64) -> f64 {
+    // The screen's forms are f₀ + f₁·cos ψ + f₂·(sign·sin ψ) (the twists' in ψ/2).
+    let sign = s7.orbit_sign;
     match broken {
         Broken::Hinges { group, joints } => {
-            // The group's N(ψ) = P·R(v, s·ψ)·Q as in `boundaries`; uᵀ·N·w from Pᵀu and Q·w.
-            // Only the broken joints' equations: away from the singular pose (a root of the
-            // outer joints' equations) each Euler branch's angles move continuously, and the
-            // middle joint's two values do as a pair through it.
-            let t = if group == 0 { &s7.shoulder } else { &s7.wrist };
-            let (pt, qt, s) = if group == 0 { (t.pre, r0 * t.post.inverse(), sign) } else { (fr.r0 * fr.k3 * t.pre, r_last * t.post.inverse(), -sign) };
+            // Each equation uᵀ·N(ψ)·w = r as a combination of the group's forms. Only the
+            // broken joints' equations: away from the singular pose (a root of the outer
+            // joints' equations) each Euler branch's angles move continuously, and the middle
+            // joint's two values do as a pair through it.
             let e = &s7.hinge_eqs[group];
+            let fg = &forms.groups[group];
             let mut span = f64::INFINITY;
-            for (&(u, w, rr), &k) in e.eqs[..e.n].iter().zip(&e.joint) {
+            for ((&(_, _, rr), &k), coefs) in e.eqs[..e.n].iter().zip(&e.joint).zip(&e.form_coefs) {
                 if joints[k] {
-                    let (pu, qw) = (pt * u, qt * w);
-                    let k0 = pu.dot(v) * v.dot(qw);
-                    span = span.min(trig_root_ahead(pu.dot(qw) - k0, s * pu.dot(v.cross(qw)), k0 - rr, 1.0, psi, dir));
+                    let mut f = [0.0; 3];
+                    for (c, form) in coefs.iter().zip(fg) {
+                        for (fi, x) in f.iter_mut().zip(form) {
+                            *fi += c * x;
+                        }
+                    }
+                    span = span.min(trig_root_ahead(f[1], sign * f[2], f[0] - rr, 1.0, psi, dir));
                 }
             }
             span
         }
         Broken::Twist(i) => {
-            let (ball, l, s, r) = ball_terms(i);
-            let (qc, qs) = (l * r, l * DQuat::from_xyzw(v.x, v.y, v.z, 0.0) * r);
-            // Where w changes sign the twist passes ±π: a change of the limit broken.
-            let mut span = trig_root_ahead(qc.w, qs.w, 0.0, 2.0 * s, psi, dir);
-            for lim in ball.twist {
-                let (sl, cl) = (0.5 * lim).sin_cos();
-                let a = ball.twist_axis.dot(qc.xyz()) * cl - qc.w * sl;
-                let b = ball.twist_axis.dot(qs.xyz()) * cl - qs.w * sl;
-                span = span.min(trig_root_ahead(a, b, 0.0, 2.0 * s, psi, dir));
+            // w and p − w·tan(L/2) (L a twist limit) are forms in ψ/2; where w changes sign
+            // the twist passes ±π: a change of the limit broken.
+            let ball = &h.limb(chain.limb).balls[i];
+            let tw = &forms.twist[i];
+            let mut span = trig_root_ahead(tw[0], sign * tw[1], 0.0, 2.0, psi, dir);
+            for t in ball.twist_tan_half {
+                span = span.min(trig_root_ahead(tw[2] - t * tw[0], sign * (tw[3] - t * tw[1]), 0.0, 2.0, psi, dir));
             }
             span
         }
@@ -832,13 +836,13 @@ fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &
 /// beyond the cone's circumscribed circle until the circle (closed form); inside it, the
 /// margin followed as the boundaries sample it.
 #[allow(clippy::too_many_arguments)]
-fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
+fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
     let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
     let t = ball.twist_axis;
     let a_max = ball.widest_swing();
     let (sp, cp) = psi.sin_cos();
     if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
-        return span_of(s7, chain, h, setup, ei, Broken::Circle(i), psi, dir);
+        return span_of(s7, chain, h, setup, forms, ei, Broken::Circle(i), psi, dir);
     }
     // First with the arc tangent good to 1.2e-5 rad, exact where that leaves the sign or the
     // hidden-peak threshold in doubt (as the boundaries' sampling does).
@@ -1122,6 +1126,52 @@ mod tests {
         println!("marched {marched} ({nearer} nearer than the boundaries), gave up {gave_up} {reasons:?}, none {none}");
         assert!(nearer * 100 < marched);
         assert!(gave_up * 5 < marched, "marched {marched}, gave up {gave_up}");
+    }
+
+    /// Each hinge-limit equation written with the screen's forms has the value uᵀ·N(ψ)·w
+    /// of the group's rotation at ψ, on every 7-DOF human limb.
+    #[test]
+    fn hinge_equations_from_the_forms() {
+        let h = Humanoid::builtin("human").unwrap();
+        let ik = crate::ik::BodyIk::new(&h).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut checked = 0;
+        for limb in LimbName::ALL {
+            let chain = ik.chain(limb);
+            let s7 = chain.spherical.as_ref().unwrap();
+            let l = h.limb(limb);
+            for _ in 0..200 {
+                let mut q = h.standing.clone();
+                for &j in &l.joints {
+                    q[crate::model::ROOT_NQ + j] = rng.random_range(-1.0..1.0);
+                }
+                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let mut seed = [0.0; 7];
+                chain.read(&h.standing, &mut seed);
+                let Ok(setup) = s7.setup(chain, &target, &seed) else { continue };
+                let screens = s7.screens(chain, &setup);
+                let r_last = setup.r_last.unwrap();
+                for (fr, forms) in setup.frames.iter().zip(&screens) {
+                    let Some(forms) = forms else { continue };
+                    let psi: f64 = rng.random_range(-PI..PI);
+                    let (sh, ch) = (0.5 * s7.orbit_sign * psi).sin_cos();
+                    let turn = DQuat::from_xyzw(fr.v.x * sh, fr.v.y * sh, fr.v.z * sh, ch);
+                    for (g, t) in [(0, &s7.shoulder), (1, &s7.wrist)] {
+                        let r = if g == 0 { turn * fr.r0 } else { fr.r0k3_inv * (turn.conjugate() * r_last) };
+                        let n = t.pre.inverse() * r * t.post.inverse();
+                        let e = &s7.hinge_eqs[g];
+                        for (&(u, w, _), coefs) in e.eqs[..e.n].iter().zip(&e.form_coefs) {
+                            let exact = u.dot(n * w);
+                            let (cp, sp) = (psi.cos(), s7.orbit_sign * psi.sin());
+                            let from_forms: f64 = coefs.iter().zip(&forms.groups[g]).map(|(c, f)| c * (f[0] + f[1] * cp + f[2] * sp)).sum();
+                            assert!((exact - from_forms).abs() < 1e-12, "{limb:?} group {g}: {exact} vs {from_forms}");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 4000, "{checked}");
     }
 
     /// A positive island narrower than the sample step, just past π: found across the seam.

@@ -722,9 +722,10 @@ impl Spherical7 {
 
     /// Which limit [`Spherical7::reject_radius`] finds broken at ψ on this branch (the first test that
     /// rejects, as the exact limit it implies broken); `None`: not rejected.
-    pub(super) fn screen_reason(&self, f: &ScreenForms, psi: f64) -> Option<super::orbit::Broken> {
+    /// `half`: the sine and cosine of ψ/2.
+    pub(super) fn screen_reason(&self, f: &ScreenForms, half: (f64, f64)) -> Option<super::orbit::Broken> {
         use super::orbit::Broken;
-        let (sh, ch) = (0.5 * self.orbit_sign * psi).sin_cos();
+        let (sh, ch) = (self.orbit_sign * half.0, half.1);
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
         for (g, forms) in f.groups.iter().enumerate() {
