@@ -686,7 +686,10 @@ impl Spherical7 {
                     let (fx, fy) = (&forms[1 + 2 * j], &forms[2 + 2 * j]);
                     let m = r.exclusion(at(fx), at(fy));
                     if m > 0.0 {
-                        return m / ((r.half.0 + r.half.1) * (amp(fx) + amp(fy)));
+                        // m is |y'|·cos h − |x'|·sin h of the direction turned to the range's
+                        // middle: its rate is at most |(x, y)'| (Cauchy–Schwarz), at most the
+                        // forms' amplitudes combined.
+                        return m / (fx[1] * fx[1] + fx[2] * fx[2] + fy[1] * fy[1] + fy[2] * fy[2]).sqrt();
                     }
                 }
             }
