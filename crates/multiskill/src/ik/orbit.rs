@@ -687,7 +687,7 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
 }
 
 /// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch
-/// the screen did not reject, `skip_p` which it did),
+/// the screen did not reject, `skip_p` which it did, `half_p` the sine and cosine of its half),
 /// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
 /// that one branch breaks stays broken until the next root of its equation (hinge equations,
 /// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
@@ -705,7 +705,7 @@ pub(crate) fn march_nearest(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
-    (why_p, skip_p): ([Why; 2], [bool; 2]),
+    (why_p, skip_p, half_p): ([Why; 2], [bool; 2], (f64, f64)),
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
     let p = wrap_angle(preferred);
     // Distance marched on the + and − sides.
@@ -718,10 +718,10 @@ pub(crate) fn march_nearest(
         }
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
-        let hx = (0.5 * x).sin_cos();
-        let (why, skip) = if std::mem::take(&mut at_p[side]) {
-            (why_p, skip_p)
+        let (why, skip, hx) = if std::mem::take(&mut at_p[side]) {
+            (why_p, skip_p, half_p)
         } else {
+            let hx = (0.5 * x).sin_cos();
             let skip = s7.screened(screens, hx);
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
@@ -729,7 +729,7 @@ pub(crate) fn march_nearest(
                     return Ok(Some((x, vals)));
                 }
             }
-            (why, skip)
+            (why, skip, hx)
         };
         let mut span = f64::INFINITY;
         for (ei, f) in screens.iter().enumerate() {
@@ -1098,7 +1098,7 @@ mod tests {
                 }
                 assert!(march_applies(s7, chain, &h, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2])) {
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2], (0.5 * preferred).sin_cos())) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;

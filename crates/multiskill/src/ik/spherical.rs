@@ -513,7 +513,7 @@ impl Spherical7 {
                     }
                 }
                 if super::orbit::march_applies(self, chain, h, &setup) {
-                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip)) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip, hp)) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
                         Err(_) => {}
