@@ -42,8 +42,10 @@ pub(crate) struct Spherical7 {
     pub orbit_sign: f64,
     /// Distance |S − W| range over the elbow's motion.
     pub reach: (f64, f64),
-    /// [`Spherical7::elbow_terms`] of the wrist centre (the point full-pose targets place).
+    /// [`Spherical7::elbow_terms`] of the wrist centre (the point full-pose targets place),
+    /// and (sin, cos) of half its θ₀.
     pub wrist_terms: (f64, f64, f64),
+    pub wrist_half0: (f64, f64),
     /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
     /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
     /// either Euler branch (a test without trigonometry).
@@ -267,6 +269,7 @@ impl Spherical7 {
             orbit_sign,
             reach: (0.0, 0.0),
             wrist_terms: (0.0, 0.0, 0.0),
+            wrist_half0: (0.0, 1.0),
             mid_range: [(0.0, 0.0); 2],
             outer_ranges: [[None; 2]; 2],
             group_vectors: [shoulder, wrist].map(|t| {
@@ -313,6 +316,7 @@ impl Spherical7 {
             && s.n_balls == balls.len()
             && s.balls[..s.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)));
         s.wrist_terms = elbow_terms(s.elbow_axis, s.s_j3, s.w_3);
+        s.wrist_half0 = (0.5 * s.wrist_terms.2).sin_cos();
         let (c, k, _) = s.wrist_terms;
         s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
         Ok(s)
@@ -348,6 +352,22 @@ impl Spherical7 {
         } else {
             Ok(([theta0 - acos, theta0 + acos], 2))
         }
+    }
+
+    /// (sin, cos) of half of each of [`Spherical7::elbow_angles`]' angles (same order, same
+    /// `p_3` and `d`, in range), from the cosine the law of cosines gives: θ = θ₀ ∓ φ with
+    /// cos φ known, so the halves need two square roots, not the arc cosine's result (which
+    /// the elbow's value still takes, off this chain).
+    #[inline]
+    fn elbow_half_angles(&self, p_3: DVec3, d: f64, n: usize) -> [(f64, f64); 2] {
+        let (c, k, theta0) = self.elbow_terms(p_3);
+        let (s0, c0) = if p_3 == self.w_3 { self.wrist_half0 } else { (0.5 * theta0).sin_cos() };
+        if n < 2 {
+            return [(s0, c0); 2];
+        }
+        let cosv = ((c - d * d) / k).clamp(-1.0, 1.0);
+        let (ch, sh) = ((0.5 * (1.0 + cosv)).sqrt(), (0.5 * (1.0 - cosv)).sqrt());
+        [(s0 * ch - c0 * sh, c0 * ch + s0 * sh), (s0 * ch + c0 * sh, c0 * ch - s0 * sh)]
     }
 
     /// The elbow's rotation `k3 = O3·R(axis, θ)` (body 3 in body 2).
@@ -571,11 +591,14 @@ impl Spherical7 {
             Err(by) => return Err(IkFailure::OutOfReach { by }),
         };
         let mut frames = [ElbowFrame::NONE; 2];
-        for (f, &theta) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)) {
+        let halves = self.elbow_half_angles(p_3, d, elbows.1);
+        for ((f, &theta), (sh, ch)) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)).zip(halves) {
             // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
             if elbow.is_some() {
-                *f = self.elbow_frame(theta, elbow, p_3, p_target, 1.0 / d);
+                let a = self.elbow_axis * sh;
+                let k3 = self.o3.rotation * DQuat::from_xyzw(a.x, a.y, a.z, ch);
+                *f = self.elbow_frame_at(k3, elbow, p_3, p_target, 1.0 / d);
             }
         }
         Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
@@ -587,7 +610,12 @@ impl Spherical7 {
     /// `inv_d` is 1 / |p_target − S|: the elbow angle puts `p_3` at that distance from S, so
     /// both directions are that difference scaled by it (no square roots of their own).
     fn elbow_frame(&self, theta: f64, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, inv_d: f64) -> ElbowFrame {
-        let k3 = self.elbow_rotation(theta);
+        self.elbow_frame_at(self.elbow_rotation(theta), elbow, p_3, p_target, inv_d)
+    }
+
+    /// [`Spherical7::elbow_frame`] for the elbow rotation `k3`.
+    #[inline]
+    fn elbow_frame_at(&self, k3: DQuat, elbow: Option<f64>, p_3: DVec3, p_target: DVec3, inv_d: f64) -> ElbowFrame {
         let p_2 = k3 * p_3 + self.o3.translation;
         let (v, r0) = self.orbit_frame_of((p_2 - self.s_2) * inv_d, (p_target - self.s_b) * inv_d);
         ElbowFrame { v, r0, k3, r0k3_inv: (r0 * k3).inverse(), elbow }
