@@ -75,19 +75,28 @@ fn trig_roots(a: f64, b: f64, c: f64, scale: f64, out: &mut Roots) {
     out.push(wrap_angle((base - d) * scale));
 }
 
-/// How far from ψ = x, going in direction `dir` (±1), the nearest root ψ = u·scale of
-/// `a·cos u + b·sin u + c = 0` lies, in [0, 2π); ∞: none.
+/// The roots ψ = u·scale of `a·cos u + b·sin u + c = 0` (up to whole turns); ∞: none.
 #[inline]
-pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f64) -> f64 {
+fn trig_root_pair(a: f64, b: f64, c: f64, scale: f64) -> [f64; 2] {
     let rr = (a * a + b * b).sqrt();
     if rr < 1e-14 || c.abs() > rr {
-        return f64::INFINITY;
+        return [f64::INFINITY; 2];
     }
     let base = crate::math::atan2(b, a);
     let d = (-c / rr).clamp(-1.0, 1.0).acos();
+    [(base + d) * scale, (base - d) * scale]
+}
+
+/// How far from ψ = x, going in direction `dir` (±1), the nearer of `roots` (mod 2π) lies,
+/// in [0, 2π); ∞: none.
+#[inline]
+fn root_ahead(roots: [f64; 2], x: f64, dir: f64) -> f64 {
+    if roots[0].is_infinite() {
+        return f64::INFINITY;
+    }
     // Into [0, 2π) by whole turns (a few at most; rem_euclid is a library call).
     let ahead = |r: f64| {
-        let mut d = dir * (r * scale - x);
+        let mut d = dir * (r - x);
         while d < 0.0 {
             d += 2.0 * PI;
         }
@@ -96,7 +105,7 @@ pub(super) fn trig_root_ahead(a: f64, b: f64, c: f64, scale: f64, x: f64, dir: f
         }
         d
     };
-    ahead(base + d).min(ahead(base - d))
+    ahead(roots[0]).min(ahead(roots[1]))
 }
 
 struct Roots {
@@ -711,6 +720,9 @@ pub(crate) fn march_nearest(
     // Distance marched on the + and − sides.
     let mut t = [0.0f64; 2];
     let mut at_p = [true; 2];
+    // The first step from p finds the same limits broken as the other side's first will, and
+    // their roots give both directions' spans: the other's, kept.
+    let mut other_from_p: Option<f64> = None;
     for _ in 0..MARCH_STEPS {
         let side = (t[1] < t[0]) as usize;
         if t[0] + t[1] >= 2.0 * PI {
@@ -718,6 +730,14 @@ pub(crate) fn march_nearest(
         }
         let dir = if side == 0 { 1.0 } else { -1.0 };
         let x = wrap_angle(p + dir * t[side]);
+        let from_p = at_p[side];
+        if from_p {
+            if let Some(span) = other_from_p.take() {
+                at_p[side] = false;
+                t[side] += span + 1e-9;
+                continue;
+            }
+        }
         let (why, skip, hx) = if std::mem::take(&mut at_p[side]) {
             (why_p, skip_p, half_p)
         } else {
@@ -731,7 +751,8 @@ pub(crate) fn march_nearest(
             }
             (why, skip, hx)
         };
-        let mut span = f64::INFINITY;
+        // Spans in direction dir and, where closed form, the opposite one.
+        let (mut span, mut back) = (f64::INFINITY, f64::INFINITY);
         for (ei, f) in screens.iter().enumerate() {
             let Some(f) = f else { continue };
             let broken = if skip[ei] {
@@ -741,16 +762,22 @@ pub(crate) fn march_nearest(
                     Why::Ball(i, true) => Broken::Twist(i),
                     Why::Ball(i, false) => {
                         span = span.min(swing_span(s7, chain, h, setup, f, ei, i, x, dir));
+                        back = f64::NAN;
                         continue;
                     }
                     Why::Hinges(group, joints) => Broken::Hinges { group, joints },
                     _ => return Err("unsure"),
                 }
             };
-            span = span.min(span_of(s7, chain, h, setup, f, ei, broken, x, dir));
+            let [ahead, behind] = span_of(s7, chain, h, setup, f, ei, broken, x, dir);
+            span = span.min(ahead);
+            back = back.min(behind);
         }
         if span.is_nan() || span <= 0.0 {
             return Err("no span");
+        }
+        if from_p && at_p[1 - side] && back > 0.0 {
+            other_from_p = Some(back);
         }
         t[side] += span + 1e-9;
     }
@@ -770,9 +797,11 @@ pub(super) enum Broken {
 }
 
 /// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays
-/// broken: the next root of its equations, all closed form.
+/// broken, and how far in the opposite direction: the nearest roots of its equations either
+/// way, all closed form.
 #[allow(clippy::too_many_arguments)]
-fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, broken: Broken, psi: f64, dir: f64) -> f64 {
+fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, broken: Broken, psi: f64, dir: f64) -> [f64; 2] {
+    let both = |[a, b]: [f64; 2], r: [f64; 2]| [a.min(root_ahead(r, psi, dir)), b.min(root_ahead(r, psi, -dir))];
     // The screen's forms are f₀ + f₁·cos ψ + f₂·(sign·sin ψ) (the twists' in ψ/2).
     let sign = s7.orbit_sign;
     match broken {
@@ -783,7 +812,7 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
             // joint's two values do as a pair through it.
             let e = &s7.hinge_eqs[group];
             let fg = &forms.groups[group];
-            let mut span = f64::INFINITY;
+            let mut span = [f64::INFINITY; 2];
             for ((&(_, _, rr), &k), coefs) in e.eqs[..e.n].iter().zip(&e.joint).zip(&e.form_coefs) {
                 if joints[k] {
                     let mut f = [0.0; 3];
@@ -792,7 +821,7 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
                             *fi += c * x;
                         }
                     }
-                    span = span.min(trig_root_ahead(f[1], sign * f[2], f[0] - rr, 1.0, psi, dir));
+                    span = both(span, trig_root_pair(f[1], sign * f[2], f[0] - rr, 1.0));
                 }
             }
             span
@@ -802,9 +831,9 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
             // the twist passes ±π: a change of the limit broken.
             let ball = &h.limb(chain.limb).balls[i];
             let tw = &forms.twist[i];
-            let mut span = trig_root_ahead(tw[0], sign * tw[1], 0.0, 2.0, psi, dir);
+            let mut span = both([f64::INFINITY; 2], trig_root_pair(tw[0], sign * tw[1], 0.0, 2.0));
             for t in ball.twist_tan_half {
-                span = span.min(trig_root_ahead(tw[2] - t * tw[0], sign * (tw[3] - t * tw[1]), 0.0, 2.0, psi, dir));
+                span = both(span, trig_root_pair(tw[2] - t * tw[0], sign * (tw[3] - t * tw[1]), 0.0, 2.0));
             }
             span
         }
@@ -812,7 +841,7 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
             let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
             let t = ball.twist_axis;
             let a_max = ball.widest_swing();
-            trig_root_ahead(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0, psi, dir)
+            both([f64::INFINITY; 2], trig_root_pair(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0))
         }
     }
 }
@@ -842,7 +871,7 @@ fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, f
     let a_max = ball.widest_swing();
     let (sp, cp) = psi.sin_cos();
     if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
-        return span_of(s7, chain, h, setup, forms, ei, Broken::Circle(i), psi, dir);
+        return span_of(s7, chain, h, setup, forms, ei, Broken::Circle(i), psi, dir)[0];
     }
     // First with the arc tangent good to 1.2e-5 rad, exact where that leaves the sign or the
     // hidden-peak threshold in doubt (as the boundaries' sampling does).
