@@ -738,11 +738,20 @@ pub(crate) fn march_nearest(
                 continue;
             }
         }
+        // The screen's verdict per branch with the limit it finds broken (`screen_reason` is
+        // the screen, answering which test rejects).
+        let mut reasons = [None; 2];
         let (why, skip, hx) = if std::mem::take(&mut at_p[side]) {
             (why_p, skip_p, half_p)
         } else {
             let hx = (0.5 * x).sin_cos();
-            let skip = s7.screened(screens, hx);
+            let mut skip = [true; 2];
+            for ((r, k), f) in reasons.iter_mut().zip(&mut skip).zip(screens) {
+                if let Some(f) = f {
+                    *r = s7.screen_reason(f, hx);
+                    *k = r.is_some();
+                }
+            }
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
                 if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some((screens, hx)), Some(&mut why)) {
@@ -756,7 +765,10 @@ pub(crate) fn march_nearest(
         for (ei, f) in screens.iter().enumerate() {
             let Some(f) = f else { continue };
             let broken = if skip[ei] {
-                s7.screen_reason(f, hx).ok_or("screen")?
+                match reasons[ei] {
+                    Some(r) => r,
+                    None => s7.screen_reason(f, hx).ok_or("screen")?,
+                }
             } else {
                 match why[ei] {
                     Why::Ball(i, true) => Broken::Twist(i),
