@@ -696,7 +696,8 @@ pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, se
 }
 
 /// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch
-/// the screen did not reject, `skip_p` which it did, `half_p` the sine and cosine of its half),
+/// the screen did not reject, `skip_p` which it did and `reasons_p` why, `half_p` the sine
+/// and cosine of its half),
 /// by marching out from it on both sides, the nearer side first: at an infeasible ψ, a limit
 /// that one branch breaks stays broken until the next root of its equation (hinge equations,
 /// twists, the swing cone's circumscribed circle: closed form; inside that circle the swing
@@ -714,7 +715,7 @@ pub(crate) fn march_nearest(
     seed: &[f64],
     q: &mut [f64],
     preferred: f64,
-    (why_p, skip_p, half_p): ([Why; 2], [bool; 2], (f64, f64)),
+    (why_p, skip_p, reasons_p, half_p): ([Why; 2], [bool; 2], [Option<Broken>; 2], (f64, f64)),
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
     let p = wrap_angle(preferred);
     // Distance marched on the + and − sides.
@@ -738,27 +739,19 @@ pub(crate) fn march_nearest(
                 continue;
             }
         }
-        // The screen's verdict per branch with the limit it finds broken (`screen_reason` is
-        // the screen, answering which test rejects).
-        let mut reasons = [None; 2];
-        let (why, skip, hx) = if std::mem::take(&mut at_p[side]) {
-            (why_p, skip_p, half_p)
+        // The screen's verdict per branch, with the limit it finds broken.
+        let (why, skip, reasons, hx) = if std::mem::take(&mut at_p[side]) {
+            (why_p, skip_p, reasons_p, half_p)
         } else {
             let hx = (0.5 * x).sin_cos();
-            let mut skip = [true; 2];
-            for ((r, k), f) in reasons.iter_mut().zip(&mut skip).zip(screens) {
-                if let Some(f) = f {
-                    *r = s7.screen_reason(f, hx);
-                    *k = r.is_some();
-                }
-            }
+            let (skip, reasons) = s7.screen_verdicts(screens, hx);
             let mut why = [Why::Untested; 2];
             if skip != [true; 2] {
                 if let Ok(vals) = s7.best_at(chain, h, setup, x, seed, q, None, skip, Some((screens, hx)), Some(&mut why)) {
                     return Ok(Some((x, vals)));
                 }
             }
-            (why, skip, hx)
+            (why, skip, reasons, hx)
         };
         // Spans in direction dir and, where closed form, the opposite one.
         let (mut span, mut back) = (f64::INFINITY, f64::INFINITY);
@@ -1139,7 +1132,7 @@ mod tests {
                 }
                 assert!(march_applies(s7, chain, &h, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2], (0.5 * preferred).sin_cos())) {
+                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2], [None; 2], (0.5 * preferred).sin_cos())) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;

@@ -525,7 +525,7 @@ impl Spherical7 {
                 let p = super::subproblems::wrap_angle(preferred);
                 let screens = self.screens(chain, &setup);
                 let hp = (0.5 * p).sin_cos();
-                let skip = self.screened(&screens, hp);
+                let (skip, reasons) = self.screen_verdicts(&screens, hp);
                 let mut why = [Why::Untested; 2];
                 if skip != [true; 2] {
                     if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, skip, Some((&screens, hp)), Some(&mut why)) {
@@ -533,7 +533,7 @@ impl Spherical7 {
                     }
                 }
                 if super::orbit::march_applies(self, chain, h, &setup) {
-                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip, hp)) {
+                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip, reasons, hp)) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
                         Err(_) => {}
@@ -749,6 +749,20 @@ impl Spherical7 {
             }
         }
         0.0
+    }
+
+    /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution),
+    /// and the limit it finds broken: [`Spherical7::screened`] with its reasons, one screen.
+    #[inline]
+    pub(super) fn screen_verdicts(&self, screens: &Screens, half: (f64, f64)) -> ([bool; 2], [Option<super::orbit::Broken>; 2]) {
+        let (mut skip, mut reasons) = ([true; 2], [None; 2]);
+        for ((k, r), f) in skip.iter_mut().zip(&mut reasons).zip(screens) {
+            if let Some(f) = f {
+                *r = self.screen_reason(f, half);
+                *k = r.is_some();
+            }
+        }
+        (skip, reasons)
     }
 
     /// Which limit [`Spherical7::reject_radius`] finds broken at ψ on this branch (the first test that
