@@ -16,6 +16,10 @@ Steps:
 3. The peer's answers are checked against our limits (placo knows only the hinge ranges, not
    our swing–twist ball limits).
 
+Both solvers run on one CPU alone (``--cpu N``; by default the last this process may use,
+``--cpu -1`` not pinned): on the shared 2-core machine here, unpinned medians moved by up to
+15 % between runs, pinned ones by about 2 %.
+
 Writes one JSON line per case to ``bench/results/ik.jsonl`` (appended: a log, each line
 carrying the run's machine and build properties) and the table to ``bench/results/ik.md``
 (overwritten: what bench/README.md quotes).
@@ -102,7 +106,18 @@ def _imports_placo(py: Path) -> bool:
 # --- the two halves --------------------------------------------------------------------------
 
 
-def run_ours(site_packages: Path, targets_out: Path, quick: bool, n: Optional[int], exe: Optional[str]) -> List[Dict[str, object]]:
+def pinned(cpu: Optional[int]):
+    """A preexec_fn running the child on `cpu` alone (None: wherever the scheduler puts it)."""
+    if cpu is None:
+        return None
+    return lambda: os.sched_setaffinity(0, {cpu})
+
+
+def run_ours(site_packages: Path, targets_out: Path, quick: bool, n: Optional[int], exe: Optional[str],
+             cpu: Optional[int]) -> List[Dict[str, object]]:
+    if not exe:
+        # Built first, on every core; then run where the peer will run.
+        subprocess.run(["cargo", "bench", "-q", "-p", "multiskill", "--bench", "ik", "--no-run"], cwd=REPO, check=True)
     cmd = [exe] if exe else ["cargo", "bench", "-q", "-p", "multiskill", "--bench", "ik", "--"]
     cmd += ["--site-packages", str(site_packages), "--targets-out", str(targets_out), "--seed", str(SEED)]
     if quick:
@@ -110,14 +125,14 @@ def run_ours(site_packages: Path, targets_out: Path, quick: bool, n: Optional[in
     if n is not None:
         cmd += ["--n", str(n)]
     print("$ " + " ".join(cmd), file=sys.stderr)
-    out = subprocess.run(cmd, cwd=REPO, stdout=subprocess.PIPE, text=True, check=True).stdout
+    out = subprocess.run(cmd, cwd=REPO, stdout=subprocess.PIPE, text=True, check=True, preexec_fn=pinned(cpu)).stdout
     return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
 
 
-def run_peer(py: Path, targets: Path, out: Path) -> Dict[str, object]:
+def run_peer(py: Path, targets: Path, out: Path, cpu: Optional[int]) -> Dict[str, object]:
     cmd = [str(py), str(PEER), str(targets), str(out)]
     print("$ " + " ".join(cmd), file=sys.stderr)
-    subprocess.run(cmd, cwd=REPO, check=True)
+    subprocess.run(cmd, cwd=REPO, check=True, preexec_fn=pinned(cpu))
     return json.loads(out.read_text())
 
 
@@ -268,18 +283,27 @@ def main() -> int:
     ap.add_argument("--rust-bench", metavar="EXE",
                     help="a built bench executable (target/release/deps/ik-*) to run instead of cargo bench")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--cpu", type=int,
+                    help="run both solvers on this CPU alone (default: the last this process may use; -1: no pinning). "
+                         "On a shared machine a pinned process is far steadier, and both run the same way")
     args = ap.parse_args()
 
     t0 = time.time()
     props = run_properties(args.quick)
+    cpu: Optional[int] = args.cpu
+    if cpu is None and hasattr(os, "sched_getaffinity"):
+        cpu = max(os.sched_getaffinity(0))
+    if cpu is not None and (cpu < 0 or not hasattr(os, "sched_setaffinity")):
+        cpu = None
+    props["pinned_cpu"] = cpu
     py = None if args.no_peer else placo_python(args.placo_python)
     with tempfile.TemporaryDirectory() as tmp:
         targets = Path(tmp) / "targets.json"
-        rows = run_ours(args.site_packages, targets, args.quick, args.n, args.rust_bench)
+        rows = run_ours(args.site_packages, targets, args.quick, args.n, args.rust_bench, cpu)
         load_mid = os.getloadavg()[0]
         peer_raw: Dict[str, object] = {"meta": {}, "cases": []}
         if py is not None:
-            peer_raw = run_peer(py, targets, Path(tmp) / "peer.json")
+            peer_raw = run_peer(py, targets, Path(tmp) / "peer.json", cpu)
         cases = {c["case"]: c for c in json.loads(targets.read_text())["cases"]}
     meta = peer_raw["meta"]
     props.update(placo=meta.get("placo"), placo_pinocchio=meta.get("pinocchio"), placo_python=meta.get("python"))
@@ -320,7 +344,8 @@ def main() -> int:
         "# Limb IK: time per solve",
         f"Written by `python bench/ik.py{' --quick' if args.quick else ''}` on {props['date']} "
         f"(commit {str(props['git_commit'])[:10]}{'+dirty' if props['git_dirty'] else ''}); {props['cpu']}, "
-        f"{props['cores']} cores (load {props['load_avg_1min_start']:.1f} at start, {props['load_avg_1min_end']:.1f} at end); "
+        f"{props['cores']} cores (load {props['load_avg_1min_start']:.1f} at start, {props['load_avg_1min_end']:.1f} at end; "
+        f"{'both solvers on CPU %d alone' % cpu if cpu is not None else 'not pinned'}); "
         f"{props['rustc']}, {props['rust_bench_build']}; peer placo {props['placo'] or '—'} (Pinocchio {props['placo_pinocchio'] or '—'}, "
         f"Python {props['placo_python'] or '—'}).",
         "Targets: FK of random valid limb configurations (uniform in the hinge ranges, accepted by the ball "
