@@ -773,6 +773,16 @@ impl Spherical7 {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
+        // In reject_radius' order: the outer joints first.
+        for (g, forms) in f.groups.iter().enumerate().rev() {
+            for (j, range) in self.outer_ranges[g].iter().enumerate().rev() {
+                if let Some(r) = range {
+                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
+                        return Some(Broken::Hinges { group: g, joints: [j == 0, false, j == 1] });
+                    }
+                }
+            }
+        }
         for (g, forms) in f.groups.iter().enumerate() {
             let val = at(&forms[0]);
             let (lo, hi) = self.mid_range[g];
@@ -788,15 +798,6 @@ impl Spherical7 {
             let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
             if p < w * b.twist_tan[0] || p > w * b.twist_tan[1] {
                 return Some(Broken::Twist(i));
-            }
-        }
-        for (g, forms) in f.groups.iter().enumerate() {
-            for (j, range) in self.outer_ranges[g].iter().enumerate() {
-                if let Some(r) = range {
-                    if r.excludes(at(&forms[1 + 2 * j]), at(&forms[2 + 2 * j])) {
-                        return Some(Broken::Hinges { group: g, joints: [j == 0, false, j == 1] });
-                    }
-                }
             }
         }
         None
