@@ -682,17 +682,11 @@ pub(crate) fn nearest_feasible(
 /// Steps of the march after which it gives up (the full boundaries decide).
 const MARCH_STEPS: usize = 64;
 
-/// Whether [`march_nearest`] can certify every limit of this limb and target: full pose,
-/// perpendicular shoulder and wrist axes, ball limits at those groups only.
-pub(crate) fn march_applies(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup) -> bool {
-    setup.r_last.is_some()
-        && matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7)
-        && perpendicular_axes(&s7.shoulder)
-        && perpendicular_axes(&s7.wrist)
-        && s7.shoulder.second_branch_beta.is_some()
-        && s7.wrist.second_branch_beta.is_some()
-        && s7.n_balls == h.limb(chain.limb).balls.len()
-        && s7.balls[..s7.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)))
+/// Whether [`march_nearest`] can certify every limit of this limb and target: a full pose,
+/// and the screen's forms deciding every limit (`Spherical7::forms_decide`: perpendicular
+/// shoulder and wrist axes, ball limits at those groups only).
+pub(crate) fn march_applies(s7: &Spherical7, setup: &Setup) -> bool {
+    s7.forms_decide && setup.r_last.is_some()
 }
 
 /// The feasible ψ nearest `preferred` (infeasible, `why_p` saying why on each elbow branch
@@ -1130,7 +1124,7 @@ mod tests {
                 if s7.best_at(chain, &h, &setup, preferred, &seed, &mut q, None, [false; 2], None, Some(&mut why)).is_ok() {
                     continue;
                 }
-                assert!(march_applies(s7, chain, &h, &setup));
+                assert!(march_applies(s7, &setup));
                 let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
                 match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2], [None; 2], (0.5 * preferred).sin_cos())) {
                     Err(why) => {

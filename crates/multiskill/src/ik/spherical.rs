@@ -532,7 +532,7 @@ impl Spherical7 {
                         return self.commit(chain, &setup, p, &vals, &seed, q, accept);
                     }
                 }
-                if super::orbit::march_applies(self, chain, h, &setup) {
+                if super::orbit::march_applies(self, &setup) {
                     match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip, reasons, hp)) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
@@ -590,9 +590,9 @@ impl Spherical7 {
             }
             Err(by) => return Err(IkFailure::OutOfReach { by }),
         };
-        let mut frames = [ElbowFrame::NONE; 2];
+        let mut setup = Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames: [ElbowFrame::NONE; 2] };
         let halves = self.elbow_half_angles(p_3, d, elbows.1);
-        for ((f, &theta), (sh, ch)) in frames.iter_mut().zip(elbows.0.iter().take(elbows.1)).zip(halves) {
+        for ((f, &theta), (sh, ch)) in setup.frames.iter_mut().zip(elbows.0.iter().take(elbows.1)).zip(halves) {
             // A branch whose elbow angle is outside its range has no solution: no frame.
             let elbow = super::subproblems::angle_in_range(theta, chain.lower[3], chain.upper[3], seed[3], crate::limits::LIMIT_EPS);
             if elbow.is_some() {
@@ -601,7 +601,7 @@ impl Spherical7 {
                 *f = self.elbow_frame_at(k3, elbow, p_3, p_target, 1.0 / d);
             }
         }
-        Ok(Setup { p_3, p_target, r_last, position_only, elbows, shortfall, frames })
+        Ok(setup)
     }
 
     /// The ψ-independent part of the elbow branch at `theta` (`elbow`: that angle mapped into
