@@ -3,7 +3,7 @@
 Runs in placo's own virtual environment (placo pins its own Pinocchio), so it imports
 nothing from multiskill. Usage:
 
-    python _placo_peer.py TARGETS.json OUT.json [--max-iterations 200] [--tol-m 1e-6] [--tol-rad 1e-6]
+    python _placo_peer.py TARGETS.json OUT.json [--max-iterations 200] [--tol-m 1e-6] [--tol-rad 1e-6] [--passes 1]
 
 For each case in TARGETS.json (written by `cargo bench -p multiskill --bench ik --
 --targets-out`): the URDF is loaded without its visual and collision geometry (IK needs
@@ -48,7 +48,7 @@ def pose_error(A: np.ndarray, T: np.ndarray) -> tuple[float, float]:
     return dp, float(np.arctan2(0.5 * np.linalg.norm(v), 0.5 * (np.trace(R) - 1.0)))
 
 
-def run_case(c: dict, max_iterations: int, tol_m: float, tol_rad: float) -> dict:
+def run_case(c: dict, max_iterations: int, tol_m: float, tol_rad: float, passes: int) -> dict:
     robot = load_robot(c["urdf"])
     names = list(robot.joint_names())
     missing = [j for j in c["joints"] if j not in names]
@@ -97,14 +97,14 @@ def run_case(c: dict, max_iterations: int, tol_m: float, tol_rad: float) -> dict
             robot.update_kinematics()
 
     perf = time.perf_counter_ns
-    out = {"case": c["case"], "total_ns": [], "solver_ns": [], "iterations": [], "converged": [],
-           "error_m": [], "error_rad": [], "q": [], "exceptions": 0}
-    for T in targets:
+
+    def solve_one(T: np.ndarray):
         reset()
         task.T_world_frame = T
         inside = 0
         it = 0
         converged = False
+        exception = False
         err = (float("inf"), float("inf"))
         t0 = perf()
         try:
@@ -119,15 +119,28 @@ def run_case(c: dict, max_iterations: int, tol_m: float, tol_rad: float) -> dict
                     converged = True
                     break
         except RuntimeError:  # an infeasible QP
-            out["exceptions"] += 1
-        total = perf() - t0
-        out["total_ns"].append(total)
-        out["solver_ns"].append(inside)
-        out["iterations"].append(it)
-        out["converged"].append(converged)
-        out["error_m"].append(err[0])
-        out["error_rad"].append(err[1])
-        out["q"].append([float(robot.get_joint(name)) for name in c["joints"]])
+            exception = True
+        return inside, perf() - t0, it, converged, err, exception
+
+    out = {"case": c["case"], "total_ns": [], "solver_ns": [], "iterations": [], "converged": [],
+           "error_m": [], "error_rad": [], "q": [], "exceptions": 0, "passes": passes}
+    # Pass after pass over all targets, each target's time the fastest of its passes (as ours):
+    # a burst of load on the shared machine then spoils one pass of a few targets, not a case.
+    for k in range(passes):
+        for i, T in enumerate(targets):
+            inside, total, it, converged, err, exception = solve_one(T)
+            if k == 0:
+                out["total_ns"].append(total)
+                out["solver_ns"].append(inside)
+                out["iterations"].append(it)
+                out["converged"].append(converged)
+                out["error_m"].append(err[0])
+                out["error_rad"].append(err[1])
+                out["q"].append([float(robot.get_joint(name)) for name in c["joints"]])
+                out["exceptions"] += exception
+            else:
+                out["total_ns"][i] = min(out["total_ns"][i], total)
+                out["solver_ns"][i] = min(out["solver_ns"][i], inside)
     out["model_check_error"] = worst
     return out
 
@@ -139,12 +152,13 @@ def main() -> None:
     ap.add_argument("--max-iterations", type=int, default=200)
     ap.add_argument("--tol-m", type=float, default=1e-6)
     ap.add_argument("--tol-rad", type=float, default=1e-6)
+    ap.add_argument("--passes", type=int, default=1, help="passes over the targets; each target's fastest counts")
     a = ap.parse_args()
     with open(a.targets) as f:
         data = json.load(f)
     results = []
     for c in data["cases"]:
-        results.append(run_case(c, a.max_iterations, a.tol_m, a.tol_rad))
+        results.append(run_case(c, a.max_iterations, a.tol_m, a.tol_rad, max(1, a.passes)))
         print(f"  placo {c['case']}: {sum(results[-1]['converged'])}/{len(c['T_world_link'])} converged", file=sys.stderr)
     meta = {
         "placo": getattr(placo, "__version__", None) or _dist_version("placo"),
@@ -154,6 +168,7 @@ def main() -> None:
         "max_iterations": a.max_iterations,
         "tol_m": a.tol_m,
         "tol_rad": a.tol_rad,
+        "passes": max(1, a.passes),
     }
     with open(a.out, "w") as f:
         json.dump({"meta": meta, "cases": results}, f)

@@ -17,8 +17,11 @@ Steps:
    our swing–twist ball limits).
 
 Both solvers run on one CPU alone (``--cpu N``; by default the last this process may use,
-``--cpu -1`` not pinned): on the shared 2-core machine here, unpinned medians moved by up to
-15 % between runs, pinned ones by about 2 %.
+``--cpu -1`` not pinned), and both make ``--passes`` (3) passes over each case's targets, a
+target's time being its fastest pass (ours: each pass times 16 repetitions; placo's: a whole
+solve loop). On the shared 2-core machine here, unpinned single-pass medians moved by up to
+15 % between runs, and a pinned single pass still met bursts of load that slowed a whole
+case by 30-50 %; the fastest of three passes is not moved by one.
 
 Writes one JSON line per case to ``bench/results/ik.jsonl`` (appended: a log, each line
 carrying the run's machine and build properties) and the table to ``bench/results/ik.md``
@@ -114,12 +117,13 @@ def pinned(cpu: Optional[int]):
 
 
 def run_ours(site_packages: Path, targets_out: Path, quick: bool, n: Optional[int], exe: Optional[str],
-             cpu: Optional[int]) -> List[Dict[str, object]]:
+             cpu: Optional[int], passes: int) -> List[Dict[str, object]]:
     if not exe:
         # Built first, on every core; then run where the peer will run.
         subprocess.run(["cargo", "bench", "-q", "-p", "multiskill", "--bench", "ik", "--no-run"], cwd=REPO, check=True)
     cmd = [exe] if exe else ["cargo", "bench", "-q", "-p", "multiskill", "--bench", "ik", "--"]
-    cmd += ["--site-packages", str(site_packages), "--targets-out", str(targets_out), "--seed", str(SEED)]
+    cmd += ["--site-packages", str(site_packages), "--targets-out", str(targets_out), "--seed", str(SEED),
+            "--passes", str(passes)]
     if quick:
         cmd.append("--quick")
     if n is not None:
@@ -129,8 +133,8 @@ def run_ours(site_packages: Path, targets_out: Path, quick: bool, n: Optional[in
     return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
 
 
-def run_peer(py: Path, targets: Path, out: Path, cpu: Optional[int]) -> Dict[str, object]:
-    cmd = [str(py), str(PEER), str(targets), str(out)]
+def run_peer(py: Path, targets: Path, out: Path, cpu: Optional[int], passes: int) -> Dict[str, object]:
+    cmd = [str(py), str(PEER), str(targets), str(out), "--passes", str(passes)]
     print("$ " + " ".join(cmd), file=sys.stderr)
     subprocess.run(cmd, cwd=REPO, check=True, preexec_fn=pinned(cpu))
     return json.loads(out.read_text())
@@ -286,7 +290,10 @@ def main() -> int:
     ap.add_argument("--cpu", type=int,
                     help="run both solvers on this CPU alone (default: the last this process may use; -1: no pinning). "
                          "On a shared machine a pinned process is far steadier, and both run the same way")
+    ap.add_argument("--passes", type=int, default=3,
+                    help="passes over each case's targets, for both solvers; a target's time is its fastest pass")
     args = ap.parse_args()
+    args.passes = max(1, args.passes)
 
     t0 = time.time()
     props = run_properties(args.quick)
@@ -296,14 +303,15 @@ def main() -> int:
     if cpu is not None and (cpu < 0 or not hasattr(os, "sched_setaffinity")):
         cpu = None
     props["pinned_cpu"] = cpu
+    props["passes"] = args.passes
     py = None if args.no_peer else placo_python(args.placo_python)
     with tempfile.TemporaryDirectory() as tmp:
         targets = Path(tmp) / "targets.json"
-        rows = run_ours(args.site_packages, targets, args.quick, args.n, args.rust_bench, cpu)
+        rows = run_ours(args.site_packages, targets, args.quick, args.n, args.rust_bench, cpu, args.passes)
         load_mid = os.getloadavg()[0]
         peer_raw: Dict[str, object] = {"meta": {}, "cases": []}
         if py is not None:
-            peer_raw = run_peer(py, targets, Path(tmp) / "peer.json", cpu)
+            peer_raw = run_peer(py, targets, Path(tmp) / "peer.json", cpu, args.passes)
         cases = {c["case"]: c for c in json.loads(targets.read_text())["cases"]}
     meta = peer_raw["meta"]
     props.update(placo=meta.get("placo"), placo_pinocchio=meta.get("pinocchio"), placo_python=meta.get("python"))
@@ -345,7 +353,8 @@ def main() -> int:
         f"Written by `python bench/ik.py{' --quick' if args.quick else ''}` on {props['date']} "
         f"(commit {str(props['git_commit'])[:10]}{'+dirty' if props['git_dirty'] else ''}); {props['cpu']}, "
         f"{props['cores']} cores (load {props['load_avg_1min_start']:.1f} at start, {props['load_avg_1min_end']:.1f} at end; "
-        f"{'both solvers on CPU %d alone' % cpu if cpu is not None else 'not pinned'}); "
+        f"{'both solvers on CPU %d alone' % cpu if cpu is not None else 'not pinned'}; "
+        f"each target's time the fastest of {args.passes} passes, for both); "
         f"{props['rustc']}, {props['rust_bench_build']}; peer placo {props['placo'] or '—'} (Pinocchio {props['placo_pinocchio'] or '—'}, "
         f"Python {props['placo_python'] or '—'}).",
         "Targets: FK of random valid limb configurations (uniform in the hinge ranges, accepted by the ball "

@@ -1,12 +1,13 @@
 //! Per-solve cost and success rate of the limb IK, for `bench/ik.py`.
 //!
-//! Usage: cargo bench -p multiskill --bench ik -- [--quick] [--n N] [--seed S]
+//! Usage: cargo bench -p multiskill --bench ik -- [--quick] [--n N] [--seed S] [--passes P]
 //!          [--site-packages DIR] [--targets-out FILE]
 //!
 //! Targets are made by FK of random valid limb configurations (uniform in the hinge ranges,
 //! accepted by the ball limits; the rest of the body standing), from a fixed seed. Every
 //! solve starts from the standing pose. Prints one JSON object per case (one line each):
-//! median ns per solve over the targets (each target timed over a few repetitions), success
+//! median ns per solve over the targets (each target timed over a few repetitions, the
+//! fastest of P passes over all targets), success
 //! rate (an answer counts when FK of it is within 1e-9 m / 1e-9 rad of the target and within
 //! every limit), and for the numerical solver the iterations used.
 //!
@@ -34,13 +35,14 @@ const TOL: f64 = 1e-9;
 
 struct Args {
     n: usize,
+    passes: usize,
     seed: u64,
     site_packages: Option<PathBuf>,
     targets_out: Option<PathBuf>,
 }
 
 fn parse_args() -> Args {
-    let mut a = Args { n: 5000, seed: 1, site_packages: None, targets_out: None };
+    let mut a = Args { n: 5000, passes: 1, seed: 1, site_packages: None, targets_out: None };
     let mut it = std::env::args().skip(1).filter(|a| a != "--bench");
     let mut quick = false;
     let mut n = None;
@@ -50,6 +52,7 @@ fn parse_args() -> Args {
             "--quick" => quick = true,
             "--n" => n = Some(val("--n").parse().unwrap_or_else(|_| die("--n: not a number"))),
             "--seed" => a.seed = val("--seed").parse().unwrap_or_else(|_| die("--seed: not a number")),
+            "--passes" => a.passes = val("--passes").parse::<usize>().unwrap_or_else(|_| die("--passes: not a number")).max(1),
             "--site-packages" => a.site_packages = Some(PathBuf::from(val("--site-packages"))),
             "--targets-out" => a.targets_out = Some(PathBuf::from(val("--targets-out"))),
             other => die(&format!("unknown argument {other}")),
@@ -163,7 +166,7 @@ impl Strategy {
 
 /// Times and checks one strategy on one limb's targets; returns the case's JSON record, the
 /// per-target success flags and the per-target times (ns).
-fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, case: &str) -> (Value, Vec<bool>, Vec<f64>) {
+fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, case: &str, passes: usize) -> (Value, Vec<bool>, Vec<f64>) {
     let h = &m.h;
     let chain = m.ik.chain(limb);
     let joints: Vec<usize> = h.limb(limb).joints.iter().map(|&j| ROOT_NQ + j).collect();
@@ -180,13 +183,17 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
     for t in targets.iter().take(200) {
         let _ = black_box(solve(&mut q, t)); // warm up
     }
-    let mut ns = Vec::with_capacity(targets.len());
-    for t in targets {
-        let start = Instant::now();
-        for _ in 0..reps {
-            let _ = black_box(solve(&mut q, t));
+    // Pass after pass over all targets, each target's time the fastest of its passes (as the
+    // peer's): a burst of load on a shared machine then spoils one pass of a few targets.
+    let mut ns = vec![f64::INFINITY; targets.len()];
+    for _ in 0..passes {
+        for (t, best) in targets.iter().zip(&mut ns) {
+            let start = Instant::now();
+            for _ in 0..reps {
+                let _ = black_box(solve(&mut q, t));
+            }
+            *best = best.min(start.elapsed().as_nanos() as f64 / reps as f64);
         }
-        ns.push(start.elapsed().as_nanos() as f64 / reps as f64);
     }
     // Verification, untimed.
     let mut ok = Vec::with_capacity(targets.len());
@@ -236,6 +243,7 @@ fn run_case(m: &Model, limb: LimbName, targets: &[Target], strategy: Strategy, c
         "strategy": if kind == IkKind::Numeric { "numeric (LM, 12 restarts)".to_string() } else { strategy.label() },
         "targets": targets.len(),
         "reps_per_target": reps,
+        "passes": passes,
         "success": n_ok,
         "success_rate": n_ok as f64 / targets.len() as f64,
         "median_ns": median(&mut ns.clone()),
@@ -350,7 +358,7 @@ fn main() {
         let mut ours = serde_json::Map::new();
         for (s, tag) in [(search, "search"), (intervals, "intervals"), (fixed0, "fixed0"), (Strategy::FixedTrue, "fixed_true")] {
             let case = format!("{name}.right_arm.arm7.{tag}");
-            let (rec, ok, ns) = run_case(m, LimbName::RightArm, &targets, s, &case);
+            let (rec, ok, ns) = run_case(m, LimbName::RightArm, &targets, s, &case, args.passes);
             ours.insert(case, json!({ "success": ok, "ns": ns }));
             emit(rec);
         }
@@ -374,14 +382,14 @@ fn main() {
             ("leg7", _) => ".search",
             _ => "",
         };
-        let (rec, _, _) = run_case(m, limb, &targets, s, &format!("{name}.{}.{kind}{tag}", limb.as_str()));
+        let (rec, _, _) = run_case(m, limb, &targets, s, &format!("{name}.{}.{kind}{tag}", limb.as_str()), args.passes);
         emit(rec);
     }
     // Numerical fallback.
     if let Some(t) = talos.as_ref() {
         let targets = make_targets(t, LimbName::RightArm, (n / 5).max(100), args.seed);
         let case = "talos.right_arm.numeric";
-        let (rec, ok, ns) = run_case(t, LimbName::RightArm, &targets, search, case);
+        let (rec, ok, ns) = run_case(t, LimbName::RightArm, &targets, search, case, args.passes);
         emit(rec);
         let ours = serde_json::Map::from_iter([(case.to_string(), json!({ "success": ok, "ns": ns }))]);
         peer.push(peer_case(t, LimbName::RightArm, &targets, &ours, case));
