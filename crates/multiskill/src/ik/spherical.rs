@@ -892,17 +892,8 @@ impl Spherical7 {
                         continue;
                     }
                 };
-                if let Some(f) = forms.filter(|_| self.n_balls == balls.len()) {
-                    // check_ball_rotation's own sufficient test on the form's (w, p), with a
-                    // margin far above their round-off.
-                    let tw = &f.twist[bi];
-                    let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
-                    let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
-                    const M: f64 = 1e-12;
-                    let ci = ball.swing_inner_cos_half;
-                    if w * w + p * p >= ci * ci + M && w * ball.twist_tan_half[0] + M <= p && p <= w * ball.twist_tan_half[1] - M {
-                        continue;
-                    }
+                if forms.filter(|_| self.n_balls == balls.len()).is_some_and(|f| ball_surely_within(ball, &f.twist[bi], ch, sh)) {
+                    continue;
                 }
                 let rel = if shoulder_ball { r_b2() } else { r_3last.unwrap()() } * ball.rest.inverse();
                 if let Err(e) = crate::limits::check_ball_rotation(ball, rel) {
@@ -1067,14 +1058,8 @@ impl Spherical7 {
             let r_b2 = || turn * fr.r0;
             let r_3last = || fr.r0k3_inv * (turn.conjugate() * r_last);
             for (i, ball) in balls.iter().enumerate() {
-                // check_ball_rotation's own sufficient test on the form's (w, p), with a margin
-                // far above their round-off; the exact test on the rotation otherwise.
-                let tw = &f.twist[i];
-                let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
-                let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
-                const M: f64 = 1e-12;
-                let ci = ball.swing_inner_cos_half;
-                if w * w + p * p >= ci * ci + M && w * ball.twist_tan_half[0] + M <= p && p <= w * ball.twist_tan_half[1] - M {
+                // The exact test on the rotation only where the forms' cannot tell.
+                if ball_surely_within(ball, &f.twist[i], ch, sh) {
                     continue;
                 }
                 let rel = if self.balls[i].group == Some(0) { r_b2() } else { r_3last() } * ball.rest.inverse();
@@ -1446,6 +1431,18 @@ pub(crate) struct ScreenForms {
 
 impl ScreenForms {
     const NEVER: ScreenForms = ScreenForms { groups: [[[0.0; 3]; 5]; 2], swing: [[1.0, 0.0, 0.0]; 4], twist: [[0.0; 4]; 4] };
+}
+
+/// check_ball_rotation's own sufficient test (twist in range, swing inside the cone's
+/// inscribed circle) on a ball's twist form at the half angle (`ch`, `sh`: cos and sin of
+/// φ/2), with a margin far above the forms' round-off. False: the exact test decides.
+#[inline]
+fn ball_surely_within(ball: &crate::model::BallLimit, tw: &[f64; 4], ch: f64, sh: f64) -> bool {
+    const M: f64 = 1e-12;
+    let (w, p) = (tw[0] * ch + tw[1] * sh, tw[2] * ch + tw[3] * sh);
+    let (w, p) = if w < 0.0 { (-w, -p) } else { (w, p) };
+    let ci = ball.swing_inner_cos_half;
+    w * w + p * p >= ci * ci + M && w * ball.twist_tan_half[0] + M <= p && p <= w * ball.twist_tan_half[1] - M
 }
 
 /// The screen's forms per elbow branch of a setup (`None`: no solution on that branch).
