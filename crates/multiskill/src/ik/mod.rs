@@ -140,3 +140,15 @@ impl BodyIk {
         self.chain(limb).solve(h, target, orbit, q, &mut |_: &[f64]| true)
     }
 }
+
+/// A test case for the closed forms: a configuration of `limb` with each of its joints drawn
+/// by `draw` (the rest of the body standing), and the full-pose target its FK gives.
+#[cfg(test)]
+pub(crate) fn fk_pose_case(h: &Humanoid, limb: LimbName, mut draw: impl FnMut(&crate::model::Joint) -> f64) -> (Vec<f64>, IkTarget) {
+    let mut q = h.standing.clone();
+    for &j in &h.limb(limb).joints {
+        q[crate::model::ROOT_NQ + j] = draw(&h.joints[j]);
+    }
+    let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+    (q, target)
+}

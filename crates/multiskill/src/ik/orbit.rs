@@ -406,10 +406,23 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
     }
 }
 
+/// One target's problem as every ψ evaluation of it reads it: the limb, its model, the
+/// target's setup and screen forms, and the seed (`q`, the evaluations' scratch, stays apart).
+#[derive(Clone, Copy)]
+pub(crate) struct Problem<'a> {
+    pub s7: &'a Spherical7,
+    pub chain: &'a LimbChain,
+    pub h: &'a Humanoid,
+    pub setup: &'a Setup,
+    pub screens: &'a Screens,
+    pub seed: &'a [f64],
+}
+
 /// Every ψ where some limit may change between satisfied and broken, sorted: the closed-form
 /// roots and the bracketed swing-cone crossings. Between two consecutive ones feasibility is
 /// constant.
-fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, seed: &[f64], q: &mut [f64]) -> Roots {
+fn boundaries(pb: &Problem, q: &mut [f64]) -> Roots {
+    let Problem { s7, chain, h, setup, .. } = *pb;
     let mut roots = Roots { v: [0.0; MAX_ROOTS], n: 0 };
     let balls = &h.limb(chain.limb).balls;
     let sh_perp = perpendicular_axes(&s7.shoulder);
@@ -569,7 +582,7 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
     // chain): bracket the margin of the best candidate.
     if need_sampling {
         let frames = s7.complete_frames(setup);
-        let mut margin = |psi: f64| -> f64 { feasibility_margin(s7, chain, h, setup, &frames, psi, seed, q) };
+        let mut margin = |psi: f64| -> f64 { feasibility_margin(pb, &frames, psi, q) };
         sampled_roots(&mut margin, SWING_SAMPLES, &mut roots);
     }
     let rs = &mut roots.v[..roots.n];
@@ -579,18 +592,8 @@ fn boundaries(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, s
 
 /// Computes the feasible orbit intervals for a prepared target; returns how many were
 /// written to `out` (sorted, disjoint).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn intervals_for(
-    s7: &Spherical7,
-    chain: &LimbChain,
-    h: &Humanoid,
-    setup: &Setup,
-    screens: &Screens,
-    seed: &[f64],
-    q: &mut [f64],
-    out: &mut [OrbitInterval; MAX_INTERVALS],
-) -> usize {
-    let roots = boundaries(s7, chain, h, setup, seed, q);
+pub(crate) fn intervals_for(pb: &Problem, q: &mut [f64], out: &mut [OrbitInterval; MAX_INTERVALS]) -> usize {
+    let roots = boundaries(pb, q);
     let rs = &roots.v[..roots.n];
     // Classify each segment between consecutive boundaries by its midpoint.
     let mut n_out = 0usize;
@@ -602,7 +605,7 @@ pub(crate) fn intervals_for(
             return;
         }
         let mid = 0.5 * (lo + hi);
-        let feasible = feasible_at(s7, chain, h, setup, screens, mid, seed, q, &mut wrist_first);
+        let feasible = feasible_at(pb, mid, q, &mut wrist_first);
         match (feasible, *open) {
             (true, None) => *open = Some(lo),
             (false, Some(start)) => {
@@ -635,24 +638,13 @@ pub(crate) fn intervals_for(
 /// itself if it is feasible (one evaluation); otherwise the segments between boundaries are
 /// tested nearest first, and the first feasible one gives its boundary point nearest
 /// `preferred` (moved inside by 1e-9 rad). `None`: no ψ is feasible.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn nearest_feasible(
-    s7: &Spherical7,
-    chain: &LimbChain,
-    h: &Humanoid,
-    setup: &Setup,
-    screens: &Screens,
-    seed: &[f64],
-    q: &mut [f64],
-    preferred: f64,
-    preferred_infeasible: bool,
-) -> Option<f64> {
+pub(crate) fn nearest_feasible(pb: &Problem, q: &mut [f64], preferred: f64, preferred_infeasible: bool) -> Option<f64> {
     let p = wrap_angle(preferred);
     let mut wrist_first = false;
-    if !preferred_infeasible && feasible_at(s7, chain, h, setup, screens, p, seed, q, &mut wrist_first) {
+    if !preferred_infeasible && feasible_at(pb, p, q, &mut wrist_first) {
         return Some(p);
     }
-    let roots = boundaries(s7, chain, h, setup, seed, q);
+    let roots = boundaries(pb, q);
     let rs = &roots.v[..roots.n];
     // Segments of the circle [−π, π] cut at the boundaries.
     let mut segs = [(0.0f64, 0.0f64); MAX_ROOTS + 1];
@@ -670,7 +662,7 @@ pub(crate) fn nearest_feasible(
     let segs = &mut segs[..n];
     segs.sort_by(|a, b| seg_dist(*a).partial_cmp(&seg_dist(*b)).unwrap());
     for &(lo, hi) in segs.iter() {
-        if feasible_at(s7, chain, h, setup, screens, 0.5 * (lo + hi), seed, q, &mut wrist_first) {
+        if feasible_at(pb, 0.5 * (lo + hi), q, &mut wrist_first) {
             let inset = (1e-9f64).min(0.25 * (hi - lo));
             let (a, b) = (lo + inset, hi - inset);
             return Some(if dist(a) <= dist(b) { a } else { b });
@@ -699,18 +691,13 @@ pub(crate) fn march_applies(s7: &Spherical7, setup: &Setup) -> bool {
 /// feasible ψ reached (1e-9 past a root, as the intervals' inset) is the nearest. A few roots
 /// instead of the whole circle's boundaries. `Err`: a limit it cannot follow (a singular
 /// group): the caller decides by the boundaries. `Ok(None)`: no ψ is feasible.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn march_nearest(
-    s7: &Spherical7,
-    chain: &LimbChain,
-    h: &Humanoid,
-    setup: &Setup,
-    screens: &Screens,
-    seed: &[f64],
+    pb: &Problem,
     q: &mut [f64],
     preferred: f64,
     (why_p, skip_p, reasons_p, half_p): ([Why; 2], [bool; 2], [Option<Broken>; 2], (f64, f64)),
 ) -> Result<Option<(f64, [f64; 7])>, &'static str> {
+    let Problem { s7, chain, h, setup, screens, seed } = *pb;
     let p = wrap_angle(preferred);
     // Distance marched on the + and − sides.
     let mut t = [0.0f64; 2];
@@ -760,7 +747,7 @@ pub(crate) fn march_nearest(
                 match why[ei] {
                     Why::Ball(i, true) => Broken::Twist(i),
                     Why::Ball(i, false) => {
-                        span = span.min(swing_span(s7, chain, h, setup, f, ei, i, x, dir));
+                        span = span.min(swing_span(pb, f, ei, i, x, dir));
                         back = f64::NAN;
                         continue;
                     }
@@ -768,7 +755,7 @@ pub(crate) fn march_nearest(
                     _ => return Err("unsure"),
                 }
             };
-            let [ahead, behind] = span_of(s7, chain, h, setup, f, ei, broken, x, dir);
+            let [ahead, behind] = span_of(pb, f, ei, broken, x, dir);
             span = span.min(ahead);
             back = back.min(behind);
         }
@@ -798,8 +785,8 @@ pub(super) enum Broken {
 /// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays
 /// broken, and how far in the opposite direction: the nearest roots of its equations either
 /// way, all closed form.
-#[allow(clippy::too_many_arguments)]
-fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, broken: Broken, psi: f64, dir: f64) -> [f64; 2] {
+fn span_of(pb: &Problem, forms: &ScreenForms, ei: usize, broken: Broken, psi: f64, dir: f64) -> [f64; 2] {
+    let Problem { s7, chain, h, .. } = *pb;
     let both = |[a, b]: [f64; 2], r: [f64; 2]| [a.min(root_ahead(r, psi, dir)), b.min(root_ahead(r, psi, -dir))];
     // The screen's forms are f₀ + f₁·cos ψ + f₂·(sign·sin ψ) (the twists' in ψ/2).
     let sign = s7.orbit_sign;
@@ -837,7 +824,7 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
             span
         }
         Broken::Circle(i) => {
-            let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+            let (pp, qq, ss, ball) = swing_terms(pb, ei, i);
             let t = ball.twist_axis;
             let a_max = ball.widest_swing();
             both([f64::INFINITY; 2], trig_root_pair(t.dot(qq), t.dot(ss), t.dot(pp) - a_max.cos(), 1.0))
@@ -846,7 +833,8 @@ fn span_of(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, form
 }
 
 /// Ball `i`'s `rel·t = R(ax, s·ψ)·w` on branch `ei` as `P + cos ψ·Q + sin ψ·S`.
-fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &Setup, ei: usize, i: usize) -> (DVec3, DVec3, DVec3, &'a crate::model::BallLimit) {
+fn swing_terms<'a>(pb: &Problem<'a>, ei: usize, i: usize) -> (DVec3, DVec3, DVec3, &'a crate::model::BallLimit) {
+    let Problem { s7, chain, h, setup, .. } = *pb;
     let fr = &setup.frames[ei];
     let ball = &h.limb(chain.limb).balls[i];
     let t = ball.twist_axis;
@@ -863,14 +851,13 @@ fn swing_terms<'a>(s7: &Spherical7, chain: &LimbChain, h: &'a Humanoid, setup: &
 /// How far in direction `dir` ball `i`'s swing, broken at ψ on branch `ei`, stays broken:
 /// beyond the cone's circumscribed circle until the circle (closed form); inside it, the
 /// margin followed as the boundaries sample it.
-#[allow(clippy::too_many_arguments)]
-fn swing_span(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, forms: &ScreenForms, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
-    let (pp, qq, ss, ball) = swing_terms(s7, chain, h, setup, ei, i);
+fn swing_span(pb: &Problem, forms: &ScreenForms, ei: usize, i: usize, psi: f64, dir: f64) -> f64 {
+    let (pp, qq, ss, ball) = swing_terms(pb, ei, i);
     let t = ball.twist_axis;
     let a_max = ball.widest_swing();
     let (sp, cp) = psi.sin_cos();
     if a_max < PI && t.dot(pp + qq * cp + ss * sp) < a_max.cos() {
-        return span_of(s7, chain, h, setup, forms, ei, Broken::Circle(i), psi, dir)[0];
+        return span_of(pb, forms, ei, Broken::Circle(i), psi, dir)[0];
     }
     // First with the arc tangent good to 1.2e-5 rad, exact where that leaves the sign or the
     // hidden-peak threshold in doubt (as the boundaries' sampling does).
@@ -923,16 +910,16 @@ fn margin_span(g: &mut dyn FnMut(f64) -> f64) -> f64 {
 }
 
 /// Whether some candidate at ψ satisfies all limits (q's limb joints are left as they were).
-#[allow(clippy::too_many_arguments)]
-fn feasible_at(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, screens: &Screens, psi: f64, seed: &[f64], q: &mut [f64], wrist_first: &mut bool) -> bool {
+fn feasible_at(pb: &Problem, psi: f64, q: &mut [f64], wrist_first: &mut bool) -> bool {
+    let Problem { s7, chain, h, setup, screens, seed } = *pb;
     let half = (0.5 * psi).sin_cos();
     let skip = s7.screened(screens, half);
     skip != [true; 2] && s7.best_at(chain, h, setup, psi, seed, q, Some(wrist_first), skip, Some((screens, half)), None).is_ok()
 }
 
 /// Largest over hinge-feasible candidates of the smallest swing-cone slack at ψ (> 0: feasible).
-#[allow(clippy::too_many_arguments)]
-fn feasibility_margin(s7: &Spherical7, chain: &LimbChain, h: &Humanoid, setup: &Setup, frames: &[ElbowFrame; 2], psi: f64, seed: &[f64], q: &mut [f64]) -> f64 {
+fn feasibility_margin(pb: &Problem, frames: &[ElbowFrame; 2], psi: f64, q: &mut [f64]) -> f64 {
+    let Problem { s7, chain, h, setup, seed, .. } = *pb;
     let balls = &h.limb(chain.limb).balls;
     let mut best = -1.0f64;
     s7.candidates_at(chain, setup, frames, psi, seed, &mut |vals| {
@@ -976,7 +963,7 @@ pub fn feasible_orbit_intervals(
     let setup = s7.setup(chain, target, &seed)?;
     let screens = s7.screens(chain, &setup);
     let mut buf = [OrbitInterval { lo: 0.0, hi: 0.0 }; MAX_INTERVALS];
-    let n = intervals_for(s7, chain, h, &setup, &screens, &seed, q, &mut buf);
+    let n = intervals_for(&Problem { s7, chain, h, setup: &setup, screens: &screens, seed: &seed }, q, &mut buf);
     Ok(buf[..n].to_vec())
 }
 
@@ -1105,15 +1092,10 @@ mod tests {
             let s7 = chain.spherical.as_ref().unwrap();
             let l = h.limb(limb);
             for _ in 0..3000 {
-                let mut q = h.standing.clone();
-                for &j in &l.joints {
-                    let jt = &h.joints[j];
-                    q[crate::model::ROOT_NQ + j] = rng.random_range(jt.lower.max(-PI)..=jt.upper.min(PI));
-                }
+                let (q, target) = crate::ik::fk_pose_case(&h, limb, |jt| rng.random_range(jt.lower.max(-PI)..=jt.upper.min(PI)));
                 if l.balls.iter().any(|b| crate::limits::check_ball(&h, b, &q).is_err()) {
                     continue;
                 }
-                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
                 let mut seed = [0.0; 7];
                 chain.read(&h.standing, &mut seed);
                 let mut q = h.standing.clone();
@@ -1125,8 +1107,9 @@ mod tests {
                     continue;
                 }
                 assert!(march_applies(s7, &setup));
-                let full = nearest_feasible(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, true);
-                match march_nearest(s7, chain, &h, &setup, &screens, &seed, &mut q, preferred, (why, [false; 2], [None; 2], (0.5 * preferred).sin_cos())) {
+                let pb = Problem { s7, chain, h: &h, setup: &setup, screens: &screens, seed: &seed };
+                let full = nearest_feasible(&pb, &mut q, preferred, true);
+                match march_nearest(&pb, &mut q, preferred, (why, [false; 2], [None; 2], (0.5 * preferred).sin_cos())) {
                     Err(why) => {
                         gave_up += 1;
                         *reasons.entry(why).or_insert(0) += 1;
@@ -1167,13 +1150,8 @@ mod tests {
         for limb in LimbName::ALL {
             let chain = ik.chain(limb);
             let s7 = chain.spherical.as_ref().unwrap();
-            let l = h.limb(limb);
             for _ in 0..200 {
-                let mut q = h.standing.clone();
-                for &j in &l.joints {
-                    q[crate::model::ROOT_NQ + j] = rng.random_range(-1.0..1.0);
-                }
-                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let (_, target) = crate::ik::fk_pose_case(&h, limb, |_| rng.random_range(-1.0..1.0));
                 let mut seed = [0.0; 7];
                 chain.read(&h.standing, &mut seed);
                 let Ok(setup) = s7.setup(chain, &target, &seed) else { continue };

@@ -532,14 +532,15 @@ impl Spherical7 {
                         return self.commit(chain, &setup, p, &vals, &seed, q, accept);
                     }
                 }
+                let pb = super::orbit::Problem { s7: self, chain, h, setup: &setup, screens: &screens, seed: &seed };
                 if super::orbit::march_applies(self, &setup) {
-                    match super::orbit::march_nearest(self, chain, h, &setup, &screens, &seed, q, preferred, (why, skip, reasons, hp)) {
+                    match super::orbit::march_nearest(&pb, q, preferred, (why, skip, reasons, hp)) {
                         Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
                         Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
                         Err(_) => {}
                     }
                 }
-                match super::orbit::nearest_feasible(self, chain, h, &setup, &screens, &seed, q, preferred, true) {
+                match super::orbit::nearest_feasible(&pb, q, preferred, true) {
                     None => Err(IkFailure::NoFeasibleOrbit),
                     Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some((&screens, (0.5 * psi).sin_cos()))),
                 }
@@ -1466,13 +1467,8 @@ mod tests {
         for limb in LimbName::ALL {
             let chain = ik.chain(limb);
             let s7 = chain.spherical.as_ref().unwrap();
-            let l = h.limb(limb);
             for _ in 0..300 {
-                let mut q = h.standing.clone();
-                for &j in &l.joints {
-                    q[crate::model::ROOT_NQ + j] = rng.random_range(h.joints[j].lower..=h.joints[j].upper);
-                }
-                let target = IkTarget::Pose(h.limb_target(&h.fk(&q), limb));
+                let (_, target) = crate::ik::fk_pose_case(&h, limb, |jt| rng.random_range(jt.lower..=jt.upper));
                 let mut seed = [0.0; 7];
                 chain.read(&h.standing, &mut seed);
                 let mut q = h.standing.clone();
