@@ -215,18 +215,15 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _setting_value(text: str) -> Any:
-    low = text.lower()
-    if low in ("true", "false"):
-        return low == "true"
+def _setting_value(key: str, text: str) -> Any:
+    """A ``--set`` value, parsed and checked by the core's declaration of the setting."""
+    from . import _native
+    from .errors import InvalidArgumentError
+
     try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        raise _UsageError(f"--set: {text!r} is not a number or a bool") from None
+        return _native.parse_setting(key, text)
+    except InvalidArgumentError as e:
+        raise _UsageError(f"--set: {e}") from None
 
 
 def _run_plan(args: argparse.Namespace) -> int:
@@ -241,7 +238,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         if "=" not in item:
             raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
         k, v = item.split("=", 1)
-        settings[k.strip()] = _setting_value(v.strip())
+        settings[k.strip()] = _setting_value(k.strip(), v.strip())
 
     def progress(t: float) -> None:
         if t >= 1.0 and not args.json:

@@ -30,35 +30,51 @@ from ._scene import Scene, Task
 from .errors import FileError, InvalidArgumentError, ParseError
 from .trajectory import Trajectory
 
-__all__ = ["plan", "Plan", "PLAN_FORMAT"]
+__all__ = ["plan", "Plan", "PLAN_FORMAT", "settings_schema"]
 
 PLAN_FORMAT = "multiskill.plan/1"
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def _task_args(scene: Scene, task: Any) -> Dict[str, Any]:
+_TASK_KEYS = ("hand", "target", "tolerance", "orientation", "orientation_rpy_deg", "angular_tolerance_deg")
+
+
+def _task_args(task: Any) -> Dict[str, Any]:
+    """The task as ``_native._plan``'s keyword arguments; the core resolves it against the
+    scene's ``[task]`` (and fills in the defaults)."""
     if task is None:
-        if scene.task is None:
-            raise InvalidArgumentError("task: the scene has no [task]; pass task=dict(hand=..., target=[x, y, z])")
         return {}
     if isinstance(task, Task):
-        return {"hand": task.hand, "target": [float(v) for v in task.target], "tolerance": float(task.tolerance)}
+        out: Dict[str, Any] = {"hand": task.hand, "target": [float(v) for v in task.target], "tolerance": float(task.tolerance)}
+        if task.orientation is not None:
+            out["orientation"] = np.asarray(task.orientation, dtype=float).tolist()
+        return out
     if isinstance(task, Mapping):
-        unknown = set(task) - {"hand", "target", "tolerance"}
+        unknown = set(task) - set(_TASK_KEYS)
         if unknown:
-            raise InvalidArgumentError(f"task: unknown keys {sorted(unknown)} (hand, target, tolerance)")
-        if "target" not in task:
-            raise InvalidArgumentError("task: needs a target [x, y, z]")
-        t = np.asarray(task["target"], dtype=float)
-        if t.shape != (3,):
-            raise InvalidArgumentError(f"task.target: expected 3 numbers, got shape {t.shape}")
-        out: Dict[str, Any] = {"target": [float(v) for v in t]}
-        if "hand" in task:
-            out["hand"] = str(task["hand"])
-        if "tolerance" in task:
-            out["tolerance"] = float(task["tolerance"])
+            raise InvalidArgumentError(f"task: unknown keys {sorted(unknown)} ({', '.join(_TASK_KEYS)})")
+        out = {}
+        for k in _TASK_KEYS:
+            if k in task and task[k] is not None:
+                out[k] = task[k]
+        if "target" in out:
+            t = np.asarray(out["target"], dtype=float)
+            if t.shape != (3,):
+                raise InvalidArgumentError(f"task.target: expected 3 numbers, got shape {t.shape}")
+            out["target"] = t.tolist()
+        if "orientation" in out:
+            r = np.asarray(out["orientation"], dtype=float)
+            if r.shape != (3, 3):
+                raise InvalidArgumentError(f"task.orientation: expected a (3, 3) rotation matrix, got shape {r.shape}")
+            out["orientation"] = r.tolist()
         return out
     raise InvalidArgumentError(f"task: expected None, a Task or a dict, got {type(task).__name__}")
+
+
+def settings_schema() -> List[Dict[str, Any]]:
+    """The planner settings: name, kind, unit, doc and default of each (the core's one
+    declaration; ``docs/planner-settings.md`` is made from it)."""
+    return [dict(d) for d in _native.planner_settings()]
 
 
 def plan(
@@ -69,40 +85,40 @@ def plan(
     time_limit: float = 10.0,
     q=None,
     progress=None,
-    **settings: Any,
+    constraints=None,
+    settings: Optional[Mapping[str, Any]] = None,
+    **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
 
     ``task``: None (the scene's ``[task]``), a :class:`Task`, or ``dict(hand=, target=,
-    tolerance=)``. ``q``: the start configuration (default: standing where the scene places
-    the humanoid). ``seed``: the same seed gives the same plan. ``time_limit`` (s) is always
-    honoured; Ctrl-C stops the search cleanly (KeyboardInterrupt). ``progress``: called with
-    the elapsed seconds about twice a second on long searches.
+    tolerance=, orientation=, orientation_rpy_deg=, angular_tolerance_deg=)``; parts left out
+    come from the scene's task and the defaults. ``q``: the start configuration (default:
+    standing where the scene places the humanoid). ``seed``: the same seed gives the same
+    plan. ``time_limit`` (s) is always honoured; Ctrl-C stops the search cleanly
+    (KeyboardInterrupt). ``progress``: called with the elapsed seconds about twice a second
+    on long searches. ``constraints``: callables ``(q) -> bool | str`` that every
+    configuration of the plan must satisfy (False or a string refuses it; an exception
+    stops the search and is raised).
 
-    Settings (defaults in ``Plan.settings``): ``k1`` (RRT extensions per manipulation
-    expansion), ``k2`` (samples per mobility skill and expansion), ``w_g``, ``w_e``,
-    ``w_skill`` (cost weights), ``max_expansions``, ``rrt_step`` (m), ``connect_bias``,
-    ``resolution_m``, ``resolution_deg`` (motion checks of the mobility search),
-    ``reach_resolution_m``, ``reach_resolution_deg`` (motion checks of the reaching search;
-    both coarse: every returned motion is re-checked at 5 mm / 0.5°), ``shortcut``,
-    ``max_mobility``, ``mobility`` (False: the reaching search alone), ``max_repeat`` (most
-    motions of one mobility skill in a row, 0 = no bound; the feet alternate),
-    ``sample_attempts`` (most draws per mobility skill and expansion, × k2), ``refills``
-    (rounds of one more expansion of every live state when the queue runs dry),
-    ``merge_mobility`` (merge consecutive balance motions of the plan into one when valid), ``concurrent`` (a phase in [0, 1): start
-    the reach while the last mobility motion runs from that phase on, when valid).
+    Planner settings (``settings={...}`` or as keywords, the same either way): see
+    :func:`settings_schema` and ``docs/planner-settings.md``; ``Plan.settings`` holds every
+    one used, and ``ms.plan(h, scene, **plan.settings)`` plans the same again.
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
     """
-    args = _task_args(scene, task)
-    result = _native._plan(h, scene, q=q, seed=seed, time_limit=time_limit, settings=settings or None, progress=progress, **args)
-    t = args.get("target")
-    task_d = (
-        {"hand": args.get("hand", scene.task.hand if scene.task else "either"), "target": t, "tolerance": args.get("tolerance", 0.005)}
-        if t is not None
-        else {"hand": scene.task.hand, "target": [float(v) for v in scene.task.target], "tolerance": float(scene.task.tolerance)}
+    merged: Dict[str, Any] = dict(settings or {})
+    for k, v in more_settings.items():
+        if k in merged and merged[k] != v:
+            raise InvalidArgumentError(f"{k}: given twice, as {merged[k]!r} in settings and {v!r} as a keyword")
+        merged[k] = v
+    for k in ("seed", "time_limit"):
+        if k in merged:
+            raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")
+    result = _native._plan(
+        h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints, **_task_args(task)
     )
-    return Plan._from_result(result, h, scene, task_d, seed)
+    return Plan._from_result(result, h, scene, dict(result.task), seed)
 
 
 class Plan:
@@ -148,7 +164,8 @@ class Plan:
     @property
     def status(self) -> str:
         """``"solved"``, ``"timed_out"``, ``"expansion_limit"``, ``"cancelled"``,
-        ``"infeasible_start"``, ``"target_never_in_range"`` or ``"exhausted"``."""
+        ``"infeasible_start"``, ``"target_never_in_range"``, ``"orientation_out_of_reach"``
+        or ``"exhausted"`` (``_native.STATUS_CODES``)."""
         return self._data["status"]
 
     @property

@@ -28,7 +28,7 @@ mod _native {
     #[pymodule_export]
     use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
     #[pymodule_export]
-    use crate::planner::{PyPlanResult, _plan};
+    use crate::planner::{parse_setting, planner_settings, PyPlanResult, _plan};
     #[pymodule_export]
     use crate::scene::PyScene;
     #[pymodule_export]
@@ -39,6 +39,9 @@ mod _native {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add("DEFAULT_TOLERANCE", multiskill::scene::DEFAULT_TOLERANCE)?;
+        m.add("DEFAULT_ANGULAR_TOLERANCE_DEG", multiskill::scene::DEFAULT_ANGULAR_TOLERANCE.to_degrees())?;
+        m.add("STATUS_CODES", multiskill::planner::Status::CODES.to_vec())?;
         Ok(())
     }
 }

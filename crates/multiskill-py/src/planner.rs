@@ -1,17 +1,20 @@
-//! The planner entry point (`multiskill.plan` wraps `_plan`): conversion only.
+//! The planner entry point (`multiskill.plan` wraps `_plan`): conversion only. The task is
+//! resolved by the core (`TaskSpec`), the settings set through the core's declaration
+//! (`planner::SETTINGS`), the plan re-checked by the core (`PlanResult::recheck`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict, PyString};
 
-use multiskill::math::DVec3;
-use multiskill::planner::{default_skills, plan, PlanResult, PlannerSettings, StopCondition};
-use multiskill::scene::{Hand, Task, DEFAULT_TOLERANCE};
+use multiskill::math::{quat_from_rpy, DMat3, DQuat, DVec3};
+use multiskill::planner::{MultiSkill, PlanResult, Planner, PlannerSettings, Problem, SettingValue, StopCondition, SETTINGS};
+use multiskill::scene::{Hand, Task, TaskSpec};
 use multiskill::skills::{Context, Resolution, State};
-use multiskill::validity::Checker;
+use multiskill::validity::{Checker, Constraint};
+use multiskill::Humanoid;
 
 use crate::arrays::{config, shaped, vec1};
 use crate::errors::{guard, invalid_argument};
@@ -23,70 +26,34 @@ use crate::validity::parse_mode;
 #[pyclass(name = "PlanResult", module = "multiskill._native", frozen)]
 pub struct PyPlanResult {
     inner: PlanResult,
+    task: Task,
 }
 
-fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_limit: f64) -> PyResult<PlannerSettings> {
-    let mut s = PlannerSettings { seed, time_limit, ..Default::default() };
-    if !(time_limit >= 0.0) {
-        return Err(invalid_argument(py, format!("time_limit: must be >= 0, got {time_limit}")));
+/// A Python value as a setting's value (a bool before an int: Python's bool is an int).
+fn setting_value(v: &Bound<'_, PyAny>) -> Option<SettingValue> {
+    if v.is_none() {
+        Some(SettingValue::None)
+    } else if v.is_instance_of::<PyBool>() {
+        v.extract::<bool>().ok().map(SettingValue::Flag)
+    } else if let Ok(n) = v.extract::<u64>() {
+        Some(SettingValue::Count(n))
+    } else {
+        v.extract::<f64>().ok().map(SettingValue::Real)
     }
-    let Some(d) = d else { return Ok(s) };
-    for (k, v) in d.iter() {
-        let key: String = k.extract()?;
-        let num = |what: &str| -> PyResult<f64> {
-            v.extract::<f64>().map_err(|_| invalid_argument(py, format!("{key}: expected {what}")))
-        };
-        let count = |what: &str| -> PyResult<usize> {
-            v.extract::<usize>().map_err(|_| invalid_argument(py, format!("{key}: expected {what}")))
-        };
-        let positive = |x: f64| -> PyResult<f64> {
-            if x > 0.0 && x.is_finite() { Ok(x) } else { Err(invalid_argument(py, format!("{key}: must be > 0, got {x}"))) }
-        };
-        match key.as_str() {
-            "k1" => s.k1 = count("a number of RRT extensions (int >= 0)")?,
-            "k2" => s.k2 = count("a number of samples (int >= 0)")?,
-            "w_g" => s.w_g = num("a float")?,
-            "w_e" => s.w_e = num("a float")?,
-            "w_skill" => s.w_skill = num("a float")?,
-            "max_expansions" => s.max_expansions = count("an int")?,
-            "rrt_step" => s.rrt_step = positive(num("a float (m)")?)?,
-            "connect_bias" => {
-                let x = num("a probability")?;
-                if !(0.0..=1.0).contains(&x) {
-                    return Err(invalid_argument(py, format!("connect_bias: must be in [0, 1], got {x}")));
-                }
-                s.connect_bias = x;
-            }
-            "resolution_m" => s.resolution.max_travel = positive(num("a float (m)")?)?,
-            "resolution_deg" => s.resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
-            "reach_resolution_m" => s.reach_resolution.max_travel = positive(num("a float (m)")?)?,
-            "reach_resolution_deg" => s.reach_resolution.max_joint = positive(num("a float (degrees)")?)?.to_radians(),
-            "shortcut" => s.shortcut = v.extract::<bool>().map_err(|_| invalid_argument(py, "shortcut: expected a bool"))?,
-            "max_mobility" => s.max_mobility = count("an int")?,
-            "concurrent" => {
-                if v.is_none() {
-                    s.concurrent = None;
-                } else {
-                    let x = num("a phase in [0, 1) or None")?;
-                    if !(0.0..1.0).contains(&x) {
-                        return Err(invalid_argument(py, format!("concurrent: must be in [0, 1), got {x}")));
-                    }
-                    s.concurrent = Some(x);
-                }
-            }
-            "mobility" => s.mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "mobility: expected a bool"))?,
-            "max_repeat" => s.max_repeat = count("an int")?,
-            "sample_attempts" => s.sample_attempts = count("an int")?,
-            "refills" => s.refills = count("an int")?,
-            "merge_mobility" => s.merge_mobility = v.extract::<bool>().map_err(|_| invalid_argument(py, "merge_mobility: expected a bool"))?,
-            other => {
-                return Err(invalid_argument(
-                    py,
-                    format!(
-                        "{other}: unknown planner setting (k1, k2, w_g, w_e, w_skill, max_expansions, rrt_step, connect_bias, resolution_m, resolution_deg, reach_resolution_m, reach_resolution_deg, shortcut, max_mobility, mobility, max_repeat, sample_attempts, refills, merge_mobility, concurrent)"
-                    ),
-                ))
-            }
+}
+
+fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: &Bound<'_, PyAny>, time_limit: &Bound<'_, PyAny>) -> PyResult<PlannerSettings> {
+    let mut s = PlannerSettings::default();
+    let mut set = |key: &str, v: &Bound<'_, PyAny>| -> PyResult<()> {
+        let value = setting_value(v).ok_or_else(|| invalid_argument(py, format!("{key}: expected a number, a bool or None, got {}", v.get_type().name().map(|n| n.to_string()).unwrap_or_default())))?;
+        s.set(key, value).map_err(|e| invalid_argument(py, e))
+    };
+    set("seed", seed)?;
+    set("time_limit", time_limit)?;
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| invalid_argument(py, "settings: keys must be strings"))?;
+            set(&key, &v)?;
         }
     }
     Ok(s)
@@ -94,37 +61,141 @@ fn settings_from(py: Python<'_>, d: Option<&Bound<'_, PyDict>>, seed: u64, time_
 
 pub fn settings_dict<'py>(py: Python<'py>, s: &PlannerSettings) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("k1", s.k1)?;
-    d.set_item("k2", s.k2)?;
-    d.set_item("w_g", s.w_g)?;
-    d.set_item("w_e", s.w_e)?;
-    d.set_item("w_skill", s.w_skill)?;
-    d.set_item("seed", s.seed)?;
-    d.set_item("time_limit", s.time_limit)?;
-    d.set_item("max_expansions", s.max_expansions)?;
-    d.set_item("rrt_step", s.rrt_step)?;
-    d.set_item("connect_bias", s.connect_bias)?;
-    d.set_item("resolution_m", s.resolution.max_travel)?;
-    d.set_item("resolution_deg", s.resolution.max_joint.to_degrees())?;
-    d.set_item("reach_resolution_m", s.reach_resolution.max_travel)?;
-    d.set_item("reach_resolution_deg", s.reach_resolution.max_joint.to_degrees())?;
-    d.set_item("final_resolution_m", s.final_resolution.max_travel)?;
-    d.set_item("final_resolution_deg", s.final_resolution.max_joint.to_degrees())?;
-    d.set_item("shortcut", s.shortcut)?;
-    d.set_item("max_mobility", s.max_mobility)?;
-    d.set_item("mobility", s.mobility)?;
-    d.set_item("max_repeat", s.max_repeat)?;
-    d.set_item("sample_attempts", s.sample_attempts)?;
-    d.set_item("refills", s.refills)?;
-    d.set_item("merge_mobility", s.merge_mobility)?;
-    d.set_item("concurrent", s.concurrent)?;
+    for decl in SETTINGS {
+        match decl.get(s) {
+            SettingValue::Count(n) => d.set_item(decl.name, n)?,
+            SettingValue::Real(x) => d.set_item(decl.name, x)?,
+            SettingValue::Flag(b) => d.set_item(decl.name, b)?,
+            SettingValue::None => d.set_item(decl.name, py.None())?,
+        }
+    }
     Ok(d)
 }
 
-/// Plans a reaching task (Algorithm 1). Runs in a Rust thread; Ctrl-C in Python stops it
-/// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress`.
+/// The planner settings' declaration: name, kind, unit, doc and default of each, in order.
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, seed=0, time_limit=10.0, settings=None, mode=None, progress=None))]
+pub fn planner_settings<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let defaults = settings_dict(py, &PlannerSettings::default())?;
+    SETTINGS
+        .iter()
+        .map(|decl| {
+            let d = PyDict::new(py);
+            d.set_item("name", decl.name)?;
+            d.set_item("kind", decl.kind.as_str())?;
+            d.set_item("unit", decl.unit)?;
+            d.set_item("doc", decl.doc)?;
+            d.set_item("default", defaults.get_item(decl.name)?)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// A setting written as text (`--set NAME=VALUE`), checked: its value.
+#[pyfunction]
+pub fn parse_setting(py: Python<'_>, name: &str, text: &str) -> PyResult<Py<PyAny>> {
+    let decl = multiskill::planner::setting(name).ok_or_else(|| invalid_argument(py, PlannerSettings::default().set(name, SettingValue::None).unwrap_err()))?;
+    Ok(match decl.parse(text).map_err(|e| invalid_argument(py, e))? {
+        SettingValue::Count(n) => n.into_pyobject(py)?.into_any().unbind(),
+        SettingValue::Real(x) => x.into_pyobject(py)?.into_any().unbind(),
+        SettingValue::Flag(b) => PyBool::new(py, b).to_owned().into_any().unbind(),
+        SettingValue::None => py.None(),
+    })
+}
+
+/// A Python callable `(q) -> bool | str | None` as a constraint: True or None accept, False
+/// refuses, a string refuses with that reason. An exception refuses, stops the search and is
+/// raised again when the plan returns.
+struct PyConstraint {
+    name: String,
+    f: Py<PyAny>,
+    error: Arc<Mutex<Option<PyErr>>>,
+    cancel: Arc<AtomicBool>,
+}
+
+impl Constraint for PyConstraint {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn check(&self, _h: &Humanoid, q: &[f64]) -> Result<(), String> {
+        Python::attach(|py| {
+            let out = match self.f.bind(py).call1((vec1(py, q.to_vec()),)) {
+                Ok(o) => o,
+                Err(e) => {
+                    let msg = format!("raised {e}");
+                    self.error.lock().map(|mut slot| slot.get_or_insert(e).clone_ref(py)).ok();
+                    self.cancel.store(true, Ordering::Relaxed);
+                    return Err(msg);
+                }
+            };
+            if out.is_none() {
+                return Ok(());
+            }
+            if let Ok(s) = out.cast::<PyString>() {
+                return Err(s.to_string());
+            }
+            match out.is_truthy() {
+                Ok(true) => Ok(()),
+                _ => Err("refused".to_string()),
+            }
+        })
+    }
+}
+
+fn constraints_from(py: Python<'_>, list: Option<&Bound<'_, PyAny>>, error: &Arc<Mutex<Option<PyErr>>>, cancel: &Arc<AtomicBool>) -> PyResult<Vec<Arc<dyn Constraint>>> {
+    let Some(list) = list else { return Ok(Vec::new()) };
+    let mut out: Vec<Arc<dyn Constraint>> = Vec::new();
+    for (i, f) in list.try_iter().map_err(|_| invalid_argument(py, "constraints: expected a list of callables"))?.enumerate() {
+        let f = f?;
+        if !f.is_callable() {
+            return Err(invalid_argument(py, format!("constraints[{i}]: expected a callable (q) -> bool | str")));
+        }
+        let name = f.getattr("__name__").and_then(|n| n.extract::<String>()).unwrap_or_else(|_| format!("constraint {i}"));
+        out.push(Arc::new(PyConstraint { name, f: f.unbind(), error: error.clone(), cancel: cancel.clone() }));
+    }
+    Ok(out)
+}
+
+/// The task from the arguments and the scene's `[task]` (the core resolves it).
+#[allow(clippy::too_many_arguments)]
+fn task_from(
+    py: Python<'_>,
+    scene: &PyScene,
+    hand: Option<&str>,
+    target: Option<[f64; 3]>,
+    orientation: Option<[[f64; 3]; 3]>,
+    orientation_rpy_deg: Option<[f64; 3]>,
+    tolerance: Option<f64>,
+    angular_tolerance_deg: Option<f64>,
+) -> PyResult<Task> {
+    let hand = hand.map(|s| Hand::parse(s).ok_or_else(|| invalid_argument(py, format!("hand: \"{s}\" (left, right or either)")))).transpose()?;
+    let orientation = match (orientation, orientation_rpy_deg) {
+        (Some(_), Some(_)) => return Err(invalid_argument(py, "orientation: give a rotation matrix or orientation_rpy_deg, not both")),
+        (Some(m), None) => {
+            // Rows as given; a rotation within 1e-6 (orthonormal, determinant +1).
+            let m = DMat3::from_cols_array_2d(&m).transpose();
+            let err = (m.transpose() * m - DMat3::IDENTITY).to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if !(err <= 1e-6 && m.determinant() > 0.0) {
+                return Err(invalid_argument(py, "orientation: expected a (3, 3) rotation matrix (orthonormal, determinant +1)"));
+            }
+            Some(DQuat::from_mat3(&m).normalize())
+        }
+        (None, r) => r.map(|r| quat_from_rpy(DVec3::from_array(r) * std::f64::consts::PI / 180.0)),
+    };
+    let spec = TaskSpec {
+        hand,
+        target: target.map(DVec3::from_array),
+        orientation,
+        tolerance,
+        angular_tolerance: angular_tolerance_deg.map(f64::to_radians),
+    };
+    spec.resolve(scene.inner.task.as_ref()).map_err(|(field, msg)| invalid_argument(py, format!("{field}: {msg}")))
+}
+
+/// Plans a reaching task (Algorithm 1). Runs in a Rust thread; Ctrl-C in Python stops it
+/// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress` or by
+/// a constraint.
+#[pyfunction]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -134,35 +205,22 @@ pub fn _plan(
     hand: Option<&str>,
     target: Option<[f64; 3]>,
     tolerance: Option<f64>,
-    seed: u64,
-    time_limit: f64,
+    orientation: Option<[[f64; 3]; 3]>,
+    orientation_rpy_deg: Option<[f64; 3]>,
+    angular_tolerance_deg: Option<f64>,
+    seed: Option<&Bound<'_, PyAny>>,
+    time_limit: Option<&Bound<'_, PyAny>>,
     settings: Option<&Bound<'_, PyDict>>,
     mode: Option<&str>,
     progress: Option<&Bound<'_, PyAny>>,
+    constraints: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
-        let settings = settings_from(py, settings, seed, time_limit)?;
+        let zero = 0u64.into_pyobject(py)?.into_any();
+        let ten = 10.0f64.into_pyobject(py)?.into_any();
+        let settings = settings_from(py, settings, seed.unwrap_or(&zero), time_limit.unwrap_or(&ten))?;
         let sc = &scene.inner;
-        let task = match (target, &sc.task) {
-            (Some(t), st) => {
-                let hand = match hand.or(st.as_ref().map(|t| t.hand.as_str())) {
-                    Some(s) => Hand::parse(s).ok_or_else(|| invalid_argument(py, format!("hand: \"{s}\" (left, right or either)")))?,
-                    None => Hand::Either,
-                };
-                if t.iter().any(|v| !v.is_finite()) {
-                    return Err(invalid_argument(py, "target: values must be finite"));
-                }
-                Task { hand, target: DVec3::from_array(t), orientation: None, tolerance: tolerance.unwrap_or(DEFAULT_TOLERANCE) }
-            }
-            (None, Some(t)) => {
-                let mut t = t.clone();
-                if let Some(s) = hand {
-                    t.hand = Hand::parse(s).ok_or_else(|| invalid_argument(py, format!("hand: \"{s}\" (left, right or either)")))?;
-                }
-                t
-            }
-            (None, None) => return Err(invalid_argument(py, "target: the scene has no [task]; give target=[x, y, z]")),
-        };
+        let task = task_from(py, scene, hand, target, orientation, orientation_rpy_deg, tolerance, angular_tolerance_deg)?;
         let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
         let q = match q {
             Some(q) => config(q, "q", h.inner.nq(), true)?,
@@ -175,56 +233,66 @@ pub fn _plan(
             Some(m) => m,
             None => Checker::new(&h.inner, sc).mode(&q).map_err(|r| invalid_argument(py, format!("q: {r}")))?,
         };
-        let start = State { q, t: 0.0, mode };
         let cancel = Arc::new(AtomicBool::new(false));
+        let constraint_error = Arc::new(Mutex::new(None));
+        let mut problem = Problem::from_task(ctx, State { q, t: 0.0, mode }, &task);
+        problem.constraints = constraints_from(py, constraints, &constraint_error, &cancel)?;
         let stop = StopCondition::none().with_cancel(cancel.clone());
-        let skills = default_skills(&task);
-        // The search runs in its own thread so that this one can watch for Ctrl-C. It wakes
-        // this one when done, so that the caller is not kept waiting out a polling interval
-        // (a 3 ms plan would otherwise return after 5 ms).
-        let done = AtomicBool::new(false);
-        let caller = std::thread::current();
-        let (result, interrupted) = std::thread::scope(|s| {
-            // (A wakeup this loop does not consume leaves a token: one spurious return from a
-            // later park on this thread, which parks tolerate.)
-            let handle = s.spawn(|| {
-                let r = plan(&ctx, &skills, &start, &task, &settings, &stop);
-                done.store(true, Ordering::Release);
-                caller.unpark();
-                r
-            });
-            let mut interrupted = None;
-            let t0 = std::time::Instant::now();
-            let mut next_report = 0.5;
-            // `is_finished` too: a thread that panicked never sets `done`.
-            while !done.load(Ordering::Acquire) && !handle.is_finished() {
-                py.detach(|| std::thread::park_timeout(Duration::from_millis(5)));
-                if interrupted.is_none() {
-                    if let Err(e) = py.check_signals() {
-                        cancel.store(true, Ordering::Relaxed);
-                        interrupted = Some(e);
-                    }
-                }
-                let elapsed = t0.elapsed().as_secs_f64();
-                if let (Some(cb), true, None) = (progress, elapsed >= next_report, &interrupted) {
-                    next_report += 0.5;
-                    if let Err(e) = cb.call1((elapsed,)) {
-                        // A failing callback (or Ctrl-C inside it) stops the search.
-                        cancel.store(true, Ordering::Relaxed);
-                        interrupted = Some(e);
-                    }
-                }
-            }
-            (handle.join(), interrupted)
-        });
-        // A panic in the planner thread: re-raised here, where `guard` makes it an InternalError.
-        let result = result.unwrap_or_else(|payload| std::panic::resume_unwind(payload));
+        let planner = MultiSkill::new(settings);
+        let (result, interrupted) = run_watched(py, || planner.solve(&problem, &stop), &cancel, progress);
+        if let Some(e) = constraint_error.lock().ok().and_then(|mut e| e.take()) {
+            return Err(e);
+        }
         if let Some(e) = interrupted {
             // Ctrl-C: the search stopped cleanly; re-raise KeyboardInterrupt for the caller.
             return Err(e);
         }
-        Ok(PyPlanResult { inner: result })
+        Ok(PyPlanResult { inner: result, task })
     })
+}
+
+/// Runs `solve` in its own thread so that this one can watch for Ctrl-C and call `progress`
+/// (about twice a second); either stops the search through `cancel`. The search wakes this
+/// thread when done, so that the caller is not kept waiting out a polling interval.
+fn run_watched<F: FnOnce() -> PlanResult + Send>(py: Python<'_>, solve: F, cancel: &AtomicBool, progress: Option<&Bound<'_, PyAny>>) -> (PlanResult, Option<PyErr>) {
+    let done = AtomicBool::new(false);
+    let caller = std::thread::current();
+    let (result, interrupted) = std::thread::scope(|s| {
+        // (A wakeup this loop does not consume leaves a token: one spurious return from a
+        // later park on this thread, which parks tolerate.)
+        let handle = s.spawn(|| {
+            let r = solve();
+            done.store(true, Ordering::Release);
+            caller.unpark();
+            r
+        });
+        let mut interrupted = None;
+        let t0 = std::time::Instant::now();
+        let mut next_report = 0.5;
+        // `is_finished` too: a thread that panicked never sets `done`.
+        while !done.load(Ordering::Acquire) && !handle.is_finished() {
+            py.detach(|| std::thread::park_timeout(Duration::from_millis(5)));
+            if interrupted.is_none() {
+                if let Err(e) = py.check_signals() {
+                    cancel.store(true, Ordering::Relaxed);
+                    interrupted = Some(e);
+                }
+            }
+            let elapsed = t0.elapsed().as_secs_f64();
+            if let (Some(cb), true, None) = (progress, elapsed >= next_report, &interrupted) {
+                next_report += 0.5;
+                if let Err(e) = cb.call1((elapsed,)) {
+                    // A failing callback (or Ctrl-C inside it) stops the search.
+                    cancel.store(true, Ordering::Relaxed);
+                    interrupted = Some(e);
+                }
+            }
+        }
+        (handle.join(), interrupted)
+    });
+    // A panic in the planner thread: re-raised here, where `guard` makes it an InternalError.
+    let result = result.unwrap_or_else(|payload| std::panic::resume_unwind(payload));
+    (result, interrupted)
 }
 
 #[pymethods]
@@ -323,19 +391,32 @@ impl PyPlanResult {
         shaped(py, flat, &[e.len(), 2, 3])
     }
 
+    /// The task planned (resolved from the arguments and the scene): hand, target,
+    /// orientation (a unit quaternion x, y, z, w, or None), tolerance (m), angular_tolerance_deg.
+    #[getter]
+    fn task<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = &self.task;
+        let d = PyDict::new(py);
+        d.set_item("hand", t.hand.as_str())?;
+        d.set_item("target", t.target.to_array().to_vec())?;
+        d.set_item("orientation", t.orientation.map(|o| o.to_array().to_vec()))?;
+        d.set_item("tolerance", t.tolerance)?;
+        d.set_item("angular_tolerance_deg", t.angular_tolerance.to_degrees())?;
+        Ok(d)
+    }
+
     /// Re-checks every motion of the plan at a given resolution (m, degrees): None if valid,
     /// else the first failure.
     #[pyo3(signature = (h, scene, resolution_m=0.005, resolution_deg=0.5))]
     fn recheck(&self, py: Python<'_>, h: &PyHumanoid, scene: &PyScene, resolution_m: f64, resolution_deg: f64) -> PyResult<Option<String>> {
         guard(py, || {
+            // Bounded below: a resolution of 0 (or 1e-12) would take forever.
+            if !(resolution_m >= 1e-5 && resolution_m.is_finite() && resolution_deg >= 1e-3 && resolution_deg.is_finite()) {
+                return Err(invalid_argument(py, format!("resolution: expected resolution_m >= 1e-5 (m) and resolution_deg >= 1e-3 (degrees), got {resolution_m} and {resolution_deg}")));
+            }
             let res = Resolution { max_travel: resolution_m, max_joint: resolution_deg.to_radians() };
             let mut checker = Checker::new(&h.inner, &scene.inner);
-            for (k, s) in self.inner.skills.iter().enumerate() {
-                if let Err(f) = multiskill::skills::validate_motion(s.motion.as_ref(), &mut checker, &res) {
-                    return Ok(Some(format!("skill {k} ({}): {f}", s.skill())));
-                }
-            }
-            Ok(None)
+            Ok(self.inner.recheck(&mut checker, &res).err().map(|f| f.to_string()))
         })
     }
 }

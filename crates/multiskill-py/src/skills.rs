@@ -148,13 +148,13 @@ impl PySkill {
                 Some(g) => DVec3::from_array(g),
                 None => ctx.scene.task.as_ref().map(|t| t.target).ok_or_else(|| invalid_argument(py, "goal: the scene has no task; give goal=[x, y, z]"))?,
             };
-            let goal = Goal { target, hand: None };
+            let goal = Goal::position(target, None);
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let mut out = Vec::new();
             let mut k = 0;
             for _ in 0..n {
                 let p = self.inner.sample(&ctx, &st, &goal, &mut rng);
-                k = p.len;
+                k = p.len();
                 out.extend_from_slice(p.as_slice());
             }
             shaped(py, out, &[n, k])

@@ -150,6 +150,10 @@ fn details<'py>(py: Python<'py>, r: &Reason) -> PyResult<Bound<'py, PyDict>> {
             d.set_item("link", link)?;
             d.set_item("obstacle", obstacle)?;
         }
+        Reason::Constraint { name, why } => {
+            d.set_item("constraint", name)?;
+            d.set_item("why", why)?;
+        }
     }
     Ok(d)
 }

@@ -45,7 +45,7 @@ fn main() {
     shift.eval(1.0, &mut q1).unwrap();
     let single = state(&ctx, q1);
     let hand = h.frame_pose(&poses, h.frame("right_hand").unwrap()).translation;
-    let goal = Goal { target: hand + DVec3::new(0.5, 0.0, 0.3) * leg / 0.86, hand: Some(LimbName::RightArm) };
+    let goal = Goal::position(hand + DVec3::new(0.5, 0.0, 0.3) * leg / 0.86, Some(LimbName::RightArm));
     let cases: Vec<(Box<dyn Skill>, &State)> = vec![
         (Box::new(Reach::new(LimbName::RightArm, ReachSettings::default())), &standing),
         (Box::new(Balance::new(BalanceSettings::default())), &standing),

@@ -1,8 +1,8 @@
 //! Plans a scene file from the command line (a development aid):
-//! cargo run --release -p multiskill --example plan_scene -- SCENE.toml [SEEDS] [k1=N] [k2=N] [w_g=X] [w_skill=X] [max_repeat=N] [mobility=0]
+//! cargo run --release -p multiskill --example plan_scene -- SCENE.toml [SEEDS] [k1=N] [k2=N] [w_g=X] [w_skill=X] [mobility=0]
 use std::sync::Arc;
 
-use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
+use multiskill::planner::{MultiSkill, Planner, PlannerSettings, Problem, StopCondition};
 use multiskill::scene::Scene;
 use multiskill::skills::{Context, State};
 use multiskill::validity::Checker;
@@ -17,7 +17,6 @@ fn main() {
     let ctx = Context::new(h.clone(), scene.clone()).unwrap();
     let mode = Checker::new(&h, &scene).mode(&q).unwrap();
     let task = scene.task.clone().expect("a [task]");
-    let skills = default_skills(&task);
     let mut times = Vec::new();
     let mut expansions = Vec::new();
     let mut checks = Vec::new();
@@ -29,12 +28,12 @@ fn main() {
                 Some(("k2", v)) => settings.k2 = v.parse().expect("k2=N"),
                 Some(("w_g", v)) => settings.w_g = v.parse().expect("w_g=X"),
                 Some(("w_skill", v)) => settings.w_skill = v.parse().expect("w_skill=X"),
-                Some(("max_repeat", v)) => settings.max_repeat = v.parse().expect("max_repeat=N"),
                 Some(("mobility", v)) => settings.mobility = v != "0",
-                _ => panic!("unknown setting {kv} (k1=N, k2=N, w_g=X, w_skill=X, max_repeat=N, mobility=0|1)"),
+                _ => panic!("unknown setting {kv} (k1=N, k2=N, w_g=X, w_skill=X, mobility=0|1)"),
             }
         }
-        let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
+        let problem = Problem::from_task(ctx.clone(), State { q: q.clone(), t: 0.0, mode }, &task);
+                let r = MultiSkill::new(settings.clone()).solve(&problem, &StopCondition::none());
         let names: Vec<&str> = r.skills.iter().map(|s| s.skill()).collect();
         let st = &r.stats;
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;

@@ -7,7 +7,7 @@
 //! with the checks switched on one by one (what each costs).
 use std::sync::Arc;
 
-use multiskill::planner::{default_skills, plan, PlannerSettings, StopCondition};
+use multiskill::planner::{MultiSkill, Planner, PlannerSettings, Problem, StopCondition};
 use multiskill::scene::Scene;
 use multiskill::skills::{Context, State};
 use multiskill::validity::Checker;
@@ -35,7 +35,6 @@ fn main() {
         let ctx = Context::new(h.clone(), scene.clone()).unwrap();
         let mode = Checker::new(&h, &scene).mode(&q).unwrap();
         let task = scene.task.clone().unwrap();
-        let skills = default_skills(&task);
         let (mut t, mut ts, mut tp, mut c, mut nodes, mut motions, mut nsk, mut cert) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
         let mut solved = 0;
         for _ in 0..repeat {
@@ -46,7 +45,8 @@ fn main() {
                     settings.reach_resolution.max_travel *= f;
                     settings.reach_resolution.max_joint *= f;
                 }
-                let r = plan(&ctx, &skills, &State { q: q.clone(), t: 0.0, mode }, &task, &settings, &StopCondition::none());
+                let problem = Problem::from_task(ctx.clone(), State { q: q.clone(), t: 0.0, mode }, &task);
+                let r = MultiSkill::new(settings.clone()).solve(&problem, &StopCondition::none());
                 solved += (r.status.code() == "solved") as usize;
                 t.push(r.stats.time_total.as_secs_f64() * 1e3);
                 ts.push(r.stats.time_manipulation.as_secs_f64() * 1e3);
@@ -107,7 +107,7 @@ fn main() {
                         s.motion.eval(0.0, &mut a).unwrap();
                         for k in 1..=2000 {
                             s.motion.eval(k as f64 / 2000.0, &mut b).unwrap();
-                            for i in 7..nq { tv[i] += (b[i] - a[i]).abs(); }
+                            for i in 7..nq { tv[i] += (b[i] - a[i] as f64).abs(); }
                             std::mem::swap(&mut a, &mut b);
                         }
                         let big: Vec<String> = (7..nq).filter(|&i| tv[i] > 0.05).map(|i| format!("j{}:{:.0}°", i - 7, tv[i].to_degrees())).collect();

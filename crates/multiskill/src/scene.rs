@@ -20,6 +20,11 @@ use crate::model::{Humanoid, BUILTIN_MODELS};
 /// Default hand-target tolerance, metres.
 pub const DEFAULT_TOLERANCE: f64 = 0.005;
 
+/// Default hand-orientation tolerance, radians (1°). The reach's IK puts the hand exactly on
+/// the goal pose (to round-off), so the tolerance only has to say what counts as "turned to
+/// it"; 1° is below what a hand's grasp notices.
+pub const DEFAULT_ANGULAR_TOLERANCE: f64 = std::f64::consts::PI / 180.0;
+
 /// Which humanoid a scene asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ModelRef {
@@ -109,6 +114,71 @@ pub struct Task {
     pub orientation: Option<DQuat>,
     /// Accepted position error, metres (> 0).
     pub tolerance: f64,
+    /// Accepted orientation error, radians (> 0; used when `orientation` is given).
+    pub angular_tolerance: f64,
+}
+
+impl Task {
+    /// A task with the default tolerances and no orientation.
+    pub fn new(hand: Hand, target: DVec3) -> Task {
+        Task { hand, target, orientation: None, tolerance: DEFAULT_TOLERANCE, angular_tolerance: DEFAULT_ANGULAR_TOLERANCE }
+    }
+
+    /// Checks every field: `Err((field, message))`, the field named as in scene files.
+    pub fn validate(&self) -> std::result::Result<(), (&'static str, String)> {
+        if !self.target.is_finite() {
+            return Err(("target", format!("must be finite, got {:?}", self.target.to_array())));
+        }
+        if self.orientation.is_some_and(|o| !o.is_finite() || (o.length() - 1.0).abs() > 1e-6) {
+            return Err(("orientation", "must be a finite unit quaternion".into()));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return Err(("tolerance", format!("must be a finite number > 0 (metres), got {}", self.tolerance)));
+        }
+        if !(self.angular_tolerance > 0.0 && self.angular_tolerance.is_finite()) {
+            return Err(("angular_tolerance_deg", format!("must be a finite number > 0 (degrees), got {}", self.angular_tolerance.to_degrees())));
+        }
+        Ok(())
+    }
+}
+
+/// What a caller gives of a task, each part optional; [`TaskSpec::resolve`] fills in the
+/// rest from a scene's `[task]` and the defaults. The one place tasks are resolved (the
+/// bindings and the CLI call it).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TaskSpec {
+    pub hand: Option<Hand>,
+    pub target: Option<DVec3>,
+    pub orientation: Option<DQuat>,
+    pub tolerance: Option<f64>,
+    pub angular_tolerance: Option<f64>,
+}
+
+impl TaskSpec {
+    /// The task: with a target, a new task (its hand the one given, else the scene task's,
+    /// else either; no orientation unless given; default tolerances unless given); without,
+    /// the scene's task with what is given replacing its parts. `Err((field, message))`.
+    pub fn resolve(&self, scene_task: Option<&Task>) -> std::result::Result<Task, (&'static str, String)> {
+        let mut task = match (self.target, scene_task) {
+            (Some(target), st) => Task::new(self.hand.or(st.map(|t| t.hand)).unwrap_or(Hand::Either), target),
+            (None, Some(t)) => t.clone(),
+            (None, None) => return Err(("target", "the scene has no [task]; give a target [x, y, z]".into())),
+        };
+        if let Some(h) = self.hand {
+            task.hand = h;
+        }
+        if self.orientation.is_some() {
+            task.orientation = self.orientation;
+        }
+        if let Some(t) = self.tolerance {
+            task.tolerance = t;
+        }
+        if let Some(t) = self.angular_tolerance {
+            task.angular_tolerance = t;
+        }
+        task.validate()?;
+        Ok(task)
+    }
 }
 
 /// An obstacle's geometry, as described (the parry shape is built from it).
@@ -372,7 +442,11 @@ impl Scene {
                 if !(tolerance > 0.0 && tolerance.is_finite()) {
                     return Err(perr("task.tolerance".into(), format!("must be a finite number > 0 (metres), got {tolerance}")));
                 }
-                Some(Task { hand, target, orientation, tolerance })
+                let angular_tolerance = t.angular_tolerance_deg.map_or(DEFAULT_ANGULAR_TOLERANCE, f64::to_radians);
+                if !(angular_tolerance > 0.0 && angular_tolerance.is_finite()) {
+                    return Err(perr("task.angular_tolerance_deg".into(), format!("must be a finite number > 0 (degrees), got {}", angular_tolerance.to_degrees())));
+                }
+                Some(Task { hand, target, orientation, tolerance, angular_tolerance })
             }
         };
 
@@ -474,6 +548,8 @@ struct TaskRaw {
     orientation_rpy_deg: Option<[f64; 3]>,
     #[serde(default)]
     tolerance: Option<f64>,
+    #[serde(default)]
+    angular_tolerance_deg: Option<f64>,
 }
 
 /// `Err((sub-field suffix, message))`, the suffix starting with `.` or empty.

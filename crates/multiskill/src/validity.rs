@@ -11,6 +11,7 @@
 
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use crate::collision::{first_floor_collision, first_obstacle_collision, Workspace};
 use crate::error::{Error, Result};
@@ -205,6 +206,8 @@ pub enum Reason {
     SelfCollision { link_a: String, link_b: String },
     /// A body link collides with a scene obstacle.
     ObstacleCollision { link: String, obstacle: String },
+    /// A user constraint ([`Constraint`]) refused the configuration: its name and why.
+    Constraint { name: String, why: String },
 }
 
 impl Reason {
@@ -221,6 +224,7 @@ impl Reason {
             Reason::FloorCollision { .. } => "floor_collision",
             Reason::SelfCollision { .. } => "self_collision",
             Reason::ObstacleCollision { .. } => "obstacle_collision",
+            Reason::Constraint { .. } => "constraint",
         }
     }
 }
@@ -299,6 +303,7 @@ impl fmt::Display for Reason {
             Reason::FloorCollision { link, depth } => write!(f, "link \"{link}\" is {:.1} mm below the floor", depth * 1000.0),
             Reason::SelfCollision { link_a, link_b } => write!(f, "self-collision between links \"{link_a}\" and \"{link_b}\""),
             Reason::ObstacleCollision { link, obstacle } => write!(f, "link \"{link}\" collides with obstacle \"{obstacle}\""),
+            Reason::Constraint { name, why } => write!(f, "constraint \"{name}\": {why}"),
         }
     }
 }
@@ -319,9 +324,20 @@ struct FootState {
     on_floor: bool,
 }
 
-/// Checks configurations of one humanoid in one scene. Holds reusable buffers; `check`
-/// allocates nothing on the valid path.
-#[derive(Debug, Clone)]
+/// A user constraint on configurations, checked after every built-in test has passed (so
+/// it sees only configurations that are otherwise valid). This is the validity seam: task
+/// constraints (keep a cup upright, stay out of a zone) and constraints learned from
+/// demonstrations plug in here, from Rust as trait objects and from Python as callables.
+/// `Err` says why the configuration is refused, in words a user can read.
+pub trait Constraint: Send + Sync {
+    /// A short name for reasons and statistics.
+    fn name(&self) -> &str;
+    fn check(&self, h: &Humanoid, q: &[f64]) -> std::result::Result<(), String>;
+}
+
+/// Checks configurations of one humanoid in one scene (and any user constraints). Holds
+/// reusable buffers; `check` allocates nothing on the valid path.
+#[derive(Clone)]
 pub struct Checker<'a> {
     h: &'a Humanoid,
     scene: &'a Scene,
@@ -341,6 +357,8 @@ pub struct Checker<'a> {
     /// supporting feet), reused while a one-limb check leaves the feet where they are.
     feet_cache: Option<[FootState; 2]>,
     hull_cache: Option<([bool; 2], [DVec2; 16], usize)>,
+    /// User constraints, tested last (none: the built-in tests alone, no extra cost).
+    constraints: Vec<Arc<dyn Constraint>>,
 }
 
 /// What a limb's joints move: the shapes on the bodies below its first joint, and the
@@ -410,7 +428,18 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None, constraints: Vec::new() }
+    }
+
+    /// Adds user constraints, tested after the built-in tests (in the order given).
+    pub fn with_constraints(mut self, constraints: impl IntoIterator<Item = Arc<dyn Constraint>>) -> Checker<'a> {
+        self.constraints.extend(constraints);
+        self
+    }
+
+    /// The user constraints in force.
+    pub fn constraints(&self) -> &[Arc<dyn Constraint>] {
+        &self.constraints
     }
 
     /// The model checked.
@@ -716,6 +745,10 @@ impl<'a> Checker<'a> {
             if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
                 return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
             }
+        }
+
+        for c in &self.constraints {
+            c.check(h, q).map_err(|why| Reason::Constraint { name: c.name().to_string(), why })?;
         }
 
         Ok(self.classify(&feet, com))

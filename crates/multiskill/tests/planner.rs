@@ -6,10 +6,20 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use multiskill::math::DVec3;
-use multiskill::planner::{default_skills, plan, PlannerSettings, Status, StopCondition};
+use multiskill::planner::{MultiSkill, PlanResult, Planner, PlannerSettings, Problem, Status, StopCondition};
 use multiskill::scene::{Hand, Scene, Task};
-use multiskill::skills::{validate_motion, Context, State};
+use multiskill::skills::{validate_motion, Context, Goal, Skill, State};
 use multiskill::validity::Checker;
+
+/// Algorithm 1 on a scene task with a given skill set.
+fn plan(ctx: &Context, skills: &[Arc<dyn Skill>], start: &State, task: &Task, settings: &PlannerSettings, stop: &StopCondition) -> PlanResult {
+    let problem = Problem::from_task(ctx.clone(), start.clone(), task).with_skills(skills.to_vec());
+    MultiSkill::new(settings.clone()).solve(&problem, stop)
+}
+
+fn default_skills(task: &Task) -> Vec<Arc<dyn Skill>> {
+    multiskill::skills::default_set(&Goal::from_task(task))
+}
 
 
 fn setup(scene: &str) -> (Context, State, Task) {
@@ -32,7 +42,7 @@ fn the_same_seed_gives_the_same_plan_and_it_is_valid() {
         let a = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
         let b = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
         assert_eq!(a.status, Status::Solved, "seed {seed}");
-        let names = |r: &multiskill::planner::PlanResult| r.skills.iter().map(|s| (s.skill().to_string(), *s.motion.param())).collect::<Vec<_>>();
+        let names = |r: &multiskill::planner::PlanResult| r.skills.iter().map(|s| (s.skill().to_string(), s.motion.param().clone())).collect::<Vec<_>>();
         assert_eq!(names(&a), names(&b), "seed {seed}: different plans");
         assert_eq!(a.trajectory(30.0), b.trajectory(30.0));
         // Independent re-check at a finer resolution than the planner's own.
@@ -115,8 +125,8 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     // lazily added edges turn out invalid when a path through them is tried. Whatever was
     // cut off, each returned path is a chain of valid reach motions from the start posture
     // to the goal posture, and fewer motions were validated than nodes were added.
-    use multiskill::planner::{PlanStats, ReachTrees};
-    use multiskill::skills::{Reach, Skill};
+    use multiskill::planner::{GrowEnv, PlanStats, ReachTrees, UniformSampler};
+    use multiskill::skills::Reach;
     use rand::SeedableRng;
     let (ctx, start, task) = setup("complex_reach.toml");
     let skill = Reach::new(multiskill::LimbName::RightArm, Default::default());
@@ -127,11 +137,15 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     let (mut cut, mut solved) = (0, 0);
     for seed in 0..6 {
         let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
-        let mut trees = ReachTrees::new(&ctx, &skill, &start, goal_q.clone(), goal_param);
+        let goal = Goal::from_task(&task);
+        let mut trees = ReachTrees::new(&ctx, &skill, &start, goal_q.clone(), &goal);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut stats = PlanStats::default();
         let stop = StopCondition::none();
-        let path = (0..20).find_map(|e| trees.grow(&ctx, &skill, &mut checker, &settings, &mut rng, &stop, e, &mut stats));
+        let path = (0..20).find_map(|expansions| {
+            let mut env = GrowEnv { checker: &mut checker, settings: &settings, sampler: &UniformSampler, goal: &goal, rng: &mut rng, stop: &stop, expansions, stats: &mut stats };
+            trees.grow(&ctx, &skill, &mut env)
+        });
         let Some(path) = path else { continue };
         solved += 1;
         let lazy = trees.lazy_stats();
@@ -173,6 +187,9 @@ impl multiskill::skills::Skill for Refusing {
     fn explorative(&self) -> bool {
         self.inner.explorative()
     }
+    fn repeat_rule(&self) -> multiskill::skills::RepeatRule {
+        self.inner.repeat_rule()
+    }
     fn param_space(&self) -> &multiskill::skills::ParamSpace {
         self.inner.param_space()
     }
@@ -190,16 +207,16 @@ impl multiskill::skills::Skill for Refusing {
     }
 }
 
-fn with_refusing_balance(task: &Task, refuse: usize) -> Vec<Box<dyn multiskill::skills::Skill>> {
+fn with_refusing_balance(task: &Task, refuse: usize) -> Vec<Arc<dyn Skill>> {
     with_refusing_balance_counted(task, refuse, Default::default())
 }
 
-fn with_refusing_balance_counted(task: &Task, refuse: usize, calls: Arc<std::sync::atomic::AtomicUsize>) -> Vec<Box<dyn multiskill::skills::Skill>> {
+fn with_refusing_balance_counted(task: &Task, refuse: usize, calls: Arc<std::sync::atomic::AtomicUsize>) -> Vec<Arc<dyn Skill>> {
     default_skills(task)
         .into_iter()
-        .map(|s| -> Box<dyn multiskill::skills::Skill> {
+        .map(|s| -> Arc<dyn Skill> {
             if s.name() == "balance" {
-                Box::new(Refusing { inner: multiskill::skills::Balance::new(Default::default()), refuse, calls: calls.clone() })
+                Arc::new(Refusing { inner: multiskill::skills::Balance::new(Default::default()), refuse, calls: calls.clone() })
             } else {
                 s
             }

@@ -128,7 +128,7 @@ fn every_skill_passes_the_contract() {
         let ctx = ctx(model);
         let standing = state(&ctx, ctx.humanoid.standing.clone());
         let single = on_right_foot(&ctx);
-        let goal = Goal { target: frame_pos(&ctx.humanoid, &standing.q, "right_hand") + DVec3::new(0.4, 0.0, 0.3), hand: Some(LimbName::RightArm) };
+        let goal = Goal::position(frame_pos(&ctx.humanoid, &standing.q, "right_hand") + DVec3::new(0.4, 0.0, 0.3), Some(LimbName::RightArm));
         for skill in skills() {
             let st = if skill.applicable(&ctx, &standing) { &standing } else { &single };
             contract(&ctx, skill.as_ref(), st, &goal);
@@ -273,7 +273,7 @@ fn balance_samples_bring_a_shoulder_within_reach_of_a_target_just_beyond_it() {
         let shoulder = |q: &[f64]| shoulder_and_reach(q).0;
         let s0 = shoulder(&st.q);
         let dir = DVec3::new(1.0, 0.0, -1.0).normalize();
-        let goal = Goal { target: s0 + dir * (1.2 * arm), hand: Some(LimbName::RightArm) };
+        let goal = Goal::position(s0 + dir * (1.2 * arm), Some(LimbName::RightArm));
         assert!(!reach.instantiate(&ctx, &st, &Reach::position_param(goal.target, None)).is_ok(), "{model}: in reach already");
         let bal = Balance::new(BalanceSettings::default());
         let mut rng = ChaCha8Rng::seed_from_u64(7);

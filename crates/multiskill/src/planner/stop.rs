@@ -21,8 +21,8 @@ impl StopCondition {
     }
     /// Also stop `seconds` from now (the earlier deadline wins).
     pub fn with_time_limit(mut self, seconds: f64) -> StopCondition {
-        if seconds.is_finite() && seconds >= 0.0 {
-            let d = Instant::now() + Duration::from_secs_f64(seconds);
+        // A limit too far to represent (1e308 s) is no limit.
+        if let Some(d) = Duration::try_from_secs_f64(seconds).ok().and_then(|s| Instant::now().checked_add(s)) {
             self.deadline = Some(self.deadline.map_or(d, |e| e.min(d)));
         }
         self

@@ -8,7 +8,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
@@ -33,6 +33,10 @@ pub struct BalanceSettings {
     pub min_duration: f64,
     /// Weight of root rotation in the motion length, m per rad.
     pub rotation_weight: f64,
+    /// Most balance motions in a row in one plan (0: no bound). Two reach further than one
+    /// (the region is relative to the current root); three were seldom needed and widened
+    /// the search for nothing.
+    pub max_repeat: usize,
 }
 
 impl Default for BalanceSettings {
@@ -49,6 +53,7 @@ impl Default for BalanceSettings {
             turn_speed: 1.0,
             min_duration: 0.4,
             rotation_weight: 0.3,
+            max_repeat: 2,
         }
     }
 }
@@ -275,6 +280,12 @@ impl Skill for Balance {
     fn explorative(&self) -> bool {
         false
     }
+    fn repeat_rule(&self) -> RepeatRule {
+        match self.settings.max_repeat {
+            0 => RepeatRule::Unbounded,
+            n => RepeatRule::AtMost(n),
+        }
+    }
     fn param_space(&self) -> &ParamSpace {
         &self.space
     }
@@ -396,7 +407,7 @@ impl Skill for Balance {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let hands = [h.limb(LimbName::LeftArm).end_frame, h.limb(LimbName::RightArm).end_frame];
         Ok(Box::new(BalanceMotion {
-            base: MotionBase::from_state(ctx, "balance".to_string(), *p, state, q1, end_mode, duration, length),
+            base: MotionBase::from_state(ctx, "balance".to_string(), p.clone(), state, q1, end_mode, duration, length),
             r0,
             r1,
             feet,

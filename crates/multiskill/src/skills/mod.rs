@@ -12,17 +12,18 @@ pub mod validate;
 pub use balance::{Balance, BalanceSettings};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
-pub use validate::{validate_motion, validate_motion_skipping, MotionCheck, Resolution};
+pub use validate::{validate_motion, validate_motion_skipping, MotionCheck, MotionFailure, Resolution};
 
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
+use smallvec::SmallVec;
 
 use crate::ik::{BodyIk, IkFailure};
-use crate::math::{DVec3, Pose};
+use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::scene::Scene;
-use crate::validity::Mode;
+use crate::validity::{Constraint, Mode};
 
 /// Mobility skills move the body (discrete expansion in the planner); manipulation skills
 /// move a hand to the goal (the planner grows RRTs in their parameter space).
@@ -57,30 +58,119 @@ impl Context {
     }
 }
 
-/// The goal a skill may sample towards (the task's hand target).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What a task asks of a hand: the palm centre on `target` within `tolerance`, the hand
+/// frame turned to `orientation` (when given) within `angular_tolerance`, with `hand` (or
+/// either), every manipulation motion respecting `constraints`. Skills sample towards it;
+/// the planner certifies a plan against it.
+#[derive(Clone)]
 pub struct Goal {
     /// World-frame target of the palm centre.
     pub target: DVec3,
+    /// World-frame orientation of the hand frame, if the task gives one.
+    pub orientation: Option<DQuat>,
+    /// Accepted position error, m.
+    pub tolerance: f64,
+    /// Accepted orientation error, rad.
+    pub angular_tolerance: f64,
     /// Which hand; `None` = either.
     pub hand: Option<LimbName>,
+    /// Constraints that every configuration of the manipulation motions must respect (the
+    /// validity seam, [`Constraint`]); the planner adds them to its reaching search's checks.
+    pub constraints: Vec<Arc<dyn Constraint>>,
 }
 
-/// Up to eight real parameters; each skill documents its layout in its [`ParamSpace`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Param {
-    pub values: [f64; 8],
-    pub len: usize,
+impl std::fmt::Debug for Goal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Goal")
+            .field("target", &self.target)
+            .field("orientation", &self.orientation)
+            .field("tolerance", &self.tolerance)
+            .field("angular_tolerance", &self.angular_tolerance)
+            .field("hand", &self.hand)
+            .field("constraints", &self.constraints.iter().map(|c| c.name().to_string()).collect::<Vec<_>>())
+            .finish()
+    }
 }
+
+/// How far a hand pose is from a goal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalError {
+    /// Palm centre to target, m.
+    pub distance: f64,
+    /// Hand frame to the goal's orientation, rad (0 when the goal has none).
+    pub angle: f64,
+}
+
+impl Goal {
+    /// A position goal with the scene's default tolerances.
+    pub fn position(target: DVec3, hand: Option<LimbName>) -> Goal {
+        Goal {
+            target,
+            orientation: None,
+            tolerance: crate::scene::DEFAULT_TOLERANCE,
+            angular_tolerance: crate::scene::DEFAULT_ANGULAR_TOLERANCE,
+            hand,
+            constraints: Vec::new(),
+        }
+    }
+
+    /// The goal of a scene task.
+    pub fn from_task(task: &crate::scene::Task) -> Goal {
+        let hand = match task.hand {
+            crate::scene::Hand::Left => Some(LimbName::LeftArm),
+            crate::scene::Hand::Right => Some(LimbName::RightArm),
+            crate::scene::Hand::Either => None,
+        };
+        Goal { orientation: task.orientation, tolerance: task.tolerance, angular_tolerance: task.angular_tolerance, ..Goal::position(task.target, hand) }
+    }
+
+    /// Whether `arm` may serve this goal.
+    pub fn allows(&self, arm: LimbName) -> bool {
+        self.hand.is_none_or(|h| h == arm)
+    }
+
+    /// How far a world-frame hand pose is from the goal.
+    pub fn error(&self, hand: &Pose) -> GoalError {
+        let angle = self.orientation.map_or(0.0, |o| crate::math::rotation_angle_between(o, hand.rotation));
+        GoalError { distance: (hand.translation - self.target).length(), angle }
+    }
+
+    /// Whether a hand pose meets the goal: `Err` with the error when it does not.
+    pub fn met_by(&self, hand: &Pose) -> Result<(), GoalError> {
+        let e = self.error(hand);
+        if e.distance <= self.tolerance && e.angle <= self.angular_tolerance {
+            Ok(())
+        } else {
+            Err(e)
+        }
+    }
+}
+
+/// A skill's parameter: any number of reals, inline up to eight (a reach, a step, a balance
+/// motion) and on the heap beyond (a footstep path, a constrained segment); each skill
+/// documents its layout in its [`ParamSpace`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Param(SmallVec<[f64; 8]>);
 
 impl Param {
     pub fn new(v: &[f64]) -> Param {
-        let mut values = [0.0; 8];
-        values[..v.len()].copy_from_slice(v);
-        Param { values, len: v.len() }
+        Param(SmallVec::from_slice(v))
     }
     pub fn as_slice(&self) -> &[f64] {
-        &self.values[..self.len]
+        &self.0
+    }
+}
+
+impl std::ops::Deref for Param {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Param {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.0
     }
 }
 
@@ -102,8 +192,8 @@ pub struct ParamSpace {
 impl ParamSpace {
     /// `Ok` if `p` has the declared length and every value is finite and in range.
     pub fn check(&self, p: &Param) -> Result<(), SkillFailure> {
-        if p.len != self.params.len() {
-            return Err(SkillFailure::BadParam(format!("expected {} parameters ({}), got {}", self.params.len(), self.names(), p.len)));
+        if p.len() != self.params.len() {
+            return Err(SkillFailure::BadParam(format!("expected {} parameters ({}), got {}", self.params.len(), self.names(), p.len())));
         }
         for (d, &v) in self.params.iter().zip(p.as_slice()) {
             if !v.is_finite() || v < d.lower || v > d.upper {
@@ -247,20 +337,37 @@ pub(crate) fn solve_sample(base: &MotionBase, limb: LimbName, target: &crate::ik
         .map_err(|failure| SkillFailure::Ik { s, failure })
 }
 
+/// How often a mobility skill may follow itself in one plan; each skill declares its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RepeatRule {
+    /// No bound.
+    Unbounded,
+    /// At most this many motions of the skill in a row. Two balance motions in a row reach
+    /// further than one (its region is relative to the current root); longer chains widen
+    /// the search more than they help.
+    AtMost(usize),
+    /// Not again from the support mode its last motion in the chain started from, whatever
+    /// came after: the skill's region is anchored to something its motion does not move, so
+    /// a second motion from that mode reaches nothing the first could not (a step's region
+    /// is relative to the support foot: stepping the same foot again, before the other has
+    /// stepped, is the first step placed elsewhere). The feet alternate.
+    NotAgainFromSameMode,
+}
+
 /// A skill: a controller with its own parameter space (paper §2).
+///
+/// Every skill samples, instantiates and declares its parameters. A manipulation skill also
+/// gives the planner the geometry of its parameter space (its RRTs grow there): the
+/// parameter that reaches a goal, the parameter of the current posture, a distance, a step
+/// towards a landmark, and the frame it moves to the goal.
 pub trait Skill: Send + Sync {
     fn name(&self) -> &str;
     fn kind(&self) -> SkillKind;
     /// Explorative skills may be re-instantiated at intermediate states (RRT expansion).
     fn explorative(&self) -> bool;
-    /// Whether a second motion of this skill from the support mode its last one started
-    /// from reaches nothing that the last one could not: true when the parameter region is
-    /// anchored to something the motion does not move (a step's region is relative to the
-    /// support foot, so stepping the same foot again, before the other foot has stepped, is
-    /// the first step placed elsewhere). The planner then does not apply the skill in that
-    /// mode again. Balance is not: its region is relative to the current root.
-    fn repeat_is_redundant(&self) -> bool {
-        false
+    /// How often the planner may apply this skill in a row ([`RepeatRule`]).
+    fn repeat_rule(&self) -> RepeatRule {
+        RepeatRule::Unbounded
     }
     /// The parameter of this skill's motion from `from` to configuration `to`, when the
     /// skill can say (balance: the root's relative pose). The planner uses it to merge two
@@ -272,10 +379,53 @@ pub trait Skill: Send + Sync {
     /// Whether the skill can take control in `state`.
     fn applicable(&self, ctx: &Context, state: &State) -> bool;
     /// A parameter for a motion from `state`, sampled with `rng` (and biased towards the goal
-    /// where the skill knows how).
+    /// where the skill knows how). For an explorative skill: a landmark of its RRTs, uniform
+    /// over the region it can reach from `state`.
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param;
     /// The motion from `state` for parameter `p`, or why not.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure>;
+
+    // --- manipulation skills: the geometry of the parameter space ---------------------------
+
+    /// The parameter whose motion from `state` meets `goal` (x_g = σ(p_g, 1)), or `None` when
+    /// this skill does not serve the goal (another hand's).
+    fn goal_param(&self, _ctx: &Context, _state: &State, _goal: &Goal) -> Option<Param> {
+        None
+    }
+    /// The landmark of a posture: the parameter of a motion that would end in `q` (an RRT
+    /// root). `goal`: the root of the goal tree, whose landmark carries what the goal asks
+    /// beyond the parameter's metric (a hand orientation).
+    fn landmark_of(&self, _ctx: &Context, q: &[f64], _goal: Option<&Goal>) -> Param {
+        Param::new(&q[..0])
+    }
+    /// Distance between two landmarks, in the units of [`Skill::steer`]'s step.
+    fn param_distance(&self, a: &Param, b: &Param) -> f64 {
+        a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    }
+    /// The landmark at most `step` from `from` towards `to` (an RRT extension's target).
+    fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
+        let d = self.param_distance(from, to);
+        let t = if d > step { step / d } else { 1.0 };
+        Param::new(&from.iter().zip(to.iter()).map(|(a, b)| a + t * (b - a)).collect::<SmallVec<[f64; 8]>>())
+    }
+    /// The frame this skill brings to the goal (the palm), for certification and display.
+    fn effector_frame(&self, _ctx: &Context) -> Option<usize> {
+        None
+    }
+}
+
+/// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
+/// step, each with its default settings.
+pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
+    let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
+    for arm in [LimbName::RightArm, LimbName::LeftArm] {
+        if goal.allows(arm) {
+            skills.push(Arc::new(Reach::new(arm, ReachSettings::default())));
+        }
+    }
+    skills.push(Arc::new(Balance::new(BalanceSettings::default())));
+    skills.push(Arc::new(Step::new(None, StepSettings::default())));
+    skills
 }
 
 /// Minimum-jerk time law (Flash & Hogan): 10s³ − 15s⁴ + 6s⁵, a bell-shaped velocity profile

@@ -7,10 +7,17 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{minimum_jerk, seed_blend, solve_sample, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use crate::ik::subproblems::wrap_angle;
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
 use crate::validity::Mode;
+
+/// Metres per radian of orbit angle in the landmark metric: a landmark's orbit angle counts
+/// for less than its palm position (a full turn of the elbow about the shoulder–wrist axis
+/// weighs as much as 31 cm of palm travel), so that nearest neighbours are chosen mostly by
+/// where the hand is.
+const PSI_WEIGHT: f64 = 0.05;
 
 /// Tunable speeds and margins of the reaching skill.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,13 +86,13 @@ impl Reach {
 
     fn check_param(&self, p: &Param) -> Result<(), SkillFailure> {
         let decl = &self.space.params;
-        let idx: &[usize] = match p.len {
+        let idx: &[usize] = match p.len() {
             4 => &[0, 1, 2, 6],
             7 => &[0, 1, 2, 3, 4, 5, 6],
             n => return Err(SkillFailure::BadParam(format!("reach takes 4 values (x, y, z, psi) or 7 (x, y, z, rx, ry, rz, psi), got {n}"))),
         };
         for (k, &i) in idx.iter().enumerate() {
-            let v = p.values[k];
+            let v = p[k];
             let d = &decl[i];
             if d.name == "psi" && v.is_nan() {
                 continue;
@@ -122,6 +129,54 @@ impl Skill for Reach {
         &self.space
     }
 
+    /// The goal's palm pose (its position alone when the goal gives no orientation), the
+    /// orbit angle chosen by the IK: nearest the current one that is feasible.
+    fn goal_param(&self, _ctx: &Context, _state: &State, goal: &Goal) -> Option<Param> {
+        if !goal.allows(self.arm) {
+            return None;
+        }
+        Some(match goal.orientation {
+            Some(o) => Reach::pose_param(&Pose::from_parts(goal.target, o), None),
+            None => Reach::position_param(goal.target, None),
+        })
+    }
+
+    /// The palm position and orbit angle of `q`; for the goal tree's root with an oriented
+    /// goal, the palm pose too, so that the motion into that root turns the hand to it.
+    fn landmark_of(&self, ctx: &Context, q: &[f64], goal: Option<&Goal>) -> Param {
+        let h = &*ctx.humanoid;
+        let palm = h.frame_pose_of(q, h.limb(self.arm).end_frame);
+        let oriented = goal.is_some_and(|g| g.orientation.is_some()) && ctx.ik.chain(self.arm).kind != IkKind::Arm5;
+        let psi = ctx.ik.orbit_angle_for(self.arm, q, !oriented).unwrap_or(0.0);
+        if oriented {
+            Reach::pose_param(&palm, Some(psi))
+        } else {
+            Reach::position_param(palm.translation, Some(psi))
+        }
+    }
+
+    /// Palm distance plus [`PSI_WEIGHT`] × the orbit angles' difference (the rotation part of
+    /// a pose landmark is left out: landmarks are compared by where the hand is).
+    fn param_distance(&self, a: &Param, b: &Param) -> f64 {
+        let (pa, sa) = position_and_psi(a);
+        let (pb, sb) = position_and_psi(b);
+        (pa - pb).length() + PSI_WEIGHT * wrap_angle(sa - sb).abs()
+    }
+
+    /// At most `step` of palm travel from `from` towards `to`, the orbit angle in proportion:
+    /// a position landmark (the wrist keeps its angles).
+    fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
+        let (pf, sf) = position_and_psi(from);
+        let (pt, st) = position_and_psi(to);
+        let d = (pt - pf).length();
+        let frac = if d > step { step / d } else { 1.0 };
+        Reach::position_param(pf.lerp(pt, frac), Some(wrap_angle(sf + frac * wrap_angle(st - sf))))
+    }
+
+    fn effector_frame(&self, ctx: &Context) -> Option<usize> {
+        Some(ctx.humanoid.limb(self.arm).end_frame)
+    }
+
     fn applicable(&self, _ctx: &Context, state: &State) -> bool {
         // Needs the body standing on at least one foot; the hand must be free or holding.
         let m = state.mode;
@@ -150,7 +205,7 @@ impl Skill for Reach {
         }
         let h = &*ctx.humanoid;
         let chain = ctx.ik.chain(self.arm);
-        let position_only = p.len == 4 || chain.kind == IkKind::Arm5;
+        let position_only = p.len() == 4 || chain.kind == IkKind::Arm5;
         let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
         let v = p.as_slice();
         let target_w = DVec3::new(v[0], v[1], v[2]);
@@ -161,14 +216,14 @@ impl Skill for Reach {
                 reach
             )));
         }
-        let psi = v[p.len - 1];
+        let psi = v[p.len() - 1];
         // The arm's joints do not move its base frame (the loader requires the base frame's
         // body to be the first limb joint's parent, model/mod.rs): T_base_end from the end
         // frame's pose alone, before and after the IK.
         let end_frame = h.limb(self.arm).end_frame;
         let t0 = t_w_base.inv_mul(&h.frame_pose_of(&state.q, end_frame));
         let psi0 = ctx.ik.orbit_angle_for(self.arm, &state.q, position_only).unwrap_or(0.0);
-        let target_b = if p.len == 7 {
+        let target_b = if p.len() == 7 {
             let rot_w = DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
             IkTarget::Pose(t_w_base.inverse() * Pose::from_parts(target_w, rot_w))
         } else {
@@ -189,7 +244,7 @@ impl Skill for Reach {
         let length = dist + self.settings.rotation_weight * angle;
         let duration = (length / self.settings.hand_speed).max(self.settings.min_duration);
         Ok(Box::new(ReachMotion {
-            base: MotionBase::from_state(ctx, self.name.clone(), *p, state, q1, state.mode, duration, length),
+            base: MotionBase::from_state(ctx, self.name.clone(), p.clone(), state, q1, state.mode, duration, length),
             arm: self.arm,
             t0,
             t1,
@@ -200,6 +255,12 @@ impl Skill for Reach {
             end_frame,
         }))
     }
+}
+
+/// The palm position and orbit angle of a reach parameter (4 or 7 values; NaN ψ as 0).
+fn position_and_psi(p: &Param) -> (DVec3, f64) {
+    let psi = p.last().copied().filter(|v| v.is_finite()).unwrap_or(0.0);
+    (DVec3::new(p[0], p[1], p[2]), psi)
 }
 
 /// A reach motion: the hand from its start pose `t0` to `t1` (base frame) on a straight line.

@@ -6,7 +6,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{minimum_jerk, mode_of, solve_sample, Context, MotionBase, Goal, Motion, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State};
+use super::{minimum_jerk, mode_of, solve_sample, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
@@ -171,8 +171,8 @@ impl Skill for Step {
 
     /// The region is relative to the support foot, which a step does not move, and the free
     /// foot stays free: a second step of it is one step from where the first began.
-    fn repeat_is_redundant(&self) -> bool {
-        true
+    fn repeat_rule(&self) -> RepeatRule {
+        RepeatRule::NotAgainFromSameMode
     }
 
     /// Half the samples uniform in the region; half towards the goal: the free foot placed
@@ -241,7 +241,7 @@ impl Skill for Step {
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
         Ok(Box::new(StepMotion {
-            base: MotionBase::from_state(ctx, self.name.clone(), *p, state, q1, end_mode, duration, length),
+            base: MotionBase::from_state(ctx, self.name.clone(), p.clone(), state, q1, end_mode, duration, length),
             free,
             t_w_base,
             f0,

@@ -40,7 +40,7 @@ impl ConcurrentMotion {
         let duration = fb.duration.max(lead + sb.duration);
         let base = MotionBase {
             skill: format!("{}+{}", fb.skill, sb.skill),
-            param: sb.param,
+            param: sb.param.clone(),
             start: fb.start.clone(),
             end: sb.end.clone(),
             start_mode: fb.start_mode,

@@ -1,0 +1,98 @@
+//! Mobility expansion: k2 sampled motions of a mobility skill from a state, each a child of
+//! it when valid at its end and middle; a child's full validation waits until it is popped.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::{Search, BARREN_RETRIES};
+use crate::skills::{validate_motion_skipping, RepeatRule, State};
+
+/// The phases of a mobility motion checked when its child state is made: the end (the
+/// child's configuration; first) and the middle. Its full validation on expansion skips them.
+const CHECKED_WHEN_MADE: [f64; 2] = [1.0, 0.5];
+
+impl Search<'_> {
+    /// The lazy validation of a popped child's motion (at the search resolution). An invalid
+    /// one is dropped, and its parent may sample again (as when all its samples fail), so
+    /// that the search does not run dry on bad draws.
+    pub(super) fn validate_popped(&mut self, x: usize) -> bool {
+        let m = self.tree.nodes[x].motion.clone().expect("a child has a motion");
+        let t = Instant::now();
+        let valid = validate_motion_skipping(m.as_ref(), &mut self.checker, &self.settings.resolution, &CHECKED_WHEN_MADE).is_ok();
+        self.stats.time_mobility += t.elapsed();
+        if !valid {
+            let parent = self.tree.nodes[x].parent.expect("a child has a parent");
+            if self.tree.nodes[parent].barren < BARREN_RETRIES {
+                self.tree.nodes[parent].barren += 1;
+                let f = self.priority(parent, self.tree.nodes[parent].barren);
+                self.tree.push(parent, f);
+            }
+            return false;
+        }
+        self.stats.motions_valid += 1;
+        self.tree.nodes[x].validated = true;
+        true
+    }
+
+    /// Whether skill `k`'s repeat rule lets it follow the chain that reached `x` (in mode
+    /// `state.mode`).
+    fn repeat_allowed(&self, x: usize, k: usize, state: &State) -> bool {
+        match self.problem.skills[k].repeat_rule() {
+            RepeatRule::Unbounded => true,
+            RepeatRule::AtMost(n) => self.tree.ancestors_by_motion(x).take_while(|a| a.skill == Some(k)).count() < n,
+            RepeatRule::NotAgainFromSameMode => {
+                // Its last motion in the chain, whatever came after, started from this mode:
+                // the same limb would act again from the same support.
+                let last = self.tree.ancestors_by_motion(x).find(|a| a.skill == Some(k));
+                !last.is_some_and(|a| a.motion.as_ref().is_some_and(|m| m.start_mode() == state.mode))
+            }
+        }
+    }
+
+    /// Expands `x` by mobility skill `k`: `None` when the skill is not tried here (mobility
+    /// off, depth or repeat bounds), else the number of children made.
+    pub(super) fn expand_mobility(&mut self, x: usize, k: usize, state: &State) -> Option<usize> {
+        let s = self.settings;
+        if !s.mobility || (s.max_mobility > 0 && self.tree.nodes[x].depth_mobility >= s.max_mobility) || !self.repeat_allowed(x, k, state) {
+            return None;
+        }
+        let t = Instant::now();
+        self.stats.mobility_expansions += 1;
+        let (ctx, skill) = (&self.problem.ctx, self.problem.skills[k].as_ref());
+        // k2 draws; where the skill refuses most of them (its IK finds no posture within
+        // limits: up to all of the balance samples after some steps), more draws, until half
+        // of k2 motions are produced or `sample_attempts` × k2 draws are spent. Drawing more
+        // everywhere widened the search for nothing.
+        let (mut produced, mut children) = (0, 0);
+        let mut q_mid = vec![0.0; state.q.len()];
+        for draw in 0..s.k2 * s.sample_attempts.max(1) {
+            if (draw >= s.k2 && 2 * produced >= s.k2) || self.stop.check(self.stats.expansions).is_some() {
+                break;
+            }
+            let p = skill.sample(ctx, state, &self.problem.goal, &mut self.rng);
+            self.stats.motions_tried += 1;
+            let Ok(m) = skill.instantiate(ctx, state, &p) else { continue };
+            produced += 1;
+            let mut q1 = vec![0.0; state.q.len()];
+            // The end and the middle, before the child goes into Q (its full check waits for
+            // its expansion, which skips these): motions that end valid mostly fail midway (a
+            // step mid-swing: the leg's IK, or the COM near the sole's edge with the foot up),
+            // and such children, each dropped only when expanded, made the long tails of the
+            // multi-step searches.
+            let [end, mid] = CHECKED_WHEN_MADE;
+            if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
+                continue;
+            }
+            if m.eval(mid, &mut q_mid).is_err() || self.checker.check_in_mode_opt(&q_mid, m.check_mode(mid)).is_err() {
+                continue;
+            }
+            let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
+            let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
+            let f = cost + s.w_g * super::shoulder_distance(ctx, &child.q, self.problem.goal.target);
+            self.tree.add_child(x, child, Arc::from(m), k, cost, f);
+            children += 1;
+        }
+        self.stats.time_mobility += t.elapsed();
+        Some(children)
+    }
+}

@@ -1,0 +1,222 @@
+//! The multi-skill planner (paper §3, Algorithm 1; DESIGN §7), one [`Planner`].
+//!
+//! A tree `T` of states and a priority queue `Q` ordered by
+//! `f = d_c + w_g·d_g + w_e·n` (cost-to-come as summed motion lengths; `d_g` the distance
+//! from the target to the shoulders' mid-point; `n` the RRT nodes already spent from that
+//! state). Popping a state expands every applicable skill: a mobility skill by `k2` sampled
+//! motions, each valid one a child (`mobility.rs`); a manipulation skill, when the goal is in
+//! range, by a bidirectional RRT in its parameter space (one tree at the state, one at the
+//! goal posture, every extension a motion the skill itself produces) for `k1` extensions
+//! (`manipulation.rs`, `rrt.rs`). On failure the trees stay with the state, which goes back
+//! into `Q` with its `n`; popping it again resumes the same trees. A connection is shortcut,
+//! merged and joined (`post.rs`) and certified (`certify.rs`) before it is returned.
+//!
+//! The planner names no skill: it sees skills only through [`crate::skills::Skill`] and
+//! [`crate::skills::Motion`], their kinds and their declared rules.
+
+mod certify;
+mod concurrent;
+mod manipulation;
+mod mobility;
+mod post;
+mod rrt;
+mod tree;
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+pub use concurrent::ConcurrentMotion;
+pub use rrt::{GrowEnv, LazyStats, ReachTrees};
+pub use tree::shoulder_distance;
+
+use super::{PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition};
+use crate::skills::SkillKind;
+use crate::validity::Checker;
+use tree::Tree;
+
+/// How many more times a state is expanded because its mobility samples failed.
+const BARREN_RETRIES: usize = 4;
+
+/// Algorithm 1 with its settings.
+#[derive(Debug, Clone, Default)]
+pub struct MultiSkill {
+    pub settings: PlannerSettings,
+}
+
+impl MultiSkill {
+    pub fn new(settings: PlannerSettings) -> MultiSkill {
+        MultiSkill { settings }
+    }
+}
+
+impl Planner for MultiSkill {
+    fn name(&self) -> &str {
+        "multi_skill"
+    }
+
+    fn solve(&self, problem: &Problem, stop: &StopCondition) -> PlanResult {
+        let t0 = Instant::now();
+        let mut search = Search::new(problem, &self.settings, stop);
+        let (status, skills, rrt_edges) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
+            Err(r) => (Status::InfeasibleStart(r), Vec::new(), Vec::new()),
+            Ok(()) => search.run(),
+        };
+        let mut stats = search.stats;
+        stats.time_total = t0.elapsed();
+        stats.collision_checks = search.checker.checks() + search.reach_checker.as_ref().map_or(0, Checker::checks);
+        stats.tree_states = search.tree.nodes.len();
+        PlanResult { status, skills, stats, settings: self.settings.clone(), rrt_edges, start: problem.start.q.clone() }
+    }
+}
+
+/// What a popped state's expansion by one skill came to.
+enum Expansion {
+    /// A solution, certified.
+    Solved(Solution),
+    /// Nothing new; the state may go back into Q (its RRTs can grow further).
+    Requeue,
+    /// Nothing; the state stays out of Q unless another skill asks.
+    Nothing,
+    /// The state is out of the search (its motion failed the final re-check).
+    Dead,
+}
+
+type Solution = (Vec<crate::planner::PlannedSkill>, Vec<(crate::math::DVec3, crate::math::DVec3)>);
+
+/// One run of Algorithm 1 on a problem.
+struct Search<'p> {
+    problem: &'p Problem,
+    settings: &'p PlannerSettings,
+    stop: StopCondition,
+    /// Validity of the whole plan, and of the manipulation motions when the goal adds
+    /// constraints (else `checker` serves both: one checker keeps its caches warm).
+    checker: Checker<'p>,
+    reach_checker: Option<Checker<'p>>,
+    rng: ChaCha8Rng,
+    tree: Tree,
+    stats: PlanStats,
+    /// Some state had the goal in range (a goal posture was found).
+    ever_in_range: bool,
+    /// Some state had the goal's position in range, but no posture met its orientation.
+    orientation_missed: bool,
+}
+
+impl<'p> Search<'p> {
+    fn new(problem: &'p Problem, settings: &'p PlannerSettings, stop: &StopCondition) -> Search<'p> {
+        let stop = stop.clone().with_time_limit(settings.time_limit).with_max_expansions(settings.max_expansions);
+        let f0 = settings.w_g * shoulder_distance(&problem.ctx, &problem.start.q, problem.goal.target);
+        Search {
+            problem,
+            settings,
+            stop,
+            checker: problem.checker(),
+            reach_checker: (!problem.goal.constraints.is_empty()).then(|| problem.manipulation_checker()),
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            tree: Tree::new(problem.start.clone(), problem.skills.len(), f0),
+            stats: PlanStats::default(),
+            ever_in_range: false,
+            orientation_missed: false,
+        }
+    }
+
+    /// The checker of manipulation motions.
+    fn manipulation_checker(&mut self) -> &mut Checker<'p> {
+        self.reach_checker.as_mut().unwrap_or(&mut self.checker)
+    }
+
+    /// Pops and expands states until a solution, a stop condition, or Q runs dry for good.
+    fn run(&mut self) -> (Status, Vec<crate::planner::PlannedSkill>, Vec<(crate::math::DVec3, crate::math::DVec3)>) {
+        let mut refills = 0;
+        loop {
+            // Q ran dry (every state expanded, its children all refused or failed): each live
+            // state gets one more expansion, with fresh samples, a bounded number of rounds;
+            // otherwise a few unlucky draws end a search that more samples would finish.
+            if self.tree.queue_is_empty() && refills < self.settings.refills {
+                refills += 1;
+                self.refill(refills);
+            }
+            let Some(x) = self.tree.pop() else { break };
+            if let Some(s) = self.stop.check(self.stats.expansions) {
+                return (s, Vec::new(), Vec::new());
+            }
+            if self.tree.in_dead_subtree(x) {
+                continue;
+            }
+            self.stats.expansions += 1;
+            if !self.tree.nodes[x].validated && !self.validate_popped(x) {
+                continue;
+            }
+            if let Some((skills, edges)) = self.expand(x) {
+                return (Status::Solved, skills, edges);
+            }
+        }
+        let status = if self.ever_in_range {
+            Status::Exhausted
+        } else if self.orientation_missed {
+            Status::OrientationOutOfReach
+        } else {
+            Status::TargetNeverInRange
+        };
+        (status, Vec::new(), Vec::new())
+    }
+
+    /// Every live, validated state back into Q, `round` retries costlier.
+    fn refill(&mut self, round: usize) {
+        for i in 0..self.tree.nodes.len() {
+            let n = &self.tree.nodes[i];
+            if n.validated && !self.tree.in_dead_subtree(i) {
+                let f = self.priority(i, n.barren + round);
+                self.tree.push(i, f);
+            }
+        }
+    }
+
+    /// Expands state `x` by every applicable skill; a solution if one is found.
+    fn expand(&mut self, x: usize) -> Option<Solution> {
+        let problem = self.problem;
+        let state = self.tree.nodes[x].state.clone();
+        let (mut requeue, mut children, mut mobility_tried) = (false, 0, false);
+        for (k, skill) in problem.skills.iter().enumerate() {
+            if !skill.applicable(&problem.ctx, &state) {
+                continue;
+            }
+            match skill.kind() {
+                SkillKind::Manipulation => match self.expand_manipulation(x, k, &state) {
+                    Expansion::Solved(s) => return Some(s),
+                    Expansion::Requeue => requeue = true,
+                    Expansion::Nothing => {}
+                    Expansion::Dead => return None,
+                },
+                SkillKind::Mobility => {
+                    if let Some(n) = self.expand_mobility(x, k, &state) {
+                        mobility_tried = true;
+                        children += n;
+                    }
+                }
+            }
+        }
+        // A state whose k2 samples per mobility skill all failed goes back too, a few times
+        // and each time costlier: otherwise an unlucky draw at the root ends the search as
+        // if the target could never come in range.
+        let node = &mut self.tree.nodes[x];
+        if children == 0 && mobility_tried && !requeue && node.barren < BARREN_RETRIES {
+            node.barren += 1;
+            requeue = true;
+        }
+        if requeue {
+            let f = self.priority(x, self.tree.nodes[x].barren);
+            self.tree.push(x, f);
+        }
+        None
+    }
+
+    /// The priority of a state going back into Q: the paper's f, plus w_skill per time it
+    /// went back for want of samples (`retries`), so that such states wait their turn.
+    fn priority(&self, x: usize, retries: usize) -> f64 {
+        let n = &self.tree.nodes[x];
+        let s = self.settings;
+        n.cost + s.w_g * shoulder_distance(&self.problem.ctx, &n.state.q, self.problem.goal.target) + s.w_e * n.spent as f64 + s.w_skill * retries as f64
+    }
+}

@@ -1,0 +1,143 @@
+//! The post-pass of a solution (beyond the paper's Algorithm 1, which returns the tree's
+//! path as it is): the reach part shortcut and certified, consecutive motions of a mobility
+//! skill merged into one, and the reach started while the last mobility motion runs.
+
+use std::sync::Arc;
+
+use super::concurrent::ConcurrentMotion;
+use crate::planner::PlannerSettings;
+use crate::skills::{validate_motion, Context, Motion, Skill, SkillKind, State};
+use crate::validity::Checker;
+
+/// The reach part of a plan, ready to return: shortcut (when `settings.shortcut`) and every
+/// motion validated at the final resolution (`settings.final_resolution`), or `None` when a
+/// motion of the path fails that check (the search then goes on).
+///
+/// Greedy shortcutting: from each waypoint, the farthest later waypoint that one valid reach
+/// motion gets to replaces the motions between. A candidate is screened at the search
+/// resolution (`settings.reach_resolution`) before its final check (most fail, and fail sooner there); a motion of the
+/// path that is kept unchanged is not re-made. Each returned motion is checked at the final
+/// resolution exactly once. `path` is one from [`super::ReachTrees::grow`]: when it has more than
+/// one motion, grow has found the direct reach from its start to its end not valid, so that
+/// shortcut (the same motion, made the same way) is not tried again.
+pub(super) fn shortcut_reach(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, path: Vec<Arc<dyn Motion>>) -> Option<Vec<Arc<dyn Motion>>> {
+    let fine = |m: &dyn Motion, checker: &mut Checker| validate_motion(m, checker, &settings.final_resolution).is_ok();
+    if !settings.shortcut || path.len() < 2 {
+        return path.iter().all(|m| fine(m.as_ref(), checker)).then_some(path);
+    }
+    let mode = path[0].start_mode();
+    let mut out: Vec<Arc<dyn Motion>> = Vec::new();
+    let mut q = path[0].start().to_vec();
+    let mut end = vec![0.0; q.len()];
+    let mut i = 0;
+    while i < path.len() {
+        let mut advanced = false;
+        for j in (i + 1..path.len()).rev() {
+            if i == 0 && j == path.len() - 1 {
+                continue; // the direct reach: known not valid
+            }
+            let st = State { q: q.clone(), t: 0.0, mode };
+            let Ok(m) = skill.instantiate(ctx, &st, path[j].param()) else { continue };
+            if m.eval(1.0, &mut end).is_ok() && validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_ok() && fine(m.as_ref(), checker) {
+                out.push(Arc::from(m));
+                std::mem::swap(&mut q, &mut end);
+                i = j + 1;
+                advanced = true;
+                break;
+            }
+        }
+        if !advanced {
+            // Keep the path's motion: itself when it starts where we are, else re-made.
+            let m: Arc<dyn Motion> = if path[i].start() == q.as_slice() {
+                path[i].clone()
+            } else {
+                let st = State { q: q.clone(), t: 0.0, mode };
+                let m = skill.instantiate(ctx, &st, path[i].param()).ok()?;
+                if validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_err() {
+                    return None;
+                }
+                Arc::from(m)
+            };
+            if !fine(m.as_ref(), checker) {
+                return None;
+            }
+            m.eval(1.0, &mut end).ok()?;
+            std::mem::swap(&mut q, &mut end);
+            out.push(m);
+            i += 1;
+        }
+    }
+    Some(out)
+}
+
+/// Two consecutive motions of one mobility skill become one when the skill can give the
+/// parameter between their ends, the merged motion ends exactly where the second did (same
+/// configuration and mode) and it is valid at the final resolution. The greedy search often
+/// bends first and shifts the weight next; one motion does both. `chain_skills[i]` is the
+/// skill (index into `skills`) of `chain[i]`; a merged motion is tied to no tree state
+/// (`chain_nodes` gets `None`).
+pub(super) fn merge_repeats(
+    ctx: &Context,
+    skills: &[Arc<dyn Skill>],
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    chain: &mut Vec<Arc<dyn Motion>>,
+    chain_nodes: &mut Vec<Option<usize>>,
+    chain_skills: &mut Vec<usize>,
+) {
+    let mut i = 0;
+    while i + 1 < chain.len() {
+        let skill = &skills[chain_skills[i]];
+        let merged = (chain_skills[i] == chain_skills[i + 1] && skill.kind() == SkillKind::Mobility)
+            .then(|| merged_motion(ctx, skill.as_ref(), checker, settings, &chain[i], &chain[i + 1]))
+            .flatten();
+        match merged {
+            Some(m) => {
+                chain[i] = m;
+                chain.remove(i + 1);
+                chain_nodes[i] = None;
+                chain_nodes.remove(i + 1);
+                chain_skills.remove(i + 1);
+            }
+            None => i += 1,
+        }
+    }
+}
+
+/// The one motion of `skill` that does what `a` then `b` do, if valid at the final resolution.
+fn merged_motion(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, a: &Arc<dyn Motion>, b: &Arc<dyn Motion>) -> Option<Arc<dyn Motion>> {
+    let from = State { q: a.start().to_vec(), t: 0.0, mode: a.start_mode() };
+    let mut end_b = vec![0.0; from.q.len()];
+    b.eval(1.0, &mut end_b).ok()?;
+    let p = skill.param_between(ctx, &from, &end_b)?;
+    let m = skill.instantiate(ctx, &from, &p).ok()?;
+    let mut end = vec![0.0; end_b.len()];
+    m.eval(1.0, &mut end).ok()?;
+    let same = m.end_mode() == b.end_mode() && end.iter().zip(&end_b).all(|(x, y)| (x - y).abs() <= 1e-9);
+    (same && validate_motion(m.as_ref(), checker, &settings.final_resolution).is_ok()).then(|| Arc::<dyn Motion>::from(m))
+}
+
+/// Beyond the paper (§3.2 names it as the extension): the first reach motion starts at phase
+/// `from` of the last mobility motion, when the composite is shorter and valid. Returns
+/// whether the two were joined (the last mobility motion is then part of a composite, tied to
+/// no tree state).
+pub(super) fn join_concurrent(
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    from: f64,
+    chain: &mut Vec<Arc<dyn Motion>>,
+    reach: &mut Vec<Arc<dyn Motion>>,
+) -> bool {
+    let (Some(last), Some(first_reach)) = (chain.last(), reach.first()) else { return false };
+    let joined = ConcurrentMotion::new(last.clone(), first_reach.clone(), from)
+        .filter(|c| c.saving() > 0.0 && validate_motion(c, checker, &settings.resolution).is_ok());
+    match joined {
+        Some(c) => {
+            chain.pop();
+            reach.remove(0);
+            chain.push(Arc::new(c));
+            true
+        }
+        None => false,
+    }
+}

@@ -1,0 +1,144 @@
+//! The search tree T and the priority queue Q of Algorithm 1.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::sync::Arc;
+
+use super::rrt::ReachTrees;
+use crate::math::DVec3;
+use crate::model::LimbName;
+use crate::skills::{Context, Motion, State};
+
+/// A state of T: how it was reached, and the manipulation searches attached to it.
+pub(super) struct Node {
+    pub state: State,
+    pub parent: Option<usize>,
+    pub motion: Option<Arc<dyn Motion>>,
+    /// The skill (index into the problem's skills) whose motion led here.
+    pub skill: Option<usize>,
+    /// Cost-to-come: summed motion lengths and per-skill costs.
+    pub cost: f64,
+    pub depth_mobility: usize,
+    /// Manipulation searches attached to this state, by skill index (kept between expansions).
+    pub trees: Vec<Option<ReachTrees>>,
+    /// RRT extensions spent from this state (the paper's n in w_e·n).
+    pub spent: usize,
+    /// Whether the motion from the parent has been validated. Mobility children are checked
+    /// at their end and middle when generated and in full only when popped (lazy validation:
+    /// most are never popped); the plan only ever contains validated motions.
+    pub validated: bool,
+    /// Its motion failed the final re-check: the state and its subtree are out of the search.
+    pub dead: bool,
+    /// Times this state went back into Q because its mobility samples failed: none was
+    /// valid at its end, or a child's motion failed validation.
+    pub barren: usize,
+}
+
+#[derive(PartialEq)]
+struct Entry {
+    f: f64,
+    node: usize,
+}
+impl Eq for Entry {}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on f; ties by node index (older first), for determinism.
+        o.f.partial_cmp(&self.f).unwrap_or(Ordering::Equal).then_with(|| o.node.cmp(&self.node))
+    }
+}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// T and Q.
+pub(super) struct Tree {
+    pub nodes: Vec<Node>,
+    queue: BinaryHeap<Entry>,
+    n_skills: usize,
+}
+
+impl Tree {
+    /// T with the start state alone, in Q with priority `f0`.
+    pub fn new(start: State, n_skills: usize, f0: f64) -> Tree {
+        let mut t = Tree { nodes: Vec::new(), queue: BinaryHeap::new(), n_skills };
+        t.nodes.push(t.node(start, None, None, None, 0.0, 0, true));
+        t.push(0, f0);
+        t
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn node(&self, state: State, parent: Option<usize>, motion: Option<Arc<dyn Motion>>, skill: Option<usize>, cost: f64, depth_mobility: usize, validated: bool) -> Node {
+        let trees = (0..self.n_skills).map(|_| None).collect();
+        Node { state, parent, motion, skill, cost, depth_mobility, trees, spent: 0, validated, dead: false, barren: 0 }
+    }
+
+    /// Adds a child of `parent` reached by `motion` of skill `skill` (not validated yet) and
+    /// queues it with priority `f`.
+    pub fn add_child(&mut self, parent: usize, state: State, motion: Arc<dyn Motion>, skill: usize, cost: f64, f: f64) {
+        let depth = self.nodes[parent].depth_mobility + 1;
+        let n = self.node(state, Some(parent), Some(motion), Some(skill), cost, depth, false);
+        self.nodes.push(n);
+        self.push(self.nodes.len() - 1, f);
+    }
+
+    pub fn push(&mut self, node: usize, f: f64) {
+        self.queue.push(Entry { f, node });
+    }
+
+    pub fn pop(&mut self) -> Option<usize> {
+        self.queue.pop().map(|e| e.node)
+    }
+
+    pub fn queue_is_empty(&self) -> bool {
+        self.queue.is_empty()
+    }
+
+    pub fn in_dead_subtree(&self, mut x: usize) -> bool {
+        loop {
+            if self.nodes[x].dead {
+                return true;
+            }
+            match self.nodes[x].parent {
+                Some(p) => x = p,
+                None => return false,
+            }
+        }
+    }
+
+    /// The states from the root to `x`, root first.
+    pub fn path_to(&self, x: usize) -> Vec<usize> {
+        let mut path = Vec::new();
+        let mut n = Some(x);
+        while let Some(i) = n {
+            path.push(i);
+            n = self.nodes[i].parent;
+        }
+        path.reverse();
+        path
+    }
+
+    /// The states on the way back from `x` (x first) that were reached by a motion.
+    pub fn ancestors_by_motion(&self, x: usize) -> impl Iterator<Item = &Node> + '_ {
+        let mut n = Some(x);
+        std::iter::from_fn(move || {
+            let node = &self.nodes[n?];
+            node.motion.as_ref()?;
+            n = node.parent;
+            Some(node)
+        })
+    }
+}
+
+/// Distance from the target to the shoulders' mid-point (the paper's d_g).
+pub fn shoulder_distance(ctx: &Context, q: &[f64], target: DVec3) -> f64 {
+    let h = &*ctx.humanoid;
+    // The arm base frames are on the chest; the shoulder centres are offset from them.
+    let on_base_body = |arm: LimbName, p: DVec3| h.body_pose_of(q, h.frames[h.limb(arm).base_frame].body).transform_point(p);
+    let mid = match (ctx.ik.chain(LimbName::LeftArm).spherical_summary(), ctx.ik.chain(LimbName::RightArm).spherical_summary()) {
+        (Some((sl, _)), Some((sr, _))) => 0.5 * (on_base_body(LimbName::LeftArm, sl) + on_base_body(LimbName::RightArm, sr)),
+        _ => 0.5 * (h.frame_pose_of(q, h.limb(LimbName::LeftArm).base_frame).translation + h.frame_pose_of(q, h.limb(LimbName::RightArm).base_frame).translation),
+    };
+    (target - mid).length()
+}
