@@ -3,12 +3,15 @@
 # here; CheckResult and BatchCheck are exported as they are.
 
 import os
-from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+DEFAULT_TOLERANCE: float
+DEFAULT_ANGULAR_TOLERANCE_DEG: float
+STATUS_CODES: List[str]
 
 def _panic_for_tests(message: str) -> None:
     """Test hook: a Rust panic, which must surface as multiskill.errors.InternalError."""
@@ -286,6 +289,8 @@ class PlanResult:
     def trajectory(self, fps: float) -> Tuple[_F64, _F64]: ...
     @property
     def rrt_edges(self) -> _F64: ...
+    @property
+    def task(self) -> Dict[str, Any]: ...
     def recheck(self, h: Humanoid, scene: Scene, resolution_m: float = 0.005, resolution_deg: float = 0.5) -> Optional[str]: ...
 
 def _plan(
@@ -295,9 +300,19 @@ def _plan(
     hand: Optional[str] = None,
     target: Optional[Tuple[float, float, float]] = None,
     tolerance: Optional[float] = None,
+    orientation: Optional[Sequence[Sequence[float]]] = None,
+    orientation_rpy_deg: Optional[Tuple[float, float, float]] = None,
+    angular_tolerance_deg: Optional[float] = None,
     seed: int = 0,
     time_limit: float = 10.0,
     settings: Optional[Dict[str, Any]] = None,
     mode: Optional[str] = None,
     progress: Optional[Any] = None,
+    constraints: Optional[Sequence[Callable[[_F64], Union[bool, str, None]]]] = None,
 ) -> PlanResult: ...
+
+def planner_settings() -> List[Dict[str, Any]]:
+    """The planner settings' one declaration: name, kind, unit, doc, default."""
+
+def parse_setting(name: str, text: str) -> Any:
+    """A setting written as text (--set NAME=VALUE), checked against its declaration."""
