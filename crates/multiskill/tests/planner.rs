@@ -316,3 +316,58 @@ fn merged_balance_motions_shorten_the_plan_and_keep_it_continuous_and_valid() {
     }
     assert!(fewer > 0, "no plan had two balance motions to merge");
 }
+
+#[test]
+fn an_oriented_task_ends_with_the_hand_turned_within_tolerance() {
+    let (ctx, start, task) = setup("palm_down_reach.toml");
+    let o = task.orientation.expect("the scene gives an orientation");
+    let skills = default_skills(&task);
+    let h = &ctx.humanoid;
+    let frame = h.limb(multiskill::LimbName::RightArm).end_frame;
+    let mut solved = 0;
+    for seed in 0..10 {
+        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+        if r.status != Status::Solved {
+            continue;
+        }
+        solved += 1;
+        let mut q = start.q.clone();
+        r.config_at(r.duration(), &mut q);
+        let hand = h.frame_pose_of(&q, frame);
+        let angle = multiskill::math::rotation_angle_between(o, hand.rotation);
+        assert!(angle <= task.angular_tolerance, "seed {seed}: the hand ends {:.2}° from the orientation", angle.to_degrees());
+        assert!((hand.translation - task.target).length() <= task.tolerance, "seed {seed}");
+    }
+    assert!(solved >= 9, "{solved} of 10 seeds solved");
+    // Without the orientation the hand ends anyhow: the orientation is what turned it.
+    let free = Task { orientation: None, ..task.clone() };
+    let r = plan(&ctx, &default_skills(&free), &start, &free, &PlannerSettings::default(), &StopCondition::none());
+    let mut q = start.q.clone();
+    r.config_at(r.duration(), &mut q);
+    assert!(multiskill::math::rotation_angle_between(o, h.frame_pose_of(&q, frame).rotation) > 10f64.to_radians());
+}
+
+#[test]
+fn an_orientation_out_of_the_arms_reach_is_a_status() {
+    // HOAP-3's 5-DOF arm cannot choose its hand's orientation: the position is in range
+    // (the scene's task is solved without one), the orientation never.
+    let (ctx, start, mut task) = setup("hoap3_marker.toml");
+    let s = PlannerSettings { max_expansions: 300, ..Default::default() };
+    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::Solved);
+    task.orientation = Some(multiskill::math::DQuat::from_rotation_x(1.0));
+    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    assert_eq!(r.status, Status::OrientationOutOfReach, "{:?}", r.stats);
+    assert!(r.skills.is_empty());
+    // The human arm, turned so that the fingers point back at the body from in front of it.
+    let (ctx, start, mut task) = setup("table_reach.toml");
+    task.orientation = Some(multiskill::math::DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2));
+    let r = plan(&ctx, &default_skills(&task), &start, &task, &PlannerSettings { max_expansions: 200, ..Default::default() }, &StopCondition::none());
+    assert!(matches!(r.status, Status::OrientationOutOfReach | Status::Solved), "{:?}", r.status);
+    if r.status == Status::Solved {
+        let mut q = start.q.clone();
+        r.config_at(r.duration(), &mut q);
+        let hand = ctx.humanoid.frame_pose_of(&q, ctx.humanoid.limb(multiskill::LimbName::RightArm).end_frame);
+        assert!(multiskill::math::rotation_angle_between(task.orientation.unwrap(), hand.rotation) <= task.angular_tolerance);
+    }
+}

@@ -183,7 +183,8 @@ pub enum Status {
     /// The search ran out of states without the target ever coming in range.
     TargetNeverInRange,
     /// The target position came in range, but no posture there turned the hand to the goal's
-    /// orientation (beyond the arm's wrist, or an arm that cannot choose it).
+    /// orientation (beyond the arm's wrist, or an arm that cannot choose it). Also the answer
+    /// when time or expansions run out with the goal's position, never its orientation, in range.
     OrientationOutOfReach,
     /// The search ran out of states (the target was in range from some, but no reach was found).
     Exhausted,

@@ -139,6 +139,12 @@ impl<'p> Search<'p> {
             }
             let Some(x) = self.tree.pop() else { break };
             if let Some(s) = self.stop.check(self.stats.expansions) {
+                // Out of time or expansions: when the goal's position came in range but never
+                // its orientation, that is the more useful answer.
+                let s = match s {
+                    Status::TimedOut | Status::ExpansionLimit if self.orientation_missed && !self.ever_in_range => Status::OrientationOutOfReach,
+                    s => s,
+                };
                 return (s, Vec::new(), Vec::new());
             }
             if self.tree.in_dead_subtree(x) {
