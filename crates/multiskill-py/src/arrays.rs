@@ -14,7 +14,8 @@ use crate::errors::invalid_argument;
 
 type ArrayLikeDyn<'py> = PyArrayLike<'py, f64, IxDyn, AllowTypeChange>;
 
-fn shape_str(shape: &[usize]) -> String {
+/// A shape as numpy prints it: `(3,)`, `(4, 4)`.
+pub fn shape_str(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         s => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),

@@ -76,19 +76,7 @@ fn failure_kind(f: &IkFailure) -> &'static str {
 }
 
 fn failure_text(h: &multiskill::Humanoid, f: &IkFailure) -> String {
-    match f {
-        IkFailure::Limit(LimitViolation::Hinge { joint, value, lower, upper }) => format!(
-            "joint \"{}\" would be at {value:.4}, outside its limits [{lower:.4}, {upper:.4}]",
-            h.joints[*joint].name
-        ),
-        IkFailure::Limit(LimitViolation::Swing { ball, excess, .. }) => {
-            format!("the swing of \"{ball}\" would leave its cone (ellipse value {:.4} > 1)", 1.0 + excess)
-        }
-        IkFailure::Limit(LimitViolation::Twist { ball, twist, lower, upper }) => {
-            format!("the twist of \"{ball}\" would be {twist:.4} rad, outside [{lower:.4}, {upper:.4}]")
-        }
-        other => other.to_string(),
-    }
+    f.describe(h)
 }
 
 fn failure_details<'py>(py: Python<'py>, h: &multiskill::Humanoid, f: &IkFailure) -> PyResult<Bound<'py, PyDict>> {
@@ -134,7 +122,7 @@ fn read_target(obj: &Bound<'_, PyAny>, arg: &str, aim: bool) -> PyResult<IkTarge
 
 fn target_from_values(py: Python<'_>, v: &[f64], shape: &[usize], arg: &str, aim: bool) -> PyResult<IkTarget> {
     if !(shape == [4, 4] || shape == [3]) {
-        return Err(invalid_argument(py, format!("{arg}: expected a (4, 4) pose or a (3,) position, got shape {shape:?}")));
+        return Err(invalid_argument(py, format!("{arg}: expected a (4, 4) pose or a (3,) position, got shape {}", crate::arrays::shape_str(&shape))));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err(invalid_argument(py, format!("{arg}: values must be finite")));
@@ -255,7 +243,7 @@ pub fn _ik_batch<'py>(
         let per = match shape.as_slice() {
             [_, 4, 4] => 16,
             [_, 3] => 3,
-            _ => return Err(invalid_argument(py, format!("targets: expected shape (n, 4, 4) or (n, 3), got {shape:?}"))),
+            _ => return Err(invalid_argument(py, format!("targets: expected shape (n, 4, 4) or (n, 3), got {}", crate::arrays::shape_str(&shape)))),
         };
         let n = shape[0];
         let row_shape: &[usize] = if per == 16 { &[4, 4] } else { &[3] };

@@ -39,6 +39,8 @@ mod _native {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        // Scenes and ms.Task default to the same hand-target tolerance (metres).
+        m.add("DEFAULT_TOLERANCE", multiskill::scene::DEFAULT_TOLERANCE)?;
         Ok(())
     }
 }

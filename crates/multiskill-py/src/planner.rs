@@ -332,7 +332,7 @@ impl PyPlanResult {
             let mut checker = Checker::new(&h.inner, &scene.inner);
             for (k, s) in self.inner.skills.iter().enumerate() {
                 if let Err(f) = multiskill::skills::validate_motion(s.motion.as_ref(), &mut checker, &res) {
-                    return Ok(Some(format!("skill {k} ({}): {f}", s.skill())));
+                    return Ok(Some(format!("skill {k} ({}): {}", s.skill(), f.describe(&h.inner))));
                 }
             }
             Ok(None)

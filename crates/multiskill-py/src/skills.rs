@@ -187,8 +187,8 @@ impl PySkill {
             let shape = arr.shape().to_vec();
             let flat: Vec<f64> = arr.as_array().iter().copied().collect();
             let p = self.to_param(py, &shape, &flat, psi)?;
-            let motion = self.inner.instantiate(&ctx, &st, &p);
-            Ok(PyMotion { ctx, motion: motion.map(Arc::from).map_err(|f| f.to_string()), nq: st.q.len(), start: st.q, check: std::sync::OnceLock::new() })
+            let motion = self.inner.instantiate(&ctx, &st, &p).map(Arc::from).map_err(|f| f.describe(&ctx.humanoid));
+            Ok(PyMotion { ctx, motion, nq: st.q.len(), start: st.q, check: std::sync::OnceLock::new() })
         })
     }
 }
@@ -250,7 +250,7 @@ impl PyMotion {
                             multiskill::skills::validate::MotionFailure::Skill { .. } => "ik".to_string(),
                             multiskill::skills::validate::MotionFailure::Discontinuous { .. } => "discontinuous".to_string(),
                         };
-                        Err((f.to_string(), kind, f.s()))
+                        Err((f.describe(&self.ctx.humanoid), kind, f.s()))
                     }
                 }
             }
@@ -333,7 +333,7 @@ impl PyMotion {
             }
             let m = self.motion(py)?;
             let mut q = vec![0.0; self.nq];
-            m.eval(s, &mut q).map_err(|f| invalid_argument(py, format!("s = {s}: {f}")))?;
+            m.eval(s, &mut q).map_err(|f| invalid_argument(py, format!("s = {s}: {}", f.describe(&self.ctx.humanoid))))?;
             Ok(vec1(py, q).into_any())
         })
     }
@@ -346,11 +346,12 @@ impl PyMotion {
             }
             let m = self.motion(py)?.clone();
             let nq = self.nq;
+            let h = &self.ctx.humanoid;
             let out = py.detach(|| {
                 let mut out = vec![0.0; n * nq];
                 for k in 0..n {
                     let s = k as f64 / (n - 1) as f64;
-                    m.eval(s, &mut out[k * nq..(k + 1) * nq]).map_err(|f| format!("s = {s}: {f}"))?;
+                    m.eval(s, &mut out[k * nq..(k + 1) * nq]).map_err(|f| format!("s = {s}: {}", f.describe(h)))?;
                 }
                 Ok::<_, String>(out)
             });

@@ -24,6 +24,38 @@ pub enum LimitViolation {
     NotFinite { index: usize },
 }
 
+impl LimitViolation {
+    /// The sentence users read, naming the joint (a hinge's violation holds only its index):
+    /// validity's wording, angles in degrees, prismatic joints in metres.
+    pub fn describe(&self, h: &Humanoid) -> String {
+        crate::validity::Reason::from_limit(h, self.clone()).to_string()
+    }
+}
+
+/// Without the model at hand a hinge is named by its index (`describe` names it).
+impl std::fmt::Display for LimitViolation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = f64::to_degrees;
+        match self {
+            LimitViolation::Hinge { joint, value, lower, upper } => {
+                write!(f, "joint {joint} is at {value:.4}, outside [{lower:.4}, {upper:.4}]")
+            }
+            LimitViolation::Swing { ball, swing_x, swing_y, excess } => {
+                // The cone's boundary in the swing's own direction: the ellipse value scales
+                // as the square of the swing angle along a ray.
+                let angle = swing_x.hypot(*swing_y);
+                let limit = angle / (1.0 + excess).sqrt();
+                write!(f, "ball joint \"{ball}\": swing {:.2}° is beyond its cone ({:.2}° in that direction)", d(angle), d(limit))
+            }
+            LimitViolation::Twist { ball, twist, lower, upper } => {
+                let by = if twist < lower { lower - twist } else { twist - upper };
+                write!(f, "ball joint \"{ball}\": twist {:.2}° is outside [{:.2}°, {:.2}°] by {:.2}°", d(*twist), d(*lower), d(*upper), d(by))
+            }
+            LimitViolation::NotFinite { index } => write!(f, "configuration value q[{index}] is not finite"),
+        }
+    }
+}
+
 /// Swing–twist decomposition of a rotation about a unit `twist_axis`: `r = swing · twist`,
 /// returning (swing rotation vector, twist angle in (−π, π]).
 #[inline]

@@ -208,6 +208,16 @@ pub enum Reason {
 }
 
 impl Reason {
+    /// The reason for a limit violation of `h`, with the joint's (or ball's) name.
+    pub fn from_limit(h: &Humanoid, v: LimitViolation) -> Reason {
+        let (name, prismatic) = match &v {
+            LimitViolation::Hinge { joint, .. } => (h.joints[*joint].name.clone(), h.joints[*joint].kind == JointKind::Prismatic),
+            LimitViolation::Swing { ball, .. } | LimitViolation::Twist { ball, .. } => (ball.to_string(), false),
+            LimitViolation::NotFinite { index } => return Reason::NotFinite { index: *index },
+        };
+        Reason::JointLimit { name, prismatic, violation: v }
+    }
+
     /// A short stable keyword for programs (JSON, statistics): `joint_limit`, `unbalanced`...
     pub fn kind(&self) -> &'static str {
         match self {
@@ -230,42 +240,19 @@ impl fmt::Display for Reason {
         match self {
             Reason::WrongLength { expected, got } => write!(f, "configuration has {got} values, expected {expected}"),
             Reason::NotFinite { index } => write!(f, "configuration value q[{index}] is not finite"),
-            Reason::RootNotUnit { norm } => write!(f, "root quaternion q[3..7] has norm {norm:.9}, not 1"),
+            Reason::RootNotUnit { norm } => write!(f, "root quaternion q[3:7] has norm {norm:.9}, not 1"),
             Reason::JointLimit { name, prismatic, violation } => match violation {
                 LimitViolation::Hinge { value, lower, upper, .. } => {
                     let by = if value < lower { lower - value } else { value - upper };
                     if *prismatic {
-                        write!(f, "joint \"{name}\" is at {value:.4} m, outside [{lower:.4}, {upper:.4}] by {by:.4} m")
+                        write!(f, "joint \"{name}\" is at {value:.4} m, outside [{lower:.4}, {upper:.4}] m by {by:.4} m")
                     } else {
-                        write!(
-                            f,
-                            "joint \"{name}\" is at {:.2}°, outside [{:.2}°, {:.2}°] by {:.2}°",
-                            value.to_degrees(),
-                            lower.to_degrees(),
-                            upper.to_degrees(),
-                            by.to_degrees()
-                        )
+                        let d = f64::to_degrees;
+                        write!(f, "joint \"{name}\" is at {:.2}°, outside [{:.2}°, {:.2}°] by {:.2}°", d(*value), d(*lower), d(*upper), d(by))
                     }
                 }
-                LimitViolation::Swing { swing_x, swing_y, excess, .. } => write!(
-                    f,
-                    "ball joint \"{name}\": swing ({:.2}°, {:.2}°) is outside its elliptic cone (ellipse value {:.4} > 1)",
-                    swing_x.to_degrees(),
-                    swing_y.to_degrees(),
-                    1.0 + excess
-                ),
-                LimitViolation::Twist { twist, lower, upper, .. } => {
-                    let by = if twist < lower { lower - twist } else { twist - upper };
-                    write!(
-                        f,
-                        "ball joint \"{name}\": twist {:.2}° is outside [{:.2}°, {:.2}°] by {:.2}°",
-                        twist.to_degrees(),
-                        lower.to_degrees(),
-                        upper.to_degrees(),
-                        by.to_degrees()
-                    )
-                }
-                LimitViolation::NotFinite { index } => write!(f, "configuration value q[{index}] is not finite"),
+                // Balls carry their names: one wording for validity and IK.
+                other => write!(f, "{other}"),
             },
             Reason::NoSupport => write!(f, "no foot supports the body"),
             Reason::FootNotOnFloor { foot, height, tilt } => write!(
@@ -747,12 +734,7 @@ impl<'a> Checker<'a> {
     }
 
     fn limit_reason(&self, v: LimitViolation) -> Reason {
-        let (name, prismatic) = match &v {
-            LimitViolation::Hinge { joint, .. } => (self.h.joints[*joint].name.clone(), self.h.joints[*joint].kind == JointKind::Prismatic),
-            LimitViolation::Swing { ball, .. } | LimitViolation::Twist { ball, .. } => (ball.to_string(), false),
-            LimitViolation::NotFinite { index } => return Reason::NotFinite { index: *index },
-        };
-        Reason::JointLimit { name, prismatic, violation: v }
+        Reason::from_limit(self.h, v)
     }
 }
 

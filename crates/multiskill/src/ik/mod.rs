@@ -74,12 +74,23 @@ impl std::fmt::Display for IkFailure {
         match self {
             IkFailure::OutOfReach { by } if *by >= 0.0 => write!(f, "out of reach by {by:.4} m"),
             IkFailure::OutOfReach { by } => write!(f, "too close to the limb's base by {:.4} m", -by),
-            IkFailure::Limit(v) => write!(f, "{v:?}"),
+            IkFailure::Limit(v) => write!(f, "the nearest candidate breaks a limit: {v}"),
             IkFailure::NoFeasibleOrbit => write!(f, "no orbit angle satisfies the joint limits"),
             IkFailure::DidNotConverge { iterations, error } => {
                 write!(f, "did not converge in {iterations} iterations (error {error:.2e})")
             }
             IkFailure::Unsupported(m) => write!(f, "unsupported: {m}"),
+        }
+    }
+}
+
+impl IkFailure {
+    /// The sentence users read: as `Display`, with a hinge named (its violation holds only
+    /// the joint's index).
+    pub fn describe(&self, h: &Humanoid) -> String {
+        match self {
+            IkFailure::Limit(v) => format!("the nearest candidate breaks a limit: {}", v.describe(h)),
+            other => other.to_string(),
         }
     }
 }

@@ -138,6 +138,16 @@ impl std::fmt::Display for SkillFailure {
     }
 }
 
+impl SkillFailure {
+    /// The sentence users read: `Display` with joints named (see `IkFailure::describe`).
+    pub fn describe(&self, h: &crate::model::Humanoid) -> String {
+        match self {
+            SkillFailure::Ik { s, failure } => format!("no IK solution at s = {s:.3}: {}", failure.describe(h)),
+            other => other.to_string(),
+        }
+    }
+}
+
 /// What every motion has: its skill's name and parameter, its end postures and modes, its
 /// duration and length, and the model and IK it was made with (shared, so that it can be
 /// evaluated at any s later).

@@ -45,6 +45,21 @@ impl MotionFailure {
     }
 }
 
+impl MotionFailure {
+    /// The sentence users read: `Display` with joints named.
+    pub fn describe(&self, h: &crate::model::Humanoid) -> String {
+        match self {
+            MotionFailure::Skill { s, failure } => format!("at s = {s:.4}: {}", failure.describe(h)),
+            MotionFailure::Discontinuous { s, joint, jump } => format!(
+                "discontinuous at s = {s:.4}: joint \"{}\" jumps by {:.2}° (an IK branch switch)",
+                h.joints[*joint].name,
+                jump.to_degrees()
+            ),
+            other => other.to_string(),
+        }
+    }
+}
+
 impl std::fmt::Display for MotionFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
