@@ -128,16 +128,16 @@ def test_trajectory_rejects_bad_input(human):
     with pytest.raises(ms.InvalidArgumentError, match="zero root quaternion"):
         ms.Trajectory(human, [0.0], [bad])
     with pytest.raises(ms.InvalidArgumentError, match="mode_after"):
-        ms.Trajectory(human, [0.0], [q], skills=[{"name": "reach", "start": 0, "duration": 1, "mode_after": "xx"}])
+        ms.Trajectory(human, [0.0], [q], skills=[{"skill": "reach", "start_time": 0, "duration": 1, "mode_after": "xx"}])
     with pytest.raises(ms.InvalidArgumentError, match="missing 'duration'"):
-        ms.Trajectory(human, [0.0], [q], skills=[{"name": "reach", "start": 0}])
+        ms.Trajectory(human, [0.0], [q], skills=[{"skill": "reach", "start_time": 0}])
 
 
 def test_skills_and_modes(human):
     q = human.standing()
     skills = [
-        {"name": "reach", "start": 0.0, "duration": 1.0, "mode_before": "ssff", "mode_after": "ssff"},
-        {"name": "step", "start": 1.0, "duration": 0.5, "mode_before": "ssff", "mode_after": "ssff", "foot": "left"},
+        {"skill": "reach", "start_time": 0.0, "duration": 1.0, "mode_before": "ssff", "mode_after": "ssff"},
+        {"skill": "step", "start_time": 1.0, "duration": 0.5, "mode_before": "ssff", "mode_after": "ssff", "foot": "left"},
     ]
     tr = ms.Trajectory(human, [0.0, 1.5], [q, q], skills=skills)
     assert tr.skill_at(0.5) == 0 and tr.skill_at(1.2) == 1 and tr.skill_at(1.0) == 1 and tr.skill_at(2.0) is None

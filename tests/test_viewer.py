@@ -57,7 +57,7 @@ def reach_motion(scene: ms.Scene, n: int = 31, duration: float = 2.0) -> ms.Traj
     assert r.q_full is not None
     times = np.linspace(0.0, duration, n)
     two = ms.Trajectory(h, [0.0, duration], [q0, r.q_full])
-    skills = [{"name": "reach", "start": 0.0, "duration": duration, "mode_before": "ssff", "mode_after": "ssff"}]
+    skills = [{"skill": "reach", "start_time": 0.0, "duration": duration, "mode_before": "ssff", "mode_after": "ssff"}]
     return ms.Trajectory(h, times, two.at(times), skills=skills)
 
 
@@ -133,7 +133,7 @@ def test_film_strip_keys_on_skills(table_scene):
         tr.humanoid,
         tr.times,
         tr.Q,
-        skills=[{"name": "a", "start": 0.0, "duration": 0.5}, {"name": "b", "start": 0.5, "duration": 1.5}],
+        skills=[{"skill": "a", "start_time": 0.0, "duration": 0.5}, {"skill": "b", "start_time": 0.5, "duration": 1.5}],
     )
     assert np.allclose(key_times(two), [0.0, 0.5, 2.0])
     assert np.allclose(key_times(tr, frames=3), [0.0, 1.0, 2.0])

@@ -21,7 +21,7 @@ from . import errors, export, models, robots, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
-from ._scene import Obstacle, Scene, Task
+from ._scene import DEFAULT_TOLERANCE, Obstacle, Scene, Task
 from .trajectory import Trajectory
 from .planning import Plan, plan
 from .errors import (
@@ -44,6 +44,7 @@ __all__ = [
     "Scene",
     "Obstacle",
     "Task",
+    "DEFAULT_TOLERANCE",
     # motions
     "Trajectory",
     # inverse kinematics

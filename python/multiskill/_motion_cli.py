@@ -82,7 +82,7 @@ def _load(args: argparse.Namespace) -> Tuple[Humanoid, Optional[Scene], Optional
 def add_view(p: argparse.ArgumentParser) -> None:
     _add_inputs(p, "show")
     p.add_argument("--host", default="127.0.0.1", help="the address to serve on (default 127.0.0.1; 0.0.0.0 for every interface)")
-    p.add_argument("--port", type=int, default=8080, help="the port (default 8080; the next free one if taken; 0 for any)")
+    p.add_argument("--port", type=int, default=None, help="the port (default: a free one, printed; a given port is tried first, then the next free one)")
 
 
 def run_view(args: argparse.Namespace) -> int:
@@ -151,6 +151,7 @@ def run_render(args: argparse.Namespace) -> int:
 def add_export(p: argparse.ArgumentParser) -> None:
     _add_inputs(p, "export")
     p.add_argument("--csv", metavar="OUT.csv", help="joint trajectories: time, root pose, one column per joint")
+    p.add_argument("--velocities", action="store_true", help="with --csv: add the velocity and acceleration columns (v_*, a_*; Pinocchio's convention)")
     p.add_argument("--bvh", metavar="OUT.bvh", help="a BVH skeleton and animation (Y up; see multiskill.export.bvh)")
     p.add_argument("--gltf", metavar="OUT.glb", help="a binary glTF file with the animated body (and the scene's obstacles)")
     p.add_argument("--fps", type=float, help=f"resample at this rate first (BVH default: the samples if equally spaced, else {DEFAULT_FPS:g})")
@@ -166,8 +167,10 @@ def run_export(args: argparse.Namespace) -> int:
         traj = Trajectory(h, [0.0], [(scene or Scene.empty()).start(h)])
     if args.fps is not None:
         traj = traj.sample(args.fps)
+    if args.velocities and args.csv is None:
+        raise _usage("--velocities is for --csv")
     if args.csv is not None:
-        traj.to_csv(args.csv)
+        traj.to_csv(args.csv, velocities=args.velocities)
         print(f"wrote {args.csv} ({len(traj)} sample{'s' if len(traj) != 1 else ''}, {len(traj.column_names)} columns)")
     if args.bvh is not None:
         traj.to_bvh(args.bvh, fps=args.fps)

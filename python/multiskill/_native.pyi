@@ -9,6 +9,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: The hand-target tolerance of a task that gives none (scenes, ms.Task, ms.plan), metres.
+DEFAULT_TOLERANCE: float
 
 def _panic_for_tests(message: str) -> None:
     """Test hook: a Rust panic, which must surface as multiskill.errors.InternalError."""

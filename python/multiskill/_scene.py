@@ -9,10 +9,11 @@ from typing import Any, Dict, List, Optional, Union
 import numpy as np
 
 from ._humanoid import Humanoid
+from ._native import DEFAULT_TOLERANCE
 from ._native import Scene as _NativeScene
 from .errors import InvalidArgumentError
 
-__all__ = ["Scene", "Obstacle", "Task"]
+__all__ = ["Scene", "Obstacle", "Task", "DEFAULT_TOLERANCE"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -43,16 +44,52 @@ class Obstacle:
         return f"Obstacle({self.name!r}, {self.shape}, position={_short(self.position)}{', ' + p if p else ''})"
 
 
+_HANDS = ("left", "right", "either")
+
+
 @dataclass(frozen=True, eq=False)
 class Task:
     """A reaching task: ``hand`` (``"left"``, ``"right"``, ``"either"``), ``target`` palm
-    position (3,) in the world, optional hand ``orientation`` ((3, 3) rotation matrix, world
-    frame) and ``tolerance`` (metres)."""
+    position (3,) in the world, ``tolerance`` (metres; by default :data:`DEFAULT_TOLERANCE`,
+    5 mm, as a scene's ``[task]``) and an optional hand ``orientation`` ((3, 3) rotation
+    matrix, world frame).
+
+        >>> import multiskill as ms
+        >>> ms.Task(hand="right", target=[0.4, -0.2, 1.1]).tolerance == ms.DEFAULT_TOLERANCE
+        True
+    """
 
     hand: str
     target: np.ndarray
-    tolerance: float
+    tolerance: float = DEFAULT_TOLERANCE
     orientation: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        # Checked here so that a bad task is named where it is made, not inside the planner.
+        if self.hand not in _HANDS:
+            raise InvalidArgumentError(f"hand: {self.hand!r} is not one of {', '.join(_HANDS)}")
+        try:
+            t = np.array(self.target, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(f"target: expected 3 numbers [x, y, z], got {self.target!r}") from None
+        if t.shape != (3,) or not np.all(np.isfinite(t)):
+            raise InvalidArgumentError(f"target: expected 3 finite numbers [x, y, z], got {self.target!r}")
+        try:
+            tol = float(self.tolerance)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(f"tolerance: expected a number of metres, got {self.tolerance!r}") from None
+        if not (np.isfinite(tol) and tol > 0):
+            raise InvalidArgumentError(f"tolerance: must be a finite number > 0 (metres), got {self.tolerance!r}")
+        o = None
+        if self.orientation is not None:
+            o = np.array(self.orientation, dtype=float)
+            if o.shape != (3, 3) or not np.allclose(o @ o.T, np.eye(3), atol=1e-6) or np.linalg.det(o) < 0:
+                raise InvalidArgumentError("orientation: expected a (3, 3) rotation matrix")
+            o.setflags(write=False)
+        t.setflags(write=False)
+        object.__setattr__(self, "target", t)
+        object.__setattr__(self, "tolerance", tol)
+        object.__setattr__(self, "orientation", o)
 
     def __repr__(self) -> str:
         o = "" if self.orientation is None else ", with orientation"

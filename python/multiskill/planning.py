@@ -98,7 +98,7 @@ def plan(
     result = _native._plan(h, scene, q=q, seed=seed, time_limit=time_limit, settings=settings or None, progress=progress, **args)
     t = args.get("target")
     task_d = (
-        {"hand": args.get("hand", scene.task.hand if scene.task else "either"), "target": t, "tolerance": args.get("tolerance", 0.005)}
+        {"hand": args.get("hand", scene.task.hand if scene.task else "either"), "target": t, "tolerance": args.get("tolerance", _native.DEFAULT_TOLERANCE)}
         if t is not None
         else {"hand": scene.task.hand, "target": [float(v) for v in scene.task.target], "tolerance": float(scene.task.tolerance)}
     )
@@ -197,10 +197,7 @@ class Plan:
         """The whole-body motion sampled at ``fps``, with the skill list attached."""
         if not (fps > 0):
             raise InvalidArgumentError(f"fps: must be > 0, got {fps}")
-        skills = [
-            {"name": s["skill"], "start": s["start_time"], "duration": s["duration"], "mode_before": s["mode_before"], "mode_after": s["mode_after"]}
-            for s in self._data["skills"]
-        ]
+        skills = self.skills  # the same dicts as Plan.skills
         if self._result is not None:
             times, Q = self._result.trajectory(fps)
         else:
@@ -259,14 +256,14 @@ class Plan:
         _check_plan(p, data)
         return cls(data)
 
-    def show(self, **kwargs: Any):
-        """Opens the 3-D viewer on the plan (prints the URL); keyword arguments go to
-        :func:`multiskill.viewer.show`."""
+    def show(self, block: bool = False, port: Optional[int] = None, **kwargs: Any):
+        """Opens the 3-D viewer on the plan, with its RRT trees, prints the URL and returns the
+        running viewer (``.url``, ``.port``; ``.close()`` stops it). As viser does, it does not
+        block: ``block=True`` serves until Ctrl-C. ``port``: None takes a free one. Other
+        keyword arguments (``host``, ``title``) go to :func:`multiskill.viewer.show`."""
         from . import viewer
 
-        kwargs.setdefault("block", True)
-        block = kwargs.pop("block")
-        v = viewer.show(self.humanoid, self.scene, self.trajectory(), block=False, **kwargs)
+        v = viewer.show(self.humanoid, self.scene, self.trajectory(), block=False, port=port, **kwargs)
         edges = self.rrt_edges
         if len(edges) and hasattr(v, "add_tree"):
             nodes = edges.reshape(-1, 3)

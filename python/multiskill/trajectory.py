@@ -12,11 +12,19 @@ skills that made it.
     0.5
 
 A planner hands over ``times`` (T,) and configurations ``Q`` (T, nq), and optionally the
-skill sequence: a list of dicts ``{"name", "start", "duration", "mode_before",
-"mode_after"}`` (times in the trajectory's clock, seconds), which the viewer lists.
+skill sequence: a list of dicts with the keys of ``Plan.skills`` (``skill``, ``start_time``,
+``duration``, ``mode_before``, ``mode_after``, and from a plan ``param`` and ``length``;
+times in the trajectory's clock, seconds), which the viewer lists.
 
 Between samples the root position and the joints are interpolated linearly and the root
 orientation by slerp (:meth:`Trajectory.at`).
+
+Velocities ``v`` and accelerations ``a`` (T, dof), ``dof = 6 + joints``, follow Pinocchio's
+convention: the first six components are the root's twist in its own (local) frame, linear
+then angular, so that ``pinocchio.integrate(model, q[k], v[k] * dt)`` moves along the
+motion; then one per joint. They are central finite differences of the samples (the root
+through the SE(3) logarithm, as ``pinocchio.difference``), zero at the first and last
+sample, where planned motions start and end at rest.
 """
 
 from __future__ import annotations
@@ -29,17 +37,25 @@ import numpy as np
 
 from .errors import InvalidArgumentError
 
-__all__ = ["Trajectory", "ROOT_COLUMNS", "DEFAULT_FPS"]
+__all__ = ["Trajectory", "ROOT_COLUMNS", "ROOT_TWIST_NAMES", "DEFAULT_FPS"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: The CSV columns of the root pose, after ``time``: position, then the x, y, z, w quaternion.
 ROOT_COLUMNS = ("x", "y", "z", "qx", "qy", "qz", "qw")
 
+#: The root's part of a velocity or acceleration (Pinocchio's free-flyer order): the linear
+#: (x, y, z) then the angular (rx, ry, rz) components of its twist, in the root's own frame.
+ROOT_TWIST_NAMES = ("x", "y", "z", "rx", "ry", "rz")
+
 #: The frame rate exports use when they need uniform samples and none was chosen.
 DEFAULT_FPS = 30.0
 
 _MODE_LETTERS = frozenset("sfm")
+
+
+#: Keys older versions used in ``Trajectory(skills=...)``, read as today's (``Plan.skills``').
+_LEGACY_SKILL_KEYS = {"name": "skill", "start": "start_time"}
 
 
 def _check_skills(skills: Optional[Sequence[Mapping[str, Any]]]) -> tuple:
@@ -49,15 +65,24 @@ def _check_skills(skills: Optional[Sequence[Mapping[str, Any]]]) -> tuple:
     for i, s in enumerate(skills):
         if not isinstance(s, Mapping):
             raise InvalidArgumentError(f"skills[{i}]: expected a dict, got {type(s).__name__}")
-        for key in ("name", "start", "duration"):
-            if key not in s:
-                raise InvalidArgumentError(f"skills[{i}]: missing {key!r} (a skill has name, start, duration, mode_before, mode_after)")
         d = dict(s)
-        d["name"] = str(d["name"])
-        d["start"] = float(d["start"])
-        d["duration"] = float(d["duration"])
-        if not (math.isfinite(d["start"]) and math.isfinite(d["duration"]) and d["duration"] >= 0):
-            raise InvalidArgumentError(f"skills[{i}]: start and duration must be finite, duration >= 0")
+        for old, key in _LEGACY_SKILL_KEYS.items():
+            if old in d:
+                v = d.pop(old)
+                if key in d and d[key] != v:
+                    raise InvalidArgumentError(f"skills[{i}]: {old!r} ({v!r}) and {key!r} ({d[key]!r}) disagree; give {key!r} only")
+                d.setdefault(key, v)
+        for key in ("skill", "start_time", "duration"):
+            if key not in d:
+                raise InvalidArgumentError(f"skills[{i}]: missing {key!r} (a skill has skill, start_time, duration, mode_before, mode_after)")
+        d["skill"] = str(d["skill"])
+        try:
+            d["start_time"] = float(d["start_time"])
+            d["duration"] = float(d["duration"])
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(f"skills[{i}]: start_time and duration must be numbers (seconds)") from None
+        if not (math.isfinite(d["start_time"]) and math.isfinite(d["duration"]) and d["duration"] >= 0):
+            raise InvalidArgumentError(f"skills[{i}]: start_time and duration must be finite, duration >= 0")
         for key in ("mode_before", "mode_after"):
             m = d.get(key)
             if m is not None and (not isinstance(m, str) or len(m) != 4 or not set(m) <= _MODE_LETTERS):
@@ -87,13 +112,59 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise Hamilton product of (n, 4) quaternions in x, y, z, w order."""
+    av, aw = a[:, :3], a[:, 3:]
+    bv, bw = b[:, :3], b[:, 3:]
+    return np.hstack([aw * bv + bw * av + np.cross(av, bv), aw * bw - np.sum(av * bv, axis=1, keepdims=True)])
+
+
+def _rotate_inverse(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row-wise R(quat)ᵀ v for unit (n, 4) quaternions (x, y, z, w) and (n, 3) vectors."""
+    u, w = -quat[:, :3], quat[:, 3:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _difference(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Row-wise ``pinocchio.difference`` for a free-flyer root: (n, nq) pairs → (n, dof)
+    tangents at ``q0``. The root part is log6(M0⁻¹ M1), linear then angular; joints subtract."""
+    rel = _quat_mul(q0[:, 3:7] * np.array([-1.0, -1.0, -1.0, 1.0]), q1[:, 3:7])
+    rel = np.where(rel[:, 3:] < 0, -rel, rel)  # the short way round
+    s = np.linalg.norm(rel[:, :3], axis=1)
+    theta = 2.0 * np.arctan2(s, rel[:, 3])
+    # θ / s → 2 / w as s → 0 (and w → 1): no division by zero at rest.
+    k = np.where(s > 1e-12, theta / np.where(s > 1e-12, s, 1.0), 2.0 / np.maximum(rel[:, 3], 1e-300))
+    w = rel[:, :3] * k[:, None]
+    p = _rotate_inverse(q0[:, 3:7], q1[:, :3] - q0[:, :3])
+    # V(ω)⁻¹ p = p − ½ ω×p + c ω×(ω×p), c = (1 − θ sin θ / (2 (1 − cos θ))) / θ²; its series
+    # near 0, where the closed form loses its digits.
+    th2 = theta * theta
+    small = theta < 1e-3
+    safe = np.where(small, 1.0, theta)
+    c = np.where(small, 1.0 / 12.0 + th2 / 720.0, (1.0 - safe * np.sin(safe) / (2.0 * (1.0 - np.cos(safe)))) / (safe * safe))
+    wxp = np.cross(w, p)
+    lin = p - 0.5 * wxp + c[:, None] * np.cross(w, wxp)
+    return np.hstack([lin, w, q1[:, 7:] - q0[:, 7:]])
+
+
+def _central(fwd: np.ndarray, bwd: np.ndarray, h1: np.ndarray, h0: np.ndarray) -> np.ndarray:
+    """Second-order central difference on uneven steps: the derivative at a sample from the
+    displacement ``fwd`` to the next one (``h1`` s later) and ``bwd`` to the previous one
+    (``h0`` s earlier), both in the sample's tangent space."""
+    h0, h1 = h0[:, None], h1[:, None]
+    return (h0 * h0 * fwd - h1 * h1 * bwd) / (h0 * h1 * (h0 + h1))
+
+
 class Trajectory:
     """A motion of humanoid ``humanoid``: ``times`` (T,) strictly increasing seconds and
     configurations ``Q`` (T, nq), ``q = [x, y, z, qx, qy, qz, qw, joints...]``.
 
-    ``skills`` (optional): the skill sequence, a list of dicts with ``name``, ``start``,
-    ``duration`` (seconds, the trajectory's clock) and ``mode_before`` / ``mode_after``
-    (mode strings such as ``"ssff"``); extra keys are kept.
+    ``skills`` (optional): the skill sequence, a list of dicts with the keys of
+    ``Plan.skills``: ``skill`` (its name), ``start_time``, ``duration`` (seconds, the
+    trajectory's clock) and ``mode_before`` / ``mode_after`` (mode strings such as
+    ``"ssff"``); extra keys (``param``, ``length``) are kept. The keys of earlier versions,
+    ``name`` and ``start``, are read as ``skill`` and ``start_time``.
 
     Root quaternions are normalised on construction; ``times`` and ``Q`` are read-only.
     """
@@ -123,6 +194,8 @@ class Trajectory:
         self._t = t
         self._q = q
         self._skills = _check_skills(skills)
+        self._v: Optional[np.ndarray] = None
+        self._a: Optional[np.ndarray] = None
 
     # --- data ----------------------------------------------------------------------------
 
@@ -142,8 +215,41 @@ class Trajectory:
         return self._q
 
     @property
+    def v(self) -> np.ndarray:
+        """(T, dof) velocities, Pinocchio's convention: the root's twist in its own frame
+        (linear, angular: :data:`ROOT_TWIST_NAMES`), then the joints' rates. Central
+        differences of the samples (``pinocchio.difference`` on the root), zero at the first
+        and last sample (the motion starts and ends at rest). Read-only."""
+        if self._v is None:
+            self._v = self._derivative_of_q()
+        return self._v
+
+    @property
+    def a(self) -> np.ndarray:
+        """(T, dof) accelerations: the central differences of :attr:`v` (as Pinocchio's
+        ``a`` is the rate of its ``v``), zero at the first and last sample. Read-only."""
+        if self._a is None:
+            v, t = self.v, self._t
+            a = np.zeros_like(v)
+            if len(t) >= 3:
+                a[1:-1] = _central(v[2:] - v[1:-1], v[:-2] - v[1:-1], t[2:] - t[1:-1], t[1:-1] - t[:-2])
+            a.setflags(write=False)
+            self._a = a
+        return self._a
+
+    def _derivative_of_q(self) -> np.ndarray:
+        q, t = self._q, self._t
+        v = np.zeros((len(t), q.shape[1] - 1))
+        if len(t) >= 3:
+            mid = q[1:-1]
+            v[1:-1] = _central(_difference(mid, q[2:]), _difference(mid, q[:-2]), t[2:] - t[1:-1], t[1:-1] - t[:-2])
+        v.setflags(write=False)
+        return v
+
+    @property
     def skills(self) -> List[Dict[str, Any]]:
-        """The skill sequence (a copy): dicts with name, start, duration, mode_before, mode_after."""
+        """The skill sequence (a copy): dicts with skill, start_time, duration, mode_before,
+        mode_after (and what else was given: a plan's param and length), as ``Plan.skills``."""
         return [dict(s) for s in self._skills]
 
     @property
@@ -171,6 +277,12 @@ class Trajectory:
         """The CSV header: ``time``, the root columns ``x, y, z, qx, qy, qz, qw``, then one
         column per joint, named as in ``humanoid.joint_names``."""
         return ["time", *ROOT_COLUMNS, *self._h.joint_names]
+
+    @property
+    def velocity_names(self) -> List[str]:
+        """What each column of :attr:`v` and :attr:`a` is: :data:`ROOT_TWIST_NAMES`, then the
+        joint names."""
+        return [*ROOT_TWIST_NAMES, *self._h.joint_names]
 
     def is_uniform(self, rtol: float = 1e-9) -> bool:
         """Whether the samples are equally spaced in time."""
@@ -213,7 +325,7 @@ class Trajectory:
         started at or before ``t`` and has not ended), or None."""
         current = None
         for k, s in enumerate(self._skills):
-            if s["start"] <= t <= s["start"] + s["duration"] + 1e-12:
+            if s["start_time"] <= t <= s["start_time"] + s["duration"] + 1e-12:
                 current = k
         return current
 
@@ -223,12 +335,14 @@ class Trajectory:
 
     # --- exports -------------------------------------------------------------------------
 
-    def to_csv(self, path: PathLike) -> None:
+    def to_csv(self, path: PathLike, velocities: bool = False) -> None:
         """Writes the CSV file (:attr:`column_names` as header, one row per sample, every
-        number written so that it reads back exactly). See :mod:`multiskill.export.csv`."""
+        number written so that it reads back exactly); with ``velocities``, :attr:`v` and
+        :attr:`a` follow as columns ``v_<name>``, ``a_<name>`` (:attr:`velocity_names`). See
+        :mod:`multiskill.export.csv`."""
         from .export.csv import write_csv
 
-        write_csv(self, path)
+        write_csv(self, path, velocities=velocities)
 
     @classmethod
     def from_csv(cls, humanoid, path: PathLike, skills: Optional[Sequence[Mapping[str, Any]]] = None) -> "Trajectory":

@@ -9,6 +9,17 @@ its orientation as a unit quaternion, world frame (z up); then one column per jo
 as in ``Humanoid.joint_names``, radians (metres for prismatic joints). Numbers are written
 as Python's shortest round-trip form, so a file reads back to exactly the same floats.
 Reading accepts the columns in any order but requires every column exactly once.
+
+With ``velocities=True`` the velocities and accelerations (``Trajectory.v``, ``Trajectory.a``:
+Pinocchio's convention, ``dof = 6 + joints`` each) follow::
+
+    ...,v_x,v_y,v_z,v_rx,v_ry,v_rz,v_<joint 0>,...,a_x,a_y,a_z,a_rx,a_ry,a_rz,a_<joint 0>,...
+
+``v_x, v_y, v_z`` the root's linear velocity (m/s) and ``v_rx, v_ry, v_rz`` its angular
+velocity (rad/s), both in the root's own frame; ``v_<joint>`` the joint rates (rad/s, m/s);
+``a_*`` their rates (per second). Reading accepts these columns (all of either group, or
+none) and checks that they are numbers; the trajectory read back recomputes ``v`` and ``a``
+from its samples, so the values are not taken from the file.
 """
 
 from __future__ import annotations
@@ -23,7 +34,7 @@ import numpy as np
 
 from ..errors import FileError, ParseError
 
-__all__ = ["write_csv", "read_csv", "column_names"]
+__all__ = ["write_csv", "read_csv", "column_names", "velocity_column_names"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -35,10 +46,24 @@ def column_names(h) -> List[str]:
     return ["time", *ROOT_COLUMNS, *h.joint_names]
 
 
-def write_csv(traj, path: PathLike) -> None:
-    """Writes ``traj`` (a :class:`~multiskill.Trajectory`) to ``path``."""
+def velocity_column_names(h) -> Tuple[List[str], List[str]]:
+    """The velocity and the acceleration columns for humanoid ``h``: ``v_x ... v_rz``, then
+    ``v_<joint>``; the same with ``a_``."""
+    from ..trajectory import ROOT_TWIST_NAMES
+
+    names = [*ROOT_TWIST_NAMES, *h.joint_names]
+    return [f"v_{n}" for n in names], [f"a_{n}" for n in names]
+
+
+def write_csv(traj, path: PathLike, velocities: bool = False) -> None:
+    """Writes ``traj`` (a :class:`~multiskill.Trajectory`) to ``path``; with ``velocities``,
+    its ``v`` and ``a`` as further columns."""
     cols = column_names(traj.humanoid)
     data = np.column_stack([traj.times, traj.Q])
+    if velocities:
+        vc, ac = velocity_column_names(traj.humanoid)
+        cols = [*cols, *vc, *ac]
+        data = np.column_stack([data, traj.v, traj.a])
     with open(path, "w", newline="") as f:
         f.write(",".join(cols) + "\n")
         for row in data:
@@ -67,6 +92,15 @@ def read_csv(h, path: PathLike) -> Tuple[np.ndarray, np.ndarray]:
     dup = sorted({c for c in header if header.count(c) > 1})
     if dup:
         raise ParseError(f"{p}: header: column {dup[0]!r} appears more than once", path=p, field=f"header.{dup[0]}")
+    # Velocity and acceleration columns are optional, but a group comes whole.
+    n_base = len(expected)
+    for group in velocity_column_names(h):
+        present = [c for c in group if c in header]
+        if present:
+            lacking = [c for c in group if c not in header]
+            if lacking:
+                raise ParseError(f"{p}: header: has {present[0]!r} but not {lacking[0]!r} (the {group[0][0]}_ columns come all or none)", path=p, field=f"header.{lacking[0]}")
+            expected = [*expected, *group]
     missing = [c for c in expected if c not in header]
     unknown = [c for c in header if c not in expected]
     if missing or unknown:
@@ -101,4 +135,4 @@ def read_csv(h, path: PathLike) -> Tuple[np.ndarray, np.ndarray]:
     if len(bad):
         line = int(bad[0]) + 3
         raise ParseError(f"{p}: line {line}: time {data[bad[0] + 1, 0]!r} does not increase", path=p, field=f"line {line}.time")
-    return data[:, 0].copy(), data[:, 1:].copy()
+    return data[:, 0].copy(), data[:, 1:n_base].copy()

@@ -4,7 +4,8 @@ HTML replay.
     import multiskill as ms
     scene = ms.Scene.load("examples/table_reach.toml")
     h = scene.load_humanoid()
-    ms.viewer.show(h, scene)                         # prints the URL; Ctrl-C to stop
+    v = ms.viewer.show(h, scene)                     # a free port; prints the URL, returns
+    v.close()                                        # ... the running viewer: stop it
     ms.viewer.render_png("strip.png", h, scene, traj)  # a film strip (matplotlib)
     ms.viewer.write_html("replay.html", h, scene, traj)
 
@@ -14,7 +15,7 @@ multiskill[viewer]``: viser, matplotlib); the HTML page needs nothing.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional
 
 __all__ = ["show", "Viewer", "film_strip", "render_png", "write_html", "html_document"]
 
@@ -32,11 +33,13 @@ def _need(module: str):
         raise MissingPackageError(f"{package} is not installed: pip install 'multiskill[viewer]' (or pip install {package})", package=package) from e
 
 
-def show(h, scene=None, trajectory=None, *, host: str = "127.0.0.1", port: int = 8080, block: bool = True, title=None):
+def show(h, scene=None, trajectory=None, *, host: str = "127.0.0.1", port: Optional[int] = None, block: bool = False, title=None):
     """Serves the viewer (:class:`~multiskill.viewer.app.Viewer`) of humanoid ``h`` in
-    ``scene`` replaying ``trajectory`` (either may be None) and prints its URL. With
-    ``block=True`` waits until Ctrl-C, then stops the server; otherwise returns the running
-    viewer (call ``.close()`` when done)."""
+    ``scene`` replaying ``trajectory`` (either may be None), prints its URL and returns it:
+    call ``.close()`` (or ``.stop()``, as on a viser server) when done, or use it in a
+    ``with`` block. ``port``: None takes a free one (``.port`` and ``.url`` say which); a
+    number is tried first, then the ports above it, as viser does. ``block=True`` serves
+    until Ctrl-C, then stops the server (what ``multiskill view`` does)."""
     from .app import Viewer
 
     v = Viewer(h, scene, trajectory, host=host, port=port, title=title)

@@ -117,7 +117,7 @@ def key_times(traj, frames: Optional[int] = None) -> np.ndarray:
         return np.array([traj.start_time])
     sk = traj.skills
     if frames is None and sk:
-        ts = sorted({round(s["start"], 9) for s in sk} | {round(sk[-1]["start"] + sk[-1]["duration"], 9)})
+        ts = sorted({round(s["start_time"], 9) for s in sk} | {round(sk[-1]["start_time"] + sk[-1]["duration"], 9)})
         ts = [t for t in ts if traj.start_time - 1e-9 <= t <= traj.end_time + 1e-9]
         if len(ts) >= 2:
             if len(ts) > 8:

@@ -37,14 +37,17 @@ def _wxyz(R: np.ndarray) -> np.ndarray:
 class Viewer:
     """A viser server showing humanoid ``h`` in ``scene``, replaying ``trajectory``.
 
-    ``url`` is the address to open. Playback: :meth:`play`, :meth:`pause`, :meth:`set_time`
+    ``url`` is the address to open (``port``: None takes a free one). Playback: :meth:`play`, :meth:`pause`, :meth:`set_time`
     (the ``time`` slider follows). Planner hooks: :meth:`add_tree`, :meth:`add_attractors`.
     :meth:`close` stops the server (also on leaving a ``with`` block).
     """
 
-    def __init__(self, h, scene=None, trajectory=None, *, host: str = "127.0.0.1", port: int = 8080, title: Optional[str] = None) -> None:
+    def __init__(self, h, scene=None, trajectory=None, *, host: str = "127.0.0.1", port: Optional[int] = None, title: Optional[str] = None) -> None:
+        from ..errors import InvalidArgumentError
         from . import _need
 
+        if port is not None and (isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535):
+            raise InvalidArgumentError(f"port: expected None (a free port) or an integer in [0, 65535], got {port!r}")
         viser = _need("viser")
         self.h = h
         self._m = prepare(h, scene, trajectory, segments=16)
@@ -54,7 +57,8 @@ class Viewer:
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._playing = False
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        # Port 0: the system assigns a free one, so two viewers (or a busy 8080) never clash.
+        self.server = viser.ViserServer(host=host, port=0 if port is None else port, verbose=False)
         s = self.server
         s.gui.configure_theme(control_width="medium", show_logo=False)
         sc = s.scene
@@ -198,9 +202,18 @@ class Viewer:
             self.close()
 
     def close(self) -> None:
+        """Stops the server (once; later calls do nothing)."""
         if not self._closed.is_set():
             self._closed.set()
             self.server.stop()
+
+    #: viser's name for it.
+    stop = close
+
+    @property
+    def closed(self) -> bool:
+        """Whether the server has been stopped."""
+        return self._closed.is_set()
 
     def __enter__(self) -> "Viewer":
         return self
@@ -266,6 +279,6 @@ class Viewer:
             modes = ""
             if s.get("mode_before") or s.get("mode_after"):
                 modes = f" `{s.get('mode_before') or '?'}` → `{s.get('mode_after') or '?'}`"
-            text = f"{s['name']} ({s['start']:.2f}–{s['start'] + s['duration']:.2f} s){modes}"
+            text = f"{s['skill']} ({s['start_time']:.2f}–{s['start_time'] + s['duration']:.2f} s){modes}"
             lines.append(f"- **▶ {text}**" if i == current else f"- {text}")
         return "\n".join(lines)

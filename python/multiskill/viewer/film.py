@@ -118,7 +118,7 @@ def film_strip(
         label = f"t = {t:.2f} s"
         k = traj.skill_at(t)
         if k is not None:
-            label += f"  {traj.skills[k]['name']}"
+            label += f"  {traj.skills[k]['skill']}"
         label += f"  {h.mode(q)}"
         ax.set_title(label, fontsize=9, y=0.97)
     fig.subplots_adjust(left=0, right=1, bottom=0, top=0.96 if title is None else 0.9, wspace=0)

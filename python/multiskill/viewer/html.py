@@ -94,7 +94,7 @@ def html_document(h, scene=None, trajectory=None, *, fps: float = 30.0, title: O
         "com": _r(m.com, 4),
         "support": [_r(p.ravel(), 4) for p in m.support],
         "modes": m.modes,
-        "skills": [{"name": s["name"], "start": s["start"], "duration": s["duration"], "mode_before": s.get("mode_before"), "mode_after": s.get("mode_after")} for s in m.skills],
+        "skills": [{"skill": s["skill"], "start_time": s["start_time"], "duration": s["duration"], "mode_before": s.get("mode_before"), "mode_after": s.get("mode_after")} for s in m.skills],
         "traces": {f: _r(p, 4) for f, p in m.ee_paths.items()},
         "bounds": _r(m.bounds(), 3),
     }
@@ -156,7 +156,7 @@ const nb = D.bodies.length, nf = D.times.length;
 slider.max = String(nf - 1);
 document.getElementById("title").textContent = D.title;
 const skillList = document.getElementById("skills");
-D.skills.forEach(s => { const li = document.createElement("li"); li.textContent = s.name + "  " + (s.mode_before || "") + (s.mode_after ? " \u2192 " + s.mode_after : ""); skillList.appendChild(li); });
+D.skills.forEach(s => { const li = document.createElement("li"); li.textContent = s.skill + "  " + (s.mode_before || "") + (s.mode_after ? " \u2192 " + s.mode_after : ""); skillList.appendChild(li); });
 if (!D.skills.length) { const li = document.createElement("li"); li.textContent = "(none)"; li.style.color = "#888"; skillList.appendChild(li); }
 
 const b = D.bounds, centre = [0, 1, 2].map(i => 0.5 * (b[0][i] + b[1][i]));
@@ -260,7 +260,7 @@ function draw() {
   const t = D.times[f];
   document.getElementById("tlabel").textContent = t.toFixed(2);
   document.getElementById("mode").textContent = D.modes[f];
-  [...skillList.children].forEach((li, i) => { const s = D.skills[i]; li.className = s && t >= s.start && t <= s.start + s.duration + 1e-9 ? "current" : ""; });
+  [...skillList.children].forEach((li, i) => { const s = D.skills[i]; li.className = s && t >= s.start_time && t <= s.start_time + s.duration + 1e-9 ? "current" : ""; });
   document.body.dataset.frame = String(f);
 }
 function setFrame(f) { frame = Math.max(0, Math.min(nf - 1, f | 0)); slider.value = String(frame); draw(); }
