@@ -322,10 +322,11 @@ class Trajectory:
 
     def skill_at(self, t: float) -> Optional[int]:
         """The index into :attr:`skills` of the skill running at time ``t`` (the last one that
-        started at or before ``t`` and has not ended), or None."""
+        started at or before ``t`` and has not ended), or None. Times within 1e-9 s of a
+        boundary count as on it (key times are rounded), so the skill starting there wins."""
         current = None
         for k, s in enumerate(self._skills):
-            if s["start_time"] <= t <= s["start_time"] + s["duration"] + 1e-12:
+            if s["start_time"] - 1e-9 <= t <= s["start_time"] + s["duration"] + 1e-9:
                 current = k
         return current
 

@@ -217,6 +217,22 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// Users read these: names and values with units, never the enum's Debug form (which
+    /// `IkFailure`'s Display once printed: `Swing { ball: .., swing_x: .. }`).
+    #[test]
+    fn violations_read_as_sentences() {
+        let h = Humanoid::builtin("hoap3").unwrap();
+        let swing = LimitViolation::Swing { ball: "right_shoulder".into(), swing_x: 0.6, swing_y: 0.8, excess: 0.21 };
+        assert_eq!(swing.to_string(), "ball joint \"right_shoulder\": swing 57.30° is beyond its cone (52.09° in that direction)");
+        let hinge = LimitViolation::Hinge { joint: 3, value: 2.0, lower: -1.0, upper: 1.0 };
+        let named = hinge.describe(&h);
+        assert!(named.starts_with(&format!("joint \"{}\" is at 114.59°", h.joints[3].name)) && named.ends_with("by 57.30°"), "{named}");
+        let ik = crate::ik::IkFailure::Limit(swing.clone());
+        for text in [ik.to_string(), ik.describe(&h), hinge.to_string()] {
+            assert!(!text.contains('{') && !text.contains("..") && !text.contains("Swing") && !text.contains("Hinge"), "{text}");
+        }
+    }
+
     /// The fast path never accepts what the angle computation rejects.
     #[test]
     fn fast_path_agrees_with_the_angles() {

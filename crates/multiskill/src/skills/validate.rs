@@ -49,6 +49,7 @@ impl MotionFailure {
     /// The sentence users read: `Display` with joints named.
     pub fn describe(&self, h: &crate::model::Humanoid) -> String {
         match self {
+            MotionFailure::Skill { failure: failure @ SkillFailure::Ik { .. }, .. } => failure.describe(h),
             MotionFailure::Skill { s, failure } => format!("at s = {s:.4}: {}", failure.describe(h)),
             MotionFailure::Discontinuous { s, joint, jump } => format!(
                 "discontinuous at s = {s:.4}: joint \"{}\" jumps by {:.2}° (an IK branch switch)",
@@ -64,6 +65,8 @@ impl std::fmt::Display for MotionFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             MotionFailure::Invalid { s, reason } => write!(f, "invalid at s = {s:.4}: {reason}"),
+            // An IK failure says where already.
+            MotionFailure::Skill { failure: failure @ SkillFailure::Ik { .. }, .. } => write!(f, "{failure}"),
             MotionFailure::Skill { s, failure } => write!(f, "at s = {s:.4}: {failure}"),
             MotionFailure::Discontinuous { s, joint, jump } => {
                 write!(f, "discontinuous at s = {s:.4}: joint {joint} jumps by {jump:.3} rad")
