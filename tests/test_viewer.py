@@ -223,9 +223,9 @@ def test_viewer_api_without_a_browser(table_scene):
 
 @pytest.fixture()
 def viewer_process(reach_csv, table_scene_path):
-    """``multiskill view`` on a free port in a subprocess; yields the URL it prints."""
+    """``multiskill view`` in a subprocess (a free port by default); yields the URL it prints."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "multiskill", "view", str(reach_csv), "--scene", str(table_scene_path), "--port", "0"],
+        [sys.executable, "-m", "multiskill", "view", str(reach_csv), "--scene", str(table_scene_path)],  # the default port: a free one
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
