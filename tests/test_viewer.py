@@ -181,7 +181,7 @@ def test_html_is_self_contained_and_replays(table_scene, tmp_path):
     ms.viewer.write_html(page, tr.humanoid, table_scene, tr)
     text = page.read_text()
     assert_self_contained(text)
-    assert '"name":"reach"' in text
+    assert '"skill":"reach"' in text
     start = chromium_screenshot(page.as_uri() + "#t=0", tmp_path / "start.png", tmp_path / "profile1")
     end = chromium_screenshot(page.as_uri() + "#t=2", tmp_path / "end.png", tmp_path / "profile2")
     assert start.shape == (700, 1000, 3)
