@@ -122,7 +122,7 @@ fn read_target(obj: &Bound<'_, PyAny>, arg: &str, aim: bool) -> PyResult<IkTarge
 
 fn target_from_values(py: Python<'_>, v: &[f64], shape: &[usize], arg: &str, aim: bool) -> PyResult<IkTarget> {
     if !(shape == [4, 4] || shape == [3]) {
-        return Err(invalid_argument(py, format!("{arg}: expected a (4, 4) pose or a (3,) position, got shape {}", crate::arrays::shape_str(&shape))));
+        return Err(invalid_argument(py, format!("{arg}: expected a (4, 4) pose or a (3,) position, got shape {}", crate::arrays::shape_str(shape))));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err(invalid_argument(py, format!("{arg}: values must be finite")));
