@@ -57,7 +57,7 @@ def reach_motion(scene: ms.Scene, n: int = 31, duration: float = 2.0) -> ms.Traj
     assert r.q_full is not None
     times = np.linspace(0.0, duration, n)
     two = ms.Trajectory(h, [0.0, duration], [q0, r.q_full])
-    skills = [{"name": "reach", "start": 0.0, "duration": duration, "mode_before": "ssff", "mode_after": "ssff"}]
+    skills = [{"skill": "reach", "start_time": 0.0, "duration": duration, "mode_before": "ssff", "mode_after": "ssff"}]
     return ms.Trajectory(h, times, two.at(times), skills=skills)
 
 
@@ -133,7 +133,7 @@ def test_film_strip_keys_on_skills(table_scene):
         tr.humanoid,
         tr.times,
         tr.Q,
-        skills=[{"name": "a", "start": 0.0, "duration": 0.5}, {"name": "b", "start": 0.5, "duration": 1.5}],
+        skills=[{"skill": "a", "start_time": 0.0, "duration": 0.5}, {"skill": "b", "start_time": 0.5, "duration": 1.5}],
     )
     assert np.allclose(key_times(two), [0.0, 0.5, 2.0])
     assert np.allclose(key_times(tr, frames=3), [0.0, 1.0, 2.0])
@@ -181,7 +181,7 @@ def test_html_is_self_contained_and_replays(table_scene, tmp_path):
     ms.viewer.write_html(page, tr.humanoid, table_scene, tr)
     text = page.read_text()
     assert_self_contained(text)
-    assert '"name":"reach"' in text
+    assert '"skill":"reach"' in text
     start = chromium_screenshot(page.as_uri() + "#t=0", tmp_path / "start.png", tmp_path / "profile1")
     end = chromium_screenshot(page.as_uri() + "#t=2", tmp_path / "end.png", tmp_path / "profile2")
     assert start.shape == (700, 1000, 3)
@@ -223,9 +223,9 @@ def test_viewer_api_without_a_browser(table_scene):
 
 @pytest.fixture()
 def viewer_process(reach_csv, table_scene_path):
-    """``multiskill view`` on a free port in a subprocess; yields the URL it prints."""
+    """``multiskill view`` in a subprocess (a free port by default); yields the URL it prints."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "multiskill", "view", str(reach_csv), "--scene", str(table_scene_path), "--port", "0"],
+        [sys.executable, "-m", "multiskill", "view", str(reach_csv), "--scene", str(table_scene_path)],  # the default port: a free one
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,

@@ -9,7 +9,9 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: The hand-target tolerance of a task that gives none (scenes, ms.Task, ms.plan), metres.
 DEFAULT_TOLERANCE: float
+#: The hand-orientation tolerance of a task that gives none, degrees.
 DEFAULT_ANGULAR_TOLERANCE_DEG: float
 STATUS_CODES: List[str]
 

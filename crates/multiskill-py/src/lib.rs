@@ -39,6 +39,7 @@ mod _native {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        // Scenes and ms.Task default to the same tolerances (metres, degrees).
         m.add("DEFAULT_TOLERANCE", multiskill::scene::DEFAULT_TOLERANCE)?;
         m.add("DEFAULT_ANGULAR_TOLERANCE_DEG", multiskill::scene::DEFAULT_ANGULAR_TOLERANCE.to_degrees())?;
         m.add("STATUS_CODES", multiskill::planner::Status::CODES.to_vec())?;

@@ -416,7 +416,7 @@ impl PyPlanResult {
             }
             let res = Resolution { max_travel: resolution_m, max_joint: resolution_deg.to_radians() };
             let mut checker = Checker::new(&h.inner, &scene.inner);
-            Ok(self.inner.recheck(&mut checker, &res).err().map(|f| f.to_string()))
+            Ok(self.inner.recheck(&mut checker, &res).err().map(|f| format!("skill {} ({}): {}", f.index, f.skill, f.why.describe(&h.inner))))
         })
     }
 }
