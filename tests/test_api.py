@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 from pathlib import Path
@@ -788,3 +789,53 @@ def test_a_rust_panic_becomes_internal_error():
         _native._panic_for_tests("again")
     except Exception as e:
         assert isinstance(e, ms.MultiskillError)
+
+
+# --- plans that are not solved (issue 13, item 10.1: saving one failed) ------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, status",
+    [
+        (dict(max_expansions=1), "expansion_limit"),
+        (dict(task=dict(hand="right", target=[30.0, 0.0, 1.0]), mobility=False), "target_never_in_range"),
+    ],
+    ids=["expansion_limit", "out_of_reach"],
+)
+def test_unsolved_plan_saves_and_loads_status_and_stats_without_trajectory(tmp_path, human, reach_scene, kwargs, status):
+    p = ms.plan(human, reach_scene, seed=0, **kwargs)
+    assert p.status == status and not p.solved
+    with pytest.raises(ms.InvalidArgumentError, match=rf"^trajectory: the plan is not solved \(status '{status}'\)"):
+        p.trajectory()
+    assert p.recheck() is None
+    path = tmp_path / "unsolved.json"
+    p.save(path)
+    d = json.loads(path.read_text())
+    assert "trajectory" not in d
+    assert d["status"] == status and d["stats"] == p.stats and d["skills"] == []
+    q = ms.Plan.load(path)
+    assert q.status == status and not q.solved
+    assert q.stats == p.stats and q.settings == p.settings and q.skills == []
+    assert np.allclose(d["start"], reach_scene.start(human))
+    with pytest.raises(ms.InvalidArgumentError, match="not solved"):
+        q.trajectory()
+
+
+def test_plan_file_trajectory_present_exactly_when_solved(tmp_path, human, reach_scene):
+    p = ms.plan(human, reach_scene, seed=0)
+    assert p.solved
+    path = tmp_path / "solved.json"
+    p.save(path, fps=30.0)
+    d = json.loads(path.read_text())
+    loaded = ms.Plan.load(path)
+    assert np.allclose(loaded.trajectory(30.0).Q, p.trajectory(30.0).Q)
+    # A solved plan without its trajectory, and an unsolved one with one, are named.
+    bad = dict(d)
+    del bad["trajectory"]
+    (tmp_path / "a.json").write_text(json.dumps(bad))
+    with pytest.raises(ms.ParseError, match=r"a\.json: trajectory: missing \(a solved plan has one\)"):
+        ms.Plan.load(tmp_path / "a.json")
+    bad = dict(d, status="timed_out")
+    (tmp_path / "b.json").write_text(json.dumps(bad))
+    with pytest.raises(ms.ParseError, match=r"b\.json: trajectory: present, but the plan is not solved \(status 'timed_out'\)"):
+        ms.Plan.load(tmp_path / "b.json")

@@ -177,3 +177,36 @@ def test_console_script(reach_scene_path):
     p = subprocess.run([exe, "check", str(reach_scene_path), "--json"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["start"]["valid"] is True
+
+
+@pytest.mark.parametrize(
+    "extra, status",
+    [(["--set", "max_expansions=1"], "expansion_limit"), (["--time-limit", "0.001"], "timed_out")],
+    ids=["expansion_limit", "time_limit"],
+)
+def test_plan_unsolved_writes_status_and_stats(tmp_path, extra, status):
+    """issue 13, item 10.1: `plan --out` of an unsolved plan exited 2 (`times: must be
+    strictly increasing`); it writes the status and statistics, no trajectory, and exits 1."""
+    out = tmp_path / "plan.json"
+    p = run("plan", REPO / "examples" / "table_reach.toml", "--out", out, "--json", *extra)
+    assert p.returncode == 1, (p.stdout, p.stderr)
+    assert p.stderr == ""
+    d = json.loads(out.read_text())
+    assert d["status"] == status and "trajectory" not in d and d["skills"] == []
+    assert json.loads(p.stdout)["stats"] == d["stats"]
+    plan = ms.Plan.load(out)
+    assert plan.status == status and plan.stats == d["stats"]
+    with pytest.raises(ms.InvalidArgumentError, match="not solved"):
+        plan.trajectory()
+
+
+def test_plan_solved_writes_trajectory(tmp_path):
+    out = tmp_path / "plan.json"
+    p = run("plan", REPO / "examples" / "table_reach.toml", "--out", out, "--fps", "30")
+    assert p.returncode == 0, (p.stdout, p.stderr)
+    assert f"wrote    {out}" in p.stdout
+    plan = ms.Plan.load(out)
+    assert plan.solved
+    tr = json.loads(out.read_text())["trajectory"]
+    assert tr["fps"] == 30 and len(tr["times"]) == len(tr["q"]) >= 2
+    assert plan.trajectory(30.0).Q.shape == (len(tr["times"]), plan.humanoid.nq)

@@ -194,7 +194,11 @@ class Plan:
         return self._scene
 
     def trajectory(self, fps: float = 60.0) -> Trajectory:
-        """The whole-body motion sampled at ``fps``, with the skill list attached."""
+        """The whole-body motion sampled at ``fps``, with the skill list attached. Only a
+        solved plan has one: for any other status this raises :class:`InvalidArgumentError`
+        (the status and ``stats`` say what happened)."""
+        if not self.solved:
+            raise InvalidArgumentError(f"trajectory: the plan is not solved (status {self.status!r}): it has no trajectory")
         if not (fps > 0):
             raise InvalidArgumentError(f"fps: must be > 0, got {fps}")
         skills = [
@@ -204,9 +208,7 @@ class Plan:
         if self._result is not None:
             times, Q = self._result.trajectory(fps)
         else:
-            tr = self._data.get("trajectory")
-            if tr is None:
-                raise InvalidArgumentError("this plan file holds no trajectory")
+            tr = self._data["trajectory"]  # a loaded solved plan has one (_check_plan)
             stored = Trajectory(self.humanoid, tr["times"], tr["q"], skills=skills)
             return stored if abs(float(tr["fps"]) - fps) < 1e-12 else stored.sample(fps)
         if len(times) < 2:  # a zero-length plan: hold the start for one frame
@@ -216,7 +218,10 @@ class Plan:
 
     def recheck(self, resolution_m: float = 0.005, resolution_deg: float = 0.5) -> Optional[str]:
         """Re-validates the planned motions (live plans) or the stored trajectory's samples
-        (loaded plans): None if valid, else the first failure."""
+        (loaded plans): None if valid, else the first failure (None for an unsolved plan:
+        no motion to check)."""
+        if not self.solved:
+            return None
         if self._result is not None:
             return self._result.recheck(self.humanoid, self.scene, resolution_m, resolution_deg)
         traj = self.trajectory()
@@ -229,11 +234,12 @@ class Plan:
     # --- files ------------------------------------------------------------------------------
 
     def to_dict(self, fps: float = 60.0) -> Dict[str, Any]:
+        """The plan file's contents; a trajectory (at ``fps``) only when the plan is solved."""
         d = dict(self._data)
-        if self.solved or self._result is not None:
-            traj = self.trajectory(fps) if (self._result is not None or "trajectory" in d) else None
-            if traj is not None:
-                d["trajectory"] = {"fps": fps, "times": traj.times.tolist(), "q": traj.Q.tolist()}
+        d.pop("trajectory", None)
+        if self.solved:
+            traj = self.trajectory(fps)
+            d["trajectory"] = {"fps": fps, "times": traj.times.tolist(), "q": traj.Q.tolist()}
         return d
 
     def save(self, path: PathLike, fps: float = 60.0) -> None:
@@ -260,13 +266,13 @@ class Plan:
         return cls(data)
 
     def show(self, **kwargs: Any):
-        """Opens the 3-D viewer on the plan (prints the URL); keyword arguments go to
-        :func:`multiskill.viewer.show`."""
+        """Opens the 3-D viewer on the plan (prints the URL; an unsolved plan shows the scene
+        and no motion); keyword arguments go to :func:`multiskill.viewer.show`."""
         from . import viewer
 
         kwargs.setdefault("block", True)
         block = kwargs.pop("block")
-        v = viewer.show(self.humanoid, self.scene, self.trajectory(), block=False, **kwargs)
+        v = viewer.show(self.humanoid, self.scene, self.trajectory() if self.solved else None, block=False, **kwargs)
         edges = self.rrt_edges
         if len(edges) and hasattr(v, "add_tree"):
             nodes = edges.reshape(-1, 3)
@@ -306,6 +312,11 @@ def _check_plan(path: Path, d: Any) -> None:
             if not isinstance(s, dict) or k not in s:
                 raise _parse_error(path, f"skills[{i}].{k}", "missing")
     tr = d.get("trajectory")
+    # The trajectory is there exactly when the plan is solved (docs/plan-format.md).
+    if d["status"] == "solved" and tr is None:
+        raise _parse_error(path, "trajectory", "missing (a solved plan has one)")
+    if d["status"] != "solved" and tr is not None:
+        raise _parse_error(path, "trajectory", f"present, but the plan is not solved (status {d['status']!r})")
     if tr is not None:
         if not isinstance(tr, dict) or not {"fps", "times", "q"} <= set(tr):
             raise _parse_error(path, "trajectory", "needs fps, times and q")
