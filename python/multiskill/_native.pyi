@@ -88,6 +88,10 @@ class Humanoid:
         "capsule", ...}), placement (4, 4) T_body_shape, bound_center (3,), bound_radius."""
     def self_collision_pairs(self) -> List[Tuple[int, int]]:
         """(i, j) indices into collision_shapes(), i < j, checked for self-collision."""
+    @property
+    def skipped_self_pairs(self) -> List[Dict[str, Any]]:
+        """Link pairs never checked for self-collision: links (a, b), reason ("adjacent" or
+        "allowed": the limb map's collision.allow), overlapping (at the standing pose)."""
 
 class CheckResult:
     """Validity of one configuration; truthy when valid."""

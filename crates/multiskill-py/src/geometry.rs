@@ -1,4 +1,5 @@
-//! `Humanoid.collision_shapes()` and `Humanoid.self_collision_pairs()`: the body's collision
+//! `Humanoid.collision_shapes()`, `Humanoid.self_collision_pairs()` and
+//! `Humanoid.skipped_self_pairs`: the body's collision
 //! model as plain Python data (for the benchmark against coal, and for viewers), and
 //! `_build_profile()`, which says whether the extension was built with debug assertions.
 //!
@@ -123,6 +124,26 @@ impl PyHumanoid {
     /// touching at the standing pose left out).
     fn self_collision_pairs(&self) -> Vec<(usize, usize)> {
         self.inner.self_collision_pairs.clone()
+    }
+
+    /// The link pairs never checked for self-collision (what an SRDF's
+    /// ``disable_collisions`` lists), one dict each: ``links`` (two URDF link names),
+    /// ``reason`` (``"adjacent"``: the bodies meet at a joint; ``"allowed"``: declared in the
+    /// limb map's ``collision.allow``) and ``overlapping`` (whether the pair overlaps at the
+    /// standing pose). Pairs on one rigid body are not listed.
+    #[getter]
+    fn skipped_self_pairs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let h = &*self.inner;
+        h.skipped_self_pairs
+            .iter()
+            .map(|s| {
+                let d = PyDict::new(py);
+                d.set_item("links", (&h.frames[s.link_a].name, &h.frames[s.link_b].name))?;
+                d.set_item("reason", s.reason.as_str())?;
+                d.set_item("overlapping", s.overlapping)?;
+                Ok(d)
+            })
+            .collect()
     }
 }
 

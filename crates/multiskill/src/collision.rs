@@ -10,7 +10,7 @@
 use parry3d_f64::query;
 
 use crate::math::{DVec3, Pose};
-use crate::model::{Humanoid, ShapeKind};
+use crate::model::{Humanoid, ShapeKind, SkipReason, SkippedPair};
 use crate::scene::{Obstacle, Scene};
 
 /// Below this squared length a segment is treated as a point.
@@ -226,16 +226,31 @@ pub fn shape_distance(h: &Humanoid, ws: &Workspace, i: usize, j: usize) -> f64 {
     }
 }
 
+/// A model's self-collision pair list and what was left out of it.
+#[derive(Debug, Clone, Default)]
+pub struct PairList {
+    /// Shape index pairs to check, `a < b`.
+    pub pairs: Vec<(usize, usize)>,
+    /// Link pairs on different bodies never checked, with the rule that skipped them.
+    pub skipped: Vec<SkippedPair>,
+    /// Link pairs (frame indices, `a < b`) that overlap at the standing configuration and
+    /// that the limb map declares neither in `collision.allow` nor in `collision.check`:
+    /// the loader refuses them (skipping would hide real collisions, checking would make
+    /// the standing pose invalid, and the limb map cannot say which is meant).
+    pub undeclared_overlaps: Vec<(usize, usize)>,
+}
+
 /// The self-collision pair list of a model (pairs of indices into `h.shapes`, `a < b`),
 /// as an SRDF would hold it. All pairs of shapes on different bodies, except:
 /// - pairs on adjacent bodies: a body and its nearest ancestor that carries geometry (a
 ///   ball joint's intermediate bodies have none, so the upper arm is adjacent to the chest);
-/// - pairs of links listed in the limb map's `collision.allow`;
-/// - pairs already touching at the standing configuration (SRDF's "default" disable).
+/// - pairs of links listed in the limb map's `collision.allow`.
 ///
 /// Pairs of links listed in `collision.check` are put back whatever the rules say (unless
-/// both shapes are on the same rigid body, where nothing can change).
-pub fn self_collision_pairs(h: &Humanoid) -> Vec<(usize, usize)> {
+/// both shapes are on the same rigid body, where nothing can change). Any other pair that
+/// overlaps at the standing configuration is reported in `undeclared_overlaps` (and left
+/// in `pairs`).
+pub fn self_collision_pairs(h: &Humanoid) -> PairList {
     let n = h.shapes.len();
     let has_geometry: Vec<bool> = (0..h.bodies.len()).map(|b| h.shapes.iter().any(|s| s.body == b)).collect();
     let geometric_parent = |b: usize| -> Option<usize> {
@@ -259,7 +274,7 @@ pub fn self_collision_pairs(h: &Humanoid) -> Vec<(usize, usize)> {
     if standing_ok {
         ws.update(h, &h.standing);
     }
-    let mut pairs = Vec::new();
+    let mut out = PairList::default();
     for i in 0..n {
         for j in i + 1..n {
             let (si, sj) = (&h.shapes[i], &h.shapes[j]);
@@ -267,16 +282,30 @@ pub fn self_collision_pairs(h: &Humanoid) -> Vec<(usize, usize)> {
                 continue;
             }
             let lp = link_pair(i, j);
+            let overlapping = standing_ok && shapes_intersect(h, &ws, i, j);
             let forced = h.collision_check.contains(&lp);
-            let excluded = adjacent(si.body, sj.body)
-                || h.collision_allow.contains(&lp)
-                || (standing_ok && shapes_intersect(h, &ws, i, j));
-            if forced || !excluded {
-                pairs.push((i, j));
+            let skip = if adjacent(si.body, sj.body) {
+                Some(SkipReason::Adjacent)
+            } else if h.collision_allow.contains(&lp) {
+                Some(SkipReason::Allowed)
+            } else {
+                None
+            };
+            match skip {
+                Some(reason) if !forced => match out.skipped.iter_mut().find(|s| (s.link_a, s.link_b) == lp) {
+                    Some(s) => s.overlapping |= overlapping,
+                    None => out.skipped.push(SkippedPair { link_a: lp.0, link_b: lp.1, reason, overlapping }),
+                },
+                _ => {
+                    if overlapping && !forced && !out.undeclared_overlaps.contains(&lp) {
+                        out.undeclared_overlaps.push(lp);
+                    }
+                    out.pairs.push((i, j));
+                }
             }
         }
     }
-    pairs
+    out
 }
 
 /// The first colliding pair of the model's self-collision list, given placed shapes.

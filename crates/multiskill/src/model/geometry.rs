@@ -77,12 +77,85 @@ fn local_box(shape: &SharedShape) -> (DVec3, DVec3) {
     (0.5 * (b.mins + b.maxs), 0.5 * (b.maxs - b.mins))
 }
 
+/// A `[[collision.merge]]` entry, resolved: frame indices of the `into` link and of the
+/// links whose geometry joins it.
+pub(super) struct Merge {
+    pub into: usize,
+    pub links: Vec<usize>,
+}
+
+/// Reads each mesh file once.
+struct MeshCache<'a> {
+    urdf_path: &'a Path,
+    points: HashMap<PathBuf, Vec<DVec3>>,
+}
+
+impl MeshCache<'_> {
+    fn get(&mut self, filename: &str, field: &str) -> Result<(PathBuf, &[DVec3])> {
+        let file = resolve_mesh_path(filename, self.urdf_path).ok_or_else(|| {
+            Error::parse(self.urdf_path, format!("{field}.geometry.mesh.filename"), format!("cannot find mesh \"{filename}\""))
+        })?;
+        if !self.points.contains_key(&file) {
+            let pts = read_mesh_points(&file)?;
+            self.points.insert(file.clone(), pts);
+        }
+        let pts = &self.points[&file];
+        Ok((file, pts))
+    }
+}
+
+/// Sides of the prism that stands in for a cylinder in a merged hull.
+const CYLINDER_SIDES: usize = 16;
+
+/// Points, in the link frame, whose convex hull contains a URDF collision element (for
+/// merged hulls). Boxes and meshes are exact; a cylinder becomes the prism circumscribing
+/// it. Spheres and capsules have no finite point set that is tight: refused.
+fn element_points(col: &super::urdf::UrdfCollision, field: &str, meshes: &mut MeshCache, limbs_path: &Path, merge_field: &str) -> Result<Vec<DVec3>> {
+    let local: Vec<DVec3> = match &col.geometry {
+        UrdfGeometry::Box { size } => {
+            let h = *size * 0.5;
+            (0..8).map(|k| DVec3::new(if k & 1 == 0 { -h.x } else { h.x }, if k & 2 == 0 { -h.y } else { h.y }, if k & 4 == 0 { -h.z } else { h.z })).collect()
+        }
+        UrdfGeometry::Cylinder { radius, length } => {
+            // Vertices at r / cos(π/n): the polygon's edges touch the circle, so it contains it.
+            let r = radius / (std::f64::consts::PI / CYLINDER_SIDES as f64).cos();
+            (0..2 * CYLINDER_SIDES)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * (k % CYLINDER_SIDES) as f64 / CYLINDER_SIDES as f64;
+                    let z = if k < CYLINDER_SIDES { -0.5 * length } else { 0.5 * length };
+                    DVec3::new(r * a.cos(), r * a.sin(), z)
+                })
+                .collect()
+        }
+        UrdfGeometry::Mesh { filename, scale } => meshes.get(filename, field)?.1.iter().map(|p| *p * *scale).collect(),
+        UrdfGeometry::Sphere { .. } | UrdfGeometry::Capsule { .. } => {
+            return Err(Error::parse(
+                limbs_path,
+                merge_field.to_string(),
+                format!("{field} is a sphere or capsule: only meshes, boxes and cylinders can be merged into a hull"),
+            ))
+        }
+    };
+    Ok(local.into_iter().map(|p| col.origin.transform_point(p)).collect())
+}
+
+fn convex_shape(link: usize, body: usize, placement: Pose, shape: SharedShape, origin: String) -> LinkShape {
+    let (bound_center, bound_radius) = bounding_sphere(&shape, &placement);
+    let (box_center, box_half) = local_box(&shape);
+    LinkShape { link, body, placement, kind: ShapeKind::Convex, shape, bound_center, bound_radius, box_center, box_half, origin }
+}
+
+/// The body's collision shapes. `standing` holds the body poses at the standing
+/// configuration, which places merged links relative to the link they merge into.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn build_shapes(
     robot: &UrdfRobot,
     capsules: &[CapsuleEntry],
     ignore: &[usize],
+    merges: &[Merge],
     frames: &[Frame],
     frame_index: &HashMap<String, usize>,
+    standing: &[Pose],
     urdf_path: &Path,
     limbs_path: &Path,
 ) -> Result<Vec<LinkShape>> {
@@ -95,6 +168,9 @@ pub(super) fn build_shapes(
             .copied()
             .filter(|&i| i < robot.links.len())
             .ok_or_else(|| Error::parse(limbs_path, format!("{field}.link"), format!("no link \"{}\" in the URDF", c.link)))?;
+        if merges.iter().any(|m| m.into == link || m.links.contains(&link)) {
+            return Err(Error::parse(limbs_path, format!("{field}.link"), format!("\"{}\" is in collision.merge: a capsule cannot join a hull", c.link)));
+        }
         if !(c.radius > 0.0) || !c.radius.is_finite() {
             return Err(Error::parse(limbs_path, format!("{field}.radius"), format!("must be > 0, got {}", c.radius)));
         }
@@ -122,9 +198,10 @@ pub(super) fn build_shapes(
         capsule_links.push(link);
     }
 
-    let mut mesh_cache: HashMap<PathBuf, Vec<DVec3>> = HashMap::new();
+    let mut meshes = MeshCache { urdf_path, points: HashMap::new() };
+    let in_merge = |li: usize| merges.iter().any(|m| m.into == li || m.links.contains(&li));
     for (li, link) in robot.links.iter().enumerate() {
-        if capsule_links.contains(&li) || ignore.contains(&li) {
+        if capsule_links.contains(&li) || ignore.contains(&li) || in_merge(li) {
             continue;
         }
         let f = &frames[li];
@@ -139,14 +216,8 @@ pub(super) fn build_shapes(
                 UrdfGeometry::Cylinder { radius, length } => (SharedShape::cylinder(length * 0.5, *radius), "cylinder".into()),
                 UrdfGeometry::Capsule { radius, length } => (SharedShape::capsule_y(length * 0.5, *radius), "capsule".into()),
                 UrdfGeometry::Mesh { filename, scale } => {
-                    let file = resolve_mesh_path(filename, urdf_path).ok_or_else(|| {
-                        Error::parse(urdf_path, format!("{field}.geometry.mesh.filename"), format!("cannot find mesh \"{filename}\""))
-                    })?;
-                    if !mesh_cache.contains_key(&file) {
-                        let pts = read_mesh_points(&file)?;
-                        mesh_cache.insert(file.clone(), pts);
-                    }
-                    let pts: Vec<DVec3> = mesh_cache[&file].iter().map(|p| *p * *scale).collect();
+                    let (file, pts) = meshes.get(filename, &field)?;
+                    let pts: Vec<DVec3> = pts.iter().map(|p| *p * *scale).collect();
                     let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
                         Error::parse(urdf_path, format!("{field}.geometry.mesh"), format!("{}: no convex hull (degenerate or empty mesh)", file.display()))
                     })?;
@@ -159,10 +230,30 @@ pub(super) fn build_shapes(
                 }
                 _ => placement,
             };
-            let (bound_center, bound_radius) = bounding_sphere(&shape, &placement);
-            let (box_center, box_half) = local_box(&shape);
-            shapes.push(LinkShape { link: li, body: f.body, placement, kind: ShapeKind::Convex, shape, bound_center, bound_radius, box_center, box_half, origin });
+            shapes.push(convex_shape(li, f.body, placement, shape, origin));
         }
+    }
+
+    // Merged hulls: every element of the `into` link and of its merged links, placed in the
+    // `into` link's frame as at the standing configuration, then one hull in that frame.
+    let frame_pose = |li: usize| standing[frames[li].body] * frames[li].placement;
+    for (k, m) in merges.iter().enumerate() {
+        let merge_field = format!("collision.merge[{k}]");
+        let t_into_world = frame_pose(m.into).inverse();
+        let mut pts = Vec::new();
+        for &li in std::iter::once(&m.into).chain(&m.links) {
+            let t_into_link = t_into_world * frame_pose(li);
+            for (c, col) in robot.links[li].collisions.iter().enumerate() {
+                let field = format!("link[{}].collision[{c}]", robot.links[li].name);
+                pts.extend(element_points(col, &field, &mut meshes, limbs_path, &merge_field)?.into_iter().map(|p| t_into_link.transform_point(p)));
+            }
+        }
+        let into_name = &robot.links[m.into].name;
+        let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
+            Error::parse(limbs_path, merge_field.clone(), format!("no convex hull of \"{into_name}\" and its merged links (no collision geometry, or all of it flat)"))
+        })?;
+        let origin = format!("hull of {into_name} and {} merged links", m.links.len());
+        shapes.push(convex_shape(m.into, frames[m.into].body, frames[m.into].placement, hull, origin));
     }
     shapes.sort_by_key(|s| (s.body, s.link));
     Ok(shapes)

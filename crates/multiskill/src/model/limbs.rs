@@ -84,6 +84,17 @@ pub struct CollisionTable {
     pub check: Vec<[String; 2]>,
     #[serde(default)]
     pub ignore: Vec<String>,
+    #[serde(default)]
+    pub merge: Vec<MergeEntry>,
+}
+
+/// `[[collision.merge]]`: links whose geometry joins the `into` link's in one convex hull,
+/// placed as at the standing configuration (for joints the planner never moves: fingers).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MergeEntry {
+    pub into: String,
+    pub links: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -185,6 +185,35 @@ pub struct Limb {
     pub sole_size: Option<DVec2>,
 }
 
+/// Why a link pair is left out of self-collision checks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SkipReason {
+    /// The bodies are adjacent in the tree of bodies that carry geometry (they meet at a joint).
+    Adjacent,
+    /// Declared in the limb map's `collision.allow`.
+    Allowed,
+}
+
+impl SkipReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SkipReason::Adjacent => "adjacent",
+            SkipReason::Allowed => "allowed",
+        }
+    }
+}
+
+/// A link pair never checked for self-collision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkippedPair {
+    /// Frame indices of the two URDF links, `link_a < link_b`.
+    pub link_a: usize,
+    pub link_b: usize,
+    pub reason: SkipReason,
+    /// Whether the pair overlaps at the standing configuration (what a check would refuse).
+    pub overlapping: bool,
+}
+
 /// Where a model came from, so that a plan file can name it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ModelSource {
@@ -218,6 +247,12 @@ pub struct Humanoid {
     /// Shape index pairs (`a < b`) checked for self-collision, built once by
     /// [`crate::collision::self_collision_pairs`].
     pub self_collision_pairs: Vec<(usize, usize)>,
+    /// Link pairs (frame indices, `a < b`) on different bodies that are never checked, and
+    /// why: what an SRDF's `disable_collisions` would list.
+    pub skipped_self_pairs: Vec<SkippedPair>,
+    /// Moving joints between a `collision.merge` link and the link it merges into: the hull
+    /// holds them at their standing values.
+    pub merged_joints: Vec<usize>,
     /// The joints' data FK needs, packed contiguously (derived from `joints`).
     pub(crate) kin: Vec<crate::kinematics::KinJoint>,
 }
@@ -442,7 +477,7 @@ impl Humanoid {
         };
         let collision_allow = pairs(&map.collision.allow, "allow")?;
         let collision_check = pairs(&map.collision.check, "check")?;
-        let shapes = geometry::build_shapes(robot, &map.collision.capsule, &ignore, &frames, &frame_index, urdf_path, limbs_path)?;
+        let (merges, merged_joints) = resolve_merges(robot, map, &link_frame, &ignore, &joint_index, &limbs, limbs_path)?;
 
         let kin = joints.iter().map(crate::kinematics::KinJoint::new).collect();
         let mut h = Humanoid {
@@ -456,15 +491,36 @@ impl Humanoid {
             joint_index,
             limbs,
             total_mass,
-            shapes,
+            shapes: Vec::new(),
             collision_allow,
             collision_check,
             standing: Vec::new(),
             self_collision_pairs: Vec::new(),
+            skipped_self_pairs: Vec::new(),
+            merged_joints,
             kin,
         };
         h.standing = h.build_standing(map, limbs_path)?;
-        h.self_collision_pairs = crate::collision::self_collision_pairs(&h);
+        // The geometry after the standing pose: merged links are placed as they stand.
+        let standing_poses = h.fk(&h.standing);
+        h.shapes = geometry::build_shapes(robot, &map.collision.capsule, &ignore, &merges, &h.frames, &h.frame_index, &standing_poses, urdf_path, limbs_path)?;
+        let list = crate::collision::self_collision_pairs(&h);
+        if !list.undeclared_overlaps.is_empty() {
+            let names: Vec<String> =
+                list.undeclared_overlaps.iter().map(|&(a, b)| format!("[\"{}\", \"{}\"]", h.frames[a].name, h.frames[b].name)).collect();
+            return Err(lerr(
+                "collision.allow".into(),
+                format!(
+                    "{} link pair(s) overlap at the standing configuration and are not declared: {}. Add them to \
+                     collision.allow if the overlap is by design (never checked), or to collision.check to check them anyway \
+                     (the standing pose is then in collision)",
+                    names.len(),
+                    names.join(", ")
+                ),
+            ));
+        }
+        h.self_collision_pairs = list.pairs;
+        h.skipped_self_pairs = list.skipped;
         Ok(h)
     }
 
@@ -562,6 +618,80 @@ impl Humanoid {
         let root = Pose::from_translation(-mid);
         Ok(self.config(&root, &joint_q))
     }
+}
+
+/// `collision.merge` resolved against the URDF: each merged link must hang below its `into`
+/// link through joints of no limb (a limb's joints move; the hull would not follow them).
+/// Returns the merges and the moving joints they freeze.
+fn resolve_merges(
+    robot: &UrdfRobot,
+    map: &LimbMapFile,
+    link_frame: &dyn Fn(&str, String) -> Result<usize>,
+    ignore: &[usize],
+    joint_index: &HashMap<String, usize>,
+    limbs: &[Limb; 4],
+    limbs_path: &Path,
+) -> Result<(Vec<geometry::Merge>, Vec<usize>)> {
+    let lerr = |field: String, m: String| Error::parse(limbs_path, field, m);
+    // URDF link -> (parent link, URDF joint index).
+    let mut parent_of: Vec<Option<(usize, usize)>> = vec![None; robot.links.len()];
+    for (ji, j) in robot.joints.iter().enumerate() {
+        if let (Some(p), Some(c)) = (robot.links.iter().position(|l| l.name == j.parent), robot.links.iter().position(|l| l.name == j.child)) {
+            parent_of[c] = Some((p, ji));
+        }
+    }
+    let mut merges: Vec<geometry::Merge> = Vec::new();
+    let mut frozen = Vec::new();
+    let mut seen: Vec<usize> = Vec::new();
+    for (k, m) in map.collision.merge.iter().enumerate() {
+        let f = format!("collision.merge[{k}]");
+        let into = link_frame(&m.into, format!("{f}.into"))?;
+        if ignore.contains(&into) {
+            return Err(lerr(format!("{f}.into"), format!("\"{}\" is also in collision.ignore", m.into)));
+        }
+        if m.links.is_empty() {
+            return Err(lerr(format!("{f}.links"), "is empty".into()));
+        }
+        let mut links = Vec::new();
+        for (i, name) in m.links.iter().enumerate() {
+            let lf = format!("{f}.links[{i}]");
+            let li = link_frame(name, lf.clone())?;
+            if ignore.contains(&li) {
+                return Err(lerr(lf, format!("\"{name}\" is also in collision.ignore")));
+            }
+            if li == into || seen.contains(&li) || links.contains(&li) || merges.iter().any(|g| g.into == li) {
+                return Err(lerr(lf, format!("\"{name}\" is merged twice (or is an `into` link)")));
+            }
+            // The URDF joints from `into` down to the link.
+            let mut path = Vec::new();
+            let mut cur = li;
+            while cur != into {
+                let Some((p, ji)) = parent_of[cur] else {
+                    return Err(lerr(lf, format!("\"{name}\" does not hang below \"{}\"", m.into)));
+                };
+                path.push(ji);
+                cur = p;
+            }
+            for ji in path {
+                let jname = &robot.joints[ji].name;
+                let Some(&mj) = joint_index.get(jname) else { continue }; // fixed: merged already
+                if let Some(l) = limbs.iter().find(|l| l.joints.contains(&mj)) {
+                    return Err(lerr(lf, format!("joint \"{jname}\" above \"{name}\" belongs to limbs.{}: a hull cannot follow it", l.name.as_str())));
+                }
+                if !frozen.contains(&mj) {
+                    frozen.push(mj);
+                }
+            }
+            links.push(li);
+        }
+        seen.extend(&links);
+        merges.push(geometry::Merge { into, links });
+    }
+    if let Some((k, _)) = merges.iter().enumerate().find(|(_, g)| seen.contains(&g.into)) {
+        return Err(lerr(format!("collision.merge[{k}].into"), format!("\"{}\" is itself merged into another link", map.collision.merge[k].into)));
+    }
+    frozen.sort_unstable();
+    Ok((merges, frozen))
 }
 
 struct TreeBuilder<'a> {
