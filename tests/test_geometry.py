@@ -5,7 +5,10 @@ The shapes are checked three ways: against the model files (capsules of the limb
 bones they dress, URDF primitives with their sizes), against the validity checker (an
 obstacle put where an exported shape is collides with that shape's link, one put just
 outside touches nothing), and for Romeo against Pinocchio/coal's placement of the URDF's
-own collision meshes (our hull vertices are mesh vertices, where coal puts them).
+own collision meshes (our hull vertices are mesh vertices, where coal puts them; each hand's
+hull holds its finger meshes, and planned motions keep those meshes out of the scene). The
+pairs left out of self-collision are reported (``Humanoid.skipped_self_pairs``), and an
+undeclared pair overlapping at the standing pose is a loader error.
 """
 
 from __future__ import annotations
@@ -227,8 +230,8 @@ def test_human_pair_list_follows_its_rules(human):
     """The human's 200 pairs (the count `cargo bench -p multiskill --bench kinematics --
     human` prints as self_pairs), rebuilt here from the rules: shapes on different bodies,
     minus bodies adjacent in the tree of bodies that carry geometry (tree from Pinocchio),
-    minus the limb map's `allow` pairs and pairs touching at the standing pose, plus the
-    `check` pairs."""
+    minus the limb map's `allow` pairs, plus the `check` pairs. No pair of the list touches
+    at the standing pose (the loader refuses an undeclared one)."""
     pin = pytest.importorskip("pinocchio")
     tomllib = pytest.importorskip("tomllib")
     limbs = tomllib.loads(ms.models.builtin_limbs_path("human").read_text())["collision"]
@@ -257,7 +260,8 @@ def test_human_pair_list_follows_its_rules(human):
         links = frozenset((si["link"], sj["link"]))
         adjacent = geometric_parent(ji) == jj or geometric_parent(jj) == ji
         touching = _segment_distance(*seg[i], *seg[j]) <= si["radius"] + sj["radius"]
-        if links in check or not (adjacent or links in allow or touching):
+        if links in check or not (adjacent or links in allow):
+            assert not touching or links in check, (si["link"], sj["link"])
             expected.add((i, j))
     assert set(human.self_collision_pairs()) == expected
     assert len(expected) == 200
@@ -282,6 +286,14 @@ def test_romeo_hull_vertices_are_urdf_mesh_vertices():
         qp[model.joints[model.getJointId(name)].idx_q] = q[7 + k]
     pin.forwardKinematics(model, data, qp)
     pin.updateGeometryPlacements(model, data, geom, gdata)
+    # The fingers (merged into their hand's hull) as they stand: where the hull puts them.
+    merged = _romeo_merges()
+    frozen = [k for k, n in enumerate(h.joint_names) if any(w in n for w in ("Finger", "Thumb", "Hand"))]  # LHand: l_wrist-LFinger11Link
+    q[[7 + k for k in frozen]] = h.standing()[[7 + k for k in frozen]]
+    for k, name in enumerate(h.joint_names):
+        qp[model.joints[model.getJointId(name)].idx_q] = q[7 + k]
+    pin.forwardKinematics(model, data, qp)
+    pin.updateGeometryPlacements(model, data, geom, gdata)
     fk = h.fk(q)
     by_link = {}
     for g, go in enumerate(geom.geometryObjects):
@@ -291,9 +303,185 @@ def test_romeo_hull_vertices_are_urdf_mesh_vertices():
     for s in shapes:
         T = _world_shape(s, fk)[0]
         ours = s["vertices"] @ T[:3, :3].T + T[:3, 3]
-        (g,) = by_link[s["link"]]
-        M = gdata.oMg[g]
-        mesh = np.asarray(geom.geometryObjects[g].geometry.vertices()) * geom.geometryObjects[g].meshScale
-        theirs = mesh @ M.rotation.T + M.translation
+        links = [s["link"], *merged.get(s["link"], [])]
+        gs = [g for link in links for g in by_link[link]]
+        assert len(gs) == len(links)
+        theirs = np.vstack([_placed_mesh(geom, gdata, g) for g in gs])
         nearest = np.min(np.linalg.norm(ours[:, None, :] - theirs[None, :, :], axis=2), axis=1)
         assert nearest.max() <= 1e-5, (s["link"], nearest.max())
+
+
+def _romeo_merges():
+    """{into link: [merged links]} of Romeo's limb map."""
+    tomllib = pytest.importorskip("tomllib")
+    m = tomllib.loads((Path(ms.__file__).parent / "models" / "romeo.limbs.toml").read_text())
+    return {e["into"]: e["links"] for e in m["collision"].get("merge", [])}
+
+
+def _placed_mesh(geom, gdata, g) -> np.ndarray:
+    """World vertices of coal geometry g as Pinocchio placed it."""
+    go, M = geom.geometryObjects[g], gdata.oMg[g]
+    mesh = np.asarray(go.geometry.vertices()) * go.meshScale
+    return mesh @ M.rotation.T + M.translation
+
+
+def _pin_romeo(h):
+    pin = pytest.importorskip("pinocchio")
+    urdf = h.urdf_path
+    share = urdf.split("/example-robot-data/")[0]
+    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    geom = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, package_dirs=[share])
+    idx = [model.joints[model.getJointId(n)].idx_q for n in h.joint_names]
+
+    def place(gdata, data, q):
+        qp = pin.neutral(model)
+        qp[:7] = q[:7]
+        qp[idx] = q[7:]
+        pin.forwardKinematics(model, data, qp)
+        pin.updateGeometryPlacements(model, data, geom, gdata)
+
+    return model, geom, place
+
+
+@pytest.mark.skipif(not package_installed("example-robot-data"), reason="needs example-robot-data (Romeo)")
+def test_romeo_hand_hull_contains_its_finger_meshes():
+    """Each hand's one hull (collision.merge) holds the URDF's own meshes of the hand link and
+    of its 12 finger links, as Pinocchio/coal place them at the standing pose."""
+    h = ms.Humanoid.robot("romeo")
+    model, geom, place = _pin_romeo(h)
+    data, gdata = model.createData(), geom.createData()
+    q = h.standing_at(0.3, -0.2, 0.7)
+    place(gdata, data, q)
+    fk = h.fk(q)
+    merged = _romeo_merges()
+    assert sorted(merged) == ["l_wrist", "r_wrist"] and all(len(v) == 12 for v in merged.values())
+    shapes = {s["link"]: s for s in h.collision_shapes()}
+    names = {n for links in merged.values() for n in links}
+    assert not names & set(shapes), "merged links have no shapes of their own"
+    for into, links in merged.items():
+        s = shapes[into]
+        T = _world_shape(s, fk)[0]
+        v = s["vertices"] @ T[:3, :3].T + T[:3, 3]
+        tri = s["triangles"]
+        n = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
+        # Face planes, less slivers (area below 0.01 mm²: a few of ~600), whose planes the
+        # float32 vertices leave ill-defined.
+        keep = np.linalg.norm(n, axis=1) > 2e-8
+        assert keep.sum() >= 0.98 * len(tri)
+        n = n[keep] / np.linalg.norm(n[keep], axis=1, keepdims=True)
+        offset = np.einsum("ij,ij->i", n, v[tri[keep, 0]])
+        for link in [into, *links]:
+            (g,) = [g for g, go in enumerate(geom.geometryObjects) if model.frames[go.parentFrame].name == link]
+            pts = _placed_mesh(geom, gdata, g)
+            outside = (pts @ n.T - offset).max()
+            assert outside <= 1e-6, (into, link, outside)  # the meshes are float32
+
+
+def _coal_obstacles(scene):
+    coal = pytest.importorskip("coal")
+    make = {
+        "box": lambda o: coal.Box(*o["size"]),
+        "sphere": lambda o: coal.Sphere(o["radius"]),
+        "capsule": lambda o: coal.Capsule(o["radius"], o["length"]),
+        "cylinder": lambda o: coal.Cylinder(o["radius"], o["length"]),
+    }
+    return [(o["name"], make[o["shape"]](o), coal.Transform3s(o["pose"][:3, :3], o["pose"][:3, 3])) for o in scene.obstacle_dicts]
+
+
+@pytest.mark.skipif(not package_installed("example-robot-data"), reason="needs example-robot-data (Romeo)")
+def test_romeo_table_plans_keep_the_real_fingers_out_of_the_table_and_vase():
+    """issue 13, item 10.2: with the finger links left out of every check, 5 of seeds 0-7 of
+    romeo_table put a finger mesh 0.6-7.5 mm into the table or the vase (and fingers touched
+    the thigh). Independent check: the URDF's
+    finger meshes (coal, placed by Pinocchio) against the scene's obstacles and against the
+    body's meshes the model checks the hand against, at every trajectory sample (120 fps of
+    the planned motions)."""
+    coal = pytest.importorskip("coal")
+    h = ms.Humanoid.robot("romeo")
+    scene = ms.Scene.load(REPO / "examples" / "romeo_table.toml")
+    model, geom, place = _pin_romeo(h)
+    data, gdata = model.createData(), geom.createData()
+    merged = _romeo_merges()
+    link_of = [model.frames[go.parentFrame].name for go in geom.geometryObjects]
+    skipped = {frozenset(p["links"]) for p in h.skipped_self_pairs}
+    fingers = {g: into for g, name in enumerate(link_of) for into, links in merged.items() if name in links}
+    # the body meshes checked against each hand (so, by the hull, against its fingers)
+    others = {
+        into: [g for g, name in enumerate(link_of) if name not in merged[into] and name != into and frozenset((into, name)) not in skipped and g not in fingers]
+        for into in merged
+    }
+    obstacles = _coal_obstacles(scene)
+    req = coal.CollisionRequest()
+    # Seeds 0-6 but 3, which needs ~10 s here (the hull makes the hand bigger).
+    for seed in (0, 1, 2, 4, 5, 6):
+        plan = ms.plan(h, scene, seed=seed)
+        assert plan.solved, (seed, plan.status)
+        traj = plan.trajectory(fps=120.0)
+        for t, q in zip(traj.times, traj.Q):
+            place(gdata, data, q)
+            Tf = {g: coal.Transform3s(gdata.oMg[g].rotation, gdata.oMg[g].translation) for g in range(len(link_of))}
+            for g, into in fingers.items():
+                go = geom.geometryObjects[g].geometry
+                for name, shape, To in obstacles:
+                    assert not coal.collide(go, Tf[g], shape, To, req, coal.CollisionResult()), (seed, t, link_of[g], name)
+                for o in others[into]:
+                    hit = coal.collide(go, Tf[g], geom.geometryObjects[o].geometry, Tf[o], req, coal.CollisionResult())
+                    assert not hit, (seed, t, link_of[g], link_of[o])
+
+
+# --- pairs left out of self-collision (issue 13, item 10.3: skipped silently before) ---------
+
+#: Boxbot's left arm swung inward by 4° at the standing pose: the hand cube overlaps the
+#: left thigh (not adjacent bodies).
+_HAND_ON_THIGH = "\n[standing]\njoints = { l_shoulder = -0.07 }\n"
+
+
+def _boxbot_with(tmp_path, extra: str) -> Path:
+    p = tmp_path / "boxbot.limbs.toml"
+    p.write_text((BOXBOT / "boxbot.limbs.toml").read_text() + extra)
+    return p
+
+
+def test_undeclared_pair_overlapping_at_standing_is_named(tmp_path):
+    limbs = _boxbot_with(tmp_path, _HAND_ON_THIGH)
+    with pytest.raises(ms.ParseError) as e:
+        ms.Humanoid.from_files(BOXBOT / "boxbot.urdf", limbs)
+    msg = str(e.value)
+    assert msg.startswith(f"{limbs}: collision.allow: 1 link pair(s) overlap at the standing configuration and are not declared")
+    assert '["l_thigh", "l_hand"]' in msg and "collision.check" in msg
+    assert e.value.field == "collision.allow" and e.value.path == str(limbs)
+
+
+def test_declared_pair_is_skipped_and_reported(tmp_path, boxbot):
+    h = ms.Humanoid.from_files(BOXBOT / "boxbot.urdf", _boxbot_with(tmp_path, _HAND_ON_THIGH + '\n[collision]\nallow = [["l_hand", "l_thigh"]]\n'))
+    by_links = {frozenset(p["links"]): p for p in h.skipped_self_pairs}
+    assert len(by_links) == len(h.skipped_self_pairs), "each link pair once"
+    assert by_links[frozenset(("l_hand", "l_thigh"))] == {"links": ("l_thigh", "l_hand"), "reason": "allowed", "overlapping": True}
+    shapes = h.collision_shapes()
+    assert all({shapes[i]["link"], shapes[j]["link"]} != {"l_hand", "l_thigh"} for i, j in h.self_collision_pairs())
+    assert ms.Scene.empty().check(h, h.standing()).valid
+    # The thighs hang from the pelvis: adjacent, overlapping at the hips.
+    assert by_links[frozenset(("pelvis", "l_thigh"))]["reason"] == "adjacent"
+    # The shipped boxbot declares nothing overlapping, and lists the same adjacent pairs.
+    assert {frozenset(p["links"]) for p in boxbot.skipped_self_pairs if p["reason"] == "adjacent"} == {
+        k for k, p in by_links.items() if p["reason"] == "adjacent"
+    }
+    assert not any(p["reason"] == "allowed" for p in boxbot.skipped_self_pairs)
+
+
+@pytest.mark.parametrize("name", ["human", "hoap3", "romeo", "jvrc1", "gr2t2", "talos", "g1"])
+def test_shipped_models_load_and_report_what_they_skip(name):
+    """Every shipped limb map loads (an undeclared overlap would be a loader error); each
+    skipped pair is adjacent or declared in the map's collision.allow."""
+    tomllib = pytest.importorskip("tomllib")
+    if name in ms.models.builtin_names():
+        h, limbs = ms.Humanoid.builtin(name), ms.models.builtin_limbs_path(name)
+    else:
+        if not ms.robots.is_installed(name):
+            pytest.skip(f"{name}: its package is not installed")
+        h = ms.Humanoid.robot(name)
+        limbs = h.limbs_path
+    allow = {frozenset(p) for p in tomllib.loads(Path(limbs).read_text()).get("collision", {}).get("allow", [])}
+    assert h.skipped_self_pairs
+    for p in h.skipped_self_pairs:
+        assert p["reason"] == "adjacent" or (p["reason"] == "allowed" and frozenset(p["links"]) in allow), p
