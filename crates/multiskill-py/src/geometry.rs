@@ -120,8 +120,8 @@ impl PyHumanoid {
     }
 
     /// The self-collision pair list: ``(i, j)`` indices into ``collision_shapes()``, ``i < j``,
-    /// as validity checks them (adjacent bodies, the limb map's ``allow`` pairs and pairs
-    /// touching at the standing pose left out).
+    /// as validity checks them (adjacent bodies and the limb map's ``allow`` pairs left out:
+    /// ``skipped_self_pairs``).
     fn self_collision_pairs(&self) -> Vec<(usize, usize)> {
         self.inner.self_collision_pairs.clone()
     }
