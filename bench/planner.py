@@ -6,6 +6,7 @@ against OMPL's RRTConnect on the same arm problems with the same validity functi
     python bench/planner.py --scenarios book_shelf,low_target --seeds 20
     python bench/planner.py --set w_g=10      # every scenario with a setting changed
     python bench/planner.py --no-ompl         # the scenarios only
+    python bench/planner.py --baseline 74fbcff --seeds 30 --no-ompl   # and against another build
 
 **Scenarios** (examples/*.toml, each file's header says which figure it reproduces): every
 one planned from seed 0 to N-1 with `multiskill._native._plan` (the planner's defaults,
@@ -33,6 +34,12 @@ OMPL's time that is Python crossing and our check is visible. And the certificat
 the time to re-check our returned path at 5 mm / 0.5° (`PlanResult.recheck`, best of 3),
 the work our final check does on it with no search at all; OMPL's time over it is the most
 our planner could gain on that path if its search cost nothing.
+
+**Against another build** (`--baseline REV`): the commit REV is checked out in a git worktree
+(bench/.baseline/), installed from source into a venv of its own, and both builds plan every
+scenario seed by seed in two worker processes (bench/_plan_worker.py), alternating which goes
+first: the same Python call in both, in the same run. Scenarios that REV cannot plan as this
+build does (`Scenario.since`) are left out of that table.
 
 Writes one JSON line per scenario and per arm problem to bench/results/planner.jsonl, each
 with the run's properties (date, git commit, CPU, cores, load average, versions), and the
@@ -69,6 +76,9 @@ class Scenario:
     name: str
     figure: str
     settings: Dict[str, object] = field(default_factory=dict)
+    # A scenario an older build would plan differently (a task part it ignored): compared
+    # with a --baseline only when the baseline has it (a commit that contains `since`).
+    since: Optional[str] = None
 
 
 # The shipped scenarios, in the paper's order. Settings here are the scenario's own (the
@@ -84,6 +94,9 @@ SCENARIOS = [
     Scenario("human_marker", "Fig. 12, human"),
     Scenario("romeo_table", "Fig. 8, Romeo"),
     Scenario("hoap3_box", "(hoap3 example)"),
+    # The hand's orientation is planned from the narrow-waist change on (earlier builds
+    # ignored it and planned the position alone).
+    Scenario("palm_down_reach", "Fig. 8, hand turned", since="orientation"),
 ]
 
 
@@ -440,6 +453,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--ompl-runs", type=int, default=None, help="runs per arm problem (default: --seeds)")
     ap.add_argument("--allow-debug", action="store_true", help="time a debug build anyway (results are marked)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="results folder (default bench/results)")
+    ap.add_argument("--baseline", metavar="REV", help="also plan every scenario with the build of commit REV, alternating, in this run")
     args = ap.parse_args(argv)
     if args.quick:
         args.seeds = 10
@@ -487,6 +501,13 @@ def main(argv: Optional[List[str]] = None) -> int:
             rows.append(row)
             print(f"{sc.name}: solved {row['solved']}/{row['seeds']}, median {_ms(row['time_median_s'])} ({row['wall_s']} s)", file=sys.stderr)
 
+    base_rows: List[Dict[str, object]] = []
+    if args.baseline:
+        import _baseline
+
+        comparable = [s for s in chosen if s.since is None]
+        base_rows = _baseline.compare(args.baseline, comparable, EXAMPLES, args.seeds, args.time_limit, overrides)
+
     arm_rows: List[Dict[str, object]] = []
     if not args.no_ompl:
         for name, desc, scene in arm_problems():
@@ -500,7 +521,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     props["wall_s"] = round(time.time() - t0, 1)
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "planner.jsonl", "a") as f:
-        for r in rows + arm_rows:
+        for r in rows + base_rows + arm_rows:
             f.write(json.dumps({**r, "run": props}) + "\n")
 
     head = (
@@ -517,6 +538,12 @@ def main(argv: Optional[List[str]] = None) -> int:
             "expansions, RRT nodes and collision checks are medians over all runs; re-check: every solved plan "
             "re-validated at 5 mm / 0.5° by `PlanResult.recheck`.\n\n" + scenario_table(rows)
             + "\n\nMost frequent skill sequences (solved runs):\n\n" + sequence_lines(rows) + "\n"
+        )
+    if base_rows:
+        parts.append(
+            f"## Against the build of {args.baseline}, {args.seeds} seeds each\n\nBoth builds plan each seed in their own "
+            "worker process through the same Python call, alternating which goes first; time is the planner's own "
+            "`time_total` (median over all runs).\n\n" + _baseline.table(base_rows) + "\n"
         )
     if arm_rows:
         parts.append(

@@ -208,7 +208,7 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=float, default=60.0, help="trajectory rate in the plan file (default 60)")
     p.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE",
-        help="a planner setting, e.g. --set k1=200 --set mobility=false (see multiskill.plan)",
+        help="a planner setting, e.g. --set k1=200 --set mobility=false (see `multiskill settings`)",
     )
     p.add_argument("--model", help="override the scene's model (built-in name, robot name or URDF)")
     p.add_argument("--limbs", help="limb map for --model URDF")
@@ -277,10 +277,33 @@ def _run_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status == "solved" else EXIT_NO
 
 
+# --- settings -------------------------------------------------------------------------------
+
+
+def _add_settings(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--markdown", action="store_true", help="print the table of docs/planner-settings.md")
+    p.add_argument("--json", action="store_true", help="print the declaration as JSON")
+
+
+def _run_settings(args: argparse.Namespace) -> int:
+    from .planning import settings_markdown, settings_schema
+
+    if args.json:
+        print(json.dumps(settings_schema(), indent=1))
+    elif args.markdown:
+        print(settings_markdown())
+    else:
+        for d in settings_schema():
+            unit = f" ({d['unit']})" if d["unit"] else ""
+            print(f"{d['name']:<22} {str(d['default']):<20} {d['kind']}{unit}: {d['doc']}")
+    return EXIT_OK
+
+
 COMMANDS: List[Command] = [
     Command("check", "check a scene's start configuration and show the model and task", _add_check, _run_check),
     Command("models", "list the built-in models and the known robots", _add_models, _run_models),
     Command("plan", "plan the scene's task (reach, step, balance) and write the plan file", _add_plan, _run_plan),
+    Command("settings", "list the planner settings (for plan --set), with their defaults", _add_settings, _run_settings),
     Command("view", "serve the 3-D viewer of a scene or trajectory (prints the URL)", _motion_cli.add_view, _motion_cli.run_view),
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),

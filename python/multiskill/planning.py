@@ -30,7 +30,7 @@ from ._scene import Scene, Task
 from .errors import FileError, InvalidArgumentError, ParseError
 from .trajectory import Trajectory
 
-__all__ = ["plan", "Plan", "PLAN_FORMAT", "settings_schema"]
+__all__ = ["plan", "Plan", "PLAN_FORMAT", "settings_schema", "settings_markdown"]
 
 PLAN_FORMAT = "multiskill.plan/1"
 PathLike = Union[str, "os.PathLike[str]"]
@@ -75,6 +75,15 @@ def settings_schema() -> List[Dict[str, Any]]:
     """The planner settings: name, kind, unit, doc and default of each (the core's one
     declaration; ``docs/planner-settings.md`` is made from it)."""
     return [dict(d) for d in _native.planner_settings()]
+
+
+def settings_markdown() -> str:
+    """The settings table of ``docs/planner-settings.md`` (made from the declaration)."""
+    lines = ["| setting | default | kind | unit | meaning |", "|---|---|---|---|---|"]
+    for d in settings_schema():
+        default = "none" if d["default"] is None else (str(d["default"]).lower() if isinstance(d["default"], bool) else f"{d['default']:g}" if isinstance(d["default"], float) else str(d["default"]))
+        lines.append(f"| `{d['name']}` | {default} | {d['kind']} | {d['unit'] or '—'} | {d['doc']} |")
+    return "\n".join(lines)
 
 
 def plan(

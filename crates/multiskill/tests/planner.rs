@@ -125,7 +125,7 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     // lazily added edges turn out invalid when a path through them is tried. Whatever was
     // cut off, each returned path is a chain of valid reach motions from the start posture
     // to the goal posture, and fewer motions were validated than nodes were added.
-    use multiskill::planner::{GrowEnv, PlanStats, ReachTrees, UniformSampler};
+    use multiskill::planner::{GrowEnv, PlanStats, ManipulationTrees, UniformSampler};
     use multiskill::skills::Reach;
     use rand::SeedableRng;
     let (ctx, start, task) = setup("complex_reach.toml");
@@ -138,7 +138,7 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     for seed in 0..6 {
         let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
         let goal = Goal::from_task(&task);
-        let mut trees = ReachTrees::new(&ctx, &skill, &start, goal_q.clone(), &goal);
+        let mut trees = ManipulationTrees::new(&ctx, &skill, &start, goal_q.clone(), &goal);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut stats = PlanStats::default();
         let stop = StopCondition::none();

@@ -341,3 +341,32 @@ fn user_constraints_hold_at_every_sample_of_the_plan() {
         s => panic!("{s:?}"),
     }
 }
+
+#[test]
+fn the_planner_names_no_skill() {
+    // The planner sees skills only through their trait: no skill type, name or parameter
+    // layout appears in its code (comments aside).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/planner");
+    let mut files = vec![dir.clone()];
+    let mut checked = 0;
+    while let Some(p) = files.pop() {
+        if p.is_dir() {
+            files.extend(std::fs::read_dir(&p).unwrap().map(|e| e.unwrap().path()));
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap();
+            for word in ["Reach", "Balance", "Step", "\"reach", "\"balance\"", "\"step\"", "position_param", "pose_param", ".values["] {
+                let named = code.match_indices(word).any(|(i, _)| {
+                    // A whole word: not part of a longer identifier (e.g. `Stepping`).
+                    let next = code[i + word.len()..].chars().next();
+                    word.starts_with(['"', '.', 'p']) || !next.is_some_and(|c| c.is_alphanumeric() || c == '_')
+                });
+                assert!(!named, "{}:{}: the planner names a skill: {line}", p.display(), n + 1);
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} files");
+}

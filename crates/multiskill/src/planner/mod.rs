@@ -21,7 +21,7 @@ mod stop;
 use std::sync::Arc;
 use std::time::Duration;
 
-pub use multi_skill::{shoulder_distance, ConcurrentMotion, GrowEnv, LazyStats, MultiSkill, ReachTrees};
+pub use multi_skill::{shoulder_distance, ConcurrentMotion, GrowEnv, LazyStats, MultiSkill, ManipulationTrees};
 pub use sampler::{LandmarkSampler, UniformSampler};
 pub use settings::{setting, SettingDecl, SettingKind, SettingValue, SETTINGS};
 pub use stop::StopCondition;

@@ -4,8 +4,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::post::{join_concurrent, merge_repeats, shortcut_reach};
-use super::rrt::{GrowEnv, ReachTrees};
+use super::post::{join_concurrent, merge_repeats, shortcut_manipulation};
+use super::rrt::{GrowEnv, ManipulationTrees};
 use super::{Expansion, Search};
 use crate::planner::in_sequence;
 use crate::skills::{Goal, Motion, State};
@@ -30,7 +30,7 @@ impl Search<'_> {
         let trees = self.tree.nodes[x].trees[k].as_mut().expect("made above");
         let before = trees.nodes();
         let mut env = GrowEnv {
-            checker: self.reach_checker.as_mut().unwrap_or(&mut self.checker),
+            checker: self.goal_checker.as_mut().unwrap_or(&mut self.checker),
             settings,
             sampler: problem.sampler.as_ref(),
             goal: &problem.goal,
@@ -51,7 +51,7 @@ impl Search<'_> {
 
     /// The trees of skill `k` from `state`, when the goal is in range there and its posture
     /// valid. Notes whether the goal was ever in range, or its position alone.
-    fn goal_trees(&mut self, k: usize, state: &State) -> Option<ReachTrees> {
+    fn goal_trees(&mut self, k: usize, state: &State) -> Option<ManipulationTrees> {
         let (ctx, skill, goal) = (&self.problem.ctx, self.problem.skills[k].as_ref(), &self.problem.goal);
         let p = skill.goal_param(ctx, state, goal)?;
         self.stats.motions_tried += 1;
@@ -75,7 +75,7 @@ impl Search<'_> {
         }
         self.ever_in_range = true;
         self.manipulation_checker().check_in_mode(&goal_q, state.mode).ok()?;
-        Some(ReachTrees::new(ctx, skill, state, goal_q, goal))
+        Some(ManipulationTrees::new(ctx, skill, state, goal_q, goal))
     }
 
     /// The plan through `x` and the reach `path` of skill `k`: the mobility motions to `x`
@@ -95,7 +95,7 @@ impl Search<'_> {
             merge_repeats(ctx, &problem.skills, &mut self.checker, settings, &mut chain, &mut chain_nodes, &mut chain_skills);
             fine.extend(chain_nodes.iter().zip(&chain).filter(|(n, _)| n.is_none()).map(|(_, m)| Arc::as_ptr(m) as *const ()));
         }
-        let Some(mut reach) = shortcut_reach(ctx, skill, self.manipulation_checker(), settings, path) else {
+        let Some(mut reach) = shortcut_manipulation(ctx, skill, self.manipulation_checker(), settings, path) else {
             self.stats.time_post += tp.elapsed();
             return Expansion::Requeue;
         };

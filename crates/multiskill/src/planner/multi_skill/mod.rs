@@ -28,7 +28,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 pub use concurrent::ConcurrentMotion;
-pub use rrt::{GrowEnv, LazyStats, ReachTrees};
+pub use rrt::{GrowEnv, LazyStats, ManipulationTrees};
 pub use tree::shoulder_distance;
 
 use super::{PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition};
@@ -65,7 +65,7 @@ impl Planner for MultiSkill {
         };
         let mut stats = search.stats;
         stats.time_total = t0.elapsed();
-        stats.collision_checks = search.checker.checks() + search.reach_checker.as_ref().map_or(0, Checker::checks);
+        stats.collision_checks = search.checker.checks() + search.goal_checker.as_ref().map_or(0, Checker::checks);
         stats.tree_states = search.tree.nodes.len();
         PlanResult { status, skills, stats, settings: self.settings.clone(), rrt_edges, start: problem.start.q.clone() }
     }
@@ -93,7 +93,7 @@ struct Search<'p> {
     /// Validity of the whole plan, and of the manipulation motions when the goal adds
     /// constraints (else `checker` serves both: one checker keeps its caches warm).
     checker: Checker<'p>,
-    reach_checker: Option<Checker<'p>>,
+    goal_checker: Option<Checker<'p>>,
     rng: ChaCha8Rng,
     tree: Tree,
     stats: PlanStats,
@@ -112,7 +112,7 @@ impl<'p> Search<'p> {
             settings,
             stop,
             checker: problem.checker(),
-            reach_checker: (!problem.goal.constraints.is_empty()).then(|| problem.manipulation_checker()),
+            goal_checker: (!problem.goal.constraints.is_empty()).then(|| problem.manipulation_checker()),
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
             tree: Tree::new(problem.start.clone(), problem.skills.len(), f0),
             stats: PlanStats::default(),
@@ -123,7 +123,7 @@ impl<'p> Search<'p> {
 
     /// The checker of manipulation motions.
     fn manipulation_checker(&mut self) -> &mut Checker<'p> {
-        self.reach_checker.as_mut().unwrap_or(&mut self.checker)
+        self.goal_checker.as_mut().unwrap_or(&mut self.checker)
     }
 
     /// Pops and expands states until a solution, a stop condition, or Q runs dry for good.

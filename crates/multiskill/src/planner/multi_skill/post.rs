@@ -17,10 +17,10 @@ use crate::validity::Checker;
 /// motion gets to replaces the motions between. A candidate is screened at the search
 /// resolution (`settings.reach_resolution`) before its final check (most fail, and fail sooner there); a motion of the
 /// path that is kept unchanged is not re-made. Each returned motion is checked at the final
-/// resolution exactly once. `path` is one from [`super::ReachTrees::grow`]: when it has more than
+/// resolution exactly once. `path` is one from [`super::ManipulationTrees::grow`]: when it has more than
 /// one motion, grow has found the direct reach from its start to its end not valid, so that
 /// shortcut (the same motion, made the same way) is not tried again.
-pub(super) fn shortcut_reach(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, path: Vec<Arc<dyn Motion>>) -> Option<Vec<Arc<dyn Motion>>> {
+pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, path: Vec<Arc<dyn Motion>>) -> Option<Vec<Arc<dyn Motion>>> {
     let fine = |m: &dyn Motion, checker: &mut Checker| validate_motion(m, checker, &settings.final_resolution).is_ok();
     if !settings.shortcut || path.len() < 2 {
         return path.iter().all(|m| fine(m.as_ref(), checker)).then_some(path);

@@ -73,7 +73,7 @@ pub struct GrowEnv<'a, 'c> {
 /// side through the goal tree's landmarks, and are made and validated at the connection (the
 /// goal tree's own motions, grown backwards from the goal, are never part of a path, so they
 /// are never validated as motions). An invalid edge cuts off the subtree below it.
-pub struct ReachTrees {
+pub struct ManipulationTrees {
     start: Vec<RNode>,
     goal: Vec<RNode>,
     mode: Mode,
@@ -95,12 +95,12 @@ fn cut_off(tree: &mut [RNode], i: usize) {
     }
 }
 
-impl ReachTrees {
+impl ManipulationTrees {
     /// The trees of a search from `state` to the goal posture `goal_q` (which meets `goal`).
-    pub fn new(ctx: &Context, skill: &dyn Skill, state: &State, goal_q: Vec<f64>, goal: &Goal) -> ReachTrees {
+    pub fn new(ctx: &Context, skill: &dyn Skill, state: &State, goal_q: Vec<f64>, goal: &Goal) -> ManipulationTrees {
         let root = RNode::new(skill.landmark_of(ctx, &state.q, None), state.q.clone(), None, None);
         let groot = RNode::new(skill.landmark_of(ctx, &goal_q, Some(goal)), goal_q, None, None);
-        ReachTrees { start: vec![root], goal: vec![groot], mode: state.mode, t: state.t, iterations: 0, last_iterations: 0, lazy: LazyStats::default() }
+        ManipulationTrees { start: vec![root], goal: vec![groot], mode: state.mode, t: state.t, iterations: 0, last_iterations: 0, lazy: LazyStats::default() }
     }
 
     pub fn nodes(&self) -> usize {

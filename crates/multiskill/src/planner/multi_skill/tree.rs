@@ -4,7 +4,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
 
-use super::rrt::ReachTrees;
+use super::rrt::ManipulationTrees;
 use crate::math::DVec3;
 use crate::model::LimbName;
 use crate::skills::{Context, Motion, State};
@@ -20,7 +20,7 @@ pub(super) struct Node {
     pub cost: f64,
     pub depth_mobility: usize,
     /// Manipulation searches attached to this state, by skill index (kept between expansions).
-    pub trees: Vec<Option<ReachTrees>>,
+    pub trees: Vec<Option<ManipulationTrees>>,
     /// RRT extensions spent from this state (the paper's n in w_e·n).
     pub spent: usize,
     /// Whether the motion from the parent has been validated. Mobility children are checked
