@@ -164,3 +164,20 @@ def test_the_task_is_resolved_by_the_core(human, table):
         ms.plan(human, table, task={"tolerance": -1})
     with pytest.raises(InvalidArgumentError, match="target"):
         ms.plan(human, ms.Scene.parse('name = "empty"'), task={"hand": "left"})
+
+
+def test_the_skill_base_and_the_planner_are_chosen(human, table):
+    S = ms.skills
+    for seed in range(3):
+        default = ms.plan(human, table, seed=seed)
+        chosen = ms.plan(human, table, seed=seed, skills=[S.Reach("right"), S.Balance(), S.Step()], planner="multi_skill")
+        assert signature(chosen) == signature(default)
+    # The table target is beyond the arm from the start: without mobility skills it never comes in range.
+    assert ms.plan(human, table, skills=[S.Reach("right")]).status == "target_never_in_range"
+    # A right-hand task: a left reach does not serve it.
+    assert ms.plan(human, table, skills=[S.Reach("left"), S.Balance(), S.Step()], max_expansions=300).status != "solved"
+    with pytest.raises(InvalidArgumentError, match="planner"):
+        ms.plan(human, table, planner="nope")
+    with pytest.raises(InvalidArgumentError, match="skills"):
+        ms.plan(human, table, skills=[])
+    assert _native.PLANNERS[0] == "multi_skill"

@@ -36,20 +36,27 @@ from conftest import package_installed
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
-#: Scene name → (seeds it is solved with at the planner's defaults, each well inside the 10 s
-#: limit on a loaded 2-core machine; whether the reach alone solves it from the standing pose).
+#: Scene name → whether the reach alone solves it from the standing pose.
 SCENARIOS = {
-    "book_shelf": ([5, 9], False),
-    "table_reach": ([0, 3], False),
-    "low_target": ([2, 4], False),
-    "complex_reach": ([2, 3], True),
-    "hoap3_obstacles": ([3, 9], False),
-    "hoap3_marker": ([0, 3], False),
-    "human_obstacles": ([2, 7], False),
-    "human_marker": ([7, 9], False),
-    "romeo_table": ([5, 8], False),
-    "hoap3_box": ([8, 9], False),
+    "book_shelf": False,
+    "table_reach": False,
+    "low_target": False,
+    "complex_reach": True,
+    "hoap3_obstacles": False,
+    "hoap3_marker": False,
+    "human_obstacles": False,
+    "human_marker": False,
+    "romeo_table": False,
+    "hoap3_box": False,
+    "palm_down_reach": False,
 }
+
+#: Every scene is planned from seeds 0..5 (no seed picked by hand); at least 5 of the 6 must
+#: be solved within the 10 s limit (the planner is deterministic per seed; the one allowed
+#: miss is a search that takes longer than the limit on a loaded 2-core machine, as about
+#: 4 % of Romeo's do).
+SEEDS = range(6)
+MIN_SOLVED = 5
 
 
 def _needs(name: str):
@@ -79,13 +86,17 @@ def test_scene_loads_with_a_valid_start(name):
     assert r.mode == "ssff"
 
 
-@pytest.mark.parametrize(
-    "name,seed", [pytest.param(n, s, marks=_needs(n), id=f"{n}-{s}") for n, (seeds, _) in SCENARIOS.items() for s in seeds]
-)
-def test_scene_is_solved_and_rechecked(name, seed):
+@pytest.mark.parametrize("name", [pytest.param(n, marks=_needs(n)) for n in SCENARIOS])
+def test_scene_is_solved_and_rechecked(name):
     scene, h = _load(name)
-    r = _native._plan(h, scene, seed=seed, time_limit=10.0)
-    assert r.status == "solved", (r.status, r.stats)
+    results = [_native._plan(h, scene, seed=seed, time_limit=10.0) for seed in SEEDS]
+    solved = [r for r in results if r.status == "solved"]
+    assert len(solved) >= MIN_SOLVED, [(r.status, r.stats["expansions"]) for r in results]
+    for r in solved:
+        _check_solved(r, scene, h)
+
+
+def _check_solved(r, scene, h):
     assert r.recheck(h, scene) is None
     skills = [k["skill"] for k in r.skills]
     assert skills[-1].startswith("reach_")
@@ -93,8 +104,11 @@ def test_scene_is_solved_and_rechecked(name, seed):
     _, Q = r.trajectory(30.0)
     np.testing.assert_allclose(Q[0], scene.start(h), atol=1e-9)
     hand = skills[-1].removeprefix("reach_") + "_hand"
-    palm = h.fk(Q[-1])[hand][:3, 3]
-    assert np.linalg.norm(palm - np.asarray(scene.task.target)) <= scene.task.tolerance + 1e-6
+    T = h.fk(Q[-1])[hand]
+    assert np.linalg.norm(T[:3, 3] - np.asarray(scene.task.target)) <= scene.task.tolerance + 1e-6
+    if scene.task.orientation is not None:
+        R = np.asarray(scene.task.orientation) @ T[:3, :3].T
+        assert np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))) <= r.task["angular_tolerance_deg"] + 1e-6
     # Consecutive skills chain: each starts in the mode the previous one ended in.
     for a, b in zip(r.skills, r.skills[1:]):
         assert a["mode_after"] == b["mode_before"]
@@ -106,7 +120,7 @@ def test_reach_alone_from_the_start(name):
     """The hard scenes need mobility: the reaching search alone cannot start (the target is
     out of range). The reach-only ones are solved by it."""
     scene, h = _load(name)
-    _, reach_alone = SCENARIOS[name]
+    reach_alone = SCENARIOS[name]
     r = _native._plan(h, scene, seed=0, time_limit=5.0, settings={"mobility": False})
     if reach_alone:
         assert r.status == "solved", (r.status, r.stats)

@@ -14,6 +14,7 @@ DEFAULT_TOLERANCE: float
 #: The hand-orientation tolerance of a task that gives none, degrees.
 DEFAULT_ANGULAR_TOLERANCE_DEG: float
 STATUS_CODES: List[str]
+PLANNERS: List[str]
 
 def _panic_for_tests(message: str) -> None:
     """Test hook: a Rust panic, which must surface as multiskill.errors.InternalError."""
@@ -315,6 +316,8 @@ def _plan(
     mode: Optional[str] = None,
     progress: Optional[Any] = None,
     constraints: Optional[Sequence[Callable[[_F64], Union[bool, str, None]]]] = None,
+    skills: Optional[Sequence[Skill]] = None,
+    planner: Optional[str] = None,
 ) -> PlanResult: ...
 
 def planner_settings() -> List[Dict[str, Any]]:

@@ -95,6 +95,8 @@ def plan(
     q=None,
     progress=None,
     constraints=None,
+    skills=None,
+    planner: str = "multi_skill",
     settings: Optional[Mapping[str, Any]] = None,
     **more_settings: Any,
 ) -> "Plan":
@@ -108,7 +110,9 @@ def plan(
     (KeyboardInterrupt). ``progress``: called with the elapsed seconds about twice a second
     on long searches. ``constraints``: callables ``(q) -> bool | str`` that every
     configuration of the plan must satisfy (False or a string refuses it; an exception
-    stops the search and is raised).
+    stops the search and is raised). ``skills``: the skill base to plan with (a list of
+    :mod:`multiskill.skills` objects; default: a reach for each hand the task allows, balance
+    and step). ``planner``: which planner (``_native.PLANNERS``; ``"multi_skill"``, Algorithm 1).
 
     Planner settings (``settings={...}`` or as keywords, the same either way): see
     :func:`settings_schema` and ``docs/planner-settings.md``; ``Plan.settings`` holds every
@@ -125,7 +129,8 @@ def plan(
         if k in merged:
             raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")
     result = _native._plan(
-        h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints, **_task_args(task)
+        h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
+        skills=None if skills is None else list(skills), planner=planner, **_task_args(task)
     )
     return Plan._from_result(result, h, scene, dict(result.task), seed)
 

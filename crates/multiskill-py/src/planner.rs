@@ -20,6 +20,7 @@ use crate::arrays::{config, shaped, vec1};
 use crate::errors::{guard, invalid_argument};
 use crate::humanoid::PyHumanoid;
 use crate::scene::PyScene;
+use crate::skills::PySkill;
 use crate::validity::parse_mode;
 
 /// The result of a planning run.
@@ -28,6 +29,9 @@ pub struct PyPlanResult {
     inner: PlanResult,
     task: Task,
 }
+
+/// The planners `ms.plan(..., planner=)` knows, the default first.
+pub const PLANNERS: [&str; 1] = ["multi_skill"];
 
 /// A Python value as a setting's value (a bool before an int: Python's bool is an int).
 fn setting_value(v: &Bound<'_, PyAny>) -> Option<SettingValue> {
@@ -195,7 +199,7 @@ fn task_from(
 /// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress` or by
 /// a constraint.
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None))]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -214,6 +218,8 @@ pub fn _plan(
     mode: Option<&str>,
     progress: Option<&Bound<'_, PyAny>>,
     constraints: Option<&Bound<'_, PyAny>>,
+    skills: Option<Vec<PyRef<'_, PySkill>>>,
+    planner: Option<&str>,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
         let zero = 0u64.into_pyobject(py)?.into_any();
@@ -237,8 +243,17 @@ pub fn _plan(
         let constraint_error = Arc::new(Mutex::new(None));
         let mut problem = Problem::from_task(ctx, State { q, t: 0.0, mode }, &task);
         problem.constraints = constraints_from(py, constraints, &constraint_error, &cancel)?;
+        if let Some(skills) = skills {
+            if skills.is_empty() {
+                return Err(invalid_argument(py, "skills: expected at least one skill"));
+            }
+            problem.skills = skills.iter().map(|s| s.inner.clone()).collect();
+        }
         let stop = StopCondition::none().with_cancel(cancel.clone());
-        let planner = MultiSkill::new(settings);
+        let planner: Box<dyn Planner> = match planner.unwrap_or(PLANNERS[0]) {
+            "multi_skill" => Box::new(MultiSkill::new(settings)),
+            other => return Err(invalid_argument(py, format!("planner: \"{other}\" is not a planner ({})", PLANNERS.join(", ")))),
+        };
         let (result, interrupted) = run_watched(py, || planner.solve(&problem, &stop), &cancel, progress);
         if let Some(e) = constraint_error.lock().ok().and_then(|mut e| e.take()) {
             return Err(e);

@@ -25,7 +25,7 @@ use crate::validity::parse_mode;
 /// A skill: a controller with its own parameter space that turns a parameter into a motion.
 #[pyclass(name = "Skill", module = "multiskill._native", frozen)]
 pub struct PySkill {
-    inner: Arc<dyn Skill>,
+    pub(crate) inner: Arc<dyn Skill>,
 }
 
 fn side(py: Python<'_>, arg: &str, v: &str, arm: bool) -> PyResult<Option<LimbName>> {

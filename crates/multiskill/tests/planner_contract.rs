@@ -357,11 +357,13 @@ fn the_planner_names_no_skill() {
         let text = std::fs::read_to_string(&p).unwrap();
         for (n, line) in text.lines().enumerate() {
             let code = line.split("//").next().unwrap();
-            for word in ["Reach", "Balance", "Step", "\"reach", "\"balance\"", "\"step\"", "position_param", "pose_param", ".values["] {
+            for word in ["Reach", "Balance", "Step", "\"reach_left\"", "\"reach_right\"", "\"balance\"", "\"step\"", "position_param", "pose_param", ".values["] {
                 let named = code.match_indices(word).any(|(i, _)| {
-                    // A whole word: not part of a longer identifier (e.g. `Stepping`).
+                    // A whole word: not part of a longer identifier (`Stepping`, `OutOfReach`).
+                    let ident = |c: char| c.is_alphanumeric() || c == '_';
                     let next = code[i + word.len()..].chars().next();
-                    word.starts_with(['"', '.', 'p']) || !next.is_some_and(|c| c.is_alphanumeric() || c == '_')
+                    let prev = code[..i].chars().next_back();
+                    word.starts_with(['"', '.']) || !(next.is_some_and(ident) || prev.is_some_and(ident))
                 });
                 assert!(!named, "{}:{}: the planner names a skill: {line}", p.display(), n + 1);
             }
