@@ -16,6 +16,7 @@ from typing import Dict, List, Optional
 REPO = Path(__file__).resolve().parent.parent
 BASE = REPO / "bench" / ".baseline"
 WORKER = REPO / "bench" / "_plan_worker.py"
+ROBOT_PACKAGES = ["example-robot-data"]
 
 
 def _run(cmd: List[str], **kw) -> None:
@@ -34,7 +35,8 @@ def prepare(rev: str) -> Path:
     if not (venv / ".built").exists():
         _run([sys.executable, "-m", "venv", str(venv)])
         _run([str(python), "-m", "pip", "install", "--quiet", "--upgrade", "pip"])
-        _run([str(python), "-m", "pip", "install", "--quiet", str(src)])
+        # With the robot models the scenarios load (Romeo's URDF comes from its PyPI package).
+        _run([str(python), "-m", "pip", "install", "--quiet", str(src), *ROBOT_PACKAGES])
         (venv / ".built").write_text(sha)
     return python
 
