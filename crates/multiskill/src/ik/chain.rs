@@ -74,6 +74,31 @@ impl LimbChain {
         })
     }
 
+    /// The limb's centre in the base body frame and an upper bound of the distance from it to
+    /// the end-effector frame's origin over all postures, for every limb: an analytic limb's
+    /// [`LimbChain::spherical_summary`]; otherwise the first joint's origin and the sum of the
+    /// chain's fixed segments (joint origin to joint origin, the last to the end frame), which
+    /// no posture exceeds (each joint turns about an axis through its origin).
+    pub fn centre_and_reach(&self) -> (DVec3, f64) {
+        self.spherical_summary().unwrap_or_else(|| {
+            let segments: f64 = self.origins.iter().skip(1).map(|o| o.translation.length()).sum();
+            (self.origins.first().map_or(DVec3::ZERO, |o| o.translation), segments + self.t_last_end.translation.length())
+        })
+    }
+
+    /// The limb's length: the reach bound of [`LimbChain::centre_and_reach`] (shoulder or hip
+    /// centre to palm or sole, straight). Skills scale their regions, margins and speeds by it.
+    pub fn length(&self) -> f64 {
+        self.centre_and_reach().1
+    }
+
+    /// [`LimbChain::centre_and_reach`] with the centre in the world, given the world pose of
+    /// the limb's base frame.
+    pub fn centre_in_world(&self, t_w_base: &Pose) -> (DVec3, f64) {
+        let (c_b, reach) = self.centre_and_reach();
+        ((*t_w_base * self.t_b_base.inverse()).transform_point(c_b), reach)
+    }
+
     /// The shoulder (hip) centre in the world, given the world pose of the limb's base frame,
     /// and the reach of [`LimbChain::spherical_summary`] (analytic limbs only).
     pub fn shoulder_in_world(&self, t_w_base: &Pose) -> Option<(DVec3, f64)> {

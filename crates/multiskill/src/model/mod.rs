@@ -185,6 +185,15 @@ pub struct Limb {
     pub sole_size: Option<DVec2>,
 }
 
+impl Limb {
+    /// A leg's sole rectangle [length, width]. The loader refuses a leg without one, so for a
+    /// leg this is `sole_size` itself; an arm has none (zero).
+    pub fn sole(&self) -> DVec2 {
+        debug_assert!(!self.name.is_leg() || self.sole_size.is_some(), "a leg always has a sole (loader)");
+        self.sole_size.unwrap_or(DVec2::ZERO)
+    }
+}
+
 /// Why a link pair is left out of self-collision checks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SkipReason {

@@ -155,10 +155,14 @@ impl Default for PlannerSettings {
             max_expansions: 100_000,
             rrt_step: 0.15,
             connect_bias: 0.3,
-            // The search checks motions at 3 cm / 3°, a filter; every plan it returns is
-            // certified at 5 mm / 0.5°, and a refused one only costs more search (none was
-            // refused over 60 runs of three scenes at 4 cm / 4°). At the skills' 1 cm / 1°
-            // the multi-step scenes took two to three times as long, with the same success.
+            // The search checks motions at 3 cm / 3°, a filter: what it misses is a collision
+            // shallower than the travel between two samples, and every plan it returns is
+            // certified at 5 mm / 0.5°, where a refused one only costs more search
+            // (`recheck_failures` counts them). The final resolution is the plan's accuracy
+            // (the deepest collision that can go unseen, in metres), a property asked of the
+            // plan in the world's units, not of the body's size; a finer one costs time in
+            // proportion. Absolute too: `rrt_step` and the costs `w_skill`, `w_e` (metres),
+            // which a body far from human size may want scaled (DESIGN: settings).
             resolution: Resolution { max_travel: 0.03, max_joint: 3f64.to_radians() },
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
             reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },

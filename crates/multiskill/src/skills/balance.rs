@@ -14,7 +14,9 @@ use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 use crate::validity::{convex_hull, polygon_signed_distance, Contact, Mode};
 
-/// The root's range of motion relative to the leg length L, and speeds.
+/// The root's range of motion relative to the leg length L (hip centre to sole, straight:
+/// `LimbChain::length`, read from the model), and speeds, so that a body of another size
+/// gets the same motions at its size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BalanceSettings {
     /// How far the root may go down / up, × L.
@@ -27,12 +29,19 @@ pub struct BalanceSettings {
     pub max_pitch: f64,
     pub min_pitch: f64,
     pub max_roll: f64,
-    /// Mean root speed, m/s; angular speed, rad/s; shortest motion, s.
+    /// Mean root speed, × L per s (0.3 m/s for a 0.97 m human leg), so that a body of
+    /// another size takes as long for the same motion at its size; angular speed, rad/s;
+    /// shortest motion, s (durations do not depend on the size, so neither do these).
     pub root_speed: f64,
     pub turn_speed: f64,
     pub min_duration: f64,
-    /// Weight of root rotation in the motion length, m per rad.
+    /// Weight of root rotation in the motion length, × L per rad: a turn counts like the
+    /// travel of a point that far from the root (the shoulders, about).
     pub rotation_weight: f64,
+    /// Margin by which sampling keeps the predicted centre of mass inside the support
+    /// polygon, × the narrower sole's width: wider than validity's, for the prediction's
+    /// error, and a fraction of the sole so that the polygon of a small body still holds it.
+    pub com_margin: f64,
     /// Most balance motions in a row in one plan (0: no bound). Two reach further than one
     /// (the region is relative to the current root); three were seldom needed and widened
     /// the search for nothing.
@@ -49,10 +58,11 @@ impl Default for BalanceSettings {
             max_pitch: 70f64.to_radians(),
             min_pitch: -15f64.to_radians(),
             max_roll: 15f64.to_radians(),
-            root_speed: 0.3,
+            root_speed: 0.31,
             turn_speed: 1.0,
             min_duration: 0.4,
-            rotation_weight: 0.3,
+            rotation_weight: 0.31,
+            com_margin: 0.3,
             max_repeat: 2,
         }
     }
@@ -70,12 +80,14 @@ pub struct Balance {
 impl Balance {
     pub fn new(settings: BalanceSettings) -> Balance {
         let pi = std::f64::consts::PI;
+        // No size here: the region check (× the model's leg length) bounds the displacements.
+        let big = 1e3;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace {
             params: vec![
-                d("dz", "m", -2.0, 2.0),
-                d("dx", "m", -2.0, 2.0),
-                d("dy", "m", -2.0, 2.0),
+                d("dz", "m", -big, big),
+                d("dx", "m", -big, big),
+                d("dy", "m", -big, big),
                 d("yaw", "rad", -pi, pi),
                 d("pitch", "rad", -pi / 2.0, pi / 2.0),
                 d("roll", "rad", -pi / 2.0, pi / 2.0),
@@ -84,8 +96,9 @@ impl Balance {
         Balance { settings, space }
     }
 
+    /// L: the shorter leg's length (hip centre to sole, straight), read from the model.
     fn leg_length(ctx: &Context) -> f64 {
-        ctx.ik.chain(LimbName::LeftLeg).spherical_summary().map_or(0.8, |(_, r)| r)
+        ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length())
     }
 
     fn check_region(&self, ctx: &Context, v: &[f64]) -> Result<(), SkillFailure> {
@@ -261,7 +274,9 @@ impl Balance {
         let mut out = [Pose::IDENTITY; 2];
         for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
             let f = h.frame_pose(poses, h.limb(leg).end_frame);
-            if f.translation.z.abs() > 1e-3 || (f.rotation * DVec3::Z).z < 1f64.to_radians().cos() {
+            // Validity's contact tolerances: a numerical allowance, not a size.
+            let o = crate::validity::Options::default();
+            if f.translation.z.abs() > o.floor_tolerance || (f.rotation * DVec3::Z).z < 1f64.to_radians().cos() {
                 return Err(SkillFailure::NotApplicable(format!("the {} foot is not flat on the floor", if k == 0 { "left" } else { "right" })));
             }
             out[k] = f;
@@ -307,8 +322,9 @@ impl Skill for Balance {
 
     /// A third of the samples put the centre of mass over one foot (to free the other for a
     /// step); half, when a bend or a shift can bring the target within an arm's reach, aim
-    /// the shoulder at it (`aim_shoulder`; a third measured 1.5x the expansions on
-    /// hoap3_obstacles); the rest (all of them, when none can) move
+    /// the shoulder at it (`aim_shoulder`: a half, because an aimed sample is the likeliest to
+    /// put the target in reach, yet the other kinds are what frees a foot or gets the body
+    /// moving when aiming cannot); the rest (all of them, when none can) move
     /// the shoulders towards the target: shift and turn towards it, lower and bend forward
     /// when it is low or far, with the hips going back as far as the centre of mass needs to
     /// stay over the feet. The root height is then fitted to the legs.
@@ -323,7 +339,7 @@ impl Skill for Balance {
         // What the fitting needs of the start, once for all the tries.
         let feet = Balance::feet_on_floor_in(h, &poses).ok();
         let root = Humanoid::root_pose(&state.q);
-        let support = StartSupport::new(h, &poses);
+        let support = StartSupport::new(h, &poses, s.com_margin);
         let mut aim = self.aim_arm(ctx, &poses, r0, goal);
         for _ in 0..32 {
             // Where the centre of mass should go, if anywhere in particular.
@@ -345,7 +361,7 @@ impl Skill for Balance {
                     _ => LimbName::RightLeg,
                 };
                 let sole = h.frame_pose(&poses, h.limb(leg).end_frame);
-                let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
+                let half = 0.5 * h.limb(leg).sole();
                 let local = DVec3::new(rng.random_range(-0.3..=0.3) * half.x, rng.random_range(-0.3..=0.3) * half.y, 0.0);
                 com_goal = Some(sole.transform_point(local).truncate());
                 [rng.random_range(-0.1..=0.0) * l, 0.0, 0.0, 0.0, rng.random_range(0.0..=0.15), 0.0]
@@ -402,8 +418,9 @@ impl Skill for Balance {
         }
         let travel = (r1.translation - r0.translation).length();
         let angle = crate::math::rotation_angle_between(r0.rotation, r1.rotation);
-        let length = travel + self.settings.rotation_weight * angle;
-        let duration = (travel / self.settings.root_speed + angle / self.settings.turn_speed).max(self.settings.min_duration);
+        let l = Balance::leg_length(ctx);
+        let length = travel + self.settings.rotation_weight * l * angle;
+        let duration = (travel / (self.settings.root_speed * l) + angle / self.settings.turn_speed).max(self.settings.min_duration);
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let hands = [h.limb(LimbName::LeftArm).end_frame, h.limb(LimbName::RightArm).end_frame];
         Ok(Box::new(BalanceMotion {
@@ -421,10 +438,6 @@ impl Skill for Balance {
     }
 }
 
-/// Margin by which sampling keeps the predicted centre of mass inside the support polygon:
-/// wider than validity's, for the prediction's error.
-const COM_SAMPLING_MARGIN: f64 = 0.03;
-
 /// The arm a balance sample aims at the target: its shoulder centre now, and its reach.
 struct AimArm {
     shoulder: DVec3,
@@ -440,10 +453,12 @@ struct StartSupport {
     m_lower: f64,
     hull: [DVec2; 16],
     n: usize,
+    /// `BalanceSettings::com_margin` in metres.
+    margin: f64,
 }
 
 impl StartSupport {
-    fn new(h: &Humanoid, poses: &[Pose]) -> StartSupport {
+    fn new(h: &Humanoid, poses: &[Pose], com_margin: f64) -> StartSupport {
         let legs = [LimbName::LeftLeg, LimbName::RightLeg];
         let in_leg = |b: usize| legs.iter().any(|&leg| h.limb(leg).joints.iter().any(|&j| j + 1 == b));
         let (mut upper, mut m_upper, mut lower, mut m_lower) = (DVec3::ZERO, 0.0, DVec3::ZERO, 0.0);
@@ -463,14 +478,15 @@ impl StartSupport {
         let mut pts = [DVec2::ZERO; 8];
         for (k, &leg) in legs.iter().enumerate() {
             let sole = h.frame_pose(poses, h.limb(leg).end_frame);
-            let half = 0.5 * h.limb(leg).sole_size.unwrap_or(DVec2::splat(0.1));
+            let half = 0.5 * h.limb(leg).sole();
             for (i, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].into_iter().enumerate() {
                 pts[4 * k + i] = sole.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).truncate();
             }
         }
         let mut hull = [DVec2::ZERO; 16];
         let n = convex_hull(&mut pts, &mut hull);
-        StartSupport { upper, m_upper, lower, m_lower, hull, n }
+        let margin = com_margin * legs.map(|leg| h.limb(leg).sole().y).into_iter().fold(f64::INFINITY, f64::min);
+        StartSupport { upper, m_upper, lower, m_lower, hull, n, margin }
     }
 
     /// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass
@@ -496,12 +512,12 @@ impl StartSupport {
             Some(g) => g,
             None => {
                 let poly = &self.hull[..self.n];
-                if polygon_signed_distance(poly, com) >= COM_SAMPLING_MARGIN {
+                if polygon_signed_distance(poly, com) >= self.margin {
                     return true;
                 }
                 // The least move towards the polygon's centre that brings it inside.
                 let centre = poly.iter().copied().sum::<DVec2>() / self.n as f64;
-                match entry_towards(poly, com, centre, COM_SAMPLING_MARGIN) {
+                match entry_towards(poly, com, centre, self.margin) {
                     Some(t) => com.lerp(centre, t),
                     None => return false,
                 }

@@ -15,26 +15,34 @@ use crate::validity::Mode;
 
 /// Metres per radian of orbit angle in the landmark metric: a landmark's orbit angle counts
 /// for less than its palm position (a full turn of the elbow about the shoulder–wrist axis
-/// weighs as much as 31 cm of palm travel), so that nearest neighbours are chosen mostly by
-/// where the hand is.
+/// weighs as much as 31 cm of palm travel, half a human arm's length), so that nearest
+/// neighbours are chosen mostly by where the hand is. Absolute, not × the arm's length:
+/// `Skill::param_distance` and `steer` see no model, and the metric must agree with the
+/// planner's `rrt_step` (metres) that steers with it; both would scale together.
 const PSI_WEIGHT: f64 = 0.05;
 
-/// Tunable speeds and margins of the reaching skill.
+/// Tunable speeds and margins of the reaching skill, relative to the arm's length A
+/// (shoulder centre to palm, straight: `LimbChain::length`, read from the model), so that a
+/// body of another size gets the same reaches at its size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReachSettings {
-    /// Mean hand speed, m/s (the minimum-jerk peak is 1.875 times it).
+    /// Mean hand speed, × A per s (0.5 m/s for a 0.60 m human arm; the minimum-jerk peak is
+    /// 1.875 times it), so that a body of another size takes as long for the same reach at
+    /// its size.
     pub hand_speed: f64,
-    /// Shortest reach duration, s.
+    /// Shortest reach duration, s (durations do not depend on the size, so neither does it).
     pub min_duration: f64,
-    /// Targets up to this much beyond the arm's full extension count as in range, m.
+    /// Targets up to this much beyond the arm's full extension count as in range, × A (the
+    /// tolerance of the goal lets a palm short of the target by that much meet it).
     pub range_margin: f64,
-    /// Weight of hand rotation in the motion length, m per rad.
+    /// Weight of hand rotation in the motion length, × A per rad: a turn of the hand counts
+    /// like the travel of a point that far out on it.
     pub rotation_weight: f64,
 }
 
 impl Default for ReachSettings {
     fn default() -> Self {
-        ReachSettings { hand_speed: 0.5, min_duration: 0.3, range_margin: 0.02, rotation_weight: 0.1 }
+        ReachSettings { hand_speed: 0.83, min_duration: 0.3, range_margin: 0.033, rotation_weight: 1.0 / 6.0 }
     }
 }
 
@@ -105,12 +113,13 @@ impl Reach {
     }
 
     /// Shoulder centre (world), arm reach (m) and the arm's base frame (world) in
-    /// configuration q (the base frame's path alone: this runs per RRT extension).
+    /// configuration q (the base frame's path alone: this runs per RRT extension). A
+    /// non-analytic arm: its first joint's origin and the chain's length
+    /// (`LimbChain::centre_and_reach`), a bound no posture exceeds.
     fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
         let t_w_base = h.frame_pose_of(q, h.limb(self.arm).base_frame);
-        // A non-analytic arm: its base frame's origin, and no bound on the reach.
-        let (shoulder, reach) = ctx.ik.chain(self.arm).shoulder_in_world(&t_w_base).unwrap_or((t_w_base.translation, f64::INFINITY));
+        let (shoulder, reach) = ctx.ik.chain(self.arm).centre_in_world(&t_w_base);
         (shoulder, reach, t_w_base)
     }
 }
@@ -187,11 +196,10 @@ impl Skill for Reach {
     /// reach around the shoulder, and a uniform orbit angle.
     fn sample(&self, ctx: &Context, state: &State, _goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
         let (shoulder, reach, _) = self.shoulder(ctx, &state.q);
-        let r = if reach.is_finite() { reach } else { 1.0 };
         let p = loop {
             let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             if v.length_squared() <= 1.0 {
-                break shoulder + v * r;
+                break shoulder + v * reach;
             }
         };
         let psi = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
@@ -209,7 +217,7 @@ impl Skill for Reach {
         let (shoulder, reach, t_w_base) = self.shoulder(ctx, &state.q);
         let v = p.as_slice();
         let target_w = DVec3::new(v[0], v[1], v[2]);
-        if (target_w - shoulder).length() > reach + self.settings.range_margin {
+        if (target_w - shoulder).length() > reach * (1.0 + self.settings.range_margin) {
             return Err(SkillFailure::NotApplicable(format!(
                 "the target is {:.3} m from the shoulder, beyond the arm's reach of {:.3} m",
                 (target_w - shoulder).length(),
@@ -241,8 +249,8 @@ impl Skill for Reach {
         debug_assert_eq!(t1, h.limb_target(&h.fk(&q1), self.arm));
         let dist = (t1.translation - t0.translation).length();
         let angle = crate::math::rotation_angle_between(t0.rotation, t1.rotation);
-        let length = dist + self.settings.rotation_weight * angle;
-        let duration = (length / self.settings.hand_speed).max(self.settings.min_duration);
+        let length = dist + self.settings.rotation_weight * reach * angle;
+        let duration = (length / (self.settings.hand_speed * reach)).max(self.settings.min_duration);
         Ok(Box::new(ReachMotion {
             base: MotionBase::from_state(ctx, self.name.clone(), p.clone(), state, q1, state.mode, duration, length),
             arm: self.arm,

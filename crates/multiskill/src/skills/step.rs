@@ -12,7 +12,9 @@ use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
 use crate::validity::{Contact, Mode};
 
-/// The step region and speeds, relative to the leg length L (hip to ankle, straight).
+/// The step region and speeds, relative to the leg length L (hip centre to sole, straight:
+/// `LimbChain::length`, read from the model) and to the soles, so that a body of another
+/// size gets the same steps at its size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepSettings {
     /// Forward / backward reach of the free foot's centre from the support foot's, × L.
@@ -21,13 +23,15 @@ pub struct StepSettings {
     /// Largest lateral distance between the sole centres, × L (the smallest is the sole
     /// width plus `gap`).
     pub max_width: f64,
-    /// Smallest gap kept between the two soles, m.
+    /// Smallest gap kept between the two soles, × the soles' mean width.
     pub gap: f64,
     /// Largest turn of the foot relative to the support foot, rad.
     pub max_turn: f64,
     /// Peak height of the foot's arc, × L.
     pub lift: f64,
-    /// Mean foot speed, m/s, and shortest step, s.
+    /// Mean foot speed, × L per s (0.6 m/s for a 0.97 m human leg), so that a body of another
+    /// size takes as long for the same step at its size; shortest step, s (durations do not
+    /// depend on the size, so neither does it).
     pub foot_speed: f64,
     pub min_duration: f64,
 }
@@ -38,10 +42,10 @@ impl Default for StepSettings {
             forward: 0.45,
             backward: 0.25,
             max_width: 0.5,
-            gap: 0.02,
+            gap: 0.2,
             max_turn: 30f64.to_radians(),
             lift: 0.08,
-            foot_speed: 0.6,
+            foot_speed: 0.62,
             min_duration: 0.4,
         }
     }
@@ -62,9 +66,11 @@ impl Step {
         if let Some(f) = foot {
             assert!(f.is_leg(), "Step takes a leg");
         }
+        // No size here: the region check (× the model's leg length) bounds the placement.
+        let big = 1e3;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace {
-            params: vec![d("dx", "m", -2.0, 2.0), d("dy", "m", 0.0, 2.0), d("dyaw", "rad", -std::f64::consts::PI, std::f64::consts::PI)],
+            params: vec![d("dx", "m", -big, big), d("dy", "m", 0.0, big), d("dyaw", "rad", -std::f64::consts::PI, std::f64::consts::PI)],
         };
         let name = match foot {
             Some(LimbName::LeftLeg) => "step_left".to_string(),
@@ -90,8 +96,22 @@ impl Step {
         Some((free, support))
     }
 
+    /// L: the leg's length (hip centre to sole, straight), read from the model.
     fn leg_length(ctx: &Context, leg: LimbName) -> f64 {
-        ctx.ik.chain(leg).spherical_summary().map_or(0.8, |(_, r)| r)
+        ctx.ik.chain(leg).length()
+    }
+
+    /// The narrowest lateral distance of the sole centres: half of each sole's width and the
+    /// gap, in metres.
+    fn min_width(&self, ctx: &Context, free: LimbName, support: LimbName) -> f64 {
+        let h = &*ctx.humanoid;
+        0.5 * (h.limb(free).sole().y + h.limb(support).sole().y) + self.gap(ctx, free, support)
+    }
+
+    /// `StepSettings::gap` in metres.
+    fn gap(&self, ctx: &Context, free: LimbName, support: LimbName) -> f64 {
+        let h = &*ctx.humanoid;
+        self.settings.gap * 0.5 * (h.limb(free).sole().y + h.limb(support).sole().y)
     }
 
     /// The support sole flattened onto the floor (its yaw only), and the free foot's new
@@ -113,9 +133,10 @@ impl Step {
         let h = &*ctx.humanoid;
         let s = &self.settings;
         let l = Step::leg_length(ctx, free);
-        let sole_f = h.limb(free).sole_size.unwrap_or(DVec2::ZERO);
-        let sole_s = h.limb(support).sole_size.unwrap_or(DVec2::ZERO);
-        let min_width = 0.5 * (sole_f.y + sole_s.y) + s.gap;
+        let sole_f = h.limb(free).sole();
+        let sole_s = h.limb(support).sole();
+        let gap = self.gap(ctx, free, support);
+        let min_width = self.min_width(ctx, free, support);
         let bad = |m: String| Err(SkillFailure::BadParam(m));
         if v[0] > s.forward * l || v[0] < -s.backward * l {
             return bad(format!("dx = {:.3} m is outside the step region [{:.3}, {:.3}] m", v[0], -s.backward * l, s.forward * l));
@@ -128,9 +149,9 @@ impl Step {
         }
         // No overlap of the soles (each grown by half the gap): separating axes of two
         // rectangles in the plane.
-        let a = (DVec2::ZERO, 0.0f64, 0.5 * sole_s + DVec2::splat(0.5 * s.gap));
+        let a = (DVec2::ZERO, 0.0f64, 0.5 * sole_s + DVec2::splat(0.5 * gap));
         let side = if free == LimbName::LeftLeg { 1.0 } else { -1.0 };
-        let b = (DVec2::new(v[0], side * v[1]), v[2], 0.5 * sole_f + DVec2::splat(0.5 * s.gap));
+        let b = (DVec2::new(v[0], side * v[1]), v[2], 0.5 * sole_f + DVec2::splat(0.5 * gap));
         if rectangles_overlap(a, b) {
             return bad("the soles would overlap".to_string());
         }
@@ -183,8 +204,7 @@ impl Skill for Step {
         };
         let s = &self.settings;
         let l = Step::leg_length(ctx, free);
-        let h = &*ctx.humanoid;
-        let min_width = 0.5 * (h.limb(free).sole_size.unwrap_or_default().y + h.limb(support).sole_size.unwrap_or_default().y) + s.gap;
+        let min_width = self.min_width(ctx, free, support);
         let (flat, _) = Step::placement(ctx, &state.q, free, support, &[0.0, 0.0, 0.0]);
         let local = flat.inverse_transform_point(goal.target);
         let side = if free == LimbName::LeftLeg { 1.0 } else { -1.0 };
@@ -237,7 +257,7 @@ impl Skill for Step {
         let travel = (f1.translation - f0.translation).length();
         let lift = self.settings.lift * l;
         let length = travel + 2.0 * lift;
-        let duration = (length / self.settings.foot_speed).max(self.settings.min_duration);
+        let duration = (length / (self.settings.foot_speed * l)).max(self.settings.min_duration);
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
         Ok(Box::new(StepMotion {
