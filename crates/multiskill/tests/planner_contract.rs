@@ -40,7 +40,7 @@ fn in_reach(scene: &str) -> Problem {
     let mut p = setup(scene);
     let h = &p.ctx.humanoid;
     let palm = h.frame_pose_of(&p.start.q, h.limb(LimbName::RightArm).end_frame).translation;
-    let arm = p.ctx.ik.chain(LimbName::RightArm).spherical_summary().map_or(0.5, |(_, r)| r);
+    let arm = p.ctx.ik.chain(LimbName::RightArm).length();
     p.goal = Goal::position(palm + DVec3::new(0.5, 0.0, 0.6) * arm, Some(LimbName::RightArm));
     p.skills = default_set(&p.goal);
     p

@@ -134,11 +134,9 @@ impl Tree {
 /// Distance from the target to the shoulders' mid-point (the paper's d_g).
 pub fn shoulder_distance(ctx: &Context, q: &[f64], target: DVec3) -> f64 {
     let h = &*ctx.humanoid;
-    // The arm base frames are on the chest; the shoulder centres are offset from them.
-    let on_base_body = |arm: LimbName, p: DVec3| h.body_pose_of(q, h.frames[h.limb(arm).base_frame].body).transform_point(p);
-    let mid = match (ctx.ik.chain(LimbName::LeftArm).spherical_summary(), ctx.ik.chain(LimbName::RightArm).spherical_summary()) {
-        (Some((sl, _)), Some((sr, _))) => 0.5 * (on_base_body(LimbName::LeftArm, sl) + on_base_body(LimbName::RightArm, sr)),
-        _ => 0.5 * (h.frame_pose_of(q, h.limb(LimbName::LeftArm).base_frame).translation + h.frame_pose_of(q, h.limb(LimbName::RightArm).base_frame).translation),
-    };
+    // The arm base frames are on the chest; the shoulder centres (a numeric arm's first
+    // joint, `LimbChain::centre_and_reach`) are offset from them, on the same body.
+    let centre = |arm: LimbName| h.body_pose_of(q, h.frames[h.limb(arm).base_frame].body).transform_point(ctx.ik.chain(arm).centre_and_reach().0);
+    let mid = 0.5 * (centre(LimbName::LeftArm) + centre(LimbName::RightArm));
     (target - mid).length()
 }
