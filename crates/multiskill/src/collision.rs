@@ -11,7 +11,7 @@ use parry3d_f64::query;
 
 use crate::math::{DVec3, Pose};
 use crate::model::{Humanoid, ShapeKind, SkipReason, SkippedPair};
-use crate::scene::{Obstacle, Scene};
+use crate::obstacle::Obstacle;
 
 /// Below this squared length a segment is treated as a point.
 const DEGENERATE2: f64 = 1e-24;
@@ -347,18 +347,18 @@ pub fn shape_hits_obstacle(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle,
 pub fn first_obstacle_collision(
     h: &Humanoid,
     ws: &Workspace,
-    scene: &Scene,
+    obstacles: &[Obstacle],
     clearance: f64,
     mut skip: impl FnMut(usize) -> bool,
 ) -> Option<(usize, usize)> {
-    if scene.obstacles.is_empty() {
+    if obstacles.is_empty() {
         return None;
     }
     for i in 0..h.shapes.len() {
         if skip(i) {
             continue;
         }
-        for (k, o) in scene.obstacles.iter().enumerate() {
+        for (k, o) in obstacles.iter().enumerate() {
             if shape_hits_obstacle(h, ws, i, o, clearance) {
                 return Some((i, k));
             }

@@ -5,33 +5,9 @@
 //! inner loop uses.
 
 use crate::math::{DQuat, DVec3, Pose};
-use crate::model::{Humanoid, Joint, JointKind, LimbName, ROOT_NQ};
-
-/// What FK needs of a joint, packed (the `Joint` records carry names and limits too).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct KinJoint {
-    origin_rot: DQuat,
-    origin_trans: DVec3,
-    axis: DVec3,
-    parent: u32,
-    /// 0, 1, 2: revolute about x, y, z (one sine-cosine, a sparse product); 3: other axis;
-    /// 4: prismatic.
-    code: u8,
-}
+use crate::model::{Humanoid, JointKind, KinJoint, LimbName, ROOT_NQ};
 
 impl KinJoint {
-    pub(crate) fn new(j: &Joint) -> KinJoint {
-        let a = j.axis;
-        let code = match j.kind {
-            JointKind::Prismatic => 4,
-            JointKind::Revolute if a == DVec3::X => 0,
-            JointKind::Revolute if a == DVec3::Y => 1,
-            JointKind::Revolute if a == DVec3::Z => 2,
-            JointKind::Revolute => 3,
-        };
-        KinJoint { origin_rot: j.origin.rotation, origin_trans: j.origin.translation, axis: a, parent: j.parent_body as u32, code }
-    }
-
     /// The pose of this joint's child body at joint value `v`, given its parent's: the one
     /// expression every FK form uses, so that they agree bitwise.
     #[inline(always)]

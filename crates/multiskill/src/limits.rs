@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use crate::math::{DQuat, DVec3};
-use crate::model::{BallLimit, Humanoid, ROOT_NQ};
+use crate::model::{BallLimit, Humanoid, JointKind, ROOT_NQ};
 
 /// Slack on hinge limits, radians (or metres): values read back from files or produced by
 /// IK at exactly the limit must not be rejected by round-off.
@@ -28,7 +28,37 @@ impl LimitViolation {
     /// The sentence users read, naming the joint (a hinge's violation holds only its index):
     /// validity's wording, angles in degrees, prismatic joints in metres.
     pub fn describe(&self, h: &Humanoid) -> String {
-        crate::validity::Reason::from_limit(h, self.clone()).to_string()
+        match self {
+            LimitViolation::Hinge { joint, value, lower, upper } => {
+                let jt = &h.joints[*joint];
+                NamedHinge { name: &jt.name, prismatic: jt.kind == JointKind::Prismatic, value: *value, lower: *lower, upper: *upper }.to_string()
+            }
+            other => other.to_string(),
+        }
+    }
+}
+
+/// A hinge violation with its joint's name, in the words users read (validity's
+/// `Reason::JointLimit` and [`LimitViolation::describe`] both): degrees, or metres for a
+/// prismatic joint, and by how much.
+pub(crate) struct NamedHinge<'a> {
+    pub name: &'a str,
+    pub prismatic: bool,
+    pub value: f64,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+impl std::fmt::Display for NamedHinge<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let NamedHinge { name, prismatic, value, lower, upper } = *self;
+        let by = if value < lower { lower - value } else { value - upper };
+        if prismatic {
+            write!(f, "joint \"{name}\" is at {value:.4} m, outside [{lower:.4}, {upper:.4}] m by {by:.4} m")
+        } else {
+            let d = f64::to_degrees;
+            write!(f, "joint \"{name}\" is at {:.2}°, outside [{:.2}°, {:.2}°] by {:.2}°", d(value), d(lower), d(upper), d(by))
+        }
     }
 }
 

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use crate::collision::{first_floor_collision, first_obstacle_collision, Workspace};
 use crate::error::{Error, Result};
-use crate::limits::{check_limits, LimitViolation};
+use crate::limits::{check_limits, LimitViolation, NamedHinge};
 use crate::math::{DVec2, DVec3, Pose};
 use crate::model::{Humanoid, JointKind, LimbName};
 use crate::scene::Scene;
@@ -247,13 +247,7 @@ impl fmt::Display for Reason {
             Reason::RootNotUnit { norm } => write!(f, "root quaternion q[3:7] has norm {norm:.9}, not 1"),
             Reason::JointLimit { name, prismatic, violation } => match violation {
                 LimitViolation::Hinge { value, lower, upper, .. } => {
-                    let by = if value < lower { lower - value } else { value - upper };
-                    if *prismatic {
-                        write!(f, "joint \"{name}\" is at {value:.4} m, outside [{lower:.4}, {upper:.4}] m by {by:.4} m")
-                    } else {
-                        let d = f64::to_degrees;
-                        write!(f, "joint \"{name}\" is at {:.2}°, outside [{:.2}°, {:.2}°] by {:.2}°", d(*value), d(*lower), d(*upper), d(by))
-                    }
+                    write!(f, "{}", NamedHinge { name, prismatic: *prismatic, value: *value, lower: *lower, upper: *upper })
                 }
                 // Balls carry their names: one wording for validity and IK.
                 other => write!(f, "{other}"),
@@ -729,7 +723,7 @@ impl<'a> Checker<'a> {
         }
 
         if o.obstacles {
-            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, self.scene, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
+            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, &self.scene.obstacles, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
                 return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
             }
         }

@@ -19,6 +19,7 @@ pub mod urdf;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+pub(crate) use builtin::builtin_files;
 pub use builtin::BUILTIN_MODELS;
 pub use geometry::{read_mesh_points, LinkShape, ShapeKind};
 use limbs::LimbMapFile;
@@ -221,7 +222,8 @@ pub enum ModelSource {
     Files { urdf: PathBuf, limbs: PathBuf },
 }
 
-/// A humanoid ready for kinematics and validity. Immutable after loading.
+/// A humanoid ready for kinematics and validity. Immutable after loading (`crate::load`:
+/// [`Humanoid::builtin`], [`Humanoid::from_files`], [`Humanoid::build`]).
 #[derive(Debug, Clone)]
 pub struct Humanoid {
     /// Short name (the limb map's `model`, else the URDF's robot name).
@@ -254,21 +256,50 @@ pub struct Humanoid {
     /// holds them at their standing values.
     pub merged_joints: Vec<usize>,
     /// The joints' data FK needs, packed contiguously (derived from `joints`).
-    pub(crate) kin: Vec<crate::kinematics::KinJoint>,
+    pub(crate) kin: Vec<KinJoint>,
+}
+
+/// What FK needs of a joint, packed (the `Joint` records carry names and limits too); the
+/// FK step itself is `kinematics`'.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KinJoint {
+    pub(crate) origin_rot: DQuat,
+    pub(crate) origin_trans: DVec3,
+    pub(crate) axis: DVec3,
+    pub(crate) parent: u32,
+    /// 0, 1, 2: revolute about x, y, z (one sine-cosine, a sparse product); 3: other axis;
+    /// 4: prismatic.
+    pub(crate) code: u8,
+}
+
+impl KinJoint {
+    pub(crate) fn new(j: &Joint) -> KinJoint {
+        let a = j.axis;
+        let code = match j.kind {
+            JointKind::Prismatic => 4,
+            JointKind::Revolute if a == DVec3::X => 0,
+            JointKind::Revolute if a == DVec3::Y => 1,
+            JointKind::Revolute if a == DVec3::Z => 2,
+            JointKind::Revolute => 3,
+        };
+        KinJoint { origin_rot: j.origin.rotation, origin_trans: j.origin.translation, axis: a, parent: j.parent_body as u32, code }
+    }
+}
+
+/// What [`Humanoid::assemble`] resolved that the shapes are built from: the links left out
+/// of collision and the `collision.merge` groups.
+pub(crate) struct Assembly {
+    ignore: Vec<usize>,
+    merges: Vec<geometry::Merge>,
 }
 
 impl Humanoid {
-    /// Loads a model from a URDF file and a limb-map file.
-    pub fn from_files(urdf_path: &Path, limbs_path: &Path) -> Result<Humanoid> {
-        let robot = urdf::read_urdf(urdf_path)?;
-        let map = limbs::read_limb_map(limbs_path)?;
-        let mut h = Humanoid::build(&robot, &map, urdf_path, limbs_path)?;
-        h.source = ModelSource::Files { urdf: urdf_path.to_path_buf(), limbs: limbs_path.to_path_buf() };
-        Ok(h)
-    }
-
-    /// Builds a model from parsed parts. Mesh paths resolve against `urdf_path`.
-    pub fn build(robot: &UrdfRobot, map: &LimbMapFile, urdf_path: &Path, limbs_path: &Path) -> Result<Humanoid> {
+    /// The model's records from parsed parts, every field checked: the merged tree, masses,
+    /// limbs and their ball limits, the collision lists. What loading needs kinematics and
+    /// collision for is left to it (`crate::load`: the standing pose, the shapes placed as
+    /// they stand, the self-collision pairs); `standing`, `shapes` and the pair lists are
+    /// empty here.
+    pub(crate) fn assemble(robot: &UrdfRobot, map: &LimbMapFile, urdf_path: &Path, limbs_path: &Path) -> Result<(Humanoid, Assembly)> {
         let model_err = |m: String| Error::Model { model: robot.name.clone(), message: m };
         let lerr = |field: String, m: String| Error::parse(limbs_path, field, m);
 
@@ -479,8 +510,8 @@ impl Humanoid {
         let collision_check = pairs(&map.collision.check, "check")?;
         let (merges, merged_joints) = resolve_merges(robot, map, &link_frame, &ignore, &joint_index, &limbs, limbs_path)?;
 
-        let kin = joints.iter().map(crate::kinematics::KinJoint::new).collect();
-        let mut h = Humanoid {
+        let kin = joints.iter().map(KinJoint::new).collect();
+        let h = Humanoid {
             name: map.model.clone().unwrap_or_else(|| robot.name.clone()),
             description: map.description.clone().unwrap_or_default(),
             source: ModelSource::Files { urdf: urdf_path.to_path_buf(), limbs: limbs_path.to_path_buf() },
@@ -500,28 +531,32 @@ impl Humanoid {
             merged_joints,
             kin,
         };
-        h.standing = h.build_standing(map, limbs_path)?;
-        // The geometry after the standing pose: merged links are placed as they stand.
-        let standing_poses = h.fk(&h.standing);
-        h.shapes = geometry::build_shapes(robot, &map.collision.capsule, &ignore, &merges, &h.frames, &h.frame_index, &standing_poses, urdf_path, limbs_path)?;
-        let list = crate::collision::self_collision_pairs(&h);
-        if !list.undeclared_overlaps.is_empty() {
-            let names: Vec<String> =
-                list.undeclared_overlaps.iter().map(|&(a, b)| format!("[\"{}\", \"{}\"]", h.frames[a].name, h.frames[b].name)).collect();
-            return Err(lerr(
-                "collision.allow".into(),
-                format!(
-                    "{} link pair(s) overlap at the standing configuration and are not declared: {}. Add them to \
-                     collision.allow if the overlap is by design (never checked), or to collision.check to check them anyway \
-                     (the standing pose is then in collision)",
-                    names.len(),
-                    names.join(", ")
-                ),
-            ));
-        }
-        h.self_collision_pairs = list.pairs;
-        h.skipped_self_pairs = list.skipped;
-        Ok(h)
+        Ok((h, Assembly { ignore, merges }))
+    }
+
+    /// Builds the collision shapes of an assembled model, merged links placed as at
+    /// `standing_poses` (the body poses of the standing configuration).
+    pub(crate) fn place_shapes(
+        &mut self,
+        robot: &UrdfRobot,
+        map: &LimbMapFile,
+        parts: &Assembly,
+        standing_poses: &[Pose],
+        urdf_path: &Path,
+        limbs_path: &Path,
+    ) -> Result<()> {
+        self.shapes = geometry::build_shapes(
+            robot,
+            &map.collision.capsule,
+            &parts.ignore,
+            &parts.merges,
+            &self.frames,
+            &self.frame_index,
+            standing_poses,
+            urdf_path,
+            limbs_path,
+        )?;
+        Ok(())
     }
 
     /// Length of a configuration vector.
@@ -586,37 +621,6 @@ impl Humanoid {
         q[0..3].copy_from_slice(&placed.translation.to_array());
         q[3..7].copy_from_slice(&placed.rotation.to_array());
         q
-    }
-
-    fn build_standing(&self, map: &LimbMapFile, limbs_path: &Path) -> Result<Vec<f64>> {
-        let mut joint_q: Vec<f64> = self.joints.iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
-        for (name, &v) in &map.standing.joints {
-            let j = self.joint(name).ok_or_else(|| Error::parse(limbs_path, format!("standing.joints.{name}"), "no such moving joint"))?;
-            let jt = &self.joints[j];
-            if !(v >= jt.lower && v <= jt.upper) {
-                return Err(Error::parse(limbs_path, format!("standing.joints.{name}"), format!("{v} is outside the joint's limits [{}, {}]", jt.lower, jt.upper)));
-            }
-            joint_q[j] = v;
-        }
-        let q0 = self.config(&Pose::IDENTITY, &joint_q);
-        let poses = self.fk(&q0);
-        let left = self.frame_pose(&poses, self.limb(LimbName::LeftLeg).end_frame);
-        let right = self.frame_pose(&poses, self.limb(LimbName::RightLeg).end_frame);
-        for (foot, p) in [("left", &left), ("right", &right)] {
-            let tilt = (p.rotation * DVec3::Z).angle_between(DVec3::Z);
-            if tilt > 1e-3 {
-                return Err(Error::Model {
-                    model: self.name.clone(),
-                    message: format!("standing pose: the {foot} sole is tilted by {:.3} deg; the feet must be flat", tilt.to_degrees()),
-                });
-            }
-        }
-        if (left.translation.z - right.translation.z).abs() > 1e-3 {
-            return Err(Error::Model { model: self.name.clone(), message: "standing pose: the soles are at different heights".into() });
-        }
-        let mid = 0.5 * (left.translation + right.translation);
-        let root = Pose::from_translation(-mid);
-        Ok(self.config(&root, &joint_q))
     }
 }
 
