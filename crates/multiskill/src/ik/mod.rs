@@ -23,7 +23,7 @@ pub use orbit::{feasible_orbit_intervals, search_orbit, search_orbit_skipping, O
 
 use crate::limits::LimitViolation;
 use crate::math::{DVec3, Pose};
-use crate::model::{Humanoid, LimbName};
+use crate::model::{Humanoid, IkKind, LimbName};
 
 /// What the IK is asked to reach, in the limb's base frame (see `Humanoid::limb_target`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,6 +150,28 @@ impl BodyIk {
     pub fn solve(&self, h: &Humanoid, limb: LimbName, target: &IkTarget, orbit: OrbitChoice, q: &mut [f64]) -> IkResult {
         self.chain(limb).solve(h, target, orbit, q, &mut |_: &[f64]| true)
     }
+}
+
+impl LimbChain {
+    /// Solves for `target` (in the limb's base frame), writing the limb's joints into `q`,
+    /// whose current limb values are the seed. `accept` may veto a candidate (e.g. a collision
+    /// test); it sees the full configuration with the candidate written in.
+    pub fn solve(
+        &self,
+        h: &Humanoid,
+        target: &IkTarget,
+        orbit: OrbitChoice,
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        match (&self.spherical, self.kind) {
+            (Some(s), IkKind::Arm7 | IkKind::Leg7) => s.solve7(self, h, target, orbit, q, accept),
+            (Some(s), IkKind::Leg6) => s.solve6(self, h, target, q, accept),
+            (Some(s), IkKind::Arm5) => s.solve5(self, h, target, orbit, q, accept),
+            _ => numeric::solve(self, h, target, q, accept),
+        }
+    }
+
 }
 
 /// A test case for the closed forms: a configuration of `limb` with each of its joints drawn

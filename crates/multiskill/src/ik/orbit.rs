@@ -17,12 +17,12 @@
 
 use glam::DMat3;
 
-use super::chain::LimbChain;
-use super::spherical::{ElbowFrame, ScreenForms, Screens, Setup, Spherical7, Why};
-use super::subproblems::{wrap_angle, ThreeAxis};
-use super::IkTarget;
+use super::chain::{finish_with_accept, perpendicular_axes, Best, HingeEquations, LimbChain, Spherical7};
+use super::spherical::{Broken, ElbowFrame, ScreenForms, Screens, Setup, Why};
+use super::subproblems::wrap_angle;
+use super::{IkFailure, IkResult, IkTarget, OrbitChoice};
 use crate::limits::{atan2_approx, swing_ellipse_value, swing_twist};
-use crate::math::{DQuat, DVec3};
+use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
 
 /// A closed interval of orbit angles, radians, `lo ≤ hi`, within [−π, π].
@@ -119,59 +119,6 @@ impl Roots {
             self.v[self.n] = x;
             self.n += 1;
         }
-    }
-}
-
-fn perpendicular_axes(t: &ThreeAxis) -> bool {
-    t.a.dot(t.b).abs() < 1e-9 && t.b.dot(t.c).abs() < 1e-9
-}
-
-/// The equations "joint k of this three-axis group is at angle L", one per finite limit L,
-/// as `uᵀ·N·w = r` (target-independent: computed once per limb).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct HingeEquations {
-    eqs: [(DVec3, DVec3, f64); 6],
-    /// For perpendicular axes, each equation's `uᵀ·N·w` as a combination of the screen's
-    /// group forms `[mid, α x, α y, γ x, γ y]` (see `Spherical7::screen_forms`): u and w lie
-    /// in the spans of the vectors those forms pair up. Zero otherwise.
-    form_coefs: [[f64; 5]; 6],
-    /// The group's joint (0, 1, 2) each equation is about.
-    joint: [usize; 6],
-    n: usize,
-}
-
-impl HingeEquations {
-    pub(crate) fn new(t: &ThreeAxis, limits: [(f64, f64); 3]) -> Self {
-        let (a, b, c) = (t.a, t.b, t.c);
-        let (k1, k2) = (a.dot(c), a.dot(b.cross(c)));
-        let mut e = HingeEquations { eqs: [(DVec3::ZERO, DVec3::ZERO, 0.0); 6], form_coefs: [[0.0; 5]; 6], joint: [0; 6], n: 0 };
-        let (us, ws) = t.outer_angle_terms();
-        let perpendicular = perpendicular_axes(t);
-        for (k, (lo, hi)) in limits.into_iter().enumerate() {
-            for l in [lo, hi] {
-                if !l.is_finite() || l.abs() > 4.0 * PI {
-                    continue;
-                }
-                e.eqs[e.n] = match k {
-                    // α = L  ⇔  (N c)·(a × R(a, L)(a × b)) = 0
-                    0 => (a.cross(DQuat::from_axis_angle(a, l) * a.cross(b)), c, 0.0),
-                    // β = L  ⇔  a·N c = (a·c) cos L + a·(b × c) sin L
-                    1 => (a, c, k1 * l.cos() + k2 * l.sin()),
-                    // γ = L  ⇔  aᵀ N (c × R(c, −L)(c × b)) = 0
-                    _ => (a, c.cross(DQuat::from_axis_angle(c, -l) * c.cross(b)), 0.0),
-                };
-                if perpendicular {
-                    // The forms' (u, w) index pairs; both sets of vectors are orthonormal.
-                    let (u, w, _) = e.eqs[e.n];
-                    for (c, (i, j)) in e.form_coefs[e.n].iter_mut().zip([(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)]) {
-                        *c = u.dot(us[i]) * w.dot(ws[j]);
-                    }
-                }
-                e.joint[e.n] = k;
-                e.n += 1;
-            }
-        }
-        e
     }
 }
 
@@ -403,6 +350,187 @@ fn sampled_roots(g: &mut dyn FnMut(f64) -> f64, samples: usize, out: &mut Roots)
             out.push(wrap_angle(crossing(g, x(i - 1), peak, gl)));
             out.push(wrap_angle(crossing(g, peak, x(i) + 2.0 * PI / samples as f64, gp)));
         }
+    }
+}
+
+/// The ψ choice of the 7-DOF solve (by [`OrbitChoice`]) and of the 5-DOF arm's (in closed
+/// form, the paper's search when that finds nothing).
+impl Spherical7 {
+    /// The 7-DOF solve.
+    pub fn solve7(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        target: &IkTarget,
+        orbit: OrbitChoice,
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        let mut seed = [0.0; 7];
+        chain.read(q, &mut seed);
+        let setup = self.setup(chain, target, &seed)?;
+        match orbit {
+            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], None),
+            OrbitChoice::Search { preferred, step } => {
+                let mut first_failure = None;
+                let mut wrist_first = false;
+                // The search stops at the first feasible ψ: its answer is in q. A ψ the screen
+                // rejects on every elbow branch needs no exact test. Its forms cost a quarter of
+                // an exact test that fails, and a search is for when the caller does not know
+                // a feasible ψ (else Fixed), so they are made before the first try.
+                let mut found = None;
+                let screens = self.screens(chain, &setup);
+                // A ψ the screen rejects comes with a radius of ψ rejected too: the schedule
+                // skips the tries within it (the same answer, fewer tests).
+                search_orbit_skipping(preferred, step, &mut |psi, half| {
+                    let (skip, radius) = self.screened_radius(&screens, half);
+                    if skip == [true; 2] {
+                        first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
+                        return Some(radius);
+                    }
+                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip, Some((&screens, half))) {
+                        Ok(sol) => {
+                            found = Some(sol);
+                            None
+                        }
+                        Err(f) => {
+                            first_failure.get_or_insert(f);
+                            Some(0.0)
+                        }
+                    }
+                });
+                found.ok_or(match first_failure {
+                    Some(IkFailure::Limit(_)) | None => IkFailure::NoFeasibleOrbit,
+                    Some(f) => f,
+                })
+            }
+            OrbitChoice::Intervals { preferred } => {
+                // The preferred ψ itself first: when it is feasible nothing else is needed
+                // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
+                // Screened first: most infeasible ones are rejected without the exact test (the
+                // march needs the forms anyway, and its first step the screen's reason).
+                let p = wrap_angle(preferred);
+                let screens = self.screens(chain, &setup);
+                let hp = (0.5 * p).sin_cos();
+                let (skip, reasons) = self.screen_verdicts(&screens, hp);
+                let mut why = [Why::Untested; 2];
+                if skip != [true; 2] {
+                    if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, skip, Some((&screens, hp)), Some(&mut why)) {
+                        return self.commit(chain, &setup, p, &vals, &seed, q, accept);
+                    }
+                }
+                let pb = Problem { s7: self, chain, h, setup: &setup, screens: &screens, seed: &seed };
+                if march_applies(self, &setup) {
+                    match march_nearest(&pb, q, preferred, (why, skip, reasons, hp)) {
+                        Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
+                        Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
+                        Err(_) => {}
+                    }
+                }
+                match nearest_feasible(&pb, q, preferred, true) {
+                    None => Err(IkFailure::NoFeasibleOrbit),
+                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some((&screens, (0.5 * psi).sin_cos()))),
+                }
+            }
+        }
+    }
+
+    /// 5-DOF arm: the position exactly (shoulder 3 + elbow, orbit angle ψ), and of the
+    /// orientation what five joints allow (the paper's "constrained target orientation",
+    /// §2.1). With a full pose target, ψ is chosen in closed form to point the forearm-twist
+    /// axis along the target's (it sweeps a cone about the shoulder–wrist line:
+    /// `f(ψ)·f_t = A cos ψ + B sin ψ + C`), then the twist matches the rest of the orientation.
+    /// A reachable pose is met exactly; otherwise the nearest orientation is returned.
+    pub fn solve5(
+        &self,
+        chain: &LimbChain,
+        h: &Humanoid,
+        target: &IkTarget,
+        orbit: OrbitChoice,
+        q: &mut [f64],
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> IkResult {
+        let mut seed = [0.0; 7];
+        chain.read(q, &mut seed[..5]);
+        let (pos_target, rot_target) = match *target {
+            IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
+            other => (other, None),
+        };
+        let setup = self.setup(chain, &pos_target, &seed)?;
+        let preferred = match orbit {
+            OrbitChoice::Fixed(p) => p,
+            OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
+        };
+        // Orbit angles to try, best first.
+        let mut psis = [0.0f64; 4];
+        let mut n_psi = 0;
+        if let (Some(r_t), false) = (rot_target, matches!(orbit, OrbitChoice::Fixed(_))) {
+            let a4 = chain.axes[4];
+            let f_t = r_t * (chain.t_last_end.rotation.inverse() * a4);
+            let (elbows, ne) = setup.elbows;
+            for &theta in elbows.iter().take(ne) {
+                let k3 = self.elbow_rotation(theta);
+                let (v, r0) = self.orbit_frame(k3, setup.p_3, setup.p_target);
+                let f0 = r0 * k3 * chain.origins[4].rotation * a4;
+                let f0p = f0 - v * v.dot(f0);
+                let a = f0p.dot(f_t);
+                let b = self.orbit_sign * v.cross(f0).dot(f_t);
+                psis[n_psi] = b.atan2(a);
+                n_psi += 1;
+            }
+        }
+        psis[n_psi] = preferred;
+        n_psi += 1;
+        let mut best = Best::<7>::new();
+        let mut best_rot_err = f64::INFINITY;
+        let mut best_psi = preferred;
+        let frames = self.complete_frames(&setup);
+        for &psi in &psis[..n_psi] {
+            self.candidates_at(chain, &setup, &frames, psi, &seed, &mut |vals| {
+                let mut v = *vals;
+                let mut rot_err = 0.0;
+                if let Some(r_t) = rot_target {
+                    // The twist about the forearm axis that best matches the target orientation.
+                    let mut poses = [Pose::IDENTITY; 5];
+                    let mut v0 = v;
+                    v0[4] = 0.0;
+                    chain.body_poses(&v0[..5], &mut poses);
+                    let r_end0 = (poses[4] * chain.t_last_end).rotation;
+                    let axis_b = poses[4].rotation * chain.axes[4];
+                    let d = r_t * r_end0.inverse();
+                    let d = if d.w < 0.0 { -d } else { d };
+                    v[4] = 2.0 * d.xyz().dot(axis_b).atan2(d.w);
+                    rot_err = crate::math::rotation_angle_between(DQuat::from_axis_angle(axis_b, v[4]) * r_end0, r_t);
+                }
+                if let Err(e) = chain.fit_hinges(&mut v[..5], &seed[..5]) {
+                    best.fail(IkFailure::Limit(e));
+                    return;
+                }
+                if let Err(e) = chain.check_balls(h, &v[..5], q) {
+                    best.fail(IkFailure::Limit(e));
+                    return;
+                }
+                // Orientation first (to 1e-9 rad), then nearness to the seed.
+                let cost: f64 = v[..5].iter().zip(&seed[..5]).map(|(a, b)| (a - b) * (a - b)).sum();
+                let better = !best.found
+                    || rot_err < best_rot_err - 1e-9
+                    || (rot_err <= best_rot_err + 1e-9 && cost < best.cost);
+                if better {
+                    best.vals = v;
+                    best.cost = cost;
+                    best.found = true;
+                    best_rot_err = rot_err;
+                    best_psi = psi;
+                }
+            });
+        }
+        if !best.found {
+            if let OrbitChoice::Search { preferred, step } = orbit {
+                // Position only, searching ψ as the paper does.
+                return self.solve7(chain, h, &pos_target, OrbitChoice::Search { preferred, step }, q, accept);
+            }
+        }
+        finish_with_accept(best, chain, q, &seed, Some(best_psi), setup.shortfall, accept)
     }
 }
 
@@ -768,18 +896,6 @@ pub(crate) fn march_nearest(
         t[side] += span + 1e-9;
     }
     Err("steps")
-}
-
-/// A limit that an elbow branch breaks at some ψ.
-#[derive(Debug, Clone, Copy)]
-pub(super) enum Broken {
-    /// No Euler branch of the group (0 shoulder, 1 wrist) has its joints in range; `joints`:
-    /// those out of range on some branch.
-    Hinges { group: usize, joints: [bool; 3] },
-    /// The twist of the limb's ball `i`.
-    Twist(usize),
-    /// The swing of ball `i`, beyond its cone's circumscribed circle.
-    Circle(usize),
 }
 
 /// How far in direction `dir` from ψ the limit `broken` (broken at ψ on branch `ei`) stays

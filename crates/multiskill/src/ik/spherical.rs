@@ -5,323 +5,13 @@
 //! Chain bodies are numbered by joint: body k is moved by joint k; `B` is the base body.
 //! The elbow is joint 3 in every kind (arm7, leg7, leg6, arm5).
 
-use super::chain::{lines_meet, Best, LimbChain};
-use super::subproblems::{rotation_angle_to, two_axis, ThreeAxis};
-use super::{IkFailure, IkResult, IkSolution, IkTarget, OrbitChoice};
+use super::chain::{elbow_terms, finish_with_accept, Best, LimbChain, Spherical7, SCREEN_SLACK};
+use super::subproblems::two_axis;
+use super::{IkFailure, IkResult, IkSolution, IkTarget};
 use crate::math::{axis_rotation, DMat3, DQuat, DVec3, Pose};
-use crate::model::{Humanoid, IkKind, LimbName};
-
-/// Axes must meet within this distance for the closed form to be exact.
-const MEET_TOL: f64 = 1e-7;
-
-#[derive(Debug, Clone)]
-pub(crate) struct Spherical7 {
-    /// Shoulder centre in B, and in body 2.
-    pub s_b: DVec3,
-    pub s_2: DVec3,
-    /// Wrist centre in body 3 and in the last body (arm7/leg7/leg6; for arm5: the end point).
-    pub w_3: DVec3,
-    pub w_last: DVec3,
-    /// The wrist centre in the end-effector frame, and the last body's rotation in it
-    /// (`T_last_end⁻¹`'s): a full-pose target gives both straight.
-    pub w_end: DVec3,
-    pub r_end_last: DQuat,
-    /// Elbow axis (unit, in the elbow joint frame) and `T_2_J3` (the elbow joint frame on body 2).
-    pub elbow_axis: DVec3,
-    pub o3: Pose,
-    /// S in the elbow joint frame (constant: S is fixed in body 2).
-    pub s_j3: DVec3,
-    pub shoulder: ThreeAxis,
-    /// arm7/leg7: the wrist as three axes; leg6: two axes (`wrist.c` unused).
-    pub wrist: ThreeAxis,
-    /// Reference direction for ψ = 0, in B: "down" for arms, "forward" for legs; a second one
-    /// for when the shoulder–wrist line is parallel to the first.
-    pub orbit_ref: DVec3,
-    pub orbit_ref2: DVec3,
-    /// +1 or −1 so that positive ψ moves the elbow/knee outward on both sides.
-    pub orbit_sign: f64,
-    /// Distance |S − W| range over the elbow's motion.
-    pub reach: (f64, f64),
-    /// [`Spherical7::elbow_terms`] of the wrist centre (the point full-pose targets place),
-    /// and (sin, cos) of half its θ₀.
-    pub wrist_terms: (f64, f64, f64),
-    pub wrist_half0: (f64, f64),
-    /// Range of `a·R(b, β)·c` over the middle joint's range `β ∈ [lo, hi]`, for the shoulder
-    /// and the wrist groups: a ψ whose value lies outside cannot put that joint in range on
-    /// either Euler branch (a test without trigonometry).
-    pub mid_range: [(f64, f64); 2],
-    /// The hinge-limit equations of the shoulder and wrist groups, for the orbit intervals.
-    pub hinge_eqs: [super::orbit::HingeEquations; 2],
-    /// The outer joints' ranges (first, last) of the shoulder and wrist groups as line tests,
-    /// where the group's axes are perpendicular and the range narrower than π.
-    pub outer_ranges: [[Option<LineRange>; 2]; 2],
-    /// Per group, the vectors its screen forms pair up: `pre·{a, a×b, −b}` and
-    /// `post⁻¹·{c, c×b, b}` (see [`ThreeAxis::outer_angle_terms`]).
-    pub group_vectors: [([DVec3; 3], [DVec3; 3]); 2],
-    /// Per ball limit of the limb (at most 4, else `n_balls = 0`), what the screen needs.
-    pub balls: [BallScreen; 4],
-    pub n_balls: usize,
-    /// Whether, for full-pose targets, the screen's forms give everything an exact test needs
-    /// (a 7-DOF limb, both groups' axes perpendicular, every ball on a group): then
-    /// [`Spherical7::best_at`] takes [`Spherical7::best_from_forms`].
-    pub forms_decide: bool,
-}
-
-/// The per-ψ screen rejects only what breaks a limit by more than this (radians, or in a
-/// cosine or tangent): far beyond the limits' slack and round-off, so it never rejects what
-/// the exact test would accept.
-const SCREEN_SLACK: f64 = 1e-7;
-
-/// A hinge range narrower than π, as a test on a direction (x, y) whose angle is the joint's
-/// modulo π (the two Euler branches of perpendicular axes differ by π in both outer angles):
-/// the range's middle and half-width (widened by [`SCREEN_SLACK`]) as cosine and sine.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct LineRange {
-    mid: (f64, f64),
-    half: (f64, f64),
-}
-
-impl LineRange {
-    fn new(lo: f64, hi: f64) -> Option<LineRange> {
-        let half = 0.5 * (hi - lo) + SCREEN_SLACK;
-        if !(lo.is_finite() && hi.is_finite()) || half >= std::f64::consts::FRAC_PI_2 {
-            return None; // θ or θ + π is always in range
-        }
-        let (sm, cm) = (0.5 * (lo + hi)).sin_cos();
-        let (sh, ch) = half.sin_cos();
-        Some(LineRange { mid: (cm, sm), half: (ch, sh) })
-    }
-
-    /// Whether neither atan2(y, x) nor it + π is in the (widened) range. A direction too
-    /// short to have an angle (a singular pose) is never excluded.
-    #[inline]
-    fn excludes(&self, x: f64, y: f64) -> bool {
-        self.exclusion(x, y) > 0.0
-    }
-
-    /// Positive where [`LineRange::excludes`]: |yr|·cos h − |xr|·sin h − 1e-9 in the frame of
-    /// the range's middle.
-    #[inline]
-    fn exclusion(&self, x: f64, y: f64) -> f64 {
-        let xr = x * self.mid.0 + y * self.mid.1;
-        let yr = y * self.mid.0 - x * self.mid.1;
-        yr.abs() * self.half.0 - xr.abs() * self.half.1 - 1e-9
-    }
-}
-
-/// What the per-ψ screen needs of one ball limit.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct BallScreen {
-    /// The group whose rotation the ball limits: 0 shoulder, 4 wrist, else none.
-    pub group: Option<usize>,
-    pub twist_axis: DVec3,
-    /// rest⁻¹, and rest⁻¹·t.
-    pub rest_inv: DQuat,
-    pub rest_inv_axis: DVec3,
-    /// The cosine of the cone's largest half-axis.
-    pub cos_out: f64,
-    /// tan of half the twist range's ends, widened by [`SCREEN_SLACK`] (±∞: never rejects).
-    pub twist_tan: [f64; 2],
-}
-
-impl BallScreen {
-    const NONE: BallScreen =
-        BallScreen { group: None, twist_axis: DVec3::Z, rest_inv: DQuat::IDENTITY, rest_inv_axis: DVec3::Z, cos_out: f64::NEG_INFINITY, twist_tan: [f64::NEG_INFINITY, f64::INFINITY] };
-
-    fn new(ball: &crate::model::BallLimit, group: Option<usize>) -> BallScreen {
-        let pi = std::f64::consts::PI;
-        let a_max = ball.widest_swing();
-        let (lo, hi) = (ball.twist[0] - SCREEN_SLACK, ball.twist[1] + SCREEN_SLACK);
-        BallScreen {
-            group,
-            twist_axis: ball.twist_axis,
-            rest_inv: ball.rest.inverse(),
-            rest_inv_axis: ball.rest.inverse() * ball.twist_axis,
-            cos_out: if a_max < pi { a_max.cos() } else { f64::NEG_INFINITY },
-            twist_tan: [if lo > -pi { (0.5 * lo).tan() } else { f64::NEG_INFINITY }, if hi < pi { (0.5 * hi).tan() } else { f64::INFINITY }],
-        }
-    }
-}
-
-/// Range of `a·R(b, β)·c = k0 + k1·cos β + k2·sin β` over `β ∈ [lo, hi]`.
-fn middle_joint_range(t: &ThreeAxis, lo: f64, hi: f64) -> (f64, f64) {
-    let (a, b, c) = (t.a, t.b, t.c);
-    let k0 = a.dot(b) * b.dot(c);
-    let (k1, k2) = (a.dot(c) - k0, a.dot(b.cross(c)));
-    let r = (k1 * k1 + k2 * k2).sqrt();
-    if !(lo.is_finite() && hi.is_finite()) || hi - lo >= std::f64::consts::TAU {
-        return (k0 - r, k0 + r);
-    }
-    let f = |x: f64| k0 + k1 * x.cos() + k2 * x.sin();
-    let (mut mn, mut mx) = (f(lo).min(f(hi)), f(lo).max(f(hi)));
-    // Critical points: β* = atan2(k2, k1) + m·π.
-    let base = k2.atan2(k1);
-    let pi = std::f64::consts::PI;
-    let mut x = base + ((lo - base) / pi).ceil() * pi;
-    while x <= hi {
-        mn = mn.min(f(x));
-        mx = mx.max(f(x));
-        x += pi;
-    }
-    (mn, mx)
-}
-
-/// Terms of |S − R(a, θ)p|² = C − K·cos(θ₀ − θ) for a point p on body 3 (S at `s_j3` in the
-/// elbow joint frame, elbow axis `a`): (C, K, θ₀).
-fn elbow_terms(a: DVec3, s_j3: DVec3, p_3: DVec3) -> (f64, f64, f64) {
-    let s_par = a.dot(s_j3);
-    let s_perp = s_j3 - a * s_par;
-    let w_par = a.dot(p_3);
-    let w_perp = p_3 - a * w_par;
-    let c = (s_par - w_par).powi(2) + s_perp.length_squared() + w_perp.length_squared();
-    let k = 2.0 * s_perp.length() * w_perp.length();
-    let theta0 = rotation_angle_to(a, w_perp, s_perp);
-    (c, k, theta0)
-}
-
-fn joint_lines(chain: &LimbChain, range: std::ops::Range<usize>) -> Vec<(DVec3, DVec3)> {
-    // Lines of the joint axes at the zero pose, in B.
-    let n = chain.dof();
-    let zeros = vec![0.0; n];
-    let mut poses = vec![Pose::IDENTITY; n];
-    chain.body_poses(&zeros, &mut poses);
-    range.map(|k| (poses[k].translation, poses[k].rotation * chain.axes[k])).collect()
-}
+use crate::model::{Humanoid, IkKind};
 
 impl Spherical7 {
-    pub fn new(h: &Humanoid, chain: &LimbChain) -> Result<Spherical7, String> {
-        let n = chain.dof();
-        let zeros = vec![0.0; n];
-        let mut z = vec![Pose::IDENTITY; n];
-        chain.body_poses(&zeros, &mut z);
-        let (s_b, miss) = lines_meet(&joint_lines(chain, 0..3));
-        if miss > MEET_TOL {
-            return Err(format!("the first three axes miss a common point by {:.3} mm", miss * 1e3));
-        }
-        let distal = match chain.kind {
-            IkKind::Arm7 | IkKind::Leg7 => 4..7,
-            IkKind::Leg6 => 4..6,
-            IkKind::Arm5 => 4..5,
-            IkKind::Numeric => unreachable!(),
-        };
-        let w_b = if chain.kind == IkKind::Arm5 {
-            // Forearm twist passes through the end point's line; use the end point itself.
-            let end = z[n - 1] * chain.t_last_end;
-            end.translation
-        } else {
-            let (w, miss) = lines_meet(&joint_lines(chain, distal.clone()));
-            if miss > MEET_TOL {
-                return Err(format!("the wrist/ankle axes miss a common point by {:.3} mm", miss * 1e3));
-            }
-            w
-        };
-        let last = z[n - 1];
-        let s_2 = z[2].inverse().transform_point(s_b);
-        let w_3 = z[3].inverse().transform_point(w_b);
-        let w_last = last.inverse().transform_point(w_b);
-        let o3 = chain.origins[3];
-        let s_j3 = o3.inverse().transform_point(s_2);
-        let elbow_axis = chain.axes[3];
-
-        let shoulder = ThreeAxis::new(
-            [chain.origins[0].rotation, chain.origins[1].rotation, chain.origins[2].rotation],
-            [chain.axes[0], chain.axes[1], chain.axes[2]],
-        );
-        let wrist = match chain.kind {
-            IkKind::Arm7 | IkKind::Leg7 => ThreeAxis::new(
-                [chain.origins[4].rotation, chain.origins[5].rotation, chain.origins[6].rotation],
-                [chain.axes[4], chain.axes[5], chain.axes[6]],
-            ),
-            IkKind::Leg6 => ThreeAxis::new(
-                [chain.origins[4].rotation, chain.origins[5].rotation, DQuat::IDENTITY],
-                [chain.axes[4], chain.axes[5], DVec3::Z],
-            ),
-            _ => ThreeAxis::new([chain.origins[4].rotation, DQuat::IDENTITY, DQuat::IDENTITY], [chain.axes[4], DVec3::X, DVec3::Y]),
-        };
-
-        // World "down" and "forward" expressed in B at the zero configuration.
-        let zero_q = h.config(&Pose::IDENTITY, &vec![0.0; h.joints.len()]);
-        let poses = h.fk(&zero_q);
-        let base_body = h.frames[h.limb(chain.limb).base_frame].body;
-        let r_wb = poses[base_body].rotation;
-        let down = r_wb.inverse() * -DVec3::Z;
-        let forward = r_wb.inverse() * DVec3::X;
-        let (orbit_ref, orbit_ref2) = if chain.limb.is_leg() { (forward, -down) } else { (down, -forward) };
-        let orbit_sign = match chain.limb {
-            LimbName::RightArm | LimbName::LeftLeg => -1.0,
-            LimbName::LeftArm | LimbName::RightLeg => 1.0,
-        };
-
-        let mut s = Spherical7 {
-            s_b,
-            s_2,
-            w_3,
-            w_last,
-            w_end: chain.t_last_end.inverse().transform_point(w_last),
-            r_end_last: chain.t_last_end.rotation.inverse(),
-            elbow_axis,
-            o3,
-            s_j3,
-            shoulder,
-            wrist,
-            orbit_ref,
-            orbit_ref2,
-            orbit_sign,
-            reach: (0.0, 0.0),
-            wrist_terms: (0.0, 0.0, 0.0),
-            wrist_half0: (0.0, 1.0),
-            mid_range: [(0.0, 0.0); 2],
-            outer_ranges: [[None; 2]; 2],
-            group_vectors: [shoulder, wrist].map(|t| {
-                let (u, w) = t.outer_angle_terms();
-                (u.map(|u| t.pre * u), w.map(|w| t.post.inverse() * w))
-            }),
-            balls: [BallScreen::NONE; 4],
-            n_balls: 0,
-            forms_decide: false,
-            hinge_eqs: [
-                super::orbit::HingeEquations::new(&shoulder, [(chain.lower[0], chain.upper[0]), (chain.lower[1], chain.upper[1]), (chain.lower[2], chain.upper[2])]),
-                if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
-                    super::orbit::HingeEquations::new(&wrist, [(chain.lower[4], chain.upper[4]), (chain.lower[5], chain.upper[5]), (chain.lower[6], chain.upper[6])])
-                } else {
-                    super::orbit::HingeEquations::new(&wrist, [(f64::INFINITY, f64::INFINITY); 3])
-                },
-            ],
-        };
-        let balls = &h.limb(chain.limb).balls;
-        if balls.len() <= 4 {
-            s.n_balls = balls.len();
-            for (i, b) in balls.iter().enumerate() {
-                s.balls[i] = BallScreen::new(b, chain.joints.iter().position(|&j| j == b.joints[0]).filter(|&k| k == 0 || k == 4));
-            }
-        }
-        let seven = matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7);
-        for (g, t) in [(0, &s.shoulder), (1, &s.wrist)] {
-            if t.second_branch_beta.is_some() && (g == 0 || seven) {
-                let k = 4 * g;
-                s.outer_ranges[g] = [LineRange::new(chain.lower[k], chain.upper[k]), LineRange::new(chain.lower[k + 2], chain.upper[k + 2])];
-            }
-        }
-        s.mid_range = [
-            middle_joint_range(&s.shoulder, chain.lower[1], chain.upper[1]),
-            if matches!(chain.kind, IkKind::Arm7 | IkKind::Leg7) {
-                middle_joint_range(&s.wrist, chain.lower[5], chain.upper[5])
-            } else {
-                (f64::NEG_INFINITY, f64::INFINITY)
-            },
-        ];
-        s.forms_decide = seven
-            && s.shoulder.second_branch_beta.is_some()
-            && s.wrist.second_branch_beta.is_some()
-            && s.n_balls == balls.len()
-            && s.balls[..s.n_balls].iter().all(|b| matches!(b.group, Some(0 | 4)));
-        s.wrist_terms = elbow_terms(s.elbow_axis, s.s_j3, s.w_3);
-        s.wrist_half0 = (0.5 * s.wrist_terms.2).sin_cos();
-        let (c, k, _) = s.wrist_terms;
-        s.reach = ((c - k).max(0.0).sqrt(), (c + k).sqrt());
-        Ok(s)
-    }
-
     /// [`elbow_terms`] for a point on body 3 (the wrist centre's are precomputed).
     #[inline]
     fn elbow_terms(&self, p_3: DVec3) -> (f64, f64, f64) {
@@ -372,7 +62,7 @@ impl Spherical7 {
 
     /// The elbow's rotation `k3 = O3·R(axis, θ)` (body 3 in body 2).
     #[inline]
-    fn elbow_rotation(&self, theta: f64) -> DQuat {
+    pub(super) fn elbow_rotation(&self, theta: f64) -> DQuat {
         self.o3.rotation * axis_rotation(self.elbow_axis, theta)
     }
 
@@ -467,85 +157,6 @@ impl Spherical7 {
         let d = (r_b2 * r0.inverse()).normalize();
         let d = if d.w < 0.0 { -d } else { d };
         self.orbit_sign * 2.0 * d.xyz().dot(v).atan2(d.w)
-    }
-
-    /// The 7-DOF solve.
-    pub fn solve7(
-        &self,
-        chain: &LimbChain,
-        h: &Humanoid,
-        target: &IkTarget,
-        orbit: OrbitChoice,
-        q: &mut [f64],
-        accept: &mut dyn FnMut(&[f64]) -> bool,
-    ) -> IkResult {
-        let mut seed = [0.0; 7];
-        chain.read(q, &mut seed);
-        let setup = self.setup(chain, target, &seed)?;
-        match orbit {
-            OrbitChoice::Fixed(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], None),
-            OrbitChoice::Search { preferred, step } => {
-                let mut first_failure = None;
-                let mut wrist_first = false;
-                // The search stops at the first feasible ψ: its answer is in q. A ψ the screen
-                // rejects on every elbow branch needs no exact test. Its forms cost a quarter of
-                // an exact test that fails, and a search is for when the caller does not know
-                // a feasible ψ (else Fixed), so they are made before the first try.
-                let mut found = None;
-                let screens = self.screens(chain, &setup);
-                // A ψ the screen rejects comes with a radius of ψ rejected too: the schedule
-                // skips the tries within it (the same answer, fewer tests).
-                super::orbit::search_orbit_skipping(preferred, step, &mut |psi, half| {
-                    let (skip, radius) = self.screened_radius(&screens, half);
-                    if skip == [true; 2] {
-                        first_failure.get_or_insert(IkFailure::NoFeasibleOrbit);
-                        return Some(radius);
-                    }
-                    match self.solve_at(chain, h, &setup, psi, &seed, q, accept, Some(&mut wrist_first), skip, Some((&screens, half))) {
-                        Ok(sol) => {
-                            found = Some(sol);
-                            None
-                        }
-                        Err(f) => {
-                            first_failure.get_or_insert(f);
-                            Some(0.0)
-                        }
-                    }
-                });
-                found.ok_or(match first_failure {
-                    Some(IkFailure::Limit(_)) | None => IkFailure::NoFeasibleOrbit,
-                    Some(f) => f,
-                })
-            }
-            OrbitChoice::Intervals { preferred } => {
-                // The preferred ψ itself first: when it is feasible nothing else is needed
-                // (if the acceptance test vetoes it, the nearest feasible ψ is this one again).
-                // Screened first: most infeasible ones are rejected without the exact test (the
-                // march needs the forms anyway, and its first step the screen's reason).
-                let p = super::subproblems::wrap_angle(preferred);
-                let screens = self.screens(chain, &setup);
-                let hp = (0.5 * p).sin_cos();
-                let (skip, reasons) = self.screen_verdicts(&screens, hp);
-                let mut why = [Why::Untested; 2];
-                if skip != [true; 2] {
-                    if let Ok(vals) = self.best_at(chain, h, &setup, p, &seed, q, None, skip, Some((&screens, hp)), Some(&mut why)) {
-                        return self.commit(chain, &setup, p, &vals, &seed, q, accept);
-                    }
-                }
-                let pb = super::orbit::Problem { s7: self, chain, h, setup: &setup, screens: &screens, seed: &seed };
-                if super::orbit::march_applies(self, &setup) {
-                    match super::orbit::march_nearest(&pb, q, preferred, (why, skip, reasons, hp)) {
-                        Ok(None) => return Err(IkFailure::NoFeasibleOrbit),
-                        Ok(Some((psi, vals))) => return self.commit(chain, &setup, psi, &vals, &seed, q, accept),
-                        Err(_) => {}
-                    }
-                }
-                match super::orbit::nearest_feasible(&pb, q, preferred, true) {
-                    None => Err(IkFailure::NoFeasibleOrbit),
-                    Some(psi) => self.solve_at(chain, h, &setup, psi, &seed, q, accept, None, [false; 2], Some((&screens, (0.5 * psi).sin_cos()))),
-                }
-            }
-        }
     }
 
     /// What a target fixes before ψ is chosen (the screen's forms, for evaluating many ψ, are
@@ -755,7 +366,7 @@ impl Spherical7 {
     /// Per elbow branch, whether the screen rejects ψ there (or the branch has no solution),
     /// and the limit it finds broken: [`Spherical7::screened`] with its reasons, one screen.
     #[inline]
-    pub(super) fn screen_verdicts(&self, screens: &Screens, half: (f64, f64)) -> ([bool; 2], [Option<super::orbit::Broken>; 2]) {
+    pub(super) fn screen_verdicts(&self, screens: &Screens, half: (f64, f64)) -> ([bool; 2], [Option<Broken>; 2]) {
         let (mut skip, mut reasons) = ([true; 2], [None; 2]);
         for ((k, r), f) in skip.iter_mut().zip(&mut reasons).zip(screens) {
             if let Some(f) = f {
@@ -769,8 +380,7 @@ impl Spherical7 {
     /// Which limit [`Spherical7::reject_radius`] finds broken at ψ on this branch (the first test that
     /// rejects, as the exact limit it implies broken); `None`: not rejected.
     /// `half`: the sine and cosine of ψ/2.
-    pub(super) fn screen_reason(&self, f: &ScreenForms, half: (f64, f64)) -> Option<super::orbit::Broken> {
-        use super::orbit::Broken;
+    pub(super) fn screen_reason(&self, f: &ScreenForms, half: (f64, f64)) -> Option<Broken> {
         let (sh, ch) = (self.orbit_sign * half.0, half.1);
         let (cp, sp) = (ch * ch - sh * sh, 2.0 * sh * ch);
         let at = |f: &[f64; 3]| f[0] + f[1] * cp + f[2] * sp;
@@ -1244,127 +854,18 @@ impl Spherical7 {
         }
         finish_with_accept(best, chain, q, &seed, None, 0.0, accept)
     }
-
-    /// 5-DOF arm: the position exactly (shoulder 3 + elbow, orbit angle ψ), and of the
-    /// orientation what five joints allow (the paper's "constrained target orientation",
-    /// §2.1). With a full pose target, ψ is chosen in closed form to point the forearm-twist
-    /// axis along the target's (it sweeps a cone about the shoulder–wrist line:
-    /// `f(ψ)·f_t = A cos ψ + B sin ψ + C`), then the twist matches the rest of the orientation.
-    /// A reachable pose is met exactly; otherwise the nearest orientation is returned.
-    pub fn solve5(
-        &self,
-        chain: &LimbChain,
-        h: &Humanoid,
-        target: &IkTarget,
-        orbit: OrbitChoice,
-        q: &mut [f64],
-        accept: &mut dyn FnMut(&[f64]) -> bool,
-    ) -> IkResult {
-        let mut seed = [0.0; 7];
-        chain.read(q, &mut seed[..5]);
-        let (pos_target, rot_target) = match *target {
-            IkTarget::Pose(p) => (IkTarget::Position(p.translation), Some(chain.t_b_base.rotation * p.rotation)),
-            other => (other, None),
-        };
-        let setup = self.setup(chain, &pos_target, &seed)?;
-        let preferred = match orbit {
-            OrbitChoice::Fixed(p) => p,
-            OrbitChoice::Search { preferred, .. } | OrbitChoice::Intervals { preferred } => preferred,
-        };
-        // Orbit angles to try, best first.
-        let mut psis = [0.0f64; 4];
-        let mut n_psi = 0;
-        if let (Some(r_t), false) = (rot_target, matches!(orbit, OrbitChoice::Fixed(_))) {
-            let a4 = chain.axes[4];
-            let f_t = r_t * (chain.t_last_end.rotation.inverse() * a4);
-            let (elbows, ne) = setup.elbows;
-            for &theta in elbows.iter().take(ne) {
-                let k3 = self.elbow_rotation(theta);
-                let (v, r0) = self.orbit_frame(k3, setup.p_3, setup.p_target);
-                let f0 = r0 * k3 * chain.origins[4].rotation * a4;
-                let f0p = f0 - v * v.dot(f0);
-                let a = f0p.dot(f_t);
-                let b = self.orbit_sign * v.cross(f0).dot(f_t);
-                psis[n_psi] = b.atan2(a);
-                n_psi += 1;
-            }
-        }
-        psis[n_psi] = preferred;
-        n_psi += 1;
-        let mut best = Best::<7>::new();
-        let mut best_rot_err = f64::INFINITY;
-        let mut best_psi = preferred;
-        let frames = self.complete_frames(&setup);
-        for &psi in &psis[..n_psi] {
-            self.candidates_at(chain, &setup, &frames, psi, &seed, &mut |vals| {
-                let mut v = *vals;
-                let mut rot_err = 0.0;
-                if let Some(r_t) = rot_target {
-                    // The twist about the forearm axis that best matches the target orientation.
-                    let mut poses = [Pose::IDENTITY; 5];
-                    let mut v0 = v;
-                    v0[4] = 0.0;
-                    chain.body_poses(&v0[..5], &mut poses);
-                    let r_end0 = (poses[4] * chain.t_last_end).rotation;
-                    let axis_b = poses[4].rotation * chain.axes[4];
-                    let d = r_t * r_end0.inverse();
-                    let d = if d.w < 0.0 { -d } else { d };
-                    v[4] = 2.0 * d.xyz().dot(axis_b).atan2(d.w);
-                    rot_err = crate::math::rotation_angle_between(DQuat::from_axis_angle(axis_b, v[4]) * r_end0, r_t);
-                }
-                if let Err(e) = chain.fit_hinges(&mut v[..5], &seed[..5]) {
-                    best.fail(IkFailure::Limit(e));
-                    return;
-                }
-                if let Err(e) = chain.check_balls(h, &v[..5], q) {
-                    best.fail(IkFailure::Limit(e));
-                    return;
-                }
-                // Orientation first (to 1e-9 rad), then nearness to the seed.
-                let cost: f64 = v[..5].iter().zip(&seed[..5]).map(|(a, b)| (a - b) * (a - b)).sum();
-                let better = !best.found
-                    || rot_err < best_rot_err - 1e-9
-                    || (rot_err <= best_rot_err + 1e-9 && cost < best.cost);
-                if better {
-                    best.vals = v;
-                    best.cost = cost;
-                    best.found = true;
-                    best_rot_err = rot_err;
-                    best_psi = psi;
-                }
-            });
-        }
-        if !best.found {
-            if let OrbitChoice::Search { preferred, step } = orbit {
-                // Position only, searching ψ as the paper does.
-                return self.solve7(chain, h, &pos_target, OrbitChoice::Search { preferred, step }, q, accept);
-            }
-        }
-        finish_with_accept(best, chain, q, &seed, Some(best_psi), setup.shortfall, accept)
-    }
 }
 
-fn finish_with_accept<const N: usize>(
-    best: Best<N>,
-    chain: &LimbChain,
-    q: &mut [f64],
-    seed: &[f64],
-    psi: Option<f64>,
-    shortfall: f64,
-    accept: &mut dyn FnMut(&[f64]) -> bool,
-) -> IkResult {
-    if best.found {
-        for (k, &j) in chain.joints.iter().enumerate() {
-            q[crate::model::ROOT_NQ + j] = best.vals[k];
-        }
-        if !accept(q) {
-            for (k, &j) in chain.joints.iter().enumerate() {
-                q[crate::model::ROOT_NQ + j] = seed[k];
-            }
-            return Err(IkFailure::Unsupported("rejected by the acceptance test"));
-        }
-    }
-    best.finish(chain, q, psi, shortfall)
+/// A limit that an elbow branch breaks at some ψ.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Broken {
+    /// No Euler branch of the group (0 shoulder, 1 wrist) has its joints in range; `joints`:
+    /// those out of range on some branch.
+    Hinges { group: usize, joints: [bool; 3] },
+    /// The twist of the limb's ball `i`.
+    Twist(usize),
+    /// The swing of ball `i`, beyond its cone's circumscribed circle.
+    Circle(usize),
 }
 
 /// What [`Spherical7::best_at`] found on one elbow branch at a ψ (for the orbit march).
@@ -1452,7 +953,6 @@ pub(crate) type Screens = [Option<ScreenForms>; 2];
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ik::subproblems::{angle_in_range, wrap_angle};
     use crate::model::LimbName;
     use rand::{Rng, SeedableRng};
 
@@ -1503,33 +1003,5 @@ mod tests {
             }
         }
         assert!(feasible > 10_000 && screened * 2 > infeasible, "{feasible} feasible, {screened} of {infeasible} screened");
-    }
-
-    /// `LineRange` excludes a direction only when neither of its angles (θ, θ + π) is within
-    /// the range, and excludes every direction farther out than twice its slack.
-    #[test]
-    fn line_range_excludes_exactly_the_directions_outside() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
-        let pi = std::f64::consts::PI;
-        let (mut excluded, mut kept) = (0, 0);
-        for _ in 0..200_000 {
-            let lo = rng.random_range(-4.0..3.0);
-            let hi = lo + rng.random_range(0.0..1.2 * pi);
-            let theta: f64 = rng.random_range(-pi..pi);
-            let r = rng.random_range(1e-3..2.0);
-            let Some(range) = LineRange::new(lo, hi) else {
-                assert!(hi - lo + 2.0 * SCREEN_SLACK >= pi);
-                continue;
-            };
-            let within = |eps: f64| [theta, theta + pi].iter().any(|&t| angle_in_range(wrap_angle(t), lo, hi, 0.0, eps).is_some());
-            if range.excludes(r * theta.cos(), r * theta.sin()) {
-                excluded += 1;
-                assert!(!within(SCREEN_SLACK * 0.5), "excluded θ = {theta} from [{lo}, {hi}]");
-            } else {
-                kept += 1;
-                assert!(within(2.0 * SCREEN_SLACK + 1e-8 / r), "kept θ = {theta} outside [{lo}, {hi}]");
-            }
-        }
-        assert!(excluded > 10_000 && kept > 10_000, "{excluded} / {kept}");
     }
 }
