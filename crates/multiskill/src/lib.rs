@@ -1,8 +1,10 @@
 //! multiskill: whole-body humanoid motion planning by skill coordination, after Kallmann &
 //! Jiang, "A Motion Planning Framework for Skill Coordination and Learning" (2010).
 //!
-//! Layers, each using only those before it (see ARCHITECTURE.md):
-//! [`model`] → [`kinematics`] → [`limits`] → [`scene`] → [`collision`] → [`validity`].
+//! Layers, each using only those before it (see ARCHITECTURE.md; `tests/layering.rs`
+//! checks the module graph has no cycle): [`math`], [`error`] → [`model`] → [`kinematics`] →
+//! [`limits`] → [`ik`] → [`obstacle`] → [`collision`] → [`load`] → [`scene`] → [`validity`] →
+//! [`skills`] → [`planner`].
 
 pub mod collision;
 pub mod ik;

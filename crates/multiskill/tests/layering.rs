@@ -486,6 +486,34 @@ fn the_module_graph_has_no_cycle() {
     assert!(found.is_empty(), "module cycles (each a chain of `uses`):\n  {}", found.join("\n  "));
 }
 
+/// The layers as ARCHITECTURE.md lists them, lowest first: a module uses only those before it.
+const LAYERS: &[(&str, &[&str])] = &[
+    ("crate", &["math", "error", "model", "kinematics", "limits", "ik", "obstacle", "collision", "load", "scene", "validity", "skills", "planner"]),
+    ("crate::ik", &["subproblems", "chain", "spherical", "orbit", "numeric"]),
+];
+
+#[test]
+fn modules_use_only_the_layers_below_them() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let graph = Crate::read(&src).graph();
+    let mut wrong = Vec::new();
+    for (scope, order) in LAYERS {
+        let edges = graph.iter().find(|(p, _)| scope_name(p) == *scope).map(|(_, e)| e).expect("scope exists");
+        for (from, to) in edges {
+            let Some(i) = order.iter().position(|m| m == from) else {
+                wrong.push(format!("{scope}::{from} is in no layer: add it to LAYERS and ARCHITECTURE.md"));
+                continue;
+            };
+            for t in to {
+                if !order[..i].contains(&t.as_str()) {
+                    wrong.push(format!("{scope}::{from} uses {t}, which is not below it"));
+                }
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
 /// The parser sees what the rule counts, and nothing in comments, strings or tests.
 #[test]
 fn the_parser_reads_paths_as_the_rule_counts_them() {
