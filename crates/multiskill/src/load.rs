@@ -66,6 +66,8 @@ impl Humanoid {
         Ok(h)
     }
 
+    /// The standing configuration: the limb map's joint values (checked against the joints'
+    /// limits), the soles flat and level by FK, the root above their midpoint.
     fn build_standing(&self, map: &LimbMapFile, limbs_path: &Path) -> Result<Vec<f64>> {
         let mut joint_q: Vec<f64> = self.joints.iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
         for (name, &v) in &map.standing.joints {

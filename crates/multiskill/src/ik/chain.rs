@@ -242,6 +242,10 @@ pub(super) fn finish_with_accept<const N: usize>(
 /// Axes must meet within this distance for the closed form to be exact.
 const MEET_TOL: f64 = 1e-7;
 
+/// The fixed geometry of an analytic limb (arm7, leg7, leg6, arm5), precomputed once: the
+/// shoulder and wrist centres, the elbow, the three-axis groups, the orbit's reference, and
+/// the target-independent parts of the per-ψ screen and of the orbit equations. Its solves
+/// are `spherical`'s (per target, per ψ) and `orbit`'s (the ψ choice).
 #[derive(Debug, Clone)]
 pub(crate) struct Spherical7 {
     /// Shoulder centre in B, and in body 2.

@@ -14,6 +14,10 @@
 //! The nearest feasible ψ alone (`OrbitChoice::Intervals`) needs few of these boundaries:
 //! [`march_nearest`] walks out from the preferred ψ, jumping past each broken limit to the
 //! next root of its own equation; the whole set is computed only where it cannot follow one.
+//!
+//! The ψ choices themselves are here too: `Spherical7::solve7` by [`OrbitChoice`] (a fixed ψ,
+//! the paper's search, the nearest feasible), and `Spherical7::solve5`'s closed-form ψ with
+//! the search as its fallback. Each ψ is evaluated by `spherical`'s closed forms.
 
 use glam::DMat3;
 

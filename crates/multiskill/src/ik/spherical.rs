@@ -4,6 +4,10 @@
 //!
 //! Chain bodies are numbered by joint: body k is moved by joint k; `B` is the base body.
 //! The elbow is joint 3 in every kind (arm7, leg7, leg6, arm5).
+//!
+//! What a target fixes ([`Setup`]), the per-ψ screen ([`ScreenForms`]) and the exact test at a
+//! ψ, on [`Spherical7`] (whose fixed geometry `chain` precomputes); `leg6` whole. Which ψ to
+//! test is `orbit`'s.
 
 use super::chain::{elbow_terms, finish_with_accept, Best, LimbChain, Spherical7, SCREEN_SLACK};
 use super::subproblems::two_axis;
