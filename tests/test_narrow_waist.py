@@ -181,3 +181,27 @@ def test_the_skill_base_and_the_planner_are_chosen(human, table):
     with pytest.raises(InvalidArgumentError, match="skills"):
         ms.plan(human, table, skills=[])
     assert _native.PLANNERS[0] == "multi_skill"
+
+
+def test_skills_are_classes_that_take_their_settings(human, table):
+    S = ms.skills
+    b = S.Balance(max_repeat=1)
+    assert isinstance(b, S.Balance) and isinstance(b, ms.skills.Skill)
+    assert b.settings["max_repeat"] == 1 and b.name == "balance"
+    assert S.Balance().settings["max_repeat"] == 2
+    r = S.Reach("left", hand_speed=0.5)
+    assert r.name == "reach_left" and r.settings["hand_speed"] == 0.5
+    assert set(S.Step().settings) >= {"forward", "backward", "max_width", "gap", "lift", "foot_speed"}
+    # A setting changes the plans: balance at most once in a row.
+    for seed in range(5):
+        p = ms.plan(human, table, seed=seed, skills=[S.Reach("right"), S.Balance(max_repeat=1), S.Step()], merge_mobility=False)
+        names = [s["skill"] for s in p.skills]
+        assert all(not (a == b == "balance") for a, b in zip(names, names[1:])), names
+    # Slower hands: longer reaches.
+    slow = ms.plan(human, table, seed=0, skills=[S.Reach("right", hand_speed=0.5 * S.Reach().settings["hand_speed"]), S.Balance(), S.Step()])
+    fast = ms.plan(human, table, seed=0)
+    assert slow.skills[-1]["duration"] > fast.skills[-1]["duration"]
+    for bad, word in [(lambda: S.Balance(nope=1), "nope"), (lambda: S.Balance(max_repeat=1.5), "max_repeat"),
+                      (lambda: S.Reach(hand_speed=float("nan")), "hand_speed"), (lambda: S.Reach("middle"), "hand")]:
+        with pytest.raises(InvalidArgumentError, match=word):
+            bad()

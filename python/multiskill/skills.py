@@ -29,16 +29,32 @@ from ._native import Motion, Skill
 __all__ = ["Skill", "Motion", "Reach", "Step", "Balance"]
 
 
-def Reach(hand: str = "right") -> Skill:
-    """The reaching skill for the ``"left"`` or ``"right"`` arm."""
-    return Skill.reach(hand)
+class Reach(Skill):
+    """The reaching skill for the ``"left"`` or ``"right"`` arm. Settings (keywords; the
+    defaults in ``Reach().settings``): ``hand_speed`` (mean palm speed, arm lengths per s),
+    ``min_duration`` (s), ``range_margin`` (arm lengths beyond full extension that count as in
+    range), ``rotation_weight`` (arm lengths per rad of hand rotation in the motion length)."""
+
+    def __new__(cls, hand: str = "right", **settings: float):
+        return super().__new__(cls, "reach", hand, settings)
 
 
-def Step(foot: str = "either") -> Skill:
-    """The stepping skill for the ``"left"`` or ``"right"`` foot, or ``"either"`` (the free one)."""
-    return Skill.step(foot)
+class Step(Skill):
+    """The stepping skill for the ``"left"`` or ``"right"`` foot, or ``"either"`` (the free
+    one). Settings (keywords; defaults in ``Step().settings``): the step region ``forward``,
+    ``backward``, ``max_width`` (leg lengths), ``gap`` (sole widths), ``max_turn`` (rad),
+    ``lift`` (leg lengths), ``foot_speed`` (leg lengths per s), ``min_duration`` (s)."""
+
+    def __new__(cls, foot: str = "either", **settings: float):
+        return super().__new__(cls, "step", foot, settings)
 
 
-def Balance() -> Skill:
-    """The balance skill."""
-    return Skill.balance()
+class Balance(Skill):
+    """The balance skill. Settings (keywords; defaults in ``Balance().settings``): the root's
+    region ``down``, ``up``, ``shift`` (leg lengths), ``max_yaw``, ``max_pitch``,
+    ``min_pitch``, ``max_roll`` (rad), ``root_speed`` (leg lengths per s), ``turn_speed``
+    (rad/s), ``min_duration`` (s), ``rotation_weight``, ``com_margin`` (sole widths),
+    ``max_repeat`` (most balance motions in a row in a plan, 0 = no bound)."""
+
+    def __new__(cls, **settings: float):
+        return super().__new__(cls, "balance", None, settings)

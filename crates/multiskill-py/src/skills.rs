@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 use multiskill::math::{pose_from_rows, DVec3};
 use multiskill::model::LimbName;
 use multiskill::skills::{
-    validate_motion, Balance, BalanceSettings, Context, Goal, Motion, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State, Step,
-    StepSettings,
+    validate_motion, Balance, BalanceSettings, Context, Goal, Motion, NamedSettings, Param, Reach, ReachSettings, Resolution, Skill, SkillKind, State,
+    Step, StepSettings,
 };
 use multiskill::validity::Checker;
 
@@ -23,9 +23,50 @@ use crate::scene::PyScene;
 use crate::validity::parse_mode;
 
 /// A skill: a controller with its own parameter space that turns a parameter into a motion.
-#[pyclass(name = "Skill", module = "multiskill._native", frozen)]
+/// Subclassed in Python by `multiskill.skills.Reach`, `Step` and `Balance`.
+#[pyclass(name = "Skill", module = "multiskill._native", frozen, subclass)]
 pub struct PySkill {
     pub(crate) inner: Arc<dyn Skill>,
+    /// The skill's settings by name (all of them, defaults included).
+    settings: Vec<(&'static str, f64)>,
+}
+
+/// Settings of a skill from its defaults and a dict of overrides (the core checks each).
+fn skill_settings<S: NamedSettings>(py: Python<'_>, mut s: S, d: Option<&Bound<'_, PyDict>>) -> PyResult<(S, Vec<(&'static str, f64)>)> {
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| invalid_argument(py, "settings: keys must be strings"))?;
+            let x: f64 = v.extract().map_err(|_| invalid_argument(py, format!("{key}: expected a number")))?;
+            s.set(&key, x).map_err(|e| invalid_argument(py, e))?;
+        }
+    }
+    let named = s.names().iter().map(|&n| (n, s.get(n).expect("a declared name"))).collect();
+    Ok((s, named))
+}
+
+impl PySkill {
+    fn make(py: Python<'_>, kind: &str, side_name: Option<&str>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<PySkill> {
+        match kind {
+            "reach" => {
+                let arm = side(py, "hand", side_name.unwrap_or("right"), true)?.expect("an arm");
+                let (s, named) = skill_settings(py, ReachSettings::default(), settings)?;
+                Ok(PySkill { inner: Arc::new(Reach::new(arm, s)), settings: named })
+            }
+            "step" => {
+                let foot = side(py, "foot", side_name.unwrap_or("either"), false)?;
+                let (s, named) = skill_settings(py, StepSettings::default(), settings)?;
+                Ok(PySkill { inner: Arc::new(Step::new(foot, s)), settings: named })
+            }
+            "balance" => {
+                if side_name.is_some() {
+                    return Err(invalid_argument(py, "balance takes no hand or foot"));
+                }
+                let (s, named) = skill_settings(py, BalanceSettings::default(), settings)?;
+                Ok(PySkill { inner: Arc::new(Balance::new(s)), settings: named })
+            }
+            other => Err(invalid_argument(py, format!("kind: \"{other}\" is not a skill (reach, step, balance)"))),
+        }
+    }
 }
 
 fn side(py: Python<'_>, arg: &str, v: &str, arm: bool) -> PyResult<Option<LimbName>> {
@@ -59,24 +100,45 @@ fn start_state(py: Python<'_>, ctx: &Context, q: &Bound<'_, PyAny>, mode: Option
 
 #[pymethods]
 impl PySkill {
+    /// A skill of `kind` (``"reach"``, ``"step"``, ``"balance"``) for a hand or foot, with
+    /// settings overriding its defaults (see ``settings``).
+    #[new]
+    #[pyo3(signature = (kind, side=None, settings=None))]
+    fn new(py: Python<'_>, kind: &str, side: Option<&str>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        PySkill::make(py, kind, side, settings)
+    }
+
     /// The reaching skill for one arm (``"left"`` or ``"right"``).
     #[staticmethod]
     fn reach(py: Python<'_>, hand: &str) -> PyResult<Self> {
-        let arm = side(py, "hand", hand, true)?.expect("an arm");
-        Ok(PySkill { inner: Arc::new(Reach::new(arm, ReachSettings::default())) })
+        PySkill::make(py, "reach", Some(hand), None)
     }
 
     /// The stepping skill for one foot, or ``"either"`` (whichever is free).
     #[staticmethod]
     #[pyo3(signature = (foot="either"))]
     fn step(py: Python<'_>, foot: &str) -> PyResult<Self> {
-        Ok(PySkill { inner: Arc::new(Step::new(side(py, "foot", foot, false)?, StepSettings::default())) })
+        PySkill::make(py, "step", Some(foot), None)
     }
 
     /// The balance skill.
     #[staticmethod]
-    fn balance() -> Self {
-        PySkill { inner: Arc::new(Balance::new(BalanceSettings::default())) }
+    fn balance(py: Python<'_>) -> PyResult<Self> {
+        PySkill::make(py, "balance", None, None)
+    }
+
+    /// The skill's settings (every one, defaults included): name → value.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in &self.settings {
+            if *k == "max_repeat" {
+                d.set_item(k, *v as u64)?;
+            } else {
+                d.set_item(k, v)?;
+            }
+        }
+        Ok(d)
     }
 
     #[getter]

@@ -48,6 +48,8 @@ pub struct BalanceSettings {
     pub max_repeat: usize,
 }
 
+super::named_settings!(BalanceSettings, reals: [down, up, shift, max_yaw, max_pitch, min_pitch, max_roll, root_speed, turn_speed, min_duration, rotation_weight, com_margin], counts: [max_repeat]);
+
 impl Default for BalanceSettings {
     fn default() -> Self {
         BalanceSettings {

@@ -347,6 +347,54 @@ pub(crate) fn solve_sample(base: &MotionBase, limb: LimbName, target: &crate::ik
         .map_err(|failure| SkillFailure::Ik { s, failure })
 }
 
+/// A skill's settings by name, for the bindings (`ms.skills.Balance(max_repeat=3)`): each
+/// field's name and value, every value a number (a count is a whole number).
+pub trait NamedSettings {
+    /// The field names, in declaration order.
+    fn names(&self) -> &'static [&'static str];
+    fn get(&self, name: &str) -> Option<f64>;
+    /// Sets a field: `Err` names it when the name is unknown or the value out of its kind
+    /// (finite; a count whole and ≥ 0).
+    fn set(&mut self, name: &str, value: f64) -> Result<(), String>;
+}
+
+/// `NamedSettings` for a settings struct of real fields and count fields.
+macro_rules! named_settings {
+    ($t:ty, reals: [$($r:ident),*], counts: [$($c:ident),*]) => {
+        impl $crate::skills::NamedSettings for $t {
+            fn names(&self) -> &'static [&'static str] {
+                &[$(stringify!($r),)* $(stringify!($c),)*]
+            }
+            fn get(&self, name: &str) -> Option<f64> {
+                match name {
+                    $(stringify!($r) => Some(self.$r),)*
+                    $(stringify!($c) => Some(self.$c as f64),)*
+                    _ => None,
+                }
+            }
+            fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+                match name {
+                    $(stringify!($r) => {
+                        if !value.is_finite() {
+                            return Err(format!("{name}: expected a finite number, got {value}"));
+                        }
+                        self.$r = value;
+                    })*
+                    $(stringify!($c) => {
+                        if !(value >= 0.0 && value.fract() == 0.0 && value < 1e15) {
+                            return Err(format!("{name}: expected a whole number >= 0, got {value}"));
+                        }
+                        self.$c = value as usize;
+                    })*
+                    _ => return Err(format!("{name}: unknown setting ({})", self.names().join(", "))),
+                }
+                Ok(())
+            }
+        }
+    };
+}
+pub(crate) use named_settings;
+
 /// How often a mobility skill may follow itself in one plan; each skill declares its own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RepeatRule {

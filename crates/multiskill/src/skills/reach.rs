@@ -40,6 +40,8 @@ pub struct ReachSettings {
     pub rotation_weight: f64,
 }
 
+super::named_settings!(ReachSettings, reals: [hand_speed, min_duration, range_margin, rotation_weight], counts: []);
+
 impl Default for ReachSettings {
     fn default() -> Self {
         ReachSettings { hand_speed: 0.83, min_duration: 0.3, range_margin: 0.033, rotation_weight: 1.0 / 6.0 }

@@ -36,6 +36,8 @@ pub struct StepSettings {
     pub min_duration: f64,
 }
 
+super::named_settings!(StepSettings, reals: [forward, backward, max_width, gap, max_turn, lift, foot_speed, min_duration], counts: []);
+
 impl Default for StepSettings {
     fn default() -> Self {
         StepSettings {
