@@ -9,7 +9,6 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
 
-use multiskill::math::Pose;
 use multiskill::model::{ModelSource, BUILTIN_MODELS, ROOT_NQ};
 use multiskill::scene::Scene;
 use multiskill::validity::Checker;
@@ -216,13 +215,11 @@ impl PyHumanoid {
         let k = idx.len();
         guard(py, || {
             let out = py.detach(|| {
+                let mut poses = Vec::new();
+                h.frame_poses_batch(&data, &idx, &mut poses);
                 let mut out = Vec::with_capacity(n * k * 16);
-                let mut poses = vec![Pose::IDENTITY; h.bodies.len()];
-                for q in data.chunks_exact(h.nq()) {
-                    h.fk_into(q, &mut poses);
-                    for &f in &idx {
-                        push_pose(&mut out, &h.frame_pose(&poses, f));
-                    }
+                for p in &poses {
+                    push_pose(&mut out, p);
                 }
                 out
             });
@@ -244,13 +241,9 @@ impl PyHumanoid {
         let (n, data) = configs(Q, "Q", h.nq(), true)?;
         guard(py, || {
             let out = py.detach(|| {
-                let mut out = Vec::with_capacity(n * 3);
-                let mut poses = vec![Pose::IDENTITY; h.bodies.len()];
-                for q in data.chunks_exact(h.nq()) {
-                    h.fk_into(q, &mut poses);
-                    out.extend_from_slice(&h.com(&poses).to_array());
-                }
-                out
+                let mut coms = Vec::with_capacity(n);
+                h.com_batch(&data, &mut coms);
+                coms.iter().flat_map(|c| c.to_array()).collect::<Vec<f64>>()
             });
             shaped(py, out, &[n, 3])
         })

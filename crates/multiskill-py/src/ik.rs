@@ -257,17 +257,10 @@ pub fn _ik_batch<'py>(
         let hm = h.inner.clone();
         let k = hm.limb(limb_name).joints.len();
         let (oks, vals, reasons) = py.detach(|| {
-            let mut oks = Vec::with_capacity(n);
             let mut vals = Vec::with_capacity(n * k);
-            let mut reasons = Vec::with_capacity(n);
-            let mut q = seed.clone();
-            for t in &parsed {
-                q.copy_from_slice(&seed);
-                let r = ik.solve(&hm, limb_name, t, orbit, &mut q);
-                oks.push(r.is_ok());
-                reasons.push(r.err().map(|f| failure_text(&hm, &f)));
-                vals.extend(hm.limb(limb_name).joints.iter().map(|&j| q[ROOT_NQ + j]));
-            }
+            let results = ik.solve_batch(&hm, limb_name, &parsed, orbit, &seed, &mut vals);
+            let oks: Vec<bool> = results.iter().map(|r| r.is_ok()).collect();
+            let reasons: Vec<Option<String>> = results.into_iter().map(|r| r.err().map(|f| failure_text(&hm, &f))).collect();
             (oks, vals, reasons)
         });
         let ok_arr = numpy::PyArray1::from_vec(py, oks).into_any();

@@ -212,14 +212,12 @@ impl PySkill {
             };
             let goal = Goal::position(target, None);
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut out = Vec::new();
-            let mut k = 0;
-            for _ in 0..n {
-                let p = self.inner.sample(&ctx, &st, &goal, &mut rng);
-                k = p.len();
-                out.extend_from_slice(p.as_slice());
+            let params = multiskill::skills::sample_params(self.inner.as_ref(), &ctx, &st, &goal, n, &mut rng);
+            let k = params.first().map_or(0, |p| p.len());
+            if params.iter().any(|p| p.len() != k) {
+                return Err(invalid_argument(py, "the skill drew parameters of different lengths: use n=1"));
             }
-            shaped(py, out, &[n, k])
+            shaped(py, params.iter().flat_map(|p| p.iter().copied()).collect(), &[n, k])
         })
     }
 
@@ -409,14 +407,7 @@ impl PyMotion {
             let m = self.motion(py)?.clone();
             let nq = self.nq;
             let h = &self.ctx.humanoid;
-            let out = py.detach(|| {
-                let mut out = vec![0.0; n * nq];
-                for k in 0..n {
-                    let s = k as f64 / (n - 1) as f64;
-                    m.eval(s, &mut out[k * nq..(k + 1) * nq]).map_err(|f| format!("s = {s}: {}", f.describe(h)))?;
-                }
-                Ok::<_, String>(out)
-            });
+            let out = py.detach(|| multiskill::skills::sample_motion(m.as_ref(), n).map_err(|(s, f)| format!("s = {s}: {}", f.describe(h))));
             shaped(py, out.map_err(|m| invalid_argument(py, m))?, &[n, nq])
         })
     }

@@ -104,6 +104,27 @@ impl Humanoid {
         body_poses[f.body] * f.placement
     }
 
+    /// World poses of `frames` for each configuration of `qs` (`n · nq` values, one after
+    /// another), appended to `out` configuration by configuration. One FK buffer for all.
+    pub fn frame_poses_batch(&self, qs: &[f64], frames: &[usize], out: &mut Vec<Pose>) {
+        let mut poses = vec![Pose::IDENTITY; self.bodies.len()];
+        out.reserve(qs.len() / self.nq().max(1) * frames.len());
+        for q in qs.chunks_exact(self.nq()) {
+            self.fk_into(q, &mut poses);
+            out.extend(frames.iter().map(|&f| self.frame_pose(&poses, f)));
+        }
+    }
+
+    /// The centre of mass of each configuration of `qs` (`n · nq` values), appended to `out`.
+    pub fn com_batch(&self, qs: &[f64], out: &mut Vec<DVec3>) {
+        let mut poses = vec![Pose::IDENTITY; self.bodies.len()];
+        for q in qs.chunks_exact(self.nq()) {
+            self.fk_into(q, &mut poses);
+            out.push(self.com(&poses));
+        }
+    }
+
+
     /// Whole-body centre of mass in the world, given the body poses.
     #[inline]
     pub fn com(&self, body_poses: &[Pose]) -> DVec3 {

@@ -145,6 +145,23 @@ impl BodyIk {
         Some(s.orbit_angle_of(chain, &vals[..chain.dof()], position_only))
     }
 
+    /// Solves `limb` for each target from the same seed configuration: per target, the limb's
+    /// joint values (appended to `joints`, the limb's count each; the seed's where the solve
+    /// failed) and the outcome.
+    pub fn solve_batch(&self, h: &Humanoid, limb: LimbName, targets: &[IkTarget], orbit: OrbitChoice, seed: &[f64], joints: &mut Vec<f64>) -> Vec<IkResult> {
+        let mut q = seed.to_vec();
+        let limb_joints = &h.limb(limb).joints;
+        targets
+            .iter()
+            .map(|t| {
+                q.copy_from_slice(seed);
+                let r = self.solve(h, limb, t, orbit, &mut q);
+                joints.extend(limb_joints.iter().map(|&j| q[crate::model::ROOT_NQ + j]));
+                r
+            })
+            .collect()
+    }
+
     /// Solves `limb` for `target`, writing the limb's joints into `q` (whose current values
     /// are the seed: branches nearest to them are preferred). The rest of `q` is untouched.
     pub fn solve(&self, h: &Humanoid, limb: LimbName, target: &IkTarget, orbit: OrbitChoice, q: &mut [f64]) -> IkResult {

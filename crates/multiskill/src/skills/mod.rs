@@ -472,6 +472,24 @@ pub trait Skill: Send + Sync {
     }
 }
 
+/// `n` parameters of `skill` drawn from `state` towards `goal` with one seeded stream (the
+/// same seed, the same draws).
+pub fn sample_params(skill: &dyn Skill, ctx: &Context, state: &State, goal: &Goal, n: usize, rng: &mut ChaCha8Rng) -> Vec<Param> {
+    (0..n).map(|_| skill.sample(ctx, state, goal, rng)).collect()
+}
+
+/// `n ≥ 2` configurations of `motion`, uniform in s with both ends, one after another
+/// (`n · nq` values); the first failure with its s otherwise.
+pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, SkillFailure)> {
+    let nq = motion.start().len();
+    let mut out = vec![0.0; n * nq];
+    for k in 0..n {
+        let s = k as f64 / (n.max(2) - 1) as f64;
+        motion.eval(s, &mut out[k * nq..(k + 1) * nq]).map_err(|f| (s, f))?;
+    }
+    Ok(out)
+}
+
 /// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
 /// step, each with its default settings.
 pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
