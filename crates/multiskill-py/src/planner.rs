@@ -97,7 +97,7 @@ pub fn planner_settings<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>
 /// A setting written as text (`--set NAME=VALUE`), checked: its value.
 #[pyfunction]
 pub fn parse_setting(py: Python<'_>, name: &str, text: &str) -> PyResult<Py<PyAny>> {
-    let decl = multiskill::planner::setting(name).ok_or_else(|| invalid_argument(py, PlannerSettings::default().set(name, SettingValue::None).unwrap_err()))?;
+    let decl = multiskill::planner::setting(name).ok_or_else(|| invalid_argument(py, multiskill::planner::unknown_setting(name)))?;
     Ok(match decl.parse(text).map_err(|e| invalid_argument(py, e))? {
         SettingValue::Count(n) => n.into_pyobject(py)?.into_any().unbind(),
         SettingValue::Real(x) => x.into_pyobject(py)?.into_any().unbind(),
@@ -126,7 +126,10 @@ impl Constraint for PyConstraint {
                 Ok(o) => o,
                 Err(e) => {
                     let msg = format!("raised {e}");
-                    self.error.lock().map(|mut slot| slot.get_or_insert(e).clone_ref(py)).ok();
+                    // The first one is raised again; later ones only refuse.
+                    if let Ok(mut slot) = self.error.lock() {
+                        slot.get_or_insert(e);
+                    }
                     self.cancel.store(true, Ordering::Relaxed);
                     return Err(msg);
                 }

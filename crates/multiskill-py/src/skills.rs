@@ -27,12 +27,13 @@ use crate::validity::parse_mode;
 #[pyclass(name = "Skill", module = "multiskill._native", frozen, subclass)]
 pub struct PySkill {
     pub(crate) inner: Arc<dyn Skill>,
-    /// The skill's settings by name (all of them, defaults included).
-    settings: Vec<(&'static str, f64)>,
+    /// The skill's settings by name (all of them, defaults included), each with whether it
+    /// is a count.
+    settings: Vec<(&'static str, f64, bool)>,
 }
 
 /// Settings of a skill from its defaults and a dict of overrides (the core checks each).
-fn skill_settings<S: NamedSettings>(py: Python<'_>, mut s: S, d: Option<&Bound<'_, PyDict>>) -> PyResult<(S, Vec<(&'static str, f64)>)> {
+fn skill_settings<S: NamedSettings>(py: Python<'_>, mut s: S, d: Option<&Bound<'_, PyDict>>) -> PyResult<(S, Vec<(&'static str, f64, bool)>)> {
     if let Some(d) = d {
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| invalid_argument(py, "settings: keys must be strings"))?;
@@ -40,7 +41,7 @@ fn skill_settings<S: NamedSettings>(py: Python<'_>, mut s: S, d: Option<&Bound<'
             s.set(&key, x).map_err(|e| invalid_argument(py, e))?;
         }
     }
-    let named = s.names().iter().map(|&n| (n, s.get(n).expect("a declared name"))).collect();
+    let named = s.names().iter().map(|&n| (n, s.get(n).expect("a declared name"), s.is_count(n))).collect();
     Ok((s, named))
 }
 
@@ -131,9 +132,9 @@ impl PySkill {
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, v) in &self.settings {
-            if *k == "max_repeat" {
-                d.set_item(k, *v as u64)?;
+        for &(k, v, count) in &self.settings {
+            if count {
+                d.set_item(k, v as u64)?;
             } else {
                 d.set_item(k, v)?;
             }

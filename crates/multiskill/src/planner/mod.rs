@@ -23,7 +23,7 @@ use std::time::Duration;
 
 pub use multi_skill::{shoulder_distance, ConcurrentMotion, GrowEnv, LazyStats, MultiSkill, ManipulationTrees};
 pub use sampler::{LandmarkSampler, UniformSampler};
-pub use settings::{setting, SettingDecl, SettingKind, SettingValue, SETTINGS};
+pub use settings::{setting, unknown as unknown_setting, SettingDecl, SettingKind, SettingValue, SETTINGS};
 pub use stop::StopCondition;
 
 use crate::math::DVec3;

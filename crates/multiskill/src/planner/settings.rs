@@ -238,7 +238,8 @@ impl PlannerSettings {
     }
 }
 
-fn unknown(name: &str) -> String {
+/// The message for a name that is not a setting (lists the settings).
+pub fn unknown(name: &str) -> String {
     let names: Vec<&str> = SETTINGS.iter().map(|d| d.name).collect();
     format!("{name}: unknown planner setting ({})", names.join(", "))
 }

@@ -353,6 +353,8 @@ pub trait NamedSettings {
     /// The field names, in declaration order.
     fn names(&self) -> &'static [&'static str];
     fn get(&self, name: &str) -> Option<f64>;
+    /// Whether a field is a count (a whole number), not a real.
+    fn is_count(&self, name: &str) -> bool;
     /// Sets a field: `Err` names it when the name is unknown or the value out of its kind
     /// (finite; a count whole and ≥ 0).
     fn set(&mut self, name: &str, value: f64) -> Result<(), String>;
@@ -371,6 +373,9 @@ macro_rules! named_settings {
                     $(stringify!($c) => Some(self.$c as f64),)*
                     _ => None,
                 }
+            }
+            fn is_count(&self, name: &str) -> bool {
+                [$(stringify!($c)),*].contains(&name)
             }
             fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
                 match name {
@@ -453,8 +458,8 @@ pub trait Skill: Send + Sync {
     /// The landmark of a posture: the parameter of a motion that would end in `q` (an RRT
     /// root). `goal`: the root of the goal tree, whose landmark carries what the goal asks
     /// beyond the parameter's metric (a hand orientation).
-    fn landmark_of(&self, _ctx: &Context, q: &[f64], _goal: Option<&Goal>) -> Param {
-        Param::new(&q[..0])
+    fn landmark_of(&self, _ctx: &Context, _q: &[f64], _goal: Option<&Goal>) -> Param {
+        Param::default()
     }
     /// Distance between two landmarks, in the units of [`Skill::steer`]'s step.
     fn param_distance(&self, a: &Param, b: &Param) -> f64 {
@@ -464,7 +469,7 @@ pub trait Skill: Send + Sync {
     fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
         let d = self.param_distance(from, to);
         let t = if d > step { step / d } else { 1.0 };
-        Param::new(&from.iter().zip(to.iter()).map(|(a, b)| a + t * (b - a)).collect::<SmallVec<[f64; 8]>>())
+        Param(from.iter().zip(to.iter()).map(|(a, b)| a + t * (b - a)).collect())
     }
     /// The frame this skill brings to the goal (the palm), for certification and display.
     fn effector_frame(&self, _ctx: &Context) -> Option<usize> {

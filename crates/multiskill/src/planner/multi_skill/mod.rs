@@ -59,8 +59,8 @@ impl Planner for MultiSkill {
     fn solve(&self, problem: &Problem, stop: &StopCondition) -> PlanResult {
         let t0 = Instant::now();
         let mut search = Search::new(problem, &self.settings, stop);
-        let (status, skills, rrt_edges) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
-            Err(r) => (Status::InfeasibleStart(r), Vec::new(), Vec::new()),
+        let (status, (skills, rrt_edges)) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
+            Err(r) => (Status::InfeasibleStart(r), Solution::default()),
             Ok(()) => search.run(),
         };
         let mut stats = search.stats;
@@ -83,6 +83,7 @@ enum Expansion {
     Dead,
 }
 
+/// A plan's skills, and the RRT edges of the search that found it (for display).
 type Solution = (Vec<crate::planner::PlannedSkill>, Vec<(crate::math::DVec3, crate::math::DVec3)>);
 
 /// One run of Algorithm 1 on a problem.
@@ -127,7 +128,8 @@ impl<'p> Search<'p> {
     }
 
     /// Pops and expands states until a solution, a stop condition, or Q runs dry for good.
-    fn run(&mut self) -> (Status, Vec<crate::planner::PlannedSkill>, Vec<(crate::math::DVec3, crate::math::DVec3)>) {
+    /// The solution is empty unless the status is `Solved`.
+    fn run(&mut self) -> (Status, Solution) {
         let mut refills = 0;
         loop {
             // Q ran dry (every state expanded, its children all refused or failed): each live
@@ -145,7 +147,7 @@ impl<'p> Search<'p> {
                     Status::TimedOut | Status::ExpansionLimit if self.orientation_missed && !self.ever_in_range => Status::OrientationOutOfReach,
                     s => s,
                 };
-                return (s, Vec::new(), Vec::new());
+                return (s, Solution::default());
             }
             if self.tree.in_dead_subtree(x) {
                 continue;
@@ -154,8 +156,8 @@ impl<'p> Search<'p> {
             if !self.tree.nodes[x].validated && !self.validate_popped(x) {
                 continue;
             }
-            if let Some((skills, edges)) = self.expand(x) {
-                return (Status::Solved, skills, edges);
+            if let Some(solution) = self.expand(x) {
+                return (Status::Solved, solution);
             }
         }
         let status = if self.ever_in_range {
@@ -165,7 +167,7 @@ impl<'p> Search<'p> {
         } else {
             Status::TargetNeverInRange
         };
-        (status, Vec::new(), Vec::new())
+        (status, Solution::default())
     }
 
     /// Every live, validated state back into Q, `round` retries costlier.
