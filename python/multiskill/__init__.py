@@ -17,13 +17,14 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, export, models, robots, skills, viewer
+from . import errors, export, memory, models, robots, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
 from ._scene import DEFAULT_TOLERANCE, Obstacle, Scene, Task
 from .trajectory import Trajectory
 from .planning import Plan, plan
+from .memory import Memory, validate_record
 from .errors import (
     FileError,
     InternalError,
@@ -32,6 +33,8 @@ from .errors import (
     ModelError,
     MultiskillError,
     ParseError,
+    TaskMemoryError,
+    TaskRecordError,
 )
 
 __all__ = [
@@ -45,6 +48,9 @@ __all__ = [
     "Obstacle",
     "Task",
     "DEFAULT_TOLERANCE",
+    # learning
+    "Memory",
+    "validate_record",
     # motions
     "Trajectory",
     # inverse kinematics
@@ -60,9 +66,12 @@ __all__ = [
     "InvalidArgumentError",
     "MissingPackageError",
     "InternalError",
+    "TaskRecordError",
+    "TaskMemoryError",
     # submodules
     "errors",
     "export",
+    "memory",
     "models",
     "robots",
     "viewer",

@@ -5,6 +5,7 @@
     multiskill view SCENE.toml|TRAJ.csv [--trajectory TRAJ.csv] [--model NAME] [--scene SCENE.toml] [--port N]
     multiskill render SCENE.toml|TRAJ.csv [--out PNG] [--html HTML] [--frames N] ...
     multiskill export TRAJ.csv --model NAME [--csv OUT.csv] [--bvh OUT.bvh] [--gltf OUT.glb] [--fps F]
+    multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
 
 Exit codes (every subcommand):
 
@@ -29,7 +30,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _motion_cli, robots
+from . import __version__, _memory_cli, _motion_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -307,6 +308,7 @@ COMMANDS: List[Command] = [
     Command("view", "serve the 3-D viewer of a scene or trajectory (prints the URL)", _motion_cli.add_view, _motion_cli.run_view),
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
+    Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
 ]
 
 

@@ -1,0 +1,1006 @@
+"""The task memory: solved reaching tasks, remembered in one SQLite file (paper §4).
+
+    >>> import multiskill as ms
+    >>> with ms.Memory("tasks.db") as mem:                      # doctest: +SKIP
+    ...     task_id = mem.add(record)                            # a task record (a dict)
+    ...     near = mem.candidates(record["model"]["hash"], "right", [0.4, -0.2, 1.0], 0.1)
+
+A *task record* is a plain, JSON-able dict (format ``multiskill-task``, version 1; fields in
+:func:`validate_record` and ``docs/task-memory.md``), everything in the body frame at the
+start of the reach, so that a task remembered in one place helps the same task elsewhere.
+The planner's Rust side produces records as JSON text; :meth:`Memory.add` takes either.
+
+Storage: Python's standard-library ``sqlite3`` rather than ``rusqlite`` in the core. The
+memory is not on the planner's hot path (one query per plan, one insert per solved task), so
+Python's speed does not matter there, and the standard library needs no compiled dependency
+(SQLite itself ships with Python). The core stays free of storage code.
+
+The file (``docs/task-memory.md``):
+
+- a ``meta`` table names the format (``multiskill-task-memory``) and holds the grid's cell
+  size; ``PRAGMA user_version`` is the schema version (:data:`SCHEMA_VERSION`). Another
+  SQLite file is told apart (:class:`NotAMemoryError`), another version refused
+  (:class:`MemoryVersionError`).
+- ``tasks``: one row per task, with the pre-filter's key columns (model hash, hand, the
+  target's grid cell) under one index, and the similarity's scoring fields as little-endian
+  float64 blobs, so that :meth:`Memory.candidates` parses no JSON.
+- ``records``: the full record as canonical JSON text (sorted keys, Python's ``repr`` of
+  floats, which round-trips every float64 exactly), read only when asked for.
+- a content hash (SHA-256 of that text) is unique: a record identical to a stored one is
+  stored once (:meth:`Memory.add` returns the stored id), which is how merges deduplicate.
+
+Concurrency: WAL journal, ``synchronous=FULL``, every write one ``BEGIN IMMEDIATE``
+transaction, and a busy timeout (``timeout``, 30 s), so several processes may add at once and
+nothing is lost; a killed process leaves every committed record and no half-written one.
+Open one :class:`Memory` per process (a connection must not cross a ``fork``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import math
+import os
+import sqlite3
+import time
+from pathlib import Path
+from typing import Any, Dict, Iterable, Iterator, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .errors import (
+    CorruptMemoryError,
+    InvalidArgumentError,
+    MemoryFileError,
+    MemoryVersionError,
+    NotAMemoryError,
+    TaskMemoryError,
+    TaskRecordError,
+    UnknownTaskError,
+)
+
+__all__ = [
+    "Memory",
+    "Candidate",
+    "StoredTask",
+    "validate_record",
+    "record_json",
+    "RECORD_FORMAT",
+    "RECORD_VERSION",
+    "FILE_FORMAT",
+    "SCHEMA_VERSION",
+    "DEFAULT_CELL_SIZE",
+]
+
+#: The task record's format name and version (the ``format`` and ``version`` fields).
+RECORD_FORMAT = "multiskill-task"
+RECORD_VERSION = 1
+#: The memory file's format name (``meta.format``) and schema version (``PRAGMA user_version``).
+FILE_FORMAT = "multiskill-task-memory"
+SCHEMA_VERSION = 1
+#: The pre-filter grid's cell size for a new file, m. Only speed depends on it (the answer of
+#: ``candidates`` is exact for any size): a cell about the query radius keeps both the cells a
+#: query names (≤ 27 at radius = cell) and the rows it reads outside the ball (a few times the
+#: answer) small. 0.1 m is that radius for the reaches the similarity compares: a hand's length,
+#: within which a remembered target's attractors stay useful (bench/memory.py measures 0.05-0.2).
+DEFAULT_CELL_SIZE = 0.1
+
+#: How far a unit quaternion may be from norm 1: a quaternion written with 7 significant digits.
+_UNIT_TOLERANCE = 1e-6
+#: A grid coordinate's range (21 bits each, packed in one integer column).
+_CELL_BITS = 21
+_CELL_HALF = 1 << (_CELL_BITS - 1)
+#: Above this many cells in a query's bounding box the query filters by model and hand alone
+#: (the exact distance still decides): naming more cells costs more than it saves.
+_MAX_QUERY_CELLS = 1000
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+_PAGE = 256  # rows per page when iterating
+
+_KEYS = (
+    "format", "version", "model", "hand", "skill", "scene", "seed", "target", "orientation",
+    "start_q", "goal_q", "arm", "start_param", "goal_param", "obstacles_start", "obstacles_goal",
+    "radius", "path", "attractors", "stats", "mobility",
+)
+_STATS_INT = ("rrt_nodes", "collision_checks", "reach_checks")
+
+
+# --- record validation -----------------------------------------------------------------------
+
+
+def _fail(field: str, what: str) -> TaskRecordError:
+    return TaskRecordError(f"task record: {field}: {what}", field=field)
+
+
+def _is_seq(x: Any) -> bool:
+    return isinstance(x, (list, tuple, np.ndarray))
+
+
+def _number(x: Any, field: str) -> float:
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise _fail(field, f"expected a number, got {type(x).__name__} {x!r}"[:200])
+    f = float(x)
+    if not math.isfinite(f):
+        raise _fail(field, f"expected a finite number, got {f!r}")
+    return f
+
+
+def _integer(x: Any, field: str, lo: Optional[int] = None, hi: Optional[int] = None) -> int:
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
+        raise _fail(field, f"expected an integer, got {type(x).__name__} {x!r}"[:200])
+    i = int(x)
+    if lo is not None and i < lo:
+        raise _fail(field, f"expected an integer >= {lo}, got {i}")
+    if hi is not None and i >= hi:
+        raise _fail(field, f"expected an integer < {hi}, got {i}")
+    return i
+
+
+def _string(x: Any, field: str) -> str:
+    if not isinstance(x, str):
+        raise _fail(field, f"expected a string, got {type(x).__name__} {x!r}"[:200])
+    if not x:
+        raise _fail(field, "expected a non-empty string")
+    return x
+
+
+def _numbers(x: Any, field: str, length: Optional[int] = None, min_length: int = 0) -> List[float]:
+    if not _is_seq(x):
+        raise _fail(field, f"expected a list of numbers, got {type(x).__name__}")
+    out = [_number(v, f"{field}[{i}]") for i, v in enumerate(x)]
+    if length is not None and len(out) != length:
+        raise _fail(field, f"expected {length} numbers, got {len(out)}")
+    if len(out) < min_length:
+        raise _fail(field, f"expected at least {min_length} numbers, got {len(out)}")
+    return out
+
+
+def _unit(q: Sequence[float], field: str) -> None:
+    n = math.sqrt(sum(v * v for v in q))
+    if abs(n - 1.0) > _UNIT_TOLERANCE:
+        raise _fail(field, f"expected a unit quaternion, its norm is {n!r}")
+
+
+def _mapping(x: Any, field: str, keys: Sequence[str]) -> Mapping[str, Any]:
+    if not isinstance(x, Mapping):
+        raise _fail(field, f"expected an object, got {type(x).__name__}")
+    prefix = f"{field}." if field else ""
+    for k in keys:
+        if k not in x:
+            raise _fail(f"{prefix}{k}", "missing")
+    extra = sorted(str(k) for k in x if k not in keys)
+    if extra:
+        raise _fail(f"{prefix}{extra[0]}", f"unknown field (a version-{RECORD_VERSION} record has: {', '.join(keys)})")
+    return x
+
+
+def _boxes(x: Any, field: str) -> List[List[float]]:
+    if not _is_seq(x):
+        raise _fail(field, "expected a list of boxes [cx, cy, cz, hx, hy, hz, qw, qx, qy, qz]")
+    out = []
+    for i, b in enumerate(x):
+        f = f"{field}[{i}]"
+        box = _numbers(b, f, length=10)
+        for j in (3, 4, 5):
+            if box[j] < 0.0:
+                raise _fail(f"{f}[{j}]", f"a half extent must not be negative, got {box[j]!r}")
+        _unit(box[6:10], f"{f}[6:10]")
+        out.append(box)
+    return out
+
+
+def validate_record(d: Any) -> Dict[str, Any]:
+    """Checks a task record (version 1) and returns it normalised: a new dict of plain lists,
+    floats and ints (numpy arrays and tuples accepted). A bad field raises
+    :class:`~multiskill.errors.TaskRecordError` whose ``.field`` names it (``target[2]``,
+    ``stats.rrt_nodes``, ``obstacles_goal[1][6:10]``).
+
+    Fields (everything in the body frame at the start of the reach; m, rad)::
+
+        format "multiskill-task", version 1
+        model {name, hash (lowercase hex of the model's kinematics)}
+        hand "left" | "right", skill (e.g. "reach_right"), scene str | None, seed int | None
+        target [x, y, z], orientation [w, x, y, z] | None (unit)
+        start_q, goal_q: whole configurations (equal lengths >= 7, root quaternion unit)
+        arm: indices into q of the hand's arm joints (distinct, 7 <= i < len(q))
+        start_param, goal_param: the reach skill's parameters (equal lengths >= 1)
+        obstacles_start, obstacles_goal: boxes [cx, cy, cz, hx, hy, hz, qw, qx, qy, qz]
+        radius: the radius those obstacles were picked within (> 0)
+        path: the palm's path [[x, y, z]...] (>= 2 points)
+        attractors: reach parameters [[...]...] (each as long as start_param)
+        stats {rrt_nodes, collision_checks, reach_checks (ints >= 0), time_s (>= 0)}
+        mobility {skills [str...], stance [x, y, yaw]} (where the body stood, relative to the target)
+    """
+    if isinstance(d, (str, bytes)):
+        raise _fail("", "expected a dict (parse JSON text first, or pass it to Memory.add)")
+    r = _mapping(d, "", _KEYS)
+    if r["format"] != RECORD_FORMAT:
+        raise _fail("format", f"expected {RECORD_FORMAT!r}, got {r['format']!r}"[:200])
+    version = _integer(r["version"], "version")
+    if version != RECORD_VERSION:
+        raise _fail("version", f"this multiskill reads task records of version {RECORD_VERSION}, got {version}")
+    model = _mapping(r["model"], "model", ("name", "hash"))
+    name = _string(model["name"], "model.name")
+    mhash = _string(model["hash"], "model.hash")
+    if any(c not in "0123456789abcdef" for c in mhash):
+        raise _fail("model.hash", f"expected lowercase hexadecimal, got {mhash!r}"[:200])
+    hand = r["hand"]
+    if hand not in ("left", "right"):
+        raise _fail("hand", f"expected 'left' or 'right', got {hand!r}"[:200])
+    skill = _string(r["skill"], "skill")
+    scene = None if r["scene"] is None else _string(r["scene"], "scene")
+    seed = None if r["seed"] is None else _integer(r["seed"], "seed", 0, 1 << 64)
+    target = _numbers(r["target"], "target", length=3)
+    orientation = None
+    if r["orientation"] is not None:
+        orientation = _numbers(r["orientation"], "orientation", length=4)
+        _unit(orientation, "orientation")
+    start_q = _numbers(r["start_q"], "start_q", min_length=7)
+    goal_q = _numbers(r["goal_q"], "goal_q", min_length=7)
+    if len(goal_q) != len(start_q):
+        raise _fail("goal_q", f"expected {len(start_q)} numbers (as start_q), got {len(goal_q)}")
+    _unit(start_q[3:7], "start_q[3:7]")
+    _unit(goal_q[3:7], "goal_q[3:7]")
+    if not _is_seq(r["arm"]) or len(r["arm"]) == 0:
+        raise _fail("arm", "expected a non-empty list of joint indices into q")
+    arm = [_integer(v, f"arm[{i}]", 7, len(start_q)) for i, v in enumerate(r["arm"])]
+    if len(set(arm)) != len(arm):
+        raise _fail("arm", f"indices repeat: {arm}")
+    start_param = _numbers(r["start_param"], "start_param", min_length=1)
+    goal_param = _numbers(r["goal_param"], "goal_param", length=len(start_param))
+    obstacles_start = _boxes(r["obstacles_start"], "obstacles_start")
+    obstacles_goal = _boxes(r["obstacles_goal"], "obstacles_goal")
+    radius = _number(r["radius"], "radius")
+    if radius <= 0.0:
+        raise _fail("radius", f"expected a positive radius, got {radius!r}")
+    if not _is_seq(r["path"]) or len(r["path"]) < 2:
+        raise _fail("path", "expected a list of at least 2 points [x, y, z]")
+    path = [_numbers(p, f"path[{i}]", length=3) for i, p in enumerate(r["path"])]
+    if not _is_seq(r["attractors"]):
+        raise _fail("attractors", "expected a list of reach parameters")
+    attractors = [_numbers(a, f"attractors[{i}]", length=len(start_param)) for i, a in enumerate(r["attractors"])]
+    st = _mapping(r["stats"], "stats", (*_STATS_INT, "time_s"))
+    stats: Dict[str, Any] = {k: _integer(st[k], f"stats.{k}", 0) for k in _STATS_INT}
+    stats["time_s"] = _number(st["time_s"], "stats.time_s")
+    if stats["time_s"] < 0.0:
+        raise _fail("stats.time_s", f"expected a time >= 0, got {stats['time_s']!r}")
+    mob = _mapping(r["mobility"], "mobility", ("skills", "stance"))
+    if not _is_seq(mob["skills"]):
+        raise _fail("mobility.skills", "expected a list of skill names")
+    skills = [_string(s, f"mobility.skills[{i}]") for i, s in enumerate(mob["skills"])]
+    stance = _numbers(mob["stance"], "mobility.stance", length=3)
+    return {
+        "format": RECORD_FORMAT,
+        "version": RECORD_VERSION,
+        "model": {"name": name, "hash": mhash},
+        "hand": hand,
+        "skill": skill,
+        "scene": scene,
+        "seed": seed,
+        "target": target,
+        "orientation": orientation,
+        "start_q": start_q,
+        "goal_q": goal_q,
+        "arm": arm,
+        "start_param": start_param,
+        "goal_param": goal_param,
+        "obstacles_start": obstacles_start,
+        "obstacles_goal": obstacles_goal,
+        "radius": radius,
+        "path": path,
+        "attractors": attractors,
+        "stats": stats,
+        "mobility": {"skills": skills, "stance": stance},
+    }
+
+
+def record_json(record: Mapping[str, Any]) -> str:
+    """A (validated) record's canonical JSON text: sorted keys, no spaces, floats as Python's
+    ``repr`` (which reads back as the same float64). Its SHA-256 is the content hash."""
+    return json.dumps(record, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _parse_record(x: Any, where: str = "") -> Dict[str, Any]:
+    """A record from a dict or JSON text, validated; ``where`` prefixes error messages."""
+    if isinstance(x, (bytes, bytearray)):
+        x = x.decode("utf-8", errors="replace")
+    if isinstance(x, str):
+        try:
+            x = json.loads(x)
+        except json.JSONDecodeError as e:
+            raise TaskRecordError(f"{where}task record: not JSON: {e}", field="") from None
+    try:
+        return validate_record(x)
+    except TaskRecordError as e:
+        if not where:
+            raise
+        raise TaskRecordError(f"{where}{e}", field=e.field) from None
+
+
+# --- the grid --------------------------------------------------------------------------------
+
+
+def _pack_cell(cx: int, cy: int, cz: int) -> int:
+    return ((cx + _CELL_HALF) << (2 * _CELL_BITS)) | ((cy + _CELL_HALF) << _CELL_BITS) | (cz + _CELL_HALF)
+
+
+def _cell_of(target: Sequence[float], cell_size: float) -> int:
+    c = [math.floor(v / cell_size) for v in target]
+    if any(not -_CELL_HALF <= k < _CELL_HALF for k in c):
+        raise _fail("target", f"more than {_CELL_HALF * cell_size:g} m from the body: {list(target)}")
+    return _pack_cell(*c)
+
+
+def _axis_cells(t: float, r: float, c: float) -> List[Tuple[int, float]]:
+    """The cells k along one axis whose slab [k c, (k+1) c] lies within r of t, with the
+    squared distance from t to the slab."""
+    out = []
+    for k in range(math.floor((t - r) / c), math.floor((t + r) / c) + 1):
+        d = max(k * c - t, 0.0, t - (k + 1) * c)
+        out.append((k, d * d))
+    return out
+
+
+def _f64(x: Any) -> bytes:
+    return np.asarray(x, dtype="<f8").tobytes()
+
+
+# --- results ---------------------------------------------------------------------------------
+
+
+class Candidate:
+    """A stored task whose target lies within the query's radius: the similarity's scoring
+    fields as numpy arrays (read-only, made on first use), the full record on demand.
+
+    ``id``; ``target`` (3,); ``orientation`` (4,) w, x, y, z, NaN if the task had none;
+    ``start_arm`` (k,): ``start_q[arm]``; ``obstacles_start`` (n, 10), ``obstacles_goal``
+    (m, 10): boxes centre, half extents, quaternion w, x, y, z; ``record``: the full dict
+    (parsed from the file when first asked for). All in the body frame of the task's start.
+    """
+
+    __slots__ = ("id", "_row", "_memory", "_cache")
+
+    def __init__(self, row: Tuple[Any, ...], memory: "Memory") -> None:
+        self.id: int = row[0]
+        self._row = row
+        self._memory = memory
+        self._cache: Dict[str, Any] = {}
+
+    def _get(self, key: str, make) -> Any:
+        v = self._cache.get(key)
+        if v is None:
+            v = self._cache[key] = make()
+        return v
+
+    @property
+    def target(self) -> np.ndarray:
+        return self._get("target", lambda: np.array(self._row[1:4], dtype=float))
+
+    @property
+    def orientation(self) -> np.ndarray:
+        b = self._row[4]
+        return self._get("orientation", lambda: np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8"))
+
+    @property
+    def start_arm(self) -> np.ndarray:
+        return self._get("start_arm", lambda: np.frombuffer(self._row[5], dtype="<f8"))
+
+    @property
+    def obstacles_start(self) -> np.ndarray:
+        return self._get("obstacles_start", lambda: np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10))
+
+    @property
+    def obstacles_goal(self) -> np.ndarray:
+        return self._get("obstacles_goal", lambda: np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10))
+
+    @property
+    def record(self) -> Dict[str, Any]:
+        return self._get("record", lambda: self._memory.get(self.id))
+
+    def __repr__(self) -> str:
+        t = self._row[1:4]
+        return f"Candidate(id={self.id}, target=[{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}])"
+
+
+class StoredTask(NamedTuple):
+    """A stored task as :meth:`Memory.entries` gives it."""
+
+    id: int
+    added_at: float  # Unix time (s) the task was first added (kept by merges)
+    content_hash: str  # SHA-256 (hex) of the record's canonical JSON
+    record: Dict[str, Any]
+
+
+# --- the memory ------------------------------------------------------------------------------
+
+_SCHEMA = (
+    "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL) WITHOUT ROWID",
+    # AUTOINCREMENT: an id, once removed, never names another task.
+    """CREATE TABLE tasks (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        content_hash TEXT NOT NULL UNIQUE,
+        added_at REAL NOT NULL,
+        model_name TEXT NOT NULL,
+        model_hash TEXT NOT NULL,
+        hand TEXT NOT NULL,
+        skill TEXT NOT NULL,
+        scene TEXT,
+        cell INTEGER NOT NULL,
+        tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
+        orientation BLOB,
+        start_arm BLOB NOT NULL,
+        obstacles_start BLOB NOT NULL,
+        obstacles_goal BLOB NOT NULL)""",
+    "CREATE INDEX tasks_by_cell ON tasks (model_hash, hand, cell)",
+    # The JSON apart from the scoring columns, so that a candidates() scan reads small rows.
+    "CREATE TABLE records (id INTEGER PRIMARY KEY, json TEXT NOT NULL)",
+)
+
+_TASK_COLUMNS = (
+    "content_hash, added_at, model_name, model_hash, hand, skill, scene, cell, tx, ty, tz, "
+    "orientation, start_arm, obstacles_start, obstacles_goal"
+)
+
+
+def _when(x: Any, name: str) -> float:
+    """A Unix time from a datetime (naive = local time) or an age (timedelta) before now."""
+    if isinstance(x, _dt.timedelta):
+        return time.time() - x.total_seconds()
+    if isinstance(x, _dt.datetime):
+        return x.timestamp()
+    raise InvalidArgumentError(f"{name}: expected a datetime or a timedelta (an age), got {type(x).__name__}")
+
+
+class Memory:
+    """A task memory in one SQLite file (created when missing).
+
+    ``Memory(path, cell_size=None, timeout=30.0)``: ``cell_size`` (m) is the pre-filter
+    grid's, fixed when the file is created (default :data:`DEFAULT_CELL_SIZE`; another value
+    for an existing file is an error); ``timeout`` (s) how long a write waits for another
+    process's. Errors: :class:`~multiskill.errors.TaskMemoryError` subclasses naming the file.
+
+    ``add(record) -> id``, ``add_many(records)``, ``get(id)``, ``len(mem)``, ``id in mem``,
+    ``remove(ids)``, ``prune(...)``, ``candidates(model_hash, hand, target, radius)``,
+    ``export(path)``, ``import_(path)``, ``stats()``; iterating gives the records in id
+    order (``items()``: ``(id, record)``; ``entries()``: :class:`StoredTask`). A context
+    manager; ``close()``.
+    """
+
+    def __init__(self, path: Union[str, os.PathLike], cell_size: Optional[float] = None, timeout: float = 30.0) -> None:
+        self.path = os.fspath(path)
+        self._conn: Optional[sqlite3.Connection] = None
+        if cell_size is not None:
+            if isinstance(cell_size, bool) or not isinstance(cell_size, (int, float)) or not (math.isfinite(cell_size) and cell_size > 0):
+                raise InvalidArgumentError(f"cell_size: expected a positive number of metres, got {cell_size!r}")
+        if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not (timeout >= 0 and math.isfinite(timeout)):
+            raise InvalidArgumentError(f"timeout: expected a number of seconds >= 0, got {timeout!r}")
+        self._check_path()
+        try:
+            conn = sqlite3.connect(self.path, timeout=float(timeout), isolation_level=None)
+        except sqlite3.Error as e:
+            raise self._translate(e) from None
+        self._conn = conn
+        try:
+            self._open(cell_size)
+        except BaseException:
+            conn.close()
+            self._conn = None
+            raise
+
+    # --- opening ---
+
+    def _check_path(self) -> None:
+        p = Path(self.path)
+        if p.is_dir():
+            raise MemoryFileError(f"{self.path}: is a directory, not a task memory file", self.path)
+        parent = p.parent
+        if not parent.is_dir():
+            raise MemoryFileError(f"{self.path}: cannot create the task memory: the folder {parent} does not exist", self.path)
+        if p.exists():
+            try:
+                with open(p, "rb") as f:
+                    head = f.read(len(_SQLITE_MAGIC))
+            except OSError as e:
+                raise MemoryFileError(f"{self.path}: cannot read the task memory: {e.strerror or e}", self.path) from None
+            if head and head != _SQLITE_MAGIC:
+                raise NotAMemoryError(f"{self.path}: not a task memory (not an SQLite file)", self.path)
+            if not os.access(p, os.W_OK):
+                raise MemoryFileError(f"{self.path}: the task memory is read-only (no write permission)", self.path)
+        # The WAL journal lives beside the file (<path>-wal, -shm): the folder must be writable.
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise MemoryFileError(
+                f"{self.path}: the folder {parent} is not writable (the memory and its WAL journal, "
+                f"{p.name}-wal, are written there)",
+                self.path,
+            )
+
+    def _open(self, cell_size: Optional[float]) -> None:
+        with self._sql():
+            c = self._conn
+            tables = {r[0] for r in c.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if not tables:
+                self._create(cell_size)
+                tables = {r[0] for r in c.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if "meta" not in tables:
+                raise NotAMemoryError(f"{self.path}: an SQLite database but not a task memory (it has no meta table)", self.path)
+            meta = dict(c.execute("SELECT key, value FROM meta"))
+            if meta.get("format") != FILE_FORMAT:
+                raise NotAMemoryError(
+                    f"{self.path}: an SQLite database but not a task memory (meta.format is {meta.get('format')!r}, "
+                    f"not {FILE_FORMAT!r})",
+                    self.path,
+                )
+            version = c.execute("PRAGMA user_version").fetchone()[0]
+            if version != SCHEMA_VERSION:
+                why = "written by a newer multiskill: upgrade" if version > SCHEMA_VERSION else "written by an older multiskill"
+                raise MemoryVersionError(
+                    f"{self.path}: task memory schema version {version}, this multiskill reads version {SCHEMA_VERSION} ({why})",
+                    self.path, found=version, expected=SCHEMA_VERSION,
+                )
+            try:
+                self.cell_size = float(meta["cell_size"])
+            except (KeyError, ValueError):
+                raise CorruptMemoryError(f"{self.path}: the task memory's meta.cell_size is missing or not a number", self.path) from None
+            if cell_size is not None and float(cell_size) != self.cell_size:
+                raise InvalidArgumentError(
+                    f"cell_size: {self.path} was made with cell size {self.cell_size:g} m, not {cell_size:g} "
+                    f"(leave cell_size out to open it)"
+                )
+            mode = c.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            if mode.lower() != "wal":
+                raise MemoryFileError(f"{self.path}: SQLite cannot use a WAL journal here (journal mode {mode!r})", self.path)
+            c.execute("PRAGMA synchronous = FULL")
+
+    def _create(self, cell_size: Optional[float]) -> None:
+        c = self._conn
+        c.execute("BEGIN IMMEDIATE")
+        try:
+            # Another process may have created it between our look and the lock.
+            if not c.execute("SELECT 1 FROM sqlite_master WHERE type = 'table'").fetchone():
+                for stmt in _SCHEMA:
+                    c.execute(stmt)
+                size = DEFAULT_CELL_SIZE if cell_size is None else float(cell_size)
+                c.executemany(
+                    "INSERT INTO meta (key, value) VALUES (?, ?)",
+                    [("format", FILE_FORMAT), ("cell_size", repr(size)), ("created", _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))],
+                )
+                c.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            c.execute("COMMIT")
+        except BaseException:
+            c.execute("ROLLBACK")
+            raise
+
+    # --- errors ---
+
+    def _translate(self, e: sqlite3.Error) -> TaskMemoryError:
+        code = getattr(e, "sqlite_errorcode", None)
+        primary = None if code is None else code & 0xFF
+        msg = str(e)
+        if primary == sqlite3.SQLITE_CORRUPT or "malformed" in msg:
+            return CorruptMemoryError(f"{self.path}: the task memory is damaged ({msg})", self.path)
+        if primary == sqlite3.SQLITE_NOTADB or "not a database" in msg:
+            return NotAMemoryError(f"{self.path}: not a task memory (SQLite: {msg})", self.path)
+        if primary == sqlite3.SQLITE_READONLY or "readonly" in msg:
+            return MemoryFileError(f"{self.path}: the task memory cannot be written ({msg})", self.path)
+        if primary in (sqlite3.SQLITE_CANTOPEN, sqlite3.SQLITE_IOERR, sqlite3.SQLITE_FULL, sqlite3.SQLITE_PERM):
+            return MemoryFileError(f"{self.path}: {msg}", self.path)
+        if primary in (sqlite3.SQLITE_BUSY, sqlite3.SQLITE_LOCKED):
+            return TaskMemoryError(f"{self.path}: another process held the task memory for longer than the timeout ({msg})", self.path)
+        return TaskMemoryError(f"{self.path}: {msg}", self.path)
+
+    def _sql(self) -> "_SqlErrors":
+        if self._conn is None:
+            raise TaskMemoryError(f"{self.path}: the task memory is closed", self.path)
+        return _SqlErrors(self)
+
+    def _write(self) -> "_Transaction":
+        """``with self._write() as c:`` one ``BEGIN IMMEDIATE`` transaction, committed at the
+        end, rolled back on an exception."""
+        return _Transaction(self)
+
+    # --- records ---
+
+    def _task_row(self, rec: Dict[str, Any], added_at: float) -> Tuple[str, Tuple[Any, ...]]:
+        text = record_json(rec)
+        digest = hashlib.sha256(text.encode()).hexdigest()
+        t = rec["target"]
+        ori = rec["orientation"]
+        start_arm = [rec["start_q"][i] for i in rec["arm"]]
+        row = (
+            digest, added_at, rec["model"]["name"], rec["model"]["hash"], rec["hand"], rec["skill"], rec["scene"],
+            _cell_of(t, self.cell_size), t[0], t[1], t[2],
+            None if ori is None else _f64(ori), _f64(start_arm),
+            _f64(np.asarray(rec["obstacles_start"], dtype=float).reshape(-1, 10)),
+            _f64(np.asarray(rec["obstacles_goal"], dtype=float).reshape(-1, 10)),
+        )
+        return text, row
+
+    def _insert(self, c: sqlite3.Connection, text: str, row: Tuple[Any, ...]) -> Tuple[int, bool]:
+        """Inserts one task in the open transaction: (id, whether it was new)."""
+        cur = c.execute(f"INSERT OR IGNORE INTO tasks ({_TASK_COLUMNS}) VALUES ({', '.join('?' * 15)})", row)
+        if cur.rowcount == 0:
+            return c.execute("SELECT id FROM tasks WHERE content_hash = ?", (row[0],)).fetchone()[0], False
+        task_id = cur.lastrowid
+        c.execute("INSERT INTO records (id, json) VALUES (?, ?)", (task_id, text))
+        return task_id, True
+
+    def add(self, record: Union[Mapping[str, Any], str, bytes]) -> int:
+        """Stores a task record (a dict or its JSON text; checked by :func:`validate_record`)
+        in one transaction; returns its id. A record identical to a stored one is not stored
+        again: its id is returned."""
+        return self._add_rows([self._row_of(record, "", time.time())])[0]
+
+    def add_many(self, records: Iterable[Union[Mapping[str, Any], str, bytes]]) -> List[int]:
+        """Stores several records in one transaction (all or none); returns their ids in order.
+        A bad record's error names it: ``records[3]: task record: target: ...``."""
+        if isinstance(records, (str, bytes, Mapping)):
+            raise InvalidArgumentError("records: expected a list of task records (for one, use add)")
+        now = time.time()
+        return self._add_rows([self._row_of(r, f"records[{i}]: ", now) for i, r in enumerate(records)])
+
+    def _row_of(self, record: Any, where: str, added_at: float) -> Tuple[str, Tuple[Any, ...]]:
+        """A record (dict or JSON text) checked and made a row; ``where`` prefixes errors."""
+        rec = _parse_record(record, where)
+        try:
+            return self._task_row(rec, added_at)
+        except TaskRecordError as e:  # the target out of this file's grid
+            if not where:
+                raise
+            raise TaskRecordError(f"{where}{e}", field=e.field) from None
+
+    def _add_rows(self, rows: List[Tuple[str, Tuple[Any, ...]]]) -> List[int]:
+        ids = []
+        with self._write() as c:
+            for text, row in rows:
+                ids.append(self._insert(c, text, row)[0])
+        return ids
+
+    def get(self, task_id: int) -> Dict[str, Any]:
+        """The record stored under ``task_id`` (a new dict each call)."""
+        task_id = self._id(task_id)
+        with self._sql():
+            row = self._conn.execute("SELECT json FROM records WHERE id = ?", (task_id,)).fetchone()
+        if row is None:
+            raise UnknownTaskError(f"{self.path}: no task {task_id} in the task memory", self.path, task_id)
+        return json.loads(row[0])
+
+    def _id(self, x: Any, name: str = "id") -> int:
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
+            raise InvalidArgumentError(f"{name}: expected a task id (an integer), got {type(x).__name__} {x!r}"[:200])
+        return int(x)
+
+    def __contains__(self, task_id: Any) -> bool:
+        if isinstance(task_id, (bool, np.bool_)) or not isinstance(task_id, (int, np.integer)):
+            return False
+        with self._sql():
+            return self._conn.execute("SELECT 1 FROM tasks WHERE id = ?", (int(task_id),)).fetchone() is not None
+
+    def __len__(self) -> int:
+        with self._sql():
+            return self._conn.execute("SELECT count(*) FROM tasks").fetchone()[0]
+
+    def remove(self, ids: Union[int, Iterable[int]]) -> int:
+        """Removes the tasks with these ids (ids not stored are passed over); returns how many
+        were removed."""
+        if isinstance(ids, (int, np.integer)) and not isinstance(ids, bool):
+            ids = [ids]
+        ids = [self._id(i, f"ids[{k}]") for k, i in enumerate(ids)]
+        with self._write() as c:
+            return self._delete(c, ids)
+
+    @staticmethod
+    def _delete(c: sqlite3.Connection, ids: Sequence[int]) -> int:
+        n = 0
+        for k in range(0, len(ids), 500):
+            chunk = ids[k : k + 500]
+            marks = ", ".join("?" * len(chunk))
+            n += c.execute(f"DELETE FROM tasks WHERE id IN ({marks})", chunk).rowcount
+            c.execute(f"DELETE FROM records WHERE id IN ({marks})", chunk)
+        return n
+
+    # --- queries ---
+
+    def candidates(self, model_hash: str, hand: str, target: Any, radius: float) -> List[Candidate]:
+        """The stored tasks of this model (its kinematics hash) and hand whose target lies
+        within ``radius`` (m) of ``target`` (body frame): ``|t - t'|² <= radius²``, in id order.
+        The index names the grid cells the ball touches; the exact distance decides."""
+        if not isinstance(model_hash, str) or not model_hash:
+            raise InvalidArgumentError(f"model_hash: expected the model's hash (a hex string), got {model_hash!r}"[:200])
+        if hand not in ("left", "right"):
+            raise InvalidArgumentError(f"hand: expected 'left' or 'right', got {hand!r}"[:200])
+        try:
+            tx, ty, tz = (_number(v, f"target[{i}]") for i, v in enumerate(target))
+        except (TypeError, ValueError, TaskRecordError) as e:
+            raise InvalidArgumentError(f"target: expected 3 finite numbers [x, y, z] ({e})") from None
+        if isinstance(radius, bool) or not isinstance(radius, (int, float, np.integer, np.floating)) or not (math.isfinite(radius) and radius >= 0):
+            raise InvalidArgumentError(f"radius: expected a distance >= 0 in metres, got {radius!r}")
+        r = float(radius)
+        c = self.cell_size
+        # Rounding of floor(t / c) against k c may put a point a hair outside its cell's box.
+        reach = r + 1e-9 * c
+        xs, ys, zs = _axis_cells(tx, reach, c), _axis_cells(ty, reach, c), _axis_cells(tz, reach, c)
+        where = "model_hash = ? AND hand = ?"
+        args: List[Any] = [model_hash, hand]
+        if len(xs) * len(ys) * len(zs) <= _MAX_QUERY_CELLS:
+            r2 = reach * reach
+            cells = [
+                _pack_cell(kx, ky, kz)
+                for kx, dx in xs
+                for ky, dy in ys
+                if dx + dy <= r2
+                for kz, dz in zs
+                if dx + dy + dz <= r2
+            ]
+            where += f" AND cell IN ({', '.join('?' * len(cells))})"
+            args += cells
+        sql = (
+            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal FROM tasks WHERE "
+            f"{where} AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ? ORDER BY id"
+        )
+        args += [tx, tx, ty, ty, tz, tz, r * r]
+        with self._sql():
+            rows = self._conn.execute(sql, args).fetchall()
+        return [Candidate(row, self) for row in rows]
+
+    def entries(self, model: Optional[str] = None, hand: Optional[str] = None, scene: Optional[str] = None) -> Iterator[StoredTask]:
+        """The stored tasks in id order, optionally those of a model (name or hash), a hand, a
+        scene. Read a page at a time: other processes may write meanwhile."""
+        where, args = self._scope(model, hand, scene)
+        last = 0
+        while True:
+            with self._sql():
+                rows = self._conn.execute(
+                    f"SELECT t.id, t.added_at, t.content_hash, r.json FROM tasks t JOIN records r ON r.id = t.id "
+                    f"WHERE t.id > ? AND {where} ORDER BY t.id LIMIT {_PAGE}",
+                    [last, *args],
+                ).fetchall()
+            for i, added, digest, text in rows:
+                yield StoredTask(i, added, digest, json.loads(text))
+            if len(rows) < _PAGE:
+                return
+            last = rows[-1][0]
+
+    def items(self) -> Iterator[Tuple[int, Dict[str, Any]]]:
+        """``(id, record)`` pairs in id order."""
+        for e in self.entries():
+            yield e.id, e.record
+
+    def __iter__(self) -> Iterator[Dict[str, Any]]:
+        for e in self.entries():
+            yield e.record
+
+    def ids(self) -> List[int]:
+        with self._sql():
+            return [r[0] for r in self._conn.execute("SELECT id FROM tasks ORDER BY id")]
+
+    @staticmethod
+    def _scope(model: Optional[str], hand: Optional[str], scene: Optional[str]) -> Tuple[str, List[Any]]:
+        where, args = ["1"], []
+        if model is not None:
+            if not isinstance(model, str) or not model:
+                raise InvalidArgumentError(f"model: expected a model name or hash, got {model!r}"[:200])
+            where.append("(t.model_name = ? OR t.model_hash = ?)")
+            args += [model, model]
+        if hand is not None:
+            if hand not in ("left", "right"):
+                raise InvalidArgumentError(f"hand: expected 'left' or 'right', got {hand!r}"[:200])
+            where.append("t.hand = ?")
+            args.append(hand)
+        if scene is not None:
+            if not isinstance(scene, str):
+                raise InvalidArgumentError(f"scene: expected a scene name, got {scene!r}"[:200])
+            where.append("t.scene = ?")
+            args.append(scene)
+        return " AND ".join(where), args
+
+    # --- upkeep ---
+
+    def prune(
+        self,
+        *,
+        model: Optional[str] = None,
+        hand: Optional[str] = None,
+        scene: Optional[str] = None,
+        older_than: Union[_dt.datetime, _dt.timedelta, None] = None,
+        keep_per_cell: Optional[int] = None,
+        superseded: bool = False,
+        dry_run: bool = False,
+    ) -> List[int]:
+        """Removes tasks, in one transaction; returns the ids removed (with ``dry_run``, those
+        that would be), in order.
+
+        Within the scope ``model`` (name or hash), ``hand``, ``scene`` (all tasks when none is
+        given), removes those meeting any of:
+
+        - ``older_than``: added before a datetime, or longer ago than a timedelta;
+        - ``keep_per_cell=N``: beyond the newest N of their grid cell (per model and hand): a
+          memory grown by repeated learning keeps a bounded density where it has many;
+        - ``superseded``: of a model whose newest task has another hash (the model's
+          kinematics changed since: its old tasks' postures no longer apply).
+
+        With a scope and no criterion, removes the whole scope; with neither, nothing is
+        assumed: it is an error.
+        """
+        criteria = older_than is not None or keep_per_cell is not None or superseded
+        if not criteria and model is None and hand is None and scene is None:
+            raise InvalidArgumentError(
+                "prune: say what to remove: model, hand, scene, older_than, keep_per_cell or superseded (to empty the memory, use remove(mem.ids()))"
+            )
+        where, args = self._scope(model, hand, scene)
+        selects: List[Tuple[str, List[Any]]] = []
+        if older_than is not None:
+            selects.append((f"SELECT t.id FROM tasks t WHERE {where} AND t.added_at < ?", [*args, _when(older_than, "older_than")]))
+        if keep_per_cell is not None:
+            n = self._id(keep_per_cell, "keep_per_cell")
+            if n < 0:
+                raise InvalidArgumentError(f"keep_per_cell: expected a count >= 0, got {n}")
+            selects.append((
+                f"SELECT id FROM (SELECT t.id, row_number() OVER (PARTITION BY t.model_hash, t.hand, t.cell "
+                f"ORDER BY t.added_at DESC, t.id DESC) AS rank FROM tasks t WHERE {where}) WHERE rank > ?",
+                [*args, n],
+            ))
+        if superseded:
+            selects.append((
+                f"SELECT t.id FROM tasks t WHERE {where} AND t.model_hash != (SELECT u.model_hash FROM tasks u "
+                f"WHERE u.model_name = t.model_name ORDER BY u.added_at DESC, u.id DESC LIMIT 1)",
+                args,
+            ))
+        if not selects:
+            selects.append((f"SELECT t.id FROM tasks t WHERE {where}", args))
+        sql = " UNION ".join(s for s, _ in selects) + " ORDER BY 1"
+        all_args = [a for _, a in selects for a in a]
+        with self._write() as c:
+            ids = [r[0] for r in c.execute(sql, all_args)]
+            if not dry_run:
+                self._delete(c, ids)
+        return ids
+
+    def export(self, path: Union[str, os.PathLike], model: Optional[str] = None, hand: Optional[str] = None, scene: Optional[str] = None) -> int:
+        """Writes the records (optionally of a model, hand, scene) as JSON lines, one canonical
+        record a line, in id order; returns how many. Written to a temporary file first, then
+        renamed: a reader never sees half a file."""
+        out = Path(os.fspath(path))
+        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+        n = 0
+        try:
+            with open(tmp, "w", encoding="utf-8") as f:
+                for e in self.entries(model, hand, scene):
+                    f.write(record_json(e.record) + "\n")
+                    n += 1
+            os.replace(tmp, out)
+        except OSError as e:
+            raise MemoryFileError(f"{out}: cannot write the export: {e.strerror or e}", str(out)) from None
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return n
+
+    def import_(self, path: Union[str, os.PathLike]) -> Dict[str, int]:
+        """Adds the records of another memory file or of a JSON-lines export, in one
+        transaction; records identical to stored ones are counted once. A memory file's
+        tasks keep the time they were first added. Returns ``{"added": n, "duplicates": m}``."""
+        src = os.fspath(path)
+        p = Path(src)
+        if p.is_dir():
+            raise MemoryFileError(f"{src}: is a directory, not a task memory or a JSON-lines export", src)
+        try:
+            with open(p, "rb") as f:
+                head = f.read(len(_SQLITE_MAGIC))
+        except OSError as e:
+            raise MemoryFileError(f"{src}: cannot read: {e.strerror or e}", src) from None
+        rows = []
+        if head == _SQLITE_MAGIC:
+            with Memory(src) as other:
+                for e in other.entries():
+                    rows.append(self._row_of(e.record, f"{src}: task {e.id}: ", e.added_at))
+        else:
+            now = time.time()
+            with open(p, encoding="utf-8", errors="replace") as f:
+                for k, line in enumerate(f, 1):
+                    if line.strip():
+                        rows.append(self._row_of(line, f"{src}: line {k}: ", now))
+        added = 0
+        with self._write() as c:
+            for text, row in rows:
+                added += self._insert(c, text, row)[1]
+        return {"added": added, "duplicates": len(rows) - added}
+
+    def stats(self) -> Dict[str, Any]:
+        """Counts by model, hand, scene and skill; the file's size (with its WAL journal); the
+        first and last times a task was added (ISO 8601, UTC)."""
+        with self._sql():
+            c = self._conn
+            n, first, last = c.execute("SELECT count(*), min(added_at), max(added_at) FROM tasks").fetchone()
+            by_model = [
+                {"name": a, "hash": b, "tasks": k}
+                for a, b, k in c.execute("SELECT model_name, model_hash, count(*) FROM tasks GROUP BY model_name, model_hash ORDER BY model_name, model_hash")
+            ]
+            by_hand = dict(c.execute("SELECT hand, count(*) FROM tasks GROUP BY hand ORDER BY hand"))
+            by_scene = [{"scene": s, "tasks": k} for s, k in c.execute("SELECT scene, count(*) FROM tasks GROUP BY scene ORDER BY scene")]
+            by_skill = dict(c.execute("SELECT skill, count(*) FROM tasks GROUP BY skill ORDER BY skill"))
+        size = sum(os.path.getsize(f) for f in (self.path, self.path + "-wal") if os.path.exists(f))
+
+        def iso(t: Optional[float]) -> Optional[str]:
+            return None if t is None else _dt.datetime.fromtimestamp(t, _dt.timezone.utc).isoformat(timespec="seconds")
+
+        return {
+            "path": self.path,
+            "schema_version": SCHEMA_VERSION,
+            "cell_size": self.cell_size,
+            "tasks": n,
+            "file_bytes": size,
+            "by_model": by_model,
+            "by_hand": by_hand,
+            "by_scene": by_scene,
+            "by_skill": by_skill,
+            "first_added": iso(first),
+            "last_added": iso(last),
+        }
+
+    # --- lifetime ---
+
+    def close(self) -> None:
+        """Closes the file (again: nothing). Committed tasks are on disk already."""
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+
+    def __enter__(self) -> "Memory":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def __repr__(self) -> str:
+        state = "closed" if self._conn is None else f"cell {self.cell_size:g} m"
+        return f"Memory({self.path!r}, {state})"
+
+
+class _SqlErrors:
+    """Turns SQLite's errors into the memory's, naming the file."""
+
+    def __init__(self, memory: Memory) -> None:
+        self.memory = memory
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind, e, tb) -> bool:
+        if isinstance(e, sqlite3.Error) and not isinstance(e, sqlite3.ProgrammingError):
+            raise self.memory._translate(e) from None
+        return False
+
+
+class _Transaction:
+    def __init__(self, memory: Memory) -> None:
+        self.memory = memory
+        self.errors = memory._sql()
+
+    def __enter__(self) -> sqlite3.Connection:
+        c = self.memory._conn
+        with self.errors:
+            c.execute("BEGIN IMMEDIATE")
+        return c
+
+    def __exit__(self, kind, e, tb) -> bool:
+        c = self.memory._conn
+        with self.errors:
+            if e is None:
+                try:
+                    c.execute("COMMIT")
+                except BaseException:
+                    if c.in_transaction:
+                        c.execute("ROLLBACK")
+                    raise
+                return False
+            if c.in_transaction:
+                c.execute("ROLLBACK")
+        if isinstance(e, sqlite3.Error) and not isinstance(e, sqlite3.ProgrammingError):
+            raise self.memory._translate(e) from None
+        return False
