@@ -145,9 +145,12 @@ def _string(x: Any, field: str) -> str:
 
 
 def _numbers(x: Any, field: str, length: Optional[int] = None, min_length: int = 0) -> List[float]:
-    if not _is_seq(x):
+    if isinstance(x, list) and set(map(type, x)) <= {float} and math.isfinite(sum(x)):
+        out = list(x)  # all floats and finite (a finite sum has no inf or NaN): the usual case
+    elif not _is_seq(x):
         raise _fail(field, f"expected a list of numbers, got {type(x).__name__}")
-    out = [_number(v, f"{field}[{i}]") for i, v in enumerate(x)]
+    else:  # element by element, to name the bad one
+        out = [_number(v, f"{field}[{i}]") for i, v in enumerate(x)]
     if length is not None and len(out) != length:
         raise _fail(field, f"expected {length} numbers, got {len(out)}")
     if len(out) < min_length:
@@ -550,6 +553,9 @@ class Memory:
             if mode.lower() != "wal":
                 raise MemoryFileError(f"{self.path}: SQLite cannot use a WAL journal here (journal mode {mode!r})", self.path)
             c.execute("PRAGMA synchronous = FULL")
+            # Up to 64 MB of page cache (SQLite's default is 2 MB): a query reads a few hundred
+            # rows scattered over the scoring columns (~1 kB a task), which then stay in memory.
+            c.execute("PRAGMA cache_size = -65536")
 
     def _create(self, cell_size: Optional[float]) -> None:
         c = self._conn
