@@ -105,7 +105,9 @@ def test_sigkill_while_adding_keeps_every_committed_record(tmp_path, kill_after)
         # At most the records committed after the last line was read, none half-written.
         n = len(mem)
         assert n >= len(committed)
-        for task_id, rec in mem.items():
+        items = list(mem.items())
+        assert len(items) == n  # no task row without its record
+        for task_id, rec in items:
             assert validate_record(rec) == rec
         mem.add(make_record(10**6))  # still writable
         assert len(mem) == n + 1
@@ -389,6 +391,22 @@ def test_candidates_are_exactly_the_tasks_within_the_radius(tmp_path, cell_size)
                 + (r["target"][2] - centre[2]) * (r["target"][2] - centre[2]) <= radius * radius
             ]
             assert got == want, (k, centre, radius)
+        # After removals (the scoring rows go with their tasks), the same holds.
+        gone = set(ids[::3])
+        mem.remove(sorted(gone))
+        for k in range(60):
+            h, hand = hashes[k % 2], ("left", "right")[k % 3 == 0]
+            centre, radius = rng.uniform(-0.7, 0.7, 3).tolist(), float(rng.uniform(0, 0.5))
+            got = [c.id for c in mem.candidates(h, hand, centre, radius)]
+            want = [
+                task_id for task_id, r in zip(ids, recs)
+                if task_id not in gone and r["model"]["hash"] == h and r["hand"] == hand
+                and (r["target"][0] - centre[0]) * (r["target"][0] - centre[0])
+                + (r["target"][1] - centre[1]) * (r["target"][1] - centre[1])
+                + (r["target"][2] - centre[2]) * (r["target"][2] - centre[2]) <= radius * radius
+            ]
+            assert got == want, (k, centre, radius)
+        assert mem._conn.execute("SELECT count(*) FROM scoring").fetchone()[0] == len(mem)
         # An exactly-at-radius point along an axis is in.
         (a,) = mem.add_many([make_record(9999, model_hash="cc", hand="left", target=[0.3, 0.0, 0.0])])
         assert [c.id for c in mem.candidates("cc", "left", [0.0, 0.0, 0.0], 0.3)] == [a]

@@ -21,9 +21,11 @@ The file (``docs/task-memory.md``):
   size; ``PRAGMA user_version`` is the schema version (:data:`SCHEMA_VERSION`). Another
   SQLite file is told apart (:class:`NotAMemoryError`), another version refused
   (:class:`MemoryVersionError`).
-- ``tasks``: one row per task, with the pre-filter's key columns (model hash, hand, the
-  target's grid cell) under one index, and the similarity's scoring fields as little-endian
-  float64 blobs, so that :meth:`Memory.candidates` parses no JSON.
+- ``tasks``: one row per task: id, content hash, time added, model, hand, skill, scene, cell.
+- ``scoring``: the pre-filter's key (model hash, hand, the target's grid cell, id) and the
+  similarity's scoring fields (target, and little-endian float64 blobs), clustered by that
+  key (WITHOUT ROWID, 16 kB pages), so that :meth:`Memory.candidates` reads a few runs of
+  pages and parses no JSON.
 - ``records``: the full record as canonical JSON text (sorted keys, Python's ``repr`` of
   floats, which round-trips every float64 exactly), read only when asked for.
 - a content hash (SHA-256 of that text) is unique: a record identical to a stored one is
@@ -428,21 +430,30 @@ _SCHEMA = (
         hand TEXT NOT NULL,
         skill TEXT NOT NULL,
         scene TEXT,
+        cell INTEGER NOT NULL)""",
+    # The pre-filter and the scoring columns, clustered by their key: the tasks of one grid
+    # cell lie together, so a query reads a few runs of pages rather than one page per task
+    # (measured 7x faster at 100,000 tasks than a rowid table under an index).
+    """CREATE TABLE scoring (
+        model_hash TEXT NOT NULL,
+        hand TEXT NOT NULL,
         cell INTEGER NOT NULL,
+        id INTEGER NOT NULL,
         tx REAL NOT NULL, ty REAL NOT NULL, tz REAL NOT NULL,
         orientation BLOB,
         start_arm BLOB NOT NULL,
         obstacles_start BLOB NOT NULL,
-        obstacles_goal BLOB NOT NULL)""",
-    "CREATE INDEX tasks_by_cell ON tasks (model_hash, hand, cell)",
-    # The JSON apart from the scoring columns, so that a candidates() scan reads small rows.
+        obstacles_goal BLOB NOT NULL,
+        PRIMARY KEY (model_hash, hand, cell, id)) WITHOUT ROWID""",
+    # The JSON apart from the scoring columns, read only when a record is asked for.
     "CREATE TABLE records (id INTEGER PRIMARY KEY, json TEXT NOT NULL)",
 )
+#: A new file's page size: a scoring row is ~1 kB, and a WITHOUT ROWID table wants rows under
+#: ~1/20 of a page (SQLite's advice); 16 kB pages also measured faster than 4 or 64 kB.
+_PAGE_SIZE = 16384
 
-_TASK_COLUMNS = (
-    "content_hash, added_at, model_name, model_hash, hand, skill, scene, cell, tx, ty, tz, "
-    "orientation, start_arm, obstacles_start, obstacles_goal"
-)
+_TASK_COLUMNS = "content_hash, added_at, model_name, model_hash, hand, skill, scene, cell"
+_SCORING_COLUMNS = "model_hash, hand, cell, id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal"
 
 
 def _when(x: Any, name: str) -> float:
@@ -559,6 +570,7 @@ class Memory:
 
     def _create(self, cell_size: Optional[float]) -> None:
         c = self._conn
+        c.execute(f"PRAGMA page_size = {_PAGE_SIZE}")  # takes effect only on an empty file
         c.execute("BEGIN IMMEDIATE")
         try:
             # Another process may have created it between our look and the lock.
@@ -612,21 +624,24 @@ class Memory:
         t = rec["target"]
         ori = rec["orientation"]
         start_arm = [rec["start_q"][i] for i in rec["arm"]]
-        row = (
-            digest, added_at, rec["model"]["name"], rec["model"]["hash"], rec["hand"], rec["skill"], rec["scene"],
-            _cell_of(t, self.cell_size), t[0], t[1], t[2],
+        cell = _cell_of(t, self.cell_size)
+        row = (digest, added_at, rec["model"]["name"], rec["model"]["hash"], rec["hand"], rec["skill"], rec["scene"], cell)
+        scoring = (
+            t[0], t[1], t[2],
             None if ori is None else _f64(ori), _f64(start_arm),
             _f64(np.asarray(rec["obstacles_start"], dtype=float).reshape(-1, 10)),
             _f64(np.asarray(rec["obstacles_goal"], dtype=float).reshape(-1, 10)),
         )
-        return text, row
+        return text, (row, scoring)
 
-    def _insert(self, c: sqlite3.Connection, text: str, row: Tuple[Any, ...]) -> Tuple[int, bool]:
+    def _insert(self, c: sqlite3.Connection, text: str, rows: Tuple[Tuple[Any, ...], Tuple[Any, ...]]) -> Tuple[int, bool]:
         """Inserts one task in the open transaction: (id, whether it was new)."""
-        cur = c.execute(f"INSERT OR IGNORE INTO tasks ({_TASK_COLUMNS}) VALUES ({', '.join('?' * 15)})", row)
+        row, scoring = rows
+        cur = c.execute(f"INSERT OR IGNORE INTO tasks ({_TASK_COLUMNS}) VALUES ({', '.join('?' * len(row))})", row)
         if cur.rowcount == 0:
             return c.execute("SELECT id FROM tasks WHERE content_hash = ?", (row[0],)).fetchone()[0], False
         task_id = cur.lastrowid
+        c.execute(f"INSERT INTO scoring ({_SCORING_COLUMNS}) VALUES ({', '.join('?' * 11)})", (row[3], row[4], row[7], task_id, *scoring))
         c.execute("INSERT INTO records (id, json) VALUES (?, ?)", (task_id, text))
         return task_id, True
 
@@ -700,6 +715,9 @@ class Memory:
         for k in range(0, len(ids), 500):
             chunk = ids[k : k + 500]
             marks = ", ".join("?" * len(chunk))
+            # The scoring rows by their whole key (a WITHOUT ROWID table has no index on id).
+            keys = c.execute(f"SELECT model_hash, hand, cell, id FROM tasks WHERE id IN ({marks})", chunk).fetchall()
+            c.executemany("DELETE FROM scoring WHERE model_hash = ? AND hand = ? AND cell = ? AND id = ?", keys)
             n += c.execute(f"DELETE FROM tasks WHERE id IN ({marks})", chunk).rowcount
             c.execute(f"DELETE FROM records WHERE id IN ({marks})", chunk)
         return n
@@ -740,7 +758,7 @@ class Memory:
             where += f" AND cell IN ({', '.join('?' * len(cells))})"
             args += cells
         sql = (
-            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal FROM tasks WHERE "
+            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal FROM scoring WHERE "
             f"{where} AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ? ORDER BY id"
         )
         args += [tx, tx, ty, ty, tz, tz, r * r]
