@@ -98,6 +98,8 @@ def plan(
     skills=None,
     planner: str = "multi_skill",
     settings: Optional[Mapping[str, Any]] = None,
+    memory=None,
+    learn: bool = False,
     **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
@@ -118,6 +120,11 @@ def plan(
     :func:`settings_schema` and ``docs/planner-settings.md``; ``Plan.settings`` holds every
     one used, and ``ms.plan(h, scene, **plan.settings)`` plans the same again.
 
+    ``memory``: a :class:`multiskill.Memory`; the most similar remembered task's attractors
+    guide the reaching search (:mod:`multiskill.learning`; ``Plan.guided_by`` says which, or
+    None when nothing similar is stored). ``learn=True``: a solved task is added to
+    ``memory`` (``Plan.memory_id``).
+
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
     """
     merged: Dict[str, Any] = dict(settings or {})
@@ -128,11 +135,25 @@ def plan(
     for k in ("seed", "time_limit"):
         if k in merged:
             raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")
+    if learn and memory is None:
+        raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
+    guide = None
+    if memory is not None:
+        from .learning import guide_of, query
+
+        guide = guide_of(query(memory, h, scene, task, q=q, skills=skills))
     result = _native._plan(
         h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
-        skills=None if skills is None else list(skills), planner=planner, **_task_args(task)
+        skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else json.dumps(guide.record),
+        learn=learn, **_task_args(task)
     )
-    return Plan._from_result(result, h, scene, dict(result.task), seed)
+    out = Plan._from_result(result, h, scene, dict(result.task), seed)
+    out._data["guided_by"] = None if guide is None else guide.as_dict()
+    if guide is not None:
+        out._guide_record = guide.record
+    if learn and result.record is not None:
+        out._data["memory_id"] = memory.add(json.loads(result.record))
+    return out
 
 
 class Plan:
@@ -198,6 +219,18 @@ class Plan:
     @property
     def settings(self) -> Dict[str, Any]:
         return dict(self._data["settings"])
+
+    @property
+    def guided_by(self) -> Optional[Dict[str, Any]]:
+        """The remembered task whose attractors guided the reaching search (planned with a
+        memory): its id, distance and terms, blocked segments, scene and seed; else None."""
+        g = self._data.get("guided_by")
+        return None if g is None else dict(g)
+
+    @property
+    def memory_id(self) -> Optional[int]:
+        """The id of this plan's record in the memory it was learned into, else None."""
+        return self._data.get("memory_id")
 
     @property
     def duration(self) -> float:

@@ -117,3 +117,22 @@ pub fn rot3<'py>(py: Python<'py>, r: multiskill::math::DQuat) -> PyResult<Bound<
     let v: Vec<f64> = rows[..3].iter().flat_map(|row| row[..3].iter().copied()).collect();
     shaped(py, v, &[3, 3])
 }
+
+/// An (n, `width`) array as n rows (an empty list or a (0,) array: no rows).
+pub fn rows<const W: usize>(obj: &Bound<'_, PyAny>, arg: &str) -> PyResult<Vec<[f64; W]>> {
+    let (shape, data) = read(obj, arg, &format!("(n, {W})"))?;
+    match shape.as_slice() {
+        [0] => Ok(Vec::new()),
+        [_, w] if *w == W => Ok(data.chunks_exact(W).map(|c| c.try_into().expect("chunks of W")).collect()),
+        s => Err(invalid_argument(obj.py(), format!("{arg}: expected shape (n, {W}), got {}", shape_str(s)))),
+    }
+}
+
+/// A 1-D array of floats of any length.
+pub fn vector(obj: &Bound<'_, PyAny>, arg: &str) -> PyResult<Vec<f64>> {
+    let (shape, data) = read(obj, arg, "(n,)")?;
+    if shape.len() != 1 {
+        return Err(invalid_argument(obj.py(), format!("{arg}: expected shape (n,), got {}", shape_str(&shape))));
+    }
+    Ok(data)
+}

@@ -8,6 +8,7 @@ mod errors;
 mod geometry;
 mod humanoid;
 mod ik;
+mod learning;
 mod planner;
 mod scene;
 mod skills;
@@ -27,6 +28,8 @@ mod _native {
     use crate::humanoid::PyHumanoid;
     #[pymodule_export]
     use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
+    #[pymodule_export]
+    use crate::learning::{PyTaskQuery, _check_record, _segment_by_lines, _task_queries};
     #[pymodule_export]
     use crate::planner::{parse_setting, planner_settings, PyPlanResult, _plan};
     #[pymodule_export]

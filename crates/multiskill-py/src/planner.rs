@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
 use multiskill::math::{quat_from_rpy, DMat3, DQuat, DVec3};
+use multiskill::learning::{self, GuideSettings, RecordSettings, TaskRecord};
 use multiskill::planner::{MultiSkill, PlanResult, Planner, PlannerSettings, Problem, SettingValue, StopCondition, SETTINGS};
 use multiskill::scene::{Hand, Task, TaskSpec};
 use multiskill::skills::{Context, Resolution, State};
@@ -28,6 +29,8 @@ use crate::validity::parse_mode;
 pub struct PyPlanResult {
     inner: PlanResult,
     task: Task,
+    /// The task record (JSON, `learning::TaskRecord`) when planned with `learn=True` and solved.
+    record: Option<String>,
 }
 
 /// The planners `ms.plan(..., planner=)` knows, the default first.
@@ -164,7 +167,7 @@ fn constraints_from(py: Python<'_>, list: Option<&Bound<'_, PyAny>>, error: &Arc
 
 /// The task from the arguments and the scene's `[task]` (the core resolves it).
 #[allow(clippy::too_many_arguments)]
-fn task_from(
+pub fn task_from(
     py: Python<'_>,
     scene: &PyScene,
     hand: Option<&str>,
@@ -202,7 +205,7 @@ fn task_from(
 /// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress` or by
 /// a constraint.
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None))]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None, guide=None, learn=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -223,35 +226,23 @@ pub fn _plan(
     constraints: Option<&Bound<'_, PyAny>>,
     skills: Option<Vec<PyRef<'_, PySkill>>>,
     planner: Option<&str>,
+    guide: Option<&str>,
+    learn: bool,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
         let zero = 0u64.into_pyobject(py)?.into_any();
         let ten = 10.0f64.into_pyobject(py)?.into_any();
         let settings = settings_from(py, settings, seed.unwrap_or(&zero), time_limit.unwrap_or(&ten))?;
-        let sc = &scene.inner;
         let task = task_from(py, scene, hand, target, orientation, orientation_rpy_deg, tolerance, angular_tolerance_deg)?;
-        let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
-        let q = match q {
-            Some(q) => config(q, "q", h.inner.nq(), true)?,
-            None => match &sc.humanoid {
-                Some(p) => p.standing(&h.inner),
-                None => h.inner.standing.clone(),
-            },
-        };
-        let mode = match parse_mode(py, mode)? {
-            Some(m) => m,
-            None => Checker::new(&h.inner, sc).mode(&q).map_err(|r| invalid_argument(py, format!("q: {r}")))?,
-        };
         let cancel = Arc::new(AtomicBool::new(false));
         let constraint_error = Arc::new(Mutex::new(None));
-        let mut problem = Problem::from_task(ctx, State { q, t: 0.0, mode }, &task);
+        let mut problem = problem_from(py, h, scene, q, mode, &task, skills)?;
         problem.constraints = constraints_from(py, constraints, &constraint_error, &cancel)?;
-        if let Some(skills) = skills {
-            if skills.is_empty() {
-                return Err(invalid_argument(py, "skills: expected at least one skill"));
-            }
-            problem.skills = skills.iter().map(|s| s.inner.clone()).collect();
+        if let Some(text) = guide {
+            let record = TaskRecord::from_json(text).map_err(|e| invalid_argument(py, format!("guide: {e}")))?;
+            problem.sampler = Arc::new(learning::sampler_of(&record, GuideSettings::default()));
         }
+        let seed_value = settings.seed;
         let stop = StopCondition::none().with_cancel(cancel.clone());
         let planner: Box<dyn Planner> = match planner.unwrap_or(PLANNERS[0]) {
             "multi_skill" => Box::new(MultiSkill::new(settings)),
@@ -265,8 +256,41 @@ pub fn _plan(
             // Ctrl-C: the search stopped cleanly; re-raise KeyboardInterrupt for the caller.
             return Err(e);
         }
-        Ok(PyPlanResult { inner: result, task })
+        let record = if learn {
+            let scene_name = scene.inner.path.as_ref().map(|p| p.display().to_string()).or_else(|| scene.inner.name.clone());
+            learning::record_of(&problem, &result, &RecordSettings::default(), scene_name, Some(seed_value)).map(|r| r.to_json())
+        } else {
+            None
+        };
+        Ok(PyPlanResult { inner: result, task, record })
     })
+}
+
+/// The problem of a task in a scene, from `q` (default: standing where the scene places the
+/// humanoid) in `mode` (default: the one `q` stands in), with the given skills (default:
+/// the task's default set).
+pub fn problem_from(py: Python<'_>, h: &PyHumanoid, scene: &PyScene, q: Option<&Bound<'_, PyAny>>, mode: Option<&str>, task: &Task, skills: Option<Vec<PyRef<'_, PySkill>>>) -> PyResult<Problem> {
+    let sc = &scene.inner;
+    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
+    let q = match q {
+        Some(q) => config(q, "q", h.inner.nq(), true)?,
+        None => match &sc.humanoid {
+            Some(p) => p.standing(&h.inner),
+            None => h.inner.standing.clone(),
+        },
+    };
+    let mode = match parse_mode(py, mode)? {
+        Some(m) => m,
+        None => Checker::new(&h.inner, sc).mode(&q).map_err(|r| invalid_argument(py, format!("q: {r}")))?,
+    };
+    let mut problem = Problem::from_task(ctx, State { q, t: 0.0, mode }, task);
+    if let Some(skills) = skills {
+        if skills.is_empty() {
+            return Err(invalid_argument(py, "skills: expected at least one skill"));
+        }
+        problem.skills = skills.iter().map(|s| s.inner.clone()).collect();
+    }
+    Ok(problem)
 }
 
 /// Runs `solve` in its own thread so that this one can watch for Ctrl-C and call `progress`
@@ -366,6 +390,9 @@ impl PyPlanResult {
         d.set_item("manipulation_expansions", s.manipulation_expansions)?;
         d.set_item("tree_states", s.tree_states)?;
         d.set_item("recheck_failures", s.recheck_failures)?;
+        d.set_item("reach_checks", s.reach_checks)?;
+        d.set_item("landmarks_guided", s.landmarks_guided)?;
+        d.set_item("landmarks_uniform", s.landmarks_uniform)?;
         d.set_item("time_mobility", s.time_mobility.as_secs_f64())?;
         d.set_item("time_manipulation", s.time_manipulation.as_secs_f64())?;
         d.set_item("time_post", s.time_post.as_secs_f64())?;
@@ -407,6 +434,13 @@ impl PyPlanResult {
         let e = &self.inner.rrt_edges;
         let flat: Vec<f64> = e.iter().flat_map(|(a, b)| [a.x, a.y, a.z, b.x, b.y, b.z]).collect();
         shaped(py, flat, &[e.len(), 2, 3])
+    }
+
+    /// The plan's task record as JSON (planned with ``learn=True``, solved, and ending with a
+    /// reach the memory can keep), else None.
+    #[getter]
+    fn record(&self) -> Option<String> {
+        self.record.clone()
     }
 
     /// The task planned (resolved from the arguments and the scene): hand, target,

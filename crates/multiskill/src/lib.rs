@@ -10,6 +10,7 @@ pub mod collision;
 pub mod ik;
 pub mod error;
 pub mod kinematics;
+pub mod learning;
 pub mod limits;
 pub mod load;
 pub mod planner;

@@ -138,12 +138,12 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     for seed in 0..6 {
         let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
         let goal = Goal::from_task(&task);
-        let mut trees = ManipulationTrees::new(&ctx, &skill, &start, goal_q.clone(), &goal);
+        let mut trees = ManipulationTrees::new(&ctx, &skill, &start, goal_q.clone(), &goal, &UniformSampler, settings.rrt_step);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut stats = PlanStats::default();
         let stop = StopCondition::none();
         let path = (0..20).find_map(|expansions| {
-            let mut env = GrowEnv { checker: &mut checker, settings: &settings, sampler: &UniformSampler, goal: &goal, rng: &mut rng, stop: &stop, expansions, stats: &mut stats };
+            let mut env = GrowEnv { checker: &mut checker, settings: &settings, rng: &mut rng, stop: &stop, expansions, stats: &mut stats };
             trees.grow(&ctx, &skill, &mut env)
         });
         let Some(path) = path else { continue };

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use multiskill::ik::{IkTarget, OrbitChoice};
 use multiskill::math::{DVec3, Pose};
 use multiskill::model::{LimbName, ROOT_NQ};
-use multiskill::planner::{in_sequence, LandmarkSampler, MultiSkill, PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition, UniformSampler};
+use multiskill::planner::{in_sequence, Draw, LandmarkSampler, LandmarkStream, MultiSkill, PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition, TreeSide, UniformSampler};
 use multiskill::scene::Scene;
 use multiskill::skills::{
     default_set, validate_motion, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, Skill, SkillFailure, SkillKind, State,
@@ -250,26 +250,38 @@ fn a_planner_written_here_meets_the_same_contract() {
     }
 }
 
-/// A sampler that counts its draws and hands them to the uniform one.
-struct Counting(AtomicUsize);
+/// A sampler whose streams count their draws (shared) and hand them to the uniform stream.
+struct Counting(Arc<AtomicUsize>);
+
+struct CountingStream(Arc<AtomicUsize>, Box<dyn LandmarkStream>);
 
 impl LandmarkSampler for Counting {
-    fn sample(&self, ctx: &Context, skill: &dyn Skill, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+    fn stream(&self, ctx: &Context, skill: &dyn Skill, start: &State, goal: &Goal, step: f64) -> Box<dyn LandmarkStream> {
+        Box::new(CountingStream(self.0.clone(), UniformSampler.stream(ctx, skill, start, goal, step)))
+    }
+}
+
+impl LandmarkStream for CountingStream {
+    fn draw(&mut self, ctx: &Context, skill: &dyn Skill, side: TreeSide, rng: &mut ChaCha8Rng) -> Draw {
         self.0.fetch_add(1, Ordering::Relaxed);
-        UniformSampler.sample(ctx, skill, state, goal, rng)
+        self.1.draw(ctx, skill, side, rng)
     }
 }
 
 #[test]
 fn the_reaching_search_draws_its_landmarks_from_the_problem_sampler() {
     // complex_reach: the straight reach hits the board, so the RRTs must grow.
-    let sampler = Arc::new(Counting(AtomicUsize::new(0)));
+    let sampler = Arc::new(Counting(Arc::new(AtomicUsize::new(0))));
     let problem = setup("complex_reach.toml").with_sampler(sampler.clone());
     let uniform = setup("complex_reach.toml");
     let settings = PlannerSettings { mobility: false, k1: 500, ..Default::default() };
     let r = MultiSkill::new(settings.clone()).solve(&problem, &StopCondition::none());
     assert_eq!(r.status, Status::Solved);
-    assert!(sampler.0.load(Ordering::Relaxed) > 0, "the sampler was never asked");
+    let draws = sampler.0.load(Ordering::Relaxed);
+    assert!(draws > 0, "the sampler was never asked");
+    assert_eq!(draws, r.stats.landmarks_uniform, "every draw is counted, as uniform");
+    assert_eq!(r.stats.landmarks_guided, 0);
+    assert!(r.stats.reach_checks > 0 && r.stats.reach_checks <= r.stats.collision_checks);
     // The same draws as the skill's own sampling: the same plan.
     let u = MultiSkill::new(settings).solve(&uniform, &StopCondition::none());
     assert_eq!(motions(&r), motions(&u));

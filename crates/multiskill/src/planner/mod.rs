@@ -22,7 +22,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 pub use multi_skill::{shoulder_distance, ConcurrentMotion, GrowEnv, LazyStats, MultiSkill, ManipulationTrees};
-pub use sampler::{LandmarkSampler, UniformSampler};
+pub use sampler::{Draw, LandmarkSampler, LandmarkStream, TreeSide, UniformSampler, UniformStream};
 pub use settings::{setting, unknown as unknown_setting, SettingDecl, SettingKind, SettingValue, SETTINGS};
 pub use stop::StopCondition;
 
@@ -223,6 +223,13 @@ pub struct PlanStats {
     pub collision_checks: u64,
     pub mobility_expansions: usize,
     pub manipulation_expansions: usize,
+    /// Collision-checked configurations of the reaching searches (goal postures, RRT
+    /// extensions, connections), the cost the task memory saves; part of `collision_checks`.
+    pub reach_checks: u64,
+    /// Landmarks the reaching searches drew from the problem's sampler, guided (an attractor)
+    /// or uniform; the connect-bias landmarks (the other tree's newest node) are neither.
+    pub landmarks_guided: usize,
+    pub landmarks_uniform: usize,
     /// Mobility skills: sampling, instantiating and checking motions, and each child's full
     /// validation when it is expanded.
     pub time_mobility: Duration,

@@ -475,6 +475,27 @@ pub trait Skill: Send + Sync {
     fn effector_frame(&self, _ctx: &Context) -> Option<usize> {
         None
     }
+    /// The landmark `p` moved rigidly by `by` (a parameter in the world frame seen from
+    /// another place: the task memory keeps landmarks in the body's frame), or `None` when
+    /// the skill's parameters cannot be moved so (the memory then does not guide it).
+    fn relocate(&self, _p: &Param, _by: &Pose) -> Option<Param> {
+        None
+    }
+    /// A landmark drawn from a normal distribution of scale `sigma` (in the units of
+    /// [`Skill::param_distance`]) around `p`: attractor-guided sampling. The default perturbs
+    /// every value alike.
+    fn perturb(&self, p: &Param, sigma: f64, rng: &mut ChaCha8Rng) -> Param {
+        Param(p.iter().map(|v| v + sigma * standard_normal(rng)).collect())
+    }
+}
+
+/// A draw of the standard normal distribution (Box–Muller; one of the pair is kept, so a
+/// draw always takes two uniforms from the stream).
+pub fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    use rand::Rng;
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]: ln is finite
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// `n` parameters of `skill` drawn from `state` towards `goal` with one seeded stream (the

@@ -188,6 +188,36 @@ impl Skill for Reach {
         Some(ctx.humanoid.limb(self.arm).end_frame)
     }
 
+    /// The palm position (and the rotation of a pose landmark) moved by `by`; the orbit angle
+    /// is the arm's own, the same wherever the body stands.
+    fn relocate(&self, p: &Param, by: &Pose) -> Option<Param> {
+        let v = p.as_slice();
+        let position = by.transform_point(DVec3::new(v[0], v[1], v[2]));
+        let psi = v[v.len() - 1];
+        match v.len() {
+            4 => Some(Reach::position_param(position, Some(psi))),
+            7 => {
+                let rotation = by.rotation * DQuat::from_scaled_axis(DVec3::new(v[3], v[4], v[5]));
+                Some(Reach::pose_param(&Pose::from_parts(position, rotation), Some(psi)))
+            }
+            _ => None,
+        }
+    }
+
+    /// The palm position perturbed by `sigma` along each axis, the orbit angle by
+    /// `sigma / PSI_WEIGHT` (the metric's units), a pose landmark's rotation kept.
+    fn perturb(&self, p: &Param, sigma: f64, rng: &mut ChaCha8Rng) -> Param {
+        let mut out = p.clone();
+        let n = out.len();
+        for v in out.iter_mut().take(3) {
+            *v += sigma * super::standard_normal(rng);
+        }
+        if out[n - 1].is_finite() {
+            out[n - 1] = wrap_angle(out[n - 1] + sigma / PSI_WEIGHT * super::standard_normal(rng));
+        }
+        out
+    }
+
     fn applicable(&self, _ctx: &Context, state: &State) -> bool {
         // Needs the body standing on at least one foot; the hand must be free or holding.
         let m = state.mode;

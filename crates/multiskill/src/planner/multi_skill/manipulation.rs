@@ -15,9 +15,12 @@ impl Search<'_> {
     /// in range from `state`) grow by k1 extensions.
     pub(super) fn expand_manipulation(&mut self, x: usize, k: usize, state: &State) -> Expansion {
         let t = Instant::now();
+        let checks = self.checks();
         self.stats.manipulation_expansions += 1;
         if self.tree.nodes[x].trees[k].is_none() {
-            match self.goal_trees(k, state) {
+            let trees = self.goal_trees(k, state);
+            self.stats.reach_checks += self.checks() - checks;
+            match trees {
                 Some(trees) => self.tree.nodes[x].trees[k] = Some(trees),
                 None => {
                     self.stats.time_manipulation += t.elapsed();
@@ -25,6 +28,7 @@ impl Search<'_> {
                 }
             }
         }
+        let checks = self.checks();
         let (problem, settings) = (self.problem, self.settings);
         let skill = problem.skills[k].as_ref();
         let trees = self.tree.nodes[x].trees[k].as_mut().expect("made above");
@@ -32,8 +36,6 @@ impl Search<'_> {
         let mut env = GrowEnv {
             checker: self.goal_checker.as_mut().unwrap_or(&mut self.checker),
             settings,
-            sampler: problem.sampler.as_ref(),
-            goal: &problem.goal,
             rng: &mut self.rng,
             stop: &self.stop,
             expansions: self.stats.expansions,
@@ -42,6 +44,7 @@ impl Search<'_> {
         let found = trees.grow(&problem.ctx, skill, &mut env);
         self.stats.rrt_nodes += trees.nodes() - before;
         self.tree.nodes[x].spent += trees.iterations_last();
+        self.stats.reach_checks += self.checks() - checks;
         self.stats.time_manipulation += t.elapsed();
         match found {
             Some(path) => self.solution(x, k, path),
@@ -75,7 +78,7 @@ impl Search<'_> {
         }
         self.ever_in_range = true;
         self.manipulation_checker().check_in_mode(&goal_q, state.mode).ok()?;
-        Some(ManipulationTrees::new(ctx, skill, state, goal_q, goal))
+        Some(ManipulationTrees::new(ctx, skill, state, goal_q, goal, self.problem.sampler.as_ref(), self.settings.rrt_step))
     }
 
     /// The plan through `x` and the reach `path` of skill `k`: the mobility motions to `x`

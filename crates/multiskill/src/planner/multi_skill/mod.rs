@@ -63,9 +63,10 @@ impl Planner for MultiSkill {
             Err(r) => (Status::InfeasibleStart(r), Solution::default()),
             Ok(()) => search.run(),
         };
+        let checks = search.checks();
         let mut stats = search.stats;
         stats.time_total = t0.elapsed();
-        stats.collision_checks = search.checker.checks() + search.goal_checker.as_ref().map_or(0, Checker::checks);
+        stats.collision_checks = checks;
         stats.tree_states = search.tree.nodes.len();
         PlanResult { status, skills, stats, settings: self.settings.clone(), rrt_edges, start: problem.start.q.clone() }
     }
@@ -125,6 +126,11 @@ impl<'p> Search<'p> {
     /// The checker of manipulation motions.
     fn manipulation_checker(&mut self) -> &mut Checker<'p> {
         self.goal_checker.as_mut().unwrap_or(&mut self.checker)
+    }
+
+    /// Collision-checked configurations so far, by both checkers.
+    fn checks(&self) -> u64 {
+        self.checker.checks() + self.goal_checker.as_ref().map_or(0, Checker::checks)
     }
 
     /// Pops and expands states until a solution, a stop condition, or Q runs dry for good.

@@ -11,7 +11,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::math::DVec3;
-use crate::planner::{LandmarkSampler, PlanStats, PlannerSettings, StopCondition};
+use crate::planner::{LandmarkSampler, LandmarkStream, PlanStats, PlannerSettings, StopCondition, TreeSide};
 use crate::skills::{validate_motion, Context, Goal, Motion, Param, Skill, State};
 use crate::validity::{Checker, Mode};
 
@@ -52,13 +52,11 @@ pub struct LazyStats {
 }
 
 /// What one growth of the trees works with, besides the skill: the checker of manipulation
-/// motions, the settings, the problem's sampler and goal, the search's random stream, its
-/// stop condition (and expansions so far), and its counters.
+/// motions, the settings, the search's random stream, its stop condition (and expansions so
+/// far), and its counters.
 pub struct GrowEnv<'a, 'c> {
     pub checker: &'a mut Checker<'c>,
     pub settings: &'a PlannerSettings,
-    pub sampler: &'a dyn LandmarkSampler,
-    pub goal: &'a Goal,
     pub rng: &'a mut ChaCha8Rng,
     pub stop: &'a StopCondition,
     pub expansions: usize,
@@ -81,6 +79,8 @@ pub struct ManipulationTrees {
     iterations: usize,
     last_iterations: usize,
     lazy: LazyStats,
+    /// This search's landmarks, from the problem's sampler.
+    landmarks: Box<dyn LandmarkStream>,
 }
 
 /// Marks node `i` and its descendants dead (children come after their parents).
@@ -96,11 +96,13 @@ fn cut_off(tree: &mut [RNode], i: usize) {
 }
 
 impl ManipulationTrees {
-    /// The trees of a search from `state` to the goal posture `goal_q` (which meets `goal`).
-    pub fn new(ctx: &Context, skill: &dyn Skill, state: &State, goal_q: Vec<f64>, goal: &Goal) -> ManipulationTrees {
+    /// The trees of a search from `state` to the goal posture `goal_q` (which meets `goal`),
+    /// drawing their landmarks from `sampler`, steering `step` at most.
+    pub fn new(ctx: &Context, skill: &dyn Skill, state: &State, goal_q: Vec<f64>, goal: &Goal, sampler: &dyn LandmarkSampler, step: f64) -> ManipulationTrees {
         let root = RNode::new(skill.landmark_of(ctx, &state.q, None), state.q.clone(), None, None);
         let groot = RNode::new(skill.landmark_of(ctx, &goal_q, Some(goal)), goal_q, None, None);
-        ManipulationTrees { start: vec![root], goal: vec![groot], mode: state.mode, t: state.t, iterations: 0, last_iterations: 0, lazy: LazyStats::default() }
+        let landmarks = sampler.stream(ctx, skill, state, goal, step);
+        ManipulationTrees { start: vec![root], goal: vec![groot], mode: state.mode, t: state.t, iterations: 0, last_iterations: 0, lazy: LazyStats::default(), landmarks }
     }
 
     pub fn nodes(&self) -> usize {
@@ -193,7 +195,6 @@ impl ManipulationTrees {
                 return Some(vec![m]);
             }
         }
-        let root_state = self.state(&self.start[0].q);
         for _ in 0..settings.k1 {
             if env.stop.check(env.expansions).is_some() {
                 return None;
@@ -201,18 +202,30 @@ impl ManipulationTrees {
             self.iterations += 1;
             self.last_iterations += 1;
             let grow_start = self.iterations % 2 == 0;
-            // Landmark: the other tree's newest node (connect bias), or a sample of the skill.
-            let landmark = if env.rng.random_bool(settings.connect_bias) {
+            let side = if grow_start { TreeSide::Start } else { TreeSide::Goal };
+            // Landmark: the other tree's newest node (connect bias), or the sampler's.
+            let drawn = !env.rng.random_bool(settings.connect_bias);
+            let landmark = if drawn {
+                let d = self.landmarks.draw(ctx, skill, side, env.rng);
+                if d.guided {
+                    env.stats.landmarks_guided += 1;
+                } else {
+                    env.stats.landmarks_uniform += 1;
+                }
+                d.landmark
+            } else {
                 let other = if grow_start { &self.goal } else { &self.start };
                 other.iter().rev().find(|n| !n.dead).expect("a root is never cut off").landmark.clone()
-            } else {
-                env.sampler.sample(ctx, skill, &root_state, env.goal, env.rng)
             };
             let tree = if grow_start { &self.start } else { &self.goal };
             let near = Self::nearest(skill, tree, &landmark);
             let target = skill.steer(&tree[near].landmark, &landmark, settings.rrt_step);
             let q_near = tree[near].q.clone();
-            let Some((m, q_new)) = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false) else { continue };
+            let grown = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false);
+            if drawn {
+                self.landmarks.outcome(skill, side, grown.as_ref().map(|_| &target));
+            }
+            let Some((m, q_new)) = grown else { continue };
             self.lazy.nodes_added += 1;
             let node = RNode::new(target, q_new, Some(near), grow_start.then_some(m));
             let new_idx;

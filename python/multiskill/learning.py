@@ -1,0 +1,128 @@
+"""Attractor-guided planning from a task memory (paper §4.1–4.2; DESIGN §8).
+
+A query finds the remembered tasks most like the current one, in three steps:
+
+1. the memory file's pre-filter (:meth:`multiskill.Memory.candidates`): the same model (its
+   kinematics' hash) and hand, the target within the local-obstacle radius in the body frame;
+2. the paper's similarity, computed by the core (``learning::similarity``): the hands'
+   start landmarks, the targets, and the obstacles near the hand's start and near the target,
+   compared both ways (an obstacle added on the old path counts);
+3. the best ``k`` re-scored by how many of their attractor segments the current scene blocks
+   (the remembered reach replayed through its attractors, here), as Lightning's repair
+   picks among its nearest: fewest blocked first, then the nearest.
+
+``ms.plan(h, scene, memory=mem)`` plans with the best match's attractors guiding the reach
+search (``learning::AttractorSampler``: a budget of guided draws per tree, then uniform, so a
+misleading memory costs little); ``learn=True`` adds the solved task to the memory.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from . import _native
+
+#: How many of the nearest candidates are re-scored by their blocked segments.
+DEFAULT_K = 5
+#: Most candidates scored per query: the nearest by target beyond it are left out (the
+#: pre-filter's cell can hold many tasks of one family).
+MAX_CANDIDATES = 200
+
+
+@dataclass(frozen=True)
+class Match:
+    """A remembered task found by :func:`query`: its ``id`` in the memory, the similarity
+    ``distance`` (m) and its terms (``start``, ``goal``, ``obstacles``), the attractor segments
+    the current scene ``blocked`` of ``segments`` (None when not re-scored), and its
+    ``record``."""
+
+    id: int
+    hand: str
+    distance: float
+    start: float
+    goal: float
+    obstacles: float
+    blocked: Optional[int]
+    segments: Optional[int]
+    record: Dict[str, Any] = field(repr=False)
+
+    def why(self) -> str:
+        """The match in a sentence: its terms and blocked segments."""
+        b = "" if self.blocked is None else f", {self.blocked} of {self.segments} attractor segments blocked here"
+        return (
+            f"task {self.id} ({self.record.get('scene') or 'no scene'}, {self.hand} hand): distance {self.distance:.3f} m "
+            f"(start {self.start:.3f}, goal {self.goal:.3f}, obstacles {self.obstacles:.3f}){b}"
+        )
+
+    def as_dict(self) -> Dict[str, Any]:
+        return {
+            "id": self.id,
+            "hand": self.hand,
+            "distance": self.distance,
+            "terms": {"start": self.start, "goal": self.goal, "obstacles": self.obstacles},
+            "blocked": self.blocked,
+            "segments": self.segments,
+            "scene": self.record.get("scene"),
+            "seed": self.record.get("seed"),
+        }
+
+
+def query(memory, h, scene, task: Any = None, k: int = DEFAULT_K, q=None, skills=None, mode: Optional[str] = None) -> List[Match]:
+    """The remembered tasks most like ``task`` in ``scene`` (from ``q``), best first: the
+    ``k`` nearest by similarity, re-scored by their blocked attractor segments (fewest first),
+    then any further candidates by distance alone. Empty when nothing passes the pre-filter."""
+    from .planning import _task_args
+
+    if not (isinstance(k, int) and k >= 0):
+        from .errors import InvalidArgumentError
+
+        raise InvalidArgumentError(f"k: expected an integer >= 0, got {k!r}")
+    queries = _native._task_queries(h, scene, q=q, mode=mode, skills=None if skills is None else list(skills), **_task_args(task))
+    scored = []
+    for tq in queries:
+        cands = memory.candidates(tq.model_hash, tq.hand, tq.target, tq.radius)
+        if len(cands) > MAX_CANDIDATES:
+            here = np.asarray(tq.target)
+            order = np.argsort([float(np.linalg.norm(c.target - here)) for c in cands], kind="stable")
+            cands = [cands[i] for i in order[:MAX_CANDIDATES]]
+        if not cands:
+            continue
+        keys = []
+        for c in cands:
+            r = c.record
+            keys.append(
+                {
+                    "start_param": r["start_param"],
+                    "target": c.target,
+                    "orientation": r.get("orientation"),
+                    "obstacles_start": c.obstacles_start,
+                    "obstacles_goal": c.obstacles_goal,
+                    "radius": r["radius"],
+                }
+            )
+        for c, d in zip(cands, tq.distances(keys)):
+            scored.append((d, c, tq))
+    scored.sort(key=lambda s: (s[0][0], s[1].id))
+    out: List[Match] = []
+    for i, (d, c, tq) in enumerate(scored):
+        blocked = segments = None
+        if i < k:
+            b = tq.blocked(json.dumps(c.record))
+            if b is not None:
+                blocked, segments = b
+        out.append(Match(c.id, tq.hand, d[0], d[1], d[2], d[3], blocked, segments, c.record))
+    head = sorted(out[:k], key=lambda m: (m.blocked if m.blocked is not None else 1 << 30, m.distance, m.id))
+    return head + out[k:]
+
+
+def guide_of(matches: List[Match], max_distance: Optional[float] = None) -> Optional[Match]:
+    """The match to plan with: the first (best) one within ``max_distance`` (m; None: any
+    that passed the pre-filter), or None: plan from scratch."""
+    for m in matches:
+        if max_distance is None or m.distance <= max_distance:
+            return m
+    return None
