@@ -17,7 +17,7 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, export, models, robots, skills, viewer
+from . import errors, export, models, robots, scenarios, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
@@ -65,5 +65,6 @@ __all__ = [
     "export",
     "models",
     "robots",
+    "scenarios",
     "viewer",
 ]
