@@ -49,6 +49,9 @@ SCENARIOS = {
     "romeo_table": False,
     "hoap3_box": False,
     "palm_down_reach": False,
+    "fig13_a": True,
+    "fig13_b": True,
+    "fig14": True,
 }
 
 #: Every scene is planned from seeds 0..5 (no seed picked by hand); at least 5 of the 6 must

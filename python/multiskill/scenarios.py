@@ -26,8 +26,8 @@ Kinds (docs/scenarios.md):
 
 Every variation keeps the task solvable as far as cheap checks tell: the humanoid's start is
 valid, the target is at least ``fam.clearance`` from every obstacle, and the reach's goal
-posture (the arm's IK at the target with the orbit angle nearest the start's, the posture the
-reach search grows its goal tree from) is valid. A draw that fails is drawn again, up to
+posture (the arm's IK at the target, the posture the reach search grows its goal tree from)
+is valid, which a short search of the planner itself tells (``max_expansions=64``, ``k1=1``). A draw that fails is drawn again, up to
 ``max_attempts`` times per variation, then :class:`~multiskill.errors.InvalidArgumentError`
 says which check kept failing. The same seed gives the same variations.
 """
@@ -309,29 +309,18 @@ def _solvable(h: Humanoid, scene: Scene, clearance: float) -> Optional[str]:
         dist = point_obstacle_distance(task.target, o)
         if dist < clearance:
             return f"the target is {dist:.3f} m from obstacle {o['name']!r} (clearance {clearance} m)"
-    arms = ("left_arm", "right_arm") if task.hand == "either" else (f"{task.hand}_arm",)
-    why = []
-    for arm in arms:
-        q = goal_posture(h, q0, arm, task.target)
-        if q is None:
-            why.append(f"the {arm}'s IK has no solution at the target")
-            continue
-        g = scene.check(h, q)
-        if g.valid:
-            return None
-        why.append(f"the {arm}'s goal posture is invalid: {g.reason}")
-    return "; ".join(why)
+    # The planner itself says whether the reach's goal posture is valid: a short search of the
+    # reach alone (one RRT extension per expansion) without one is exhausted after its state's
+    # few requeues and the `refills` rounds (9 expansions with the default 8 refills); with
+    # one it goes on to the expansion limit (or is solved). 64 expansions leave room for both.
+    from .planning import plan
 
-
-def goal_posture(h: Humanoid, q: np.ndarray, arm: str, target) -> Optional[np.ndarray]:
-    """The posture the reach search grows its goal tree from: the arm's IK at the palm
-    ``target`` (world), position only, with the feasible orbit angle nearest ``q``'s, the rest
-    of the body as in ``q``. None when the IK has no solution."""
-    base = h.fk(q)[h.limb_info(arm)["base_frame"]]
-    t = np.linalg.inv(base) @ np.r_[np.asarray(target, dtype=float), 1.0]
-    psi = h.orbit_angle(arm, q)
-    r = h.ik(arm, t[:3], seed_q=q, preferred_psi=0.0 if psi is None else psi)
-    return r.q_full if r.ok else None
+    probe = plan(h, scene, seed=0, time_limit=1.0, mobility=False, max_expansions=64, k1=1)
+    if probe.status in ("solved", "expansion_limit"):
+        return None
+    if probe.status == "exhausted":
+        return "the reach's goal posture at the target is invalid (collides or breaks a limit)"
+    return f"the reach alone cannot start ({probe.status})"
 
 
 def point_obstacle_distance(p, o: Mapping[str, Any]) -> float:
