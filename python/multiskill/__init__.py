@@ -17,7 +17,7 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, export, memory, models, robots, skills, viewer
+from . import errors, export, learning, memory, models, robots, scenarios, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
@@ -71,8 +71,10 @@ __all__ = [
     # submodules
     "errors",
     "export",
+    "learning",
     "memory",
     "models",
     "robots",
+    "scenarios",
     "viewer",
 ]
