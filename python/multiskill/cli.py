@@ -5,6 +5,8 @@
     multiskill view SCENE.toml|TRAJ.csv [--trajectory TRAJ.csv] [--model NAME] [--scene SCENE.toml] [--port N]
     multiskill render SCENE.toml|TRAJ.csv [--out PNG] [--html HTML] [--frames N] ...
     multiskill export TRAJ.csv --model NAME [--csv OUT.csv] [--bvh OUT.bvh] [--gltf OUT.glb] [--fps F]
+    multiskill plan SCENE.toml [--out PLAN.json] [--seed N] [--set K=V] [--memory TASKS.db [--learn]]
+    multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided]
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
 
 Exit codes (every subcommand):
@@ -214,6 +216,8 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", help="override the scene's model (built-in name, robot name or URDF)")
     p.add_argument("--limbs", help="limb map for --model URDF")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--memory", metavar="TASKS.db", help="a task memory: the most similar remembered task guides the search")
+    p.add_argument("--learn", action="store_true", help="add the solved task to --memory")
 
 
 def _setting_value(key: str, text: str) -> Any:
@@ -245,7 +249,14 @@ def _run_plan(args: argparse.Namespace) -> int:
         if t >= 1.0 and not args.json:
             print(f"  planning... {t:.1f} s", file=sys.stderr, flush=True)
 
-    result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, **settings)
+    if args.learn and args.memory is None:
+        raise _UsageError("--learn needs --memory TASKS.db")
+    memory = _open_memory(args.memory)
+    try:
+        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, **settings)
+    finally:
+        if memory is not None:
+            memory.close()
     if args.out:
         result.save(args.out, fps=args.fps)
     st = result.stats
@@ -259,6 +270,8 @@ def _run_plan(args: argparse.Namespace) -> int:
             "stats": st,
             "settings": result.settings,
             "out": args.out,
+            "guided_by": result.guided_by,
+            "memory_id": result.memory_id,
         }
         print(json.dumps(_jsonable(out), indent=2, allow_nan=False))
     else:
@@ -273,9 +286,67 @@ def _run_plan(args: argparse.Namespace) -> int:
             f"{'search':<9}{st['time_total'] * 1e3:.1f} ms: {st['expansions']} expansions, {st['rrt_nodes']} RRT nodes, "
             f"{st['motions_tried']} motions tried, {st['collision_checks']} checks (seed {args.seed})"
         )
+        if args.memory is not None:
+            g = result.guided_by
+            print(f"{'memory':<9}" + ("nothing similar remembered: planned from scratch" if g is None else f"guided by task {g['id']} (distance {g['distance']:.3f} m)")
+                  + ("" if result.memory_id is None else f"; learned as task {result.memory_id}"))
         if args.out:
             print(f"{'wrote':<9}{args.out}")
     return EXIT_OK if result.status == "solved" else EXIT_NO
+
+
+def _open_memory(path: Optional[str]):
+    from .memory import Memory
+
+    return None if path is None else Memory(path)
+
+
+# --- learn -------------------------------------------------------------------------------
+
+
+def _add_learn(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenes", nargs="+", metavar="SCENE.toml", help="scenes whose tasks to plan and remember")
+    p.add_argument("--memory", required=True, metavar="TASKS.db", help="the task memory (created if missing)")
+    p.add_argument("--seeds", type=int, default=1, metavar="N", help="plan each scene with seeds 0..N-1 (default 1)")
+    p.add_argument("--time-limit", type=float, default=10.0, metavar="S", help="seconds per plan (default 10)")
+    p.add_argument("--guided", action="store_true", help="plan each task guided by what is already remembered (default: from scratch)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a planner setting (see `multiskill settings`)")
+    p.add_argument("--json", action="store_true", help="print one JSON line per plan")
+
+
+def _run_learn(args: argparse.Namespace) -> int:
+    from .planning import plan as run_plan
+
+    if args.seeds < 1:
+        raise _UsageError(f"--seeds: expected N >= 1, got {args.seeds}")
+    settings: Dict[str, Any] = {}
+    for item in args.set:
+        if "=" not in item:
+            raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        settings[k.strip()] = _setting_value(k.strip(), v.strip())
+    scenes = [Scene.load(path) for path in args.scenes]  # all read before any planning
+    memory = _open_memory(args.memory)
+    total = len(scenes) * args.seeds
+    learned = done = 0
+    try:
+        for scene in scenes:
+            h = scene.load_humanoid()
+            for seed in range(args.seeds):
+                retrieval = "similarity" if args.guided else "none"
+                plan = run_plan(h, scene, seed=seed, time_limit=args.time_limit, memory=memory, learn=True, retrieval=retrieval, **settings)
+                done += 1
+                learned += plan.memory_id is not None
+                if args.json:
+                    print(json.dumps({"scene": scene.path, "seed": seed, "status": plan.status, "memory_id": plan.memory_id, "time_s": plan.stats["time_total"]}), flush=True)
+                else:
+                    print(f"\r[{done}/{total}] {scene.path} seed {seed}: {plan.status}" + " " * 8, end="", file=sys.stderr, flush=True)
+        if not args.json:
+            print(file=sys.stderr)
+            print(f"learned {learned} of {total} tasks; the memory holds {len(memory)}")
+    finally:
+        memory.close()
+    return EXIT_OK
 
 
 # --- settings -------------------------------------------------------------------------------
@@ -308,6 +379,7 @@ COMMANDS: List[Command] = [
     Command("view", "serve the 3-D viewer of a scene or trajectory (prints the URL)", _motion_cli.add_view, _motion_cli.run_view),
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
+    Command("learn", "plan scenes' tasks and remember the solved ones in a task memory", _add_learn, _run_learn),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
 ]
 

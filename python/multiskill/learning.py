@@ -71,16 +71,27 @@ class Match:
         }
 
 
-def query(memory, h, scene, task: Any = None, k: int = DEFAULT_K, q=None, skills=None, mode: Optional[str] = None) -> List[Match]:
+#: The retrieval rules :func:`query` knows: the paper's (postures, targets and local
+#: obstacles, then the blocked segments) and, for comparison, start/goal alone (OMPL
+#: Lightning's rule: no obstacle term, no re-scoring).
+RETRIEVALS = ("similarity", "start_goal")
+
+
+def query(
+    memory, h, scene, task: Any = None, k: int = DEFAULT_K, q=None, skills=None, mode: Optional[str] = None, retrieval: str = "similarity"
+) -> List[Match]:
     """The remembered tasks most like ``task`` in ``scene`` (from ``q``), best first: the
     ``k`` nearest by similarity, re-scored by their blocked attractor segments (fewest first),
-    then any further candidates by distance alone. Empty when nothing passes the pre-filter."""
+    then any further candidates by distance alone. Empty when nothing passes the pre-filter.
+    ``retrieval="start_goal"``: by the start and goal terms alone, not re-scored."""
+    from .errors import InvalidArgumentError
     from .planning import _task_args
 
-    if not (isinstance(k, int) and k >= 0):
-        from .errors import InvalidArgumentError
-
+    if not (isinstance(k, int) and not isinstance(k, bool) and k >= 0):
         raise InvalidArgumentError(f"k: expected an integer >= 0, got {k!r}")
+    if retrieval not in RETRIEVALS:
+        raise InvalidArgumentError(f"retrieval: {retrieval!r} is not one of {', '.join(RETRIEVALS)}")
+    obstacles = retrieval == "similarity"
     queries = _native._task_queries(h, scene, q=q, mode=mode, skills=None if skills is None else list(skills), **_task_args(task))
     scored = []
     for tq in queries:
@@ -104,13 +115,13 @@ def query(memory, h, scene, task: Any = None, k: int = DEFAULT_K, q=None, skills
                     "radius": r["radius"],
                 }
             )
-        for c, d in zip(cands, tq.distances(keys)):
+        for c, d in zip(cands, tq.distances(keys, h2=1.0 if obstacles else 0.0)):
             scored.append((d, c, tq))
     scored.sort(key=lambda s: (s[0][0], s[1].id))
     out: List[Match] = []
     for i, (d, c, tq) in enumerate(scored):
         blocked = segments = None
-        if i < k:
+        if i < k and obstacles:
             b = tq.blocked(json.dumps(c.record))
             if b is not None:
                 blocked, segments = b

@@ -100,6 +100,7 @@ def plan(
     settings: Optional[Mapping[str, Any]] = None,
     memory=None,
     learn: bool = False,
+    retrieval: str = "similarity",
     **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
@@ -122,7 +123,9 @@ def plan(
 
     ``memory``: a :class:`multiskill.Memory`; the most similar remembered task's attractors
     guide the reaching search (:mod:`multiskill.learning`; ``Plan.guided_by`` says which, or
-    None when nothing similar is stored). ``learn=True``: a solved task is added to
+    None when nothing similar is stored); ``retrieval``: ``"similarity"`` (the paper's) or
+    ``"start_goal"`` (by start and goal alone, for comparison) or ``"none"`` (from scratch,
+    to learn only). ``learn=True``: a solved task is added to
     ``memory`` (``Plan.memory_id``).
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
@@ -138,10 +141,10 @@ def plan(
     if learn and memory is None:
         raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
     guide = None
-    if memory is not None:
+    if memory is not None and retrieval != "none":
         from .learning import guide_of, query
 
-        guide = guide_of(query(memory, h, scene, task, q=q, skills=skills))
+        guide = guide_of(query(memory, h, scene, task, q=q, skills=skills, retrieval=retrieval))
     result = _native._plan(
         h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
         skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else json.dumps(guide.record),

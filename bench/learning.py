@@ -1,0 +1,136 @@
+"""Attractor-guided planning from a task memory (paper §4.1-4.2, issue 14) against planning
+from scratch, on the learning families (ms.scenarios, docs/scenarios.md), in one run.
+
+    python bench/learning.py                       # 30 queries per family
+    python bench/learning.py --queries 100 --train 20
+
+Per family: a memory is filled by planning the base scene (seeds 0..S-1) and `--train` mixed
+variations (generator seed 1) from scratch with `learn=True`. Then `--queries` further mixed
+variations (generator seed 2: obstacles moved, an obstacle added on the old path, the target
+moved, the scene placed elsewhere) are each planned, with the same seed, three ways:
+
+- `scratch`: Algorithm 1 alone (the baseline, in the same run);
+- `start_goal`: guided by the remembered task nearest by start and goal alone (OMPL
+  Lightning's retrieval rule: no obstacle term, no re-scoring), the ablation;
+- `similarity`: guided by the paper's local-obstacle similarity, re-scored by blocked
+  attractor segments;
+
+and once more `similarity` with a memory of *another* family (nothing similar stored), the
+cost of a miss. The memory is not changed by the queries. Reach only (`mobility=False`): the
+families are reach tasks; stance reuse (whole-body tasks) is not built yet.
+
+Reported per family and way: success, median and p95 planning time (wall clock, the memory
+query included), median reach-search collision checks (`stats["reach_checks"]`), median RRT
+nodes, median memory query time, and the ratios to scratch. Results: bench/results/learning.md,
+and one JSON line per query in bench/results/learning.jsonl.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import multiskill as ms
+from multiskill import learning
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _runinfo  # noqa: E402
+
+WAYS = ("scratch", "start_goal", "similarity", "miss")
+
+
+def _plan(h, scene, seed, time_limit, memory=None, retrieval="similarity"):
+    t0 = time.perf_counter()
+    qt = 0.0
+    if memory is not None:
+        t1 = time.perf_counter()
+        learning.query(memory, h, scene, retrieval=retrieval)
+        qt = time.perf_counter() - t1
+    p = ms.plan(h, scene, seed=seed, time_limit=time_limit, memory=memory, retrieval=retrieval, mobility=False)
+    wall = time.perf_counter() - t0 - qt  # the query above was a measurement, not part of the plan
+    return p, wall, qt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--queries", type=int, default=30)
+    ap.add_argument("--train", type=int, default=20)
+    ap.add_argument("--base-seeds", type=int, default=5)
+    ap.add_argument("--time-limit", type=float, default=5.0)
+    ap.add_argument("--families", nargs="*", default=None)
+    args = ap.parse_args()
+    info = _runinfo.base_properties()
+    fams = args.families or ms.scenarios.families()
+    tmp = tempfile.mkdtemp()
+    memories = {}
+    for name in ms.scenarios.families():
+        fam = ms.scenarios.family(name)
+        h = fam.humanoid()
+        mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
+        for s in range(args.base_seeds):
+            ms.plan(h, fam.scene(), seed=s, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+        for v in fam.variations(args.train, seed=1, kind="mixed"):
+            ms.plan(h, v.scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+        memories[name] = mem
+        print(f"{name}: {len(mem)} tasks remembered", flush=True)
+    rows = []
+    out = Path(__file__).resolve().parent / "results"
+    with open(out / "learning.jsonl", "a") as log:
+        for name in fams:
+            fam = ms.scenarios.family(name)
+            h = fam.humanoid()
+            other = memories[[f for f in memories if f != name][0]]
+            per = {w: [] for w in WAYS}
+            for i, v in enumerate(fam.variations(args.queries, seed=2, kind="mixed")):
+                seed = 1000 + i
+                runs = {
+                    "scratch": _plan(h, v.scene, seed, args.time_limit),
+                    "start_goal": _plan(h, v.scene, seed, args.time_limit, memories[name], "start_goal"),
+                    "similarity": _plan(h, v.scene, seed, args.time_limit, memories[name], "similarity"),
+                    "miss": _plan(h, v.scene, seed, args.time_limit, other, "similarity"),
+                }
+                for w, (p, wall, qt) in runs.items():
+                    r = {"family": name, "kind": v.kind, "query": i, "way": w, "solved": p.solved, "time_s": wall, "query_s": qt,
+                         "reach_checks": p.stats["reach_checks"], "rrt_nodes": p.stats["rrt_nodes"],
+                         "guided": p.guided_by is not None, **info}
+                    per[w].append(r)
+                    log.write(json.dumps(r) + "\n")
+                print(f"{name} {i:3d} {v.kind:7s} " + " ".join(f"{w}={runs[w][1]*1e3:7.1f}ms/{runs[w][0].stats['reach_checks']:6d}" for w in WAYS), flush=True)
+            base = per["scratch"]
+            for w in WAYS:
+                rs = per[w]
+                med = lambda k: statistics.median(r[k] for r in rs)  # noqa: E731
+                rows.append({
+                    "family": name, "way": w, "runs": len(rs), "solved": sum(r["solved"] for r in rs),
+                    "time_median_s": med("time_s"), "time_p95_s": float(np.percentile([r["time_s"] for r in rs], 95)),
+                    "checks_median": med("reach_checks"), "nodes_median": med("rrt_nodes"), "query_median_ms": 1e3 * med("query_s"),
+                    "time_ratio": statistics.median(r["time_s"] for r in base) / med("time_s"),
+                    "checks_ratio": statistics.median(r["reach_checks"] for r in base) / max(1, med("reach_checks")),
+                    "p95_ratio": float(np.percentile([r["time_s"] for r in rs], 95)) / float(np.percentile([r["time_s"] for r in base], 95)),
+                })
+    lines = [
+        "# bench/learning.py", "",
+        ", ".join(f"{k}: {v}" for k, v in info.items()), "",
+        f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1); "
+        f"time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's.", "",
+        "| family | way | solved | time median / p95 (s) | reach checks median | RRT nodes median | query median (ms) | time × | checks × | p95 / scratch |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['family']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.2f} | {r['checks_median']:.0f} | "
+                     f"{r['nodes_median']:.0f} | {r['query_median_ms']:.2f} | {r['time_ratio']:.1f} | {r['checks_ratio']:.1f} | {r['p95_ratio']:.2f} |")
+    text = "\n".join(lines) + "\n"
+    (out / "learning.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
