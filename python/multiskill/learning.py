@@ -102,19 +102,17 @@ def query(
             cands = [cands[i] for i in order[:MAX_CANDIDATES]]
         if not cands:
             continue
-        keys = []
-        for c in cands:
-            r = c.record
-            keys.append(
-                {
-                    "start_param": r["start_param"],
-                    "target": c.target,
-                    "orientation": r.get("orientation"),
-                    "obstacles_start": c.obstacles_start,
-                    "obstacles_goal": c.obstacles_goal,
-                    "radius": r["radius"],
-                }
-            )
+        keys = [
+            {
+                "start_param": c.start_param,
+                "target": c.target,
+                "orientation": None if np.isnan(c.orientation).any() else c.orientation,
+                "obstacles_start": c.obstacles_start,
+                "obstacles_goal": c.obstacles_goal,
+                "radius": c.radius,
+            }
+            for c in cands
+        ]
         for c, d in zip(cands, tq.distances(keys, h2=1.0 if obstacles else 0.0)):
             scored.append((d, c, tq))
     scored.sort(key=lambda s: (s[0][0], s[1].id))

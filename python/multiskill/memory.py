@@ -358,7 +358,8 @@ class Candidate:
     fields as numpy arrays (read-only, made on first use), the full record on demand.
 
     ``id``; ``target`` (3,); ``orientation`` (4,) w, x, y, z, NaN if the task had none;
-    ``start_arm`` (k,): ``start_q[arm]``; ``obstacles_start`` (n, 10), ``obstacles_goal``
+    ``start_arm`` (k,): ``start_q[arm]``; ``start_param``: the reach's start landmark;
+    ``radius``: the local obstacles' radius; ``obstacles_start`` (n, 10), ``obstacles_goal``
     (m, 10): boxes centre, half extents, quaternion w, x, y, z; ``record``: the full dict
     (parsed from the file when first asked for). All in the body frame of the task's start.
     """
@@ -397,6 +398,14 @@ class Candidate:
     @property
     def obstacles_goal(self) -> np.ndarray:
         return self._get("obstacles_goal", lambda: np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10))
+
+    @property
+    def start_param(self) -> np.ndarray:
+        return self._get("start_param", lambda: np.frombuffer(self._row[8], dtype="<f8"))
+
+    @property
+    def radius(self) -> float:
+        return float(self._row[9])
 
     @property
     def record(self) -> Dict[str, Any]:
@@ -444,6 +453,8 @@ _SCHEMA = (
         start_arm BLOB NOT NULL,
         obstacles_start BLOB NOT NULL,
         obstacles_goal BLOB NOT NULL,
+        start_param BLOB NOT NULL,
+        radius REAL NOT NULL,
         PRIMARY KEY (model_hash, hand, cell, id)) WITHOUT ROWID""",
     # The JSON apart from the scoring columns, read only when a record is asked for.
     "CREATE TABLE records (id INTEGER PRIMARY KEY, json TEXT NOT NULL)",
@@ -453,7 +464,7 @@ _SCHEMA = (
 _PAGE_SIZE = 16384
 
 _TASK_COLUMNS = "content_hash, added_at, model_name, model_hash, hand, skill, scene, cell"
-_SCORING_COLUMNS = "model_hash, hand, cell, id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal"
+_SCORING_COLUMNS = "model_hash, hand, cell, id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius"
 
 
 def _when(x: Any, name: str) -> float:
@@ -631,6 +642,7 @@ class Memory:
             None if ori is None else _f64(ori), _f64(start_arm),
             _f64(np.asarray(rec["obstacles_start"], dtype=float).reshape(-1, 10)),
             _f64(np.asarray(rec["obstacles_goal"], dtype=float).reshape(-1, 10)),
+            _f64(rec["start_param"]), float(rec["radius"]),
         )
         return text, (row, scoring)
 
@@ -641,7 +653,7 @@ class Memory:
         if cur.rowcount == 0:
             return c.execute("SELECT id FROM tasks WHERE content_hash = ?", (row[0],)).fetchone()[0], False
         task_id = cur.lastrowid
-        c.execute(f"INSERT INTO scoring ({_SCORING_COLUMNS}) VALUES ({', '.join('?' * 11)})", (row[3], row[4], row[7], task_id, *scoring))
+        c.execute(f"INSERT INTO scoring ({_SCORING_COLUMNS}) VALUES ({', '.join('?' * 13)})", (row[3], row[4], row[7], task_id, *scoring))
         c.execute("INSERT INTO records (id, json) VALUES (?, ?)", (task_id, text))
         return task_id, True
 
@@ -758,7 +770,7 @@ class Memory:
             where += f" AND cell IN ({', '.join('?' * len(cells))})"
             args += cells
         sql = (
-            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal FROM scoring WHERE "
+            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius FROM scoring WHERE "
             f"{where} AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ? ORDER BY id"
         )
         args += [tx, tx, ty, ty, tz, tz, r * r]
