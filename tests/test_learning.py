@@ -132,3 +132,19 @@ def test_cli_learn_then_plan_with_the_memory(tmp_path):
     assert out["guided_by"] is not None and out["memory_id"] is None
     r = run("plan", "examples/complex_reach.toml", "--learn")
     assert r.returncode == 2 and "--memory" in r.stderr
+
+
+def test_a_guided_plan_file_says_what_guided_it(tmp_path, human, complex_reach):
+    mem = ms.Memory(tmp_path / "t.db")
+    ms.plan(human, complex_reach, seed=0, memory=mem, learn=True, **REACH)
+    p = ms.plan(human, complex_reach, seed=3, memory=mem, learn=True, **REACH)
+    g = p.guided_by
+    assert g["id"] == 1 and p.memory_id == 2
+    # The remembered path is placed where the hand is: it starts at the palm's start.
+    palm = human.frame_pose("right_hand", p.trajectory().Q[0])[:3, 3]
+    path = np.asarray(g["path"])
+    assert path.shape[1] == 3 and len(g["attractors"]) >= 2
+    assert np.linalg.norm(path[0] - palm) < 1e-6
+    p.save(tmp_path / "p.json")
+    q = ms.Plan.load(tmp_path / "p.json")
+    assert q.guided_by["id"] == 1 and q.memory_id == 2

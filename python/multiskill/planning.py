@@ -153,7 +153,8 @@ def plan(
     out = Plan._from_result(result, h, scene, dict(result.task), seed)
     out._data["guided_by"] = None if guide is None else guide.as_dict()
     if guide is not None:
-        out._guide_record = guide.record
+        path, attractors = _native._placed_path(json.dumps(guide.record), np.asarray(result.start))
+        out._data["guided_by"].update(path=path.tolist(), attractors=attractors.tolist())
     if learn and result.record is not None:
         out._data["memory_id"] = memory.add(json.loads(result.record))
     return out
@@ -226,7 +227,8 @@ class Plan:
     @property
     def guided_by(self) -> Optional[Dict[str, Any]]:
         """The remembered task whose attractors guided the reaching search (planned with a
-        memory): its id, distance and terms, blocked segments, scene and seed; else None."""
+        memory): its id, distance and terms, blocked segments, scene and seed, and its palm
+        ``path`` and ``attractors`` placed here (world, m); else None."""
         g = self._data.get("guided_by")
         return None if g is None else dict(g)
 
@@ -342,6 +344,13 @@ class Plan:
         if len(edges) and hasattr(v, "add_tree"):
             nodes = edges.reshape(-1, 3)
             v.add_tree("rrt", nodes, [(2 * i, 2 * i + 1) for i in range(len(edges))])
+        g = self.guided_by
+        if g is not None and hasattr(v, "add_attractors"):
+            # The remembered task that guided the search: its path and attractors in gray (Fig. 14).
+            path = np.asarray(g["path"], dtype=float).reshape(-1, 3)
+            v.add_tree("remembered", path, [(i, i + 1) for i in range(len(path) - 1)], color=(150, 150, 150))
+            v.add_attractors("remembered", g["attractors"], color=(150, 150, 150))
+            v.set_note(f"guided by remembered task {g['id']} ({g.get('scene') or 'no scene'}), distance {g['distance']:.3f} m")
         if block:
             v.wait()
         return v

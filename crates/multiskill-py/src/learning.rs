@@ -158,3 +158,18 @@ pub fn _segment_by_lines(py: Python<'_>, points: &Bound<'_, PyAny>, tolerance: f
 pub fn _check_record(py: Python<'_>, record: &str) -> PyResult<String> {
     TaskRecord::from_json(record).map(|r| r.to_json()).map_err(|e| invalid_argument(py, format!("record: {e}")))
 }
+
+/// A record's palm path (n, 3) and attractors (m, 3) placed in the world for the start
+/// configuration `q` (`learning::placed_path`).
+#[pyfunction]
+pub fn _placed_path<'py>(py: Python<'py>, record: &str, q: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let r = TaskRecord::from_json(record).map_err(|e| invalid_argument(py, format!("record: {e}")))?;
+    let q = vector(q, "q")?;
+    if q.len() < 7 || q.len() != r.start_q.len() {
+        return Err(invalid_argument(py, format!("q: expected {} values (the record's model), got {}", r.start_q.len(), q.len())));
+    }
+    let (path, attractors) = learning::placed_path(&r, &q);
+    let flat = |v: Vec<DVec3>| v.into_iter().flat_map(|p| p.to_array()).collect::<Vec<f64>>();
+    let (n, m) = (path.len(), attractors.len());
+    Ok((crate::arrays::shaped(py, flat(path), &[n, 3])?, crate::arrays::shaped(py, flat(attractors), &[m, 3])?))
+}

@@ -108,6 +108,7 @@ class Viewer:
             self._speed = gui.add_slider("speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
             self._loop = gui.add_checkbox("loop", False)
         self._status = gui.add_markdown("")
+        self._note = None
         with gui.add_folder("Skills"):
             self._skills_md = gui.add_markdown("")
         with gui.add_folder("Show"):
@@ -190,6 +191,13 @@ class Viewer:
         self._show_attractors.disabled = False
         hnd.visible = self._show_attractors.value
         return hnd
+
+    def set_note(self, text: str) -> None:
+        """A line of text under the title (e.g. which remembered task guided the plan)."""
+        if self._note is None:
+            self._note = self.server.gui.add_markdown(text)
+        else:
+            self._note.content = text
 
     def wait(self) -> None:
         """Blocks until :meth:`close` (or Ctrl-C)."""

@@ -21,5 +21,5 @@ pub use attractors::{extract, segment_valid, validate, HandPath};
 pub use guided::{AttractorSampler, GuideSettings};
 pub use linefit::{fit_line, fit_plane, segment_by_lines, LineFit, PlaneFit};
 pub use record::{body_frame, local_obstacles, model_hash, record_of, RecordSettings, TaskRecord, RECORD_FORMAT, RECORD_VERSION};
-pub use retrieval::{blocked_segments, key_of, queries, sampler_of, Query};
+pub use retrieval::{blocked_segments, key_of, placed_path, queries, sampler_of, Query};
 pub use similarity::{distance, Distance, SimilarityWeights, TaskKey};

@@ -117,3 +117,12 @@ pub fn blocked_segments(problem: &Problem, record: &TaskRecord, resolution: &Res
 pub fn sampler_of(record: &TaskRecord, settings: GuideSettings) -> AttractorSampler {
     AttractorSampler::new(record.skill.clone(), record.attractors.iter().map(|a| Param::new(a)).collect(), settings)
 }
+
+/// A record's palm path and its attractors' palm positions placed in the world for a start
+/// configuration `start_q` (the body frame there, moved by the record's stance): what a
+/// viewer draws of the remembered task that guided a plan (Fig. 14).
+pub fn placed_path(record: &TaskRecord, start_q: &[f64]) -> (Vec<crate::math::DVec3>, Vec<crate::math::DVec3>) {
+    let frame = body_frame(start_q) * record.stance();
+    let at = |p: &[f64]| frame.transform_point(crate::math::DVec3::new(p[0], p[1], p[2]));
+    (record.path.iter().map(|p| at(p)).collect(), record.attractors.iter().filter(|a| a.len() >= 3).map(|a| at(a)).collect())
+}
