@@ -28,6 +28,14 @@ from . import _native
 
 #: How many of the nearest candidates are re-scored by their blocked segments.
 DEFAULT_K = 5
+#: A remembered task guides a plan only within this distance, × the local-obstacle radius
+#: (0.5 × the arm's length): an obstacle with no counterpart near the hand or the target
+#: counts one radius (the similarity caps each nearest distance there), so 4 is about four
+#: obstacles in the hand's neighbourhoods wholly unlike the remembered ones. Beyond it the
+#: tasks share a model and a target, not a problem, and the plan is made from scratch
+#: (measured on the learning families: obstacles moved 15 cm score 0.5-3.3 radii, another family's
+#: tasks 16-17).
+SIMILAR_WITHIN = 4.0
 #: Most candidates scored per query: the nearest by target beyond it are left out (the
 #: pre-filter's cell can hold many tasks of one family).
 MAX_CANDIDATES = 200
@@ -38,10 +46,11 @@ class Match:
     """A remembered task found by :func:`query`: its ``id`` in the memory, the similarity
     ``distance`` (m) and its terms (``start``, ``goal``, ``obstacles``), the attractor segments
     the current scene ``blocked`` of ``segments`` (None when not re-scored), and its
-    ``record``."""
+    ``record``; ``radius``: the query's local-obstacle radius (m)."""
 
     id: int
     hand: str
+    radius: float
     distance: float
     start: float
     goal: float
@@ -123,15 +132,15 @@ def query(
             b = tq.blocked(json.dumps(c.record))
             if b is not None:
                 blocked, segments = b
-        out.append(Match(c.id, tq.hand, d[0], d[1], d[2], d[3], blocked, segments, c.record))
+        out.append(Match(c.id, tq.hand, tq.radius, d[0], d[1], d[2], d[3], blocked, segments, c.record))
     head = sorted(out[:k], key=lambda m: (m.blocked if m.blocked is not None else 1 << 30, m.distance, m.id))
     return head + out[k:]
 
 
 def guide_of(matches: List[Match], max_distance: Optional[float] = None) -> Optional[Match]:
-    """The match to plan with: the first (best) one within ``max_distance`` (m; None: any
-    that passed the pre-filter), or None: plan from scratch."""
+    """The match to plan with: the first (best) one within ``max_distance`` (m; None:
+    :data:`SIMILAR_WITHIN` × its radius), or None: nothing similar, plan from scratch."""
     for m in matches:
-        if max_distance is None or m.distance <= max_distance:
+        if m.distance <= (SIMILAR_WITHIN * m.radius if max_distance is None else max_distance):
             return m
     return None
