@@ -45,8 +45,9 @@ MAX_CANDIDATES = 200
 class Match:
     """A remembered task found by :func:`query`: its ``id`` in the memory, the similarity
     ``distance`` (m) and its terms (``start``, ``goal``, ``obstacles``), the attractor segments
-    the current scene ``blocked`` of ``segments`` (None when not re-scored), and its
-    ``record``; ``radius``: the query's local-obstacle radius (m)."""
+    the current scene ``blocked`` of ``segments`` (None when not re-scored), its ``record``
+    (read from the memory when first asked for) and ``record_json``; ``radius``: the query's
+    local-obstacle radius (m)."""
 
     id: int
     hand: str
@@ -57,7 +58,15 @@ class Match:
     obstacles: float
     blocked: Optional[int]
     segments: Optional[int]
-    record: Dict[str, Any] = field(repr=False)
+    _candidate: Any = field(repr=False, compare=False)
+
+    @property
+    def record(self) -> Dict[str, Any]:
+        return self._candidate.record
+
+    @property
+    def record_json(self) -> str:
+        return self._candidate.record_json
 
     def why(self) -> str:
         """The match in a sentence: its terms and blocked segments."""
@@ -89,9 +98,10 @@ RETRIEVALS = ("similarity", "start_goal")
 def query(
     memory, h, scene, task: Any = None, k: int = DEFAULT_K, q=None, skills=None, mode: Optional[str] = None, retrieval: str = "similarity"
 ) -> List[Match]:
-    """The remembered tasks most like ``task`` in ``scene`` (from ``q``), best first: the
-    ``k`` nearest by similarity, re-scored by their blocked attractor segments (fewest first),
-    then any further candidates by distance alone. Empty when nothing passes the pre-filter.
+    """The remembered tasks most like ``task`` in ``scene`` (from ``q``), best first: up to
+    ``k`` of the nearest by similarity re-scored by their blocked attractor segments (fewest
+    first; in order of distance, stopping at the first with none blocked), then the other
+    candidates by distance alone (``blocked`` None). Empty when nothing passes the pre-filter.
     ``retrieval="start_goal"``: by the start and goal terms alone, not re-scored."""
     from .errors import InvalidArgumentError
     from .planning import _task_args
@@ -125,16 +135,20 @@ def query(
         for c, d in zip(cands, tq.distances(keys, h2=1.0 if obstacles else 0.0)):
             scored.append((d, c, tq))
     scored.sort(key=lambda s: (s[0][0], s[1].id))
+    # Re-scoring in order of distance: the first with no blocked segment is the best there
+    # is (fewest blocked, then nearest), so the rest are not replayed.
     out: List[Match] = []
-    for i, (d, c, tq) in enumerate(scored):
+    rescored = 0
+    for d, c, tq in scored:
         blocked = segments = None
-        if i < k and obstacles:
-            b = tq.blocked(json.dumps(c.record))
+        if obstacles and rescored < k and not any(m.blocked == 0 for m in out):
+            b = tq.blocked(c.record_json)
+            rescored += 1
             if b is not None:
                 blocked, segments = b
-        out.append(Match(c.id, tq.hand, tq.radius, d[0], d[1], d[2], d[3], blocked, segments, c.record))
-    head = sorted(out[:k], key=lambda m: (m.blocked if m.blocked is not None else 1 << 30, m.distance, m.id))
-    return head + out[k:]
+        out.append(Match(c.id, tq.hand, tq.radius, d[0], d[1], d[2], d[3], blocked, segments, c))
+    head = sorted(out[:rescored] if obstacles else [], key=lambda m: (m.blocked if m.blocked is not None else 1 << 30, m.distance, m.id))
+    return head + out[len(head):]
 
 
 def guide_of(matches: List[Match], max_distance: Optional[float] = None) -> Optional[Match]:

@@ -409,7 +409,11 @@ class Candidate:
 
     @property
     def record(self) -> Dict[str, Any]:
-        return self._get("record", lambda: self._memory.get(self.id))
+        return self._get("record", lambda: json.loads(self.record_json))
+
+    @property
+    def record_json(self) -> str:
+        return self._get("record_json", lambda: self._memory.get_json(self.id))
 
     def __repr__(self) -> str:
         t = self._row[1:4]
@@ -690,12 +694,16 @@ class Memory:
 
     def get(self, task_id: int) -> Dict[str, Any]:
         """The record stored under ``task_id`` (a new dict each call)."""
+        return json.loads(self.get_json(task_id))
+
+    def get_json(self, task_id: int) -> str:
+        """The record stored under ``task_id`` as its JSON text (what the core reads)."""
         task_id = self._id(task_id)
         with self._sql():
             row = self._conn.execute("SELECT json FROM records WHERE id = ?", (task_id,)).fetchone()
         if row is None:
             raise UnknownTaskError(f"{self.path}: no task {task_id} in the task memory", self.path, task_id)
-        return json.loads(row[0])
+        return row[0]
 
     def _id(self, x: Any, name: str = "id") -> int:
         if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):

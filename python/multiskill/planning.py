@@ -147,13 +147,13 @@ def plan(
         guide = guide_of(query(memory, h, scene, task, q=q, skills=skills, retrieval=retrieval))
     result = _native._plan(
         h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
-        skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else json.dumps(guide.record),
+        skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else guide.record_json,
         learn=learn, **_task_args(task)
     )
     out = Plan._from_result(result, h, scene, dict(result.task), seed)
     out._data["guided_by"] = None if guide is None else guide.as_dict()
     if guide is not None:
-        path, attractors = _native._placed_path(json.dumps(guide.record), np.asarray(result.start))
+        path, attractors = _native._placed_path(guide.record_json, np.asarray(result.start))
         out._data["guided_by"].update(path=path.tolist(), attractors=attractors.tolist())
     if learn and result.record is not None:
         out._data["memory_id"] = memory.add(json.loads(result.record))
