@@ -15,9 +15,16 @@ moved, the scene placed elsewhere) are each planned, with the same seed, three w
 - `similarity`: guided by the paper's local-obstacle similarity, re-scored by blocked
   attractor segments;
 
-and once more `similarity` with a memory of *another* family (nothing similar stored), the
-cost of a miss. The memory is not changed by the queries. Reach only (`mobility=False`): the
-families are reach tasks; stance reuse (whole-body tasks) is not built yet.
+and once more `similarity` with a memory of *another* family (nothing similar stored: its
+tasks are beyond `learning.SIMILAR_WITHIN`, so the plan is made from scratch after the query),
+the cost of a miss. The memory is not changed by the queries. Reach only (`mobility=False`):
+the families are reach tasks.
+
+Whole-body tasks (`--whole-body`, on by default): each shipped human scene whose plan steps
+or balances is learned once (seed 0), then planned from `--placements` placements elsewhere
+in the room (the whole scene moved and turned rigidly, 1-3 m away), seed 1000+i, from
+scratch and with the memory (its attractors and its stance: the remembered mobility motions
+replayed, `stats["hint_motions"]`).
 
 Reported per family and way: success, median and p95 planning time (wall clock, the memory
 query included), median reach-search collision checks (`stats["reach_checks"]`), median RRT
@@ -66,6 +73,8 @@ def main() -> None:
     ap.add_argument("--base-seeds", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--families", nargs="*", default=None)
+    ap.add_argument("--placements", type=int, default=10)
+    ap.add_argument("--no-whole-body", action="store_true")
     args = ap.parse_args()
     info = _runinfo.base_properties()
     fams = args.families or ms.scenarios.families()
@@ -116,6 +125,7 @@ def main() -> None:
                     "checks_ratio": statistics.median(r["reach_checks"] for r in base) / max(1, med("reach_checks")),
                     "p95_ratio": float(np.percentile([r["time_s"] for r in rs], 95)) / float(np.percentile([r["time_s"] for r in base], 95)),
                 })
+    whole = [] if args.no_whole_body else whole_body(args, info, out)
     lines = [
         "# bench/learning.py", "",
         ", ".join(f"{k}: {v}" for k, v in info.items()), "",
@@ -127,9 +137,61 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['family']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.2f} | {r['checks_median']:.0f} | "
                      f"{r['nodes_median']:.0f} | {r['query_median_ms']:.2f} | {r['time_ratio']:.1f} | {r['checks_ratio']:.1f} | {r['p95_ratio']:.2f} |")
+    if whole:
+        lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room (seeds 1000+).", "",
+                  "| scene | way | solved | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |", "|---|---|---|---|---|---|---|---|"]
+        for r in whole:
+            lines.append(f"| {r['scene']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.3f} | {r['expansions_median']:.0f} | {r['checks_median']:.0f} | {r['hints_median']:.0f} | {r['time_ratio']:.1f} |")
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     print(text)
+
+
+WHOLE_BODY_SCENES = ("table_reach", "book_shelf", "low_target", "human_obstacles", "human_marker")
+
+
+def _placed(scene, rng):
+    """The scene moved and turned rigidly on the floor, 1-3 m from where it was."""
+    from multiskill.scenarios import _SceneDoc
+
+    d = _SceneDoc.of(scene)
+    r, a, yaw = rng.uniform(1.0, 3.0), rng.uniform(-np.pi, np.pi), rng.uniform(-np.pi, np.pi)
+    M = np.eye(4)
+    M[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    M[:2, 3] = [r * np.cos(a), r * np.sin(a)]
+    d.transform(M)
+    return ms.Scene.parse(d.toml())
+
+
+def whole_body(args, info, out):
+    h = ms.Humanoid.builtin("human")
+    rows = []
+    tmp = tempfile.mkdtemp()
+    with open(out / "learning.jsonl", "a") as log:
+        for name in WHOLE_BODY_SCENES:
+            scene = ms.Scene.load(Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml")
+            mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
+            first = ms.plan(h, scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True)
+            rng = np.random.default_rng(5)
+            per = {"scratch": [], "memory": []}
+            for i in range(args.placements):
+                placed = _placed(scene, rng)
+                for way, memory in (("scratch", None), ("memory", mem)):
+                    t0 = time.perf_counter()
+                    p = ms.plan(h, placed, seed=1000 + i, time_limit=args.time_limit, memory=memory)
+                    r = {"scene": name, "way": way, "placement": i, "solved": p.solved, "time_s": time.perf_counter() - t0,
+                         "expansions": p.stats["expansions"], "reach_checks": p.stats["reach_checks"], "hints": p.stats["hint_motions"],
+                         "learned_skills": [s["skill"] for s in first.skills], **info}
+                    per[way].append(r)
+                    log.write(json.dumps(r) + "\n")
+            base = statistics.median(r["time_s"] for r in per["scratch"])
+            for way, rs in per.items():
+                med = lambda k: statistics.median(r[k] for r in rs)  # noqa: E731
+                rows.append({"scene": name, "way": way, "runs": len(rs), "solved": sum(r["solved"] for r in rs), "time_median_s": med("time_s"),
+                             "time_p95_s": float(np.percentile([r["time_s"] for r in rs], 95)), "expansions_median": med("expansions"),
+                             "checks_median": med("reach_checks"), "hints_median": med("hints"), "time_ratio": base / med("time_s")})
+            print(f"{name}: scratch {base*1e3:.1f} ms, memory {rows[-1]['time_median_s']*1e3:.1f} ms", flush=True)
+    return rows
 
 
 if __name__ == "__main__":

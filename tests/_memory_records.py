@@ -94,7 +94,7 @@ def make_record(
             "reach_checks": int(rng.integers(0, 1000)),
             "time_s": float(rng.uniform(0, 3)),
         },
-        "mobility": {"skills": ["balance", f"reach_{hand}"], "stance": floats(3)},
+        "mobility": {"skills": ["balance", f"reach_{hand}"], "stance": floats(3), "steps": [{"skill": "balance", "param": floats(6)}]},
     }
 
 

@@ -214,7 +214,9 @@ def validate_record(d: Any) -> Dict[str, Any]:
         path: the palm's path [[x, y, z]...] (>= 2 points)
         attractors: reach parameters [[...]...] (each as long as start_param)
         stats {rrt_nodes, collision_checks, reach_checks (ints >= 0), time_s (>= 0)}
-        mobility {skills [str...], stance [x, y, yaw]} (where the body stood, relative to the target)
+        mobility {skills [str...], stance [x, y, yaw], steps [{skill, param}...]} (the plan's
+            skills; where the body stood when it reached, in the start's body frame; the
+            mobility motions' skills and parameters, start's body frame)
     """
     if isinstance(d, (str, bytes)):
         raise _fail("", "expected a dict (parse JSON text first, or pass it to Memory.add)")
@@ -269,11 +271,17 @@ def validate_record(d: Any) -> Dict[str, Any]:
     stats["time_s"] = _number(st["time_s"], "stats.time_s")
     if stats["time_s"] < 0.0:
         raise _fail("stats.time_s", f"expected a time >= 0, got {stats['time_s']!r}")
-    mob = _mapping(r["mobility"], "mobility", ("skills", "stance"))
+    mob = _mapping(r["mobility"], "mobility", ("skills", "stance", "steps"))
     if not _is_seq(mob["skills"]):
         raise _fail("mobility.skills", "expected a list of skill names")
     skills = [_string(s, f"mobility.skills[{i}]") for i, s in enumerate(mob["skills"])]
     stance = _numbers(mob["stance"], "mobility.stance", length=3)
+    if not _is_seq(mob["steps"]):
+        raise _fail("mobility.steps", "expected a list of {skill, param}")
+    steps = []
+    for i, st in enumerate(mob["steps"]):
+        st = _mapping(st, f"mobility.steps[{i}]", ("skill", "param"))
+        steps.append({"skill": _string(st["skill"], f"mobility.steps[{i}].skill"), "param": _numbers(st["param"], f"mobility.steps[{i}].param", min_length=1)})
     return {
         "format": RECORD_FORMAT,
         "version": RECORD_VERSION,
@@ -295,7 +303,7 @@ def validate_record(d: Any) -> Dict[str, Any]:
         "path": path,
         "attractors": attractors,
         "stats": stats,
-        "mobility": {"skills": skills, "stance": stance},
+        "mobility": {"skills": skills, "stance": stance, "steps": steps},
     }
 
 

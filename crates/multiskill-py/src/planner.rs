@@ -241,6 +241,7 @@ pub fn _plan(
         if let Some(text) = guide {
             let record = TaskRecord::from_json(text).map_err(|e| invalid_argument(py, format!("guide: {e}")))?;
             problem.sampler = Arc::new(learning::sampler_of(&record, GuideSettings::default()));
+            problem.mobility_hint = learning::hint_of(&problem, &record);
         }
         let seed_value = settings.seed;
         let stop = StopCondition::none().with_cancel(cancel.clone());
@@ -393,6 +394,7 @@ impl PyPlanResult {
         d.set_item("reach_checks", s.reach_checks)?;
         d.set_item("landmarks_guided", s.landmarks_guided)?;
         d.set_item("landmarks_uniform", s.landmarks_uniform)?;
+        d.set_item("hint_motions", s.hint_motions)?;
         d.set_item("time_mobility", s.time_mobility.as_secs_f64())?;
         d.set_item("time_manipulation", s.time_manipulation.as_secs_f64())?;
         d.set_item("time_post", s.time_post.as_secs_f64())?;

@@ -217,3 +217,30 @@ fn similarity_rises_with_a_moved_obstacle_and_ignores_a_far_one() {
     added.add_obstacle(Obstacle::new("added", multiskill::obstacle::Geometry::Box { size: DVec3::splat(0.05) }, at).unwrap()).unwrap();
     assert!(distance(skill, &key(&problem_in(added), radius), &k0, &w).obstacles > 0.0);
 }
+
+#[test]
+fn a_remembered_whole_body_task_replays_its_stance_elsewhere_in_the_room() {
+    // book_shelf: the human must step and bend before it reaches. Learned here, planned
+    // there (the scene moved rigidly): the remembered mobility motions are replayed and the
+    // search reaches from the first state it pops.
+    let here = problem_in(scene("book_shelf.toml"));
+    let by = Pose::from_parts(DVec3::new(2.2, 1.1, 0.0), DQuat::from_rotation_z(0.8));
+    let there = problem_in(moved(scene("book_shelf.toml"), &by));
+    let (mut replayed, mut tried) = (0, 0);
+    for seed in 0..6 {
+        let r = solve(&here, PlannerSettings { seed, ..Default::default() });
+        let Some(rec) = record_of(&here, &r, &RecordSettings::default(), None, None) else { continue };
+        if rec.mobility.steps.is_empty() {
+            continue;
+        }
+        tried += 1;
+        let hint = learning::hint_of(&there, &rec);
+        assert_eq!(hint.len(), rec.mobility.steps.len(), "seed {seed}: every step relocates");
+        let g = solve(&guided(&there, &rec).with_mobility_hint(hint), PlannerSettings { seed: seed + 100, ..Default::default() });
+        assert_eq!(g.status, Status::Solved, "seed {seed}");
+        if g.stats.hint_motions == rec.mobility.steps.len() && g.stats.expansions == 1 {
+            replayed += 1;
+        }
+    }
+    assert!(tried >= 4 && replayed * 6 >= tried * 5, "{replayed} of {tried} replayed in one expansion");
+}

@@ -20,6 +20,6 @@ pub mod similarity;
 pub use attractors::{extract, segment_valid, validate, HandPath};
 pub use guided::{AttractorSampler, GuideSettings};
 pub use linefit::{fit_line, fit_plane, segment_by_lines, LineFit, PlaneFit};
-pub use record::{body_frame, local_obstacles, model_hash, record_of, RecordSettings, TaskRecord, RECORD_FORMAT, RECORD_VERSION};
-pub use retrieval::{blocked_segments, key_of, placed_path, queries, sampler_of, Query};
+pub use record::{body_frame, Mobility, MobilityStep, local_obstacles, model_hash, record_of, RecordSettings, TaskRecord, RECORD_FORMAT, RECORD_VERSION};
+pub use retrieval::{blocked_segments, hint_of, key_of, placed_path, queries, sampler_of, Query};
 pub use similarity::{distance, Distance, SimilarityWeights, TaskKey};

@@ -58,12 +58,21 @@ pub struct RecordStats {
     pub time_s: f64,
 }
 
-/// The plan's mobility part: its skill sequence, and where the body stood when it reached
-/// (the reach's body frame in the start's, `[x, y, yaw]`).
+/// The plan's mobility part: its skill sequence, where the body stood when it reached (the
+/// reach's body frame in the start's, `[x, y, yaw]`), and the mobility motions that took it
+/// there (each skill's parameter, relocated into the start's body frame).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Mobility {
     pub skills: Vec<String>,
     pub stance: [f64; 3],
+    pub steps: Vec<MobilityStep>,
+}
+
+/// One remembered mobility motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MobilityStep {
+    pub skill: String,
+    pub param: Vec<f64>,
 }
 
 /// One solved reaching task (docs/task-memory.md lists the fields and their frames).
@@ -237,6 +246,7 @@ pub fn record_of(problem: &Problem, result: &PlanResult, settings: &RecordSettin
     let start_frame = body_frame(&result.start);
     let reach_frame = body_frame(&start_q);
     let to_reach = reach_frame.inverse();
+    let to_start = start_frame.inverse();
     let relocate = |p: &crate::skills::Param| skill.relocate(p, &to_reach).map(|p| p.to_vec());
     let in_reach_frame = |q: &[f64]| {
         let mut q = q.to_vec();
@@ -253,13 +263,23 @@ pub fn record_of(problem: &Problem, result: &PlanResult, settings: &RecordSettin
 
     let radius = settings.obstacle_radius * arm_length;
     let palm0 = h.frame_pose_of(&start_q, h.limb(arm).end_frame).translation;
-    let to_start = start_frame.inverse();
     let target = to_start.transform_point(problem.goal.target).to_array();
     let orientation = problem.goal.orientation.map(|o| {
         let r = to_start.rotation * o;
         [r.w, r.x, r.y, r.z]
     });
     let skills = result.skills.iter().map(|s| s.skill().to_string()).collect();
+    // The motions before the reach, if every one is a skill of the problem that can be
+    // relocated (else no steps: the memory then guides the reach alone).
+    let before = &result.skills[..result.skills.len() - motions.len()];
+    let steps = before
+        .iter()
+        .map(|p| {
+            let s = problem.skills.iter().find(|s| s.name() == p.skill() && s.kind() == SkillKind::Mobility)?;
+            Some(MobilityStep { skill: s.name().into(), param: s.relocate(p.motion.param(), &to_start)?.to_vec() })
+        })
+        .collect::<Option<Vec<_>>>()
+        .unwrap_or_default();
     Some(TaskRecord {
         format: RECORD_FORMAT.into(),
         version: RECORD_VERSION,
@@ -286,6 +306,6 @@ pub fn record_of(problem: &Problem, result: &PlanResult, settings: &RecordSettin
             reach_checks: result.stats.reach_checks,
             time_s: result.stats.time_total.as_secs_f64(),
         },
-        mobility: Mobility { skills, stance: planar(&(to_start * reach_frame)) },
+        mobility: Mobility { skills, stance: planar(&(to_start * reach_frame)), steps },
     })
 }

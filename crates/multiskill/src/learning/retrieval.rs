@@ -126,3 +126,20 @@ pub fn placed_path(record: &TaskRecord, start_q: &[f64]) -> (Vec<crate::math::DV
     let at = |p: &[f64]| frame.transform_point(crate::math::DVec3::new(p[0], p[1], p[2]));
     (record.path.iter().map(|p| at(p)).collect(), record.attractors.iter().filter(|a| a.len() >= 3).map(|a| at(a)).collect())
 }
+
+/// A record's mobility motions placed at `problem`'s start (stance reuse): the problem's
+/// mobility hint. Empty when a remembered skill is not among the problem's or cannot be
+/// relocated.
+pub fn hint_of(problem: &Problem, record: &TaskRecord) -> Vec<(String, Param)> {
+    let frame = body_frame(&problem.start.q);
+    record
+        .mobility
+        .steps
+        .iter()
+        .map(|st| {
+            let s = problem.skills.iter().find(|s| s.name() == st.skill && s.kind() == SkillKind::Mobility)?;
+            Some((st.skill.clone(), s.relocate(&Param::new(&st.param), &frame)?))
+        })
+        .collect::<Option<Vec<_>>>()
+        .unwrap_or_default()
+}

@@ -28,7 +28,7 @@ pub use stop::StopCondition;
 
 use crate::math::DVec3;
 use crate::scene::Task;
-use crate::skills::{default_set, validate_motion, Context, Goal, Motion, MotionFailure, Resolution, Skill, State};
+use crate::skills::{default_set, validate_motion, Context, Goal, Motion, MotionFailure, Param, Resolution, Skill, State};
 use crate::validity::{Checker, Constraint, Reason};
 
 /// A planning problem: what to plan with (context, skills, sampler), from where, to what.
@@ -43,13 +43,17 @@ pub struct Problem {
     pub sampler: Arc<dyn LandmarkSampler>,
     /// Constraints every configuration of the plan must respect.
     pub constraints: Vec<Arc<dyn Constraint>>,
+    /// A chain of mobility motions to try first, by skill name and parameter (a remembered
+    /// task's, from a task memory: stance reuse). Empty: none. A planner may ignore it; one
+    /// that uses it must still return only valid plans.
+    pub mobility_hint: Vec<(String, Param)>,
 }
 
 impl Problem {
     /// A problem with the default skill set for the goal's hand(s) and uniform sampling.
     pub fn new(ctx: Context, start: State, goal: Goal) -> Problem {
         let skills = default_set(&goal);
-        Problem { ctx, skills, start, goal, sampler: Arc::new(UniformSampler), constraints: Vec::new() }
+        Problem { ctx, skills, start, goal, sampler: Arc::new(UniformSampler), constraints: Vec::new(), mobility_hint: Vec::new() }
     }
 
     /// The problem of a scene task (its hand, target, orientation and tolerances).
@@ -64,6 +68,11 @@ impl Problem {
 
     pub fn with_sampler(mut self, sampler: Arc<dyn LandmarkSampler>) -> Problem {
         self.sampler = sampler;
+        self
+    }
+
+    pub fn with_mobility_hint(mut self, hint: Vec<(String, Param)>) -> Problem {
+        self.mobility_hint = hint;
         self
     }
 
@@ -230,6 +239,8 @@ pub struct PlanStats {
     /// or uniform; the connect-bias landmarks (the other tree's newest node) are neither.
     pub landmarks_guided: usize,
     pub landmarks_uniform: usize,
+    /// Motions of the problem's mobility hint that were valid and joined the tree.
+    pub hint_motions: usize,
     /// Mobility skills: sampling, instantiating and checking motions, and each child's full
     /// validation when it is expanded.
     pub time_mobility: Duration,

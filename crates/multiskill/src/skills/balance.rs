@@ -288,6 +288,11 @@ impl Balance {
 }
 
 impl Skill for Balance {
+    /// The parameters are relative to the body (the support foot, the root's heading
+    /// frame): the same wherever the body stands.
+    fn relocate(&self, p: &Param, _by: &Pose) -> Option<Param> {
+        Some(p.clone())
+    }
     fn name(&self) -> &str {
         "balance"
     }

@@ -176,6 +176,11 @@ fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
 }
 
 impl Skill for Step {
+    /// The parameters are relative to the body (the support foot, the root's heading
+    /// frame): the same wherever the body stands.
+    fn relocate(&self, p: &Param, _by: &Pose) -> Option<Param> {
+        Some(p.clone())
+    }
     fn name(&self) -> &str {
         &self.name
     }

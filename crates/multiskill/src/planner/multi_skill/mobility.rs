@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::{Search, BARREN_RETRIES};
-use crate::skills::{validate_motion_skipping, RepeatRule, State};
+use crate::skills::{validate_motion_skipping, RepeatRule, SkillKind, State};
 
 /// The phases of a mobility motion checked when its child state is made: the end (the
 /// child's configuration; first) and the middle. Its full validation on expansion skips them.
@@ -46,6 +46,42 @@ impl Search<'_> {
                 let last = self.tree.ancestors_by_motion(x).find(|a| a.skill == Some(k));
                 !last.is_some_and(|a| a.motion.as_ref().is_some_and(|m| m.start_mode() == state.mode))
             }
+        }
+    }
+
+    /// The problem's mobility hint (a remembered chain of mobility motions) replayed from the
+    /// start: each motion that is valid at its end and middle becomes a child, as a sampled
+    /// one would, and the chain goes on from it; the first that is not ends the replay. The
+    /// chain's last state is queued ahead of everything (its reach is tried first); should
+    /// it fail, the state goes back with its ordinary priority and the search goes on.
+    pub(super) fn replay_hint(&mut self) {
+        let (ctx, s) = (&self.problem.ctx, self.settings);
+        let mut x = 0;
+        for (name, p) in &self.problem.mobility_hint {
+            let Some(k) = self.problem.skills.iter().position(|sk| sk.name() == name && sk.kind() == SkillKind::Mobility) else { break };
+            let skill = self.problem.skills[k].as_ref();
+            let state = self.tree.nodes[x].state.clone();
+            self.stats.motions_tried += 1;
+            let Ok(m) = skill.instantiate(ctx, &state, p) else { break };
+            let mut q1 = vec![0.0; state.q.len()];
+            let mut q_mid = vec![0.0; state.q.len()];
+            let [end, mid] = CHECKED_WHEN_MADE;
+            if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
+                break;
+            }
+            if m.eval(mid, &mut q_mid).is_err() || self.checker.check_in_mode_opt(&q_mid, m.check_mode(mid)).is_err() {
+                break;
+            }
+            let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
+            let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
+            let f = cost + s.w_g * super::shoulder_distance(ctx, &child.q, self.problem.goal.target);
+            self.tree.add_child(x, child, Arc::from(m), k, cost, f);
+            x = self.tree.nodes.len() - 1;
+            self.stats.hint_motions += 1;
+        }
+        if x != 0 {
+            // Ahead of every priority (they are ≥ 0).
+            self.tree.push(x, -1.0);
         }
     }
 

@@ -61,7 +61,12 @@ impl Planner for MultiSkill {
         let mut search = Search::new(problem, &self.settings, stop);
         let (status, (skills, rrt_edges)) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
             Err(r) => (Status::InfeasibleStart(r), Solution::default()),
-            Ok(()) => search.run(),
+            Ok(()) => {
+                if self.settings.mobility {
+                    search.replay_hint();
+                }
+                search.run()
+            }
         };
         let checks = search.checks();
         let mut stats = search.stats;
