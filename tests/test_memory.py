@@ -265,6 +265,11 @@ def test_other_misuse(tmp_path):
         mem.candidates("0123456789abcdef", "both", [0, 0, 0], 0.1)
     with pytest.raises(ms.InvalidArgumentError, match="prune: say what to remove"):
         mem.prune()
+    with pytest.raises(ms.InvalidArgumentError, match="the memory file itself"):
+        mem.export(path)
+    assert len(mem) == 1
+    with pytest.raises(errors.TaskRecordError, match="^task record: expected an object"):
+        mem.add([1, 2])
     mem.close()
     mem.close()
     with pytest.raises(ms.TaskMemoryError, match="closed"):
@@ -419,8 +424,8 @@ def test_candidate_record_is_loaded_lazily(tmp_path):
         (a,) = fill(mem, 1)
         r = mem.get(a)
         (c,) = mem.candidates(r["model"]["hash"], r["hand"], r["target"], 0.01)
-        assert "record" not in c._cache
-        assert c.record == r and "record" in c._cache
+        assert c._record is None
+        assert c.record == r and c._record is not None and c.record is c.record
         assert c.start_arm.flags.writeable is False  # views of the stored bytes
 
 

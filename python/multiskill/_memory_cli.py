@@ -229,13 +229,13 @@ def add_memory(p: argparse.ArgumentParser) -> None:
         s = sub.add_parser(name, help=help_text, description=help_text)
         s.add_argument("--memory", metavar="FILE", help="the task memory file (or give it as the first argument)")
         if name in ("stats", "list", "prune"):
-            s.add_argument("items", nargs="?", metavar="MEMORY")
+            s.add_argument("items", nargs="?", metavar="MEMORY", help="the task memory file")
         elif name == "show":
-            s.add_argument("items", nargs="+", metavar="[MEMORY] ID")
+            s.add_argument("items", nargs="+", metavar="[MEMORY] ID", help="the task memory file (unless --memory), then the task's id")
         elif name == "export":
-            s.add_argument("items", nargs="+", metavar="[MEMORY] OUT")
+            s.add_argument("items", nargs="+", metavar="[MEMORY] OUT", help="the task memory file (unless --memory), then the JSON-lines file to write (- for standard output)")
         else:
-            s.add_argument("items", nargs="+", metavar="[MEMORY] OTHER")
+            s.add_argument("items", nargs="+", metavar="[MEMORY] OTHER", help="the task memory file (unless --memory; created if missing), then the memory files or JSON-lines exports to add")
         if name in ("list", "prune", "export"):
             s.add_argument("--model", help="only the tasks of this model (name or kinematics hash)")
             s.add_argument("--hand", choices=("left", "right"), help="only the tasks of this hand")

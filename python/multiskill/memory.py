@@ -111,7 +111,7 @@ _STATS_INT = ("rrt_nodes", "collision_checks", "reach_checks")
 
 
 def _fail(field: str, what: str) -> TaskRecordError:
-    return TaskRecordError(f"task record: {field}: {what}", field=field)
+    return TaskRecordError(f"task record: {field}: {what}" if field else f"task record: {what}", field=field)
 
 
 def _is_seq(x: Any) -> bool:
@@ -363,44 +363,42 @@ class Candidate:
     (parsed from the file when first asked for). All in the body frame of the task's start.
     """
 
-    __slots__ = ("id", "_row", "_memory", "_cache")
+    __slots__ = ("id", "_row", "_memory", "_record")
 
     def __init__(self, row: Tuple[Any, ...], memory: "Memory") -> None:
         self.id: int = row[0]
-        self._row = row
+        self._row = row  # (id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal)
         self._memory = memory
-        self._cache: Dict[str, Any] = {}
+        self._record: Optional[Dict[str, Any]] = None
 
-    def _get(self, key: str, make) -> Any:
-        v = self._cache.get(key)
-        if v is None:
-            v = self._cache[key] = make()
-        return v
-
+    # Each array is made on access, a view of the row's bytes (cheap: no copy), so that a
+    # candidate the scorer never looks at costs nothing.
     @property
     def target(self) -> np.ndarray:
-        return self._get("target", lambda: np.array(self._row[1:4], dtype=float))
+        return np.array(self._row[1:4], dtype=float)
 
     @property
     def orientation(self) -> np.ndarray:
         b = self._row[4]
-        return self._get("orientation", lambda: np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8"))
+        return np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8")
 
     @property
     def start_arm(self) -> np.ndarray:
-        return self._get("start_arm", lambda: np.frombuffer(self._row[5], dtype="<f8"))
+        return np.frombuffer(self._row[5], dtype="<f8")
 
     @property
     def obstacles_start(self) -> np.ndarray:
-        return self._get("obstacles_start", lambda: np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10))
+        return np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10)
 
     @property
     def obstacles_goal(self) -> np.ndarray:
-        return self._get("obstacles_goal", lambda: np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10))
+        return np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10)
 
     @property
     def record(self) -> Dict[str, Any]:
-        return self._get("record", lambda: self._memory.get(self.id))
+        if self._record is None:
+            self._record = self._memory.get(self.id)
+        return self._record
 
     def __repr__(self) -> str:
         t = self._row[1:4]
@@ -884,6 +882,8 @@ class Memory:
         record a line, in id order; returns how many. Written to a temporary file first, then
         renamed: a reader never sees half a file."""
         out = Path(os.fspath(path))
+        if out.exists() and out.resolve() == Path(self.path).resolve():
+            raise InvalidArgumentError(f"path: {out} is the memory file itself; export writes JSON lines to another file")
         tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
         n = 0
         try:
