@@ -83,9 +83,10 @@ FILE_FORMAT = "multiskill-task-memory"
 SCHEMA_VERSION = 1
 #: The pre-filter grid's cell size for a new file, m. Only speed depends on it (the answer of
 #: ``candidates`` is exact for any size): a cell about the query radius keeps both the cells a
-#: query names (≤ 27 at radius = cell) and the rows it reads outside the ball (a few times the
-#: answer) small. 0.1 m is that radius for the reaches the similarity compares: a hand's length,
-#: within which a remembered target's attractors stay useful (bench/memory.py measures 0.05-0.2).
+#: query names (≤ 27 at radius = cell) and the rows it reads (at 100,000 tasks, radius and
+#: cell 0.1 m: 20 cells, 631 rows for 141 answers) small. 0.1 m is that radius for the reaches
+#: the similarity compares: a hand's length, within which a remembered target's attractors
+#: stay useful (bench/memory.py measures cells of 0.05-0.2 m).
 DEFAULT_CELL_SIZE = 0.1
 
 #: How far a unit quaternion may be from norm 1: a quaternion written with 7 significant digits.
