@@ -3,7 +3,8 @@
 A query finds the remembered tasks most like the current one, in three steps:
 
 1. the memory file's pre-filter (:meth:`multiskill.Memory.candidates`): the same model (its
-   kinematics' hash) and hand, the target within the local-obstacle radius in the body frame;
+   kinematics' hash) and hand, the target within :data:`PREFILTER` × the local-obstacle
+   radius of the current target, in the body frame;
 2. the paper's similarity, computed by the core (``learning::similarity``): the hands'
    start landmarks, the targets, and the obstacles near the hand's start and near the target,
    compared both ways (an obstacle added on the old path counts);
@@ -36,6 +37,11 @@ DEFAULT_K = 5
 #: (measured on the learning families: obstacles moved 15 cm score 0.5-3.3 radii, another family's
 #: tasks 16-17).
 SIMILAR_WITHIN = 4.0
+#: The pre-filter's radius about the target, × the local-obstacle radius: a sixth of the
+#: arm's length (10 cm for a human, a hand's length). A remembered target farther off puts
+#: the remembered path's end that far from the goal; the goal tree then starts off its
+#: attractors, and the pre-filter's cost grows with the cube of the radius.
+PREFILTER = 1.0 / 3.0
 #: Most candidates scored per query: the nearest by target beyond it are left out (the
 #: pre-filter's cell can hold many tasks of one family).
 MAX_CANDIDATES = 200
@@ -114,7 +120,7 @@ def query(
     queries = _native._task_queries(h, scene, q=q, mode=mode, skills=None if skills is None else list(skills), **_task_args(task))
     scored = []
     for tq in queries:
-        cands = memory.candidates(tq.model_hash, tq.hand, tq.target, tq.radius)
+        cands = memory.candidates(tq.model_hash, tq.hand, tq.target, PREFILTER * tq.radius)
         if len(cands) > MAX_CANDIDATES:
             here = np.asarray(tq.target)
             order = np.argsort([float(np.linalg.norm(c.target - here)) for c in cands], kind="stable")

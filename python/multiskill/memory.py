@@ -83,9 +83,10 @@ FILE_FORMAT = "multiskill-task-memory"
 SCHEMA_VERSION = 1
 #: The pre-filter grid's cell size for a new file, m. Only speed depends on it (the answer of
 #: ``candidates`` is exact for any size): a cell about the query radius keeps both the cells a
-#: query names (≤ 27 at radius = cell) and the rows it reads outside the ball (a few times the
-#: answer) small. 0.1 m is that radius for the reaches the similarity compares: a hand's length,
-#: within which a remembered target's attractors stay useful (bench/memory.py measures 0.05-0.2).
+#: query names (≤ 27 at radius = cell) and the rows it reads (at 100,000 tasks, radius and
+#: cell 0.1 m: 20 cells, 631 rows for 141 answers) small. 0.1 m is that radius for the reaches
+#: the similarity compares: a hand's length, within which a remembered target's attractors
+#: stay useful (bench/memory.py measures cells of 0.05-0.2 m).
 DEFAULT_CELL_SIZE = 0.1
 
 #: How far a unit quaternion may be from norm 1: a quaternion written with 7 significant digits.
@@ -111,7 +112,7 @@ _STATS_INT = ("rrt_nodes", "collision_checks", "reach_checks")
 
 
 def _fail(field: str, what: str) -> TaskRecordError:
-    return TaskRecordError(f"task record: {field}: {what}", field=field)
+    return TaskRecordError(f"task record: {field}: {what}" if field else f"task record: {what}", field=field)
 
 
 def _is_seq(x: Any) -> bool:
@@ -372,44 +373,42 @@ class Candidate:
     (parsed from the file when first asked for). All in the body frame of the task's start.
     """
 
-    __slots__ = ("id", "_row", "_memory", "_cache")
+    __slots__ = ("id", "_row", "_memory", "_record", "_record_json")
 
     def __init__(self, row: Tuple[Any, ...], memory: "Memory") -> None:
         self.id: int = row[0]
+        # (id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius)
         self._row = row
         self._memory = memory
-        self._cache: Dict[str, Any] = {}
+        self._record: Optional[Dict[str, Any]] = None
+        self._record_json: Optional[str] = None
 
-    def _get(self, key: str, make) -> Any:
-        v = self._cache.get(key)
-        if v is None:
-            v = self._cache[key] = make()
-        return v
-
+    # Each array is made on access, a view of the row's bytes (cheap: no copy), so that a
+    # candidate the scorer never looks at costs nothing.
     @property
     def target(self) -> np.ndarray:
-        return self._get("target", lambda: np.array(self._row[1:4], dtype=float))
+        return np.array(self._row[1:4], dtype=float)
 
     @property
     def orientation(self) -> np.ndarray:
         b = self._row[4]
-        return self._get("orientation", lambda: np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8"))
+        return np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8")
 
     @property
     def start_arm(self) -> np.ndarray:
-        return self._get("start_arm", lambda: np.frombuffer(self._row[5], dtype="<f8"))
+        return np.frombuffer(self._row[5], dtype="<f8")
 
     @property
     def obstacles_start(self) -> np.ndarray:
-        return self._get("obstacles_start", lambda: np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10))
+        return np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10)
 
     @property
     def obstacles_goal(self) -> np.ndarray:
-        return self._get("obstacles_goal", lambda: np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10))
+        return np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10)
 
     @property
     def start_param(self) -> np.ndarray:
-        return self._get("start_param", lambda: np.frombuffer(self._row[8], dtype="<f8"))
+        return np.frombuffer(self._row[8], dtype="<f8")
 
     @property
     def radius(self) -> float:
@@ -417,11 +416,16 @@ class Candidate:
 
     @property
     def record(self) -> Dict[str, Any]:
-        return self._get("record", lambda: json.loads(self.record_json))
+        if self._record is None:
+            self._record = json.loads(self.record_json)
+        return self._record
 
     @property
     def record_json(self) -> str:
-        return self._get("record_json", lambda: self._memory.get_json(self.id))
+        """The record's JSON text, as stored (what the core reads)."""
+        if self._record_json is None:
+            self._record_json = self._memory.get_json(self.id)
+        return self._record_json
 
     def __repr__(self) -> str:
         t = self._row[1:4]
@@ -912,6 +916,8 @@ class Memory:
         record a line, in id order; returns how many. Written to a temporary file first, then
         renamed: a reader never sees half a file."""
         out = Path(os.fspath(path))
+        if out.exists() and out.resolve() == Path(self.path).resolve():
+            raise InvalidArgumentError(f"path: {out} is the memory file itself; export writes JSON lines to another file")
         tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
         n = 0
         try:
