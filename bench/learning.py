@@ -91,6 +91,7 @@ def main() -> None:
         memories[name] = mem
         print(f"{name}: {len(mem)} tasks remembered", flush=True)
     rows = []
+    all_runs: list = []
     out = Path(__file__).resolve().parent / "results"
     with open(out / "learning.jsonl", "a") as log:
         for name in fams:
@@ -113,6 +114,7 @@ def main() -> None:
                     per[w].append(r)
                     log.write(json.dumps(r) + "\n")
                 print(f"{name} {i:3d} {v.kind:7s} " + " ".join(f"{w}={runs[w][1]*1e3:7.1f}ms/{runs[w][0].stats['reach_checks']:6d}" for w in WAYS), flush=True)
+            all_runs.append([r for w in WAYS for r in per[w]])
             base = per["scratch"]
             for w in WAYS:
                 rs = per[w]
@@ -126,6 +128,7 @@ def main() -> None:
                     "p95_ratio": float(np.percentile([r["time_s"] for r in rs], 95)) / float(np.percentile([r["time_s"] for r in base], 95)),
                 })
     whole = [] if args.no_whole_body else whole_body(args, info, out)
+    kinds = by_kind([r for w in all_runs for r in w])
     lines = [
         "# bench/learning.py", "",
         ", ".join(f"{k}: {v}" for k, v in info.items()), "",
@@ -137,6 +140,7 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['family']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.2f} | {r['checks_median']:.0f} | "
                      f"{r['nodes_median']:.0f} | {r['query_median_ms']:.2f} | {r['time_ratio']:.1f} | {r['checks_ratio']:.1f} | {r['p95_ratio']:.2f} |")
+    lines += ["", "By variation kind (all families):", ""] + kinds
     if whole:
         lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room (seeds 1000+).", "",
                   "| scene | way | solved | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |", "|---|---|---|---|---|---|---|---|"]
@@ -145,6 +149,23 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     print(text)
+
+
+def by_kind(records) -> list:
+    """The per-query records summed up by variation kind and way (all families together):
+    where the paper's similarity and start/goal retrieval part (an obstacle added on the old
+    path)."""
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((r["kind"], r["way"]), []).append(r)
+    lines = ["| kind | way | runs | solved | time median (s) | reach checks median |", "|---|---|---|---|---|---|"]
+    for kind in ("moved", "added", "target", "placed"):
+        for way in WAYS:
+            rs = groups.get((kind, way), [])
+            if rs:
+                lines.append(f"| {kind} | {way} | {len(rs)} | {sum(r['solved'] for r in rs)} | {statistics.median(r['time_s'] for r in rs):.3f} | "
+                             f"{statistics.median(r['reach_checks'] for r in rs):.0f} |")
+    return lines
 
 
 WHOLE_BODY_SCENES = ("table_reach", "book_shelf", "low_target", "human_obstacles", "human_marker")
