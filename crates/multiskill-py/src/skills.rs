@@ -310,6 +310,7 @@ impl PyMotion {
                             multiskill::skills::validate::MotionFailure::Invalid { reason, .. } => reason.kind().to_string(),
                             multiskill::skills::validate::MotionFailure::Skill { .. } => "ik".to_string(),
                             multiskill::skills::validate::MotionFailure::Discontinuous { .. } => "discontinuous".to_string(),
+                            multiskill::skills::validate::MotionFailure::Interrupted { .. } => "interrupted".to_string(),
                         };
                         Err((f.describe(&self.ctx.humanoid), kind, f.s()))
                     }

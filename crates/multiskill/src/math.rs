@@ -8,6 +8,17 @@
 pub use glam::{DMat3, DMat4, DQuat, DVec2, DVec3};
 pub use parry3d_f64::math::Pose;
 
+/// The largest length any input may give, in metres (a model's offsets, sizes and joint
+/// travel; a scene's positions and sizes). Motions are checked at absolute resolutions (0.5 cm
+/// at the final check), so a length bounds the samples a check takes: at 1 km, at most
+/// ~2·10^5 per motion, where 1e20 m never finishes; no humanoid or room comes near it.
+pub const MAX_LENGTH_M: f64 = 1e3;
+
+/// The largest angle magnitude any input may give, in radians (joint limits, roll-pitch-yaw).
+/// Beyond 1e6 rad the spacing of f64 values (2^-33 ≈ 1.2e-10 rad at 1e6) nears the limit
+/// tests' tolerance (`LIMIT_EPS`, 1e-9), so a larger angle cannot be compared with a limit.
+pub const MAX_ANGLE_RAD: f64 = 1e6;
+
 /// URDF roll-pitch-yaw to a quaternion.
 pub fn quat_from_rpy(rpy: DVec3) -> DQuat {
     DQuat::from_rotation_z(rpy.z) * DQuat::from_rotation_y(rpy.y) * DQuat::from_rotation_x(rpy.x)

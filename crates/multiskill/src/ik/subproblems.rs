@@ -226,17 +226,16 @@ pub fn angle_in_range(a: f64, lo: f64, hi: f64, near: f64, eps: f64) -> Option<f
     // is a library call on the baseline target, and that is the common case).
     let below = lo - eps - a;
     let base = if below <= 0.0 && below > -0.5 * t { a } else { a + (below / t).ceil() * t };
-    if base > hi + eps {
-        return None;
+    if !(base <= hi + eps) {
+        return None; // above the range, or NaN
     }
-    let mut best = base;
-    let mut x = base + t;
-    while x <= hi + eps {
-        if (x - near).abs() < (best - near).abs() {
-            best = x;
-        }
-        x += t;
+    if base + t > hi + eps {
+        return Some(base.clamp(lo, hi)); // one representative: the common case, no calls
     }
+    // A range wider than 2π: the turn nearest `near`, in closed form (a loop over the turns
+    // would run for as many turns as the range holds: forever for a limit of 1e308).
+    let turns = ((hi + eps - base) / t).floor();
+    let best = base + ((near - base) / t).round().clamp(0.0, turns) * t;
     Some(best.clamp(lo, hi))
 }
 
@@ -360,5 +359,16 @@ mod tests {
         assert_eq!(angle_in_range(2.0, -1.0, 1.0, 0.0, 0.0), None);
         let wide = angle_in_range(0.1, -7.0, 7.0, 6.0, 0.0).unwrap();
         assert!((wide - (0.1 + 2.0 * pi)).abs() < 1e-12);
+        assert!((angle_in_range(0.1, -7.0, 7.0, -6.0, 0.0).unwrap() - (0.1 - 2.0 * pi)).abs() < 1e-12);
+        assert!((angle_in_range(0.1, -7.0, 7.0, 100.0, 0.0).unwrap() - (0.1 + 2.0 * pi)).abs() < 1e-12);
+    }
+
+    /// Issue #19: a limit of 1e308 made the search over turns run forever (x + 2π == x).
+    #[test]
+    fn angle_in_range_returns_for_huge_ranges() {
+        let a = angle_in_range(0.5, -1.0, 1e308, 3.0, 1e-9).unwrap();
+        assert!((a - 0.5).abs() < 1e-12, "{a}");
+        let far = angle_in_range(0.5, -1.0, 1e308, 1e6, 1e-9).unwrap();
+        assert!((far - 1e6).abs() <= std::f64::consts::PI, "{far}");
     }
 }

@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::math::{MAX_ANGLE_RAD, MAX_LENGTH_M};
 
 pub const LIMB_MAP_FORMAT: &str = "multiskill.limbs/1";
 
@@ -112,7 +113,37 @@ pub fn parse_limb_map(text: &str, path: &Path) -> Result<LimbMapFile> {
     if file.format != LIMB_MAP_FORMAT {
         return Err(Error::parse(path, "format", format!("is \"{}\", expected \"{LIMB_MAP_FORMAT}\"", file.format)));
     }
+    check_ranges(&file, path)?;
     Ok(file)
+}
+
+/// Every number of the map within its range (`MAX_LENGTH_M`, `MAX_ANGLE_RAD`), before any
+/// loop uses it: an end offset of 1e20 m made the leg IK run forever, a sole of 1e308 m
+/// overflowed the support polygon. Signs and finer checks are the assembler's.
+fn check_ranges(file: &LimbMapFile, path: &Path) -> Result<()> {
+    let check = |field: String, values: &[f64], max: f64, unit: &str| -> Result<()> {
+        match values.iter().find(|v| !(v.abs() <= max)) {
+            None => Ok(()),
+            Some(v) => Err(Error::parse(path, field, format!("{v} is out of range: each value must be finite and within ±{max:e} {unit}"))),
+        }
+    };
+    let l = &file.limbs;
+    for (name, e) in [("left_arm", &l.left_arm), ("right_arm", &l.right_arm), ("left_leg", &l.left_leg), ("right_leg", &l.right_leg)] {
+        let f = format!("limbs.{name}");
+        check(format!("{f}.end_offset_xyz"), &e.end_offset_xyz.unwrap_or_default(), MAX_LENGTH_M, "m")?;
+        check(format!("{f}.end_offset_rpy"), &e.end_offset_rpy.unwrap_or_default(), MAX_ANGLE_RAD, "rad")?;
+        check(format!("{f}.sole_size"), &e.sole_size.unwrap_or_default(), MAX_LENGTH_M, "m")?;
+    }
+    for (k, c) in file.collision.capsule.iter().enumerate() {
+        let f = format!("collision.capsule[{k}]");
+        check(format!("{f}.from"), &c.from, MAX_LENGTH_M, "m")?;
+        check(format!("{f}.to"), &c.to, MAX_LENGTH_M, "m")?;
+        check(format!("{f}.radius"), &[c.radius], MAX_LENGTH_M, "m")?;
+    }
+    for (joint, v) in &file.standing.joints {
+        check(format!("standing.joints.{joint}"), &[*v], MAX_ANGLE_RAD.max(MAX_LENGTH_M), "rad or m")?;
+    }
+    Ok(())
 }
 
 pub fn read_limb_map(path: &Path) -> Result<LimbMapFile> {

@@ -352,7 +352,7 @@ impl Humanoid {
             frames: Vec::new(),
             link_place: vec![None; robot.links.len()],
         };
-        tree.visit(root_link, 0, Pose::IDENTITY);
+        tree.visit(root_link);
         let TreeBuilder { joints, bodies, frames, link_place, .. } = tree;
         // Frames are indexed like URDF links (frame i = link i), which geometry relies on.
         let mut frames_by_link: Vec<Option<Frame>> = vec![None; robot.links.len()];
@@ -718,25 +718,37 @@ struct TreeBuilder<'a> {
 }
 
 impl TreeBuilder<'_> {
-    fn visit(&mut self, link: usize, body: usize, t_body_link: Pose) {
-        self.link_place[link] = Some((body, t_body_link));
-        self.frames.push((link, Frame { name: self.robot.links[link].name.clone(), body, placement: t_body_link }));
-        for &ji in &self.children[link] {
-            let j = &self.robot.joints[ji];
-            let c = self.link_idx[j.child.as_str()];
-            let (kind, lower, upper) = match j.kind {
-                UrdfJointType::Fixed => {
-                    self.visit(c, body, t_body_link * j.origin);
-                    continue;
+    /// Depth-first from `root`, children in URDF order, with an explicit stack: a recursion
+    /// per link overflowed the thread's stack on a URDF chain of ~17,500 links (issue #19).
+    fn visit(&mut self, root: usize) {
+        // (link, parent body, T_parent-body_joint-or-link, the moving joint that leads here)
+        let mut stack: Vec<(usize, usize, Pose, Option<usize>)> = vec![(root, 0, Pose::IDENTITY, None)];
+        while let Some((link, parent_body, t_parent_link, joint)) = stack.pop() {
+            let (body, t_body_link) = match joint {
+                None => (parent_body, t_parent_link),
+                Some(ji) => {
+                    let j = &self.robot.joints[ji];
+                    let (kind, lower, upper) = match j.kind {
+                        UrdfJointType::Revolute => (JointKind::Revolute, j.lower, j.upper),
+                        UrdfJointType::Continuous => (JointKind::Revolute, -std::f64::consts::PI, std::f64::consts::PI),
+                        UrdfJointType::Prismatic => (JointKind::Prismatic, j.lower, j.upper),
+                        UrdfJointType::Fixed => unreachable!("fixed joints are pushed without a joint"),
+                    };
+                    let nb = self.bodies.len();
+                    self.bodies.push(Body { name: j.child.clone(), parent: Some(parent_body), mass: 0.0, com: DVec3::ZERO });
+                    self.joints.push(Joint { name: j.name.clone(), kind, parent_body, origin: t_parent_link, axis: j.axis, lower, upper });
+                    (nb, Pose::IDENTITY)
                 }
-                UrdfJointType::Revolute => (JointKind::Revolute, j.lower, j.upper),
-                UrdfJointType::Continuous => (JointKind::Revolute, -std::f64::consts::PI, std::f64::consts::PI),
-                UrdfJointType::Prismatic => (JointKind::Prismatic, j.lower, j.upper),
             };
-            let nb = self.bodies.len();
-            self.bodies.push(Body { name: j.child.clone(), parent: Some(body), mass: 0.0, com: DVec3::ZERO });
-            self.joints.push(Joint { name: j.name.clone(), kind, parent_body: body, origin: t_body_link * j.origin, axis: j.axis, lower, upper });
-            self.visit(c, nb, Pose::IDENTITY);
+            self.link_place[link] = Some((body, t_body_link));
+            self.frames.push((link, Frame { name: self.robot.links[link].name.clone(), body, placement: t_body_link }));
+            // Reversed, so that the first child is popped (and its subtree built) first.
+            for &ji in self.children[link].iter().rev() {
+                let j = &self.robot.joints[ji];
+                let c = self.link_idx[j.child.as_str()];
+                let moving = (j.kind != UrdfJointType::Fixed).then_some(ji);
+                stack.push((c, body, t_body_link * j.origin, moving));
+            }
         }
     }
 }

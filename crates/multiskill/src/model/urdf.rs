@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::math::{pose_from_xyz_rpy, DVec3, Pose};
+use crate::math::{pose_from_xyz_rpy, DVec3, Pose, MAX_ANGLE_RAD, MAX_LENGTH_M};
 
 #[derive(Debug, Clone)]
 pub struct UrdfRobot {
@@ -135,6 +135,19 @@ fn parse_vec3_attr(node: roxmltree::Node, attr: &str, default: DVec3, field: &st
     }
 }
 
+/// `v` when every component is within ±`max`, else an error naming the field and the range.
+fn within(v: DVec3, max: f64, unit: &str, field: &str, path: &Path) -> Result<DVec3> {
+    if v.abs().max_element() <= max {
+        Ok(v)
+    } else {
+        Err(Error::parse(path, field, format!("{} is out of range: each component must be within ±{max:e} {unit}", fmt_vec(v))))
+    }
+}
+
+fn fmt_vec(v: DVec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
 fn parse_scalar_attr(node: roxmltree::Node, attr: &str, field: &str, path: &Path) -> Result<f64> {
     let s = required_attr(node, attr, field, path)?;
     let v = parse_floats(s, 1, &format!("{field}.{attr}"), path)?;
@@ -146,8 +159,8 @@ fn parse_origin(parent: roxmltree::Node, field: &str, path: &Path) -> Result<Pos
         None => Ok(Pose::IDENTITY),
         Some(o) => {
             let f = format!("{field}.origin");
-            let xyz = parse_vec3_attr(o, "xyz", DVec3::ZERO, &f, path)?;
-            let rpy = parse_vec3_attr(o, "rpy", DVec3::ZERO, &f, path)?;
+            let xyz = within(parse_vec3_attr(o, "xyz", DVec3::ZERO, &f, path)?, MAX_LENGTH_M, "m", &format!("{f}.xyz"), path)?;
+            let rpy = within(parse_vec3_attr(o, "rpy", DVec3::ZERO, &f, path)?, MAX_ANGLE_RAD, "rad", &format!("{f}.rpy"), path)?;
             Ok(pose_from_xyz_rpy(xyz, rpy))
         }
     }
@@ -170,6 +183,10 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
             if mass < 0.0 {
                 return Err(Error::parse(path, format!("{f}.mass"), format!("mass {mass} is negative")));
             }
+            // Any real body is far lighter; the bound keeps the COM sums finite.
+            if mass > MAX_MASS_KG {
+                return Err(Error::parse(path, format!("{f}.mass"), format!("mass {mass} is out of range (at most {MAX_MASS_KG:e} kg)")));
+            }
             Some(UrdfInertial { origin, mass })
         }
     };
@@ -181,7 +198,11 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
         let shape = g.children().find(|n| n.is_element()).ok_or_else(|| Error::parse(path, format!("{f}.geometry"), "empty <geometry>"))?;
         let gf = format!("{f}.geometry.{}", shape.tag_name().name());
         let positive = |v: f64, what: &str| -> Result<f64> {
-            if v > 0.0 { Ok(v) } else { Err(Error::parse(path, format!("{gf}.{what}"), format!("must be > 0, got {v}"))) }
+            if v > 0.0 && v <= MAX_LENGTH_M {
+                Ok(v)
+            } else {
+                Err(Error::parse(path, format!("{gf}.{what}"), format!("must be > 0 and at most {MAX_LENGTH_M:e} m, got {v}")))
+            }
         };
         let geometry = match shape.tag_name().name() {
             "box" => {
@@ -189,8 +210,8 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
                 if !s.is_finite() {
                     return Err(Error::parse(path, &gf, "<box> has no `size` attribute"));
                 }
-                if s.min_element() <= 0.0 {
-                    return Err(Error::parse(path, format!("{gf}.size"), "all sizes must be > 0"));
+                if s.min_element() <= 0.0 || s.max_element() > MAX_LENGTH_M {
+                    return Err(Error::parse(path, format!("{gf}.size"), format!("all sizes must be > 0 and at most {MAX_LENGTH_M:e} m")));
                 }
                 UrdfGeometry::Box { size: s }
             }
@@ -205,13 +226,26 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
             },
             "mesh" => UrdfGeometry::Mesh {
                 filename: required_attr(shape, "filename", &gf, path)?.to_string(),
-                scale: parse_vec3_attr(shape, "scale", DVec3::ONE, &gf, path)?,
+                scale: mesh_scale(parse_vec3_attr(shape, "scale", DVec3::ONE, &gf, path)?, &format!("{gf}.scale"), path)?,
             },
             other => return Err(Error::parse(path, &gf, format!("unknown geometry <{other}>"))),
         };
         collisions.push(UrdfCollision { origin, geometry });
     }
     Ok(UrdfLink { name, inertial, collisions })
+}
+
+/// The heaviest link mass accepted, in kg.
+pub const MAX_MASS_KG: f64 = 1e6;
+
+/// A mesh's scale: each factor non-zero and at most 1e6 in magnitude (1e6 turns micrometre
+/// units into metres; a larger one only makes a mesh beyond `MAX_LENGTH_M`).
+fn mesh_scale(s: DVec3, field: &str, path: &Path) -> Result<DVec3> {
+    if s.abs().min_element() > 0.0 && s.abs().max_element() <= 1e6 {
+        Ok(s)
+    } else {
+        Err(Error::parse(path, field, format!("{} is out of range: each factor must be non-zero and within ±1e6", fmt_vec(s))))
+    }
 }
 
 fn parse_joint(node: roxmltree::Node, path: &Path) -> Result<UrdfJoint> {
@@ -250,6 +284,12 @@ fn parse_joint(node: roxmltree::Node, path: &Path) -> Result<UrdfJoint> {
             upper = lim.attribute("upper").map(|s| parse_floats(s, 1, &format!("{f}.upper"), path)).transpose()?.map_or(0.0, |v| v[0]);
             if lower > upper {
                 return Err(Error::parse(path, f, format!("lower {lower} > upper {upper}")));
+            }
+            let (max, unit) = if kind == UrdfJointType::Revolute { (MAX_ANGLE_RAD, "rad") } else { (MAX_LENGTH_M, "m") };
+            for (name, v) in [("lower", lower), ("upper", upper)] {
+                if v.abs() > max {
+                    return Err(Error::parse(path, format!("{f}.{name}"), format!("{v} is out of range (within ±{max:e} {unit})")));
+                }
             }
         }
     }

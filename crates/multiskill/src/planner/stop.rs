@@ -37,6 +37,17 @@ impl StopCondition {
         self.cancel = Some(flag);
         self
     }
+    /// Whether the clock or the cancel flag says stop (the expansion budget aside): what
+    /// long checks inside one expansion ask between samples.
+    #[inline]
+    pub fn interrupted(&self) -> bool {
+        self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) || self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+    /// This condition with its deadline `grace` later (the cancel flag and the budget as
+    /// they are).
+    pub fn with_grace(&self, grace: Duration) -> StopCondition {
+        StopCondition { deadline: self.deadline.and_then(|d| d.checked_add(grace)).or(self.deadline), ..self.clone() }
+    }
     /// Why to stop now, if so.
     #[inline]
     pub fn check(&self, expansions: usize) -> Option<Status> {

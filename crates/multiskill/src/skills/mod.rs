@@ -12,7 +12,7 @@ pub mod validate;
 pub use balance::{Balance, BalanceSettings};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
-pub use validate::{validate_motion, validate_motion_skipping, MotionCheck, MotionFailure, Resolution};
+pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
 
 use std::sync::Arc;
 

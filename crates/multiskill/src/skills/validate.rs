@@ -35,12 +35,18 @@ pub enum MotionFailure {
     /// Between `s` and a step of 1e-6 later, joint `joint` jumps by `jump` radians: the
     /// motion is not continuous there (an IK branch switch).
     Discontinuous { s: f64, joint: usize, jump: f64 },
+    /// The check was stopped at `s` (a time limit, a cancel): the motion is neither valid nor
+    /// invalid.
+    Interrupted { s: f64 },
 }
 
 impl MotionFailure {
     pub fn s(&self) -> f64 {
         match self {
-            MotionFailure::Invalid { s, .. } | MotionFailure::Skill { s, .. } | MotionFailure::Discontinuous { s, .. } => *s,
+            MotionFailure::Invalid { s, .. }
+            | MotionFailure::Skill { s, .. }
+            | MotionFailure::Discontinuous { s, .. }
+            | MotionFailure::Interrupted { s } => *s,
         }
     }
 }
@@ -71,6 +77,7 @@ impl std::fmt::Display for MotionFailure {
             MotionFailure::Discontinuous { s, joint, jump } => {
                 write!(f, "discontinuous at s = {s:.4}: joint {joint} jumps by {jump:.3} rad")
             }
+            MotionFailure::Interrupted { s } => write!(f, "check interrupted at s = {s:.4} (time limit or cancel)"),
         }
     }
 }
@@ -100,6 +107,19 @@ pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolut
 /// checked; other phases in `checked` are ignored (the march's samples are not on a grid).
 /// A skipped end still counts in [`MotionCheck::samples`].
 pub fn validate_motion_skipping(motion: &dyn Motion, checker: &mut Checker, res: &Resolution, checked: &[f64]) -> Result<MotionCheck, MotionFailure> {
+    validate_motion_until(motion, checker, res, checked, &|| false)
+}
+
+/// [`validate_motion_skipping`] that asks `interrupted` before each sample and gives up with
+/// [`MotionFailure::Interrupted`] when it says so: a motion's check can take seconds in a
+/// scene of many obstacles, and the planner's time limit covers it (issue #19).
+pub fn validate_motion_until(
+    motion: &dyn Motion,
+    checker: &mut Checker,
+    res: &Resolution,
+    checked: &[f64],
+    interrupted: &dyn Fn() -> bool,
+) -> Result<MotionCheck, MotionFailure> {
     let known = |s: f64| checked.contains(&s);
     let h = checker.humanoid();
     let nq = h.nq();
@@ -157,6 +177,9 @@ pub fn validate_motion_skipping(motion: &dyn Motion, checker: &mut Checker, res:
             if known(s) {
                 continue;
             }
+            if interrupted() {
+                return Err(MotionFailure::Interrupted { s });
+            }
             motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
             check(checker, &q, s).map_err(|reason| MotionFailure::Invalid { s, reason })?;
         }
@@ -165,6 +188,9 @@ pub fn validate_motion_skipping(motion: &dyn Motion, checker: &mut Checker, res:
     let mut s_prev = 0.0f64;
     while s_prev < 1.0 {
         let s = (s_prev + ds).min(1.0);
+        if interrupted() {
+            return Err(MotionFailure::Interrupted { s: s_prev });
+        }
         motion.eval(s, &mut q).map_err(|failure| MotionFailure::Skill { s, failure })?;
         let (joint, which) = joint_change(&q_prev, &q);
         // A step over a bound is retried shorter: scaled to where the bound would just hold

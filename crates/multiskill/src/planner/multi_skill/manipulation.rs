@@ -4,7 +4,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::post::{join_concurrent, merge_repeats, shortcut_manipulation};
+use super::certify::NotCertified;
+use super::post::{join_concurrent, merge_repeats, shortcut_manipulation, Reach};
 use super::rrt::{GrowEnv, ManipulationTrees};
 use super::{Expansion, Search};
 use crate::planner::in_sequence;
@@ -92,15 +93,18 @@ impl Search<'_> {
         // motions the shortcut returns): the certification skips them.
         let mut fine: Vec<*const ()> = Vec::new();
         if settings.merge_mobility {
-            merge_repeats(ctx, &problem.skills, &mut self.checker, settings, &mut chain, &mut chain_nodes, &mut chain_skills);
+            merge_repeats(ctx, &problem.skills, &mut self.checker, settings, &self.stop, &mut chain, &mut chain_nodes, &mut chain_skills);
             fine.extend(chain_nodes.iter().zip(&chain).filter(|(n, _)| n.is_none()).map(|(_, m)| Arc::as_ptr(m) as *const ()));
         }
-        let Some(mut reach) = shortcut_manipulation(ctx, skill, self.manipulation_checker(), settings, path) else {
+        let stop = self.stop.clone();
+        let Some(Reach { motions: mut reach, checked_fine }) = shortcut_manipulation(ctx, skill, self.manipulation_checker(), settings, &stop, path) else {
             self.stats.time_post += tp.elapsed();
             return Expansion::Requeue;
         };
-        fine.extend(reach.iter().map(|m| Arc::as_ptr(m) as *const ()));
-        let joined = settings.concurrent.is_some_and(|from| join_concurrent(self.manipulation_checker(), settings, from, &mut chain, &mut reach));
+        if checked_fine {
+            fine.extend(reach.iter().map(|m| Arc::as_ptr(m) as *const ()));
+        }
+        let joined = settings.concurrent.is_some_and(|from| join_concurrent(self.manipulation_checker(), settings, &stop, from, &mut chain, &mut reach));
         if joined {
             chain_nodes.pop(); // its motion is now part of a composite
         }
@@ -113,7 +117,10 @@ impl Search<'_> {
                 let edges = self.tree.nodes[x].trees[k].as_ref().expect("grown").edges(ctx, skill);
                 Expansion::Solved((in_sequence(chain), edges))
             }
-            Err(i) => {
+            // Out of time (or cancelled) before the plan was certified: no plan (an
+            // uncertified one is never returned); the search ends at the next pop.
+            Err(NotCertified::Interrupted) => Expansion::Requeue,
+            Err(NotCertified::Fails(i)) => {
                 self.stats.recheck_failures += 1;
                 // Rare: a sample between the search's checks fails. Keep searching; a
                 // mobility motion that fails takes its state and subtree out (else the same

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::{Search, BARREN_RETRIES};
-use crate::skills::{validate_motion_skipping, RepeatRule, State};
+use crate::skills::{validate_motion_until, MotionFailure, RepeatRule, State};
 
 /// The phases of a mobility motion checked when its child state is made: the end (the
 /// child's configuration; first) and the middle. Its full validation on expansion skips them.
@@ -18,9 +18,13 @@ impl Search<'_> {
     pub(super) fn validate_popped(&mut self, x: usize) -> bool {
         let m = self.tree.nodes[x].motion.clone().expect("a child has a motion");
         let t = Instant::now();
-        let valid = validate_motion_skipping(m.as_ref(), &mut self.checker, &self.settings.resolution, &CHECKED_WHEN_MADE).is_ok();
+        let stop = &self.stop;
+        let checked = validate_motion_until(m.as_ref(), &mut self.checker, &self.settings.resolution, &CHECKED_WHEN_MADE, &|| stop.interrupted());
         self.stats.time_mobility += t.elapsed();
-        if !valid {
+        if let Err(MotionFailure::Interrupted { .. }) = checked {
+            return false; // out of time: the search ends at the next pop, nothing is learnt
+        }
+        if checked.is_err() {
             let parent = self.tree.nodes[x].parent.expect("a child has a parent");
             if self.tree.nodes[parent].barren < BARREN_RETRIES {
                 self.tree.nodes[parent].barren += 1;

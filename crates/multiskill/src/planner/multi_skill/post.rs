@@ -5,9 +5,21 @@
 use std::sync::Arc;
 
 use super::concurrent::ConcurrentMotion;
-use crate::planner::PlannerSettings;
-use crate::skills::{validate_motion, Context, Motion, Skill, SkillKind, State};
+use crate::planner::{PlannerSettings, StopCondition};
+use crate::skills::{validate_motion_until, Context, Motion, MotionFailure, Resolution, Skill, SkillKind, State};
 use crate::validity::Checker;
+
+/// A motion's check that the stop condition can cut short (`Err(Interrupted)`).
+fn check(m: &dyn Motion, checker: &mut Checker, res: &Resolution, stop: &StopCondition) -> Result<(), MotionFailure> {
+    validate_motion_until(m, checker, res, &[], &|| stop.interrupted()).map(|_| ())
+}
+
+/// The reach part the post-pass hands on: its motions, and whether each was checked at the
+/// final resolution (else the certification checks them).
+pub(super) struct Reach {
+    pub motions: Vec<Arc<dyn Motion>>,
+    pub checked_fine: bool,
+}
 
 /// The reach part of a plan, ready to return: shortcut (when `settings.shortcut`) and every
 /// motion validated at the final resolution (`settings.final_resolution`), or `None` when a
@@ -20,10 +32,34 @@ use crate::validity::Checker;
 /// resolution exactly once. `path` is one from [`super::ManipulationTrees::grow`]: when it has more than
 /// one motion, grow has found the direct reach from its start to its end not valid, so that
 /// shortcut (the same motion, made the same way) is not tried again.
-pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, path: Vec<Arc<dyn Motion>>) -> Option<Vec<Arc<dyn Motion>>> {
-    let fine = |m: &dyn Motion, checker: &mut Checker| validate_motion(m, checker, &settings.final_resolution).is_ok();
+///
+/// The stop condition bounds it: when it says stop, the path comes back as it was,
+/// unshortened and not yet checked at the final resolution (`checked_fine` false), for the
+/// certification to check or to give up on.
+pub(super) fn shortcut_manipulation(
+    ctx: &Context,
+    skill: &dyn Skill,
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    stop: &StopCondition,
+    path: Vec<Arc<dyn Motion>>,
+) -> Option<Reach> {
+    let unshortened = |path: Vec<Arc<dyn Motion>>| Some(Reach { motions: path, checked_fine: false });
+    // Ok(true): valid at the final resolution; Ok(false): not; Err: out of time.
+    let fine = |m: &dyn Motion, checker: &mut Checker| match check(m, checker, &settings.final_resolution, stop) {
+        Ok(()) => Ok(true),
+        Err(MotionFailure::Interrupted { .. }) => Err(()),
+        Err(_) => Ok(false),
+    };
     if !settings.shortcut || path.len() < 2 {
-        return path.iter().all(|m| fine(m.as_ref(), checker)).then_some(path);
+        for m in &path {
+            match fine(m.as_ref(), checker) {
+                Ok(true) => {}
+                Ok(false) => return None,
+                Err(()) => return unshortened(path),
+            }
+        }
+        return Some(Reach { motions: path, checked_fine: true });
     }
     let mode = path[0].start_mode();
     let mut out: Vec<Arc<dyn Motion>> = Vec::new();
@@ -36,15 +72,29 @@ pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &
             if i == 0 && j == path.len() - 1 {
                 continue; // the direct reach: known not valid
             }
+            if stop.interrupted() {
+                return unshortened(path);
+            }
             let st = State { q: q.clone(), t: 0.0, mode };
             let Ok(m) = skill.instantiate(ctx, &st, path[j].param()) else { continue };
-            if m.eval(1.0, &mut end).is_ok() && validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_ok() && fine(m.as_ref(), checker) {
-                out.push(Arc::from(m));
-                std::mem::swap(&mut q, &mut end);
-                i = j + 1;
-                advanced = true;
-                break;
+            if m.eval(1.0, &mut end).is_err() {
+                continue;
             }
+            match check(m.as_ref(), checker, &settings.reach_resolution, stop) {
+                Err(MotionFailure::Interrupted { .. }) => return unshortened(path),
+                Err(_) => continue,
+                Ok(()) => {}
+            }
+            match fine(m.as_ref(), checker) {
+                Err(()) => return unshortened(path),
+                Ok(false) => continue,
+                Ok(true) => {}
+            }
+            out.push(Arc::from(m));
+            std::mem::swap(&mut q, &mut end);
+            i = j + 1;
+            advanced = true;
+            break;
         }
         if !advanced {
             // Keep the path's motion: itself when it starts where we are, else re-made.
@@ -53,13 +103,17 @@ pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &
             } else {
                 let st = State { q: q.clone(), t: 0.0, mode };
                 let m = skill.instantiate(ctx, &st, path[i].param()).ok()?;
-                if validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_err() {
-                    return None;
+                match check(m.as_ref(), checker, &settings.reach_resolution, stop) {
+                    Err(MotionFailure::Interrupted { .. }) => return unshortened(path),
+                    Err(_) => return None,
+                    Ok(()) => {}
                 }
                 Arc::from(m)
             };
-            if !fine(m.as_ref(), checker) {
-                return None;
+            match fine(m.as_ref(), checker) {
+                Err(()) => return unshortened(path),
+                Ok(false) => return None,
+                Ok(true) => {}
             }
             m.eval(1.0, &mut end).ok()?;
             std::mem::swap(&mut q, &mut end);
@@ -67,7 +121,7 @@ pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &
             i += 1;
         }
     }
-    Some(out)
+    Some(Reach { motions: out, checked_fine: true })
 }
 
 /// Two consecutive motions of one mobility skill become one when the skill can give the
@@ -75,21 +129,24 @@ pub(super) fn shortcut_manipulation(ctx: &Context, skill: &dyn Skill, checker: &
 /// configuration and mode) and it is valid at the final resolution. The greedy search often
 /// bends first and shifts the weight next; one motion does both. `chain_skills[i]` is the
 /// skill (index into `skills`) of `chain[i]`; a merged motion is tied to no tree state
-/// (`chain_nodes` gets `None`).
+/// (`chain_nodes` gets `None`). Merging stops where the stop condition says so (what is
+/// merged by then was checked).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn merge_repeats(
     ctx: &Context,
     skills: &[Arc<dyn Skill>],
     checker: &mut Checker,
     settings: &PlannerSettings,
+    stop: &StopCondition,
     chain: &mut Vec<Arc<dyn Motion>>,
     chain_nodes: &mut Vec<Option<usize>>,
     chain_skills: &mut Vec<usize>,
 ) {
     let mut i = 0;
-    while i + 1 < chain.len() {
+    while i + 1 < chain.len() && !stop.interrupted() {
         let skill = &skills[chain_skills[i]];
         let merged = (chain_skills[i] == chain_skills[i + 1] && skill.kind() == SkillKind::Mobility)
-            .then(|| merged_motion(ctx, skill.as_ref(), checker, settings, &chain[i], &chain[i + 1]))
+            .then(|| merged_motion(ctx, skill.as_ref(), checker, settings, stop, &chain[i], &chain[i + 1]))
             .flatten();
         match merged {
             Some(m) => {
@@ -105,7 +162,15 @@ pub(super) fn merge_repeats(
 }
 
 /// The one motion of `skill` that does what `a` then `b` do, if valid at the final resolution.
-fn merged_motion(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settings: &PlannerSettings, a: &Arc<dyn Motion>, b: &Arc<dyn Motion>) -> Option<Arc<dyn Motion>> {
+fn merged_motion(
+    ctx: &Context,
+    skill: &dyn Skill,
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    stop: &StopCondition,
+    a: &Arc<dyn Motion>,
+    b: &Arc<dyn Motion>,
+) -> Option<Arc<dyn Motion>> {
     let from = State { q: a.start().to_vec(), t: 0.0, mode: a.start_mode() };
     let mut end_b = vec![0.0; from.q.len()];
     b.eval(1.0, &mut end_b).ok()?;
@@ -114,23 +179,24 @@ fn merged_motion(ctx: &Context, skill: &dyn Skill, checker: &mut Checker, settin
     let mut end = vec![0.0; end_b.len()];
     m.eval(1.0, &mut end).ok()?;
     let same = m.end_mode() == b.end_mode() && end.iter().zip(&end_b).all(|(x, y)| (x - y).abs() <= 1e-9);
-    (same && validate_motion(m.as_ref(), checker, &settings.final_resolution).is_ok()).then(|| Arc::<dyn Motion>::from(m))
+    (same && check(m.as_ref(), checker, &settings.final_resolution, stop).is_ok()).then(|| Arc::<dyn Motion>::from(m))
 }
 
 /// Beyond the paper (§3.2 names it as the extension): the first reach motion starts at phase
 /// `from` of the last mobility motion, when the composite is shorter and valid. Returns
 /// whether the two were joined (the last mobility motion is then part of a composite, tied to
-/// no tree state).
+/// no tree state). Not tried, or given up, when the stop condition says stop.
 pub(super) fn join_concurrent(
     checker: &mut Checker,
     settings: &PlannerSettings,
+    stop: &StopCondition,
     from: f64,
     chain: &mut Vec<Arc<dyn Motion>>,
     reach: &mut Vec<Arc<dyn Motion>>,
 ) -> bool {
     let (Some(last), Some(first_reach)) = (chain.last(), reach.first()) else { return false };
     let joined = ConcurrentMotion::new(last.clone(), first_reach.clone(), from)
-        .filter(|c| c.saving() > 0.0 && validate_motion(c, checker, &settings.resolution).is_ok());
+        .filter(|c| c.saving() > 0.0 && !stop.interrupted() && check(c, checker, &settings.resolution, stop).is_ok());
     match joined {
         Some(c) => {
             chain.pop();

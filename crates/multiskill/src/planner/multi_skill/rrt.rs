@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::math::DVec3;
 use crate::planner::{LandmarkSampler, PlanStats, PlannerSettings, StopCondition};
-use crate::skills::{validate_motion, Context, Goal, Motion, Param, Skill, State};
+use crate::skills::{validate_motion_until, Context, Goal, Motion, MotionFailure, Param, Skill, State};
 use crate::validity::{Checker, Mode};
 
 struct RNode {
@@ -150,13 +150,14 @@ impl ManipulationTrees {
         q: &[f64],
         target: &Param,
         full: bool,
+        stop: &StopCondition,
     ) -> Option<(Arc<dyn Motion>, Vec<f64>)> {
         stats.motions_tried += 1;
         let m = skill.instantiate(ctx, &self.state(q), target).ok()?;
         let mut end = vec![0.0; q.len()];
         m.eval(1.0, &mut end).ok()?;
         if full {
-            validate_motion(m.as_ref(), checker, &settings.reach_resolution).ok()?;
+            validate_motion_until(m.as_ref(), checker, &settings.reach_resolution, &[], &|| stop.interrupted()).ok()?;
             stats.motions_valid += 1;
         } else {
             checker.check_in_mode_opt(&end, m.check_mode(1.0)).ok()?;
@@ -189,7 +190,7 @@ impl ManipulationTrees {
             self.iterations += 1;
             self.last_iterations += 1;
             let g = self.goal[0].landmark.clone();
-            if let Some((m, _)) = self.motion(ctx, skill, env.checker, settings, env.stats, &self.start[0].q.clone(), &g, true) {
+            if let Some((m, _)) = self.motion(ctx, skill, env.checker, settings, env.stats, &self.start[0].q.clone(), &g, true, env.stop) {
                 return Some(vec![m]);
             }
         }
@@ -212,7 +213,7 @@ impl ManipulationTrees {
             let near = Self::nearest(skill, tree, &landmark);
             let target = skill.steer(&tree[near].landmark, &landmark, settings.rrt_step);
             let q_near = tree[near].q.clone();
-            let Some((m, q_new)) = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false) else { continue };
+            let Some((m, q_new)) = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false, env.stop) else { continue };
             self.lazy.nodes_added += 1;
             let node = RNode::new(target, q_new, Some(near), grow_start.then_some(m));
             let new_idx;
@@ -232,7 +233,7 @@ impl ManipulationTrees {
             if skill.param_distance(&self.start[s_idx].landmark, &self.goal[g_idx].landmark) > 2.0 * settings.rrt_step {
                 continue;
             }
-            if let Some(path) = self.connect(ctx, skill, env.checker, settings, env.stats, s_idx, g_idx) {
+            if let Some(path) = self.connect(ctx, skill, env.checker, settings, env.stats, s_idx, g_idx, env.stop) {
                 return Some(path);
             }
         }
@@ -252,6 +253,7 @@ impl ManipulationTrees {
         stats: &mut PlanStats,
         s: usize,
         g: usize,
+        stop: &StopCondition,
     ) -> Option<Vec<Arc<dyn Motion>>> {
         self.lazy.connections += 1;
         let mut chain = Vec::new();
@@ -269,7 +271,10 @@ impl ManipulationTrees {
             let m = self.start[i].motion.clone().expect("a start-tree edge has its motion");
             if !self.start[i].edge_valid {
                 self.lazy.edges_validated += 1;
-                if validate_motion(m.as_ref(), checker, &settings.reach_resolution).is_err() {
+                if let Err(f) = validate_motion_until(m.as_ref(), checker, &settings.reach_resolution, &[], &|| stop.interrupted()) {
+                    if matches!(f, MotionFailure::Interrupted { .. }) {
+                        return None; // out of time: the edge is neither valid nor cut
+                    }
                     self.lazy.edges_invalid += 1;
                     cut_off(&mut self.start, i);
                     return None;
@@ -287,7 +292,10 @@ impl ManipulationTrees {
         while let Some(i) = n {
             let target = self.goal[i].landmark.clone();
             self.lazy.forward_motions += 1;
-            let Some((m, end)) = self.motion(ctx, skill, checker, settings, stats, &q, &target, true) else {
+            let Some((m, end)) = self.motion(ctx, skill, checker, settings, stats, &q, &target, true, stop) else {
+                if stop.interrupted() {
+                    return None; // the check may have been cut short: cut nothing off
+                }
                 if let Some(c) = prev {
                     self.lazy.edges_invalid += 1;
                     cut_off(&mut self.goal, c);
