@@ -228,7 +228,9 @@ def _setting_value(key: str, text: str) -> Any:
 
 def _run_plan(args: argparse.Namespace) -> int:
     from .planning import plan as run_plan
+    from .trajectory import _check_fps
 
+    _check_fps(args.fps, 0.0)  # before the search, not after it (issue #19)
     scene = Scene.load(args.scene)
     if args.limbs is not None and args.model is None:
         raise _UsageError("--limbs needs --model URDF")

@@ -18,6 +18,7 @@ skill sequence, the trajectory (60 fps by default) and the statistics. See
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Union
@@ -28,7 +29,7 @@ from . import _native
 from ._humanoid import Humanoid
 from ._scene import Scene, Task
 from .errors import FileError, InvalidArgumentError, ParseError
-from .trajectory import Trajectory
+from .trajectory import Trajectory, _check_fps
 
 __all__ = ["plan", "Plan", "PLAN_FORMAT", "settings_schema", "settings_markdown"]
 
@@ -37,6 +38,17 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 
 _TASK_KEYS = ("hand", "target", "tolerance", "orientation", "orientation_rpy_deg", "angular_tolerance_deg")
+
+
+def _float_array(v: Any, field: str) -> np.ndarray:
+    """``v`` as a float array (real numbers only), or an error naming ``field``."""
+    try:
+        a = np.asarray(v)
+        if a.dtype.kind not in "iuf":
+            raise TypeError(a.dtype)
+        return a.astype(float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f"{field}: expected numbers, got {v!r}") from None
 
 
 def _task_args(task: Any) -> Dict[str, Any]:
@@ -58,12 +70,22 @@ def _task_args(task: Any) -> Dict[str, Any]:
             if k in task and task[k] is not None:
                 out[k] = task[k]
         if "target" in out:
-            t = np.asarray(out["target"], dtype=float)
+            t = _float_array(out["target"], "task.target")
             if t.shape != (3,):
                 raise InvalidArgumentError(f"task.target: expected 3 numbers, got shape {t.shape}")
             out["target"] = t.tolist()
+        for k in ("tolerance", "angular_tolerance_deg"):
+            if k in out and not (isinstance(out[k], (int, float, np.integer, np.floating)) and not isinstance(out[k], bool)):
+                raise InvalidArgumentError(f"task.{k}: expected a number, got {out[k]!r}")
+        if "hand" in out and not isinstance(out["hand"], str):
+            raise InvalidArgumentError(f"task.hand: expected \"left\", \"right\" or \"either\", got {out['hand']!r}")
+        if "orientation_rpy_deg" in out:
+            r = _float_array(out["orientation_rpy_deg"], "task.orientation_rpy_deg")
+            if r.shape != (3,):
+                raise InvalidArgumentError(f"task.orientation_rpy_deg: expected 3 numbers, got shape {r.shape}")
+            out["orientation_rpy_deg"] = r.tolist()
         if "orientation" in out:
-            r = np.asarray(out["orientation"], dtype=float)
+            r = _float_array(out["orientation"], "task.orientation")
             if r.shape != (3, 3):
                 raise InvalidArgumentError(f"task.orientation: expected a (3, 3) rotation matrix, got shape {r.shape}")
             out["orientation"] = r.tolist()
@@ -230,8 +252,7 @@ class Plan:
         (the status and ``stats`` say what happened)."""
         if not self.solved:
             raise InvalidArgumentError(f"trajectory: the plan is not solved (status {self.status!r}): it has no trajectory")
-        if not (fps > 0):
-            raise InvalidArgumentError(f"fps: must be > 0, got {fps}")
+        _check_fps(fps, self.duration if self.solved else 0.0)
         skills = self.skills  # the same dicts as Plan.skills
         if self._result is not None:
             times, Q = self._result.trajectory(fps)
@@ -281,11 +302,18 @@ class Plan:
     @classmethod
     def load(cls, path: PathLike) -> "Plan":
         """Reads a plan file; every field is checked and a bad one named."""
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidArgumentError(f"path: expected a path, got {type(path).__name__}")
         p = Path(path)
         try:
-            text = p.read_text()
+            raw = p.read_bytes()
         except OSError as e:
             raise FileError(f"{p}: cannot read: {e}") from e
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            line = raw[: e.start].count(b"\n") + 1
+            raise _parse_error(p, f"line {line}", f"not UTF-8 (byte {e.start}: {raw[e.start:e.start + 1]!r})") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
@@ -333,9 +361,30 @@ def _check_plan(path: Path, d: Any) -> None:
             raise _parse_error(path, k, "missing")
         if not isinstance(d[k], t):
             raise _parse_error(path, k, f"expected {t if isinstance(t, type) else 'a number'}")
+    if d["status"] not in _native.STATUS_CODES:
+        raise _parse_error(path, "status", f"is {d['status']!r}, expected one of {', '.join(_native.STATUS_CODES)}")
     for k in ("source", "nq", "joint_names"):
         if k not in d["model"]:
             raise _parse_error(path, f"model.{k}", "missing")
+    m = d["model"]
+    if not isinstance(m["source"], str):
+        raise _parse_error(path, "model.source", f"expected a string, got {_json_type(m['source'])}")
+    if not m["source"].startswith(("builtin:", "robot:")):
+        for k in ("urdf", "limbs"):
+            if not isinstance(m.get(k), str):
+                raise _parse_error(path, f"model.{k}", "expected the file's path (a string) for a model loaded from files")
+    nq = m["nq"]
+    if not _is_int(nq) or nq < 7:
+        raise _parse_error(path, "model.nq", f"expected a whole number >= 7, got {nq!r}")
+    names = m["joint_names"]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise _parse_error(path, "model.joint_names", "expected a list of strings")
+    if len(names) != nq - 7:
+        raise _parse_error(path, "model.joint_names", f"has {len(names)} names, but nq = {nq} means {nq - 7} joints")
+    if not _numbers(d["start"], nq):
+        raise _parse_error(path, "start", f"expected {nq} finite numbers")
+    if not (_is_number(d["duration"]) and 0 <= d["duration"] < math.inf):
+        raise _parse_error(path, "duration", f"expected a finite number >= 0, got {d['duration']!r}")
     for i, s in enumerate(d["skills"]):
         for k in ("skill", "param", "start_time", "duration", "mode_before", "mode_after"):
             if not isinstance(s, dict) or k not in s:
@@ -349,9 +398,34 @@ def _check_plan(path: Path, d: Any) -> None:
     if tr is not None:
         if not isinstance(tr, dict) or not {"fps", "times", "q"} <= set(tr):
             raise _parse_error(path, "trajectory", "needs fps, times and q")
-        nq = d["model"]["nq"]
-        if len(tr["times"]) != len(tr["q"]) or any(len(row) != nq for row in tr["q"]):
-            raise _parse_error(path, "trajectory.q", f"expected one row of {nq} values per time")
+        fps = tr["fps"]
+        if not (_is_number(fps) and 0 < fps <= _native.MAX_FPS):
+            raise _parse_error(path, "trajectory.fps", f"expected a number in (0, {_native.MAX_FPS:g}], got {fps!r}")
+        times = tr["times"]
+        if not isinstance(times, list) or len(times) < 2 or not _numbers(times, len(times)):
+            raise _parse_error(path, "trajectory.times", "expected a list of at least two finite numbers")
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise _parse_error(path, "trajectory.times", "must increase")
+        rows = tr["q"]
+        if not isinstance(rows, list) or len(rows) != len(times) or not all(_numbers(row, nq) for row in rows):
+            raise _parse_error(path, "trajectory.q", f"expected one row of {nq} finite numbers per time ({len(times)} rows)")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _numbers(v: Any, n: int) -> bool:
+    """``v`` a list of ``n`` finite numbers."""
+    return isinstance(v, list) and len(v) == n and all(_is_number(x) for x in v)
+
+
+def _json_type(v: Any) -> str:
+    return "null" if v is None else type(v).__name__
 
 
 def _load_model(m: Dict[str, Any]) -> Humanoid:

@@ -58,6 +58,23 @@ _MODE_LETTERS = frozenset("sfm")
 _LEGACY_SKILL_KEYS = {"name": "skill", "start": "start_time"}
 
 
+def _check_fps(fps: Any, duration: float) -> None:
+    """``fps`` a rate in (0, MAX_FPS] giving at most MAX_TRAJECTORY_SAMPLES samples over
+    ``duration`` (the core's ranges; fps = 1e12 once asked for 32 TB)."""
+    from ._native import MAX_FPS, MAX_TRAJECTORY_SAMPLES
+
+    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.integer, np.floating)):
+        raise InvalidArgumentError(f"fps: expected a number, got {type(fps).__name__}")
+    fps = float(fps)
+    if not (0 < fps <= MAX_FPS):
+        raise InvalidArgumentError(f"fps: must be a number in (0, {MAX_FPS:g}], got {fps!r}")
+    samples = math.ceil(duration * fps) + 1
+    if samples > MAX_TRAJECTORY_SAMPLES:
+        raise InvalidArgumentError(
+            f"fps: {fps:g} frames per second over {duration:.3f} s are {samples} samples, more than {MAX_TRAJECTORY_SAMPLES:.0f}"
+        )
+
+
 def _check_skills(skills: Optional[Sequence[Mapping[str, Any]]]) -> tuple:
     if skills is None:
         return ()
@@ -313,9 +330,8 @@ class Trajectory:
         """The trajectory resampled at ``fps`` frames per second: times ``start_time + k / fps``
         for ``k = 0 .. ceil(duration * fps)`` (the last frame may lie up to one frame past
         ``end_time``, holding the final configuration). Skills are kept."""
+        _check_fps(fps, self.duration)
         fps = float(fps)
-        if not (math.isfinite(fps) and fps > 0):
-            raise InvalidArgumentError(f"fps: must be a positive number, got {fps!r}")
         n = int(math.ceil(self.duration * fps - 1e-9)) + 1
         times = self.start_time + np.arange(n) / fps
         return Trajectory(self._h, times, self.at(times), self._skills)

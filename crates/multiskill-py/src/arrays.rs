@@ -5,7 +5,7 @@
 //! lets batch work run with the GIL released without aliasing memory Python could mutate.
 
 use numpy::ndarray::IxDyn;
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArrayDescrMethods, PyArrayLike, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use multiskill::math::{pose_to_rows, Pose};
@@ -25,12 +25,65 @@ pub fn shape_str(shape: &[usize]) -> String {
 /// Reads `obj` as a float array; returns (shape, row-major data).
 fn read(obj: &Bound<'_, PyAny>, arg: &str, expected: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let py = obj.py();
+    // numpy would cast them (complex dropping its imaginary part, bool to 0/1): refused.
+    if let Some(kind) = non_real_kind(obj) {
+        return Err(invalid_argument(py, format!("{arg}: expected an array of real numbers of shape {expected}, got {kind} values")));
+    }
     let arr: ArrayLikeDyn<'_> = obj.extract().map_err(|e| {
         invalid_argument(py, format!("{arg}: expected an array of floats of shape {expected}, got an object of type {} ({e})", type_name(obj)))
     })?;
     let shape = arr.shape().to_vec();
     let data: Vec<f64> = arr.as_array().iter().copied().collect();
     Ok((shape, data))
+}
+
+/// "bool" or "complex" when `obj` (an array, or a list or tuple, one level deep) holds such
+/// values; numbers are what every array argument means.
+fn non_real_kind(obj: &Bound<'_, PyAny>) -> Option<&'static str> {
+    let of_kind = |k: u8| match k {
+        b'b' => Some("bool"),
+        b'c' => Some("complex"),
+        b'O' | b'U' | b'S' => Some("non-numeric"),
+        _ => None,
+    };
+    if let Ok(a) = obj.cast::<numpy::PyUntypedArray>() {
+        return of_kind(a.dtype().kind());
+    }
+    let items: Vec<Bound<'_, PyAny>> = if let Ok(l) = obj.cast::<pyo3::types::PyList>() {
+        l.iter().collect()
+    } else if let Ok(t) = obj.cast::<pyo3::types::PyTuple>() {
+        t.iter().collect()
+    } else {
+        return None;
+    };
+    items.iter().find_map(|v| {
+        if v.is_instance_of::<pyo3::types::PyBool>() {
+            Some("bool")
+        } else if v.is_instance_of::<pyo3::types::PyComplex>() {
+            Some("complex")
+        } else {
+            None
+        }
+    })
+}
+
+/// The most samples (or values) a count argument may ask for: 10^6 (an (n, nq) array of a
+/// 50-joint model is then 0.4 GB); a count of 10^12 never returned.
+pub const MAX_COUNT: usize = 1_000_000;
+
+/// A count argument: a whole number in `[min, MAX_COUNT]` (not a bool), or an error naming
+/// `arg`.
+pub fn count(obj: &Bound<'_, PyAny>, arg: &str, min: usize) -> PyResult<usize> {
+    let py = obj.py();
+    let bad = || invalid_argument(py, format!("{arg}: expected a whole number in [{min}, {MAX_COUNT}], got {}", obj.repr().map(|r| r.to_string()).unwrap_or_default()));
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    let n: i128 = obj.extract().map_err(|_| bad())?;
+    if n < min as i128 || n > MAX_COUNT as i128 {
+        return Err(bad());
+    }
+    Ok(n as usize)
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -82,6 +135,12 @@ fn check_row(py: Python<'_>, q: &[f64], arg: &str, row: Option<usize>) -> PyResu
     let n2: f64 = q[3..7].iter().map(|v| v * v).sum();
     if n2 <= 1e-12 {
         return Err(invalid_argument(py, at("the root quaternion q[3:7] = (qx, qy, qz, qw) is zero".into())));
+    }
+    // The validity checks' tolerance (`Options::quaternion_tolerance`): mode, support and
+    // plan refuse a quaternion of norm 2, so FK, COM and Jacobians do too.
+    let tol = multiskill::validity::Options::default().quaternion_tolerance;
+    if (n2.sqrt() - 1.0).abs() > tol {
+        return Err(invalid_argument(py, at(format!("the root quaternion q[3:7] has norm {:.9}, not 1", n2.sqrt()))));
     }
     Ok(())
 }

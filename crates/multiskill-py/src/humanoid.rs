@@ -205,7 +205,15 @@ impl PyHumanoid {
     /// ``Q`` (n, nq): an (n, k, 4, 4) array.
     #[pyo3(signature = (Q, frames=None))]
     #[allow(non_snake_case)]
-    fn fk_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, frames: Option<Vec<String>>) -> PyResult<Bound<'py, PyAny>> {
+    fn fk_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, frames: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+        // A str is a sequence too: "right_hand" would be ten one-letter names.
+        let frames: Option<Vec<String>> = match frames.filter(|f| !f.is_none()) {
+            None => None,
+            Some(f) if f.is_instance_of::<pyo3::types::PyString>() => {
+                return Err(invalid_argument(py, "frames: expected a list of frame names (e.g. [\"right_hand\"]), got a str"))
+            }
+            Some(f) => Some(f.extract().map_err(|_| invalid_argument(py, "frames: expected a list of frame names"))?),
+        };
         let h = self.inner.clone();
         let idx: Vec<usize> = match frames {
             None => (0..h.frames.len()).collect(),

@@ -43,6 +43,8 @@ mod _native {
         m.add("DEFAULT_TOLERANCE", multiskill::scene::DEFAULT_TOLERANCE)?;
         m.add("DEFAULT_ANGULAR_TOLERANCE_DEG", multiskill::scene::DEFAULT_ANGULAR_TOLERANCE.to_degrees())?;
         m.add("STATUS_CODES", multiskill::planner::Status::CODES.to_vec())?;
+        m.add("MAX_FPS", multiskill::planner::MAX_FPS)?;
+        m.add("MAX_TRAJECTORY_SAMPLES", multiskill::planner::MAX_TRAJECTORY_SAMPLES)?;
         m.add("PLANNERS", crate::planner::PLANNERS.to_vec())?;
         Ok(())
     }

@@ -392,9 +392,7 @@ impl PyPlanResult {
 
     /// The trajectory at ``fps``: (times (T,), configurations (T, nq)).
     fn trajectory<'py>(&self, py: Python<'py>, fps: f64) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        if !(fps > 0.0 && fps.is_finite()) {
-            return Err(invalid_argument(py, format!("fps: must be > 0, got {fps}")));
-        }
+        self.inner.check_fps(fps).map_err(|m| invalid_argument(py, m))?;
         let (t, q) = py.detach(|| self.inner.trajectory(fps));
         let n = t.len();
         let nq = self.inner.start.len();

@@ -23,6 +23,27 @@ pub struct PyScene {
     pub inner: Arc<Scene>,
 }
 
+/// A path argument (str or os.PathLike), or an error naming `field`.
+fn path_arg(py: Python<'_>, v: &Bound<'_, PyAny>, field: &str) -> PyResult<PathBuf> {
+    v.extract::<PathBuf>().map_err(|_| invalid_argument(py, format!("{field}: expected a path (str or os.PathLike), got {}", type_name(v))))
+}
+
+/// A text argument (str, valid Unicode), or an error naming `field`.
+fn text_arg(py: Python<'_>, v: &Bound<'_, PyAny>, field: &str) -> PyResult<String> {
+    let Ok(s) = v.cast::<pyo3::types::PyString>() else {
+        return Err(invalid_argument(py, format!("{field}: expected a str, got {}", type_name(v))));
+    };
+    // A lone surrogate ("\ud800") is a str that is no Unicode text: say where it is.
+    s.extract::<String>().map_err(|_| {
+        let at = s.to_string_lossy().char_indices().find(|(_, c)| *c == '\u{fffd}').map_or(0, |(i, _)| i);
+        invalid_argument(py, format!("{field}: not valid Unicode (a lone surrogate near character {at})"))
+    })
+}
+
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
 fn path_str(p: &std::path::Path) -> String {
     p.display().to_string()
 }
@@ -33,7 +54,9 @@ impl PyScene {
     /// it in messages and anchoring relative file references), or empty (no arguments).
     #[new]
     #[pyo3(signature = (*, path=None, text=None))]
-    fn py_new(py: Python<'_>, path: Option<PathBuf>, text: Option<String>) -> PyResult<Self> {
+    fn py_new(py: Python<'_>, path: Option<&Bound<'_, PyAny>>, text: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let path = path.filter(|p| !p.is_none()).map(|p| path_arg(py, p, "path")).transpose()?;
+        let text = text.filter(|t| !t.is_none()).map(|t| text_arg(py, t, "text")).transpose()?;
         guard(py, || {
             let scene = match (path, text) {
                 (None, None) => Scene::empty(),
@@ -49,7 +72,8 @@ impl PyScene {
 
     /// Reads a scene file (TOML, format in docs/scene-format.md).
     #[classmethod]
-    fn load<'py>(cls: &Bound<'py, PyType>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    fn load<'py>(cls: &Bound<'py, PyType>, path: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let path = path_arg(cls.py(), path, "path")?;
         let kw = PyDict::new(cls.py());
         kw.set_item("path", path)?;
         cls.call((), Some(&kw))
@@ -58,7 +82,9 @@ impl PyScene {
     /// Parses scene text; ``path`` names it in messages and anchors relative file references.
     #[classmethod]
     #[pyo3(signature = (text, path=None))]
-    fn parse<'py>(cls: &Bound<'py, PyType>, text: String, path: Option<PathBuf>) -> PyResult<Bound<'py, PyAny>> {
+    fn parse<'py>(cls: &Bound<'py, PyType>, text: &Bound<'py, PyAny>, path: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+        let text = text_arg(cls.py(), text, "text")?;
+        let path = path.filter(|p| !p.is_none()).map(|p| path_arg(cls.py(), p, "path")).transpose()?;
         let kw = PyDict::new(cls.py());
         kw.set_item("text", text)?;
         kw.set_item("path", path)?;

@@ -191,7 +191,7 @@ impl PySkill {
 
     /// ``n`` parameters sampled from ``q`` towards ``goal`` (a world point, default: the
     /// scene's task target), reproducibly from ``seed``: an (n, k) array.
-    #[pyo3(signature = (h, scene, q, n=1, goal=None, seed=0, mode=None))]
+    #[pyo3(signature = (h, scene, q, n=None, goal=None, seed=None, mode=None))]
     #[allow(clippy::too_many_arguments)]
     fn sample<'py>(
         &self,
@@ -199,11 +199,18 @@ impl PySkill {
         h: &PyHumanoid,
         scene: &PyScene,
         q: &Bound<'py, PyAny>,
-        n: usize,
+        n: Option<&Bound<'py, PyAny>>,
         goal: Option<[f64; 3]>,
-        seed: u64,
+        seed: Option<&Bound<'py, PyAny>>,
         mode: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let n = n.map_or(Ok(1), |n| crate::arrays::count(n, "n", 0))?;
+        let seed: u64 = match seed {
+            None => 0,
+            Some(s) => s.extract().ok().filter(|_| !s.is_instance_of::<pyo3::types::PyBool>()).ok_or_else(|| {
+                invalid_argument(py, format!("seed: expected a whole number in [0, 2**64), got {}", s.repr().map(|r| r.to_string()).unwrap_or_default()))
+            })?,
+        };
         guard(py, || {
             let ctx = context(py, h, scene)?;
             let st = start_state(py, &ctx, q, mode)?;
@@ -401,11 +408,9 @@ impl PyMotion {
     }
 
     /// ``n`` configurations uniform in s (s = 0 and s = 1 included): an (n, nq) array.
-    fn sample<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyAny>> {
+    fn sample<'py>(&self, py: Python<'py>, n: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = crate::arrays::count(n, "n", 2)?; // at least the two ends
         guard(py, || {
-            if n < 2 {
-                return Err(invalid_argument(py, "n: at least 2 samples (the two ends)"));
-            }
             let m = self.motion(py)?.clone();
             let nq = self.nq;
             let h = &self.ctx.humanoid;

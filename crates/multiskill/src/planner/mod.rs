@@ -253,6 +253,24 @@ impl PlannedSkill {
     }
 }
 
+/// The highest trajectory rate, frames per second: ten times a 1 kHz control loop.
+pub const MAX_FPS: f64 = 1e4;
+/// The most samples a trajectory may have: 10^6 samples of a 50-joint model are 0.4 GB.
+pub const MAX_TRAJECTORY_SAMPLES: f64 = 1e6;
+
+/// `fps` for a trajectory of `duration` seconds: in (0, MAX_FPS] and at most
+/// MAX_TRAJECTORY_SAMPLES samples; else why not (a sentence naming fps).
+pub fn check_fps(duration: f64, fps: f64) -> std::result::Result<(), String> {
+    if !(fps > 0.0 && fps <= MAX_FPS) {
+        return Err(format!("fps: must be a number in (0, {MAX_FPS}], got {fps}"));
+    }
+    let samples = (duration * fps).ceil() + 1.0;
+    if !(samples <= MAX_TRAJECTORY_SAMPLES) {
+        return Err(format!("fps: {fps} frames per second over {duration:.3} s are {samples:.0} samples, more than {MAX_TRAJECTORY_SAMPLES:.0}"));
+    }
+    Ok(())
+}
+
 /// The skill sequence of a list of motions, each starting when the one before ends.
 pub fn in_sequence(motions: impl IntoIterator<Item = Arc<dyn Motion>>) -> Vec<PlannedSkill> {
     let mut t = 0.0;
@@ -323,6 +341,13 @@ impl PlanResult {
     }
 
     /// The trajectory sampled at `fps` (both ends included): times and configurations.
+    /// Whether [`PlanResult::trajectory`] may sample at `fps`: a finite rate in
+    /// (0, [`MAX_FPS`]] giving at most [`MAX_TRAJECTORY_SAMPLES`] samples; else the sentence
+    /// saying why (fps = 1e12 asked for a 32 TB allocation and aborted the process).
+    pub fn check_fps(&self, fps: f64) -> std::result::Result<(), String> {
+        check_fps(self.duration(), fps)
+    }
+
     pub fn trajectory(&self, fps: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
         let total = self.duration();
         let n = ((total * fps).ceil() as usize).max(1);
