@@ -172,11 +172,13 @@ def test_fk_accepts_lists_and_integer_arrays(human):
     assert is_pose(human.fk(qi)["right_hand"])
 
 
-def test_fk_normalises_the_root_quaternion(human):
+def test_fk_refuses_a_non_unit_root_quaternion_as_the_checks_do(human):
+    # It normalised one quietly, where mode, support_polygon and plan refuse it (issue #19).
     q = human.standing()
     q2 = q.copy()
     q2[3:7] *= 3.0
-    assert np.allclose(human.fk(q2)["left_hand"], human.fk(q)["left_hand"], atol=1e-12)
+    with pytest.raises(ms.InvalidArgumentError, match="norm"):
+        human.fk(q2)
 
 
 def test_root_motion_moves_every_frame(human):

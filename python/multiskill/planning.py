@@ -147,6 +147,8 @@ def plan(
         if k in merged and merged[k] != v:
             raise InvalidArgumentError(f"{k}: given twice, as {merged[k]!r} in settings and {v!r} as a keyword")
         merged[k] = v
+    if seed is None:  # not "a random seed": the same seed gives the same plan
+        raise InvalidArgumentError("seed: expected a whole number >= 0, got None")
     for k in ("seed", "time_limit"):
         if k in merged:
             raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")

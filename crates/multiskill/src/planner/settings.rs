@@ -10,7 +10,8 @@ use super::PlannerSettings;
 pub enum SettingKind {
     /// A whole number ≥ 0.
     Count,
-    /// Any finite real.
+    /// A finite real ≥ 0 (the cost weights: a negative one makes the search prefer states
+    /// farther from the goal, or costlier, issue #19).
     Real,
     /// A finite real > 0.
     Positive,
@@ -94,8 +95,8 @@ impl SettingDecl {
                 _ => Err(format!("{name}: expected a phase in [0, 1) or none, got {v}")),
             },
             (SettingKind::Real, _) => match real {
-                Some(x) if x.is_finite() => Ok(SettingValue::Real(x)),
-                _ => Err(format!("{name}: expected a finite number{unit}, got {v}")),
+                Some(x) if x.is_finite() && x >= 0.0 => Ok(SettingValue::Real(x)),
+                _ => Err(format!("{name}: expected a finite number >= 0{unit}, got {v}")),
             },
             (SettingKind::Positive, _) => match real {
                 Some(x) if x > 0.0 && x.is_finite() => Ok(SettingValue::Real(x)),
