@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::certify::NotCertified;
-use super::post::{join_concurrent, merge_repeats, shortcut_manipulation, Reach};
+use super::post::{join_concurrent, merge_repeats, shortcut_manipulation, ManipulationPart};
 use super::rrt::{GrowEnv, ManipulationTrees};
 use super::{Expansion, Search};
 use crate::planner::in_sequence;
@@ -97,7 +97,7 @@ impl Search<'_> {
             fine.extend(chain_nodes.iter().zip(&chain).filter(|(n, _)| n.is_none()).map(|(_, m)| Arc::as_ptr(m) as *const ()));
         }
         let stop = self.stop.clone();
-        let Some(Reach { motions: mut reach, checked_fine }) = shortcut_manipulation(ctx, skill, self.manipulation_checker(), settings, &stop, path) else {
+        let Some(ManipulationPart { motions: mut reach, checked_fine }) = shortcut_manipulation(ctx, skill, self.manipulation_checker(), settings, &stop, path) else {
             self.stats.time_post += tp.elapsed();
             return Expansion::Requeue;
         };

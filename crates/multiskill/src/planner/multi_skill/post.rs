@@ -16,7 +16,7 @@ fn check(m: &dyn Motion, checker: &mut Checker, res: &Resolution, stop: &StopCon
 
 /// The reach part the post-pass hands on: its motions, and whether each was checked at the
 /// final resolution (else the certification checks them).
-pub(super) struct Reach {
+pub(super) struct ManipulationPart {
     pub motions: Vec<Arc<dyn Motion>>,
     pub checked_fine: bool,
 }
@@ -43,8 +43,8 @@ pub(super) fn shortcut_manipulation(
     settings: &PlannerSettings,
     stop: &StopCondition,
     path: Vec<Arc<dyn Motion>>,
-) -> Option<Reach> {
-    let unshortened = |path: Vec<Arc<dyn Motion>>| Some(Reach { motions: path, checked_fine: false });
+) -> Option<ManipulationPart> {
+    let unshortened = |path: Vec<Arc<dyn Motion>>| Some(ManipulationPart { motions: path, checked_fine: false });
     // Ok(true): valid at the final resolution; Ok(false): not; Err: out of time.
     let fine = |m: &dyn Motion, checker: &mut Checker| match check(m, checker, &settings.final_resolution, stop) {
         Ok(()) => Ok(true),
@@ -59,7 +59,7 @@ pub(super) fn shortcut_manipulation(
                 Err(()) => return unshortened(path),
             }
         }
-        return Some(Reach { motions: path, checked_fine: true });
+        return Some(ManipulationPart { motions: path, checked_fine: true });
     }
     let mode = path[0].start_mode();
     let mut out: Vec<Arc<dyn Motion>> = Vec::new();
@@ -121,7 +121,7 @@ pub(super) fn shortcut_manipulation(
             i += 1;
         }
     }
-    Some(Reach { motions: out, checked_fine: true })
+    Some(ManipulationPart { motions: out, checked_fine: true })
 }
 
 /// Two consecutive motions of one mobility skill become one when the skill can give the
