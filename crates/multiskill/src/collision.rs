@@ -95,6 +95,11 @@ pub struct Workspace {
     pub segments: Vec<[DVec3; 2]>,
     /// World centres of the shapes' bounding spheres (radii are `LinkShape::bound_radius`).
     pub bound_centers: Vec<DVec3>,
+    /// Per shape pair `(i, j)`, `i < j` (at `i · n + j`): a world direction that separated
+    /// the two convex shapes when last tested (from `i` towards `j`), or zero. Checks along
+    /// a motion see nearly the same poses, so one that still separates them answers the
+    /// pair with two support points instead of a GJK run (see [`shapes_intersect_cached`]).
+    pub separating: Vec<DVec3>,
 }
 
 impl Workspace {
@@ -106,6 +111,7 @@ impl Workspace {
             shape_poses: vec![Pose::IDENTITY; n],
             segments: vec![[DVec3::ZERO; 2]; n],
             bound_centers: vec![DVec3::ZERO; n],
+            separating: vec![DVec3::ZERO; n * n],
         }
     }
 
@@ -174,6 +180,75 @@ pub fn shapes_intersect(h: &Humanoid, ws: &Workspace, i: usize, j: usize) -> boo
                 .unwrap_or(false)
         }
     }
+}
+
+/// Gap a cached axis must show before it answers "apart" (m): far above round-off, far below
+/// any gap GJK could call touching, so the answer is the one GJK would give.
+const AXIS_GAP: f64 = 1e-6;
+
+/// How far apart convex shapes `i` and `j` are along world direction `d` (unit, from `i`
+/// towards `j`): the gap between `i`'s support in `d` and `j`'s in `−d` (negative: their
+/// projections overlap, the axis separates nothing).
+#[inline]
+fn gap_along(h: &Humanoid, ws: &Workspace, i: usize, j: usize, d: DVec3) -> f64 {
+    let (si, sj) = (&h.shapes[i], &h.shapes[j]);
+    let (Some(mi), Some(mj)) = (si.shape.as_support_map(), sj.shape.as_support_map()) else { return f64::NEG_INFINITY };
+    let (pi, pj) = (&ws.shape_poses[i], &ws.shape_poses[j]);
+    let a = pi.transform_point(mi.local_support_point(pi.rotation.inverse() * d));
+    let b = pj.transform_point(mj.local_support_point(pj.rotation.inverse() * -d));
+    d.dot(b) - d.dot(a)
+}
+
+/// [`shapes_intersect`], answering convex pairs from the separating direction the last test
+/// of the pair found (`ws.separating`) when it still separates them by more than
+/// [`AXIS_GAP`]: a sufficient test, so the answer is always GJK's. Otherwise GJK runs as in
+/// `shapes_intersect` (same start, same answer) and its separating direction is kept.
+///
+/// Why: Romeo's forearm and hand hulls (497 and 300 vertices) lie within a millimetre of each
+/// other through most wrist postures; their GJK test took about half of every self-collision
+/// check (16 µs), while consecutive checks of a motion move them by far less than the
+/// direction's slack.
+#[inline]
+pub fn shapes_intersect_cached(h: &Humanoid, ws: &mut Workspace, i: usize, j: usize) -> bool {
+    let (si, sj) = (&h.shapes[i], &h.shapes[j]);
+    // Only hulls pay for GJK's vertex scans; other pairs keep parry's own tests.
+    if si.shape.as_convex_polyhedron().is_none() && sj.shape.as_convex_polyhedron().is_none() {
+        return shapes_intersect(h, ws, i, j);
+    }
+    let rr = si.bound_radius + sj.bound_radius;
+    if ws.bound_centers[i].distance_squared(ws.bound_centers[j]) > rr * rr {
+        return false;
+    }
+    if !boxes_overlap(&ws.shape_poses[i], si.box_center, si.box_half, &ws.shape_poses[j], sj.box_center, sj.box_half) {
+        return false;
+    }
+    let n = h.shapes.len();
+    let (a, b) = (i.min(j), i.max(j));
+    let slot = a * n + b;
+    let d = ws.separating[slot];
+    if d != DVec3::ZERO && gap_along(h, ws, a, b, d) > AXIS_GAP {
+        return false;
+    }
+    let (Some(ma), Some(mb)) = (h.shapes[a].shape.as_support_map(), h.shapes[b].shape.as_support_map()) else {
+        return shapes_intersect(h, ws, i, j);
+    };
+    let (pa, pb) = (ws.shape_poses[a], ws.shape_poses[b]);
+    let pos12 = pa.inv_mul(&pb);
+    let (hit, dir_local) = query::details::intersection_test_support_map_support_map_with_params(&pos12, ma, mb, &mut query::gjk::VoronoiSimplex::new(), None);
+    ws.separating[slot] = DVec3::ZERO;
+    if !hit {
+        // GJK's direction, in `a`'s frame; its sign is its own convention: keep the one that
+        // separates (from `a` towards `b`), if either does.
+        let d = (pa.rotation * dir_local).normalize_or_zero();
+        if d != DVec3::ZERO {
+            if gap_along(h, ws, a, b, d) > AXIS_GAP {
+                ws.separating[slot] = d;
+            } else if gap_along(h, ws, a, b, -d) > AXIS_GAP {
+                ws.separating[slot] = -d;
+            }
+        }
+    }
+    hit
 }
 
 /// Whether two oriented boxes (a pose, the centre and half extents in its frame) overlap:

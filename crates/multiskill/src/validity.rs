@@ -717,7 +717,8 @@ impl<'a> Checker<'a> {
 
         if o.self_collision {
             let pairs = moving.map_or(&h.self_collision_pairs[..], |m| &m.pairs[..]);
-            if let Some((i, j)) = pairs.iter().copied().find(|&(i, j)| crate::collision::shapes_intersect(h, &self.ws, i, j)) {
+            let ws = &mut self.ws;
+            if let Some((i, j)) = pairs.iter().copied().find(|&(i, j)| crate::collision::shapes_intersect_cached(h, ws, i, j)) {
                 return Err(Reason::SelfCollision { link_a: self.link_name(i), link_b: self.link_name(j) });
             }
         }
