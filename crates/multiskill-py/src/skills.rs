@@ -261,8 +261,9 @@ impl PySkill {
             return Err(invalid_argument(py, "param: values must be finite"));
         }
         if self.inner.kind() == SkillKind::Manipulation {
-            return match shape {
-                [3] => Ok(Reach::position_param(DVec3::new(flat[0], flat[1], flat[2]), Some(psi).filter(|p| !p.is_nan()))),
+            let psi = Some(psi).filter(|p| !p.is_nan());
+            let (target, orientation) = match shape {
+                [3] => (DVec3::new(flat[0], flat[1], flat[2]), None),
                 [4, 4] => {
                     let m = [
                         [flat[0], flat[1], flat[2], flat[3]],
@@ -271,10 +272,11 @@ impl PySkill {
                         [flat[12], flat[13], flat[14], flat[15]],
                     ];
                     let pose = pose_from_rows(&m).ok_or_else(|| invalid_argument(py, "param: not a rigid transform"))?;
-                    Ok(Reach::pose_param(&pose, Some(psi).filter(|p| !p.is_nan())))
+                    (pose.translation, Some(pose.rotation))
                 }
-                _ => Err(invalid_argument(py, "param: a reach takes a (3,) position or a (4, 4) pose")),
+                _ => return Err(invalid_argument(py, format!("param: {} takes a (3,) position or a (4, 4) pose", self.inner.name()))),
             };
+            return self.inner.target_param(target, orientation, psi).map_err(|f| invalid_argument(py, format!("param: {f}")));
         }
         let k = self.inner.param_space().params.len();
         if shape != [k] {

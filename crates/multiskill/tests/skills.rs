@@ -387,3 +387,45 @@ fn lowering_the_root_opens_the_legs_when_the_feet_turn_out() {
         }
     }
 }
+
+#[test]
+fn target_param_makes_the_parameter_that_reaches_a_target() {
+    // Callers holding a target (the bindings, a task memory) get parameters from the skill,
+    // never from its layout: the reach's parameter from a position or a pose reaches it.
+    let ctx = ctx("human");
+    let h = &*ctx.humanoid;
+    let st = state(&ctx, h.standing.clone());
+    let reach = Reach::new(LimbName::RightArm, ReachSettings::default());
+    let target = frame_pos(h, &st.q, "right_hand") + DVec3::new(0.25, -0.05, 0.3);
+    let palm = h.frame("right_hand").unwrap();
+    let mut q = vec![0.0; h.nq()];
+    let p = reach.target_param(target, None, None).unwrap();
+    reach.instantiate(&ctx, &st, &p).unwrap().eval(1.0, &mut q).unwrap();
+    assert!((h.frame_pose_of(&q, palm).translation - target).length() < 1e-6);
+    // A pose: the hand's standing orientation at the target.
+    let rot = h.frame_pose_of(&st.q, palm).rotation;
+    let p = reach.target_param(target, Some(rot), Some(0.3)).unwrap();
+    assert_eq!(p.len(), 7);
+    if let Ok(m) = reach.instantiate(&ctx, &st, &p) {
+        m.eval(1.0, &mut q).unwrap();
+        let end = h.frame_pose_of(&q, palm);
+        assert!((end.translation - target).length() < 1e-6 && end.rotation.angle_between(rot) < 1e-6);
+    }
+    assert!(matches!(reach.target_param(DVec3::new(f64::NAN, 0.0, 1.0), None, None), Err(SkillFailure::BadParam(_))));
+    // Skills without an effector target say so, by name.
+    for skill in [&Balance::new(BalanceSettings::default()) as &dyn Skill, &Step::new(None, StepSettings::default())] {
+        match skill.target_param(target, None, None) {
+            Err(SkillFailure::BadParam(m)) => assert!(m.contains(skill.name()), "{m}"),
+            other => panic!("{:?}", other.map(|p| p.to_vec())),
+        }
+    }
+    // The bindings convert types only: no parameter layout in their code.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../multiskill-py/src");
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for word in ["position_param", "pose_param"] {
+            assert!(!text.contains(word), "{}: builds a reach parameter from its layout ({word})", path.display());
+        }
+    }
+}

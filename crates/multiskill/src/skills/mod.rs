@@ -455,6 +455,14 @@ pub trait Skill: Send + Sync {
     fn goal_param(&self, _ctx: &Context, _state: &State, _goal: &Goal) -> Option<Param> {
         None
     }
+    /// The parameter that brings the skill's effector to a world-frame `target` (a position,
+    /// or a pose with `orientation`), with `psi` the skill's redundancy (an arm's final orbit
+    /// angle; `None`: the skill chooses). Callers that hold a target rather than a parameter
+    /// (the bindings, a task memory) build parameters here, never from the layout.
+    /// Default: the skill takes no effector target.
+    fn target_param(&self, _target: DVec3, _orientation: Option<DQuat>, _psi: Option<f64>) -> Result<Param, SkillFailure> {
+        Err(SkillFailure::BadParam(format!("{} takes no effector target (its parameters: {})", self.name(), self.param_space().names())))
+    }
     /// The landmark of a posture: the parameter of a motion that would end in `q` (an RRT
     /// root). `goal`: the root of the goal tree, whose landmark carries what the goal asks
     /// beyond the parameter's metric (a hand orientation).

@@ -146,9 +146,18 @@ impl Skill for Reach {
         if !goal.allows(self.arm) {
             return None;
         }
-        Some(match goal.orientation {
-            Some(o) => Reach::pose_param(&Pose::from_parts(goal.target, o), None),
-            None => Reach::position_param(goal.target, None),
+        self.target_param(goal.target, goal.orientation, None).ok()
+    }
+
+    /// `[x, y, z, psi]` for a palm position, `[x, y, z, rx, ry, rz, psi]` for a palm pose (NaN
+    /// psi: automatic).
+    fn target_param(&self, target: DVec3, orientation: Option<DQuat>, psi: Option<f64>) -> Result<Param, SkillFailure> {
+        if !target.is_finite() || orientation.is_some_and(|o| !o.is_finite()) || psi.is_some_and(|v| !v.is_finite()) {
+            return Err(SkillFailure::BadParam("the target, its orientation and psi must be finite".into()));
+        }
+        Ok(match orientation {
+            Some(o) => Reach::pose_param(&Pose::from_parts(target, o), psi),
+            None => Reach::position_param(target, psi),
         })
     }
 
