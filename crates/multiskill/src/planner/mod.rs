@@ -27,6 +27,7 @@ pub use settings::{setting, unknown as unknown_setting, SettingDecl, SettingKind
 pub use stop::StopCondition;
 
 use crate::math::DVec3;
+use crate::model::LimbName;
 use crate::scene::Task;
 use crate::skills::{default_set, validate_motion, Context, Goal, Motion, MotionFailure, Resolution, Skill, State};
 use crate::validity::{Checker, Constraint, Reason};
@@ -50,6 +51,12 @@ impl Problem {
     pub fn new(ctx: Context, start: State, goal: Goal) -> Problem {
         let skills = default_set(&goal);
         Problem { ctx, skills, start, goal, sampler: Arc::new(UniformSampler), constraints: Vec::new() }
+    }
+
+    /// The length the planner's sizes are relative to: the longer arm's
+    /// (`LimbChain::length`: shoulder centre to palm, straight), read from the model.
+    pub fn arm_length(&self) -> f64 {
+        [LimbName::LeftArm, LimbName::RightArm].iter().map(|&l| self.ctx.ik.chain(l).length()).fold(0.0, f64::max)
     }
 
     /// The problem of a scene task (its hand, target, orientation and tolerances).
@@ -102,10 +109,11 @@ pub struct PlannerSettings {
     /// Most draws per mobility skill and expansion, × k2: beyond k2 draws only while fewer
     /// than k2 / 2 motions were produced (the skill refused the parameters).
     pub sample_attempts: usize,
-    /// Weight of the distance to go (m per m) and of the manipulation effort (m per RRT node).
+    /// Weight of the distance to go (m per m) and of the manipulation effort (× the arm
+    /// length A per RRT node, [`Problem::arm_length`]).
     pub w_g: f64,
     pub w_e: f64,
-    /// Cost of each mobility skill instance on top of its length (m): without it a chain of
+    /// Cost of each mobility skill instance on top of its length (× A): without it a chain of
     /// tiny balance motions is as cheap as one.
     pub w_skill: f64,
     /// Seed of every random choice: the same seed gives the same plan.
@@ -114,7 +122,7 @@ pub struct PlannerSettings {
     pub time_limit: f64,
     /// Largest number of expansions (states popped from Q).
     pub max_expansions: usize,
-    /// Largest palm travel of one RRT extension, m.
+    /// Largest palm travel of one RRT extension, × A.
     pub rrt_step: f64,
     /// Probability that an RRT extension aims at the other tree's newest node.
     pub connect_bias: f64,
@@ -140,6 +148,18 @@ pub struct PlannerSettings {
     pub concurrent: Option<f64>,
 }
 
+/// The built-in human's arm length (`LimbChain::length`, m): the model the planner's sizes
+/// were first set on in metres, now × the arm length.
+pub const HUMAN_ARM: f64 = 0.6035;
+
+impl PlannerSettings {
+    /// These settings with the sizes relative to the arm length (`rrt_step`, `w_skill`,
+    /// `w_e`) in metres for arm length `arm` (m): what the search works with.
+    pub fn in_metres(&self, arm: f64) -> PlannerSettings {
+        PlannerSettings { rrt_step: self.rrt_step * arm, w_skill: self.w_skill * arm, w_e: self.w_e * arm, ..self.clone() }
+    }
+}
+
 impl Default for PlannerSettings {
     fn default() -> Self {
         PlannerSettings {
@@ -148,12 +168,16 @@ impl Default for PlannerSettings {
             sample_attempts: 4,
             refills: 8,
             w_g: 8.0,
-            w_e: 0.01,
-            w_skill: 0.2,
+            // The sizes in the search's costs and steps, × the arm length: the values they had in
+            // metres for the built-in human, so that its plans are unchanged, and at another
+            // body's size the same in proportion (a step a quarter of the arm, a skill
+            // instance a third of it).
+            w_e: 0.01 / HUMAN_ARM,
+            w_skill: 0.2 / HUMAN_ARM,
             seed: 0,
             time_limit: 10.0,
             max_expansions: 100_000,
-            rrt_step: 0.15,
+            rrt_step: 0.15 / HUMAN_ARM,
             connect_bias: 0.3,
             // The search checks motions at 3 cm / 3°, a filter: what it misses is a collision
             // shallower than the travel between two samples, and every plan it returns is
@@ -161,8 +185,7 @@ impl Default for PlannerSettings {
             // (`recheck_failures` counts them). The final resolution is the plan's accuracy
             // (the deepest collision that can go unseen, in metres), a property asked of the
             // plan in the world's units, not of the body's size; a finer one costs time in
-            // proportion. Absolute too: `rrt_step` and the costs `w_skill`, `w_e` (metres),
-            // which a body far from human size may want scaled (DESIGN: settings).
+            // proportion.
             resolution: Resolution { max_travel: 0.03, max_joint: 3f64.to_radians() },
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
             reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },

@@ -469,13 +469,14 @@ pub trait Skill: Send + Sync {
     fn landmark_of(&self, _ctx: &Context, _q: &[f64], _goal: Option<&Goal>) -> Param {
         Param::default()
     }
-    /// Distance between two landmarks, in the units of [`Skill::steer`]'s step.
-    fn param_distance(&self, a: &Param, b: &Param) -> f64 {
+    /// Distance between two landmarks, in the units of [`Skill::steer`]'s step (metres for a
+    /// reach; `ctx` gives the model's sizes a metric may be relative to).
+    fn param_distance(&self, _ctx: &Context, a: &Param, b: &Param) -> f64 {
         a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
     }
     /// The landmark at most `step` from `from` towards `to` (an RRT extension's target).
-    fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
-        let d = self.param_distance(from, to);
+    fn steer(&self, ctx: &Context, from: &Param, to: &Param, step: f64) -> Param {
+        let d = self.param_distance(ctx, from, to);
         let t = if d > step { step / d } else { 1.0 };
         Param(from.iter().zip(to.iter()).map(|(a, b)| a + t * (b - a)).collect())
     }

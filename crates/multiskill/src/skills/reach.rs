@@ -13,14 +13,6 @@ use crate::math::{DQuat, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
 use crate::validity::Mode;
 
-/// Metres per radian of orbit angle in the landmark metric: a landmark's orbit angle counts
-/// for less than its palm position (a full turn of the elbow about the shoulder–wrist axis
-/// weighs as much as 31 cm of palm travel, half a human arm's length), so that nearest
-/// neighbours are chosen mostly by where the hand is. Absolute, not × the arm's length:
-/// `Skill::param_distance` and `steer` see no model, and the metric must agree with the
-/// planner's `rrt_step` (metres) that steers with it; both would scale together.
-const PSI_WEIGHT: f64 = 0.05;
-
 /// Tunable speeds and margins of the reaching skill, relative to the arm's length A
 /// (shoulder centre to palm, straight: `LimbChain::length`, read from the model), so that a
 /// body of another size gets the same reaches at its size.
@@ -38,13 +30,20 @@ pub struct ReachSettings {
     /// Weight of hand rotation in the motion length, × A per rad: a turn of the hand counts
     /// like the travel of a point that far out on it.
     pub rotation_weight: f64,
+    /// Weight of the orbit angle in the landmark metric of the reaching search, × A per rad:
+    /// a landmark's orbit angle counts for less than its palm position (a full turn of the
+    /// elbow about the shoulder–wrist axis weighs as much as half an arm's length of palm
+    /// travel), so that nearest neighbours are chosen mostly by where the hand is. × A, as
+    /// the planner's `rrt_step` that steers with this metric is.
+    pub psi_weight: f64,
 }
 
-super::named_settings!(ReachSettings, reals: [hand_speed, min_duration, range_margin, rotation_weight], counts: []);
+super::named_settings!(ReachSettings, reals: [hand_speed, min_duration, range_margin, rotation_weight, psi_weight], counts: []);
 
 impl Default for ReachSettings {
     fn default() -> Self {
-        ReachSettings { hand_speed: 0.83, min_duration: 0.3, range_margin: 0.033, rotation_weight: 1.0 / 6.0 }
+        // psi_weight: 0.05 m per rad for the built-in human's 0.6035 m arm, where it was set.
+        ReachSettings { hand_speed: 0.83, min_duration: 0.3, range_margin: 0.033, rotation_weight: 1.0 / 6.0, psi_weight: 0.05 / 0.6035 }
     }
 }
 
@@ -175,17 +174,17 @@ impl Skill for Reach {
         }
     }
 
-    /// Palm distance plus [`PSI_WEIGHT`] × the orbit angles' difference (the rotation part of
-    /// a pose landmark is left out: landmarks are compared by where the hand is).
-    fn param_distance(&self, a: &Param, b: &Param) -> f64 {
+    /// Palm distance plus `psi_weight` × A × the orbit angles' difference (the rotation part
+    /// of a pose landmark is left out: landmarks are compared by where the hand is).
+    fn param_distance(&self, ctx: &Context, a: &Param, b: &Param) -> f64 {
         let (pa, sa) = position_and_psi(a);
         let (pb, sb) = position_and_psi(b);
-        (pa - pb).length() + PSI_WEIGHT * wrap_angle(sa - sb).abs()
+        (pa - pb).length() + self.settings.psi_weight * ctx.ik.chain(self.arm).length() * wrap_angle(sa - sb).abs()
     }
 
     /// At most `step` of palm travel from `from` towards `to`, the orbit angle in proportion:
     /// a position landmark (the wrist keeps its angles).
-    fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
+    fn steer(&self, _ctx: &Context, from: &Param, to: &Param, step: f64) -> Param {
         let (pf, sf) = position_and_psi(from);
         let (pt, st) = position_and_psi(to);
         let d = (pt - pf).length();

@@ -58,7 +58,9 @@ impl Planner for MultiSkill {
 
     fn solve(&self, problem: &Problem, stop: &StopCondition) -> PlanResult {
         let t0 = Instant::now();
-        let mut search = Search::new(problem, &self.settings, stop);
+        // The search's sizes in metres, from the model's arm (the result keeps them relative).
+        let settings = self.settings.in_metres(problem.arm_length());
+        let mut search = Search::new(problem, &settings, stop);
         let (status, (skills, rrt_edges)) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
             Err(r) => (Status::InfeasibleStart(r), Solution::default()),
             Ok(()) => search.run(),

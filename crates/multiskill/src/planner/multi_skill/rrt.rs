@@ -164,13 +164,13 @@ impl ManipulationTrees {
         Some((Arc::from(m), end))
     }
 
-    fn nearest(skill: &dyn Skill, tree: &[RNode], to: &Param) -> usize {
+    fn nearest(ctx: &Context, skill: &dyn Skill, tree: &[RNode], to: &Param) -> usize {
         let mut best = (f64::INFINITY, 0);
         for (i, n) in tree.iter().enumerate() {
             if n.dead {
                 continue;
             }
-            let d = skill.param_distance(&n.landmark, to);
+            let d = skill.param_distance(ctx, &n.landmark, to);
             if d < best.0 {
                 best = (d, i);
             }
@@ -209,8 +209,8 @@ impl ManipulationTrees {
                 env.sampler.sample(ctx, skill, &root_state, env.goal, env.rng)
             };
             let tree = if grow_start { &self.start } else { &self.goal };
-            let near = Self::nearest(skill, tree, &landmark);
-            let target = skill.steer(&tree[near].landmark, &landmark, settings.rrt_step);
+            let near = Self::nearest(ctx, skill, tree, &landmark);
+            let target = skill.steer(ctx, &tree[near].landmark, &landmark, settings.rrt_step);
             let q_near = tree[near].q.clone();
             let Some((m, q_new)) = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false) else { continue };
             self.lazy.nodes_added += 1;
@@ -225,11 +225,11 @@ impl ManipulationTrees {
             }
             // Connect: a motion from the start-tree side to the goal-tree side.
             let (s_idx, g_idx) = if grow_start {
-                (new_idx, Self::nearest(skill, &self.goal, &self.start[new_idx].landmark))
+                (new_idx, Self::nearest(ctx, skill, &self.goal, &self.start[new_idx].landmark))
             } else {
-                (Self::nearest(skill, &self.start, &self.goal[new_idx].landmark), new_idx)
+                (Self::nearest(ctx, skill, &self.start, &self.goal[new_idx].landmark), new_idx)
             };
-            if skill.param_distance(&self.start[s_idx].landmark, &self.goal[g_idx].landmark) > 2.0 * settings.rrt_step {
+            if skill.param_distance(ctx, &self.start[s_idx].landmark, &self.goal[g_idx].landmark) > 2.0 * settings.rrt_step {
                 continue;
             }
             if let Some(path) = self.connect(ctx, skill, env.checker, settings, env.stats, s_idx, g_idx) {
