@@ -123,7 +123,7 @@ impl PyTaskQuery {
                 if key.start_param.len() != self.query.key.start_param.len() {
                     return Err(invalid_argument(py, format!("candidates[{i}].start_param: {} values, this skill's have {}", key.start_param.len(), self.query.key.start_param.len())));
                 }
-                let d = distance(self.query.skill.as_ref(), &self.query.key, &key, &w);
+                let d = distance(&self.problem.ctx, self.query.skill.as_ref(), &self.query.key, &key, &w);
                 out.push((d.total, d.start, d.goal, d.obstacles));
             }
             Ok(out)

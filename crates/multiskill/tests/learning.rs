@@ -195,13 +195,13 @@ fn similarity_rises_with_a_moved_obstacle_and_ignores_a_far_one() {
     assert!(!k0.obstacles_goal.is_empty(), "complex_reach has obstacles near its target");
     let skill = p0.skills[0].as_ref();
     let w = SimilarityWeights::default();
-    assert_eq!(distance(skill, &k0, &k0, &w).total, 0.0);
+    assert_eq!(distance(&p0.ctx, skill, &k0, &k0, &w).total, 0.0);
     // Each obstacle near the target moved by 5 cm, then 10 cm: the distance rises with it.
     let near: Vec<String> = base.obstacles.iter().filter(|o| (p0.goal.target.clamp(o.aabb.mins, o.aabb.maxs) - p0.goal.target).length() <= radius).map(|o| o.name.clone()).collect();
     let shift = |d: f64| {
         let mut s = base.clone();
         s.obstacles = s.obstacles.iter().map(|o| if near.contains(&o.name) { Obstacle::new(o.name.clone(), o.geometry.clone(), Pose::from_translation(DVec3::new(0.0, d, 0.0)) * o.pose).unwrap() } else { o.clone() }).collect();
-        distance(skill, &key(&problem_in(s), radius), &k0, &w)
+        distance(&p0.ctx, skill, &key(&problem_in(s), radius), &k0, &w)
     };
     let (d5, d10) = (shift(0.05), shift(0.10));
     assert!(d5.obstacles > 0.0 && d10.obstacles > d5.obstacles, "{d5:?} {d10:?}");
@@ -210,12 +210,12 @@ fn similarity_rises_with_a_moved_obstacle_and_ignores_a_far_one() {
     let mut far = base.clone();
     let at = Pose::from_translation(p0.goal.target + DVec3::new(3.0, 0.0, 0.0));
     far.add_obstacle(Obstacle::new("far", multiskill::obstacle::Geometry::Box { size: DVec3::splat(0.2) }, at).unwrap()).unwrap();
-    assert_eq!(distance(skill, &key(&problem_in(far), radius), &k0, &w).total, 0.0);
+    assert_eq!(distance(&p0.ctx, skill, &key(&problem_in(far), radius), &k0, &w).total, 0.0);
     // A box added near the target raises it: the symmetric term sees an added obstacle.
     let mut added = base.clone();
     let at = Pose::from_translation(p0.goal.target + DVec3::new(0.0, 0.0, 0.15));
     added.add_obstacle(Obstacle::new("added", multiskill::obstacle::Geometry::Box { size: DVec3::splat(0.05) }, at).unwrap()).unwrap();
-    assert!(distance(skill, &key(&problem_in(added), radius), &k0, &w).obstacles > 0.0);
+    assert!(distance(&p0.ctx, skill, &key(&problem_in(added), radius), &k0, &w).obstacles > 0.0);
 }
 
 #[test]

@@ -134,17 +134,17 @@ impl LandmarkStream for GuidedStream {
         }
         f.draws += 1;
         let a = &f.attractors[f.current];
-        let landmark = if f.sigma == 0.0 { a.clone() } else { skill.perturb(a, f.sigma * self.step, rng) };
+        let landmark = if f.sigma == 0.0 { a.clone() } else { skill.perturb(ctx, a, f.sigma * self.step, rng) };
         Draw { landmark, guided: true }
     }
 
-    fn outcome(&mut self, skill: &dyn Skill, side: TreeSide, grown: Option<&Param>) {
+    fn outcome(&mut self, ctx: &Context, skill: &dyn Skill, side: TreeSide, grown: Option<&Param>) {
         let s = &self.settings;
         let f = &mut self.sides[index(side)];
         if !f.last_guided {
             return;
         }
-        let d = grown.map(|g| skill.param_distance(g, &f.attractors[f.current]));
+        let d = grown.map(|g| skill.param_distance(ctx, g, &f.attractors[f.current]));
         match d {
             Some(d) if d <= s.reached * self.step => f.next_attractor(),
             Some(d) if d < f.best - 1e-3 * self.step => f.best = d,

@@ -17,7 +17,7 @@
 //!   counts: far, unrelated obstacles are outside the radius and play no part.
 
 use crate::math::{DQuat, DVec3};
-use crate::skills::{Param, Skill};
+use crate::skills::{Context, Param, Skill};
 
 /// The weights h1 (postures, per metre) and h2 (obstacles, per metre), and the length a
 /// radian of hand orientation counts as.
@@ -81,9 +81,9 @@ pub fn obstacle_term(current: &[[f64; 10]], stored: &[[f64; 10]], cap: f64) -> f
     stored.iter().map(|o| nearest(o, current)).sum::<f64>() + current.iter().map(|o| nearest(o, stored)).sum::<f64>()
 }
 
-/// dist(current, stored) with `skill`'s landmark metric.
-pub fn distance(skill: &dyn Skill, current: &TaskKey, stored: &TaskKey, w: &SimilarityWeights) -> Distance {
-    let start = w.h1 * skill.param_distance(&current.start_param, &stored.start_param);
+/// dist(current, stored) with `skill`'s landmark metric (in `ctx`'s model).
+pub fn distance(ctx: &Context, skill: &dyn Skill, current: &TaskKey, stored: &TaskKey, w: &SimilarityWeights) -> Distance {
+    let start = w.h1 * skill.param_distance(ctx, &current.start_param, &stored.start_param);
     let turn = match (current.orientation, stored.orientation) {
         (Some(a), Some(b)) => crate::math::rotation_angle_between(a, b),
         (None, None) => 0.0,

@@ -45,7 +45,7 @@ pub trait LandmarkStream: Send {
     /// What came of the last landmark drawn for `side`: the landmark of the node the tree
     /// grew towards it (steered, so at most a step from its nearest node), or `None` when the
     /// extension failed. Uniform streams ignore it; guided ones move on or widen from it.
-    fn outcome(&mut self, _skill: &dyn Skill, _side: TreeSide, _grown: Option<&Param>) {}
+    fn outcome(&mut self, _ctx: &Context, _skill: &dyn Skill, _side: TreeSide, _grown: Option<&Param>) {}
 }
 
 /// The skill's own sampling, uniform over the region it can reach from the search's start (a

@@ -455,19 +455,28 @@ pub trait Skill: Send + Sync {
     fn goal_param(&self, _ctx: &Context, _state: &State, _goal: &Goal) -> Option<Param> {
         None
     }
+    /// The parameter that brings the skill's effector to a world-frame `target` (a position,
+    /// or a pose with `orientation`), with `psi` the skill's redundancy (an arm's final orbit
+    /// angle; `None`: the skill chooses). Callers that hold a target rather than a parameter
+    /// (the bindings, a task memory) build parameters here, never from the layout.
+    /// Default: the skill takes no effector target.
+    fn target_param(&self, _target: DVec3, _orientation: Option<DQuat>, _psi: Option<f64>) -> Result<Param, SkillFailure> {
+        Err(SkillFailure::BadParam(format!("{} takes no effector target (its parameters: {})", self.name(), self.param_space().names())))
+    }
     /// The landmark of a posture: the parameter of a motion that would end in `q` (an RRT
     /// root). `goal`: the root of the goal tree, whose landmark carries what the goal asks
     /// beyond the parameter's metric (a hand orientation).
     fn landmark_of(&self, _ctx: &Context, _q: &[f64], _goal: Option<&Goal>) -> Param {
         Param::default()
     }
-    /// Distance between two landmarks, in the units of [`Skill::steer`]'s step.
-    fn param_distance(&self, a: &Param, b: &Param) -> f64 {
+    /// Distance between two landmarks, in the units of [`Skill::steer`]'s step (metres for a
+    /// reach; `ctx` gives the model's sizes a metric may be relative to).
+    fn param_distance(&self, _ctx: &Context, a: &Param, b: &Param) -> f64 {
         a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
     }
     /// The landmark at most `step` from `from` towards `to` (an RRT extension's target).
-    fn steer(&self, from: &Param, to: &Param, step: f64) -> Param {
-        let d = self.param_distance(from, to);
+    fn steer(&self, ctx: &Context, from: &Param, to: &Param, step: f64) -> Param {
+        let d = self.param_distance(ctx, from, to);
         let t = if d > step { step / d } else { 1.0 };
         Param(from.iter().zip(to.iter()).map(|(a, b)| a + t * (b - a)).collect())
     }
@@ -484,7 +493,7 @@ pub trait Skill: Send + Sync {
     /// A landmark drawn from a normal distribution of scale `sigma` (in the units of
     /// [`Skill::param_distance`]) around `p`: attractor-guided sampling. The default perturbs
     /// every value alike.
-    fn perturb(&self, p: &Param, sigma: f64, rng: &mut ChaCha8Rng) -> Param {
+    fn perturb(&self, _ctx: &Context, p: &Param, sigma: f64, rng: &mut ChaCha8Rng) -> Param {
         Param(p.iter().map(|v| v + sigma * standard_normal(rng)).collect())
     }
 }
