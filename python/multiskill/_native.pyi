@@ -301,6 +301,9 @@ class PlanResult:
     def rrt_edges(self) -> _F64: ...
     @property
     def task(self) -> Dict[str, Any]: ...
+    @property
+    def record(self) -> Optional[str]:
+        """The task record (JSON) when planned with learn=True and solved, else None."""
     def recheck(self, h: Humanoid, scene: Scene, resolution_m: float = 0.005, resolution_deg: float = 0.5) -> Optional[str]: ...
 
 def _plan(
@@ -321,7 +324,43 @@ def _plan(
     constraints: Optional[Sequence[Callable[[_F64], Union[bool, str, None]]]] = None,
     skills: Optional[Sequence[Skill]] = None,
     planner: Optional[str] = None,
+    guide: Optional[str] = None,
+    learn: bool = False,
 ) -> PlanResult: ...
+
+class TaskQuery:
+    """One hand's query of a task for the task memory (multiskill.learning.query)."""
+
+    @property
+    def skill(self) -> str: ...
+    @property
+    def hand(self) -> str: ...
+    @property
+    def model_hash(self) -> str: ...
+    @property
+    def target(self) -> Tuple[float, float, float]: ...
+    @property
+    def radius(self) -> float: ...
+    def key(self) -> Dict[str, Any]: ...
+    def distances(self, candidates: Sequence[Any], h1: float = 1.0, h2: float = 1.0, rotation_length: float = 0.1) -> List[Tuple[float, float, float, float]]: ...
+    def blocked(self, record: str) -> Optional[Tuple[int, int]]: ...
+
+def _task_queries(
+    h: Humanoid,
+    scene: Scene,
+    q: Optional[_ArrayLike] = None,
+    hand: Optional[str] = None,
+    target: Optional[Tuple[float, float, float]] = None,
+    tolerance: Optional[float] = None,
+    orientation: Optional[Sequence[Sequence[float]]] = None,
+    orientation_rpy_deg: Optional[Tuple[float, float, float]] = None,
+    angular_tolerance_deg: Optional[float] = None,
+    mode: Optional[str] = None,
+    skills: Optional[Sequence[Skill]] = None,
+) -> List[TaskQuery]: ...
+def _segment_by_lines(points: _ArrayLike, tolerance: float) -> List[int]: ...
+def _check_record(record: str) -> str: ...
+def _placed_path(record: str, q: _ArrayLike) -> Tuple[_F64, _F64]: ...
 
 def planner_settings() -> List[Dict[str, Any]]:
     """The planner settings' one declaration: name, kind, unit, doc, default."""
