@@ -231,6 +231,17 @@ def _setting_value(key: str, text: str) -> Any:
         raise _UsageError(f"--set: {e}") from None
 
 
+def _settings_of(items: Sequence[str]) -> Dict[str, Any]:
+    """The ``--set KEY=VALUE`` items as planner settings."""
+    settings: Dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        settings[k.strip()] = _setting_value(k.strip(), v.strip())
+    return settings
+
+
 def _run_plan(args: argparse.Namespace) -> int:
     from .planning import plan as run_plan
     from .trajectory import _check_fps
@@ -240,12 +251,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     if args.limbs is not None and args.model is None:
         raise _UsageError("--limbs needs --model URDF")
     h = Humanoid.load(args.model, args.limbs) if args.model is not None else scene.load_humanoid()
-    settings: Dict[str, Any] = {}
-    for item in args.set:
-        if "=" not in item:
-            raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
-        k, v = item.split("=", 1)
-        settings[k.strip()] = _setting_value(k.strip(), v.strip())
+    settings = _settings_of(args.set)
 
     def progress(t: float) -> None:
         if t >= 1.0 and not args.json:
@@ -321,12 +327,7 @@ def _run_learn(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise _UsageError(f"--seeds: expected N >= 1, got {args.seeds}")
-    settings: Dict[str, Any] = {}
-    for item in args.set:
-        if "=" not in item:
-            raise _UsageError(f"--set {item!r}: expected KEY=VALUE")
-        k, v = item.split("=", 1)
-        settings[k.strip()] = _setting_value(k.strip(), v.strip())
+    settings = _settings_of(args.set)
     scenes = [Scene.load(path) for path in args.scenes]  # all read before any planning
     memory = _open_memory(args.memory)
     total = len(scenes) * args.seeds

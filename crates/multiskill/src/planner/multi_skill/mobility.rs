@@ -59,27 +59,17 @@ impl Search<'_> {
     /// chain's last state is queued ahead of everything (its reach is tried first); should
     /// it fail, the state goes back with its ordinary priority and the search goes on.
     pub(super) fn replay_hint(&mut self) {
-        let (ctx, s) = (&self.problem.ctx, self.settings);
+        let ctx = &self.problem.ctx;
         let mut x = 0;
+        let mut q_mid = vec![0.0; self.problem.start.q.len()];
         for (name, p) in &self.problem.mobility_hint {
             let Some(k) = self.problem.skills.iter().position(|sk| sk.name() == name && sk.kind() == SkillKind::Mobility) else { break };
-            let skill = self.problem.skills[k].as_ref();
             let state = self.tree.nodes[x].state.clone();
             self.stats.motions_tried += 1;
-            let Ok(m) = skill.instantiate(ctx, &state, p) else { break };
-            let mut q1 = vec![0.0; state.q.len()];
-            let mut q_mid = vec![0.0; state.q.len()];
-            let [end, mid] = CHECKED_WHEN_MADE;
-            if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
+            let Ok(m) = self.problem.skills[k].instantiate(ctx, &state, p) else { break };
+            if !self.add_checked_child(x, k, &state, m, &mut q_mid) {
                 break;
             }
-            if m.eval(mid, &mut q_mid).is_err() || self.checker.check_in_mode_opt(&q_mid, m.check_mode(mid)).is_err() {
-                break;
-            }
-            let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
-            let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
-            let f = cost + s.w_g * super::shoulder_distance(ctx, &child.q, self.problem.goal.target);
-            self.tree.add_child(x, child, Arc::from(m), k, cost, f);
             x = self.tree.nodes.len() - 1;
             self.stats.hint_motions += 1;
         }
@@ -87,6 +77,28 @@ impl Search<'_> {
             // Ahead of every priority (they are ≥ 0).
             self.tree.push(x, -1.0);
         }
+    }
+
+    /// Makes `m` (of skill `k`, from `x`'s `state`) a child of `x` when it is valid at its
+    /// end and middle (its full check waits for its expansion, which skips these): motions
+    /// that end valid mostly fail midway (a step mid-swing: the leg's IK, or the COM near the
+    /// sole's edge with the foot up), and such children, each dropped only when expanded,
+    /// made the long tails of the multi-step searches. `q_mid`: scratch space.
+    fn add_checked_child(&mut self, x: usize, k: usize, state: &State, m: Box<dyn crate::skills::Motion>, q_mid: &mut [f64]) -> bool {
+        let s = self.settings;
+        let mut q1 = vec![0.0; state.q.len()];
+        let [end, mid] = CHECKED_WHEN_MADE;
+        if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
+            return false;
+        }
+        if m.eval(mid, q_mid).is_err() || self.checker.check_in_mode_opt(q_mid, m.check_mode(mid)).is_err() {
+            return false;
+        }
+        let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
+        let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
+        let f = cost + s.w_g * super::shoulder_distance(&self.problem.ctx, &child.q, self.problem.goal.target);
+        self.tree.add_child(x, child, Arc::from(m), k, cost, f);
+        true
     }
 
     /// Expands `x` by mobility skill `k`: `None` when the skill is not tried here (mobility
@@ -113,24 +125,9 @@ impl Search<'_> {
             self.stats.motions_tried += 1;
             let Ok(m) = skill.instantiate(ctx, state, &p) else { continue };
             produced += 1;
-            let mut q1 = vec![0.0; state.q.len()];
-            // The end and the middle, before the child goes into Q (its full check waits for
-            // its expansion, which skips these): motions that end valid mostly fail midway (a
-            // step mid-swing: the leg's IK, or the COM near the sole's edge with the foot up),
-            // and such children, each dropped only when expanded, made the long tails of the
-            // multi-step searches.
-            let [end, mid] = CHECKED_WHEN_MADE;
-            if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
-                continue;
+            if self.add_checked_child(x, k, state, m, &mut q_mid) {
+                children += 1;
             }
-            if m.eval(mid, &mut q_mid).is_err() || self.checker.check_in_mode_opt(&q_mid, m.check_mode(mid)).is_err() {
-                continue;
-            }
-            let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
-            let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
-            let f = cost + s.w_g * super::shoulder_distance(ctx, &child.q, self.problem.goal.target);
-            self.tree.add_child(x, child, Arc::from(m), k, cost, f);
-            children += 1;
         }
         self.stats.time_mobility += t.elapsed();
         Some(children)
