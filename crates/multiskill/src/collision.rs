@@ -99,6 +99,7 @@ pub struct Workspace {
     /// the two convex shapes when last tested (from `i` towards `j`), or zero. Checks along
     /// a motion see nearly the same poses, so one that still separates them answers the
     /// pair with two support points instead of a GJK run (see [`shapes_intersect_cached`]).
+    /// Empty until the first hull pair is tested.
     pub separating: Vec<DVec3>,
 }
 
@@ -111,7 +112,7 @@ impl Workspace {
             shape_poses: vec![Pose::IDENTITY; n],
             segments: vec![[DVec3::ZERO; 2]; n],
             bound_centers: vec![DVec3::ZERO; n],
-            separating: vec![DVec3::ZERO; n * n],
+            separating: Vec::new(),
         }
     }
 
@@ -211,18 +212,25 @@ fn gap_along(h: &Humanoid, ws: &Workspace, i: usize, j: usize, d: DVec3) -> f64 
 #[inline]
 pub fn shapes_intersect_cached(h: &Humanoid, ws: &mut Workspace, i: usize, j: usize) -> bool {
     let (si, sj) = (&h.shapes[i], &h.shapes[j]);
-    // Only hulls pay for GJK's vertex scans; other pairs keep parry's own tests.
-    if si.shape.as_convex_polyhedron().is_none() && sj.shape.as_convex_polyhedron().is_none() {
-        return shapes_intersect(h, ws, i, j);
-    }
     let rr = si.bound_radius + sj.bound_radius;
     if ws.bound_centers[i].distance_squared(ws.bound_centers[j]) > rr * rr {
         return false;
+    }
+    // Only hulls pay for GJK's vertex scans; other pairs keep their own tests (capsule
+    // pairs, most of a human's, decided by the kind alone: no downcast on the hot path).
+    let convex = |k: &ShapeKind| matches!(k, ShapeKind::Convex);
+    if !(convex(&si.kind) || convex(&sj.kind)) || (si.shape.as_convex_polyhedron().is_none() && sj.shape.as_convex_polyhedron().is_none()) {
+        return shapes_intersect(h, ws, i, j);
     }
     if !boxes_overlap(&ws.shape_poses[i], si.box_center, si.box_half, &ws.shape_poses[j], sj.box_center, sj.box_half) {
         return false;
     }
     let n = h.shapes.len();
+    if ws.separating.is_empty() {
+        // Made on a checker's first hull pair (once): checkers made for one question (a
+        // mode, a start) never pay for it.
+        ws.separating = vec![DVec3::ZERO; n * n];
+    }
     let (a, b) = (i.min(j), i.max(j));
     let slot = a * n + b;
     let d = ws.separating[slot];
