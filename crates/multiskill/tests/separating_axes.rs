@@ -26,7 +26,7 @@ fn agree_along_walks(h: &Humanoid, seed: u64) -> (usize, usize) {
         }
         ws.update(h, &q);
         for &(a, b) in &h.self_collision_pairs {
-            let had_axis = ws.separating[a * h.shapes.len() + b] != multiskill::math::DVec3::ZERO;
+            let had_axis = ws.separating.get(a * h.shapes.len() + b).is_some_and(|d| *d != multiskill::math::DVec3::ZERO);
             let plain = shapes_intersect(h, &ws, a, b);
             let gjk_before = ws.separating.clone();
             let cached = shapes_intersect_cached(h, &mut ws, a, b);
