@@ -41,7 +41,7 @@ def _palm_path(h, plan, fps=100.0):
 def test_at_least_three_families():
     assert len(FAMILIES) >= 3
     for name in FAMILIES:
-        assert (EXAMPLES / "families" / f"{name}.toml").is_file()
+        assert (Path(ms.__file__).parent / "families" / f"{name}.toml").is_file()  # shipped in the package
 
 
 @pytest.mark.parametrize("name", FAMILIES)

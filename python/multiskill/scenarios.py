@@ -1,7 +1,7 @@
 """``multiskill.scenarios``: families of reaching problems that need real search, and their
 variations, for measuring learning (paper §4; issue 14).
 
-A *family* is a base scene (``examples/families/<name>.toml``) whose reach needs a real search
+A *family* is a base scene (``multiskill/families/<name>.toml``, shipped with the package) whose reach needs a real search
 from scratch (a narrow opening the arm must pass), plus what may vary in it: which obstacles
 move and by how much, where the target may go. Its generator draws *variations*, each a scene
 ``ms.plan`` takes::
@@ -47,8 +47,9 @@ from .errors import FileError, InvalidArgumentError
 
 __all__ = ["families", "family", "Family", "Variation", "KINDS", "MIXED", "FAMILIES_DIR", "scene_toml"]
 
-#: Where the families' base scenes live (the repository's examples/families/).
-FAMILIES_DIR = Path(__file__).resolve().parents[2] / "examples" / "families"
+#: Where the families' base scenes live: in the package (python/multiskill/families/), so
+#: that an installed multiskill has them.
+FAMILIES_DIR = Path(__file__).resolve().parent / "families"
 
 #: The variation kinds, in the order docs/scenarios.md describes them.
 KINDS = ("moved", "added", "target", "placed", "mixed")
@@ -88,7 +89,7 @@ class Family:
     def scene(self) -> Scene:
         """The base scene (loaded from :attr:`path`)."""
         if not self.path.is_file():
-            raise FileError(f"{self.path}: the base scene of family {self.name!r} is missing (the families ship in the repository's examples/families/)")
+            raise FileError(f"{self.path}: the base scene of family {self.name!r} is missing (the families ship in the package's families/ folder)")
         return Scene.load(self.path)
 
     def humanoid(self) -> Humanoid:
