@@ -104,6 +104,8 @@ def test_bad_learning_arguments_are_clear_errors(tmp_path, human, complex_reach)
     mem = ms.Memory(tmp_path / "t.db")
     with pytest.raises(InvalidArgumentError, match="retrieval"):
         ms.plan(human, complex_reach, memory=mem, retrieval="nearest")
+    with pytest.raises(InvalidArgumentError, match="retrieval"):
+        ms.plan(human, complex_reach, retrieval="nearest")  # without a memory too
     with pytest.raises(InvalidArgumentError, match="k"):
         learning.query(mem, human, complex_reach, k=-1)
     with pytest.raises(InvalidArgumentError, match="record"):

@@ -162,6 +162,8 @@ def plan(
     for k in ("seed", "time_limit"):
         if k in merged:
             raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")
+    if retrieval not in ("similarity", "start_goal", "none"):
+        raise InvalidArgumentError(f"retrieval: {retrieval!r} is not one of similarity, start_goal, none")
     if learn and memory is None:
         raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
     guide = None
