@@ -29,6 +29,9 @@ pub struct LimbChain {
     /// `T_last_end`: the end-effector frame on the last body.
     pub t_last_end: Pose,
     pub(super) spherical: Option<Spherical7>,
+    /// [`LimbChain::centre_and_reach`], fixed by the geometry: made once (the reaching
+    /// search's metric and steps ask for the arm's length per tree node).
+    centre_reach: (DVec3, f64),
 }
 
 /// Closest point to a set of lines (point, unit direction), and the largest distance from it
@@ -56,7 +59,7 @@ impl LimbChain {
         let upper: Vec<f64> = joints.iter().map(|&j| h.joints[j].upper).collect();
         let t_b_base = h.frames[l.base_frame].placement;
         let t_last_end = h.frames[l.end_frame].placement;
-        let mut chain = LimbChain { limb, kind: l.ik, joints, origins, axes, lower, upper, t_b_base, t_last_end, spherical: None };
+        let mut chain = LimbChain { limb, kind: l.ik, joints, origins, axes, lower, upper, t_b_base, t_last_end, spherical: None, centre_reach: (DVec3::ZERO, 0.0) };
         chain.spherical = match l.ik {
             IkKind::Arm7 | IkKind::Leg7 | IkKind::Leg6 | IkKind::Arm5 => Some(Spherical7::new(h, &chain).map_err(|m| Error::Model {
                 model: h.name.clone(),
@@ -64,6 +67,10 @@ impl LimbChain {
             })?),
             IkKind::Numeric => None,
         };
+        chain.centre_reach = chain.spherical_summary().unwrap_or_else(|| {
+            let segments: f64 = chain.origins.iter().skip(1).map(|o| o.translation.length()).sum();
+            (chain.origins.first().map_or(DVec3::ZERO, |o| o.translation), segments + chain.t_last_end.translation.length())
+        });
         Ok(chain)
     }
 
@@ -82,10 +89,7 @@ impl LimbChain {
     /// chain's fixed segments (joint origin to joint origin, the last to the end frame), which
     /// no posture exceeds (each joint turns about an axis through its origin).
     pub fn centre_and_reach(&self) -> (DVec3, f64) {
-        self.spherical_summary().unwrap_or_else(|| {
-            let segments: f64 = self.origins.iter().skip(1).map(|o| o.translation.length()).sum();
-            (self.origins.first().map_or(DVec3::ZERO, |o| o.translation), segments + self.t_last_end.translation.length())
-        })
+        self.centre_reach
     }
 
     /// The limb's length: the reach bound of [`LimbChain::centre_and_reach`] (shoulder or hip

@@ -9,9 +9,16 @@ use crate::planner::{PlannerSettings, StopCondition};
 use crate::skills::{validate_motion_until, Context, Motion, MotionFailure, Resolution, Skill, SkillKind, State};
 use crate::validity::Checker;
 
-/// A motion's check that the stop condition can cut short (`Err(Interrupted)`).
-fn check(m: &dyn Motion, checker: &mut Checker, res: &Resolution, stop: &StopCondition) -> Result<(), MotionFailure> {
-    validate_motion_until(m, checker, res, &[], &|| stop.interrupted()).map(|_| ())
+/// The stop condition said stop before a check could answer.
+struct OutOfTime;
+
+/// Whether a motion is valid at `res`, unless the stop condition cuts the check short.
+fn valid(m: &dyn Motion, checker: &mut Checker, res: &Resolution, stop: &StopCondition) -> Result<bool, OutOfTime> {
+    match validate_motion_until(m, checker, res, &[], &|| stop.interrupted()) {
+        Ok(_) => Ok(true),
+        Err(MotionFailure::Interrupted { .. }) => Err(OutOfTime),
+        Err(_) => Ok(false),
+    }
 }
 
 /// The reach part the post-pass hands on: its motions, and whether each was checked at the
@@ -44,22 +51,31 @@ pub(super) fn shortcut_manipulation(
     stop: &StopCondition,
     path: Vec<Arc<dyn Motion>>,
 ) -> Option<ManipulationPart> {
-    let unshortened = |path: Vec<Arc<dyn Motion>>| Some(ManipulationPart { motions: path, checked_fine: false });
-    // Ok(true): valid at the final resolution; Ok(false): not; Err: out of time.
-    let fine = |m: &dyn Motion, checker: &mut Checker| match check(m, checker, &settings.final_resolution, stop) {
-        Ok(()) => Ok(true),
-        Err(MotionFailure::Interrupted { .. }) => Err(()),
-        Err(_) => Ok(false),
-    };
+    match shortcut(ctx, skill, checker, settings, stop, &path) {
+        Ok(Some(motions)) => Some(ManipulationPart { motions, checked_fine: true }),
+        Ok(None) => None,
+        Err(OutOfTime) => Some(ManipulationPart { motions: path, checked_fine: false }),
+    }
+}
+
+/// [`shortcut_manipulation`]'s work: the checked reach part, `None` when a motion of the path
+/// fails its check, or out of time.
+fn shortcut(
+    ctx: &Context,
+    skill: &dyn Skill,
+    checker: &mut Checker,
+    settings: &PlannerSettings,
+    stop: &StopCondition,
+    path: &[Arc<dyn Motion>],
+) -> Result<Option<Vec<Arc<dyn Motion>>>, OutOfTime> {
+    let fine = &settings.final_resolution;
     if !settings.shortcut || path.len() < 2 {
-        for m in &path {
-            match fine(m.as_ref(), checker) {
-                Ok(true) => {}
-                Ok(false) => return None,
-                Err(()) => return unshortened(path),
+        for m in path {
+            if !valid(m.as_ref(), checker, fine, stop)? {
+                return Ok(None);
             }
         }
-        return Some(ManipulationPart { motions: path, checked_fine: true });
+        return Ok(Some(path.to_vec()));
     }
     let mode = path[0].start_mode();
     let mut out: Vec<Arc<dyn Motion>> = Vec::new();
@@ -73,22 +89,12 @@ pub(super) fn shortcut_manipulation(
                 continue; // the direct reach: known not valid
             }
             if stop.interrupted() {
-                return unshortened(path);
+                return Err(OutOfTime);
             }
             let st = State { q: q.clone(), t: 0.0, mode };
             let Ok(m) = skill.instantiate(ctx, &st, path[j].param()) else { continue };
-            if m.eval(1.0, &mut end).is_err() {
+            if m.eval(1.0, &mut end).is_err() || !valid(m.as_ref(), checker, &settings.reach_resolution, stop)? || !valid(m.as_ref(), checker, fine, stop)? {
                 continue;
-            }
-            match check(m.as_ref(), checker, &settings.reach_resolution, stop) {
-                Err(MotionFailure::Interrupted { .. }) => return unshortened(path),
-                Err(_) => continue,
-                Ok(()) => {}
-            }
-            match fine(m.as_ref(), checker) {
-                Err(()) => return unshortened(path),
-                Ok(false) => continue,
-                Ok(true) => {}
             }
             out.push(Arc::from(m));
             std::mem::swap(&mut q, &mut end);
@@ -102,26 +108,21 @@ pub(super) fn shortcut_manipulation(
                 path[i].clone()
             } else {
                 let st = State { q: q.clone(), t: 0.0, mode };
-                let m = skill.instantiate(ctx, &st, path[i].param()).ok()?;
-                match check(m.as_ref(), checker, &settings.reach_resolution, stop) {
-                    Err(MotionFailure::Interrupted { .. }) => return unshortened(path),
-                    Err(_) => return None,
-                    Ok(()) => {}
+                let Ok(m) = skill.instantiate(ctx, &st, path[i].param()) else { return Ok(None) };
+                if !valid(m.as_ref(), checker, &settings.reach_resolution, stop)? {
+                    return Ok(None);
                 }
                 Arc::from(m)
             };
-            match fine(m.as_ref(), checker) {
-                Err(()) => return unshortened(path),
-                Ok(false) => return None,
-                Ok(true) => {}
+            if !valid(m.as_ref(), checker, fine, stop)? || m.eval(1.0, &mut end).is_err() {
+                return Ok(None);
             }
-            m.eval(1.0, &mut end).ok()?;
             std::mem::swap(&mut q, &mut end);
             out.push(m);
             i += 1;
         }
     }
-    Some(ManipulationPart { motions: out, checked_fine: true })
+    Ok(Some(out))
 }
 
 /// Two consecutive motions of one mobility skill become one when the skill can give the
@@ -179,7 +180,7 @@ fn merged_motion(
     let mut end = vec![0.0; end_b.len()];
     m.eval(1.0, &mut end).ok()?;
     let same = m.end_mode() == b.end_mode() && end.iter().zip(&end_b).all(|(x, y)| (x - y).abs() <= 1e-9);
-    (same && check(m.as_ref(), checker, &settings.final_resolution, stop).is_ok()).then(|| Arc::<dyn Motion>::from(m))
+    (same && matches!(valid(m.as_ref(), checker, &settings.final_resolution, stop), Ok(true))).then(|| Arc::<dyn Motion>::from(m))
 }
 
 /// Beyond the paper (§3.2 names it as the extension): the first reach motion starts at phase
@@ -196,7 +197,7 @@ pub(super) fn join_concurrent(
 ) -> bool {
     let (Some(last), Some(first_reach)) = (chain.last(), reach.first()) else { return false };
     let joined = ConcurrentMotion::new(last.clone(), first_reach.clone(), from)
-        .filter(|c| c.saving() > 0.0 && !stop.interrupted() && check(c, checker, &settings.resolution, stop).is_ok());
+        .filter(|c| c.saving() > 0.0 && matches!(valid(c, checker, &settings.resolution, stop), Ok(true)));
     match joined {
         Some(c) => {
             chain.pop();
