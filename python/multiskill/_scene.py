@@ -130,6 +130,15 @@ class Scene(_NativeScene):
             return None
         return Task(hand=d["hand"], target=d["target"], tolerance=d["tolerance"], orientation=d["orientation"])
 
+    @property
+    def relocation(self) -> Optional[Dict[str, Any]]:
+        """The relocation task (``[task] kind = "relocate"``, docs/scene-format.md): hand,
+        ``from`` (the palm's 4×4 world pose holding the object), ``to`` (its target position),
+        ``to_orientation`` (3×3 or None), ``constraint`` (keyword), ``object`` (its shape, its
+        ``pose`` the grip in the palm frame, or None); None for a reaching task."""
+        d = self.relocation_dict
+        return None if d is None else dict(d)
+
     def load_humanoid(self, default: Optional[str] = None) -> Humanoid:
         """The humanoid the scene names: a built-in model, a robot from its pip package
         (``model = "romeo"``), or ``{ urdf = ..., limbs = ... }`` files.

@@ -123,6 +123,7 @@ def plan(
     memory=None,
     learn: bool = False,
     retrieval: str = "similarity",
+    carry: Optional[str] = None,
     **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
@@ -150,6 +151,12 @@ def plan(
     to learn only). ``learn=True``: a solved task is added to
     ``memory`` (``Plan.memory_id``).
 
+    A scene whose ``[task]`` is a relocation (``kind = "relocate"``, docs/scene-format.md)
+    plans the carry of the held object from ``from`` to ``to`` keeping the scene's constraint
+    (a demonstration's segments, or a keyword); ``carry`` replaces it (``"none"``,
+    ``"orientation"``, ``"line"``, ``"position"``: e.g. the unconstrained baseline).
+    ``Plan.relocation`` says what was kept, and the hand's largest turn.
+
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
     """
     merged: Dict[str, Any] = dict(settings or {})
@@ -166,6 +173,11 @@ def plan(
         raise InvalidArgumentError(f"retrieval: {retrieval!r} is not one of similarity, start_goal, none")
     if learn and memory is None:
         raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
+    relocation = scene.relocation if task is None and isinstance(scene, Scene) else None
+    if relocation is not None and (memory is not None or learn):
+        raise InvalidArgumentError("memory: a relocation is guided by its demonstration's segments (constraint = { demonstration = ... }), not by the task memory")
+    if carry is not None and relocation is None:
+        raise InvalidArgumentError("carry: only a relocation (a scene whose [task] has kind = \"relocate\") takes a carry constraint")
     guide = None
     if memory is not None and retrieval != "none":
         from .learning import guide_of, query
@@ -174,15 +186,41 @@ def plan(
     result = _native._plan(
         h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
         skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else guide.record_json,
-        learn=learn, **_task_args(task)
+        learn=learn, **({} if carry is None else {"carry": carry}), **_task_args(task)
     )
     out = Plan._from_result(result, h, scene, dict(result.task), seed)
+    if relocation is not None:
+        out._data["relocation"] = _relocation_summary(out, h, relocation, carry)
     out._data["guided_by"] = None if guide is None else guide.as_dict()
     if guide is not None:
         path, attractors = _native._placed_path(guide.record_json, np.asarray(result.start))
         out._data["guided_by"].update(path=path.tolist(), attractors=attractors.tolist())
     if learn and result.record is not None:
         out._data["memory_id"] = memory.add(json.loads(result.record))
+    return out
+
+
+def _relocation_summary(plan: "Plan", h: Humanoid, relocation: Dict[str, Any], carry: Optional[str]) -> Dict[str, Any]:
+    """What a relocation plan kept: the constraint, the object, and the palm's largest turn
+    away from its start orientation (degrees, over the trajectory at 100 fps): the held
+    object's tilt when the constraint holds the orientation."""
+    out: Dict[str, Any] = {
+        "hand": relocation["hand"],
+        "constraint": carry or relocation["constraint"],
+        "demonstration": None if carry else relocation.get("demonstration"),
+        "object": None if relocation["object"] is None else relocation["object"]["name"],
+        "max_turn_deg": None,
+    }
+    if plan.solved:
+        frame = "right_hand" if relocation["hand"] == "right" else "left_hand"
+        Q = plan.trajectory(fps=100.0).Q
+        r0 = np.asarray(h.fk(Q[0])[frame])[:3, :3]
+        worst = 0.0
+        for q in Q[1:]:
+            r = np.asarray(h.fk(q)[frame])[:3, :3]
+            c = (np.trace(r0.T @ r) - 1.0) / 2.0
+            worst = max(worst, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))))
+        out["max_turn_deg"] = worst
     return out
 
 
@@ -249,6 +287,15 @@ class Plan:
     @property
     def settings(self) -> Dict[str, Any]:
         return dict(self._data["settings"])
+
+    @property
+    def relocation(self) -> Optional[Dict[str, Any]]:
+        """For a relocation (a scene whose ``[task]`` is ``kind = "relocate"``): the hand,
+        the constraint kept (its keyword; ``demonstration``: the segments file), the held
+        object's name, and ``max_turn_deg``, the palm's largest turn from its start
+        orientation over the motion (None unless solved); else None."""
+        r = self._data.get("relocation")
+        return None if r is None else dict(r)
 
     @property
     def guided_by(self) -> Optional[Dict[str, Any]]:

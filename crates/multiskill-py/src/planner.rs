@@ -205,7 +205,7 @@ pub fn task_from(
 /// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress` or by
 /// a constraint.
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None, guide=None, learn=false))]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None, guide=None, learn=false, carry=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -228,8 +228,32 @@ pub fn _plan(
     planner: Option<&str>,
     guide: Option<&str>,
     learn: bool,
+    carry: Option<&str>,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
+        if let Some(reloc) = scene.inner.relocation.as_ref().filter(|_| target.is_none()) {
+            if q.is_some() || skills.is_some() || guide.is_some() || learn || orientation.is_some() || orientation_rpy_deg.is_some() || hand.is_some() {
+                return Err(invalid_argument(py, "a relocation (the scene's [task] kind = \"relocate\") takes none of q, hand, orientation, skills, guide, learn: it starts holding the object at `from`"));
+            }
+            let zero = 0u64.into_pyobject(py)?.into_any();
+            let ten = 10.0f64.into_pyobject(py)?.into_any();
+            let settings = settings_from(py, settings, seed.unwrap_or(&zero), time_limit.unwrap_or(&ten))?;
+            if planner.is_some_and(|p| p != PLANNERS[0]) {
+                return Err(invalid_argument(py, format!("planner: a relocation is planned by {}", PLANNERS[0])));
+            }
+            let task = task_from(py, scene, None, None, None, None, tolerance, angular_tolerance_deg)?;
+            let cancel = Arc::new(AtomicBool::new(false));
+            let constraint_error = Arc::new(Mutex::new(None));
+            let extra = constraints_from(py, constraints, &constraint_error, &cancel)?;
+            let result = relocate(py, h, scene, reloc, &task, &settings, &extra, carry, &cancel, progress)?;
+            if let Some(e) = constraint_error.lock().ok().and_then(|mut e| e.take()) {
+                return Err(e);
+            }
+            return result.map(|inner| PyPlanResult { inner, task, record: None });
+        }
+        if carry.is_some() {
+            return Err(invalid_argument(py, "carry: only a relocation (the scene's [task] kind = \"relocate\") takes a carry constraint"));
+        }
         let zero = 0u64.into_pyobject(py)?.into_any();
         let ten = 10.0f64.into_pyobject(py)?.into_any();
         let settings = settings_from(py, settings, seed.unwrap_or(&zero), time_limit.unwrap_or(&ten))?;
@@ -264,6 +288,60 @@ pub fn _plan(
             None
         };
         Ok(PyPlanResult { inner: result, task, record })
+    })
+}
+
+/// Plans the scene's relocation (with its constraint, or `carry` instead: none, orientation,
+/// line, position). `Ok(Err(e))`: Ctrl-C or a failing progress callback.
+#[allow(clippy::too_many_arguments)]
+fn relocate(
+    py: Python<'_>,
+    h: &PyHumanoid,
+    scene: &PyScene,
+    reloc: &multiskill::scene::Relocation,
+    task: &Task,
+    settings: &PlannerSettings,
+    extra: &[Arc<dyn Constraint>],
+    carry: Option<&str>,
+    cancel: &Arc<AtomicBool>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyResult<PlanResult>> {
+    use multiskill::scene::ConstraintSpec;
+    let spec = match carry {
+        None => reloc.constraint.clone(),
+        Some("none") => ConstraintSpec::Free,
+        Some("orientation") => ConstraintSpec::Orientation,
+        Some("line") => ConstraintSpec::Line,
+        Some("position") => ConstraintSpec::Position,
+        Some(other) => return Err(invalid_argument(py, format!("carry: \"{other}\" (none, orientation, line, position; the scene's constraint when not given)"))),
+    };
+    let segments = match &spec {
+        ConstraintSpec::Demonstration(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: cannot read {}: {e}", path.display())))?;
+            Some(learning::read_segments(&text).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: {}: {e}", path.display())))?)
+        }
+        _ => None,
+    };
+    let sc = &scene.inner;
+    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
+    let q = match &sc.humanoid {
+        Some(p) => p.standing(&h.inner),
+        None => h.inner.standing.clone(),
+    };
+    let mode = Checker::new(&h.inner, sc).mode(&q).map_err(|r| invalid_argument(py, format!("the standing start: {r}")))?;
+    let standing = State { q, t: 0.0, mode };
+    let pieces = match learning::pieces(&spec, segments.as_deref(), &reloc.from, reloc.to, reloc.to_orientation, task) {
+        Ok(p) => p,
+        Err(why) => {
+            let status = multiskill::planner::Status::TargetBreaksConstraint(why);
+            return Ok(Ok(PlanResult::unsolved(status, Default::default(), settings.clone(), &standing.q)));
+        }
+    };
+    let stop = StopCondition::none().with_cancel(cancel.clone());
+    let (result, interrupted) = run_watched(py, || learning::plan_relocation(&ctx, &standing, reloc, &pieces, task, settings, extra, &stop), cancel, progress);
+    Ok(match interrupted {
+        Some(e) => Err(e),
+        None => Ok(result),
     })
 }
 
@@ -350,10 +428,7 @@ impl PyPlanResult {
     /// Why the start was infeasible (None otherwise).
     #[getter]
     fn start_reason(&self) -> Option<String> {
-        match &self.inner.status {
-            multiskill::planner::Status::InfeasibleStart(r) => Some(r.to_string()),
-            _ => None,
-        }
+        self.inner.status.reason()
     }
 
     /// The skill sequence: dicts with skill, param, start_time, duration, length, mode_before,

@@ -184,6 +184,47 @@ impl PyScene {
         Ok(Some(d))
     }
 
+    /// The relocation task (`[task] kind = "relocate"`) as a dict: hand, from (4×4 palm
+    /// pose), to (position), to_orientation (3×3 or None), constraint (its keyword; the
+    /// demonstration's file as `demonstration`), object (an obstacle dict whose pose is the
+    /// grip in the palm frame, or None). None for a reaching task.
+    #[getter]
+    fn relocation_dict<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(r) = &self.inner.relocation else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("hand", r.hand.as_str())?;
+        d.set_item("from", pose4(py, &r.from)?)?;
+        d.set_item("to", vec1(py, r.to.to_array().to_vec()))?;
+        d.set_item("to_orientation", r.to_orientation.map(|o| rot3(py, o)).transpose()?)?;
+        d.set_item("constraint", r.constraint.kind())?;
+        if let multiskill::scene::ConstraintSpec::Demonstration(f) = &r.constraint {
+            d.set_item("demonstration", path_str(f))?;
+        }
+        match &r.object {
+            None => d.set_item("object", py.None())?,
+            Some(o) => {
+                let od = PyDict::new(py);
+                od.set_item("name", &o.name)?;
+                od.set_item("shape", o.geometry.kind())?;
+                od.set_item("pose", pose4(py, &o.pose)?)?;
+                match &o.geometry {
+                    Geometry::Box { size } => od.set_item("size", vec1(py, size.to_array().to_vec()))?,
+                    Geometry::Sphere { radius } => od.set_item("radius", radius)?,
+                    Geometry::Capsule { radius, length } | Geometry::Cylinder { radius, length } => {
+                        od.set_item("radius", radius)?;
+                        od.set_item("length", length)?;
+                    }
+                    Geometry::ConvexHull { points, .. } => {
+                        let flat: Vec<f64> = points.iter().flat_map(|p| p.to_array()).collect();
+                        od.set_item("vertices", shaped(py, flat, &[points.len(), 3])?)?;
+                    }
+                }
+                d.set_item("object", od)?;
+            }
+        }
+        Ok(Some(d))
+    }
+
     /// The humanoid's standing configuration at the scene's placement (the model's own
     /// standing configuration at the origin if the scene places no humanoid).
     fn start<'py>(&self, py: Python<'py>, humanoid: &Bound<'py, PyHumanoid>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {

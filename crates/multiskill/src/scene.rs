@@ -180,6 +180,59 @@ impl TaskSpec {
     }
 }
 
+/// The constraint a relocation's hand keeps while it carries the object (docs/scene-format.md,
+/// `[task] constraint`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConstraintSpec {
+    /// None: the object may turn any way (the baseline of a constrained relocation).
+    Free,
+    /// The hand's orientation held at the start's (translation only: a cup of water).
+    Orientation,
+    /// The palm on the line from `from` to `to`, the orientation held.
+    Line,
+    /// The palm in the plane through `from` with this normal (world), the orientation held.
+    Plane { normal: DVec3 },
+    /// The palm held at `from` while the hand turns (rotation only).
+    Position,
+    /// The hand turned about the line through `point` along `direction` (world).
+    Axis { point: DVec3, direction: DVec3 },
+    /// The segments of a demonstration (a segments file, docs/imitation.md), in sequence.
+    Demonstration(PathBuf),
+}
+
+impl ConstraintSpec {
+    /// The keyword of scene files.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ConstraintSpec::Free => "none",
+            ConstraintSpec::Orientation => "orientation",
+            ConstraintSpec::Line => "line",
+            ConstraintSpec::Plane { .. } => "plane",
+            ConstraintSpec::Position => "position",
+            ConstraintSpec::Axis { .. } => "axis",
+            ConstraintSpec::Demonstration(_) => "demonstration",
+        }
+    }
+}
+
+/// A relocation task (paper §4.3, Fig. 17): the hand holds an object at `from` and carries
+/// it to `to`, keeping `constraint`. The scene's [`Task`] of a relocation is the reach to `to`
+/// (its target, orientation and tolerances).
+#[derive(Debug, Clone)]
+pub struct Relocation {
+    /// The holding hand (left or right).
+    pub hand: Hand,
+    /// The palm's world pose holding the object at the start.
+    pub from: Pose,
+    /// The palm's target; its orientation if given (else the constraint's, or `from`'s).
+    pub to: DVec3,
+    pub to_orientation: Option<DQuat>,
+    /// The held object: its geometry, its pose the grip in the palm frame. None: nothing
+    /// collides but the hand.
+    pub object: Option<Obstacle>,
+    pub constraint: ConstraintSpec,
+}
+
 /// A scene: floor, obstacles, optional humanoid placement and task.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -196,6 +249,9 @@ pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     /// The reaching task, if the scene has one.
     pub task: Option<Task>,
+    /// The relocation, when the task is one (`[task] kind = "relocate"`); `task` is then its
+    /// reach to the target pose.
+    pub relocation: Option<Relocation>,
 }
 
 impl Default for Scene {
@@ -207,7 +263,7 @@ impl Default for Scene {
 impl Scene {
     /// A floor and nothing else.
     pub fn empty() -> Scene {
-        Scene { name: None, path: None, floor: true, humanoid: None, obstacles: Vec::new(), task: None }
+        Scene { name: None, path: None, floor: true, humanoid: None, obstacles: Vec::new(), task: None, relocation: None }
     }
 
     /// Reads a scene file.
@@ -270,16 +326,39 @@ impl Scene {
             obstacles.push(obstacle);
         }
 
+        let mut relocation = None;
         let task = match raw.task {
             None => None,
             Some(t) => {
                 let hand = Hand::parse(&t.hand)
                     .ok_or_else(|| perr("task.hand".into(), format!("is \"{}\", expected \"left\", \"right\" or \"either\"", t.hand)))?;
-                let target = DVec3::from_array(t.target);
+                let relocate = match t.kind.as_deref() {
+                    None | Some("reach") => false,
+                    Some("relocate") => true,
+                    Some(other) => return Err(perr("task.kind".into(), format!("is \"{other}\", expected \"reach\" or \"relocate\""))),
+                };
+                if !relocate {
+                    for (key, given) in [("from", t.from.is_some()), ("to", t.to.is_some()), ("object", t.object.is_some()), ("constraint", t.constraint.is_some())] {
+                        if given {
+                            return Err(perr(format!("task.{key}"), "belongs to a relocation (kind = \"relocate\")".into()));
+                        }
+                    }
+                }
+                if relocate {
+                    let r = parse_relocation(&t, hand, dir).map_err(|(f, m)| perr(format!("task.{f}"), m))?;
+                    relocation = Some(r);
+                }
+                let target = match (relocate, t.target) {
+                    (false, Some(x)) => DVec3::from_array(x),
+                    (false, None) => return Err(perr("task.target".into(), "missing (a reaching task needs a target [x, y, z])".into())),
+                    (true, None) => relocation.as_ref().map(|r| r.to).expect("parsed above"),
+                    (true, Some(_)) => return Err(perr("task.target".into(), "a relocation gives `to` instead".into())),
+                };
                 if !target.is_finite() {
                     return Err(perr("task.target".into(), "must be finite".into()));
                 }
                 let orientation = match t.orientation_rpy_deg {
+                    None if relocate => relocation.as_ref().and_then(|r| r.to_orientation),
                     None => None,
                     Some(r) => {
                         let r = DVec3::from_array(r);
@@ -297,6 +376,9 @@ impl Scene {
                 if !(angular_tolerance > 0.0 && angular_tolerance.is_finite()) {
                     return Err(perr("task.angular_tolerance_deg".into(), format!("must be a finite number > 0 (degrees), got {}", angular_tolerance.to_degrees())));
                 }
+                if relocate && t.orientation_rpy_deg.is_some() {
+                    return Err(perr("task.orientation_rpy_deg".into(), "a relocation gives `to.orientation_rpy_deg` instead".into()));
+                }
                 Some(Task { hand, target, orientation, tolerance, angular_tolerance })
             }
         };
@@ -308,6 +390,7 @@ impl Scene {
             humanoid,
             obstacles,
             task,
+            relocation,
         })
     }
 
@@ -393,14 +476,122 @@ struct ObstacleRaw {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TaskRaw {
+    #[serde(default)]
+    kind: Option<String>,
     hand: String,
-    target: [f64; 3],
+    #[serde(default)]
+    target: Option<[f64; 3]>,
+    #[serde(default)]
+    from: Option<PoseRaw>,
+    #[serde(default)]
+    to: Option<PoseRaw>,
+    #[serde(default)]
+    object: Option<ObstacleRaw>,
+    // A keyword or a table with `type`.
+    #[serde(default)]
+    constraint: Option<toml::Value>,
     #[serde(default)]
     orientation_rpy_deg: Option<[f64; 3]>,
     #[serde(default)]
     tolerance: Option<f64>,
     #[serde(default)]
     angular_tolerance_deg: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseRaw {
+    position: [f64; 3],
+    #[serde(default)]
+    orientation_rpy_deg: Option<[f64; 3]>,
+}
+
+/// A finite vector or `Err((field, message))`.
+fn finite3(v: [f64; 3], field: String) -> std::result::Result<DVec3, (String, String)> {
+    let v = DVec3::from_array(v);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err((field, "must be finite".into()))
+    }
+}
+
+fn rpy_quat(r: [f64; 3], field: String) -> std::result::Result<DQuat, (String, String)> {
+    Ok(quat_from_rpy(finite3(r, field)? * std::f64::consts::PI / 180.0))
+}
+
+/// The relocation of a `[task]` with `kind = "relocate"`: `Err((field under task, message))`.
+fn parse_relocation(t: &TaskRaw, hand: Hand, dir: &Path) -> std::result::Result<Relocation, (String, String)> {
+    if hand == Hand::Either {
+        return Err(("hand".into(), "a relocation is held in one hand: \"left\" or \"right\"".into()));
+    }
+    let from = t.from.as_ref().ok_or_else(|| ("from".to_string(), "missing: the palm's pose holding the object, { position = [x, y, z], orientation_rpy_deg = [r, p, y] }".to_string()))?;
+    let from_rpy = from.orientation_rpy_deg.ok_or_else(|| ("from.orientation_rpy_deg".to_string(), "missing: the hand's orientation holding the object".to_string()))?;
+    let from = Pose::from_parts(finite3(from.position, "from.position".into())?, rpy_quat(from_rpy, "from.orientation_rpy_deg".into())?);
+    let to = t.to.as_ref().ok_or_else(|| ("to".to_string(), "missing: the palm's target, { position = [x, y, z] } (orientation_rpy_deg optional)".to_string()))?;
+    let to_orientation = to.orientation_rpy_deg.map(|r| rpy_quat(r, "to.orientation_rpy_deg".into())).transpose()?;
+    let to = finite3(to.position, "to.position".into())?;
+    let object = match &t.object {
+        None => None,
+        Some(o) => {
+            let geometry = obstacle_geometry(o, dir).map_err(|(sub, m)| (format!("object.{sub}"), m))?;
+            let grip = Pose::from_parts(finite3(o.position, "object.position".into())?, rpy_quat(o.rpy_deg.unwrap_or([0.0; 3]), "object.rpy_deg".into())?);
+            let name = o.name.clone().unwrap_or_else(|| "object".into());
+            Some(Obstacle::build(name, geometry, grip).map_err(|(sub, m)| (format!("object.{sub}"), m))?)
+        }
+    };
+    let constraint = match &t.constraint {
+        None => ConstraintSpec::Orientation,
+        Some(toml::Value::String(k)) => match k.as_str() {
+            "none" => ConstraintSpec::Free,
+            "orientation" => ConstraintSpec::Orientation,
+            "line" => ConstraintSpec::Line,
+            "position" => ConstraintSpec::Position,
+            "plane" | "axis" => return Err(("constraint".into(), format!("\"{k}\" needs its geometry: a table, e.g. {{ type = \"{k}\", {} }}", if k == "plane" { "normal = [0, 0, 1]" } else { "point = [x, y, z], direction = [0, 0, 1]" }))),
+            other => return Err(("constraint".into(), format!("is \"{other}\", expected none, orientation, line, plane, position, axis or a table {{ demonstration = \"file\" }}"))),
+        },
+        Some(toml::Value::Table(tab)) => {
+            let vec3 = |key: &str| -> std::result::Result<DVec3, (String, String)> {
+                let field = format!("constraint.{key}");
+                let v = tab.get(key).ok_or_else(|| (field.clone(), "missing".to_string()))?;
+                let a = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| (field.clone(), "must be three numbers".to_string()))?;
+                let mut out = [0.0; 3];
+                for (o, x) in out.iter_mut().zip(a) {
+                    *o = x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).ok_or_else(|| (field.clone(), "must be three numbers".to_string()))?;
+                }
+                finite3(out, field.clone())
+            };
+            let allowed: &[&str] = match (tab.get("type").and_then(|v| v.as_str()), tab.get("demonstration")) {
+                (None, Some(_)) => &["demonstration"],
+                (Some("plane"), None) => &["type", "normal"],
+                (Some("axis"), None) => &["type", "point", "direction"],
+                (Some(k), None) => return Err(("constraint.type".into(), format!("is \"{k}\", expected \"plane\" or \"axis\" in a table (the others are keywords)"))),
+                (None, None) => return Err(("constraint".into(), "a table needs `type` (plane, axis) or `demonstration` (a segments file)".into())),
+                (Some(_), Some(_)) => return Err(("constraint.demonstration".into(), "not allowed with `type`".into())),
+            };
+            if let Some(k) = tab.keys().find(|k| !allowed.contains(&k.as_str())) {
+                return Err((format!("constraint.{k}"), format!("unknown key (expected {})", allowed.join(", "))));
+            }
+            match allowed[0] {
+                "demonstration" => {
+                    let file = tab["demonstration"].as_str().filter(|f| !f.is_empty()).ok_or_else(|| ("constraint.demonstration".to_string(), "must be a file name".to_string()))?;
+                    ConstraintSpec::Demonstration(dir.join(file))
+                }
+                _ if allowed.len() == 2 => ConstraintSpec::Plane { normal: nonzero(vec3("normal")?, "constraint.normal")? },
+                _ => ConstraintSpec::Axis { point: vec3("point")?, direction: nonzero(vec3("direction")?, "constraint.direction")? },
+            }
+        }
+        Some(_) => return Err(("constraint".into(), "must be a keyword or a table".into())),
+    };
+    Ok(Relocation { hand, from, to, to_orientation, object, constraint })
+}
+
+fn nonzero(v: DVec3, field: &str) -> std::result::Result<DVec3, (String, String)> {
+    if v.length() > 1e-9 {
+        Ok(v.normalize())
+    } else {
+        Err((field.into(), "must not be zero".into()))
+    }
 }
 
 /// `Err((sub-field suffix, message))`, the suffix starting with `.` or empty.

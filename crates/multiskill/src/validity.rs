@@ -314,6 +314,13 @@ pub trait Constraint: Send + Sync {
     /// A short name for reasons and statistics.
     fn name(&self) -> &str;
     fn check(&self, h: &Humanoid, q: &[f64]) -> std::result::Result<(), String>;
+    /// [`Constraint::check`] with the checker's kinematics of `q` at hand (every body's and
+    /// shape's world pose, in `ws`), for constraints on where things are (a held object, a
+    /// hand's orientation) that would otherwise redo the forward kinematics. The checker
+    /// calls this one; the default forwards to `check`.
+    fn check_posed(&self, h: &Humanoid, q: &[f64], _ws: &Workspace) -> std::result::Result<(), String> {
+        self.check(h, q)
+    }
 }
 
 /// Checks configurations of one humanoid in one scene (and any user constraints). Holds
@@ -730,7 +737,7 @@ impl<'a> Checker<'a> {
         }
 
         for c in &self.constraints {
-            c.check(h, q).map_err(|why| Reason::Constraint { name: c.name().to_string(), why })?;
+            c.check_posed(h, q, &self.ws).map_err(|why| Reason::Constraint { name: c.name().to_string(), why })?;
         }
 
         Ok(self.classify(&feet, com))

@@ -224,6 +224,10 @@ pub enum Status {
     OrientationOutOfReach,
     /// The search ran out of states (the target was in range from some, but no reach was found).
     Exhausted,
+    /// A relocation: the hand cannot hold the object where it starts (why).
+    HoldOutOfReach(String),
+    /// A relocation: the target pose is off the constraint the carry must keep (why).
+    TargetBreaksConstraint(String),
 }
 
 impl Status {
@@ -237,12 +241,33 @@ impl Status {
             Status::TargetNeverInRange => "target_never_in_range",
             Status::OrientationOutOfReach => "orientation_out_of_reach",
             Status::Exhausted => "exhausted",
+            Status::HoldOutOfReach(_) => "hold_out_of_reach",
+            Status::TargetBreaksConstraint(_) => "target_breaks_constraint",
+        }
+    }
+
+    /// Why, for the statuses that say (an infeasible start, a relocation's hold or target).
+    pub fn reason(&self) -> Option<String> {
+        match self {
+            Status::InfeasibleStart(r) => Some(r.to_string()),
+            Status::HoldOutOfReach(w) | Status::TargetBreaksConstraint(w) => Some(w.clone()),
+            _ => None,
         }
     }
 
     /// Every status code, for documentation and bindings.
-    pub const CODES: [&'static str; 8] =
-        ["solved", "timed_out", "expansion_limit", "cancelled", "infeasible_start", "target_never_in_range", "orientation_out_of_reach", "exhausted"];
+    pub const CODES: [&'static str; 10] = [
+        "solved",
+        "timed_out",
+        "expansion_limit",
+        "cancelled",
+        "infeasible_start",
+        "target_never_in_range",
+        "orientation_out_of_reach",
+        "exhausted",
+        "hold_out_of_reach",
+        "target_breaks_constraint",
+    ];
 }
 
 /// Counters of one search.

@@ -5,11 +5,13 @@
 //! two-hand reach, a kneel) adds a file here and touches nothing else.
 
 mod balance;
+mod carry;
 mod reach;
 mod step;
 pub mod validate;
 
 pub use balance::{Balance, BalanceSettings};
+pub use carry::{Carry, CarryMotion, HandConstraint, HandConstraintCheck, HeldObject};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
 pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};

@@ -117,7 +117,7 @@ impl Reach {
     /// configuration q (the base frame's path alone: this runs per RRT extension). A
     /// non-analytic arm: its first joint's origin and the chain's length
     /// (`LimbChain::centre_and_reach`), a bound no posture exceeds.
-    fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
+    pub(crate) fn shoulder(&self, ctx: &Context, q: &[f64]) -> (DVec3, f64, Pose) {
         let h = &*ctx.humanoid;
         let t_w_base = h.frame_pose_of(q, h.limb(self.arm).base_frame);
         let (shoulder, reach) = ctx.ik.chain(self.arm).centre_in_world(&t_w_base);
