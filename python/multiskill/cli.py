@@ -218,6 +218,10 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--memory", metavar="TASKS.db", help="a task memory: the most similar remembered task guides the search")
     p.add_argument("--learn", action="store_true", help="add the solved task to --memory")
+    p.add_argument(
+        "--carry", choices=["none", "orientation", "line", "position"],
+        help="a relocation scene: carry with this constraint instead of the scene's (none: the unconstrained baseline)",
+    )
 
 
 def _setting_value(key: str, text: str) -> Any:
@@ -261,7 +265,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         raise _UsageError("--learn needs --memory TASKS.db")
     memory = _open_memory(args.memory)
     try:
-        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, **settings)
+        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, carry=args.carry, **settings)
     finally:
         if memory is not None:
             memory.close()
@@ -280,6 +284,7 @@ def _run_plan(args: argparse.Namespace) -> int:
             "out": args.out,
             "guided_by": result.guided_by,
             "memory_id": result.memory_id,
+            "relocation": result.relocation,
         }
         print(json.dumps(_jsonable(out), indent=2, allow_nan=False))
     else:
@@ -294,6 +299,11 @@ def _run_plan(args: argparse.Namespace) -> int:
             f"{'search':<9}{st['time_total'] * 1e3:.1f} ms: {st['expansions']} expansions, {st['rrt_nodes']} RRT nodes, "
             f"{st['motions_tried']} motions tried, {st['collision_checks']} checks (seed {args.seed})"
         )
+        r = result.relocation
+        if r is not None:
+            turn = "" if r["max_turn_deg"] is None else f"; the hand turned at most {r['max_turn_deg']:.2f}°"
+            kept = f"the {r['demonstration']} segments" if r.get("demonstration") else f"constraint {r['constraint']}"
+            print(f"{'carry':<9}{r['object'] or 'nothing'} in the {r['hand']} hand, {kept}{turn}")
         if args.memory is not None:
             g = result.guided_by
             print(f"{'memory':<9}" + ("nothing similar remembered: planned from scratch" if g is None else f"guided by task {g['id']} (distance {g['distance']:.3f} m)")

@@ -256,12 +256,11 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
             SegmentKind::TranslationPlane => HandConstraint::plane(start.rotation, start.translation, rz * s.normal.expect("read with its plane"))?,
             SegmentKind::Rotation => HandConstraint::position(start.translation, start.rotation),
             SegmentKind::RotationAxis => {
+                // The axis as the demonstration had it from the hand, in the world frame
+                // turned as the mapping turns (rotations and their axes alike; the lever arm
+                // is not scaled: it is the object's own).
                 let (p, d) = s.axis.expect("read with its axis");
-                // The axis keeps its place relative to the hand at the segment's start.
-                let p_rel = s.start.inverse_transform_point(p);
-                let d_rel = s.start.rotation.inverse() * d;
-                let here = map_pose(&s.start, &start, &map_rotation);
-                HandConstraint::axis(start, here.transform_point(p_rel), here.rotation * d_rel)?
+                HandConstraint::axis(start, start.translation + rz * (p - s.start.translation), rz * d)?
             }
             SegmentKind::Stationary => unreachable!("filtered"),
         };
@@ -287,12 +286,6 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
         start = end;
     }
     Ok(out)
-}
-
-/// The demonstration pose `demo` seen from the task: where the mapped start `at` is, turned
-/// as the mapping turns rotations.
-fn map_pose(demo: &Pose, at: &Pose, map_rotation: &dyn Fn(DQuat) -> DQuat) -> Pose {
-    Pose::from_parts(at.translation, map_rotation(demo.rotation))
 }
 
 /// Plans a relocation: the holding posture at `from` (the start standing, the arm's IK),
