@@ -13,7 +13,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -387,24 +387,43 @@ def body_meshes(h, segments: int = 16) -> Dict[str, List[Mesh]]:
     return out
 
 
+def shape_mesh(shape: str, p: Dict[str, Any], segments: int = 24) -> Optional[Mesh]:
+    """An obstacle shape (``box``, ``sphere``, ``capsule``, ``cylinder``, ``mesh``) with its
+    parameters as a mesh in its own frame; None for a shape this module does not know."""
+    if shape == "box":
+        return box_mesh(p["size"])
+    if shape == "sphere":
+        return sphere_mesh(float(p["radius"]), segments=segments, rings=segments // 2)
+    if shape == "capsule":
+        L = float(p["length"])
+        return capsule_mesh([0, 0, -L / 2], [0, 0, L / 2], float(p["radius"]), segments=segments)
+    if shape == "cylinder":
+        return cylinder_mesh(float(p["radius"]), float(p["length"]), axis="z", segments=segments)
+    if shape == "mesh":
+        v = np.asarray(p["vertices"], dtype=float)
+        return Mesh(v, convex_hull(v))
+    return None
+
+
 def obstacle_meshes(scene, segments: int = 24) -> List[Mesh]:
     """The scene's obstacles as meshes in the world frame, one per obstacle, named after it."""
     out: List[Mesh] = []
     for o in scene.obstacles:
-        p = o.params
-        if o.shape == "box":
-            m = box_mesh(p["size"])
-        elif o.shape == "sphere":
-            m = sphere_mesh(float(p["radius"]), segments=segments, rings=segments // 2)
-        elif o.shape == "capsule":
-            L = float(p["length"])
-            m = capsule_mesh([0, 0, -L / 2], [0, 0, L / 2], float(p["radius"]), segments=segments)
-        elif o.shape == "cylinder":
-            m = cylinder_mesh(float(p["radius"]), float(p["length"]), axis="z", segments=segments)
-        elif o.shape == "mesh":
-            v = np.asarray(p["vertices"], dtype=float)
-            m = Mesh(v, convex_hull(v))
-        else:  # a shape this module does not know: show its bounding point set as nothing
-            continue
-        out.append(Mesh(m.transformed(np.asarray(o.pose, dtype=float)).vertices, m.faces, o.name))
+        m = shape_mesh(o.shape, o.params, segments)
+        if m is not None:
+            out.append(Mesh(m.transformed(np.asarray(o.pose, dtype=float)).vertices, m.faces, o.name))
     return out
+
+
+def held_mesh(scene, segments: int = 24) -> Optional[Tuple[str, Mesh]]:
+    """A relocation's held object: the palm frame that holds it and its mesh in that frame
+    (placed at the grip), or None when the scene's task holds nothing."""
+    r = getattr(scene, "relocation", None)
+    if r is None or r["object"] is None:
+        return None
+    o = dict(r["object"])
+    m = shape_mesh(o["shape"], o, segments)
+    if m is None:
+        return None
+    frame = "right_hand" if r["hand"] == "right" else "left_hand"
+    return frame, Mesh(m.transformed(np.asarray(o["pose"], dtype=float)).vertices, m.faces, o["name"])

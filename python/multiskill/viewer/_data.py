@@ -4,16 +4,18 @@ body poses, COM, support polygons, modes and end-effector paths at each sample."
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from .._body import END_EFFECTORS, Mesh, body_meshes, obstacle_meshes, skeleton
+from .._body import END_EFFECTORS, Mesh, body_meshes, held_mesh, obstacle_meshes, skeleton
 
 __all__ = ["Motion", "prepare", "BODY_RGB", "OBSTACLE_RGB", "TARGET_RGB", "TRACE_RGB", "COM_RGB", "SUPPORT_RGB"]
 
 BODY_RGB = (230, 140, 64)
 OBSTACLE_RGB = (140, 153, 173)
+# A held object (a relocation's cup): water blue, apart from the obstacles.
+HELD_RGB = (70, 140, 220)
 TARGET_RGB = (220, 30, 40)
 COM_RGB = (40, 90, 220)
 SUPPORT_RGB = (30, 160, 90)
@@ -27,7 +29,8 @@ class Motion:
     ``obstacles`` ([Mesh], world), ``target`` (3,) or None and ``tolerance``; per sample
     (T of them at ``times``): ``Q``, ``poses`` (T, nb, 4, 4) world, ``com`` (T, 3),
     ``support`` ([(m, 2)]), ``com_margin`` (T,) signed distance of the COM to the polygon's
-    edge, ``modes``; ``ee_paths`` {frame: (T, 3)}; ``skills`` (list of dicts)."""
+    edge, ``modes``; ``ee_paths`` {frame: (T, 3)}; ``skills`` (list of dicts); ``held``: a
+    relocation's held object, (palm frame, Mesh in that frame), or None."""
 
     h: object
     scene: object
@@ -46,6 +49,15 @@ class Motion:
     modes: List[str]
     ee_paths: Dict[str, np.ndarray]
     skills: List[dict]
+    held: Optional[Tuple[str, Mesh]] = None
+
+    def held_vertices(self, q: np.ndarray) -> Optional[np.ndarray]:
+        """The held object's mesh vertices in the world at configuration ``q``, or None."""
+        if self.held is None:
+            return None
+        frame, mesh = self.held
+        T = np.asarray(self.h.fk(q)[frame], dtype=float)
+        return mesh.vertices @ T[:3, :3].T + T[:3, 3]
 
     def bounds(self) -> np.ndarray:
         """(2, 3) axis-aligned bounds of the body over the motion, obstacles and target."""
@@ -106,6 +118,7 @@ def prepare(h, scene=None, trajectory=None, fps: Optional[float] = None, segment
         modes=trajectory.modes(),
         ee_paths={f: eeP[:, i] for i, f in enumerate(ee)},
         skills=trajectory.skills,
+        held=held_mesh(scene, segments=segments),
     )
 
 

@@ -20,7 +20,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ._data import BODY_RGB, COM_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, prepare
+from ._data import BODY_RGB, COM_RGB, HELD_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, prepare
 
 __all__ = ["Viewer"]
 
@@ -78,6 +78,12 @@ class Viewer:
             sc.add_mesh_simple(f"/scene/{o.name}", o.vertices, o.faces, color=OBSTACLE_RGB, flat_shading=True)
         if m.target is not None:
             sc.add_icosphere("/scene/target", radius=max(m.tolerance, 0.02), color=TARGET_RGB, position=tuple(m.target))
+        # A relocation's held object moves with the palm: a node placed per frame.
+        self._held = None
+        if m.held is not None:
+            frame, mesh = m.held
+            self._held = sc.add_frame(f"/held/{mesh.name}", show_axes=False)
+            sc.add_mesh_simple(f"/held/{mesh.name}/mesh", mesh.vertices, mesh.faces, color=HELD_RGB)
 
         self._body_nodes = []
         for k, b in enumerate(m.bodies):
@@ -257,6 +263,7 @@ class Viewer:
         with self._lock:
             q = self.trajectory.at(float(t))
             P = h.fk_batch(q[None], frames=m.bodies)[0]
+            held = None if self._held is None else np.asarray(h.fk(q)[m.held[0]], dtype=float)
             mode = h.mode(q)
             com = h.com(q)
             poly, margin = m.scene.support_polygon(h, q)
@@ -265,6 +272,9 @@ class Viewer:
                 for node, T in zip(self._body_nodes, P):
                     node.position = tuple(T[:3, 3])
                     node.wxyz = tuple(_wxyz(T[:3, :3]))
+                if held is not None:
+                    self._held.position = tuple(held[:3, 3])
+                    self._held.wxyz = tuple(_wxyz(held[:3, :3]))
                 self._com.position = (float(com[0]), float(com[1]), 0.002)
                 if len(poly) >= 2:
                     loop = np.vstack([poly, poly[:1]])

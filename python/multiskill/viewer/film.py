@@ -12,7 +12,7 @@ from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ._data import BODY_RGB, COM_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, key_times, prepare
+from ._data import BODY_RGB, COM_RGB, HELD_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, key_times, prepare
 
 __all__ = ["film_strip", "render_png"]
 
@@ -100,6 +100,11 @@ def film_strip(
         for tt in obst_tris:
             tris.append(tt)
             cols.append(_shade(tt, OBSTACLE_RGB, 0.85))
+        held = m.held_vertices(q)
+        if held is not None:
+            tt = held[m.held[1].faces]
+            tris.append(tt)
+            cols.append(_shade(tt, HELD_RGB, 0.9))
         if tris:
             allt = np.concatenate(tris)
             pc = Poly3DCollection(allt, facecolors=np.concatenate(cols), edgecolors="none", linewidths=0, zorder=2)
