@@ -111,3 +111,93 @@ def test_the_command_line_plans_and_compares(tmp_path):
     assert p.returncode == 0 and "constraint none" in p.stdout, p.stdout
     p = run("plan", REPO / "examples" / "table_reach.toml", "--carry", "none")
     assert p.returncode == 2 and p.stderr.startswith("error: ") and "carry" in p.stderr
+
+
+def _segments(kinds_and_poses):
+    """A segments file's dict (docs/imitation.md) from (type, start (p, wxyz), end (p, wxyz), geometry)."""
+    segs = []
+    for i, (kind, a, b, geometry) in enumerate(kinds_and_poses):
+        segs.append({
+            "t0": float(i), "t1": float(i + 1), "type": kind,
+            "start": {"position": list(a[0]), "quaternion_wxyz": list(a[1])},
+            "end": {"position": list(b[0]), "quaternion_wxyz": list(b[1])},
+            "geometry": geometry,
+        })
+    return {"format": "multiskill.segments", "version": 1, "source": "synthetic carry", "rate_hz": 60.0, "segments": segs}
+
+
+def _carry(kind, geometry):
+    """A demonstrated carry elsewhere in a room: hold, a translation of `kind`, hold."""
+    a, b = ((2.0, 1.0, 0.9), (1, 0, 0, 0)), ((2.0, 1.5, 0.9), (1, 0, 0, 0))
+    return _segments([("stationary", a, a, {}), (kind, a, b, geometry), ("stationary", b, b, {})])
+
+
+# Fig. 17's demonstration: a translation only (no line, no plane: the cup may go around).
+CARRY = _carry("translation", {})
+# A carry along a straight line (painting a line): the palm must stay on it.
+LINE = _carry("translation_line", {"line": {"point": [2, 1, 0.9], "direction": [0, 1, 0]}})
+
+
+def test_a_demonstrated_task_in_the_memory_guides_a_relocation(human, fig17, tmp_path):
+    with ms.Memory(tmp_path / "m.db") as mem:
+        assert mem.demonstrations() == []
+        i = mem.add_demonstration(CARRY, "cup carry")
+        assert [d["name"] for d in mem.demonstrations()] == ["cup carry"] and mem.demonstrations()[0]["id"] == i
+        assert mem.demonstrations()[0]["segments"] == ["stationary", "translation", "stationary"]
+        with pytest.raises(InvalidArgumentError, match="already has"):
+            mem.add_demonstration(CARRY, "cup carry")
+        mem.add_demonstration(json.dumps(CARRY), "cup carry", replace=True)
+        bad = json.loads(json.dumps(CARRY))
+        bad["segments"][1]["type"] = "wiggle"
+        with pytest.raises(InvalidArgumentError, match=r"segments\[1\].type"):
+            mem.add_demonstration(bad, "bad")
+        with pytest.raises(InvalidArgumentError, match="no demonstration 'pour'"):
+            mem.demonstration("pour")
+        for seed in range(5):
+            p = ms.plan(human, fig17, seed=seed, memory=mem, demonstration="cup carry")
+            assert p.solved and p.relocation["max_turn_deg"] <= 1.0, (seed, p.status)
+            assert p.relocation["constraint"] == "demonstration" and p.relocation["demonstration"].endswith(":cup carry")
+        assert mem.remove_demonstration("cup carry") and not mem.remove_demonstration("cup carry")
+    # A file's path works as well, without a memory.
+    path = tmp_path / "carry.segments.json"
+    path.write_text(json.dumps(CARRY))
+    assert ms.plan(human, fig17, seed=0, demonstration=path).solved
+    with pytest.raises(InvalidArgumentError, match="demonstration"):
+        ms.plan(human, ms.Scene.load(REPO / "examples" / "table_reach.toml"), demonstration=path)
+
+
+def test_a_demonstrated_line_keeps_the_palm_on_its_line(human, tmp_path):
+    # Without the cube (the straight line from the hold to the target is free): the mapped
+    # line runs from the hold to the target, and every sample's palm stays on it.
+    text = FIG17.read_text()
+    cut = text.index("[[obstacle]]\nname = \"cube\"")
+    scene = ms.Scene.load(write(tmp_path, "line.toml", text[:cut] + text[text.index("[task]"):]))
+    a, b = scene.relocation["from"][:3, 3], np.asarray(scene.relocation["to"])
+    d = (b - a) / np.linalg.norm(b - a)
+    for seed in range(3):
+        p = ms.plan(human, scene, seed=seed, demonstration=LINE)
+        assert p.solved and p.relocation["max_turn_deg"] <= 1.0, (seed, p.status)
+        P = np.array([human.fk(q)["right_hand"][:3, 3] for q in p.trajectory(fps=100).Q])
+        off = np.linalg.norm((P - a) - np.outer((P - a) @ d, d), axis=1)
+        assert off.max() < 0.005, off.max()
+    # With the cube on the line, no carry along it exists: the search ends at its limit.
+    p = ms.plan(human, ms.Scene.load(FIG17), seed=0, demonstration=LINE, time_limit=0.5)
+    assert not p.solved
+
+
+def test_memory_demos_on_the_command_line(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "multiskill", *map(str, args)], capture_output=True, text=True, cwd=REPO, timeout=300)
+
+    seg = tmp_path / "carry.segments.json"
+    seg.write_text(json.dumps(CARRY))
+    db = tmp_path / "m.db"
+    p = run("memory", "add-demo", db, seg, "--name", "carry")
+    assert p.returncode == 0 and "stationary, translation, stationary" in p.stdout, p.stderr
+    p = run("memory", "demos", db, "--json")
+    assert p.returncode == 0 and json.loads(p.stdout)[0]["name"] == "carry"
+    p = run("plan", FIG17, "--memory", db, "--demonstration", "carry", "--json")
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["relocation"]["constraint"] == "demonstration"
+    p = run("plan", REPO / "examples" / "table_reach.toml", "--demonstration", seg)
+    assert p.returncode == 2 and "--demonstration" in p.stderr

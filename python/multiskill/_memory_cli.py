@@ -212,6 +212,31 @@ def _merge(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_demo(args: argparse.Namespace) -> int:
+    path, rest = _memory_and_operands(args, " and the segments file")
+    if len(rest) != 1:
+        raise _usage("memory add-demo: expected the memory file (unless --memory) and one segments file")
+    with _open(path, create=True) as mem:
+        i = mem.add_demonstration(rest[0], args.name, replace=args.replace)
+        d = next(x for x in mem.demonstrations() if x["id"] == i)
+    print(f"remembered {rest[0]} as demonstration {args.name!r} (id {i}): {', '.join(d['segments'])}")
+    return 0
+
+
+def _demos(args: argparse.Namespace) -> int:
+    path, _ = _memory_and_operands(args, "")
+    with _open(path) as mem:
+        demos = mem.demonstrations()
+    if args.json:
+        print(json.dumps(demos, indent=2))
+        return 0
+    if not demos:
+        print(f"{path}: no demonstrations (multiskill memory add-demo {path} SEGMENTS.json --name NAME)")
+    for d in demos:
+        print(f"{d['id']:>5}  {d['name']:<20} {d['added']}  {', '.join(d['segments'])}" + (f"  ({d['source']})" if d["source"] else ""))
+    return 0
+
+
 _SUBCOMMANDS = {
     "stats": ("counts by model, hand, scene; the file's size", _stats),
     "list": ("one line per stored task", _list),
@@ -219,6 +244,8 @@ _SUBCOMMANDS = {
     "prune": ("remove tasks: by model, hand, scene, age, density per grid cell, superseded models", _prune),
     "export": ("write the records as JSON lines", _export),
     "merge": ("add the tasks of other memory files or exports (identical records stored once)", _merge),
+    "add-demo": ("remember a demonstration's segments (a demonstrated task) under a name", _add_demo),
+    "demos": ("one line per remembered demonstration", _demos),
 }
 
 
@@ -228,8 +255,12 @@ def add_memory(p: argparse.ArgumentParser) -> None:
     for name, (help_text, _) in _SUBCOMMANDS.items():
         s = sub.add_parser(name, help=help_text, description=help_text)
         s.add_argument("--memory", metavar="FILE", help="the task memory file (or give it as the first argument)")
-        if name in ("stats", "list", "prune"):
+        if name in ("stats", "list", "prune", "demos"):
             s.add_argument("items", nargs="?", metavar="MEMORY", help="the task memory file")
+        elif name == "add-demo":
+            s.add_argument("items", nargs="+", metavar="[MEMORY] SEGMENTS", help="the task memory file (unless --memory; created if missing), then the segments file (docs/imitation.md)")
+            s.add_argument("--name", required=True, help="the name relocations ask for it by (plan --memory FILE --demonstration NAME)")
+            s.add_argument("--replace", action="store_true", help="replace a demonstration of that name")
         elif name == "show":
             s.add_argument("items", nargs="+", metavar="[MEMORY] ID", help="the task memory file (unless --memory), then the task's id")
         elif name == "export":
@@ -247,13 +278,13 @@ def add_memory(p: argparse.ArgumentParser) -> None:
             s.add_argument("--keep-per-cell", type=int, metavar="N", help="keep only the newest N tasks of each grid cell (per model and hand)")
             s.add_argument("--superseded", action="store_true", help="tasks of a model whose newest task has another kinematics hash")
             s.add_argument("--dry-run", action="store_true", help="say what would be removed, remove nothing")
-        if name in ("stats", "list", "prune", "merge"):
+        if name in ("stats", "list", "prune", "merge", "demos"):
             s.add_argument("--json", action="store_true", help="print JSON")
 
 
 def run_memory(args: argparse.Namespace) -> int:
     if not isinstance(args.items, list):  # stats, list, prune: one optional MEMORY
         args.items = [] if args.items is None else [args.items]
-    if args.memory is not None and args.memory_command in ("stats", "list", "prune") and args.items:
+    if args.memory is not None and args.memory_command in ("stats", "list", "prune", "demos") and args.items:
         raise _usage(f"memory {args.memory_command}: the memory file given twice ({args.items[0]} and --memory {args.memory})")
     return _SUBCOMMANDS[args.memory_command][1](args)

@@ -222,6 +222,10 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
         "--carry", choices=["none", "orientation", "line", "position"],
         help="a relocation scene: carry with this constraint instead of the scene's (none: the unconstrained baseline)",
     )
+    p.add_argument(
+        "--demonstration", metavar="NAME|SEGMENTS.json",
+        help="a relocation scene: follow these segments (a file, or with --memory a remembered demonstration's name)",
+    )
 
 
 def _setting_value(key: str, text: str) -> Any:
@@ -263,9 +267,11 @@ def _run_plan(args: argparse.Namespace) -> int:
 
     if args.learn and args.memory is None:
         raise _UsageError("--learn needs --memory TASKS.db")
+    if args.demonstration is not None and scene.relocation is None:
+        raise _UsageError("--demonstration: only a relocation scene ([task] kind = \"relocate\") follows a demonstration")
     memory = _open_memory(args.memory)
     try:
-        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, carry=args.carry, **settings)
+        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, carry=args.carry, demonstration=args.demonstration, **settings)
     finally:
         if memory is not None:
             memory.close()

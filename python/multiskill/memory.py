@@ -28,6 +28,11 @@ The file (``docs/task-memory.md``):
   pages and parses no JSON.
 - ``records``: the full record as canonical JSON text (sorted keys, Python's ``repr`` of
   floats, which round-trips every float64 exactly), read only when asked for.
+- ``demonstrations`` (made on the first :meth:`Memory.add_demonstration`; a file without it
+  is still a version-1 memory, and an older reader ignores it): demonstrated tasks (paper
+  §4.3), a demonstration's segments (docs/imitation.md) by name, whose segment ends are the
+  constrained attractors of later relocations (``ms.plan(..., memory=mem,
+  demonstration=name)``).
 - a content hash (SHA-256 of that text) is unique: a record identical to a stored one is
   stored once (:meth:`Memory.add` returns the stored id), which is how merges deduplicate.
 
@@ -53,6 +58,7 @@ import numpy as np
 
 from .errors import (
     CorruptMemoryError,
+    FileError,
     InvalidArgumentError,
     MemoryFileError,
     MemoryVersionError,
@@ -995,6 +1001,73 @@ class Memory:
             "last_added": iso(last),
         }
 
+    # --- demonstrated tasks (paper §4.3) ---
+
+    _DEMONSTRATIONS = """CREATE TABLE IF NOT EXISTS demonstrations (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        name TEXT NOT NULL UNIQUE,
+        added_at REAL NOT NULL,
+        source TEXT,
+        kinds TEXT NOT NULL,
+        json TEXT NOT NULL)"""
+
+    def _has_demonstrations(self) -> bool:
+        with self._sql():
+            return self._conn.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'demonstrations'").fetchone() is not None
+
+    def add_demonstration(self, segments: Any, name: str, replace: bool = False) -> int:
+        """Remembers a demonstration's segments under ``name``: a segmentation (anything with
+        ``to_json()``), its dict, its JSON text, or a segments file's path. Checked as the
+        planner reads it (every field; an error names the bad one). ``replace``: a name in use
+        is replaced (else an error). Returns its id."""
+        from . import _native
+
+        if not isinstance(name, str) or not name.strip():
+            raise InvalidArgumentError(f"name: expected a non-empty string, got {name!r}")
+        text = segments_text(segments)
+        kinds = _native._check_segments(text)
+        source = json.loads(text).get("source")
+        with self._write() as c:
+            c.execute(self._DEMONSTRATIONS)
+            if c.execute("SELECT 1 FROM demonstrations WHERE name = ?", (name,)).fetchone():
+                if not replace:
+                    raise InvalidArgumentError(f"name: {self.path} already has a demonstration {name!r} (replace=True replaces it)")
+                c.execute("DELETE FROM demonstrations WHERE name = ?", (name,))
+            cur = c.execute(
+                "INSERT INTO demonstrations (name, added_at, source, kinds, json) VALUES (?, ?, ?, ?, ?)",
+                (name, time.time(), source if isinstance(source, str) else None, ",".join(kinds), text),
+            )
+            return int(cur.lastrowid)
+
+    def demonstration(self, name: str) -> Dict[str, Any]:
+        """The segments (a dict, the segments file's content) remembered under ``name``."""
+        row = None
+        if self._has_demonstrations():
+            with self._sql():
+                row = self._conn.execute("SELECT json FROM demonstrations WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            known = ", ".join(d["name"] for d in self.demonstrations()) or "none"
+            raise InvalidArgumentError(f"demonstration: {self.path} has no demonstration {name!r} (it has: {known})")
+        return json.loads(row[0])
+
+    def demonstrations(self) -> List[Dict[str, Any]]:
+        """The remembered demonstrations: id, name, source, segment types, time added (ISO 8601)."""
+        if not self._has_demonstrations():
+            return []
+        with self._sql():
+            rows = self._conn.execute("SELECT id, name, source, kinds, added_at FROM demonstrations ORDER BY id").fetchall()
+        return [
+            {"id": i, "name": n, "source": src, "segments": k.split(","), "added": _dt.datetime.fromtimestamp(t, _dt.timezone.utc).isoformat(timespec="seconds")}
+            for i, n, src, k, t in rows
+        ]
+
+    def remove_demonstration(self, name: str) -> bool:
+        """Forgets the demonstration ``name``; whether there was one."""
+        if not self._has_demonstrations():
+            return False
+        with self._write() as c:
+            return c.execute("DELETE FROM demonstrations WHERE name = ?", (name,)).rowcount > 0
+
     # --- lifetime ---
 
     def close(self) -> None:
@@ -1033,6 +1106,25 @@ class _SqlErrors:
         if isinstance(e, sqlite3.Error) and not isinstance(e, sqlite3.ProgrammingError):
             raise self.memory._translate(e) from None
         return False
+
+
+def segments_text(segments: Any) -> str:
+    """A demonstration's segments as the JSON text the planner reads: from a segmentation
+    (``to_json()``), a dict, JSON text, or the path of a segments file."""
+    if hasattr(segments, "to_json") and callable(segments.to_json):
+        out = segments.to_json()
+        return out if isinstance(out, str) else json.dumps(out)
+    if isinstance(segments, Mapping):
+        return json.dumps(segments, allow_nan=False)
+    if isinstance(segments, os.PathLike) or (isinstance(segments, str) and not segments.lstrip().startswith("{")):
+        p = Path(segments)
+        try:
+            return p.read_text()
+        except (OSError, UnicodeDecodeError) as e:
+            raise FileError(f"{p}: cannot read the segments file: {e}") from e
+    if isinstance(segments, str):
+        return segments
+    raise InvalidArgumentError(f"segments: expected a segmentation, a dict, JSON text or a path, got {type(segments).__name__}")
 
 
 class _Transaction:

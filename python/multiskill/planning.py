@@ -124,6 +124,7 @@ def plan(
     learn: bool = False,
     retrieval: str = "similarity",
     carry: Optional[str] = None,
+    demonstration: Any = None,
     **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
@@ -154,8 +155,11 @@ def plan(
     A scene whose ``[task]`` is a relocation (``kind = "relocate"``, docs/scene-format.md)
     plans the carry of the held object from ``from`` to ``to`` keeping the scene's constraint
     (a demonstration's segments, or a keyword); ``carry`` replaces it (``"none"``,
-    ``"orientation"``, ``"line"``, ``"position"``: e.g. the unconstrained baseline).
-    ``Plan.relocation`` says what was kept, and the hand's largest turn.
+    ``"orientation"``, ``"line"``, ``"position"``: e.g. the unconstrained baseline);
+    ``demonstration`` replaces it with a demonstration's segments (a segmentation, its dict
+    or JSON text, a segments file's path, or with ``memory``, the name of a demonstrated task
+    remembered there: :meth:`Memory.add_demonstration`). ``Plan.relocation`` says what was
+    kept, and the hand's largest turn.
 
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
     """
@@ -174,10 +178,24 @@ def plan(
     if learn and memory is None:
         raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
     relocation = scene.relocation if task is None and isinstance(scene, Scene) else None
-    if relocation is not None and (memory is not None or learn):
-        raise InvalidArgumentError("memory: a relocation is guided by its demonstration's segments (constraint = { demonstration = ... }), not by the task memory")
-    if carry is not None and relocation is None:
-        raise InvalidArgumentError("carry: only a relocation (a scene whose [task] has kind = \"relocate\") takes a carry constraint")
+    segments = None
+    if relocation is not None:
+        if learn or (memory is not None and demonstration is None):
+            raise InvalidArgumentError(
+                "memory: a relocation is guided by a demonstration's segments (the scene's constraint, or "
+                "plan(..., memory=mem, demonstration=NAME) for one the memory remembers), not by remembered reaches"
+            )
+        if demonstration is not None:
+            from .memory import segments_text
+
+            label = str(demonstration) if isinstance(demonstration, (str, os.PathLike)) else "(given)"
+            if memory is not None and isinstance(demonstration, str):
+                label = f"{memory.path}:{demonstration}"
+                demonstration = memory.demonstration(demonstration)
+            segments = segments_text(demonstration)
+    elif carry is not None or demonstration is not None:
+        what = "carry" if carry is not None else "demonstration"
+        raise InvalidArgumentError(f"{what}: only a relocation (a scene whose [task] has kind = \"relocate\") takes a carry constraint or a demonstration")
     guide = None
     if memory is not None and retrieval != "none":
         from .learning import guide_of, query
@@ -186,11 +204,11 @@ def plan(
     result = _native._plan(
         h, scene, q=q, seed=seed, time_limit=time_limit, settings=merged or None, progress=progress, constraints=constraints,
         skills=None if skills is None else list(skills), planner=planner, guide=None if guide is None else guide.record_json,
-        learn=learn, **({} if carry is None else {"carry": carry}), **_task_args(task)
+        learn=learn, **({} if carry is None else {"carry": carry}), **({} if segments is None else {"segments": segments}), **_task_args(task)
     )
     out = Plan._from_result(result, h, scene, dict(result.task), seed)
     if relocation is not None:
-        out._data["relocation"] = _relocation_summary(out, h, relocation, carry)
+        out._data["relocation"] = _relocation_summary(out, h, relocation, carry, None if segments is None else label)
     out._data["guided_by"] = None if guide is None else guide.as_dict()
     if guide is not None:
         path, attractors = _native._placed_path(guide.record_json, np.asarray(result.start))
@@ -200,14 +218,14 @@ def plan(
     return out
 
 
-def _relocation_summary(plan: "Plan", h: Humanoid, relocation: Dict[str, Any], carry: Optional[str]) -> Dict[str, Any]:
+def _relocation_summary(plan: "Plan", h: Humanoid, relocation: Dict[str, Any], carry: Optional[str], segments: Optional[str]) -> Dict[str, Any]:
     """What a relocation plan kept: the constraint, the object, and the palm's largest turn
     away from its start orientation (degrees, over the trajectory at 100 fps): the held
     object's tilt when the constraint holds the orientation."""
     out: Dict[str, Any] = {
         "hand": relocation["hand"],
-        "constraint": carry or relocation["constraint"],
-        "demonstration": None if carry else relocation.get("demonstration"),
+        "constraint": carry or ("demonstration" if segments is not None else relocation["constraint"]),
+        "demonstration": None if carry else (segments if segments is not None else relocation.get("demonstration")),
         "object": None if relocation["object"] is None else relocation["object"]["name"],
         "max_turn_deg": None,
     }

@@ -159,6 +159,28 @@ pub fn _check_record(py: Python<'_>, record: &str) -> PyResult<String> {
     TaskRecord::from_json(record).map(|r| r.to_json()).map_err(|e| invalid_argument(py, format!("record: {e}")))
 }
 
+/// A segments file's text checked (`learning::read_segments`): the types of its segments in
+/// order, or an InvalidArgumentError naming the bad field.
+#[pyfunction]
+pub fn _check_segments(py: Python<'_>, text: &str) -> PyResult<Vec<String>> {
+    use multiskill::learning::SegmentKind;
+    let segs = multiskill::learning::read_segments(text).map_err(|e| invalid_argument(py, format!("segments: {e}")))?;
+    Ok(segs
+        .iter()
+        .map(|s| {
+            match s.kind {
+                SegmentKind::Stationary => "stationary",
+                SegmentKind::Rotation => "rotation",
+                SegmentKind::Translation => "translation",
+                SegmentKind::RotationAxis => "rotation_axis",
+                SegmentKind::TranslationLine => "translation_line",
+                SegmentKind::TranslationPlane => "translation_plane",
+            }
+            .to_string()
+        })
+        .collect())
+}
+
 /// A record's palm path (n, 3) and attractors (m, 3) placed in the world for the start
 /// configuration `q` (`learning::placed_path`).
 #[pyfunction]

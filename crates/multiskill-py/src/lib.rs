@@ -29,7 +29,7 @@ mod _native {
     #[pymodule_export]
     use crate::ik::{PyIkResult, _ik_batch, _ik_solve, _limb_target, _orbit_angle, _orbit_intervals};
     #[pymodule_export]
-    use crate::learning::{PyTaskQuery, _check_record, _placed_path, _segment_by_lines, _task_queries};
+    use crate::learning::{PyTaskQuery, _check_record, _check_segments, _placed_path, _segment_by_lines, _task_queries};
     #[pymodule_export]
     use crate::planner::{parse_setting, planner_settings, PyPlanResult, _plan};
     #[pymodule_export]

@@ -205,7 +205,7 @@ pub fn task_from(
 /// cleanly and re-raises KeyboardInterrupt, as does an exception raised by `progress` or by
 /// a constraint.
 #[pyfunction]
-#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None, guide=None, learn=false, carry=None))]
+#[pyo3(signature = (h, scene, q=None, hand=None, target=None, tolerance=None, orientation=None, orientation_rpy_deg=None, angular_tolerance_deg=None, seed=None, time_limit=None, settings=None, mode=None, progress=None, constraints=None, skills=None, planner=None, guide=None, learn=false, carry=None, segments=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan(
     py: Python<'_>,
@@ -229,6 +229,7 @@ pub fn _plan(
     guide: Option<&str>,
     learn: bool,
     carry: Option<&str>,
+    segments: Option<&str>,
 ) -> PyResult<PyPlanResult> {
     guard(py, || {
         if let Some(reloc) = scene.inner.relocation.as_ref().filter(|_| target.is_none()) {
@@ -245,11 +246,14 @@ pub fn _plan(
             let cancel = Arc::new(AtomicBool::new(false));
             let constraint_error = Arc::new(Mutex::new(None));
             let extra = constraints_from(py, constraints, &constraint_error, &cancel)?;
-            let result = relocate(py, h, scene, reloc, &task, &settings, &extra, carry, &cancel, progress)?;
+            let result = relocate(py, h, scene, reloc, &task, &settings, &extra, carry, segments, &cancel, progress)?;
             if let Some(e) = constraint_error.lock().ok().and_then(|mut e| e.take()) {
                 return Err(e);
             }
             return result.map(|inner| PyPlanResult { inner, task, record: None });
+        }
+        if segments.is_some() {
+            return Err(invalid_argument(py, "demonstration: only a relocation (the scene's [task] kind = \"relocate\") follows a demonstration"));
         }
         if carry.is_some() {
             return Err(invalid_argument(py, "carry: only a relocation (the scene's [task] kind = \"relocate\") takes a carry constraint"));
@@ -303,11 +307,16 @@ fn relocate(
     settings: &PlannerSettings,
     extra: &[Arc<dyn Constraint>],
     carry: Option<&str>,
+    segments_text: Option<&str>,
     cancel: &Arc<AtomicBool>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyResult<PlanResult>> {
     use multiskill::scene::ConstraintSpec;
+    if carry.is_some() && segments_text.is_some() {
+        return Err(invalid_argument(py, "carry: give a carry constraint or a demonstration, not both"));
+    }
     let spec = match carry {
+        None if segments_text.is_some() => ConstraintSpec::Demonstration("(given)".into()),
         None => reloc.constraint.clone(),
         Some("none") => ConstraintSpec::Free,
         Some("orientation") => ConstraintSpec::Orientation,
@@ -315,8 +324,9 @@ fn relocate(
         Some("position") => ConstraintSpec::Position,
         Some(other) => return Err(invalid_argument(py, format!("carry: \"{other}\" (none, orientation, line, position; the scene's constraint when not given)"))),
     };
-    let segments = match &spec {
-        ConstraintSpec::Demonstration(path) => {
+    let segments = match (&spec, segments_text) {
+        (_, Some(text)) => Some(learning::read_segments(text).map_err(|e| invalid_argument(py, format!("demonstration: {e}")))?),
+        (ConstraintSpec::Demonstration(path), None) => {
             let text = std::fs::read_to_string(path).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: cannot read {}: {e}", path.display())))?;
             Some(learning::read_segments(&text).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: {}: {e}", path.display())))?)
         }

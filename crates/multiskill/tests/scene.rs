@@ -289,7 +289,7 @@ fn bad_scenes_name_the_field() {
         // 24. bad scale
         ("[[obstacle]]\nshape = \"mesh\"\nfile = \"cube.stl\"\nscale = [1, 0, 1]\nposition = [0, 0, 0]\n", "obstacle[0].scale", "> 0"),
         // 25. missing target
-        ("[task]\nhand = \"right\"\n", "task", "missing field `target`"),
+        ("[task]\nhand = \"right\"\n", "task.target", "missing (a reaching task needs a target"),
         // 26. unknown key in the humanoid table
         ("[humanoid]\nmodel = \"human\"\nheading = 3\n", "humanoid.heading", "unknown field `heading`"),
         // 27. non-finite position
