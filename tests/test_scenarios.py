@@ -54,6 +54,9 @@ SCENARIOS = {
     "fig14": True,
 }
 
+#: The relocation scenes (`kind = "relocate"`), planned and checked in tests/test_relocation.py.
+RELOCATIONS = {"fig17_cup"}
+
 #: Every scene is planned from seeds 0..5 (no seed picked by hand); at least 5 of the 6 must
 #: be solved within the 10 s limit (the planner is deterministic per seed; the one allowed
 #: miss is a search that takes longer than the limit on a loaded 2-core machine, as about
@@ -75,7 +78,9 @@ def _load(name: str):
 
 def test_every_example_is_listed():
     shipped = {p.stem for p in EXAMPLES.glob("*.toml")}
-    assert shipped == set(SCENARIOS), "a scene in examples/ without a test here, or the reverse"
+    assert shipped == set(SCENARIOS) | RELOCATIONS, "a scene in examples/ without a test here, or the reverse"
+    for name in RELOCATIONS:
+        assert ms.Scene.load(EXAMPLES / f"{name}.toml").relocation is not None, name
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=_needs(n)) for n in SCENARIOS])
