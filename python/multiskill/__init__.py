@@ -17,7 +17,7 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, export, learning, memory, models, robots, scenarios, skills, viewer
+from . import batch, errors, export, learning, memory, models, robots, scenarios, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
@@ -25,6 +25,7 @@ from ._scene import DEFAULT_TOLERANCE, Obstacle, Scene, Task
 from .trajectory import Trajectory
 from .planning import Plan, plan
 from .memory import Memory, validate_record
+from .batch import Batch, BatchResult, Job, plan_many
 from .errors import (
     FileError,
     InternalError,
@@ -44,6 +45,10 @@ __all__ = [
     # planning
     "plan",
     "Plan",
+    "plan_many",
+    "Job",
+    "Batch",
+    "BatchResult",
     "Scene",
     "Obstacle",
     "Task",
@@ -69,6 +74,7 @@ __all__ = [
     "TaskRecordError",
     "TaskMemoryError",
     # submodules
+    "batch",
     "errors",
     "export",
     "learning",

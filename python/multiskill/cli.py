@@ -6,7 +6,8 @@
     multiskill render SCENE.toml|TRAJ.csv [--out PNG] [--html HTML] [--frames N] ...
     multiskill export TRAJ.csv --model NAME [--csv OUT.csv] [--bvh OUT.bvh] [--gltf OUT.glb] [--fps F]
     multiskill plan SCENE.toml [--out PLAN.json] [--seed N] [--set K=V] [--memory TASKS.db [--learn]]
-    multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided]
+    multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided] [--workers N]
+    multiskill batch SCENES... --out RESULTS.jsonl [--seeds 0-99] [--workers N] [--ray auto|ADDRESS]   (_batch_cli.py)
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
 
 Exit codes (every subcommand):
@@ -32,7 +33,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _memory_cli, _motion_cli, robots
+from . import __version__, _batch_cli, _memory_cli, _motion_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -320,6 +321,8 @@ def _add_learn(p: argparse.ArgumentParser) -> None:
     p.add_argument("--guided", action="store_true", help="plan each task guided by what is already remembered (default: from scratch)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a planner setting (see `multiskill settings`)")
     p.add_argument("--json", action="store_true", help="print one JSON line per plan")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="plan on N worker processes (default 1; not with --guided, whose plans follow each other)")
 
 
 def _run_learn(args: argparse.Namespace) -> int:
@@ -327,8 +330,14 @@ def _run_learn(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise _UsageError(f"--seeds: expected N >= 1, got {args.seeds}")
+    if args.workers < 1:
+        raise _UsageError(f"--workers: expected N >= 1, got {args.workers}")
+    if args.guided and args.workers > 1:
+        raise _UsageError("--guided plans each task with what the ones before it taught: it runs on one worker (drop --workers)")
     settings = _settings_of(args.set)
     scenes = [Scene.load(path) for path in args.scenes]  # all read before any planning
+    if not args.guided:
+        return _learn_batch(args, settings)
     memory = _open_memory(args.memory)
     total = len(scenes) * args.seeds
     learned = done = 0
@@ -347,6 +356,32 @@ def _run_learn(args: argparse.Namespace) -> int:
         if not args.json:
             print(file=sys.stderr)
             print(f"learned {learned} of {total} tasks; the memory holds {len(memory)}")
+    finally:
+        memory.close()
+    return EXIT_OK
+
+
+def _learn_batch(args: argparse.Namespace, settings: Dict[str, Any]) -> int:
+    """Learning from scratch: every plan is independent, so ``plan_many`` plans them (on
+    ``--workers`` processes) and this process writes the memory, in the jobs' order (the
+    same ids as one after another)."""
+    from .batch import jobs_for, plan_many
+
+    jobs = jobs_for(args.scenes, range(args.seeds), settings=settings, time_limit=args.time_limit)
+    memory = _open_memory(args.memory)
+    try:
+        batch = plan_many(jobs, backend="serial" if args.workers == 1 else "process", workers=args.workers,
+                          progress=False, ordered=True, learn_into=memory, keep_plans=False)
+        with batch:
+            for r in batch:
+                if args.json:
+                    print(json.dumps({"scene": r.job.scene, "seed": r.job.seed, "status": r.status, "memory_id": r.memory_id, "time_s": r.time_s}), flush=True)
+                else:
+                    print(f"\r[{r.index + 1}/{len(jobs)}] {r.job.scene} seed {r.job.seed}: {r.status}" + " " * 8, end="", file=sys.stderr, flush=True)
+        if not args.json:
+            print(file=sys.stderr)
+            lost = f" ({batch.counts['lost']} lost with their worker)" if batch.counts["lost"] else ""
+            print(f"learned {batch.counts['learned'] + batch.counts['duplicates']} of {len(jobs)} tasks{lost}; the memory holds {len(memory)}")
     finally:
         memory.close()
     return EXIT_OK
@@ -383,6 +418,7 @@ COMMANDS: List[Command] = [
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
     Command("learn", "plan scenes' tasks and remember the solved ones in a task memory", _add_learn, _run_learn),
+    Command("batch", "plan scenes × seeds on a process pool or Ray, results as JSON lines", _batch_cli.add_batch, _batch_cli.run_batch),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
 ]
 

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use numpy::PyUntypedArrayMethods;
 use pyo3::types::PyDict;
+use rayon::prelude::*;
 
 use multiskill::ik::{feasible_orbit_intervals, BodyIk, IkFailure, IkSolution, IkTarget, OrbitChoice};
 use multiskill::limits::LimitViolation;
@@ -16,6 +17,7 @@ use multiskill::LimbName;
 use crate::arrays::{config, pose4, shaped, vec1};
 use crate::errors::{guard, invalid_argument, to_py};
 use crate::humanoid::{parse_limb, PyHumanoid};
+use crate::parallel::{parse_threads, MIN_ROWS_PER_TASK};
 
 impl PyHumanoid {
     pub fn body_ik(&self, py: Python<'_>) -> PyResult<Arc<BodyIk>> {
@@ -219,9 +221,11 @@ pub fn _ik_solve(
 }
 
 /// Solves many targets ((n, 4, 4) poses or (n, 3) positions) from one seed, in Rust with
-/// the GIL released. Returns (ok (n,), limb values (n, k), reasons).
+/// the GIL released, on all cores (``threads=None``; ``k``: k threads; ``1``: this thread).
+/// Each target is solved from the seed alone, so the answers are the same whatever the
+/// thread count. Returns (ok (n,), limb values (n, k), reasons).
 #[pyfunction]
-#[pyo3(signature = (h, limb, targets, seed_q=None, aim=false, strategy="intervals", preferred_psi=0.0, step=0.05))]
+#[pyo3(signature = (h, limb, targets, seed_q=None, aim=false, strategy="intervals", preferred_psi=0.0, step=0.05, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _ik_batch<'py>(
     py: Python<'py>,
@@ -233,9 +237,11 @@ pub fn _ik_batch<'py>(
     strategy: &str,
     preferred_psi: f64,
     step: f64,
+    threads: Option<i64>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Vec<Option<String>>)> {
     guard(py, || {
         let limb_name = parse_limb(py, limb)?;
+        let threads = parse_threads(py, threads)?;
         let arr: numpy::PyReadonlyArrayDyn<'py, f64> =
             targets.extract().map_err(|_| invalid_argument(py, "targets: expected a float array of shape (n, 4, 4) or (n, 3)"))?;
         let shape = arr.shape().to_vec();
@@ -256,13 +262,38 @@ pub fn _ik_batch<'py>(
         let ik = h.body_ik(py)?;
         let hm = h.inner.clone();
         let k = hm.limb(limb_name).joints.len();
-        let (oks, vals, reasons) = py.detach(|| {
-            let mut vals = Vec::with_capacity(n * k);
-            let results = ik.solve_batch(&hm, limb_name, &parsed, orbit, &seed, &mut vals);
-            let oks: Vec<bool> = results.iter().map(|r| r.is_ok()).collect();
-            let reasons: Vec<Option<String>> = results.into_iter().map(|r| r.err().map(|f| failure_text(&hm, &f))).collect();
-            (oks, vals, reasons)
+        let solved = py.detach(|| {
+            threads.run(
+                || {
+                    let mut vals = Vec::with_capacity(n * k);
+                    let results = ik.solve_batch(&hm, limb_name, &parsed, orbit, &seed, &mut vals);
+                    (results, vals)
+                },
+                || {
+                    // Pieces of the batch, each solved by the core's own batch loop (one
+                    // configuration buffer per piece), then joined in order.
+                    let piece = MIN_ROWS_PER_TASK.max(n / (8 * rayon::current_num_threads()).max(1));
+                    let parts: Vec<_> = parsed
+                        .par_chunks(piece.max(1))
+                        .map(|chunk| {
+                            let mut vals = Vec::with_capacity(chunk.len() * k);
+                            let results = ik.solve_batch(&hm, limb_name, chunk, orbit, &seed, &mut vals);
+                            (results, vals)
+                        })
+                        .collect();
+                    let mut results = Vec::with_capacity(n);
+                    let mut vals = Vec::with_capacity(n * k);
+                    for (r, v) in parts {
+                        results.extend(r);
+                        vals.extend(v);
+                    }
+                    (results, vals)
+                },
+            )
         });
+        let (results, vals) = solved.map_err(|m| invalid_argument(py, m))?;
+        let oks: Vec<bool> = results.iter().map(|r| r.is_ok()).collect();
+        let reasons: Vec<Option<String>> = results.into_iter().map(|r| r.err().map(|f| failure_text(&hm, &f))).collect();
         let ok_arr = numpy::PyArray1::from_vec(py, oks).into_any();
         Ok((ok_arr, shaped(py, vals, &[n, k])?, reasons))
     })

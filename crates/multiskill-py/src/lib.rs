@@ -9,6 +9,7 @@ mod geometry;
 mod humanoid;
 mod ik;
 mod learning;
+mod parallel;
 mod planner;
 mod scene;
 mod skills;

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
+use rayon::prelude::*;
 
 use multiskill::scene::{Geometry, ModelRef, Scene};
 use multiskill::validity::{Checker, Options};
@@ -15,6 +16,7 @@ use multiskill::validity::{Checker, Options};
 use crate::arrays::{config, configs, pose4, rot3, shaped, vec1};
 use crate::errors::{guard, invalid_argument, IntoPyResult};
 use crate::humanoid::PyHumanoid;
+use crate::parallel::{parse_threads, MIN_ROWS_PER_TASK};
 use crate::validity::{options_dict, parse_mode, parse_options, BatchCheck, CheckResult};
 
 /// A scene: the floor (z = 0), named obstacles, where the humanoid stands, and the task.
@@ -225,8 +227,10 @@ impl PyScene {
     }
 
     /// The validity of each row of ``Q`` (n, nq), computed in one call with the GIL
-    /// released. Same ``mode`` and ``options`` as ``check``.
-    #[pyo3(signature = (humanoid, Q, *, mode=None, options=None))]
+    /// released, on all cores (``threads=None``; ``threads=k``: k threads, ``1``: this thread
+    /// alone). The results are the same whatever the thread count. Same ``mode`` and
+    /// ``options`` as ``check``.
+    #[pyo3(signature = (humanoid, Q, *, mode=None, options=None, threads=None))]
     #[allow(non_snake_case)]
     fn check_batch<'py>(
         &self,
@@ -235,22 +239,35 @@ impl PyScene {
         Q: &Bound<'py, PyAny>,
         mode: Option<&str>,
         options: Option<&Bound<'py, PyDict>>,
+        threads: Option<i64>,
     ) -> PyResult<BatchCheck> {
         let h = humanoid.get().inner.clone();
         let (_, data) = configs(Q, "Q", h.nq(), false)?;
         let mode = parse_mode(py, mode)?;
         let options = parse_options(py, options)?;
+        let threads = parse_threads(py, threads)?;
         let scene = self.inner.clone();
         guard(py, || {
+            let nq = h.nq();
+            let check = |checker: &mut Checker<'_>, q: &[f64]| match mode {
+                Some(m) => checker.check_in_mode(q, m).map(|_| m),
+                None => checker.check_and_mode(q),
+            };
             let results = py.detach(|| {
-                let mut checker = Checker::with_options(&h, &scene, options);
-                data.chunks_exact(h.nq())
-                    .map(|q| match mode {
-                        Some(m) => checker.check_in_mode(q, m).map(|_| m),
-                        None => checker.check_and_mode(q),
-                    })
-                    .collect()
+                threads.run(
+                    || {
+                        let mut checker = Checker::with_options(&h, &scene, options.clone());
+                        data.chunks_exact(nq).map(|q| check(&mut checker, q)).collect()
+                    },
+                    || {
+                        data.par_chunks_exact(nq)
+                            .with_min_len(MIN_ROWS_PER_TASK)
+                            .map_init(|| Checker::with_options(&h, &scene, options.clone()), |checker, q| check(checker, q))
+                            .collect()
+                    },
+                )
             });
+            let results = results.map_err(|m| invalid_argument(py, m))?;
             Ok(BatchCheck { results })
         })
     }
