@@ -141,13 +141,16 @@ class Humanoid(_NativeHumanoid):
         strategy: str = "intervals",
         preferred_psi: float = 0.0,
         step: float = 0.05,
+        threads: Optional[int] = None,
     ):
         """:meth:`ik` for many targets, (n, 4, 4) poses or (n, 3) positions, each from the
-        same seed, in one call (Rust, GIL released). Returns ``(ok, q, reasons)``: a bool
+        same seed, in one call (Rust, GIL released), on all cores (``threads=None``; ``k``:
+        k threads; ``1``: the calling thread). Each target is solved from the seed alone, so
+        the answers do not depend on the thread count. Returns ``(ok, q, reasons)``: a bool
         array (n,), the limb's joint values (n, k), and a list of reasons (None where ok).
         """
         return _native._ik_batch(
-            self, limb, np.asarray(targets, dtype=float), seed_q, aim, strategy, preferred_psi, step
+            self, limb, np.asarray(targets, dtype=float), seed_q, aim, strategy, preferred_psi, step, threads
         )
 
     def orbit_intervals(self, limb: str, target, seed_q=None) -> "list[tuple[float, float]]":

@@ -160,7 +160,8 @@ class Scene:
         self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
     ) -> CheckResult: ...
     def check_batch(
-        self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
+        self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None,
+        threads: Optional[int] = None,
     ) -> BatchCheck: ...
     def support_polygon(self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None) -> Tuple[_F64, float]:
         """((m, 2) counter-clockwise support polygon, signed COM distance, positive inside)."""
@@ -213,6 +214,7 @@ def _ik_batch(
     strategy: str = "intervals",
     preferred_psi: float = 0.0,
     step: float = 0.05,
+    threads: Optional[int] = None,
 ) -> Tuple[npt.NDArray[np.bool_], _F64, List[Optional[str]]]: ...
 def _limb_target(h: Humanoid, limb: str, q: _ArrayLike) -> _F64: ...
 def _orbit_intervals(h: Humanoid, limb: str, target: _F64, seed_q: Optional[_ArrayLike] = None) -> List[Tuple[float, float]]: ...

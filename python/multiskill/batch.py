@@ -685,24 +685,25 @@ class Batch:
         next_index = 0
         try:
             while True:
-                # Everything the backend has ready comes in one group (one memory transaction).
                 try:
-                    group = next(src)
+                    group = next(src)  # what the backend had ready together
                 except StopIteration:
                     break
-                if self._memory is not None:
-                    self._learn(group)
                 for r in group:
                     self._count(r)
-                    if not self._ordered:
-                        yield r
-                        continue
-                    held[r.index] = r
+                if self._ordered:  # released (and learned) in the jobs' order: the serial memory's ids
+                    held.update((r.index, r) for r in group)
+                    group = []
                     while next_index in held:
-                        yield held.pop(next_index)
+                        group.append(held.pop(next_index))
                         next_index += 1
+                if self._memory is not None and group:
+                    self._learn(group)  # committed before anyone sees the result
+                yield from group
         finally:
             src.close()  # stops the workers (Ctrl-C, an abandoned iteration, the end)
+            if self._memory is not None and held:  # finished, held back for the order: kept too
+                self._learn([held[i] for i in sorted(held)])
             self._progress.close()
 
 
