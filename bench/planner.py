@@ -114,6 +114,7 @@ def run_properties(args) -> Dict[str, object]:
         "seeds": args.seeds,
         "time_limit_s": args.time_limit,
         "settings_override": args.set,
+        "workers": args.workers,
     }
 
 
@@ -125,28 +126,33 @@ def _median(xs: List[float]) -> Optional[float]:
 
 
 def run_scenario(sc: Scenario, args, overrides: Dict[str, object]) -> Dict[str, object]:
-    scene = ms.Scene.load(EXAMPLES / f"{sc.name}.toml")
-    h = scene.load_humanoid()
+    path = EXAMPLES / f"{sc.name}.toml"
+    h = ms.Scene.load(path).load_humanoid()
     settings = {**sc.settings, **overrides}
+    # Through ms.plan_many: serial by default, so that each plan has a core to itself (the
+    # times are the planner's own); --workers N plans N at once (the same plans, faster).
+    jobs = [ms.Job(str(path), seed=seed, time_limit=args.time_limit, settings=settings, recheck=True) for seed in range(args.seeds)]
+    backend = "serial" if args.workers == 1 else "process"
     runs = []
-    for seed in range(args.seeds):
-        r = _native._plan(h, scene, seed=seed, time_limit=args.time_limit, settings=settings)
-        st = r.stats
+    for b in ms.plan_many(jobs, backend=backend, workers=args.workers, ordered=True, keep_plans=False, progress=False):
+        if b.summary.get("stats") is None:
+            raise SystemExit(f"{sc.name} seed {b.job.seed}: {b.status}: {b.error}")
+        st = b.summary["stats"]
         run = {
-            "seed": seed,
-            "status": r.status,
+            "seed": b.job.seed,
+            "status": b.status,
             "time_s": st["time_total"],
             "expansions": st["expansions"],
             "rrt_nodes": st["rrt_nodes"],
             "collision_checks": st["collision_checks"],
             "motions_tried": st["motions_tried"],
         }
-        if r.status == "solved":
-            skills = [k["skill"] for k in r.skills]
+        if b.status == "solved":
+            skills = [k["skill"] for k in b.summary["skills"]]
             run["skills"] = ",".join(skills)
             run["mobility_skills"] = sum(1 for k in skills if not k.startswith("reach"))
-            run["plan_duration_s"] = r.duration
-            run["recheck"] = r.recheck(h, scene)
+            run["plan_duration_s"] = b.summary["duration"]
+            run["recheck"] = b.recheck
         runs.append(run)
     solved = [r for r in runs if r["status"] == "solved"]
     times = [r["time_s"] for r in runs]
@@ -453,6 +459,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--ompl-runs", type=int, default=None, help="runs per arm problem (default: --seeds)")
     ap.add_argument("--allow-debug", action="store_true", help="time a debug build anyway (results are marked)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="results folder (default bench/results)")
+    ap.add_argument("--workers", type=int, default=1, help="plan the scenarios' seeds on N processes (ms.plan_many; default 1: times on an idle core)")
     ap.add_argument("--baseline", metavar="REV", help="also plan every scenario with the build of commit REV, alternating, in this run")
     args = ap.parse_args(argv)
     if args.quick:
