@@ -544,10 +544,11 @@ def _ray(jobs: Iterator[Tuple[int, Job]], opts: "_Options") -> Iterator[List[Bat
     global _RAY_TASK
     if _RAY_TASK is None:
         _RAY_TASK = ray.remote(max_retries=0, num_cpus=1)(_ray_run)
-    # As many tasks in flight as the cluster has CPUs (a few more to hide the round trip):
-    # a submitted task starts at once, so its deadline can be counted from submission.
+    # A few tasks in flight per CPU of the cluster (hides the round trip: Ray queues them on
+    # the workers); a task waits at most a few others' time before it starts, which its
+    # deadline allows for (counted from submission).
     cpus = int(ray.cluster_resources().get("CPU", 1))
-    window = max(1, opts.workers if opts.workers_given else cpus) + 2
+    window = 4 * max(1, opts.workers if opts.workers_given else cpus)
     pending: Dict[Any, Tuple[int, Job, float]] = {}
 
     def submit() -> bool:
@@ -556,7 +557,7 @@ def _ray(jobs: Iterator[Tuple[int, Job]], opts: "_Options") -> Iterator[List[Bat
             return False
         i, job = nj
         ref = _RAY_TASK.remote(job, opts.learn, opts.keep_plans, opts.fps)
-        pending[ref] = (i, job, time.monotonic() + job.time_limit + opts.grace + 5.0)
+        pending[ref] = (i, job, time.monotonic() + 4 * job.time_limit + opts.grace + 5.0)
         return True
 
     try:
