@@ -408,6 +408,12 @@ def _worker_main(conn, learn: bool, keep_plans: bool, fps: float) -> None:
         conn.send((index, _run_job(job, loaded, learn, keep_plans, fps)))
 
 
+#: Jobs queued per worker: the next one is in its pipe while it plans the current one, so it
+#: never waits for a round trip. When a worker dies, only the job at the head of its queue
+#: (the one it was planning) is lost; the queued one goes to another worker.
+QUEUED_PER_WORKER = 2
+
+
 class _Worker:
     def __init__(self, ctx, opts: "_Options") -> None:
         parent, child = ctx.Pipe(duplex=True)
@@ -415,13 +421,21 @@ class _Worker:
         self.proc.start()
         child.close()
         self.conn = parent
-        self.job: Optional[Tuple[int, Job]] = None
-        self.deadline = math.inf
+        self.jobs: "collections.deque[Tuple[int, Job]]" = collections.deque()
+        self.deadline = math.inf  # of the job at the head (the one being planned)
+        self.grace = opts.grace
 
-    def give(self, index: int, job: Job, grace: float) -> None:
-        self.job = (index, job)
-        self.deadline = time.monotonic() + job.time_limit + grace
+    def give(self, index: int, job: Job) -> None:
+        if not self.jobs:
+            self.deadline = time.monotonic() + job.time_limit + self.grace
+        self.jobs.append((index, job))
         self.conn.send((index, job))
+
+    def finished(self) -> Tuple[int, Job]:
+        """The head job is done: the next one (already sent) starts now."""
+        done = self.jobs.popleft()
+        self.deadline = time.monotonic() + self.jobs[0][1].time_limit + self.grace if self.jobs else math.inf
+        return done
 
     def kill(self) -> None:
         if self.proc.is_alive():
@@ -433,60 +447,61 @@ class _Worker:
 def _processes(jobs: Iterator[Tuple[int, Job]], opts: "_Options", batch: "Batch") -> Iterator[List[BatchResult]]:
     ctx = _mp_context()
     workers: List[_Worker] = []
-    queue = jobs
+    again: "collections.deque[Tuple[int, Job]]" = collections.deque()  # queued behind a job whose worker died
 
     def next_job() -> Optional[Tuple[int, Job]]:
-        return next(queue, None)
+        return again.popleft() if again else next(jobs, None)
 
-    def lost(w: _Worker, status: str, why: str) -> BatchResult:
-        i, job = w.job
-        return BatchResult(index=i, job=job, status=status, error=why, worker=w.proc.pid)
+    def fill(w: _Worker) -> None:
+        while len(w.jobs) < QUEUED_PER_WORKER:
+            nj = next_job()
+            if nj is None:
+                return
+            w.give(*nj)
 
     try:
         for _ in range(opts.workers):
-            nj = next_job()
-            if nj is None:
-                break
             w = _Worker(ctx, opts)
             workers.append(w)
-            w.give(*nj, opts.grace)
+            fill(w)
         batch._pids = lambda: [w.proc.pid for w in workers]
-        while any(w.job is not None for w in workers):
-            busy = [w for w in workers if w.job is not None]
+        while any(w.jobs for w in workers):
+            busy = [w for w in workers if w.jobs]
             timeout = max(0.0, min(w.deadline for w in busy) - time.monotonic())
             ready = multiprocessing.connection.wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout=timeout)
             arrived: List[BatchResult] = []
-            for w in busy:
-                out = None
-                if w.conn in ready:
+            for k, w in enumerate(workers):
+                if not w.jobs:
+                    continue
+                gone = False
+                while w.jobs and w.conn.poll():  # every answer it sent, before judging it dead
                     try:
-                        out = w.conn.recv()
+                        index, out = w.conn.recv()
                     except (EOFError, OSError):
-                        out = None
-                if out is not None:
-                    i, job = w.job
-                    arrived.append(_result(i, job, out[1]))
-                    w.job, w.deadline = None, math.inf
+                        gone = True
+                        break
+                    i, job = w.finished()
+                    assert i == index, "a worker answered out of order"
+                    arrived.append(_result(i, job, out))
+                if not w.jobs:
                     continue
-                dead = w.proc.sentinel in ready or (w.conn in ready)  # EOF on the pipe: it is gone
-                overdue = time.monotonic() >= w.deadline
-                if not (dead or overdue):
+                dead = gone or w.proc.sentinel in ready or not w.proc.is_alive()
+                if not (dead or time.monotonic() >= w.deadline):
                     continue
+                i, job = w.jobs.popleft()
                 if dead:
                     w.proc.join(5)
                     code = w.proc.exitcode
                     why = f"the worker process died (signal {-code})" if code is not None and code < 0 else f"the worker process exited (code {code})"
-                    arrived.append(lost(w, "worker_died", why))
+                    arrived.append(BatchResult(index=i, job=job, status="worker_died", error=why, worker=w.proc.pid))
                 else:
-                    arrived.append(lost(w, "worker_timeout", f"no answer {opts.grace:g} s past the job's time limit ({w.job[1].time_limit:g} s): the worker was stopped"))
+                    arrived.append(BatchResult(index=i, job=job, status="worker_timeout", worker=w.proc.pid,
+                                               error=f"no answer {opts.grace:g} s past the job's time limit ({job.time_limit:g} s): the worker was stopped"))
+                again.extendleft(reversed(w.jobs))  # not started: they go to the next worker free
                 w.kill()
-                workers[workers.index(w)] = nw = _Worker(ctx, opts)
-                nw.job = None
-            for w in workers:  # hand out the next jobs
-                if w.job is None:
-                    nj = next_job()
-                    if nj is not None:
-                        w.give(*nj, opts.grace)
+                workers[k] = _Worker(ctx, opts)
+            for w in workers:  # top the queues up
+                fill(w)
             if arrived:
                 yield arrived
         for w in workers:
