@@ -42,6 +42,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Dict, List, Optional
@@ -98,6 +99,38 @@ def run_backend(jobs: List[ms.Job], backend: str, workers: int) -> Dict[str, obj
     }
 
 
+_IDEAL_WORKER = """
+import json, sys, time
+import multiskill as ms
+jobs = [ms.Job(**j) for j in json.loads(sys.argv[1])]
+list(ms.plan_many(jobs[:2], backend="serial", progress=False, keep_plans=False))  # models loaded
+print("ready", flush=True)
+sys.stdin.readline()
+t = time.perf_counter()
+list(ms.plan_many(jobs, backend="serial", progress=False, keep_plans=False))
+print(time.perf_counter() - t, flush=True)
+"""
+
+
+def ideal_parallel(jobs: List[ms.Job], k: int) -> Dict[str, object]:
+    """The best k workers could do on this machine now: the jobs split in k independent
+    processes (no pool, nothing shared), started together, each planning its share serially;
+    wall time = the slowest share. The pool's throughput over this is its efficiency."""
+    shares = [jobs[i::k] for i in range(k)]
+    procs = [subprocess.Popen([sys.executable, "-c", _IDEAL_WORKER, json.dumps([{"scene": j.scene, "seed": j.seed, "time_limit": j.time_limit} for j in sh])],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) for sh in shares]
+    for p in procs:
+        assert p.stdout.readline().strip() == "ready"
+    for p in procs:
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    walls = [float(p.stdout.readline()) for p in procs]
+    for p in procs:
+        p.wait()
+    wall = max(walls)
+    return {"backend": f"ideal ({k} independent processes)", "workers": k, "jobs": len(jobs), "wall_s": wall, "throughput_per_s": len(jobs) / wall}
+
+
 def trivial_overhead(backend: str, workers: int, n: int) -> Dict[str, object]:
     jobs = [ms.Job(str(EXAMPLES / "no_such_scene.toml"), seed=i) for i in range(n)]
     list(ms.plan_many(jobs[: 2 * workers], backend=backend, workers=workers, progress=False))  # warm: workers up
@@ -107,6 +140,14 @@ def trivial_overhead(backend: str, workers: int, n: int) -> Dict[str, object]:
     assert all(r.status == "bad_job" for r in rs)
     return {"backend": backend, "workers": workers, "jobs": n, "wall_s": wall, "round_trip_per_task_ms": wall * workers / n * 1e3,
             "per_task_ms": wall / n * 1e3}
+
+
+def _median_run(runs: List[Dict[str, object]]) -> Dict[str, object]:
+    """The run of median throughput, with every run's throughput kept."""
+    ordered = sorted(runs, key=lambda r: r["throughput_per_s"])
+    out = dict(ordered[len(ordered) // 2])
+    out["throughput_runs"] = [r["throughput_per_s"] for r in runs]
+    return out
 
 
 def memory_writer(records: List[str]) -> Dict[str, object]:
@@ -175,6 +216,15 @@ def validity_batches(n: int, reps: int, rust_runs: int) -> Dict[str, object]:
     cores = len(os.sched_getaffinity(0))
     t_threaded = best_of(lambda: scene.check_batch(h, Q), reps)
     t_single = best_of(lambda: scene.check_batch(h, Q, threads=1), reps)
+    def halves_on_threads():  # the machine's parallelism for this work: k single-thread batches at once
+        parts = np.array_split(Q, cores)
+        ts = [threading.Thread(target=scene.check_batch, args=(h, part), kwargs={"threads": 1}) for part in parts]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+
+    t_ideal = best_of(halves_on_threads, reps)
     loop_n = min(n, 2000)
     t_loop = best_of(lambda: [scene.check(h, q) for q in Q[:loop_n]], max(1, reps // 2)) * n / loop_n
     rust = rust_validity_ns(rust_runs)
@@ -190,6 +240,8 @@ def validity_batches(n: int, reps: int, rust_runs: int) -> Dict[str, object]:
         "valid_fraction": threaded.n_valid / n,
         "threaded_ns": per(t_threaded),
         "single_thread_ns": per(t_single),
+        "ideal_threads_ns": per(t_ideal),
+        "threaded_vs_ideal": t_ideal / t_threaded,
         "loop_of_single_calls_ns": per(t_loop),
         "rust_check_ns": rust,
         "speedup_threaded_vs_single": t_single / t_threaded,
@@ -254,14 +306,22 @@ def main(argv: Optional[List[str]] = None) -> int:
     jobs = jobs_of(args.jobs)
 
     rows: List[Dict[str, object]] = []
-    serial = run_backend(jobs, "serial", 1)
-    print(f"serial: {serial['throughput_per_s']:.1f} jobs/s", file=sys.stderr)
     t0 = time.perf_counter()
     list(ms.plan_many(jobs[:2], backend="process", workers=2, progress=False))
     pool_start = time.perf_counter() - t0
-    process = run_backend(jobs, "process", 2)
-    print(f"2 processes: {process['throughput_per_s']:.1f} jobs/s", file=sys.stderr)
-    assert process["fingerprint"] == serial["fingerprint"], "the process pool's plans differ from the serial ones"
+    # Interleaved repetitions (the machine is shared: its load moves); medians of each.
+    serial_runs, process_runs, ideal_runs = [], [], []
+    for rep in range(reps_planning := (1 if args.quick else 3)):
+        serial_runs.append(run_backend(jobs, "serial", 1))
+        process_runs.append(run_backend(jobs, "process", 2))
+        ideal_runs.append(ideal_parallel(jobs, 2))
+        print(f"rep {rep}: serial {serial_runs[-1]['throughput_per_s']:.1f}, 2 processes {process_runs[-1]['throughput_per_s']:.1f}, "
+              f"ideal {ideal_runs[-1]['throughput_per_s']:.1f} jobs/s (load {os.getloadavg()[0]:.1f})", file=sys.stderr)
+    serial = _median_run(serial_runs)
+    process = _median_run(process_runs)
+    ideal = _median_run(ideal_runs)
+    for b in process_runs:
+        assert b["fingerprint"] == serial["fingerprint"], "the process pool's plans differ from the serial ones"
     trivial = [trivial_overhead("process", 2, 400 if not args.quick else 100)]
     ray_row, ray_start = None, None
     if not args.no_ray:
@@ -285,6 +345,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     props["wall_s"] = round(time.time() - t_run, 1)
 
     planning_rows = [b for b in (serial, process, ray_row) if b is not None]
+    rows.append({"kind": "planning_ideal", **ideal, "speedup_vs_serial": ideal["throughput_per_s"] / serial["throughput_per_s"]})
     for b in planning_rows:
         rows.append({"kind": "planning", **{k: v for k, v in b.items() if k not in ("results", "fingerprint")},
                      "speedup_vs_serial": b["throughput_per_s"] / serial["throughput_per_s"]})
@@ -315,6 +376,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     t3 = ["| validity, per configuration | µs | × threaded |", "|---|---:|---:|",
           f"| check_batch, all cores ({v['cores']} threads) | {v['threaded_ns'] / 1e3:.2f} | 1 |",
           f"| check_batch, threads=1 | {v['single_thread_ns'] / 1e3:.2f} | {v['speedup_threaded_vs_single']:.2f} |",
+          f"| ideal: {v['cores']} threads/{v['cores']} single-thread batches at once (each a share) | {v['ideal_threads_ns'] / 1e3:.2f} | {v['threaded_vs_ideal']:.2f} |",
           f"| loop of scene.check | {v['loop_of_single_calls_ns'] / 1e3:.2f} | {v['speedup_threaded_vs_loop']:.2f} |",
           f"| Rust check (cargo bench) | {rust} | — |",
           f"| ik_batch, all cores / threads=1 | {v['ik_threaded_ns'] / 1e3:.2f} / {v['ik_single_thread_ns'] / 1e3:.2f} | {v['ik_speedup']:.2f} |"]
@@ -323,12 +385,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     t4 = ["| cores | backend | planning | driver | writer | estimate | bound by |", "|---:|---|---:|---:|---:|---:|---|"]
     for e in estimate:
         t4.append(f"| {e['cores']} | {e['backend']} | {e['planning_s']:.0f} s | {e['driver_s']:.0f} s | {e['writer_s']:.0f} s | {e['estimate_s']:.0f} s | {e['bound_by']} |")
+    t1.append(f"| {ideal['backend']} | 2 | {ideal['jobs']} | {ideal['wall_s']:.2f} s | {ideal['throughput_per_s']:.1f} jobs/s "
+              f"| {ideal['throughput_per_s'] / serial['throughput_per_s']:.2f}× | — | — | — |")
+    eff = process["throughput_per_s"] / ideal["throughput_per_s"]
     md = "\n".join([
         "# Batch benchmark (`bench/batch.py`)", "", head, "",
         f"## Planning throughput ({args.jobs} jobs: {', '.join(SCENES)} × seeds; plans kept out)", "",
         "Every backend's plans equal the serial ones (status, expansions and collision checks per job). "
         f"Start-up alone: the process pool {pool_start:.2f} s" + (f", Ray {ray_start:.1f} s (init and warm workers)" if ray_start else "") + ".", "",
-        *t1, "", "Round trip alone (jobs that fail at once):", "", *t2, "",
+        *t1, "", f"Throughputs are the median of {reps_planning} interleaved runs (all: "
+        + "; ".join(f"{b['backend']} " + ", ".join(f"{x:.1f}" for x in b.get("throughput_runs", [b["throughput_per_s"]])) for b in planning_rows + [ideal])
+        + f"). The 2-process pool reaches {eff:.0%} of the ideal's throughput (the machine's own parallelism at that moment).", "",
+        "Round trip alone (jobs that fail at once):", "", *t2, "",
         f"## Memory writer ({writer['records']} records)", "",
         f"One transaction per record: {writer['per_record_ms_group_1']:.2f} ms per record; 64 per transaction: "
         f"{writer['per_record_ms_group_64']:.3f} ms per record.", "",
