@@ -291,3 +291,21 @@ def test_threaded_ik_batch_is_the_single_thread_batch():
     single = [h.ik("right_arm", t) for t in pos[:100]]
     assert np.array_equal([r.ok for r in single], ok1)
     assert np.array_equal(np.array([r.q for r in single]), q1)
+
+
+def test_a_job_that_cannot_reach_a_worker_is_a_result(tmp_path):
+    """A script's own constraint reaches the workers (behind the usual __main__ guard); a
+    lambda cannot be sent: that job says so, the others plan."""
+    script = tmp_path / "script.py"
+    table = str(EXAMPLES / "table_reach.toml")
+    script.write_text(
+        "import multiskill as ms\n"
+        "def mine(q):\n    return True\n"
+        "if __name__ == '__main__':\n"
+        f"    jobs = [ms.Job({table!r}, seed=0), ms.Job({table!r}, seed=1, constraints=(mine,)),\n"
+        f"            ms.Job({table!r}, seed=2, constraints=(lambda q: True,)), ms.Job({table!r}, seed=3)]\n"
+        "    rs = sorted(ms.plan_many(jobs, backend='process', workers=2, progress=False), key=lambda r: r.index)\n"
+        "    print([r.status for r in rs], rs[2].error)\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("['solved', 'solved', 'bad_job', 'solved']") and "module-level" in r.stdout

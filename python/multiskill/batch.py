@@ -54,6 +54,7 @@ import math
 import multiprocessing
 import multiprocessing.connection
 import os
+import pickle
 import signal
 import sys
 import time
@@ -404,7 +405,13 @@ def _worker_main(conn, learn: bool, keep_plans: bool, fps: float) -> None:
             return
         if msg is None:
             return
-        index, job = msg
+        index, blob = msg
+        try:
+            job = pickle.loads(blob)
+        except Exception as e:  # e.g. a constraint defined in the caller's __main__
+            conn.send((index, {"status": "bad_job", "worker": os.getpid(), "error": f"the job cannot be read in a worker process: {type(e).__name__}: {e} "
+                               "(its constraints must be importable there: module-level functions of an importable module)"}))
+            continue
         conn.send((index, _run_job(job, loaded, learn, keep_plans, fps)))
 
 
@@ -425,11 +432,11 @@ class _Worker:
         self.deadline = math.inf  # of the job at the head (the one being planned)
         self.grace = opts.grace
 
-    def give(self, index: int, job: Job) -> None:
+    def give(self, index: int, job: Job, blob: bytes) -> None:
         if not self.jobs:
             self.deadline = time.monotonic() + job.time_limit + self.grace
         self.jobs.append((index, job))
-        self.conn.send((index, job))
+        self.conn.send((index, blob))
 
     def finished(self) -> Tuple[int, Job]:
         """The head job is done: the next one (already sent) starts now."""
@@ -452,12 +459,22 @@ def _processes(jobs: Iterator[Tuple[int, Job]], opts: "_Options", batch: "Batch"
     def next_job() -> Optional[Tuple[int, Job]]:
         return again.popleft() if again else next(jobs, None)
 
+    unsendable: List[BatchResult] = []
+
     def fill(w: _Worker) -> None:
         while len(w.jobs) < QUEUED_PER_WORKER:
             nj = next_job()
             if nj is None:
                 return
-            w.give(*nj)
+            # Pickled here and unpickled in the worker: a job that does not survive either
+            # (a lambda constraint) is that job's result alone.
+            try:
+                blob = pickle.dumps(nj[1])
+            except Exception as e:
+                unsendable.append(BatchResult(index=nj[0], job=nj[1], status="bad_job",
+                                              error=f"the job cannot be sent to a worker process: {type(e).__name__}: {e} (constraints must be module-level functions)"))
+                continue
+            w.give(nj[0], nj[1], blob)
 
     try:
         for _ in range(opts.workers):
@@ -465,11 +482,12 @@ def _processes(jobs: Iterator[Tuple[int, Job]], opts: "_Options", batch: "Batch"
             workers.append(w)
             fill(w)
         batch._pids = lambda: [w.proc.pid for w in workers]
-        while any(w.jobs for w in workers):
+        while any(w.jobs for w in workers) or unsendable:
             busy = [w for w in workers if w.jobs]
-            timeout = max(0.0, min(w.deadline for w in busy) - time.monotonic())
-            ready = multiprocessing.connection.wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout=timeout)
-            arrived: List[BatchResult] = []
+            timeout = 0.0 if unsendable or not busy else max(0.0, min(w.deadline for w in busy) - time.monotonic())
+            ready = multiprocessing.connection.wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout=timeout) if busy else []
+            arrived: List[BatchResult] = unsendable[:]
+            del unsendable[:]
             for k, w in enumerate(workers):
                 if not w.jobs:
                     continue
