@@ -662,6 +662,7 @@ class Batch:
         self._jobs, self._opts, self._memory, self._ordered = jobs, opts, memory, ordered
         self._progress = _Progress(len(jobs), progress, opts.backend, opts.workers)
         self._pids: Callable[[], List[int]] = lambda: []
+        self._owns_memory = False  # opened from a path here: closed at the end
         self._gen = self._run()
 
     def worker_pids(self) -> List[int]:
@@ -738,6 +739,8 @@ class Batch:
             src.close()  # stops the workers (Ctrl-C, an abandoned iteration, the end)
             if self._memory is not None and held:  # finished, held back for the order: kept too
                 self._learn([held[i] for i in sorted(held)])
+            if self._owns_memory:
+                self._memory.close()
             self._progress.close()
 
 
@@ -796,7 +799,9 @@ def plan_many(
 
         memory = Memory(memory)
     opts = _Options(backend, n, workers is not None, memory is not None, keep_plans, float(fps), float(grace), ray_address)
-    return Batch(job_list, opts, memory, ordered, progress)
+    batch = Batch(job_list, opts, memory, ordered, progress)
+    batch._owns_memory = memory is not learn_into
+    return batch
 
 
 def jobs_for(scenes: Sequence[PathLike], seeds: Iterable[int], **fields: Any) -> List[Job]:
