@@ -258,25 +258,28 @@ def validity_batches(n: int, reps: int, rust_runs: int) -> Dict[str, object]:
 
 
 def scale_out(serial: Dict, process: Dict, ray_row: Optional[Dict], writer: Dict, n_tasks: int = 100_000) -> List[Dict[str, object]]:
-    """Time to plan and learn n_tasks on 1, 8 and 64 cores, from this run's figures: each task
-    costs its mean planning time plus the backend's overhead per task, spread over the cores;
-    the driver (one process) spends its CPU per task on every result and the writer its time
-    per record on every solved one; the slowest of the three sets the pace."""
+    """Time to plan and learn n_tasks on 1, 8 and 64 cores, from this run's figures: the
+    tasks' mean planning time plus the backend's overhead per task, spread over the cores
+    (perfect scaling of the planning itself: an upper bound on speed); against the one
+    calling process, which takes in every result (its CPU per task) and writes every solved
+    record (the writer's time per record, 64 per transaction), on one thread. The slower of
+    the two sets the pace; the cores at which they meet is where the batch stops scaling."""
     t_task = serial["jobs_own_s"] / serial["jobs"]
     solved_fraction = serial["statuses"].get("solved", 0) / serial["jobs"]
     w = writer["per_record_ms_group_64"] * 1e-3
     rows = []
-    for cores in (1, 8, 64):
-        for label, b in (("process", process), ("ray", ray_row)):
-            if b is None or (label == "process" and cores > 64):
-                continue
-            over = b["overhead_per_task_ms"] * 1e-3 / b["workers"]  # per task per worker, as measured
-            plan = n_tasks * (t_task + max(0.0, over) * b["workers"]) / cores
-            driver = n_tasks * b["driver_cpu_per_task_ms"] * 1e-3
-            write = n_tasks * solved_fraction * w
-            limit = max(("planning", plan), ("driver", driver), ("writer", write), key=lambda x: x[1])
-            rows.append({"cores": cores, "backend": label, "planning_s": plan, "driver_s": driver, "writer_s": write,
-                         "estimate_s": limit[1], "bound_by": limit[0]})
+    for label, b in (("process", process), ("ray", ray_row)):
+        if b is None:
+            continue
+        over = max(0.0, b["overhead_per_task_ms"]) * 1e-3  # worker-seconds per task beyond planning
+        parent_per_task = b["driver_cpu_per_task_ms"] * 1e-3 + solved_fraction * w
+        for cores in (1, 8, 64):
+            plan = n_tasks * (t_task + over) / cores
+            parent = n_tasks * parent_per_task
+            rows.append({"cores": cores, "backend": label, "task_s": t_task, "planning_s": plan, "driver_s": n_tasks * b["driver_cpu_per_task_ms"] * 1e-3,
+                         "writer_s": n_tasks * solved_fraction * w, "parent_s": parent, "estimate_s": max(plan, parent),
+                         "bound_by": "planning" if plan >= parent else "the calling process (results in, memory writes)",
+                         "cores_where_parent_binds": (t_task + over) / parent_per_task})
     return rows
 
 
@@ -382,9 +385,11 @@ def main(argv: Optional[List[str]] = None) -> int:
           f"| ik_batch, all cores / threads=1 | {v['ik_threaded_ns'] / 1e3:.2f} / {v['ik_single_thread_ns'] / 1e3:.2f} | {v['ik_speedup']:.2f} |"]
     per_core = "—" if v["threaded_per_core_vs_rust"] is None else f"{v['threaded_per_core_vs_rust']:.2f}×"
     single_rust = "—" if v["single_thread_vs_rust"] is None else f"{v['single_thread_vs_rust']:.2f}×"
-    t4 = ["| cores | backend | planning | driver | writer | estimate | bound by |", "|---:|---|---:|---:|---:|---:|---|"]
+    t4 = ["| cores | backend | planning (spread over the cores) | calling process: results in + memory writes | estimate | bound by | stops scaling at |",
+          "|---:|---|---:|---:|---:|---|---:|"]
     for e in estimate:
-        t4.append(f"| {e['cores']} | {e['backend']} | {e['planning_s']:.0f} s | {e['driver_s']:.0f} s | {e['writer_s']:.0f} s | {e['estimate_s']:.0f} s | {e['bound_by']} |")
+        t4.append(f"| {e['cores']} | {e['backend']} | {e['planning_s']:.0f} s | {e['driver_s']:.0f} s + {e['writer_s']:.0f} s | {e['estimate_s']:.0f} s "
+                  f"| {e['bound_by']} | ~{e['cores_where_parent_binds']:.0f} cores |")
     t1.append(f"| {ideal['backend']} | 2 | {ideal['jobs']} | {ideal['wall_s']:.2f} s | {ideal['throughput_per_s']:.1f} jobs/s "
               f"| {ideal['throughput_per_s'] / serial['throughput_per_s']:.2f}× | — | — | — |")
     eff = process["throughput_per_s"] / ideal["throughput_per_s"]
@@ -402,7 +407,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         f"{writer['per_record_ms_group_64']:.3f} ms per record.", "",
         f"## Validity and IK batches ({v['rows']:,} rows, table_reach, {v['valid_fraction']:.0%} valid)", "", *t3, "",
         f"Threaded per configuration × {v['cores']} cores over the Rust check: {per_core}; the single-thread batch over it: {single_rust}.", "",
-        "## Scale-out estimate: a 100,000-task memory", "", *t4, "",
+        "## Scale-out estimate: a 100,000-task memory", "",
+        f"From this run: {estimate[0]['task_s'] * 1e3:.1f} ms of planning per task (the serial run's mean, these scenes), each backend's overhead "
+        "per task, the calling process's CPU per result and the writer's time per record (64 per transaction). Planning is taken to scale "
+        "perfectly over the cores, so the figures are a bound; the calling process is one thread whatever the cores.", "", *t4, "",
     ])
     (args.out / "batch.md").write_text(md)
     print(md)
