@@ -223,6 +223,15 @@ def test_ctrl_c_of_multiskill_batch_leaves_valid_json_lines(tmp_path):
         assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2]
 
 
+def test_a_model_given_as_a_humanoid_travels_as_its_reference():
+    h = ms.Humanoid.builtin("hoap3")
+    job = ms.Job(str(EXAMPLES / "hoap3_box.toml"), seed=2, model=h, time_limit=5.0)
+    assert (job.model, job.limbs) == ("hoap3", None)
+    assert len(__import__("pickle").dumps(job)) < 1000
+    (r,) = ms.plan_many([job], backend="process", workers=2, progress=False)
+    assert r.summary["model"]["name"] == "hoap3" and r.solved
+
+
 def test_bad_arguments_are_named():
     with pytest.raises(ms.InvalidArgumentError, match="backend"):
         ms.plan_many(JOBS, backend="threads")
