@@ -80,6 +80,11 @@ class Humanoid:
         """The "ssff"-style mode: [left foot, right foot, left hand, right hand]."""
     def joint_limits(self) -> Tuple[_F64, _F64]:
         """(lower, upper), each (nq,)."""
+    def bodies(self) -> List[Dict[str, Any]]:
+        """The merged tree's bodies, root first (body i > 0 moved by q[7 + i - 1]): name, parent,
+        mass, com (3,) body frame, inertia (3, 3) about the COM in body axes, frames {name: (4, 4)
+        T_body_frame}, joint (None for
+        the root, else name, kind, origin (4, 4) T_parent_joint, axis (3,), lower, upper)."""
     def limb_joints(self, limb: str) -> List[int]:
         """Indices into q of the limb's joints, base to tip."""
     def limb_info(self, limb: str) -> Dict[str, Any]:

@@ -279,6 +279,53 @@ impl PyHumanoid {
         (vec1(py, lo), vec1(py, hi))
     }
 
+    /// The merged tree's rigid bodies, root first, in depth-first order (body ``i`` > 0 is
+    /// moved by joint ``i - 1``, i.e. ``q[7 + i - 1]``): one dict each with ``name`` (the URDF
+    /// link that is the body's frame), ``parent`` (body index or None), ``mass`` (kg, merged
+    /// over fixed links), ``com`` (3,) in the body frame, ``inertia`` (3, 3) about the COM in
+    /// the body frame's axes (kg m², parallel-axis merged), ``frames`` {frame name: (4, 4)
+    /// T_body_frame} of the frames the body carries (its merged links, the end-effector
+    /// frames), and ``joint``: None for the root,
+    /// else ``name``, ``kind`` ("revolute" | "prismatic"), ``origin`` (4, 4) T_parent_body_joint
+    /// at q = 0, ``axis`` (3,) in the body frame, ``lower``, ``upper``.
+    fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let h = &*self.inner;
+        let mut out = Vec::with_capacity(h.bodies.len());
+        for (i, b) in h.bodies.iter().enumerate() {
+            let d = PyDict::new(py);
+            d.set_item("name", &b.name)?;
+            d.set_item("parent", b.parent)?;
+            d.set_item("mass", b.mass)?;
+            d.set_item("com", vec1(py, b.com.to_array().to_vec()))?;
+            let m = b.inertia;
+            let rows: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |c| m.col(c)[r])).collect();
+            d.set_item("inertia", shaped(py, rows, &[3, 3])?)?;
+            let frames = PyDict::new(py);
+            for f in h.frames.iter().filter(|f| f.body == i) {
+                frames.set_item(&f.name, pose4(py, &f.placement)?)?;
+            }
+            d.set_item("frames", frames)?;
+            if i == 0 {
+                d.set_item("joint", py.None())?;
+            } else {
+                let j = &h.joints[i - 1];
+                let jd = PyDict::new(py);
+                jd.set_item("name", &j.name)?;
+                jd.set_item("kind", match j.kind {
+                    multiskill::model::JointKind::Revolute => "revolute",
+                    multiskill::model::JointKind::Prismatic => "prismatic",
+                })?;
+                jd.set_item("origin", pose4(py, &j.origin)?)?;
+                jd.set_item("axis", vec1(py, j.axis.to_array().to_vec()))?;
+                jd.set_item("lower", j.lower)?;
+                jd.set_item("upper", j.upper)?;
+                d.set_item("joint", jd)?;
+            }
+            out.push(d);
+        }
+        Ok(out)
+    }
+
     /// Indices into ``q`` of the limb's joints, base to tip.
     fn limb_joints(&self, py: Python<'_>, limb: &str) -> PyResult<Vec<usize>> {
         let l = parse_limb(py, limb)?;

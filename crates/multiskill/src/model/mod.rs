@@ -26,7 +26,7 @@ use limbs::LimbMapFile;
 use urdf::{UrdfJointType, UrdfRobot};
 
 use crate::error::{Error, Result};
-use crate::math::{pose_from_xyz_rpy, DQuat, DVec2, DVec3, Pose};
+use crate::math::{pose_from_xyz_rpy, DMat3, DQuat, DVec2, DVec3, Pose};
 
 /// Index of the first joint value in `q`.
 pub const ROOT_NQ: usize = 7;
@@ -136,6 +136,9 @@ pub struct Body {
     pub mass: f64,
     /// Centre of mass in the body frame (zero if massless).
     pub com: DVec3,
+    /// Rotational inertia about `com`, in the body frame's axes (kg m²), merged over the
+    /// body's fixed links by the parallel-axis theorem (as Pinocchio merges them).
+    pub inertia: DMat3,
 }
 
 /// A named frame: a body plus a fixed placement `T_body_frame`.
@@ -348,7 +351,7 @@ impl Humanoid {
             link_idx: &link_idx,
             children: &children,
             joints: Vec::new(),
-            bodies: vec![Body { name: robot.links[root_link].name.clone(), parent: None, mass: 0.0, com: DVec3::ZERO }],
+            bodies: vec![Body { name: robot.links[root_link].name.clone(), parent: None, mass: 0.0, com: DVec3::ZERO, inertia: DMat3::ZERO }],
             frames: Vec::new(),
             link_place: vec![None; robot.links.len()],
         };
@@ -735,7 +738,7 @@ impl TreeBuilder<'_> {
                         UrdfJointType::Fixed => unreachable!("fixed joints are pushed without a joint"),
                     };
                     let nb = self.bodies.len();
-                    self.bodies.push(Body { name: j.child.clone(), parent: Some(parent_body), mass: 0.0, com: DVec3::ZERO });
+                    self.bodies.push(Body { name: j.child.clone(), parent: Some(parent_body), mass: 0.0, com: DVec3::ZERO, inertia: DMat3::ZERO });
                     self.joints.push(Joint { name: j.name.clone(), kind, parent_body, origin: t_parent_link, axis: j.axis, lower, upper });
                     (nb, Pose::IDENTITY)
                 }
@@ -757,17 +760,33 @@ fn merge_masses(robot: &UrdfRobot, mut bodies: Vec<Body>, link_place: &[Option<(
     for b in bodies.iter_mut() {
         b.mass = 0.0;
         b.com = DVec3::ZERO;
+        b.inertia = DMat3::ZERO;
     }
-    for (li, link) in robot.links.iter().enumerate() {
-        if let (Some(inertial), Some((b, t))) = (link.inertial, link_place[li]) {
-            if inertial.mass > 0.0 {
-                let c = t.transform_point(inertial.origin.translation);
-                let body = &mut bodies[b];
-                let m = body.mass + inertial.mass;
-                body.com = (body.com * body.mass + c * inertial.mass) / m;
-                body.mass = m;
-            }
-        }
+    let placed = || {
+        robot.links.iter().enumerate().filter_map(|(li, link)| match (link.inertial, link_place[li]) {
+            (Some(inertial), Some((b, t))) if inertial.mass > 0.0 => Some((inertial, b, t)),
+            _ => None,
+        })
+    };
+    for (inertial, b, t) in placed() {
+        let c = t.transform_point(inertial.origin.translation);
+        let body = &mut bodies[b];
+        let m = body.mass + inertial.mass;
+        body.com = (body.com * body.mass + c * inertial.mass) / m;
+        body.mass = m;
+    }
+    // Inertias once the body's COM is known: each link's rotated into the body's axes
+    // (R I Rᵀ), moved to the body's COM by the parallel-axis term m (|d|² E − d dᵀ).
+    for (inertial, b, t) in placed() {
+        let body = &mut bodies[b];
+        let r = DMat3::from_quat(t.rotation * inertial.origin.rotation);
+        let d = t.transform_point(inertial.origin.translation) - body.com;
+        let shift = (DMat3::IDENTITY * d.length_squared() - outer(d, d)) * inertial.mass;
+        body.inertia += r * inertial.inertia * r.transpose() + shift;
     }
     bodies
+}
+
+fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::math::{pose_from_xyz_rpy, DVec3, Pose, MAX_ANGLE_RAD, MAX_LENGTH_M};
+use crate::math::{pose_from_xyz_rpy, DMat3, DVec3, Pose, MAX_ANGLE_RAD, MAX_LENGTH_M};
 
 #[derive(Debug, Clone)]
 pub struct UrdfRobot {
@@ -28,6 +28,9 @@ pub struct UrdfInertial {
     /// `T_link_com`: the inertial frame in the link frame.
     pub origin: Pose,
     pub mass: f64,
+    /// The rotational inertia about the centre of mass, in the inertial frame's axes (kg m²;
+    /// zero when the link gives no `<inertia>`). Physics exports need it; the planner does not.
+    pub inertia: DMat3,
 }
 
 #[derive(Debug, Clone)]
@@ -187,7 +190,11 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
             if mass > MAX_MASS_KG {
                 return Err(Error::parse(path, format!("{f}.mass"), format!("mass {mass} is out of range (at most {MAX_MASS_KG:e} kg)")));
             }
-            Some(UrdfInertial { origin, mass })
+            let inertia = match child(i, "inertia") {
+                None => DMat3::ZERO,
+                Some(n) => parse_inertia(n, &format!("{f}.inertia"), path)?,
+            };
+            Some(UrdfInertial { origin, mass, inertia })
         }
     };
     let mut collisions = Vec::new();
@@ -233,6 +240,24 @@ fn parse_link(node: roxmltree::Node, path: &Path) -> Result<UrdfLink> {
         collisions.push(UrdfCollision { origin, geometry });
     }
     Ok(UrdfLink { name, inertial, collisions })
+}
+
+/// `<inertia ixx ixy ixz iyy iyz izz>` as a symmetric matrix (absent attributes are 0), each
+/// entry within `MAX_MASS_KG` × `MAX_LENGTH_M`² so that the merged sums stay finite.
+fn parse_inertia(node: roxmltree::Node, field: &str, path: &Path) -> Result<DMat3> {
+    let max = MAX_MASS_KG * MAX_LENGTH_M * MAX_LENGTH_M;
+    let mut v = [0.0f64; 6];
+    for (k, attr) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].iter().enumerate() {
+        if node.attribute(*attr).is_some() {
+            let x = parse_scalar_attr(node, attr, field, path)?;
+            if x.abs() > max {
+                return Err(Error::parse(path, format!("{field}.{attr}"), format!("{x} is out of range (at most {max:e} kg m²)")));
+            }
+            v[k] = x;
+        }
+    }
+    let [xx, xy, xz, yy, yz, zz] = v;
+    Ok(DMat3::from_cols(DVec3::new(xx, xy, xz), DVec3::new(xy, yy, yz), DVec3::new(xz, yz, zz)))
 }
 
 /// The heaviest link mass accepted, in kg.
