@@ -47,6 +47,9 @@ _FLOOR_BIT, _OBSTACLE_BIT = 1, 2
 #: bodies of ball joints, fingers without an <inertial>): they get this much (kg), with the
 #: inertia of a 1 cm body of it. Masses and COMs still agree with ours to far below 1e-9.
 MASSLESS_MASS = 1e-10
+#: The servo loop's highest natural frequency, in radians per step (ω dt): the explicit
+#: position feedback is stable below 2 (the damping is integrated implicitly).
+SERVO_RATE = 0.5
 
 
 @dataclass
@@ -119,14 +122,14 @@ def _subtrees(bodies) -> List[List[int]]:
     return out
 
 
-def joint_loads(h, bodies=None) -> np.ndarray:
-    """Per joint, the gravity torque (N m) it may have to hold: the weight of the part of the
-    body it carries times that part's COM distance from the joint (at the standing pose, the
-    worst orientation). A joint carries its outboard subtree; a leg joint, when its foot
-    supports, also the rest of the body above it, so the larger of the two."""
+def joint_loads(h, bodies=None) -> Tuple[np.ndarray, np.ndarray]:
+    """Per joint, the gravity torque (N m) it may have to hold, and the mass that torque comes
+    from: the weight of the part of the body the joint carries times that part's COM
+    distance from the joint (at the standing pose; the worst orientation). A joint carries
+    its outboard subtree; a leg joint, when its foot supports, also the rest of the body above
+    it, so the larger of the two."""
     bodies = h.bodies() if bodies is None else bodies
-    q = h.standing()
-    poses = h.fk(q)
+    poses = h.fk(h.standing())
     M = h.total_mass
     world_com = np.array([poses[b["name"]][:3, :3] @ b["com"] + poses[b["name"]][:3, 3] for b in bodies])
     masses = np.array([b["mass"] for b in bodies])
@@ -134,66 +137,88 @@ def joint_loads(h, bodies=None) -> np.ndarray:
     for leg in ("left_leg", "right_leg"):
         leg_joints.update(j - 7 for j in h.limb_joints(leg))
     loads = np.zeros(len(bodies) - 1)
+    side_mass = np.zeros(len(bodies) - 1)
     for i, sub in enumerate(_subtrees(bodies)):
         if i == 0:
             continue
         p = poses[bodies[i]["name"]][:3, 3]
         m_out = masses[sub].sum()
-        lever = 0.0
         if m_out > 0:
             c_out = (masses[sub, None] * world_com[sub]).sum(0) / m_out
-            lever = m_out * np.linalg.norm(c_out - p)
+            loads[i - 1], side_mass[i - 1] = GRAVITY * m_out * np.linalg.norm(c_out - p), m_out
         if (i - 1) in leg_joints and M - m_out > 0:
             rest = np.setdiff1d(np.arange(len(bodies)), sub)
             c_in = (masses[rest, None] * world_com[rest]).sum(0) / (M - m_out)
-            lever = max(lever, (M - m_out) * np.linalg.norm(c_in - p))
-        loads[i - 1] = GRAVITY * lever
-    return loads
+            inboard = GRAVITY * (M - m_out) * np.linalg.norm(c_in - p)
+            if inboard > loads[i - 1]:
+                loads[i - 1], side_mass[i - 1] = inboard, M - m_out
+    return loads, side_mass
 
 
-def _arm_length(h) -> float:
-    """Shoulder to palm at the standing pose, the longer arm (the planner's length unit)."""
-    poses = h.fk(h.standing())
-    bodies = h.bodies()
-    out = 0.0
-    for arm in ("left_arm", "right_arm"):
-        info = h.limb_info(arm)
-        shoulder_body = bodies[info["q_indices"][0] - 7 + 1]["name"]  # joint j moves body j + 1
-        base = poses[shoulder_body][:3, 3]
-        end = poses[info["end_frame"]][:3, 3]
-        out = max(out, float(np.linalg.norm(end - base)))
-    return out
+def _limb_length(h, limb: str, poses, bodies) -> float:
+    """The limb's first joint to its end frame at the standing pose."""
+    info = h.limb_info(limb)
+    base = poses[bodies[info["q_indices"][0] - 7 + 1]["name"]][:3, 3]  # joint j moves body j + 1
+    return float(np.linalg.norm(poses[info["end_frame"]][:3, 3] - base))
 
 
-def gains(h, bodies=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position gains from each joint's load: kp = load / δ, so that the joint's worst-case
-    gravity load deflects it by δ, where δ is the angle that moves a hand at arm's length by
-    the task tolerance's default (DEFAULT_TOLERANCE); kv = 2 √(kp I) (critically damped), I
-    the load side's inertia about the joint as a point mass (m r²). The loop's natural
-    frequency √(kp / I) = √(g / (r δ)) then depends on sizes only, not on masses."""
+def _path_joints(bodies, a: int, b: int) -> int:
+    """The number of joints between bodies a and b in the tree."""
+    def chain(i):
+        out = []
+        while i is not None:
+            out.append(i)
+            i = bodies[i]["parent"]
+        return out
+
+    ca, cb = chain(a), chain(b)
+    common = set(ca) & set(cb)
+    return sum(1 for i in ca if i not in common) + sum(1 for i in cb if i not in common)
+
+
+def servo_deflection(h, bodies=None) -> float:
+    """δ, the angle a joint's worst-case gravity load may deflect it (rad): the task
+    tolerance's default (DEFAULT_TOLERANCE) shared by every joint on the way from a sole to a
+    hand, each at the lever of a leg and an arm, so that all of them deflecting together
+    still move the hand by at most the tolerance. Actual loads are far below the worst case."""
     from .. import _native
 
     bodies = h.bodies() if bodies is None else bodies
-    loads = joint_loads(h, bodies)
-    delta = _native.DEFAULT_TOLERANCE / _arm_length(h)
-    floor = loads[loads > 0].min() if np.any(loads > 0) else 1.0
-    loads = np.maximum(loads, floor)  # a massless tip still needs a servo
-    kp = loads / delta
-    # I = m r² = load r / g, with r from the load and the mass it came from; bounded below by
-    # the load's own value at the smallest lever (no zero damping).
     poses = h.fk(h.standing())
-    M = h.total_mass
-    sub = _subtrees(bodies)
-    masses = np.array([b["mass"] for b in bodies])
-    kv = np.zeros_like(kp)
-    for j in range(len(kp)):
-        m_out = masses[sub[j + 1]].sum()
-        m = max(m_out, 1e-6)
-        if loads[j] > GRAVITY * m_out * 10:  # a leg joint holding the body: the body's mass
-            m = M - m_out
-        r = loads[j] / (GRAVITY * m)
-        inertia = m * r * r
-        kv[j] = 2.0 * math.sqrt(kp[j] * inertia)
+
+    def body_of(frame):
+        return next(i for i, b in enumerate(bodies) if frame in b["frames"])
+
+    lever = max(_limb_length(h, a, poses, bodies) for a in ("left_arm", "right_arm")) + max(
+        _limb_length(h, l, poses, bodies) for l in ("left_leg", "right_leg")
+    )
+    n = max(
+        _path_joints(bodies, body_of(h.limb_info(leg)["end_frame"]), body_of(h.limb_info(arm)["end_frame"]))
+        for leg in ("left_leg", "right_leg")
+        for arm in ("left_arm", "right_arm")
+    )
+    return _native.DEFAULT_TOLERANCE / (max(n, 1) * lever)
+
+
+def gains(h, bodies=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position and velocity gains from each joint's load: kp = load / δ
+    (:func:`servo_deflection`), kv = 2 √(kp I) (critically damped), I the load side's
+    inertia about the joint as a point mass m r² (r = load / (m g)). The loop's natural
+    frequency √(kp / I) = √(g / (r δ)) then depends on sizes only, not on masses."""
+    bodies = h.bodies() if bodies is None else bodies
+    loads, side_mass = joint_loads(h, bodies)
+    delta = servo_deflection(h, bodies)
+    # A massless tip still needs a servo: the lightest real load's.
+    real = loads > 0
+    if np.any(real):
+        k = int(np.argmin(np.where(real, loads, np.inf)))
+        loads = np.where(real, loads, loads[k])
+        side_mass = np.where(real, side_mass, side_mass[k])
+    else:
+        loads, side_mass = np.ones_like(loads), np.ones_like(loads)
+    kp = loads / delta
+    r = loads / (GRAVITY * side_mass)
+    kv = 2.0 * np.sqrt(kp * side_mass * r * r)
     return kp, kv, loads
 
 
@@ -289,15 +314,22 @@ def build_mjcf(h, scene=None, *, friction: float = FLOOR_FRICTION, actuated: boo
     if actuated:
         kp, kv, loads = gains(h, bodies)
         act = ET.SubElement(root, "actuator")
+        # Per joint a PD servo in two halves: a position actuator (kp, target q) and a velocity
+        # actuator (kv, target q̇), so that the damping acts on the velocity error (a servo
+        # fed the trajectory's rates) rather than on the velocity itself, which would make
+        # the joint lag by kv q̇ / kp. Actuators 0..n-1 are the positions, n..2n-1 the rates.
         for k, b in enumerate(bodies[1:]):
             j = b["joint"]
-            a = ET.SubElement(act, "position", name=j["name"], joint=j["name"], kp=repr(float(kp[k])), kv=repr(float(kv[k])))
-            # A servo's rotor inertia (armature) that keeps its loop resolved by the step:
-            # √(kp / armature) = 1 / (2 dt). Next to the links' inertia it is small (the human's
-            # knee: 0.2 of ~20 kg m²), but a massless finger's joint needs it to be a joint.
-            elements[k + 1].find("joint").set("armature", repr(float(kp[k]) * (2 * TIMESTEP) ** 2))
+            a = ET.SubElement(act, "position", name=j["name"], joint=j["name"], kp=repr(float(kp[k])))
             if math.isfinite(j["lower"]) and math.isfinite(j["upper"]):
                 a.set("ctrlrange", _fmt([j["lower"], j["upper"]]))
+            # A servo's rotor inertia (armature), sized so that the step resolves its loop
+            # whatever the links' inertia: √(kp / armature) = SERVO_RATE / dt. (The load's own
+            # inertia, where the body is a closed chain on two feet, is no bound to rely on.)
+            elements[k + 1].find("joint").set("armature", repr(float(kp[k]) * (TIMESTEP / SERVO_RATE) ** 2))
+        for k, b in enumerate(bodies[1:]):
+            j = b["joint"]
+            ET.SubElement(act, "velocity", name=j["name"] + "_rate", joint=j["name"], kv=repr(float(kv[k])))
     ET.indent(root)
     return MjcfModel(
         xml=ET.tostring(root, encoding="unicode"),
