@@ -47,6 +47,12 @@ _FLOOR_BIT, _OBSTACLE_BIT = 1, 2
 #: bodies of ball joints, fingers without an <inertial>): they get this much (kg), with the
 #: inertia of a 1 cm body of it. Masses and COMs still agree with ours to far below 1e-9.
 MASSLESS_MASS = 1e-10
+#: Contact softness: a time constant of two steps (the shortest MuJoCo's documentation says
+#: a step resolves) and an impedance near 1. MuJoCo's soft default (20 ms, 0.9-0.95) lets a
+#: sole loaded near its edge sink there by millimetres and tip: the human leaning over one
+#: foot with its COM 2 cm inside the sole tilted 4° and stayed so; with these, 0.03°.
+CONTACT_SOLREF = f"{2 * TIMESTEP!r} 1"
+CONTACT_SOLIMP = "0.99 0.999 0.001"
 #: The servo loop's highest natural frequency, in radians per step (ω dt): the explicit
 #: position feedback is stable below 2 (the damping is integrated implicitly).
 SERVO_RATE = 0.5
@@ -233,6 +239,8 @@ def build_mjcf(h, scene=None, *, friction: float = FLOOR_FRICTION, actuated: boo
     names = [b["name"] for b in bodies]
     root = ET.Element("mujoco", model=f"multiskill_{h.name}")
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true", boundmass="0", boundinertia="0")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", solref=CONTACT_SOLREF, solimp=CONTACT_SOLIMP)
     ET.SubElement(
         root, "option", timestep=repr(TIMESTEP), gravity=f"0 0 {-GRAVITY!r}", integrator="implicitfast", cone="elliptic"
     )

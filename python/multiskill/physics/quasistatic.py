@@ -36,9 +36,10 @@ from .mjcf import FLOOR_FRICTION, GRAVITY
 __all__ = ["nnls_gram", "ContactProblem", "StaticResult", "RESIDUAL_LIMIT", "CONE_EDGES"]
 
 #: A sample passes when the unbalanced base force is at most this fraction of body weight,
-#: and the unbalanced torque at most this fraction of weight × leg length (the torque that
-#: weight exerts at a lever of 1 % of the leg: the COM 1 % of a leg length outside support).
-RESIDUAL_LIMIT = 0.01
+#: and the unbalanced torque at most this fraction of weight × leg length: numerically zero
+#: (the ridge term leaves ~1e-6). Any real residual is a centre of pressure beyond a sole's
+#: edge, where the body starts to tip: 1e-4 of a leg length is 0.1 mm for the human.
+RESIDUAL_LIMIT = 1e-4
 #: Edges of each linearized friction cone (an inscribed octagonal pyramid: cos(π/8) = 92 %
 #: of the circular cone's friction).
 CONE_EDGES = 8
@@ -267,10 +268,12 @@ def _support_feet(h, q, feet: Sequence[Tuple[int, str]]) -> List[str]:
     return [frame for k, frame in feet if mode[k] == "s"]
 
 
-def check(sim, traj) -> QuasiStaticReport:
-    """The quasi-static check at every sample of ``traj`` (a :class:`Trajectory`), statically
-    and with its own velocities and accelerations; the support feet are the core's (the mode
-    of each sample)."""
+def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
+    """The quasi-static check at every sample of ``traj`` (a :class:`Trajectory`) played
+    ``slowdown`` times slower, statically and with its velocities and accelerations (÷
+    slowdown and ÷ slowdown²: the dynamic wrench scales exactly so, which keeps the samples'
+    finite differences those of the plan's own clock); the support feet are the core's (the
+    mode of each sample). Times and speed factors are those of the slowed plan."""
     h = sim.h
     feet = [(0, h.limb_info("left_leg")["end_frame"]), (1, h.limb_info("right_leg")["end_frame"])]
     Q, V, A = traj.Q, traj.v, traj.a
@@ -286,7 +289,7 @@ def check(sim, traj) -> QuasiStaticReport:
 
         problem = ContactProblem(sim, q_to_mujoco(q), feet_i, sim.mjcf.friction)
         g = sim.base_wrench(q)
-        dyn = sim.base_wrench(q, V[i], A[i]) - g
+        dyn = (sim.base_wrench(q, V[i], A[i]) - g) / (slowdown * slowdown)
         st = problem.solve(g)
         dy = problem.solve(g + dyn)
         out["rf"][i], out["rt"][i] = st.residual_force, st.residual_torque
@@ -315,7 +318,7 @@ def check(sim, traj) -> QuasiStaticReport:
                     b = mid
             out["speed"][i] = 2.0**a
     return QuasiStaticReport(
-        times=np.asarray(traj.times, dtype=float).copy(),
+        times=np.asarray(traj.times, dtype=float) * slowdown,
         support=support,
         residual_force=out["rf"],
         residual_torque=out["rt"],
