@@ -25,6 +25,8 @@ from ._scene import DEFAULT_TOLERANCE, Obstacle, Scene, Task
 from .trajectory import Trajectory
 from .planning import Plan, plan
 from .memory import Memory, validate_record
+from . import physics
+from .physics import simulate
 from .errors import (
     FileError,
     InternalError,
@@ -53,6 +55,8 @@ __all__ = [
     "validate_record",
     # motions
     "Trajectory",
+    # physics (MuJoCo, the physics extra)
+    "simulate",
     # inverse kinematics
     "IkResult",
     # validity
@@ -74,6 +78,7 @@ __all__ = [
     "learning",
     "memory",
     "models",
+    "physics",
     "robots",
     "scenarios",
     "viewer",

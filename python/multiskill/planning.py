@@ -123,6 +123,7 @@ def plan(
     memory=None,
     learn: bool = False,
     retrieval: str = "similarity",
+    physics: Optional[str] = None,
     **more_settings: Any,
 ) -> "Plan":
     """Plans a reaching task: whether to reach, bend and reach, or step first.
@@ -150,6 +151,12 @@ def plan(
     to learn only). ``learn=True``: a solved task is added to
     ``memory`` (``Plan.memory_id``).
 
+    ``physics``: the physics gate (needs the ``physics`` extra; docs/physics.md). ``"check"``:
+    a solved plan is checked quasi-statically at its own timing before it is returned
+    (``Plan.physics`` holds the summary; ``passes`` False when it fails); ``"slow"``: a plan
+    that fails is slowed (``Plan.slowed``) until it passes, or returned failing when no
+    slowdown can help (statically unbalanced).
+
     Returns a :class:`Plan`; an unreachable or infeasible task is a status, not an exception.
     """
     merged: Dict[str, Any] = dict(settings or {})
@@ -162,6 +169,8 @@ def plan(
     for k in ("seed", "time_limit"):
         if k in merged:
             raise InvalidArgumentError(f"{k}: pass it as plan(..., {k}=...), not in settings")
+    if physics not in (None, "check", "slow"):
+        raise InvalidArgumentError(f"physics: {physics!r} is not one of None, 'check', 'slow'")
     if retrieval not in ("similarity", "start_goal", "none"):
         raise InvalidArgumentError(f"retrieval: {retrieval!r} is not one of similarity, start_goal, none")
     if learn and memory is None:
@@ -183,6 +192,10 @@ def plan(
         out._data["guided_by"].update(path=path.tolist(), attractors=attractors.tolist())
     if learn and result.record is not None:
         out._data["memory_id"] = memory.add(json.loads(result.record))
+    if physics is not None and out.solved:
+        from .physics import gate
+
+        out = gate(out, slow=physics == "slow")
     return out
 
 
@@ -268,6 +281,34 @@ class Plan:
         return float(self._data["duration"])
 
     @property
+    def time_scale(self) -> float:
+        """How many times slower than planned this plan plays (``slowed``); 1 as planned."""
+        return float(self._data.get("time_scale", 1.0))
+
+    @property
+    def physics(self) -> Optional[Dict[str, Any]]:
+        """The physics gate's summary (``ms.plan(..., physics=...)``), else None."""
+        p = self._data.get("physics")
+        return None if p is None else dict(p)
+
+    def slowed(self, factor: float) -> "Plan":
+        """The same plan played ``factor`` times slower: its duration, skill times and
+        trajectory times × factor (velocities ÷ factor, accelerations ÷ factor²)."""
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (0 < factor < math.inf):
+            raise InvalidArgumentError(f"factor: expected a finite number > 0, got {factor!r}")
+        d = dict(self._data)
+        d["duration"] = self.duration * factor
+        d["time_scale"] = self.time_scale * factor
+        d["skills"] = [dict(s, start_time=s["start_time"] * factor, duration=s["duration"] * factor) for s in self._data["skills"]]
+        d.pop("physics", None)  # a check of the old timing says nothing of the new
+        if "trajectory" in d:
+            tr = dict(d["trajectory"])
+            tr["times"] = [t * factor for t in tr["times"]]
+            tr["fps"] = tr["fps"] / factor
+            d["trajectory"] = tr
+        return Plan(d, self._h, self._scene, self._result)
+
+    @property
     def task(self) -> Dict[str, Any]:
         return dict(self._data["task"])
 
@@ -297,7 +338,11 @@ class Plan:
         _check_fps(fps, self.duration if self.solved else 0.0)
         skills = self.skills  # the same dicts as Plan.skills
         if self._result is not None:
-            times, Q = self._result.trajectory(fps)
+            # The motions sampled in their own clock, then stretched by the time scale.
+            scale = self.time_scale
+            _check_fps(fps * scale, self.duration / scale)
+            times, Q = self._result.trajectory(fps * scale)
+            times = np.asarray(times) * scale
         else:
             tr = self._data["trajectory"]  # a loaded solved plan has one (_check_plan)
             stored = Trajectory(self.humanoid, tr["times"], tr["q"], skills=skills)

@@ -28,7 +28,7 @@ from .quasistatic import RESIDUAL_LIMIT, QuasiStaticReport, check
 from .replay import ReplayReport, replay
 
 __all__ = [
-    "simulate", "SimulationReport", "quasi_static", "slowed_trajectory", "speed_limit_slowdown", "build_mjcf", "Sim",
+    "simulate", "SimulationReport", "quasi_static", "gate", "slowed_trajectory", "speed_limit_slowdown", "build_mjcf", "Sim",
     "CHECK_FPS", "AUTO_SLOWDOWN_MARGIN", "MAX_SLOWDOWN", "import_mujoco", "FLOOR_FRICTION", "RESIDUAL_LIMIT",
 ]
 
@@ -230,3 +230,24 @@ def simulate(
         fine = _plan_trajectory(plan, min(_native.MAX_FPS, REPLAY_FPS / slowdown))
         rep = replay(sim, slowed_trajectory(fine, slowdown), hand, target)
     return SimulationReport(model=h.name, slowdown=slowdown, auto_slowdown=auto_slowdown, quasi_static=qs, replay=rep, tried=tried)
+
+
+def gate(plan, slow: bool = False, fps: float = CHECK_FPS):
+    """The planner's physics gate (``ms.plan(..., physics="check" | "slow")``): the
+    quasi-static check at the plan's own timing; with ``slow``, a failing plan is slowed by
+    its speed limit (× AUTO_SLOWDOWN_MARGIN) until it passes. Returns the plan (slowed or
+    not) with ``Plan.physics`` set: the check's summary, ``passes`` and ``slowdown``."""
+    sim = Sim(plan.humanoid, plan.scene)
+    base = plan.trajectory(fps)
+    slowdown = 1.0
+    for _ in range(4):
+        qs = check(sim, base, slowdown)
+        k = speed_limit_slowdown(qs)
+        if not slow or qs.passes_dynamic or k is None or slowdown * k > MAX_SLOWDOWN * (1 + 1e-9):
+            break
+        slowdown *= k
+    out = plan.slowed(slowdown) if slowdown != 1.0 else plan
+    summary = qs.summary()
+    summary.update(passes=qs.passes_dynamic, slowdown=slowdown, checked_fps=fps)
+    out._data["physics"] = summary
+    return out
