@@ -45,8 +45,9 @@ TIMESTEP = 1e-3
 _FLOOR_BIT, _OBSTACLE_BIT = 1, 2
 #: MuJoCo refuses a moving body without mass (the core's massless links: the intermediate
 #: bodies of ball joints, fingers without an <inertial>): they get this much (kg), with the
-#: inertia of a 1 cm body of it. Masses and COMs still agree with ours to far below 1e-9.
-MASSLESS_MASS = 1e-10
+#: inertia of it at 10 cm (both above MuJoCo's mjMINVAL, 1e-15). Masses and COMs still agree
+#: with ours to far below 1e-9 (Romeo's 25 such bodies add 2.5e-11 kg).
+MASSLESS_MASS = 1e-12
 #: Contact softness: a time constant of two steps (the shortest MuJoCo's documentation says
 #: a step resolves) and an impedance near 1. MuJoCo's soft default (20 ms, 0.9-0.95) lets a
 #: sole loaded near its edge sink there by millimetres and tip: the human leaning over one
@@ -299,7 +300,7 @@ def build_mjcf(h, scene=None, *, friction: float = FLOOR_FRICTION, actuated: boo
                 fullinertia=_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]),
             )
         elif i > 0:
-            tiny = MASSLESS_MASS * 1e-4
+            tiny = MASSLESS_MASS * 0.1**2
             ET.SubElement(el, "inertial", pos="0 0 0", mass=repr(MASSLESS_MASS), diaginertia=_fmt([tiny, tiny, tiny]))
         foot_body = i in soles_by_body
         contype = _OBSTACLE_BIT if foot_body else (_FLOOR_BIT | _OBSTACLE_BIT)

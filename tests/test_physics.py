@@ -1,0 +1,247 @@
+"""Plans checked in physics (multiskill.physics, MuJoCo): the generated MJCF against our model
+and Pinocchio, standing still, falling when unbalanced, the dynamic residual of a plan played
+too fast, the gate, the CLI. MuJoCo and Pinocchio are written by nobody here."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import multiskill as ms
+from multiskill.errors import MissingPackageError
+
+mujoco = pytest.importorskip("mujoco", reason="the physics extra installs mujoco (CI installs it)")
+
+from multiskill.physics import Sim, quasi_static, simulate  # noqa: E402
+from multiskill.physics._sim import q_to_mujoco  # noqa: E402
+from multiskill.physics.quasistatic import RESIDUAL_LIMIT, check  # noqa: E402
+from multiskill.physics.replay import replay  # noqa: E402
+
+MODELS = ["human", "hoap3", "romeo", "jvrc1", "gr2t2", "talos", "g1"]
+_cache = {}
+
+
+def _model(name):
+    if name not in _cache:
+        _cache[name] = ms.Humanoid.builtin(name) if name in ("human", "hoap3") else ms.Humanoid.robot(name)
+    return _cache[name]
+
+
+def _sim(name):
+    key = ("sim", name)
+    if key not in _cache:
+        _cache[key] = Sim(_model(name))
+    return _cache[key]
+
+
+def _random_q(h, rng):
+    lo, hi = h.joint_limits()
+    q = h.standing().copy()
+    q[:3] = rng.uniform(-1.0, 1.0, 3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    q[7:] = rng.uniform(np.maximum(lo[7:], -np.pi), np.minimum(hi[7:], np.pi))
+    return q
+
+
+def test_missing_mujoco_names_the_extra(monkeypatch):
+    from multiskill.physics._sim import import_mujoco
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
+    with pytest.raises(MissingPackageError, match=r"multiskill\[physics\]") as e:
+        import_mujoco()
+    assert e.value.package == "mujoco"
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_mjcf_masses_com_poses_and_limits_agree_with_ours(name):
+    h, sim = _model(name), _sim(name)
+    m, d = sim.model, mujoco.MjData(sim.model)
+    bodies = h.bodies()
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b["name"]) for b in bodies]
+    # Masses body by body (a massless body of ours carries 1e-12 kg, MuJoCo needs some).
+    for b, i in zip(bodies, ids):
+        assert abs(m.body_mass[i] - b["mass"]) <= 1e-9, b["name"]
+        if b["mass"] > 0:
+            assert np.allclose(m.body_ipos[i], b["com"], atol=1e-9, rtol=0), b["name"]
+    assert abs(m.body_subtreemass[ids[0]] - h.total_mass) <= 1e-9
+    # Joint limits.
+    lo, hi = h.joint_limits()
+    for k, jn in enumerate(h.joint_names):
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)
+        assert np.allclose(m.jnt_range[j], [lo[7 + k], hi[7 + k]], atol=1e-12, rtol=0), jn
+    # Whole-body COM and every body's pose on random configurations.
+    rng = np.random.default_rng(17)
+    for _ in range(20):
+        q = _random_q(h, rng)
+        d.qpos[:] = q_to_mujoco(q)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        assert np.linalg.norm(d.subtree_com[ids[0]] - h.com(q)) <= 1e-9
+        poses = h.fk(q)
+        for b, i in zip(bodies, ids):
+            T = poses[b["name"]]
+            assert np.linalg.norm(d.xpos[i] - T[:3, 3]) <= 1e-9
+            assert np.linalg.norm(d.xmat[i].reshape(3, 3) - T[:3, :3]) <= 1e-9
+
+
+@pytest.mark.parametrize("name", ["human", "hoap3", "romeo", "jvrc1"])
+def test_merged_inertias_match_pinocchio(name):
+    """The core's merged masses, COMs and inertias (fixed links folded into their moving
+    body) against Pinocchio's, which merges them the same way on reading the URDF."""
+    pin = pytest.importorskip("pinocchio")
+    h = _model(name)
+    urdf = ms.models.builtin_urdf_path(name) if name in ("human", "hoap3") else ms.robots.urdf_path(name)
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    by_joint = {b["joint"]["name"]: b for b in h.bodies()[1:]}
+    for jid in range(1, model.njoints):
+        inertia = model.inertias[jid]
+        b = h.bodies()[0] if jid == 1 else by_joint[model.names[jid]]
+        assert abs(inertia.mass - b["mass"]) <= 1e-9 * max(1.0, b["mass"]), model.names[jid]
+        if b["mass"] > 0:
+            assert np.allclose(inertia.lever, b["com"], atol=1e-9, rtol=0), model.names[jid]
+            assert np.allclose(inertia.inertia, b["inertia"], atol=1e-9, rtol=0), model.names[jid]
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_standing_still_for_10_s_stays_up_with_zero_base_residual(name):
+    h, sim = _model(name), _sim(name)
+    q0 = h.standing()
+    traj = ms.Trajectory(h, [0.0, 10.0], [q0, q0])
+    qs = check(sim, traj.sample(2.0))
+    assert qs.passes_static and qs.passes_dynamic
+    assert np.max(qs.residual_force) <= 1e-5 and np.max(qs.residual_torque) <= 1e-5
+    r = replay(sim, traj)
+    assert not r.fell
+    assert r.max_com_error <= 0.002 * sim.leg_length  # 2 mm for the human
+    assert max(r.foot_slip.values()) <= 1e-3
+
+
+def _lean(h, degrees):
+    """Standing, then both ankles' pitch joints turned by `degrees` (the body a rigid lean on
+    its flat feet): the root placed so that the left foot stays where it stood."""
+    q0 = h.standing()
+    q = q0.copy()
+    turned = 0
+    for leg in ("left_leg", "right_leg"):
+        idx = h.limb_joints(leg)
+        T0 = h.fk(q0)
+        # The leg's last joint whose axis is lateral (world y at the standing pose): the
+        # ankle's pitch, whatever the model names it.
+        bodies = h.bodies()
+        for k in reversed(idx):
+            b = bodies[k - 7 + 1]
+            axis = T0[b["name"]][:3, :3] @ b["joint"]["axis"]
+            if abs(axis[1]) > 0.99:
+                q[k] = q0[k] + np.sign(axis[1]) * np.radians(degrees)
+                turned += 1
+                break
+    assert turned == 2
+    # Root such that the left foot's pose is that of the standing pose.
+    from multiskill.physics._sim import _rotation
+
+    foot0 = h.frame_pose("left_foot", q0)
+    q_id = q.copy()
+    q_id[:7] = [0, 0, 0, 0, 0, 0, 1]
+    T_root_foot = h.frame_pose("left_foot", q_id)
+    T_root = foot0 @ np.linalg.inv(T_root_foot)
+    q[:3] = T_root[:3, 3]
+    R = T_root[:3, :3]
+    w = np.sqrt(max(1e-300, 1 + np.trace(R))) / 2
+    q[3:7] = [(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w]
+    assert np.allclose(_rotation(q[3:7]), R, atol=1e-9)
+    return q
+
+
+@pytest.mark.parametrize("name", ["human", "hoap3", "jvrc1"])
+@pytest.mark.parametrize("direction", [1.0, -1.0], ids=["forward", "backward"])
+def test_an_unbalanced_sequence_falls_and_is_reported(name, direction):
+    h, sim = _model(name), _sim(name)
+    # Lean twice the angle that brings the COM over the sole's edge: outside the support.
+    half = 0.5 * h.limb_info("left_leg")["sole_size"][0]
+    degrees = direction * 2.0 * np.degrees(np.arctan2(half, sim.com_height))
+    q1 = _lean(h, degrees)
+    _, inside = ms.Scene.empty().support_polygon(h, q1, mode="ssff")
+    assert inside < 0, "the test's premise: the COM is outside the support polygon"
+    traj = ms.Trajectory(h, [0.0, 1.0], [h.standing(), q1])
+    qs = check(sim, traj.sample(20.0))
+    assert not qs.passes_static
+    assert qs.residual_torque[-1] > RESIDUAL_LIMIT and qs.max_speedup[-1] == 0.0
+    r = replay(sim, traj)
+    assert r.fell and r.fall_time is not None
+
+
+@pytest.mark.parametrize("scene,seed", [("hoap3_marker.toml", 0), ("hoap3_marker.toml", 1), ("human_marker.toml", 0), ("hoap3_box.toml", 2)])
+def test_a_plan_ten_times_too_fast_is_flagged_by_the_dynamic_residual(scene, seed):
+    s = _scene(scene)
+    h = _model(s.placement["model"].get("builtin") or s.placement["model"]["name"])
+    p = ms.plan(h, s, seed=seed, time_limit=20.0)
+    assert p.solved
+    sim = Sim(h, s)
+    own = quasi_static(p, sim=sim)
+    assert own.passes_static
+    fast = quasi_static(p, slowdown=0.1, sim=sim)
+    assert fast.passes_static  # the same postures
+    assert not fast.passes_dynamic
+    assert max(fast.dynamic_residual_force.max(), fast.dynamic_residual_torque.max()) > RESIDUAL_LIMIT
+    # The speed limit is consistent: the 10x faster plan's limit is a tenth of the plan's.
+    assert fast.speed_limit == pytest.approx(own.speed_limit * 0.1, rel=0.05)
+
+
+def _scene(name):
+    from pathlib import Path
+
+    return ms.Scene.load(Path(__file__).resolve().parent.parent / "examples" / name)
+
+
+def test_auto_slowdown_and_the_gate_make_a_fast_plan_pass():
+    s = _scene("human_marker.toml")
+    h = _model("human")
+    p = ms.plan(h, s, seed=0)
+    fast = p.slowed(0.25)  # four times faster than planned
+    assert fast.duration == pytest.approx(0.25 * p.duration)
+    rep = simulate(fast, auto_slowdown=True, replay_plan=False)
+    assert rep.quasi_static.passes_dynamic and rep.slowdown > 1.0 and rep.tried[0] == 1.0
+    gated = ms.plan(h, s, seed=0, physics="slow")
+    assert gated.physics["passes"] is True
+    assert gated.time_scale == pytest.approx(gated.physics["slowdown"])
+    # A slowed plan's trajectory is the same motion on a stretched clock.
+    k = 1.7
+    a, b = p.trajectory(30.0 * k), p.slowed(k).trajectory(30.0)
+    assert np.allclose(b.times, k * a.times, atol=1e-12) and np.array_equal(b.Q, a.Q)
+    assert np.allclose(b.v, a.v / k, atol=1e-9) and np.allclose(b.a, a.a / k**2, atol=1e-9)
+
+
+def test_simulate_report_numbers_and_json():
+    s = _scene("hoap3_marker.toml")
+    h = _model("hoap3")
+    p = ms.plan(h, s, seed=0)
+    rep = simulate(p)
+    d = json.loads(rep.to_json())
+    summ = d["summary"]
+    for k in ("worst_residual_force", "friction_margin", "speed_limit", "fell", "foot_slip", "hand_error_end", "max_com_error", "realtime_factor"):
+        assert k in summ
+    assert len(d["quasi_static"]["times"]) == len(d["quasi_static"]["residual_force"]) > 10
+    assert len(d["replay"]["q"][0]) == h.nq
+    with pytest.raises(ms.InvalidArgumentError, match="slowdown"):
+        simulate(p, slowdown=0.0)
+
+
+def test_cli_simulate(tmp_path):
+    s = _scene("hoap3_marker.toml")
+    p = ms.plan(_model("hoap3"), s, seed=0)
+    path = tmp_path / "plan.json"
+    p.save(path)
+    run = lambda *a: subprocess.run([sys.executable, "-m", "multiskill", "simulate", str(path), *a], capture_output=True, text=True)  # noqa: E731
+    r = run("--json", "--no-replay")
+    assert r.returncode in (0, 1), r.stderr
+    d = json.loads(r.stdout)
+    assert (r.returncode == 0) == d["summary"]["passes"]
+    r = run("--slowdown", "0.05", "--no-replay")
+    assert r.returncode == 1 and "passes_dynamic" in r.stdout
+    r = run("--slowdown", "-1")
+    assert r.returncode == 2 and "--slowdown" in r.stderr
