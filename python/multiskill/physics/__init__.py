@@ -172,8 +172,7 @@ class SimulationReport:
 
 def _json_array(a) -> Any:
     """An array as nested lists, NaN as null (JSON has no NaN)."""
-    a = np.asarray(a, dtype=float)
-    return np.where(np.isfinite(a), a, np.nan).astype(object).__array__().tolist() if a.size == 0 else _nan_to_none(a.tolist())
+    return _nan_to_none(np.asarray(a, dtype=float).tolist())
 
 
 def _nan_to_none(v):
