@@ -26,6 +26,8 @@ from .trajectory import Trajectory
 from .planning import Plan, plan
 from .memory import Memory, validate_record
 from .batch import Batch, BatchResult, Job, plan_many
+from . import physics
+from .physics import simulate
 from .errors import (
     FileError,
     InternalError,
@@ -58,6 +60,8 @@ __all__ = [
     "validate_record",
     # motions
     "Trajectory",
+    # physics (MuJoCo, the physics extra)
+    "simulate",
     # inverse kinematics
     "IkResult",
     # validity
@@ -80,6 +84,7 @@ __all__ = [
     "learning",
     "memory",
     "models",
+    "physics",
     "robots",
     "scenarios",
     "viewer",

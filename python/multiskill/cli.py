@@ -9,6 +9,7 @@
     multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided] [--workers N]
     multiskill batch SCENES... --out RESULTS.jsonl [--seeds 0-99] [--workers N] [--ray auto|ADDRESS]   (_batch_cli.py)
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
+    multiskill simulate PLAN.json [--json] [--video OUT.mp4] [--slowdown F | --auto-slowdown]   (_physics_cli.py)
 
 Exit codes (every subcommand):
 
@@ -33,7 +34,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _batch_cli, _memory_cli, _motion_cli, robots
+from . import __version__, _batch_cli, _memory_cli, _motion_cli, _physics_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -436,6 +437,7 @@ COMMANDS: List[Command] = [
     Command("learn", "plan scenes' tasks and remember the solved ones in a task memory", _add_learn, _run_learn),
     Command("batch", "plan scenes × seeds on a process pool or Ray, results as JSON lines", _batch_cli.add_batch, _batch_cli.run_batch),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
+    Command("simulate", "check a plan in physics (MuJoCo): quasi-static forces and a PD replay", _physics_cli.add_simulate, _physics_cli.run_simulate),
 ]
 
 
