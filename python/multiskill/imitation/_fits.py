@@ -1,0 +1,82 @@
+"""Line, plane and axis fits (principal axes of a 3×3 scatter), and the greedy trackers
+with an outlier buffer (paper §4.3.2) built on running sums, so growing a fit by one frame
+costs one 3×3 eigen-decomposition."""
+
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+
+def fit_line(x: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Total-least-squares line: (point, unit direction, distance of each row)."""
+    c = x.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((x - c).T, bias=True) if len(x) > 1 else np.eye(3))
+    d = v[:, 2]
+    r = x - c
+    dist = np.linalg.norm(r - np.outer(r @ d, d), axis=1)
+    return c, d, dist
+
+
+def fit_plane(x: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Total-least-squares plane: (point, unit normal, distance of each row)."""
+    c = x.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((x - c).T, bias=True) if len(x) > 1 else np.eye(3))
+    nrm = v[:, 0]
+    return c, nrm, np.abs((x - c) @ nrm)
+
+
+def fit_axis(rotvecs: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """A line through the origin for rotation vectors r_k = θ_k u (one fixed axis u):
+    (unit direction, perpendicular residual of each row in radians)."""
+    w, v = np.linalg.eigh(rotvecs.T @ rotvecs)
+    u = v[:, 2]
+    return u, np.linalg.norm(rotvecs - np.outer(rotvecs @ u, u), axis=1)
+
+
+class _Sums:
+    def __init__(self, x: np.ndarray, centred: bool):
+        self.s1 = np.concatenate([np.zeros((1, 3)), np.cumsum(x, axis=0)])
+        self.s2 = np.concatenate([np.zeros((1, 3, 3)), np.cumsum(x[:, :, None] * x[:, None, :], axis=0)])
+        self.centred = centred
+
+    def scatter(self, i: int, j: int):
+        n = j - i
+        s1 = self.s1[j] - self.s1[i]
+        s2 = self.s2[j] - self.s2[i]
+        if not self.centred:
+            return np.zeros(3), s2
+        c = s1 / n
+        return c, s2 / n - np.outer(c, c)
+
+
+def track(x: np.ndarray, start: int, stop: int, kind: str, tolerance: float, buffer: int) -> int:
+    """Grow a fit of ``kind`` ("line", "plane": points; "axis": rotation vectors through the
+    origin) from ``start``; each new row is tested against the fit of the rows before it.
+    Rows beyond ``tolerance`` are outliers; the fit ends at the first outlier of a run of
+    more than ``buffer`` of them. Returns the end (exclusive)."""
+    sums = _Sums(x, centred=kind != "axis")
+    seed = {"line": 2, "plane": 3, "axis": 2}[kind]
+    j = min(stop, start + seed)
+    first_outlier = None
+    run = 0
+    while j < stop:
+        c, s = sums.scatter(start, j)
+        w, v = np.linalg.eigh(s)
+        r = x[j] - c
+        if kind == "plane":
+            dist = abs(r @ v[:, 0])
+        else:
+            d = v[:, 2]
+            dist = float(np.linalg.norm(r - (r @ d) * d))
+        if dist > tolerance:
+            if run == 0:
+                first_outlier = j
+            run += 1
+            if run > buffer:
+                return first_outlier
+        else:
+            run = 0
+        j += 1
+    return stop if run <= buffer or first_outlier is None else first_outlier

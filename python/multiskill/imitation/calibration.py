@@ -1,0 +1,208 @@
+"""Thresholds of the segmentation from three template motions (paper §4.3.3).
+
+The paper removes outliers with dist_k > h·dist_min, dist_min the smallest squared distance
+to the median: that minimum is 0 whenever a value equals the median (an odd count of
+values always has one), so every other value would be an outlier. A robust scale is used
+instead: a value is an outlier if it exceeds median + h·1.4826·MAD (the median absolute
+deviation, scaled to a Gaussian's σ), h = 3. Each threshold is then the highest value left,
+as in the paper.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from typing import Any, Dict, Optional
+
+import numpy as np
+
+from ..errors import FileError, InvalidArgumentError, ParseError
+from . import _fits
+from . import _rotations as rot
+from .demonstration import Demonstration
+from .values import instantaneous_values, local_rates, smooth_poses
+
+__all__ = ["Calibration", "CalibrationError", "calibrate", "default_calibration", "robust_max", "OUTLIER_WEIGHT"]
+
+OUTLIER_WEIGHT = 3.0  # h: outliers beyond median + h·MAD-σ
+DEFAULT_WINDOW_S = 0.2  # local fit window: ~5 Hz, the band of deliberate hand motion
+# A template motion must stand out of the other templates' noise ceiling by this factor in
+# its values (values are squared rates: a factor 4 is twice the speed).
+SEPARATION = 4.0
+_DEFAULT_FILE = os.path.join(os.path.dirname(__file__), "default_calibration.json")
+
+
+class CalibrationError(InvalidArgumentError):
+    """Template motions that cannot give usable thresholds. ``.template`` names which."""
+
+    template: Optional[str] = None
+
+    def __init__(self, message: str, template: Optional[str] = None) -> None:
+        super().__init__(message)
+        self.template = template
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.template))
+
+
+def robust_max(values: np.ndarray, h: float = OUTLIER_WEIGHT) -> float:
+    """The highest value after removing outliers above median + h·1.4826·MAD."""
+    v = np.asarray(values, float)
+    med = float(np.median(v))
+    mad = 1.4826 * float(np.median(np.abs(v - med)))
+    kept = v[v <= med + h * mad] if mad > 0 else v[v <= med]
+    return float(kept.max())
+
+
+def _longest_run(mask: np.ndarray) -> int:
+    best = run = 0
+    for m in mask:
+        run = run + 1 if m else 0
+        best = max(best, run)
+    return best
+
+
+@dataclass
+class Calibration:
+    """The thresholds (values per unit time; see multiskill.imitation.values).
+
+    ``length_scale_m``: L, metres per radian. ``tau_s``, ``tau_r``, ``tau_t``: stationary,
+    rotational, translational thresholds (rad²/s²). ``tau_rfit`` (rad) and ``tau_tfit`` (m):
+    axis and line fit tolerances. ``rbuf_s``, ``tbuf_s``: outlier buffers (seconds).
+    ``window_s``: the local fit window. ``origin``: how it was made.
+    """
+
+    length_scale_m: float
+    tau_s: float
+    tau_r: float
+    tau_t: float
+    tau_rfit: float
+    tau_tfit: float
+    rbuf_s: float
+    tbuf_s: float
+    window_s: float = DEFAULT_WINDOW_S
+    origin: str = ""
+
+    @property
+    def basic_buffer_s(self) -> float:
+        return max(self.rbuf_s, self.tbuf_s)
+
+    @property
+    def min_pattern_s(self) -> float:
+        """The shortest patterned segment: a fit must outlast its window and its buffer twice."""
+        return 2.0 * (self.window_s + self.basic_buffer_s)
+
+    def to_dict(self) -> Dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any], where: str = "calibration") -> "Calibration":
+        if not isinstance(d, dict):
+            raise ParseError(f"{where}: a calibration is a JSON object", None, "calibration")
+        out = {}
+        for name in ("length_scale_m", "tau_s", "tau_r", "tau_t", "tau_rfit", "tau_tfit", "rbuf_s", "tbuf_s", "window_s"):
+            if name not in d:
+                raise ParseError(f"{where}: missing field {name!r}", None, name)
+            x = d[name]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
+                raise ParseError(f"{where}: {name} must be a positive number, got {x!r}", None, name)
+            out[name] = float(x)
+        out["origin"] = str(d.get("origin", ""))
+        return cls(**out)
+
+    def save(self, path) -> None:
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(self.to_dict(), f, indent=2)
+            f.write("\n")
+
+    @classmethod
+    def load(cls, path) -> "Calibration":
+        path = os.fspath(path)
+        try:
+            with open(path, encoding="utf-8") as f:
+                d = json.load(f)
+        except OSError as e:
+            raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
+        except json.JSONDecodeError as e:
+            raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
+        if isinstance(d, dict) and isinstance(d.get("calibration"), dict):  # a segments file
+            d = d["calibration"]
+        try:
+            return cls.from_dict(d, path)
+        except ParseError as e:
+            raise ParseError(str(e), path, e.field) from None
+
+
+def calibrate(stationary: Demonstration, rotation: Demonstration, translation: Demonstration,
+              window_s: float = DEFAULT_WINDOW_S, h: float = OUTLIER_WEIGHT, origin: str = "") -> Calibration:
+    """Thresholds from a stationary template, a rotation about one axis without translation,
+    and a translation along one line without rotation. Raises :class:`CalibrationError`
+    when a template is too short, too noisy or not the motion it should be."""
+    for name, d in (("stationary", stationary), ("rotation", rotation), ("translation", translation)):
+        if not isinstance(d, Demonstration):
+            raise InvalidArgumentError(f"calibrate: {name}= must be a Demonstration, got {type(d).__name__}")
+        if d.duration < 4 * window_s:
+            raise CalibrationError(f"calibrate: the {name} template lasts {d.duration:.2f} s; at least {4 * window_s:.2f} s is needed", name)
+    # L from the templates' typical rates: a metre at the translation template's speed counts
+    # as much as a radian at the rotation template's angular speed.
+    v_tr, _ = local_rates(translation, window_s)
+    _, w_rot = local_rates(rotation, window_s)
+    speed = float(np.median(np.linalg.norm(v_tr, axis=1)))
+    turn = float(np.median(np.linalg.norm(w_rot, axis=1)))
+    if not speed > 0:
+        raise CalibrationError("calibrate: the translation template does not move", "translation")
+    if not turn > 0:
+        raise CalibrationError("calibrate: the rotation template does not turn", "rotation")
+    L = speed / turn
+    vs = instantaneous_values(stationary, L, window_s)
+    vr = instantaneous_values(rotation, L, window_s)
+    vt = instantaneous_values(translation, L, window_s)
+    tau_s = robust_max(vs.stationary, h)
+    tau_t = robust_max(vr.translational, h)
+    tau_r = robust_max(vt.rotational, h)
+    # each motion must stand out of the noise the others set the thresholds from
+    if np.median(vr.rotational) < SEPARATION * max(tau_r, tau_s):
+        raise CalibrationError(
+            f"calibrate: the rotation template turns at a median {math.degrees(turn):.1f}°/s, within the noise of the others "
+            f"(its rotational value {np.median(vr.rotational):.3g} < {SEPARATION:g}× the threshold {max(tau_r, tau_s):.3g}): "
+            "too noisy, or it does not rotate", "rotation")
+    if np.median(vt.translational) < SEPARATION * max(tau_t, tau_s):
+        raise CalibrationError(
+            f"calibrate: the translation template moves at a median {speed * 1000:.0f} mm/s, within the noise of the others "
+            f"(its translational value {np.median(vt.translational):.3g} < {SEPARATION:g}× the threshold {max(tau_t, tau_s):.3g}): "
+            "too noisy, or it does not translate", "translation")
+    if np.median(vs.stationary) * SEPARATION > min(np.median(vr.stationary), np.median(vt.stationary)):
+        raise CalibrationError("calibrate: the stationary template moves as much as the motion templates: it is not stationary", "stationary")
+    if np.median(vr.translational) > tau_t or np.median(vr.translational) * SEPARATION > np.median(vt.translational):
+        raise CalibrationError("calibrate: the rotation template translates (its hand position is not held)", "rotation")
+    if np.median(vt.rotational) * SEPARATION > np.median(vr.rotational):
+        raise CalibrationError("calibrate: the translation template rotates (its orientation is not held)", "translation")
+    # fit tolerances: the rotation about one axis and the line, outliers removed
+    _, rq = smooth_poses(rotation, window_s)
+    tp, _ = smooth_poses(translation, window_s)
+    rv = rot.to_rotvec(rot.multiply(rq, rot.conjugate(rq[0])[None, :]))
+    total_angle = float(np.linalg.norm(rv, axis=1).max())
+    if total_angle < math.radians(20):
+        raise CalibrationError(f"calibrate: the rotation template turns {math.degrees(total_angle):.1f}° in all; at least 20° is needed to fit an axis", "rotation")
+    _, rres = _fits.fit_axis(rv)
+    tau_rfit = robust_max(rres, h)
+    _, tdir, tres = _fits.fit_line(tp)
+    tau_tfit = robust_max(tres, h)
+    extent = float(np.ptp(tp @ tdir))
+    if tau_tfit * 10 > extent:
+        raise CalibrationError(f"calibrate: the translation template is not a line: points {tau_tfit * 1000:.1f} mm off its fitted line over {extent * 1000:.0f} mm", "translation")
+    if tau_rfit * 10 > total_angle:
+        raise CalibrationError(f"calibrate: the rotation template is not about one axis: {math.degrees(tau_rfit):.1f}° off its fitted axis over {math.degrees(total_angle):.0f}°", "rotation")
+    # buffers: the longest run of consecutive outliers in the templates, at least the window
+    f = rotation.rate_hz
+    rbuf = max(_longest_run(rres > tau_rfit) / f, _longest_run(vs.stationary > tau_s) / stationary.rate_hz, window_s)
+    tbuf = max(_longest_run(tres > tau_tfit) / translation.rate_hz, _longest_run(vs.stationary > tau_s) / stationary.rate_hz, window_s)
+    return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, window_s, origin)
+
+
+def default_calibration() -> Calibration:
+    """The shipped calibration (made by ``python -m multiskill.imitation._make_default``
+    from synthetic templates with the tracker noise of the benchmark: docs/imitation.md)."""
+    return Calibration.load(_DEFAULT_FILE)

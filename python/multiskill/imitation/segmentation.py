@@ -1,0 +1,381 @@
+"""Segmentation of a demonstration by constraint type (paper §4.3.1–4.3.2; docs/imitation.md).
+
+1. Per frame, the decision tree of Fig. 15 on the instantaneous values: stationary
+   (σ < τ_s), else rotation only (τ < τ_t), else translation only (ρ < τ_r), else free.
+2. Runs no longer than the outlier buffer are absorbed by their neighbours.
+3. Within rotation-only runs, greedy axis fits with the buffer τ_rbuf find patterned
+   rotations (rotation_axis); within translation-only runs, greedy line and plane fits with
+   τ_tbuf find translation_line / translation_plane. Free runs are tested as one rotation
+   about a fixed axis in space (a door). What no pattern covers keeps the basic type.
+4. The final filter merges neighbours of one type (patterned ones when one fit covers both).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..errors import FileError, InvalidArgumentError, ParseError
+from . import _fits
+from . import _rotations as rot
+from .calibration import Calibration, default_calibration
+from .demonstration import Demonstration
+from .values import instantaneous_values, smooth_poses
+
+__all__ = ["Segment", "Segmentation", "segment", "TYPES", "FORMAT", "VERSION"]
+
+FORMAT = "multiskill.segments"
+VERSION = 1
+TYPES = ("stationary", "rotation", "translation", "rotation_axis", "translation_line", "translation_plane", "free")
+_BASIC = {0: "stationary", 1: "rotation", 2: "translation", 3: "free"}
+
+
+@dataclass
+class Segment:
+    """One constrained sub-motion: frames [t0, t1], its type, its end poses and geometry
+    (``{}``, ``{"axis": {point, direction, angle_rad}}``, ``{"line": {point, direction}}`` or
+    ``{"plane": {point, normal}}``; numpy arrays in Python, lists in JSON)."""
+
+    t0: float
+    t1: float
+    type: str
+    start_position: np.ndarray
+    start_quaternion: np.ndarray
+    end_position: np.ndarray
+    end_quaternion: np.ndarray
+    geometry: Dict[str, Dict[str, Any]] = field(default_factory=dict)
+
+    def to_dict(self) -> Dict[str, Any]:
+        geo = {k: {n: (v.tolist() if isinstance(v, np.ndarray) else float(v)) for n, v in g.items()} for k, g in self.geometry.items()}
+        return {"t0": float(self.t0), "t1": float(self.t1), "type": self.type,
+                "start": {"position": self.start_position.tolist(), "quaternion_wxyz": self.start_quaternion.tolist()},
+                "end": {"position": self.end_position.tolist(), "quaternion_wxyz": self.end_quaternion.tolist()},
+                "geometry": geo}
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any], where: str) -> "Segment":
+        def vec(x, n, name):
+            try:
+                a = np.asarray(x, dtype=float)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (n,) or not np.isfinite(a).all():
+                raise ParseError(f"{where}.{name}: expected {n} finite numbers, got {x!r}", None, f"{where}.{name}")
+            return a
+        if not isinstance(d, dict):
+            raise ParseError(f"{where}: a segment is a JSON object", None, where)
+        for k in ("t0", "t1", "type", "start", "end", "geometry"):
+            if k not in d:
+                raise ParseError(f"{where}: missing field {k!r}", None, f"{where}.{k}")
+        if d["type"] not in TYPES:
+            raise ParseError(f"{where}.type: {d['type']!r} is not one of {', '.join(TYPES)}", None, f"{where}.type")
+        for k in ("t0", "t1"):
+            if isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or not math.isfinite(d[k]):
+                raise ParseError(f"{where}.{k}: expected a number, got {d[k]!r}", None, f"{where}.{k}")
+        if d["t1"] < d["t0"]:
+            raise ParseError(f"{where}: t1 {d['t1']} is before t0 {d['t0']}", None, f"{where}.t1")
+        geo = {}
+        want = {"rotation_axis": ("axis", ("point", "direction")), "translation_line": ("line", ("point", "direction")),
+                "translation_plane": ("plane", ("point", "normal"))}.get(d["type"])
+        g = d["geometry"]
+        if not isinstance(g, dict):
+            raise ParseError(f"{where}.geometry: expected an object", None, f"{where}.geometry")
+        if want is not None:
+            key, names = want
+            if key not in g or not isinstance(g[key], dict):
+                raise ParseError(f"{where}.geometry: a {d['type']} segment needs geometry.{key}", None, f"{where}.geometry.{key}")
+            geo[key] = {n: vec(g[key].get(n), 3, f"geometry.{key}.{n}") for n in names}
+            if key == "axis":
+                a = g[key].get("angle_rad")
+                if isinstance(a, bool) or not isinstance(a, (int, float)) or not math.isfinite(a):
+                    raise ParseError(f"{where}.geometry.axis.angle_rad: expected a number", None, f"{where}.geometry.axis.angle_rad")
+                geo[key]["angle_rad"] = float(a)
+        for part in ("start", "end"):
+            if not isinstance(d[part], dict):
+                raise ParseError(f"{where}.{part}: expected an object", None, f"{where}.{part}")
+        return cls(float(d["t0"]), float(d["t1"]), d["type"],
+                   vec(d["start"].get("position"), 3, "start.position"), vec(d["start"].get("quaternion_wxyz"), 4, "start.quaternion_wxyz"),
+                   vec(d["end"].get("position"), 3, "end.position"), vec(d["end"].get("quaternion_wxyz"), 4, "end.quaternion_wxyz"), geo)
+
+
+@dataclass
+class Segmentation:
+    """The segments of one demonstration (``docs/imitation.md``: the JSON format)."""
+
+    segments: List[Segment]
+    rate_hz: float
+    calibration: Calibration
+    source: Optional[str] = None
+
+    def labels(self, times: Sequence[float]) -> np.ndarray:
+        """The type of each time (the segment that holds it; past the ends, the end ones)."""
+        t = np.asarray(times, float)
+        starts = np.array([s.t0 for s in self.segments])
+        i = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        return np.array([self.segments[k].type for k in i], dtype=object)
+
+    def boundaries(self) -> np.ndarray:
+        return np.array([s.t0 for s in self.segments[1:]])
+
+    def shares(self) -> Dict[str, float]:
+        """Fraction of the demonstration's time in each type."""
+        total = sum(s.t1 - s.t0 for s in self.segments) or 1.0
+        out: Dict[str, float] = {}
+        for s in self.segments:
+            out[s.type] = out.get(s.type, 0.0) + (s.t1 - s.t0) / total
+        return out
+
+    def to_json(self) -> Dict[str, Any]:
+        return {"format": FORMAT, "version": VERSION, "source": None if self.source is None else os.path.basename(self.source),
+                "rate_hz": float(self.rate_hz), "calibration": self.calibration.to_dict(),
+                "segments": [s.to_dict() for s in self.segments]}
+
+    def save(self, path) -> None:
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(self.to_json(), f, indent=1)
+            f.write("\n")
+
+    @classmethod
+    def from_json(cls, d: Dict[str, Any], path: Optional[str] = None) -> "Segmentation":
+        where = path or "segments"
+        try:
+            if not isinstance(d, dict) or d.get("format") != FORMAT:
+                raise ParseError(f"{where}: not a segments file (format must be {FORMAT!r})", path, "format")
+            if d.get("version") != VERSION:
+                raise ParseError(f"{where}: version {d.get('version')!r}; this multiskill reads version {VERSION}", path, "version")
+            rate = d.get("rate_hz")
+            if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
+                raise ParseError(f"{where}: rate_hz must be a positive number", path, "rate_hz")
+            cal = Calibration.from_dict(d.get("calibration"), f"{where}: calibration")
+            segs = d.get("segments")
+            if not isinstance(segs, list) or not segs:
+                raise ParseError(f"{where}: segments must be a non-empty list", path, "segments")
+            out = [Segment.from_dict(s, f"segments[{i}]") for i, s in enumerate(segs)]
+        except ParseError as e:
+            raise ParseError(str(e) if str(e).startswith(where) else f"{where}: {e}", path, e.field) from None
+        return cls(out, float(rate), cal, d.get("source"))
+
+    @classmethod
+    def load(cls, path) -> "Segmentation":
+        path = os.fspath(path)
+        try:
+            with open(path, encoding="utf-8") as f:
+                d = json.load(f)
+        except OSError as e:
+            raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
+        except json.JSONDecodeError as e:
+            raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
+        return cls.from_json(d, path)
+
+
+# -- the algorithm --------------------------------------------------------------------------
+
+def _runs(labels: np.ndarray) -> List[List[int]]:
+    """[[label, start, stop], ...] of equal consecutive labels."""
+    out: List[List[int]] = []
+    for k, v in enumerate(labels):
+        if out and out[-1][0] == v:
+            out[-1][2] = k + 1
+        else:
+            out.append([int(v), k, k + 1])
+    return out
+
+
+def _absorb_short(runs: List[List[Any]], buffer: int) -> List[List[Any]]:
+    """Runs of at most ``buffer`` frames are outliers: the shortest first, each goes to its
+    neighbours (to both halves when they differ), and equal neighbours join."""
+    runs = [list(r) for r in runs]
+    while len(runs) > 1:
+        k = min(range(len(runs)), key=lambda i: runs[i][2] - runs[i][1])
+        if runs[k][2] - runs[k][1] > buffer:
+            break
+        if k == 0:
+            runs[1][1] = runs[0][1]
+            del runs[0]
+        elif k == len(runs) - 1:
+            runs[-2][2] = runs[-1][2]
+            del runs[-1]
+        else:
+            a, b = runs[k - 1], runs[k + 1]
+            if a[0] == b[0]:
+                a[2] = b[2]
+                del runs[k:k + 2]
+            else:
+                mid = (runs[k][1] + runs[k][2]) // 2
+                a[2] = mid
+                b[1] = mid
+                del runs[k]
+    return runs
+
+
+def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int, min_len: int):
+    """Greedy line / plane pieces of frames [a, b): [(type, start, stop)]."""
+    out: List[Tuple[str, int, int]] = []
+    i = a
+    while i < b:
+        jl = _fits.track(p, i, b, "line", cal.tau_tfit, buf)
+        jp = _fits.track(p, i, b, "plane", cal.tau_tfit, buf)
+        # a plane through two lines at a corner fits too: take the plane only when the rest
+        # of it is not one more line
+        if jp - jl > buf and jp - i >= min_len and _fits.track(p, jl, b, "line", cal.tau_tfit, buf) < jp - buf:
+            kind, j = "translation_plane", jp
+        else:
+            kind, j = "translation_line", jl
+        if j - i < min_len:
+            kind, j = "translation", max(j, i + 1)
+        if out and out[-1][0] == kind == "translation":
+            out[-1] = (kind, out[-1][1], j)
+        else:
+            out.append((kind, i, j))
+        i = j
+    return out
+
+
+def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, min_len: int):
+    out: List[Tuple[str, int, int]] = []
+    i = a
+    while i < b:
+        rv = rot.to_rotvec(rot.multiply(q, rot.conjugate(q[i])[None, :]))
+        j = _fits.track(rv, i, b, "axis", cal.tau_rfit, buf)
+        kind = "rotation_axis"
+        if j - i < min_len:
+            kind, j = "rotation", max(j, i + 1)
+        if out and out[-1][0] == kind == "rotation":
+            out[-1] = (kind, out[-1][1], j)
+        else:
+            out.append((kind, i, j))
+        i = j
+    return out
+
+
+def _door_axis(p: np.ndarray, q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
+    """A free run as one rotation about a fixed line in space: (point, direction, ok)."""
+    rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
+    u, res = _fits.fit_axis(rv)
+    if (res > cal.tau_rfit).sum() > buf:
+        return None
+    r = rot.to_matrix(q[a:b]) @ rot.to_matrix(q[a]).T
+    amat = (np.eye(3)[None] - r).reshape(-1, 3)
+    bvec = (p[a:b] - np.einsum("kij,j->ki", r, p[a])).reshape(-1)
+    c, *_ = np.linalg.lstsq(amat, bvec, rcond=None)
+    pred = c + np.einsum("kij,j->ki", r, p[a] - c)
+    if _longest(np.linalg.norm(pred - p[a:b], axis=1) > cal.tau_tfit) > buf:
+        return None
+    c = c - (c - p[a]) @ u * u  # the axis point nearest the start position
+    return c, u
+
+
+def _longest(mask: np.ndarray) -> int:
+    best = run = 0
+    for m in mask:
+        run = run + 1 if m else 0
+        best = max(best, run)
+    return best
+
+
+def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, door=None) -> Dict[str, Dict[str, Any]]:
+    if kind == "translation_line":
+        c, d, _ = _fits.fit_line(p[a:b])
+        d = d if d @ (p[b - 1] - p[a]) >= 0 else -d
+        return {"line": {"point": c, "direction": d}}
+    if kind == "translation_plane":
+        c, n, _ = _fits.fit_plane(p[a:b])
+        return {"plane": {"point": c, "normal": n}}
+    if kind == "rotation_axis":
+        rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
+        u, _ = _fits.fit_axis(rv)
+        if rv[-1] @ u < 0:
+            u = -u
+        angle = float(rv[-1] @ u)
+        point = door[0] if door is not None else p[a:b].mean(axis=0)
+        return {"axis": {"point": point, "direction": u, "angle_rad": angle}}
+    return {}
+
+
+def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -> bool:
+    if kind == "translation_line":
+        return _longest(_fits.fit_line(p[a:b])[2] > cal.tau_tfit) <= buf
+    if kind == "translation_plane":
+        return _longest(_fits.fit_plane(p[a:b])[2] > cal.tau_tfit) <= buf
+    if kind == "rotation_axis":
+        rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
+        return _longest(_fits.fit_axis(rv)[1] > cal.tau_rfit) <= buf
+    return True
+
+
+def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> Segmentation:
+    """Segment a demonstration into constrained sub-motions (types: ``TYPES``)."""
+    if not isinstance(demo, Demonstration):
+        raise InvalidArgumentError(f"segment: expected a Demonstration, got {type(demo).__name__}")
+    cal = default_calibration() if calibration is None else calibration
+    if not isinstance(cal, Calibration):
+        raise InvalidArgumentError(f"segment: calibration= must be a Calibration, got {type(cal).__name__}")
+    f = demo.rate_hz
+    n = len(demo)
+    if n < 3:
+        raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
+    v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
+    p, q = smooth_poses(demo, cal.window_s)
+    cls = np.full(n, 3)
+    cls[v.rotational < cal.tau_r] = 2
+    cls[v.translational < cal.tau_t] = 1
+    cls[v.stationary < cal.tau_s] = 0
+    buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
+    rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
+    tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
+    min_len = max(2, int(math.ceil(cal.min_pattern_s * f)))
+    runs = _absorb_short(_runs(cls), buf)
+    pieces: List[List[Any]] = []  # [type, start, stop, door]
+    for label, a, b in runs:
+        kind = _BASIC[label]
+        if kind == "translation":
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf, min_len)]
+        elif kind == "rotation":
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf, min_len)]
+        elif kind == "free" and b - a >= min_len:
+            door = _door_axis(p, q, a, b, cal, rbuf)
+            pieces.append(["rotation_axis", a, b, door] if door is not None else ["free", a, b, None])
+        else:
+            pieces.append([kind, a, b, None])
+    # final filter: short unpatterned leftovers between pieces are outliers; neighbours of one
+    # type join (patterned ones only where one fit covers both)
+    pieces = [[*r[:3], r[3]] for r in pieces]
+    merged: List[List[Any]] = []
+    for piece in pieces:
+        if merged and merged[-1][0] == piece[0] and merged[-1][3] is None and piece[3] is None and _joint_fit_ok(piece[0], p, q, merged[-1][1], piece[2], cal, max(rbuf, tbuf)):
+            merged[-1][2] = piece[2]
+        else:
+            merged.append(list(piece))
+    changed = True
+    while changed and len(merged) > 1:
+        changed = False
+        for k, piece in enumerate(merged):
+            if piece[2] - piece[1] <= buf and piece[0] in ("translation", "rotation", "free", "stationary"):
+                if 0 < k < len(merged) - 1:
+                    a_, b_ = merged[k - 1], merged[k + 1]
+                    mid = (piece[1] + piece[2]) // 2
+                    a_[2], b_[1] = mid, mid
+                elif k == 0:
+                    merged[1][1] = piece[1]
+                else:
+                    merged[-2][2] = piece[2]
+                del merged[k]
+                # rejoin equal neighbours the removal brought together
+                if 0 < k < len(merged) and merged[k - 1][0] == merged[k][0] and merged[k - 1][3] is None and merged[k][3] is None \
+                        and _joint_fit_ok(merged[k][0], p, q, merged[k - 1][1], merged[k][2], cal, max(rbuf, tbuf)):
+                    merged[k - 1][2] = merged[k][2]
+                    del merged[k]
+                changed = True
+                break
+    segs = []
+    t = demo.times
+    for kind, a, b, door in merged:
+        last = min(b, n - 1)
+        segs.append(Segment(float(t[a]), float(t[last]), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
+                            _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
+    return Segmentation(segs, f, cal, demo.source)
