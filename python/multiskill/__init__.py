@@ -17,7 +17,7 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import errors, export, learning, memory, models, robots, scenarios, skills, viewer
+from . import errors, export, imitation, learning, memory, models, robots, scenarios, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
@@ -25,6 +25,7 @@ from ._scene import DEFAULT_TOLERANCE, Obstacle, Scene, Task
 from .trajectory import Trajectory
 from .planning import Plan, plan
 from .memory import Memory, validate_record
+from .imitation import Demonstration
 from .errors import (
     FileError,
     InternalError,
@@ -51,6 +52,7 @@ __all__ = [
     # learning
     "Memory",
     "validate_record",
+    "Demonstration",
     # motions
     "Trajectory",
     # inverse kinematics
@@ -71,6 +73,7 @@ __all__ = [
     # submodules
     "errors",
     "export",
+    "imitation",
     "learning",
     "memory",
     "models",

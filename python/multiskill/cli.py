@@ -8,6 +8,7 @@
     multiskill plan SCENE.toml [--out PLAN.json] [--seed N] [--set K=V] [--memory TASKS.db [--learn]]
     multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided]
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
+    multiskill demo segment|show DEMO ...                               (see _demo_cli.py)
 
 Exit codes (every subcommand):
 
@@ -32,7 +33,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _memory_cli, _motion_cli, robots
+from . import __version__, _demo_cli, _memory_cli, _motion_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -384,6 +385,7 @@ COMMANDS: List[Command] = [
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
     Command("learn", "plan scenes' tasks and remember the solved ones in a task memory", _add_learn, _run_learn),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
+    Command("demo", "segment a demonstration by constraint type (segment, show)", _demo_cli.add_demo, _demo_cli.run_demo),
 ]
 
 

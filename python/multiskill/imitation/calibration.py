@@ -91,7 +91,8 @@ class Calibration:
 
     @property
     def min_pattern_s(self) -> float:
-        """The shortest patterned segment: a fit must outlast its window and its buffer twice."""
+        """The shortest patterned segment: a fit must outlast its smoothing window and its
+        outlier buffer twice (shorter free motions are locally lines, planes or axes)."""
         return 2.0 * (self.window_s + self.basic_buffer_s)
 
     def to_dict(self) -> Dict[str, Any]:

@@ -220,9 +220,9 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     while i < b:
         jl = _fits.track(p, i, b, "line", cal.tau_tfit, buf)
         jp = _fits.track(p, i, b, "plane", cal.tau_tfit, buf)
-        # a plane through two lines at a corner fits too: take the plane only when the rest
-        # of it is not one more line
-        if jp - jl > buf and jp - i >= min_len and _fits.track(p, jl, b, "line", cal.tau_tfit, buf) < jp - buf:
+        # a line long enough to be a pattern is the line, even where a plane fits further
+        # (a plane through a line and the start of what follows it always fits a while)
+        if jl - i < min_len and jp - i >= min_len:
             kind, j = "translation_plane", jp
         else:
             kind, j = "translation_line", jl
@@ -372,6 +372,18 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
                     del merged[k]
                 changed = True
                 break
+    # boundaries between two motions: a hand comes to rest between constrained sub-motions,
+    # and a fit notices the change only once the new motion has left its tolerance; so the
+    # boundary moves to the least stationary value within a ramp and a window of it
+    reach = max(1, int(round((cal.window_s / 2 + cal.basic_buffer_s / 2) * f)))
+    for k in range(1, len(merged)):
+        a_, b_ = merged[k - 1], merged[k]
+        if a_[0] != "stationary" and b_[0] != "stationary":
+            lo = max(a_[1] + 2, b_[1] - reach)
+            hi = min(b_[2] - 2, b_[1] + reach)
+            if hi > lo:
+                m = lo + int(np.argmin(v.stationary[lo:hi]))
+                a_[2], b_[1] = m, m
     segs = []
     t = demo.times
     for kind, a, b, door in merged:
