@@ -1,0 +1,257 @@
+"""Demonstrations, calibration and segmentation (issue 15, parts 1-4, 7)."""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+import multiskill as ms
+import multiskill.imitation as im
+from multiskill.imitation import _rotations as rot
+from multiskill.imitation import evaluation as ev
+
+DATA = os.path.join(os.path.dirname(__file__), "data", "demos")
+POUR = os.path.join(DATA, "invariants-py", "pouring_segmentation.csv")
+QUALISYS = os.path.join(DATA, "hand_embodiment", "recording.tsv")
+
+
+def _write_csv(path, t, p, q_wxyz, order="wxyz", header=None):
+    q = q_wxyz if order == "wxyz" else q_wxyz[:, [1, 2, 3, 0]]
+    with open(path, "w") as f:
+        if header:
+            f.write(",".join(header) + "\n")
+        for row in np.column_stack([t, p, q]):
+            f.write(",".join(repr(float(x)) for x in row) + "\n")
+
+
+# -- loaders --------------------------------------------------------------------------------
+
+def test_csv_reads_the_kettle_pour_and_drops_the_trackers_repeated_rows():
+    d = ms.Demonstration.load(POUR, quaternion="wxyz")
+    raw = np.loadtxt(POUR, delimiter=",")
+    same = np.all(raw[1:, 1:] == raw[:-1, 1:], axis=1)
+    assert d.raw_rows == len(raw)
+    assert d.repeated_rows == int(same.sum()) - int(same[-1])
+    assert d.rate_hz == 60.0 and np.allclose(np.diff(d.times), 1 / 60)
+    assert np.allclose(np.linalg.norm(d.quaternions, axis=1), 1)
+    # the resampled poses pass through the recorded ones (first row: no interpolation)
+    assert np.allclose(d.positions[0], raw[0, 1:4])
+
+
+def test_csv_quaternion_order_auto_needs_a_cue_and_says_so(tmp_path):
+    rng = np.random.default_rng(1)
+    t = np.arange(50) / 60
+    u = np.linspace(0, 10, 50)
+    q = rot.from_rotvec(np.column_stack([2.5 * np.sin(u), 2.5 * np.cos(1.3 * u), 2.0 * np.sin(0.7 * u)]))
+    q = np.where(q[:, :1] < 0, -q, q)  # a tracker that keeps the scalar non-negative
+    p = rng.normal(size=(50, 3))
+    for order in ("wxyz", "xyzw"):
+        f = tmp_path / f"{order}.csv"
+        _write_csv(f, t, p, q, order)
+        d = im.Demonstration.load(f)
+        assert np.allclose(np.abs(np.sum(d.quaternions * q, axis=1)), 1, atol=1e-6), order
+    with pytest.raises(ms.ParseError, match="quaternion='wxyz' or 'xyzw'") as e:
+        im.Demonstration.load(POUR)
+    assert e.value.field == "quaternion" and e.value.path == POUR
+    f = tmp_path / "named.csv"
+    _write_csv(f, t, p, q, "xyzw", header=["time", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    d = im.Demonstration.load(f)
+    assert np.allclose(np.abs(np.sum(d.quaternions * q, axis=1)), 1, atol=1e-6)
+
+
+def test_csv_errors_name_file_row_column_and_field(tmp_path):
+    f = tmp_path / "bad.csv"
+    f.write_text("0,0,0,0,1,0,0,0\n0.1,0,0,zero,1,0,0,0\n")
+    with pytest.raises(ms.ParseError, match=r"bad.csv: row 2, column 4 \(column 4\): 'zero' is not a number"):
+        im.Demonstration.load(f, quaternion="wxyz")
+    f.write_text("0,0,0,0,1,0,0,0\n0.1,0,0,0,2,0,0,0\n")
+    with pytest.raises(ms.ParseError, match="row 2: columns 5-8 are not a unit quaternion"):
+        im.Demonstration.load(f, quaternion="wxyz")
+    f.write_text("0,0,0,0,1,0,0,0\n0.1,0,0,1,0,0,0\n")
+    with pytest.raises(ms.ParseError, match="row 2: 7 columns, expected 8"):
+        im.Demonstration.load(f, quaternion="wxyz")
+    with pytest.raises(ms.FileError):
+        im.Demonstration.load(tmp_path / "missing.csv")
+    with pytest.raises(ms.InvalidArgumentError, match="unknown demonstration format"):
+        im.Demonstration.load(f, format="xls")
+
+
+def test_bvh_forward_pass_agrees_with_bvhio(tmp_path):
+    bvhio = pytest.importorskip("bvhio")
+    rng = np.random.default_rng(3)
+    frames = 20
+    text = ["HIERARCHY", "ROOT Hips", "{", "  OFFSET 0 0 0", "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+            "  JOINT Arm", "  {", "    OFFSET 10 20 5", "    CHANNELS 3 Zrotation Xrotation Yrotation",
+            "    JOINT Hand", "    {", "      OFFSET 0 30 0", "      CHANNELS 3 Zrotation Xrotation Yrotation",
+            "      End Site", "      {", "        OFFSET 0 5 0", "      }", "    }", "  }", "}", "MOTION", f"Frames: {frames}", "Frame Time: 0.0333333"]
+    motion = np.column_stack([rng.uniform(-50, 50, (frames, 3)), rng.uniform(-90, 90, (frames, 9))])
+    text += [" ".join(f"{x:.6f}" for x in row) for row in motion]
+    f = tmp_path / "arm.bvh"
+    f.write_text("\n".join(text) + "\n")
+    d = im.Demonstration.load(f, joint="Hand", length_unit_m=1.0, rate_hz=30.0)
+    root = bvhio.readAsHierarchy(str(f))
+    hand = root.filter("Hand")[0]
+    for k in range(0, frames, 5):
+        root.loadPose(k)
+        pos = np.array(hand.PositionWorld)
+        assert np.allclose(d.positions[k], pos, atol=1e-3), k
+        qw = hand.RotationWorld  # glm quaternion (w, x, y, z)
+        q = np.array([qw.w, qw.x, qw.y, qw.z])
+        assert abs(abs(float(q @ d.quaternions[k])) - 1) < 1e-5, k
+
+
+def test_bvh_errors_name_the_joint_and_line(tmp_path):
+    f = tmp_path / "a.bvh"
+    f.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Wrong\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n")
+    with pytest.raises(ms.ParseError, match="line 5: CHANNELS"):
+        im.Demonstration.load(f)
+    f.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n0 0 0\n1 1 1\n")
+    with pytest.raises(ms.InvalidArgumentError, match="no joint named 'Hand'"):
+        im.Demonstration.load(f, joint="Hand")
+
+
+def test_c3d_markers_make_a_rigid_frame(tmp_path):
+    c3d = pytest.importorskip("c3d")
+    rng = np.random.default_rng(4)
+    n = 60
+    angle = np.linspace(0, 1.0, n)
+    body = np.array([[0, 0, 0], [100.0, 0, 0], [0, 80.0, 0]])  # mm
+    w = c3d.Writer(point_rate=100.0)
+    w.set_point_labels(["a", "b", "c"])
+    origin = np.array([500.0, 200.0, 900.0])
+    for k in range(n):
+        r = rot.to_matrix(rot.from_rotvec(np.array([0, 0, angle[k]])))
+        pts = body @ r.T + origin + np.array([k * 2.0, 0, 0])
+        frame = np.zeros((3, 5), dtype=np.float32)
+        frame[:, :3] = pts
+        if k == 30:
+            frame[1, 3] = -1  # a marker not seen
+        w.add_frames([(frame, np.zeros((0, 0), dtype=np.float32))])
+    f = tmp_path / "m.c3d"
+    with open(f, "wb") as h:
+        w.write(h)
+    d = im.Demonstration.load(f, markers=["a", "b", "c"], rate_hz=100.0)
+    assert d.missing_rows == 1
+    # the frame turns about z by the markers' angle
+    turn = rot.to_rotvec(rot.multiply(d.quaternions, rot.conjugate(d.quaternions[0])[None]))
+    assert np.allclose(turn[:, 2], angle[: len(turn)], atol=1e-3)
+    with pytest.raises(ms.InvalidArgumentError, match="no marker named 'z'"):
+        im.Demonstration.load(f, markers=["a", "b", "z"])
+
+
+def test_qualisys_pillow_is_stationary_end_to_end_and_hand_moves():
+    pillow = im.Demonstration.load(QUALISYS, markers=["pillow_top", "pillow_left", "pillow_right"])
+    assert pillow.duration > 59
+    seg = im.segment(pillow)
+    assert [s.type for s in seg.segments] == ["stationary"]
+    hand = im.segment(im.Demonstration.load(QUALISYS, markers=["hand_top", "hand_left", "hand_right"]))
+    shares = hand.shares()
+    print("hand shares:", {k: round(v, 3) for k, v in shares.items()})
+    assert shares.get("stationary", 0) > 0.05
+    assert sum(v for k, v in shares.items() if k.startswith("translation")) > 0.05
+    assert abs(sum(shares.values()) - 1) < 1e-9
+
+
+def test_qualisys_missing_markers_are_gaps(tmp_path):
+    lines = open(QUALISYS).read().splitlines()
+    head, rows = lines[:11], lines[11:111]
+    cells = rows[50].split("\t")
+    cells[2:5] = ["0.000"] * 3  # hand_top missing in one row
+    rows[50] = "\t".join(cells)
+    f = tmp_path / "gap.tsv"
+    f.write_text("\n".join(head + rows) + "\n")
+    d = im.Demonstration.load(f, markers=["hand_top", "hand_left", "hand_right"])
+    assert d.missing_rows == 1 and np.isfinite(d.positions).all()
+    cells[5] = "x"
+    rows[50] = "\t".join(cells)
+    f.write_text("\n".join(head + rows) + "\n")
+    with pytest.raises(ms.ParseError, match=r"row 62, column 6 \(hand_left X\)"):
+        im.Demonstration.load(f, markers=["hand_top", "hand_left", "hand_right"])
+
+
+# -- calibration ------------------------------------------------------------------------------
+
+def test_default_calibration_is_the_documented_script():
+    from multiskill.imitation._make_default import make
+    assert make().to_dict() == pytest.approx(im.default_calibration().to_dict())
+
+
+def test_calibration_from_bad_templates_is_a_clear_error():
+    good = dict(stationary=im.template_motion("stationary", 5), rotation=im.template_motion("rotation", 6), translation=im.template_motion("translation", 7))
+    im.calibrate(**good)
+    with pytest.raises(im.CalibrationError) as e:  # templates swapped: inconsistent
+        im.calibrate(stationary=good["stationary"], rotation=good["translation"], translation=good["rotation"])
+    assert e.value.template in ("rotation", "translation")
+    with pytest.raises(im.CalibrationError, match="noise|stationary"):  # a "stationary" template that moves
+        im.calibrate(stationary=good["translation"], rotation=good["rotation"], translation=good["translation"])
+    noisy = {k: im.template_motion(k, 8, noise_m=0.05, noise_deg=20.0) for k in ("stationary", "rotation", "translation")}
+    with pytest.raises(im.CalibrationError, match="too noisy|not"):
+        im.calibrate(**noisy)
+
+
+# -- segmentation against synthetic truth --------------------------------------------------------
+
+def _scores(seeds):
+    acc, tp, pp, tt = [], 0, 0, 0
+    for s in seeds:
+        sd = im.synthetic(s)
+        seg = im.segment(sd.demonstration)
+        acc.append(ev.frame_accuracy(seg, sd))
+        a, b, c = ev.boundary_matches(seg, sd)
+        tp, pp, tt = tp + a, pp + b, tt + c
+    return np.array(acc), tp, pp, tt
+
+
+def test_segmentation_against_synthetic_truth():
+    acc, tp, pp, tt = _scores(range(500, 530))
+    f1 = 2 * tp / (pp + tt)
+    # measured over 500 demonstrations in bench/imitation.py; these are floors a regression breaks
+    assert np.mean(acc) >= 0.88
+    assert f1 >= 0.75
+
+
+def test_labels_invariant_under_rigid_transforms():
+    # (time scaling is measured in bench/imitation.py: the window and buffers are fixed in
+    # seconds, and 2x faster or slower demonstrations do NOT yet get the same labels)
+    rng = np.random.default_rng(0)
+    agree_rigid = []
+    for s in range(600, 610):
+        sd = im.synthetic(s)
+        seg = im.segment(sd.demonstration)
+        moved = im.segment(sd.demonstration.transformed(rot.random_rotation(rng), rng.uniform(-2, 2, 3)))
+        agree_rigid.append(ev.label_agreement(seg, moved, sd.demonstration.times, sd.demonstration.times))
+    assert sum(a >= 0.99 for a in agree_rigid) >= 9
+
+
+def test_segments_json_round_trip_and_errors(tmp_path):
+    sd = im.synthetic(7)
+    seg = im.segment(sd.demonstration)
+    f = tmp_path / "s.json"
+    seg.save(f)
+    d = json.loads(f.read_text())
+    assert d["format"] == "multiskill.segments" and d["version"] == 1 and d["rate_hz"] == 60.0
+    for s in d["segments"]:
+        assert set(s) == {"t0", "t1", "type", "start", "end", "geometry"}
+        key = {"rotation_axis": "axis", "translation_line": "line", "translation_plane": "plane"}.get(s["type"])
+        assert list(s["geometry"]) == ([key] if key else [])
+    back = im.Segmentation.load(f)
+    assert [s.type for s in back.segments] == [s.type for s in seg.segments]
+    assert (back.labels(sd.demonstration.times) == seg.labels(sd.demonstration.times)).all()
+    d["segments"][0]["type"] = "wobble"
+    f.write_text(json.dumps(d))
+    with pytest.raises(ms.ParseError, match=r"segments\[0\].type"):
+        im.Segmentation.load(f)
+
+
+def test_cli_demo_segment_writes_segments(tmp_path):
+    from multiskill.cli import main
+    out = tmp_path / "seg.json"
+    assert main(["demo", "segment", POUR, "--quaternion", "wxyz", "--out", str(out)]) == 0
+    seg = im.Segmentation.load(out)
+    assert seg.source == "pouring_segmentation.csv" and len(seg.segments) >= 3
+    assert main(["demo", "segment", str(tmp_path / "nope.csv"), "--out", str(out)]) == 2
+    png = tmp_path / "fig.png"
+    assert main(["demo", "show", POUR, "--quaternion", "wxyz", "--png", str(png)]) == 0
+    assert png.stat().st_size > 10_000
