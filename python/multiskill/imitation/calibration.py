@@ -196,10 +196,12 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
         raise CalibrationError(f"calibrate: the translation template is not a line: points {tau_tfit * 1000:.1f} mm off its fitted line over {extent * 1000:.0f} mm", "translation")
     if tau_rfit * 10 > total_angle:
         raise CalibrationError(f"calibrate: the rotation template is not about one axis: {math.degrees(tau_rfit):.1f}° off its fitted axis over {math.degrees(total_angle):.0f}°", "rotation")
-    # buffers: the longest run of consecutive outliers in the templates, at least the window
+    # buffers: the longest run of consecutive outliers in the templates,
     f = rotation.rate_hz
-    rbuf = max(_longest_run(rres > tau_rfit) / f, _longest_run(vs.stationary > tau_s) / stationary.rate_hz, window_s)
-    tbuf = max(_longest_run(tres > tau_tfit) / translation.rate_hz, _longest_run(vs.stationary > tau_s) / stationary.rate_hz, window_s)
+    sbuf = max(_longest_run(vt.rotational > tau_r), _longest_run(vr.translational > tau_t), _longest_run(vs.stationary > tau_s))
+    # at least the fit window: one aberrant sample moves every value whose window holds it
+    rbuf = max(max(_longest_run(rres > tau_rfit), sbuf) / f, window_s)
+    tbuf = max(max(_longest_run(tres > tau_tfit), sbuf) / translation.rate_hz, window_s)
     return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, window_s, origin)
 
 

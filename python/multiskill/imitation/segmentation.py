@@ -213,21 +213,49 @@ def _absorb_short(runs: List[List[Any]], buffer: int) -> List[List[Any]]:
     return runs
 
 
-def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int, min_len: int):
+# A pattern must be large against its own fit tolerance: a line at least PATTERN_SIZE × τ_tfit
+# long, a plane as wide, an axis turned PATTERN_SIZE × τ_rfit. A fit's direction is then known to
+# about 1 / PATTERN_SIZE rad (2°). Sizes, not durations, so a faster or slower demonstration gets
+# the same patterns; and since any smooth path is locally a line, a plane or an axis, only a
+# large piece is one.
+PATTERN_SIZE = 30.0
+
+
+def _line_size(p: np.ndarray) -> float:
+    c, d, _ = _fits.fit_line(p)
+    return float(np.ptp((p - c) @ d)) if len(p) > 1 else 0.0
+
+
+def _path_length(p: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+
+def _plane_size(p: np.ndarray) -> float:
+    """The plane's narrower in-plane extent (a line's is noise)."""
+    if len(p) < 3:
+        return 0.0
+    c = p - p.mean(axis=0)
+    w, v = np.linalg.eigh(c.T @ c)
+    return float(np.ptp(c @ v[:, 1]))
+
+
+def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
     """Greedy line / plane pieces of frames [a, b): [(type, start, stop)]."""
     out: List[Tuple[str, int, int]] = []
+    size = PATTERN_SIZE * cal.tau_tfit
     i = a
     while i < b:
         jl = _fits.track(p, i, b, "line", cal.tau_tfit, buf)
         jp = _fits.track(p, i, b, "plane", cal.tau_tfit, buf)
-        # a line long enough to be a pattern is the line, even where a plane fits further
+        # a line large enough to be a pattern is the line, even where a plane fits further
         # (a plane through a line and the start of what follows it always fits a while)
-        if jl - i < min_len and jp - i >= min_len:
+        line = _line_size(p[i:jl])
+        if line >= size and line >= 0.5 * _path_length(p[i:jp]):
+            kind, j = "translation_line", jl
+        elif _plane_size(p[i:jp]) >= size:
             kind, j = "translation_plane", jp
         else:
-            kind, j = "translation_line", jl
-        if j - i < min_len:
-            kind, j = "translation", max(j, i + 1)
+            kind, j = "translation", max(jl, i + 1)
         if out and out[-1][0] == kind == "translation":
             out[-1] = (kind, out[-1][1], j)
         else:
@@ -236,14 +264,14 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     return out
 
 
-def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, min_len: int):
+def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
     out: List[Tuple[str, int, int]] = []
     i = a
     while i < b:
         rv = rot.to_rotvec(rot.multiply(q, rot.conjugate(q[i])[None, :]))
         j = _fits.track(rv, i, b, "axis", cal.tau_rfit, buf)
         kind = "rotation_axis"
-        if j - i < min_len:
+        if float(np.linalg.norm(rv[i:j], axis=1).max()) < PATTERN_SIZE * cal.tau_rfit:
             kind, j = "rotation", max(j, i + 1)
         if out and out[-1][0] == kind == "rotation":
             out[-1] = (kind, out[-1][1], j)
@@ -321,23 +349,26 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
     v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
     p, q = smooth_poses(demo, cal.window_s)
+    # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
+    # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
+    not_rotating = v.rotational < cal.tau_r
+    not_translating = v.translational < cal.tau_t
     cls = np.full(n, 3)
-    cls[v.rotational < cal.tau_r] = 2
-    cls[v.translational < cal.tau_t] = 1
-    cls[v.stationary < cal.tau_s] = 0
+    cls[not_rotating] = 2
+    cls[not_translating] = 1
+    cls[not_rotating & not_translating] = 0
     buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
     rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
     tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
-    min_len = max(2, int(math.ceil(cal.min_pattern_s * f)))
     runs = _absorb_short(_runs(cls), buf)
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
         if kind == "translation":
-            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf, min_len)]
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf)]
         elif kind == "rotation":
-            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf, min_len)]
-        elif kind == "free" and b - a >= min_len:
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf)]
+        elif kind == "free":
             door = _door_axis(p, q, a, b, cal, rbuf)
             pieces.append(["rotation_axis", a, b, door] if door is not None else ["free", a, b, None])
         else:

@@ -77,9 +77,10 @@ def _segment(kind: str, rng, p0: np.ndarray, q0: np.ndarray, time_scale: float =
     dur = rng.uniform(0.8, 1.8)
     ramp = rng.uniform(0.06, 0.12)
     speed = rng.uniform(0.15, 0.40)  # m/s, while at speed
-    omega = math.radians(rng.uniform(50.0, 120.0))  # rad/s
-    travel = speed * (dur - ramp)
-    turn = min(omega * (dur - ramp), math.radians(180.0))
+    omega = math.radians(rng.uniform(60.0, 120.0))  # rad/s
+    # patterns large against the tracker's noise: lines ≥ 15 cm, turns 70-180°
+    travel = max(speed * (dur - ramp), 0.15)
+    turn = float(np.clip(omega * (dur - ramp), math.radians(70.0), math.radians(180.0)))
     hold_q = lambda tau: np.repeat(q0[None], len(tau), 0)  # noqa: E731
     hold_p = lambda tau: np.repeat(p0[None], len(tau), 0)  # noqa: E731
     if kind == "translation_line":
@@ -87,25 +88,13 @@ def _segment(kind: str, rng, p0: np.ndarray, q0: np.ndarray, time_scale: float =
         return dur, (lambda tau: (p0 + np.outer(_progress(tau, dur, ramp) * travel, d), hold_q(tau))), \
             {"line": {"point": p0.copy(), "direction": d}}
     if kind == "translation":
-        # a smooth path that leaves every plane: three sinusoids of 1.5-2.5 cycles, one per axis;
-        # drawn again until it is at least 2 cm off its best plane (else it is a plane motion)
-        while True:
-            amp = rng.uniform(0.04, 0.08, size=3)
-            freq = rng.uniform(1.5, 2.5, size=3)
-            ph = rng.uniform(0, 2 * np.pi, size=3)
-            basis = rot.to_matrix(rot.random_rotation(rng))
-            path = lambda s: (np.sin(2 * np.pi * np.outer(s, freq) + ph) - np.sin(ph)) * amp @ basis.T  # noqa: E731
-            x = path(np.linspace(0, 1, 200))
-            c = x - x.mean(0)
-            if np.max(np.abs(c @ np.linalg.eigh(c.T @ c)[1][:, 0])) > 0.02:
-                break
-        return dur, (lambda tau: (p0 + path(_progress(tau, dur, ramp)), hold_q(tau))), {}
-    if kind == "translation_plane":
+        # a helix of a tight radius: no piece of it is a line or a plane at the scale of the
+        # fit tolerances (it twists out of every plane within a few centimetres)
         n = _unit(rng)
         e1, e2 = _perp_basis(n)
-        radius = rng.uniform(0.08, 0.20)
-        rise = 0.0
-        sweep = min(travel / math.hypot(radius, rise), math.radians(300.0))
+        radius = rng.uniform(0.05, 0.08)
+        rise = radius * rng.uniform(0.6, 1.0)
+        sweep = max(travel / math.hypot(radius, rise), 2 * np.pi)
         phi0 = rng.uniform(0, 2 * np.pi)
         centre = p0 - radius * (math.cos(phi0) * e1 + math.sin(phi0) * e2)
 
@@ -113,17 +102,31 @@ def _segment(kind: str, rng, p0: np.ndarray, q0: np.ndarray, time_scale: float =
             phi = phi0 + _progress(tau, dur, ramp) * sweep
             p = centre + radius * (np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2)) + np.outer(rise * (phi - phi0), n)
             return p, hold_q(tau)
+        return dur, pose, {}
+    if kind == "translation_plane":
+        # an arc of 180-300°: wider than a line across its chord by at least its radius
+        n = _unit(rng)
+        e1, e2 = _perp_basis(n)
+        radius = rng.uniform(0.10, 0.20)
+        sweep = math.radians(rng.uniform(180.0, 300.0))
+        phi0 = rng.uniform(0, 2 * np.pi)
+        centre = p0 - radius * (math.cos(phi0) * e1 + math.sin(phi0) * e2)
+
+        def pose(tau):
+            phi = phi0 + _progress(tau, dur, ramp) * sweep
+            return centre + radius * (np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2)), hold_q(tau)
         return dur, pose, {"plane": {"point": p0.copy(), "normal": n}}
     if kind == "rotation_axis":
         u = _unit(rng)
         return dur, (lambda tau: (hold_p(tau), rot.multiply(rot.from_rotvec(np.outer(_progress(tau, dur, ramp) * turn, u)), q0[None]))), \
             {"axis": {"point": p0.copy(), "direction": u, "angle_rad": turn}}
-    # rotation about an axis that itself swings by 90-150°: no fixed axis
+    # rotation about an axis that itself swings, by 1.5-2.5 times the turn (at least 120°):
+    # no piece of it turns about one axis for long
     u0 = _unit(rng)
     w = _unit(rng)
     w = w - (w @ u0) * u0
     w /= np.linalg.norm(w)
-    swing = math.radians(rng.uniform(90.0, 150.0))
+    swing = max(math.radians(120.0), turn * rng.uniform(1.5, 2.5))
     fine = np.linspace(0.0, dur, 801)
     s = _progress(fine, dur, ramp)
     ds = np.diff(s)
