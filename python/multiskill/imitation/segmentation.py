@@ -239,46 +239,106 @@ def _plane_size(p: np.ndarray) -> float:
     return float(np.ptp(c @ v[:, 1]))
 
 
-def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
-    """Greedy line / plane pieces of frames [a, b): [(type, start, stop)]."""
+def _trim(dist: np.ndarray, i: int, j: int, tol: float) -> Tuple[int, int]:
+    """Drop leading and trailing rows beyond the final fit's tolerance (they belong to the
+    neighbours: a fit admits up to a buffer of outliers past its true end)."""
+    while j - i > 2 and dist[j - 1 - i] > tol:
+        j -= 1
+    k = 0
+    while j - (i + k) > 2 and dist[k] > tol:
+        k += 1
+    return i + k, j
+
+
+def _largest_pieces(a: int, b: int, grow, accept, step: int) -> List[Tuple[int, int]]:
+    """Pattern pieces anywhere in [a, b): a maximal fit grown from every ``step``-th start,
+    accepted ones taken largest first where they overlap no piece already taken. (Grown left
+    to right only, a fit that starts inside the previous sub-motion would cover the next.)"""
+    cands = []
+    for i in range(a, b - 2, step):
+        piece = grow(i)
+        if piece is not None:
+            score = accept(*piece)
+            if score is not None:
+                cands.append((score, piece))
+    taken: List[Tuple[int, int]] = []
+    for score, (i, j) in sorted(cands, key=lambda c: -c[0]):
+        if all(j <= ti or i >= tj for ti, tj in taken):
+            taken.append((i, j))
+    return sorted(taken)
+
+
+def _fill(a: int, b: int, pieces: List[Tuple[str, int, int]], rest: str) -> List[Tuple[str, int, int]]:
     out: List[Tuple[str, int, int]] = []
-    size = PATTERN_SIZE * cal.tau_tfit
-    i = a
-    while i < b:
-        jl = _fits.track(p, i, b, "line", cal.tau_tfit, buf)
-        jp = _fits.track(p, i, b, "plane", cal.tau_tfit, buf)
-        # a line large enough to be a pattern is the line, even where a plane fits further
-        # (a plane through a line and the start of what follows it always fits a while)
-        line = _line_size(p[i:jl])
-        if line >= size and line >= 0.5 * _path_length(p[i:jp]):
-            kind, j = "translation_line", jl
-        elif _plane_size(p[i:jp]) >= size:
-            kind, j = "translation_plane", jp
-        else:
-            kind, j = "translation", max(jl, i + 1)
-        if out and out[-1][0] == kind == "translation":
-            out[-1] = (kind, out[-1][1], j)
-        else:
-            out.append((kind, i, j))
-        i = j
+    at = a
+    for kind, i, j in sorted(pieces, key=lambda x: x[1]):
+        if i > at:
+            out.append((rest, at, i))
+        out.append((kind, i, j))
+        at = j
+    if at < b:
+        out.append((rest, at, b))
     return out
+
+
+def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
+    """Line pieces first, then plane pieces in the gaps, then free translation."""
+    tol = cal.tau_tfit
+    size = PATTERN_SIZE * tol
+    step = max(1, buf // 4)
+
+    def grow(kind):
+        def g(i):
+            j = _fits.track(p, i, b, kind, tol, buf)
+            if j - i < 3:
+                return None
+            dist = (_fits.fit_line if kind == "line" else _fits.fit_plane)(p[i:j])[2]
+            return _trim(dist, i, j, tol)
+        return g
+
+    def accept_line(i, j):
+        s_ = _line_size(p[i:j])
+        return s_ if s_ >= size else None
+
+    def accept_plane(i, j):
+        return _path_length(p[i:j]) if _plane_size(p[i:j]) >= size else None
+
+    lines = [("translation_line", i, j) for i, j in _largest_pieces(a, b, grow("line"), accept_line, step)]
+    pieces: List[Tuple[str, int, int]] = list(lines)
+    for kind, i, j in _fill(a, b, lines, "gap"):
+        if kind == "gap" and j - i >= 3:
+            pieces += [("translation_plane", pi, pj) for pi, pj in _largest_pieces(i, j, _bounded(grow("plane"), j), accept_plane, step)]
+    return _fill(a, b, [x for x in pieces], "translation")
+
+
+def _bounded(grow, stop):
+    """A grower that does not run past ``stop`` (a gap between lines)."""
+    def g(i):
+        piece = grow(i)
+        if piece is None:
+            return None
+        return (piece[0], min(piece[1], stop)) if piece[0] < stop - 2 else None
+    return g
 
 
 def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
-    out: List[Tuple[str, int, int]] = []
-    i = a
-    while i < b:
-        rv = rot.to_rotvec(rot.multiply(q, rot.conjugate(q[i])[None, :]))
-        j = _fits.track(rv, i, b, "axis", cal.tau_rfit, buf)
-        kind = "rotation_axis"
-        if float(np.linalg.norm(rv[i:j], axis=1).max()) < PATTERN_SIZE * cal.tau_rfit:
-            kind, j = "rotation", max(j, i + 1)
-        if out and out[-1][0] == kind == "rotation":
-            out[-1] = (kind, out[-1][1], j)
-        else:
-            out.append((kind, i, j))
-        i = j
-    return out
+    tol = cal.tau_rfit
+    step = max(1, buf // 4)
+
+    def grow(i):
+        rv = rot.to_rotvec(rot.multiply(q[i:b], rot.conjugate(q[i])[None, :]))
+        j = _fits.track(rv, 0, b - i, "axis", tol, buf) + i
+        if j - i < 3:
+            return None
+        return _trim(_fits.fit_axis(rv[: j - i])[1], i, j, tol)
+
+    def accept(i, j):
+        rv = rot.to_rotvec(rot.multiply(q[i:j], rot.conjugate(q[i])[None, :]))
+        turn = float(np.linalg.norm(rv, axis=1).max())
+        return turn if turn >= PATTERN_SIZE * tol else None
+
+    axes = [("rotation_axis", i, j) for i, j in _largest_pieces(a, b, grow, accept, step)]
+    return _fill(a, b, axes, "rotation")
 
 
 def _door_axis(p: np.ndarray, q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
