@@ -33,11 +33,24 @@ def test_csv_reads_the_kettle_pour_and_drops_the_trackers_repeated_rows():
     raw = np.loadtxt(POUR, delimiter=",")
     same = np.all(raw[1:, 1:] == raw[:-1, 1:], axis=1)
     assert d.raw_rows == len(raw)
-    assert d.repeated_rows == int(same.sum()) - int(same[-1])
+    # every repeat is dropped but where a value is held much longer than the tracker's period
+    assert int(same.sum()) - 10 <= d.repeated_rows <= int(same.sum())
     assert d.rate_hz == 60.0 and np.allclose(np.diff(d.times), 1 / 60)
     assert np.allclose(np.linalg.norm(d.quaternions, axis=1), 1)
     # the resampled poses pass through the recorded ones (first row: no interpolation)
     assert np.allclose(d.positions[0], raw[0, 1:4])
+
+
+def test_a_real_hold_survives_dropping_repeats():
+    # a quantised tracker at rest repeats one value for a second: that is a hold, not a gap
+    t = np.arange(0, 3, 1 / 60)
+    upd = np.floor(t * 30) / 30  # 30 Hz updates, rows at 60 Hz
+    x = np.where(upd < 1, upd, np.where(upd < 2, 1.0, upd - 1.0)) * 0.3
+    p = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    q = np.tile([1.0, 0, 0, 0], (len(t), 1))
+    d = im.Demonstration.from_samples(t, p, q)
+    held = (d.times > 1.05) & (d.times < 1.95)
+    assert np.allclose(d.positions[held, 0], 0.3)
 
 
 def test_csv_quaternion_order_auto_needs_a_cue_and_says_so(tmp_path):

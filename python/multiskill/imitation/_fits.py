@@ -51,16 +51,32 @@ class _Sums:
         return c, s2 / n - np.outer(c, c)
 
 
+def _too_many(flags: np.ndarray, buffer: int):
+    """Index of the first outlier of the first window of 2·buffer rows that holds more than
+    ``buffer`` outliers, or None. (The paper's frame buffer: aberrant frames in it, not only
+    consecutive ones, so a fit cannot zig-zag through a path that leaves it every few frames.)"""
+    span = 2 * buffer
+    if len(flags) <= buffer:
+        return None
+    c = np.concatenate([[0], np.cumsum(flags)])
+    counts = c[np.minimum(np.arange(len(flags)) + span, len(flags))] - c[: len(flags)]
+    bad = np.nonzero(counts > buffer)[0]
+    if not len(bad):
+        return None
+    k = int(bad[0])
+    return k + int(np.argmax(flags[k:]))
+
+
 def track(x: np.ndarray, start: int, stop: int, kind: str, tolerance: float, buffer: int) -> int:
     """Grow a fit of ``kind`` ("line", "plane": points; "axis": rotation vectors through the
     origin) from ``start``; each new row is tested against the fit of the rows before it.
-    Rows beyond ``tolerance`` are outliers; the fit ends at the first outlier of a run of
-    more than ``buffer`` of them. Returns the end (exclusive)."""
+    Rows beyond ``tolerance`` are outliers; the fit ends at the first outlier of a window of
+    2·``buffer`` rows holding more than ``buffer`` of them. Returns the end (exclusive)."""
     sums = _Sums(x, centred=kind != "axis")
     seed = {"line": 2, "plane": 3, "axis": 2}[kind]
     j = min(stop, start + seed)
-    first_outlier = None
-    run = 0
+    flags: list = []
+    span = 2 * buffer
     while j < stop:
         c, s = sums.scatter(start, j)
         w, v = np.linalg.eigh(s)
@@ -70,13 +86,9 @@ def track(x: np.ndarray, start: int, stop: int, kind: str, tolerance: float, buf
         else:
             d = v[:, 2]
             dist = float(np.linalg.norm(r - (r @ d) * d))
-        if dist > tolerance:
-            if run == 0:
-                first_outlier = j
-            run += 1
-            if run > buffer:
-                return first_outlier
-        else:
-            run = 0
+        flags.append(dist > tolerance)
+        if sum(flags[-span:]) > buffer:
+            recent = flags[-span:]
+            return j - len(recent) + 1 + recent.index(True)
         j += 1
-    return stop if run <= buffer or first_outlier is None else first_outlier
+    return stop

@@ -71,7 +71,9 @@ class Calibration:
     ``length_scale_m``: L, metres per radian. ``tau_s``, ``tau_r``, ``tau_t``: stationary,
     rotational, translational thresholds (rad²/s²). ``tau_rfit`` (rad) and ``tau_tfit`` (m):
     axis and line fit tolerances. ``rbuf_s``, ``tbuf_s``: outlier buffers (seconds).
-    ``window_s``: the local fit window. ``origin``: how it was made.
+    ``rot_per_trans``: the largest ρ/τ of the translation template while it moves (how much
+    rotation a translation may carry, per unit of it); ``trans_per_rot``: the largest τ/ρ of the
+    rotation template. ``window_s``: the local fit window. ``origin``: how it was made.
     """
 
     length_scale_m: float
@@ -82,6 +84,8 @@ class Calibration:
     tau_tfit: float
     rbuf_s: float
     tbuf_s: float
+    rot_per_trans: float = 0.0
+    trans_per_rot: float = 0.0
     window_s: float = DEFAULT_WINDOW_S
     origin: str = ""
 
@@ -103,7 +107,7 @@ class Calibration:
         if not isinstance(d, dict):
             raise ParseError(f"{where}: a calibration is a JSON object", None, "calibration")
         out = {}
-        for name in ("length_scale_m", "tau_s", "tau_r", "tau_t", "tau_rfit", "tau_tfit", "rbuf_s", "tbuf_s", "window_s"):
+        for name in ("length_scale_m", "tau_s", "tau_r", "tau_t", "tau_rfit", "tau_tfit", "rbuf_s", "tbuf_s", "rot_per_trans", "trans_per_rot", "window_s"):
             if name not in d:
                 raise ParseError(f"{where}: missing field {name!r}", None, name)
             x = d[name]
@@ -180,6 +184,12 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
         raise CalibrationError("calibrate: the rotation template translates (its hand position is not held)", "rotation")
     if np.median(vt.rotational) * SEPARATION > np.median(vr.rotational):
         raise CalibrationError("calibrate: the translation template rotates (its orientation is not held)", "translation")
+    # how much of the other motion each motion carries, relative to itself (per unit of it,
+    # so a faster or slower motion carries as much): from the moving frames of the templates
+    moving_t = vt.translational > SEPARATION * tau_t
+    moving_r = vr.rotational > SEPARATION * tau_r
+    rot_per_trans = robust_max(vt.rotational[moving_t] / vt.translational[moving_t], h)
+    trans_per_rot = robust_max(vr.translational[moving_r] / vr.rotational[moving_r], h)
     # fit tolerances: the rotation about one axis and the line, outliers removed
     _, rq = smooth_poses(rotation, window_s)
     tp, _ = smooth_poses(translation, window_s)
@@ -202,7 +212,7 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # at least the fit window: one aberrant sample moves every value whose window holds it
     rbuf = max(max(_longest_run(rres > tau_rfit), sbuf) / f, window_s)
     tbuf = max(max(_longest_run(tres > tau_tfit), sbuf) / translation.rate_hz, window_s)
-    return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, window_s, origin)
+    return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot, window_s, origin)
 
 
 def default_calibration() -> Calibration:

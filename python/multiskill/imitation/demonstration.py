@@ -84,19 +84,20 @@ class Demonstration:
         repeated = 0
         if drop_repeats and len(t) > 1:
             same = np.concatenate([[False], np.all(p[1:] == p[:-1], axis=1) & np.all(q[1:] == q[:-1], axis=1)])
-            # equal timestamps keep only the first row too
-            same |= np.concatenate([[False], t[1:] == t[:-1]])
-            repeated = int(same.sum())
-            # a held value is the pose at the first of its rows: keep the last row of a run
-            # too when the run ends the recording, so the duration is not cut
+            same |= np.concatenate([[False], t[1:] == t[:-1]])  # equal timestamps: the first row
             keep = ~same
-            keep[-1] = True if len(t) else keep[-1]
-            if same[-1]:
-                repeated -= 1
+            # a value held much longer than the tracker's update period is a real hold (a
+            # quantised tracker at rest): keep the last row of such a run, so the pose stays
+            # put until then instead of being interpolated towards the next update
+            starts = np.nonzero(keep)[0]
+            ends = np.concatenate([starts[1:], [len(t)]]) - 1  # last row of each run
+            held_for = t[np.minimum(ends + 1, len(t) - 1)] - t[starts]
+            period = float(np.median(held_for[:-1])) if len(starts) > 1 else 0.0
+            long_run = (ends > starts) & (held_for > 3.0 * period)
+            long_run[-1] = ends[-1] > starts[-1]  # the recording's end: hold to its last row
+            keep[ends[long_run]] = True
+            repeated = int((~keep).sum())
             t, p, q = t[keep], p[keep], q[keep]
-            # a kept final repeat must not share a time with its predecessor
-            if len(t) > 1 and t[-1] == t[-2]:
-                t, p, q = t[:-1], p[:-1], q[:-1]
         if len(t) < 2:
             raise ParseError(f"{where}: fewer than two valid samples ({len(t)} of {raw})", source, "samples")
         q = rot.make_continuous(rot.normalize(q))

@@ -5,8 +5,9 @@
 2. Runs no longer than the outlier buffer are absorbed by their neighbours.
 3. Within rotation-only runs, greedy axis fits with the buffer τ_rbuf find patterned
    rotations (rotation_axis); within translation-only runs, greedy line and plane fits with
-   τ_tbuf find translation_line / translation_plane. Free runs are tested as one rotation
-   about a fixed axis in space (a door). What no pattern covers keeps the basic type.
+   τ_tbuf find translation_line / translation_plane. Free runs (rotating and translating)
+   get the axis fits too: a fixed axis there is a rotation about a line in space (a door, a
+   pour). What no pattern covers keeps the basic type.
 4. The final filter merges neighbours of one type (patterned ones when one fit covers both).
 """
 
@@ -215,10 +216,10 @@ def _absorb_short(runs: List[List[Any]], buffer: int) -> List[List[Any]]:
 
 # A pattern must be large against its own fit tolerance: a line at least PATTERN_SIZE × τ_tfit
 # long, a plane as wide, an axis turned PATTERN_SIZE × τ_rfit. A fit's direction is then known to
-# about 1 / PATTERN_SIZE rad (2°). Sizes, not durations, so a faster or slower demonstration gets
-# the same patterns; and since any smooth path is locally a line, a plane or an axis, only a
-# large piece is one.
-PATTERN_SIZE = 30.0
+# about 1 / PATTERN_SIZE rad: 20 for 3°, the precision asked of an axis. Sizes, not durations,
+# so a faster or slower demonstration gets the same patterns; and since any smooth path is
+# locally a line, a plane or an axis, only a large piece is one.
+PATTERN_SIZE = 20.0
 
 
 def _line_size(p: np.ndarray) -> float:
@@ -250,22 +251,59 @@ def _trim(dist: np.ndarray, i: int, j: int, tol: float) -> Tuple[int, int]:
     return i + k, j
 
 
-def _largest_pieces(a: int, b: int, grow, accept, step: int) -> List[Tuple[int, int]]:
-    """Pattern pieces anywhere in [a, b): a maximal fit grown from every ``step``-th start,
-    accepted ones taken largest first where they overlap no piece already taken. (Grown left
-    to right only, a fit that starts inside the previous sub-motion would cover the next.)"""
-    cands = []
+def _verified(residuals, i: int, j: int, tol: float, buf: int):
+    """Shrink [i, j) until its own final fit passes the buffer rule and has no outlier at
+    either end (the tracker tests each row against the fit so far, which turns as rows come
+    in). ``residuals(i, j)`` gives the final fit's residual per row."""
+    while j - i >= 3:
+        dist = residuals(i, j)
+        i2, j2 = _trim(dist, i, j, tol)
+        if (i2, j2) != (i, j):
+            i, j = i2, j2
+            continue
+        cut = _fits._too_many(dist > tol, buf)
+        if cut is None:
+            return i, j
+        j = i + cut
+    return None
+
+
+def _candidates(a: int, b: int, grow, accept, step: int) -> List[Tuple[float, int, int]]:
+    """A maximal fit grown from every ``step``-th start of [a, b), with its score where
+    ``accept`` takes it."""
+    out = []
     for i in range(a, b - 2, step):
         piece = grow(i)
         if piece is not None:
             score = accept(*piece)
             if score is not None:
-                cands.append((score, piece))
-    taken: List[Tuple[int, int]] = []
-    for score, (i, j) in sorted(cands, key=lambda c: -c[0]):
-        if all(j <= ti or i >= tj for ti, tj in taken):
-            taken.append((i, j))
-    return sorted(taken)
+                out.append((score, piece[0], piece[1]))
+    return out
+
+
+def _largest_first(cands, still_ok) -> List[Tuple[Any, int, int]]:
+    """Non-overlapping pieces from candidates ``(score, start, stop, tag)``, the largest first;
+    one that overlaps pieces already taken is cut to its largest free part and kept if
+    ``still_ok(tag, start, stop)``. (Grown left to right only, a fit that starts inside the
+    previous sub-motion would cover the next.)"""
+    taken: List[Tuple[Any, int, int]] = []
+    for score, i, j, tag in sorted(cands, key=lambda c: -c[0]):
+        cuts = sorted((ti, tj) for _, ti, tj in taken if ti < j and tj > i)
+        if cuts:
+            free, at = [], i
+            for ti, tj in cuts:
+                if ti > at:
+                    free.append((at, ti))
+                at = max(at, tj)
+            if at < j:
+                free.append((at, j))
+            if not free:
+                continue
+            i, j = max(free, key=lambda f: f[1] - f[0])
+            if j - i < 3 or not still_ok(tag, i, j):
+                continue
+        taken.append((tag, i, j))
+    return sorted(taken, key=lambda x: x[1])
 
 
 def _fill(a: int, b: int, pieces: List[Tuple[str, int, int]], rest: str) -> List[Tuple[str, int, int]]:
@@ -282,7 +320,7 @@ def _fill(a: int, b: int, pieces: List[Tuple[str, int, int]], rest: str) -> List
 
 
 def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
-    """Line pieces first, then plane pieces in the gaps, then free translation."""
+    """Line and plane pieces anywhere in [a, b), the longest first; the rest free."""
     tol = cal.tau_tfit
     size = PATTERN_SIZE * tol
     step = max(1, buf // 4)
@@ -292,36 +330,27 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
             j = _fits.track(p, i, b, kind, tol, buf)
             if j - i < 3:
                 return None
-            dist = (_fits.fit_line if kind == "line" else _fits.fit_plane)(p[i:j])[2]
-            return _trim(dist, i, j, tol)
+            fit = _fits.fit_line if kind == "line" else _fits.fit_plane
+            return _verified(lambda i_, j_: fit(p[i_:j_])[2], i, j, tol, buf)
         return g
 
-    def accept_line(i, j):
-        s_ = _line_size(p[i:j])
-        return s_ if s_ >= size else None
+    lines = _candidates(a, b, grow("line"), lambda i, j: _path_length(p[i:j]) if _line_size(p[i:j]) >= size else None, step)
+    planes = _candidates(a, b, grow("plane"), lambda i, j: _path_length(p[i:j]) if _plane_size(p[i:j]) >= size else None, step)
+    # a plane through a line and the start of what follows it fits a while: a plane piece
+    # counts only where it is more than a line, at least twice the longest line inside it
+    valid = []
+    for score, i, j in planes:
+        inside = [_path_length(p[max(i, li):min(j, lj)]) for _, li, lj in lines if li < j and lj > i]
+        if score >= 2.0 * max(inside, default=0.0):
+            valid.append((score, i, j, "translation_plane"))
+    def still_ok(tag, i, j):
+        return _line_size(p[i:j]) >= size if tag == "translation_line" else _plane_size(p[i:j]) >= size
 
-    def accept_plane(i, j):
-        return _path_length(p[i:j]) if _plane_size(p[i:j]) >= size else None
-
-    lines = [("translation_line", i, j) for i, j in _largest_pieces(a, b, grow("line"), accept_line, step)]
-    pieces: List[Tuple[str, int, int]] = list(lines)
-    for kind, i, j in _fill(a, b, lines, "gap"):
-        if kind == "gap" and j - i >= 3:
-            pieces += [("translation_plane", pi, pj) for pi, pj in _largest_pieces(i, j, _bounded(grow("plane"), j), accept_plane, step)]
-    return _fill(a, b, [x for x in pieces], "translation")
-
-
-def _bounded(grow, stop):
-    """A grower that does not run past ``stop`` (a gap between lines)."""
-    def g(i):
-        piece = grow(i)
-        if piece is None:
-            return None
-        return (piece[0], min(piece[1], stop)) if piece[0] < stop - 2 else None
-    return g
+    taken = _largest_first([(s_, i, j, "translation_line") for s_, i, j in lines] + valid, still_ok)
+    return _fill(a, b, taken, "translation")
 
 
-def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
+def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rest: str = "rotation"):
     tol = cal.tau_rfit
     step = max(1, buf // 4)
 
@@ -330,32 +359,27 @@ def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, bu
         j = _fits.track(rv, 0, b - i, "axis", tol, buf) + i
         if j - i < 3:
             return None
-        return _trim(_fits.fit_axis(rv[: j - i])[1], i, j, tol)
+        return _verified(lambda i_, j_: _fits.fit_axis(rot.to_rotvec(rot.multiply(q[i_:j_], rot.conjugate(q[i_])[None, :])))[1], i, j, tol, buf)
 
     def accept(i, j):
         rv = rot.to_rotvec(rot.multiply(q[i:j], rot.conjugate(q[i])[None, :]))
         turn = float(np.linalg.norm(rv, axis=1).max())
         return turn if turn >= PATTERN_SIZE * tol else None
 
-    axes = [("rotation_axis", i, j) for i, j in _largest_pieces(a, b, grow, accept, step)]
-    return _fill(a, b, axes, "rotation")
+    axes = _largest_first([(s_, i, j, "rotation_axis") for s_, i, j in _candidates(a, b, grow, accept, step)],
+                          lambda tag, i, j: accept(i, j) is not None)
+    return _fill(a, b, axes, rest)
 
 
-def _door_axis(p: np.ndarray, q: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
-    """A free run as one rotation about a fixed line in space: (point, direction, ok)."""
-    rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
-    u, res = _fits.fit_axis(rv)
-    if (res > cal.tau_rfit).sum() > buf:
-        return None
+def _axis_point(p: np.ndarray, q: np.ndarray, a: int, b: int, u: np.ndarray) -> np.ndarray:
+    """The point of a fixed rotation axis that best explains how the hand moved while it
+    turned: p_k = c + R_k (p_a - c) in least squares (a door's hinge); the point nearest the
+    start position along the axis."""
     r = rot.to_matrix(q[a:b]) @ rot.to_matrix(q[a]).T
     amat = (np.eye(3)[None] - r).reshape(-1, 3)
     bvec = (p[a:b] - np.einsum("kij,j->ki", r, p[a])).reshape(-1)
     c, *_ = np.linalg.lstsq(amat, bvec, rcond=None)
-    pred = c + np.einsum("kij,j->ki", r, p[a] - c)
-    if _longest(np.linalg.norm(pred - p[a:b], axis=1) > cal.tau_tfit) > buf:
-        return None
-    c = c - (c - p[a]) @ u * u  # the axis point nearest the start position
-    return c, u
+    return c - ((c - p[a]) @ u) * u
 
 
 def _longest(mask: np.ndarray) -> int:
@@ -366,7 +390,7 @@ def _longest(mask: np.ndarray) -> int:
     return best
 
 
-def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, door=None) -> Dict[str, Dict[str, Any]]:
+def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, moving=None) -> Dict[str, Dict[str, Any]]:
     if kind == "translation_line":
         c, d, _ = _fits.fit_line(p[a:b])
         d = d if d @ (p[b - 1] - p[a]) >= 0 else -d
@@ -380,19 +404,19 @@ def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, door=None
         if rv[-1] @ u < 0:
             u = -u
         angle = float(rv[-1] @ u)
-        point = door[0] if door is not None else p[a:b].mean(axis=0)
+        point = _axis_point(p, q, a, b, u) if moving else p[a:b].mean(axis=0)
         return {"axis": {"point": point, "direction": u, "angle_rad": angle}}
     return {}
 
 
 def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -> bool:
     if kind == "translation_line":
-        return _longest(_fits.fit_line(p[a:b])[2] > cal.tau_tfit) <= buf
+        return _fits._too_many(_fits.fit_line(p[a:b])[2] > cal.tau_tfit, buf) is None
     if kind == "translation_plane":
-        return _longest(_fits.fit_plane(p[a:b])[2] > cal.tau_tfit) <= buf
+        return _fits._too_many(_fits.fit_plane(p[a:b])[2] > cal.tau_tfit, buf) is None
     if kind == "rotation_axis":
         rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
-        return _longest(_fits.fit_axis(rv)[1] > cal.tau_rfit) <= buf
+        return _fits._too_many(_fits.fit_axis(rv)[1] > cal.tau_rfit, buf) is None
     return True
 
 
@@ -411,8 +435,10 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     p, q = smooth_poses(demo, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
-    not_rotating = v.rotational < cal.tau_r
-    not_translating = v.translational < cal.tau_t
+    # not rotating: below the noise ceiling, or as little rotation per unit of translation as the
+    # translation template carried (a hand never translates without some wobble, in proportion)
+    not_rotating = (v.rotational < cal.tau_r) | (v.rotational < cal.rot_per_trans * v.translational)
+    not_translating = (v.translational < cal.tau_t) | (v.translational < cal.trans_per_rot * v.rotational)
     cls = np.full(n, 3)
     cls[not_rotating] = 2
     cls[not_translating] = 1
@@ -429,8 +455,10 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         elif kind == "rotation":
             pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf)]
         elif kind == "free":
-            door = _door_axis(p, q, a, b, cal, rbuf)
-            pieces.append(["rotation_axis", a, b, door] if door is not None else ["free", a, b, None])
+            # rotating and translating: a patterned rotation still, where the axis keeps its
+            # direction (the paper fits the instantaneous axes only); its point is then the
+            # hinge that best explains the translation (a door, a pour about the spout)
+            pieces += [[k, i, j, True if k == "rotation_axis" else None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf, rest="free")]
         else:
             pieces.append([kind, a, b, None])
     # final filter: short unpatterned leftovers between pieces are outliers; neighbours of one
