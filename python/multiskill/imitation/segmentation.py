@@ -470,6 +470,19 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
             merged[-1][2] = piece[2]
         else:
             merged.append(list(piece))
+    # boundaries between two motions: a hand comes to rest between constrained sub-motions,
+    # and a fit notices the change only once the new motion has left its tolerance; so the
+    # boundary moves to the least stationary value within a ramp and a window of it
+    reach = max(1, int(round((cal.window_s / 2 + cal.basic_buffer_s / 2) * f)))
+    for k in range(1, len(merged)):
+        a_, b_ = merged[k - 1], merged[k]
+        if a_[0] != "stationary" and b_[0] != "stationary":
+            lo = max(a_[1] + 2, b_[1] - reach)
+            hi = min(b_[2] - 2, b_[1] + reach)
+            if hi > lo:
+                m = lo + int(np.argmin(v.stationary[lo:hi]))
+                a_[2], b_[1] = m, m
+    merged = [m_ for m_ in merged if m_[2] > m_[1]]
     changed = True
     while changed and len(merged) > 1:
         changed = False
@@ -491,18 +504,6 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
                     del merged[k]
                 changed = True
                 break
-    # boundaries between two motions: a hand comes to rest between constrained sub-motions,
-    # and a fit notices the change only once the new motion has left its tolerance; so the
-    # boundary moves to the least stationary value within a ramp and a window of it
-    reach = max(1, int(round((cal.window_s / 2 + cal.basic_buffer_s / 2) * f)))
-    for k in range(1, len(merged)):
-        a_, b_ = merged[k - 1], merged[k]
-        if a_[0] != "stationary" and b_[0] != "stationary":
-            lo = max(a_[1] + 2, b_[1] - reach)
-            hi = min(b_[2] - 2, b_[1] + reach)
-            if hi > lo:
-                m = lo + int(np.argmin(v.stationary[lo:hi]))
-                a_[2], b_[1] = m, m
     segs = []
     t = demo.times
     for kind, a, b, door in merged:
