@@ -10,7 +10,7 @@ import pytest
 import multiskill as ms
 import multiskill.imitation as im
 from multiskill.imitation import _rotations as rot
-from multiskill.imitation import evaluation as ev
+from multiskill.imitation import _fits, evaluation as ev
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "demos")
 POUR = os.path.join(DATA, "invariants-py", "pouring_segmentation.csv")
@@ -220,14 +220,28 @@ def _scores(seeds):
 def test_segmentation_against_synthetic_truth():
     acc, tp, pp, tt = _scores(range(500, 530))
     f1 = 2 * tp / (pp + tt)
-    # measured over 500 demonstrations in bench/imitation.py; these are floors a regression breaks
-    assert np.mean(acc) >= 0.88
-    assert f1 >= 0.75
+    # bench/imitation.py measures these over 500 demonstrations; here 30, the same targets
+    # for the frames, a little below for the boundaries (their share of 30 demos is noisy)
+    assert np.mean(acc) >= 0.95 and sum(a >= 0.9 for a in acc) >= 26
+    assert f1 >= 0.8
+
+
+def test_labels_invariant_under_time_scaling():
+    # the same recorded rows with their times scaled: 2x faster and 2x slower (the tracker's
+    # rate scales with them); labels compared at corresponding times
+    agree = {0.5: [], 2.0: []}
+    for s in range(620, 630):
+        sd = im.synthetic(s)
+        seg = im.segment(sd.demonstration)
+        for k in agree:
+            d = im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions)
+            agree[k].append(ev.label_agreement(seg, im.segment(d), sd.demonstration.times, sd.demonstration.times * k))
+    print({k: np.round(v, 3).tolist() for k, v in agree.items()})
+    for k, v in agree.items():
+        assert np.mean(v) >= 0.9 and sum(a >= 0.85 for a in v) >= 8, k
 
 
 def test_labels_invariant_under_rigid_transforms():
-    # (time scaling is measured in bench/imitation.py: the window and buffers are fixed in
-    # seconds, and 2x faster or slower demonstrations do NOT yet get the same labels)
     rng = np.random.default_rng(0)
     agree_rigid = []
     for s in range(600, 610):
@@ -268,3 +282,57 @@ def test_cli_demo_segment_writes_segments(tmp_path):
     png = tmp_path / "fig.png"
     assert main(["demo", "show", POUR, "--quaternion", "wxyz", "--png", str(png)]) == 0
     assert png.stat().st_size > 10_000
+
+
+# -- the real kettle pour (invariants-py): checks made from the recording itself -------------------
+
+def _raw_rows(path):
+    raw = np.loadtxt(path, delimiter=",")
+    distinct = np.concatenate([[True], np.any(raw[1:, 1:] != raw[:-1, 1:], axis=1)])
+    return raw[distinct]
+
+
+def test_kettle_pour_lift_pour_return_and_holds():
+    demo = im.Demonstration.load(POUR, quaternion="wxyz")
+    seg = im.segment(demo)
+    rows = _raw_rows(POUR)  # the tracker's real updates (repeats dropped)
+    t, p = rows[:, 0] - rows[0, 0], rows[:, 1:4]
+    q = rot.make_continuous(rows[:, 4:8])
+    print("\n".join(f"{s.t0:6.2f} {s.t1:6.2f} {s.type}" for s in seg.segments))
+    moving = [s for s in seg.segments if s.type != "stationary"]
+
+    def turn(s):  # the orientation change over a segment, from the recorded updates
+        m = (t >= s.t0) & (t <= s.t1)
+        return float(np.linalg.norm(rot.to_rotvec(rot.multiply(q[m], rot.conjugate(q[m][0])[None])), axis=1).max())
+
+    def travel(s):
+        m = (t >= s.t0) & (t <= s.t1)
+        return float(np.ptp(p[m], axis=0).max())
+
+    # the recording starts and ends at rest, and the lift and the return are its first and
+    # last motions: translations (the kettle carried upright) long against their wobble
+    assert seg.segments[0].type == "stationary" and seg.segments[-1].type == "stationary"
+    lift, ret = moving[0], moving[-1]
+    for s in (lift, ret):
+        assert s.type.startswith("translation"), s
+        assert travel(s) > 0.1 and math.degrees(turn(s)) < 15
+    # the pour: a rotation about one axis between them, turning far while the kettle stays
+    # nearly in place; the axis fitted to the recorded orientations agrees with the reported one
+    pours = [s for s in moving[1:-1] if s.type == "rotation_axis" and turn(s) > math.radians(30) and travel(s) < 0.1]
+    assert pours, "no pour found"
+    pour = pours[0]
+    m = (t >= pour.t0) & (t <= pour.t1)
+    u, _ = _fits.fit_axis(rot.to_rotvec(rot.multiply(q[m], rot.conjugate(q[m][0])[None])))
+    d = pour.geometry["axis"]["direction"]
+    print("pour axis", np.round(d, 3), "turn", round(math.degrees(abs(pour.geometry["axis"]["angle_rad"]))), "deg")
+    assert math.degrees(math.acos(min(1.0, abs(float(u @ d))))) < 3
+    # holds where the hand stops: each stationary segment holds real updates that stay within
+    # a centimetre; and no stationary segment lies where the recorded updates move fast
+    for s in seg.segments:
+        m = (t >= s.t0) & (t <= s.t1)
+        if s.type == "stationary":
+            assert m.sum() >= 2 and np.ptp(p[m], axis=0).max() < 0.01, s
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+    fast = t[:-1][speed > 0.2]
+    assert not any(seg.labels(fast) == "stationary")
+    assert sum(s.type == "stationary" for s in seg.segments) >= 3
