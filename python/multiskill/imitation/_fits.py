@@ -71,24 +71,32 @@ def track(x: np.ndarray, start: int, stop: int, kind: str, tolerance: float, buf
     """Grow a fit of ``kind`` ("line", "plane": points; "axis": rotation vectors through the
     origin) from ``start``; each new row is tested against the fit of the rows before it.
     Rows beyond ``tolerance`` are outliers; the fit ends at the first outlier of a window of
-    2·``buffer`` rows holding more than ``buffer`` of them. Returns the end (exclusive)."""
-    sums = _Sums(x, centred=kind != "axis")
+    2·``buffer`` rows holding more than ``buffer`` of them. Returns the end (exclusive).
+    (Every prefix's fit at once: running sums, one batched eigen-decomposition.)"""
     seed = {"line": 2, "plane": 3, "axis": 2}[kind]
-    j = min(stop, start + seed)
-    flags: list = []
-    span = 2 * buffer
-    while j < stop:
-        c, s = sums.scatter(start, j)
-        w, v = np.linalg.eigh(s)
-        r = x[j] - c
-        if kind == "plane":
-            dist = abs(r @ v[:, 0])
-        else:
-            d = v[:, 2]
-            dist = float(np.linalg.norm(r - (r @ d) * d))
-        flags.append(dist > tolerance)
-        if sum(flags[-span:]) > buffer:
-            recent = flags[-span:]
-            return j - len(recent) + 1 + recent.index(True)
-        j += 1
-    return stop
+    first = min(stop, start + seed)
+    if first >= stop:
+        return stop
+    seg = x[start:stop]
+    s1 = np.cumsum(seg, axis=0)
+    s2 = np.cumsum(seg[:, :, None] * seg[:, None, :], axis=0)
+    js = np.arange(first, stop)  # the row tested; its fit uses rows start..j-1
+    cnt = (js - start).astype(float)
+    a1 = s1[js - start - 1]
+    a2 = s2[js - start - 1]
+    if kind == "axis":
+        centre = np.zeros_like(a1)
+        scatter = a2
+    else:
+        centre = a1 / cnt[:, None]
+        scatter = a2 / cnt[:, None, None] - centre[:, :, None] * centre[:, None, :]
+    _, vecs = np.linalg.eigh(scatter)
+    r = x[js] - centre
+    if kind == "plane":
+        dist = np.abs(np.einsum("ki,ki->k", r, vecs[:, :, 0]))
+    else:
+        d = vecs[:, :, 2]
+        along = np.einsum("ki,ki->k", r, d)
+        dist = np.linalg.norm(r - along[:, None] * d, axis=1)
+    cut = _too_many(dist > tolerance, buffer)
+    return stop if cut is None else int(js[cut])
