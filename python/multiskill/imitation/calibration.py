@@ -73,7 +73,8 @@ class Calibration:
     axis and line fit tolerances. ``rbuf_s``, ``tbuf_s``: outlier buffers (seconds).
     ``rot_per_trans``: the largest ρ/τ of the translation template while it moves (how much
     rotation a translation may carry, per unit of it); ``trans_per_rot``: the largest τ/ρ of the
-    rotation template. ``window_s``: the local fit window. ``origin``: how it was made.
+    rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (where
+    a hold ends). ``window_s``: the local fit window. ``origin``: how it was made.
     """
 
     length_scale_m: float
@@ -86,6 +87,8 @@ class Calibration:
     tbuf_s: float
     rot_per_trans: float = 0.0
     trans_per_rot: float = 0.0
+    tau_r_fine: float = 0.0
+    tau_t_fine: float = 0.0
     window_s: float = DEFAULT_WINDOW_S
     origin: str = ""
 
@@ -107,7 +110,7 @@ class Calibration:
         if not isinstance(d, dict):
             raise ParseError(f"{where}: a calibration is a JSON object", None, "calibration")
         out = {}
-        for name in ("length_scale_m", "tau_s", "tau_r", "tau_t", "tau_rfit", "tau_tfit", "rbuf_s", "tbuf_s", "rot_per_trans", "trans_per_rot", "window_s"):
+        for name in ("length_scale_m", "tau_s", "tau_r", "tau_t", "tau_rfit", "tau_tfit", "rbuf_s", "tbuf_s", "rot_per_trans", "trans_per_rot", "tau_r_fine", "tau_t_fine", "window_s"):
             if name not in d:
                 raise ParseError(f"{where}: missing field {name!r}", None, name)
             x = d[name]
@@ -212,7 +215,11 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # at least the fit window: one aberrant sample moves every value whose window holds it
     rbuf = max(max(_longest_run(rres > tau_rfit), sbuf) / f, window_s)
     tbuf = max(max(_longest_run(tres > tau_tfit), sbuf) / translation.rate_hz, window_s)
-    return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot, window_s, origin)
+    # the same ceilings for half the window: a hold's ends are placed with them
+    tau_t_fine = robust_max(instantaneous_values(rotation, L, window_s / 2).translational, h)
+    tau_r_fine = robust_max(instantaneous_values(translation, L, window_s / 2).rotational, h)
+    return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot,
+                       tau_r_fine, tau_t_fine, window_s, origin)
 
 
 def default_calibration() -> Calibration:

@@ -443,10 +443,32 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
+    half = max(1, int(round(0.5 * cal.window_s * f)))
     buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
     rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
     tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
     runs = _absorb_short(_runs(cls), buf)
+    # a hold's ends: the values over the window still see the motion for up to half a window
+    # past where the hand stops; over half the window they see less of it. A hold grows into
+    # its neighbours while the half-window values are at rest (their own noise ceilings), by
+    # at most half a window
+    fine = instantaneous_values(demo, cal.length_scale_m, cal.window_s / 2)
+    fine_rest = (fine.rotational < cal.tau_r_fine) & (fine.translational < cal.tau_t_fine)
+    for k, r in enumerate(runs):
+        if r[0] != 0:
+            continue
+        if k > 0:
+            lo = max(runs[k - 1][1] + 1, r[1] - half)
+            j = r[1]
+            while j > lo and fine_rest[j - 1]:
+                j -= 1
+            runs[k - 1][2] = r[1] = j
+        if k < len(runs) - 1:
+            hi = min(runs[k + 1][2] - 1, r[2] + half)
+            e = r[2]
+            while e < hi and fine_rest[e]:
+                e += 1
+            runs[k + 1][1] = r[2] = e
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
@@ -506,8 +528,12 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
                 break
     segs = []
     t = demo.times
+    half_step = 0.5 / f  # a change between frames k-1 and k is placed between them
+
+    def at(k: int) -> float:
+        return float(t[0]) if k <= 0 else float(t[-1]) if k >= n - 1 else float(t[k]) - half_step
     for kind, a, b, door in merged:
         last = min(b, n - 1)
-        segs.append(Segment(float(t[a]), float(t[last]), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
+        segs.append(Segment(at(a), at(b), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
                             _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
     return Segmentation(segs, f, cal, demo.source)
