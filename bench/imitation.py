@@ -21,7 +21,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--demos", type=int, default=500)
     ap.add_argument("--invariance", type=int, default=100, help="demonstrations checked for invariance")
+    ap.add_argument("--baseline", type=int, default=100, help="demonstrations for the paper-literal baseline")
     args = ap.parse_args()
+    # the baseline: the paper's instantaneous values between consecutive frames (a window of
+    # three frames, the least a slope takes), calibrated from the same templates
+    from multiskill.imitation._make_default import make
+    from multiskill.imitation import template_motion
+    try:
+        literal = im.calibrate(template_motion("stationary", 0), template_motion("rotation", 1), template_motion("translation", 2),
+                               window_s=2.0 / 60.0, origin="paper-literal baseline")
+        literal_error = None
+    except im.CalibrationError as e:  # at 2 mm / 1° the templates' motion is within this noise
+        literal, literal_error = None, str(e)
     rows = []
     tp = pp = tt = 0
     geo = {"axis_deg": [], "line_m": [], "plane_m": []}
@@ -44,6 +55,12 @@ def main():
             for name, k in (("faster", 0.5), ("slower", 2.0)):
                 d = im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions)
                 row[f"{name}_agreement"] = ev.label_agreement(seg, im.segment(d), sd.demonstration.times, sd.demonstration.times * k)
+        if s < args.baseline and literal is not None:
+            t0 = time.perf_counter()
+            bseg = im.segment(sd.demonstration, literal)
+            row["baseline_segment_s"] = time.perf_counter() - t0
+            row["baseline_accuracy"] = ev.frame_accuracy(bseg, sd)
+            row["baseline_tp"], row["baseline_predicted"], _ = ev.boundary_matches(bseg, sd)
         rows.append(row)
     P = tp / max(pp, 1)
     R = tp / max(tt, 1)
@@ -55,13 +72,32 @@ def main():
         "| figure | value | target |", "|---|---:|---:|",
         f"| per-frame type accuracy (mean; median) | {acc.mean():.3f}; {np.median(acc):.3f} | ≥ 0.95 |",
         f"| boundary F1 within ±50 ms (P {P:.3f}, R {R:.3f}) | {f1:.3f} | ≥ 0.9 |",
-        f"| axis direction error, median / 95th pct (deg, n={len(geo['axis_deg'])}) | {np.median(geo['axis_deg']):.2f} / {np.percentile(geo['axis_deg'], 95):.2f} | ≤ 3 |",
-        f"| line error, median / 95th pct (mm, n={len(geo['line_m'])}) | {1000 * np.median(geo['line_m']):.2f} / {1000 * np.percentile(geo['line_m'], 95):.2f} | ≤ 5 |",
-        f"| plane error, median / 95th pct (mm, n={len(geo['plane_m'])}) | {1000 * np.median(geo['plane_m']):.2f} / {1000 * np.percentile(geo['plane_m'], 95):.2f} | ≤ 5 |",
+        f"| axis direction error, median / 95th pct / max (deg, n={len(geo['axis_deg'])}) | {np.median(geo['axis_deg']):.2f} / {np.percentile(geo['axis_deg'], 95):.2f} / {np.max(geo['axis_deg']):.2f} | ≤ 3 |",
+        f"| line error, median / 95th pct / max (mm, n={len(geo['line_m'])}) | {1000 * np.median(geo['line_m']):.2f} / {1000 * np.percentile(geo['line_m'], 95):.2f} / {1000 * np.max(geo['line_m']):.2f} | ≤ 5 |",
+        f"| plane error, median / 95th pct / max (mm, n={len(geo['plane_m'])}) | {1000 * np.median(geo['plane_m']):.2f} / {1000 * np.percentile(geo['plane_m'], 95):.2f} / {1000 * np.max(geo['plane_m']):.2f} | ≤ 5 |",
     ]
     for k, v in inv.items():
         lines.append(f"| label agreement, {k.split('_')[0]} (mean; share of demos ≥ 0.95; n={len(v)}) | {v.mean():.3f}; {np.mean(v >= 0.95):.2f} | 1 |")
-    lines.append(f"| segment() time per demonstration, median (ms) | {1000 * np.median(times):.1f} | |")
+    base = [r for r in rows if "baseline_accuracy" in r]
+    if not base:
+        lines.append(f"| segment() time per demonstration, median (ms) | {1000 * np.median(times):.1f} | |")
+        lines += ["", "Baseline, same run: the paper's values between consecutive frames (3-frame window) cannot be "
+                  f"calibrated at this noise: `{literal_error}`"]
+        base = None
+    if base:
+        btp = sum(r["baseline_tp"] for r in base)
+        bpp = sum(r["baseline_predicted"] for r in base)
+        btt = sum(r["true"] for r in base)
+        bf1 = 2 * btp / max(bpp + btt, 1)
+        ours = [r for r in rows if "baseline_accuracy" in r]
+        lines.append(f"| segment() time per demonstration, median (ms) | {1000 * np.median(times):.1f} | |")
+        lines += ["", f"Baseline, same run, first {len(base)} demonstrations: the paper's values between consecutive frames "
+                  "(3-frame window), calibrated from the same templates.", "",
+                  "| | this | paper-literal | ratio |", "|---|---:|---:|---:|",
+                  f"| per-frame accuracy (mean) | {np.mean([r['accuracy'] for r in ours]):.3f} | {np.mean([r['baseline_accuracy'] for r in base]):.3f} | |",
+                  f"| boundary F1 ±50 ms | {2 * sum(r['tp'] for r in ours) / max(sum(r['predicted'] + r['true'] for r in ours), 1):.3f} | {bf1:.3f} | |",
+                  f"| segment() median (ms) | {1000 * np.median([r['segment_s'] for r in ours]):.1f} | {1000 * np.median([r['baseline_segment_s'] for r in base]):.1f} | "
+                  f"{np.median([r['segment_s'] for r in ours]) / np.median([r['baseline_segment_s'] for r in base]):.2f} |"]
     text = "\n".join(lines) + "\n"
     print(text)
     out = os.path.join(os.path.dirname(__file__), "results")

@@ -336,3 +336,22 @@ def test_kettle_pour_lift_pour_return_and_holds():
     fast = t[:-1][speed > 0.2]
     assert not any(seg.labels(fast) == "stationary")
     assert sum(s.type == "stationary" for s in seg.segments) >= 3
+
+
+def test_demo_viewer_shows_segments_geometry_and_attractors():
+    pytest.importorskip("viser")
+    from multiskill.viewer.demo import DemoViewer
+
+    demo = im.Demonstration.load(POUR, quaternion="wxyz")
+    seg = im.segment(demo)
+    v = DemoViewer(demo, seg, port=None)
+    try:
+        assert v.url.startswith("http://127.0.0.1:")
+        assert len(v.path_nodes) == len(seg.segments)
+        assert len(v.attractor_nodes) == len(seg.segments) + 1
+        assert len(v.geometry_nodes) == sum(1 for s in seg.segments if s.geometry)
+        v.set_time(4.5)
+        assert "rotation axis" in v.label.content
+        assert np.allclose(v.hand.position, demo.positions[np.searchsorted(demo.times, 4.5)])
+    finally:
+        v.close()

@@ -2,7 +2,9 @@
 
     multiskill demo segment DEMO --out segments.json [--calibration C] [--markers A B C]
                                  [--joint J] [--quaternion auto|wxyz|xyzw] [--rate HZ] [--json]
-    multiskill demo show DEMO [--calibration C] [...] [--png OUT.png]   (the Fig. 16 picture)
+    multiskill demo show DEMO [--calibration C] [...] [--png OUT.png] [--host H] [--port P]
+        serves the viewer (the path coloured by segment type, lines, planes, axes, the segment
+        ends as gray spheres: Fig. 16); --png draws the same picture into a file instead
 """
 
 from __future__ import annotations
@@ -31,7 +33,9 @@ def add_demo(p: argparse.ArgumentParser) -> None:
     seg.add_argument("--json", action="store_true", help="print the segments JSON to standard output")
     show = sub.add_parser("show", help="draw the path, its segments coloured by type, axes, lines, planes, attractors")
     _add_input(show)
-    show.add_argument("--png", metavar="OUT.png", help="write the picture here (default: DEMO's name + .png)")
+    show.add_argument("--png", metavar="OUT.png", help="draw the picture into this file instead of serving the viewer")
+    show.add_argument("--host", default="127.0.0.1", help="the address to serve on (default 127.0.0.1)")
+    show.add_argument("--port", type=int, default=None, help="the port (default: a free one, printed)")
 
 
 def _segment(args: argparse.Namespace):
@@ -61,9 +65,13 @@ def run_demo(args: argparse.Namespace) -> int:
             shares = ", ".join(f"{k} {v:.0%}" for k, v in sorted(seg.shares().items(), key=lambda kv: -kv[1]))
             print(f"{len(seg.segments)} segments over {demo.duration:.2f} s ({shares})" + (f"; wrote {args.out}" if args.out else ""))
         return 0
-    from .viewer.demo import render_segmentation
+    from .viewer.demo import DemoViewer, render_segmentation
 
-    out = args.png or (args.demo.rsplit(".", 1)[0] + ".segments.png")
-    render_segmentation([(demo, seg)], out)
-    print(f"wrote {out}")
+    if args.png:
+        render_segmentation([(demo, seg)], args.png)
+        print(f"wrote {args.png}")
+        return 0
+    v = DemoViewer(demo, seg, host=args.host, port=args.port)
+    print(f"multiskill demo viewer: {v.url}  (Ctrl-C stops it)", flush=True)
+    v.wait()
     return 0

@@ -67,3 +67,102 @@ def render_segmentation(items: Sequence[Tuple[object, object]], out: str, titles
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+class DemoViewer:
+    """A viser server showing a demonstration and its segmentation (Fig. 16): the path
+    coloured by segment type (``/demo/path/<k>``), fitted lines, plane outlines and axes
+    (``/demo/geometry/<k>``), the segment ends as gray spheres (``/demo/attractors/<k>``: the
+    constrained attractors), and the hand's frame at the ``time`` slider (``/demo/hand``).
+    ``url`` is the address; :meth:`close` stops it."""
+
+    def __init__(self, demo, seg, *, host: str = "127.0.0.1", port: Optional[int] = None) -> None:
+        from . import _need
+
+        viser = _need("viser")
+        self.demo, self.seg = demo, seg
+        self.server = viser.ViserServer(host=host, port=0 if port is None else port, verbose=False)
+        s = self.server
+        s.gui.configure_theme(control_width="medium", show_logo=False)
+        sc = s.scene
+        sc.set_up_direction("+z")
+        p = demo.positions
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        centre, span = 0.5 * (lo + hi), float(np.max(hi - lo)) or 0.1
+
+        @s.on_client_connect
+        def _(client) -> None:
+            client.camera.position = tuple(centre + span * np.array([1.2, -1.5, 0.9]))
+            client.camera.look_at = tuple(centre)
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+
+        def rgb(kind):
+            h = TYPE_COLOURS[kind].lstrip("#")
+            return tuple(int(h[i:i + 2], 16) for i in (0, 2, 4))
+
+        t = demo.times
+        self.path_nodes, self.geometry_nodes, self.attractor_nodes = [], [], []
+        for k, s_ in enumerate(seg.segments):
+            m = (t >= s_.t0 - 1e-9) & (t <= s_.t1 + 1e-9)
+            pts = p[m]
+            if len(pts) >= 2:
+                self.path_nodes.append(sc.add_line_segments(f"/demo/path/{k}", np.stack([pts[:-1], pts[1:]], axis=1),
+                                                            colors=rgb(s_.type), thickness=4.0, thickness_units="screen"))
+            g = s_.geometry
+            segs = None
+            if "line" in g:
+                c, d = g["line"]["point"], g["line"]["direction"]
+                segs = np.array([[c - 0.6 * span * d, c + 0.6 * span * d]])
+            elif "axis" in g:
+                c, d = g["axis"]["point"], g["axis"]["direction"]
+                segs = np.array([[c - 0.3 * span * d, c + 0.3 * span * d]])
+            elif "plane" in g:
+                c, n = g["plane"]["point"], g["plane"]["normal"]
+                a = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+                a /= np.linalg.norm(a)
+                b = np.cross(n, a)
+                r = 0.3 * span
+                corners = [c + r * (x * a + y * b) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+                segs = np.array([[corners[i], corners[(i + 1) % 4]] for i in range(4)])
+            if segs is not None:
+                self.geometry_nodes.append(sc.add_line_segments(f"/demo/geometry/{k}", segs, colors=rgb(s_.type), thickness=1.5, thickness_units="screen"))
+        ends = [s_.start_position for s_ in seg.segments] + [seg.segments[-1].end_position]
+        for k, e in enumerate(ends):
+            self.attractor_nodes.append(sc.add_icosphere(f"/demo/attractors/{k}", radius=0.01 * max(span, 0.2), color=(150, 150, 150), position=tuple(e)))
+        self.hand = sc.add_frame("/demo/hand", axes_length=0.05 * max(span, 0.5), axes_radius=0.003)
+        self.slider = s.gui.add_slider("time", min=float(t[0]), max=float(t[-1]), step=1.0 / demo.rate_hz, initial_value=float(t[0]))
+        self.label = s.gui.add_markdown("")
+        legend = "  \n".join(f"<span style='color:{c}'>■</span> {k.replace('_', ' ')}" for k, c in TYPE_COLOURS.items())
+        s.gui.add_markdown(legend)
+
+        @self.slider.on_update
+        def _(_event) -> None:
+            self.set_time(self.slider.value)
+
+        self.set_time(float(t[0]))
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}"
+
+    def set_time(self, time: float) -> None:
+        t = self.demo.times
+        k = int(np.clip(np.searchsorted(t, time), 0, len(t) - 1))
+        self.hand.position = tuple(self.demo.positions[k])
+        self.hand.wxyz = tuple(self.demo.quaternions[k])
+        self.label.content = f"t = {t[k]:.2f} s: **{self.seg.labels([t[k]])[0].replace('_', ' ')}**"
+
+    def close(self) -> None:
+        self.server.stop()
+
+    def wait(self) -> None:
+        try:
+            while True:
+                import time as _t
+
+                _t.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
