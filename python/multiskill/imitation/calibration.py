@@ -96,12 +96,6 @@ class Calibration:
     def basic_buffer_s(self) -> float:
         return max(self.rbuf_s, self.tbuf_s)
 
-    @property
-    def min_pattern_s(self) -> float:
-        """The shortest patterned segment: a fit must outlast its smoothing window and its
-        outlier buffer twice (shorter free motions are locally lines, planes or axes)."""
-        return 2.0 * (self.window_s + self.basic_buffer_s)
-
     def to_dict(self) -> Dict[str, Any]:
         return asdict(self)
 

@@ -382,14 +382,6 @@ def _axis_point(p: np.ndarray, q: np.ndarray, a: int, b: int, u: np.ndarray) -> 
     return c - ((c - p[a]) @ u) * u
 
 
-def _longest(mask: np.ndarray) -> int:
-    best = run = 0
-    for m in mask:
-        run = run + 1 if m else 0
-        best = max(best, run)
-    return best
-
-
 def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, moving=None) -> Dict[str, Dict[str, Any]]:
     if kind == "translation_line":
         c, d, _ = _fits.fit_line(p[a:b])
@@ -485,7 +477,6 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
             pieces.append([kind, a, b, None])
     # final filter: short unpatterned leftovers between pieces are outliers; neighbours of one
     # type join (patterned ones only where one fit covers both)
-    pieces = [[*r[:3], r[3]] for r in pieces]
     merged: List[List[Any]] = []
     for piece in pieces:
         if merged and merged[-1][0] == piece[0] and merged[-1][3] is None and piece[3] is None and _joint_fit_ok(piece[0], p, q, merged[-1][1], piece[2], cal, max(rbuf, tbuf)):

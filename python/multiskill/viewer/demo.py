@@ -39,6 +39,15 @@ def render_segmentation(items: Sequence[Tuple[object, object]], out: str, titles
                 pts = np.where(m[:, None], p, np.nan)
                 ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=colour, lw=2.2, label=kind.replace("_", " "))
         span = float(np.ptp(p, axis=0).max()) or 0.1
+        # a turning hand stays in place: its x axis drawn as a fan shows the rotation
+        from ..imitation._rotations import to_matrix
+
+        xaxis = to_matrix(demo.quaternions)[:, :, 0]
+        stub = 0.15 * max(span, 0.2)
+        for k in range(0, len(t), 3):
+            if labels[k] in ("rotation", "rotation_axis", "free"):
+                e = np.array([p[k], p[k] + stub * xaxis[k]])
+                ax.plot(e[:, 0], e[:, 1], e[:, 2], color=TYPE_COLOURS[labels[k]], lw=0.6, alpha=0.6)
         for s in seg.segments:
             g = s.geometry
             if "line" in g:
@@ -61,9 +70,11 @@ def render_segmentation(items: Sequence[Tuple[object, object]], out: str, titles
         ax.scatter(ends[:, 0], ends[:, 1], ends[:, 2], s=60, color="0.6", edgecolor="0.3", depthshade=False)
         ax.set_title(titles[i] if titles else (demo.source or "demonstration"), fontsize=9)
         ax.set_xticklabels([]); ax.set_yticklabels([]); ax.set_zticklabels([])
-        if i == 0:
-            ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
+    from matplotlib.lines import Line2D
+
+    fig.legend([Line2D([], [], color=c, lw=2.5) for c in TYPE_COLOURS.values()], [k.replace("_", " ") for k in TYPE_COLOURS],
+               loc="lower center", ncol=len(TYPE_COLOURS), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
     fig.savefig(out)
     plt.close(fig)
     return out
