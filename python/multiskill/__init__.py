@@ -17,7 +17,7 @@ Configurations ``q`` are float arrays ``[x, y, z, qx, qy, qz, qw, joints...]`` o
 
 from __future__ import annotations
 
-from . import batch, errors, export, learning, memory, models, robots, scenarios, skills, viewer
+from . import batch, errors, export, imitation, learning, memory, models, robots, scenarios, skills, viewer
 from ._humanoid import Humanoid
 from ._native import BatchCheck, CheckResult, IkResult
 from ._native import __version__ as __version__
@@ -28,6 +28,7 @@ from .memory import Memory, validate_record
 from .batch import Batch, BatchResult, Job, plan_many
 from . import physics
 from .physics import simulate
+from .imitation import Demonstration
 from .errors import (
     FileError,
     InternalError,
@@ -58,6 +59,7 @@ __all__ = [
     # learning
     "Memory",
     "validate_record",
+    "Demonstration",
     # motions
     "Trajectory",
     # physics (MuJoCo, the physics extra)
@@ -81,6 +83,7 @@ __all__ = [
     "batch",
     "errors",
     "export",
+    "imitation",
     "learning",
     "memory",
     "models",

@@ -10,6 +10,7 @@
     multiskill batch SCENES... --out RESULTS.jsonl [--seeds 0-99] [--workers N] [--ray auto|ADDRESS]   (_batch_cli.py)
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
     multiskill simulate PLAN.json [--json] [--video OUT.mp4] [--slowdown F | --auto-slowdown]   (_physics_cli.py)
+    multiskill demo segment|show DEMO ...                               (see _demo_cli.py)
 
 Exit codes (every subcommand):
 
@@ -34,7 +35,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _batch_cli, _memory_cli, _motion_cli, _physics_cli, robots
+from . import __version__, _batch_cli, _demo_cli, _memory_cli, _motion_cli, _physics_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -438,6 +439,7 @@ COMMANDS: List[Command] = [
     Command("batch", "plan scenes × seeds on a process pool or Ray, results as JSON lines", _batch_cli.add_batch, _batch_cli.run_batch),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
     Command("simulate", "check a plan in physics (MuJoCo): quasi-static forces and a PD replay", _physics_cli.add_simulate, _physics_cli.run_simulate),
+    Command("demo", "segment a demonstration by constraint type (segment, show)", _demo_cli.add_demo, _demo_cli.run_demo),
 ]
 
 
