@@ -22,7 +22,7 @@ def main() -> None:
     scene = ms.Scene.load(REPO / "examples" / "fig17_cup.toml")
     h = scene.load_humanoid()
     rows = []
-    for carry, label in (("none", "no constraint"), (None, "orientation held")):
+    for carry, label in (("none", "no constraint"), (None, "following the demonstration (orientation held)")):
         plan = ms.plan(h, scene, seed=0, carry=carry)
         turn = plan.relocation["max_turn_deg"]
         fig = film_strip(h, scene, plan.trajectory(fps=60), frames=4, elev=22, azim=-35, title=f"{label}: the cup turns at most {turn:.1f}°")

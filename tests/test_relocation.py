@@ -16,6 +16,9 @@ from multiskill.errors import InvalidArgumentError, ParseError
 from conftest import REPO, write
 
 FIG17 = REPO / "examples" / "fig17_cup.toml"
+#: The scene with its demonstration replaced by the constraint it comes to, for copies
+#: written elsewhere (the segments file is named relative to the scene).
+HELD = FIG17.read_text().replace('constraint = { demonstration = "fig17_cup.segments.json" }', 'constraint = "orientation"')
 
 
 @pytest.fixture(scope="module")
@@ -28,9 +31,21 @@ def fig17():
     return ms.Scene.load(FIG17)
 
 
+def test_the_shipped_demonstration_is_segmented_from_its_recording(tmp_path):
+    # examples/fig17_cup.segments.json is what the segmentation makes of the shipped
+    # recording today (examples/demos/make_cup_carry.py writes both).
+    demo = ms.Demonstration.load(REPO / "examples" / "demos" / "cup_carry.csv", quaternion="wxyz")
+    seg = ms.imitation.segment(demo)
+    shipped = json.loads((REPO / "examples" / "fig17_cup.segments.json").read_text())
+    assert [s.type for s in seg.segments] == [s["type"] for s in shipped["segments"]]
+    assert {s["type"] for s in shipped["segments"][1:-1]} <= {"translation", "translation_line", "translation_plane"}
+    assert shipped["segments"][0]["type"] == shipped["segments"][-1]["type"] == "stationary"
+
+
 def test_the_scene_says_what_it_relocates(fig17):
     r = fig17.relocation
-    assert r["hand"] == "right" and r["constraint"] == "orientation"
+    assert r["hand"] == "right" and r["constraint"] == "demonstration"
+    assert r["demonstration"].endswith("examples/fig17_cup.segments.json")
     assert r["object"]["name"] == "cup" and r["object"]["shape"] == "cylinder"
     np.testing.assert_allclose(r["from"][:3, 3], [0.35, -0.35, 1.02])
     np.testing.assert_allclose(r["to"], [0.35, 0.0, 1.02])
@@ -80,23 +95,23 @@ def test_bad_relocation_calls_are_clear(human, fig17, tmp_path):
     with pytest.raises(InvalidArgumentError, match="relocation"):
         ms.plan(human, fig17, q=fig17.start(human))
     # A target off the constraint: a status with the reason, not an exception.
-    text = FIG17.read_text().replace('constraint = "orientation"', 'constraint = { type = "plane", normal = [0, 0, 1] }')
+    text = FIG17.read_text().replace('constraint = { demonstration = "fig17_cup.segments.json" }', 'constraint = { type = "plane", normal = [0, 0, 1] }')
     text = text.replace("to = { position = [0.35, 0.0, 1.02] }", "to = { position = [0.35, 0.0, 1.10] }")
     p = ms.plan(human, ms.Scene.load(write(tmp_path, "off.toml", text)))
     assert p.status == "target_breaks_constraint" and "plane" in p._data["start_reason"]
     # A hold the arm cannot reach.
-    far = FIG17.read_text().replace("from = { position = [0.35, -0.35, 1.02]", "from = { position = [1.5, -0.35, 1.02]")
+    far = HELD.replace("from = { position = [0.35, -0.35, 1.02]", "from = { position = [1.5, -0.35, 1.02]")
     p = ms.plan(human, ms.Scene.load(write(tmp_path, "far.toml", far)))
     assert p.status == "hold_out_of_reach" and p._data["start_reason"]
     # A demonstration file that is missing or not a segments file.
-    demo = FIG17.read_text().replace('constraint = "orientation"', 'constraint = { demonstration = "nope.json" }')
+    demo = FIG17.read_text().replace("fig17_cup.segments.json", "nope.json")
     with pytest.raises(InvalidArgumentError, match="task.constraint.demonstration"):
         ms.plan(human, ms.Scene.load(write(tmp_path, "demo.toml", demo)))
     (tmp_path / "bad.json").write_text('{"format": "multiskill.segments", "version": 1, "segments": [{"t0": 0}]}')
     with pytest.raises(InvalidArgumentError, match="bad.json"):
         ms.plan(human, ms.Scene.load(write(tmp_path, "demo2.toml", demo.replace("nope.json", "bad.json"))))
     with pytest.raises(ParseError, match="task.kind"):
-        ms.Scene.load(write(tmp_path, "k.toml", FIG17.read_text().replace('kind = "relocate"', 'kind = "juggle"')))
+        ms.Scene.load(write(tmp_path, "k.toml", HELD.replace('kind = "relocate"', 'kind = "juggle"')))
 
 
 def test_the_command_line_plans_and_compares(tmp_path):
@@ -169,7 +184,7 @@ def test_a_demonstrated_task_in_the_memory_guides_a_relocation(human, fig17, tmp
 def test_a_demonstrated_line_keeps_the_palm_on_its_line(human, tmp_path):
     # Without the cube (the straight line from the hold to the target is free): the mapped
     # line runs from the hold to the target, and every sample's palm stays on it.
-    text = FIG17.read_text()
+    text = HELD
     cut = text.index("[[obstacle]]\nname = \"cube\"")
     scene = ms.Scene.load(write(tmp_path, "line.toml", text[:cut] + text[text.index("[task]"):]))
     a, b = scene.relocation["from"][:3, 3], np.asarray(scene.relocation["to"])

@@ -169,6 +169,7 @@ pub fn _check_segments(py: Python<'_>, text: &str) -> PyResult<Vec<String>> {
         .iter()
         .map(|s| {
             match s.kind {
+                SegmentKind::Free => "free",
                 SegmentKind::Stationary => "stationary",
                 SegmentKind::Rotation => "rotation",
                 SegmentKind::Translation => "translation",

@@ -33,14 +33,26 @@ fn plan(ctx: &Context, start: &State, reloc: &Relocation, p: &[Piece], task: &Ta
     plan_relocation(ctx, start, reloc, p, task, &settings, &[], &StopCondition::none())
 }
 
-/// Fig. 17's bar: the constrained carry solved in ≥ 99 of 100 seeds, the palm (and so the
-/// cup) never turning more than 1°; the same task without the constraint tilts the cup.
+/// The shipped demonstration's segments (examples/fig17_cup.segments.json).
+fn fig17_segments() -> Vec<multiskill::learning::DemoSegment> {
+    read_segments(&std::fs::read_to_string(common::repo_root().join("examples/fig17_cup.segments.json")).unwrap()).expect("segments")
+}
+
+/// Fig. 17's bar: the carry that follows the demonstration solved in ≥ 99 of 100 seeds, the
+/// palm (and so the cup) never turning more than 1°; the same task without the constraint
+/// tilts the cup.
 #[test]
 fn fig17_cup_stays_upright_where_the_free_carry_tilts_it() {
     let (ctx, start, reloc, task) = fig17();
     assert_eq!(reloc.hand, Hand::Right);
-    assert_eq!(reloc.constraint, ConstraintSpec::Orientation);
-    let held = pieces(&ConstraintSpec::Orientation, None, &reloc.from, reloc.to, reloc.to_orientation, &task).unwrap();
+    assert!(matches!(reloc.constraint, ConstraintSpec::Demonstration(_)));
+    let segs = fig17_segments();
+    let held = pieces(&reloc.constraint, Some(&segs), &reloc.from, reloc.to, reloc.to_orientation, &task).unwrap();
+    // The demonstration's hold, translation pieces and hold come to one carry, the
+    // orientation held, ending on the target.
+    assert_eq!(held.len(), 1);
+    assert_eq!(held[0].constraint.as_ref().map(|c| c.kind()), Some("orientation"));
+    assert!((held[0].end.translation - reloc.to).length() < 1e-9);
     let free = pieces(&ConstraintSpec::Free, None, &reloc.from, reloc.to, reloc.to_orientation, &task).unwrap();
     let (mut solved, mut free_solved, mut free_tilted) = (0, 0, 0);
     for seed in 0..100 {
@@ -80,7 +92,7 @@ fn the_held_object_collides() {
     let why = held.check(&ctx.humanoid, &inside.q).unwrap_err();
     assert!(why.contains("cup") && why.contains("cube"), "{why}");
     assert!(checker.check_in_mode(&inside.q, inside.mode).is_err());
-    let p = pieces(&ConstraintSpec::Orientation, None, &reloc.from, reloc.to, reloc.to_orientation, &task).unwrap();
+    let p = pieces(&reloc.constraint, Some(&fig17_segments()), &reloc.from, reloc.to, reloc.to_orientation, &task).unwrap();
     let r = plan(&ctx, &start, &reloc, &p, &task, 3);
     assert_eq!(r.status, Status::Solved);
     let fine = multiskill::skills::Resolution { max_travel: 0.002, max_joint: 0.2f64.to_radians() };
@@ -185,6 +197,27 @@ fn a_demonstrated_pour_maps_onto_a_new_task() {
     assert!(rotation_angle_between(p[0].end.rotation, reloc.from.rotation) < 1e-9);
 }
 
+/// Translation pieces with no hold between them are one carry (the orientation held); a
+/// pattern the demonstration starts and ends at rest is kept.
+#[test]
+fn incidental_patterns_merge_and_deliberate_ones_stay() {
+    let (_ctx, _start, reloc, task) = fig17();
+    let p = |x: f64, y: f64, z: f64| Pose::from_parts(DVec3::new(x, y, z), DQuat::IDENTITY);
+    let (a, b, c, d) = (p(0.0, 0.0, 0.0), p(0.0, 0.1, 0.0), p(0.0, 0.2, 0.1), p(0.0, 0.4, 0.1));
+    let line = "{\"line\": {\"point\": [0, 0, 0], \"direction\": [0, 1, 0]}}";
+    let plane = "{\"plane\": {\"point\": [0, 0, 0], \"normal\": [1, 0, 0]}}";
+    let spec = ConstraintSpec::Demonstration("x".into());
+    let run = read_segments(&segments_file(&[("stationary", a, a, "{}"), ("translation_line", a, b, line), ("translation_plane", b, c, plane), ("translation_line", c, d, line), ("stationary", d, d, "{}")])).unwrap();
+    let pieces_run = pieces(&spec, Some(&run), &reloc.from, reloc.to, None, &task).unwrap();
+    assert_eq!(pieces_run.iter().map(|x| x.constraint.as_ref().unwrap().kind()).collect::<Vec<_>>(), ["orientation"]);
+    let held = read_segments(&segments_file(&[("stationary", a, a, "{}"), ("translation_line", a, d, line), ("stationary", d, d, "{}"), ("translation_plane", d, c, plane)])).unwrap();
+    let pieces_held = pieces(&spec, Some(&held), &reloc.from, reloc.to, None, &task).unwrap();
+    assert_eq!(pieces_held.iter().map(|x| x.constraint.as_ref().unwrap().kind()).collect::<Vec<_>>(), ["line", "plane"]);
+    // `free` constrains nothing: the reach skill carries that piece.
+    let free = read_segments(&segments_file(&[("free", a, d, "{}")])).unwrap();
+    assert!(pieces(&spec, Some(&free), &reloc.from, reloc.to, None, &task).unwrap()[0].constraint.is_none());
+}
+
 #[test]
 fn segments_files_are_checked_field_by_field() {
     let a = Pose::IDENTITY;
@@ -211,9 +244,9 @@ fn relocation_scenes_name_their_bad_fields() {
         (base.replace("hand = \"right\"", "hand = \"either\""), "task.hand"),
         (base.replace("from = {", "#from = {"), "task.from"),
         (base.replace("to = { position = [0.35, 0.0, 1.02] }", ""), "task.to"),
-        (base.replace("constraint = \"orientation\"", "constraint = \"plane\""), "task.constraint"),
-        (base.replace("constraint = \"orientation\"", "constraint = { type = \"plane\" }"), "task.constraint.normal"),
-        (base.replace("constraint = \"orientation\"", "constraint = { type = \"axis\", point = [0, 0, 1], direction = [0, 0, 0] }"), "task.constraint.direction"),
+        (base.replace("constraint = { demonstration = \"fig17_cup.segments.json\" }", "constraint = \"plane\""), "task.constraint"),
+        (base.replace("constraint = { demonstration = \"fig17_cup.segments.json\" }", "constraint = { type = \"plane\" }"), "task.constraint.normal"),
+        (base.replace("constraint = { demonstration = \"fig17_cup.segments.json\" }", "constraint = { type = \"axis\", point = [0, 0, 1], direction = [0, 0, 0] }"), "task.constraint.direction"),
         (base.replace("shape = \"cylinder\"", "shape = \"teapot\""), "task.object.shape"),
         (base.replace("kind = \"relocate\"", "kind = \"relocate\"\ntarget = [0, 0, 1]"), "task.target"),
         (base.replace("kind = \"relocate\"", "kind = \"reach\""), "task.from"),

@@ -17,9 +17,11 @@ use crate::scene::{ConstraintSpec, Hand, Relocation, Task};
 use crate::skills::{Carry, Context, Goal, HandConstraint, HandConstraintCheck, HeldObject, Motion, Reach, ReachSettings, Skill, State};
 use crate::validity::{Checker, Constraint};
 
-/// A demonstrated segment's constraint type (the segmentation's six types).
+/// A demonstrated segment's constraint type (the segmentation's six types, and `free`: a
+/// rotation and a translation at once with no fixed axis, which constrains nothing).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SegmentKind {
+    Free,
     Stationary,
     Rotation,
     Translation,
@@ -31,6 +33,7 @@ pub enum SegmentKind {
 impl SegmentKind {
     pub fn parse(s: &str) -> Option<SegmentKind> {
         Some(match s {
+            "free" => SegmentKind::Free,
             "stationary" => SegmentKind::Stationary,
             "rotation" => SegmentKind::Rotation,
             "translation" => SegmentKind::Translation,
@@ -212,6 +215,33 @@ fn project(c: &HandConstraint, pose: &Pose, _from: &Pose) -> Pose {
     c.pose(&x[..c.dims()])
 }
 
+/// The demonstration's moving segments as the carries they ask for. A run of translation
+/// segments with no hold between them (a translation, a line piece, a plane piece, ...) is
+/// one translation: the segmentation cuts any smooth carry into the straight or flat pieces
+/// its fits find, but a pattern the person meant (painting a line) is one they start and end
+/// at rest, or next to a turn; a pattern inside a continuous carry is incidental, and keeping
+/// it would forbid every way around an obstacle the demonstration never saw (Fig. 17). The
+/// translation-only constraint (the orientation held) is what such a run shares.
+fn deliberate(segs: &[DemoSegment]) -> Vec<DemoSegment> {
+    let translating = |k: SegmentKind| matches!(k, SegmentKind::Translation | SegmentKind::TranslationLine | SegmentKind::TranslationPlane);
+    let mut out: Vec<DemoSegment> = Vec::new();
+    let mut in_run = false;
+    for s in segs {
+        if s.kind == SegmentKind::Stationary {
+            in_run = false;
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if in_run && translating(last.kind) && translating(s.kind) => {
+                *last = DemoSegment { kind: SegmentKind::Translation, t1: s.t1, end: s.end, axis: None, normal: None, ..last.clone() };
+            }
+            _ => out.push(s.clone()),
+        }
+        in_run = true;
+    }
+    out
+}
+
 /// The demonstration mapped onto the new task: a turn about the vertical that aligns the
 /// demonstration's overall horizontal direction with the task's, a uniform scale of its
 /// length, and the rest of the gap to the target spread over the segments by their share of
@@ -219,7 +249,8 @@ fn project(c: &HandConstraint, pose: &Pose, _from: &Pose) -> Pose {
 /// demonstration's, relative to its start, turned likewise. Each moving segment becomes one
 /// piece whose constraint is the segment's, re-fitted on the mapped ends.
 fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Option<DQuat>, task: &Task) -> Result<Vec<Piece>, String> {
-    let moving: Vec<&DemoSegment> = segs.iter().filter(|s| s.kind != SegmentKind::Stationary).collect();
+    let runs = deliberate(segs);
+    let moving: Vec<&DemoSegment> = runs.iter().collect();
     let (d0, dn) = (moving[0].start, moving[moving.len() - 1].end);
     let (dv, tv) = (dn.translation - d0.translation, to - from.translation);
     let horizontal = |v: DVec3| DVec3::new(v.x, v.y, 0.0);
@@ -245,27 +276,26 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
         let is_last = k + 1 == moving.len();
         let end_point = if is_last { to } else { map_point(s.end.translation, share) };
         let c = match s.kind {
-            SegmentKind::Translation => HandConstraint::orientation(start.rotation),
-            SegmentKind::TranslationLine => {
-                if (end_point - start.translation).length() < task.tolerance {
-                    HandConstraint::orientation(start.rotation)
-                } else {
-                    HandConstraint::line(start.rotation, start.translation, end_point - start.translation)?
-                }
-            }
-            SegmentKind::TranslationPlane => HandConstraint::plane(start.rotation, start.translation, rz * s.normal.expect("read with its plane"))?,
-            SegmentKind::Rotation => HandConstraint::position(start.translation, start.rotation),
+            SegmentKind::Free => None,
+            SegmentKind::Translation => Some(HandConstraint::orientation(start.rotation)),
+            SegmentKind::TranslationLine => Some(if (end_point - start.translation).length() < task.tolerance {
+                HandConstraint::orientation(start.rotation)
+            } else {
+                HandConstraint::line(start.rotation, start.translation, end_point - start.translation)?
+            }),
+            SegmentKind::TranslationPlane => Some(HandConstraint::plane(start.rotation, start.translation, rz * s.normal.expect("read with its plane"))?),
+            SegmentKind::Rotation => Some(HandConstraint::position(start.translation, start.rotation)),
             SegmentKind::RotationAxis => {
                 // The axis as the demonstration had it from the hand, in the world frame
                 // turned as the mapping turns (rotations and their axes alike; the lever arm
                 // is not scaled: it is the object's own).
                 let (p, d) = s.axis.expect("read with its axis");
-                HandConstraint::axis(start, start.translation + rz * (p - s.start.translation), rz * d)?
+                Some(HandConstraint::axis(start, start.translation + rz * (p - s.start.translation), rz * d)?)
             }
             SegmentKind::Stationary => unreachable!("filtered"),
         };
         let rotation = match s.kind {
-            SegmentKind::Rotation | SegmentKind::RotationAxis => {
+            SegmentKind::Rotation | SegmentKind::RotationAxis | SegmentKind::Free => {
                 if is_last {
                     to_orientation.unwrap_or(map_rotation(s.end.rotation))
                 } else {
@@ -275,14 +305,18 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
             _ => start.rotation,
         };
         let want = Pose::from_parts(if matches!(s.kind, SegmentKind::Rotation) { start.translation } else { end_point }, rotation);
-        let end = project(&c, &want, &start);
+        let end = match &c {
+            Some(c) => project(c, &want, &start),
+            None => want,
+        };
         if is_last {
             let (d, a) = ((end.translation - to).length(), to_orientation.map_or(0.0, |o| rotation_angle_between(o, end.rotation)));
             if d > task.tolerance || a > task.angular_tolerance {
-                return Err(off(&format!("demonstration's last ({})", c.kind()), d, a));
+                let kind = c.as_ref().map_or("free", |c| c.kind());
+                return Err(off(&format!("demonstration's last ({kind})"), d, a));
             }
         }
-        out.push(Piece { constraint: Some(c), end, oriented: true });
+        out.push(Piece { constraint: c, end, oriented: true });
         start = end;
     }
     Ok(out)
