@@ -1,8 +1,7 @@
 //! Least-squares fits of 3-D points to a line and to a plane (total least squares: the
 //! principal axes of the points' scatter), and the line-tracking segmentation of a path
-//! (paper §4.2). The attractors of a remembered path are cut with it; the imitation module
-//! segments demonstrations (patterned translation along a line or in a plane) with the same
-//! fits.
+//! (paper §4.2). The attractors of a remembered path are cut with it. (The imitation package,
+//! python/multiskill/imitation, fits demonstrations' lines and planes in numpy, offline.)
 
 use crate::math::{DMat3, DVec3};
 

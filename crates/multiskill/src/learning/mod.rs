@@ -3,8 +3,7 @@
 //!
 //! - [`record`]: a [`TaskRecord`] of a solved plan, relative to the body (the memory file
 //!   itself is the Python package's, one SQLite file: docs/task-memory.md);
-//! - [`linefit`]: line and plane fits and the line-tracking segmentation (the imitation
-//!   module segments demonstrations with the same fits);
+//! - [`linefit`]: line and plane fits and the line-tracking segmentation;
 //! - [`attractors`]: a plan's hand path, its attractors, their validation;
 //! - [`similarity`]: dist(T, T′), term by term;
 //! - [`retrieval`]: the current task's queries, records' keys, blocked attractor segments;
