@@ -4,11 +4,12 @@
 //! Layers, each using only those before it (see ARCHITECTURE.md; `tests/layering.rs`
 //! checks the module graph has no cycle): [`math`], [`error`] → [`model`] → [`kinematics`] →
 //! [`limits`] → [`ik`] → [`obstacle`] → [`collision`] → [`load`] → [`scene`] → [`validity`] →
-//! [`skills`] → [`planner`].
+//! [`footsteps`] → [`skills`] → [`planner`].
 
 pub mod collision;
 pub mod ik;
 pub mod error;
+pub mod footsteps;
 pub mod kinematics;
 pub mod learning;
 pub mod limits;

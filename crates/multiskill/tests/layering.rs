@@ -488,7 +488,7 @@ fn the_module_graph_has_no_cycle() {
 
 /// The layers as ARCHITECTURE.md lists them, lowest first: a module uses only those before it.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("crate", &["math", "error", "model", "kinematics", "limits", "ik", "obstacle", "collision", "load", "scene", "validity", "skills", "planner", "learning"]),
+    ("crate", &["math", "error", "model", "kinematics", "limits", "ik", "obstacle", "collision", "load", "scene", "validity", "footsteps", "skills", "planner", "learning"]),
     ("crate::ik", &["subproblems", "chain", "spherical", "orbit", "numeric"]),
 ];
 

@@ -8,10 +8,12 @@ mod balance;
 mod reach;
 mod step;
 pub mod validate;
+mod walk;
 
 pub use balance::{Balance, BalanceSettings};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
+pub use walk::{Walk, WalkMotion, WalkSettings};
 pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
 
 use std::sync::Arc;

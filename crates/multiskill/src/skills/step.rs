@@ -130,6 +130,24 @@ impl Step {
         (flat, target)
     }
 
+    /// The step region in metres for this model (the settings × the shorter leg's length,
+    /// the soles): what the footstep planner's lattice is drawn from.
+    pub fn region(&self, ctx: &Context) -> crate::footsteps::StepRegion {
+        let h = &*ctx.humanoid;
+        let s = &self.settings;
+        let (left, right) = (LimbName::LeftLeg, LimbName::RightLeg);
+        let l = Step::leg_length(ctx, left).min(Step::leg_length(ctx, right));
+        crate::footsteps::StepRegion {
+            forward: s.forward * l,
+            backward: s.backward * l,
+            min_width: self.min_width(ctx, left, right),
+            max_width: s.max_width * l,
+            max_turn: s.max_turn,
+            gap: self.gap(ctx, left, right),
+            sole_half: [0.5 * h.limb(left).sole(), 0.5 * h.limb(right).sole()],
+        }
+    }
+
     /// The model-scaled region check.
     fn check_region(&self, ctx: &Context, free: LimbName, support: LimbName, v: &[f64]) -> Result<(), SkillFailure> {
         let h = &*ctx.humanoid;

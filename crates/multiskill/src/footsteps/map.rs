@@ -1,0 +1,298 @@
+//! The floor as the footstep planner sees it: a grid of cells free or blocked for the body
+//! (the obstacles' footprint at body height grown by the body's radius), the exact test of a
+//! sole against the obstacles at foot height, and distance fields over the free cells
+//! (Dijkstra from seed points, 16-connected).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use parry3d_f64::query;
+use parry3d_f64::shape::{Cuboid, Cylinder};
+
+use super::{BodyFootprint, Footstep};
+use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::scene::Scene;
+
+/// The 16-connected neighbourhood: the 8 neighbours and the 8 knight's moves. Its paths are
+/// within 2.7 % of the straight line in every direction (8-connected: 8.2 %).
+const NEIGHBOURS: [(i32, i32); 16] = [
+    (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
+    (2, 1), (2, -1), (-2, 1), (-2, -1), (1, 2), (1, -2), (-1, 2), (-1, -2),
+];
+
+/// The largest relative excess of a 16-connected grid path over the straight line.
+pub const GRID_METRIC_ERROR: f64 = 0.027;
+
+/// The floor grid.
+#[derive(Debug, Clone)]
+pub struct FloorMap {
+    /// World (x, y) of cell (0, 0)'s centre.
+    pub origin: DVec2,
+    /// Cell edge, m.
+    pub cell: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// Per cell: the obstacle that blocks the body there (index into the scene's obstacles),
+    /// or `None`.
+    blocked: Vec<Option<u32>>,
+    /// Obstacles low enough to meet a sole or the swing foot, with their parry shapes.
+    foot_obstacles: Vec<usize>,
+    body: BodyFootprint,
+}
+
+impl FloorMap {
+    /// The grid over `[lo, hi]` (world x, y) with cells of `cell` metres, blocked where a
+    /// vertical cylinder of the body's radius, from its foot clearance to its top, meets an
+    /// obstacle.
+    pub fn new(scene: &Scene, body: &BodyFootprint, lo: DVec2, hi: DVec2, cell: f64) -> FloorMap {
+        // Bounded: a scene kilometres wide still gets a grid a planner can hold.
+        const MAX_CELLS_PER_SIDE: usize = 2000;
+        let cell = cell.max((hi - lo).max_element() / MAX_CELLS_PER_SIDE as f64);
+        let nx = (((hi.x - lo.x) / cell).ceil() as usize).max(1) + 1;
+        let ny = (((hi.y - lo.y) / cell).ceil() as usize).max(1) + 1;
+        let mut blocked = vec![None; nx * ny];
+        let band_lo = body.foot_clearance;
+        let band_hi = body.height;
+        let half = 0.5 * (band_hi - band_lo).max(1e-3);
+        let cylinder = Cylinder::new(half, body.radius);
+        // parry's cylinder axis is its local y: turned onto the world z.
+        let up = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+        for (k, o) in scene.obstacles.iter().enumerate() {
+            if o.aabb.mins.z > band_hi || o.aabb.maxs.z < band_lo {
+                continue;
+            }
+            let (x0, y0) = (o.aabb.mins.x - body.radius, o.aabb.mins.y - body.radius);
+            let (x1, y1) = (o.aabb.maxs.x + body.radius, o.aabb.maxs.y + body.radius);
+            let i0 = (((x0 - lo.x) / cell).floor().max(0.0) as usize).min(nx - 1);
+            let i1 = (((x1 - lo.x) / cell).ceil().max(0.0) as usize).min(nx - 1);
+            let j0 = (((y0 - lo.y) / cell).floor().max(0.0) as usize).min(ny - 1);
+            let j1 = (((y1 - lo.y) / cell).ceil().max(0.0) as usize).min(ny - 1);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    if blocked[j * nx + i].is_some() {
+                        continue;
+                    }
+                    let c = lo + DVec2::new(i as f64, j as f64) * cell;
+                    let pose = Pose::from_parts(DVec3::new(c.x, c.y, band_lo + half), up);
+                    if query::intersection_test(&pose, &cylinder, &o.shape_pose, &*o.shape).map_or(true, |r| r.intersecting) {
+                        blocked[j * nx + i] = Some(k as u32);
+                    }
+                }
+            }
+        }
+        let foot_obstacles = (0..scene.obstacles.len()).filter(|&k| scene.obstacles[k].aabb.mins.z <= body.foot_clearance).collect();
+        FloorMap { origin: lo, cell, nx, ny, blocked, foot_obstacles, body: body.clone() }
+    }
+
+    /// The map around a start and a target: their bounding box, every obstacle's, and a
+    /// margin of `margin` metres on each side.
+    pub fn around(scene: &Scene, body: &BodyFootprint, points: &[DVec2], margin: f64, cell: f64) -> FloorMap {
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for p in points {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        for o in &scene.obstacles {
+            // Obstacles far from the walk (a room's far walls) still bound it.
+            lo = lo.min(DVec2::new(o.aabb.mins.x, o.aabb.mins.y));
+            hi = hi.max(DVec2::new(o.aabb.maxs.x, o.aabb.maxs.y));
+        }
+        FloorMap::new(scene, body, lo - DVec2::splat(margin), hi + DVec2::splat(margin), cell)
+    }
+
+    pub fn body(&self) -> &BodyFootprint {
+        &self.body
+    }
+
+    /// The cell of a world point, if on the grid.
+    pub fn cell_of(&self, p: DVec2) -> Option<(usize, usize)> {
+        let f = (p - self.origin) / self.cell;
+        let (i, j) = (f.x.round(), f.y.round());
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then_some((i as usize, j as usize))
+    }
+
+    pub fn centre(&self, i: usize, j: usize) -> DVec2 {
+        self.origin + DVec2::new(i as f64, j as f64) * self.cell
+    }
+
+    /// The obstacle blocking the body at `p` (off the grid: blocked by the map's edge, `Some(None)`).
+    pub fn body_blocker(&self, p: DVec2) -> Option<Option<usize>> {
+        match self.cell_of(p) {
+            None => Some(None),
+            Some((i, j)) => self.blocked[j * self.nx + i].map(|k| Some(k as usize)),
+        }
+    }
+
+    /// Whether the body may stand with its axis at `p`.
+    pub fn body_free(&self, p: DVec2) -> bool {
+        self.body_blocker(p).is_none()
+    }
+
+    /// Whether the body's axis may move straight from `a` to `b` (the cells along it, at
+    /// half-cell spacing).
+    pub fn body_sweep_free(&self, a: DVec2, b: DVec2) -> bool {
+        let n = ((b - a).length() / (0.5 * self.cell)).ceil() as usize;
+        (0..=n).all(|k| self.body_free(a.lerp(b, k as f64 / n.max(1) as f64)))
+    }
+
+    /// The obstacle a sole placed at `f` (grown by the footprint's margin, from the floor to
+    /// the foot clearance) meets, if any.
+    pub fn sole_blocker(&self, scene: &Scene, f: &Footstep) -> Option<usize> {
+        let half = self.body.sole_half[f.foot.index()] + DVec2::splat(self.body.sole_margin);
+        let h = 0.5 * self.body.foot_clearance;
+        let sole = Cuboid::new(DVec3::new(half.x, half.y, h));
+        let r = half.length();
+        let pose = Pose::from_parts(DVec3::new(f.x, f.y, h), DQuat::from_rotation_z(f.yaw));
+        self.foot_obstacles.iter().copied().find(|&k| {
+            let o = &scene.obstacles[k];
+            let outside = o.aabb.mins.x > f.x + r || o.aabb.maxs.x < f.x - r || o.aabb.mins.y > f.y + r || o.aabb.maxs.y < f.y - r;
+            !outside && query::intersection_test(&pose, &sole, &o.shape_pose, &*o.shape).map_or(true, |r| r.intersecting)
+        })
+    }
+
+    fn index(&self, i: usize, j: usize) -> usize {
+        j * self.nx + i
+    }
+}
+
+/// Distances over the free cells to the nearest seed (plus that seed's own cost), by Dijkstra
+/// on the 16-connected grid; blocked cells hold the value of the free cells around them plus
+/// the straight distance (so that a body standing against an obstacle still has a value).
+#[derive(Debug, Clone)]
+pub struct DistanceField {
+    origin: DVec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    value: Vec<f64>,
+    /// Whether the cell is free for the body (its value is a path over free cells).
+    free: Vec<bool>,
+}
+
+#[derive(PartialEq)]
+struct Open(f64, usize);
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.partial_cmp(&self.0).unwrap_or(Ordering::Equal).then_with(|| o.1.cmp(&self.1))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl DistanceField {
+    /// The field of `seeds` (world point, initial cost): each seed's free cell starts at its
+    /// cost plus the distance from the cell's centre to the point.
+    pub fn new(map: &FloorMap, seeds: &[(DVec2, f64)]) -> DistanceField {
+        let n = map.nx * map.ny;
+        let free: Vec<bool> = map.blocked.iter().map(Option::is_none).collect();
+        let mut value = vec![f64::INFINITY; n];
+        let mut open = BinaryHeap::new();
+        for &(p, c) in seeds {
+            if let Some((i, j)) = map.cell_of(p) {
+                let k = map.index(i, j);
+                let v = c + (map.centre(i, j) - p).length();
+                if free[k] && v < value[k] {
+                    value[k] = v;
+                    open.push(Open(v, k));
+                }
+            }
+        }
+        let step: Vec<f64> = NEIGHBOURS.iter().map(|&(di, dj)| map.cell * ((di * di + dj * dj) as f64).sqrt()).collect();
+        let relax = |value: &mut Vec<f64>, open: &mut BinaryHeap<Open>, only_blocked: bool| {
+            while let Some(Open(v, k)) = open.pop() {
+                if v > value[k] {
+                    continue;
+                }
+                let (i, j) = ((k % map.nx) as i32, (k / map.nx) as i32);
+                for (m, &(di, dj)) in NEIGHBOURS.iter().enumerate() {
+                    let (a, b) = (i + di, j + dj);
+                    if a < 0 || b < 0 || a as usize >= map.nx || b as usize >= map.ny {
+                        continue;
+                    }
+                    let kk = b as usize * map.nx + a as usize;
+                    // Over free cells only; a knight's move also needs its two side cells
+                    // free, so that it cuts no blocked corner.
+                    if only_blocked == free[kk] {
+                        continue;
+                    }
+                    if !only_blocked && di.abs() + dj.abs() > 1 {
+                        let (si, sj) = (di.signum(), dj.signum());
+                        let at = |x: i32, y: i32| y as usize * map.nx + x as usize;
+                        // A diagonal's two side cells; a knight's move's two cells it passes.
+                        let (side_a, side_b) = if di.abs() == 1 && dj.abs() == 1 {
+                            (at(i + si, j), at(i, j + sj))
+                        } else if di.abs() == 2 {
+                            (at(i + si, j), at(i + si, j + sj))
+                        } else {
+                            (at(i, j + sj), at(i + si, j + sj))
+                        };
+                        if !free[side_a] || !free[side_b] {
+                            continue;
+                        }
+                    }
+                    let nv = v + step[m];
+                    if nv < value[kk] {
+                        value[kk] = nv;
+                        open.push(Open(nv, kk));
+                    }
+                }
+            }
+        };
+        relax(&mut value, &mut open, false);
+        // Into the blocked cells, from the free cells' final values.
+        for (k, &v) in value.iter().enumerate() {
+            if free[k] && v.is_finite() {
+                open.push(Open(v, k));
+            }
+        }
+        relax(&mut value, &mut open, true);
+        DistanceField { origin: map.origin, cell: map.cell, nx: map.nx, ny: map.ny, value, free }
+    }
+
+    /// The field at a world point: bilinear between the four cells around it where all are
+    /// finite, else the nearest cell's value; infinite off the grid or where no seed is
+    /// connected.
+    pub fn at(&self, p: DVec2) -> f64 {
+        let f = (p - self.origin) / self.cell;
+        if !(f.x >= 0.0 && f.y >= 0.0) || f.x > (self.nx - 1) as f64 || f.y > (self.ny - 1) as f64 {
+            return f64::INFINITY;
+        }
+        let (i, j) = ((f.x.floor() as usize).min(self.nx.saturating_sub(2)), (f.y.floor() as usize).min(self.ny.saturating_sub(2)));
+        let (tx, ty) = (f.x - i as f64, f.y - j as f64);
+        if self.nx < 2 || self.ny < 2 {
+            return self.value[0];
+        }
+        let v = |a: usize, b: usize| self.value[b * self.nx + a];
+        let corners = [v(i, j), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1)];
+        if corners.iter().all(|c| c.is_finite()) {
+            let lower = corners[0] + (corners[1] - corners[0]) * tx;
+            let upper = corners[2] + (corners[3] - corners[2]) * tx;
+            lower + (upper - lower) * ty
+        } else {
+            let (a, b) = ((f.x.round() as usize).min(self.nx - 1), (f.y.round() as usize).min(self.ny - 1));
+            v(a, b)
+        }
+    }
+
+    /// Whether the cell at `p` is free for the body and reached from a seed over free cells.
+    pub fn connected(&self, p: DVec2) -> bool {
+        let f = (p - self.origin) / self.cell;
+        let (i, j) = (f.x.round(), f.y.round());
+        if !(i >= 0.0 && j >= 0.0) || i as usize >= self.nx || j as usize >= self.ny {
+            return false;
+        }
+        let k = j as usize * self.nx + i as usize;
+        self.free[k] && self.value[k].is_finite()
+    }
+
+    /// The free, connected cell centres, with their values.
+    pub fn free_cells(&self) -> impl Iterator<Item = (DVec2, f64)> + '_ {
+        (0..self.nx * self.ny).filter(|&k| self.free[k] && self.value[k].is_finite()).map(|k| {
+            (self.origin + DVec2::new((k % self.nx) as f64, (k / self.nx) as f64) * self.cell, self.value[k])
+        })
+    }
+}

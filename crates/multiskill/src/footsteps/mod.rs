@@ -1,0 +1,552 @@
+//! Footstep planning (issue 16, docs/walking.md): a sequence of sole placements from the
+//! current stance to a goal stance, each placement a step the step skill can take.
+//!
+//! The search is ARA* over a footstep lattice (after ROS `humanoid_navigation`'s
+//! footstep_planner): a state is the foot just placed (snapped to the floor grid and to yaw
+//! bins), its successors the other foot's placements from a fixed action set in the support
+//! foot's frame, derived from the step skill's region (forward, side and back steps, turns on
+//! the spot). The heuristic is a goal-rooted 2-D Dijkstra distance over the floor grid with
+//! the obstacles grown by the body's radius ([`map::DistanceField`]), divided by the most a
+//! stance can advance in one step. Every placement is checked foot against foot (the region's
+//! sole-overlap test) and foot against the obstacles at foot height (exact, parry); the
+//! body's axis against the grown obstacles between consecutive stances.
+//!
+//! Why this and not IHMC's body path first, then steps along it: a body path leaves the
+//! steps to be fitted afterwards, and where it runs close to an obstacle or turns sharply
+//! (a doorway, a table's corner) the fitted steps leave the step region or touch the
+//! obstacle, and the path has to be repaired; the lattice search only ever produces steps
+//! inside the region, and its bound ε on the step count is what the benchmark checks. The
+//! same Dijkstra field that guides it is the multi-skill planner's distance to the goal.
+
+pub mod map;
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use crate::math::{DVec2, DVec3, Pose};
+use crate::model::{Humanoid, LimbName};
+use crate::scene::Scene;
+pub use map::{DistanceField, FloorMap, GRID_METRIC_ERROR};
+
+/// Which foot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Foot {
+    Left,
+    Right,
+}
+
+impl Foot {
+    pub fn index(self) -> usize {
+        match self {
+            Foot::Left => 0,
+            Foot::Right => 1,
+        }
+    }
+    pub fn other(self) -> Foot {
+        match self {
+            Foot::Left => Foot::Right,
+            Foot::Right => Foot::Left,
+        }
+    }
+    pub fn leg(self) -> LimbName {
+        match self {
+            Foot::Left => LimbName::LeftLeg,
+            Foot::Right => LimbName::RightLeg,
+        }
+    }
+    /// +1 for the left foot (to the support foot's left), −1 for the right.
+    fn side(self) -> f64 {
+        match self {
+            Foot::Left => 1.0,
+            Foot::Right => -1.0,
+        }
+    }
+}
+
+/// A sole on the floor: its centre (x, y) and heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footstep {
+    pub foot: Foot,
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+}
+
+impl Footstep {
+    pub fn position(&self) -> DVec2 {
+        DVec2::new(self.x, self.y)
+    }
+    /// The placement of `free` at `v = [dx, dy, dyaw]` in this sole's frame (`dy` away from
+    /// it, the step skill's parameter convention).
+    pub fn place(&self, free: Foot, v: [f64; 3]) -> Footstep {
+        let (s, c) = self.yaw.sin_cos();
+        let (dx, dy) = (v[0], free.side() * v[1]);
+        Footstep { foot: free, x: self.x + c * dx - s * dy, y: self.y + s * dx + c * dy, yaw: wrap(self.yaw + v[2]) }
+    }
+    /// `other` in this sole's frame, as the step skill's `[dx, dy, dyaw]`.
+    pub fn relative(&self, other: &Footstep) -> [f64; 3] {
+        let (s, c) = self.yaw.sin_cos();
+        let d = other.position() - self.position();
+        [c * d.x + s * d.y, other.foot.side() * (-s * d.x + c * d.y), wrap(other.yaw - self.yaw)]
+    }
+    /// The sole's pose on the floor.
+    pub fn pose(&self) -> Pose {
+        Pose::from_parts(DVec3::new(self.x, self.y, 0.0), crate::math::DQuat::from_rotation_z(self.yaw))
+    }
+}
+
+/// An angle in (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI {
+        r - t
+    } else {
+        r
+    }
+}
+
+/// The stance of two soles: the mid-point and the mean heading.
+pub fn stance_of(a: &Footstep, b: &Footstep) -> (DVec2, f64) {
+    let mid = 0.5 * (a.position() + b.position());
+    (mid, wrap(a.yaw + 0.5 * wrap(b.yaw - a.yaw)))
+}
+
+/// The step skill's region, in metres and radians (what `Step` checks: its settings × the
+/// model's leg length and soles).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRegion {
+    pub forward: f64,
+    pub backward: f64,
+    /// Sole-centre lateral distance: the narrowest (sole widths plus the gap) and the widest.
+    pub min_width: f64,
+    pub max_width: f64,
+    pub max_turn: f64,
+    /// Smallest gap between the soles, m.
+    pub gap: f64,
+    /// Half extents of the left and right soles.
+    pub sole_half: [DVec2; 2],
+}
+
+impl StepRegion {
+    /// Whether `free` may be placed at `v` in the support sole's frame: the ranges, and no
+    /// overlap of the soles each grown by half the gap (the step skill's test).
+    pub fn contains(&self, free: Foot, v: [f64; 3]) -> bool {
+        if !(v[0] <= self.forward && v[0] >= -self.backward && v[1] >= self.min_width && v[1] <= self.max_width && v[2].abs() <= self.max_turn) {
+            return false;
+        }
+        let support = free.other();
+        let a = (DVec2::ZERO, 0.0, self.sole_half[support.index()] + DVec2::splat(0.5 * self.gap));
+        let b = (DVec2::new(v[0], free.side() * v[1]), v[2], self.sole_half[free.index()] + DVec2::splat(0.5 * self.gap));
+        !rectangles_overlap(a, b)
+    }
+}
+
+/// Whether two rectangles (centre, yaw, half extents) overlap (separating axes).
+pub fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
+    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
+    let (aa, ba) = (axes(a.1), axes(b.1));
+    let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
+    for ax in aa.iter().chain(ba.iter()) {
+        let d = (b.0 - a.0).dot(*ax).abs();
+        if d > radius(*ax, &a, &aa) + radius(*ax, &b, &ba) {
+            return false;
+        }
+    }
+    true
+}
+
+/// What the planner needs of the body: the soles, the radius of the vertical cylinder that
+/// holds the standing body (about its feet's mid-point), its height, and the height below
+/// which an obstacle meets a foot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyFootprint {
+    pub sole_half: [DVec2; 2],
+    pub radius: f64,
+    pub height: f64,
+    /// The swing foot's highest point (the step's lift) plus the sole's margin: obstacles
+    /// lower than this are the feet's; the body's cylinder starts here.
+    pub foot_clearance: f64,
+    /// Kept between a sole and an obstacle, m.
+    pub sole_margin: f64,
+}
+
+impl BodyFootprint {
+    /// The footprint of a model standing: its collision shapes' world boxes at the standing
+    /// pose give the radius (the farthest box corner from the vertical through the feet's
+    /// mid-point) and the height; `foot_clearance` and `sole_margin` come from the step skill.
+    pub fn of(h: &Humanoid, foot_clearance: f64, sole_margin: f64) -> BodyFootprint {
+        let poses = h.fk(&h.standing);
+        let feet = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(&poses, h.limb(l).end_frame).translation);
+        let axis = 0.5 * (feet[0] + feet[1]).truncate();
+        let (mut radius, mut height) = (0.0f64, 0.0f64);
+        for s in &h.shapes {
+            let aabb = s.shape.compute_aabb(&(poses[s.body] * s.placement));
+            height = height.max(aabb.maxs.z);
+            for (x, y) in [(aabb.mins.x, aabb.mins.y), (aabb.mins.x, aabb.maxs.y), (aabb.maxs.x, aabb.mins.y), (aabb.maxs.x, aabb.maxs.y)] {
+                radius = radius.max((DVec2::new(x, y) - axis).length());
+            }
+        }
+        let sole_half = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| 0.5 * h.limb(l).sole());
+        BodyFootprint { sole_half, radius, height, foot_clearance, sole_margin }
+    }
+}
+
+/// The footstep lattice: the region, the action set drawn from it, and the state grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lattice {
+    pub region: StepRegion,
+    /// Placements of the free foot in the support foot's frame, `[dx, dy, dyaw]`, each inside
+    /// the region after snapping to the grid.
+    pub actions: Vec<[f64; 3]>,
+    /// State grid: position cell (m) and yaw bin (rad).
+    pub cell: f64,
+    pub yaw_bin: f64,
+}
+
+impl Lattice {
+    /// The lattice of a step region on a floor grid of `cell` metres. Actions: forward steps
+    /// at a third, two thirds and all of the forward reach, none, back steps at half and all
+    /// of the backward reach; lateral distances at the narrowest, the middle and the widest;
+    /// turns of none and ± half the largest, and on the spot (no forward or side travel) ±
+    /// the largest. The region is shrunk by one cell's diagonal and one yaw bin for the
+    /// actions, so that each stays inside it once its result is snapped to the grid.
+    pub fn new(region: StepRegion, cell: f64) -> Lattice {
+        // Four yaw bins per half turn: the turns are multiples of a bin.
+        let yaw_bin = region.max_turn / 4.0;
+        let m = cell * std::f64::consts::SQRT_2;
+        let (fwd, back) = ((region.forward - m).max(0.0), (region.backward - m).max(0.0));
+        let (w0, w1) = (region.min_width + m, (region.max_width - m).max(region.min_width + m));
+        let turn = region.max_turn - yaw_bin;
+        let xs = [fwd, 0.5 * fwd, 0.0, -back];
+        let ys = [w0, 0.5 * (w0 + w1), w1];
+        let mut actions = Vec::new();
+        for &x in &xs {
+            for &y in &ys {
+                for t in [0.0, 0.5 * turn, -0.5 * turn] {
+                    actions.push([x, y, t]);
+                }
+            }
+        }
+        // Turns on the spot: the largest, at each lateral distance (at the narrowest the
+        // turned toe may meet the other sole; the region's test keeps those that do not).
+        for &y in &ys {
+            for t in [turn, -turn] {
+                actions.push([0.0, y, t]);
+            }
+        }
+        actions.retain(|&v| region.contains(Foot::Left, v) && region.contains(Foot::Right, v));
+        Lattice { region, actions, cell, yaw_bin }
+    }
+
+    /// The grid state of a placement.
+    fn key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
+        ((f.x / self.cell).round() as i64, (f.y / self.cell).round() as i64, (wrap(f.yaw) / self.yaw_bin).round() as i64, f.foot)
+    }
+
+    /// A placement snapped to the grid.
+    fn snap(&self, f: Footstep) -> Footstep {
+        let (i, j, k, _) = self.key(&f);
+        Footstep { foot: f.foot, x: i as f64 * self.cell, y: j as f64 * self.cell, yaw: wrap(k as f64 * self.yaw_bin) }
+    }
+
+    /// The farthest a stance's mid-point moves in one step (the heuristic's divisor). The
+    /// moving foot goes from `a'` (where it was, seen from the support: the mirror of an
+    /// action `a`) to an action `b`, and the mid-point by half of that:
+    /// ½·|(b.x + a.x, b.y − a.y)|, largest over the pairs of actions.
+    fn stride(&self) -> f64 {
+        let mut best = 0.0f64;
+        for a in &self.actions {
+            for b in &self.actions {
+                best = best.max(0.5 * ((b[0] + a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt());
+            }
+        }
+        best
+    }
+}
+
+/// Where the walk should end: the stance's mid-point and heading, within tolerances.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StanceGoal {
+    pub mid: DVec2,
+    pub yaw: f64,
+    pub position_tolerance: f64,
+    pub yaw_tolerance: f64,
+}
+
+/// Why no footstep plan exists.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoPlan {
+    /// The goal stance is inside an obstacle's footprint grown by the body's radius (or off
+    /// the map: `None`).
+    GoalBlocked { obstacle: Option<String> },
+    /// The start stance itself is there.
+    StartBlocked { obstacle: Option<String> },
+    /// No sequence of free steps leads out from the start: obstacles at foot height all round.
+    BoxedIn,
+    /// The free floor around the start does not connect to the goal.
+    Unreachable,
+    /// The search ran out of its budget (expansions) before a plan.
+    Budget { expansions: usize },
+}
+
+impl std::fmt::Display for NoPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = |o: &Option<String>| o.as_ref().map_or("the map's edge".to_string(), |n| format!("obstacle \"{n}\""));
+        match self {
+            NoPlan::GoalBlocked { obstacle } => write!(f, "the goal stance is on or inside {} (grown by the body's radius)", name(obstacle)),
+            NoPlan::StartBlocked { obstacle } => write!(f, "the start stance is inside {} (grown by the body's radius)", name(obstacle)),
+            NoPlan::BoxedIn => write!(f, "boxed in: no sequence of free steps leads away from the start"),
+            NoPlan::Unreachable => write!(f, "unreachable: no free floor connects the start to the goal"),
+            NoPlan::Budget { expansions } => write!(f, "no footstep plan within {expansions} expansions"),
+        }
+    }
+}
+
+/// A footstep plan: the placements after the start stance, in order, and what it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootstepPlan {
+    pub steps: Vec<Footstep>,
+    /// The suboptimality bound the plan was proven under (1: optimal on the lattice).
+    pub epsilon: f64,
+    pub expansions: usize,
+}
+
+/// A footstep planner on one scene: the map, the lattice, and the scene for the sole tests.
+pub struct FootstepPlanner<'s> {
+    pub scene: &'s Scene,
+    pub map: &'s FloorMap,
+    pub lattice: &'s Lattice,
+}
+
+struct Node {
+    step: Footstep,
+    /// The other foot (the support of the next step).
+    partner: Footstep,
+    parent: Option<usize>,
+    g: f64,
+    h: f64,
+    /// The ARA* round in which the node was last expanded (`usize::MAX`: never).
+    closed_in: usize,
+}
+
+#[derive(PartialEq)]
+struct Open {
+    f: f64,
+    g: f64,
+    node: usize,
+}
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min on f; ties: deeper first (larger g), then older: deterministic.
+        o.f.partial_cmp(&self.f).unwrap_or(Ordering::Equal).then_with(|| self.g.partial_cmp(&o.g).unwrap_or(Ordering::Equal)).then_with(|| o.node.cmp(&self.node))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// The ε schedule of ARA*: a first plan at 3, improved down to 1 while the budget lasts.
+pub const ARA_EPSILONS: [f64; 5] = [3.0, 2.0, 1.5, 1.2, 1.0];
+
+/// A step's cost: one, plus a hundredth per forward reach travelled, so that of plans with
+/// as many steps the shorter wins.
+fn step_cost(lattice: &Lattice, from: &Footstep, to: &Footstep) -> f64 {
+    1.0 + 0.01 * (to.position() - from.position()).length() / lattice.region.forward.max(1e-9)
+}
+
+impl FootstepPlanner<'_> {
+    /// The obstacle name of a blocking cell.
+    fn blocker_name(&self, p: DVec2) -> Option<Option<String>> {
+        self.map.body_blocker(p).map(|b| b.map(|k| self.scene.obstacles[k].name.clone()))
+    }
+
+    /// A field rooted at the goal stance's mid-point.
+    pub fn goal_field(&self, goal: &StanceGoal) -> DistanceField {
+        DistanceField::new(self.map, &[(goal.mid, 0.0)])
+    }
+
+    /// ARA* from the stance `(left, right)` to `goal` under `max_expansions`, with the ε
+    /// schedule `epsilons` (decreasing, ending at 1 for an optimal plan when the budget
+    /// allows; `[1.0]` is plain A*). The best plan found, with the ε it is proven under.
+    pub fn plan(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
+        if let Some(o) = self.blocker_name(goal.mid) {
+            return Err(NoPlan::GoalBlocked { obstacle: o });
+        }
+        let (start_mid, _) = stance_of(&left, &right);
+        if let Some(o) = self.blocker_name(start_mid) {
+            return Err(NoPlan::StartBlocked { obstacle: o });
+        }
+        let field = self.goal_field(goal);
+        if self.is_goal(&left, &right, goal) {
+            return Ok(FootstepPlan { steps: Vec::new(), epsilon: 1.0, expansions: 0 });
+        }
+        if field.at(start_mid).is_infinite() {
+            // No free floor connects them: boxed in when not even a first step is free.
+            let first_step = [(left, right), (right, left)].iter().any(|(support, moving)| self.successors(support, moving).next().is_some());
+            return Err(if first_step { NoPlan::Unreachable } else { NoPlan::BoxedIn });
+        }
+        let stride = self.lattice.stride().max(1e-9);
+        let heuristic = |a: &Footstep, b: &Footstep| {
+            let (mid, yaw) = stance_of(a, b);
+            let d = (field.at(mid) - goal.position_tolerance).max(0.0) / (1.0 + GRID_METRIC_ERROR);
+            let turn = (wrap(yaw - goal.yaw).abs() - goal.yaw_tolerance).max(0.0);
+            (d / stride).max(turn / self.lattice.region.max_turn)
+        };
+        let mut nodes: Vec<Node> = Vec::new();
+        let mut index: HashMap<(i64, i64, i64, Foot), usize> = HashMap::new();
+        let mut open = BinaryHeap::new();
+        // Either foot may step first: two roots, each "just placed" with the other to move.
+        for (placed, partner) in [(left, right), (right, left)] {
+            let h = heuristic(&placed, &partner);
+            nodes.push(Node { step: placed, partner, parent: None, g: 0.0, h, closed_in: usize::MAX });
+            open.push(Open { f: epsilons[0] * h, g: 0.0, node: nodes.len() - 1 });
+        }
+        let mut best_goal: Option<usize> = None;
+        let mut best: Option<(usize, f64)> = None;
+        let mut expansions = 0;
+        let mut incons: Vec<usize> = Vec::new();
+        'rounds: for (round, &eps) in epsilons.iter().enumerate() {
+            if round > 0 {
+                // The next round: everything open or inconsistent, keyed with the new ε.
+                let mut keep: Vec<usize> = open.drain().map(|e| e.node).chain(incons.drain(..)).collect();
+                keep.sort_unstable();
+                keep.dedup();
+                for k in keep {
+                    open.push(Open { f: nodes[k].g + eps * nodes[k].h, g: nodes[k].g, node: k });
+                }
+            }
+            while let Some(top) = open.peek() {
+                let goal_g = best_goal.map_or(f64::INFINITY, |k| nodes[k].g);
+                if goal_g <= top.f {
+                    break;
+                }
+                let Open { f, node: x, .. } = open.pop().expect("peeked");
+                let n = &nodes[x];
+                if n.closed_in == round || f > n.g + eps * n.h + 1e-12 {
+                    continue; // stale entry
+                }
+                if expansions >= max_expansions {
+                    break 'rounds;
+                }
+                expansions += 1;
+                nodes[x].closed_in = round;
+                let (support, moving) = (nodes[x].step, nodes[x].partner);
+                let g = nodes[x].g;
+                // The closing step: the moving foot placed exactly where it makes the goal
+                // stance with the support (off the lattice, as a hybrid A*'s analytic
+                // expansion), when that is a free step. A goal stance is a pair of soles: kept
+                // as a node of its own, whose parent no later improvement moves.
+                if let Some(close) = self.closing_step(&support, &moving, goal) {
+                    let ng = g + step_cost(self.lattice, &moving, &close);
+                    if best_goal.is_none_or(|b| ng < nodes[b].g) {
+                        nodes.push(Node { step: close, partner: support, parent: Some(x), g: ng, h: 0.0, closed_in: usize::MAX });
+                        best_goal = Some(nodes.len() - 1);
+                    }
+                }
+                for next in self.successors(&support, &moving) {
+                    let ng = g + step_cost(self.lattice, &moving, &next);
+                    let h = heuristic(&next, &support);
+                    if self.is_goal(&next, &support, goal) {
+                        if best_goal.is_none_or(|b| ng < nodes[b].g) {
+                            nodes.push(Node { step: next, partner: support, parent: Some(x), g: ng, h: 0.0, closed_in: usize::MAX });
+                            best_goal = Some(nodes.len() - 1);
+                        }
+                        continue;
+                    }
+                    if !h.is_finite() {
+                        continue;
+                    }
+                    let key = self.lattice.key(&next);
+                    let k = match index.get(&key) {
+                        Some(&k) => {
+                            if ng >= nodes[k].g {
+                                continue;
+                            }
+                            nodes[k].g = ng;
+                            nodes[k].parent = Some(x);
+                            nodes[k].partner = support;
+                            nodes[k].h = h;
+                            k
+                        }
+                        None => {
+                            nodes.push(Node { step: next, partner: support, parent: Some(x), g: ng, h, closed_in: usize::MAX });
+                            index.insert(key, nodes.len() - 1);
+                            nodes.len() - 1
+                        }
+                    };
+                    if nodes[k].closed_in == round {
+                        incons.push(k);
+                    } else {
+                        open.push(Open { f: ng + eps * nodes[k].h, g: ng, node: k });
+                    }
+                }
+            }
+            if let Some(b) = best_goal {
+                // Proven within ε of the optimum when the round ran to its end.
+                best = Some((b, eps));
+            }
+        }
+        let Some((b, eps)) = best.or(best_goal.map(|b| (b, f64::INFINITY))) else {
+            // The search ran out of states before its budget: every sequence of free steps
+            // from the start stays enclosed (the body's floor connects, the feet's does not).
+            return Err(if expansions < max_expansions { NoPlan::BoxedIn } else { NoPlan::Budget { expansions } });
+        };
+        let mut steps = Vec::new();
+        let mut k = Some(b);
+        while let Some(i) = k {
+            if nodes[i].parent.is_some() {
+                steps.push(nodes[i].step);
+            }
+            k = nodes[i].parent;
+        }
+        steps.reverse();
+        Ok(FootstepPlan { steps, epsilon: eps, expansions })
+    }
+
+    /// The placements of `moving` from `support` on the lattice that are free: inside the
+    /// region once snapped, the sole clear of the obstacles at foot height, the body's axis
+    /// clear of their grown footprint on the way from the stance before to the one after.
+    fn successors<'a>(&'a self, support: &'a Footstep, moving: &'a Footstep) -> impl Iterator<Item = Footstep> + 'a {
+        let (mid0, _) = stance_of(support, moving);
+        self.lattice.actions.iter().filter_map(move |v| {
+            let next = self.lattice.snap(support.place(moving.foot, *v));
+            if !self.lattice.region.contains(moving.foot, support.relative(&next)) || self.map.sole_blocker(self.scene, &next).is_some() {
+                return None;
+            }
+            let (mid1, _) = stance_of(support, &next);
+            self.map.body_sweep_free(mid0, mid1).then_some(next)
+        })
+    }
+
+    /// The placement of `moving` that makes, with `support`, the goal stance exactly (its
+    /// mid-point and heading), if it is a free step to stand in (see `is_goal`).
+    fn closing_step(&self, support: &Footstep, moving: &Footstep, goal: &StanceGoal) -> Option<Footstep> {
+        let p = 2.0 * goal.mid - support.position();
+        let close = Footstep { foot: moving.foot, x: p.x, y: p.y, yaw: wrap(support.yaw + 2.0 * wrap(goal.yaw - support.yaw)) };
+        if !self.is_goal(support, &close, goal) || !self.lattice.region.contains(moving.foot, support.relative(&close)) || self.map.sole_blocker(self.scene, &close).is_some() {
+            return None;
+        }
+        self.map.body_sweep_free(stance_of(support, moving).0, goal.mid).then_some(close)
+    }
+
+    /// Whether two soles make the goal stance: the mid-point and heading within the
+    /// tolerances, and the feet side by side (neither ahead of the other by more than half a
+    /// sole, turned to each other by at most half the largest turn): a stance to stand in.
+    pub fn is_goal(&self, a: &Footstep, b: &Footstep, goal: &StanceGoal) -> bool {
+        let (mid, yaw) = stance_of(a, b);
+        // Side by side in the stance's own frame (the same whichever sole is asked first).
+        let ahead = DVec2::from_angle(-yaw).rotate(b.position() - a.position()).x;
+        let half_sole = self.lattice.region.sole_half[a.foot.index()].x.min(self.lattice.region.sole_half[b.foot.index()].x);
+        (mid - goal.mid).length() <= goal.position_tolerance
+            && wrap(yaw - goal.yaw).abs() <= goal.yaw_tolerance
+            && ahead.abs() <= half_sole
+            && wrap(b.yaw - a.yaw).abs() <= 0.5 * self.lattice.region.max_turn
+    }
+}
+
+#[cfg(test)]
+mod tests;

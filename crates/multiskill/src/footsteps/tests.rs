@@ -1,0 +1,246 @@
+//! The footstep planner on the built-in human: lattice, collisions, reasons, determinism and
+//! ARA* against A* (ε = 1).
+
+use std::sync::Arc;
+
+use super::*;
+use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::obstacle::{Geometry, Obstacle};
+use crate::scene::Scene;
+use crate::skills::{Context, Step, StepSettings};
+
+struct Setup {
+    scene: Scene,
+    map: FloorMap,
+    lattice: Lattice,
+}
+
+fn human_ctx(scene: Scene) -> Context {
+    Context::new(Arc::new(crate::Humanoid::builtin("human").unwrap()), Arc::new(scene)).unwrap()
+}
+
+/// The human's region and footprint on `scene` (as the walk skill makes them).
+fn setup(scene: Scene, lo: DVec2, hi: DVec2) -> Setup {
+    let ctx = human_ctx(scene.clone());
+    let step = Step::new(None, StepSettings::default());
+    let region = step.region(&ctx);
+    let l = ctx.ik.chain(crate::LimbName::LeftLeg).length();
+    let body = BodyFootprint::of(&ctx.humanoid, step.settings.lift * l + region.gap, region.gap);
+    let cell = 2.0 * region.sole_half[0].y / 3.0;
+    let map = FloorMap::new(&scene, &body, lo, hi, cell);
+    let lattice = Lattice::new(region, map.cell);
+    Setup { scene, map, lattice }
+}
+
+fn boxed(name: &str, size: [f64; 3], at: [f64; 3]) -> Obstacle {
+    Obstacle::new(name, Geometry::Box { size: DVec3::from_array(size) }, Pose::from_parts(DVec3::from_array(at), DQuat::IDENTITY)).unwrap()
+}
+
+fn scene_with(obstacles: Vec<Obstacle>) -> Scene {
+    let mut s = Scene::empty();
+    for o in obstacles {
+        s.add_obstacle(o).unwrap();
+    }
+    s
+}
+
+fn stance(x: f64, y: f64, yaw: f64, half_width: f64) -> (Footstep, Footstep) {
+    let (s, c) = yaw.sin_cos();
+    let l = Footstep { foot: Foot::Left, x: x - s * half_width, y: y + c * half_width, yaw };
+    let r = Footstep { foot: Foot::Right, x: x + s * half_width, y: y - c * half_width, yaw };
+    (l, r)
+}
+
+fn goal(x: f64, y: f64, yaw: f64, lat: &Lattice) -> StanceGoal {
+    StanceGoal { mid: DVec2::new(x, y), yaw, position_tolerance: lat.region.forward / 6.0 + lat.cell, yaw_tolerance: 0.5 * lat.region.max_turn }
+}
+
+/// Every consecutive pair of a plan is inside the region, no sole meets an obstacle, and the
+/// plan ends in the goal stance.
+fn assert_valid(s: &Setup, start: (Footstep, Footstep), plan: &FootstepPlan, g: &StanceGoal) {
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let mut feet = [start.0, start.1];
+    for f in &plan.steps {
+        let support = feet[f.foot.other().index()];
+        let v = support.relative(f);
+        assert!(s.lattice.region.contains(f.foot, v), "step {v:?} outside the region");
+        assert!(s.map.sole_blocker(&s.scene, f).is_none(), "sole on an obstacle: {f:?}");
+        feet[f.foot.index()] = *f;
+        assert!(s.map.body_free(stance_of(&feet[0], &feet[1]).0), "body in an obstacle at {f:?}");
+    }
+    assert!(p.is_goal(&feet[0], &feet[1], g), "plan does not end at the goal: {feet:?}");
+}
+
+#[test]
+fn lattice_has_forward_side_back_steps_and_turns_on_the_spot_all_in_the_region() {
+    let s = setup(Scene::empty(), DVec2::splat(-1.0), DVec2::splat(1.0));
+    let a = &s.lattice.actions;
+    assert!(a.iter().any(|v| v[0] > 0.5 * s.lattice.region.forward), "forward");
+    assert!(a.iter().any(|v| v[0] < 0.0), "back");
+    assert!(a.iter().any(|v| v[1] > 0.5 * (s.lattice.region.min_width + s.lattice.region.max_width)), "side");
+    assert!(a.iter().any(|v| v[0] == 0.0 && v[2].abs() > 0.5 * s.lattice.region.max_turn), "turn on the spot");
+    for v in a {
+        assert!(s.lattice.region.contains(Foot::Left, *v) && s.lattice.region.contains(Foot::Right, *v));
+    }
+    // From the model: the forward step is the step skill's × the leg length.
+    let ctx = human_ctx(Scene::empty());
+    let l = ctx.ik.chain(crate::LimbName::LeftLeg).length().min(ctx.ik.chain(crate::LimbName::RightLeg).length());
+    assert!((s.lattice.region.forward - StepSettings::default().forward * l).abs() < 1e-12);
+}
+
+#[test]
+fn a_free_walk_reaches_the_goal_with_valid_steps_in_about_the_fewest() {
+    let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(5.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(2.5, 0.0, 0.0, &s.lattice);
+    let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000).unwrap();
+    assert_valid(&s, start, &plan, &g);
+    // A 2.5 m walk needs at least 2.5 / forward stance advances (each step moves the
+    // mid-point by at most the forward reach).
+    let fewest = (2.5 - g.position_tolerance) / s.lattice.region.forward;
+    assert!((plan.steps.len() as f64) >= fewest, "{} steps", plan.steps.len());
+    let reference = p.plan(start.0, start.1, &g, &[1.0], 200_000).unwrap();
+    assert_eq!(reference.epsilon, 1.0);
+    assert!(plan.steps.len() as f64 <= plan.epsilon * reference.steps.len() as f64, "{} vs A* {}", plan.steps.len(), reference.steps.len());
+}
+
+#[test]
+fn turning_around_on_the_spot_and_backwards() {
+    let s = setup(Scene::empty(), DVec2::splat(-2.0), DVec2::splat(2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(0.0, 0.0, std::f64::consts::PI, &s.lattice);
+    let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    assert_valid(&s, start, &plan, &g);
+    assert!(!plan.steps.is_empty());
+}
+
+#[test]
+fn a_pillar_is_walked_around_not_through() {
+    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
+    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    assert_valid(&s, start, &plan, &g);
+    // Some sole passes beside the pillar, at least its radius plus a sole width off the line.
+    assert!(plan.steps.iter().any(|f| f.y.abs() > 0.3 && (f.x - 1.5).abs() < 0.4), "{:?}", plan.steps);
+}
+
+#[test]
+fn soles_are_tested_against_low_obstacles_at_foot_height_and_the_body_against_tall_ones() {
+    let s = setup(scene_with(vec![boxed("brick", [0.2, 0.2, 0.05], [1.0, 0.0, 0.025]), boxed("wall", [0.2, 2.0, 2.0], [3.0, 0.0, 1.0])]), DVec2::splat(-1.0), DVec2::splat(4.0));
+    let on_brick = Footstep { foot: Foot::Left, x: 1.0, y: 0.0, yaw: 0.0 };
+    assert_eq!(s.map.sole_blocker(&s.scene, &on_brick), Some(0));
+    let beside = Footstep { foot: Foot::Left, x: 1.0, y: 0.35, yaw: 0.0 };
+    assert_eq!(s.map.sole_blocker(&s.scene, &beside), None);
+    // The brick is below the body's band; the wall blocks the body a radius away from it.
+    assert!(s.map.body_free(DVec2::new(1.0, 0.0)));
+    let r = s.map.body().radius;
+    assert!(!s.map.body_free(DVec2::new(3.0 - 0.1 - 0.9 * r, 0.0)));
+    assert!(s.map.body_free(DVec2::new(3.0 - 0.1 - r - 2.0 * s.map.cell, 0.0)));
+}
+
+#[test]
+fn no_plan_says_why() {
+    // The goal inside a table's grown footprint.
+    let s = setup(scene_with(vec![boxed("table", [1.0, 1.0, 0.75], [2.0, 0.0, 0.375])]), DVec2::splat(-2.0), DVec2::splat(4.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 50_000).unwrap_err();
+    assert_eq!(e, NoPlan::GoalBlocked { obstacle: Some("table".into()) });
+    assert!(e.to_string().contains("table"));
+    // Walls all round the goal, well away from it: unreachable.
+    let walls = vec![
+        boxed("n", [2.4, 0.2, 2.0], [3.0, 1.1, 1.0]),
+        boxed("s", [2.4, 0.2, 2.0], [3.0, -1.1, 1.0]),
+        boxed("e", [0.2, 2.4, 2.0], [4.1, 0.0, 1.0]),
+        boxed("w", [0.2, 2.4, 2.0], [1.9, 0.0, 1.0]),
+    ];
+    let s = setup(scene_with(walls), DVec2::splat(-2.0), DVec2::new(6.0, 3.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let e = p.plan(start.0, start.1, &goal(3.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
+    assert_eq!(e, NoPlan::Unreachable);
+    // Boxed in: the body stands free, but every sole placement meets a low rim.
+    let rim = vec![
+        boxed("n", [1.0, 0.3, 0.05], [0.0, 0.33, 0.025]),
+        boxed("s", [1.0, 0.3, 0.05], [0.0, -0.33, 0.025]),
+        boxed("e", [0.3, 1.0, 0.05], [0.3, 0.0, 0.025]),
+        boxed("w", [0.3, 1.0, 0.05], [-0.3, 0.0, 0.025]),
+    ];
+    let s = setup(scene_with(rim), DVec2::splat(-2.0), DVec2::splat(3.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
+    assert_eq!(e, NoPlan::BoxedIn);
+}
+
+#[test]
+fn the_same_problem_gives_the_same_footsteps() {
+    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.25, length: 2.0 }, Pose::from_parts(DVec3::new(1.2, 0.2, 1.0), DQuat::IDENTITY)).unwrap();
+    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.3, 0.1);
+    let g = goal(2.5, 0.5, -0.5, &s.lattice);
+    let a = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    let b = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn ara_is_within_its_bound_of_a_star_over_random_pillars() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (mut compared, mut within) = (0, 0);
+    for _ in 0..10 {
+        let obstacles: Vec<Obstacle> = (0..3)
+            .map(|i| {
+                let at = DVec3::new(rng.random_range(0.6..1.8), rng.random_range(-0.8..0.8), 1.0);
+                Obstacle::new(format!("p{i}"), Geometry::Cylinder { radius: rng.random_range(0.1..0.25), length: 2.0 }, Pose::from_parts(at, DQuat::IDENTITY)).unwrap()
+            })
+            .collect();
+        let s = setup(scene_with(obstacles), DVec2::new(-1.0, -2.0), DVec2::new(3.5, 2.0));
+        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+        let start = stance(0.0, 0.0, 0.0, 0.1);
+        let g = goal(2.4, 0.0, 0.0, &s.lattice);
+        let (Ok(a), Ok(r)) = (p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000), p.plan(start.0, start.1, &g, &[1.0], 100_000)) else {
+            continue; // no path, or the reference out of budget
+        };
+        assert_valid(&s, start, &a, &g);
+        if r.epsilon != 1.0 {
+            continue; // the reference ran out of its budget before proving its plan
+        }
+        compared += 1;
+        // The proven bound, and the benchmark's 1.15.
+        assert!(a.steps.len() as f64 <= a.epsilon * r.steps.len() as f64 + 1e-9, "{} steps at ε {} vs A* {}", a.steps.len(), a.epsilon, r.steps.len());
+        if a.steps.len() as f64 <= 1.15 * r.steps.len() as f64 {
+            within += 1;
+        }
+    }
+    assert!(compared >= 6, "only {compared} layouts had a plan");
+    // Under its budget ARA* mostly ends within 1.15× (bench/walking.py measures the ratio).
+    assert!(within * 4 >= compared * 3, "{within} of {compared} within 1.15× of A*");
+}
+
+#[test]
+#[ignore]
+fn timing_probe() {
+    let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(7.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    for d in [1.0, 3.0, 6.0] {
+        let g = goal(d, 0.0, 0.0, &s.lattice);
+        let t = std::time::Instant::now();
+        let a = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+        let ta = t.elapsed();
+        for e in [3.0, 2.0, 1.5, 1.2] {
+            let t = std::time::Instant::now();
+            let a = p.plan(start.0, start.1, &g, &[e], 400_000).unwrap();
+            eprintln!("   eps {e}: {} steps, {} exp, {:?}", a.steps.len(), a.expansions, t.elapsed());
+        }
+        let t = std::time::Instant::now();
+        let r = p.plan(start.0, start.1, &g, &[1.0], 400_000).unwrap();
+        eprintln!("d={d} ara {} steps eps {} exp {} {:?} | astar {} steps exp {} {:?}; actions {}", a.steps.len(), a.epsilon, a.expansions, ta, r.steps.len(), r.expansions, t.elapsed(), s.lattice.actions.len());
+    }
+}

@@ -1,0 +1,395 @@
+//! The walking skill (issue 16, docs/walking.md): from double support, a footstep plan to a
+//! goal stance (`crate::footsteps`), executed as the step and balance skills' own motions —
+//! per footstep a weight shift (the centre of mass over the support sole, the trunk upright
+//! and turned halfway to the next sole) and a step of the free foot — and at the end a shift
+//! back to both feet, upright at the standing height. Each part is a statically balanced
+//! motion, as a step or a balance motion is on its own.
+//!
+//! Parameter `[x, y, yaw]`: the goal stance (the soles' mid-point on the floor and the
+//! heading). Sampling puts it where the reach is feasible: the nearest free floor (the
+//! obstacles grown by the body's radius) from which the target is within the arm's reach of
+//! its shoulder, facing the target.
+
+use std::sync::{Arc, Mutex};
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{mode_of, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
+use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
+use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::model::{Humanoid, LimbName};
+use crate::validity::{Contact, Mode};
+
+/// The walk's settings, relative to the model where they are sizes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WalkSettings {
+    /// The goal stance puts the target this fraction of the arm's reach from its shoulder.
+    pub reach_fraction: f64,
+    /// The footstep search's budget (lattice states expanded).
+    pub max_expansions: usize,
+    /// The floor map's margin around the start, the target and the obstacles, × the leg length.
+    pub map_margin: f64,
+    /// Floor cells per sole width (the map's and the lattice's resolution).
+    pub cells_per_sole: f64,
+    /// Lowerings tried, × the leg length, when the free leg does not reach the next sole from
+    /// the root over the support sole at the walking height.
+    pub max_drop: f64,
+}
+
+super::named_settings!(WalkSettings, reals: [reach_fraction, map_margin, cells_per_sole, max_drop], counts: [max_expansions]);
+
+impl Default for WalkSettings {
+    fn default() -> Self {
+        WalkSettings { reach_fraction: 0.8, max_expansions: 20_000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.15 }
+    }
+}
+
+/// The floor of one scene as the walk sees it, made once per scene and model.
+struct Floor {
+    key: (usize, usize),
+    map: Arc<FloorMap>,
+    lattice: Arc<Lattice>,
+    /// The field rooted at the last start stance asked about (its cell), for sampling.
+    start_field: Option<((usize, usize), Arc<DistanceField>)>,
+}
+
+/// Walk to a goal stance.
+pub struct Walk {
+    pub settings: WalkSettings,
+    step: Step,
+    /// The weight shifts: the balance skill, allowed to rise as far as it may go down (a
+    /// walk ends back at the standing height).
+    balance: Balance,
+    space: ParamSpace,
+    floor: Mutex<Option<Floor>>,
+}
+
+impl Walk {
+    pub fn new(settings: WalkSettings, step: StepSettings) -> Walk {
+        let bs = BalanceSettings::default();
+        let balance = Balance::new(BalanceSettings { up: bs.down, max_repeat: 0, ..bs });
+        let pi = std::f64::consts::PI;
+        let big = 1e6;
+        let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
+        let space = ParamSpace { params: vec![d("x", "m", -big, big), d("y", "m", -big, big), d("yaw", "rad", -pi, pi)] };
+        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None) }
+    }
+
+    fn leg_length(ctx: &Context) -> f64 {
+        ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length())
+    }
+
+    /// The floor map and lattice of the context's scene and model (made on first use).
+    fn floor(&self, ctx: &Context, points: &[DVec2]) -> (Arc<FloorMap>, Arc<Lattice>) {
+        let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
+        let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(f) = guard.as_ref().filter(|f| f.key == key) {
+            return (f.map.clone(), f.lattice.clone());
+        }
+        let h = &*ctx.humanoid;
+        let l = Walk::leg_length(ctx);
+        let region = self.step.region(ctx);
+        let sole_width = region.sole_half[0].y.min(region.sole_half[1].y) * 2.0;
+        let cell = sole_width / self.settings.cells_per_sole.max(1.0);
+        // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
+        let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
+        let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
+        let lattice = Arc::new(Lattice::new(region, map.cell));
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None });
+        (map, lattice)
+    }
+
+    /// The field of the free floor connected to `from` (cached for the last start).
+    fn start_field(&self, map: &FloorMap, from: DVec2) -> Option<Arc<DistanceField>> {
+        let cell = map.cell_of(from)?;
+        let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
+        let f = guard.as_mut()?;
+        if let Some((c, field)) = &f.start_field {
+            if *c == cell {
+                return Some(field.clone());
+            }
+        }
+        let field = Arc::new(DistanceField::new(map, &[(from, 0.0)]));
+        f.start_field = Some((cell, field.clone()));
+        Some(field)
+    }
+
+    /// The soles of `q` as footsteps.
+    fn feet(ctx: &Context, q: &[f64]) -> [Footstep; 2] {
+        let h = &*ctx.humanoid;
+        let poses = h.fk(q);
+        [Foot::Left, Foot::Right].map(|foot| {
+            let p = h.frame_pose(&poses, h.limb(foot.leg()).end_frame);
+            let fwd = p.rotation * DVec3::X;
+            Footstep { foot, x: p.translation.x, y: p.translation.y, yaw: fwd.y.atan2(fwd.x) }
+        })
+    }
+
+    /// The arm that will reach (the goal's, or the one nearer the target) and its shoulder's
+    /// offset from the soles' mid-point in the stance frame, and its reach.
+    fn arm_offset(ctx: &Context, goal: &Goal) -> (DVec3, f64) {
+        let h = &*ctx.humanoid;
+        let q = &h.standing;
+        let poses = h.fk(q);
+        let [l, r] = Walk::feet(ctx, q);
+        let (mid, yaw) = stance_of(&l, &r);
+        let frame = Pose::from_parts(mid.extend(0.0), DQuat::from_rotation_z(yaw));
+        let arms = match goal.hand {
+            Some(a) => vec![a],
+            None => vec![LimbName::RightArm, LimbName::LeftArm],
+        };
+        // Either hand: the right one (the choice only offsets the stance sideways).
+        let arm = arms[0];
+        let (c, reach) = ctx.ik.chain(arm).centre_in_world(&h.frame_pose(&poses, h.limb(arm).base_frame));
+        (frame.inverse_transform_point(c), reach)
+    }
+
+    /// The goal stance: a free floor cell connected to the start whose shoulder (facing the
+    /// target) is nearest the wanted distance from it, drawn among the nearly as good.
+    fn goal_stance(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Option<[f64; 3]> {
+        let [l, r] = Walk::feet(ctx, &state.q);
+        let (mid, _) = stance_of(&l, &r);
+        let target = goal.target.truncate();
+        let (map, _) = self.floor(ctx, &[mid, target]);
+        let field = self.start_field(&map, mid)?;
+        let (shoulder, reach) = Walk::arm_offset(ctx, goal);
+        let dz = goal.target.z - shoulder.z;
+        let want_r = self.settings.reach_fraction * reach;
+        // Horizontal distance from the shoulder to the target wanted: as near the sphere of
+        // `want_r` as the height allows, never under the shoulder itself.
+        let want = (want_r * want_r - dz * dz).max(0.0).sqrt().max(0.25 * reach);
+        let score = |c: DVec2| {
+            let to = target - c;
+            let yaw = to.y.atan2(to.x);
+            let s = c + DVec2::from_angle(yaw).rotate(shoulder.truncate());
+            ((target - s).length() - want).abs()
+        };
+        let mut best = f64::INFINITY;
+        for (c, _) in field.free_cells() {
+            best = best.min(score(c));
+        }
+        if !best.is_finite() {
+            return None;
+        }
+        let near: Vec<DVec2> = field.free_cells().map(|(c, _)| c).filter(|&c| score(c) <= best + 2.0 * map.cell).collect();
+        let c = near[rng.random_range(0..near.len())];
+        let to = target - c;
+        Some([c.x, c.y, to.y.atan2(to.x)])
+    }
+
+    /// The footstep plan from `state` to the stance `p`.
+    pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
+        let [l, r] = Walk::feet(ctx, &state.q);
+        let (mid, _) = stance_of(&l, &r);
+        let goal_mid = DVec2::new(p[0], p[1]);
+        let (map, lattice) = self.floor(ctx, &[mid, goal_mid]);
+        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice };
+        let goal = StanceGoal {
+            mid: goal_mid,
+            yaw: p[2],
+            // Within the spacing of the lattice's forward steps, and half its largest turn:
+            // the balance and step skills take it from there.
+            position_tolerance: lattice.region.forward / 6.0 + map.cell,
+            yaw_tolerance: 0.5 * lattice.region.max_turn,
+        };
+        planner.plan(l, r, &goal, &ARA_EPSILONS, self.settings.max_expansions)
+    }
+
+    /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
+    /// the root upright, turned to `heading` and at height `z`: the root's shift refined
+    /// from the exact centre of mass of the result (three corrections).
+    fn shift(&self, ctx: &Context, st: &State, over: DVec2, heading: f64, z: f64) -> Result<Box<dyn Motion>, SkillFailure> {
+        let h = &*ctx.humanoid;
+        let r0 = Humanoid::root_pose(&st.q);
+        // The standing root's own tilt kept: only its heading changes.
+        let stand = Humanoid::root_pose(&h.standing);
+        let fwd = stand.rotation * DVec3::X;
+        let stand_tilt = DQuat::from_rotation_z(-fwd.y.atan2(fwd.x)) * stand.rotation;
+        let rot = (DQuat::from_rotation_z(heading) * stand_tilt).normalize();
+        let com0 = h.com(&h.fk(&st.q)).truncate();
+        let mut root = DVec3::new(r0.translation.x, r0.translation.y, z) + (over - com0).extend(0.0);
+        let mut q1 = st.q.clone();
+        let mut last = None;
+        for _ in 0..4 {
+            super::write_root(&mut q1, &Pose::from_parts(root, rot));
+            let p = self.balance.param_between(ctx, st, &q1).expect("balance gives the parameter between two roots");
+            let m = self.balance.instantiate(ctx, st, &p)?;
+            let com = h.com(&h.fk(&m.base().end)).truncate();
+            let err = over - com;
+            last = Some(m);
+            if err.length() < 1e-3 {
+                break;
+            }
+            root += err.extend(0.0);
+        }
+        last.ok_or_else(|| SkillFailure::NotApplicable("no weight shift".into()))
+    }
+
+    /// The motions of a footstep plan from `state`: per footstep a weight shift onto the
+    /// support sole and the step, then the shift back to both feet at the standing height.
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<Vec<Box<dyn Motion>>, SkillFailure> {
+        let h = &*ctx.humanoid;
+        let l = Walk::leg_length(ctx);
+        let stand_z = h.standing[2];
+        let mut st = state.clone();
+        let mut out: Vec<Box<dyn Motion>> = Vec::new();
+        let mut z = stand_z;
+        for f in &plan.steps {
+            let feet = Walk::feet(ctx, &st.q);
+            let support = feet[f.foot.other().index()];
+            let v = support.relative(f);
+            // Turned halfway between the support sole and where the free one goes.
+            let heading = wrap(support.yaw + 0.5 * v[2]);
+            let mut done = None;
+            let mut err = None;
+            // The walking height: the standing one, lower only as the free leg needs.
+            let drops = [0.0, 0.03, 0.06, 0.1, self.settings.max_drop];
+            for &drop in drops.iter().filter(|&&d| d <= self.settings.max_drop) {
+                let zi = z.min(stand_z - drop * l);
+                let shift = match self.shift(ctx, &st, support.position(), heading, zi) {
+                    Ok(m) => m,
+                    Err(e) => {
+                        err = Some(e);
+                        continue;
+                    }
+                };
+                let mid = State { q: shift.base().end.clone(), t: st.t + shift.duration(), mode: shift.end_mode() };
+                let free_contact = mid.mode.get(f.foot.leg());
+                if free_contact != Contact::Free {
+                    err = Some(SkillFailure::NotApplicable(format!("the weight shift left both feet loaded (mode {})", mid.mode)));
+                    continue;
+                }
+                match self.step.instantiate(ctx, &mid, &Param::new(&v)) {
+                    Ok(step) => {
+                        z = zi;
+                        done = Some((shift, step));
+                        break;
+                    }
+                    Err(e) => err = Some(e),
+                }
+            }
+            let Some((shift, step)) = done else {
+                return Err(err.unwrap_or_else(|| SkillFailure::NotApplicable("no step".into())));
+            };
+            st = State { q: step.base().end.clone(), t: st.t + shift.duration() + step.duration(), mode: step.end_mode() };
+            out.push(shift);
+            out.push(step);
+        }
+        // Both feet: the centre of mass between the soles, upright, at the standing height.
+        let [lf, rf] = Walk::feet(ctx, &st.q);
+        let (mid, yaw) = stance_of(&lf, &rf);
+        let back = self.shift(ctx, &st, mid, yaw, stand_z)?;
+        out.push(back);
+        Ok(out)
+    }
+}
+
+impl Skill for Walk {
+    fn name(&self) -> &str {
+        "walk"
+    }
+    fn kind(&self) -> SkillKind {
+        SkillKind::Mobility
+    }
+    fn explorative(&self) -> bool {
+        false
+    }
+    /// A second walk from double support goes nowhere the first could not: not again from
+    /// the mode it started in.
+    fn repeat_rule(&self) -> RepeatRule {
+        RepeatRule::NotAgainFromSameMode
+    }
+    fn param_space(&self) -> &ParamSpace {
+        &self.space
+    }
+    /// From double support with both hands free.
+    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
+        state.mode == Mode::STANDING
+    }
+
+    /// A goal stance where the reach is feasible (see `goal_stance`); the current stance when
+    /// the floor gives none (its instantiation then says why).
+    fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+        match self.goal_stance(ctx, state, goal, rng) {
+            Some(p) => Param::new(&p),
+            None => {
+                let [l, r] = Walk::feet(ctx, &state.q);
+                let (mid, yaw) = stance_of(&l, &r);
+                Param::new(&[mid.x, mid.y, yaw])
+            }
+        }
+    }
+
+    fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.space.check(p)?;
+        if !self.applicable(ctx, state) {
+            return Err(SkillFailure::NotApplicable(format!("a walk starts from double support (mode {})", state.mode)));
+        }
+        let plan = self.footsteps(ctx, state, p).map_err(|e| SkillFailure::NotApplicable(format!("no footstep plan: {e}")))?;
+        if plan.steps.is_empty() {
+            return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
+        }
+        let parts = self.motions(ctx, state, &plan)?;
+        let end = parts.last().expect("a walk has parts").base().end.clone();
+        let duration: f64 = parts.iter().map(|m| m.duration()).sum();
+        let length: f64 = parts.iter().map(|m| m.length()).sum();
+        let end_mode = mode_of(ctx, &end).unwrap_or(state.mode);
+        let mut bounds = Vec::with_capacity(parts.len() + 1);
+        let mut t = 0.0;
+        bounds.push(0.0);
+        for m in &parts {
+            t += m.duration();
+            bounds.push(t / duration);
+        }
+        let h = &*ctx.humanoid;
+        let frames = [LimbName::LeftLeg, LimbName::RightLeg, LimbName::LeftArm, LimbName::RightArm].map(|l| h.limb(l).end_frame);
+        Ok(Box::new(WalkMotion {
+            base: MotionBase::from_state(ctx, "walk".into(), p.clone(), state, end, end_mode, duration, length),
+            parts,
+            bounds,
+            frames,
+            footsteps: plan.steps,
+        }))
+    }
+}
+
+/// A walk: its weight shifts and steps one after another, each on its share of s by duration.
+pub struct WalkMotion {
+    base: MotionBase,
+    parts: Vec<Box<dyn Motion>>,
+    /// Phase at which each part starts (and 1 at the end).
+    bounds: Vec<f64>,
+    frames: [usize; 4],
+    pub footsteps: Vec<Footstep>,
+}
+
+impl WalkMotion {
+    /// The part at phase s and the phase within it.
+    fn part(&self, s: f64) -> (usize, f64) {
+        let k = self.bounds.partition_point(|&b| b <= s).saturating_sub(1).min(self.parts.len() - 1);
+        let (a, b) = (self.bounds[k], self.bounds[k + 1]);
+        (k, if b > a { ((s - a) / (b - a)).clamp(0.0, 1.0) } else { 1.0 })
+    }
+}
+
+impl Motion for WalkMotion {
+    fn base(&self) -> &MotionBase {
+        &self.base
+    }
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        let (k, u) = self.part(s);
+        self.parts[k].eval(u, q)
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        *out = self.frames;
+        4
+    }
+    fn check_mode(&self, s: f64) -> Option<Mode> {
+        if s >= 1.0 {
+            return None;
+        }
+        let (k, u) = self.part(s);
+        self.parts[k].check_mode(u)
+    }
+}
