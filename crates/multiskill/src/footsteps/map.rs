@@ -296,3 +296,62 @@ impl DistanceField {
         })
     }
 }
+
+/// The multi-skill planner's distance to the goal over the floor (its d_g's horizontal part):
+/// the geodesic distance from a point to the target around the obstacles grown by the body's
+/// radius (a [`DistanceField`] on a grid of half the body's radius, rooted at the free cells
+/// within the body's radius plus the arm's reach of the target, each at its straight distance
+/// to it), where that is longer than the straight line by more than the grid's own error;
+/// the straight line elsewhere. So a state behind a pillar is as far as the way round it,
+/// and where nothing is in the way d_g is the paper's.
+#[derive(Debug, Clone)]
+pub struct GoalDistance {
+    field: DistanceField,
+    target: DVec2,
+    /// What the grid may add to a straight distance: its metric error and two cells.
+    slack: f64,
+}
+
+impl GoalDistance {
+    /// The field for `target` on `scene`, or `None` when no obstacle stands at the body's
+    /// height (then the distance is the straight one).
+    pub fn new(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3) -> Option<GoalDistance> {
+        if !scene.obstacles.iter().any(|o| o.aabb.mins.z <= body.height && o.aabb.maxs.z >= body.foot_clearance) {
+            return None;
+        }
+        let t = target.truncate();
+        let margin = 2.0 * (body.radius + reach);
+        let cell = 0.5 * body.radius;
+        let map = FloorMap::around(scene, body, &[start, t], margin, cell);
+        let r = body.radius + reach;
+        let n = (r / map.cell).ceil() as i64;
+        let mut seeds = Vec::new();
+        if let Some((ci, cj)) = map.cell_of(t) {
+            for dj in -n..=n {
+                for di in -n..=n {
+                    let (i, j) = (ci as i64 + di, cj as i64 + dj);
+                    if i < 0 || j < 0 || i as usize >= map.nx || j as usize >= map.ny {
+                        continue;
+                    }
+                    let c = map.centre(i as usize, j as usize);
+                    if (c - t).length() <= r && map.body_free(c) {
+                        seeds.push((c, (c - t).length()));
+                    }
+                }
+            }
+        }
+        let field = DistanceField::new(&map, &seeds);
+        Some(GoalDistance { field, target: t, slack: 2.0 * map.cell })
+    }
+
+    /// The horizontal distance from `p` to the target (see the type).
+    pub fn horizontal(&self, p: DVec2) -> f64 {
+        let straight = (self.target - p).length();
+        let around = self.field.at(p);
+        if around.is_finite() && around > (1.0 + GRID_METRIC_ERROR) * straight + self.slack {
+            around
+        } else {
+            straight
+        }
+    }
+}

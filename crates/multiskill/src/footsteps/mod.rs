@@ -26,7 +26,7 @@ use std::collections::{BinaryHeap, HashMap};
 use crate::math::{DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::scene::Scene;
-pub use map::{DistanceField, FloorMap, GRID_METRIC_ERROR};
+pub use map::{DistanceField, FloorMap, GoalDistance, GRID_METRIC_ERROR};
 
 /// Which foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -171,6 +171,11 @@ pub struct BodyFootprint {
     pub sole_margin: f64,
 }
 
+/// Below this height, × the leg length, an obstacle is the feet's to step around (the
+/// swing foot's lift is 0.08 of it); above, the body's too. For the planner's distance to the
+/// goal, which knows no step skill.
+pub const FOOT_BAND: f64 = 0.1;
+
 impl BodyFootprint {
     /// The footprint of a model standing: its collision shapes' world boxes at the standing
     /// pose give the radius (the farthest box corner from the vertical through the feet's
@@ -193,6 +198,8 @@ impl BodyFootprint {
 }
 
 /// The footstep lattice: the region, the action set drawn from it, and the state grid.
+/// (A skill may keep a subset of the actions: the walk keeps those its legs reach with the
+/// weight on one foot.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lattice {
     pub region: StepRegion,
@@ -206,8 +213,8 @@ pub struct Lattice {
 
 impl Lattice {
     /// The lattice of a step region on a floor grid of `cell` metres. Actions: forward steps
-    /// at a third, two thirds and all of the forward reach, none, back steps at half and all
-    /// of the backward reach; lateral distances at the narrowest, the middle and the widest;
+    /// at a quarter, a half, three quarters and all of the forward reach, none, back steps at
+    /// half and all of the backward reach; lateral distances at the narrowest, the middle and the widest;
     /// turns of none and ± half the largest, and on the spot (no forward or side travel) ±
     /// the largest. The region is shrunk by one cell's diagonal and one yaw bin for the
     /// actions, so that each stays inside it once its result is snapped to the grid.
@@ -218,7 +225,7 @@ impl Lattice {
         let (fwd, back) = ((region.forward - m).max(0.0), (region.backward - m).max(0.0));
         let (w0, w1) = (region.min_width + m, (region.max_width - m).max(region.min_width + m));
         let turn = region.max_turn - yaw_bin;
-        let xs = [fwd, 0.5 * fwd, 0.0, -back];
+        let xs = [fwd, 0.75 * fwd, 0.5 * fwd, 0.25 * fwd, 0.0, -0.5 * back, -back];
         let ys = [w0, 0.5 * (w0 + w1), w1];
         let mut actions = Vec::new();
         for &x in &xs {
@@ -517,8 +524,9 @@ impl FootstepPlanner<'_> {
             if !self.lattice.region.contains(moving.foot, support.relative(&next)) || self.map.sole_blocker(self.scene, &next).is_some() {
                 return None;
             }
+            // While the foot swings the body stands over the support sole; after, between.
             let (mid1, _) = stance_of(support, &next);
-            self.map.body_sweep_free(mid0, mid1).then_some(next)
+            (self.map.body_free(support.position()) && self.map.body_sweep_free(mid0, mid1)).then_some(next)
         })
     }
 

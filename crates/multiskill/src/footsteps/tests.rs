@@ -222,25 +222,3 @@ fn ara_is_within_its_bound_of_a_star_over_random_pillars() {
     // Under its budget ARA* mostly ends within 1.15× (bench/walking.py measures the ratio).
     assert!(within * 4 >= compared * 3, "{within} of {compared} within 1.15× of A*");
 }
-
-#[test]
-#[ignore]
-fn timing_probe() {
-    let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(7.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
-    let start = stance(0.0, 0.0, 0.0, 0.1);
-    for d in [1.0, 3.0, 6.0] {
-        let g = goal(d, 0.0, 0.0, &s.lattice);
-        let t = std::time::Instant::now();
-        let a = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
-        let ta = t.elapsed();
-        for e in [3.0, 2.0, 1.5, 1.2] {
-            let t = std::time::Instant::now();
-            let a = p.plan(start.0, start.1, &g, &[e], 400_000).unwrap();
-            eprintln!("   eps {e}: {} steps, {} exp, {:?}", a.steps.len(), a.expansions, t.elapsed());
-        }
-        let t = std::time::Instant::now();
-        let r = p.plan(start.0, start.1, &g, &[1.0], 400_000).unwrap();
-        eprintln!("d={d} ara {} steps eps {} exp {} {:?} | astar {} steps exp {} {:?}; actions {}", a.steps.len(), a.epsilon, a.expansions, ta, r.steps.len(), r.expansions, t.elapsed(), s.lattice.actions.len());
-    }
-}

@@ -528,7 +528,8 @@ pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, Sk
 }
 
 /// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
-/// step, each with its default settings.
+/// step, each with its default settings. (The walk, `Walk`, is not in it yet: see
+/// docs/walking.md.)
 pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
     for arm in [LimbName::RightArm, LimbName::LeftArm] {

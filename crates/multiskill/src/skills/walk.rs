@@ -32,8 +32,8 @@ pub struct WalkSettings {
     pub map_margin: f64,
     /// Floor cells per sole width (the map's and the lattice's resolution).
     pub cells_per_sole: f64,
-    /// Lowerings tried, × the leg length, when the free leg does not reach the next sole from
-    /// the root over the support sole at the walking height.
+    /// The walking height's largest lowering below standing, × the leg length (the lattice
+    /// keeps the steps the free leg reaches from the root over the support sole there).
     pub max_drop: f64,
 }
 
@@ -41,7 +41,7 @@ super::named_settings!(WalkSettings, reals: [reach_fraction, map_margin, cells_p
 
 impl Default for WalkSettings {
     fn default() -> Self {
-        WalkSettings { reach_fraction: 0.8, max_expansions: 20_000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.15 }
+        WalkSettings { reach_fraction: 0.8, max_expansions: 4000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
     }
 }
 
@@ -52,6 +52,8 @@ struct Floor {
     lattice: Arc<Lattice>,
     /// The field rooted at the last start stance asked about (its cell), for sampling.
     start_field: Option<((usize, usize), Arc<DistanceField>)>,
+    /// The walking height's lowering below standing, m.
+    drop: f64,
 }
 
 /// Walk to a goal stance.
@@ -95,9 +97,66 @@ impl Walk {
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
-        let lattice = Arc::new(Lattice::new(region, map.cell));
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None });
+        let (lattice, drop) = self.walking_lattice(ctx, Lattice::new(region, map.cell));
+        let lattice = Arc::new(lattice);
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop });
         (map, lattice)
+    }
+
+    /// The lattice's actions this body can walk: for each action and either foot, the step
+    /// of a straight gait (the free foot from the mirror of the action, behind, to the action,
+    /// ahead) with the root over the support sole at the walking height, every phase of it
+    /// solved by the leg's IK within its limits. Of the walking heights from standing down to
+    /// `max_drop`, the least lowered that keeps the most actions; its lowering (m) comes with
+    /// it. (The step region bounds where a sole may go relative to the other; with the weight
+    /// all on one foot the hip is over that foot, and a long or wide step is beyond the other
+    /// leg's reach or its ankle's limits from there.)
+    fn walking_lattice(&self, ctx: &Context, mut lattice: Lattice) -> (Lattice, f64) {
+        let l = Walk::leg_length(ctx);
+        let mut best: (usize, f64, Vec<[f64; 3]>) = (0, 0.0, Vec::new());
+        for k in 0..=4 {
+            let drop = self.settings.max_drop * l * k as f64 / 4.0;
+            let kept: Vec<[f64; 3]> = lattice.actions.iter().copied().filter(|v| [Foot::Left, Foot::Right].iter().all(|&free| self.gait_step_solves(ctx, free, *v, drop))).collect();
+            if kept.len() > best.0 {
+                best = (kept.len(), drop, kept);
+            }
+        }
+        lattice.actions = best.2;
+        (lattice, best.1)
+    }
+
+    /// Whether the straight-gait step of `free` by action `v` solves at every phase (see
+    /// `walking_lattice`), the root `drop` below standing.
+    fn gait_step_solves(&self, ctx: &Context, free: Foot, v: [f64; 3], drop: f64) -> bool {
+        let h = &*ctx.humanoid;
+        let support = Footstep { foot: free.other(), x: 0.0, y: 0.0, yaw: 0.0 };
+        let behind = support.place(free, [-v[0], v[1], -v[2]]);
+        let stand = Humanoid::root_pose(&h.standing);
+        let mut q = h.standing.clone();
+        let mut root = DVec3::new(0.0, 0.0, stand.translation.z - drop);
+        let rot = stand.rotation;
+        for _ in 0..3 {
+            super::write_root(&mut q, &Pose::from_parts(root, rot));
+            for f in [support, behind] {
+                let limb = h.limb(f.foot.leg());
+                let t_w_base = h.frame_pose_of(&q, limb.base_frame);
+                let orbit = crate::ik::OrbitChoice::Intervals { preferred: ctx.ik.orbit_angle(f.foot.leg(), &h.standing).unwrap_or(0.0) };
+                if ctx.ik.solve(h, f.foot.leg(), &crate::ik::IkTarget::Pose(t_w_base.inverse() * f.pose()), orbit, &mut q).is_err() {
+                    return false;
+                }
+            }
+            let com = h.com(&h.fk(&q)).truncate();
+            root += (Walk::weight_point(ctx, &support) - com).extend(0.0);
+        }
+        let mut mode = Mode::STANDING;
+        mode.0[free.index()] = Contact::Free;
+        let state = State { q, t: 0.0, mode };
+        self.step.instantiate(ctx, &state, &Param::new(&v)).and_then(|m| solves_throughout(m.as_ref())).is_ok()
+    }
+
+    /// The walking height's lowering for this context (made with the floor).
+    fn walking_drop(&self) -> f64 {
+        self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().map_or(0.0, |f| f.drop)
     }
 
     /// The field of the free floor connected to `from` (cached for the last start).
@@ -113,6 +172,18 @@ impl Walk {
         let field = Arc::new(DistanceField::new(map, &[(from, 0.0)]));
         f.start_field = Some((cell, field.clone()));
         Some(field)
+    }
+
+    /// Where a weight shift puts the centre of mass over the support sole: on its inner side
+    /// (towards the free foot), inside its edge by twice validity's balance margin — a person
+    /// shifts no further than that, and the hip then stays within the free leg's reach.
+    fn weight_point(ctx: &Context, support: &Footstep) -> DVec2 {
+        let half = 0.5 * ctx.humanoid.limb(support.foot.leg()).sole();
+        let margin = crate::validity::Options::default().balance_margin;
+        let inward = (half.y - 2.0 * margin).max(0.0);
+        // The free foot is on the support's left when the support is the right foot.
+        let side = if support.foot == Foot::Right { 1.0 } else { -1.0 };
+        support.position() + DVec2::from_angle(support.yaw).rotate(DVec2::new(0.0, side * inward))
     }
 
     /// The soles of `q` as footsteps.
@@ -143,6 +214,34 @@ impl Walk {
         let arm = arms[0];
         let (c, reach) = ctx.ik.chain(arm).centre_in_world(&h.frame_pose(&poses, h.limb(arm).base_frame));
         (frame.inverse_transform_point(c), reach)
+    }
+
+    /// Whether reaching `goal` from the stance at `mid` needs a walk: the target farther
+    /// (horizontally, from the mid-point) than the arm's reach plus two of the longest
+    /// steps, or an obstacle at the body's height, grown by its radius, on the straight way
+    /// to the point an arm's reach short of the target (a box test: no map needed).
+    fn needed(&self, ctx: &Context, mid: DVec2, goal: &Goal) -> bool {
+        let t = goal.target.truncate();
+        let (_, reach) = Walk::arm_offset(ctx, goal);
+        let region = self.step.region(ctx);
+        let d = (t - mid).length();
+        if d > reach + 2.0 * region.forward {
+            return true;
+        }
+        if d <= reach {
+            return false;
+        }
+        let l = Walk::leg_length(ctx);
+        let body = BodyFootprint::of(&ctx.humanoid, self.step.settings.lift * l + region.gap, region.gap);
+        let end = mid + (t - mid) * ((d - reach) / d);
+        ctx.scene.obstacles.iter().any(|o| {
+            if o.aabb.mins.z > body.height || o.aabb.maxs.z < body.foot_clearance {
+                return false;
+            }
+            let lo = DVec2::new(o.aabb.mins.x, o.aabb.mins.y) - DVec2::splat(body.radius);
+            let hi = DVec2::new(o.aabb.maxs.x, o.aabb.maxs.y) + DVec2::splat(body.radius);
+            segment_meets_box(mid, end, lo, hi)
+        })
     }
 
     /// The goal stance: a free floor cell connected to the start whose shoulder (facing the
@@ -218,7 +317,7 @@ impl Walk {
             let com = h.com(&h.fk(&m.base().end)).truncate();
             let err = over - com;
             last = Some(m);
-            if err.length() < 1e-3 {
+            if err.length() < 5e-3 {
                 break;
             }
             root += err.extend(0.0);
@@ -234,7 +333,7 @@ impl Walk {
         let stand_z = h.standing[2];
         let mut st = state.clone();
         let mut out: Vec<Box<dyn Motion>> = Vec::new();
-        let mut z = stand_z;
+        let z = stand_z - self.walking_drop();
         for f in &plan.steps {
             let feet = Walk::feet(ctx, &st.q);
             let support = feet[f.foot.other().index()];
@@ -244,10 +343,10 @@ impl Walk {
             let mut done = None;
             let mut err = None;
             // The walking height: the standing one, lower only as the free leg needs.
-            let drops = [0.0, 0.03, 0.06, 0.1, self.settings.max_drop];
-            for &drop in drops.iter().filter(|&&d| d <= self.settings.max_drop) {
-                let zi = z.min(stand_z - drop * l);
-                let shift = match self.shift(ctx, &st, support.position(), heading, zi) {
+            // The walking height first, then a little higher or lower.
+            for k in [0.0, 0.02, -0.02, 0.04, -0.04] {
+                let zi = (z + k * l).min(stand_z);
+                let shift = match self.shift(ctx, &st, Walk::weight_point(ctx, &support), heading, zi) {
                     Ok(m) => m,
                     Err(e) => {
                         err = Some(e);
@@ -260,9 +359,8 @@ impl Walk {
                     err = Some(SkillFailure::NotApplicable(format!("the weight shift left both feet loaded (mode {})", mid.mode)));
                     continue;
                 }
-                match self.step.instantiate(ctx, &mid, &Param::new(&v)) {
+                match self.step.instantiate(ctx, &mid, &Param::new(&v)).and_then(|m| solves_throughout(m.as_ref()).map(|_| m)) {
                     Ok(step) => {
-                        z = zi;
                         done = Some((shift, step));
                         break;
                     }
@@ -279,8 +377,16 @@ impl Walk {
         // Both feet: the centre of mass between the soles, upright, at the standing height.
         let [lf, rf] = Walk::feet(ctx, &st.q);
         let (mid, yaw) = stance_of(&lf, &rf);
-        let back = self.shift(ctx, &st, mid, yaw, stand_z)?;
-        out.push(back);
+        // As high as the legs reach from this stance, up to standing.
+        let mut back = Err(SkillFailure::NotApplicable("no final shift".into()));
+        for k in 0..=10 {
+            let zk = stand_z - (stand_z - z).max(0.0) * k as f64 / 10.0;
+            back = self.shift(ctx, &st, mid, yaw, zk);
+            if back.is_ok() {
+                break;
+            }
+        }
+        out.push(back?);
         Ok(out)
     }
 }
@@ -308,16 +414,21 @@ impl Skill for Walk {
         state.mode == Mode::STANDING
     }
 
-    /// A goal stance where the reach is feasible (see `goal_stance`); the current stance when
-    /// the floor gives none (its instantiation then says why).
+    /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
+    /// a walk: farther than the arm's reach plus two of the longest steps, or with an
+    /// obstacle in the straight way to it (short repositioning is the step and balance
+    /// skills'). Otherwise, or when the floor gives no stance, the current stance (whose
+    /// instantiation refuses at once: already there).
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
+        let [l, r] = Walk::feet(ctx, &state.q);
+        let (mid, yaw) = stance_of(&l, &r);
+        let here = Param::new(&[mid.x, mid.y, yaw]);
+        if !self.needed(ctx, mid, goal) {
+            return here;
+        }
         match self.goal_stance(ctx, state, goal, rng) {
             Some(p) => Param::new(&p),
-            None => {
-                let [l, r] = Walk::feet(ctx, &state.q);
-                let (mid, yaw) = stance_of(&l, &r);
-                Param::new(&[mid.x, mid.y, yaw])
-            }
+            None => here,
         }
     }
 
@@ -325,6 +436,11 @@ impl Skill for Walk {
         self.space.check(p)?;
         if !self.applicable(ctx, state) {
             return Err(SkillFailure::NotApplicable(format!("a walk starts from double support (mode {})", state.mode)));
+        }
+        let [l, r] = Walk::feet(ctx, &state.q);
+        let (mid, yaw) = stance_of(&l, &r);
+        if (DVec2::new(p[0], p[1]) - mid).length() < 1e-9 && wrap(p[2] - yaw).abs() < 1e-9 {
+            return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
         let plan = self.footsteps(ctx, state, p).map_err(|e| SkillFailure::NotApplicable(format!("no footstep plan: {e}")))?;
         if plan.steps.is_empty() {
@@ -393,3 +509,38 @@ impl Motion for WalkMotion {
         self.parts[k].check_mode(u)
     }
 }
+
+/// Samples a motion's phases at the search's validation spacing (a twentieth): `Err` at the
+/// first one whose IK fails (a step mid-swing beyond the leg's limits).
+fn solves_throughout(m: &dyn Motion) -> Result<(), SkillFailure> {
+    let mut q = m.start().to_vec();
+    for k in 1..20 {
+        m.eval(k as f64 / 20.0, &mut q)?;
+    }
+    Ok(())
+}
+
+/// Whether the segment `a`–`b` meets the axis-aligned box `[lo, hi]` (slabs).
+fn segment_meets_box(a: DVec2, b: DVec2, lo: DVec2, hi: DVec2) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..2 {
+        if d[k].abs() < 1e-12 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (mut u, mut v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
+        if u > v {
+            std::mem::swap(&mut u, &mut v);
+        }
+        t0 = t0.max(u);
+        t1 = t1.min(v);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
+}
+

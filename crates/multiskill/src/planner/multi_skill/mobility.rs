@@ -96,7 +96,7 @@ impl Search<'_> {
         }
         let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;
         let child = State { q: q1, t: state.t + m.duration(), mode: m.end_mode() };
-        let f = cost + s.w_g * super::shoulder_distance(&self.problem.ctx, &child.q, self.problem.goal.target);
+        let f = cost + s.w_g * super::goal_distance(&self.problem.ctx, self.floor.as_ref(), &child.q, self.problem.goal.target);
         self.tree.add_child(x, child, Arc::from(m), k, cost, f);
         true
     }

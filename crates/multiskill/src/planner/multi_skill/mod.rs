@@ -2,7 +2,8 @@
 //!
 //! A tree `T` of states and a priority queue `Q` ordered by
 //! `f = d_c + w_g·d_g + w_e·n` (cost-to-come as summed motion lengths; `d_g` the distance
-//! from the target to the shoulders' mid-point; `n` the RRT nodes already spent from that
+//! from the target to the shoulders' mid-point, its horizontal part around the obstacles on
+//! the floor (`tree::goal_distance`); `n` the RRT nodes already spent from that
 //! state). Popping a state expands every applicable skill: a mobility skill by `k2` sampled
 //! motions, each valid one a child (`mobility.rs`); a manipulation skill, when the goal is in
 //! range, by a bidirectional RRT in its parameter space (one tree at the state, one at the
@@ -29,7 +30,7 @@ use rand_chacha::ChaCha8Rng;
 
 pub use concurrent::ConcurrentMotion;
 pub use rrt::{GrowEnv, LazyStats, ManipulationTrees};
-pub use tree::shoulder_distance;
+pub use tree::{goal_distance, shoulder_distance};
 
 use super::{PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition};
 use crate::skills::SkillKind;
@@ -110,12 +111,16 @@ struct Search<'p> {
     ever_in_range: bool,
     /// Some state had the goal's position in range, but no posture met its orientation.
     orientation_missed: bool,
+    /// The floor's distance field to the target (d_g's horizontal part), if any obstacle
+    /// stands at the body's height.
+    floor: Option<crate::footsteps::GoalDistance>,
 }
 
 impl<'p> Search<'p> {
     fn new(problem: &'p Problem, settings: &'p PlannerSettings, stop: &StopCondition) -> Search<'p> {
         let stop = stop.clone().with_time_limit(settings.time_limit).with_max_expansions(settings.max_expansions);
-        let f0 = settings.w_g * shoulder_distance(&problem.ctx, &problem.start.q, problem.goal.target);
+        let floor = tree::floor_field(&problem.ctx, &problem.start.q, problem.goal.target);
+        let f0 = settings.w_g * goal_distance(&problem.ctx, floor.as_ref(), &problem.start.q, problem.goal.target);
         Search {
             problem,
             settings,
@@ -127,6 +132,7 @@ impl<'p> Search<'p> {
             stats: PlanStats::default(),
             ever_in_range: false,
             orientation_missed: false,
+            floor,
         }
     }
 
@@ -238,6 +244,6 @@ impl<'p> Search<'p> {
     fn priority(&self, x: usize, retries: usize) -> f64 {
         let n = &self.tree.nodes[x];
         let s = self.settings;
-        n.cost + s.w_g * shoulder_distance(&self.problem.ctx, &n.state.q, self.problem.goal.target) + s.w_e * n.spent as f64 + s.w_skill * retries as f64
+        n.cost + s.w_g * goal_distance(&self.problem.ctx, self.floor.as_ref(), &n.state.q, self.problem.goal.target) + s.w_e * n.spent as f64 + s.w_skill * retries as f64
     }
 }

@@ -5,6 +5,7 @@ use std::collections::BinaryHeap;
 use std::sync::Arc;
 
 use super::rrt::ManipulationTrees;
+use crate::footsteps::{BodyFootprint, GoalDistance};
 use crate::math::DVec3;
 use crate::model::LimbName;
 use crate::skills::{Context, Motion, State};
@@ -133,10 +134,37 @@ impl Tree {
 
 /// Distance from the target to the shoulders' mid-point (the paper's d_g).
 pub fn shoulder_distance(ctx: &Context, q: &[f64], target: DVec3) -> f64 {
+    (target - shoulder_mid(ctx, q)).length()
+}
+
+fn shoulder_mid(ctx: &Context, q: &[f64]) -> DVec3 {
     let h = &*ctx.humanoid;
     // The arm base frames are on the chest; the shoulder centres (a numeric arm's first
     // joint, `LimbChain::centre_and_reach`) are offset from them, on the same body.
     let centre = |arm: LimbName| h.body_pose_of(q, h.frames[h.limb(arm).base_frame].body).transform_point(ctx.ik.chain(arm).centre_and_reach().0);
-    let mid = 0.5 * (centre(LimbName::LeftArm) + centre(LimbName::RightArm));
-    (target - mid).length()
+    0.5 * (centre(LimbName::LeftArm) + centre(LimbName::RightArm))
+}
+
+/// d_g with the floor's geodesic distance for its horizontal part (`GoalDistance`): the
+/// way round an obstacle, not through it; the paper's d_g where nothing is in the way, or
+/// without a floor field.
+pub fn goal_distance(ctx: &Context, floor: Option<&GoalDistance>, q: &[f64], target: DVec3) -> f64 {
+    let d = target - shoulder_mid(ctx, q);
+    match floor {
+        None => d.length(),
+        Some(f) => {
+            let mid = target.truncate() - d.truncate();
+            f.horizontal(mid).hypot(d.z)
+        }
+    }
+}
+
+/// The floor field of a problem's goal, for `goal_distance`: the body's footprint standing,
+/// the longer arm's reach; `None` when no obstacle stands at the body's height.
+pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3) -> Option<GoalDistance> {
+    let h = &*ctx.humanoid;
+    let leg = ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length());
+    let reach = ctx.ik.chain(LimbName::LeftArm).length().max(ctx.ik.chain(LimbName::RightArm).length());
+    let body = BodyFootprint::of(h, crate::footsteps::FOOT_BAND * leg, 0.0);
+    GoalDistance::new(&ctx.scene, &body, reach, DVec3::from_slice(&start[0..3]).truncate(), target)
 }
