@@ -356,8 +356,8 @@ impl PartialOrd for Open {
     }
 }
 
-/// The ε schedule of ARA*: a first plan at 3, improved down to 1 while the budget lasts.
-pub const ARA_EPSILONS: [f64; 5] = [3.0, 2.0, 1.5, 1.2, 1.0];
+/// The ε schedule of ARA*: a first plan at 1.5, improved down to 1 while the budget lasts.
+pub const ARA_EPSILONS: [f64; 3] = [1.5, 1.2, 1.0];
 
 /// A step's cost: one, plus a hundredth per forward reach travelled, so that of plans with
 /// as many steps the shorter wins.

@@ -41,7 +41,7 @@ super::named_settings!(WalkSettings, reals: [reach_fraction, map_margin, cells_p
 
 impl Default for WalkSettings {
     fn default() -> Self {
-        WalkSettings { reach_fraction: 0.8, max_expansions: 4000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
+        WalkSettings { reach_fraction: 0.8, max_expansions: 8000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
     }
 }
 
@@ -277,8 +277,13 @@ impl Walk {
         Some([c.x, c.y, to.y.atan2(to.x)])
     }
 
-    /// The footstep plan from `state` to the stance `p`.
+    /// The footstep plan from `state` to the stance `p` (ARA* under the walk's budget).
     pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
+        self.footsteps_with(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions)
+    }
+
+    /// [`Walk::footsteps`] with another ε schedule and budget (`&[1.0]`: the reference A*).
+    pub fn footsteps_with(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
@@ -292,7 +297,7 @@ impl Walk {
             position_tolerance: lattice.region.forward / 6.0 + map.cell,
             yaw_tolerance: 0.5 * lattice.region.max_turn,
         };
-        planner.plan(l, r, &goal, &ARA_EPSILONS, self.settings.max_expansions)
+        planner.plan(l, r, &goal, epsilons, max_expansions)
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
