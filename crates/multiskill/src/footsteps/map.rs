@@ -313,13 +313,25 @@ pub struct GoalDistance {
 }
 
 impl GoalDistance {
-    /// The field for `target` on `scene`, or `None` when no obstacle stands at the body's
-    /// height (then the distance is the straight one).
+    /// The field for `target` on `scene`, or `None` when no obstacle at the body's height,
+    /// grown by its radius, stands on the straight way from `start` to the point an arm's
+    /// reach short of the target (a box test; then the distance is the straight one, and no
+    /// grid is made: most reaching tasks pay nothing for it).
     pub fn new(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3) -> Option<GoalDistance> {
-        if !scene.obstacles.iter().any(|o| o.aabb.mins.z <= body.height && o.aabb.maxs.z >= body.foot_clearance) {
+        let t = target.truncate();
+        let d = (t - start).length();
+        if d <= reach {
             return None;
         }
-        let t = target.truncate();
+        let end = start + (t - start) * ((d - reach) / d);
+        let in_the_way = scene.obstacles.iter().any(|o| {
+            let lo = DVec2::new(o.aabb.mins.x, o.aabb.mins.y) - DVec2::splat(body.radius);
+            let hi = DVec2::new(o.aabb.maxs.x, o.aabb.maxs.y) + DVec2::splat(body.radius);
+            o.aabb.mins.z <= body.height && o.aabb.maxs.z >= body.foot_clearance && segment_meets_box(start, end, lo, hi)
+        });
+        if !in_the_way {
+            return None;
+        }
         let margin = 2.0 * (body.radius + reach);
         let cell = 0.5 * body.radius;
         let map = FloorMap::around(scene, body, &[start, t], margin, cell);
@@ -347,11 +359,40 @@ impl GoalDistance {
     /// The horizontal distance from `p` to the target (see the type).
     pub fn horizontal(&self, p: DVec2) -> f64 {
         let straight = (self.target - p).length();
+        // Only from free floor: a body already against an obstacle (its axis inside the grown
+        // footprint, as at a table it reaches across) takes no detour.
+        if !self.field.connected(p) {
+            return straight;
+        }
         let around = self.field.at(p);
-        if around.is_finite() && around > (1.0 + GRID_METRIC_ERROR) * straight + self.slack {
+        if around > (1.0 + GRID_METRIC_ERROR) * straight + self.slack {
             around
         } else {
             straight
         }
     }
+}
+
+/// Whether the segment `a`–`b` meets the axis-aligned box `[lo, hi]` (slabs).
+pub fn segment_meets_box(a: DVec2, b: DVec2, lo: DVec2, hi: DVec2) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..2 {
+        if d[k].abs() < 1e-12 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (mut u, mut v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
+        if u > v {
+            std::mem::swap(&mut u, &mut v);
+        }
+        t0 = t0.max(u);
+        t1 = t1.min(v);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
 }

@@ -1,6 +1,5 @@
-//! The stepping skill (paper §2.2): the free foot moves to a new placement on the floor: it
-//! lifts, moves on a straight line and turns (its yaw by slerp) once clear of the floor, and
-//! lowers (a bell-shaped vertical lift), leg IK at every sample;
+//! The stepping skill (paper §2.2): the free foot moves to a new placement on the floor on a
+//! straight line with a bell-shaped vertical lift, its yaw by slerp, leg IK at every sample;
 //! the rest of the body holds, and the body stays balanced on the support foot. Applicable
 //! only in single support (a foot is free: the balance skill frees it).
 
@@ -316,27 +315,13 @@ pub struct StepMotion {
     end_frame: usize,
 }
 
-/// The part of the lift the swing foot rises before it moves sideways (and sinks after it
-/// stops): lift, move, lower, so that it never slides along the floor.
-const CLEAR_FRACTION: f64 = 0.1;
-
 impl StepMotion {
-    /// The phase of the horizontal travel at s: none until the bell-shaped lift
-    /// 16s²(1−s)² reaches `CLEAR_FRACTION` of its peak, minimum jerk from there to the
-    /// symmetric phase where it falls below it again, then none.
-    fn travel(s: f64) -> f64 {
-        // 16 s²(1−s)² = c  ⇔  s(1−s) = √c / 4.
-        let s0 = 0.5 - (0.25 - CLEAR_FRACTION.sqrt() / 4.0).sqrt();
-        minimum_jerk((s - s0) / (1.0 - 2.0 * s0))
-    }
-
-    /// The foot's world pose at phase s: it rises (a bell 16s²(1−s)², zero with zero slope at
-    /// both ends, the full lift at s = ½), moves and turns once clear of the floor, and sinks.
+    /// The foot's world pose at phase s.
     pub fn foot_pose(&self, s: f64) -> Pose {
-        let sigma = StepMotion::travel(s);
+        let sigma = minimum_jerk(s);
         let mut p = self.f0.translation.lerp(self.f1.translation, sigma);
-        let u = s.clamp(0.0, 1.0);
-        p.z += self.lift * 16.0 * u * u * (1.0 - u) * (1.0 - u);
+        // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
+        p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
         Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, sigma))
     }
 }
@@ -347,7 +332,7 @@ impl Motion for StepMotion {
     }
     fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
         let target = IkTarget::Pose(self.t_w_base.inverse() * self.foot_pose(s));
-        let sigma = StepMotion::travel(s);
+        let sigma = minimum_jerk(s);
         super::seed_blend(&self.base.humanoid, self.free, &self.base.start, &self.base.end, sigma, q);
         let psi = self.psi0.map_or(0.0, |p0| p0 + self.dpsi * sigma);
         solve_sample(&self.base, self.free, &target, psi, s, q)

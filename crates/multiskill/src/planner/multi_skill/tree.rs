@@ -160,7 +160,7 @@ pub fn goal_distance(ctx: &Context, floor: Option<&GoalDistance>, q: &[f64], tar
 }
 
 /// The floor field of a problem's goal, for `goal_distance`: the body's footprint standing,
-/// the longer arm's reach; `None` when no obstacle stands at the body's height.
+/// the longer arm's reach; `None` when no obstacle stands in the straight way.
 pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3) -> Option<GoalDistance> {
     let h = &*ctx.humanoid;
     let leg = ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length());
