@@ -324,6 +324,13 @@ class Plan:
 
     # --- files ------------------------------------------------------------------------------
 
+    def quality(self, fps: float = 100.0) -> Dict[str, Any]:
+        """How natural the motion is: final mode, trunk lean while stepping, swing-foot slide,
+        steps (``multiskill.quality``; docs/walking.md)."""
+        from .quality import plan_quality
+
+        return plan_quality(self, fps=fps)
+
     def to_dict(self, fps: float = 60.0) -> Dict[str, Any]:
         """The plan file's contents; a trajectory (at ``fps``) only when the plan is solved."""
         d = dict(self._data)

@@ -40,10 +40,10 @@ def plan_quality(plan, fps: float = 100.0, floor_band_m: float = FLOOR_BAND_M) -
     lean = np.empty(len(Q))
     feet = np.empty((len(Q), 2, 3))
     for k, q in enumerate(Q):
-        up = h.frame_pose(q, trunk)[:3, 2]
+        up = h.frame_pose(trunk, q)[:3, 2]
         lean[k] = np.degrees(np.arccos(np.clip(up[2] / np.linalg.norm(up), -1.0, 1.0)))
         for i, name in enumerate(("left_foot", "right_foot")):
-            feet[k, i] = h.frame_pose(q, name)[:3, 3]
+            feet[k, i] = h.frame_pose(name, q)[:3, 3]
     stepping = np.zeros(len(Q), bool)
     steps: List[Dict[str, float]] = []
     slide = 0.0

@@ -1,0 +1,65 @@
+"""Walking (issue 16): the walking scenes, and plan.quality() on the shipped human scenes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import multiskill as ms
+
+REPO = Path(__file__).resolve().parent.parent
+WALKING = sorted((REPO / "examples" / "walking").glob("*.toml"))
+HUMAN_SCENES = ["human_obstacles", "human_marker", "table_reach", "low_target"]
+
+
+def test_there_are_eight_walking_scenes_for_each_model():
+    names = {p.stem for p in WALKING}
+    for model in ("human", "hoap3"):
+        assert len([n for n in names if n.startswith(model + "_")]) >= 8
+    # Each hoap3 scene is its human scene at the robot's size.
+    assert {n.replace("hoap3_", "human_") for n in names if n.startswith("hoap3_")} <= names
+
+
+@pytest.mark.parametrize("path", WALKING, ids=[p.stem for p in WALKING])
+def test_walking_scene_start_is_valid(path):
+    s = ms.Scene.load(path)
+    assert path.read_text().startswith("#")
+    h = s.load_humanoid()
+    r = s.check(h, s.start(h))
+    assert r.valid, r.reason
+    assert r.mode == "ssff"
+    assert s.task is not None
+
+
+@pytest.mark.parametrize("name", HUMAN_SCENES)
+def test_quality_numbers_agree_with_the_plan(name):
+    scene = ms.Scene.load(REPO / "examples" / f"{name}.toml")
+    h = scene.load_humanoid()
+    solved = 0
+    for seed in range(4):
+        p = ms.plan(h, scene, seed=seed)
+        q = p.quality()
+        if not p.solved:
+            assert q["final_mode"] is None and q["steps"] == []
+            continue
+        solved += 1
+        assert q["final_mode"] == p.trajectory(100).modes()[-1]
+        assert q["ends_in_double_support"] == (q["final_mode"][:2] == "ss")
+        assert len(q["steps"]) == sum(s["skill"].startswith("step") for s in p.skills)
+        assert 0.0 <= q["max_lean_stepping_deg"] <= q["max_lean_deg"] <= 180.0
+        assert q["max_swing_slide_mm"] >= 0.0
+        for st in q["steps"]:
+            assert st["travel_m"] >= 0.0 and st["duration_s"] > 0.0
+    assert solved >= 3
+
+
+def test_a_plan_without_steps_has_no_lean_while_stepping_and_no_slide():
+    # complex_reach is reached from where the human stands (Fig. 10).
+    scene = ms.Scene.load(REPO / "examples" / "complex_reach.toml")
+    h = scene.load_humanoid()
+    p = ms.plan(h, scene, seed=0, settings={"mobility": False, "k1": 500})
+    assert p.solved
+    q = p.quality()
+    assert q["steps"] == [] and q["max_lean_stepping_deg"] == 0.0 and q["max_swing_slide_mm"] == 0.0
+    assert q["ends_in_double_support"]
