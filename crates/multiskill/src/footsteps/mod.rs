@@ -556,5 +556,3 @@ impl FootstepPlanner<'_> {
     }
 }
 
-#[cfg(test)]
-mod tests;

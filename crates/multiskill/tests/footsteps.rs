@@ -3,11 +3,11 @@
 
 use std::sync::Arc;
 
-use super::*;
-use crate::math::{DQuat, DVec2, DVec3, Pose};
-use crate::obstacle::{Geometry, Obstacle};
-use crate::scene::Scene;
-use crate::skills::{Context, Step, StepSettings};
+use multiskill::footsteps::*;
+use multiskill::math::{DQuat, DVec2, DVec3, Pose};
+use multiskill::obstacle::{Geometry, Obstacle};
+use multiskill::scene::Scene;
+use multiskill::skills::{Context, Step, StepSettings};
 
 struct Setup {
     scene: Scene,
@@ -16,7 +16,7 @@ struct Setup {
 }
 
 fn human_ctx(scene: Scene) -> Context {
-    Context::new(Arc::new(crate::Humanoid::builtin("human").unwrap()), Arc::new(scene)).unwrap()
+    Context::new(Arc::new(multiskill::Humanoid::builtin("human").unwrap()), Arc::new(scene)).unwrap()
 }
 
 /// The human's region and footprint on `scene` (as the walk skill makes them).
@@ -24,7 +24,7 @@ fn setup(scene: Scene, lo: DVec2, hi: DVec2) -> Setup {
     let ctx = human_ctx(scene.clone());
     let step = Step::new(None, StepSettings::default());
     let region = step.region(&ctx);
-    let l = ctx.ik.chain(crate::LimbName::LeftLeg).length();
+    let l = ctx.ik.chain(multiskill::LimbName::LeftLeg).length();
     let body = BodyFootprint::of(&ctx.humanoid, step.settings.lift * l + region.gap, region.gap);
     let cell = 2.0 * region.sole_half[0].y / 3.0;
     let map = FloorMap::new(&scene, &body, lo, hi, cell);
@@ -84,7 +84,7 @@ fn lattice_has_forward_side_back_steps_and_turns_on_the_spot_all_in_the_region()
     }
     // From the model: the forward step is the step skill's × the leg length.
     let ctx = human_ctx(Scene::empty());
-    let l = ctx.ik.chain(crate::LimbName::LeftLeg).length().min(ctx.ik.chain(crate::LimbName::RightLeg).length());
+    let l = ctx.ik.chain(multiskill::LimbName::LeftLeg).length().min(ctx.ik.chain(multiskill::LimbName::RightLeg).length());
     assert!((s.lattice.region.forward - StepSettings::default().forward * l).abs() < 1e-12);
 }
 
