@@ -9,11 +9,13 @@ mod carry;
 mod reach;
 mod step;
 pub mod validate;
+mod walk;
 
 pub use balance::{Balance, BalanceSettings};
 pub use carry::{Carry, CarryMotion, HandConstraint, HandConstraintCheck, HeldObject};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings};
+pub use walk::{Walk, WalkMotion, WalkSettings};
 pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
 
 use std::sync::Arc;
@@ -528,7 +530,8 @@ pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, Sk
 }
 
 /// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
-/// step, each with its default settings.
+/// step, each with its default settings. (The walk, `Walk`, is not in it yet: see
+/// docs/walking.md.)
 pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
     for arm in [LimbName::RightArm, LimbName::LeftArm] {
