@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Union
 
@@ -11,7 +12,7 @@ import numpy as np
 from ._humanoid import Humanoid
 from ._native import DEFAULT_TOLERANCE
 from ._native import Scene as _NativeScene
-from .errors import InvalidArgumentError
+from .errors import InvalidArgumentError, ParseError
 
 __all__ = ["Scene", "Obstacle", "Task", "DEFAULT_TOLERANCE"]
 
@@ -96,6 +97,28 @@ class Task:
         return f"Task({self.hand} hand to {_short(self.target)}, tolerance={self.tolerance:g} m{o})"
 
 
+def _read_quietly(path: Optional[str]) -> Optional[str]:
+    """A scene file's text for a message's line number, or None (the core read it already)."""
+    try:
+        return None if path is None else open(path, encoding="utf-8").read()
+    except (OSError, UnicodeError):
+        return None
+
+
+def _model_line(text: Optional[str]) -> Optional[int]:
+    """The line of ``model = ...`` under ``[humanoid]`` in scene text, if found."""
+    if text is None:
+        return None
+    in_humanoid = False
+    for i, line in enumerate(text.splitlines(), 1):
+        stripped = line.strip()
+        if stripped.startswith("["):
+            in_humanoid = stripped.split("#", 1)[0].strip() == "[humanoid]"
+        elif in_humanoid and re.match(r"model\s*=", stripped):
+            return i
+    return None
+
+
 def _short(v: Any) -> str:
     if isinstance(v, np.ndarray):
         return "[" + ", ".join(f"{x:.4g}" for x in v.ravel()) + "]"
@@ -112,6 +135,27 @@ class Scene(_NativeScene):
         q = scene.start(h)                 # standing at the scene's placement
         r = scene.check(h, q)              # r.valid, r.reason, r.kind, r.details
     """
+
+    def __init__(self, *, path: Optional[PathLike] = None, text: Optional[str] = None, name_path: Optional[PathLike] = None) -> None:
+        # The core keeps a model name it does not know for this package to resolve; one that
+        # is neither built in nor a known robot is the file's error, named here (issue #19:
+        # it loaded, and failed later naming neither the file nor the field).
+        p = self.placement
+        name = None if p is None else p["model"].get("name")
+        if name is not None:
+            from ._robots import ROBOTS
+
+            if name not in ROBOTS:
+                where = self.path or "<string>"
+                known = ", ".join(list(Humanoid.builtin_models) + sorted(ROBOTS))
+                line = _model_line(text if text is not None else _read_quietly(self.path))
+                at = f" (line {line})" if line else ""
+                raise ParseError(
+                    f"{where}: humanoid.model: unknown model {name!r} (built-in models and known robots: {known}; "
+                    f"or a table {{ urdf = \"...\", limbs = \"...\" }}){at}",
+                    path=where,
+                    field="humanoid.model",
+                )
 
     @property
     def obstacles(self) -> List[Obstacle]:

@@ -317,7 +317,7 @@ fn relocate(
     };
     let segments = match &spec {
         ConstraintSpec::Demonstration(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: cannot read {}: {e}", path.display())))?;
+            let text = multiskill::error::read_text(path).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: {e}")))?;
             Some(learning::read_segments(&text).map_err(|e| invalid_argument(py, format!("task.constraint.demonstration: {}: {e}", path.display())))?)
         }
         _ => None,

@@ -50,19 +50,26 @@ fn path_str(p: &std::path::Path) -> String {
 
 #[pymethods]
 impl PyScene {
-    /// A scene from a TOML file (``path=``), from TOML text (``text=``, with ``path`` naming
-    /// it in messages and anchoring relative file references), or empty (no arguments).
+    /// A scene from a TOML file (``path=``), from TOML text (``text=``; ``name_path``, as
+    /// `Scene.parse`'s ``path``, names it in messages and anchors relative file references),
+    /// or empty (no arguments). ``path`` and ``text`` together are refused: which one the
+    /// scene came from would be a guess (issue #19).
     #[new]
-    #[pyo3(signature = (*, path=None, text=None))]
-    fn py_new(py: Python<'_>, path: Option<&Bound<'_, PyAny>>, text: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (*, path=None, text=None, name_path=None))]
+    fn py_new(py: Python<'_>, path: Option<&Bound<'_, PyAny>>, text: Option<&Bound<'_, PyAny>>, name_path: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let path = path.filter(|p| !p.is_none()).map(|p| path_arg(py, p, "path")).transpose()?;
         let text = text.filter(|t| !t.is_none()).map(|t| text_arg(py, t, "text")).transpose()?;
+        let name_path = name_path.filter(|p| !p.is_none()).map(|p| path_arg(py, p, "name_path")).transpose()?;
         guard(py, || {
             let scene = match (path, text) {
+                (Some(_), Some(_)) => {
+                    return Err(invalid_argument(py, "path, text: give one: path= reads the file, text= parses the text (Scene.parse(text, path=...) names it)".to_string()))
+                }
+                (None, None) if name_path.is_some() => return Err(invalid_argument(py, "name_path: names scene text: give text= too".to_string())),
                 (None, None) => Scene::empty(),
                 (Some(p), None) => py.detach(|| Scene::load(&p)).py_err(py)?,
-                (p, Some(t)) => {
-                    let p = p.unwrap_or_else(|| PathBuf::from("<string>"));
+                (None, Some(t)) => {
+                    let p = name_path.unwrap_or_else(|| PathBuf::from("<string>"));
                     py.detach(|| Scene::parse(&t, &p)).py_err(py)?
                 }
             };
@@ -87,7 +94,7 @@ impl PyScene {
         let path = path.filter(|p| !p.is_none()).map(|p| path_arg(cls.py(), p, "path")).transpose()?;
         let kw = PyDict::new(cls.py());
         kw.set_item("text", text)?;
-        kw.set_item("path", path)?;
+        kw.set_item("name_path", path)?;
         cls.call((), Some(&kw))
     }
 

@@ -36,3 +36,16 @@ impl Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A text file's contents. Text that is not UTF-8 is a parse error naming the line and the
+/// byte offset of the first bad byte (issue #19: "stream did not contain valid UTF-8" left
+/// the user searching the file).
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        Error::parse(path, format!("line {line}"), format!("not UTF-8 text (byte {at}: 0x{:02x})", bytes[at]))
+    })
+}

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
-use crate::math::{quat_from_rpy, DQuat, DVec2, DVec3, Pose};
+use crate::math::{quat_from_rpy, DQuat, DVec2, DVec3, Pose, MAX_ANGLE_RAD, MAX_LENGTH_M};
 use crate::model::{Humanoid, BUILTIN_MODELS};
 pub use crate::obstacle::{Geometry, Obstacle};
 
@@ -269,7 +269,7 @@ impl Scene {
     /// Reads a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::error::read_text(path)?;
         Scene::parse(&text, path)
     }
 
@@ -289,9 +289,12 @@ impl Scene {
                 if !position.is_finite() {
                     return Err(perr("humanoid.position".into(), "must be finite".into()));
                 }
+                if position.abs().max_element() > MAX_LENGTH_M {
+                    return Err(perr("humanoid.position".into(), format!("must be within {MAX_LENGTH_M:e} m of the origin, got {:?}", position.to_array())));
+                }
                 let yaw_deg = h.yaw_deg.unwrap_or(0.0);
-                if !yaw_deg.is_finite() {
-                    return Err(perr("humanoid.yaw_deg".into(), "must be finite".into()));
+                if !(yaw_deg.is_finite() && yaw_deg.abs() <= max_angle_deg()) {
+                    return Err(perr("humanoid.yaw_deg".into(), format!("must be a finite angle of at most {:.3e} degrees, got {yaw_deg:e}", max_angle_deg())));
                 }
                 Some(Placement { model, position, yaw: yaw_deg.to_radians() })
             }
@@ -309,15 +312,9 @@ impl Scene {
                 return Err(perr(format!("{f}.name"), format!("duplicate obstacle name \"{name}\"")));
             }
             let geometry = obstacle_geometry(&o, dir).map_err(|(sub, m)| perr(format!("{f}.{sub}"), m))?;
-            let xyz = DVec3::from_array(o.position);
-            if !xyz.is_finite() {
-                return Err(perr(format!("{f}.position"), "must be finite".into()));
-            }
-            let rpy = DVec3::from_array(o.rpy_deg.unwrap_or([0.0; 3]));
-            if !rpy.is_finite() {
-                return Err(perr(format!("{f}.rpy_deg"), "must be finite".into()));
-            }
-            let pose = Pose::from_parts(xyz, quat_from_rpy(rpy * std::f64::consts::PI / 180.0));
+            let xyz = position3(o.position, format!("{f}.position")).map_err(|(f, m)| perr(f, m))?;
+            let rotation = rpy_quat(o.rpy_deg.unwrap_or([0.0; 3]), format!("{f}.rpy_deg")).map_err(|(f, m)| perr(f, m))?;
+            let pose = Pose::from_parts(xyz, rotation);
             let obstacle = Obstacle::build(name, geometry, pose).map_err(|(sub, m)| {
                 // A mesh's hull problem is the file's when the points came from one.
                 let sub = if sub == "vertices" && o.file.is_some() { "file" } else { sub };
@@ -354,23 +351,15 @@ impl Scene {
                     (true, None) => relocation.as_ref().map(|r| r.to).expect("parsed above"),
                     (true, Some(_)) => return Err(perr("task.target".into(), "a relocation gives `to` instead".into())),
                 };
-                if !target.is_finite() {
-                    return Err(perr("task.target".into(), "must be finite".into()));
-                }
+                let target = position3(target.to_array(), "task.target".into()).map_err(|(f, m)| perr(f, m))?;
                 let orientation = match t.orientation_rpy_deg {
                     None if relocate => relocation.as_ref().and_then(|r| r.to_orientation),
                     None => None,
-                    Some(r) => {
-                        let r = DVec3::from_array(r);
-                        if !r.is_finite() {
-                            return Err(perr("task.orientation_rpy_deg".into(), "must be finite".into()));
-                        }
-                        Some(quat_from_rpy(r * std::f64::consts::PI / 180.0))
-                    }
+                    Some(r) => Some(rpy_quat(r, "task.orientation_rpy_deg".into()).map_err(|(f, m)| perr(f, m))?),
                 };
                 let tolerance = t.tolerance.unwrap_or(DEFAULT_TOLERANCE);
-                if !(tolerance > 0.0 && tolerance.is_finite()) {
-                    return Err(perr("task.tolerance".into(), format!("must be a finite number > 0 (metres), got {tolerance}")));
+                if !(tolerance > 0.0 && tolerance <= MAX_LENGTH_M) {
+                    return Err(perr("task.tolerance".into(), format!("must be a number > 0 and at most {MAX_LENGTH_M:e} (metres), got {tolerance}")));
                 }
                 let angular_tolerance = t.angular_tolerance_deg.map_or(DEFAULT_ANGULAR_TOLERANCE, f64::to_radians);
                 if !(angular_tolerance > 0.0 && angular_tolerance.is_finite()) {
@@ -516,8 +505,29 @@ fn finite3(v: [f64; 3], field: String) -> std::result::Result<DVec3, (String, St
     }
 }
 
+/// A position: finite, each coordinate within `MAX_LENGTH_M` of the origin (issue #19: a
+/// scene's numbers have ranges as a model's do).
+fn position3(v: [f64; 3], field: String) -> std::result::Result<DVec3, (String, String)> {
+    let p = finite3(v, field.clone())?;
+    if p.abs().max_element() > MAX_LENGTH_M {
+        return Err((field, format!("must be within {MAX_LENGTH_M:e} m of the origin, got {v:?}")));
+    }
+    Ok(p)
+}
+
+/// `MAX_ANGLE_RAD` in degrees, the range of every angle a scene gives.
+fn max_angle_deg() -> f64 {
+    MAX_ANGLE_RAD.to_degrees()
+}
+
+/// Roll-pitch-yaw in degrees, each within the angle range (a larger one, 1e308, was turned
+/// into an infinite radian and reported as the pose's position, issue #19).
 fn rpy_quat(r: [f64; 3], field: String) -> std::result::Result<DQuat, (String, String)> {
-    Ok(quat_from_rpy(finite3(r, field)? * std::f64::consts::PI / 180.0))
+    let rpy = finite3(r, field.clone())?;
+    if rpy.abs().max_element() > max_angle_deg() {
+        return Err((field, format!("each angle must be at most {:.3e} degrees, got {r:?}", max_angle_deg())));
+    }
+    Ok(quat_from_rpy(rpy * std::f64::consts::PI / 180.0))
 }
 
 /// The relocation of a `[task]` with `kind = "relocate"`: `Err((field under task, message))`.
@@ -527,15 +537,15 @@ fn parse_relocation(t: &TaskRaw, hand: Hand, dir: &Path) -> std::result::Result<
     }
     let from = t.from.as_ref().ok_or_else(|| ("from".to_string(), "missing: the palm's pose holding the object, { position = [x, y, z], orientation_rpy_deg = [r, p, y] }".to_string()))?;
     let from_rpy = from.orientation_rpy_deg.ok_or_else(|| ("from.orientation_rpy_deg".to_string(), "missing: the hand's orientation holding the object".to_string()))?;
-    let from = Pose::from_parts(finite3(from.position, "from.position".into())?, rpy_quat(from_rpy, "from.orientation_rpy_deg".into())?);
+    let from = Pose::from_parts(position3(from.position, "from.position".into())?, rpy_quat(from_rpy, "from.orientation_rpy_deg".into())?);
     let to = t.to.as_ref().ok_or_else(|| ("to".to_string(), "missing: the palm's target, { position = [x, y, z] } (orientation_rpy_deg optional)".to_string()))?;
     let to_orientation = to.orientation_rpy_deg.map(|r| rpy_quat(r, "to.orientation_rpy_deg".into())).transpose()?;
-    let to = finite3(to.position, "to.position".into())?;
+    let to = position3(to.position, "to.position".into())?;
     let object = match &t.object {
         None => None,
         Some(o) => {
             let geometry = obstacle_geometry(o, dir).map_err(|(sub, m)| (format!("object.{sub}"), m))?;
-            let grip = Pose::from_parts(finite3(o.position, "object.position".into())?, rpy_quat(o.rpy_deg.unwrap_or([0.0; 3]), "object.rpy_deg".into())?);
+            let grip = Pose::from_parts(position3(o.position, "object.position".into())?, rpy_quat(o.rpy_deg.unwrap_or([0.0; 3]), "object.rpy_deg".into())?);
             let name = o.name.clone().unwrap_or_else(|| "object".into());
             Some(Obstacle::build(name, geometry, grip).map_err(|(sub, m)| (format!("object.{sub}"), m))?)
         }
@@ -578,7 +588,7 @@ fn parse_relocation(t: &TaskRaw, hand: Hand, dir: &Path) -> std::result::Result<
                     ConstraintSpec::Demonstration(dir.join(file))
                 }
                 _ if allowed.len() == 2 => ConstraintSpec::Plane { normal: nonzero(vec3("normal")?, "constraint.normal")? },
-                _ => ConstraintSpec::Axis { point: vec3("point")?, direction: nonzero(vec3("direction")?, "constraint.direction")? },
+                _ => ConstraintSpec::Axis { point: position3(vec3("point")?.to_array(), "constraint.point".into())?, direction: nonzero(vec3("direction")?, "constraint.direction")? },
             }
         }
         Some(_) => return Err(("constraint".into(), "must be a keyword or a table".into())),
@@ -658,6 +668,16 @@ fn obstacle_geometry(o: &ObstacleRaw, dir: &Path) -> std::result::Result<Geometr
         }
     }
     let (radius, length) = (o.radius.unwrap_or(0.0), o.length.unwrap_or(0.0));
+    // Sizes within the length range (their sign and finiteness Obstacle::build checks).
+    let too_long = |v: f64| v.abs() > MAX_LENGTH_M;
+    for (key, v) in [("radius", radius), ("length", length)] {
+        if too_long(v) {
+            return Err((key, format!("must be at most {MAX_LENGTH_M:e} m, got {v}")));
+        }
+    }
+    if o.size.is_some_and(|s| s.iter().any(|&v| too_long(v))) {
+        return Err(("size", format!("each extent must be at most {MAX_LENGTH_M:e} m, got {:?}", o.size.unwrap_or_default())));
+    }
     Ok(match o.shape.as_str() {
         "box" => Geometry::Box { size: DVec3::from_array(o.size.unwrap_or_default()) },
         "sphere" => Geometry::Sphere { radius },
@@ -681,7 +701,19 @@ fn obstacle_geometry(o: &ObstacleRaw, dir: &Path) -> std::result::Result<Geometr
                     (Some(p), pts)
                 }
             };
-            Geometry::ConvexHull { file, scale, points: points.into_iter().map(|p| p * scale).collect() }
+            // Every vertex within the length range before the hull is made: at 1e300 the
+            // hull's arithmetic overflows and called the points "all in a plane" (issue #19).
+            // The scale is to blame when the unscaled points were in range.
+            let in_range = |p: &DVec3| p.abs().max_element() <= MAX_LENGTH_M; // false for NaN
+            if let Some(bad) = points.iter().find(|p| !in_range(p)) {
+                let key = if file.is_some() { "file" } else { "vertices" };
+                return Err((key, format!("a vertex is at {:?}: each coordinate must be finite and at most {MAX_LENGTH_M:e} m", bad.to_array())));
+            }
+            let points: Vec<DVec3> = points.into_iter().map(|p| p * scale).collect();
+            if let Some(bad) = points.iter().find(|p| !in_range(p)) {
+                return Err(("scale", format!("{:?} puts a vertex at {:?}, beyond {MAX_LENGTH_M:e} m of the mesh's origin", scale.to_array(), bad.to_array())));
+            }
+            Geometry::ConvexHull { file, scale, points }
         }
     })
 }

@@ -147,7 +147,7 @@ fn check_ranges(file: &LimbMapFile, path: &Path) -> Result<()> {
 }
 
 pub fn read_limb_map(path: &Path) -> Result<LimbMapFile> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::error::read_text(path)?;
     parse_limb_map(&text, path)
 }
 

@@ -71,7 +71,7 @@ pub struct UrdfJoint {
 
 /// Reads and parses a URDF file.
 pub fn read_urdf(path: &Path) -> Result<UrdfRobot> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::error::read_text(path)?;
     parse_urdf(&text, path)
 }
 

@@ -10,6 +10,9 @@ use super::PlannerSettings;
 pub enum SettingKind {
     /// A whole number ≥ 0.
     Count,
+    /// A whole number ≥ 1 (k1, k2, sample_attempts: at 0 the search draws nothing and would
+    /// end with a status blaming the task, issue #19).
+    PositiveCount,
     /// A finite real ≥ 0 (the cost weights: a negative one makes the search prefer states
     /// farther from the goal, or costlier, issue #19).
     Real,
@@ -29,6 +32,7 @@ impl SettingKind {
     pub fn as_str(self) -> &'static str {
         match self {
             SettingKind::Count => "count",
+            SettingKind::PositiveCount => "positive_count",
             SettingKind::Real => "real",
             SettingKind::Positive => "positive",
             SettingKind::NonNegative => "non_negative",
@@ -87,6 +91,9 @@ impl SettingDecl {
             (SettingKind::Count, SettingValue::Count(_)) => Ok(v),
             (SettingKind::Count, SettingValue::Real(x)) if x >= 0.0 && x.fract() == 0.0 && x < 2f64.powi(63) => Ok(SettingValue::Count(x as u64)),
             (SettingKind::Count, _) => Err(format!("{name}: expected a whole number >= 0, got {v}")),
+            (SettingKind::PositiveCount, SettingValue::Count(n)) if n >= 1 => Ok(v),
+            (SettingKind::PositiveCount, SettingValue::Real(x)) if x >= 1.0 && x.fract() == 0.0 && x < 2f64.powi(63) => Ok(SettingValue::Count(x as u64)),
+            (SettingKind::PositiveCount, _) => Err(format!("{name}: expected a whole number >= 1, got {v}")),
             (SettingKind::Flag, SettingValue::Flag(_)) => Ok(v),
             (SettingKind::Flag, _) => Err(format!("{name}: expected true or false, got {v}")),
             (SettingKind::OptionalPhase, SettingValue::None) => Ok(v),
@@ -169,11 +176,11 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Real(s.time_limit), |s, v| s.time_limit = real(v)),
     decl!("max_expansions", Count, "", "largest number of expansions (states popped from Q)",
         |s| SettingValue::Count(s.max_expansions as u64), |s, v| s.max_expansions = count(v)),
-    decl!("k1", Count, "", "RRT extensions per manipulation expansion (the paper's k1)",
+    decl!("k1", PositiveCount, "", "RRT extensions per manipulation expansion (the paper's k1)",
         |s| SettingValue::Count(s.k1 as u64), |s, v| s.k1 = count(v)),
-    decl!("k2", Count, "", "sampled motions per mobility skill and expansion (the paper's k2)",
+    decl!("k2", PositiveCount, "", "sampled motions per mobility skill and expansion (the paper's k2)",
         |s| SettingValue::Count(s.k2 as u64), |s, v| s.k2 = count(v)),
-    decl!("sample_attempts", Count, "x k2", "most draws per mobility skill and expansion, x k2, while fewer than k2 / 2 motions were produced",
+    decl!("sample_attempts", PositiveCount, "x k2", "most draws per mobility skill and expansion, x k2, while fewer than k2 / 2 motions were produced",
         |s| SettingValue::Count(s.sample_attempts as u64), |s, v| s.sample_attempts = count(v)),
     decl!("refills", Count, "", "rounds of one more expansion of every live state when Q runs dry (0: end there)",
         |s| SettingValue::Count(s.refills as u64), |s, v| s.refills = count(v)),
@@ -260,7 +267,7 @@ mod tests {
             // A different value of the same kind changes exactly this setting.
             let other = match (decl.kind, v) {
                 (SettingKind::Flag, SettingValue::Flag(b)) => SettingValue::Flag(!b),
-                (SettingKind::Count, SettingValue::Count(n)) => SettingValue::Count(n + 1),
+                (SettingKind::Count | SettingKind::PositiveCount, SettingValue::Count(n)) => SettingValue::Count(n + 1),
                 (SettingKind::OptionalPhase, _) => SettingValue::Real(0.25),
                 (_, SettingValue::Real(x)) => SettingValue::Real(x * 0.5),
                 _ => unreachable!(),
@@ -275,7 +282,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_setting() {
         let mut s = PlannerSettings::default();
-        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x")] {
+        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x"), ("k2", "0"), ("k1", "0"), ("sample_attempts", "0")] {
             let e = s.set_text(name, text).unwrap_err();
             assert!(e.starts_with(name), "{e}");
         }

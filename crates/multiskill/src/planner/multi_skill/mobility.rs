@@ -117,7 +117,7 @@ impl Search<'_> {
         // everywhere widened the search for nothing.
         let (mut produced, mut children) = (0, 0);
         let mut q_mid = vec![0.0; state.q.len()];
-        for draw in 0..s.k2 * s.sample_attempts.max(1) {
+        for draw in 0..s.k2.saturating_mul(s.sample_attempts.max(1)) {
             if (draw >= s.k2 && 2 * produced >= s.k2) || self.stop.check(self.stats.expansions).is_some() {
                 break;
             }
