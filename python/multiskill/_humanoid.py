@@ -15,6 +15,18 @@ from .errors import InvalidArgumentError
 
 __all__ = ["Humanoid"]
 
+
+def _real_array(v, field: str) -> np.ndarray:
+    """``v`` as a float array, refusing what numpy would cast quietly (complex: the
+    imaginary part dropped; bool: 0/1; strings, objects)."""
+    try:
+        a = np.asarray(v)
+    except ValueError as e:  # ragged nesting
+        raise InvalidArgumentError(f"{field}: expected an array of numbers ({e})") from None
+    if a.dtype.kind not in "iuf":
+        raise InvalidArgumentError(f"{field}: expected an array of real numbers, got {a.dtype.name} values")
+    return a.astype(float)
+
 PathLike = Union[str, "os.PathLike[str]"]
 
 
@@ -128,7 +140,7 @@ class Humanoid(_NativeHumanoid):
         ``.reason`` / ``.kind`` / ``.details`` when not ok.
         """
         return _native._ik_solve(
-            self, limb, np.asarray(target, dtype=float), psi, seed_q, aim, strategy, preferred_psi, step
+            self, limb, _real_array(target, "target"), psi, seed_q, aim, strategy, preferred_psi, step
         )
 
     def ik_batch(
@@ -147,13 +159,13 @@ class Humanoid(_NativeHumanoid):
         array (n,), the limb's joint values (n, k), and a list of reasons (None where ok).
         """
         return _native._ik_batch(
-            self, limb, np.asarray(targets, dtype=float), seed_q, aim, strategy, preferred_psi, step
+            self, limb, _real_array(targets, "targets"), seed_q, aim, strategy, preferred_psi, step
         )
 
     def orbit_intervals(self, limb: str, target, seed_q=None) -> "list[tuple[float, float]]":
         """The feasible orbit-angle intervals ``[(lo, hi), ...]`` (radians, within [-π, π])
         of a 7-DOF limb for a pose target: every ψ inside satisfies all joint limits."""
-        return _native._orbit_intervals(self, limb, np.asarray(target, dtype=float), seed_q)
+        return _native._orbit_intervals(self, limb, _real_array(target, "target"), seed_q)
 
     def orbit_angle(self, limb: str, q) -> Optional[float]:
         """The orbit angle ψ of the limb in ``q`` (None for limbs without one)."""

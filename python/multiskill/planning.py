@@ -28,7 +28,7 @@ import numpy as np
 from . import _native
 from ._humanoid import Humanoid
 from ._scene import Scene, Task
-from .errors import FileError, InvalidArgumentError, ParseError
+from .errors import FileError, InvalidArgumentError, MultiskillError, ParseError
 from .trajectory import Trajectory, _check_fps
 
 __all__ = ["plan", "Plan", "PLAN_FORMAT", "settings_schema", "settings_markdown"]
@@ -234,6 +234,8 @@ class Plan:
         self._h = humanoid
         self._scene = scene
         self._result = result
+        # The plan file it was read from (Plan.load): errors found later name it too.
+        self._path: Optional[Path] = None
 
     @classmethod
     def _from_result(cls, result, h: Humanoid, scene: Scene, task: Dict[str, Any], seed: int) -> "Plan":
@@ -326,13 +328,29 @@ class Plan:
     @property
     def humanoid(self) -> Humanoid:
         if self._h is None:
-            self._h = _load_model(self._data["model"])
+            m = self._data["model"]
+            if self._path is None:
+                self._h = _load_model(m)
+            else:
+                # A loaded plan's model is found only now: its errors name the plan file.
+                try:
+                    h = _load_model(m)
+                except MultiskillError as e:
+                    raise _parse_error(self._path, "model.source", f"cannot load {m['source']!r}: {e}") from None
+                if h.nq != m["nq"] or list(h.joint_names) != m["joint_names"]:
+                    raise _parse_error(self._path, "model.joint_names", f"do not match the model {m['source']!r} (nq {h.nq}, joints {', '.join(h.joint_names[:3])}, ...)")
+                self._h = h
         return self._h
 
     @property
     def scene(self) -> Optional[Scene]:
         if self._scene is None and self._data["scene"].get("path"):
-            self._scene = Scene.load(self._data["scene"]["path"])
+            try:
+                self._scene = Scene.load(self._data["scene"]["path"])
+            except MultiskillError as e:
+                if self._path is None:
+                    raise
+                raise _parse_error(self._path, "scene.path", f"cannot load the scene: {e}") from None
         return self._scene
 
     def trajectory(self, fps: float = 60.0) -> Trajectory:
@@ -347,7 +365,12 @@ class Plan:
             times, Q = self._result.trajectory(fps)
         else:
             tr = self._data["trajectory"]  # a loaded solved plan has one (_check_plan)
-            stored = Trajectory(self.humanoid, tr["times"], tr["q"], skills=skills)
+            try:
+                stored = Trajectory(self.humanoid, tr["times"], tr["q"], skills=skills)
+            except InvalidArgumentError as e:
+                if self._path is None:
+                    raise
+                raise _parse_error(self._path, "trajectory.q", str(e)) from None
             return stored if abs(float(tr["fps"]) - fps) < 1e-12 else stored.sample(fps)
         if len(times) < 2:  # a zero-length plan: hold the start for one frame
             times = np.array([0.0, 1.0 / fps])
@@ -408,7 +431,9 @@ class Plan:
         except json.JSONDecodeError as e:
             raise _parse_error(p, "json", f"not JSON: {e}") from e
         _check_plan(p, data)
-        return cls(data)
+        plan = cls(data)
+        plan._path = p
+        return plan
 
     def show(self, block: bool = False, port: Optional[int] = None, **kwargs: Any):
         """Opens the 3-D viewer on the plan, with its RRT trees, prints the URL and returns the
@@ -485,6 +510,21 @@ def _check_plan(path: Path, d: Any) -> None:
         for k in ("skill", "param", "start_time", "duration", "mode_before", "mode_after"):
             if not isinstance(s, dict) or k not in s:
                 raise _parse_error(path, f"skills[{i}].{k}", "missing")
+        for k in ("skill", "mode_before", "mode_after"):
+            if not isinstance(s[k], str):
+                raise _parse_error(path, f"skills[{i}].{k}", f"expected a string, got {_json_type(s[k])}")
+        for k in ("start_time", "duration"):
+            if not (_is_number(s[k]) and s[k] >= 0):
+                raise _parse_error(path, f"skills[{i}].{k}", f"expected a finite number >= 0 (seconds), got {s[k]!r}")
+        param = s["param"]
+        if not (_is_number(param) or (isinstance(param, list) and all(_is_number(x) for x in param))):
+            raise _parse_error(path, f"skills[{i}].param", "expected a number or a list of finite numbers")
+    edges = d.get("rrt_edges", [])
+    if not isinstance(edges, list) or not all(isinstance(e, list) and len(e) == 2 and all(_numbers(p, 3) for p in e) for e in edges):
+        raise _parse_error(path, "rrt_edges", "expected a list of segments [[x, y, z], [x, y, z]]")
+    for k in ("guided_by", "relocation"):
+        if d.get(k) is not None and not isinstance(d[k], dict):
+            raise _parse_error(path, k, f"expected an object or null, got {_json_type(d[k])}")
     tr = d.get("trajectory")
     # The trajectory is there exactly when the plan is solved (docs/plan-format.md).
     if d["status"] == "solved" and tr is None:
@@ -502,9 +542,19 @@ def _check_plan(path: Path, d: Any) -> None:
             raise _parse_error(path, "trajectory.times", "expected a list of at least two finite numbers")
         if any(b <= a for a, b in zip(times, times[1:])):
             raise _parse_error(path, "trajectory.times", "must increase")
+        # The samples span the plan: from 0 to its duration (a zero-length plan holds its
+        # start for one frame, 1 / fps).
+        if abs(times[0]) > 1e-9 or abs(times[-1] - d["duration"]) > 1.0 / fps + 1e-6:
+            raise _parse_error(path, "trajectory.times", f"must run from 0 to the duration ({d['duration']:g} s), got {times[0]:g} to {times[-1]:g}")
         rows = tr["q"]
         if not isinstance(rows, list) or len(rows) != len(times) or not all(_numbers(row, nq) for row in rows):
             raise _parse_error(path, "trajectory.q", f"expected one row of {nq} finite numbers per time ({len(times)} rows)")
+        for i, row in enumerate(rows):
+            # A written plan's root quaternions are unit to ~1e-12; one that is not was edited
+            # or corrupted, and would be normalised quietly downstream.
+            norm = math.sqrt(sum(x * x for x in row[3:7]))
+            if abs(norm - 1.0) > 1e-6:
+                raise _parse_error(path, f"trajectory.q[{i}]", f"the root quaternion q[3:7] has norm {norm:.9f}, not 1")
 
 
 def _is_int(v: Any) -> bool:

@@ -71,7 +71,7 @@ def _check_fps(fps: Any, duration: float) -> None:
     samples = math.ceil(duration * fps) + 1
     if samples > MAX_TRAJECTORY_SAMPLES:
         raise InvalidArgumentError(
-            f"fps: {fps:g} frames per second over {duration:.3f} s are {samples} samples, more than {MAX_TRAJECTORY_SAMPLES:.0f}"
+            f"fps: {fps:g} frames per second over {duration:.6g} s are {samples:.3g} samples, more than {MAX_TRAJECTORY_SAMPLES:.0f}"
         )
 
 

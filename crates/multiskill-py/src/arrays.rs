@@ -23,7 +23,7 @@ pub fn shape_str(shape: &[usize]) -> String {
 }
 
 /// Reads `obj` as a float array; returns (shape, row-major data).
-fn read(obj: &Bound<'_, PyAny>, arg: &str, expected: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
+pub fn read(obj: &Bound<'_, PyAny>, arg: &str, expected: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let py = obj.py();
     // numpy would cast them (complex dropping its imaginary part, bool to 0/1): refused.
     if let Some(kind) = non_real_kind(obj) {

@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use pyo3::prelude::*;
-use numpy::PyUntypedArrayMethods;
 use pyo3::types::PyDict;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -247,13 +246,8 @@ impl PySkill {
         guard(py, || {
             let ctx = context(py, h, scene)?;
             let st = start_state(py, &ctx, q, mode)?;
-            let arr = py
-                .import("numpy")?
-                .call_method1("asarray", (param, "float64"))
-                .map_err(|_| invalid_argument(py, "param: expected an array of numbers"))?;
-            let arr: numpy::PyReadonlyArrayDyn<'_, f64> = arr.extract()?;
-            let shape = arr.shape().to_vec();
-            let flat: Vec<f64> = arr.as_array().iter().copied().collect();
+            // Real numbers only: numpy's cast would drop a complex part or read a bool as 0/1.
+            let (shape, flat) = crate::arrays::read(param, "param", "(the skill's parameter)")?;
             let p = self.to_param(py, &shape, &flat, psi)?;
             let motion = self.inner.instantiate(&ctx, &st, &p).map(Arc::from).map_err(|f| f.describe(&ctx.humanoid));
             Ok(PyMotion { ctx, motion, nq: st.q.len(), start: st.q, check: std::sync::OnceLock::new() })
