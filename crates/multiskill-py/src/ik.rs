@@ -256,13 +256,13 @@ pub fn _ik_batch<'py>(
         let ik = h.body_ik(py)?;
         let hm = h.inner.clone();
         let k = hm.limb(limb_name).joints.len();
-        let (oks, vals, reasons) = py.detach(|| {
-            let mut vals = Vec::with_capacity(n * k);
-            let results = ik.solve_batch(&hm, limb_name, &parsed, orbit, &seed, &mut vals);
-            let oks: Vec<bool> = results.iter().map(|r| r.is_ok()).collect();
-            let reasons: Vec<Option<String>> = results.into_iter().map(|r| r.err().map(|f| failure_text(&hm, &f))).collect();
-            (oks, vals, reasons)
-        });
+        let (mut oks, mut vals, mut reasons) = (Vec::with_capacity(n), Vec::with_capacity(n * k), Vec::with_capacity(n));
+        crate::interrupt::in_slices(py, n, |rows| {
+            for r in ik.solve_batch(&hm, limb_name, &parsed[rows], orbit, &seed, &mut vals) {
+                oks.push(r.is_ok());
+                reasons.push(r.err().map(|f| failure_text(&hm, &f)));
+            }
+        })?;
         let ok_arr = numpy::PyArray1::from_vec(py, oks).into_any();
         Ok((ok_arr, shaped(py, vals, &[n, k])?, reasons))
     })

@@ -8,6 +8,7 @@ mod errors;
 mod geometry;
 mod humanoid;
 mod ik;
+mod interrupt;
 mod learning;
 mod planner;
 mod scene;

@@ -290,15 +290,15 @@ impl PyScene {
         let options = parse_options(py, options)?;
         let scene = self.inner.clone();
         guard(py, || {
-            let results = py.detach(|| {
-                let mut checker = Checker::with_options(&h, &scene, options);
-                data.chunks_exact(h.nq())
-                    .map(|q| match mode {
-                        Some(m) => checker.check_in_mode(q, m).map(|_| m),
-                        None => checker.check_and_mode(q),
-                    })
-                    .collect()
-            });
+            let nq = h.nq();
+            let mut checker = Checker::with_options(&h, &scene, options);
+            let mut results = Vec::with_capacity(data.len() / nq);
+            crate::interrupt::in_slices(py, data.len() / nq, |rows| {
+                results.extend(data[rows.start * nq..rows.end * nq].chunks_exact(nq).map(|q| match mode {
+                    Some(m) => checker.check_in_mode(q, m).map(|_| m),
+                    None => checker.check_and_mode(q),
+                }))
+            })?;
             Ok(BatchCheck { results })
         })
     }
