@@ -256,3 +256,153 @@ def test_cli_show_of_a_non_utf8_plan_exits_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "multiskill.cli", "info", str(p)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 or "invalid choice" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
+
+
+# --- the rest of #19: settings, scene fields, names, plan files, Ctrl-C ------------------------
+
+
+@pytest.mark.parametrize("name", ["k1", "k2", "sample_attempts"])
+@pytest.mark.parametrize("value", [0, True, False])
+def test_search_counts_below_one_are_refused(human, reach_scene, name, value):
+    # k2 = 0 drew no mobility motion and ended "target_never_in_range", blaming the task.
+    with pytest.raises(ms.InvalidArgumentError, match=f"^{name}: expected a whole number >= 1"):
+        ms.plan(human, reach_scene, time_limit=1, settings={name: value})
+
+
+def test_scene_with_both_path_and_text_is_refused(reach_scene_path):
+    with pytest.raises(ms.InvalidArgumentError, match="^path, text: "):
+        ms.Scene(path=reach_scene_path, text='name = "other"')
+    # Scene.parse's path still names the text.
+    assert ms.Scene.parse('name = "x"', path=reach_scene_path).path == str(reach_scene_path)
+
+
+def _table_reach(tmp_path: Path, old: str, new: str) -> Path:
+    text = (REPO / "examples" / "table_reach.toml").read_text()
+    assert old in text
+    p = tmp_path / "scene.toml"
+    p.write_text(text.replace(old, new, 1))
+    return p
+
+
+@pytest.mark.parametrize(
+    "old, new, field",
+    [
+        ("rpy_deg = [0.0, 0.0, 0.0]", "rpy_deg = [1e308, 0, 0]", "obstacle[0].rpy_deg"),
+        ("position = [0.85, 0.0, 0.73]", "position = [1e308, 0, 0.73]", "obstacle[0].position"),
+        ("yaw_deg = 0.0 ", "yaw_deg = 1e308 ", "humanoid.yaw_deg"),
+        ("position = [0.0, 0.0]", "position = [5e3, 0.0]", "humanoid.position"),
+        ("target = [", "target = [1e9, 0, 1] # ", "task.target"),
+    ],
+)
+def test_scene_numbers_out_of_range_name_their_field(tmp_path, old, new, field):
+    p = _table_reach(tmp_path, old, new)
+    with pytest.raises(ms.ParseError) as e:
+        ms.Scene.load(p)
+    assert e.value.path == str(p) and e.value.field == field, e.value
+
+
+def test_mesh_scale_out_of_range_names_the_scale(tmp_path):
+    cube = ", ".join(f"[{x}, {y}, {z}]" for x in (0, 1) for y in (0, 1) for z in (0, 1))
+    p = tmp_path / "m.toml"
+    p.write_text(f'[[obstacle]]\nname = "m"\nshape = "mesh"\nvertices = [{cube}]\nscale = 1e300\nposition = [3, 3, 0.5]\n')
+    with pytest.raises(ms.ParseError, match=r"obstacle\[0\]\.scale: .*beyond"):
+        ms.Scene.load(p)
+
+
+@pytest.mark.parametrize("how", ["load", "parse"])
+def test_an_unknown_model_name_is_the_scene_files_error(tmp_path, how):
+    p = _table_reach(tmp_path, 'model = "human"', 'model = "nope"')
+    with pytest.raises(ms.ParseError) as e:
+        ms.Scene.load(p) if how == "load" else ms.Scene.parse(p.read_text(), path=p)
+    assert e.value.path == str(p) and e.value.field == "humanoid.model", e.value
+    assert "'nope'" in str(e.value) and "romeo" in str(e.value) and "(line 17)" in str(e.value)
+
+
+def test_a_known_robot_name_still_loads_as_a_scene(tmp_path):
+    p = _table_reach(tmp_path, 'model = "human"', 'model = "romeo"')
+    assert ms.Scene.load(p).placement["model"] == {"name": "romeo"}
+
+
+@pytest.mark.parametrize("which", ["scene", "urdf", "limbs"])
+def test_model_and_scene_files_not_utf8_name_line_and_byte(tmp_path, which):
+    src = {"scene": REPO / "examples" / "table_reach.toml", "urdf": MODELS / "hoap3.urdf", "limbs": MODELS / "hoap3.limbs.toml"}[which]
+    raw = src.read_bytes()
+    at = raw.index(b"\n", raw.index(b"\n") + 1) + 1  # the start of line 3
+    p = tmp_path / src.name
+    p.write_bytes(raw[:at] + b"\xff" + raw[at:])
+    load = {
+        "scene": lambda: ms.Scene.load(p),
+        "urdf": lambda: ms.Humanoid.from_urdf(p, limbs=MODELS / "hoap3.limbs.toml"),
+        "limbs": lambda: ms.Humanoid.from_urdf(MODELS / "hoap3.urdf", limbs=p),
+    }[which]
+    with pytest.raises(ms.ParseError) as e:
+        load()
+    assert str(e.value) == f"{p}: line 3: not UTF-8 text (byte {at}: 0xff)"
+
+
+@pytest.mark.parametrize(
+    "change, field, use",
+    [
+        (lambda d: [d["trajectory"]["q"][1].__setitem__(k, 2 * d["trajectory"]["q"][1][k]) for k in range(3, 7)], "trajectory.q[1]", None),
+        (lambda d: d["model"].update(source="builtin:nope"), "model.source", "humanoid"),
+        (lambda d: d["model"].update(source="builtin:hoap3"), "model.joint_names", "humanoid"),
+        (lambda d: d["model"]["joint_names"].__setitem__(0, "zzz"), "model.joint_names", "trajectory"),
+        (lambda d: d["scene"].update(path="/nonexistent/scene.toml"), "scene.path", "scene"),
+        (lambda d: d["skills"][0].update(skill=5), "skills[0].skill", None),
+        (lambda d: d["skills"][0].update(param="x"), "skills[0].param", None),
+        (lambda d: d.update(rrt_edges=[[1, 2]]), "rrt_edges", None),
+        (lambda d: d.update(duration=1e300), "trajectory.times", None),
+    ],
+)
+def test_plan_file_errors_found_later_name_the_file_too(tmp_path, solved, change, field, use):
+    p = _mutated(tmp_path, solved, change)
+    with pytest.raises(ms.ParseError) as e:
+        plan = ms.Plan.load(p)
+        if use == "trajectory":
+            plan.trajectory()
+        elif use is not None:
+            getattr(plan, use)
+    assert e.value.path == str(p) and e.value.field == field, e.value
+
+
+@pytest.mark.parametrize("dtype", [complex, bool])
+def test_ik_targets_and_skill_parameters_refuse_complex_and_bool(human, reach_scene, dtype):
+    q = human.standing()
+    T = human.limb_target("right_arm", q)
+    with pytest.raises(ms.InvalidArgumentError, match="^target: .*real numbers"):
+        human.ik("right_arm", T.astype(dtype))
+    with pytest.raises(ms.InvalidArgumentError, match="^targets: .*real numbers"):
+        human.ik_batch("right_arm", np.array([T]).astype(dtype))
+    with pytest.raises(ms.InvalidArgumentError, match="^param: .*real numbers"):
+        ms.skills.Reach(hand="right").instantiate(human, reach_scene, q, np.array([0.4, -0.2, 1.1]).astype(dtype))
+
+
+_INTERRUPTED_BATCH = r"""
+import signal, threading, time, numpy as np, multiskill as ms
+h = ms.Humanoid.builtin("human")
+Q = np.repeat(h.standing()[None], {n}, axis=0)
+work = {work}
+threading.Timer(0.3, signal.raise_signal, (signal.SIGINT,)).start()
+t = time.perf_counter()
+try:
+    work()
+    print("finished", time.perf_counter() - t)
+except KeyboardInterrupt:
+    print("interrupted", time.perf_counter() - t)
+"""
+
+
+@pytest.mark.parametrize(
+    "work",
+    [
+        "lambda: ms.Scene.empty().check_batch(h, Q)",
+        "lambda: h.ik_batch('right_arm', np.repeat(h.limb_target('right_arm', h.standing())[None], len(Q), axis=0))",
+    ],
+)
+def test_ctrl_c_stops_a_long_batch(work):
+    # A batch of 300,000 rows takes seconds; Ctrl-C 0.3 s in ends it at once (it waited for
+    # the end). The count of rows makes the batch long on any machine, the check is which
+    # way it ended.
+    r = run_isolated(_INTERRUPTED_BATCH.format(n=300_000, work=work), timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.startswith("interrupted"), r.stdout

@@ -245,3 +245,77 @@ fn a_plan_cut_short_in_its_post_pass_is_certified_or_not_returned() {
     }
     assert!(cancelled > 0, "no cancel landed before the end ({solved} solved)");
 }
+
+/// `table_reach.toml`'s text with `old` replaced by `new`, parsed: the error's text.
+fn table_reach_with(old: &str, new: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/table_reach.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(old), "{old}");
+    match Scene::parse(&text.replacen(old, new, 1), &path) {
+        Ok(_) => String::new(),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn scene_numbers_beyond_their_range_are_refused_naming_the_field() {
+    // rpy_deg = 1e308 became an infinite radian and was reported as the pose's position.
+    for (old, new, field) in [
+        ("rpy_deg = [0.0, 0.0, 0.0]", "rpy_deg = [1e308, 0, 0]", "obstacle[0].rpy_deg"),
+        ("rpy_deg = [0.0, 0.0, 0.0]", "rpy_deg = [0, 1e20, 0]", "obstacle[0].rpy_deg"),
+        ("position = [0.85, 0.0, 0.73]", "position = [1e308, 0.0, 0.73]", "obstacle[0].position"),
+        ("position = [0.85, 0.0, 0.73]", "position = [0.85, 2e3, 0.73]", "obstacle[0].position"),
+        ("size = [0.8, 1.2, 0.04]", "size = [0.8, 1e300, 0.04]", "obstacle[0].size"),
+        ("radius = 0.025", "radius = 1e5", "obstacle[1].radius"),
+        ("yaw_deg = 0.0 ", "yaw_deg = 1e308 ", "humanoid.yaw_deg"),
+        ("position = [0.0, 0.0]", "position = [1e308, 0.0]", "humanoid.position"),
+    ] {
+        let e = table_reach_with(old, new);
+        assert!(e.contains(&format!("table_reach.toml: {field}: ")), "{new}: {e}");
+    }
+    // Within the range, still a scene.
+    assert_eq!(table_reach_with("rpy_deg = [0.0, 0.0, 0.0]", "rpy_deg = [720, -400, 1e6]"), "");
+}
+
+#[test]
+fn a_mesh_scaled_beyond_the_length_range_names_the_scale() {
+    // scale = 1e300 overflowed the hull's arithmetic: "the points lie in a plane".
+    let cube: String = (0..8).map(|i| format!("[{}, {}, {}], ", i & 1, (i >> 1) & 1, (i >> 2) & 1)).collect();
+    let mesh = |scale: &str| format!("[[obstacle]]\nname = \"m\"\nshape = \"mesh\"\nvertices = [{cube}]\nscale = {scale}\nposition = [3, 3, 0.5]\n");
+    for scale in ["1e300", "[1e300, 1, 1]", "1e10", "2000"] {
+        let e = Scene::parse(&mesh(scale), Path::new("m.toml")).map(|_| ()).unwrap_err().to_string();
+        assert!(e.starts_with("m.toml: obstacle[0].scale: "), "{scale}: {e}");
+    }
+    assert!(Scene::parse(&mesh("100"), Path::new("m.toml")).is_ok());
+    let far = "[[obstacle]]\nname = \"m\"\nshape = \"mesh\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1e9]]\nposition = [3, 3, 0.5]\n";
+    let e = Scene::parse(far, Path::new("m.toml")).map(|_| ()).unwrap_err().to_string();
+    assert!(e.starts_with("m.toml: obstacle[0].vertices: "), "{e}");
+}
+
+#[test]
+fn files_that_are_not_utf8_name_the_line_and_byte() {
+    let dir = std::env::temp_dir().join(format!("ms-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (urdf_text, limbs_text) = hoap3_texts();
+    let scene_text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/table_reach.toml")).unwrap();
+    // A 0xFF byte after the third line break of each file.
+    let broken = |text: &str| {
+        let at = text.match_indices('\n').nth(2).unwrap().0 + 1;
+        [&text.as_bytes()[..at], b"\xff", &text.as_bytes()[at..]].concat()
+    };
+    let (u, l, s) = (dir.join("h.urdf"), dir.join("h.limbs.toml"), dir.join("s.toml"));
+    std::fs::write(&u, broken(&urdf_text)).unwrap();
+    std::fs::write(&l, broken(&limbs_text)).unwrap();
+    std::fs::write(&s, broken(&scene_text)).unwrap();
+    let good_limbs = models().join("hoap3.limbs.toml");
+    let errors = [
+        (&u, Humanoid::from_files(&u, &good_limbs).map(|_| ()).unwrap_err().to_string(), &urdf_text),
+        (&l, Humanoid::from_files(&models().join("hoap3.urdf"), &l).map(|_| ()).unwrap_err().to_string(), &limbs_text),
+        (&s, Scene::load(&s).map(|_| ()).unwrap_err().to_string(), &scene_text),
+    ];
+    for (path, e, text) in errors {
+        let byte = text.match_indices('\n').nth(2).unwrap().0 + 1;
+        assert_eq!(e, format!("{}: line 4: not UTF-8 text (byte {byte}: 0xff)", path.display()));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
