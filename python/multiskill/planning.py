@@ -323,7 +323,7 @@ class Plan:
     @property
     def rrt_edges(self) -> np.ndarray:
         """The solving reach search's RRT trees as palm segments, (n, 2, 3) (Fig. 8d)."""
-        return np.asarray(self._data["rrt_edges"], dtype=float).reshape(-1, 2, 3)
+        return np.asarray(self._data.get("rrt_edges", []), dtype=float).reshape(-1, 2, 3)  # optional in a file
 
     @property
     def humanoid(self) -> Humanoid:
