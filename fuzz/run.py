@@ -476,6 +476,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             results.append({"target": n, "inputs": s.inputs, "accepted": s.accepted, "errors": s.errors, "slowest_s": s.slowest, "seconds": took, "findings": s.findings})
     total_findings = sum(len(r["findings"]) for r in results)
     print(f"fuzz: {sum(r['inputs'] for r in results)} inputs, {total_findings} findings, {time.perf_counter() - started:.0f} s (engine {a.engine}, seed {a.seed})")
+    failed = sum(1 for r in results if r["findings"])
+    print(f"fuzz: {len(results) - failed} passed, {failed} failed")  # targets; the closing line CI reads
     if a.json:
         a.json.write_text(json.dumps({"engine": a.engine, "seed": a.seed, "targets": results}, indent=1))
     return 1 if total_findings else 0

@@ -538,8 +538,9 @@ impl PyPlanResult {
     fn recheck(&self, py: Python<'_>, h: &PyHumanoid, scene: &PyScene, resolution_m: f64, resolution_deg: f64) -> PyResult<Option<String>> {
         guard(py, || {
             // Bounded below: a resolution of 0 (or 1e-12) would take forever.
-            if !(resolution_m >= 1e-5 && resolution_m.is_finite() && resolution_deg >= 1e-3 && resolution_deg.is_finite()) {
-                return Err(invalid_argument(py, format!("resolution: expected resolution_m >= 1e-5 (m) and resolution_deg >= 1e-3 (degrees), got {resolution_m} and {resolution_deg}")));
+            use multiskill::planner::{MIN_RESOLUTION_DEG, MIN_RESOLUTION_M};
+            if !(resolution_m >= MIN_RESOLUTION_M && resolution_m.is_finite() && resolution_deg >= MIN_RESOLUTION_DEG && resolution_deg.is_finite()) {
+                return Err(invalid_argument(py, format!("resolution: expected resolution_m >= {MIN_RESOLUTION_M:e} (m) and resolution_deg >= {MIN_RESOLUTION_DEG:e} (degrees), got {resolution_m} and {resolution_deg}")));
             }
             let res = Resolution { max_travel: resolution_m, max_joint: resolution_deg.to_radians() };
             let mut checker = Checker::new(&h.inner, &scene.inner);

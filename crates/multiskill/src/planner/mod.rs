@@ -23,7 +23,7 @@ use std::time::Duration;
 
 pub use multi_skill::{shoulder_distance, ConcurrentMotion, GrowEnv, LazyStats, MultiSkill, ManipulationTrees};
 pub use sampler::{Draw, LandmarkSampler, LandmarkStream, TreeSide, UniformSampler, UniformStream};
-pub use settings::{setting, unknown as unknown_setting, SettingDecl, SettingKind, SettingValue, SETTINGS};
+pub use settings::{setting, unknown as unknown_setting, SettingDecl, SettingKind, SettingValue, MIN_RESOLUTION_DEG, MIN_RESOLUTION_M, SETTINGS};
 pub use stop::StopCondition;
 
 use crate::math::DVec3;

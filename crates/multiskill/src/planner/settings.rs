@@ -18,6 +18,10 @@ pub enum SettingKind {
     Real,
     /// A finite real > 0.
     Positive,
+    /// A motion-check resolution: a finite real ≥ `MIN_RESOLUTION_M` (metres) or
+    /// `MIN_RESOLUTION_DEG` (degrees); below, one check takes ~10^5 samples per centimetre
+    /// (1e-12 never finished, issue #19).
+    Resolution,
     /// A real ≥ 0 (may be infinite: no bound).
     NonNegative,
     /// A real in [0, 1].
@@ -35,6 +39,7 @@ impl SettingKind {
             SettingKind::PositiveCount => "positive_count",
             SettingKind::Real => "real",
             SettingKind::Positive => "positive",
+            SettingKind::Resolution => "resolution",
             SettingKind::NonNegative => "non_negative",
             SettingKind::Probability => "probability",
             SettingKind::Flag => "flag",
@@ -62,6 +67,11 @@ impl std::fmt::Display for SettingValue {
         }
     }
 }
+
+/// The finest motion-check resolution any setting or call may ask for, in metres of travel.
+pub const MIN_RESOLUTION_M: f64 = 1e-5;
+/// The finest, in degrees of joint change.
+pub const MIN_RESOLUTION_DEG: f64 = 1e-3;
 
 /// One declared setting.
 pub struct SettingDecl {
@@ -109,6 +119,13 @@ impl SettingDecl {
                 Some(x) if x > 0.0 && x.is_finite() => Ok(SettingValue::Real(x)),
                 _ => Err(format!("{name}: expected a finite number > 0{unit}, got {v}")),
             },
+            (SettingKind::Resolution, _) => {
+                let min = if self.unit == "deg" { MIN_RESOLUTION_DEG } else { MIN_RESOLUTION_M };
+                match real {
+                    Some(x) if x >= min && x.is_finite() => Ok(SettingValue::Real(x)),
+                    _ => Err(format!("{name}: expected a finite number >= {min:e}{unit}, got {v}")),
+                }
+            }
             (SettingKind::NonNegative, _) => match real {
                 Some(x) if x >= 0.0 => Ok(SettingValue::Real(x)),
                 _ => Err(format!("{name}: expected a number >= 0{unit}, got {v}")),
@@ -194,17 +211,17 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Real(s.rrt_step), |s, v| s.rrt_step = real(v)),
     decl!("connect_bias", Probability, "", "probability that an RRT extension aims at the other tree's newest node",
         |s| SettingValue::Real(s.connect_bias), |s, v| s.connect_bias = real(v)),
-    decl!("resolution_m", Positive, "m", "motion checks of the mobility search: largest travel between samples",
+    decl!("resolution_m", Resolution, "m", "motion checks of the mobility search: largest travel between samples",
         |s| SettingValue::Real(s.resolution.max_travel), |s, v| s.resolution.max_travel = real(v)),
-    decl!("resolution_deg", Positive, "deg", "motion checks of the mobility search: largest joint change between samples",
+    decl!("resolution_deg", Resolution, "deg", "motion checks of the mobility search: largest joint change between samples",
         |s| SettingValue::Real(s.resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.resolution.max_joint, real(v))),
-    decl!("reach_resolution_m", Positive, "m", "motion checks of the reaching search: largest travel between samples",
+    decl!("reach_resolution_m", Resolution, "m", "motion checks of the reaching search: largest travel between samples",
         |s| SettingValue::Real(s.reach_resolution.max_travel), |s, v| s.reach_resolution.max_travel = real(v)),
-    decl!("reach_resolution_deg", Positive, "deg", "motion checks of the reaching search: largest joint change between samples",
+    decl!("reach_resolution_deg", Resolution, "deg", "motion checks of the reaching search: largest joint change between samples",
         |s| SettingValue::Real(s.reach_resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.reach_resolution.max_joint, real(v))),
-    decl!("final_resolution_m", Positive, "m", "the certification of a returned plan: largest travel between samples",
+    decl!("final_resolution_m", Resolution, "m", "the certification of a returned plan: largest travel between samples",
         |s| SettingValue::Real(s.final_resolution.max_travel), |s, v| s.final_resolution.max_travel = real(v)),
-    decl!("final_resolution_deg", Positive, "deg", "the certification of a returned plan: largest joint change between samples",
+    decl!("final_resolution_deg", Resolution, "deg", "the certification of a returned plan: largest joint change between samples",
         |s| SettingValue::Real(s.final_resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.final_resolution.max_joint, real(v))),
     decl!("shortcut", Flag, "", "shortcut the reach part of the plan (validated)",
         |s| SettingValue::Flag(s.shortcut), |s, v| s.shortcut = flag(v)),
@@ -282,7 +299,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_setting() {
         let mut s = PlannerSettings::default();
-        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x"), ("k2", "0"), ("k1", "0"), ("sample_attempts", "0")] {
+        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x"), ("k2", "0"), ("k1", "0"), ("sample_attempts", "0"), ("resolution_m", "1e-12"), ("final_resolution_deg", "0")] {
             let e = s.set_text(name, text).unwrap_err();
             assert!(e.starts_with(name), "{e}");
         }
