@@ -406,3 +406,12 @@ def test_ctrl_c_stops_a_long_batch(work):
     r = run_isolated(_INTERRUPTED_BATCH.format(n=300_000, work=work), timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.startswith("interrupted"), r.stdout
+
+
+def test_limb_jacobian_and_fk_batch_refuse_a_non_unit_quaternion_too(human):
+    q = human.standing()
+    q[3:7] *= 2
+    with pytest.raises(ms.InvalidArgumentError, match="^q: the root quaternion .* norm 2"):
+        human.limb_jacobian("right_arm", q)
+    with pytest.raises(ms.InvalidArgumentError, match=r"^Q\[0\]: the root quaternion .* norm 2"):
+        human.fk_batch(np.array([q]))

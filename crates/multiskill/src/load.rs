@@ -74,7 +74,7 @@ impl Humanoid {
             let j = self.joint(name).ok_or_else(|| Error::parse(limbs_path, format!("standing.joints.{name}"), "no such moving joint"))?;
             let jt = &self.joints[j];
             if !(v >= jt.lower && v <= jt.upper) {
-                return Err(Error::parse(limbs_path, format!("standing.joints.{name}"), format!("{v} is outside the joint's limits [{}, {}]", jt.lower, jt.upper)));
+                return Err(Error::parse(limbs_path, format!("standing.joints.{name}"), format!("{v:?} is outside the joint's limits [{:?}, {:?}]", jt.lower, jt.upper)));
             }
             joint_q[j] = v;
         }
