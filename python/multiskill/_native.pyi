@@ -80,6 +80,11 @@ class Humanoid:
         """The "ssff"-style mode: [left foot, right foot, left hand, right hand]."""
     def joint_limits(self) -> Tuple[_F64, _F64]:
         """(lower, upper), each (nq,)."""
+    def bodies(self) -> List[Dict[str, Any]]:
+        """The merged tree's bodies, root first (body i > 0 moved by q[7 + i - 1]): name, parent,
+        mass, com (3,) body frame, inertia (3, 3) about the COM in body axes, frames {name: (4, 4)
+        T_body_frame}, joint (None for
+        the root, else name, kind, origin (4, 4) T_parent_joint, axis (3,), lower, upper)."""
     def limb_joints(self, limb: str) -> List[int]:
         """Indices into q of the limb's joints, base to tip."""
     def limb_info(self, limb: str) -> Dict[str, Any]:
@@ -154,13 +159,16 @@ class Scene:
     def obstacle_dicts(self) -> List[Dict[str, Any]]: ...
     @property
     def task_dict(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def relocation_dict(self) -> Optional[Dict[str, Any]]: ...
     def start(self, humanoid: Humanoid) -> _F64:
         """(nq,) the humanoid standing at the scene's placement."""
     def check(
         self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
     ) -> CheckResult: ...
     def check_batch(
-        self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
+        self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None,
+        threads: Optional[int] = None,
     ) -> BatchCheck: ...
     def support_polygon(self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None) -> Tuple[_F64, float]:
         """((m, 2) counter-clockwise support polygon, signed COM distance, positive inside)."""
@@ -213,6 +221,7 @@ def _ik_batch(
     strategy: str = "intervals",
     preferred_psi: float = 0.0,
     step: float = 0.05,
+    threads: Optional[int] = None,
 ) -> Tuple[npt.NDArray[np.bool_], _F64, List[Optional[str]]]: ...
 def _limb_target(h: Humanoid, limb: str, q: _ArrayLike) -> _F64: ...
 def _orbit_intervals(h: Humanoid, limb: str, target: _F64, seed_q: Optional[_ArrayLike] = None) -> List[Tuple[float, float]]: ...
@@ -326,6 +335,8 @@ def _plan(
     planner: Optional[str] = None,
     guide: Optional[str] = None,
     learn: bool = False,
+    carry: Optional[str] = None,
+    segments: Optional[str] = None,
 ) -> PlanResult: ...
 
 class TaskQuery:
@@ -360,6 +371,7 @@ def _task_queries(
 ) -> List[TaskQuery]: ...
 def _segment_by_lines(points: _ArrayLike, tolerance: float) -> List[int]: ...
 def _check_record(record: str) -> str: ...
+def _check_segments(text: str) -> List[str]: ...
 def _placed_path(record: str, q: _ArrayLike) -> Tuple[_F64, _F64]: ...
 
 def planner_settings() -> List[Dict[str, Any]]:

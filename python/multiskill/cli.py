@@ -6,8 +6,10 @@
     multiskill render SCENE.toml|TRAJ.csv [--out PNG] [--html HTML] [--frames N] ...
     multiskill export TRAJ.csv --model NAME [--csv OUT.csv] [--bvh OUT.bvh] [--gltf OUT.glb] [--fps F]
     multiskill plan SCENE.toml [--out PLAN.json] [--seed N] [--set K=V] [--memory TASKS.db [--learn]]
-    multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided]
+    multiskill learn SCENES... --memory TASKS.db [--seeds N] [--guided] [--workers N]
+    multiskill batch SCENES... --out RESULTS.jsonl [--seeds 0-99] [--workers N] [--ray auto|ADDRESS]   (_batch_cli.py)
     multiskill memory stats|list|show|prune|export|merge [MEMORY] ...   (see _memory_cli.py)
+    multiskill simulate PLAN.json [--json] [--video OUT.mp4] [--slowdown F | --auto-slowdown]   (_physics_cli.py)
 
 Exit codes (every subcommand):
 
@@ -32,7 +34,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, _memory_cli, _motion_cli, robots
+from . import __version__, _batch_cli, _memory_cli, _motion_cli, _physics_cli, robots
 from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import InternalError, MultiskillError
@@ -222,6 +224,10 @@ def _add_plan(p: argparse.ArgumentParser) -> None:
         "--carry", choices=["none", "orientation", "line", "position"],
         help="a relocation scene: carry with this constraint instead of the scene's (none: the unconstrained baseline)",
     )
+    p.add_argument(
+        "--demonstration", metavar="NAME|SEGMENTS.json",
+        help="a relocation scene: follow these segments (a file, or with --memory a remembered demonstration's name)",
+    )
 
 
 def _setting_value(key: str, text: str) -> Any:
@@ -263,9 +269,11 @@ def _run_plan(args: argparse.Namespace) -> int:
 
     if args.learn and args.memory is None:
         raise _UsageError("--learn needs --memory TASKS.db")
+    if args.demonstration is not None and scene.relocation is None:
+        raise _UsageError("--demonstration: only a relocation scene ([task] kind = \"relocate\") follows a demonstration")
     memory = _open_memory(args.memory)
     try:
-        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, carry=args.carry, **settings)
+        result = run_plan(h, scene, seed=args.seed, time_limit=args.time_limit, progress=progress, memory=memory, learn=args.learn, carry=args.carry, demonstration=args.demonstration, **settings)
     finally:
         if memory is not None:
             memory.close()
@@ -330,6 +338,8 @@ def _add_learn(p: argparse.ArgumentParser) -> None:
     p.add_argument("--guided", action="store_true", help="plan each task guided by what is already remembered (default: from scratch)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a planner setting (see `multiskill settings`)")
     p.add_argument("--json", action="store_true", help="print one JSON line per plan")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="plan on N worker processes (default 1; not with --guided, whose plans follow each other)")
 
 
 def _run_learn(args: argparse.Namespace) -> int:
@@ -337,8 +347,14 @@ def _run_learn(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise _UsageError(f"--seeds: expected N >= 1, got {args.seeds}")
+    if args.workers < 1:
+        raise _UsageError(f"--workers: expected N >= 1, got {args.workers}")
+    if args.guided and args.workers > 1:
+        raise _UsageError("--guided plans each task with what the ones before it taught: it runs on one worker (drop --workers)")
     settings = _settings_of(args.set)
     scenes = [Scene.load(path) for path in args.scenes]  # all read before any planning
+    if not args.guided:
+        return _learn_batch(args, settings)
     memory = _open_memory(args.memory)
     total = len(scenes) * args.seeds
     learned = done = 0
@@ -357,6 +373,32 @@ def _run_learn(args: argparse.Namespace) -> int:
         if not args.json:
             print(file=sys.stderr)
             print(f"learned {learned} of {total} tasks; the memory holds {len(memory)}")
+    finally:
+        memory.close()
+    return EXIT_OK
+
+
+def _learn_batch(args: argparse.Namespace, settings: Dict[str, Any]) -> int:
+    """Learning from scratch: every plan is independent, so ``plan_many`` plans them (on
+    ``--workers`` processes) and this process writes the memory, in the jobs' order (the
+    same ids as one after another)."""
+    from .batch import jobs_for, plan_many
+
+    jobs = jobs_for(args.scenes, range(args.seeds), settings=settings, time_limit=args.time_limit)
+    memory = _open_memory(args.memory)
+    try:
+        batch = plan_many(jobs, backend="serial" if args.workers == 1 else "process", workers=args.workers,
+                          progress=False, ordered=True, learn_into=memory, keep_plans=False)
+        with batch:
+            for r in batch:
+                if args.json:
+                    print(json.dumps({"scene": r.job.scene, "seed": r.job.seed, "status": r.status, "memory_id": r.memory_id, "time_s": r.time_s}), flush=True)
+                else:
+                    print(f"\r[{r.index + 1}/{len(jobs)}] {r.job.scene} seed {r.job.seed}: {r.status}" + " " * 8, end="", file=sys.stderr, flush=True)
+        if not args.json:
+            print(file=sys.stderr)
+            lost = f" ({batch.counts['lost']} lost with their worker)" if batch.counts["lost"] else ""
+            print(f"learned {batch.counts['learned'] + batch.counts['duplicates']} of {len(jobs)} tasks{lost}; the memory holds {len(memory)}")
     finally:
         memory.close()
     return EXIT_OK
@@ -393,7 +435,9 @@ COMMANDS: List[Command] = [
     Command("render", "draw a film strip (PNG) or a self-contained HTML replay", _motion_cli.add_render, _motion_cli.run_render),
     Command("export", "write a trajectory as CSV, BVH or glTF", _motion_cli.add_export, _motion_cli.run_export),
     Command("learn", "plan scenes' tasks and remember the solved ones in a task memory", _add_learn, _run_learn),
+    Command("batch", "plan scenes × seeds on a process pool or Ray, results as JSON lines", _batch_cli.add_batch, _batch_cli.run_batch),
     Command("memory", "look after a task memory: stats, list, show, prune, export, merge", _memory_cli.add_memory, _memory_cli.run_memory),
+    Command("simulate", "check a plan in physics (MuJoCo): quasi-static forces and a PD replay", _physics_cli.add_simulate, _physics_cli.run_simulate),
 ]
 
 

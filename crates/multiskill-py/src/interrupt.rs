@@ -15,19 +15,19 @@ const SLICE: Duration = Duration::from_millis(50);
 /// Calls `work(range)` on consecutive ranges covering `0..n`, each with the GIL released,
 /// sized so that a range takes about `SLICE` (the first is one row; each next one is scaled
 /// by the time the last took). Returns early with Python's error when a signal handler
-/// raises one.
+/// raises one, or with an `InvalidArgumentError` when `work` fails (its message).
 pub fn in_slices<F>(py: Python<'_>, n: usize, mut work: F) -> PyResult<()>
 where
-    F: FnMut(Range<usize>) + Send,
+    F: FnMut(Range<usize>) -> Result<(), String> + Send,
 {
     let (mut start, mut rows) = (0, 1usize);
     while start < n {
         let end = (start + rows).min(n);
-        let took = py.detach(|| {
+        let (done, took) = py.detach(|| {
             let t = Instant::now();
-            work(start..end);
-            t.elapsed()
+            (work(start..end), t.elapsed())
         });
+        done.map_err(|m| crate::errors::invalid_argument(py, m))?;
         start = end;
         py.check_signals()?;
         // Scale the next slice to SLICE, at most ×8 at a time (the first rows may be cheap).

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
+use rayon::prelude::*;
 
 use multiskill::scene::{Geometry, ModelRef, Scene};
 use multiskill::validity::{Checker, Options};
@@ -15,6 +16,7 @@ use multiskill::validity::{Checker, Options};
 use crate::arrays::{config, configs, pose4, rot3, shaped, vec1};
 use crate::errors::{guard, invalid_argument, IntoPyResult};
 use crate::humanoid::PyHumanoid;
+use crate::parallel::{parse_threads, MIN_ROWS_PER_TASK};
 use crate::validity::{options_dict, parse_mode, parse_options, BatchCheck, CheckResult};
 
 /// A scene: the floor (z = 0), named obstacles, where the humanoid stands, and the task.
@@ -273,8 +275,10 @@ impl PyScene {
     }
 
     /// The validity of each row of ``Q`` (n, nq), computed in one call with the GIL
-    /// released. Same ``mode`` and ``options`` as ``check``.
-    #[pyo3(signature = (humanoid, Q, *, mode=None, options=None))]
+    /// released, on all cores (``threads=None``; ``threads=k``: k threads, ``1``: this thread
+    /// alone). The results are the same whatever the thread count. Same ``mode`` and
+    /// ``options`` as ``check``.
+    #[pyo3(signature = (humanoid, Q, *, mode=None, options=None, threads=None))]
     #[allow(non_snake_case)]
     fn check_batch<'py>(
         &self,
@@ -283,21 +287,38 @@ impl PyScene {
         Q: &Bound<'py, PyAny>,
         mode: Option<&str>,
         options: Option<&Bound<'py, PyDict>>,
+        threads: Option<i64>,
     ) -> PyResult<BatchCheck> {
         let h = humanoid.get().inner.clone();
         let (_, data) = configs(Q, "Q", h.nq(), false)?;
         let mode = parse_mode(py, mode)?;
         let options = parse_options(py, options)?;
+        let threads = parse_threads(py, threads)?;
         let scene = self.inner.clone();
         guard(py, || {
             let nq = h.nq();
-            let mut checker = Checker::with_options(&h, &scene, options);
+            let check = |checker: &mut Checker<'_>, q: &[f64]| match mode {
+                Some(m) => checker.check_in_mode(q, m).map(|_| m),
+                None => checker.check_and_mode(q),
+            };
+            // In slices that Ctrl-C can end between (interrupt.rs), each on the threads asked for.
             let mut results = Vec::with_capacity(data.len() / nq);
             crate::interrupt::in_slices(py, data.len() / nq, |rows| {
-                results.extend(data[rows.start * nq..rows.end * nq].chunks_exact(nq).map(|q| match mode {
-                    Some(m) => checker.check_in_mode(q, m).map(|_| m),
-                    None => checker.check_and_mode(q),
-                }))
+                let rows = &data[rows.start * nq..rows.end * nq];
+                let part: Vec<_> = threads.run(
+                    || {
+                        let mut checker = Checker::with_options(&h, &scene, options.clone());
+                        rows.chunks_exact(nq).map(|q| check(&mut checker, q)).collect()
+                    },
+                    || {
+                        rows.par_chunks_exact(nq)
+                            .with_min_len(MIN_ROWS_PER_TASK)
+                            .map_init(|| Checker::with_options(&h, &scene, options.clone()), |checker, q| check(checker, q))
+                            .collect()
+                    },
+                )?;
+                results.extend(part);
+                Ok(())
             })?;
             Ok(BatchCheck { results })
         })
