@@ -359,7 +359,7 @@ impl Scene {
                 };
                 let tolerance = t.tolerance.unwrap_or(DEFAULT_TOLERANCE);
                 if !(tolerance > 0.0 && tolerance <= MAX_LENGTH_M) {
-                    return Err(perr("task.tolerance".into(), format!("must be a number > 0 and at most {MAX_LENGTH_M:e} (metres), got {tolerance}")));
+                    return Err(perr("task.tolerance".into(), format!("must be a finite number > 0 and at most {MAX_LENGTH_M:e} (metres), got {tolerance}")));
                 }
                 let angular_tolerance = t.angular_tolerance_deg.map_or(DEFAULT_ANGULAR_TOLERANCE, f64::to_radians);
                 if !(angular_tolerance > 0.0 && angular_tolerance.is_finite()) {
@@ -669,7 +669,7 @@ fn obstacle_geometry(o: &ObstacleRaw, dir: &Path) -> std::result::Result<Geometr
     }
     let (radius, length) = (o.radius.unwrap_or(0.0), o.length.unwrap_or(0.0));
     // Sizes within the length range (their sign and finiteness Obstacle::build checks).
-    let too_long = |v: f64| v.abs() > MAX_LENGTH_M;
+    let too_long = |v: f64| v.is_finite() && v.abs() > MAX_LENGTH_M;
     for (key, v) in [("radius", radius), ("length", length)] {
         if too_long(v) {
             return Err((key, format!("must be at most {MAX_LENGTH_M:e} m, got {v}")));
