@@ -309,7 +309,7 @@ class PlanFileTarget(FileTarget):
     def __init__(self, work: Path):
         h = ms.Humanoid.builtin("human")
         seeds = []
-        for scene in ("table_reach.toml", "human_obstacles.toml"):
+        for scene in ("table_reach.toml", "human_obstacles.toml", "fig17_cup.toml"):  # fig17: a relocation
             p = ms.plan(h, ms.Scene.load(EXAMPLES / scene), seed=0, time_limit=20)
             f = work / f"seed-{scene}.json"
             # A coarse trajectory keeps each mutated file small (the loader's work is the same).
@@ -450,7 +450,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the figures here")
     a = ap.parse_args(argv)
     # CI's counts: about a minute in all on a loaded two-core machine.
-    ci_counts = {"scene": 5000, "urdf": 3000, "limbs": 3000, "plan": 1500, "planner": 200}
+    ci_counts = {"scene": 8000, "urdf": 5000, "limbs": 5000, "plan": 2500, "planner": 300}
     if a.ci:
         a.engine, a.seed = "hypothesis", 0
     names = [n.strip() for n in a.targets.split(",") if n.strip()]

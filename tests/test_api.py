@@ -556,8 +556,9 @@ def test_scene_names_a_robot(tmp_path):
             s.load_humanoid()
     else:
         assert s.load_humanoid().source == "robot:jvrc1"
-    with pytest.raises(ms.InvalidArgumentError, match="asimo"):
-        ms.Scene.parse('[humanoid]\nmodel = "asimo"\n').load_humanoid()
+    # A name neither built in nor a known robot is the scene's error, at parse (issue #19).
+    with pytest.raises(ms.ParseError, match="humanoid.model: unknown model 'asimo'"):
+        ms.Scene.parse('[humanoid]\nmodel = "asimo"\n')
 
 
 def test_scene_file_errors(tmp_path):

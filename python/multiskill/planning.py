@@ -578,9 +578,10 @@ def _check_plan(path: Path, d: Any) -> None:
         for k in ("start_time", "duration"):
             if not (_is_number(s[k]) and s[k] >= 0):
                 raise _parse_error(path, f"skills[{i}].{k}", f"expected a finite number >= 0 (seconds), got {s[k]!r}")
+        # A parameter may hold NaN: a carry's free orbit angle is written so.
         param = s["param"]
-        if not (_is_number(param) or (isinstance(param, list) and all(_is_number(x) for x in param))):
-            raise _parse_error(path, f"skills[{i}].param", "expected a number or a list of finite numbers")
+        if not (_is_real(param) or (isinstance(param, list) and all(_is_real(x) for x in param))):
+            raise _parse_error(path, f"skills[{i}].param", "expected a number or a list of numbers")
     edges = d.get("rrt_edges", [])
     if not isinstance(edges, list) or not all(isinstance(e, list) and len(e) == 2 and all(_numbers(p, 3) for p in e) for e in edges):
         raise _parse_error(path, "rrt_edges", "expected a list of segments [[x, y, z], [x, y, z]]")
@@ -621,6 +622,11 @@ def _check_plan(path: Path, d: Any) -> None:
 
 def _is_int(v: Any) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_real(v: Any) -> bool:
+    """A JSON number, NaN included (not a bool)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _is_number(v: Any) -> bool:
