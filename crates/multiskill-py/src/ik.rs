@@ -262,18 +262,21 @@ pub fn _ik_batch<'py>(
         let ik = h.body_ik(py)?;
         let hm = h.inner.clone();
         let k = hm.limb(limb_name).joints.len();
-        let solved = py.detach(|| {
-            threads.run(
+        // In slices that Ctrl-C can end between (interrupt.rs), each on the threads asked for.
+        let (mut results, mut vals) = (Vec::with_capacity(n), Vec::with_capacity(n * k));
+        crate::interrupt::in_slices(py, n, |rows| {
+            let slice = &parsed[rows];
+            let (r, v) = threads.run(
                 || {
-                    let mut vals = Vec::with_capacity(n * k);
-                    let results = ik.solve_batch(&hm, limb_name, &parsed, orbit, &seed, &mut vals);
+                    let mut vals = Vec::with_capacity(slice.len() * k);
+                    let results = ik.solve_batch(&hm, limb_name, slice, orbit, &seed, &mut vals);
                     (results, vals)
                 },
                 || {
-                    // Pieces of the batch, each solved by the core's own batch loop (one
+                    // Pieces of the slice, each solved by the core's own batch loop (one
                     // configuration buffer per piece), then joined in order.
-                    let piece = MIN_ROWS_PER_TASK.max(n / (8 * rayon::current_num_threads()).max(1));
-                    let parts: Vec<_> = parsed
+                    let piece = MIN_ROWS_PER_TASK.max(slice.len() / (8 * rayon::current_num_threads()).max(1));
+                    let parts: Vec<_> = slice
                         .par_chunks(piece.max(1))
                         .map(|chunk| {
                             let mut vals = Vec::with_capacity(chunk.len() * k);
@@ -281,17 +284,19 @@ pub fn _ik_batch<'py>(
                             (results, vals)
                         })
                         .collect();
-                    let mut results = Vec::with_capacity(n);
-                    let mut vals = Vec::with_capacity(n * k);
+                    let mut results = Vec::with_capacity(slice.len());
+                    let mut vals = Vec::with_capacity(slice.len() * k);
                     for (r, v) in parts {
                         results.extend(r);
                         vals.extend(v);
                     }
                     (results, vals)
                 },
-            )
-        });
-        let (results, vals) = solved.map_err(|m| invalid_argument(py, m))?;
+            )?;
+            results.extend(r);
+            vals.extend(v);
+            Ok(())
+        })?;
         let oks: Vec<bool> = results.iter().map(|r| r.is_ok()).collect();
         let reasons: Vec<Option<String>> = results.into_iter().map(|r| r.err().map(|f| failure_text(&hm, &f))).collect();
         let ok_arr = numpy::PyArray1::from_vec(py, oks).into_any();

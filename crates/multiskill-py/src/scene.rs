@@ -52,19 +52,26 @@ fn path_str(p: &std::path::Path) -> String {
 
 #[pymethods]
 impl PyScene {
-    /// A scene from a TOML file (``path=``), from TOML text (``text=``, with ``path`` naming
-    /// it in messages and anchoring relative file references), or empty (no arguments).
+    /// A scene from a TOML file (``path=``), from TOML text (``text=``; ``name_path``, as
+    /// `Scene.parse`'s ``path``, names it in messages and anchors relative file references),
+    /// or empty (no arguments). ``path`` and ``text`` together are refused: which one the
+    /// scene came from would be a guess (issue #19).
     #[new]
-    #[pyo3(signature = (*, path=None, text=None))]
-    fn py_new(py: Python<'_>, path: Option<&Bound<'_, PyAny>>, text: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (*, path=None, text=None, name_path=None))]
+    fn py_new(py: Python<'_>, path: Option<&Bound<'_, PyAny>>, text: Option<&Bound<'_, PyAny>>, name_path: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let path = path.filter(|p| !p.is_none()).map(|p| path_arg(py, p, "path")).transpose()?;
         let text = text.filter(|t| !t.is_none()).map(|t| text_arg(py, t, "text")).transpose()?;
+        let name_path = name_path.filter(|p| !p.is_none()).map(|p| path_arg(py, p, "name_path")).transpose()?;
         guard(py, || {
             let scene = match (path, text) {
+                (Some(_), Some(_)) => {
+                    return Err(invalid_argument(py, "path, text: give one: path= reads the file, text= parses the text (Scene.parse(text, path=...) names it)".to_string()))
+                }
+                (None, None) if name_path.is_some() => return Err(invalid_argument(py, "name_path: names scene text: give text= too".to_string())),
                 (None, None) => Scene::empty(),
                 (Some(p), None) => py.detach(|| Scene::load(&p)).py_err(py)?,
-                (p, Some(t)) => {
-                    let p = p.unwrap_or_else(|| PathBuf::from("<string>"));
+                (None, Some(t)) => {
+                    let p = name_path.unwrap_or_else(|| PathBuf::from("<string>"));
                     py.detach(|| Scene::parse(&t, &p)).py_err(py)?
                 }
             };
@@ -89,7 +96,7 @@ impl PyScene {
         let path = path.filter(|p| !p.is_none()).map(|p| path_arg(cls.py(), p, "path")).transpose()?;
         let kw = PyDict::new(cls.py());
         kw.set_item("text", text)?;
-        kw.set_item("path", path)?;
+        kw.set_item("name_path", path)?;
         cls.call((), Some(&kw))
     }
 
@@ -294,21 +301,25 @@ impl PyScene {
                 Some(m) => checker.check_in_mode(q, m).map(|_| m),
                 None => checker.check_and_mode(q),
             };
-            let results = py.detach(|| {
-                threads.run(
+            // In slices that Ctrl-C can end between (interrupt.rs), each on the threads asked for.
+            let mut results = Vec::with_capacity(data.len() / nq);
+            crate::interrupt::in_slices(py, data.len() / nq, |rows| {
+                let rows = &data[rows.start * nq..rows.end * nq];
+                let part: Vec<_> = threads.run(
                     || {
                         let mut checker = Checker::with_options(&h, &scene, options.clone());
-                        data.chunks_exact(nq).map(|q| check(&mut checker, q)).collect()
+                        rows.chunks_exact(nq).map(|q| check(&mut checker, q)).collect()
                     },
                     || {
-                        data.par_chunks_exact(nq)
+                        rows.par_chunks_exact(nq)
                             .with_min_len(MIN_ROWS_PER_TASK)
                             .map_init(|| Checker::with_options(&h, &scene, options.clone()), |checker, q| check(checker, q))
                             .collect()
                     },
-                )
-            });
-            let results = results.map_err(|m| invalid_argument(py, m))?;
+                )?;
+                results.extend(part);
+                Ok(())
+            })?;
             Ok(BatchCheck { results })
         })
     }

@@ -10,11 +10,18 @@ use super::PlannerSettings;
 pub enum SettingKind {
     /// A whole number ≥ 0.
     Count,
+    /// A whole number ≥ 1 (k1, k2, sample_attempts: at 0 the search draws nothing and would
+    /// end with a status blaming the task, issue #19).
+    PositiveCount,
     /// A finite real ≥ 0 (the cost weights: a negative one makes the search prefer states
     /// farther from the goal, or costlier, issue #19).
     Real,
     /// A finite real > 0.
     Positive,
+    /// A motion-check resolution: a finite real ≥ `MIN_RESOLUTION_M` (metres) or
+    /// `MIN_RESOLUTION_DEG` (degrees); below, one check takes ~10^5 samples per centimetre
+    /// (1e-12 never finished, issue #19).
+    Resolution,
     /// A real ≥ 0 (may be infinite: no bound).
     NonNegative,
     /// A real in [0, 1].
@@ -29,8 +36,10 @@ impl SettingKind {
     pub fn as_str(self) -> &'static str {
         match self {
             SettingKind::Count => "count",
+            SettingKind::PositiveCount => "positive_count",
             SettingKind::Real => "real",
             SettingKind::Positive => "positive",
+            SettingKind::Resolution => "resolution",
             SettingKind::NonNegative => "non_negative",
             SettingKind::Probability => "probability",
             SettingKind::Flag => "flag",
@@ -58,6 +67,11 @@ impl std::fmt::Display for SettingValue {
         }
     }
 }
+
+/// The finest motion-check resolution any setting or call may ask for, in metres of travel.
+pub const MIN_RESOLUTION_M: f64 = 1e-5;
+/// The finest, in degrees of joint change.
+pub const MIN_RESOLUTION_DEG: f64 = 1e-3;
 
 /// One declared setting.
 pub struct SettingDecl {
@@ -87,6 +101,9 @@ impl SettingDecl {
             (SettingKind::Count, SettingValue::Count(_)) => Ok(v),
             (SettingKind::Count, SettingValue::Real(x)) if x >= 0.0 && x.fract() == 0.0 && x < 2f64.powi(63) => Ok(SettingValue::Count(x as u64)),
             (SettingKind::Count, _) => Err(format!("{name}: expected a whole number >= 0, got {v}")),
+            (SettingKind::PositiveCount, SettingValue::Count(n)) if n >= 1 => Ok(v),
+            (SettingKind::PositiveCount, SettingValue::Real(x)) if x >= 1.0 && x.fract() == 0.0 && x < 2f64.powi(63) => Ok(SettingValue::Count(x as u64)),
+            (SettingKind::PositiveCount, _) => Err(format!("{name}: expected a whole number >= 1, got {v}")),
             (SettingKind::Flag, SettingValue::Flag(_)) => Ok(v),
             (SettingKind::Flag, _) => Err(format!("{name}: expected true or false, got {v}")),
             (SettingKind::OptionalPhase, SettingValue::None) => Ok(v),
@@ -102,6 +119,13 @@ impl SettingDecl {
                 Some(x) if x > 0.0 && x.is_finite() => Ok(SettingValue::Real(x)),
                 _ => Err(format!("{name}: expected a finite number > 0{unit}, got {v}")),
             },
+            (SettingKind::Resolution, _) => {
+                let min = if self.unit == "deg" { MIN_RESOLUTION_DEG } else { MIN_RESOLUTION_M };
+                match real {
+                    Some(x) if x >= min && x.is_finite() => Ok(SettingValue::Real(x)),
+                    _ => Err(format!("{name}: expected a finite number >= {min:e}{unit}, got {v}")),
+                }
+            }
             (SettingKind::NonNegative, _) => match real {
                 Some(x) if x >= 0.0 => Ok(SettingValue::Real(x)),
                 _ => Err(format!("{name}: expected a number >= 0{unit}, got {v}")),
@@ -169,11 +193,11 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Real(s.time_limit), |s, v| s.time_limit = real(v)),
     decl!("max_expansions", Count, "", "largest number of expansions (states popped from Q)",
         |s| SettingValue::Count(s.max_expansions as u64), |s, v| s.max_expansions = count(v)),
-    decl!("k1", Count, "", "RRT extensions per manipulation expansion (the paper's k1)",
+    decl!("k1", PositiveCount, "", "RRT extensions per manipulation expansion (the paper's k1)",
         |s| SettingValue::Count(s.k1 as u64), |s, v| s.k1 = count(v)),
-    decl!("k2", Count, "", "sampled motions per mobility skill and expansion (the paper's k2)",
+    decl!("k2", PositiveCount, "", "sampled motions per mobility skill and expansion (the paper's k2)",
         |s| SettingValue::Count(s.k2 as u64), |s, v| s.k2 = count(v)),
-    decl!("sample_attempts", Count, "x k2", "most draws per mobility skill and expansion, x k2, while fewer than k2 / 2 motions were produced",
+    decl!("sample_attempts", PositiveCount, "x k2", "most draws per mobility skill and expansion, x k2, while fewer than k2 / 2 motions were produced",
         |s| SettingValue::Count(s.sample_attempts as u64), |s, v| s.sample_attempts = count(v)),
     decl!("refills", Count, "", "rounds of one more expansion of every live state when Q runs dry (0: end there)",
         |s| SettingValue::Count(s.refills as u64), |s, v| s.refills = count(v)),
@@ -187,17 +211,17 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Real(s.rrt_step), |s, v| s.rrt_step = real(v)),
     decl!("connect_bias", Probability, "", "probability that an RRT extension aims at the other tree's newest node",
         |s| SettingValue::Real(s.connect_bias), |s, v| s.connect_bias = real(v)),
-    decl!("resolution_m", Positive, "m", "motion checks of the mobility search: largest travel between samples",
+    decl!("resolution_m", Resolution, "m", "motion checks of the mobility search: largest travel between samples",
         |s| SettingValue::Real(s.resolution.max_travel), |s, v| s.resolution.max_travel = real(v)),
-    decl!("resolution_deg", Positive, "deg", "motion checks of the mobility search: largest joint change between samples",
+    decl!("resolution_deg", Resolution, "deg", "motion checks of the mobility search: largest joint change between samples",
         |s| SettingValue::Real(s.resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.resolution.max_joint, real(v))),
-    decl!("reach_resolution_m", Positive, "m", "motion checks of the reaching search: largest travel between samples",
+    decl!("reach_resolution_m", Resolution, "m", "motion checks of the reaching search: largest travel between samples",
         |s| SettingValue::Real(s.reach_resolution.max_travel), |s, v| s.reach_resolution.max_travel = real(v)),
-    decl!("reach_resolution_deg", Positive, "deg", "motion checks of the reaching search: largest joint change between samples",
+    decl!("reach_resolution_deg", Resolution, "deg", "motion checks of the reaching search: largest joint change between samples",
         |s| SettingValue::Real(s.reach_resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.reach_resolution.max_joint, real(v))),
-    decl!("final_resolution_m", Positive, "m", "the certification of a returned plan: largest travel between samples",
+    decl!("final_resolution_m", Resolution, "m", "the certification of a returned plan: largest travel between samples",
         |s| SettingValue::Real(s.final_resolution.max_travel), |s, v| s.final_resolution.max_travel = real(v)),
-    decl!("final_resolution_deg", Positive, "deg", "the certification of a returned plan: largest joint change between samples",
+    decl!("final_resolution_deg", Resolution, "deg", "the certification of a returned plan: largest joint change between samples",
         |s| SettingValue::Real(s.final_resolution.max_joint.to_degrees()), |s, v| set_degrees(&mut s.final_resolution.max_joint, real(v))),
     decl!("shortcut", Flag, "", "shortcut the reach part of the plan (validated)",
         |s| SettingValue::Flag(s.shortcut), |s, v| s.shortcut = flag(v)),
@@ -260,7 +284,7 @@ mod tests {
             // A different value of the same kind changes exactly this setting.
             let other = match (decl.kind, v) {
                 (SettingKind::Flag, SettingValue::Flag(b)) => SettingValue::Flag(!b),
-                (SettingKind::Count, SettingValue::Count(n)) => SettingValue::Count(n + 1),
+                (SettingKind::Count | SettingKind::PositiveCount, SettingValue::Count(n)) => SettingValue::Count(n + 1),
                 (SettingKind::OptionalPhase, _) => SettingValue::Real(0.25),
                 (_, SettingValue::Real(x)) => SettingValue::Real(x * 0.5),
                 _ => unreachable!(),
@@ -275,7 +299,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_setting() {
         let mut s = PlannerSettings::default();
-        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x")] {
+        for (name, text) in [("k1", "-1"), ("k1", "1.5"), ("rrt_step", "0"), ("connect_bias", "2"), ("shortcut", "3"), ("concurrent", "1"), ("time_limit", "nan"), ("k2", "x"), ("k2", "0"), ("k1", "0"), ("sample_attempts", "0"), ("resolution_m", "1e-12"), ("final_resolution_deg", "0")] {
             let e = s.set_text(name, text).unwrap_err();
             assert!(e.starts_with(name), "{e}");
         }
