@@ -159,3 +159,17 @@ mod tests {
         }
     }
 }
+
+/// Whether two rectangles (centre, yaw, half extents) overlap (separating axes).
+pub fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
+    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
+    let (aa, ba) = (axes(a.1), axes(b.1));
+    let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
+    for ax in aa.iter().chain(ba.iter()) {
+        let d = (b.0 - a.0).dot(*ax).abs();
+        if d > radius(*ax, &a, &aa) + radius(*ax, &b, &ba) {
+            return false;
+        }
+    }
+    true
+}

@@ -64,6 +64,17 @@ def _longest_run(mask: np.ndarray) -> int:
     return best
 
 
+def read_json(path: str) -> Any:
+    """A JSON file's content; a FileError or ParseError naming the file otherwise."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except OSError as e:
+        raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
+
+
 @dataclass
 class Calibration:
     """The thresholds (values per unit time; see multiskill.imitation.values).
@@ -122,13 +133,7 @@ class Calibration:
     @classmethod
     def load(cls, path) -> "Calibration":
         path = os.fspath(path)
-        try:
-            with open(path, encoding="utf-8") as f:
-                d = json.load(f)
-        except OSError as e:
-            raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
-        except json.JSONDecodeError as e:
-            raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
+        d = read_json(path)
         if isinstance(d, dict) and isinstance(d.get("calibration"), dict):  # a segments file
             d = d["calibration"]
         try:

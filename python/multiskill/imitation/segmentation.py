@@ -21,10 +21,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..errors import FileError, InvalidArgumentError, ParseError
+from ..errors import InvalidArgumentError, ParseError
 from . import _fits
 from . import _rotations as rot
-from .calibration import Calibration, default_calibration
+from .calibration import Calibration, default_calibration, read_json
 from .demonstration import Demonstration
 from .values import instantaneous_values, smooth_poses
 
@@ -164,14 +164,7 @@ class Segmentation:
     @classmethod
     def load(cls, path) -> "Segmentation":
         path = os.fspath(path)
-        try:
-            with open(path, encoding="utf-8") as f:
-                d = json.load(f)
-        except OSError as e:
-            raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
-        except json.JSONDecodeError as e:
-            raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
-        return cls.from_json(d, path)
+        return cls.from_json(read_json(path), path)
 
 
 # -- the algorithm --------------------------------------------------------------------------

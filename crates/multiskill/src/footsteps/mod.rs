@@ -23,7 +23,7 @@ pub mod map;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
-use crate::math::{DVec2, DVec3, Pose};
+use crate::math::{rectangles_overlap, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::scene::Scene;
 pub use map::{DistanceField, FloorMap, GoalDistance, GRID_METRIC_ERROR};
@@ -140,20 +140,6 @@ impl StepRegion {
         let b = (DVec2::new(v[0], free.side() * v[1]), v[2], self.sole_half[free.index()] + DVec2::splat(0.5 * self.gap));
         !rectangles_overlap(a, b)
     }
-}
-
-/// Whether two rectangles (centre, yaw, half extents) overlap (separating axes).
-pub fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
-    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
-    let (aa, ba) = (axes(a.1), axes(b.1));
-    let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
-    for ax in aa.iter().chain(ba.iter()) {
-        let d = (b.0 - a.0).dot(*ax).abs();
-        if d > radius(*ax, &a, &aa) + radius(*ax, &b, &ba) {
-            return false;
-        }
-    }
-    true
 }
 
 /// What the planner needs of the body: the soles, the radius of the vertical cylinder that

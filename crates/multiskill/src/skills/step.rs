@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{minimum_jerk, mode_of, solve_sample, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
-use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::math::{rectangles_overlap, DQuat, DVec2, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
 use crate::validity::{Contact, Mode};
 
@@ -177,20 +177,6 @@ impl Step {
         }
         Ok(())
     }
-}
-
-/// Whether two rectangles (centre, yaw, half extents) overlap.
-fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
-    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
-    let (aa, ba) = (axes(a.1), axes(b.1));
-    let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
-    for ax in aa.iter().chain(ba.iter()) {
-        let d = (b.0 - a.0).dot(*ax).abs();
-        if d > radius(*ax, &a, &aa) + radius(*ax, &b, &ba) {
-            return false;
-        }
-    }
-    true
 }
 
 impl Skill for Step {
