@@ -382,7 +382,7 @@ import signal, threading, time, numpy as np, multiskill as ms
 h = ms.Humanoid.builtin("human")
 Q = np.repeat(h.standing()[None], {n}, axis=0)
 work = {work}
-threading.Timer(0.3, signal.raise_signal, (signal.SIGINT,)).start()
+threading.Timer(0.05, signal.raise_signal, (signal.SIGINT,)).start()
 t = time.perf_counter()
 try:
     work()
@@ -400,10 +400,10 @@ except KeyboardInterrupt:
     ],
 )
 def test_ctrl_c_stops_a_long_batch(work):
-    # A batch of 300,000 rows takes seconds; Ctrl-C 0.3 s in ends it at once (it waited for
-    # the end). The count of rows makes the batch long on any machine, the check is which
-    # way it ended.
-    r = run_isolated(_INTERRUPTED_BATCH.format(n=300_000, work=work), timeout=120)
+    # A batch of a million rows (the most a batch takes) runs for 0.5 s or more even on two
+    # idle cores at ~1 µs a row; Ctrl-C 0.05 s in ends it at once (it waited for the end).
+    # The check is which way it ended, not how fast.
+    r = run_isolated(_INTERRUPTED_BATCH.format(n=1_000_000, work=work), timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.startswith("interrupted"), r.stdout
 
