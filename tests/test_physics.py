@@ -231,6 +231,34 @@ def test_simulate_report_numbers_and_json():
         simulate(p, slowdown=0.0)
 
 
+def test_the_viewer_plays_the_simulated_motion_beside_the_planned_one():
+    pytest.importorskip("viser")
+    s = _scene("hoap3_marker.toml")
+    h = _model("hoap3")
+    p = ms.plan(h, s, seed=0)
+    rep = simulate(p, slowdown=2.0)
+    v = rep.show(p)
+    try:
+        times, Q, nodes = v._ghosts["simulated"]
+        # On the plan's clock: the replay ran 2x slower, so its times are halved.
+        np.testing.assert_allclose(times, np.asarray(rep.replay.times) / 2.0)
+        for t in (0.3 * p.duration, 0.8 * p.duration):
+            v.set_time(t)
+            k = int(np.searchsorted(times, t, side="right") - 1)
+            want = h.fk_batch(Q[k][None], frames=v._m.bodies)[0]
+            got = np.array([node.position for node in nodes])
+            np.testing.assert_allclose(got, want[:, :3, 3], atol=1e-9)
+            # The main body shows the plan at t, not the replay.
+            main = np.array([node.position for node in v._body_nodes])
+            np.testing.assert_allclose(main, h.fk_batch(p.trajectory(fps=60).at(t)[None], frames=v._m.bodies)[0][:, :3, 3], atol=1e-9)
+        with pytest.raises(ms.InvalidArgumentError, match="ghost"):
+            v.add_ghost("bad", [0.0, 1.0], Q[:1])
+    finally:
+        v.close()
+    with pytest.raises(ms.InvalidArgumentError, match="no replay"):
+        simulate(p, replay_plan=False).show(p)
+
+
 def test_cli_simulate(tmp_path):
     s = _scene("hoap3_marker.toml")
     p = ms.plan(_model("hoap3"), s, seed=0)
@@ -245,3 +273,5 @@ def test_cli_simulate(tmp_path):
     assert r.returncode == 1 and "passes_dynamic" in r.stdout
     r = run("--slowdown", "-1")
     assert r.returncode == 2 and "--slowdown" in r.stderr
+    r = run("--view", "--no-replay")
+    assert r.returncode == 2 and "--view" in r.stderr

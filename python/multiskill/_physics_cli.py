@@ -26,6 +26,8 @@ def add_simulate(p: argparse.ArgumentParser) -> None:
     g.add_argument("--slowdown", type=float, default=1.0, metavar="F", help="play the plan F times slower (0.1: ten times faster)")
     g.add_argument("--auto-slowdown", action="store_true", help="slow the plan until the quasi-static check passes")
     p.add_argument("--no-replay", action="store_true", help="the quasi-static check only, no PD replay")
+    p.add_argument("--view", action="store_true", help="then open the viewer: the planned motion and the simulated one beside it (until Ctrl-C)")
+    p.add_argument("--port", type=int, help="the viewer's port with --view (default: a free one)")
 
 
 def _fmt(v) -> str:
@@ -51,6 +53,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     plan = Plan.load(args.plan)
     if not plan.solved:
         raise InvalidArgumentError(f"{args.plan}: the plan is not solved (status {plan.status!r}): nothing to simulate")
+    if args.view and args.no_replay:
+        raise InvalidArgumentError("--view: shows the replay beside the plan; it cannot go with --no-replay")
     report = simulate(plan, slowdown=args.slowdown, auto_slowdown=args.auto_slowdown, replay_plan=not args.no_replay or bool(args.video))
     if args.video:
         if video_note is not None:
@@ -67,4 +71,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     else:
         for k, v in report.summary().items():
             print(f"{k:<30} {_fmt(v)}")
+    if args.view:
+        try:
+            report.show(plan, block=True, port=args.port)
+        except KeyboardInterrupt:
+            pass
     return 0 if report.passes else 1

@@ -169,6 +169,22 @@ class SimulationReport:
     def to_json(self, arrays: bool = True, indent: Optional[int] = None) -> str:
         return json.dumps(self.to_dict(arrays), indent=indent)
 
+    def show(self, plan, block: bool = False, port: Optional[int] = None, **kwargs: Any):
+        """The viewer on ``plan`` (:meth:`Plan.show`) with the simulated motion beside the
+        planned one: the replay's body, translucent, on the plan's clock (the replay's times
+        divided by the slowdown it ran at). Returns the running viewer."""
+        from ..errors import InvalidArgumentError
+
+        if self.replay is None:
+            raise InvalidArgumentError("show: this report has no replay (simulated with replay_plan=False): no simulated motion to show")
+        v = plan.show(block=False, port=port, **kwargs)
+        v.add_ghost("simulated", np.asarray(self.replay.times) / self.slowdown, self.replay.q)
+        fell = f"fell at {self.replay.fall_time:.2f} s" if self.replay.fell else "stayed up"
+        v.set_note(f"translucent: the PD replay in MuJoCo at {self.slowdown:g}× slower ({fell})")
+        if block:
+            v.wait()
+        return v
+
 
 def _json_array(a) -> Any:
     """An array as nested lists, NaN as null (JSON has no NaN)."""

@@ -16,6 +16,8 @@ BODY_RGB = (230, 140, 64)
 OBSTACLE_RGB = (140, 153, 173)
 # A held object (a relocation's cup): water blue, apart from the obstacles.
 HELD_RGB = (70, 140, 220)
+# A second motion beside the main one (the simulated motion of a plan): teal, translucent.
+GHOST_RGB = (60, 170, 150)
 TARGET_RGB = (220, 30, 40)
 COM_RGB = (40, 90, 220)
 SUPPORT_RGB = (30, 160, 90)

@@ -20,7 +20,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ._data import BODY_RGB, COM_RGB, HELD_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, prepare
+from ._data import BODY_RGB, COM_RGB, GHOST_RGB, HELD_RGB, OBSTACLE_RGB, SUPPORT_RGB, TARGET_RGB, TRACE_RGB, prepare
 
 __all__ = ["Viewer"]
 
@@ -100,6 +100,9 @@ class Viewer:
                 self._traces.append(sc.add_line_segments(f"/traces/{f}", segs, colors=TRACE_RGB[f], thickness=3.0, thickness_units="screen"))
         self._com = sc.add_icosphere("/com", radius=0.015, color=COM_RGB)
         self._support = None
+        # Other motions of the same body played beside the main one (the simulated motion of
+        # a plan): name -> (times, Q, body nodes).
+        self._ghosts: Dict[str, tuple] = {}
         self._trees: Dict[str, object] = {}
         self._attractors: Dict[str, object] = {}
 
@@ -189,6 +192,30 @@ class Viewer:
         hnd.visible = self._show_trees.value
         return hnd
 
+    def add_ghost(self, name: str, times, Q, color=GHOST_RGB, opacity: float = 0.55):
+        """Plays a second motion of the same humanoid beside the main one, translucent:
+        configurations ``Q`` (n, nq) at ``times`` (n,) on the viewer's clock, each shown from
+        its time until the next (the last one held). For the simulated motion of a plan
+        (``ms.simulate(plan).show(plan)``): where physics took the body that the plan moved."""
+        from ..errors import InvalidArgumentError
+
+        times = np.asarray(times, dtype=float)
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.h.nq or len(times) != len(Q) or len(Q) == 0:
+            raise InvalidArgumentError(f"ghost: expected times (n,) and Q (n, {self.h.nq}) with n >= 1, got {times.shape} and {Q.shape}")
+        if not (np.all(np.isfinite(times)) and np.all(np.diff(times) >= 0)):
+            raise InvalidArgumentError("ghost: times must be finite and non-decreasing")
+        sc = self.server.scene
+        with self._lock:
+            nodes = []
+            for b in self._m.bodies:
+                node = sc.add_frame(f"/ghost/{name}/{b}", show_axes=False)
+                for i, mesh in enumerate(self._m.meshes.get(b, [])):
+                    sc.add_mesh_simple(f"/ghost/{name}/{b}/shape{i}", mesh.vertices, mesh.faces, color=color, opacity=opacity)
+                nodes.append(node)
+            self._ghosts[name] = (times, Q, nodes)
+        self._render(self._slider.value)
+
     def add_attractors(self, name: str, points, color=(250, 180, 0), radius: float = 0.02):
         """Shows attractor points (Fig. 14), (n, 3) world positions. Returns the handle."""
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -264,6 +291,10 @@ class Viewer:
             q = self.trajectory.at(float(t))
             P = h.fk_batch(q[None], frames=m.bodies)[0]
             held = None if self._held is None else np.asarray(h.fk(q)[m.held[0]], dtype=float)
+            ghosts = []
+            for times, Q, nodes in self._ghosts.values():
+                k = int(np.clip(np.searchsorted(times, float(t), side="right") - 1, 0, len(Q) - 1))
+                ghosts.append((nodes, h.fk_batch(Q[k][None], frames=m.bodies)[0]))
             mode = h.mode(q)
             com = h.com(q)
             poly, margin = m.scene.support_polygon(h, q)
@@ -275,6 +306,10 @@ class Viewer:
                 if held is not None:
                     self._held.position = tuple(held[:3, 3])
                     self._held.wxyz = tuple(_wxyz(held[:3, :3]))
+                for nodes, GP in ghosts:
+                    for node, T in zip(nodes, GP):
+                        node.position = tuple(T[:3, 3])
+                        node.wxyz = tuple(_wxyz(T[:3, :3]))
                 self._com.position = (float(com[0]), float(com[1]), 0.002)
                 if len(poly) >= 2:
                     loop = np.vstack([poly, poly[:1]])
