@@ -153,24 +153,7 @@ impl PyScene {
     fn obstacle_dicts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let mut out = Vec::with_capacity(self.inner.obstacles.len());
         for o in &self.inner.obstacles {
-            let d = PyDict::new(py);
-            d.set_item("name", &o.name)?;
-            d.set_item("shape", o.geometry.kind())?;
-            d.set_item("pose", pose4(py, &o.pose)?)?;
-            match &o.geometry {
-                Geometry::Box { size } => d.set_item("size", vec1(py, size.to_array().to_vec()))?,
-                Geometry::Sphere { radius } => d.set_item("radius", radius)?,
-                Geometry::Capsule { radius, length } | Geometry::Cylinder { radius, length } => {
-                    d.set_item("radius", radius)?;
-                    d.set_item("length", length)?;
-                }
-                Geometry::ConvexHull { file, scale, points } => {
-                    d.set_item("file", file.as_deref().map(path_str))?;
-                    d.set_item("scale", vec1(py, scale.to_array().to_vec()))?;
-                    let flat: Vec<f64> = points.iter().flat_map(|p| p.to_array()).collect();
-                    d.set_item("vertices", shaped(py, flat, &[points.len(), 3])?)?;
-                }
-            }
+            let d = obstacle_dict(py, o)?;
             out.push(d);
         }
         Ok(out)
@@ -212,22 +195,7 @@ impl PyScene {
         match &r.object {
             None => d.set_item("object", py.None())?,
             Some(o) => {
-                let od = PyDict::new(py);
-                od.set_item("name", &o.name)?;
-                od.set_item("shape", o.geometry.kind())?;
-                od.set_item("pose", pose4(py, &o.pose)?)?;
-                match &o.geometry {
-                    Geometry::Box { size } => od.set_item("size", vec1(py, size.to_array().to_vec()))?,
-                    Geometry::Sphere { radius } => od.set_item("radius", radius)?,
-                    Geometry::Capsule { radius, length } | Geometry::Cylinder { radius, length } => {
-                        od.set_item("radius", radius)?;
-                        od.set_item("length", length)?;
-                    }
-                    Geometry::ConvexHull { points, .. } => {
-                        let flat: Vec<f64> = points.iter().flat_map(|p| p.to_array()).collect();
-                        od.set_item("vertices", shaped(py, flat, &[points.len(), 3])?)?;
-                    }
-                }
+                let od = obstacle_dict(py, o)?;
                 d.set_item("object", od)?;
             }
         }
@@ -361,4 +329,28 @@ impl PyScene {
             if self.inner.task.is_some() { "yes" } else { "no" }
         )
     }
+}
+
+/// An obstacle as a dict: ``name``, ``shape``, ``pose`` (4, 4), and its shape's parameters
+/// (``size``; ``radius``; ``length``; for meshes ``vertices`` (m, 3), ``file``, ``scale``).
+fn obstacle_dict<'py>(py: Python<'py>, o: &multiskill::scene::Obstacle) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &o.name)?;
+    d.set_item("shape", o.geometry.kind())?;
+    d.set_item("pose", pose4(py, &o.pose)?)?;
+    match &o.geometry {
+        Geometry::Box { size } => d.set_item("size", vec1(py, size.to_array().to_vec()))?,
+        Geometry::Sphere { radius } => d.set_item("radius", radius)?,
+        Geometry::Capsule { radius, length } | Geometry::Cylinder { radius, length } => {
+            d.set_item("radius", radius)?;
+            d.set_item("length", length)?;
+        }
+        Geometry::ConvexHull { file, scale, points } => {
+            d.set_item("file", file.as_deref().map(path_str))?;
+            d.set_item("scale", vec1(py, scale.to_array().to_vec()))?;
+            let flat: Vec<f64> = points.iter().flat_map(|p| p.to_array()).collect();
+            d.set_item("vertices", shaped(py, flat, &[points.len(), 3])?)?;
+        }
+    }
+    Ok(d)
 }
