@@ -115,6 +115,9 @@ def test_standing_still_for_10_s_stays_up_with_zero_base_residual(name):
     qs = check(sim, traj.sample(2.0))
     assert qs.passes_static and qs.passes_dynamic
     assert np.max(qs.residual_force) <= 1e-5 and np.max(qs.residual_torque) <= 1e-5
+    # On two feet too, the centre of pressure of each loaded sole (of the least-force split)
+    # is reported, and lies inside its sole.
+    assert np.all(np.isfinite(qs.cop_margin)) and np.all((qs.cop_margin >= 0) & (qs.cop_margin <= 1))
     r = replay(sim, traj)
     assert not r.fell
     assert r.max_com_error <= 0.002 * sim.leg_length  # 2 mm for the human

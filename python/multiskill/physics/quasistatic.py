@@ -223,9 +223,11 @@ class QuasiStaticReport:
     #: Static and dynamic friction margin (1: no friction used, 0: at the cone; NaN: no support).
     friction_margin: np.ndarray
     dynamic_friction_margin: np.ndarray
-    #: On one support foot: the centre of pressure's margin in its sole (1 centre, 0 edge),
-    #: statically and with the plan's velocities (the ZMP's); NaN on two feet, where the
-    #: split of the load between the soles is not determined by the body's motion.
+    #: The least, over the loaded support soles, of the centre of pressure's margin in its
+    #: sole (1 centre, 0 edge), statically and with the plan's velocities (the ZMP's). On one
+    #: foot the centre of pressure is determined; on two feet the split of the load between
+    #: the soles is not, and the margins are those of the least-force distribution that the
+    #: friction margin is read from (one split that holds the body). NaN: no support.
     cop_margin: np.ndarray
     dynamic_cop_margin: np.ndarray
     #: Per sample, the largest factor by which the plan could be sped up and still pass there
@@ -296,9 +298,9 @@ def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
         out["drf"][i], out["drt"][i] = dy.residual_force, dy.residual_torque
         out["fm"][i] = np.nan if st.friction_margin is None else st.friction_margin
         out["dfm"][i] = np.nan if dy.friction_margin is None else dy.friction_margin
-        if len(feet_i) == 1:  # on two feet the split between the soles is not determined
-            out["cop"][i] = min((m for _, m in st.cop.values()), default=np.nan)
-            out["dcop"][i] = min((m for _, m in dy.cop.values()), default=np.nan)
+        # On two feet: of the least-force split (the load's split is not determined).
+        out["cop"][i] = min((m for _, m in st.cop.values()), default=np.nan)
+        out["dcop"][i] = min((m for _, m in dy.cop.values()), default=np.nan)
         if not st.passes():
             out["speed"][i] = 0.0
         elif np.linalg.norm(dyn) <= 1e-12 * sim.mass * GRAVITY:
