@@ -243,14 +243,9 @@ def _relocation_summary(plan: "Plan", h: Humanoid, relocation: Dict[str, Any], c
     }
     if plan.solved:
         frame = "right_hand" if relocation["hand"] == "right" else "left_hand"
-        Q = plan.trajectory(fps=100.0).Q
-        r0 = np.asarray(h.fk(Q[0])[frame])[:3, :3]
-        worst = 0.0
-        for q in Q[1:]:
-            r = np.asarray(h.fk(q)[frame])[:3, :3]
-            c = (np.trace(r0.T @ r) - 1.0) / 2.0
-            worst = max(worst, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))))
-        out["max_turn_deg"] = worst
+        R = h.fk_batch(plan.trajectory(fps=100.0).Q, frames=[frame])[:, 0, :3, :3]
+        c = (np.einsum("ij,nij->n", R[0], R) - 1.0) / 2.0  # cos of each sample's turn from the first
+        out["max_turn_deg"] = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
     return out
 
 

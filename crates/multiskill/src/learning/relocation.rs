@@ -151,14 +151,11 @@ pub fn read_segments(text: &str) -> Result<Vec<DemoSegment>, String> {
 }
 
 /// One carry of a relocation: the constraint it keeps (None: free) and the palm pose it
-/// ends at (a constrained attractor; the last is the task's target).
+/// ends at, orientation included (a constrained attractor; the last is the task's target).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Piece {
     pub constraint: Option<HandConstraint>,
     pub end: Pose,
-    /// Whether the end's orientation is part of its goal (a free carry to a target given
-    /// without one ends as it may).
-    pub oriented: bool,
 }
 
 /// Why a relocation cannot respect its constraint: the target is off it.
@@ -173,19 +170,15 @@ pub fn pieces(spec: &ConstraintSpec, segments: Option<&[DemoSegment]>, from: &Po
     let held = to_orientation.unwrap_or(from.rotation);
     let last = |c: HandConstraint| -> Result<Vec<Piece>, String> {
         // The target projected on the manifold; it must meet the task.
-        let rot = to_orientation.unwrap_or(match &c {
-            HandConstraint::Axis { .. } | HandConstraint::Position { .. } => from.rotation,
-            _ => held,
-        });
-        let end = project(&c, &Pose::from_parts(to, rot), from);
+        let end = project(&c, &Pose::from_parts(to, held));
         let (d, a) = ((end.translation - to).length(), to_orientation.map_or(0.0, |o| rotation_angle_between(o, end.rotation)));
         if d > task.tolerance || a > task.angular_tolerance {
             return Err(off(c.kind(), d, a));
         }
-        Ok(vec![Piece { constraint: Some(c), end, oriented: true }])
+        Ok(vec![Piece { constraint: Some(c), end }])
     };
     match spec {
-        ConstraintSpec::Free => Ok(vec![Piece { constraint: None, end: Pose::from_parts(to, held), oriented: true }]),
+        ConstraintSpec::Free => Ok(vec![Piece { constraint: None, end: Pose::from_parts(to, held) }]),
         ConstraintSpec::Orientation => last(HandConstraint::orientation(from.rotation)),
         ConstraintSpec::Line => {
             if (to - from.translation).length() < task.tolerance {
@@ -209,7 +202,7 @@ pub fn pieces(spec: &ConstraintSpec, segments: Option<&[DemoSegment]>, from: &Po
 }
 
 /// The nearest pose to `pose` on the manifold of `c` (its coordinates' pose).
-fn project(c: &HandConstraint, pose: &Pose, _from: &Pose) -> Pose {
+fn project(c: &HandConstraint, pose: &Pose) -> Pose {
     let mut x = [0.0; 3];
     c.coords(pose, &mut x);
     c.pose(&x[..c.dims()])
@@ -249,8 +242,7 @@ fn deliberate(segs: &[DemoSegment]) -> Vec<DemoSegment> {
 /// demonstration's, relative to its start, turned likewise. Each moving segment becomes one
 /// piece whose constraint is the segment's, re-fitted on the mapped ends.
 fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Option<DQuat>, task: &Task) -> Result<Vec<Piece>, String> {
-    let runs = deliberate(segs);
-    let moving: Vec<&DemoSegment> = runs.iter().collect();
+    let moving = deliberate(segs);
     let (d0, dn) = (moving[0].start, moving[moving.len() - 1].end);
     let (dv, tv) = (dn.translation - d0.translation, to - from.translation);
     let horizontal = |v: DVec3| DVec3::new(v.x, v.y, 0.0);
@@ -306,7 +298,7 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
         };
         let want = Pose::from_parts(if matches!(s.kind, SegmentKind::Rotation) { start.translation } else { end_point }, rotation);
         let end = match &c {
-            Some(c) => project(c, &want, &start),
+            Some(c) => project(c, &want),
             None => want,
         };
         if is_last {
@@ -316,7 +308,7 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
                 return Err(off(&format!("demonstration's last ({kind})"), d, a));
             }
         }
-        out.push(Piece { constraint: c, end, oriented: true });
+        out.push(Piece { constraint: c, end });
         start = end;
     }
     Ok(out)
@@ -327,6 +319,7 @@ fn demonstrated(segs: &[DemoSegment], from: &Pose, to: DVec3, to_orientation: Op
 /// skill alone (the body holds: a balance motion would turn the hand with the trunk). The
 /// held object collides throughout; every configuration keeps its piece's constraint;
 /// `extra` constraints hold throughout. One time limit covers all pieces.
+#[allow(clippy::too_many_arguments)]
 pub fn plan_relocation(ctx: &Context, standing: &State, reloc: &Relocation, pieces: &[Piece], task: &Task, settings: &PlannerSettings, extra: &[Arc<dyn Constraint>], stop: &StopCondition) -> PlanResult {
     let t0 = std::time::Instant::now();
     let stop = stop.clone().with_time_limit(settings.time_limit);
@@ -353,7 +346,7 @@ pub fn plan_relocation(ctx: &Context, standing: &State, reloc: &Relocation, piec
     for (k, piece) in pieces.iter().enumerate() {
         let goal = Goal {
             target: piece.end.translation,
-            orientation: piece.oriented.then_some(piece.end.rotation),
+            orientation: Some(piece.end.rotation),
             tolerance: task.tolerance,
             angular_tolerance: task.angular_tolerance,
             hand: Some(arm),

@@ -220,19 +220,16 @@ impl Carry {
         Param::new(&v)
     }
 
+    /// The declared ranges (`ParamSpace::check`), the orbit angle also NaN (automatic).
     fn check_param(&self, p: &Param) -> Result<(), SkillFailure> {
-        if p.len() != self.space.params.len() {
-            return Err(SkillFailure::BadParam(format!("{} takes {} values ({}), got {}", self.name, self.space.params.len(), self.space.names(), p.len())));
+        let mut q = p.clone(); // inline: no allocation
+        if let Some(psi) = q.last_mut().filter(|v| v.is_nan()) {
+            *psi = 0.0;
         }
-        for (v, d) in p.iter().zip(&self.space.params) {
-            if d.name == "psi" && v.is_nan() {
-                continue;
-            }
-            if !v.is_finite() || *v < d.lower || *v > d.upper {
-                return Err(SkillFailure::BadParam(format!("{} = {v} is outside [{}, {}] {}", d.name, d.lower, d.upper, d.unit)));
-            }
-        }
-        Ok(())
+        self.space.check(&q).map_err(|e| match e {
+            SkillFailure::BadParam(m) => SkillFailure::BadParam(format!("{}: {m}", self.name)),
+            other => other,
+        })
     }
 }
 
@@ -288,7 +285,7 @@ impl Skill for Carry {
         let n = self.constraint.dims();
         let scale = self.constraint.scale(self.turn(ctx));
         let d2: f64 = a[..n].iter().zip(&b[..n]).map(|(x, y)| (x - y) * (x - y)).sum();
-        let psi = |p: &Param| p[n].is_finite().then_some(p[n]).unwrap_or(0.0);
+        let psi = |p: &Param| if p[n].is_finite() { p[n] } else { 0.0 };
         scale * d2.sqrt() + self.psi_per_radian(ctx) * wrap_angle(psi(a) - psi(b)).abs()
     }
 
