@@ -120,6 +120,23 @@ if __name__ == "__main__":
 
     from multiskill.memory import Memory
 
+    if sys.argv[1] == "--open-rounds":
+        # `python _memory_records.py --open-rounds FOLDER ROUNDS SALT`: for each round r, waits
+        # for FOLDER/go-r, then opens the new memory FOLDER/r.db (all openers at once), adds one
+        # record and prints "r ok", or "r failed: why" and carries on.
+        folder, rounds, salt = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+        print("ready", flush=True)
+        for r in range(rounds):
+            while not os.path.exists(os.path.join(folder, f"go-{r}")):
+                time.sleep(0.0005)
+            try:
+                with Memory(os.path.join(folder, f"{r}.db")) as mem:
+                    mem.add(make_record(r, salt=salt))
+                print(f"{r} ok", flush=True)
+            except Exception as e:  # reported to the test, which names it
+                print(f"{r} failed: {e}", flush=True)
+        sys.exit(0)
+
     path, first, count = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     salt = int(sys.argv[4]) if len(sys.argv) > 4 else 0
     if len(sys.argv) > 5:

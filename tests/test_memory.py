@@ -113,6 +113,30 @@ def test_sigkill_while_adding_keeps_every_committed_record(tmp_path, kill_after)
         assert len(mem) == n + 1
 
 
+def test_processes_creating_one_memory_at_once_all_open_it(tmp_path):
+    # A regression: SQLite answers the WAL pragma "busy" at once, without its busy wait,
+    # while another process is switching the new file, so one opener in a few dozen failed.
+    openers, rounds = 6, 30
+    ps = [
+        subprocess.Popen([sys.executable, str(WRITER), "--open-rounds", str(tmp_path), str(rounds), str(k)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for k in range(openers)
+    ]
+    try:
+        for p in ps:
+            assert p.stdout.readline() == "ready\n", p.stderr.read()
+        for r in range(rounds):
+            (tmp_path / f"go-{r}").touch()
+            answers = [p.stdout.readline() for p in ps]
+            assert answers == [f"{r} ok\n"] * openers, answers
+            with Memory(tmp_path / f"{r}.db") as mem:
+                assert len(mem) == openers
+    finally:
+        for p in ps:
+            p.kill()
+            p.wait()
+
+
 def test_processes_adding_at_once_lose_nothing(tmp_path):
     path = tmp_path / "shared.db"  # created by the writers themselves, at once
     count, writers = 100, 3

@@ -527,6 +527,7 @@ class Memory:
         except sqlite3.Error as e:
             raise self._translate(e) from None
         self._conn = conn
+        self._timeout = float(timeout)
         try:
             self._open(cell_size)
         except BaseException:
@@ -593,13 +594,30 @@ class Memory:
                     f"cell_size: {self.path} was made with cell size {self.cell_size:g} m, not {cell_size:g} "
                     f"(leave cell_size out to open it)"
                 )
-            mode = c.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            mode = self._use_wal()
             if mode.lower() != "wal":
                 raise MemoryFileError(f"{self.path}: SQLite cannot use a WAL journal here (journal mode {mode!r})", self.path)
             c.execute("PRAGMA synchronous = FULL")
             # Up to 64 MB of page cache (SQLite's default is 2 MB): a query reads a few hundred
             # rows scattered over the scoring columns (~1 kB a task), which then stay in memory.
             c.execute("PRAGMA cache_size = -65536")
+
+    def _use_wal(self) -> str:
+        """Switches the file to the WAL journal (a no-op once it is), returning the mode SQLite
+        reports. SQLite answers this pragma "busy" at once, without waiting in its busy
+        handler, while another process holds the file (several processes opening a new memory
+        at the same moment), so it is retried here until the memory's timeout."""
+        deadline = time.monotonic() + self._timeout
+        pause = 0.001
+        while True:
+            try:
+                return self._conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            except sqlite3.OperationalError as e:
+                busy = (getattr(e, "sqlite_errorcode", 0) & 0xFF) in (sqlite3.SQLITE_BUSY, sqlite3.SQLITE_LOCKED)
+                if not busy or time.monotonic() + pause > deadline:
+                    raise
+                time.sleep(pause)
+                pause = min(2 * pause, 0.05)
 
     def _create(self, cell_size: Optional[float]) -> None:
         c = self._conn
