@@ -541,6 +541,7 @@ pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     }
     skills.push(Arc::new(Balance::new(BalanceSettings::default())));
     skills.push(Arc::new(Step::new(None, StepSettings::default())));
+    skills.push(Arc::new(Walk::new(WalkSettings::default(), StepSettings::default())));
     skills
 }
 

@@ -245,6 +245,16 @@ impl Skill for Step {
     }
 
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.instantiate_with_toe_pitch(ctx, state, p, 0.0)
+    }
+}
+
+impl Step {
+    /// [`Skill::instantiate`] with the swing foot pitching toes down about its toe tip by up
+    /// to `toe_pitch` (rad) while in the air: the heel leaves the floor first and the foot
+    /// follows the shank, as a person's does, so that a swing under a lowered hip does not
+    /// need more ankle dorsiflexion than the leg has (the walk's steps; 0: the flat swing).
+    pub fn instantiate_with_toe_pitch(&self, ctx: &Context, state: &State, p: &Param, toe_pitch: f64) -> Result<Box<dyn Motion>, SkillFailure> {
         self.space.check(p)?;
         let Some((free, support)) = self.legs(state.mode) else {
             return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
@@ -284,6 +294,8 @@ impl Skill for Step {
                 _ => 0.0,
             },
             end_frame: h.limb(free).end_frame,
+            toe_pitch,
+            toe: DVec3::new(0.5 * h.limb(free).sole().x, 0.0, 0.0),
         }))
     }
 }
@@ -299,6 +311,10 @@ pub struct StepMotion {
     psi0: Option<f64>,
     dpsi: f64,
     end_frame: usize,
+    /// Peak toe-down pitch of the swing foot about its toe tip, rad (0: flat).
+    toe_pitch: f64,
+    /// The toe tip in the sole frame.
+    toe: DVec3,
 }
 
 impl StepMotion {
@@ -308,7 +324,15 @@ impl StepMotion {
         let mut p = self.f0.translation.lerp(self.f1.translation, sigma);
         // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
         p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
-        Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, sigma))
+        let flat = Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, sigma));
+        if self.toe_pitch == 0.0 {
+            return flat;
+        }
+        // Toes down about the toe tip, most a third of the way (27/4·σ(1−σ)², peak 1 at
+        // σ = ⅓): the heel rises first, and the foot lands flat (a double root at σ = 1).
+        let w = 6.75 * sigma * (1.0 - sigma) * (1.0 - sigma);
+        let about_toe = Pose::from_parts(self.toe, DQuat::IDENTITY) * Pose::from_parts(DVec3::ZERO, DQuat::from_rotation_y(self.toe_pitch * w)) * Pose::from_parts(-self.toe, DQuat::IDENTITY);
+        flat * about_toe
     }
 }
 

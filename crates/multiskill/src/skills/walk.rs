@@ -16,11 +16,14 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{mode_of, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
-use crate::footsteps::map::segment_meets_box;
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
+
+/// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
+/// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
+const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 /// The walk's settings, relative to the model where they are sizes.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +58,13 @@ struct Floor {
     start_field: Option<((usize, usize), Arc<DistanceField>)>,
     /// The walking height's lowering below standing, m.
     drop: f64,
+    /// Footstep searches that found no plan on this floor: after `GIVE_UP_AFTER` the walk
+    /// is not tried again here (each failed search spends the whole budget).
+    failures: usize,
 }
+
+/// Failed footstep searches on one floor after which the walk gives up there.
+const GIVE_UP_AFTER: usize = 2;
 
 /// Walk to a goal stance.
 pub struct Walk {
@@ -98,9 +107,9 @@ impl Walk {
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
-        let (lattice, drop) = self.walking_lattice(ctx, Lattice::new(region, map.cell));
+        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region, map.cell));
         let lattice = Arc::new(lattice);
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop });
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures: 0 });
         (map, lattice)
     }
 
@@ -126,6 +135,31 @@ impl Walk {
         (lattice, best.1)
     }
 
+    /// [`Walk::walking_lattice`], remembered per model and settings for the process: it
+    /// depends on neither the scene nor the task, and costs tens of milliseconds (every
+    /// action's gait step solved and checked at five heights).
+    fn walking_lattice_cached(&self, ctx: &Context, lattice: Lattice) -> (Lattice, f64) {
+        type Entry = (std::sync::Weak<Humanoid>, StepSettings, [f64; 3], Vec<[f64; 3]>, f64);
+        static CACHE: std::sync::OnceLock<Mutex<Vec<Entry>>> = std::sync::OnceLock::new();
+        let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+        let key = [self.settings.max_drop, self.settings.cells_per_sole, lattice.cell];
+        let same = |e: &Entry| e.0.upgrade().is_some_and(|h| Arc::ptr_eq(&h, &ctx.humanoid)) && e.1 == self.step.settings && e.2 == key;
+        if let Some(e) = cache.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|e| same(e)) {
+            let mut out = lattice;
+            out.actions = e.3.clone();
+            return (out, e.4);
+        }
+        let (out, drop) = self.walking_lattice(ctx, lattice);
+        let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
+        // Models dropped since are forgotten; a few models per process at most stay.
+        guard.retain(|e| e.0.strong_count() > 0);
+        if guard.len() >= 8 {
+            guard.remove(0);
+        }
+        guard.push((Arc::downgrade(&ctx.humanoid), self.step.settings.clone(), key, out.actions.clone(), drop));
+        (out, drop)
+    }
+
     /// Whether the straight-gait step of `free` by action `v` solves at every phase (see
     /// `walking_lattice`), the root `drop` below standing.
     fn gait_step_solves(&self, ctx: &Context, free: Foot, v: [f64; 3], drop: f64) -> bool {
@@ -147,12 +181,34 @@ impl Walk {
                 }
             }
             let com = h.com(&h.fk(&q)).truncate();
-            root += (Walk::weight_point(ctx, &support) - com).extend(0.0);
+            root += (Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin) - com).extend(0.0);
         }
         let mut mode = Mode::STANDING;
         mode.0[free.index()] = Contact::Free;
         let state = State { q, t: 0.0, mode };
-        self.step.instantiate(ctx, &state, &Param::new(&v)).and_then(|m| solves_throughout(m.as_ref())).is_ok()
+        // The legs against each other (a narrow step swings the thigh into the other one);
+        // balance and the scene are the walk's own checks, where it is.
+        let empty = crate::scene::Scene::empty();
+        let options = crate::validity::Options { balance: false, obstacles: false, ..Default::default() };
+        let mut checker = crate::validity::Checker::with_options(h, &empty, options);
+        TOE_PITCHES_DEG.iter().any(|d| {
+            self.step
+                .instantiate_with_toe_pitch(ctx, &state, &Param::new(&v), d.to_radians())
+                .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
+                .is_ok_and(|m| super::validate_motion(m.as_ref(), &mut checker, &super::Resolution::default()).is_ok())
+        })
+    }
+
+    /// Whether footstep searches on this context's floor failed often enough to stop trying.
+    fn given_up(&self, ctx: &Context) -> bool {
+        let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
+        self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().is_some_and(|f| f.key == key && f.failures >= GIVE_UP_AFTER)
+    }
+
+    fn note_failure(&self) {
+        if let Some(f) = self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
+            f.failures += 1;
+        }
     }
 
     /// The walking height's lowering for this context (made with the floor).
@@ -176,12 +232,11 @@ impl Walk {
     }
 
     /// Where a weight shift puts the centre of mass over the support sole: on its inner side
-    /// (towards the free foot), inside its edge by twice validity's balance margin — a person
-    /// shifts no further than that, and the hip then stays within the free leg's reach.
-    fn weight_point(ctx: &Context, support: &Footstep) -> DVec2 {
+    /// (towards the free foot), `edge` inside its edge — a person shifts no further than
+    /// needed, and the hip then stays within the free leg's reach.
+    fn weight_point(ctx: &Context, support: &Footstep, edge: f64) -> DVec2 {
         let half = 0.5 * ctx.humanoid.limb(support.foot.leg()).sole();
-        let margin = crate::validity::Options::default().balance_margin;
-        let inward = (half.y - 2.0 * margin).max(0.0);
+        let inward = (half.y - edge).max(0.0);
         // The free foot is on the support's left when the support is the right foot.
         let side = if support.foot == Foot::Right { 1.0 } else { -1.0 };
         support.position() + DVec2::from_angle(support.yaw).rotate(DVec2::new(0.0, side * inward))
@@ -218,31 +273,15 @@ impl Walk {
     }
 
     /// Whether reaching `goal` from the stance at `mid` needs a walk: the target farther
-    /// (horizontally, from the mid-point) than the arm's reach plus two of the longest
-    /// steps, or an obstacle at the body's height, grown by its radius, on the straight way
-    /// to the point an arm's reach short of the target (a box test: no map needed).
+    /// (horizontally, from the mid-point) than the arm's reach plus two of the longest steps.
+    /// Nearer targets are the step and balance skills' (short repositioning, guided round an
+    /// obstacle by the planner's geodesic distance to the goal): a walk tried there costs a
+    /// footstep search per sample and brings nothing they cannot.
     fn needed(&self, ctx: &Context, mid: DVec2, goal: &Goal) -> bool {
         let t = goal.target.truncate();
         let (_, reach) = Walk::arm_offset(ctx, goal);
         let region = self.step.region(ctx);
-        let d = (t - mid).length();
-        if d > reach + 2.0 * region.forward {
-            return true;
-        }
-        if d <= reach {
-            return false;
-        }
-        let l = Walk::leg_length(ctx);
-        let body = BodyFootprint::of(&ctx.humanoid, self.step.settings.lift * l + region.gap, region.gap);
-        let end = mid + (t - mid) * ((d - reach) / d);
-        ctx.scene.obstacles.iter().any(|o| {
-            if o.aabb.mins.z > body.height || o.aabb.maxs.z < body.foot_clearance {
-                return false;
-            }
-            let lo = DVec2::new(o.aabb.mins.x, o.aabb.mins.y) - DVec2::splat(body.radius);
-            let hi = DVec2::new(o.aabb.maxs.x, o.aabb.maxs.y) + DVec2::splat(body.radius);
-            segment_meets_box(mid, end, lo, hi)
-        })
+        (t - mid).length() > reach + 2.0 * region.forward
     }
 
     /// The goal stance: a free floor cell connected to the start whose shoulder (facing the
@@ -316,14 +355,14 @@ impl Walk {
         let mut root = DVec3::new(r0.translation.x, r0.translation.y, z) + (over - com0).extend(0.0);
         let mut q1 = st.q.clone();
         let mut last = None;
-        for _ in 0..4 {
+        for _ in 0..6 {
             super::write_root(&mut q1, &Pose::from_parts(root, rot));
             let p = self.balance.param_between(ctx, st, &q1).expect("balance gives the parameter between two roots");
             let m = self.balance.instantiate(ctx, st, &p)?;
             let com = h.com(&h.fk(&m.base().end)).truncate();
             let err = over - com;
             last = Some(m);
-            if err.length() < 5e-3 {
+            if err.length() < 1e-3 {
                 break;
             }
             root += err.extend(0.0);
@@ -340,7 +379,16 @@ impl Walk {
         let mut st = state.clone();
         let mut out: Vec<Box<dyn Motion>> = Vec::new();
         let z = stand_z - self.walking_drop();
-        for f in &plan.steps {
+        // Each part is checked as the planner will check the walk (balance and collisions of
+        // the body alone: the planner's own constraints come on top), so that one part that
+        // fails is made again another way, not the whole walk thrown away.
+        let mut checker = crate::validity::Checker::new(h, &ctx.scene);
+        let res = super::Resolution::default();
+        let mut valid = |m: &dyn Motion| {
+            super::validate_motion(m, &mut checker, &res).map(|_| ()).map_err(|e| SkillFailure::NotApplicable(format!("a part of the walk fails its check: {e:?}")))
+        };
+        let margin = crate::validity::Options::default().balance_margin;
+        for (i, f) in plan.steps.iter().enumerate() {
             let feet = Walk::feet(ctx, &st.q);
             let support = feet[f.foot.other().index()];
             let v = support.relative(f);
@@ -348,33 +396,44 @@ impl Walk {
             let heading = wrap(support.yaw + 0.5 * v[2]);
             let mut done = None;
             let mut err = None;
-            // The walking height: the standing one, lower only as the free leg needs.
-            // The walking height first, then a little higher or lower.
-            for k in [0.0, 0.02, -0.02, 0.04, -0.04] {
+            // The walking height first, then a little higher or lower; the weight on the
+            // support sole's inner side, then nearer its middle (the swing leg's own mass
+            // moves the centre of mass while it swings).
+            'tries: for k in [0.0, 0.02, -0.02, 0.04, -0.04] {
                 let zi = (z + k * l).min(stand_z);
-                let shift = match self.shift(ctx, &st, Walk::weight_point(ctx, &support), heading, zi) {
-                    Ok(m) => m,
-                    Err(e) => {
-                        err = Some(e);
+                for edge in [2.0 * margin, 3.5 * margin] {
+                    let shift = match self.shift(ctx, &st, Walk::weight_point(ctx, &support, edge), heading, zi).and_then(|m| valid(m.as_ref()).map(|_| m)) {
+                        Ok(m) => m,
+                        Err(e) => {
+                            err = Some(e);
+                            continue;
+                        }
+                    };
+                    let mid = State { q: shift.base().end.clone(), t: st.t + shift.duration(), mode: shift.end_mode() };
+                    if mid.mode.get(f.foot.leg()) != Contact::Free {
+                        err = Some(SkillFailure::NotApplicable(format!("the weight shift left both feet loaded (mode {})", mid.mode)));
                         continue;
                     }
-                };
-                let mid = State { q: shift.base().end.clone(), t: st.t + shift.duration(), mode: shift.end_mode() };
-                let free_contact = mid.mode.get(f.foot.leg());
-                if free_contact != Contact::Free {
-                    err = Some(SkillFailure::NotApplicable(format!("the weight shift left both feet loaded (mode {})", mid.mode)));
-                    continue;
-                }
-                match self.step.instantiate(ctx, &mid, &Param::new(&v)).and_then(|m| solves_throughout(m.as_ref()).map(|_| m)) {
-                    Ok(step) => {
-                        done = Some((shift, step));
-                        break;
+                    // Flat, then the heel lifting first by more and more (see Step's toe pitch).
+                    for pitch_deg in TOE_PITCHES_DEG {
+                        let step = self
+                            .step
+                            .instantiate_with_toe_pitch(ctx, &mid, &Param::new(&v), pitch_deg.to_radians())
+                            .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
+                            .and_then(|m| valid(m.as_ref()).map(|_| m));
+                        match step {
+                            Ok(step) => {
+                                done = Some((shift, step));
+                                break 'tries;
+                            }
+                            Err(e) => err = Some(e),
+                        }
                     }
-                    Err(e) => err = Some(e),
                 }
             }
             let Some((shift, step)) = done else {
-                return Err(err.unwrap_or_else(|| SkillFailure::NotApplicable("no step".into())));
+                let why = err.map_or_else(|| "no way found".to_string(), |e| e.to_string());
+                return Err(SkillFailure::NotApplicable(format!("footstep {} of {}: {why}", i + 1, plan.steps.len())));
             };
             st = State { q: step.base().end.clone(), t: st.t + shift.duration() + step.duration(), mode: step.end_mode() };
             out.push(shift);
@@ -387,12 +446,12 @@ impl Walk {
         let mut back = Err(SkillFailure::NotApplicable("no final shift".into()));
         for k in 0..=10 {
             let zk = stand_z - (stand_z - z).max(0.0) * k as f64 / 10.0;
-            back = self.shift(ctx, &st, mid, yaw, zk);
+            back = self.shift(ctx, &st, mid, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m));
             if back.is_ok() {
                 break;
             }
         }
-        out.push(back?);
+        out.push(back.map_err(|e| SkillFailure::NotApplicable(format!("the shift back to both feet: {e}")))?);
         Ok(out)
     }
 }
@@ -429,7 +488,7 @@ impl Skill for Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, yaw) = stance_of(&l, &r);
         let here = Param::new(&[mid.x, mid.y, yaw]);
-        if !self.needed(ctx, mid, goal) {
+        if !self.needed(ctx, mid, goal) || self.given_up(ctx) {
             return here;
         }
         match self.goal_stance(ctx, state, goal, rng) {
@@ -448,7 +507,13 @@ impl Skill for Walk {
         if (DVec2::new(p[0], p[1]) - mid).length() < 1e-9 && wrap(p[2] - yaw).abs() < 1e-9 {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
-        let plan = self.footsteps(ctx, state, p).map_err(|e| SkillFailure::NotApplicable(format!("no footstep plan: {e}")))?;
+        if self.given_up(ctx) {
+            return Err(SkillFailure::NotApplicable(format!("{GIVE_UP_AFTER} footstep searches on this floor found no plan")));
+        }
+        let plan = self.footsteps(ctx, state, p).map_err(|e| {
+            self.note_failure();
+            SkillFailure::NotApplicable(format!("no footstep plan: {e}"))
+        })?;
         if plan.steps.is_empty() {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
