@@ -333,7 +333,7 @@ fn relocate(
         _ => None,
     };
     let sc = &scene.inner;
-    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
+    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone(), interrupt: Default::default() };
     let q = match &sc.humanoid {
         Some(p) => p.standing(&h.inner),
         None => h.inner.standing.clone(),
@@ -360,7 +360,7 @@ fn relocate(
 /// the task's default set).
 pub fn problem_from(py: Python<'_>, h: &PyHumanoid, scene: &PyScene, q: Option<&Bound<'_, PyAny>>, mode: Option<&str>, task: &Task, skills: Option<Vec<PyRef<'_, PySkill>>>) -> PyResult<Problem> {
     let sc = &scene.inner;
-    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone() };
+    let ctx = Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: sc.clone(), interrupt: Default::default() };
     let q = match q {
         Some(q) => config(q, "q", h.inner.nq(), true)?,
         None => match &sc.humanoid {

@@ -84,7 +84,7 @@ fn side(py: Python<'_>, arg: &str, v: &str, arm: bool) -> PyResult<Option<LimbNa
 }
 
 fn context(py: Python<'_>, h: &PyHumanoid, scene: &PyScene) -> PyResult<Context> {
-    Ok(Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: scene.inner.clone() })
+    Ok(Context { humanoid: h.inner.clone(), ik: h.body_ik(py)?, scene: scene.inner.clone(), interrupt: Default::default() })
 }
 
 fn start_state(py: Python<'_>, ctx: &Context, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<State> {

@@ -28,6 +28,7 @@ fn status(r: &Result<multiskill::footsteps::FootstepPlan, NoPlan>) -> String {
         Err(NoPlan::BoxedIn) => "boxed_in".into(),
         Err(NoPlan::Unreachable) => "unreachable".into(),
         Err(NoPlan::Budget { .. }) => "budget".into(),
+        Err(NoPlan::Interrupted) => "interrupted".into(),
     }
 }
 

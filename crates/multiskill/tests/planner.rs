@@ -63,7 +63,7 @@ fn the_same_seed_gives_the_same_plan_and_it_is_valid() {
 #[test]
 fn stop_conditions_end_the_search_with_their_status() {
     let (ctx, start, mut task) = setup("table_reach.toml");
-    task.target = DVec3::new(30.0, 0.0, 1.0); // far away: the search can only walk
+    task.target = DVec3::new(30.0, 0.0, 1.0); // far away: a 30 m walk, then the reach
     task.hand = Hand::Right;
     let skills = default_skills(&task);
     let t = Instant::now();
@@ -72,10 +72,11 @@ fn stop_conditions_end_the_search_with_their_status() {
     let took = t.elapsed().as_secs_f64();
     assert!(matches!(r.status, Status::TimedOut | Status::TargetNeverInRange | Status::Exhausted), "{:?}", r.status);
     assert!(took < 0.2 + 0.05, "took {took} s for a 0.2 s limit");
-    let s = PlannerSettings { max_expansions: 3, ..Default::default() };
+    // The walk is one expansion and the reach at least another: one is not enough.
+    let s = PlannerSettings { max_expansions: 1, ..Default::default() };
     let r = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::ExpansionLimit);
-    assert!(r.stats.expansions <= 3);
+    assert!(r.stats.expansions <= 1);
     let flag = Arc::new(AtomicBool::new(true));
     let r = plan(&ctx, &skills, &start, &task, &PlannerSettings::default(), &StopCondition::none().with_cancel(flag));
     assert_eq!(r.status, Status::Cancelled);

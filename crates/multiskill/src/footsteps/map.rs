@@ -187,6 +187,13 @@ impl DistanceField {
     /// The field of `seeds` (world point, initial cost): each seed's free cell starts at its
     /// cost plus the distance from the cell's centre to the point.
     pub fn new(map: &FloorMap, seeds: &[(DVec2, f64)]) -> DistanceField {
+        DistanceField::new_until(map, seeds, &|| false).expect("never interrupted")
+    }
+
+    /// [`DistanceField::new`] that asks `interrupted` every 4096 cells settled and gives up
+    /// (`None`) when it says so: on a floor tens of metres long the field takes tens of
+    /// milliseconds, and a planner's time limit covers it.
+    pub fn new_until(map: &FloorMap, seeds: &[(DVec2, f64)], interrupted: &dyn Fn() -> bool) -> Option<DistanceField> {
         let n = map.nx * map.ny;
         let free: Vec<bool> = map.blocked.iter().map(Option::is_none).collect();
         let mut value = vec![f64::INFINITY; n];
@@ -202,10 +209,15 @@ impl DistanceField {
             }
         }
         let step: Vec<f64> = NEIGHBOURS.iter().map(|&(di, dj)| map.cell * ((di * di + dj * dj) as f64).sqrt()).collect();
-        let relax = |value: &mut Vec<f64>, open: &mut BinaryHeap<Open>, only_blocked: bool| {
+        let mut settled = 0usize;
+        let mut relax = |value: &mut Vec<f64>, open: &mut BinaryHeap<Open>, only_blocked: bool| -> bool {
             while let Some(Open(v, k)) = open.pop() {
                 if v > value[k] {
                     continue;
+                }
+                settled += 1;
+                if settled % 4096 == 0 && interrupted() {
+                    return false;
                 }
                 let (i, j) = ((k % map.nx) as i32, (k / map.nx) as i32);
                 for (m, &(di, dj)) in NEIGHBOURS.iter().enumerate() {
@@ -241,16 +253,21 @@ impl DistanceField {
                     }
                 }
             }
+            true
         };
-        relax(&mut value, &mut open, false);
+        if !relax(&mut value, &mut open, false) {
+            return None;
+        }
         // Into the blocked cells, from the free cells' final values.
         for (k, &v) in value.iter().enumerate() {
             if free[k] && v.is_finite() {
                 open.push(Open(v, k));
             }
         }
-        relax(&mut value, &mut open, true);
-        DistanceField { origin: map.origin, cell: map.cell, nx: map.nx, ny: map.ny, value, free }
+        if !relax(&mut value, &mut open, true) {
+            return None;
+        }
+        Some(DistanceField { origin: map.origin, cell: map.cell, nx: map.nx, ny: map.ny, value, free })
     }
 
     /// The field at a world point: bilinear between the four cells around it where all are

@@ -281,6 +281,8 @@ pub enum NoPlan {
     Unreachable,
     /// The search ran out of its budget (expansions) before a plan.
     Budget { expansions: usize },
+    /// The caller's time limit or cancel flag stopped the search.
+    Interrupted,
 }
 
 impl std::fmt::Display for NoPlan {
@@ -292,6 +294,7 @@ impl std::fmt::Display for NoPlan {
             NoPlan::BoxedIn => write!(f, "boxed in: no sequence of free steps leads away from the start"),
             NoPlan::Unreachable => write!(f, "unreachable: no free floor connects the start to the goal"),
             NoPlan::Budget { expansions } => write!(f, "no footstep plan within {expansions} expansions"),
+            NoPlan::Interrupted => write!(f, "the footstep search was stopped (time limit or cancel)"),
         }
     }
 }
@@ -366,6 +369,12 @@ impl FootstepPlanner<'_> {
     /// schedule `epsilons` (decreasing, ending at 1 for an optimal plan when the budget
     /// allows; `[1.0]` is plain A*). The best plan found, with the ε it is proven under.
     pub fn plan(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
+        self.plan_until(left, right, goal, epsilons, max_expansions, &|| false)
+    }
+
+    /// [`FootstepPlanner::plan`] that asks `interrupted` every 64 expansions and gives up
+    /// with [`NoPlan::Interrupted`] when it says so.
+    pub fn plan_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
         if let Some(o) = self.blocker_name(goal.mid) {
             return Err(NoPlan::GoalBlocked { obstacle: o });
         }
@@ -373,7 +382,7 @@ impl FootstepPlanner<'_> {
         if let Some(o) = self.blocker_name(start_mid) {
             return Err(NoPlan::StartBlocked { obstacle: o });
         }
-        let field = self.goal_field(goal);
+        let field = DistanceField::new_until(self.map, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
         if self.is_goal(&left, &right, goal) {
             return Ok(FootstepPlan { steps: Vec::new(), epsilon: 1.0, expansions: 0 });
         }
@@ -424,6 +433,9 @@ impl FootstepPlanner<'_> {
                 }
                 if expansions >= max_expansions {
                     break 'rounds;
+                }
+                if expansions % 64 == 0 && interrupted() {
+                    return Err(NoPlan::Interrupted);
                 }
                 expansions += 1;
                 nodes[x].closed_in = round;

@@ -43,6 +43,11 @@ impl StopCondition {
     pub fn interrupted(&self) -> bool {
         self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) || self.deadline.is_some_and(|d| Instant::now() >= d)
     }
+    /// The clock and the cancel flag of this condition, for skills (the expansion budget is
+    /// the planner's own).
+    pub fn interrupt(&self) -> crate::skills::Interrupt {
+        crate::skills::Interrupt { deadline: self.deadline, cancel: self.cancel.clone() }
+    }
     /// This condition with its deadline `grace` later (the cancel flag and the budget as
     /// they are).
     pub fn with_grace(&self, grace: Duration) -> StopCondition {

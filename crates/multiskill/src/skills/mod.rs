@@ -52,13 +52,36 @@ pub struct Context {
     pub humanoid: Arc<Humanoid>,
     pub ik: Arc<BodyIk>,
     pub scene: Arc<Scene>,
+    /// When a skill whose instantiation takes long (a walk's footstep search) must give up:
+    /// the planner's time limit and cancel flag, set by the planner for its search.
+    pub interrupt: Interrupt,
 }
 
 impl Context {
     /// A context for a model and scene (builds the model's IK).
     pub fn new(humanoid: Arc<Humanoid>, scene: Arc<Scene>) -> crate::Result<Context> {
         let ik = Arc::new(BodyIk::new(&humanoid)?);
-        Ok(Context { humanoid, ik, scene })
+        Ok(Context { humanoid, ik, scene, interrupt: Interrupt::default() })
+    }
+
+    /// This context, interrupted by `interrupt`.
+    pub fn with_interrupt(&self, interrupt: Interrupt) -> Context {
+        Context { interrupt, ..self.clone() }
+    }
+}
+
+/// A deadline and a cancel flag (either optional): what long skill work asks between its
+/// steps. The default never interrupts.
+#[derive(Debug, Clone, Default)]
+pub struct Interrupt {
+    pub deadline: Option<std::time::Instant>,
+    pub cancel: Option<Arc<std::sync::atomic::AtomicBool>>,
+}
+
+impl Interrupt {
+    #[inline]
+    pub fn interrupted(&self) -> bool {
+        self.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) || self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
     }
 }
 
@@ -530,8 +553,8 @@ pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, Sk
 }
 
 /// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
-/// step, each with its default settings. (The walk, `Walk`, is not in it yet: see
-/// docs/walking.md.)
+/// step, each with its default settings, and the walk for targets beyond a few steps
+/// (docs/walking.md).
 pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
     for arm in [LimbName::RightArm, LimbName::LeftArm] {
@@ -541,7 +564,7 @@ pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     }
     skills.push(Arc::new(Balance::new(BalanceSettings::default())));
     skills.push(Arc::new(Step::new(None, StepSettings::default())));
-    skills.push(Arc::new(Walk::new(WalkSettings::default(), StepSettings::default())));
+    skills.push(Arc::new(Walk::for_goal(WalkSettings::default(), StepSettings::default(), goal)));
     skills
 }
 

@@ -75,6 +75,9 @@ pub struct Walk {
     balance: Balance,
     space: ParamSpace,
     floor: Mutex<Option<Floor>>,
+    /// The goal the walk is for, when it was made for one ([`Walk::for_goal`]): it then
+    /// applies only in states from which that goal needs a walk.
+    goal: Option<Goal>,
 }
 
 impl Walk {
@@ -85,7 +88,13 @@ impl Walk {
         let big = 1e6;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace { params: vec![d("x", "m", -big, big), d("y", "m", -big, big), d("yaw", "rad", -pi, pi)] };
-        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None) }
+        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), goal: None }
+    }
+
+    /// A walk for one goal: applicable only from a stance the goal needs a walk from (see
+    /// `needed`), so that in other states the planner does not even try it.
+    pub fn for_goal(settings: WalkSettings, step: StepSettings, goal: &Goal) -> Walk {
+        Walk { goal: Some(goal.clone()), ..Walk::new(settings, step) }
     }
 
     fn leg_length(ctx: &Context) -> f64 {
@@ -93,11 +102,12 @@ impl Walk {
     }
 
     /// The floor map and lattice of the context's scene and model (made on first use).
-    fn floor(&self, ctx: &Context, points: &[DVec2]) -> (Arc<FloorMap>, Arc<Lattice>) {
+    /// `None` when the context's interrupt stopped the lattice's making (nothing is kept).
+    fn floor(&self, ctx: &Context, points: &[DVec2]) -> Option<(Arc<FloorMap>, Arc<Lattice>)> {
         let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
         let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = guard.as_ref().filter(|f| f.key == key) {
-            return (f.map.clone(), f.lattice.clone());
+            return Some((f.map.clone(), f.lattice.clone()));
         }
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
@@ -107,10 +117,10 @@ impl Walk {
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
-        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region, map.cell));
+        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region, map.cell))?;
         let lattice = Arc::new(lattice);
         *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures: 0 });
-        (map, lattice)
+        Some((map, lattice))
     }
 
     /// The lattice's actions this body can walk: for each action and either foot, the step
@@ -121,24 +131,33 @@ impl Walk {
     /// it. (The step region bounds where a sole may go relative to the other; with the weight
     /// all on one foot the hip is over that foot, and a long or wide step is beyond the other
     /// leg's reach or its ankle's limits from there.)
-    fn walking_lattice(&self, ctx: &Context, mut lattice: Lattice) -> (Lattice, f64) {
+    /// `None` when the context's interrupt stopped it.
+    fn walking_lattice(&self, ctx: &Context, mut lattice: Lattice) -> Option<(Lattice, f64)> {
         let l = Walk::leg_length(ctx);
         let mut best: (usize, f64, Vec<[f64; 3]>) = (0, 0.0, Vec::new());
         for k in 0..=4 {
             let drop = self.settings.max_drop * l * k as f64 / 4.0;
-            let kept: Vec<[f64; 3]> = lattice.actions.iter().copied().filter(|v| [Foot::Left, Foot::Right].iter().all(|&free| self.gait_step_solves(ctx, free, *v, drop))).collect();
+            let mut kept: Vec<[f64; 3]> = Vec::new();
+            for v in &lattice.actions {
+                if ctx.interrupt.interrupted() {
+                    return None;
+                }
+                if [Foot::Left, Foot::Right].iter().all(|&free| self.gait_step_solves(ctx, free, *v, drop)) {
+                    kept.push(*v);
+                }
+            }
             if kept.len() > best.0 {
                 best = (kept.len(), drop, kept);
             }
         }
         lattice.actions = best.2;
-        (lattice, best.1)
+        Some((lattice, best.1))
     }
 
     /// [`Walk::walking_lattice`], remembered per model and settings for the process: it
     /// depends on neither the scene nor the task, and costs tens of milliseconds (every
     /// action's gait step solved and checked at five heights).
-    fn walking_lattice_cached(&self, ctx: &Context, lattice: Lattice) -> (Lattice, f64) {
+    fn walking_lattice_cached(&self, ctx: &Context, lattice: Lattice) -> Option<(Lattice, f64)> {
         type Entry = (std::sync::Weak<Humanoid>, StepSettings, [f64; 3], Vec<[f64; 3]>, f64);
         static CACHE: std::sync::OnceLock<Mutex<Vec<Entry>>> = std::sync::OnceLock::new();
         let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
@@ -147,9 +166,9 @@ impl Walk {
         if let Some(e) = cache.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|e| same(e)) {
             let mut out = lattice;
             out.actions = e.3.clone();
-            return (out, e.4);
+            return Some((out, e.4));
         }
-        let (out, drop) = self.walking_lattice(ctx, lattice);
+        let (out, drop) = self.walking_lattice(ctx, lattice)?;
         let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
         // Models dropped since are forgotten; a few models per process at most stay.
         guard.retain(|e| e.0.strong_count() > 0);
@@ -157,7 +176,7 @@ impl Walk {
             guard.remove(0);
         }
         guard.push((Arc::downgrade(&ctx.humanoid), self.step.settings.clone(), key, out.actions.clone(), drop));
-        (out, drop)
+        Some((out, drop))
     }
 
     /// Whether the straight-gait step of `free` by action `v` solves at every phase (see
@@ -217,7 +236,7 @@ impl Walk {
     }
 
     /// The field of the free floor connected to `from` (cached for the last start).
-    fn start_field(&self, map: &FloorMap, from: DVec2) -> Option<Arc<DistanceField>> {
+    fn start_field(&self, ctx: &Context, map: &FloorMap, from: DVec2) -> Option<Arc<DistanceField>> {
         let cell = map.cell_of(from)?;
         let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
         let f = guard.as_mut()?;
@@ -226,7 +245,7 @@ impl Walk {
                 return Some(field.clone());
             }
         }
-        let field = Arc::new(DistanceField::new(map, &[(from, 0.0)]));
+        let field = Arc::new(DistanceField::new_until(map, &[(from, 0.0)], &|| ctx.interrupt.interrupted())?);
         f.start_field = Some((cell, field.clone()));
         Some(field)
     }
@@ -290,8 +309,8 @@ impl Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let target = goal.target.truncate();
-        let (map, _) = self.floor(ctx, &[mid, target]);
-        let field = self.start_field(&map, mid)?;
+        let (map, _) = self.floor(ctx, &[mid, target])?;
+        let field = self.start_field(ctx, &map, mid)?;
         let (shoulder, reach) = Walk::arm_offset(ctx, goal);
         let dz = goal.target.z - shoulder.z;
         let want_r = self.settings.reach_fraction * reach;
@@ -327,7 +346,7 @@ impl Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
-        let (map, lattice) = self.floor(ctx, &[mid, goal_mid]);
+        let (map, lattice) = self.floor(ctx, &[mid, goal_mid]).ok_or(NoPlan::Interrupted)?;
         let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice };
         let goal = StanceGoal {
             mid: goal_mid,
@@ -337,7 +356,7 @@ impl Walk {
             position_tolerance: lattice.region.forward / 6.0 + map.cell,
             yaw_tolerance: 0.5 * lattice.region.max_turn,
         };
-        planner.plan(l, r, &goal, epsilons, max_expansions)
+        planner.plan_until(l, r, &goal, epsilons, max_expansions, &|| ctx.interrupt.interrupted())
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
@@ -389,6 +408,9 @@ impl Walk {
         };
         let margin = crate::validity::Options::default().balance_margin;
         for (i, f) in plan.steps.iter().enumerate() {
+            if ctx.interrupt.interrupted() {
+                return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
+            }
             let feet = Walk::feet(ctx, &st.q);
             let support = feet[f.foot.other().index()];
             let v = support.relative(f);
@@ -400,6 +422,9 @@ impl Walk {
             // support sole's inner side, then nearer its middle (the swing leg's own mass
             // moves the centre of mass while it swings).
             'tries: for k in [0.0, 0.02, -0.02, 0.04, -0.04] {
+                if ctx.interrupt.interrupted() {
+                    return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
+                }
                 let zi = (z + k * l).min(stand_z);
                 for edge in [2.0 * margin, 3.5 * margin] {
                     let shift = match self.shift(ctx, &st, Walk::weight_point(ctx, &support, edge), heading, zi).and_then(|m| valid(m.as_ref()).map(|_| m)) {
@@ -474,21 +499,28 @@ impl Skill for Walk {
     fn param_space(&self) -> &ParamSpace {
         &self.space
     }
-    /// From double support with both hands free.
-    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
-        state.mode == Mode::STANDING
+    /// From double support; for a walk made for a goal, only where that goal needs a walk
+    /// and the floor has not been given up on.
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        if state.mode != Mode::STANDING {
+            return false;
+        }
+        let Some(goal) = &self.goal else {
+            return true;
+        };
+        let [l, r] = Walk::feet(ctx, &state.q);
+        self.needed(ctx, stance_of(&l, &r).0, goal) && !self.given_up(ctx)
     }
 
     /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
-    /// a walk: farther than the arm's reach plus two of the longest steps, or with an
-    /// obstacle in the straight way to it (short repositioning is the step and balance
-    /// skills'). Otherwise, or when the floor gives no stance, the current stance (whose
-    /// instantiation refuses at once: already there).
+    /// a walk: farther than the arm's reach plus two of the longest steps (short
+    /// repositioning is the step and balance skills'). Otherwise, or when the floor gives no
+    /// stance, the current stance (whose instantiation refuses at once: already there).
     fn sample(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Param {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, yaw) = stance_of(&l, &r);
         let here = Param::new(&[mid.x, mid.y, yaw]);
-        if !self.needed(ctx, mid, goal) || self.given_up(ctx) {
+        if !self.needed(ctx, mid, goal) || self.given_up(ctx) || ctx.interrupt.interrupted() {
             return here;
         }
         match self.goal_stance(ctx, state, goal, rng) {
@@ -499,7 +531,7 @@ impl Skill for Walk {
 
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
         self.space.check(p)?;
-        if !self.applicable(ctx, state) {
+        if state.mode != Mode::STANDING {
             return Err(SkillFailure::NotApplicable(format!("a walk starts from double support (mode {})", state.mode)));
         }
         let [l, r] = Walk::feet(ctx, &state.q);
@@ -510,8 +542,13 @@ impl Skill for Walk {
         if self.given_up(ctx) {
             return Err(SkillFailure::NotApplicable(format!("{GIVE_UP_AFTER} footstep searches on this floor found no plan")));
         }
+        if ctx.interrupt.interrupted() {
+            return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
+        }
         let plan = self.footsteps(ctx, state, p).map_err(|e| {
-            self.note_failure();
+            if e != NoPlan::Interrupted {
+                self.note_failure();
+            }
             SkillFailure::NotApplicable(format!("no footstep plan: {e}"))
         })?;
         if plan.steps.is_empty() {

@@ -61,6 +61,10 @@ impl Planner for MultiSkill {
         let t0 = Instant::now();
         // The search's sizes in metres, from the model's arm (the result keeps them relative).
         let settings = self.settings.in_metres(problem.arm_length());
+        // The skills see the stop condition's clock and cancel flag through the context.
+        let interrupt = stop.clone().with_time_limit(settings.time_limit).interrupt();
+        let interrupted = Problem { ctx: problem.ctx.with_interrupt(interrupt), ..problem.clone() };
+        let problem = &interrupted;
         let mut search = Search::new(problem, &settings, stop);
         let (status, (skills, rrt_edges)) = match search.checker.check_in_mode(&problem.start.q, problem.start.mode) {
             Err(r) => (Status::InfeasibleStart(r), Solution::default()),
