@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Dict, Optional
 
 import numpy as np
@@ -24,7 +24,7 @@ from . import _rotations as rot
 from .demonstration import Demonstration
 from .values import instantaneous_values, local_rates, smooth_poses
 
-__all__ = ["Calibration", "CalibrationError", "calibrate", "default_calibration", "robust_max", "OUTLIER_WEIGHT"]
+__all__ = ["Calibration", "CalibrationError", "calibrate", "default_calibration", "robust_max", "moving_rate", "OUTLIER_WEIGHT"]
 
 OUTLIER_WEIGHT = 3.0  # h: outliers beyond median + h·MAD-σ
 DEFAULT_WINDOW_S = 0.2  # local fit window: ~5 Hz, the band of deliberate hand motion
@@ -85,7 +85,10 @@ class Calibration:
     ``rot_per_trans``: the largest ρ/τ of the translation template while it moves (how much
     rotation a translation may carry, per unit of it); ``trans_per_rot``: the largest τ/ρ of the
     rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (where
-    a hold ends). ``window_s``: the local fit window. ``origin``: how it was made.
+    a hold ends). ``window_s``: the local fit window. ``pace_rad_s``: the templates' pace, the
+    median rate (rad/s, translations in units of L) of their moving frames: a demonstration's
+    own pace against it is its time scale (``at_time_scale``); 0 in files made before it,
+    and then no time scale is applied. ``origin``: how it was made.
     """
 
     length_scale_m: float
@@ -101,7 +104,17 @@ class Calibration:
     tau_r_fine: float = 0.0
     tau_t_fine: float = 0.0
     window_s: float = DEFAULT_WINDOW_S
+    pace_rad_s: float = 0.0
     origin: str = ""
+
+    def at_time_scale(self, scale: float) -> "Calibration":
+        """The calibration for the same motions played ``scale`` times slower: windows and
+        buffers are times (× scale); the values' ceilings are squared rates (÷ scale²); L, the
+        fit tolerances and the ratios have no time in them."""
+        k = float(scale)
+        return replace(self, tau_s=self.tau_s / k ** 2, tau_r=self.tau_r / k ** 2, tau_t=self.tau_t / k ** 2,
+                       tau_r_fine=self.tau_r_fine / k ** 2, tau_t_fine=self.tau_t_fine / k ** 2,
+                       rbuf_s=self.rbuf_s * k, tbuf_s=self.tbuf_s * k, window_s=self.window_s * k)
 
     @property
     def basic_buffer_s(self) -> float:
@@ -122,6 +135,10 @@ class Calibration:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
                 raise ParseError(f"{where}: {name} must be a positive number, got {x!r}", None, name)
             out[name] = float(x)
+        pace = d.get("pace_rad_s", 0.0)  # optional: files made before it have none
+        if isinstance(pace, bool) or not isinstance(pace, (int, float)) or not math.isfinite(pace) or pace < 0:
+            raise ParseError(f"{where}: pace_rad_s must be a non-negative number, got {pace!r}", None, "pace_rad_s")
+        out["pace_rad_s"] = float(pace)
         out["origin"] = str(d.get("origin", ""))
         return cls(**out)
 
@@ -217,8 +234,18 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # the same ceilings for half the window: a hold's ends are placed with them
     tau_t_fine = robust_max(instantaneous_values(rotation, L, window_s / 2).translational, h)
     tau_r_fine = robust_max(instantaneous_values(translation, L, window_s / 2).rotational, h)
+    # the templates' pace: the median rate of their moving frames, both templates pooled (by
+    # L's definition the two motions have the same median rate)
+    pace = float(np.median(np.concatenate([moving_rate(vr, tau_s), moving_rate(vt, tau_s)])))
     return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot,
-                       tau_r_fine, tau_t_fine, window_s, origin)
+                       tau_r_fine, tau_t_fine, window_s, pace_rad_s=pace, origin=origin)
+
+
+def moving_rate(values, tau_s: float) -> np.ndarray:
+    """The rate (rad/s; a translation in units of L) of the frames that clearly move: a
+    stationary value SEPARATION times above its noise ceiling. σ = 2(ω² + (v/L)²)."""
+    s = values.stationary
+    return np.sqrt(0.5 * s[s > SEPARATION * tau_s])
 
 
 def default_calibration() -> Calibration:

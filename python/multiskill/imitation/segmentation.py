@@ -24,11 +24,11 @@ import numpy as np
 from ..errors import InvalidArgumentError, ParseError
 from . import _fits
 from . import _rotations as rot
-from .calibration import Calibration, default_calibration, read_json
+from .calibration import Calibration, default_calibration, moving_rate, read_json
 from .demonstration import Demonstration
 from .values import instantaneous_values, smooth_poses
 
-__all__ = ["Segment", "Segmentation", "segment", "TYPES", "FORMAT", "VERSION"]
+__all__ = ["Segment", "Segmentation", "segment", "time_scale", "TYPES", "FORMAT", "VERSION"]
 
 FORMAT = "multiskill.segments"
 VERSION = 1
@@ -112,6 +112,7 @@ class Segmentation:
     rate_hz: float
     calibration: Calibration
     source: Optional[str] = None
+    time_scale: float = 1.0  # how many times slower than the calibration's templates (segment())
 
     def labels(self, times: Sequence[float]) -> np.ndarray:
         """The type of each time (the segment that holds it; past the ends, the end ones)."""
@@ -133,7 +134,7 @@ class Segmentation:
 
     def to_json(self) -> Dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "source": None if self.source is None else os.path.basename(self.source),
-                "rate_hz": float(self.rate_hz), "calibration": self.calibration.to_dict(),
+                "rate_hz": float(self.rate_hz), "time_scale": float(self.time_scale), "calibration": self.calibration.to_dict(),
                 "segments": [s.to_dict() for s in self.segments]}
 
     def save(self, path) -> None:
@@ -153,13 +154,16 @@ class Segmentation:
             if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
                 raise ParseError(f"{where}: rate_hz must be a positive number", path, "rate_hz")
             cal = Calibration.from_dict(d.get("calibration"), f"{where}: calibration")
+            scale = d.get("time_scale", 1.0)  # optional: files made before it have none
+            if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0 or not math.isfinite(scale):
+                raise ParseError(f"{where}: time_scale must be a positive number", path, "time_scale")
             segs = d.get("segments")
             if not isinstance(segs, list) or not segs:
                 raise ParseError(f"{where}: segments must be a non-empty list", path, "segments")
             out = [Segment.from_dict(s, f"segments[{i}]") for i, s in enumerate(segs)]
         except ParseError as e:
             raise ParseError(str(e) if str(e).startswith(where) else f"{where}: {e}", path, e.field) from None
-        return cls(out, float(rate), cal, d.get("source"))
+        return cls(out, float(rate), cal, d.get("source"), float(scale))
 
     @classmethod
     def load(cls, path) -> "Segmentation":
@@ -405,6 +409,35 @@ def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -
     return True
 
 
+# The time scale is kept within 4× of the templates' pace: beyond, the scaled window (0.05 s
+# to 0.8 s for the default 0.2 s) holds fewer than three 60 Hz frames, or spans whole
+# sub-motions of a hand's deliberate movement.
+TIME_SCALE_RANGE = (0.25, 4.0)
+
+
+def time_scale(demo: Demonstration, cal: Calibration) -> float:
+    """How many times slower than the calibration templates the demonstration moves: the
+    templates' pace over its own (the median rate of its clearly moving frames), measured
+    with the calibration at that scale (a fixed point: windows and ceilings scale with it, so
+    the same motion played k times slower gets k times the scale). 1 where there is too
+    little motion to measure a pace (under two windows of moving frames) or no pace in the
+    calibration."""
+    if cal.pace_rad_s <= 0:
+        return 1.0
+    scale = 1.0
+    lo, hi = TIME_SCALE_RANGE
+    for _ in range(12):
+        c = cal.at_time_scale(scale)
+        rate = moving_rate(instantaneous_values(demo, c.length_scale_m, c.window_s), c.tau_s)
+        if len(rate) < 2 * c.window_s * demo.rate_hz:
+            return scale
+        new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
+        if abs(math.log(new / scale)) < 1e-3:
+            return new
+        scale = new
+    return scale
+
+
 def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> Segmentation:
     """Segment a demonstration into constrained sub-motions (types: ``TYPES``)."""
     if not isinstance(demo, Demonstration):
@@ -416,6 +449,10 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     n = len(demo)
     if n < 3:
         raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
+    # every time in the method (windows, buffers, the values' ceilings) is in units of the
+    # demonstration's own pace, so the same motion played faster or slower is cut alike
+    scale = time_scale(demo, cal)
+    given, cal = cal, cal.at_time_scale(scale)
     v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
     p, q = smooth_poses(demo, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
@@ -520,4 +557,4 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         last = min(b, n - 1)
         segs.append(Segment(at(a), at(b), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
                             _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
-    return Segmentation(segs, f, cal, demo.source)
+    return Segmentation(segs, f, given, demo.source, scale)
