@@ -334,7 +334,11 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     lines = _candidates(a, b, grow("line"), lambda i, j: _path_length(p[i:j]) if _line_size(p[i:j]) >= size else None, step)
     planes = _candidates(a, b, grow("plane"), lambda i, j: _path_length(p[i:j]) if _plane_size(p[i:j]) >= size else None, step)
     # a plane through a line and the start of what follows it fits a while: a plane piece
-    # counts only where it is more than a line, at least twice the longest line inside it
+    # counts only where it is more than a line, at least twice the longest line inside it;
+    # and an end of it that a line pattern covers and that leaves the plane of the rest is that
+    # line's (a plane fitted through an arc and the first part of a line leaving it tilts to
+    # hold both: its normal is then wrong by as much as the line's share)
+    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf) for _, i, j in planes) if c is not None]
     valid = []
     for score, i, j in planes:
         inside = [_path_length(p[max(i, li):min(j, lj)]) for _, li, lj in lines if li < j and lj > i]
@@ -345,6 +349,24 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
 
     taken = _largest_first([(s_, i, j, "translation_line") for s_, i, j in lines] + valid, still_ok)
     return _fill(a, b, taken, "translation")
+
+
+def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int):
+    """A plane piece [i, j) with its ends cut back where a line pattern runs over them out of
+    the plane of the rest (the buffer rule on the distances of the end's rows from the rest's
+    plane); (path length, start, stop), or None if what is left is no plane."""
+    for _, li, lj in sorted(lines, key=lambda c: c[1] - c[2]):  # the longest lines first
+        if i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # a line over the plane's end
+            c, nrm, _ = _fits.fit_plane(p[i:li])
+            if _fits._too_many(np.abs((p[li:j] - c) @ nrm) > tol, buf) is not None:
+                j = li
+        elif li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over its start
+            c, nrm, _ = _fits.fit_plane(p[lj:j])
+            if _fits._too_many(np.abs((p[i:lj] - c) @ nrm) > tol, buf) is not None:
+                i = lj
+    if j - i < 3 or _plane_size(p[i:j]) < size:
+        return None
+    return _path_length(p[i:j]), i, j
 
 
 def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rest: str = "rotation"):
