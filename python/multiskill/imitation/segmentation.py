@@ -492,25 +492,28 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
     tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
     runs = _absorb_short(_runs(cls), buf)
-    # a hold's ends: the values over the window still see the motion for up to half a window
-    # past where the hand stops; over half the window they see less of it. A hold grows into
-    # its neighbours while the half-window values are at rest (their own noise ceilings), by
-    # at most half a window
-    fine = instantaneous_values(demo, cal.length_scale_m, cal.window_s / 2)
-    fine_rest = (fine.rotational < cal.tau_r_fine) & (fine.translational < cal.tau_t_fine)
+    # a hold's ends: a window centred on a frame of the hold near its end still sees the
+    # motion beside it, for up to half a window; a window on the hold's side of the frame does
+    # not. So a hold grows back over the frames whose window ahead is at rest, and on over
+    # those whose window behind is at rest (the ceilings of the same window length), by at
+    # most a window
+    ahead = instantaneous_values(demo, cal.length_scale_m, cal.window_s, side=1)
+    behind = instantaneous_values(demo, cal.length_scale_m, cal.window_s, side=-1)
+    rest_ahead = (ahead.rotational < cal.tau_r) & (ahead.translational < cal.tau_t)
+    rest_behind = (behind.rotational < cal.tau_r) & (behind.translational < cal.tau_t)
     for k, r in enumerate(runs):
         if r[0] != 0:
             continue
         if k > 0:
-            lo = max(runs[k - 1][1] + 1, r[1] - half)
+            lo = max(runs[k - 1][1] + 1, r[1] - 2 * half)
             j = r[1]
-            while j > lo and fine_rest[j - 1]:
+            while j > lo and rest_ahead[j - 1]:
                 j -= 1
             runs[k - 1][2] = r[1] = j
         if k < len(runs) - 1:
-            hi = min(runs[k + 1][2] - 1, r[2] + half)
+            hi = min(runs[k + 1][2] - 1, r[2] + 2 * half)
             e = r[2]
-            while e < hi and fine_rest[e]:
+            while e < hi and rest_behind[e]:
                 e += 1
             runs[k + 1][1] = r[2] = e
     pieces: List[List[Any]] = []  # [type, start, stop, door]

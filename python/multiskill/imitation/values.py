@@ -30,18 +30,25 @@ from .demonstration import Demonstration
 __all__ = ["InstantValues", "instantaneous_values", "local_rates"]
 
 
-def _window_slopes(y: np.ndarray, half: int, f: float) -> np.ndarray:
-    """Least-squares slope (per second) of each column over frames k-half..k+half (the
-    window shrinks at the ends so it stays inside the recording)."""
+def _window_bounds(n: int, half: int, side: int):
+    """Frames [lo, hi) of each frame's window: k-half..k+half (side 0), k..k+2·half (side +1,
+    ahead of k) or k-2·half..k (side -1, behind it); shrunk at the ends of the recording."""
+    k = np.arange(n)
+    lo = k - half * (1 + side)
+    hi = k + half * (1 - side)
+    return np.clip(lo, 0, n - 1), np.clip(hi, 0, n - 1) + 1
+
+
+def _window_slopes(y: np.ndarray, half: int, f: float, side: int = 0) -> np.ndarray:
+    """Least-squares slope (per second) of each column over each frame's window
+    (``_window_bounds``)."""
     n = len(y)
-    out = np.empty_like(y)
     c = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y, axis=0)])
     idx = np.arange(n, dtype=float)
     ci = np.concatenate([[0.0], np.cumsum(idx)])
     cii = np.concatenate([[0.0], np.cumsum(idx * idx)])
     cy = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y * idx[:, None], axis=0)])
-    lo = np.clip(np.arange(n) - half, 0, n - 1)
-    hi = np.clip(np.arange(n) + half, 0, n - 1) + 1
+    lo, hi = _window_bounds(n, half, side)
     m = (hi - lo).astype(float)
     sx = ci[hi] - ci[lo]
     sxx = cii[hi] - cii[lo]
@@ -53,21 +60,20 @@ def _window_slopes(y: np.ndarray, half: int, f: float) -> np.ndarray:
     return out * f
 
 
-def local_rates(demo: Demonstration, window_s: float):
-    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes)."""
+def local_rates(demo: Demonstration, window_s: float, side: int = 0):
+    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), fitted
+    over a window centred on the frame (side 0), ahead of it (+1) or behind it (-1)."""
     f = demo.rate_hz
     half = max(1, int(round(0.5 * window_s * f)))
-    v = _window_slopes(demo.positions, half, f)
-    # rotation vectors of every frame relative to its neighbours would need a window per
-    # frame; relative to a running reference is enough where the window turns < 90°
-    # (the reference is re-based every frame: ω from the slope of rotvec(q_j q_k⁻¹))
+    v = _window_slopes(demo.positions, half, f, side)
+    # ω from the slope of the rotation vectors of the window's frames relative to frame k
+    # (small within a window: a hand turns far less than 90° in it)
     n = len(demo)
     q = demo.quaternions
     omega = np.zeros((n, 3))
-    offsets = np.arange(-half, half + 1)
+    lo, hi = _window_bounds(n, half, side)
     for k in range(n):
-        j = np.clip(k + offsets, 0, n - 1)
-        j = np.unique(j)
+        j = np.arange(lo[k], hi[k])
         rel = rot.to_rotvec(rot.multiply(q[j], rot.conjugate(q[k])[None, :]))
         tj = j.astype(float)
         tj = tj - tj.mean()
@@ -88,9 +94,11 @@ class InstantValues:
     rate_hz: float
 
 
-def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float) -> InstantValues:
+def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float, side: int = 0) -> InstantValues:
+    """The values of every frame over a window centred on it (side 0), ahead of it (+1) or
+    behind it (-1): see ``local_rates``."""
     f = demo.rate_hz
-    v, w = local_rates(demo, window_s)
+    v, w = local_rates(demo, window_s, side)
     rk = rot.to_matrix(rot.from_rotvec(w / f))
     rho = np.sum((rk - np.eye(3)) ** 2, axis=(1, 2)) * f * f
     tk = v / f
