@@ -67,18 +67,33 @@ def local_rates(demo: Demonstration, window_s: float, side: int = 0):
     half = max(1, int(round(0.5 * window_s * f)))
     v = _window_slopes(demo.positions, half, f, side)
     # ω from the slope of the rotation vectors of the window's frames relative to frame k
-    # (small within a window: a hand turns far less than 90° in it)
+    # (small within a window: a hand turns far less than 90° in it); every frame at once, one
+    # offset within the window at a time
     n = len(demo)
     q = demo.quaternions
-    omega = np.zeros((n, 3))
     lo, hi = _window_bounds(n, half, side)
-    for k in range(n):
-        j = np.arange(lo[k], hi[k])
-        rel = rot.to_rotvec(rot.multiply(q[j], rot.conjugate(q[k])[None, :]))
-        tj = j.astype(float)
-        tj = tj - tj.mean()
-        den = float(np.sum(tj * tj))
-        omega[k] = (tj @ (rel - rel.mean(axis=0))) / den * f if den > 0 else 0.0
+    k = np.arange(n)
+    inv = rot.conjugate(q)
+    m = np.zeros(n)
+    st = np.zeros(n)
+    stt = np.zeros(n)
+    sr = np.zeros((n, 3))
+    str_ = np.zeros((n, 3))
+    for off in range(-2 * half, 2 * half + 1):
+        j = k + off
+        ok = (j >= lo) & (j < hi)
+        if not ok.any():
+            continue
+        jj = np.clip(j, 0, n - 1)
+        rel = rot.to_rotvec(rot.multiply(q[jj], inv)) * ok[:, None]
+        t = off * ok
+        m += ok
+        st += t
+        stt += t * t
+        sr += rel
+        str_ += t[:, None] * rel
+    den = m * stt - st * st
+    omega = np.where(den[:, None] > 0, (m[:, None] * str_ - st[:, None] * sr) / np.where(den > 0, den, 1.0)[:, None], 0.0) * f
     return v, omega
 
 
