@@ -82,8 +82,9 @@ class Calibration:
     ``length_scale_m``: L, metres per radian. ``tau_s``, ``tau_r``, ``tau_t``: stationary,
     rotational, translational thresholds (rad²/s²). ``tau_rfit`` (rad) and ``tau_tfit`` (m):
     axis and line fit tolerances. ``rbuf_s``, ``tbuf_s``: outlier buffers (seconds).
-    ``rot_per_trans``: the largest ρ/τ of the translation template while it moves (how much
-    rotation a translation may carry, per unit of it); ``trans_per_rot``: the largest τ/ρ of the
+    ``rot_per_trans``: the largest (ρ − τ_r)/τ of the translation template while it moves (how
+    much rotation beyond the noise a translation may carry, per unit of it; 0 for a template
+    whose rotation is only noise); ``trans_per_rot``: likewise (τ − τ_t)/ρ of the
     rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (where
     a hold ends). ``window_s``: the local fit window. ``pace_rad_s``: the templates' pace, the
     median rate (rad/s, translations in units of L) of their moving frames: a demonstration's
@@ -132,8 +133,9 @@ class Calibration:
             if name not in d:
                 raise ParseError(f"{where}: missing field {name!r}", None, name)
             x = d[name]
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
-                raise ParseError(f"{where}: {name} must be a positive number, got {x!r}", None, name)
+            may_be_zero = name in ("rot_per_trans", "trans_per_rot")  # templates with no wobble
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0 or (x == 0 and not may_be_zero):
+                raise ParseError(f"{where}: {name} must be a {'non-negative' if may_be_zero else 'positive'} number, got {x!r}", None, name)
             out[name] = float(x)
         pace = d.get("pace_rad_s", 0.0)  # optional: files made before it have none
         if isinstance(pace, bool) or not isinstance(pace, (int, float)) or not math.isfinite(pace) or pace < 0:
@@ -207,8 +209,11 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # so a faster or slower motion carries as much): from the moving frames of the templates
     moving_t = vt.translational > SEPARATION * tau_t
     moving_r = vr.rotational > SEPARATION * tau_r
-    rot_per_trans = robust_max(vt.rotational[moving_t] / vt.translational[moving_t], h)
-    trans_per_rot = robust_max(vr.translational[moving_r] / vr.rotational[moving_r], h)
+    # (beyond the noise ceiling: a template's other motion that is only the tracker's noise
+    # grows with nothing, and a ratio of noise to a slow stretch of the motion would let a
+    # fast motion carry a real rotation or translation as "wobble")
+    rot_per_trans = robust_max(np.maximum(vt.rotational[moving_t] - tau_r, 0.0) / vt.translational[moving_t], h)
+    trans_per_rot = robust_max(np.maximum(vr.translational[moving_r] - tau_t, 0.0) / vr.rotational[moving_r], h)
     # fit tolerances: the rotation about one axis and the line, outliers removed
     _, rq = smooth_poses(rotation, window_s)
     tp, _ = smooth_poses(translation, window_s)

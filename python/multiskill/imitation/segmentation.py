@@ -481,8 +481,8 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
     # not rotating: below the noise ceiling, or as little rotation per unit of translation as the
     # translation template carried (a hand never translates without some wobble, in proportion)
-    not_rotating = (v.rotational < cal.tau_r) | (v.rotational < cal.rot_per_trans * v.translational)
-    not_translating = (v.translational < cal.tau_t) | (v.translational < cal.trans_per_rot * v.rotational)
+    not_rotating = v.rotational < cal.tau_r + cal.rot_per_trans * v.translational
+    not_translating = v.translational < cal.tau_t + cal.trans_per_rot * v.rotational
     cls = np.full(n, 3)
     cls[not_rotating] = 2
     cls[not_translating] = 1
