@@ -33,6 +33,7 @@ def main():
         literal_error = None
     except im.CalibrationError as e:  # at 2 mm / 1° the templates' motion is within this noise
         literal, literal_error = None, str(e)
+    fixed_scale = im.Calibration.from_dict({**im.default_calibration().to_dict(), "pace_rad_s": 0.0})
     rows = []
     tp = pp = tt = 0
     geo = {"axis_deg": [], "line_m": [], "plane_m": []}
@@ -49,12 +50,24 @@ def main():
             geo[k] += v
         row = {"seed": s, "accuracy": acc, "tp": a, "predicted": b, "true": c, "segment_s": times[-1]}
         if s < args.invariance:
+            # the same motion moved rigidly, played 2x faster or slower (the recorded rows'
+            # times scaled: the tracker with them), and resampled at 30 or 120 Hz; labels
+            # compared at corresponding times. The baseline: the same method with its time
+            # scale held at 1 (the calibration without its pace), as before the pace was used
+            t = sd.demonstration.times
             rng = np.random.default_rng(10_000 + s)
-            moved = im.segment(sd.demonstration.transformed(rot.random_rotation(rng), rng.uniform(-2, 2, 3)))
-            row["rigid_agreement"] = ev.label_agreement(seg, moved, sd.demonstration.times, sd.demonstration.times)
+            variants = {"rigid": (sd.demonstration.transformed(rot.random_rotation(rng), rng.uniform(-2, 2, 3)), 1.0)}
             for name, k in (("faster", 0.5), ("slower", 2.0)):
-                d = im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions)
-                row[f"{name}_agreement"] = ev.label_agreement(seg, im.segment(d), sd.demonstration.times, sd.demonstration.times * k)
+                variants[name] = (im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions), k)
+            for name, hz in (("30hz", 30.0), ("120hz", 120.0)):
+                variants[name] = (im.Demonstration.from_samples(sd.raw_times, sd.raw_positions, sd.raw_quaternions, rate_hz=hz), 1.0)
+            for name, (d, k) in variants.items():
+                for key, value in ev.invariance(seg, im.segment(d), t, t * k).items():
+                    row[f"{name}_{key}"] = value
+                if name in ("faster", "slower"):
+                    base = im.segment(sd.demonstration, fixed_scale)
+                    for key, value in ev.invariance(base, im.segment(d, fixed_scale), t, t * k).items():
+                        row[f"{name}_fixed_{key}"] = value
         if s < args.baseline and literal is not None:
             t0 = time.perf_counter()
             bseg = im.segment(sd.demonstration, literal)
@@ -66,7 +79,7 @@ def main():
     R = tp / max(tt, 1)
     f1 = 2 * P * R / max(P + R, 1e-12)
     acc = np.array([r["accuracy"] for r in rows])
-    inv = {k: np.array([r[k] for r in rows if k in r]) for k in ("rigid_agreement", "faster_agreement", "slower_agreement")}
+
     lines = [
         f"# Imitation: segmentation against synthetic truth ({args.demos} demonstrations)", "",
         "| figure | value | target |", "|---|---:|---:|",
@@ -76,8 +89,24 @@ def main():
         f"| line error, median / 95th pct / max (mm, n={len(geo['line_m'])}) | {1000 * np.median(geo['line_m']):.2f} / {1000 * np.percentile(geo['line_m'], 95):.2f} / {1000 * np.max(geo['line_m']):.2f} | ≤ 5 |",
         f"| plane error, median / 95th pct / max (mm, n={len(geo['plane_m'])}) | {1000 * np.median(geo['plane_m']):.2f} / {1000 * np.percentile(geo['plane_m'], 95):.2f} / {1000 * np.max(geo['plane_m']):.2f} | ≤ 5 |",
     ]
-    for k, v in inv.items():
-        lines.append(f"| label agreement, {k.split('_')[0]} (mean; share of demos ≥ 0.95; n={len(v)}) | {v.mean():.3f}; {np.mean(v >= 0.95):.2f} | 1 |")
+    inv_rows = [r for r in rows if "rigid_agreement" in r]
+
+    def col(key):
+        return np.array([r[key] for r in inv_rows])
+    inv_lines = ["", f"Labels of the same motion moved, played at another speed or resampled, at corresponding times "
+              f"(n={len(inv_rows)} demonstrations): all frames; the frames more than one sample (of either recording) "
+              "from a boundary of either segmentation, and the share of demonstrations where all of those agree; the "
+              "share with the same sequence of segment types. Baseline, same run: the time scale held at 1.", "",
+              "| variant | agreement, all frames (mean) | off boundaries (mean; share of demos all equal) | same types | target |",
+              "|---|---:|---:|---:|---:|"]
+    for name, label in (("rigid", "random rigid transform"), ("faster", "2× faster"), ("slower", "2× slower"),
+                        ("30hz", "resampled at 30 Hz"), ("120hz", "resampled at 120 Hz")):
+        inv_lines.append(f"| {label} | {col(name + '_agreement').mean():.3f} | {col(name + '_off_boundaries').mean():.4f}; "
+                     f"{np.mean(col(name + '_off_boundaries') == 1.0):.2f} | {col(name + '_same_types').mean():.2f} | 1 |")
+        if name in ("faster", "slower"):
+            inv_lines.append(f"| {label}, baseline (time scale 1) | {col(name + '_fixed_agreement').mean():.3f} | "
+                         f"{col(name + '_fixed_off_boundaries').mean():.4f}; {np.mean(col(name + '_fixed_off_boundaries') == 1.0):.2f} | "
+                         f"{col(name + '_fixed_same_types').mean():.2f} | |")
     base = [r for r in rows if "baseline_accuracy" in r]
     if not base:
         lines.append(f"| segment() time per demonstration, median (ms) | {1000 * np.median(times):.1f} | |")
@@ -98,7 +127,7 @@ def main():
                   f"| boundary F1 ±50 ms | {2 * sum(r['tp'] for r in ours) / max(sum(r['predicted'] + r['true'] for r in ours), 1):.3f} | {bf1:.3f} | |",
                   f"| segment() median (ms) | {1000 * np.median([r['segment_s'] for r in ours]):.1f} | {1000 * np.median([r['baseline_segment_s'] for r in base]):.1f} | "
                   f"{np.median([r['segment_s'] for r in ours]) / np.median([r['baseline_segment_s'] for r in base]):.2f} |"]
-    text = "\n".join(lines) + "\n"
+    text = "\n".join(lines + inv_lines) + "\n"
     print(text)
     out = os.path.join(os.path.dirname(__file__), "results")
     os.makedirs(out, exist_ok=True)

@@ -10,7 +10,7 @@ import numpy as np
 from .segmentation import Segmentation
 from .synthetic import SyntheticDemo
 
-__all__ = ["frame_accuracy", "boundary_matches", "geometry_errors", "label_agreement"]
+__all__ = ["frame_accuracy", "boundary_matches", "geometry_errors", "label_agreement", "invariance"]
 
 
 def frame_accuracy(seg: Segmentation, truth: SyntheticDemo) -> float:
@@ -79,3 +79,23 @@ def _extent(x, line) -> float:
 def label_agreement(a: Segmentation, b: Segmentation, times_a, times_b) -> float:
     """The share of matching labels of two segmentations at corresponding times."""
     return float(np.mean(a.labels(times_a) == b.labels(times_b)))
+
+
+def invariance(a: Segmentation, b: Segmentation, times_a, times_b, samples: int = 1) -> Dict[str, float]:
+    """How far two segmentations of one motion (b: the motion moved, resampled or played at
+    another speed; ``times_b[i]`` is the time of b at ``times_a[i]``) agree: ``agreement``, the
+    share of equal labels; ``off_boundaries``, the same share without the times within
+    ``samples`` samples (each segmentation's own) of a boundary of either (a boundary lies
+    between two frames: which side of it a frame that straddles falls on is the sampling's
+    choice); ``same_types``, 1 if both have the same sequence of segment types, else 0."""
+    ta, tb = np.asarray(times_a, float), np.asarray(times_b, float)
+    equal = a.labels(ta) == b.labels(tb)
+    near = np.zeros(len(ta), bool)
+    for seg, t in ((a, ta), (b, tb)):
+        bounds = seg.boundaries()
+        if len(bounds):
+            near |= np.min(np.abs(t[:, None] - bounds[None, :]), axis=1) <= samples / seg.rate_hz + 1e-9
+    off = ~near
+    return {"agreement": float(np.mean(equal)),
+            "off_boundaries": float(np.mean(equal[off])) if off.any() else 1.0,
+            "same_types": float([s.type for s in a.segments] == [s.type for s in b.segments])}
