@@ -479,43 +479,18 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     p, q = smooth_poses(demo, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
-    # not rotating: below the noise ceiling, or as little rotation per unit of translation as the
-    # translation template carried (a hand never translates without some wobble, in proportion)
+    # not rotating: below the noise ceiling plus the wobble beyond noise, per unit of
+    # translation, that the translation template carried (none for a noise-only template)
     not_rotating = v.rotational < cal.tau_r + cal.rot_per_trans * v.translational
     not_translating = v.translational < cal.tau_t + cal.trans_per_rot * v.rotational
     cls = np.full(n, 3)
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
-    half = max(1, int(round(0.5 * cal.window_s * f)))
     buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
     rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
     tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
     runs = _absorb_short(_runs(cls), buf)
-    # a hold's ends: a window centred on a frame of the hold near its end still sees the
-    # motion beside it, for up to half a window; a window on the hold's side of the frame does
-    # not. So a hold grows back over the frames whose window ahead is at rest, and on over
-    # those whose window behind is at rest (the ceilings of the same window length), by at
-    # most a window
-    ahead = instantaneous_values(demo, cal.length_scale_m, cal.window_s, side=1)
-    behind = instantaneous_values(demo, cal.length_scale_m, cal.window_s, side=-1)
-    rest_ahead = (ahead.rotational < cal.tau_r) & (ahead.translational < cal.tau_t)
-    rest_behind = (behind.rotational < cal.tau_r) & (behind.translational < cal.tau_t)
-    for k, r in enumerate(runs):
-        if r[0] != 0:
-            continue
-        if k > 0:
-            lo = max(runs[k - 1][1] + 1, r[1] - 2 * half)
-            j = r[1]
-            while j > lo and rest_ahead[j - 1]:
-                j -= 1
-            runs[k - 1][2] = r[1] = j
-        if k < len(runs) - 1:
-            hi = min(runs[k + 1][2] - 1, r[2] + 2 * half)
-            e = r[2]
-            while e < hi and rest_behind[e]:
-                e += 1
-            runs[k + 1][1] = r[2] = e
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]

@@ -20,6 +20,7 @@ the calibration takes it from its templates (docs/imitation.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,71 +31,56 @@ from .demonstration import Demonstration
 __all__ = ["InstantValues", "instantaneous_values", "local_rates"]
 
 
-def _window_bounds(n: int, half: int, side: int):
-    """Frames [lo, hi) of each frame's window: k-half..k+half (side 0), k..k+2·half (side +1,
-    ahead of k) or k-2·half..k (side -1, behind it); shrunk at the ends of the recording."""
-    k = np.arange(n)
-    lo = k - half * (1 + side)
-    hi = k + half * (1 - side)
-    return np.clip(lo, 0, n - 1), np.clip(hi, 0, n - 1) + 1
+def _offset_weights(half: float, side: int):
+    """The window of each frame as (offset, weight) pairs: offsets within ``half`` frames of
+    the frame (side 0), or within 2·``half`` ahead of it (+1) or behind it (-1). ``half`` is
+    in frames and need not be whole: the frame that the window's edge cuts counts by the
+    share of it inside, so a window is as long in seconds at any rate."""
+    reach = half if side == 0 else 2.0 * half
+    whole = int(math.floor(reach + 1e-9))
+    part = reach - whole
+    one = [(o, 1.0) for o in range(0, whole + 1)] + ([(whole + 1, part)] if part > 1e-9 else [])
+    if side == 1:
+        return one
+    if side == -1:
+        return [(-o, w) for o, w in one]
+    return [(-o, w) for o, w in one[:0:-1]] + one
 
 
-def _window_slopes(y: np.ndarray, half: int, f: float, side: int = 0) -> np.ndarray:
-    """Least-squares slope (per second) of each column over each frame's window
-    (``_window_bounds``)."""
-    n = len(y)
-    c = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y, axis=0)])
-    idx = np.arange(n, dtype=float)
-    ci = np.concatenate([[0.0], np.cumsum(idx)])
-    cii = np.concatenate([[0.0], np.cumsum(idx * idx)])
-    cy = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y * idx[:, None], axis=0)])
-    lo, hi = _window_bounds(n, half, side)
-    m = (hi - lo).astype(float)
-    sx = ci[hi] - ci[lo]
-    sxx = cii[hi] - cii[lo]
-    sy = c[hi] - c[lo]
-    sxy = cy[hi] - cy[lo]
-    den = (m * sxx - sx * sx)
-    den = np.where(den > 0, den, np.inf)
-    out = (m[:, None] * sxy - sx[:, None] * sy) / den[:, None]
-    return out * f
+def _half_frames(window_s: float, f: float) -> float:
+    return max(1.0, 0.5 * window_s * f)
 
 
 def local_rates(demo: Demonstration, window_s: float, side: int = 0):
-    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), fitted
-    over a window centred on the frame (side 0), ahead of it (+1) or behind it (-1)."""
+    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), the
+    weighted least-squares slopes over a window of ``window_s`` centred on the frame (side
+    0), ahead of it (+1) or behind it (-1); shrunk at the ends of the recording. ω is the
+    slope of the rotation vectors of the window's frames relative to frame k (small within a
+    window: a hand turns far less than 90° in it). Every frame at once, one offset at a time."""
     f = demo.rate_hz
-    half = max(1, int(round(0.5 * window_s * f)))
-    v = _window_slopes(demo.positions, half, f, side)
-    # ω from the slope of the rotation vectors of the window's frames relative to frame k
-    # (small within a window: a hand turns far less than 90° in it); every frame at once, one
-    # offset within the window at a time
     n = len(demo)
     q = demo.quaternions
-    lo, hi = _window_bounds(n, half, side)
+    p = demo.positions
     k = np.arange(n)
     inv = rot.conjugate(q)
     m = np.zeros(n)
     st = np.zeros(n)
     stt = np.zeros(n)
-    sr = np.zeros((n, 3))
-    str_ = np.zeros((n, 3))
-    for off in range(-2 * half, 2 * half + 1):
+    sy = np.zeros((n, 6))
+    sty = np.zeros((n, 6))
+    for off, weight in _offset_weights(_half_frames(window_s, f), side):
         j = k + off
-        ok = (j >= lo) & (j < hi)
-        if not ok.any():
-            continue
+        w = ((j >= 0) & (j < n)) * weight
         jj = np.clip(j, 0, n - 1)
-        rel = rot.to_rotvec(rot.multiply(q[jj], inv)) * ok[:, None]
-        t = off * ok
-        m += ok
-        st += t
-        stt += t * t
-        sr += rel
-        str_ += t[:, None] * rel
+        y = np.concatenate([p[jj] - p, rot.to_rotvec(rot.multiply(q[jj], inv))], axis=1) * w[:, None]
+        m += w
+        st += w * off
+        stt += w * off * off
+        sy += y
+        sty += off * y
     den = m * stt - st * st
-    omega = np.where(den[:, None] > 0, (m[:, None] * str_ - st[:, None] * sr) / np.where(den > 0, den, 1.0)[:, None], 0.0) * f
-    return v, omega
+    slope = np.where(den[:, None] > 1e-12, (m[:, None] * sty - st[:, None] * sy) / np.where(den > 1e-12, den, 1.0)[:, None], 0.0) * f
+    return slope[:, :3], slope[:, 3:]
 
 
 @dataclass
@@ -121,22 +107,29 @@ def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: f
     return InstantValues(rho + tau, rho, tau, v, w, f)
 
 
-def _savgol_centre_weights(half: int) -> np.ndarray:
-    x = np.arange(-half, half + 1, dtype=float)
-    return np.linalg.pinv(np.stack([np.ones_like(x), x, x * x], axis=1))[0]
+def _savgol_centre_weights(half: float) -> np.ndarray:
+    """Weights of a local quadratic's centre value over offsets -⌈half⌉..⌈half⌉ (the edge
+    frames by the share of them inside the window, as in ``local_rates``)."""
+    ow = _offset_weights(half, 0)
+    x = np.array([o for o, _ in ow], float)
+    w = np.array([wt for _, wt in ow])
+    a = np.stack([np.ones_like(x), x, x * x], axis=1)
+    return (np.linalg.pinv(a * np.sqrt(w)[:, None]) * np.sqrt(w)[None, :])[0]
 
 
 def smooth_poses(demo: Demonstration, window_s: float):
     """Positions and orientations (wxyz) smoothed by a local quadratic over ``window_s``
     (Savitzky–Golay; the ends mirrored about the end value). The fits of the segmentation
     run on these, so their tolerances are of the smoothed noise."""
-    half = max(1, int(round(0.5 * window_s * demo.rate_hz)))
-    half = min(half, (len(demo) - 1) // 2)
+    half = min(_half_frames(window_s, demo.rate_hz), (len(demo) - 1) // 2)
     if half < 1:
         return demo.positions.copy(), demo.quaternions.copy()
     w = _savgol_centre_weights(half)[::-1]
+    reach = (len(w) - 1) // 2
+    if reach > (len(demo) - 1):
+        return demo.positions.copy(), demo.quaternions.copy()
 
     def run(y):
-        yp = np.concatenate([2 * y[0] - y[half:0:-1], y, 2 * y[-1] - y[-2:-half - 2:-1]])
+        yp = np.concatenate([2 * y[0] - y[reach:0:-1], y, 2 * y[-1] - y[-2:-reach - 2:-1]])
         return np.stack([np.convolve(yp[:, c], w, mode="valid") for c in range(y.shape[1])], axis=1)
     return run(demo.positions), rot.normalize(run(rot.make_continuous(demo.quaternions)))
