@@ -519,7 +519,8 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     reach = max(1, int(round((cal.window_s / 2 + cal.basic_buffer_s / 2) * f)))
     for k in range(1, len(merged)):
         a_, b_ = merged[k - 1], merged[k]
-        if a_[0] != "stationary" and b_[0] != "stationary":
+        # (not next to a leftover the last step absorbs: moved, it would outgrow the buffer)
+        if a_[0] != "stationary" and b_[0] != "stationary" and min(a_[2] - a_[1], b_[2] - b_[1]) > buf:
             lo = max(a_[1] + 2, b_[1] - reach)
             hi = min(b_[2] - 2, b_[1] + reach)
             if hi > lo:

@@ -107,29 +107,31 @@ def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: f
     return InstantValues(rho + tau, rho, tau, v, w, f)
 
 
-def _savgol_centre_weights(half: float) -> np.ndarray:
-    """Weights of a local quadratic's centre value over offsets -⌈half⌉..⌈half⌉ (the edge
-    frames by the share of them inside the window, as in ``local_rates``)."""
-    ow = _offset_weights(half, 0)
-    x = np.array([o for o, _ in ow], float)
-    w = np.array([wt for _, wt in ow])
-    a = np.stack([np.ones_like(x), x, x * x], axis=1)
-    return (np.linalg.pinv(a * np.sqrt(w)[:, None]) * np.sqrt(w)[None, :])[0]
-
-
 def smooth_poses(demo: Demonstration, window_s: float):
     """Positions and orientations (wxyz) smoothed by a local quadratic over ``window_s``
-    (Savitzky–Golay; the ends mirrored about the end value). The fits of the segmentation
-    run on these, so their tolerances are of the smoothed noise."""
-    half = min(_half_frames(window_s, demo.rate_hz), (len(demo) - 1) // 2)
+    (Savitzky–Golay, the edge frames weighted as in ``local_rates``). Near the recording's
+    ends the window slides inside it and the quadratic is read off at the frame: mirroring
+    the data about the end value would leave the end frame unsmoothed, with all its noise.
+    The fits of the segmentation run on these, so their tolerances are of the smoothed noise."""
+    n = len(demo)
+    half = min(_half_frames(window_s, demo.rate_hz), (n - 1) / 2.0)
     if half < 1:
         return demo.positions.copy(), demo.quaternions.copy()
-    w = _savgol_centre_weights(half)[::-1]
-    reach = (len(w) - 1) // 2
-    if reach > (len(demo) - 1):
-        return demo.positions.copy(), demo.quaternions.copy()
-
-    def run(y):
-        yp = np.concatenate([2 * y[0] - y[reach:0:-1], y, 2 * y[-1] - y[-2:-reach - 2:-1]])
-        return np.stack([np.convolve(yp[:, c], w, mode="valid") for c in range(y.shape[1])], axis=1)
-    return run(demo.positions), rot.normalize(run(rot.make_continuous(demo.quaternions)))
+    offsets = _offset_weights(half, 0)
+    lo_off = min(o for o, _ in offsets)
+    hi_off = max(o for o, _ in offsets)
+    k = np.arange(n)
+    shift = np.maximum(0, -(k + lo_off)) - np.maximum(0, k + hi_off - (n - 1))
+    y = np.concatenate([demo.positions, rot.make_continuous(demo.quaternions)], axis=1)
+    ata = np.zeros((n, 3, 3))
+    aty = np.zeros((n, 3, y.shape[1]))
+    for off0, weight in offsets:
+        off = (off0 + shift).astype(float)
+        j = k + off0 + shift
+        w = ((j >= 0) & (j < n)) * weight
+        basis = np.stack([np.ones(n), off, off * off], axis=1) * np.sqrt(w)[:, None]
+        ata += basis[:, :, None] * basis[:, None, :]
+        aty += basis[:, :, None] * (y[np.clip(j, 0, n - 1)] * np.sqrt(w)[:, None])[:, None, :]
+    coef = np.linalg.solve(ata, aty)  # per frame: the quadratic in the offset from the frame
+    out = coef[:, 0, :]
+    return out[:, :3], rot.normalize(out[:, 3:])
