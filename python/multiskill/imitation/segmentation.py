@@ -411,7 +411,12 @@ def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, moving=No
         return {"plane": {"point": c, "normal": n}}
     if kind == "rotation_axis":
         rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
-        u, _ = _fits.fit_axis(rv)
+        # the direction from the turns between frames half the piece apart, every pair: each
+        # is about the axis, and the noise of no single frame (the start's, say, that every
+        # rotation relative to it carries) sets it
+        m = max(1, (b - a) // 2)
+        steps = rot.to_rotvec(rot.multiply(q[a + m:b], rot.conjugate(q[a:b - m])))
+        u, _ = _fits.fit_axis(steps)
         if rv[-1] @ u < 0:
             u = -u
         angle = float(rv[-1] @ u)
