@@ -226,19 +226,77 @@ def test_segmentation_against_synthetic_truth():
     assert f1 >= 0.8
 
 
-def test_labels_invariant_under_time_scaling():
-    # the same recorded rows with their times scaled: 2x faster and 2x slower (the tracker's
-    # rate scales with them); labels compared at corresponding times
-    agree = {0.5: [], 2.0: []}
+def _variants_agree(make_variant):
+    """Per seed: the invariance (evaluation.invariance) of the segmentation of a variant of the
+    demonstration against the original's."""
+    out = []
     for s in range(620, 630):
         sd = im.synthetic(s)
         seg = im.segment(sd.demonstration)
-        for k in agree:
-            d = im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions)
-            agree[k].append(ev.label_agreement(seg, im.segment(d), sd.demonstration.times, sd.demonstration.times * k))
-    print({k: np.round(v, 3).tolist() for k, v in agree.items()})
-    for k, v in agree.items():
-        assert np.mean(v) >= 0.9 and sum(a >= 0.85 for a in v) >= 8, k
+        d, k = make_variant(sd)
+        other = im.segment(d)
+        out.append((ev.invariance(seg, other, sd.demonstration.times, sd.demonstration.times * k), seg, other, k))
+    return out
+
+
+def _assert_unchanged(results, what):
+    off = [r["off_boundaries"] for r, *_ in results]
+    same = [r["same_types"] for r, *_ in results]
+    print(what, np.round(off, 4).tolist(), same)
+    # unchanged: the labels equal at corresponding times, but for one sample either side of a
+    # boundary (where the sampling picks the side), in most demonstrations; the method held at
+    # the templates' time scale fails this (bench/imitation.py measures both)
+    assert np.mean(off) >= 0.98 and sum(o >= 0.99 for o in off) >= 8 and sum(same) >= 8, what
+
+
+@pytest.mark.parametrize("k", [0.5, 2.0])
+def test_labels_invariant_under_time_scaling(k):
+    # the same recorded rows with their times scaled: 2x faster and 2x slower (the tracker's
+    # rate scales with them); labels compared at corresponding times
+    results = _variants_agree(lambda sd: (im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions), k))
+    _assert_unchanged(results, f"times x{k}")
+    # the time scale found is the scale applied, to a few percent: a fixed point of the pace
+    ratios = [other.time_scale / seg.time_scale for _, seg, other, _ in results]
+    assert all(abs(r / k - 1) < 0.05 for r in ratios), ratios
+
+
+@pytest.mark.parametrize("hz", [30.0, 120.0])
+def test_labels_invariant_under_resampling(hz):
+    results = _variants_agree(lambda sd: (im.Demonstration.from_samples(sd.raw_times, sd.raw_positions, sd.raw_quaternions, rate_hz=hz), 1.0))
+    _assert_unchanged(results, f"{hz} Hz")
+
+
+def test_a_calibration_without_a_pace_keeps_the_templates_time_scale(tmp_path):
+    d = im.default_calibration().to_dict()
+    del d["pace_rad_s"]  # a file made before the pace
+    f = tmp_path / "old.json"
+    f.write_text(json.dumps(d))
+    old = im.Calibration.load(f)
+    sd = im.synthetic(3)
+    assert im.segment(sd.demonstration, old).time_scale == 1.0
+    assert im.segment(sd.demonstration).time_scale != 1.0
+    d["pace_rad_s"] = -1
+    f.write_text(json.dumps(d))
+    with pytest.raises(ms.ParseError, match="pace_rad_s"):
+        im.Calibration.load(f)
+
+
+def test_a_translation_that_turns_is_not_a_translation():
+    # a line at 0.25 m/s that turns at 24 deg/s about a fixed axis, and the same line without
+    # the turn, with 2 mm / 1 deg of noise: the turn is far above the tracker's noise, so it is
+    # no translation's wobble (a noise-only translation template carries none; taken as a
+    # ratio of its noise to its slowest motion, it let a translation carry about 27 deg/s)
+    t = np.arange(0.0, 3.0, 1 / 60)
+    s = np.clip((t - 0.5) / 2.0, 0, 1)
+    mid = (t > 1.0) & (t < 2.0)
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        p = np.array([0.2, 0.1, 1.0]) + np.outer(0.5 * s, [1.0, 0.0, 0.0]) + rng.normal(0, 0.002, (len(t), 3))
+        noise = rot.from_rotvec(rng.normal(0, math.radians(1.0), (len(t), 3)))
+        for turn, want in ((math.radians(48.0), {"free", "rotation_axis"}), (0.0, {"translation_line"})):
+            q = rot.multiply(noise, rot.from_rotvec(np.outer(turn * s, [0.0, 0.0, 1.0])))
+            labels = set(im.segment(im.Demonstration.from_samples(t, p, q)).labels(t[mid]))
+            assert labels <= want, (seed, turn, labels)
 
 
 def test_labels_invariant_under_rigid_transforms():
