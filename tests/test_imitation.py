@@ -11,6 +11,7 @@ import multiskill as ms
 import multiskill.imitation as im
 from multiskill.imitation import _rotations as rot
 from multiskill.imitation import _fits, evaluation as ev
+from multiskill.imitation.values import local_rates
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "demos")
 POUR = os.path.join(DATA, "invariants-py", "pouring_segmentation.csv")
@@ -154,17 +155,38 @@ def test_c3d_markers_make_a_rigid_frame(tmp_path):
         im.Demonstration.load(f, markers=["a", "b", "z"])
 
 
-def test_qualisys_pillow_is_stationary_end_to_end_and_hand_moves():
+HOLDS = ("stationary",)
+TRANSLATIONS = ("translation", "translation_line", "translation_plane")
+TURNS = ("rotation", "rotation_axis", "free")  # turning, in place or while translating
+
+
+def test_qualisys_pillow_is_stationary_end_to_end_and_hand_holds_translates_and_turns():
     pillow = im.Demonstration.load(QUALISYS, markers=["pillow_top", "pillow_left", "pillow_right"])
     assert pillow.duration > 59
     seg = im.segment(pillow)
     assert [s.type for s in seg.segments] == ["stationary"]
-    hand = im.segment(im.Demonstration.load(QUALISYS, markers=["hand_top", "hand_left", "hand_right"]))
-    shares = hand.shares()
+    hand = im.Demonstration.load(QUALISYS, markers=["hand_top", "hand_left", "hand_right"])
+    hseg = im.segment(hand)
+    shares = hseg.shares()
     print("hand shares:", {k: round(v, 3) for k, v in shares.items()})
-    assert shares.get("stationary", 0) > 0.05
-    assert sum(v for k, v in shares.items() if k.startswith("translation")) > 0.05
     assert abs(sum(shares.values()) - 1) < 1e-9
+    for kinds in (HOLDS, TRANSLATIONS, TURNS):
+        assert sum(shares.get(k, 0) for k in kinds) > 0.05, kinds
+    # from the recording itself: the rates over the segmentation's window, per kind of segment
+    window = im.default_calibration().window_s * hseg.time_scale
+    v, w = local_rates(hand, window)
+    speed, turn = np.linalg.norm(v, axis=1), np.linalg.norm(w, axis=1)
+    labels = hseg.labels(hand.times)
+
+    def median(x, kinds):
+        return float(np.median(x[np.isin(labels, kinds)]))
+    # the hand turns where it is said to turn: faster than in its holds and its translations,
+    # and far faster than the pillow (a body at rest in the same capture) ever seems to
+    _, pillow_w = local_rates(pillow, window)
+    assert median(turn, TURNS) > max(median(turn, HOLDS), median(turn, TRANSLATIONS))
+    assert median(turn, TURNS) > im.calibration.SEPARATION * float(np.median(np.linalg.norm(pillow_w, axis=1)))
+    # and it moves in its translations, faster than in its holds
+    assert median(speed, TRANSLATIONS) > im.calibration.SEPARATION * median(speed, HOLDS)
 
 
 def test_qualisys_missing_markers_are_gaps(tmp_path):
