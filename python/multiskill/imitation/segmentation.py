@@ -486,8 +486,11 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
     # not rotating: below the noise ceiling plus the wobble beyond noise, per unit of
     # translation, that the translation template carried (none for a noise-only template)
-    not_rotating = v.rotational < cal.tau_r + cal.rot_per_trans * v.translational
-    not_translating = v.translational < cal.tau_t + cal.trans_per_rot * v.rotational
+    # (the ceilings are for a full window: near the recording's ends, where the window is cut
+    # short, they grow as much as its values' noise does)
+    gain = v.noise_gain
+    not_rotating = v.rotational < cal.tau_r * gain + cal.rot_per_trans * v.translational
+    not_translating = v.translational < cal.tau_t * gain + cal.trans_per_rot * v.rotational
     cls = np.full(n, 3)
     cls[not_rotating] = 2
     cls[not_translating] = 1

@@ -51,12 +51,14 @@ def _half_frames(window_s: float, f: float) -> float:
     return max(1.0, 0.5 * window_s * f)
 
 
-def local_rates(demo: Demonstration, window_s: float, side: int = 0):
+def local_rates(demo: Demonstration, window_s: float, side: int = 0, with_noise_gain: bool = False):
     """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), the
     weighted least-squares slopes over a window of ``window_s`` centred on the frame (side
     0), ahead of it (+1) or behind it (-1); shrunk at the ends of the recording. ω is the
     slope of the rotation vectors of the window's frames relative to frame k (small within a
-    window: a hand turns far less than 90° in it). Every frame at once, one offset at a time."""
+    window: a hand turns far less than 90° in it). Every frame at once, one offset at a time.
+    ``with_noise_gain``: also how many times noisier each frame's values are than a full
+    window's (1 but near the ends)."""
     f = demo.rate_hz
     n = len(demo)
     q = demo.quaternions
@@ -80,6 +82,11 @@ def local_rates(demo: Demonstration, window_s: float, side: int = 0):
         sty += off * y
     den = m * stt - st * st
     slope = np.where(den[:, None] > 1e-12, (m[:, None] * sty - st[:, None] * sy) / np.where(den > 1e-12, den, 1.0)[:, None], 0.0) * f
+    if with_noise_gain:
+        # a slope's variance goes as 1 / Σw(t - t̄)²: a window shrunk at the recording's ends
+        # spreads its frames less, and its values are that much noisier than a full window's
+        spread = stt - np.where(m > 0, st * st / np.where(m > 0, m, 1.0), 0.0)
+        return slope[:, :3], slope[:, 3:], float(spread.max()) / np.maximum(spread, 1e-12)
     return slope[:, :3], slope[:, 3:]
 
 
@@ -93,18 +100,19 @@ class InstantValues:
     velocity: np.ndarray
     angular_velocity: np.ndarray
     rate_hz: float
+    noise_gain: np.ndarray = None  # per frame: the noise of its values against a full window's
 
 
 def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float, side: int = 0) -> InstantValues:
     """The values of every frame over a window centred on it (side 0), ahead of it (+1) or
     behind it (-1): see ``local_rates``."""
     f = demo.rate_hz
-    v, w = local_rates(demo, window_s, side)
+    v, w, gain = local_rates(demo, window_s, side, with_noise_gain=True)
     rk = rot.to_matrix(rot.from_rotvec(w / f))
     rho = np.sum((rk - np.eye(3)) ** 2, axis=(1, 2)) * f * f
     tk = v / f
     tau = 2.0 * np.sum(tk * tk, axis=1) * f * f / (length_scale_m ** 2)
-    return InstantValues(rho + tau, rho, tau, v, w, f)
+    return InstantValues(rho + tau, rho, tau, v, w, f, gain)
 
 
 def smooth_poses(demo: Demonstration, window_s: float):
