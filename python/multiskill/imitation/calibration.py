@@ -85,11 +85,13 @@ class Calibration:
     ``rot_per_trans``: the largest (ρ − τ_r)/τ of the translation template while it moves (how
     much rotation beyond the noise a translation may carry, per unit of it; 0 for a template
     whose rotation is only noise); ``trans_per_rot``: likewise (τ − τ_t)/ρ of the
-    rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (where
-    a hold ends). ``window_s``: the local fit window. ``pace_rad_s``: the templates' pace, the
+    rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (made and
+    read, no longer used: holds are not grown). ``window_s``: the local fit window. ``pace_rad_s``: the templates' pace, the
     median rate (rad/s, translations in units of L) of their moving frames: a demonstration's
     own pace against it is its time scale (``at_time_scale``); 0 in files made before it,
-    and then no time scale is applied. ``origin``: how it was made.
+    and then no time scale is applied. ``update_hz``: the templates' tracker updates per second
+    (the ceilings are the noise of a rate, which falls with the updates a window holds); 0 when
+    unknown. ``origin``: how it was made.
     """
 
     length_scale_m: float
@@ -106,15 +108,23 @@ class Calibration:
     tau_t_fine: float = 0.0
     window_s: float = DEFAULT_WINDOW_S
     pace_rad_s: float = 0.0
+    update_hz: float = 0.0
     origin: str = ""
 
-    def at_time_scale(self, scale: float) -> "Calibration":
-        """The calibration for the same motions played ``scale`` times slower: windows and
-        buffers are times (× scale); the values' ceilings are squared rates (÷ scale²); L, the
-        fit tolerances and the ratios have no time in them."""
+    def at_time_scale(self, scale: float, update_hz: Optional[float] = None) -> "Calibration":
+        """The calibration for motions ``scale`` times slower than the templates, tracked at
+        ``update_hz``. Windows and buffers are times (× scale). The values' ceilings are the
+        noise of a rate fitted over the window: its variance goes as 1 / (updates per second ×
+        window³), so they scale by (the templates' update_hz / update_hz) / scale³. (A
+        recording played k times slower has its tracker k times slower too: its ceilings fall
+        by k², as its values do.) Without ``update_hz`` (or without the templates' in the
+        file) the tracker is taken to scale with the motion: ÷ scale². L, the fit tolerances
+        and the ratios have no time in them."""
         k = float(scale)
-        return replace(self, tau_s=self.tau_s / k ** 2, tau_r=self.tau_r / k ** 2, tau_t=self.tau_t / k ** 2,
-                       tau_r_fine=self.tau_r_fine / k ** 2, tau_t_fine=self.tau_t_fine / k ** 2,
+        ratio = self.update_hz / float(update_hz) if update_hz and self.update_hz > 0 else k
+        noise = ratio / k ** 3
+        return replace(self, tau_s=self.tau_s * noise, tau_r=self.tau_r * noise, tau_t=self.tau_t * noise,
+                       tau_r_fine=self.tau_r_fine * noise, tau_t_fine=self.tau_t_fine * noise,
                        rbuf_s=self.rbuf_s * k, tbuf_s=self.tbuf_s * k, window_s=self.window_s * k)
 
     @property
@@ -137,10 +147,11 @@ class Calibration:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0 or (x == 0 and not may_be_zero):
                 raise ParseError(f"{where}: {name} must be a {'non-negative' if may_be_zero else 'positive'} number, got {x!r}", None, name)
             out[name] = float(x)
-        pace = d.get("pace_rad_s", 0.0)  # optional: files made before it have none
-        if isinstance(pace, bool) or not isinstance(pace, (int, float)) or not math.isfinite(pace) or pace < 0:
-            raise ParseError(f"{where}: pace_rad_s must be a non-negative number, got {pace!r}", None, "pace_rad_s")
-        out["pace_rad_s"] = float(pace)
+        for name in ("pace_rad_s", "update_hz"):  # optional: files made before them have none
+            x = d.get(name, 0.0)
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0:
+                raise ParseError(f"{where}: {name} must be a non-negative number, got {x!r}", None, name)
+            out[name] = float(x)
         out["origin"] = str(d.get("origin", ""))
         return cls(**out)
 
@@ -243,7 +254,8 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # L's definition the two motions have the same median rate)
     pace = float(np.median(np.concatenate([moving_rate(vr, tau_s), moving_rate(vt, tau_s)])))
     return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot,
-                       tau_r_fine, tau_t_fine, window_s, pace_rad_s=pace, origin=origin)
+                       tau_r_fine, tau_t_fine, window_s, pace_rad_s=pace,
+                       update_hz=float(np.median([d.update_hz for d in (stationary, rotation, translation)])), origin=origin)
 
 
 def moving_rate(values, tau_s: float) -> np.ndarray:

@@ -56,6 +56,16 @@ class Demonstration:
     def duration(self) -> float:
         return float(self.times[-1] - self.times[0]) if len(self.times) else 0.0
 
+    @property
+    def update_hz(self) -> float:
+        """Distinct poses per second behind the uniform samples: the rows kept (not repeated,
+        not missing) over the duration, at most ``rate_hz`` (resampling keeps no more). The
+        noise of a rate fitted over a window falls with the count of updates in it."""
+        kept = self.raw_rows - self.repeated_rows - self.missing_rows
+        if kept < 2 or self.duration <= 0:
+            return float(self.rate_hz)
+        return float(min(self.rate_hz, (kept - 1) / self.duration))
+
     # -- construction -------------------------------------------------------------------
 
     @classmethod

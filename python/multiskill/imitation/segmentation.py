@@ -351,22 +351,33 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     return _fill(a, b, taken, "translation")
 
 
+def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int) -> bool:
+    """Whether the rows ``tail`` run out of the plane fitted to the rows ``rest`` as a line
+    does: beyond the tolerance (the buffer rule), along a direction out of that plane by more
+    than a pattern's precision (1 / PATTERN_SIZE rad; an in-plane tail is off the plane only
+    by the tilt of the rest's fit)."""
+    c, nrm, _ = _fits.fit_plane(p[rest])
+    if _fits._too_many(np.abs((p[tail] - c) @ nrm) > tol, buf) is None:
+        return False
+    _, d, _ = _fits.fit_line(p[tail])
+    return abs(float(d @ nrm)) > math.sin(1.0 / PATTERN_SIZE)
+
+
 def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int):
-    """A plane piece [i, j) with its ends cut back where a line pattern runs over them out of
-    the plane of the rest (the buffer rule on the distances of the end's rows from the rest's
-    plane); (path length, start, stop), or None if what is left is no plane."""
+    """A plane piece [i, j) with an end cut back where a line pattern runs over it out of the
+    plane of the rest (``_leaves_plane``): the longest such line at each end; (path length,
+    start, stop), or None if what is left is no plane."""
+    lo, hi = i, j
     for _, li, lj in sorted(lines, key=lambda c: c[1] - c[2]):  # the longest lines first
-        if i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # a line over the plane's end
-            c, nrm, _ = _fits.fit_plane(p[i:li])
-            if _fits._too_many(np.abs((p[li:j] - c) @ nrm) > tol, buf) is not None:
-                j = li
-        elif li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over its start
-            c, nrm, _ = _fits.fit_plane(p[lj:j])
-            if _fits._too_many(np.abs((p[i:lj] - c) @ nrm) > tol, buf) is not None:
-                i = lj
-    if j - i < 3 or _plane_size(p[i:j]) < size:
+        if hi == j and i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # over the end
+            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf):
+                hi = li
+        elif lo == i and li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over the start
+            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf):
+                lo = lj
+    if hi - lo < 3 or _plane_size(p[lo:hi]) < size:
         return None
-    return _path_length(p[i:j]), i, j
+    return _path_length(p[lo:hi]), lo, hi
 
 
 def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rest: str = "rotation"):
@@ -446,7 +457,9 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     """How many times slower than the calibration templates the demonstration moves: the
     templates' pace over its own (the median rate of its clearly moving frames), measured
     with the calibration at that scale (a fixed point: windows and ceilings scale with it, so
-    the same motion played k times slower gets k times the scale). 1 where there is too
+    the same motion played k times slower gets k times the scale; the ceilings here ÷ scale²,
+    as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³, the
+    fixed point is not unique, and only "clearly moving" is asked of them). 1 where there is too
     little motion to measure a pace (under two windows of moving frames) or no pace in the
     calibration."""
     if cal.pace_rad_s <= 0:
@@ -479,7 +492,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     # every time in the method (windows, buffers, the values' ceilings) is in units of the
     # demonstration's own pace, so the same motion played faster or slower is cut alike
     scale = time_scale(demo, cal)
-    given, cal = cal, cal.at_time_scale(scale)
+    given, cal = cal, cal.at_time_scale(scale, demo.update_hz)
     v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
     p, q = smooth_poses(demo, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
