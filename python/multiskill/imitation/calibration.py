@@ -113,16 +113,19 @@ class Calibration:
 
     def at_time_scale(self, scale: float, update_hz: Optional[float] = None) -> "Calibration":
         """The calibration for motions ``scale`` times slower than the templates, tracked at
-        ``update_hz``. Windows and buffers are times (× scale). The values' ceilings are the
-        noise of a rate fitted over the window: its variance goes as 1 / (updates per second ×
-        window³), so they scale by (the templates' update_hz / update_hz) / scale³. (A
-        recording played k times slower has its tracker k times slower too: its ceilings fall
-        by k², as its values do.) Without ``update_hz`` (or without the templates' in the
-        file) the tracker is taken to scale with the motion: ÷ scale². L, the fit tolerances
-        and the ratios have no time in them."""
+        ``update_hz``. Windows and buffers are times (× scale). A value's ceiling is the larger
+        of two: the templates' stillness at that pace (values are squared rates: ÷ scale²), and
+        the templates' tracker noise over the scaled window at the demonstration's updates (a
+        rate's variance goes as 1 / (updates per second × window³): × (the templates'
+        update_hz / update_hz) / scale³), so that a rate counts as motion only above both the
+        stillness the templates showed and the noise of fewer updates than they had. Both
+        follow a recording played k times slower (its tracker k times slower too) exactly:
+        ÷ k², as its values do. Without ``update_hz`` (or the templates' in the file), the
+        first alone. L, the fit tolerances and the ratios have no time in them."""
         k = float(scale)
-        ratio = self.update_hz / float(update_hz) if update_hz and self.update_hz > 0 else k
-        noise = ratio / k ** 3
+        noise = 1.0 / k ** 2
+        if update_hz and self.update_hz > 0:
+            noise = max(noise, (self.update_hz / float(update_hz)) / k ** 3)
         return replace(self, tau_s=self.tau_s * noise, tau_r=self.tau_r * noise, tau_t=self.tau_t * noise,
                        tau_r_fine=self.tau_r_fine * noise, tau_t_fine=self.tau_t_fine * noise,
                        rbuf_s=self.rbuf_s * k, tbuf_s=self.tbuf_s * k, window_s=self.window_s * k)

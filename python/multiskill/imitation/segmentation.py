@@ -316,7 +316,7 @@ def _fill(a: int, b: int, pieces: List[Tuple[str, int, int]], rest: str) -> List
     return out
 
 
-def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
+def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rate_hz: float):
     """Line and plane pieces anywhere in [a, b), the longest first; the rest free."""
     tol = cal.tau_tfit
     size = PATTERN_SIZE * tol
@@ -338,7 +338,8 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     # and an end of it that a line pattern covers and that leaves the plane of the rest is that
     # line's (a plane fitted through an arc and the first part of a line leaving it tilts to
     # hold both: its normal is then wrong by as much as the line's share)
-    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf) for _, i, j in planes) if c is not None]
+    window = cal.window_s * rate_hz
+    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf, window) for _, i, j in planes) if c is not None]
     valid = []
     for score, i, j in planes:
         inside = [_path_length(p[max(i, li):min(j, lj)]) for _, li, lj in lines if li < j and lj > i]
@@ -351,29 +352,34 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     return _fill(a, b, taken, "translation")
 
 
-def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int) -> bool:
+def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int, window: float) -> bool:
     """Whether the rows ``tail`` run out of the plane fitted to the rows ``rest`` as a line
     does: beyond the tolerance (the buffer rule), along a direction out of that plane by more
-    than a pattern's precision (1 / PATTERN_SIZE rad; an in-plane tail is off the plane only
-    by the tilt of the rest's fit)."""
-    c, nrm, _ = _fits.fit_plane(p[rest])
+    than its normal is known to (3 standard errors: the rest's residual over its narrower
+    in-plane spread, one independent row per smoothing window). An arc's own end is off the
+    plane of the rest of it only by that fit's tilt."""
+    c, nrm, dist = _fits.fit_plane(p[rest])
     if _fits._too_many(np.abs((p[tail] - c) @ nrm) > tol, buf) is None:
         return False
+    x = p[rest] - c
+    spread = float(np.sqrt(np.linalg.eigvalsh(x.T @ x / len(x))[1]))
+    independent = max(1.0, len(x) / max(window, 1.0))
+    known = 3.0 * float(np.sqrt(np.mean(dist ** 2))) / max(spread * math.sqrt(independent), 1e-12)
     _, d, _ = _fits.fit_line(p[tail])
-    return abs(float(d @ nrm)) > math.sin(1.0 / PATTERN_SIZE)
+    return abs(float(d @ nrm)) > math.sin(min(known, 1.0))
 
 
-def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int):
+def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int, window: float):
     """A plane piece [i, j) with an end cut back where a line pattern runs over it out of the
     plane of the rest (``_leaves_plane``): the longest such line at each end; (path length,
     start, stop), or None if what is left is no plane."""
     lo, hi = i, j
     for _, li, lj in sorted(lines, key=lambda c: c[1] - c[2]):  # the longest lines first
         if hi == j and i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # over the end
-            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf):
+            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf, window):
                 hi = li
         elif lo == i and li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over the start
-            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf):
+            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf, window):
                 lo = lj
     if hi - lo < 3 or _plane_size(p[lo:hi]) < size:
         return None
@@ -516,7 +522,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     for label, a, b in runs:
         kind = _BASIC[label]
         if kind == "translation":
-            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf)]
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf, f)]
         elif kind == "rotation":
             pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf)]
         elif kind == "free":
