@@ -127,7 +127,7 @@ def main():
                   f"| boundary F1 ±50 ms | {2 * sum(r['tp'] for r in ours) / max(sum(r['predicted'] + r['true'] for r in ours), 1):.3f} | {bf1:.3f} | |",
                   f"| segment() median (ms) | {1000 * np.median([r['segment_s'] for r in ours]):.1f} | {1000 * np.median([r['baseline_segment_s'] for r in base]):.1f} | "
                   f"{np.median([r['segment_s'] for r in ours]) / np.median([r['baseline_segment_s'] for r in base]):.2f} |"]
-    text = "\n".join(lines + inv_lines) + "\n"
+    text = "\n".join(lines + inv_lines + real_recordings()) + "\n"
     print(text)
     out = os.path.join(os.path.dirname(__file__), "results")
     os.makedirs(out, exist_ok=True)
@@ -136,6 +136,35 @@ def main():
     with open(os.path.join(out, "imitation.jsonl"), "w") as f:
         for r in rows:
             f.write(json.dumps(r) + "\n")
+
+
+def real_recordings():
+    """The Qualisys recording (tests/data/demos/hand_embodiment): the pillow's frame and the
+    hand's, their segments' shares, and how fast each turns and moves in them."""
+    from multiskill.imitation.values import local_rates
+    path = os.path.join(os.path.dirname(__file__), "..", "tests", "data", "demos", "hand_embodiment", "recording.tsv")
+    if not os.path.exists(path):
+        return ["", f"(no Qualisys recording at {path})"]
+    kinds = {"holds": ("stationary",), "translations": ("translation", "translation_line", "translation_plane"),
+             "rotations (in place or about a fixed axis)": ("rotation", "rotation_axis"), "turning while translating": ("free",)}
+    out = ["", "Qualisys recording (hand_embodiment, 60 s at 100 Hz), default calibration: the share of each kind "
+           "of segment, and the median angular and linear speed of the frames in it (over the segmentation's window).", "",
+           "| frame | time scale | kind | share | angular speed, median (°/s) | linear speed, median (mm/s) |",
+           "|---|---:|---|---:|---:|---:|"]
+    for name, markers in (("pillow", ["pillow_top", "pillow_left", "pillow_right"]), ("hand", ["hand_top", "hand_left", "hand_right"])):
+        demo = im.Demonstration.load(path, markers=markers)
+        seg = im.segment(demo)
+        v, w = local_rates(demo, im.default_calibration().window_s * seg.time_scale)
+        labels = seg.labels(demo.times)
+        shares = seg.shares()
+        for kind, types in kinds.items():
+            share = sum(shares.get(t, 0.0) for t in types)
+            m = np.isin(labels, types)
+            if not m.any():
+                continue
+            out.append(f"| {name} | {seg.time_scale:.2f} | {kind} ({', '.join(t for t in types if t in shares)}) | {share:.3f} | "
+                       f"{np.degrees(np.median(np.linalg.norm(w[m], axis=1))):.1f} | {1000 * np.median(np.linalg.norm(v[m], axis=1)):.0f} |")
+    return out
 
 
 if __name__ == "__main__":
