@@ -230,22 +230,28 @@ def test_calibration_from_bad_templates_is_a_clear_error():
 
 def _scores(seeds):
     acc, tp, pp, tt = [], 0, 0, 0
+    geo = {"axis_deg": [], "line_m": [], "plane_m": []}
     for s in seeds:
         sd = im.synthetic(s)
         seg = im.segment(sd.demonstration)
         acc.append(ev.frame_accuracy(seg, sd))
         a, b, c = ev.boundary_matches(seg, sd)
         tp, pp, tt = tp + a, pp + b, tt + c
-    return np.array(acc), tp, pp, tt
+        for k, v in ev.geometry_errors(seg, sd).items():
+            geo[k] += v
+    return np.array(acc), tp, pp, tt, geo
 
 
 def test_segmentation_against_synthetic_truth():
-    acc, tp, pp, tt = _scores(range(500, 530))
+    acc, tp, pp, tt, geo = _scores(range(500, 530))
     f1 = 2 * tp / (pp + tt)
     # bench/imitation.py measures these over 500 demonstrations; here 30, the same targets
-    # for the frames, a little below for the boundaries (their share of 30 demos is noisy)
+    # for the frames and the geometry (every patterned segment found), a little below for the
+    # boundaries (their share of 30 demos is noisy)
     assert np.mean(acc) >= 0.95 and sum(a >= 0.9 for a in acc) >= 26
     assert f1 >= 0.8
+    assert min(len(v) for v in geo.values()) >= 20
+    assert max(geo["axis_deg"]) <= 3.0 and max(geo["line_m"]) <= 0.005 and max(geo["plane_m"]) <= 0.005
 
 
 def _variants_agree(make_variant):
