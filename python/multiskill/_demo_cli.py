@@ -63,7 +63,7 @@ def run_demo(args: argparse.Namespace) -> int:
                         geo += f", {abs(g['angle_rad']) * 57.29578:.0f}°"
                 print(f"{s.t0:7.2f} {s.t1:7.2f}  {s.type:<18} {geo}")
             shares = ", ".join(f"{k} {v:.0%}" for k, v in sorted(seg.shares().items(), key=lambda kv: -kv[1]))
-            print(f"{len(seg.segments)} segments over {demo.duration:.2f} s ({shares})" + (f"; wrote {args.out}" if args.out else ""))
+            print(f"{len(seg.segments)} segments over {demo.duration:.2f} s ({shares}; time scale {seg.time_scale:.2f})" + (f"; wrote {args.out}" if args.out else ""))
         return 0
     from .viewer.demo import DemoViewer, render_segmentation
 

@@ -1,5 +1,7 @@
 """Segmentation of a demonstration by constraint type (paper §4.3.1–4.3.2; docs/imitation.md).
 
+0. The demonstration's time scale against the calibration's templates (its pace): every time
+   in the method (windows, buffers, the values' ceilings) is in units of it.
 1. Per frame, the decision tree of Fig. 15 on the instantaneous values: stationary
    (σ < τ_s), else rotation only (τ < τ_t), else translation only (ρ < τ_r), else free.
 2. Runs no longer than the outlier buffer are absorbed by their neighbours.
@@ -338,8 +340,8 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     # and an end of it that a line pattern covers and that leaves the plane of the rest is that
     # line's (a plane fitted through an arc and the first part of a line leaving it tilts to
     # hold both: its normal is then wrong by as much as the line's share)
-    window = cal.window_s * rate_hz
-    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf, window) for _, i, j in planes) if c is not None]
+    window_frames = cal.window_s * rate_hz
+    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf, window_frames) for _, i, j in planes) if c is not None]
     valid = []
     for score, i, j in planes:
         inside = [_path_length(p[max(i, li):min(j, lj)]) for _, li, lj in lines if li < j and lj > i]
@@ -352,7 +354,7 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     return _fill(a, b, taken, "translation")
 
 
-def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int, window: float) -> bool:
+def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int, window_frames: float) -> bool:
     """Whether the rows ``tail`` run out of the plane fitted to the rows ``rest`` as a line
     does: beyond the tolerance (the buffer rule), along a direction out of that plane by more
     than its normal is known to (3 standard errors: the rest's residual over its narrower
@@ -363,23 +365,23 @@ def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int,
         return False
     x = p[rest] - c
     spread = float(np.sqrt(np.linalg.eigvalsh(x.T @ x / len(x))[1]))
-    independent = max(1.0, len(x) / max(window, 1.0))
+    independent = max(1.0, len(x) / max(window_frames, 1.0))
     known = 3.0 * float(np.sqrt(np.mean(dist ** 2))) / max(spread * math.sqrt(independent), 1e-12)
     _, d, _ = _fits.fit_line(p[tail])
     return abs(float(d @ nrm)) > math.sin(min(known, 1.0))
 
 
-def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int, window: float):
+def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int, window_frames: float):
     """A plane piece [i, j) with an end cut back where a line pattern runs over it out of the
     plane of the rest (``_leaves_plane``): the longest such line at each end; (path length,
     start, stop), or None if what is left is no plane."""
     lo, hi = i, j
     for _, li, lj in sorted(lines, key=lambda c: c[1] - c[2]):  # the longest lines first
         if hi == j and i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # over the end
-            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf, window):
+            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf, window_frames):
                 hi = li
         elif lo == i and li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over the start
-            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf, window):
+            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf, window_frames):
                 lo = lj
     if hi - lo < 3 or _plane_size(p[lo:hi]) < size:
         return None

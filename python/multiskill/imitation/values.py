@@ -31,19 +31,13 @@ from .demonstration import Demonstration
 __all__ = ["InstantValues", "instantaneous_values", "local_rates"]
 
 
-def _offset_weights(half: float, side: int):
+def _offset_weights(half: float):
     """The window of each frame as (offset, weight) pairs: offsets within ``half`` frames of
-    the frame (side 0), or within 2·``half`` ahead of it (+1) or behind it (-1). ``half`` is
-    in frames and need not be whole: the frame that the window's edge cuts counts by the
-    share of it inside, so a window is as long in seconds at any rate."""
-    reach = half if side == 0 else 2.0 * half
-    whole = int(math.floor(reach + 1e-9))
-    part = reach - whole
+    the frame. ``half`` is in frames and need not be whole: the frame that the window's edge
+    cuts counts by the share of it inside, so a window is as long in seconds at any rate."""
+    whole = int(math.floor(half + 1e-9))
+    part = half - whole
     one = [(o, 1.0) for o in range(0, whole + 1)] + ([(whole + 1, part)] if part > 1e-9 else [])
-    if side == 1:
-        return one
-    if side == -1:
-        return [(-o, w) for o, w in one]
     return [(-o, w) for o, w in one[:0:-1]] + one
 
 
@@ -51,10 +45,10 @@ def _half_frames(window_s: float, f: float) -> float:
     return max(1.0, 0.5 * window_s * f)
 
 
-def local_rates(demo: Demonstration, window_s: float, side: int = 0, with_noise_gain: bool = False):
+def local_rates(demo: Demonstration, window_s: float, with_noise_gain: bool = False):
     """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), the
-    weighted least-squares slopes over a window of ``window_s`` centred on the frame (side
-    0), ahead of it (+1) or behind it (-1); shrunk at the ends of the recording. ω is the
+    weighted least-squares slopes over a window of ``window_s`` centred on the frame, shrunk
+    at the ends of the recording. ω is the
     slope of the rotation vectors of the window's frames relative to frame k (small within a
     window: a hand turns far less than 90° in it). Every frame at once, one offset at a time.
     ``with_noise_gain``: also how many times noisier each frame's values are than a full
@@ -70,7 +64,7 @@ def local_rates(demo: Demonstration, window_s: float, side: int = 0, with_noise_
     stt = np.zeros(n)
     sy = np.zeros((n, 6))
     sty = np.zeros((n, 6))
-    for off, weight in _offset_weights(_half_frames(window_s, f), side):
+    for off, weight in _offset_weights(_half_frames(window_s, f)):
         j = k + off
         w = ((j >= 0) & (j < n)) * weight
         jj = np.clip(j, 0, n - 1)
@@ -103,11 +97,10 @@ class InstantValues:
     noise_gain: np.ndarray = None  # per frame: the noise of its values against a full window's
 
 
-def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float, side: int = 0) -> InstantValues:
-    """The values of every frame over a window centred on it (side 0), ahead of it (+1) or
-    behind it (-1): see ``local_rates``."""
+def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float) -> InstantValues:
+    """The values of every frame over a window centred on it (``local_rates``)."""
     f = demo.rate_hz
-    v, w, gain = local_rates(demo, window_s, side, with_noise_gain=True)
+    v, w, gain = local_rates(demo, window_s, with_noise_gain=True)
     rk = rot.to_matrix(rot.from_rotvec(w / f))
     rho = np.sum((rk - np.eye(3)) ** 2, axis=(1, 2)) * f * f
     tk = v / f
@@ -125,7 +118,7 @@ def smooth_poses(demo: Demonstration, window_s: float):
     half = min(_half_frames(window_s, demo.rate_hz), (n - 1) / 2.0)
     if half < 1:
         return demo.positions.copy(), demo.quaternions.copy()
-    offsets = _offset_weights(half, 0)
+    offsets = _offset_weights(half)
     lo_off = min(o for o, _ in offsets)
     hi_off = max(o for o, _ in offsets)
     k = np.arange(n)
