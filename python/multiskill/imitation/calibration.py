@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Dict, Optional
 
 import numpy as np
@@ -24,7 +24,7 @@ from . import _rotations as rot
 from .demonstration import Demonstration
 from .values import instantaneous_values, local_rates, smooth_poses
 
-__all__ = ["Calibration", "CalibrationError", "calibrate", "default_calibration", "robust_max", "OUTLIER_WEIGHT"]
+__all__ = ["Calibration", "CalibrationError", "calibrate", "default_calibration", "robust_max", "moving_rate", "OUTLIER_WEIGHT"]
 
 OUTLIER_WEIGHT = 3.0  # h: outliers beyond median + h·MAD-σ
 DEFAULT_WINDOW_S = 0.2  # local fit window: ~5 Hz, the band of deliberate hand motion
@@ -82,10 +82,16 @@ class Calibration:
     ``length_scale_m``: L, metres per radian. ``tau_s``, ``tau_r``, ``tau_t``: stationary,
     rotational, translational thresholds (rad²/s²). ``tau_rfit`` (rad) and ``tau_tfit`` (m):
     axis and line fit tolerances. ``rbuf_s``, ``tbuf_s``: outlier buffers (seconds).
-    ``rot_per_trans``: the largest ρ/τ of the translation template while it moves (how much
-    rotation a translation may carry, per unit of it); ``trans_per_rot``: the largest τ/ρ of the
-    rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (where
-    a hold ends). ``window_s``: the local fit window. ``origin``: how it was made.
+    ``rot_per_trans``: the largest (ρ − τ_r)/τ of the translation template while it moves (how
+    much rotation beyond the noise a translation may carry, per unit of it; 0 for a template
+    whose rotation is only noise); ``trans_per_rot``: likewise (τ − τ_t)/ρ of the
+    rotation template. ``tau_r_fine``, ``tau_t_fine``: τ_r and τ_t for half the window (made and
+    read, no longer used: holds are not grown). ``window_s``: the local fit window. ``pace_rad_s``: the templates' pace, the
+    median rate (rad/s, translations in units of L) of their moving frames: a demonstration's
+    own pace against it is its time scale (``at_time_scale``); 0 in files made before it,
+    and then no time scale is applied. ``update_hz``: the templates' tracker updates per second
+    (the ceilings are the noise of a rate, which falls with the updates a window holds); 0 when
+    unknown. ``origin``: how it was made.
     """
 
     length_scale_m: float
@@ -101,7 +107,28 @@ class Calibration:
     tau_r_fine: float = 0.0
     tau_t_fine: float = 0.0
     window_s: float = DEFAULT_WINDOW_S
+    pace_rad_s: float = 0.0
+    update_hz: float = 0.0
     origin: str = ""
+
+    def at_time_scale(self, scale: float, update_hz: Optional[float] = None) -> "Calibration":
+        """The calibration for motions ``scale`` times slower than the templates, tracked at
+        ``update_hz``. Windows and buffers are times (× scale). A value's ceiling is the larger
+        of two: the templates' stillness at that pace (values are squared rates: ÷ scale²), and
+        the templates' tracker noise over the scaled window at the demonstration's updates (a
+        rate's variance goes as 1 / (updates per second × window³): × (the templates'
+        update_hz / update_hz) / scale³), so that a rate counts as motion only above both the
+        stillness the templates showed and the noise of fewer updates than they had. Both
+        follow a recording played k times slower (its tracker k times slower too) exactly:
+        ÷ k², as its values do. Without ``update_hz`` (or the templates' in the file), the
+        first alone. L, the fit tolerances and the ratios have no time in them."""
+        k = float(scale)
+        noise = 1.0 / k ** 2
+        if update_hz and self.update_hz > 0:
+            noise = max(noise, (self.update_hz / float(update_hz)) / k ** 3)
+        return replace(self, tau_s=self.tau_s * noise, tau_r=self.tau_r * noise, tau_t=self.tau_t * noise,
+                       tau_r_fine=self.tau_r_fine * noise, tau_t_fine=self.tau_t_fine * noise,
+                       rbuf_s=self.rbuf_s * k, tbuf_s=self.tbuf_s * k, window_s=self.window_s * k)
 
     @property
     def basic_buffer_s(self) -> float:
@@ -119,8 +146,14 @@ class Calibration:
             if name not in d:
                 raise ParseError(f"{where}: missing field {name!r}", None, name)
             x = d[name]
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
-                raise ParseError(f"{where}: {name} must be a positive number, got {x!r}", None, name)
+            may_be_zero = name in ("rot_per_trans", "trans_per_rot")  # templates with no wobble
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0 or (x == 0 and not may_be_zero):
+                raise ParseError(f"{where}: {name} must be a {'non-negative' if may_be_zero else 'positive'} number, got {x!r}", None, name)
+            out[name] = float(x)
+        for name in ("pace_rad_s", "update_hz"):  # optional: files made before them have none
+            x = d.get(name, 0.0)
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0:
+                raise ParseError(f"{where}: {name} must be a non-negative number, got {x!r}", None, name)
             out[name] = float(x)
         out["origin"] = str(d.get("origin", ""))
         return cls(**out)
@@ -190,8 +223,11 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # so a faster or slower motion carries as much): from the moving frames of the templates
     moving_t = vt.translational > SEPARATION * tau_t
     moving_r = vr.rotational > SEPARATION * tau_r
-    rot_per_trans = robust_max(vt.rotational[moving_t] / vt.translational[moving_t], h)
-    trans_per_rot = robust_max(vr.translational[moving_r] / vr.rotational[moving_r], h)
+    # (beyond the noise ceiling: a template's other motion that is only the tracker's noise
+    # grows with nothing, and a ratio of noise to a slow stretch of the motion would let a
+    # fast motion carry a real rotation or translation as "wobble")
+    rot_per_trans = robust_max(np.maximum(vt.rotational[moving_t] - tau_r, 0.0) / vt.translational[moving_t], h)
+    trans_per_rot = robust_max(np.maximum(vr.translational[moving_r] - tau_t, 0.0) / vr.rotational[moving_r], h)
     # fit tolerances: the rotation about one axis and the line, outliers removed
     _, rq = smooth_poses(rotation, window_s)
     tp, _ = smooth_poses(translation, window_s)
@@ -217,8 +253,19 @@ def calibrate(stationary: Demonstration, rotation: Demonstration, translation: D
     # the same ceilings for half the window: a hold's ends are placed with them
     tau_t_fine = robust_max(instantaneous_values(rotation, L, window_s / 2).translational, h)
     tau_r_fine = robust_max(instantaneous_values(translation, L, window_s / 2).rotational, h)
+    # the templates' pace: the median rate of their moving frames, both templates pooled (by
+    # L's definition the two motions have the same median rate)
+    pace = float(np.median(np.concatenate([moving_rate(vr, tau_s), moving_rate(vt, tau_s)])))
     return Calibration(L, tau_s, tau_r, tau_t, tau_rfit, tau_tfit, rbuf, tbuf, rot_per_trans, trans_per_rot,
-                       tau_r_fine, tau_t_fine, window_s, origin)
+                       tau_r_fine, tau_t_fine, window_s, pace_rad_s=pace,
+                       update_hz=float(np.median([d.update_hz for d in (stationary, rotation, translation)])), origin=origin)
+
+
+def moving_rate(values, tau_s: float) -> np.ndarray:
+    """The rate (rad/s; a translation in units of L) of the frames that clearly move: a
+    stationary value SEPARATION times above its noise ceiling. σ = 2(ω² + (v/L)²)."""
+    s = values.stationary
+    return np.sqrt(0.5 * s[s > SEPARATION * tau_s])
 
 
 def default_calibration() -> Calibration:

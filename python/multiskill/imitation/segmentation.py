@@ -1,5 +1,7 @@
 """Segmentation of a demonstration by constraint type (paper §4.3.1–4.3.2; docs/imitation.md).
 
+0. The demonstration's time scale against the calibration's templates (its pace): every time
+   in the method (windows, buffers, the values' ceilings) is in units of it.
 1. Per frame, the decision tree of Fig. 15 on the instantaneous values: stationary
    (σ < τ_s), else rotation only (τ < τ_t), else translation only (ρ < τ_r), else free.
 2. Runs no longer than the outlier buffer are absorbed by their neighbours.
@@ -24,11 +26,11 @@ import numpy as np
 from ..errors import InvalidArgumentError, ParseError
 from . import _fits
 from . import _rotations as rot
-from .calibration import Calibration, default_calibration, read_json
+from .calibration import Calibration, default_calibration, moving_rate, read_json
 from .demonstration import Demonstration
 from .values import instantaneous_values, smooth_poses
 
-__all__ = ["Segment", "Segmentation", "segment", "TYPES", "FORMAT", "VERSION"]
+__all__ = ["Segment", "Segmentation", "segment", "time_scale", "TYPES", "FORMAT", "VERSION"]
 
 FORMAT = "multiskill.segments"
 VERSION = 1
@@ -112,6 +114,7 @@ class Segmentation:
     rate_hz: float
     calibration: Calibration
     source: Optional[str] = None
+    time_scale: float = 1.0  # how many times slower than the calibration's templates (segment())
 
     def labels(self, times: Sequence[float]) -> np.ndarray:
         """The type of each time (the segment that holds it; past the ends, the end ones)."""
@@ -133,7 +136,7 @@ class Segmentation:
 
     def to_json(self) -> Dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "source": None if self.source is None else os.path.basename(self.source),
-                "rate_hz": float(self.rate_hz), "calibration": self.calibration.to_dict(),
+                "rate_hz": float(self.rate_hz), "time_scale": float(self.time_scale), "calibration": self.calibration.to_dict(),
                 "segments": [s.to_dict() for s in self.segments]}
 
     def save(self, path) -> None:
@@ -153,13 +156,16 @@ class Segmentation:
             if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
                 raise ParseError(f"{where}: rate_hz must be a positive number", path, "rate_hz")
             cal = Calibration.from_dict(d.get("calibration"), f"{where}: calibration")
+            scale = d.get("time_scale", 1.0)  # optional: files made before it have none
+            if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0 or not math.isfinite(scale):
+                raise ParseError(f"{where}: time_scale must be a positive number", path, "time_scale")
             segs = d.get("segments")
             if not isinstance(segs, list) or not segs:
                 raise ParseError(f"{where}: segments must be a non-empty list", path, "segments")
             out = [Segment.from_dict(s, f"segments[{i}]") for i, s in enumerate(segs)]
         except ParseError as e:
             raise ParseError(str(e) if str(e).startswith(where) else f"{where}: {e}", path, e.field) from None
-        return cls(out, float(rate), cal, d.get("source"))
+        return cls(out, float(rate), cal, d.get("source"), float(scale))
 
     @classmethod
     def load(cls, path) -> "Segmentation":
@@ -312,7 +318,7 @@ def _fill(a: int, b: int, pieces: List[Tuple[str, int, int]], rest: str) -> List
     return out
 
 
-def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int):
+def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rate_hz: float):
     """Line and plane pieces anywhere in [a, b), the longest first; the rest free."""
     tol = cal.tau_tfit
     size = PATTERN_SIZE * tol
@@ -330,7 +336,12 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
     lines = _candidates(a, b, grow("line"), lambda i, j: _path_length(p[i:j]) if _line_size(p[i:j]) >= size else None, step)
     planes = _candidates(a, b, grow("plane"), lambda i, j: _path_length(p[i:j]) if _plane_size(p[i:j]) >= size else None, step)
     # a plane through a line and the start of what follows it fits a while: a plane piece
-    # counts only where it is more than a line, at least twice the longest line inside it
+    # counts only where it is more than a line, at least twice the longest line inside it;
+    # and an end of it that a line pattern covers and that leaves the plane of the rest is that
+    # line's (a plane fitted through an arc and the first part of a line leaving it tilts to
+    # hold both: its normal is then wrong by as much as the line's share)
+    window_frames = cal.window_s * rate_hz
+    planes = [c for c in (_plane_without_line_ends(p, i, j, lines, tol, size, buf, window_frames) for _, i, j in planes) if c is not None]
     valid = []
     for score, i, j in planes:
         inside = [_path_length(p[max(i, li):min(j, lj)]) for _, li, lj in lines if li < j and lj > i]
@@ -341,6 +352,40 @@ def _pattern_pieces_translation(p: np.ndarray, a: int, b: int, cal: Calibration,
 
     taken = _largest_first([(s_, i, j, "translation_line") for s_, i, j in lines] + valid, still_ok)
     return _fill(a, b, taken, "translation")
+
+
+def _leaves_plane(p: np.ndarray, rest: slice, tail: slice, tol: float, buf: int, window_frames: float) -> bool:
+    """Whether the rows ``tail`` run out of the plane fitted to the rows ``rest`` as a line
+    does: beyond the tolerance (the buffer rule), along a direction out of that plane by more
+    than its normal is known to (3 standard errors: the rest's residual over its narrower
+    in-plane spread, one independent row per smoothing window). An arc's own end is off the
+    plane of the rest of it only by that fit's tilt."""
+    c, nrm, dist = _fits.fit_plane(p[rest])
+    if _fits._too_many(np.abs((p[tail] - c) @ nrm) > tol, buf) is None:
+        return False
+    x = p[rest] - c
+    spread = float(np.sqrt(np.linalg.eigvalsh(x.T @ x / len(x))[1]))
+    independent = max(1.0, len(x) / max(window_frames, 1.0))
+    known = 3.0 * float(np.sqrt(np.mean(dist ** 2))) / max(spread * math.sqrt(independent), 1e-12)
+    _, d, _ = _fits.fit_line(p[tail])
+    return abs(float(d @ nrm)) > math.sin(min(known, 1.0))
+
+
+def _plane_without_line_ends(p: np.ndarray, i: int, j: int, lines, tol: float, size: float, buf: int, window_frames: float):
+    """A plane piece [i, j) with an end cut back where a line pattern runs over it out of the
+    plane of the rest (``_leaves_plane``): the longest such line at each end; (path length,
+    start, stop), or None if what is left is no plane."""
+    lo, hi = i, j
+    for _, li, lj in sorted(lines, key=lambda c: c[1] - c[2]):  # the longest lines first
+        if hi == j and i < li < j <= lj + buf and j - li >= 3 and li - i >= 3:  # over the end
+            if _leaves_plane(p, slice(i, li), slice(li, j), tol, buf, window_frames):
+                hi = li
+        elif lo == i and li - buf <= i < lj < j and lj - i >= 3 and j - lj >= 3:  # over the start
+            if _leaves_plane(p, slice(lj, j), slice(i, lj), tol, buf, window_frames):
+                lo = lj
+    if hi - lo < 3 or _plane_size(p[lo:hi]) < size:
+        return None
+    return _path_length(p[lo:hi]), lo, hi
 
 
 def _pattern_pieces_rotation(q: np.ndarray, a: int, b: int, cal: Calibration, buf: int, rest: str = "rotation"):
@@ -385,7 +430,12 @@ def _geometry(kind: str, p: np.ndarray, q: np.ndarray, a: int, b: int, moving=No
         return {"plane": {"point": c, "normal": n}}
     if kind == "rotation_axis":
         rv = rot.to_rotvec(rot.multiply(q[a:b], rot.conjugate(q[a])[None, :]))
-        u, _ = _fits.fit_axis(rv)
+        # the direction from the turns between frames half the piece apart, every pair: each
+        # is about the axis, and the noise of no single frame (the start's, say, that every
+        # rotation relative to it carries) sets it
+        m = max(1, (b - a) // 2)
+        steps = rot.to_rotvec(rot.multiply(q[a + m:b], rot.conjugate(q[a:b - m])))
+        u, _ = _fits.fit_axis(steps)
         if rv[-1] @ u < 0:
             u = -u
         angle = float(rv[-1] @ u)
@@ -405,6 +455,37 @@ def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -
     return True
 
 
+# The time scale is kept within 4× of the templates' pace: beyond, the scaled window (0.05 s
+# to 0.8 s for the default 0.2 s) holds fewer than three 60 Hz frames, or spans whole
+# sub-motions of a hand's deliberate movement.
+TIME_SCALE_RANGE = (0.25, 4.0)
+
+
+def time_scale(demo: Demonstration, cal: Calibration) -> float:
+    """How many times slower than the calibration templates the demonstration moves: the
+    templates' pace over its own (the median rate of its clearly moving frames), measured
+    with the calibration at that scale (a fixed point: windows and ceilings scale with it, so
+    the same motion played k times slower gets k times the scale; the ceilings here ÷ scale²,
+    as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³, the
+    fixed point is not unique, and only "clearly moving" is asked of them). 1 where there is too
+    little motion to measure a pace (under two windows of moving frames) or no pace in the
+    calibration."""
+    if cal.pace_rad_s <= 0:
+        return 1.0
+    scale = 1.0
+    lo, hi = TIME_SCALE_RANGE
+    for _ in range(12):
+        c = cal.at_time_scale(scale)
+        rate = moving_rate(instantaneous_values(demo, c.length_scale_m, c.window_s), c.tau_s)
+        if len(rate) < 2 * c.window_s * demo.rate_hz:
+            return scale
+        new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
+        if abs(math.log(new / scale)) < 1e-3:
+            return new
+        scale = new
+    return scale
+
+
 def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> Segmentation:
     """Segment a demonstration into constrained sub-motions (types: ``TYPES``)."""
     if not isinstance(demo, Demonstration):
@@ -416,49 +497,34 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     n = len(demo)
     if n < 3:
         raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
+    # every time in the method (windows, buffers, the values' ceilings) is in units of the
+    # demonstration's own pace, so the same motion played faster or slower is cut alike
+    scale = time_scale(demo, cal)
+    given, cal = cal, cal.at_time_scale(scale, demo.update_hz)
     v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
     p, q = smooth_poses(demo, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
-    # not rotating: below the noise ceiling, or as little rotation per unit of translation as the
-    # translation template carried (a hand never translates without some wobble, in proportion)
-    not_rotating = (v.rotational < cal.tau_r) | (v.rotational < cal.rot_per_trans * v.translational)
-    not_translating = (v.translational < cal.tau_t) | (v.translational < cal.trans_per_rot * v.rotational)
+    # not rotating: below the noise ceiling plus the wobble beyond noise, per unit of
+    # translation, that the translation template carried (none for a noise-only template)
+    # (the ceilings are for a full window: near the recording's ends, where the window is cut
+    # short, they grow as much as its values' noise does)
+    gain = v.noise_gain
+    not_rotating = v.rotational < cal.tau_r * gain + cal.rot_per_trans * v.translational
+    not_translating = v.translational < cal.tau_t * gain + cal.trans_per_rot * v.rotational
     cls = np.full(n, 3)
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
-    half = max(1, int(round(0.5 * cal.window_s * f)))
     buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
     rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
     tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
     runs = _absorb_short(_runs(cls), buf)
-    # a hold's ends: the values over the window still see the motion for up to half a window
-    # past where the hand stops; over half the window they see less of it. A hold grows into
-    # its neighbours while the half-window values are at rest (their own noise ceilings), by
-    # at most half a window
-    fine = instantaneous_values(demo, cal.length_scale_m, cal.window_s / 2)
-    fine_rest = (fine.rotational < cal.tau_r_fine) & (fine.translational < cal.tau_t_fine)
-    for k, r in enumerate(runs):
-        if r[0] != 0:
-            continue
-        if k > 0:
-            lo = max(runs[k - 1][1] + 1, r[1] - half)
-            j = r[1]
-            while j > lo and fine_rest[j - 1]:
-                j -= 1
-            runs[k - 1][2] = r[1] = j
-        if k < len(runs) - 1:
-            hi = min(runs[k + 1][2] - 1, r[2] + half)
-            e = r[2]
-            while e < hi and fine_rest[e]:
-                e += 1
-            runs[k + 1][1] = r[2] = e
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
         if kind == "translation":
-            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf)]
+            pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_translation(p, a, b, cal, tbuf, f)]
         elif kind == "rotation":
             pieces += [[k, i, j, None] for k, i, j in _pattern_pieces_rotation(q, a, b, cal, rbuf)]
         elif kind == "free":
@@ -482,7 +548,8 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     reach = max(1, int(round((cal.window_s / 2 + cal.basic_buffer_s / 2) * f)))
     for k in range(1, len(merged)):
         a_, b_ = merged[k - 1], merged[k]
-        if a_[0] != "stationary" and b_[0] != "stationary":
+        # (not next to a leftover the last step absorbs: moved, it would outgrow the buffer)
+        if a_[0] != "stationary" and b_[0] != "stationary" and min(a_[2] - a_[1], b_[2] - b_[1]) > buf:
             lo = max(a_[1] + 2, b_[1] - reach)
             hi = min(b_[2] - 2, b_[1] + reach)
             if hi > lo:
@@ -520,4 +587,4 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         last = min(b, n - 1)
         segs.append(Segment(at(a), at(b), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
                             _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
-    return Segmentation(segs, f, cal, demo.source)
+    return Segmentation(segs, f, given, demo.source, scale)

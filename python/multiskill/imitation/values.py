@@ -20,6 +20,7 @@ the calibration takes it from its templates (docs/imitation.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,50 +31,57 @@ from .demonstration import Demonstration
 __all__ = ["InstantValues", "instantaneous_values", "local_rates"]
 
 
-def _window_slopes(y: np.ndarray, half: int, f: float) -> np.ndarray:
-    """Least-squares slope (per second) of each column over frames k-half..k+half (the
-    window shrinks at the ends so it stays inside the recording)."""
-    n = len(y)
-    out = np.empty_like(y)
-    c = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y, axis=0)])
-    idx = np.arange(n, dtype=float)
-    ci = np.concatenate([[0.0], np.cumsum(idx)])
-    cii = np.concatenate([[0.0], np.cumsum(idx * idx)])
-    cy = np.concatenate([np.zeros((1, y.shape[1])), np.cumsum(y * idx[:, None], axis=0)])
-    lo = np.clip(np.arange(n) - half, 0, n - 1)
-    hi = np.clip(np.arange(n) + half, 0, n - 1) + 1
-    m = (hi - lo).astype(float)
-    sx = ci[hi] - ci[lo]
-    sxx = cii[hi] - cii[lo]
-    sy = c[hi] - c[lo]
-    sxy = cy[hi] - cy[lo]
-    den = (m * sxx - sx * sx)
-    den = np.where(den > 0, den, np.inf)
-    out = (m[:, None] * sxy - sx[:, None] * sy) / den[:, None]
-    return out * f
+def _offset_weights(half: float):
+    """The window of each frame as (offset, weight) pairs: offsets within ``half`` frames of
+    the frame. ``half`` is in frames and need not be whole: the frame that the window's edge
+    cuts counts by the share of it inside, so a window is as long in seconds at any rate."""
+    whole = int(math.floor(half + 1e-9))
+    part = half - whole
+    one = [(o, 1.0) for o in range(0, whole + 1)] + ([(whole + 1, part)] if part > 1e-9 else [])
+    return [(-o, w) for o, w in one[:0:-1]] + one
 
 
-def local_rates(demo: Demonstration, window_s: float):
-    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes)."""
+def _half_frames(window_s: float, f: float) -> float:
+    return max(1.0, 0.5 * window_s * f)
+
+
+def local_rates(demo: Demonstration, window_s: float, with_noise_gain: bool = False):
+    """Per frame: linear velocity v (m/s) and angular velocity ω (rad/s, world axes), the
+    weighted least-squares slopes over a window of ``window_s`` centred on the frame, shrunk
+    at the ends of the recording. ω is the
+    slope of the rotation vectors of the window's frames relative to frame k (small within a
+    window: a hand turns far less than 90° in it). Every frame at once, one offset at a time.
+    ``with_noise_gain``: also how many times noisier each frame's values are than a full
+    window's (1 but near the ends)."""
     f = demo.rate_hz
-    half = max(1, int(round(0.5 * window_s * f)))
-    v = _window_slopes(demo.positions, half, f)
-    # rotation vectors of every frame relative to its neighbours would need a window per
-    # frame; relative to a running reference is enough where the window turns < 90°
-    # (the reference is re-based every frame: ω from the slope of rotvec(q_j q_k⁻¹))
     n = len(demo)
     q = demo.quaternions
-    omega = np.zeros((n, 3))
-    offsets = np.arange(-half, half + 1)
-    for k in range(n):
-        j = np.clip(k + offsets, 0, n - 1)
-        j = np.unique(j)
-        rel = rot.to_rotvec(rot.multiply(q[j], rot.conjugate(q[k])[None, :]))
-        tj = j.astype(float)
-        tj = tj - tj.mean()
-        den = float(np.sum(tj * tj))
-        omega[k] = (tj @ (rel - rel.mean(axis=0))) / den * f if den > 0 else 0.0
-    return v, omega
+    p = demo.positions
+    k = np.arange(n)
+    inv = rot.conjugate(q)
+    m = np.zeros(n)
+    st = np.zeros(n)
+    stt = np.zeros(n)
+    sy = np.zeros((n, 6))
+    sty = np.zeros((n, 6))
+    for off, weight in _offset_weights(_half_frames(window_s, f)):
+        j = k + off
+        w = ((j >= 0) & (j < n)) * weight
+        jj = np.clip(j, 0, n - 1)
+        y = np.concatenate([p[jj] - p, rot.to_rotvec(rot.multiply(q[jj], inv))], axis=1) * w[:, None]
+        m += w
+        st += w * off
+        stt += w * off * off
+        sy += y
+        sty += off * y
+    den = m * stt - st * st
+    slope = np.where(den[:, None] > 1e-12, (m[:, None] * sty - st[:, None] * sy) / np.where(den > 1e-12, den, 1.0)[:, None], 0.0) * f
+    if with_noise_gain:
+        # a slope's variance goes as 1 / Σw(t - t̄)²: a window shrunk at the recording's ends
+        # spreads its frames less, and its values are that much noisier than a full window's
+        spread = stt - np.where(m > 0, st * st / np.where(m > 0, m, 1.0), 0.0)
+        return slope[:, :3], slope[:, 3:], float(spread.max()) / np.maximum(spread, 1e-12)
+    return slope[:, :3], slope[:, 3:]
 
 
 @dataclass
@@ -86,34 +94,45 @@ class InstantValues:
     velocity: np.ndarray
     angular_velocity: np.ndarray
     rate_hz: float
+    noise_gain: np.ndarray = None  # per frame: the noise of its values against a full window's
 
 
 def instantaneous_values(demo: Demonstration, length_scale_m: float, window_s: float) -> InstantValues:
+    """The values of every frame over a window centred on it (``local_rates``)."""
     f = demo.rate_hz
-    v, w = local_rates(demo, window_s)
+    v, w, gain = local_rates(demo, window_s, with_noise_gain=True)
     rk = rot.to_matrix(rot.from_rotvec(w / f))
     rho = np.sum((rk - np.eye(3)) ** 2, axis=(1, 2)) * f * f
     tk = v / f
     tau = 2.0 * np.sum(tk * tk, axis=1) * f * f / (length_scale_m ** 2)
-    return InstantValues(rho + tau, rho, tau, v, w, f)
-
-
-def _savgol_centre_weights(half: int) -> np.ndarray:
-    x = np.arange(-half, half + 1, dtype=float)
-    return np.linalg.pinv(np.stack([np.ones_like(x), x, x * x], axis=1))[0]
+    return InstantValues(rho + tau, rho, tau, v, w, f, gain)
 
 
 def smooth_poses(demo: Demonstration, window_s: float):
     """Positions and orientations (wxyz) smoothed by a local quadratic over ``window_s``
-    (Savitzky–Golay; the ends mirrored about the end value). The fits of the segmentation
-    run on these, so their tolerances are of the smoothed noise."""
-    half = max(1, int(round(0.5 * window_s * demo.rate_hz)))
-    half = min(half, (len(demo) - 1) // 2)
+    (Savitzky–Golay, the edge frames weighted as in ``local_rates``). Near the recording's
+    ends the window slides inside it and the quadratic is read off at the frame: mirroring
+    the data about the end value would leave the end frame unsmoothed, with all its noise.
+    The fits of the segmentation run on these, so their tolerances are of the smoothed noise."""
+    n = len(demo)
+    half = min(_half_frames(window_s, demo.rate_hz), (n - 1) / 2.0)
     if half < 1:
         return demo.positions.copy(), demo.quaternions.copy()
-    w = _savgol_centre_weights(half)[::-1]
-
-    def run(y):
-        yp = np.concatenate([2 * y[0] - y[half:0:-1], y, 2 * y[-1] - y[-2:-half - 2:-1]])
-        return np.stack([np.convolve(yp[:, c], w, mode="valid") for c in range(y.shape[1])], axis=1)
-    return run(demo.positions), rot.normalize(run(rot.make_continuous(demo.quaternions)))
+    offsets = _offset_weights(half)
+    lo_off = min(o for o, _ in offsets)
+    hi_off = max(o for o, _ in offsets)
+    k = np.arange(n)
+    shift = np.maximum(0, -(k + lo_off)) - np.maximum(0, k + hi_off - (n - 1))
+    y = np.concatenate([demo.positions, rot.make_continuous(demo.quaternions)], axis=1)
+    ata = np.zeros((n, 3, 3))
+    aty = np.zeros((n, 3, y.shape[1]))
+    for off0, weight in offsets:
+        off = (off0 + shift).astype(float)
+        j = k + off0 + shift
+        w = ((j >= 0) & (j < n)) * weight
+        basis = np.stack([np.ones(n), off, off * off], axis=1) * np.sqrt(w)[:, None]
+        ata += basis[:, :, None] * basis[:, None, :]
+        aty += basis[:, :, None] * (y[np.clip(j, 0, n - 1)] * np.sqrt(w)[:, None])[:, None, :]
+    coef = np.linalg.solve(ata, aty)  # per frame: the quadratic in the offset from the frame
+    out = coef[:, 0, :]
+    return out[:, :3], rot.normalize(out[:, 3:])
