@@ -107,7 +107,7 @@ def make_record(rng: np.random.Generator, i: int) -> Dict[str, Any]:
         "attractors": rng.uniform(-1, 1, (int(rng.integers(2, 7)), N_PARAMS)).tolist(),
         "stats": {"rrt_nodes": int(rng.integers(0, 5000)), "collision_checks": int(rng.integers(0, 100000)),
                   "reach_checks": int(rng.integers(0, 2000)), "time_s": float(rng.uniform(0, 3))},
-        "mobility": {"skills": ["balance", f"reach_{hand}"], "stance": rng.uniform(-1, 1, 3).tolist()},
+        "mobility": {"skills": ["balance", f"reach_{hand}"], "stance": rng.uniform(-1, 1, 3).tolist(), "steps": []},
     }
 
 

@@ -388,8 +388,9 @@ def test_validate_record_accepts_every_generated_record():
 # --- candidates -------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("target_index", [False, True])
 @pytest.mark.parametrize("cell_size", [0.1, 0.037, 0.5])
-def test_candidates_are_exactly_the_tasks_within_the_radius(tmp_path, cell_size):
+def test_candidates_are_exactly_the_tasks_within_the_radius(tmp_path, cell_size, target_index):
     rng = np.random.default_rng(int(cell_size * 1000))
     hashes = ["aa", "bb"]
     recs = []
@@ -399,7 +400,7 @@ def test_candidates_are_exactly_the_tasks_within_the_radius(tmp_path, cell_size)
         else:
             t = [float(v) for v in rng.uniform(-0.6, 0.6, 3)]
         recs.append(make_record(i, model_hash=hashes[i % 2], hand="left" if i % 3 else "right", target=t))
-    with Memory(tmp_path / "m.db", cell_size=cell_size) as mem:
+    with Memory(tmp_path / "m.db", cell_size=cell_size, target_index=target_index) as mem:
         ids = mem.add_many(recs)
         targets = np.array([r["target"] for r in recs])
         for k in range(300):
@@ -441,6 +442,102 @@ def test_candidates_are_exactly_the_tasks_within_the_radius(tmp_path, cell_size)
         assert [c.id for c in mem.candidates("cc", "left", [0.0, 0.0, 0.0], 0.3)] == [a]
         assert mem.candidates("cc", "left", [0.0, 0.0, 0.0], 0.2999) == []
         assert mem.candidates("cc", "right", [0.3, 0.0, 0.0], 1.0) == []
+        assert (mem._index is not None) == target_index  # the path asked for was the one taken
+
+
+def _within(mem_ids, recs, h, hand, centre, radius):
+    return [
+        i for i, r in zip(mem_ids, recs)
+        if r["model"]["hash"] == h and r["hand"] == hand
+        and sum((a - b) * (a - b) for a, b in zip(r["target"], centre)) <= radius * radius
+    ]
+
+
+def _answers(mem, queries):
+    return [[(c.id, c.target.tobytes(), c.obstacles_goal.tobytes(), c.radius) for c in mem.candidates(*q)] for q in queries]
+
+
+def test_target_index_follows_writes_here_and_elsewhere(tmp_path):
+    """The in-process index answers as SQL does after this connection's and another's adds
+    and removals (another connection changes PRAGMA data_version, as another process does)."""
+    rng = np.random.default_rng(7)
+    path = tmp_path / "m.db"
+    recs = [make_record(i, model_hash="ab", hand=("left", "right")[i % 2], target=rng.uniform(-0.3, 0.3, 3).tolist()) for i in range(400)]
+    queries = [("ab", ("left", "right")[k % 2], rng.uniform(-0.3, 0.3, 3).tolist(), float(rng.uniform(0.05, 0.3))) for k in range(40)]
+    with Memory(path, target_index=True) as mem, Memory(path, target_index=False) as sql, Memory(path, target_index=False) as other:
+        mem.add_many(recs[:100])
+        assert _answers(mem, queries) == _answers(sql, queries) and mem._index is not None
+        built = mem._index
+        for step, (who, what) in enumerate([
+            (mem, "add"), (other, "add"), (mem, "add"), (other, "remove"), (other, "add"),
+            (mem, "remove"), (other, "add"), (mem, "add"), (other, "prune"), (mem, "add"),
+        ]):
+            if what == "add":
+                k = 100 + 30 * step
+                who.add_many(recs[k : k + 30]) if step % 2 else [who.add(r) for r in recs[k : k + 30]]
+            elif what == "remove":
+                who.remove(sorted(rng.choice(who.ids(), 25, replace=False).tolist()))
+            else:
+                who.prune(hand="left", keep_per_cell=1)
+            assert _answers(mem, queries) == _answers(sql, queries), (step, who is mem, what)
+        # Adds, here or elsewhere, were read into the same index; only removals rebuilt it.
+        assert mem._index is not built
+        n = len(mem)
+        other.add_many([make_record(1000 + i, model_hash="ab", hand="left", target=rng.uniform(-0.3, 0.3, 3).tolist()) for i in range(20)])
+        kept = mem._index
+        assert _answers(mem, queries) == _answers(sql, queries) and mem._index is kept and mem._index.count == n + 20
+
+
+def test_target_index_tail_merges_keep_answers(tmp_path):
+    """Many adds after the index is built (its unsorted tail merged several times) and a
+    query radius naming more cells than the grid search takes (the whole group scanned)."""
+    rng = np.random.default_rng(11)
+    recs = [make_record(i, model_hash="cd", hand="left", target=rng.uniform(-0.5, 0.5, 3).tolist()) for i in range(700)]
+    with Memory(tmp_path / "m.db", cell_size=0.05, target_index=True) as mem:
+        assert mem.candidates("cd", "left", [0, 0, 0], 1.0) == []  # built empty
+        ids = []
+        for k in range(0, 700, 7):
+            ids += mem.add_many(recs[k : k + 7])
+            centre, radius = rng.uniform(-0.5, 0.5, 3).tolist(), float(rng.choice([0.1, 0.2, 2.0]))
+            assert [c.id for c in mem.candidates("cd", "left", centre, radius)] == _within(ids, recs, "cd", "left", centre, radius)
+        g = mem._index.groups[("cd", "left")]
+        assert len(g.ids) >= 600 and len(g.tail_ids) <= max(64, len(g.ids) // 16)  # merged, not all tail
+
+
+def test_automatic_choice_moves_to_the_index_after_enough_queries(tmp_path):
+    rng = np.random.default_rng(3)
+    recs = [make_record(i, model_hash="ef", hand="right", target=rng.uniform(-0.4, 0.4, 3).tolist()) for i in range(300)]
+    with Memory(tmp_path / "m.db") as mem:
+        ids = mem.add_many(recs)
+        answers = []
+        for k in range(2000):
+            centre = rng.uniform(-0.4, 0.4, 3).tolist()
+            answers.append(([c.id for c in mem.candidates("ef", "right", centre, 0.15)], _within(ids, recs, "ef", "right", centre, 0.15)))
+            if mem._index is not None:
+                break
+        assert mem._index is not None and k > 0  # not at once: the first queries went to SQL
+        for _ in range(50):
+            centre = rng.uniform(-0.4, 0.4, 3).tolist()
+            answers.append(([c.id for c in mem.candidates("ef", "right", centre, 0.15)], _within(ids, recs, "ef", "right", centre, 0.15)))
+        assert all(got == want for got, want in answers)
+
+
+def test_scoring_of_a_task_removed_since_the_query(tmp_path):
+    path = tmp_path / "m.db"
+    with Memory(path, target_index=True) as mem, Memory(path) as other:
+        ids = mem.add_many([make_record(i, model_hash="aa", hand="left", target=[0.01 * i, 0.0, 0.0]) for i in range(10)])
+        cands = mem.candidates("aa", "left", [0.0, 0.0, 0.0], 1.0)
+        assert [c.id for c in cands] == ids and all(c._row is None for c in cands)  # nothing read yet
+        other.remove([ids[3], ids[7]])
+        kept = mem.read_scoring(cands[:5])
+        assert [c.id for c in kept] == [ids[k] for k in (0, 1, 2, 4)]
+        assert all(c._row is None for c in cands[5:])  # only those asked for were read
+        with pytest.raises(errors.UnknownTaskError, match=str(path)):
+            cands[3].start_arm
+        cands[6].obstacles_goal  # reads the rest of its query's answer at once
+        assert cands[8]._row and cands[9]._row and cands[7]._row is False
+        with pytest.raises(errors.UnknownTaskError):
+            cands[7].radius
 
 
 def test_candidate_record_is_loaded_lazily(tmp_path):
@@ -451,6 +548,8 @@ def test_candidate_record_is_loaded_lazily(tmp_path):
         assert c._record is None
         assert c.record == r and c._record is not None and c.record is c.record
         assert c.start_arm.flags.writeable is False  # views of the stored bytes
+    with pytest.raises(errors.InvalidArgumentError, match="target_index"):
+        Memory(tmp_path / "n.db", target_index="yes")
 
 
 # --- removal, pruning, merging --------------------------------------------------------------

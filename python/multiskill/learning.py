@@ -125,6 +125,8 @@ def query(
             here = np.asarray(tq.target)
             order = np.argsort([float(np.linalg.norm(c.target - here)) for c in cands], kind="stable")
             cands = [cands[i] for i in order[:MAX_CANDIDATES]]
+        # The scoring arrays of those kept, read together (None of the others').
+        cands = memory.read_scoring(cands)
         if not cands:
             continue
         keys = [

@@ -105,6 +105,15 @@ _CELL_HALF = 1 << (_CELL_BITS - 1)
 _MAX_QUERY_CELLS = 1000
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _PAGE = 256  # rows per page when iterating
+#: What building the in-process target index costs per stored task, s: reading its key and
+#: target from the file and making the arrays (measured 2-3 µs at 100,000 tasks). The
+#: automatic choice (``Memory(target_index=None)``) builds the index once the SQL queries have
+#: cost about that much (the ski-rental rule: never more than twice the better choice made
+#: knowing how many queries will come), so it needs the figure only to within a factor.
+_INDEX_SECONDS_PER_TASK = 3e-6
+#: Ids (and their cells) per statement when reading candidates' scoring rows: under SQLite's
+#: oldest limit of 999 parameters.
+_READ_CHUNK = 400
 
 _KEYS = (
     "format", "version", "model", "hand", "skill", "scene", "seed", "target", "orientation",
@@ -377,48 +386,72 @@ class Candidate:
     ``radius``: the local obstacles' radius; ``obstacles_start`` (n, 10), ``obstacles_goal``
     (m, 10): boxes centre, half extents, quaternion w, x, y, z; ``record``: the full dict
     (parsed from the file when first asked for). All in the body frame of the task's start.
+
+    A query answered by the memory's in-process target index knows only the ids and targets;
+    the other fields are read from the file on first use, for every candidate of that query
+    not read yet, in one statement (or for a chosen few: :meth:`Memory.read_scoring`). A task
+    another process removed meanwhile raises :class:`~multiskill.errors.UnknownTaskError`.
     """
 
-    __slots__ = ("id", "_row", "_memory", "_record", "_record_json")
+    __slots__ = ("id", "_target", "_row", "_key", "_batch", "_memory", "_record", "_record_json")
 
-    def __init__(self, row: Tuple[Any, ...], memory: "Memory") -> None:
-        self.id: int = row[0]
-        # (id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius)
-        self._row = row
+    def __init__(
+        self,
+        task_id: int,
+        target: Sequence[float],
+        row: Optional[Tuple[Any, ...]],
+        memory: "Memory",
+        key: Optional[Tuple[str, str, int]] = None,
+        batch: Optional[List["Candidate"]] = None,
+    ) -> None:
+        self.id: int = task_id
+        self._target = target
+        # (id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param,
+        # radius), None until read, False if the task was gone when read.
+        self._row: Any = row
+        self._key = key  # (model_hash, hand, cell): the scoring row's key, with id
+        self._batch = batch  # the candidates of the same query, read together
         self._memory = memory
         self._record: Optional[Dict[str, Any]] = None
         self._record_json: Optional[str] = None
+
+    def _scoring(self) -> Tuple[Any, ...]:
+        if self._row is None:
+            self._memory.read_scoring([c for c in (self._batch or [self]) if c._row is None])
+        if self._row is False:
+            raise UnknownTaskError(f"{self._memory.path}: task {self.id} was removed from the task memory", self._memory.path, self.id)
+        return self._row
 
     # Each array is made on access, a view of the row's bytes (cheap: no copy), so that a
     # candidate the scorer never looks at costs nothing.
     @property
     def target(self) -> np.ndarray:
-        return np.array(self._row[1:4], dtype=float)
+        return np.array(self._target, dtype=float)
 
     @property
     def orientation(self) -> np.ndarray:
-        b = self._row[4]
+        b = self._scoring()[4]
         return np.full(4, np.nan) if b is None else np.frombuffer(b, dtype="<f8")
 
     @property
     def start_arm(self) -> np.ndarray:
-        return np.frombuffer(self._row[5], dtype="<f8")
+        return np.frombuffer(self._scoring()[5], dtype="<f8")
 
     @property
     def obstacles_start(self) -> np.ndarray:
-        return np.frombuffer(self._row[6], dtype="<f8").reshape(-1, 10)
+        return np.frombuffer(self._scoring()[6], dtype="<f8").reshape(-1, 10)
 
     @property
     def obstacles_goal(self) -> np.ndarray:
-        return np.frombuffer(self._row[7], dtype="<f8").reshape(-1, 10)
+        return np.frombuffer(self._scoring()[7], dtype="<f8").reshape(-1, 10)
 
     @property
     def start_param(self) -> np.ndarray:
-        return np.frombuffer(self._row[8], dtype="<f8")
+        return np.frombuffer(self._scoring()[8], dtype="<f8")
 
     @property
     def radius(self) -> float:
-        return float(self._row[9])
+        return float(self._scoring()[9])
 
     @property
     def record(self) -> Dict[str, Any]:
@@ -434,8 +467,99 @@ class Candidate:
         return self._record_json
 
     def __repr__(self) -> str:
-        t = self._row[1:4]
+        t = self._target
         return f"Candidate(id={self.id}, target=[{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}])"
+
+
+class _TargetGroup:
+    """The stored targets of one model (hash) and hand: sorted by (cell, id) in numpy arrays,
+    and those added since in a short unsorted tail."""
+
+    __slots__ = ("cells", "ids", "xyz", "tail_cells", "tail_ids", "tail_xyz")
+
+    def __init__(self, cells: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> None:
+        self.cells, self.ids, self.xyz = cells, ids, xyz
+        self.tail_cells: List[int] = []
+        self.tail_ids: List[int] = []
+        self.tail_xyz: List[Tuple[float, float, float]] = []
+
+    def add(self, cell: int, task_id: int, x: float, y: float, z: float) -> None:
+        self.tail_cells.append(cell)
+        self.tail_ids.append(task_id)
+        self.tail_xyz.append((x, y, z))
+        # Merged when the tail is a sixteenth of the sorted part: a query's brute-force scan
+        # of the tail then costs at most that fraction of a whole-group scan, and the sort's
+        # cost per added task stays constant (amortised).
+        if len(self.tail_ids) > max(64, len(self.ids) // 16):
+            cells, ids, xyz = self._with_tail(self.cells, self.ids, self.xyz)
+            order = np.lexsort((ids, cells))
+            self.cells, self.ids, self.xyz = cells[order], ids[order], xyz[order]
+            self.tail_cells, self.tail_ids, self.tail_xyz = [], [], []
+
+    def _with_tail(self, cells: np.ndarray, ids: np.ndarray, xyz: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self.tail_ids:
+            return cells, ids, xyz
+        return (
+            np.concatenate([cells, np.array(self.tail_cells, dtype=np.int64)]),
+            np.concatenate([ids, np.array(self.tail_ids, dtype=np.int64)]),
+            np.concatenate([xyz, np.array(self.tail_xyz, dtype=float)]),
+        )
+
+    def within(self, cells: Optional[List[int]], t: np.ndarray, r2: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ids, cells, targets) in id order of the tasks whose target is within sqrt(r2) of
+        t, among the named cells (None: all)."""
+        if cells is None:
+            ids, cs, xyz = self.ids, self.cells, self.xyz
+        else:
+            want = np.asarray(cells, dtype=np.int64)
+            lo = np.searchsorted(self.cells, want, "left")
+            spans = np.searchsorted(self.cells, want, "right") - lo
+            keep = spans > 0
+            lo, spans = lo[keep], spans[keep]
+            # The indices lo[k] .. lo[k] + spans[k] - 1 of every named cell, in one array.
+            starts = np.cumsum(spans) - spans
+            pick = np.repeat(lo - starts, spans) + np.arange(int(spans.sum()))
+            ids, cs, xyz = self.ids[pick], self.cells[pick], self.xyz[pick]
+        cs, ids, xyz = self._with_tail(cs, ids, xyz)
+        # The same sum, in the same order, as the SQL path's expression: the same answer for
+        # a target at exactly the radius.
+        d = xyz - t
+        inside = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2] <= r2
+        ids, cs, xyz = ids[inside], cs[inside], xyz[inside]
+        order = np.argsort(ids, kind="stable")
+        return ids[order], cs[order], xyz[order]
+
+
+class _TargetIndex:
+    """Every stored task's (model hash, hand, cell, id, target), in this process: answers
+    :meth:`Memory.candidates` without SQL. Kept current by :meth:`Memory._index_current`."""
+
+    def __init__(self, rows: List[Tuple[Any, ...]], version: int) -> None:
+        self.groups: Dict[Tuple[str, str], _TargetGroup] = {}
+        self.version = version  # PRAGMA data_version when last brought up to date
+        self.count = 0
+        self.max_id = 0
+        # rows come in the scoring table's key order (model_hash, hand, cell, id).
+        start = 0
+        for k in range(1, len(rows) + 1):
+            if k == len(rows) or rows[k][:2] != rows[start][:2]:
+                part = rows[start:k]
+                cells = np.array([r[2] for r in part], dtype=np.int64)  # exact: beyond float's 2^53
+                ids = np.array([r[3] for r in part], dtype=np.int64)
+                xyz = np.array([r[4:7] for r in part], dtype=float).reshape(-1, 3)
+                self.groups[rows[start][:2]] = _TargetGroup(cells, ids, xyz)
+                start = k
+        self.count = len(rows)
+        self.max_id = max((r[3] for r in rows), default=0)
+
+    def add(self, rows: Iterable[Tuple[Any, ...]]) -> None:
+        for mh, hand, cell, task_id, x, y, z in rows:
+            g = self.groups.get((mh, hand))
+            if g is None:
+                g = self.groups[(mh, hand)] = _TargetGroup(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)))
+            g.add(cell, task_id, x, y, z)
+            self.count += 1
+            self.max_id = max(self.max_id, task_id)
 
 
 class StoredTask(NamedTuple):
@@ -485,6 +609,7 @@ _SCHEMA = (
 #: ~1/20 of a page (SQLite's advice); 16 kB pages also measured faster than 4 or 64 kB.
 _PAGE_SIZE = 16384
 
+_CANDIDATE_COLUMNS = "id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius"
 _TASK_COLUMNS = "content_hash, added_at, model_name, model_hash, hand, skill, scene, cell"
 _SCORING_COLUMNS = "model_hash, hand, cell, id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius"
 
@@ -501,7 +626,7 @@ def _when(x: Any, name: str) -> float:
 class Memory:
     """A task memory in one SQLite file (created when missing).
 
-    ``Memory(path, cell_size=None, timeout=30.0)``: ``cell_size`` (m) is the pre-filter
+    ``Memory(path, cell_size=None, timeout=30.0, target_index=None)``: ``cell_size`` (m) is the pre-filter
     grid's, fixed when the file is created (default :data:`DEFAULT_CELL_SIZE`; another value
     for an existing file is an error); ``timeout`` (s) how long a write waits for another
     process's. Errors: :class:`~multiskill.errors.TaskMemoryError` subclasses naming the file.
@@ -511,11 +636,36 @@ class Memory:
     ``export(path)``, ``import_(path)``, ``stats()``; iterating gives the records in id
     order (``items()``: ``(id, record)``; ``entries()``: :class:`StoredTask`). A context
     manager; ``close()``.
+
+    ``target_index``: how :meth:`candidates` finds the tasks near a target. ``False``: by SQL,
+    in the file's grid (a query reads every scoring row of the cells the ball touches).
+    ``True``: from an index of every task's target held in this process (numpy arrays,
+    ~40 bytes a task, read from the file at the first query), which answers with the ids and
+    targets alone; the scoring arrays are read when first used (:class:`Candidate`). The index
+    follows other processes' writes (``PRAGMA data_version``: tasks added since are read, and
+    a removal elsewhere rebuilds it) and this one's. ``None`` (default): SQL until the
+    queries have cost about what building the index would, then the index: a process that
+    queries once does not pay for it, one that queries many times does (measured in
+    ``bench/memory.py``).
     """
 
-    def __init__(self, path: Union[str, os.PathLike], cell_size: Optional[float] = None, timeout: float = 30.0) -> None:
+    def __init__(
+        self,
+        path: Union[str, os.PathLike],
+        cell_size: Optional[float] = None,
+        timeout: float = 30.0,
+        target_index: Optional[bool] = None,
+    ) -> None:
         self.path = os.fspath(path)
         self._conn: Optional[sqlite3.Connection] = None
+        if target_index not in (None, True, False):
+            raise InvalidArgumentError(f"target_index: expected True, False or None (automatic), got {target_index!r}"[:200])
+        self._target_index = target_index
+        self._index: Optional[_TargetIndex] = None
+        self._index_stale = False  # this process removed tasks: rebuild
+        self._index_grown = False  # this process added tasks: read those above max_id
+        self._sql_seconds = 0.0  # time spent in SQL candidate queries (the automatic choice)
+        self._index_estimate: Optional[float] = None
         if cell_size is not None:
             if isinstance(cell_size, bool) or not isinstance(cell_size, (int, float)) or not (math.isfinite(cell_size) and cell_size > 0):
                 raise InvalidArgumentError(f"cell_size: expected a positive number of metres, got {cell_size!r}")
@@ -763,7 +913,9 @@ class Memory:
             ids = [ids]
         ids = [self._id(i, f"ids[{k}]") for k, i in enumerate(ids)]
         with self._write() as c:
-            return self._delete(c, ids)
+            n = self._delete(c, ids)
+        self._index_stale = self._index_stale or n > 0
+        return n
 
     @staticmethod
     def _delete(c: sqlite3.Connection, ids: Sequence[int]) -> int:
@@ -801,6 +953,7 @@ class Memory:
         xs, ys, zs = _axis_cells(tx, reach, c), _axis_cells(ty, reach, c), _axis_cells(tz, reach, c)
         where = "model_hash = ? AND hand = ?"
         args: List[Any] = [model_hash, hand]
+        cells: Optional[List[int]] = None
         if len(xs) * len(ys) * len(zs) <= _MAX_QUERY_CELLS:
             r2 = reach * reach
             cells = [
@@ -813,14 +966,107 @@ class Memory:
             ]
             where += f" AND cell IN ({', '.join('?' * len(cells))})"
             args += cells
+        if self._use_index():
+            self._index_current()
+            group = self._index.groups.get((model_hash, hand))
+            if group is None:
+                return []
+            ids, in_cells, xyz = group.within(cells, np.array([tx, ty, tz]), r * r)
+            batch: List[Candidate] = []
+            for task_id, cell, p in zip(ids.tolist(), in_cells.tolist(), xyz.tolist()):
+                batch.append(Candidate(task_id, p, None, self, (model_hash, hand, cell), batch))
+            return batch
         sql = (
-            "SELECT id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param, radius FROM scoring WHERE "
+            f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE "
             f"{where} AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ? ORDER BY id"
         )
         args += [tx, tx, ty, ty, tz, tz, r * r]
+        t0 = time.perf_counter()
         with self._sql():
             rows = self._conn.execute(sql, args).fetchall()
-        return [Candidate(row, self) for row in rows]
+        self._sql_seconds += time.perf_counter() - t0
+        return [Candidate(row[0], row[1:4], row, self) for row in rows]
+
+    def read_scoring(self, candidates: Sequence[Candidate]) -> List[Candidate]:
+        """Reads the scoring fields of those of ``candidates`` not read yet, a few statements
+        for all (each candidate otherwise reads its query's whole answer when first used);
+        returns the candidates still stored, in order (another process may have removed some
+        since the query)."""
+        todo: Dict[Tuple[str, str], List[Candidate]] = {}
+        for c in candidates:
+            if c._row is None:
+                todo.setdefault(c._key[:2], []).append(c)
+        for (model_hash, hand), group in todo.items():
+            for k in range(0, len(group), _READ_CHUNK):
+                chunk = group[k : k + _READ_CHUNK]
+                cells = sorted({c._key[2] for c in chunk})
+                by_id = {c.id: c for c in chunk}
+                # "+id": SQLite then scans the named cells' rows, which lie together, rather
+                # than seeking each (cell, id) pair apart (measured 2x faster).
+                sql = (
+                    f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE model_hash = ? AND hand = ? "
+                    f"AND cell IN ({', '.join('?' * len(cells))}) AND +id IN ({', '.join('?' * len(by_id))})"
+                )
+                with self._sql():
+                    rows = self._conn.execute(sql, [model_hash, hand, *cells, *by_id]).fetchall()
+                for row in rows:
+                    by_id[row[0]]._row = row
+                for c in chunk:
+                    if c._row is None:
+                        c._row = False
+        return [c for c in candidates if c._row is not False]
+
+    # --- the in-process target index ---
+
+    def _use_index(self) -> bool:
+        if self._index is not None or self._target_index:
+            return True
+        if self._target_index is False:
+            return False
+        if self._index_estimate is None:
+            with self._sql():
+                top = self._conn.execute("SELECT max(id) FROM tasks").fetchone()[0] or 0
+            self._index_estimate = top * _INDEX_SECONDS_PER_TASK
+        return self._sql_seconds >= self._index_estimate
+
+    def _index_current(self) -> None:
+        """Builds the target index, or brings it up to date with the file: the tasks added
+        since (ids grow with every commit: writers are serialised) are read; a count that
+        then differs means another process removed some, and the index is rebuilt."""
+        c = self._conn
+        with self._sql():
+            # Read before the snapshot: a commit after it makes the next query look again.
+            version = c.execute("PRAGMA data_version").fetchone()[0]
+            idx = self._index
+            if idx is not None and not self._index_stale:
+                elsewhere = version != idx.version
+                if not (elsewhere or self._index_grown):
+                    return
+                c.execute("BEGIN")
+                try:
+                    new = c.execute(
+                        "SELECT s.model_hash, s.hand, s.cell, s.id, s.tx, s.ty, s.tz FROM tasks t JOIN scoring s "
+                        "ON s.model_hash = t.model_hash AND s.hand = t.hand AND s.cell = t.cell AND s.id = t.id "
+                        "WHERE t.id > ? ORDER BY t.id",
+                        (idx.max_id,),
+                    ).fetchall()
+                    # Only another process can have removed tasks this one does not know of.
+                    count = c.execute("SELECT count(*) FROM tasks").fetchone()[0] if elsewhere else None
+                finally:
+                    c.execute("COMMIT")
+                idx.add(new)
+                idx.version = version
+                self._index_grown = False
+                if count is None or count == idx.count:
+                    return
+            c.execute("BEGIN")
+            try:
+                # In the key's order (the table's own): the index's groups come sorted.
+                rows = c.execute("SELECT model_hash, hand, cell, id, tx, ty, tz FROM scoring ORDER BY model_hash, hand, cell, id").fetchall()
+            finally:
+                c.execute("COMMIT")
+            self._index = _TargetIndex(rows, version)
+            self._index_stale = self._index_grown = False
 
     def entries(self, model: Optional[str] = None, hand: Optional[str] = None, scene: Optional[str] = None) -> Iterator[StoredTask]:
         """The stored tasks in id order, optionally those of a model (name or hash), a hand, a
@@ -933,6 +1179,7 @@ class Memory:
             ids = [r[0] for r in c.execute(sql, all_args)]
             if not dry_run:
                 self._delete(c, ids)
+        self._index_stale = self._index_stale or (bool(ids) and not dry_run)
         return ids
 
     def export(self, path: Union[str, os.PathLike], model: Optional[str] = None, hand: Optional[str] = None, scene: Optional[str] = None) -> int:
@@ -1093,6 +1340,7 @@ class Memory:
         if self._conn is not None:
             self._conn.close()
             self._conn = None
+        self._index = None
 
     def __enter__(self) -> "Memory":
         return self
@@ -1166,6 +1414,9 @@ class _Transaction:
                     if c.in_transaction:
                         c.execute("ROLLBACK")
                     raise
+                # This connection's own commits leave PRAGMA data_version as it was: the
+                # target index looks for tasks added here at the next query.
+                self.memory._index_grown = True
                 return False
             if c.in_transaction:
                 c.execute("ROLLBACK")
