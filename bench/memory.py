@@ -22,6 +22,11 @@ Timed:
   0.2 m (the 0.05 and 0.2 m files made by ``import_`` of the first); median, p95, and the
   median number returned. Also candidates() plus reading every
   candidate's scoring arrays (what the similarity's scorer does next).
+- both ways of answering: ``sql`` (``Memory(target_index=False)``: the grid's cells in the
+  file) and ``index`` (``target_index=True``: the in-process index of the targets, timed
+  once built; the scoring arrays then read on first use). The index's build (the first
+  query) is timed apart, and the automatic choice (``Memory(path)``) by how many queries it
+  answers by SQL before it builds the index.
 - wall time and this process's CPU time (``time.process_time``) per call: the machine is
   shared, and the CPU time is what the call cost with the processor to itself.
 - ``add(record)``: one transaction each (WAL, synchronous=FULL: one fsync per add), 200 adds
@@ -128,6 +133,21 @@ def fill(path: Path, n: int, cell_size: float) -> Dict[str, float]:
     return {"add_many_us_per_record": t_add / n * 1e6, "generate_us_per_record": t_gen / n * 1e6}
 
 
+def time_switch(path: Path, radius: float, limit: int) -> Dict[str, float]:
+    """The automatic choice: the queries answered by SQL before the index is built, and that
+    build's time (the query that built it)."""
+    rng = np.random.default_rng(SEED + 3)
+    with Memory(path) as mem:
+        for k in range(limit):
+            hand = ("left", "right")[k % 2]
+            t0 = time.perf_counter()
+            mem.candidates(MODEL_HASH, hand, _target(rng, hand), radius)
+            dt = time.perf_counter() - t0
+            if mem._index is not None:
+                return {"sql_queries_before_index": k, "index_build_ms": dt * 1e3}
+    return {"sql_queries_before_index": limit, "index_build_ms": float("nan")}
+
+
 def time_candidates(mem: Memory, radius: float, queries: int, touch: bool) -> Dict[str, float]:
     rng = np.random.default_rng(SEED + 1)
     hands = ["left", "right"]
@@ -192,20 +212,29 @@ def main() -> int:
                         m2.import_(first)
                     f = {"import_us_per_record": (time.perf_counter() - t0) / n * 1e6}
                 t0 = time.perf_counter()
-                mem = Memory(path)
+                mem = Memory(path, target_index=False)
                 open_ms = (time.perf_counter() - t0) * 1e3
                 size = mem.stats()["file_bytes"]
                 base = {"tasks": n, "cell_size": cell, "file_mb": size / 1e6, "open_ms": open_ms, **f}
+                indexed = Memory(path, target_index=True)
+                t0 = time.perf_counter()
+                indexed.candidates(MODEL_HASH, "left", [0.4, 0.3, 1.0], 0.1)  # builds the index
+                base["index_build_ms"] = (time.perf_counter() - t0) * 1e3
                 for radius in (0.05, 0.1, 0.2):
-                    for touch in (False, True):
-                        r = time_candidates(mem, radius, queries, touch)
-                        rows.append({"figure": "candidates+arrays" if touch else "candidates", "radius": radius, **base, **r})
-                        print(f"  {rows[-1]['figure']:<17} r {radius:4} m: median {r['median_ms']:.3f} ms, p95 {r['p95_ms']:.3f} ms, "
-                              f"CPU {r['cpu_median_ms']:.3f} ms, {r['candidates_median']:.0f} candidates", file=sys.stderr, flush=True)
+                    for way, m in (("sql", mem), ("index", indexed)):
+                        for touch in (False, True):
+                            r = time_candidates(m, radius, queries, touch)
+                            rows.append({"figure": "candidates+arrays" if touch else "candidates", "way": way, "radius": radius, **base, **r})
+                            print(f"  {rows[-1]['figure']:<17} {way:<5} r {radius:4} m: median {r['median_ms']:.3f} ms, p95 {r['p95_ms']:.3f} ms, "
+                                  f"CPU {r['cpu_median_ms']:.3f} ms, {r['candidates_median']:.0f} candidates", file=sys.stderr, flush=True)
+                indexed.close()
                 if cell == 0.1:
                     r = time_add(mem, 200)
                     rows.append({"figure": "add", **base, **r})
                     print(f"  add: median {r['median_ms']:.3f} ms, p95 {r['p95_ms']:.3f} ms", file=sys.stderr, flush=True)
+                    r = time_switch(path, 0.1, 5000)
+                    rows.append({"figure": "automatic", **base, **r})
+                    print(f"  automatic: {r['sql_queries_before_index']} SQL queries, then the index (built in {r['index_build_ms']:.1f} ms)", file=sys.stderr, flush=True)
                 mem.close()
                 if cell != 0.1:
                     path.unlink()
@@ -220,24 +249,32 @@ def main() -> int:
         for r in rows:
             fh.write(json.dumps({**r, "run": props}) + "\n")
     lines = [
-        "| tasks | cell (m) | figure | radius (m) | median (ms) | p95 (ms) | CPU median (ms) | candidates (median) |",
-        "|---:|---:|---|---:|---:|---:|---:|---:|",
+        "| tasks | cell (m) | figure | way | radius (m) | median (ms) | p95 (ms) | CPU median (ms) | candidates (median) |",
+        "|---:|---:|---|---|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
-        if r["figure"] == "add":
+        if r["figure"] in ("add", "automatic"):
             continue
-        lines.append(f"| {r['tasks']:,} | {r['cell_size']:g} | {r['figure']} | {r['radius']:g} | {r['median_ms']:.3f} | {r['p95_ms']:.3f} | {r['cpu_median_ms']:.3f} | {r['candidates_median']:.0f} |")
-    lines += ["", "| tasks | add(), one transaction (ms, median / p95) | add_many per record (µs) | file (MB) | open (ms) |", "|---:|---:|---:|---:|---:|"]
+        lines.append(f"| {r['tasks']:,} | {r['cell_size']:g} | {r['figure']} | {r['way']} | {r['radius']:g} | {r['median_ms']:.3f} | {r['p95_ms']:.3f} | {r['cpu_median_ms']:.3f} | {r['candidates_median']:.0f} |")
+    lines += ["", "| tasks | add(), one transaction (ms, median / p95) | add_many per record (µs) | file (MB) | open (ms) | index build (ms) | automatic: SQL queries before the index |",
+              "|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if r["figure"] == "add":
-            lines.append(f"| {r['tasks']:,} | {r['median_ms']:.2f} / {r['p95_ms']:.2f} | {r['add_many_us_per_record']:.0f} | {r['file_mb']:.1f} | {r['open_ms']:.2f} |")
-    best = [r for r in rows if r["figure"] == "candidates" and r["tasks"] == sizes[-1] and r["cell_size"] == 0.1 and r["radius"] == 0.1]
+            auto = next(a for a in rows if a["figure"] == "automatic" and a["tasks"] == r["tasks"])
+            lines.append(f"| {r['tasks']:,} | {r['median_ms']:.2f} / {r['p95_ms']:.2f} | {r['add_many_us_per_record']:.0f} | {r['file_mb']:.1f} | {r['open_ms']:.2f} "
+                         f"| {r['index_build_ms']:.1f} | {auto['sql_queries_before_index']} |")
+
+    def pick(figure: str, way: str) -> Dict[str, Any]:
+        return next(r for r in rows if r["figure"] == figure and r.get("way") == way and r["tasks"] == sizes[-1] and r["cell_size"] == 0.1 and r["radius"] == 0.1)
+
     verdict = ""
-    if best and sizes[-1] == 100000:
-        m = best[0]["median_ms"]
-        c = best[0]["cpu_median_ms"]
+    if sizes[-1] == 100000:
+        q, qa, s, sa = pick("candidates", "index"), pick("candidates+arrays", "index"), pick("candidates", "sql"), pick("candidates+arrays", "sql")
         verdict = (f"\n\nTarget: candidates() <= {TARGET_MS:g} ms median with 100,000 tasks (default cell, radius 0.1 m): "
-                   f"{m:.3f} ms wall ({'met' if m <= TARGET_MS else 'NOT met'}), {c:.3f} ms CPU.")
+                   f"{q['median_ms']:.3f} ms wall with the target index ({'met' if q['median_ms'] <= TARGET_MS else 'NOT met'}; "
+                   f"{q['cpu_median_ms']:.3f} ms CPU), {s['median_ms']:.3f} ms by SQL (baseline, the same run: "
+                   f"{s['median_ms'] / q['median_ms']:.1f}x). With every candidate's scoring arrays read: "
+                   f"{qa['median_ms']:.3f} ms (index), {sa['median_ms']:.3f} ms (SQL).")
     table = "\n".join(lines) + verdict + (
         f"\n\nNo peer (nothing else answers this query). Generated records (bench/memory.py's docstring), "
         f"{props['cpu']}, {props['cores']} cores, load {props['load_avg_1min_start']:.1f} at the start, SQLite {props['sqlite']}, "

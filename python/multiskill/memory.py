@@ -111,9 +111,20 @@ _PAGE = 256  # rows per page when iterating
 #: cost about that much (the ski-rental rule: never more than twice the better choice made
 #: knowing how many queries will come), so it needs the figure only to within a factor.
 _INDEX_SECONDS_PER_TASK = 3e-6
-#: Ids (and their cells) per statement when reading candidates' scoring rows: under SQLite's
-#: oldest limit of 999 parameters.
+#: Candidates per statement when reading their scoring rows (their cells and, without
+#: json_each, their ids one parameter each: under SQLite's oldest limit of 999 parameters).
 _READ_CHUNK = 400
+
+
+def _sqlite_has_json_each() -> bool:
+    try:
+        sqlite3.connect(":memory:").execute("SELECT value FROM json_each('[1]')").fetchall()
+        return True
+    except sqlite3.Error:
+        return False
+
+
+_HAS_JSON_EACH = _sqlite_has_json_each()
 
 _KEYS = (
     "format", "version", "model", "hand", "skill", "scene", "seed", "target", "orientation",
@@ -393,7 +404,7 @@ class Candidate:
     another process removed meanwhile raises :class:`~multiskill.errors.UnknownTaskError`.
     """
 
-    __slots__ = ("id", "_target", "_row", "_key", "_batch", "_memory", "_record", "_record_json")
+    __slots__ = ("id", "_target", "_row", "_group", "_cell", "_batch", "_memory", "_record", "_record_json")
 
     def __init__(
         self,
@@ -401,7 +412,8 @@ class Candidate:
         target: Sequence[float],
         row: Optional[Tuple[Any, ...]],
         memory: "Memory",
-        key: Optional[Tuple[str, str, int]] = None,
+        group: Optional[Tuple[str, str]] = None,
+        cell: Optional[int] = None,
         batch: Optional[List["Candidate"]] = None,
     ) -> None:
         self.id: int = task_id
@@ -409,7 +421,7 @@ class Candidate:
         # (id, tx, ty, tz, orientation, start_arm, obstacles_start, obstacles_goal, start_param,
         # radius), None until read, False if the task was gone when read.
         self._row: Any = row
-        self._key = key  # (model_hash, hand, cell): the scoring row's key, with id
+        self._group, self._cell = group, cell  # (model_hash, hand), cell: the scoring row's key, with id
         self._batch = batch  # the candidates of the same query, read together
         self._memory = memory
         self._record: Optional[Dict[str, Any]] = None
@@ -972,9 +984,10 @@ class Memory:
             if group is None:
                 return []
             ids, in_cells, xyz = group.within(cells, np.array([tx, ty, tz]), r * r)
+            key = (model_hash, hand)
             batch: List[Candidate] = []
             for task_id, cell, p in zip(ids.tolist(), in_cells.tolist(), xyz.tolist()):
-                batch.append(Candidate(task_id, p, None, self, (model_hash, hand, cell), batch))
+                batch.append(Candidate(task_id, p, None, self, key, cell, batch))
             return batch
         sql = (
             f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE "
@@ -995,20 +1008,24 @@ class Memory:
         todo: Dict[Tuple[str, str], List[Candidate]] = {}
         for c in candidates:
             if c._row is None:
-                todo.setdefault(c._key[:2], []).append(c)
+                todo.setdefault(c._group, []).append(c)
         for (model_hash, hand), group in todo.items():
             for k in range(0, len(group), _READ_CHUNK):
                 chunk = group[k : k + _READ_CHUNK]
-                cells = sorted({c._key[2] for c in chunk})
+                cells = sorted({c._cell for c in chunk})
                 by_id = {c.id: c for c in chunk}
-                # "+id": SQLite then scans the named cells' rows, which lie together, rather
-                # than seeking each (cell, id) pair apart (measured 2x faster).
+                # "+id": the named cells' rows, which lie together, are scanned rather than
+                # each (cell, id) pair sought apart (measured 2x faster). The ids as one JSON
+                # parameter where SQLite has json_each (built in since 3.38): the statement's
+                # text then depends on the number of cells alone and is prepared once.
+                ids = "SELECT value FROM json_each(?)" if _HAS_JSON_EACH else ", ".join("?" * len(by_id))
                 sql = (
                     f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE model_hash = ? AND hand = ? "
-                    f"AND cell IN ({', '.join('?' * len(cells))}) AND +id IN ({', '.join('?' * len(by_id))})"
+                    f"AND cell IN ({', '.join('?' * len(cells))}) AND +id IN ({ids})"
                 )
                 with self._sql():
-                    rows = self._conn.execute(sql, [model_hash, hand, *cells, *by_id]).fetchall()
+                    args = [json.dumps(list(by_id))] if _HAS_JSON_EACH else list(by_id)
+                    rows = self._conn.execute(sql, [model_hash, hand, *cells, *args]).fetchall()
                 for row in rows:
                     by_id[row[0]]._row = row
                 for c in chunk:
