@@ -483,6 +483,13 @@ class Candidate:
         return f"Candidate(id={self.id}, target=[{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}])"
 
 
+class _Batch(list):
+    """The candidates of one query answered by the target index (read together), and the
+    query's ball: (x, y, z, radius²)."""
+
+    ball: Tuple[float, float, float, float]
+
+
 class _TargetGroup:
     """The stored targets of one model (hash) and hand: sorted by (cell, id) in numpy arrays,
     and those added since in a short unsorted tail."""
@@ -985,10 +992,11 @@ class Memory:
                 return []
             ids, in_cells, xyz = group.within(cells, np.array([tx, ty, tz]), r * r)
             key = (model_hash, hand)
-            batch: List[Candidate] = []
+            batch = _Batch()
+            batch.ball = (tx, ty, tz, r * r)
             for task_id, cell, p in zip(ids.tolist(), in_cells.tolist(), xyz.tolist()):
                 batch.append(Candidate(task_id, p, None, self, key, cell, batch))
-            return batch
+            return list(batch)
         sql = (
             f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE "
             f"{where} AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ? ORDER BY id"
@@ -1009,6 +1017,14 @@ class Memory:
         for c in candidates:
             if c._row is None:
                 todo.setdefault(c._group, []).append(c)
+        if len(todo) == 1:
+            (group,) = todo.values()
+            batch = group[0]._batch
+            if batch is not None and len(group) == len(batch) and all(c._batch is batch for c in group):
+                # A query's whole answer: read as the SQL way reads it (the ball's distance
+                # in the cells that hold its tasks), which is faster than naming every id.
+                self._read_ball(group)
+                todo = {}
         for (model_hash, hand), group in todo.items():
             for k in range(0, len(group), _READ_CHUNK):
                 chunk = group[k : k + _READ_CHUNK]
@@ -1032,6 +1048,24 @@ class Memory:
                     if c._row is None:
                         c._row = False
         return [c for c in candidates if c._row is not False]
+
+    def _read_ball(self, group: List[Candidate]) -> None:
+        (model_hash, hand), (tx, ty, tz, r2) = group[0]._group, group[0]._batch.ball
+        cells = sorted({c._cell for c in group})
+        sql = (
+            f"SELECT {_CANDIDATE_COLUMNS} FROM scoring WHERE model_hash = ? AND hand = ? AND cell IN ({', '.join('?' * len(cells))}) "
+            "AND (tx - ?) * (tx - ?) + (ty - ?) * (ty - ?) + (tz - ?) * (tz - ?) <= ?"
+        )
+        with self._sql():
+            rows = self._conn.execute(sql, [model_hash, hand, *cells, tx, tx, ty, ty, tz, tz, r2]).fetchall()
+        by_id = {c.id: c for c in group}
+        for row in rows:
+            c = by_id.get(row[0])  # a task another process added since is not in the answer
+            if c is not None:
+                c._row = row
+        for c in group:
+            if c._row is None:
+                c._row = False
 
     # --- the in-process target index ---
 

@@ -45,7 +45,7 @@ from ._humanoid import Humanoid
 from ._scene import Scene
 from .errors import FileError, InvalidArgumentError
 
-__all__ = ["families", "family", "Family", "Variation", "KINDS", "MIXED", "FAMILIES_DIR", "scene_toml"]
+__all__ = ["families", "family", "Family", "Variation", "KINDS", "MIXED", "FAMILIES_DIR", "scene_toml", "derive_family", "arm_measures"]
 
 #: Where the families' base scenes live: in the package (python/multiskill/families/), so
 #: that an installed multiskill has them.
@@ -69,6 +69,8 @@ class Family:
     radius of the sphere ``"added"`` puts on the old path (m); ``clearance``: the least
     distance of the target from any obstacle (m); ``place_radius``: ``"placed"`` puts the
     humanoid uniformly in the disc of this radius (m) around its base position, at any heading.
+    ``opening``: the boxes that form the opening the arm must pass (for :func:`derive_family`;
+    empty when the family has none to carry over).
     """
 
     name: str
@@ -79,6 +81,7 @@ class Family:
     added_radius: float
     clearance: float
     place_radius: float = 2.0
+    opening: Tuple[str, ...] = ()
     directory: Path = field(default=FAMILIES_DIR, compare=False, repr=False)
 
     @property
@@ -254,6 +257,7 @@ _FAMILIES: Dict[str, Family] = {
             target_box=((0.40, -0.26, 1.10), (0.48, -0.18, 1.16)),
             added_radius=0.05,
             clearance=0.03,
+            opening=("wall_low", "wall_high", "wall_left", "wall_right"),
         ),
         Family(
             name="bars",
@@ -292,6 +296,193 @@ def family(name: str) -> Family:
         return _FAMILIES[name]
     except (KeyError, TypeError):
         raise InvalidArgumentError(f"family: {name!r} is not one of {', '.join(_FAMILIES)}") from None
+
+
+# --- a family for another model --------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ArmMeasures:
+    """What a family's sizes are relative to, of one arm of a model at its standing start (base
+    placement): ``shoulder`` (3,) world; ``reach``: shoulder centre to palm with the arm's
+    joints at zero (the arm straight, m); ``forearm_radius`` and ``palm_radius``: the thickest
+    collision capsules carried by the elbow and by the last arm joint."""
+
+    shoulder: np.ndarray
+    reach: float
+    forearm_radius: float
+    palm_radius: float
+
+
+def _joint_frames(h: Humanoid, q: np.ndarray, index: int) -> Tuple[List[str], List[str]]:
+    """The frames a joint moves, and of them those whose origin lies on its axis (in frame
+    order: the first is the link the joint turns)."""
+    F0 = h.fk(q)
+    dq = q.copy()
+    dq[index] += 0.3
+    F = h.fk(dq)
+    moved = [f for f in h.frame_names if not np.allclose(F[f], F0[f], atol=1e-12)]
+    on_axis = [f for f in moved if np.allclose(F[f][:3, 3], F0[f][:3, 3], atol=1e-9)]
+    return moved, on_axis
+
+
+def _arm_joints(h: Humanoid, hand: str) -> Tuple[Dict[str, Any], List[int]]:
+    arm = h.limb_info(f"{hand}_arm")
+    qi = list(arm["q_indices"])
+    # An anthropomorphic arm: three shoulder joints, the elbow, then the wrist's.
+    if len(qi) < 5:
+        raise InvalidArgumentError(f"model {h.name!r}: its {hand} arm has {len(qi)} joints; a derived family needs shoulder (3), elbow and wrist")
+    return arm, qi
+
+
+def arm_measures(h: Humanoid, hand: str = "right", q: Optional[np.ndarray] = None) -> ArmMeasures:
+    """The sizes of ``h``'s ``hand`` arm (at ``q``, default the standing posture at the origin)
+    that :func:`derive_family` scales a family by."""
+    arm, qi = _arm_joints(h, hand)
+    q = np.asarray(h.standing() if q is None else q, dtype=float)
+    shoulder = _joint_frames(h, q, qi[0])[1][0]
+    straight = q.copy()
+    straight[qi] = 0.0
+    Fs = h.fk(straight)
+    reach = float(np.linalg.norm(Fs[arm["end_frame"]][:3, 3] - Fs[shoulder][:3, 3]))
+    elbow_moves = set(_joint_frames(h, q, qi[3])[0])
+    wrist_moves = set(_joint_frames(h, q, qi[-1])[0])
+    caps = [c for c in h.collision_shapes() if c["kind"] == "capsule"]
+    forearm = max((c["radius"] for c in caps if c["body_frame"] in elbow_moves - wrist_moves), default=None)
+    palm = max((c["radius"] for c in caps if c["body_frame"] in wrist_moves), default=None)
+    if forearm is None or palm is None:
+        raise InvalidArgumentError(f"model {h.name!r}: its {hand} forearm or hand has no collision capsule to measure")
+    return ArmMeasures(h.fk(q)[shoulder][:3, 3].copy(), reach, float(forearm), float(palm))
+
+
+def _goal_forearm(h: Humanoid, doc: "_SceneDoc") -> Tuple[np.ndarray, np.ndarray]:
+    """Elbow and wrist centres (world) of the reach's goal posture at the scene's target: the
+    planner's own (the arm's IK at the target, where the goal tree starts), read from a plan of
+    the task with the obstacles taken away."""
+    from .planning import plan
+
+    empty = doc.copy()
+    empty.obstacles = []
+    p = plan(h, Scene.parse(empty.toml()), seed=0, time_limit=10.0, mobility=False)
+    if not p.solved:
+        raise InvalidArgumentError(f"model {h.name!r}: the target {list(doc.task['target'])} cannot be reached even with no obstacle ({p.status})")
+    q = p.trajectory(fps=100.0).Q[-1]
+    _, qi = _arm_joints(h, doc.task["hand"])
+    F = h.fk(q)
+    elbow = F[_joint_frames(h, q, qi[3])[1][0]][:3, 3]
+    wrist = F[_joint_frames(h, q, qi[-1])[1][0]][:3, 3]
+    return elbow, wrist
+
+
+def _crossing(h: Humanoid, doc: "_SceneDoc", x: float) -> np.ndarray:
+    """Where the goal posture's forearm line crosses the plane of constant ``x`` (world)."""
+    a, b = _goal_forearm(h, doc)
+    if abs(b[0] - a[0]) < 1e-9:
+        raise InvalidArgumentError(f"model {h.name!r}: the goal posture's forearm runs along the opening's plane")
+    return a + (x - a[0]) / (b[0] - a[0]) * (b - a)
+
+
+def derive_family(template: Family, model: str, name: str, description: str) -> Tuple[Family, str]:
+    """``template`` (a family of the built-in human, its humanoid at the origin facing +x, with
+    an ``opening`` of axis-aligned boxes in a plane of constant x) made for another ``model``:
+    the new :class:`Family` and its base scene's TOML text (header comment included).
+
+    Sizes come from the two arms (:func:`arm_measures`), none is chosen here:
+
+    - every position is mapped about the shoulder, scaled by the ratio of the arms' reaches,
+      k = reach / reach_human (the target, the obstacles, the target box); every obstacle's
+      size by k too (the opening's depth, the wall's extent, the ledge, the pole);
+    - then the opening, two ways: its gap widened so that it leaves the forearm the clearance
+      it leaves the human's, in proportion to the forearm's thickness (gap × forearm radius /
+      the human's: the model's arm may be thicker or thinner for its length), and moved, with
+      everything but the target, to centre on where the model's goal posture's forearm
+      crosses the opening's plane (as the human's opening is centred on the human's);
+    - ``move`` and ``target_box`` scale by k; ``added_radius`` and ``clearance`` by the
+      forearm's and the palm's radius (the added sphere a little thicker than the forearm,
+      the target a palm's radius from every obstacle).
+    """
+    if not template.opening:
+        raise InvalidArgumentError(f"template: family {template.name!r} names no opening to carry over")
+    human = template.humanoid()
+    robot = Humanoid.builtin(model)
+    doc = _SceneDoc.of(template.scene())
+    hand = doc.task["hand"]
+    ah, ar = arm_measures(human, hand), arm_measures(robot, hand)
+    k = ar.reach / ah.reach
+    thick = ar.forearm_radius / ah.forearm_radius
+
+    def mapped(p: Sequence[float]) -> np.ndarray:
+        return ar.shoulder + k * (np.asarray(p, dtype=float) - ah.shoulder)
+
+    opening = [o for o in doc.obstacles if o["name"] in template.opening]
+    if len(opening) != len(template.opening) or any(o["shape"] != "box" or not np.allclose(o["pose"][:3, :3], np.eye(3)) for o in opening):
+        raise InvalidArgumentError(f"template: the opening of {template.name!r} must be axis-aligned boxes {template.opening}")
+    x_plane = float(np.mean([o["pose"][0, 3] for o in opening]))
+    centre_h = _crossing(human, doc, x_plane)
+    # The gap along y and z: between the near faces of the boxes on either side of the centre.
+    gap = {}
+    for a in (1, 2):
+        lo = [o["pose"][a, 3] + o["size"][a] / 2 for o in opening if o["pose"][a, 3] + o["size"][a] / 2 < centre_h[a]]
+        hi = [o["pose"][a, 3] - o["size"][a] / 2 for o in opening if o["pose"][a, 3] - o["size"][a] / 2 > centre_h[a]]
+        if not lo or not hi:
+            raise InvalidArgumentError(f"template: the opening of {template.name!r} is not closed on both sides along axis {'xyz'[a]}")
+        gap[a] = min(hi) - max(lo)
+    out = doc.copy()
+    out.name = f"{name} family"
+    out.placement["model"] = {"builtin": model}
+    out.task["target"] = mapped(doc.task["target"])
+    out.obstacles = []
+    for was in doc.obstacles:
+        o = dict(was)
+        o["pose"] = was["pose"].copy()
+        o["pose"][:3, 3] = mapped(was["pose"][:3, 3])
+        for key in ("radius", "length"):
+            if key in o:
+                o[key] = float(o[key]) * k
+        if "size" in o:
+            o["size"] = np.asarray(o["size"], dtype=float) * k
+        if o["name"] in template.opening:
+            size, c = o["size"].copy(), o["pose"][:3, 3]
+            for a in (1, 2):
+                widen = (thick - k) * gap[a] / 2  # each side of the gap recedes by this
+                lo, hi = was["pose"][a, 3] - was["size"][a] / 2, was["pose"][a, 3] + was["size"][a] / 2
+                if hi < centre_h[a]:  # below / beside the gap: its near face recedes
+                    size[a] -= widen
+                    c[a] -= widen / 2
+                elif lo > centre_h[a]:
+                    size[a] -= widen
+                    c[a] += widen / 2
+                else:  # spans the gap along this axis: it grows with it
+                    size[a] += 2 * widen
+            if np.any(size <= 0):
+                raise InvalidArgumentError(f"template: widening the opening of {template.name!r} for {model!r} leaves {o['name']!r} no size")
+            o["size"] = size
+        out.obstacles.append(o)
+    centre_r = _crossing(robot, out, float(mapped([x_plane, 0.0, 0.0])[0]))
+    shift = centre_r - mapped(centre_h)
+    shift[0] = 0.0
+    for o in out.obstacles:
+        o["pose"][:3, 3] += shift
+    lo, hi = (mapped(c) for c in template.target_box)
+    fam = Family(
+        name=name,
+        description=description,
+        movable=template.movable,
+        move=template.move * k,
+        target_box=(tuple(float(v) for v in lo), tuple(float(v) for v in hi)),
+        added_radius=template.added_radius * ar.forearm_radius / ah.forearm_radius,
+        clearance=template.clearance * ar.palm_radius / ah.palm_radius,
+        place_radius=template.place_radius,
+        opening=template.opening,
+    )
+    header = (
+        f"# Family {name!r} (docs/scenarios.md): family {template.name!r} made for {model!r} by\n"
+        f"# multiskill.scenarios.derive_family: positions about the shoulder and sizes scaled by the\n"
+        f"# arms' reach ratio ({k:.4f}), the opening widened to the forearm's thickness ratio ({thick:.4f})\n"
+        f"# and centred on {model}'s goal-posture forearm. Generated: tests/test_scenarios_families.py\n"
+        f"# checks that this file is what derive_family gives. Format: docs/scene-format.md.\n\n"
+    )
+    return fam, header + out.toml()
 
 
 # --- checks ---------------------------------------------------------------------------------------
