@@ -258,3 +258,64 @@ def test_fig14_path_has_corners():
         length = np.sum(np.linalg.norm(np.diff(P, axis=0), axis=1))
         bent += bool(length >= 1.3 * np.linalg.norm(P[-1] - P[0]) and P[:, 2].max() > top)
     assert bent >= 5
+
+
+# --- a family made for another model (derive_family) --------------------------------------------
+
+
+def _gap(obstacles, names, centre):
+    """The opening's gap along y and z around ``centre``: between the near faces of its boxes."""
+    out = []
+    for a in (1, 2):
+        lo = max(o.position[a] + o.params["size"][a] / 2 for o in obstacles if o.name in names and o.position[a] + o.params["size"][a] / 2 < centre[a])
+        hi = min(o.position[a] - o.params["size"][a] / 2 for o in obstacles if o.name in names and o.position[a] - o.params["size"][a] / 2 > centre[a])
+        out.append((lo, hi))
+    return out
+
+
+def test_arm_measures_read_the_models():
+    human, hoap3 = ms.Humanoid.builtin("human"), ms.Humanoid.builtin("hoap3")
+    a, b = scenarios.arm_measures(human), scenarios.arm_measures(hoap3)
+    # The sizes docs/scenarios.md quotes: the human's 0.60 m reach, 3.8 cm forearm, 3 cm palm.
+    assert a.reach == pytest.approx(0.6035) and a.forearm_radius == 0.038 and a.palm_radius == 0.03
+    assert b.reach == pytest.approx(0.256) and b.forearm_radius == 0.022 and b.palm_radius == 0.02
+    # The shoulder is where the arm's first joint turns: on the right of the chest, at its top.
+    assert a.shoulder[1] < -0.1 and 1.3 < a.shoulder[2] < 1.5 and b.shoulder[1] < -0.05 and 0.3 < b.shoulder[2] < 0.5
+    with pytest.raises(ms.InvalidArgumentError, match="no opening"):
+        scenarios.derive_family(scenarios.family("bars"), "hoap3", "x", "x")
+
+
+def test_hoap3_window_is_what_derive_family_gives():
+    """The shipped family and its scene are derive_family's output (not tuned by hand), and the
+    derivation does what it says: the opening centred on hoap3's goal-posture forearm, its gap
+    hoap3's forearm diameter plus the human's free play scaled by the reach ratio."""
+    window, shipped = scenarios.family("window"), scenarios.family("hoap3_window")
+    fam, text = scenarios.derive_family(window, "hoap3", "hoap3_window", scenarios.HOAP3_WINDOW_DESCRIPTION)
+    for f in dataclasses.fields(scenarios.Family):
+        a, b = getattr(fam, f.name), getattr(shipped, f.name)
+        if f.name in ("move", "target_box", "added_radius", "clearance", "place_radius"):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-9, err_msg=f.name)
+        elif f.compare:
+            assert a == b, f.name
+    derived, scene = ms.Scene.parse(text), shipped.scene()
+    assert [o.name for o in derived.obstacles] == [o.name for o in scene.obstacles]
+    for a, b in zip(derived.obstacle_dicts, scene.obstacle_dicts):
+        np.testing.assert_allclose(a["pose"], b["pose"], atol=1e-9)
+    np.testing.assert_allclose(derived.task.target, scene.task.target, atol=1e-9)
+    human, hoap3 = window.humanoid(), shipped.humanoid()
+    ah, ar = scenarios.arm_measures(human), scenarios.arm_measures(hoap3)
+    k = ar.reach / ah.reach
+    # The target (and every position) mapped about the shoulder by k.
+    np.testing.assert_allclose(scene.task.target, ar.shoulder + k * (window.scene().task.target - ah.shoulder), atol=1e-9)
+    assert shipped.move == pytest.approx(window.move * k)
+    x = next(o for o in scene.obstacles if o.name == "wall_low").position[0]
+    centre = scenarios._crossing(hoap3, scenarios._SceneDoc.of(scene), x)
+    x_h = next(o for o in window.scene().obstacles if o.name == "wall_low").position[0]
+    centre_h = scenarios._crossing(human, scenarios._SceneDoc.of(window.scene()), x_h)
+    for (lo, hi), (lo_h, hi_h) in zip(_gap(scene.obstacles, shipped.opening, centre), _gap(window.scene().obstacles, window.opening, centre_h)):
+        assert hi - lo == pytest.approx(2 * ar.forearm_radius + k * (hi_h - lo_h - 2 * ah.forearm_radius), abs=1e-9)
+    (ylo, yhi), (zlo, zhi) = _gap(scene.obstacles, shipped.opening, centre)
+    (ylo_h, yhi_h), (zlo_h, zhi_h) = _gap(window.scene().obstacles, window.opening, centre_h)
+    # Centred on the forearm as the human's window is on the human's (the same offset, scaled).
+    assert ((ylo + yhi) / 2 - centre[1]) == pytest.approx(k * ((ylo_h + yhi_h) / 2 - centre_h[1]), abs=1e-9)
+    assert ((zlo + zhi) / 2 - centre[2]) == pytest.approx(k * ((zlo_h + zhi_h) / 2 - centre_h[2]), abs=1e-9)

@@ -244,8 +244,13 @@ class Variation:
 # the arm straight) is 0.60 m; obstacles move by up to a quarter of it (0.15 m), inside the
 # 10-20 cm the issue asks for. The added sphere (5 cm radius) is a little larger than the
 # forearm's capsule (3.8 cm), so that the old path cannot pass it with the arm as it was. The
-# target keeps 3 cm (the palm's capsule radius) from every obstacle. The hoap3 family scales
-# the same ratios by its arm (0.255 m).
+# target keeps 3 cm (the palm's capsule radius) from every obstacle. The hoap3 family is the
+# window made for hoap3 by derive_family (its arm: 0.256 m reach, forearm 2.2 cm, palm 2 cm);
+# the figures below are what derive_family gives, which a test checks.
+HOAP3_WINDOW_DESCRIPTION = (
+    "the window made for hoap3 (derive_family): a wall 3.4 cm thick with an 8 cm square window centred on "
+    "hoap3's goal-posture forearm, the ledge and the pole scaled by its arm"
+)
 _FAMILIES: Dict[str, Family] = {
     f.name: f
     for f in (
@@ -276,6 +281,16 @@ _FAMILIES: Dict[str, Family] = {
             target_box=((0.40, -0.26, 1.08), (0.50, -0.16, 1.18)),
             added_radius=0.05,
             clearance=0.03,
+        ),
+        Family(
+            name="hoap3_window",
+            description=HOAP3_WINDOW_DESCRIPTION,
+            movable=("ledge", "pole"),
+            move=0.06362883181441592,
+            target_box=((0.16789160214849266, -0.1449353769676885, 0.3013086552399171), (0.20182697911618114, -0.111, 0.32676018796568346)),
+            added_radius=0.028947368421052635,
+            clearance=0.02,
+            opening=("wall_low", "wall_high", "wall_left", "wall_right"),
         ),
     )
 }
@@ -392,11 +407,12 @@ def derive_family(template: Family, model: str, name: str, description: str) -> 
     - every position is mapped about the shoulder, scaled by the ratio of the arms' reaches,
       k = reach / reach_human (the target, the obstacles, the target box); every obstacle's
       size by k too (the opening's depth, the wall's extent, the ledge, the pole);
-    - then the opening, two ways: its gap widened so that it leaves the forearm the clearance
-      it leaves the human's, in proportion to the forearm's thickness (gap × forearm radius /
-      the human's: the model's arm may be thicker or thinner for its length), and moved, with
-      everything but the target, to centre on where the model's goal posture's forearm
-      crosses the opening's plane (as the human's opening is centred on the human's);
+    - then the opening, two ways: its gap made the model's forearm diameter plus the human's
+      free play (gap minus forearm diameter) scaled by k, so that the play left to the arm is
+      the same fraction of its length (the passage's width in joint angles, play over lever
+      arm, is the human's; the model's arm may be thicker or thinner for its length); and
+      moved, with everything but the target, to centre on where the model's goal posture's
+      forearm crosses the opening's plane (as the human's opening is centred on the human's);
     - ``move`` and ``target_box`` scale by k; ``added_radius`` and ``clearance`` by the
       forearm's and the palm's radius (the added sphere a little thicker than the forearm,
       the target a palm's radius from every obstacle).
@@ -409,7 +425,9 @@ def derive_family(template: Family, model: str, name: str, description: str) -> 
     hand = doc.task["hand"]
     ah, ar = arm_measures(human, hand), arm_measures(robot, hand)
     k = ar.reach / ah.reach
-    thick = ar.forearm_radius / ah.forearm_radius
+    # Each side of the gap recedes by this from where scaling by k put it: the gap becomes
+    # 2 r + k (gap_human - 2 r_human).
+    widen = ar.forearm_radius - k * ah.forearm_radius
 
     def mapped(p: Sequence[float]) -> np.ndarray:
         return ar.shoulder + k * (np.asarray(p, dtype=float) - ah.shoulder)
@@ -419,14 +437,12 @@ def derive_family(template: Family, model: str, name: str, description: str) -> 
         raise InvalidArgumentError(f"template: the opening of {template.name!r} must be axis-aligned boxes {template.opening}")
     x_plane = float(np.mean([o["pose"][0, 3] for o in opening]))
     centre_h = _crossing(human, doc, x_plane)
-    # The gap along y and z: between the near faces of the boxes on either side of the centre.
-    gap = {}
+    # The opening must close the gap along y and z: boxes on either side of the centre.
     for a in (1, 2):
         lo = [o["pose"][a, 3] + o["size"][a] / 2 for o in opening if o["pose"][a, 3] + o["size"][a] / 2 < centre_h[a]]
         hi = [o["pose"][a, 3] - o["size"][a] / 2 for o in opening if o["pose"][a, 3] - o["size"][a] / 2 > centre_h[a]]
         if not lo or not hi:
             raise InvalidArgumentError(f"template: the opening of {template.name!r} is not closed on both sides along axis {'xyz'[a]}")
-        gap[a] = min(hi) - max(lo)
     out = doc.copy()
     out.name = f"{name} family"
     out.placement["model"] = {"builtin": model}
@@ -444,7 +460,6 @@ def derive_family(template: Family, model: str, name: str, description: str) -> 
         if o["name"] in template.opening:
             size, c = o["size"].copy(), o["pose"][:3, 3]
             for a in (1, 2):
-                widen = (thick - k) * gap[a] / 2  # each side of the gap recedes by this
                 lo, hi = was["pose"][a, 3] - was["size"][a] / 2, was["pose"][a, 3] + was["size"][a] / 2
                 if hi < centre_h[a]:  # below / beside the gap: its near face recedes
                     size[a] -= widen
@@ -478,8 +493,9 @@ def derive_family(template: Family, model: str, name: str, description: str) -> 
     header = (
         f"# Family {name!r} (docs/scenarios.md): family {template.name!r} made for {model!r} by\n"
         f"# multiskill.scenarios.derive_family: positions about the shoulder and sizes scaled by the\n"
-        f"# arms' reach ratio ({k:.4f}), the opening widened to the forearm's thickness ratio ({thick:.4f})\n"
-        f"# and centred on {model}'s goal-posture forearm. Generated: tests/test_scenarios_families.py\n"
+        f"# arms' reach ratio ({k:.4f}); the opening's gap the forearm's diameter plus the human's free\n"
+        f"# play scaled by that ratio ({widen * 100:+.2f} cm a side), centred on {model}'s goal-posture\n"
+        f"# forearm. Generated: tests/test_scenarios_families.py\n"
         f"# checks that this file is what derive_family gives. Format: docs/scene-format.md.\n\n"
     )
     return fam, header + out.toml()
