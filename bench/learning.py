@@ -1,8 +1,8 @@
 """Attractor-guided planning from a task memory (paper §4.1-4.2, issue 14) against planning
 from scratch, on the learning families (ms.scenarios, docs/scenarios.md), in one run.
 
-    python bench/learning.py                       # 30 queries per family
-    python bench/learning.py --queries 100 --train 20
+    python bench/learning.py                       # 100 queries per family
+    python bench/learning.py --queries 40 --train 20   # a shorter run
 
 Per family: a memory is filled by planning the base scene (seeds 0..S-1) and `--train` mixed
 variations (generator seed 1) from scratch with `learn=True`. Then `--queries` further mixed
@@ -17,7 +17,9 @@ moved, the scene placed elsewhere) are each planned, with the same seed, three w
 
 and once more `similarity` with a memory of *another* family (nothing similar stored: its
 tasks are beyond `learning.SIMILAR_WITHIN`, so the plan is made from scratch after the query),
-the cost of a miss. The memory is not changed by the queries. Reach only (`mobility=False`):
+the cost of a miss: another family of the same model where there is one (its tasks pass the
+pre-filter and are scored, then refused), else of another model (hoap3_window: the human's
+window, whose tasks the pre-filter's model key already leaves out). The memory is not changed by the queries. Reach only (`mobility=False`):
 the families are reach tasks.
 
 Whole-body tasks (`--whole-body`, on by default): each shipped human scene whose plan steps
@@ -68,7 +70,7 @@ def _plan(h, scene, seed, time_limit, memory=None, retrieval="similarity"):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--queries", type=int, default=30)
+    ap.add_argument("--queries", type=int, default=100)
     ap.add_argument("--train", type=int, default=20)
     ap.add_argument("--base-seeds", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=5.0)
@@ -92,12 +94,17 @@ def main() -> None:
         print(f"{name}: {len(mem)} tasks remembered", flush=True)
     rows = []
     all_runs: list = []
+    miss_memory: dict = {}
     out = Path(__file__).resolve().parent / "results"
     with open(out / "learning.jsonl", "a") as log:
         for name in fams:
             fam = ms.scenarios.family(name)
             h = fam.humanoid()
-            other = memories[[f for f in memories if f != name][0]]
+            others = [f for f in memories if f != name]
+            same_model = [f for f in others if ms.scenarios.family(f).humanoid().name == h.name]
+            other_name = (same_model or others)[0]
+            other = memories[other_name]
+            miss_memory[name] = other_name
             per = {w: [] for w in WAYS}
             for i, v in enumerate(fam.variations(args.queries, seed=2, kind="mixed")):
                 seed = 1000 + i
@@ -133,13 +140,15 @@ def main() -> None:
         "# bench/learning.py", "",
         ", ".join(f"{k}: {v}" for k, v in info.items()), "",
         f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1); "
-        f"time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's.", "",
+        f"time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's. "
+        f"The miss way's memory (nothing similar): " + ", ".join(f"{a}: {b}'s" for a, b in miss_memory.items()) + ".", "",
         "| family | way | solved | time median / p95 (s) | reach checks median | RRT nodes median | query median (ms) | time × | checks × | p95 / scratch |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['family']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.2f} | {r['checks_median']:.0f} | "
                      f"{r['nodes_median']:.0f} | {r['query_median_ms']:.2f} | {r['time_ratio']:.1f} | {r['checks_ratio']:.1f} | {r['p95_ratio']:.2f} |")
+    lines += ["", "Targets (issue 14), per family, against scratch in this run:", ""] + targets(rows)
     lines += ["", "By variation kind (all families):", ""] + kinds
     if whole:
         lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room (seeds 1000+).", "",
@@ -149,6 +158,23 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     print(text)
+
+
+def targets(rows) -> list:
+    """Issue 14's targets: the similarity way >= 10x fewer median reach checks and >= 5x less
+    median time than scratch, success no lower; the miss way's median time within 1.1x of
+    scratch's and its p95 within 1.2x."""
+    out = ["| family | similarity: checks × (≥ 10) | time × (≥ 5) | solved (≥ scratch's) | miss: median / scratch (≤ 1.1) | p95 / scratch (≤ 1.2) | all met |",
+           "|---|---|---|---|---|---|---|"]
+    for fam in dict.fromkeys(r["family"] for r in rows):
+        by = {r["way"]: r for r in rows if r["family"] == fam}
+        sim, miss, base = by["similarity"], by["miss"], by["scratch"]
+        miss_median = 1.0 / miss["time_ratio"]
+        checks = [sim["checks_ratio"] >= 10, sim["time_ratio"] >= 5, sim["solved"] >= base["solved"], miss_median <= 1.1, miss["p95_ratio"] <= 1.2]
+        mark = lambda ok: "" if ok else " (NOT met)"  # noqa: E731
+        out.append(f"| {fam} | {sim['checks_ratio']:.1f}{mark(checks[0])} | {sim['time_ratio']:.1f}{mark(checks[1])} | {sim['solved']} vs {base['solved']}{mark(checks[2])} | "
+                   f"{miss_median:.2f}{mark(checks[3])} | {miss['p95_ratio']:.2f}{mark(checks[4])} | {'yes' if all(checks) else 'no'} |")
+    return out
 
 
 def by_kind(records) -> list:
