@@ -485,6 +485,14 @@ impl Skill for Walk {
     fn name(&self) -> &str {
         "walk"
     }
+    /// The goal stance is a place on the floor: moved by the horizontal part of `by` (its
+    /// yaw and its translation on the floor).
+    fn relocate(&self, p: &Param, by: &Pose) -> Option<Param> {
+        let fwd = by.rotation * DVec3::X;
+        let turn = fwd.y.atan2(fwd.x);
+        let at = DVec2::from_angle(turn).rotate(DVec2::new(p[0], p[1])) + by.translation.truncate();
+        Some(Param::new(&[at.x, at.y, wrap(p[2] + turn)]))
+    }
     fn kind(&self) -> SkillKind {
         SkillKind::Mobility
     }
