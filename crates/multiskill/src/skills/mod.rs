@@ -14,7 +14,7 @@ mod walk;
 pub use balance::{Balance, BalanceSettings};
 pub use carry::{Carry, CarryMotion, HandConstraint, HandConstraintCheck, HeldObject};
 pub use reach::{Reach, ReachSettings};
-pub use step::{Step, StepSettings};
+pub use step::{Step, StepSettings, Swing};
 pub use walk::{Walk, WalkMotion, WalkSettings};
 pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
 

@@ -245,16 +245,33 @@ impl Skill for Step {
     }
 
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
-        self.instantiate_with_toe_pitch(ctx, state, p, 0.0)
+        self.instantiate_swing(ctx, state, p, Swing::FLAT)
     }
 }
 
+/// How the swing foot travels: its toe pitch, and whether it rises before it moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Swing {
+    /// Peak toe-down pitch about the toe tip while in the air, rad: the heel leaves the floor
+    /// first and the foot follows the shank, as a person's does, so that a swing under a
+    /// lowered hip does not need more ankle dorsiflexion than the leg has (0: flat).
+    pub toe_pitch: f64,
+    /// The foot rises a quarter of its lift before it moves along the floor, and comes down
+    /// the last quarter in place: no sliding at lift-off or touch-down.
+    pub lift_first: bool,
+}
+
+impl Swing {
+    /// The step skill's own swing: flat, moving while it rises.
+    pub const FLAT: Swing = Swing { toe_pitch: 0.0, lift_first: false };
+}
+
+/// The lift's phase σ at which it reaches a quarter of its height: 16σ²(1−σ)² = ¼.
+const QUARTER_LIFT: f64 = 0.146_446_609_406_726_24; // (1 − 1/√2) / 2
+
 impl Step {
-    /// [`Skill::instantiate`] with the swing foot pitching toes down about its toe tip by up
-    /// to `toe_pitch` (rad) while in the air: the heel leaves the floor first and the foot
-    /// follows the shank, as a person's does, so that a swing under a lowered hip does not
-    /// need more ankle dorsiflexion than the leg has (the walk's steps; 0: the flat swing).
-    pub fn instantiate_with_toe_pitch(&self, ctx: &Context, state: &State, p: &Param, toe_pitch: f64) -> Result<Box<dyn Motion>, SkillFailure> {
+    /// [`Skill::instantiate`] with another swing (the walk's steps).
+    pub fn instantiate_swing(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<Box<dyn Motion>, SkillFailure> {
         self.space.check(p)?;
         let Some((free, support)) = self.legs(state.mode) else {
             return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
@@ -294,7 +311,7 @@ impl Step {
                 _ => 0.0,
             },
             end_frame: h.limb(free).end_frame,
-            toe_pitch,
+            swing,
             toe: DVec3::new(0.5 * h.limb(free).sole().x, 0.0, 0.0),
         }))
     }
@@ -311,8 +328,7 @@ pub struct StepMotion {
     psi0: Option<f64>,
     dpsi: f64,
     end_frame: usize,
-    /// Peak toe-down pitch of the swing foot about its toe tip, rad (0: flat).
-    toe_pitch: f64,
+    swing: Swing,
     /// The toe tip in the sole frame.
     toe: DVec3,
 }
@@ -321,17 +337,19 @@ impl StepMotion {
     /// The foot's world pose at phase s.
     pub fn foot_pose(&self, s: f64) -> Pose {
         let sigma = minimum_jerk(s);
-        let mut p = self.f0.translation.lerp(self.f1.translation, sigma);
+        // Along the floor: with the whole lift, or only between its quarter heights.
+        let along = if self.swing.lift_first { minimum_jerk((sigma - QUARTER_LIFT) / (1.0 - 2.0 * QUARTER_LIFT)) } else { sigma };
+        let mut p = self.f0.translation.lerp(self.f1.translation, along);
         // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
         p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
-        let flat = Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, sigma));
-        if self.toe_pitch == 0.0 {
+        let flat = Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, along));
+        if self.swing.toe_pitch == 0.0 {
             return flat;
         }
         // Toes down about the toe tip, most a third of the way (27/4·σ(1−σ)², peak 1 at
         // σ = ⅓): the heel rises first, and the foot lands flat (a double root at σ = 1).
         let w = 6.75 * sigma * (1.0 - sigma) * (1.0 - sigma);
-        let about_toe = Pose::from_parts(self.toe, DQuat::IDENTITY) * Pose::from_parts(DVec3::ZERO, DQuat::from_rotation_y(self.toe_pitch * w)) * Pose::from_parts(-self.toe, DQuat::IDENTITY);
+        let about_toe = Pose::from_parts(self.toe, DQuat::IDENTITY) * Pose::from_parts(DVec3::ZERO, DQuat::from_rotation_y(self.swing.toe_pitch * w)) * Pose::from_parts(-self.toe, DQuat::IDENTITY);
         flat * about_toe
     }
 }

@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::step::Swing;
 use super::{mode_of, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
@@ -24,6 +25,18 @@ use crate::validity::{Contact, Mode};
 /// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
 /// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
 const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
+
+/// The swings a walk's step tries, in order: lifted before it moves (no slide) at each toe
+/// pitch, then moving as it lifts (the step skill's own path) where the leg cannot lift first.
+struct Swings;
+
+const SWINGS: Swings = Swings;
+
+impl Swings {
+    fn iter(&self) -> impl Iterator<Item = Swing> {
+        [true, false].into_iter().flat_map(|lift_first| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), lift_first }))
+    }
+}
 
 /// The walk's settings, relative to the model where they are sizes.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,9 +223,9 @@ impl Walk {
         let empty = crate::scene::Scene::empty();
         let options = crate::validity::Options { balance: false, obstacles: false, ..Default::default() };
         let mut checker = crate::validity::Checker::with_options(h, &empty, options);
-        TOE_PITCHES_DEG.iter().any(|d| {
+        SWINGS.iter().any(|swing| {
             self.step
-                .instantiate_with_toe_pitch(ctx, &state, &Param::new(&v), d.to_radians())
+                .instantiate_swing(ctx, &state, &Param::new(&v), swing)
                 .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
                 .is_ok_and(|m| super::validate_motion(m.as_ref(), &mut checker, &super::Resolution::default()).is_ok())
         })
@@ -440,10 +453,10 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for pitch_deg in TOE_PITCHES_DEG {
+                    for swing in SWINGS.iter() {
                         let step = self
                             .step
-                            .instantiate_with_toe_pitch(ctx, &mid, &Param::new(&v), pitch_deg.to_radians())
+                            .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
                             .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
                             .and_then(|m| valid(m.as_ref()).map(|_| m));
                         match step {

@@ -1,0 +1,116 @@
+"""Whole plans on the walking scenes (issue 16, docs/walking.md): the planner with its default
+skill base (the walk included) against the same planner without the walk (reach, balance and
+step only: the skill base before the walk), in the same run, seed by seed.
+
+    python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...]
+
+Every scene of examples/walking/ (human and hoap3) is planned from seed 0 to N-1 both ways
+with `ms.plan(..., time_limit=T)`. Reported per scene and way: plans solved, planning time
+median and 95th percentile (wall clock of `ms.plan`, the search's own time included), the
+walk's footsteps (median), and the quality of the solved plans (`plan.quality()`): how many
+end in double support, the largest trunk lean while stepping, the largest swing-foot slide
+within 5 mm of the floor. Writes bench/results/walking_plans.jsonl (one line per scene and
+way, with the run's properties) and bench/results/walking_plans.md; prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import multiskill as ms
+from _runinfo import base_properties
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "bench" / "results"
+
+
+def without_walk(task_hand: str):
+    """The skill base before the walk: a reach per allowed hand, balance, step."""
+    hands = ["right", "left"] if task_hand == "either" else [task_hand]
+    return [ms.skills.Reach(hand) for hand in hands] + [ms.skills.Balance(), ms.skills.Step()]
+
+
+def pct(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))] if xs else float("nan")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--time-limit", type=float, default=5.0)
+    ap.add_argument("--scenes", default="", help="comma-separated scene names (default: all of examples/walking/)")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    paths = sorted((ROOT / "examples" / "walking").glob("*.toml"))
+    if args.scenes:
+        wanted = set(args.scenes.split(","))
+        paths = [p for p in paths if p.stem in wanted]
+    props = base_properties()
+    rows = []
+    models = {}
+    for path in paths:
+        scene = ms.Scene.load(path)
+        h = scene.load_humanoid()
+        model = h.name
+        h = models.setdefault(model, h)
+        hand = scene.task.hand
+        # Once, so that the walking lattice (made once per model and process) is not timed.
+        ms.plan(h, scene, seed=0, time_limit=args.time_limit)
+        for way, skills in (("with walk", None), ("without walk", without_walk(hand))):
+            times, steps, solved, ssff, lean, slide = [], [], 0, 0, [], []
+            for seed in range(args.seeds):
+                t0 = time.perf_counter()
+                plan = ms.plan(h, scene, seed=seed, time_limit=args.time_limit, skills=skills)
+                times.append(time.perf_counter() - t0)
+                if not plan.solved:
+                    continue
+                solved += 1
+                q = plan.quality()
+                ssff += bool(q["ends_in_double_support"])
+                lean.append(q["max_lean_stepping_deg"] or 0.0)
+                slide.append(q["max_swing_slide_mm"] or 0.0)
+                steps.append(sum(len(s.get("footsteps", [])) for s in plan.skills if s["skill"] == "walk"))
+            row = {
+                "scene": path.stem, "model": model, "way": way, "seeds": args.seeds, "solved": solved,
+                "time_median_s": statistics.median(times), "time_p95_s": pct(times, 0.95),
+                "footsteps_median": statistics.median(steps) if steps else None,
+                "ends_ssff": ssff, "max_lean_stepping_deg": max(lean) if lean else None,
+                "max_slide_mm": max(slide) if slide else None, "time_limit_s": args.time_limit,
+                **props,
+            }
+            rows.append(row)
+            print(f"{path.stem:22s} {way:13s} solved {solved:2d}/{args.seeds}  median {row['time_median_s'] * 1e3:7.0f} ms  "
+                  f"p95 {row['time_p95_s'] * 1e3:7.0f} ms  ssff {ssff}/{solved}  lean {row['max_lean_stepping_deg']}  slide {row['max_slide_mm']}",
+                  flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "walking_plans.jsonl", "a") as f:
+        for r in rows:
+            f.write(json.dumps(r) + "\n")
+    fmt = lambda x, d=0: "-" if x is None else f"{x:,.{d}f}"
+    lines = [
+        "| scene | way | solved | time median / p95 (ms) | footsteps (median) | ends in ssff | max lean stepping (°) | max slide (mm) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['scene']} | {r['way']} | {r['solved']}/{r['seeds']} | {fmt(r['time_median_s'] * 1e3)} / {fmt(r['time_p95_s'] * 1e3)} | "
+            f"{fmt(r['footsteps_median'])} | {r['ends_ssff']}/{r['solved']} | {fmt(r['max_lean_stepping_deg'], 1)} | {fmt(r['max_slide_mm'], 1)} |"
+        )
+    lines.append("")
+    lines.append(
+        f"Time limit {args.time_limit:g} s, {args.seeds} seeds per scene and way, in one run; commit {(props.get('git_commit') or '')[:7]}, "
+        f"{props.get('cpu')}, load {props.get('load_avg_1min_start'):.1f} at the start, {props.get('date')}."
+    )
+    (args.out / "walking_plans.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
