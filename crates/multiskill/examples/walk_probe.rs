@@ -19,10 +19,12 @@ fn main() {
         let ctx = Context::new(h.clone(), scene.clone()).unwrap();
         let mode = Checker::new(&h, &scene).mode(&q).unwrap();
         let goal = Goal::from_task(scene.task.as_ref().expect("a [task]"));
-        let walk = Walk::new(WalkSettings::default(), StepSettings::default());
+        let budget: usize = args.iter().find_map(|a| a.strip_prefix("budget=")).and_then(|s| s.parse().ok()).unwrap_or(WalkSettings::default().max_expansions);
         let state = State { q: q.clone(), t: 0.0, mode };
         println!("== {path}");
         for seed in 0..seeds {
+            // A walk per seed: its give-up count is per floor.
+            let walk = Walk::new(WalkSettings { max_expansions: budget, ..Default::default() }, StepSettings::default());
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let t0 = std::time::Instant::now();
             let p = walk.sample(&ctx, &state, &goal, &mut rng);

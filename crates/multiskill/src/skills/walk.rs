@@ -58,7 +58,7 @@ super::named_settings!(WalkSettings, reals: [reach_fraction, map_margin, cells_p
 
 impl Default for WalkSettings {
     fn default() -> Self {
-        WalkSettings { reach_fraction: 0.8, max_expansions: 8000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
+        WalkSettings { reach_fraction: 0.8, max_expansions: 20000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
     }
 }
 
@@ -404,12 +404,16 @@ impl Walk {
 
     /// The motions of a footstep plan from `state`: per footstep a weight shift onto the
     /// support sole and the step, then the shift back to both feet at the standing height.
-    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<Vec<Box<dyn Motion>>, SkillFailure> {
+    /// When a footstep cannot be made after two or more were, the walk ends there (a partial
+    /// walk: both feet down where it got to, and the footsteps made counted in the result's
+    /// second value); the planner walks on from there with another footstep plan.
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let stand_z = h.standing[2];
         let mut st = state.clone();
         let mut out: Vec<Box<dyn Motion>> = Vec::new();
+        let mut made = 0;
         let z = stand_z - self.walking_drop();
         // Each part is checked as the planner will check the walk (balance and collisions of
         // the body alone: the planner's own constraints come on top), so that one part that
@@ -470,9 +474,13 @@ impl Walk {
                 }
             }
             let Some((shift, step)) = done else {
+                if i >= 2 {
+                    break;
+                }
                 let why = err.map_or_else(|| "no way found".to_string(), |e| e.to_string());
                 return Err(SkillFailure::NotApplicable(format!("footstep {} of {}: {why}", i + 1, plan.steps.len())));
             };
+            made = i + 1;
             st = State { q: step.base().end.clone(), t: st.t + shift.duration() + step.duration(), mode: step.end_mode() };
             out.push(shift);
             out.push(step);
@@ -490,7 +498,7 @@ impl Walk {
             }
         }
         out.push(back.map_err(|e| SkillFailure::NotApplicable(format!("the shift back to both feet: {e}")))?);
-        Ok(out)
+        Ok((out, made))
     }
 }
 
@@ -512,10 +520,10 @@ impl Skill for Walk {
     fn explorative(&self) -> bool {
         false
     }
-    /// A second walk from double support goes nowhere the first could not: not again from
-    /// the mode it started in.
+    /// A walk that ended short of its goal stance (a footstep it could not make) is walked
+    /// on by another from where it got to: a few in a row.
     fn repeat_rule(&self) -> RepeatRule {
-        RepeatRule::NotAgainFromSameMode
+        RepeatRule::AtMost(3)
     }
     fn param_space(&self) -> &ParamSpace {
         &self.space
@@ -575,7 +583,9 @@ impl Skill for Walk {
         if plan.steps.is_empty() {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
-        let parts = self.motions(ctx, state, &plan)?;
+        let (parts, made) = self.motions(ctx, state, &plan)?;
+        let mut footsteps = plan.steps;
+        footsteps.truncate(made);
         let end = parts.last().expect("a walk has parts").base().end.clone();
         let duration: f64 = parts.iter().map(|m| m.duration()).sum();
         let length: f64 = parts.iter().map(|m| m.length()).sum();
@@ -594,7 +604,7 @@ impl Skill for Walk {
             parts,
             bounds,
             frames,
-            footsteps: plan.steps,
+            footsteps,
         }))
     }
 }
