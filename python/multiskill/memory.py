@@ -49,6 +49,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import sqlite3
 import time
 from pathlib import Path
@@ -63,6 +64,7 @@ from .errors import (
     MemoryFileError,
     MemoryVersionError,
     NotAMemoryError,
+    ParseError,
     TaskMemoryError,
     TaskRecordError,
     UnknownTaskError,
@@ -1042,9 +1044,11 @@ class Memory:
 
         if not isinstance(name, str) or not name.strip():
             raise InvalidArgumentError(f"name: expected a non-empty string, got {name!r}")
-        text = segments_text(segments)
-        kinds = _native._check_segments(text)
-        source = json.loads(text).get("source")
+        text, kinds = checked_segments(segments)
+        try:
+            source = json.loads(text).get("source")
+        except ValueError:  # read by the core, not by Python's json (an integer of 5000 digits)
+            source = None
         with self._write() as c:
             c.execute(self._DEMONSTRATIONS)
             if c.execute("SELECT 1 FROM demonstrations WHERE name = ?", (name,)).fetchone():
@@ -1137,12 +1141,36 @@ def segments_text(segments: Any) -> str:
     if isinstance(segments, os.PathLike) or (isinstance(segments, str) and not segments.lstrip().startswith("{")):
         p = Path(segments)
         try:
-            return p.read_text()
+            return p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as e:
-            raise FileError(f"{p}: cannot read the segments file: {e}") from e
+            raise FileError(f"{p}: cannot read the segments file: {e}", str(p)) from None
     if isinstance(segments, str):
         return segments
     raise InvalidArgumentError(f"segments: expected a segmentation, a dict, JSON text or a path, got {type(segments).__name__}")
+
+
+_SEGMENTS_FIELD = re.compile(r"(segments\[\d+\][\w.\[\]]*|format|version|segments): ")
+_SERDE_LINE = re.compile(r" at line (\d+) column \d+$")
+
+
+def checked_segments(segments: Any) -> Tuple[str, List[str]]:
+    """A demonstration's segments as the planner reads them (:func:`segments_text`), checked
+    by the core: the text and its segments' types. Given a file's path, an error is a
+    ParseError naming the file and the field (``segments[2].end``) or the line."""
+    from . import _native
+
+    text = segments_text(segments)
+    if not (isinstance(segments, os.PathLike) or (isinstance(segments, str) and not segments.lstrip().startswith("{"))):
+        return text, _native._check_segments(text)
+    path = str(segments)
+    try:
+        return text, _native._check_segments(text)
+    except InvalidArgumentError as e:
+        why = str(e).removeprefix("segments: ")
+        named = _SEGMENTS_FIELD.match(why)
+        line = _SERDE_LINE.search(why)
+        field = named.group(1) if named else f"line {line.group(1)}" if line else "segments"
+        raise ParseError(f"{path}: {why if named else f'{field}: {why}'}", path, field) from None
 
 
 class _Transaction:

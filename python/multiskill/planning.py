@@ -193,14 +193,18 @@ def plan(
                 "memory: a relocation is guided by a demonstration's segments (the scene's constraint, or "
                 "plan(..., memory=mem, demonstration=NAME) for one the memory remembers), not by remembered reaches"
             )
-        if demonstration is not None:
-            from .memory import segments_text
+        from .memory import checked_segments
 
+        if demonstration is not None:
             label = str(demonstration) if isinstance(demonstration, (str, os.PathLike)) else "(given)"
             if memory is not None and isinstance(demonstration, str):
                 label = f"{memory.path}:{demonstration}"
                 demonstration = memory.demonstration(demonstration)
-            segments = segments_text(demonstration)
+            segments, _ = checked_segments(demonstration)
+        elif carry is None and relocation["constraint"] == "demonstration":
+            # The scene's segments file, read here so that its errors name it and its field.
+            label = relocation["demonstration"]
+            segments, _ = checked_segments(Path(label))
     elif carry is not None or demonstration is not None:
         what = "carry" if carry is not None else "demonstration"
         raise InvalidArgumentError(f"{what}: only a relocation (a scene whose [task] has kind = \"relocate\") takes a carry constraint or a demonstration")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import reprlib
 from dataclasses import asdict, dataclass, field
 from typing import Any, Dict, Optional
 
@@ -64,6 +65,12 @@ def _longest_run(mask: np.ndarray) -> int:
     return best
 
 
+def _short(x: Any) -> str:
+    """A value for an error message: a few levels and elements of it (a hostile file's value
+    may be a list of a million elements, or nested a thousand deep)."""
+    return reprlib.repr(x)
+
+
 def read_json(path: str) -> Any:
     """A JSON file's content; a FileError or ParseError naming the file otherwise."""
     try:
@@ -71,7 +78,7 @@ def read_json(path: str) -> Any:
             return json.load(f)
     except OSError as e:
         raise FileError(f"{path}: cannot read ({e.strerror or e})", path) from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+    except (ValueError, RecursionError) as e:  # not JSON, not UTF-8, an integer of 5000 digits, nested too deep
         raise ParseError(f"{path}: not JSON ({e})", path, "json") from None
 
 
@@ -120,7 +127,7 @@ class Calibration:
                 raise ParseError(f"{where}: missing field {name!r}", None, name)
             x = d[name]
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
-                raise ParseError(f"{where}: {name} must be a positive number, got {x!r}", None, name)
+                raise ParseError(f"{where}: {name} must be a positive number, got {_short(x)}", None, name)
             out[name] = float(x)
         out["origin"] = str(d.get("origin", ""))
         return cls(**out)

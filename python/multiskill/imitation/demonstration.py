@@ -26,6 +26,12 @@ _FORMATS = ("csv", "bvh", "c3d", "tsv")
 # A quaternion column is accepted as unit if its norm is within this of 1 (trackers write
 # 6-9 significant digits; anything farther is not a unit quaternion, or not a quaternion).
 _UNIT_NORM_TOLERANCE = 1e-3
+# The ranges of docs/input-ranges.md: positions within MAX_LENGTH_M of the origin (a hand's
+# poses; beyond it interpolation overflows), and at most MAX_DEMO_SAMPLES uniform samples
+# (the bound of a planned trajectory's samples: a recording's duration × rate sizes the
+# resampling's arrays, and a mistyped time of 1e300 s must not ask for them).
+MAX_LENGTH_M = 1e3
+MAX_DEMO_SAMPLES = 1_000_000
 
 
 @dataclass
@@ -81,6 +87,14 @@ class Demonstration:
         if len(q) and np.any(np.abs(norms - 1.0) > 0.05):
             k = int(np.argmax(np.abs(norms - 1.0) > 0.05))
             raise ParseError(f"{where}: sample {k}: quaternion norm {norms[k]:.4f} is not 1", source, "quaternion")
+        far = np.abs(p) > MAX_LENGTH_M
+        if far.any():
+            k = int(np.argmax(far.any(axis=1)))
+            raise ParseError(f"{where}: sample {k}: position {p[k].tolist()} is beyond {MAX_LENGTH_M:g} m of the origin (check length_unit_m)",
+                             source, f"sample {k}.position")
+        if len(t) > 1 and not (t[-1] - t[0]) * rate_hz < MAX_DEMO_SAMPLES:
+            raise ParseError(f"{where}: from time {t[0]:g} s to {t[-1]:g} s at {rate_hz:g} Hz are more than {MAX_DEMO_SAMPLES} samples",
+                             source, "time")
         repeated = 0
         if drop_repeats and len(t) > 1:
             same = np.concatenate([[False], np.all(p[1:] == p[:-1], axis=1) & np.all(q[1:] == q[:-1], axis=1)])
@@ -141,6 +155,9 @@ class Demonstration:
         fmt = (format or os.path.splitext(path)[1].lstrip(".")).lower()
         if fmt not in _FORMATS:
             raise InvalidArgumentError(f"{path}: unknown demonstration format {fmt!r} (expected one of {', '.join(_FORMATS)}; pass format=)")
+        if length_unit_m is not None and not (isinstance(length_unit_m, (int, float)) and not isinstance(length_unit_m, bool)
+                                              and math.isfinite(length_unit_m) and length_unit_m > 0):
+            raise InvalidArgumentError(f"length_unit_m: expected a finite number > 0 (metres per file unit), got {length_unit_m!r}")
         if quaternion not in ("auto", "wxyz", "xyzw"):
             raise InvalidArgumentError(f"quaternion must be 'auto', 'wxyz' or 'xyzw', got {quaternion!r}")
         if fmt == "csv":
@@ -338,10 +355,14 @@ def _read_bvh(path: str, joint: Optional[str]):
             if not stack:
                 raise ParseError(f"{where}: unbalanced '}}'", path, f"line {i + 1}")
             stack.pop()
+        elif head in ("OFFSET", "CHANNELS") and not stack:
+            raise ParseError(f"{where}: {head} outside a joint's braces", path, f"line {i + 1}.{head}")
         elif head == "OFFSET":
             try:
+                if len(tok) != 4:
+                    raise ValueError("not three numbers")
                 offsets[stack[-1]] = np.array([float(v) for v in tok[1:4]])
-            except (ValueError, IndexError):
+            except ValueError:
                 raise ParseError(f"{where}: OFFSET needs three numbers", path, f"line {i + 1}.OFFSET") from None
         elif head == "CHANNELS":
             try:
@@ -373,8 +394,10 @@ def _read_bvh(path: str, joint: Optional[str]):
                 raise ParseError(f"{path}: line {j + 1}: bad 'Frame Time:'", path, "Frame Time") from None
             data_start = j + 1
             break
-    if frames_n is None or frame_time is None or not frame_time > 0:
+    if frames_n is None or frame_time is None or not (math.isfinite(frame_time) and frame_time > 0):
         raise ParseError(f"{path}: MOTION needs 'Frames:' and a positive 'Frame Time:'", path, "Frame Time")
+    if frames_n < 0:
+        raise ParseError(f"{path}: 'Frames: {frames_n}' is negative", path, "Frames")
     if joint is None:
         joint = names[0]
     if joint not in names:
@@ -480,8 +503,8 @@ def _read_qualisys_tsv(path: str, markers):
         freq = float(meta["FREQUENCY"][0])
     except (ValueError, IndexError):
         raise ParseError(f"{path}: FREQUENCY is not a number", path, "FREQUENCY") from None
-    if not freq > 0:
-        raise ParseError(f"{path}: FREQUENCY must be positive", path, "FREQUENCY")
+    if not (math.isfinite(freq) and freq > 0):
+        raise ParseError(f"{path}: FREQUENCY must be a positive number", path, "FREQUENCY")
     idx = _pick_markers(path, labels, markers)
     lead = 0
     if j < len(lines) and lines[j].split("\t")[:1] == ["Frame"]:
@@ -545,6 +568,8 @@ def _read_c3d(path: str, markers):
         raise ParseError(f"{path}: not a readable C3D file ({type(e).__name__}: {e})", path, "c3d") from None
     if not frames:
         raise ParseError(f"{path}: no frames", path, "frames")
+    if not (math.isfinite(rate) and rate > 0):
+        raise ParseError(f"{path}: the point rate {rate} is not a positive number", path, "POINT:RATE")
     pts = np.stack(frames)
     unit = {"mm": 0.001, "cm": 0.01, "m": 1.0}.get(unit_text, 0.001)
     p, q = _frame_of_markers(pts[:, 0], pts[:, 1], pts[:, 2])

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import InvalidArgumentError, ParseError
 from . import _fits
 from . import _rotations as rot
-from .calibration import Calibration, default_calibration, read_json
+from .calibration import Calibration, _short, default_calibration, read_json
 from .demonstration import Demonstration
 from .values import instantaneous_values, smooth_poses
 
@@ -61,12 +61,14 @@ class Segment:
     @classmethod
     def from_dict(cls, d: Dict[str, Any], where: str) -> "Segment":
         def vec(x, n, name):
-            try:
-                a = np.asarray(x, dtype=float)
-            except (TypeError, ValueError):
-                a = None
+            a = None
+            if isinstance(x, list) and len(x) == n:  # before numpy reads a list of a million
+                try:
+                    a = np.asarray(x, dtype=float)
+                except (TypeError, ValueError):
+                    pass
             if a is None or a.shape != (n,) or not np.isfinite(a).all():
-                raise ParseError(f"{where}.{name}: expected {n} finite numbers, got {x!r}", None, f"{where}.{name}")
+                raise ParseError(f"{where}.{name}: expected {n} finite numbers, got {_short(x)}", None, f"{where}.{name}")
             return a
         if not isinstance(d, dict):
             raise ParseError(f"{where}: a segment is a JSON object", None, where)
@@ -74,10 +76,10 @@ class Segment:
             if k not in d:
                 raise ParseError(f"{where}: missing field {k!r}", None, f"{where}.{k}")
         if d["type"] not in TYPES:
-            raise ParseError(f"{where}.type: {d['type']!r} is not one of {', '.join(TYPES)}", None, f"{where}.type")
+            raise ParseError(f"{where}.type: {_short(d['type'])} is not one of {', '.join(TYPES)}", None, f"{where}.type")
         for k in ("t0", "t1"):
             if isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or not math.isfinite(d[k]):
-                raise ParseError(f"{where}.{k}: expected a number, got {d[k]!r}", None, f"{where}.{k}")
+                raise ParseError(f"{where}.{k}: expected a number, got {_short(d[k])}", None, f"{where}.{k}")
         if d["t1"] < d["t0"]:
             raise ParseError(f"{where}: t1 {d['t1']} is before t0 {d['t0']}", None, f"{where}.t1")
         geo = {}
@@ -148,7 +150,7 @@ class Segmentation:
             if not isinstance(d, dict) or d.get("format") != FORMAT:
                 raise ParseError(f"{where}: not a segments file (format must be {FORMAT!r})", path, "format")
             if d.get("version") != VERSION:
-                raise ParseError(f"{where}: version {d.get('version')!r}; this multiskill reads version {VERSION}", path, "version")
+                raise ParseError(f"{where}: version {_short(d.get('version'))}; this multiskill reads version {VERSION}", path, "version")
             rate = d.get("rate_hz")
             if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
                 raise ParseError(f"{where}: rate_hz must be a positive number", path, "rate_hz")
