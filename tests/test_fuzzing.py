@@ -4,6 +4,7 @@ must, its mutations are reproducible, and each target runs."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import random
 import sys
 from pathlib import Path
@@ -49,10 +50,27 @@ def test_mutations_are_reproducible_and_change_the_text(fuzz):
     assert sum(m != text for m in runs[0]) >= 45
 
 
-@pytest.mark.parametrize("target", ["scene", "urdf", "limbs", "plan", "planner"])
+@pytest.mark.parametrize("target", ["scene", "urdf", "limbs", "plan", "planner", "segments", "demo-csv", "demo-bvh", "demo-tsv", "demo-c3d"])
 def test_each_target_runs_and_keeps_the_contract(fuzz, tmp_path, target):
     t = fuzz.TARGETS[target](tmp_path)
     fuzz.run_random(t, seed=7, examples=20 if target == "planner" else 200, seconds=None, keep_going=True)
     assert t.stats.findings == []
     # Both outcomes occur: the mutations are neither all harmless nor all fatal.
     assert 0 < t.stats.accepted < t.stats.inputs
+
+
+def test_json_mutations_are_reproducible_and_change_the_document(fuzz):
+    doc = json.loads((REPO / "examples" / "fig17_cup.segments.json").read_text())
+    runs = [[json.dumps(fuzz.mutate_json(doc, fuzz.RandomChooser(random.Random(s)))) for s in range(50)] for _ in range(2)]
+    assert runs[0] == runs[1]
+    assert sum(m != json.dumps(doc) for m in runs[0]) >= 45
+
+
+def test_the_c3d_mutations_keep_within_the_file(fuzz, tmp_path):
+    t = fuzz.TARGETS["demo-c3d"](tmp_path)
+    c = fuzz.RandomChooser(random.Random(3))
+    sizes = set()
+    for _ in range(300):  # truncation to nothing included: no IndexError in the harness
+        t.write(c)
+        sizes.add(t.path.stat().st_size)
+    assert len(sizes) > 10

@@ -92,7 +92,7 @@ class Demonstration:
             k = int(np.argmax(far.any(axis=1)))
             raise ParseError(f"{where}: sample {k}: position {p[k].tolist()} is beyond {MAX_LENGTH_M:g} m of the origin (check length_unit_m)",
                              source, f"sample {k}.position")
-        if len(t) > 1 and not (t[-1] - t[0]) * rate_hz < MAX_DEMO_SAMPLES:
+        if len(t) > 1 and not (float(t[-1]) - float(t[0])) * rate_hz < MAX_DEMO_SAMPLES:  # Python floats: inf, no overflow warning
             raise ParseError(f"{where}: from time {t[0]:g} s to {t[-1]:g} s at {rate_hz:g} Hz are more than {MAX_DEMO_SAMPLES} samples",
                              source, "time")
         repeated = 0
