@@ -103,12 +103,13 @@ def test_bad_relocation_calls_are_clear(human, fig17, tmp_path):
     far = HELD.replace("from = { position = [0.35, -0.35, 1.02]", "from = { position = [1.5, -0.35, 1.02]")
     p = ms.plan(human, ms.Scene.load(write(tmp_path, "far.toml", far)))
     assert p.status == "hold_out_of_reach" and p._data["start_reason"]
-    # A demonstration file that is missing or not a segments file.
+    # A demonstration file that is missing or not a segments file: a file error naming it
+    # (and the scene's field that named it).
     demo = FIG17.read_text().replace("fig17_cup.segments.json", "nope.json")
-    with pytest.raises(InvalidArgumentError, match="task.constraint.demonstration"):
+    with pytest.raises(ms.FileError, match="nope.json: .*task.constraint.demonstration"):
         ms.plan(human, ms.Scene.load(write(tmp_path, "demo.toml", demo)))
     (tmp_path / "bad.json").write_text('{"format": "multiskill.segments", "version": 1, "segments": [{"t0": 0}]}')
-    with pytest.raises(InvalidArgumentError, match="bad.json"):
+    with pytest.raises(ParseError, match="bad.json: line 1: .*task.constraint.demonstration"):
         ms.plan(human, ms.Scene.load(write(tmp_path, "demo2.toml", demo.replace("nope.json", "bad.json"))))
     with pytest.raises(ParseError, match="task.kind"):
         ms.Scene.load(write(tmp_path, "k.toml", HELD.replace('kind = "relocate"', 'kind = "juggle"')))

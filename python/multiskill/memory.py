@@ -1153,15 +1153,23 @@ _SEGMENTS_FIELD = re.compile(r"(segments\[\d+\][\w.\[\]]*|format|version|segment
 _SERDE_LINE = re.compile(r" at line (\d+) column \d+$")
 
 
-def checked_segments(segments: Any) -> Tuple[str, List[str]]:
+def checked_segments(segments: Any, argument: str = "segments", named_by: Optional[str] = None) -> Tuple[str, List[str]]:
     """A demonstration's segments as the planner reads them (:func:`segments_text`), checked
     by the core: the text and its segments' types. Given a file's path, an error is a
-    ParseError naming the file and the field (``segments[2].end``) or the line."""
+    FileError or a ParseError naming the file and the field (``segments[2].end``) or the line,
+    and ``named_by`` (the field that named the file) after it; given the segments themselves,
+    an InvalidArgumentError naming ``argument`` and the field."""
     from . import _native
 
-    text = segments_text(segments)
+    try:
+        text = segments_text(segments)
+    except FileError as e:
+        raise FileError(f"{e} (named by {named_by})" if named_by else str(e), e.path) from None
     if not (isinstance(segments, os.PathLike) or (isinstance(segments, str) and not segments.lstrip().startswith("{"))):
-        return text, _native._check_segments(text)
+        try:
+            return text, _native._check_segments(text)
+        except InvalidArgumentError as e:
+            raise InvalidArgumentError(f"{argument}: {str(e).removeprefix('segments: ')}") from None
     path = str(segments)
     try:
         return text, _native._check_segments(text)
@@ -1170,7 +1178,8 @@ def checked_segments(segments: Any) -> Tuple[str, List[str]]:
         named = _SEGMENTS_FIELD.match(why)
         line = _SERDE_LINE.search(why)
         field = named.group(1) if named else f"line {line.group(1)}" if line else "segments"
-        raise ParseError(f"{path}: {why if named else f'{field}: {why}'}", path, field) from None
+        by = f" (named by {named_by})" if named_by else ""
+        raise ParseError(f"{path}: {why if named else f'{field}: {why}'}{by}", path, field) from None
 
 
 class _Transaction:

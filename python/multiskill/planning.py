@@ -200,11 +200,11 @@ def plan(
             if memory is not None and isinstance(demonstration, str):
                 label = f"{memory.path}:{demonstration}"
                 demonstration = memory.demonstration(demonstration)
-            segments, _ = checked_segments(demonstration)
+            segments, _ = checked_segments(demonstration, "demonstration")
         elif carry is None and relocation["constraint"] == "demonstration":
             # The scene's segments file, read here so that its errors name it and its field.
             label = relocation["demonstration"]
-            segments, _ = checked_segments(Path(label))
+            segments, _ = checked_segments(Path(label), named_by="the scene's task.constraint.demonstration")
     elif carry is not None or demonstration is not None:
         what = "carry" if carry is not None else "demonstration"
         raise InvalidArgumentError(f"{what}: only a relocation (a scene whose [task] has kind = \"relocate\") takes a carry constraint or a demonstration")
