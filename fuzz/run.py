@@ -409,15 +409,25 @@ JSON_EDGES: List[Any] = [
 ]
 
 
-def _json_paths(x: Any, at: tuple = ()) -> List[tuple]:
-    """Every path into a JSON value (keys and indices), the root included."""
-    out = [at]
+#: At most this many paths into a document are mutation sites: a grown document (20,000
+#: copies of a value nested 200 deep) has millions, and listing them all took the harness
+#: itself past the watchdog.
+MAX_JSON_PATHS = 5000
+
+
+def _json_paths(x: Any, at: tuple = (), out: Optional[List[tuple]] = None) -> List[tuple]:
+    """Paths into a JSON value (keys and indices), the root included, depth first, the
+    first ``MAX_JSON_PATHS`` of them."""
+    out = [] if out is None else out
+    if len(out) >= MAX_JSON_PATHS:
+        return out
+    out.append(at)
     if isinstance(x, dict):
         for k, v in x.items():
-            out += _json_paths(v, at + (k,))
+            _json_paths(v, at + (k,), out)
     elif isinstance(x, list):
         for i, v in enumerate(x):
-            out += _json_paths(v, at + (i,))
+            _json_paths(v, at + (i,), out)
     return out
 
 
