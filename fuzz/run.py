@@ -868,6 +868,34 @@ def run_hypothesis(target: Target, seed: int, examples: int) -> None:
         save_input(target)
 
 
+def markdown(run: Dict[str, Any]) -> str:
+    """A run's figures (its JSON) as the table of bench/results/fuzz-long.md."""
+    rows = run["targets"]
+    total_in = sum(r["inputs"] for r in rows)
+    total_s = sum(r["seconds"] for r in rows)
+    out = [
+        "# Fuzzing: the long run", "",
+        f"`python fuzz/run.py {run.get('argv', '')}`".replace("`python fuzz/run.py `", "(command: docs/fuzzing.md)"),
+        "",
+        f"Engine {run['engine']}, seed {run['seed']}; {total_in:,} inputs in {total_s:,.0f} s over {len(rows)} targets, "
+        f"{sum(len(r['findings']) for r in rows)} findings.", "",
+        "| target | inputs | loaded | refused (by error class) | slowest input | seconds | inputs/s | findings |",
+        "|---|---:|---:|---|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        errs = ", ".join(f"{k} {v:,}" for k, v in sorted(r["errors"].items())) or "-"
+        out.append(f"| {r['target']} | {r['inputs']:,} | {r['accepted']:,} | {errs} | {r['slowest_s'] * 1e3:,.1f} ms | "
+                   f"{r['seconds']:,.0f} | {r['inputs'] / max(r['seconds'], 1e-9):,.0f} | {len(r['findings'])} |")
+    kinds: Dict[str, int] = {}
+    for r in rows:
+        for f in r["findings"]:
+            k = f"{r['target']}: " + re.sub(r"\d+(\.\d+)?", "N", f)[:160]
+            kinds[k] = kinds.get(k, 0) + 1
+    if kinds:
+        out += ["", "Findings by kind (numbers replaced by N):", ""] + [f"- {v} × {k}" for k, v in sorted(kinds.items())]
+    return "\n".join(out) + "\n"
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--targets", default=",".join(TARGETS), help="comma-separated: " + ", ".join(TARGETS))
@@ -880,8 +908,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the figures here")
     ap.add_argument("--save-findings", type=Path, default=None, help="copy each finding's input file into this directory")
     ap.add_argument("--progress", type=float, default=0.0, help="random engine: print the counts every this many seconds")
+    ap.add_argument("--markdown", type=Path, default=None, help="write the figures as a markdown table here (with --json's figures)")
+    ap.add_argument("--render", type=Path, default=None, help="only write --markdown from this run's JSON, and exit")
     ap.add_argument("--traceback", action="store_true", help="print each finding's traceback")
     a = ap.parse_args(argv)
+    if a.render:
+        text = markdown(json.loads(a.render.read_text()))
+        (a.markdown.write_text(text) if a.markdown else sys.stdout.write(text))
+        return 0
+    command = " ".join(sys.argv[1:] if argv is None else argv)
     global VERBOSE, SAVE_DIR, PROGRESS_S
     VERBOSE, SAVE_DIR, PROGRESS_S = a.traceback, a.save_findings, a.progress
     # Warnings (numpy's overflows on 1e308, the C3D reader's notes on a damaged file) are not
@@ -913,14 +948,15 @@ def main(argv: Optional[List[str]] = None) -> int:
             took = time.perf_counter() - t
             print(f"{s.line()}; {took:.0f} s, {s.inputs / max(took, 1e-9):.0f} inputs/s", flush=True)
             results.append({"target": n, "inputs": s.inputs, "accepted": s.accepted, "errors": s.errors, "slowest_s": s.slowest, "seconds": took, "findings": s.findings})
+            run = {"engine": a.engine, "seed": a.seed, "argv": command, "targets": results}
             if a.json:  # after every target: a long run stopped early keeps the targets it finished
-                a.json.write_text(json.dumps({"engine": a.engine, "seed": a.seed, "targets": results}, indent=1))
+                a.json.write_text(json.dumps(run, indent=1))
+            if a.markdown:
+                a.markdown.write_text(markdown(run))
     total_findings = sum(len(r["findings"]) for r in results)
     print(f"fuzz: {sum(r['inputs'] for r in results)} inputs, {total_findings} findings, {time.perf_counter() - started:.0f} s (engine {a.engine}, seed {a.seed})")
     failed = sum(1 for r in results if r["findings"])
     print(f"fuzz: {len(results) - failed} passed, {failed} failed")  # targets; the closing line CI reads
-    if a.json:
-        a.json.write_text(json.dumps({"engine": a.engine, "seed": a.seed, "targets": results}, indent=1))
     return 1 if total_findings else 0
 
 
