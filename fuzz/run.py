@@ -528,6 +528,13 @@ class SegmentsTarget(Target):
                 outcome = outcome or e
         limit = c.pick([0.0, 0.02, 0.05, 0.1])
         scene, demo = (self.scene, self.path) if c.below(2) == 0 else (self.named_scene, None)
+        # Reading the file is not planning: ms.plan reads and checks it, then the core parses
+        # it again (a 12 MB file of 20,000 segments takes 0.15 s of that before the search).
+        read_s = 0.0
+        if outcome is None:
+            r = time.perf_counter()
+            ms.memory.checked_segments(self.path)
+            read_s = 2 * (time.perf_counter() - r)
         started = time.perf_counter()
         try:
             p = ms.plan(self.h, scene, demonstration=demo, seed=c.below(2**32), time_limit=limit)
@@ -536,8 +543,8 @@ class SegmentsTarget(Target):
             outcome = outcome or e
         else:
             took = time.perf_counter() - started
-            if took > 2 * limit + PLAN_SLACK_S:
-                raise Finding(f"a relocation took {took:.3f} s for a time limit of {limit} s (status {p.status})")
+            if took > 2 * limit + PLAN_SLACK_S + read_s:
+                raise Finding(f"a relocation took {took:.3f} s for a time limit of {limit} s (status {p.status}; reading the file {read_s:.3f} s)")
             if p.status not in ms._native.STATUS_CODES:
                 raise Finding(f"unknown status {p.status!r}")
             if p.solved:
