@@ -530,11 +530,12 @@ class SegmentsTarget(Target):
         scene, demo = (self.scene, self.path) if c.below(2) == 0 else (self.named_scene, None)
         # Reading the file is not planning: ms.plan reads and checks it, then the core parses
         # it again (a 12 MB file of 20,000 segments takes 0.15 s of that before the search).
-        read_s = 0.0
-        if outcome is None:
-            r = time.perf_counter()
+        r = time.perf_counter()
+        try:
             ms.memory.checked_segments(self.path)
-            read_s = 2 * (time.perf_counter() - r)
+        except errors.MultiskillError:
+            pass  # the plan raises it too (checked below)
+        read_s = 2 * (time.perf_counter() - r)
         started = time.perf_counter()
         try:
             p = ms.plan(self.h, scene, demonstration=demo, seed=c.below(2**32), time_limit=limit)
