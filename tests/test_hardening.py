@@ -415,3 +415,14 @@ def test_limb_jacobian_and_fk_batch_refuse_a_non_unit_quaternion_too(human):
         human.limb_jacobian("right_arm", q)
     with pytest.raises(ms.InvalidArgumentError, match=r"^Q\[0\]: the root quaternion .* norm 2"):
         human.fk_batch(np.array([q]))
+
+
+@pytest.mark.parametrize("name", ["human_obstacles", "book_shelf", "fig17_cup"])
+def test_a_far_goal_past_an_obstacle_keeps_the_time_limit(human, name):
+    # The floor field of a goal 1.4 km away (millions of cells) was built before the search
+    # without looking at the clock: 1.4-2.2 s for a 0.05 s limit. Now it gives up with the
+    # limit; the bound here is ten times the limit and more, far from the old figures.
+    scene = ms.Scene.load(REPO / "examples" / f"{name}.toml")
+    p = ms.plan(human, scene, task={"target": [1000.0, 1000.0, 1.0]}, seed=0, time_limit=0.05)
+    assert p.status == "timed_out"
+    assert p.stats["time_total"] < 0.6, p.stats["time_total"]

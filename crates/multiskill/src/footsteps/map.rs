@@ -335,6 +335,12 @@ impl GoalDistance {
     /// reach short of the target (a box test; then the distance is the straight one, and no
     /// grid is made: most reaching tasks pay nothing for it).
     pub fn new(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3) -> Option<GoalDistance> {
+        GoalDistance::new_until(scene, body, reach, start, target, &|| false)
+    }
+
+    /// [`GoalDistance::new`] that gives up (`None`: the straight distance) when `interrupted`
+    /// says so while the field is made (a far goal's field is millions of cells).
+    pub fn new_until(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3, interrupted: &dyn Fn() -> bool) -> Option<GoalDistance> {
         let t = target.truncate();
         let d = (t - start).length();
         if d <= reach {
@@ -369,7 +375,7 @@ impl GoalDistance {
                 }
             }
         }
-        let field = DistanceField::new(&map, &seeds);
+        let field = DistanceField::new_until(&map, &seeds, interrupted)?;
         Some(GoalDistance { field, target: t, slack: 2.0 * map.cell })
     }
 

@@ -123,7 +123,7 @@ struct Search<'p> {
 impl<'p> Search<'p> {
     fn new(problem: &'p Problem, settings: &'p PlannerSettings, stop: &StopCondition) -> Search<'p> {
         let stop = stop.clone().with_time_limit(settings.time_limit).with_max_expansions(settings.max_expansions);
-        let floor = tree::floor_field(&problem.ctx, &problem.start.q, problem.goal.target);
+        let floor = tree::floor_field(&problem.ctx, &problem.start.q, problem.goal.target, &|| stop.interrupted());
         let f0 = settings.w_g * goal_distance(&problem.ctx, floor.as_ref(), &problem.start.q, problem.goal.target);
         Search {
             problem,

@@ -161,10 +161,12 @@ pub fn goal_distance(ctx: &Context, floor: Option<&GoalDistance>, q: &[f64], tar
 
 /// The floor field of a problem's goal, for `goal_distance`: the body's footprint standing,
 /// the longer arm's reach; `None` when no obstacle stands in the straight way.
-pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3) -> Option<GoalDistance> {
+/// It gives up (the straight d_g) when `interrupted` says so: a far goal's field is
+/// millions of cells, and the planner's time limit covers it.
+pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3, interrupted: &dyn Fn() -> bool) -> Option<GoalDistance> {
     let h = &*ctx.humanoid;
     let leg = ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length());
     let reach = ctx.ik.chain(LimbName::LeftArm).length().max(ctx.ik.chain(LimbName::RightArm).length());
     let body = BodyFootprint::of(h, crate::footsteps::FOOT_BAND * leg, 0.0);
-    GoalDistance::new(&ctx.scene, &body, reach, DVec3::from_slice(&start[0..3]).truncate(), target)
+    GoalDistance::new_until(&ctx.scene, &body, reach, DVec3::from_slice(&start[0..3]).truncate(), target, interrupted)
 }
