@@ -9,8 +9,9 @@ test, from the plan's trajectory and its skill sequence.
 - ``max_lean_stepping_deg``: the largest angle between the trunk's (the arms' base body's) up
   axis and the vertical over the samples of stepping skills (``step*`` and ``walk``);
   ``max_lean_deg`` over the whole plan (bending for the final reach is allowed).
-- ``max_swing_slide_mm``: per step, the swing foot's horizontal travel while its sole is
-  within ``floor_band_m`` (5 mm) of the floor, summed over the step's samples; the largest.
+- ``max_swing_slide_mm``: per swing (a step, or each footstep of a walk: a foot's run of
+  moving samples that leaves the floor band), the foot's horizontal travel while its sole is
+  within ``floor_band_m`` (5 mm) of the floor, summed; the largest.
 - ``steps``: per stepping skill, its foot travel (m, horizontal) and duration (s).
 """
 
@@ -59,10 +60,22 @@ def plan_quality(plan, fps: float = 100.0, floor_band_m: float = FLOOR_BAND_M) -
         travel = np.linalg.norm(np.diff(feet[idx, :, :2], axis=0), axis=2)  # (n-1, 2 feet)
         low = (feet[idx[1:], :, 2] < floor_band_m) & (feet[idx[:-1], :, 2] < floor_band_m)
         moved = travel.sum(axis=0)
-        # The swing foot(s): those that left the floor band during the skill.
+        # Per swing: a foot's run of moving samples (a walk holds many, one per footstep)
+        # that leaves the floor band somewhere; its slide is its travel within the band.
         for i in range(2):
-            if np.any(feet[idx, i, 2] >= floor_band_m):
-                slide = max(slide, float(travel[low[:, i], i].sum()))
+            moving = travel[:, i] > 1e-7
+            k = 0
+            while k < len(moving):
+                if not moving[k]:
+                    k += 1
+                    continue
+                end = k
+                while end < len(moving) and moving[end]:
+                    end += 1
+                lifted = np.any(feet[idx[k:end + 1], i, 2] >= floor_band_m)
+                if lifted:
+                    slide = max(slide, float(travel[k:end, i][low[k:end, i]].sum()))
+                k = end
         steps.append({"skill": s["skill"], "travel_m": float(moved.max()), "duration_s": float(s["duration"])})
     final_mode = h.mode(Q[-1])
     return {

@@ -76,7 +76,8 @@ struct Floor {
     failures: usize,
 }
 
-/// Failed footstep searches on one floor after which the walk gives up there.
+/// Failed footstep searches on one floor after which the walk gives up there (each spends
+/// the whole budget; the step and balance skills remain).
 const GIVE_UP_AFTER: usize = 2;
 
 /// Walk to a goal stance.
@@ -131,8 +132,13 @@ impl Walk {
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
         let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region, map.cell))?;
+        // A body whose walkable forward steps are shorter than two of the map's cells cannot
+        // advance on the lattice at its own resolution (a snapped step moves it a cell or
+        // none: the search only runs out of its budget): it does not walk, it steps.
+        let stride = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max);
+        let failures = if stride < 2.0 * map.cell { GIVE_UP_AFTER } else { 0 };
         let lattice = Arc::new(lattice);
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures: 0 });
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures });
         Some((map, lattice))
     }
 
@@ -304,16 +310,17 @@ impl Walk {
         (frame.inverse_transform_point(c), reach)
     }
 
-    /// Whether reaching `goal` from the stance at `mid` needs a walk: the target farther
-    /// (horizontally, from the mid-point) than the arm's reach plus two of the longest steps.
+    /// Whether reaching `goal` from `q` needs a walk: the target farther (horizontally, from
+    /// the root) than the arm's reach plus two of the longest steps.
     /// Nearer targets are the step and balance skills' (short repositioning, guided round an
     /// obstacle by the planner's geodesic distance to the goal): a walk tried there costs a
     /// footstep search per sample and brings nothing they cannot.
-    fn needed(&self, ctx: &Context, mid: DVec2, goal: &Goal) -> bool {
-        let t = goal.target.truncate();
-        let (_, reach) = Walk::arm_offset(ctx, goal);
-        let region = self.step.region(ctx);
-        (t - mid).length() > reach + 2.0 * region.forward
+    /// `q`'s root stands for the body's place (no kinematics: the planner asks this of
+    /// every state it expands).
+    fn needed(&self, ctx: &Context, q: &[f64], goal: &Goal) -> bool {
+        let reach = ctx.ik.chain(goal.hand.unwrap_or(LimbName::RightArm)).length();
+        let forward = self.step.settings.forward * Walk::leg_length(ctx);
+        (goal.target.truncate() - DVec2::new(q[0], q[1])).length() > reach + 2.0 * forward
     }
 
     /// The goal stance: a free floor cell connected to the start whose shoulder (facing the
@@ -323,6 +330,9 @@ impl Walk {
         let (mid, _) = stance_of(&l, &r);
         let target = goal.target.truncate();
         let (map, _) = self.floor(ctx, &[mid, target])?;
+        if self.given_up(ctx) {
+            return None;
+        }
         let field = self.start_field(ctx, &map, mid)?;
         let (shoulder, reach) = Walk::arm_offset(ctx, goal);
         let dz = goal.target.z - shoulder.z;
@@ -404,7 +414,7 @@ impl Walk {
 
     /// The motions of a footstep plan from `state`: per footstep a weight shift onto the
     /// support sole and the step, then the shift back to both feet at the standing height.
-    /// When a footstep cannot be made after two or more were, the walk ends there (a partial
+    /// When a footstep cannot be made after half of them or more were, the walk ends there (a partial
     /// walk: both feet down where it got to, and the footsteps made counted in the result's
     /// second value); the planner walks on from there with another footstep plan.
     fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
@@ -437,8 +447,9 @@ impl Walk {
             let mut err = None;
             // The walking height first, then a little higher or lower; the weight on the
             // support sole's inner side, then nearer its middle (the swing leg's own mass
-            // moves the centre of mass while it swings).
-            'tries: for k in [0.0, 0.02, -0.02, 0.04, -0.04] {
+            // moves the centre of mass while it swings); all that with the foot lifted before
+            // it moves first, and moving as it lifts only where none of it can.
+            'tries: for (lift_first, k) in [true, false].into_iter().flat_map(|lf| [0.0, 0.02, -0.02, 0.04, -0.04].map(|k| (lf, k))) {
                 if ctx.interrupt.interrupted() {
                     return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
                 }
@@ -457,7 +468,7 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for swing in SWINGS.iter() {
+                    for swing in SWINGS.iter().filter(|w| w.lift_first == lift_first) {
                         let step = self
                             .step
                             .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
@@ -474,7 +485,8 @@ impl Walk {
                 }
             }
             let Some((shift, step)) = done else {
-                if i >= 2 {
+                // Half the way or more: walked on from there; less is not worth its cost.
+                if i >= 2 && 2 * i >= plan.steps.len() {
                     break;
                 }
                 let why = err.map_or_else(|| "no way found".to_string(), |e| e.to_string());
@@ -537,8 +549,7 @@ impl Skill for Walk {
         let Some(goal) = &self.goal else {
             return true;
         };
-        let [l, r] = Walk::feet(ctx, &state.q);
-        self.needed(ctx, stance_of(&l, &r).0, goal) && !self.given_up(ctx)
+        self.needed(ctx, &state.q, goal) && !self.given_up(ctx)
     }
 
     /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
@@ -549,7 +560,7 @@ impl Skill for Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, yaw) = stance_of(&l, &r);
         let here = Param::new(&[mid.x, mid.y, yaw]);
-        if !self.needed(ctx, mid, goal) || self.given_up(ctx) || ctx.interrupt.interrupted() {
+        if !self.needed(ctx, &state.q, goal) || self.given_up(ctx) || ctx.interrupt.interrupted() {
             return here;
         }
         match self.goal_stance(ctx, state, goal, rng) {
