@@ -68,33 +68,34 @@ def test_a_plan_without_steps_has_no_lean_while_stepping_and_no_slide():
 HUMAN_WALKING = [p for p in WALKING if p.stem.startswith("human_")]
 
 
-@pytest.mark.parametrize("path", HUMAN_WALKING, ids=[p.stem for p in HUMAN_WALKING])
-def test_the_human_walks_to_targets_beyond_a_few_steps(path):
-    # Every shipped human walking scene: solved in at least 3 of 4 seeds, by a plan that walks
-    # with a walk, upright while walking, no swing foot sliding on the floor. Before the walk
-    # none of them was solved (docs/walking.md).
-    scene = ms.Scene.load(path)
-    h = scene.load_humanoid()
-    solved = walk_only = no_slide = 0
-    for seed in range(4):
-        p = ms.plan(h, scene, seed=seed, time_limit=10)
-        if not p.solved:
-            continue
-        solved += 1
-        names = [s["skill"] for s in p.skills]
-        assert "walk" in names, names
-        # Walk-only plans (the step skill's own short repositioning after a walk bends the
-        # trunk and moves its foot as it lifts: docs/walking.md): upright throughout, and the
-        # feet lifted before they move, but for the footsteps whose leg cannot (the walk then
-        # falls back on the step's own swing): most plans have none.
-        if all(n == "walk" or not n.startswith("step") for n in names):
-            q = p.quality()
-            walk_only += 1
-            assert q["max_lean_stepping_deg"] <= 15.0, q
-            no_slide += q["max_swing_slide_mm"] <= 1.0
-    assert solved >= 3, f"{path.stem}: {solved} of 4 seeds solved"
-    assert walk_only >= 2, f"{path.stem}: {walk_only} plans with no step but the walk's"
-    assert 2 * no_slide >= walk_only, f"{path.stem}: {no_slide} of {walk_only} walks with no slide"
+def test_the_human_walks_to_targets_beyond_a_few_steps():
+    # Every shipped human walking scene, 4 seeds each: solved in at least 3 of 4, by a plan
+    # that walks. Before the walk none of them was solved (docs/walking.md). Plans that are
+    # the walk alone as their mobility (the step skill's own short repositioning after a walk
+    # bends the trunk and moves its foot as it lifts) stay upright and, but for footsteps
+    # whose leg cannot lift first, do not slide: counted over all scenes.
+    walk_only = upright = no_slide = 0
+    for path in HUMAN_WALKING:
+        scene = ms.Scene.load(path)
+        h = scene.load_humanoid()
+        solved = 0
+        for seed in range(4):
+            p = ms.plan(h, scene, seed=seed, time_limit=10)
+            if not p.solved:
+                continue
+            solved += 1
+            names = [s["skill"] for s in p.skills]
+            assert "walk" in names, (path.stem, names)
+            if all(n == "walk" or not n.startswith("step") for n in names):
+                q = p.quality()
+                walk_only += 1
+                upright += q["max_lean_stepping_deg"] <= 15.0
+                no_slide += q["max_swing_slide_mm"] <= 1.0
+        assert solved >= 3, f"{path.stem}: {solved} of 4 seeds solved"
+    n = 4 * len(HUMAN_WALKING)
+    assert walk_only >= n // 2, f"{walk_only} of {n} plans with no step but the walk's"
+    assert upright == walk_only
+    assert 4 * no_slide >= 3 * walk_only, f"{no_slide} of {walk_only} walks with no slide"
 
 
 def test_a_walk_is_not_tried_where_a_step_will_do():
