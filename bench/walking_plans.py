@@ -6,8 +6,7 @@ step only: the skill base before the walk), in the same run, seed by seed.
 
 Every scene of examples/walking/ (human and hoap3) is planned from seed 0 to N-1 both ways
 with `ms.plan(..., time_limit=T)`. Reported per scene and way: plans solved, planning time
-median and 95th percentile (wall clock of `ms.plan`, the search's own time included), the
-walk's footsteps (median), and the quality of the solved plans (`plan.quality()`): how many
+median and 95th percentile (wall clock of `ms.plan`, the search's own time included), and the quality of the solved plans (`plan.quality()`): how many
 end in double support, the largest trunk lean while stepping, the largest swing-foot slide
 within 5 mm of the floor. Writes bench/results/walking_plans.jsonl (one line per scene and
 way, with the run's properties) and bench/results/walking_plans.md; prints the table.
@@ -63,7 +62,7 @@ def main() -> int:
         # Once, so that the walking lattice (made once per model and process) is not timed.
         ms.plan(h, scene, seed=0, time_limit=args.time_limit)
         for way, skills in (("with walk", None), ("without walk", without_walk(hand))):
-            times, steps, solved, ssff, lean, slide = [], [], 0, 0, [], []
+            times, solved, ssff, lean, slide = [], 0, 0, [], []
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
                 plan = ms.plan(h, scene, seed=seed, time_limit=args.time_limit, skills=skills)
@@ -75,11 +74,9 @@ def main() -> int:
                 ssff += bool(q["ends_in_double_support"])
                 lean.append(q["max_lean_stepping_deg"] or 0.0)
                 slide.append(q["max_swing_slide_mm"] or 0.0)
-                steps.append(sum(len(s.get("footsteps", [])) for s in plan.skills if s["skill"] == "walk"))
             row = {
                 "scene": path.stem, "model": model, "way": way, "seeds": args.seeds, "solved": solved,
                 "time_median_s": statistics.median(times), "time_p95_s": pct(times, 0.95),
-                "footsteps_median": statistics.median(steps) if steps else None,
                 "ends_ssff": ssff, "max_lean_stepping_deg": max(lean) if lean else None,
                 "max_slide_mm": max(slide) if slide else None, "time_limit_s": args.time_limit,
                 **props,
@@ -94,13 +91,13 @@ def main() -> int:
             f.write(json.dumps(r) + "\n")
     fmt = lambda x, d=0: "-" if x is None else f"{x:,.{d}f}"
     lines = [
-        "| scene | way | solved | time median / p95 (ms) | footsteps (median) | ends in ssff | max lean stepping (°) | max slide (mm) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| scene | way | solved | time median / p95 (ms) | ends in ssff | max lean stepping (°) | max slide (mm) |",
+        "|---|---|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['scene']} | {r['way']} | {r['solved']}/{r['seeds']} | {fmt(r['time_median_s'] * 1e3)} / {fmt(r['time_p95_s'] * 1e3)} | "
-            f"{fmt(r['footsteps_median'])} | {r['ends_ssff']}/{r['solved']} | {fmt(r['max_lean_stepping_deg'], 1)} | {fmt(r['max_slide_mm'], 1)} |"
+            f"{r['ends_ssff']}/{r['solved']} | {fmt(r['max_lean_stepping_deg'], 1)} | {fmt(r['max_slide_mm'], 1)} |"
         )
     lines.append("")
     lines.append(

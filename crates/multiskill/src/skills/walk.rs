@@ -28,14 +28,8 @@ const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 /// The swings a walk's step tries, in order: lifted before it moves (no slide) at each toe
 /// pitch, then moving as it lifts (the step skill's own path) where the leg cannot lift first.
-struct Swings;
-
-const SWINGS: Swings = Swings;
-
-impl Swings {
-    fn iter(&self) -> impl Iterator<Item = Swing> {
-        [true, false].into_iter().flat_map(|lift_first| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), lift_first }))
-    }
+fn swings() -> impl Iterator<Item = Swing> {
+    [true, false].into_iter().flat_map(|lift_first| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), lift_first }))
 }
 
 /// The walk's settings, relative to the model where they are sizes.
@@ -229,7 +223,7 @@ impl Walk {
         let empty = crate::scene::Scene::empty();
         let options = crate::validity::Options { balance: false, obstacles: false, ..Default::default() };
         let mut checker = crate::validity::Checker::with_options(h, &empty, options);
-        SWINGS.iter().any(|swing| {
+        swings().any(|swing| {
             self.step
                 .instantiate_swing(ctx, &state, &Param::new(&v), swing)
                 .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
@@ -311,12 +305,11 @@ impl Walk {
     }
 
     /// Whether reaching `goal` from `q` needs a walk: the target farther (horizontally, from
-    /// the root) than the arm's reach plus two of the longest steps.
-    /// Nearer targets are the step and balance skills' (short repositioning, guided round an
+    /// the root, which stands for the body's place: no kinematics, the planner asks this of
+    /// every state it expands) than the arm's reach plus two of the longest steps. Nearer
+    /// targets are the step and balance skills' (short repositioning, guided round an
     /// obstacle by the planner's geodesic distance to the goal): a walk tried there costs a
     /// footstep search per sample and brings nothing they cannot.
-    /// `q`'s root stands for the body's place (no kinematics: the planner asks this of
-    /// every state it expands).
     fn needed(&self, ctx: &Context, q: &[f64], goal: &Goal) -> bool {
         let reach = ctx.ik.chain(goal.hand.unwrap_or(LimbName::RightArm)).length();
         let forward = self.step.settings.forward * Walk::leg_length(ctx);
@@ -414,9 +407,9 @@ impl Walk {
 
     /// The motions of a footstep plan from `state`: per footstep a weight shift onto the
     /// support sole and the step, then the shift back to both feet at the standing height.
-    /// When a footstep cannot be made after half of them or more were, the walk ends there (a partial
-    /// walk: both feet down where it got to, and the footsteps made counted in the result's
-    /// second value); the planner walks on from there with another footstep plan.
+    /// When a footstep cannot be made after half of them or more were, the walk ends there
+    /// (a partial walk: both feet down where it got to, the footsteps made counted in the
+    /// result's second value); the planner walks on from there with another footstep plan.
     fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
@@ -468,7 +461,7 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for swing in SWINGS.iter().filter(|w| w.lift_first == lift_first) {
+                    for swing in swings().filter(|w| w.lift_first == lift_first) {
                         let step = self
                             .step
                             .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
