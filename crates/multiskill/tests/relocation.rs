@@ -230,6 +230,9 @@ fn segments_files_are_checked_field_by_field() {
         (&segments_file(&[("rotation_axis", a, b, "{\"axis\": {\"point\": [0,0,0], \"direction\": [0,0,0]}}")]), "segments[0].geometry.axis.direction"),
         (&segments_file(&[("stationary", a, a, "{}")]), "none that moves"),
         (&segments_file(&[("translation", a, b, "{}")]).replace("\"quaternion_wxyz\": [1, 0, 0, 0]", "\"quaternion_wxyz\": [2, 0, 0, 0]"), "segments[0].start"),
+        // Beyond the lengths every loader takes (1e3 m): found by the segments fuzz target.
+        (&segments_file(&[("translation", a, Pose::from_parts(DVec3::new(1.5e308, 0.0, 0.0), DQuat::IDENTITY), "{}")]), "segments[0].end.position"),
+        (&segments_file(&[("rotation_axis", a, a, "{\"axis\": {\"point\": [0, 2e3, 0], \"direction\": [1, 0, 0]}}")]), "segments[0].geometry.axis.point"),
     ] {
         let err = read_segments(text).unwrap_err();
         assert!(err.contains(field), "{field}: {err}");

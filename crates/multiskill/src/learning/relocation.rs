@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use serde::Deserialize;
 
-use crate::math::{rotation_angle_between, DQuat, DVec3, Pose};
+use crate::math::{rotation_angle_between, DQuat, DVec3, Pose, MAX_LENGTH_M};
 use crate::model::LimbName;
 use crate::planner::{in_sequence, MultiSkill, PlanResult, PlanStats, Planner, PlannerSettings, Problem, Status, StopCondition};
 use crate::scene::{ConstraintSpec, Hand, Relocation, Task};
@@ -104,6 +104,9 @@ pub fn read_segments(text: &str) -> Result<Vec<DemoSegment>, String> {
         if !t.is_finite() || !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 {
             return Err(format!("{field}: needs a finite position and a unit quaternion (w, x, y, z)"));
         }
+        if t.abs().max_element() > MAX_LENGTH_M {
+            return Err(format!("{field}.position: a coordinate beyond {MAX_LENGTH_M:e} m"));
+        }
         Ok(Pose::from_parts(t, q.normalize()))
     };
     let vec3 = |v: &serde_json::Value, field: String| -> Result<DVec3, String> {
@@ -128,7 +131,11 @@ pub fn read_segments(text: &str) -> Result<Vec<DemoSegment>, String> {
                 if d.length() < 1e-9 {
                     return Err(format!("{}: must not be zero", f("geometry.axis.direction")));
                 }
-                Some((vec3(&a["point"], f("geometry.axis.point"))?, d.normalize()))
+                let point = vec3(&a["point"], f("geometry.axis.point"))?;
+                if point.abs().max_element() > MAX_LENGTH_M {
+                    return Err(format!("{}: a coordinate beyond {MAX_LENGTH_M:e} m", f("geometry.axis.point")));
+                }
+                Some((point, d.normalize()))
             }
             _ => None,
         };
