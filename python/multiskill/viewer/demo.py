@@ -18,6 +18,27 @@ TYPE_COLOURS = {
 }
 
 
+def geometry_outlines(g: dict, span: float):
+    """A segment's fitted geometry as polylines, ``[(kind, points (n, 3))]`` in the order line,
+    axis, plane: the line and the axis as strokes through their point, the plane as a closed
+    square about its point; their sizes a share of the path's span."""
+    out = []
+    if "line" in g:
+        c, d = g["line"]["point"], g["line"]["direction"]
+        out.append(("line", np.array([c - 0.6 * span * d, c + 0.6 * span * d])))
+    if "axis" in g:
+        c, d = g["axis"]["point"], g["axis"]["direction"]
+        out.append(("axis", np.array([c - 0.3 * span * d, c + 0.3 * span * d])))
+    if "plane" in g:
+        c, n = g["plane"]["point"], g["plane"]["normal"]
+        a = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+        a /= np.linalg.norm(a)
+        b = np.cross(n, a)
+        r = 0.3 * span
+        out.append(("plane", np.array([c + r * (x * a + y * b) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))])))
+    return out
+
+
 def render_segmentation(items: Sequence[Tuple[object, object]], out: str, titles: Optional[Sequence[str]] = None) -> str:
     """Draw (Demonstration, Segmentation) pairs side by side into the PNG ``out``."""
     try:
@@ -48,24 +69,14 @@ def render_segmentation(items: Sequence[Tuple[object, object]], out: str, titles
             if labels[k] in ("rotation", "rotation_axis", "free"):
                 e = np.array([p[k], p[k] + stub * xaxis[k]])
                 ax.plot(e[:, 0], e[:, 1], e[:, 2], color=TYPE_COLOURS[labels[k]], lw=0.6, alpha=0.6)
+        style = {
+            "line": dict(linestyle=":", color=TYPE_COLOURS["translation_line"], lw=1),
+            "axis": dict(linestyle="--", color=TYPE_COLOURS["rotation_axis"], lw=1.5),
+            "plane": dict(color=TYPE_COLOURS["translation_plane"], lw=0.8, alpha=0.7),
+        }
         for s in seg.segments:
-            g = s.geometry
-            if "line" in g:
-                c, d = g["line"]["point"], g["line"]["direction"]
-                e = np.array([c - 0.6 * span * d, c + 0.6 * span * d])
-                ax.plot(e[:, 0], e[:, 1], e[:, 2], ":", color=TYPE_COLOURS["translation_line"], lw=1)
-            if "axis" in g:
-                c, d = g["axis"]["point"], g["axis"]["direction"]
-                e = np.array([c - 0.3 * span * d, c + 0.3 * span * d])
-                ax.plot(e[:, 0], e[:, 1], e[:, 2], "--", color=TYPE_COLOURS["rotation_axis"], lw=1.5)
-            if "plane" in g:
-                c, n = g["plane"]["point"], g["plane"]["normal"]
-                a = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
-                a /= np.linalg.norm(a)
-                b = np.cross(n, a)
-                r = 0.3 * span
-                quad = np.array([c + r * (x * a + y * b) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))])
-                ax.plot(quad[:, 0], quad[:, 1], quad[:, 2], color=TYPE_COLOURS["translation_plane"], lw=0.8, alpha=0.7)
+            for kind, e in geometry_outlines(s.geometry, span):
+                ax.plot(e[:, 0], e[:, 1], e[:, 2], **style[kind])
         ends = np.array([s.start_position for s in seg.segments] + [seg.segments[-1].end_position])
         ax.scatter(ends[:, 0], ends[:, 1], ends[:, 2], s=60, color="0.6", edgecolor="0.3", depthshade=False)
         ax.set_title(titles[i] if titles else (demo.source or "demonstration"), fontsize=9)
@@ -119,23 +130,10 @@ class DemoViewer:
             if len(pts) >= 2:
                 self.path_nodes.append(sc.add_line_segments(f"/demo/path/{k}", np.stack([pts[:-1], pts[1:]], axis=1),
                                                             colors=rgb(s_.type), thickness=4.0, thickness_units="screen"))
-            g = s_.geometry
-            segs = None
-            if "line" in g:
-                c, d = g["line"]["point"], g["line"]["direction"]
-                segs = np.array([[c - 0.6 * span * d, c + 0.6 * span * d]])
-            elif "axis" in g:
-                c, d = g["axis"]["point"], g["axis"]["direction"]
-                segs = np.array([[c - 0.3 * span * d, c + 0.3 * span * d]])
-            elif "plane" in g:
-                c, n = g["plane"]["point"], g["plane"]["normal"]
-                a = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
-                a /= np.linalg.norm(a)
-                b = np.cross(n, a)
-                r = 0.3 * span
-                corners = [c + r * (x * a + y * b) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-                segs = np.array([[corners[i], corners[(i + 1) % 4]] for i in range(4)])
-            if segs is not None:
+            outlines = geometry_outlines(s_.geometry, span)
+            if outlines:
+                line = outlines[0][1]
+                segs = np.stack([line[:-1], line[1:]], axis=1)
                 self.geometry_nodes.append(sc.add_line_segments(f"/demo/geometry/{k}", segs, colors=rgb(s_.type), thickness=1.5, thickness_units="screen"))
         ends = [s_.start_position for s_ in seg.segments] + [seg.segments[-1].end_position]
         for k, e in enumerate(ends):

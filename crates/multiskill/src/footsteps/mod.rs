@@ -360,11 +360,6 @@ impl FootstepPlanner<'_> {
         self.map.body_blocker(p).map(|b| b.map(|k| self.scene.obstacles[k].name.clone()))
     }
 
-    /// A field rooted at the goal stance's mid-point.
-    pub fn goal_field(&self, goal: &StanceGoal) -> DistanceField {
-        DistanceField::new(self.map, &[(goal.mid, 0.0)])
-    }
-
     /// ARA* from the stance `(left, right)` to `goal` under `max_expansions`, with the ε
     /// schedule `epsilons` (decreasing, ending at 1 for an optimal plan when the budget
     /// allows; `[1.0]` is plain A*). The best plan found, with the ε it is proven under.
@@ -382,6 +377,7 @@ impl FootstepPlanner<'_> {
         if let Some(o) = self.blocker_name(start_mid) {
             return Err(NoPlan::StartBlocked { obstacle: o });
         }
+        // The heuristic's field, rooted at the goal stance's mid-point.
         let field = DistanceField::new_until(self.map, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
         if self.is_goal(&left, &right, goal) {
             return Ok(FootstepPlan { steps: Vec::new(), epsilon: 1.0, expansions: 0 });

@@ -147,6 +147,11 @@ impl Walk {
     /// `None` when the context's interrupt stopped it.
     fn walking_lattice(&self, ctx: &Context, mut lattice: Lattice) -> Option<(Lattice, f64)> {
         let l = Walk::leg_length(ctx);
+        // The legs against each other (a narrow step swings the thigh into the other one);
+        // balance and the scene are the walk's own checks, where it is.
+        let empty = crate::scene::Scene::empty();
+        let options = crate::validity::Options { balance: false, obstacles: false, ..Default::default() };
+        let mut checker = crate::validity::Checker::with_options(&ctx.humanoid, &empty, options);
         let mut best: (usize, f64, Vec<[f64; 3]>) = (0, 0.0, Vec::new());
         for k in 0..=4 {
             let drop = self.settings.max_drop * l * k as f64 / 4.0;
@@ -155,7 +160,7 @@ impl Walk {
                 if ctx.interrupt.interrupted() {
                     return None;
                 }
-                if [Foot::Left, Foot::Right].iter().all(|&free| self.gait_step_solves(ctx, free, *v, drop)) {
+                if [Foot::Left, Foot::Right].iter().all(|&free| self.gait_step_solves(ctx, &mut checker, free, *v, drop)) {
                     kept.push(*v);
                 }
             }
@@ -193,8 +198,8 @@ impl Walk {
     }
 
     /// Whether the straight-gait step of `free` by action `v` solves at every phase (see
-    /// `walking_lattice`), the root `drop` below standing.
-    fn gait_step_solves(&self, ctx: &Context, free: Foot, v: [f64; 3], drop: f64) -> bool {
+    /// `walking_lattice`), the root `drop` below standing, and passes `checker`.
+    fn gait_step_solves(&self, ctx: &Context, checker: &mut crate::validity::Checker, free: Foot, v: [f64; 3], drop: f64) -> bool {
         let h = &*ctx.humanoid;
         let support = Footstep { foot: free.other(), x: 0.0, y: 0.0, yaw: 0.0 };
         let behind = support.place(free, [-v[0], v[1], -v[2]]);
@@ -218,16 +223,11 @@ impl Walk {
         let mut mode = Mode::STANDING;
         mode.0[free.index()] = Contact::Free;
         let state = State { q, t: 0.0, mode };
-        // The legs against each other (a narrow step swings the thigh into the other one);
-        // balance and the scene are the walk's own checks, where it is.
-        let empty = crate::scene::Scene::empty();
-        let options = crate::validity::Options { balance: false, obstacles: false, ..Default::default() };
-        let mut checker = crate::validity::Checker::with_options(h, &empty, options);
         swings().any(|swing| {
             self.step
                 .instantiate_swing(ctx, &state, &Param::new(&v), swing)
                 .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
-                .is_ok_and(|m| super::validate_motion(m.as_ref(), &mut checker, &super::Resolution::default()).is_ok())
+                .is_ok_and(|m| super::validate_motion(m.as_ref(), checker, &super::Resolution::default()).is_ok())
         })
     }
 
