@@ -85,3 +85,34 @@ def test_balance_then_step_from_python():
     assert valid, "no sampled step was valid"
     end = valid[0].eval(1.0)
     np.testing.assert_allclose(h.fk(end)["right_foot"], h.fk(q1)["right_foot"], atol=1e-9)
+
+
+def test_balance_moves_an_arm_aside_instead_of_crouching_into_it():
+    """Romeo's fists hang beside its thighs: crouching and bending bring a thigh into a hand
+    (the URDF's own meshes collide there). Balance moves such an arm aside; over many sampled
+    balance motions from crouched postures, none fails for an arm against a leg, and many of
+    the valid ones moved an arm."""
+    h = ms.Humanoid.robot("romeo")
+    scene = ms.Scene.load(EXAMPLES / "romeo_table.toml")
+    q0 = np.array(h.standing())
+    b = ms.skills.Balance()
+    arm_q = [i for limb in ("left_arm", "right_arm") for i in h.limb_info(limb)["q_indices"]]
+    arm_links = {"l_wrist", "r_wrist", "LWristYawLink", "RWristYawLink", "LElbowYawLink", "RElbowYawLink", "LWristRollLink", "RWristRollLink"}
+    starts = []
+    for p in b.sample(h, scene, q0, n=200, seed=2):
+        m = b.instantiate(h, scene, q0, p)
+        if m.valid:
+            starts.append(np.array(m.eval(1.0)))
+    assert len(starts) >= 40
+    samples = arm_against_leg = moved = 0
+    for i, q in enumerate(starts[:40]):
+        for p in b.sample(h, scene, q, n=30, seed=i):
+            m = b.instantiate(h, scene, q, p)
+            samples += 1
+            if m.valid:
+                moved += not np.allclose(np.array(m.eval(1.0))[arm_q], q[arm_q])
+            elif "self-collision" in (m.reason or "") and any(f'"{l}"' in m.reason for l in arm_links):
+                arm_against_leg += 1
+    assert samples == 1200
+    assert arm_against_leg <= samples // 100, arm_against_leg
+    assert moved >= 30, moved

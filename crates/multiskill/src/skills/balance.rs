@@ -5,6 +5,8 @@
 //! opens the legs when the root goes down and the ankles reach their limits (the orbit angle
 //! nearest the previous one that the limits allow moves outward).
 
+use std::sync::{Arc, Mutex, Weak};
+
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -77,6 +79,9 @@ impl Default for BalanceSettings {
 pub struct Balance {
     pub settings: BalanceSettings,
     space: ParamSpace,
+    /// The model's arm-against-leg collision pairs and a workspace to test them in, made on
+    /// first use (see [`Balance::clear_arms`]).
+    arm_legs: Mutex<Option<ArmLegPairs>>,
 }
 
 impl Balance {
@@ -95,7 +100,58 @@ impl Balance {
                 d("roll", "rad", -pi / 2.0, pi / 2.0),
             ],
         };
-        Balance { settings, space }
+        Balance { settings, space, arm_legs: Mutex::new(None) }
+    }
+
+    /// Moves out of the way each arm whose shapes meet a leg's at the end of a balance
+    /// motion (`q1`, root `r1`): its hand goes sideways, away from the body, by steps of
+    /// `ARM_CLEARANCE_STEP` × the arm's length (at most four), until the pairs are free.
+    /// Crouching and bending bring the thighs up to hands that hang beside them (a robot's
+    /// fist against its thigh); a person moves the arm aside. Returns which arms moved; an
+    /// arm that no step clears is left as it was (validation then rejects the motion).
+    fn clear_arms(&self, ctx: &Context, r1: &Pose, q1: &mut [f64]) -> [bool; 2] {
+        let h = &ctx.humanoid;
+        let mut guard = self.arm_legs.lock().unwrap_or_else(|e| e.into_inner());
+        if !guard.as_ref().is_some_and(|c| c.model.upgrade().is_some_and(|m| Arc::ptr_eq(&m, h))) {
+            *guard = Some(ArmLegPairs::new(h));
+        }
+        let c = guard.as_mut().expect("made above");
+        let mut moved = [false; 2];
+        if c.pairs.iter().all(|p| p.is_empty()) {
+            return moved;
+        }
+        c.ws.update(h, q1);
+        let lateral = r1.rotation * DVec3::Y;
+        for (k, arm) in [LimbName::LeftArm, LimbName::RightArm].into_iter().enumerate() {
+            if !c.meets(h, k) {
+                continue;
+            }
+            let limb = h.limb(arm);
+            let joints: Vec<usize> = limb.joints.iter().map(|&j| crate::model::ROOT_NQ + j).collect();
+            let saved: Vec<f64> = joints.iter().map(|&i| q1[i]).collect();
+            let hand = c.ws.body_poses[h.frames[limb.end_frame].body] * h.frames[limb.end_frame].placement;
+            let t_w_base = c.ws.body_poses[h.frames[limb.base_frame].body] * h.frames[limb.base_frame].placement;
+            let side = if k == 0 { 1.0 } else { -1.0 };
+            let step = ARM_CLEARANCE_STEP * ctx.ik.chain(arm).length();
+            for n in 1..=4 {
+                let target = t_w_base.inverse().transform_point(hand.translation + lateral * (side * step * n as f64));
+                let orbit = OrbitChoice::Intervals { preferred: ctx.ik.orbit_angle(arm, q1).unwrap_or(0.0) };
+                if ctx.ik.solve(h, arm, &IkTarget::Position(target), orbit, q1).is_ok() {
+                    c.ws.update(h, q1);
+                    if !c.meets(h, k) {
+                        moved[k] = true;
+                        break;
+                    }
+                }
+                for (&i, &v) in joints.iter().zip(&saved) {
+                    q1[i] = v;
+                }
+            }
+            if !moved[k] {
+                c.ws.update(h, q1);
+            }
+        }
+        moved
     }
 
     /// L: the shorter leg's length (hip centre to sole, straight), read from the model.
@@ -423,6 +479,7 @@ impl Skill for Balance {
             let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
             psi1[k] = if seven { sol.psi } else { None };
         }
+        let arms_moved = self.clear_arms(ctx, &r1, &mut q1);
         let travel = (r1.translation - r0.translation).length();
         let angle = crate::math::rotation_angle_between(r0.rotation, r1.rotation);
         let l = Balance::leg_length(ctx);
@@ -441,7 +498,45 @@ impl Skill for Balance {
                 _ => 0.0,
             }),
             hands,
+            arms_moved,
         }))
+    }
+}
+
+/// How far an arm's hand moves aside per step when it meets a leg (× the arm's length): a
+/// twentieth, so that the first step clears a graze and four clear a thigh's width.
+const ARM_CLEARANCE_STEP: f64 = 0.05;
+
+/// Per model: the self-collision pairs that join an arm's shapes (left, right) to a leg's,
+/// and a workspace to place the shapes in.
+struct ArmLegPairs {
+    model: Weak<Humanoid>,
+    pairs: [Vec<(usize, usize)>; 2],
+    ws: crate::collision::Workspace,
+}
+
+impl ArmLegPairs {
+    fn new(h: &Arc<Humanoid>) -> ArmLegPairs {
+        // Joint j moves body j + 1; bodies come after their parents (as validity's `Moving`).
+        let moved_by = |limb: LimbName| {
+            let joints = &h.limb(limb).joints;
+            let mut bodies = vec![false; h.bodies.len()];
+            for b in 0..h.bodies.len() {
+                bodies[b] = (b > 0 && joints.contains(&(b - 1))) || h.bodies[b].parent.is_some_and(|p| bodies[p]);
+            }
+            h.shapes.iter().map(|s| bodies[s.body]).collect::<Vec<bool>>()
+        };
+        let legs: Vec<bool> = moved_by(LimbName::LeftLeg).iter().zip(moved_by(LimbName::RightLeg)).map(|(a, b)| *a || b).collect();
+        let pairs = [LimbName::LeftArm, LimbName::RightArm].map(|arm| {
+            let on_arm = moved_by(arm);
+            h.self_collision_pairs.iter().copied().filter(|&(i, j)| (on_arm[i] && legs[j]) || (on_arm[j] && legs[i])).collect()
+        });
+        ArmLegPairs { model: Arc::downgrade(h), pairs, ws: crate::collision::Workspace::new(h) }
+    }
+
+    /// Whether arm `k`'s shapes meet a leg's in the workspace's placement.
+    fn meets(&self, h: &Humanoid, k: usize) -> bool {
+        self.pairs[k].iter().any(|&(i, j)| crate::collision::shapes_intersect(h, &self.ws, i, j))
     }
 }
 
@@ -584,6 +679,8 @@ pub struct BalanceMotion {
     psi0: [Option<f64>; 2],
     dpsi: [f64; 2],
     hands: [usize; 2],
+    /// The arms [`Balance::clear_arms`] moved aside: their joints go from start to end.
+    arms_moved: [bool; 2],
 }
 
 impl Motion for BalanceMotion {
@@ -594,6 +691,11 @@ impl Motion for BalanceMotion {
         let sigma = minimum_jerk(s);
         write_root(q, &interpolate_pose(&self.r0, &self.r1, sigma));
         let h = &*self.base.humanoid;
+        for (k, arm) in [LimbName::LeftArm, LimbName::RightArm].into_iter().enumerate() {
+            if self.arms_moved[k] {
+                super::seed_blend(h, arm, &self.base.start, &self.base.end, sigma, q);
+            }
+        }
         for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
             super::seed_blend(h, leg, &self.base.start, &self.base.end, sigma, q);
             let target = IkTarget::Pose(leg_target(h, q, leg, &self.feet[k]));
