@@ -24,7 +24,8 @@ fn main() {
         println!("== {path}");
         for seed in 0..seeds {
             // A walk per seed: its give-up count is per floor.
-            let walk = Walk::new(WalkSettings { max_expansions: budget, ..Default::default() }, StepSettings::default());
+            let max_drop: f64 = args.iter().find_map(|a| a.strip_prefix("drop=")).and_then(|s| s.parse().ok()).unwrap_or(WalkSettings::default().max_drop);
+            let walk = Walk::new(WalkSettings { max_expansions: budget, max_drop, ..Default::default() }, StepSettings::default());
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let t0 = std::time::Instant::now();
             let p = walk.sample(&ctx, &state, &goal, &mut rng);
