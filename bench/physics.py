@@ -1,4 +1,4 @@
-"""Physics benchmark (issue 17): every shipped scene (examples/*.toml) × 10 seeds, each scene's
+"""Physics benchmark (issue 17): every shipped scene (examples/*.toml, examples/walking/*.toml) × 10 seeds, each scene's
 own model, checked in MuJoCo (multiskill.physics).
 
     python bench/physics.py              # from the repository root (~20-40 minutes)
@@ -145,6 +145,7 @@ def write_md(rows, args, info, done):
         "",
         table(rows),
         "" if done else f"(partial: {len({r['scene'] for r in rows})} scenes so far)",
+        *([""] + [f"Rows of {', '.join(m['scenes'])}: from the run of commit {m['commit']} ({m['date']}, `{Path(m['file']).name}`), joined with `--merge`." for m in info.get("merged", []) if m["scenes"]] if info.get("merged") else []),
         "",
     ]
     text = "\n".join(md)
@@ -157,8 +158,16 @@ def main():
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--scenes", nargs="*", default=None)
+    ap.add_argument("--out", type=Path, default=None, help="results directory (default bench/results)")
+    ap.add_argument("--merge", type=Path, nargs="*", default=[], metavar="JSONL",
+                    help="earlier runs' physics.jsonl: their scenes that this run does not plan join the table, each with its run's commit")
     args = ap.parse_args()
-    scenes = [Path(s) for s in args.scenes] if args.scenes else sorted((REPO / "examples").glob("*.toml"))
+    global OUT
+    if args.out is not None:
+        OUT = args.out
+    # Every shipped scene: the reaching scenes and the walking ones.
+    scenes = [Path(s) for s in args.scenes] if args.scenes else (
+        sorted((REPO / "examples").glob("*.toml")) + sorted((REPO / "examples" / "walking").glob("*.toml")))
     OUT.mkdir(parents=True, exist_ok=True)
     info = base_properties()
     info.update(benchmark="physics", seeds=args.seeds, mujoco=__import__("mujoco").__version__)
@@ -177,6 +186,15 @@ def main():
                 f.flush()
                 print(sp.name, seed, row["status"], {k: row[k] for k in ("slowdown", "own_fell", "slowed_fell", "slowed_hand_error_end") if k in row}, flush=True)
             write_md(rows, args, info, done=False)
+    merged = []
+    for path in args.merge:
+        lines = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+        run = next((x["run"] for x in lines if "run" in x), {})
+        planned = {r["scene"] for r in rows}
+        kept = [dict(r, run_commit=(run.get("git_commit") or "")[:7]) for r in lines if "scene" in r and r["scene"] not in planned]
+        merged.append((path, run, sorted({r["scene"] for r in kept})))
+        rows.extend(kept)
+    info["merged"] = [{"file": str(p), "commit": (r.get("git_commit") or "")[:7], "date": r.get("date"), "scenes": sc} for p, r, sc in merged]
     print(write_md(rows, args, info, done=True))
 
 
