@@ -42,7 +42,9 @@ class Demonstration:
     sign-continuous; ``rate_hz`` the uniform rate. ``source`` is the file (or None),
     ``raw_rows`` how many rows it had, ``repeated_rows`` how many were dropped as
     sample-and-hold repeats, ``missing_rows`` how many had no pose (dropouts), ``gaps`` the
-    bridged intervals ``(t0, t1)`` longer than two uniform periods.
+    bridged intervals ``(t0, t1)`` longer than two uniform periods. ``updates``: the rows kept
+    (times from 0, positions, quaternions), which the uniform samples interpolate; None for a
+    demonstration made of uniform samples directly (they are then its updates).
     """
 
     times: np.ndarray
@@ -54,6 +56,7 @@ class Demonstration:
     repeated_rows: int = 0
     missing_rows: int = 0
     gaps: List[Tuple[float, float]] = field(default_factory=list)
+    updates: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default=None, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.times)
@@ -71,6 +74,31 @@ class Demonstration:
         if kept < 2 or self.duration <= 0:
             return float(self.rate_hz)
         return float(min(self.rate_hz, (kept - 1) / self.duration))
+
+    @property
+    def updates_per_s(self) -> float:
+        """Distinct poses per second in ``updates`` (not capped by ``rate_hz``: a rate of the
+        recording itself, so the same rows played k times slower have 1/k of it)."""
+        t = self._updates()[0]
+        span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+        return float((len(t) - 1) / span) if span > 0 else float(self.rate_hz)
+
+    def _updates(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self.updates is not None:
+            return self.updates
+        return self.times, self.positions, self.quaternions
+
+    def on_grid(self, rate_hz: float) -> "Demonstration":
+        """The same recording resampled at ``rate_hz`` from its updates (not from the uniform
+        samples: those are an interpolation at this demonstration's own rate, and sampling them
+        again would make what another rate sees depend on this one). Times from 0 to the last
+        update; the counts and updates are kept."""
+        t, p, q = self._updates()
+        n = int(math.floor(float(t[-1] - t[0]) * rate_hz + 1e-9)) + 1
+        tu = np.arange(n) / rate_hz
+        pu, qu = _interpolate(t - t[0], p, q, tu)
+        return Demonstration(tu, pu, qu, float(rate_hz), self.source, self.raw_rows, self.repeated_rows,
+                             self.missing_rows, list(self.gaps), (t, p, q))
 
     # -- construction -------------------------------------------------------------------
 
@@ -129,13 +157,10 @@ class Demonstration:
         n = int(math.floor((t[-1] - t0) * rate_hz + 1e-9)) + 1
         tu = np.arange(n) / rate_hz
         tt = t - t0
-        idx = np.clip(np.searchsorted(tt, tu, side="right") - 1, 0, len(tt) - 2)
-        u = np.clip((tu - tt[idx]) / (tt[idx + 1] - tt[idx]), 0.0, 1.0)
-        pu = p[idx] + (p[idx + 1] - p[idx]) * u[:, None]
-        qu = rot.make_continuous(rot.slerp(q[idx], q[idx + 1], u))
+        pu, qu = _interpolate(tt, p, q, tu)
         steps = np.diff(tt)
         gaps = [(float(tt[k]), float(tt[k + 1])) for k in np.nonzero(steps > 2.0 / rate_hz)[0]] if missing else []
-        return cls(tu, pu, qu, float(rate_hz), source, raw, repeated, missing, gaps)
+        return cls(tu, pu, qu, float(rate_hz), source, raw, repeated, missing, gaps, (tt, p, q))
 
     @classmethod
     def load(cls, path: Union[str, os.PathLike], format: Optional[str] = None,
@@ -191,8 +216,11 @@ class Demonstration:
         r = rot.to_matrix(np.asarray(rotation_wxyz, float))
         p = self.positions @ r.T + np.asarray(translation, float)
         q = rot.make_continuous(rot.multiply(np.broadcast_to(rotation_wxyz, self.quaternions.shape), self.quaternions))
+        ut, up, uq = self._updates()
+        moved = (ut.copy(), up @ r.T + np.asarray(translation, float),
+                 rot.make_continuous(rot.multiply(np.broadcast_to(rotation_wxyz, uq.shape), uq)))
         return Demonstration(self.times.copy(), p, q, self.rate_hz, self.source, self.raw_rows,
-                             self.repeated_rows, self.missing_rows, list(self.gaps))
+                             self.repeated_rows, self.missing_rows, list(self.gaps), moved)
 
     def frames(self) -> np.ndarray:
         """(n, 4, 4) homogeneous poses F_k."""
@@ -201,6 +229,15 @@ class Demonstration:
         f[:, :3, 3] = self.positions
         f[:, 3, 3] = 1.0
         return f
+
+
+def _interpolate(tt: np.ndarray, p: np.ndarray, q: np.ndarray, tu: np.ndarray):
+    """Poses at times ``tu`` between the rows at ``tt`` (increasing, at least two): positions
+    linearly, orientations by SLERP; held at the ends."""
+    idx = np.clip(np.searchsorted(tt, tu, side="right") - 1, 0, len(tt) - 2)
+    u = np.clip((tu - tt[idx]) / (tt[idx + 1] - tt[idx]), 0.0, 1.0)
+    pu = p[idx] + (p[idx + 1] - p[idx]) * u[:, None]
+    return pu, rot.make_continuous(rot.slerp(q[idx], q[idx + 1], u))
 
 
 def _as_array(x, shape, name, where) -> np.ndarray:

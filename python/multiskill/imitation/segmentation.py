@@ -461,26 +461,44 @@ def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -
 # to 0.8 s for the default 0.2 s) holds fewer than three 60 Hz frames, or spans whole
 # sub-motions of a hand's deliberate movement.
 TIME_SCALE_RANGE = (0.25, 4.0)
+# The method's samples per second at the templates' pace (the paper's 60 Hz): at time scale s
+# a demonstration is sampled at GRID_RATE_HZ / s, so a window holds as many samples at any pace
+# and the same motion played faster or slower is sampled at the same instants of its own time.
+GRID_RATE_HZ = 60.0
+
+
+def grid_rate(demo: Demonstration, scale: float) -> float:
+    """The rate the method samples ``demo`` at, for time scale ``scale``: GRID_RATE_HZ / scale,
+    but never below the recording's own updates per second (fewer samples would drop some) or
+    below three samples in all. Each term follows a recording played k times slower (÷ k), and
+    none depends on the rate it was resampled at: sampled alike, it is cut alike."""
+    t = demo._updates()[0]
+    span = float(t[-1] - t[0])
+    return max(GRID_RATE_HZ / scale, demo.updates_per_s, 2.0 / span if span > 0 else 0.0)
 
 
 def time_scale(demo: Demonstration, cal: Calibration) -> float:
     """How many times slower than the calibration templates the demonstration moves: the
     templates' pace over its own (the median rate of its clearly moving frames), measured
-    with the calibration at that scale (a fixed point: windows and ceilings scale with it, so
-    the same motion played k times slower gets k times the scale; the ceilings here ÷ scale²,
-    as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³, the
-    fixed point is not unique, and only "clearly moving" is asked of them). 1 where there is too
-    little motion to measure a pace (under two windows of moving frames) or no pace in the
-    calibration."""
+    with the calibration at that scale (a fixed point: windows, samples and ceilings scale with
+    it, so the same motion played k times slower gets k times the scale; the ceilings here
+    ÷ scale², as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³,
+    the fixed point is not unique, and only "clearly moving" is asked of them). The iteration
+    starts where the scaled window holds as many of the recording's updates as the templates'
+    window held of theirs: a start of the recording's own, so the same rows played k times
+    slower start, step and stop at k times the scales, and end at exactly k times this one.
+    1 where there is too little motion to measure a pace (under two windows of moving frames)
+    or no pace in the calibration."""
     if cal.pace_rad_s <= 0:
         return 1.0
-    scale = 1.0
     lo, hi = TIME_SCALE_RANGE
-    for _ in range(12):
+    scale = float(np.clip(cal.update_hz / demo.updates_per_s, lo, hi)) if cal.update_hz > 0 else 1.0
+    for step in range(16):
         c = cal.at_time_scale(scale)
-        rate = moving_rate(instantaneous_values(demo, c.length_scale_m, c.window_s), c.tau_s)
-        if len(rate) < 2 * c.window_s * demo.rate_hz:
-            return scale
+        grid = demo.on_grid(grid_rate(demo, scale))
+        rate = moving_rate(instantaneous_values(grid, c.length_scale_m, c.window_s), c.tau_s)
+        if len(rate) < 2 * c.window_s * grid.rate_hz:
+            return scale if step else 1.0
         new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
         if abs(math.log(new / scale)) < 1e-3:
             return new
@@ -495,16 +513,18 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cal = default_calibration() if calibration is None else calibration
     if not isinstance(cal, Calibration):
         raise InvalidArgumentError(f"segment: calibration= must be a Calibration, got {type(cal).__name__}")
-    f = demo.rate_hz
-    n = len(demo)
-    if n < 3:
-        raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
-    # every time in the method (windows, buffers, the values' ceilings) is in units of the
-    # demonstration's own pace, so the same motion played faster or slower is cut alike
+    if len(demo) < 3:
+        raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {len(demo)} frames; at least 3 are needed")
+    # every time in the method (windows, buffers, the values' ceilings, and the instants it
+    # samples the recording at) is in units of the demonstration's own pace, so the same motion
+    # played faster or slower, or resampled at another rate, is cut alike
     scale = time_scale(demo, cal)
-    given, cal = cal, cal.at_time_scale(scale, demo.update_hz)
-    v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
-    p, q = smooth_poses(demo, cal.window_s)
+    grid = demo.on_grid(grid_rate(demo, scale))
+    f = grid.rate_hz
+    n = len(grid)
+    given, cal = cal, cal.at_time_scale(scale, grid.updates_per_s)
+    v = instantaneous_values(grid, cal.length_scale_m, cal.window_s)
+    p, q = smooth_poses(grid, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
     # not rotating: below the noise ceiling plus the wobble beyond noise, per unit of
@@ -580,7 +600,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
                 changed = True
                 break
     segs = []
-    t = demo.times
+    t = grid.times
     half_step = 0.5 / f  # a change between frames k-1 and k is placed between them
 
     def at(k: int) -> float:
@@ -589,4 +609,4 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         last = min(b, n - 1)
         segs.append(Segment(at(a), at(b), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
                             _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
-    return Segmentation(segs, f, given, demo.source, scale)
+    return Segmentation(segs, demo.rate_hz, given, demo.source, scale)
