@@ -467,6 +467,14 @@ TIME_SCALE_RANGE = (0.25, 4.0)
 GRID_RATE_HZ = 60.0
 
 
+def _frames(seconds: float, f: float) -> int:
+    """The frames a duration spans at ``f`` (at least one), rounded up. A duration that is a
+    whole count of frames stays that count: on the method's grid, 0.2 s × scale at 60 Hz ÷ scale
+    is 12 frames, and rounding 12.000000000000002 up to 13 would make the buffer a matter of the
+    last bit of the scale."""
+    return max(1, int(math.ceil(seconds * f - 1e-9)))
+
+
 def grid_rate(demo: Demonstration, scale: float) -> float:
     """The rate the method samples ``demo`` at, for time scale ``scale``: GRID_RATE_HZ / scale,
     but never below the recording's own updates per second (fewer samples would drop some) or
@@ -486,19 +494,31 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     the fixed point is not unique, and only "clearly moving" is asked of them). The iteration
     starts where the scaled window holds as many of the recording's updates as the templates'
     window held of theirs: a start of the recording's own, so the same rows played k times
-    slower start, step and stop at k times the scales, and end at exactly k times this one.
-    1 where there is too little motion to measure a pace (under two windows of moving frames)
-    or no pace in the calibration."""
+    slower start, step and stop at k times the scales, and end at exactly k times this one
+    (from any one start, the iteration ends within 1e-3 of a fixed point, but which one depends
+    on the start: the pace jumps by as much where a frame enters the moving ones). Where nothing
+    clearly moves at the start, it starts again twice as slow, up to the range's end. 1 where
+    there is too little motion to measure a pace at any scale (under two windows of moving
+    frames) or no pace in the calibration."""
     if cal.pace_rad_s <= 0:
         return 1.0
     lo, hi = TIME_SCALE_RANGE
     scale = float(np.clip(cal.update_hz / demo.updates_per_s, lo, hi)) if cal.update_hz > 0 else 1.0
-    for step in range(16):
+    paced = False
+    for _ in range(24):
         c = cal.at_time_scale(scale)
         grid = demo.on_grid(grid_rate(demo, scale))
         rate = moving_rate(instantaneous_values(grid, c.length_scale_m, c.window_s), c.tau_s)
-        if len(rate) < 2 * c.window_s * grid.rate_hz:
-            return scale if step else 1.0
+        if len(rate) < 2 * c.window_s * grid.rate_hz - 1e-9:  # (24 frames on the grid: not 24 + 1 ulp)
+            if paced:
+                return scale
+            if scale >= hi:
+                return 1.0
+            # nothing clearly moves at this pace (a start faster than the motion: its
+            # ceilings are high); twice as slow, a multiple of the start still
+            scale = min(2.0 * scale, hi)
+            continue
+        paced = True
         new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
         if abs(math.log(new / scale)) < 1e-3:
             return new
@@ -538,9 +558,11 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
-    buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
-    rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
-    tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
+    # a buffer holds at least what one aberrant tracker update disturbs: the values (and the
+    # smoothed poses) of every frame whose window holds it or a frame interpolated from it, a
+    # window and one update period (the calibration's floor is the window alone)
+    least_s = cal.window_s + 1.0 / grid.updates_per_s
+    buf, rbuf, tbuf = (_frames(max(x, least_s), f) for x in (cal.basic_buffer_s, cal.rbuf_s, cal.tbuf_s))
     runs = _absorb_short(_runs(cls), buf)
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
