@@ -558,12 +558,11 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
-    # a buffer holds at least what one aberrant tracker update disturbs: the values (and the
-    # smoothed poses) of every frame whose window holds it or a frame interpolated from it, a
-    # window and one update period (the calibration's floor is the window alone)
-    least_s = cal.window_s + 1.0 / grid.updates_per_s
-    buf, rbuf, tbuf = (_frames(max(x, least_s), f) for x in (cal.basic_buffer_s, cal.rbuf_s, cal.tbuf_s))
-    runs = _absorb_short(_runs(cls), buf)
+    buf, rbuf, tbuf = (_frames(x, f) for x in (cal.basic_buffer_s, cal.rbuf_s, cal.tbuf_s))
+    # a run of the tree is an outlier at least as long as what one aberrant tracker update
+    # disturbs: the values of every frame whose window holds it or a frame interpolated from
+    # it, a window and one update period (the calibration's floor is the window alone)
+    runs = _absorb_short(_runs(cls), _frames(max(cal.basic_buffer_s, cal.window_s + 1.0 / grid.updates_per_s), f))
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
