@@ -254,44 +254,72 @@ def test_segmentation_against_synthetic_truth():
     assert max(geo["axis_deg"]) <= 3.0 and max(geo["line_m"]) <= 0.005 and max(geo["plane_m"]) <= 0.005
 
 
-def _variants_agree(make_variant):
-    """Per seed: the invariance (evaluation.invariance) of the segmentation of a variant of the
-    demonstration against the original's."""
-    out = []
-    for s in range(620, 630):
+# the invariance demonstrations: generated, none of them the benchmark's (seeds 0-99)
+INVARIANCE_SEEDS = range(700, 730)
+
+
+def _played(sd, k=1.0, hz=60.0):
+    """The demonstration's recorded rows with their times scaled by k (k < 1: faster; the
+    tracker's rate scales with them), resampled at hz."""
+    return im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions, rate_hz=hz)
+
+
+def _disagreements(variants):
+    """Per variant (name, k, hz): the demonstrations (seed, off-boundary agreement, the two
+    type sequences) whose labels at corresponding times differ off the boundaries, or whose
+    type sequences differ; and the largest gap between corresponding boundaries (s, in the
+    original's time)."""
+    bad = {v: [] for v in variants}
+    gap = {v: 0.0 for v in variants}
+    for s in INVARIANCE_SEEDS:
         sd = im.synthetic(s)
         seg = im.segment(sd.demonstration)
-        d, k = make_variant(sd)
-        other = im.segment(d)
-        out.append((ev.invariance(seg, other, sd.demonstration.times, sd.demonstration.times * k), seg, other, k))
-    return out
+        t = sd.demonstration.times
+        for name, k, hz in variants:
+            other = im.segment(_played(sd, k, hz))
+            r = ev.invariance(seg, other, t, t * k)
+            if r["off_boundaries"] < 1.0 or r["same_types"] < 1.0:
+                bad[(name, k, hz)].append((s, round(r["off_boundaries"], 4), [x.type for x in seg.segments], [x.type for x in other.segments]))
+            elif len(seg.boundaries()):
+                gap[(name, k, hz)] = max(gap[(name, k, hz)], float(np.max(np.abs(other.boundaries() / k - seg.boundaries()))))
+            # the time scale found is the one applied: a fixed point reached from the
+            # recording's own start, k times the original's for the same rows k times slower
+            assert abs(other.time_scale / (k * seg.time_scale) - 1) < 1e-6 or other.time_scale in im.segmentation.TIME_SCALE_RANGE, (s, name)
+    return bad, gap
 
 
-def _assert_unchanged(results, what):
-    off = [r["off_boundaries"] for r, *_ in results]
-    same = [r["same_types"] for r, *_ in results]
-    print(what, np.round(off, 4).tolist(), same)
-    # unchanged: the labels equal at corresponding times, but for one sample either side of a
-    # boundary (where the sampling picks the side), in most demonstrations; the method held at
-    # the templates' time scale fails this (bench/imitation.py measures both)
-    assert np.mean(off) >= 0.98 and sum(o >= 0.99 for o in off) >= 8 and sum(same) >= 8, what
+def test_labels_unchanged_under_time_scaling_and_resampling():
+    # the same recorded rows played 2x faster, 2x slower and 1.5x slower, and resampled at 30
+    # and 120 Hz: every label more than one sample from a boundary is the same, and so is the
+    # sequence of types, in every one of the demonstrations (the method samples the recording
+    # at instants of its own time, so the segments' times only scale)
+    variants = [("2x faster", 0.5, 60.0), ("2x slower", 2.0, 60.0), ("1.5x slower", 1.5, 60.0), ("30 Hz", 1.0, 30.0), ("120 Hz", 1.0, 120.0)]
+    bad, gap = _disagreements(variants)
+    print({v[0]: len(b) for v, b in bad.items()}, {v[0]: g for v, g in gap.items()})
+    assert all(not b for b in bad.values()), {v[0]: b for v, b in bad.items() if b}
+    # and the boundaries themselves are where the original's are, in its time
+    assert max(gap.values()) < 1e-6, gap
 
 
-@pytest.mark.parametrize("k", [0.5, 2.0])
-def test_labels_invariant_under_time_scaling(k):
-    # the same recorded rows with their times scaled: 2x faster and 2x slower (the tracker's
-    # rate scales with them); labels compared at corresponding times
-    results = _variants_agree(lambda sd: (im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions), k))
-    _assert_unchanged(results, f"times x{k}")
-    # the time scale found is the scale applied, to a few percent: a fixed point of the pace
-    ratios = [other.time_scale / seg.time_scale for _, seg, other, _ in results]
-    assert all(abs(r / k - 1) < 0.05 for r in ratios), ratios
-
-
-@pytest.mark.parametrize("hz", [30.0, 120.0])
-def test_labels_invariant_under_resampling(hz):
-    results = _variants_agree(lambda sd: (im.Demonstration.from_samples(sd.raw_times, sd.raw_positions, sd.raw_quaternions, rate_hz=hz), 1.0))
-    _assert_unchanged(results, f"{hz} Hz")
+def test_the_method_samples_a_recording_from_its_updates():
+    sd = im.synthetic(5)
+    d = sd.demonstration
+    # at its own rate, the grid is the demonstration's uniform samples
+    g = d.on_grid(d.rate_hz)
+    assert len(g) == len(d) and np.allclose(g.positions, d.positions) and np.allclose(g.quaternions, d.quaternions)
+    # at another rate, the samples interpolate the updates, not the 60 Hz samples: the same as
+    # resampling the recorded rows at that rate directly
+    for hz in (30.0, 97.0, 120.0):
+        direct = _played(sd, 1.0, hz)
+        g = d.on_grid(hz)
+        assert len(g) == len(direct) and np.allclose(g.positions, direct.positions, atol=1e-12)
+    # the rate is the recording's: the same rows resampled at 30 Hz have the same updates
+    assert _played(sd, 1.0, 30.0).updates_per_s == d.updates_per_s
+    assert _played(sd, 2.0).updates_per_s == pytest.approx(d.updates_per_s / 2, rel=1e-12)
+    # a rigid transform moves the updates with the samples
+    r = rot.random_rotation(np.random.default_rng(1))
+    m = d.transformed(r, [0.3, -0.2, 0.1])
+    assert np.allclose(m.on_grid(97.0).positions, d.on_grid(97.0).positions @ rot.to_matrix(r).T + [0.3, -0.2, 0.1])
 
 
 def test_a_calibration_without_a_pace_keeps_the_templates_time_scale(tmp_path):
