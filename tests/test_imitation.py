@@ -278,13 +278,16 @@ def _disagreements(variants):
         for name, k, hz in variants:
             other = im.segment(_played(sd, k, hz))
             r = ev.invariance(seg, other, t, t * k)
-            if r["off_boundaries"] < 1.0 or r["same_types"] < 1.0:
+            differs = r["off_boundaries"] < 1.0 or r["same_types"] < 1.0
+            if differs:
                 bad[(name, k, hz)].append((s, round(r["off_boundaries"], 4), [x.type for x in seg.segments], [x.type for x in other.segments]))
-            elif len(seg.boundaries()):
-                gap[(name, k, hz)] = max(gap[(name, k, hz)], float(np.max(np.abs(other.boundaries() / k - seg.boundaries()))))
             # the time scale found is the one applied: a fixed point reached from the
             # recording's own start, k times the original's for the same rows k times slower
-            assert abs(other.time_scale / (k * seg.time_scale) - 1) < 1e-6 or other.time_scale in im.segmentation.TIME_SCALE_RANGE, (s, name)
+            # (but where that is beyond the range of time scales, which it is clipped to)
+            clipped = other.time_scale in im.segmentation.TIME_SCALE_RANGE
+            assert abs(other.time_scale / (k * seg.time_scale) - 1) < 1e-6 or clipped, (s, name)
+            if len(seg.boundaries()) and not clipped and not differs:
+                gap[(name, k, hz)] = max(gap[(name, k, hz)], float(np.max(np.abs(other.boundaries() / k - seg.boundaries()))))
     return bad, gap
 
 

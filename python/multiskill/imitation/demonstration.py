@@ -145,7 +145,9 @@ class Demonstration:
             ends = np.concatenate([starts[1:], [len(t)]]) - 1  # last row of each run
             held_for = t[np.minimum(ends + 1, len(t) - 1)] - t[starts]
             period = float(np.median(held_for[:-1])) if len(starts) > 1 else 0.0
-            long_run = (ends > starts) & (held_for > 3.0 * period)
+            # (a run held exactly 3 periods is common, rows being whole periods of the writer: the
+            # slack keeps it on one side whatever the last bit of its times, as when scaled)
+            long_run = (ends > starts) & (held_for > 3.0 * period * (1 + 1e-9))
             long_run[-1] = ends[-1] > starts[-1]  # the recording's end: hold to its last row
             keep[ends[long_run]] = True
             repeated = int((~keep).sum())

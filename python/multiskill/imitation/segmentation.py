@@ -494,10 +494,12 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     the fixed point is not unique, and only "clearly moving" is asked of them). The iteration
     starts where the scaled window holds as many of the recording's updates as the templates'
     window held of theirs: a start of the recording's own, so the same rows played k times
-    slower start, step and stop at k times the scales, and end at exactly k times this one
-    (from any one start, the iteration ends within 1e-3 of a fixed point, but which one depends
-    on the start: the pace jumps by as much where a frame enters the moving ones). Where nothing
-    clearly moves at the start, it starts again twice as slow, up to the range's end. 1 where
+    slower start, step and stop at k times the scales, and end at k times this one. The pace
+    is measured on the start's grid throughout (on a grid that moves with each step the median
+    jitters by a few 1e-3 as the samples move, and the steps wander: from the same rows at
+    times × 1.5 they ended 0.5 % apart); on a fixed grid each step cuts the gap to the fixed
+    point about tenfold, and the iteration runs to 1e-9. Where nothing clearly moves at the
+    start, it starts again twice as slow, up to the range's end. 1 where
     there is too little motion to measure a pace at any scale (under two windows of moving
     frames) or no pace in the calibration."""
     if cal.pace_rad_s <= 0:
@@ -505,11 +507,13 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     lo, hi = TIME_SCALE_RANGE
     scale = float(np.clip(cal.update_hz / demo.updates_per_s, lo, hi)) if cal.update_hz > 0 else 1.0
     paced = False
-    for _ in range(24):
+    grid = demo.on_grid(grid_rate(demo, scale))
+    for _ in range(40):
         c = cal.at_time_scale(scale)
-        grid = demo.on_grid(grid_rate(demo, scale))
+        # (the pace is measured on the start's grid: on a grid that moved with each step, the
+        # median would jitter by a few 1e-3 as the samples moved, and the steps never settle)
         rate = moving_rate(instantaneous_values(grid, c.length_scale_m, c.window_s), c.tau_s)
-        if len(rate) < 2 * c.window_s * grid.rate_hz - 1e-9:  # (24 frames on the grid: not 24 + 1 ulp)
+        if len(rate) < 2 * c.window_s * grid.rate_hz - 1e-9:  # (often a whole 24 frames: not 24 + 1 ulp)
             if paced:
                 return scale
             if scale >= hi:
@@ -517,10 +521,11 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
             # nothing clearly moves at this pace (a start faster than the motion: its
             # ceilings are high); twice as slow, a multiple of the start still
             scale = min(2.0 * scale, hi)
+            grid = demo.on_grid(grid_rate(demo, scale))
             continue
         paced = True
         new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
-        if abs(math.log(new / scale)) < 1e-3:
+        if abs(math.log(new / scale)) < 1e-9:  # (each step cuts the gap ~10×: a few steps)
             return new
         scale = new
     return scale
