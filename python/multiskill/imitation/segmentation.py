@@ -1,7 +1,8 @@
 """Segmentation of a demonstration by constraint type (paper §4.3.1–4.3.2; docs/imitation.md).
 
 0. The demonstration's time scale against the calibration's templates (its pace): every time
-   in the method (windows, buffers, the values' ceilings) is in units of it.
+   in the method (windows, buffers, the values' ceilings, and the instants it samples the
+   tracker's updates at: ``grid_rate``) is in units of it.
 1. Per frame, the decision tree of Fig. 15 on the instantaneous values: stationary
    (σ < τ_s), else rotation only (τ < τ_t), else translation only (ρ < τ_r), else free.
 2. Runs no longer than the outlier buffer are absorbed by their neighbours.
