@@ -1,5 +1,5 @@
 """Segmentation against synthetic truth (issue 15): per-frame type accuracy, boundary F1
-within ±50 ms, axis / line / plane errors, label invariance under rigid transforms and 2×
+within ±50 ms, axis / line / plane errors, label invariance under rigid transforms, 2× and 1.5×
 time scaling, and time per demonstration. Prints and writes bench/results/imitation.{md,jsonl}.
 
     python bench/imitation.py [--demos 500]
@@ -57,7 +57,7 @@ def main():
             t = sd.demonstration.times
             rng = np.random.default_rng(10_000 + s)
             variants = {"rigid": (sd.demonstration.transformed(rot.random_rotation(rng), rng.uniform(-2, 2, 3)), 1.0)}
-            for name, k in (("faster", 0.5), ("slower", 2.0)):
+            for name, k in (("faster", 0.5), ("slower", 2.0), ("slower1.5", 1.5)):  # 1.5: not a power of two
                 variants[name] = (im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions), k)
             for name, hz in (("30hz", 30.0), ("120hz", 120.0)):
                 variants[name] = (im.Demonstration.from_samples(sd.raw_times, sd.raw_positions, sd.raw_quaternions, rate_hz=hz), 1.0)
@@ -99,7 +99,7 @@ def main():
               "share with the same sequence of segment types. Baseline, same run: the time scale held at 1.", "",
               "| variant | agreement, all frames (mean) | off boundaries (mean; share of demos all equal) | same types | target |",
               "|---|---:|---:|---:|---:|"]
-    for name, label in (("rigid", "random rigid transform"), ("faster", "2× faster"), ("slower", "2× slower"),
+    for name, label in (("rigid", "random rigid transform"), ("faster", "2× faster"), ("slower", "2× slower"), ("slower1.5", "1.5× slower"),
                         ("30hz", "resampled at 30 Hz"), ("120hz", "resampled at 120 Hz")):
         inv_lines.append(f"| {label} | {col(name + '_agreement').mean():.3f} | {col(name + '_off_boundaries').mean():.4f}; "
                      f"{np.mean(col(name + '_off_boundaries') == 1.0):.2f} | {col(name + '_same_types').mean():.2f} | 1 |")
