@@ -91,12 +91,12 @@ class Demonstration:
     def on_grid(self, rate_hz: float) -> "Demonstration":
         """The same recording resampled at ``rate_hz`` from its updates (not from the uniform
         samples: those are an interpolation at this demonstration's own rate, and sampling them
-        again would make what another rate sees depend on this one). Times from 0 to the last
-        update; the counts and updates are kept."""
+        again would make what another rate sees depend on this one). Times from the first
+        update (0, as resampled) to the last; the counts and updates are kept."""
         t, p, q = self._updates()
         n = int(math.floor(float(t[-1] - t[0]) * rate_hz + 1e-9)) + 1
-        tu = np.arange(n) / rate_hz
-        pu, qu = _interpolate(t - t[0], p, q, tu)
+        tu = t[0] + np.arange(n) / rate_hz
+        pu, qu = _interpolate(t, p, q, tu)
         return Demonstration(tu, pu, qu, float(rate_hz), self.source, self.raw_rows, self.repeated_rows,
                              self.missing_rows, list(self.gaps), (t, p, q))
 

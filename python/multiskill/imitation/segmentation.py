@@ -500,9 +500,9 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     jitters by a few 1e-3 as the samples move, and the steps wander: from the same rows at
     times × 1.5 they ended 0.5 % apart); on a fixed grid each step cuts the gap to the fixed
     point about tenfold, and the iteration runs to 1e-9. Where nothing clearly moves at the
-    start, it starts again twice as slow, up to the range's end. 1 where
-    there is too little motion to measure a pace at any scale (under two windows of moving
-    frames) or no pace in the calibration."""
+    start, it starts again twice as slow, up to the range's end. 1 where there is too little
+    motion to measure a pace at any scale (under two windows of moving frames) or no pace in
+    the calibration."""
     if cal.pace_rad_s <= 0:
         return 1.0
     lo, hi = TIME_SCALE_RANGE
@@ -511,8 +511,6 @@ def time_scale(demo: Demonstration, cal: Calibration) -> float:
     grid = demo.on_grid(grid_rate(demo, scale))
     for _ in range(40):
         c = cal.at_time_scale(scale)
-        # (the pace is measured on the start's grid: on a grid that moved with each step, the
-        # median would jitter by a few 1e-3 as the samples moved, and the steps never settle)
         rate = moving_rate(instantaneous_values(grid, c.length_scale_m, c.window_s), c.tau_s)
         if len(rate) < 2 * c.window_s * grid.rate_hz - 1e-9:  # (often a whole 24 frames: not 24 + 1 ulp)
             if paced:
