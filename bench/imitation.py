@@ -61,11 +61,13 @@ def main():
                 variants[name] = (im.Demonstration.from_samples(sd.raw_times * k, sd.raw_positions, sd.raw_quaternions), k)
             for name, hz in (("30hz", 30.0), ("120hz", 120.0)):
                 variants[name] = (im.Demonstration.from_samples(sd.raw_times, sd.raw_positions, sd.raw_quaternions, rate_hz=hz), 1.0)
+            t0 = time.perf_counter()
+            base = im.segment(sd.demonstration, fixed_scale)
+            row["fixed_segment_s"] = time.perf_counter() - t0
             for name, (d, k) in variants.items():
                 for key, value in ev.invariance(seg, im.segment(d), t, t * k).items():
                     row[f"{name}_{key}"] = value
                 if name in ("faster", "slower"):
-                    base = im.segment(sd.demonstration, fixed_scale)
                     for key, value in ev.invariance(base, im.segment(d, fixed_scale), t, t * k).items():
                         row[f"{name}_fixed_{key}"] = value
         if s < args.baseline and literal is not None:
@@ -107,6 +109,12 @@ def main():
             inv_lines.append(f"| {label}, baseline (time scale 1) | {col(name + '_fixed_agreement').mean():.3f} | "
                          f"{col(name + '_fixed_off_boundaries').mean():.4f}; {np.mean(col(name + '_fixed_off_boundaries') == 1.0):.2f} | "
                          f"{col(name + '_fixed_same_types').mean():.2f} | |")
+    fixed = [r for r in rows if "fixed_segment_s" in r]
+    if fixed:  # the same demonstrations, the same run: the cost of the time scale and its grid
+        ours = np.median([r["segment_s"] for r in fixed])
+        held = np.median([r["fixed_segment_s"] for r in fixed])
+        lines.append(f"| segment() time, first {len(fixed)}, median (ms): this; time scale held at 1 (the 60 Hz samples); ratio "
+                     f"| {1000 * ours:.1f}; {1000 * held:.1f}; {ours / held:.2f} | |")
     base = [r for r in rows if "baseline_accuracy" in r]
     if not base:
         lines.append(f"| segment() time per demonstration, median (ms) | {1000 * np.median(times):.1f} | |")
