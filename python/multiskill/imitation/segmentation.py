@@ -478,12 +478,20 @@ def _frames(seconds: float, f: float) -> int:
 
 def grid_rate(demo: Demonstration, scale: float) -> float:
     """The rate the method samples ``demo`` at, for time scale ``scale``: GRID_RATE_HZ / scale,
-    but never below the recording's own updates per second (fewer samples would drop some) or
-    below three samples in all. Each term follows a recording played k times slower (÷ k), and
-    none depends on the rate it was resampled at: sampled alike, it is cut alike."""
+    but never fewer than three samples in all. Both follow a recording played k times slower
+    (÷ k), and neither depends on the rate it was resampled at: sampled alike, it is cut alike.
+    (A tracker faster than the grid has updates between its samples, as it had between a 60 Hz
+    resampling's: the noise ceilings count the updates a window holds, ``grid_updates_per_s``;
+    sampling every update of a 1 kHz recording would make its cost grow with its tracker.)"""
     t = demo._updates()[0]
     span = float(t[-1] - t[0])
-    return max(GRID_RATE_HZ / scale, demo.updates_per_s, 2.0 / span if span > 0 else 0.0)
+    return max(GRID_RATE_HZ / scale, 2.0 / span if span > 0 else 0.0)
+
+
+def grid_updates_per_s(grid: Demonstration) -> float:
+    """The tracker updates per second that samples at the grid's rate hold: the recording's, at
+    most one per sample (as ``Demonstration.update_hz`` is for the uniform samples)."""
+    return min(grid.rate_hz, grid.updates_per_s)
 
 
 def time_scale(demo: Demonstration, cal: Calibration) -> float:
@@ -546,7 +554,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     grid = demo.on_grid(grid_rate(demo, scale))
     f = grid.rate_hz
     n = len(grid)
-    given, cal = cal, cal.at_time_scale(scale, grid.updates_per_s)
+    given, cal = cal, cal.at_time_scale(scale, grid_updates_per_s(grid))
     v = instantaneous_values(grid, cal.length_scale_m, cal.window_s)
     p, q = smooth_poses(grid, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
@@ -566,7 +574,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     # a run of the tree is an outlier at least as long as what one aberrant tracker update
     # disturbs: the values of every frame whose window holds it or a frame interpolated from
     # it, a window and one update period (the calibration's floor is the window alone)
-    runs = _absorb_short(_runs(cls), _frames(max(cal.basic_buffer_s, cal.window_s + 1.0 / grid.updates_per_s), f))
+    runs = _absorb_short(_runs(cls), _frames(max(cal.basic_buffer_s, cal.window_s + 1.0 / grid_updates_per_s(grid)), f))
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
