@@ -1,7 +1,8 @@
 """Segmentation of a demonstration by constraint type (paper §4.3.1–4.3.2; docs/imitation.md).
 
 0. The demonstration's time scale against the calibration's templates (its pace): every time
-   in the method (windows, buffers, the values' ceilings) is in units of it.
+   in the method (windows, buffers, the values' ceilings, and the instants it samples the
+   tracker's updates at: ``grid_rate``) is in units of it.
 1. Per frame, the decision tree of Fig. 15 on the instantaneous values: stationary
    (σ < τ_s), else rotation only (τ < τ_t), else translation only (ρ < τ_r), else free.
 2. Runs no longer than the outlier buffer are absorbed by their neighbours.
@@ -461,28 +462,77 @@ def _joint_fit_ok(kind: str, p, q, a: int, b: int, cal: Calibration, buf: int) -
 # to 0.8 s for the default 0.2 s) holds fewer than three 60 Hz frames, or spans whole
 # sub-motions of a hand's deliberate movement.
 TIME_SCALE_RANGE = (0.25, 4.0)
+# The method's samples per second at the templates' pace (the paper's 60 Hz): at time scale s
+# a demonstration is sampled at GRID_RATE_HZ / s, so a window holds as many samples at any pace
+# and the same motion played faster or slower is sampled at the same instants of its own time.
+GRID_RATE_HZ = 60.0
+
+
+def _frames(seconds: float, f: float) -> int:
+    """The frames a duration spans at ``f`` (at least one), rounded up. A duration that is a
+    whole count of frames stays that count: on the method's grid, 0.2 s × scale at 60 Hz ÷ scale
+    is 12 frames, and rounding 12.000000000000002 up to 13 would make the buffer a matter of the
+    last bit of the scale."""
+    return max(1, int(math.ceil(seconds * f - 1e-9)))
+
+
+def grid_rate(demo: Demonstration, scale: float) -> float:
+    """The rate the method samples ``demo`` at, for time scale ``scale``: GRID_RATE_HZ / scale,
+    but never fewer than three samples in all. Both follow a recording played k times slower
+    (÷ k), and neither depends on the rate it was resampled at: sampled alike, it is cut alike.
+    (A tracker faster than the grid has updates between its samples, as it had between a 60 Hz
+    resampling's: the noise ceilings count the updates a window holds, ``grid_updates_per_s``;
+    sampling every update of a 1 kHz recording would make its cost grow with its tracker.)"""
+    t = demo._updates()[0]
+    span = float(t[-1] - t[0])
+    return max(GRID_RATE_HZ / scale, 2.0 / span if span > 0 else 0.0)
+
+
+def grid_updates_per_s(grid: Demonstration) -> float:
+    """The tracker updates per second that samples at the grid's rate hold: the recording's, at
+    most one per sample (as ``Demonstration.update_hz`` is for the uniform samples)."""
+    return min(grid.rate_hz, grid.updates_per_s)
 
 
 def time_scale(demo: Demonstration, cal: Calibration) -> float:
     """How many times slower than the calibration templates the demonstration moves: the
     templates' pace over its own (the median rate of its clearly moving frames), measured
-    with the calibration at that scale (a fixed point: windows and ceilings scale with it, so
-    the same motion played k times slower gets k times the scale; the ceilings here ÷ scale²,
-    as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³, the
-    fixed point is not unique, and only "clearly moving" is asked of them). 1 where there is too
-    little motion to measure a pace (under two windows of moving frames) or no pace in the
-    calibration."""
+    with the calibration at that scale (a fixed point: windows, samples and ceilings scale with
+    it, so the same motion played k times slower gets k times the scale; the ceilings here
+    ÷ scale², as if the tracker scaled with the motion: with the tracker's noise model, ÷ scale³,
+    the fixed point is not unique, and only "clearly moving" is asked of them). The iteration
+    starts where the scaled window holds as many of the recording's updates as the templates'
+    window held of theirs: a start of the recording's own, so the same rows played k times
+    slower start, step and stop at k times the scales, and end at k times this one. The pace
+    is measured on the start's grid throughout (on a grid that moves with each step the median
+    jitters by a few 1e-3 as the samples move, and the steps wander: from the same rows at
+    times × 1.5 they ended 0.5 % apart); on a fixed grid each step cuts the gap to the fixed
+    point about tenfold, and the iteration runs to 1e-9. Where nothing clearly moves at the
+    start, it starts again twice as slow, up to the range's end. 1 where there is too little
+    motion to measure a pace at any scale (under two windows of moving frames) or no pace in
+    the calibration."""
     if cal.pace_rad_s <= 0:
         return 1.0
-    scale = 1.0
     lo, hi = TIME_SCALE_RANGE
-    for _ in range(12):
+    scale = float(np.clip(cal.update_hz / demo.updates_per_s, lo, hi)) if cal.update_hz > 0 else 1.0
+    paced = False
+    grid = demo.on_grid(grid_rate(demo, scale))
+    for _ in range(40):
         c = cal.at_time_scale(scale)
-        rate = moving_rate(instantaneous_values(demo, c.length_scale_m, c.window_s), c.tau_s)
-        if len(rate) < 2 * c.window_s * demo.rate_hz:
-            return scale
+        rate = moving_rate(instantaneous_values(grid, c.length_scale_m, c.window_s), c.tau_s)
+        if len(rate) < 2 * c.window_s * grid.rate_hz - 1e-9:  # (often a whole 24 frames: not 24 + 1 ulp)
+            if paced:
+                return scale
+            if scale >= hi:
+                return 1.0
+            # nothing clearly moves at this pace (a start faster than the motion: its
+            # ceilings are high); twice as slow, a multiple of the start still
+            scale = min(2.0 * scale, hi)
+            grid = demo.on_grid(grid_rate(demo, scale))
+            continue
+        paced = True
         new = float(np.clip(cal.pace_rad_s / np.median(rate), lo, hi))
-        if abs(math.log(new / scale)) < 1e-3:
+        if abs(math.log(new / scale)) < 1e-9:  # (each step cuts the gap ~10×: a few steps)
             return new
         scale = new
     return scale
@@ -495,16 +545,18 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cal = default_calibration() if calibration is None else calibration
     if not isinstance(cal, Calibration):
         raise InvalidArgumentError(f"segment: calibration= must be a Calibration, got {type(cal).__name__}")
-    f = demo.rate_hz
-    n = len(demo)
-    if n < 3:
-        raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {n} frames; at least 3 are needed")
-    # every time in the method (windows, buffers, the values' ceilings) is in units of the
-    # demonstration's own pace, so the same motion played faster or slower is cut alike
+    if len(demo) < 3:
+        raise InvalidArgumentError(f"segment: {demo.source or 'the demonstration'} has {len(demo)} frames; at least 3 are needed")
+    # every time in the method (windows, buffers, the values' ceilings, and the instants it
+    # samples the recording at) is in units of the demonstration's own pace, so the same motion
+    # played faster or slower, or resampled at another rate, is cut alike
     scale = time_scale(demo, cal)
-    given, cal = cal, cal.at_time_scale(scale, demo.update_hz)
-    v = instantaneous_values(demo, cal.length_scale_m, cal.window_s)
-    p, q = smooth_poses(demo, cal.window_s)
+    grid = demo.on_grid(grid_rate(demo, scale))
+    f = grid.rate_hz
+    n = len(grid)
+    given, cal = cal, cal.at_time_scale(scale, grid_updates_per_s(grid))
+    v = instantaneous_values(grid, cal.length_scale_m, cal.window_s)
+    p, q = smooth_poses(grid, cal.window_s)
     # stationary: neither value above its own noise ceiling. (The stationary value's ceiling
     # τ_s adds the rotational noise to the translational: a slow translation hides under it.)
     # not rotating: below the noise ceiling plus the wobble beyond noise, per unit of
@@ -518,10 +570,11 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
     cls[not_rotating] = 2
     cls[not_translating] = 1
     cls[not_rotating & not_translating] = 0
-    buf = max(1, int(math.ceil(cal.basic_buffer_s * f)))
-    rbuf = max(1, int(math.ceil(cal.rbuf_s * f)))
-    tbuf = max(1, int(math.ceil(cal.tbuf_s * f)))
-    runs = _absorb_short(_runs(cls), buf)
+    buf, rbuf, tbuf = (_frames(x, f) for x in (cal.basic_buffer_s, cal.rbuf_s, cal.tbuf_s))
+    # a run of the tree is an outlier at least as long as what one aberrant tracker update
+    # disturbs: the values of every frame whose window holds it or a frame interpolated from
+    # it, a window and one update period (the calibration's floor is the window alone)
+    runs = _absorb_short(_runs(cls), _frames(max(cal.basic_buffer_s, cal.window_s + 1.0 / grid_updates_per_s(grid)), f))
     pieces: List[List[Any]] = []  # [type, start, stop, door]
     for label, a, b in runs:
         kind = _BASIC[label]
@@ -580,7 +633,7 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
                 changed = True
                 break
     segs = []
-    t = demo.times
+    t = grid.times
     half_step = 0.5 / f  # a change between frames k-1 and k is placed between them
 
     def at(k: int) -> float:
@@ -589,4 +642,4 @@ def segment(demo: Demonstration, calibration: Optional[Calibration] = None) -> S
         last = min(b, n - 1)
         segs.append(Segment(at(a), at(b), kind, p[a].copy(), q[a].copy(), p[last].copy(), q[last].copy(),
                             _geometry(kind, p, q, a, max(b, a + 2) if b - a < 2 else b, door)))
-    return Segmentation(segs, f, given, demo.source, scale)
+    return Segmentation(segs, demo.rate_hz, given, demo.source, scale)
