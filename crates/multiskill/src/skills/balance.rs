@@ -371,7 +371,17 @@ impl Skill for Balance {
                 let half = 0.5 * h.limb(leg).sole();
                 let local = DVec3::new(rng.random_range(-0.3..=0.3) * half.x, rng.random_range(-0.3..=0.3) * half.y, 0.0);
                 com_goal = Some(sole.transform_point(local).truncate());
-                [rng.random_range(-0.1..=0.0) * l, 0.0, 0.0, 0.0, rng.random_range(0.0..=0.15), 0.0]
+                // Upright, give or take a slight forward bend (the step that follows holds the
+                // trunk: a person steps upright), as far as the region turns it back.
+                let (yaw, pitch, roll) = upright_turn(h, &poses);
+                [
+                    rng.random_range(-0.1..=0.0) * l,
+                    0.0,
+                    0.0,
+                    yaw.clamp(-s.max_yaw, s.max_yaw),
+                    (pitch + rng.random_range(0.0..=0.15)).clamp(s.min_pitch, s.max_pitch),
+                    roll.clamp(-s.max_roll, s.max_roll),
+                ]
             } else {
                 let shoulders = 0.5
                     * (h.frame_pose(&poses, h.limb(LimbName::LeftArm).base_frame).translation
@@ -445,6 +455,18 @@ impl Skill for Balance {
     }
 }
 
+/// The root's turn (yaw, pitch, roll as the balance parameters take them) that brings the
+/// trunk (the arms' base body) upright: its standing vertical axis back to the vertical.
+fn upright_turn(h: &Humanoid, poses: &[Pose]) -> (f64, f64, f64) {
+    let frame = h.limb(LimbName::LeftArm).base_frame;
+    let up = h.frame_pose(poses, frame).rotation * (h.frame_pose_of(&h.standing, frame).rotation.inverse() * DVec3::Z);
+    let r0 = poses[0].rotation;
+    // In the world: the shortest turn of `up` onto the vertical; in the root's frame for the
+    // parameters (relative to the current orientation).
+    let turn = r0.inverse() * DQuat::from_rotation_arc(up.normalize(), DVec3::Z) * r0;
+    turn.to_euler(glam::EulerRot::ZYX)
+}
+
 /// The arm a balance sample aims at the target: its shoulder centre now, and its reach.
 struct AimArm {
     shoulder: DVec3,
@@ -462,6 +484,8 @@ struct StartSupport {
     n: usize,
     /// `BalanceSettings::com_margin` in metres.
     margin: f64,
+    /// Each sole on the floor: its centre, its forward axis, its half extents.
+    soles: [(DVec2, DVec2, DVec2); 2],
 }
 
 impl StartSupport {
@@ -483,9 +507,11 @@ impl StartSupport {
             }
         }
         let mut pts = [DVec2::ZERO; 8];
+        let mut soles = [(DVec2::ZERO, DVec2::X, DVec2::ZERO); 2];
         for (k, &leg) in legs.iter().enumerate() {
             let sole = h.frame_pose(poses, h.limb(leg).end_frame);
             let half = 0.5 * h.limb(leg).sole();
+            soles[k] = (sole.translation.truncate(), (sole.rotation * DVec3::X).truncate().normalize_or(DVec2::X), half);
             for (i, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].into_iter().enumerate() {
                 pts[4 * k + i] = sole.transform_point(DVec3::new(sx * half.x, sy * half.y, 0.0)).truncate();
             }
@@ -493,13 +519,14 @@ impl StartSupport {
         let mut hull = [DVec2::ZERO; 16];
         let n = convex_hull(&mut pts, &mut hull);
         let margin = com_margin * legs.map(|leg| h.limb(leg).sole().y).into_iter().fold(f64::INFINITY, f64::min);
-        StartSupport { upper, m_upper, lower, m_lower, hull, n, margin }
+        StartSupport { upper, m_upper, lower, m_lower, hull, n, margin, soles }
     }
 
     /// Moves the sampled root shift `v[1..3]` (heading frame) so that the centre of mass
-    /// lands at `goal` (on the floor), or, without one, inside the polygon of both soles when
-    /// the shift would take it out. False when the polygon is too small to hold it with the
-    /// margin. The prediction: the bodies above the hips move with the root, the legs (whose
+    /// lands at `goal` (on the floor), or, without one, over both feet: inside the polygon of
+    /// both soles, and over neither sole alone (validity's mode would free the other foot,
+    /// and a reach is made with the weight on both), by the least move towards the polygon's
+    /// middle. False when the polygon is too small to hold it with the margin. The prediction: the bodies above the hips move with the root, the legs (whose
     /// ends stay) by half of its travel; validity has the exact centre of mass, this only
     /// spares most samples a certain failure.
     fn com_over_support(&self, r0: &Pose, heading: DQuat, goal: Option<DVec2>, v: &mut [f64; 6]) -> bool {
@@ -519,15 +546,22 @@ impl StartSupport {
             Some(g) => g,
             None => {
                 let poly = &self.hull[..self.n];
-                if polygon_signed_distance(poly, com) >= self.margin {
-                    return true;
-                }
                 // The least move towards the polygon's centre that brings it inside.
                 let centre = poly.iter().copied().sum::<DVec2>() / self.n as f64;
-                match entry_towards(poly, com, centre, self.margin) {
-                    Some(t) => com.lerp(centre, t),
-                    None => return false,
+                let inside = if polygon_signed_distance(poly, com) >= self.margin {
+                    com
+                } else {
+                    match entry_towards(poly, com, centre, self.margin) {
+                        Some(t) => com.lerp(centre, t),
+                        None => return false,
+                    }
+                };
+                // Then off the sole it is over alone, on towards the centre.
+                let out = self.soles.iter().find_map(|&sole| exit_sole(sole, inside, centre)).map_or(inside, |t| inside.lerp(centre, t));
+                if out == com {
+                    return true;
                 }
+                out
             }
         };
         let d = heading.inverse() * ((target - com) / gain).extend(0.0);
@@ -535,6 +569,19 @@ impl StartSupport {
         v[2] += d.y;
         true
     }
+}
+
+/// Where the segment `from → to` leaves a sole (centre, forward axis, half extents) that
+/// `from` is on, as a fraction of it (at most 1); None when `from` is not on it.
+fn exit_sole((centre, axis, half): (DVec2, DVec2, DVec2), from: DVec2, to: DVec2) -> Option<f64> {
+    let local = |p: DVec2| DVec2::new(axis.dot(p - centre), axis.perp().dot(p - centre));
+    let (a, b) = (local(from), local(to) - local(from));
+    if a.x.abs() > half.x || a.y.abs() > half.y {
+        return None;
+    }
+    // The first of the two slabs the segment leaves.
+    let leave = |a: f64, b: f64, h: f64| if b.abs() < 1e-12 { f64::INFINITY } else { (b.signum() * h - a) / b };
+    Some(leave(a.x, b.x, half.x).min(leave(a.y, b.y, half.y)).min(1.0))
 }
 
 /// The least `t ∈ [0, 1]` for which `from + t·(to − from)` is inside the convex polygon

@@ -603,3 +603,23 @@ pub(crate) fn seed_blend(h: &Humanoid, limb: LimbName, a: &[f64], b: &[f64], t: 
         q[i] = a[i] + (b[i] - a[i]) * t;
     }
 }
+
+/// Samples a motion's phases at the search's validation spacing (a twentieth): `Err` at the
+/// first one whose IK fails (a step mid-swing beyond the leg's limits).
+pub(crate) fn solves_throughout(m: &dyn Motion) -> Result<(), SkillFailure> {
+    let mut q = m.start().to_vec();
+    for k in 1..20 {
+        m.eval(k as f64 / 20.0, &mut q)?;
+    }
+    Ok(())
+}
+
+/// The trunk's lean (rad): how far the axis of the trunk (the arms' base body) that is
+/// vertical in the standing posture is turned from the vertical in `q` (what `plan.quality()`
+/// measures, relative to the model's own standing trunk).
+pub fn trunk_lean(h: &Humanoid, q: &[f64]) -> f64 {
+    let frame = h.limb(LimbName::LeftArm).base_frame;
+    let up_in_trunk = h.frame_pose_of(&h.standing, frame).rotation.inverse() * DVec3::Z;
+    let up = h.frame_pose_of(q, frame).rotation * up_in_trunk;
+    up.z.clamp(-1.0, 1.0).acos()
+}

@@ -227,10 +227,11 @@ impl Skill for Reach {
         out
     }
 
+    /// With the weight on both feet (issue 16): a person reaches standing on both feet, and
+    /// a plan whose reach starts with the weight over one sole ends on one foot. A state whose
+    /// weight is over one sole is first brought over both by the balance skill.
     fn applicable(&self, _ctx: &Context, state: &State) -> bool {
-        // Needs the body standing on at least one foot; the hand must be free or holding.
-        let m = state.mode;
-        m.supporting_feet().iter().any(|&s| s)
+        state.mode.supporting_feet() == [true, true]
     }
 
     /// Samples a landmark for RRT growth: a palm position uniform in the ball of the arm's

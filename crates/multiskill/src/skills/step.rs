@@ -34,9 +34,15 @@ pub struct StepSettings {
     /// depend on the size, so neither does it).
     pub foot_speed: f64,
     pub min_duration: f64,
+    /// Largest trunk lean (rad, from the standing trunk's vertical) a step starts from: a
+    /// person steps upright (the trunk pitches a few degrees in gait), and a body bent over
+    /// its support foot steps with its weight far from its hips. A body bent further
+    /// straightens first (the balance skill). The step holds the trunk, so this bounds the
+    /// lean throughout the step.
+    pub max_lean: f64,
 }
 
-super::named_settings!(StepSettings, reals: [forward, backward, max_width, gap, max_turn, lift, foot_speed, min_duration], counts: []);
+super::named_settings!(StepSettings, reals: [forward, backward, max_width, gap, max_turn, lift, foot_speed, min_duration, max_lean], counts: []);
 
 impl Default for StepSettings {
     fn default() -> Self {
@@ -49,6 +55,7 @@ impl Default for StepSettings {
             lift: 0.08,
             foot_speed: 0.62,
             min_duration: 0.4,
+            max_lean: 15f64.to_radians(),
         }
     }
 }
@@ -197,8 +204,9 @@ impl Skill for Step {
     fn param_space(&self) -> &ParamSpace {
         &self.space
     }
-    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
-        self.legs(state.mode).is_some()
+    /// A foot free, the trunk upright (`StepSettings::max_lean`).
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        self.legs(state.mode).is_some() && super::trunk_lean(&ctx.humanoid, &state.q) <= self.settings.max_lean
     }
 
     /// The region is relative to the support foot, which a step does not move, and the free
@@ -244,8 +252,20 @@ impl Skill for Step {
         Param::new(&[0.0, min_width + 0.1 * l, 0.0])
     }
 
+    /// The foot lifted before it moves (no slide at lift-off or touch-down), flat, or where
+    /// the leg cannot lift it flat (a foot behind the body, a lowered hip), heel first with
+    /// more and more toe pitch: the first swing whose IK solves throughout.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
-        self.instantiate_swing(ctx, state, p, Swing::FLAT)
+        let mut failure = None;
+        for swing in TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), lift_first: true }) {
+            match self.instantiate_swing(ctx, state, p, swing).and_then(|m| super::solves_throughout(m.as_ref()).map(|_| m)) {
+                Ok(m) => return Ok(m),
+                // The parameter or the mode is wrong whatever the swing.
+                Err(e @ (SkillFailure::BadParam(_) | SkillFailure::NotApplicable(_))) => return Err(e),
+                Err(e) => failure = Some(e),
+            }
+        }
+        Err(failure.expect("at least one swing tried"))
     }
 }
 
@@ -262,9 +282,13 @@ pub struct Swing {
 }
 
 impl Swing {
-    /// The step skill's own swing: flat, moving while it rises.
+    /// Flat, moving while it rises (the walk's last resort).
     pub const FLAT: Swing = Swing { toe_pitch: 0.0, lift_first: false };
 }
+
+/// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
+/// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
+pub(crate) const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 /// The lift's phase σ at which it reaches a quarter of its height: 16σ²(1−σ)² = ¼.
 const QUARTER_LIFT: f64 = 0.146_446_609_406_726_24; // (1 − 1/√2) / 2

@@ -15,16 +15,12 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::step::Swing;
-use super::{mode_of, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
+use super::step::{Swing, TOE_PITCHES_DEG};
+use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
-
-/// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
-/// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
-const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 /// The swings a walk's step tries, in order: lifted before it moves (no slide) at each toe
 /// pitch, then moving as it lifts (the step skill's own path) where the leg cannot lift first.
@@ -651,14 +647,4 @@ impl Motion for WalkMotion {
         let (k, u) = self.part(s);
         self.parts[k].check_mode(u)
     }
-}
-
-/// Samples a motion's phases at the search's validation spacing (a twentieth): `Err` at the
-/// first one whose IK fails (a step mid-swing beyond the leg's limits).
-fn solves_throughout(m: &dyn Motion) -> Result<(), SkillFailure> {
-    let mut q = m.start().to_vec();
-    for k in 1..20 {
-        m.eval(k as f64 / 20.0, &mut q)?;
-    }
-    Ok(())
 }
