@@ -430,15 +430,20 @@ impl Walk {
             let feet = Walk::feet(ctx, &st.q);
             let support = feet[f.foot.other().index()];
             let v = support.relative(f);
-            // Turned halfway between the support sole and where the free one goes.
-            let heading = wrap(support.yaw + 0.5 * v[2]);
             let mut done = None;
             let mut err = None;
             // The walking height first, then a little higher or lower; the weight on the
             // support sole's inner side, then nearer its middle (the swing leg's own mass
             // moves the centre of mass while it swings); all that with the foot lifted before
             // it moves first, and moving as it lifts only where none of it can.
-            'tries: for (lift_first, k) in [true, false].into_iter().flat_map(|lf| [0.0, 0.02, -0.02, 0.04, -0.04].map(|k| (lf, k))) {
+            // Turned halfway between the support sole and where the free one goes, then (a
+            // turning step whose landing the legs cannot reach so) all the way, or not at all.
+            let tries = [true, false].into_iter().flat_map(|lf| [0.5, 1.0, 0.0].into_iter().flat_map(move |turn| [0.0, 0.02, -0.02, 0.04, -0.04].map(move |k| (lf, turn, k))));
+            'tries: for (lift_first, turn, k) in tries {
+                if turn != 0.5 && v[2] == 0.0 {
+                    continue; // a straight step: the same heading
+                }
+                let heading = wrap(support.yaw + turn * v[2]);
                 if ctx.interrupt.interrupted() {
                     return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
                 }
