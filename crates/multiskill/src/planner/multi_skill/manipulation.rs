@@ -79,6 +79,14 @@ impl Search<'_> {
         }
         self.ever_in_range = true;
         self.manipulation_checker().check_in_mode(&goal_q, state.mode).ok()?;
+        // The feet's support that the motion declares at its end is the goal posture's own:
+        // a reach that keeps the weight on both feet but ends with it over one sole alone
+        // would end the plan on one foot.
+        if let Some(declared) = m.check_mode(1.0) {
+            if self.manipulation_checker().mode(&goal_q).ok()?.supporting_feet() != declared.supporting_feet() {
+                return None;
+            }
+        }
         Some(ManipulationTrees::new(ctx, skill, state, goal_q, goal, self.problem.sampler.as_ref(), self.settings.rrt_step))
     }
 
