@@ -257,7 +257,8 @@ impl Skill for Step {
     /// more and more toe pitch: the first swing whose IK solves throughout.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
         let mut failure = None;
-        for swing in TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), lift_first: true }) {
+        let lifted = RISES_BEFORE_MOVING.into_iter().filter(|&r| r > 0.0);
+        for swing in lifted.flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise })) {
             match self.instantiate_swing(ctx, state, p, swing).and_then(|m| super::solves_throughout(m.as_ref()).map(|_| m)) {
                 Ok(m) => return Ok(m),
                 // The parameter or the mode is wrong whatever the swing.
@@ -276,22 +277,32 @@ pub struct Swing {
     /// first and the foot follows the shank, as a person's does, so that a swing under a
     /// lowered hip does not need more ankle dorsiflexion than the leg has (0: flat).
     pub toe_pitch: f64,
-    /// The foot rises a quarter of its lift before it moves along the floor, and comes down
-    /// the last quarter in place: no sliding at lift-off or touch-down.
-    pub lift_first: bool,
+    /// The fraction of its lift the foot rises before it moves along the floor, and comes
+    /// down in place at the end: no sliding at lift-off or touch-down (0: it moves as it
+    /// rises).
+    pub rise: f64,
 }
 
 impl Swing {
     /// Flat, moving while it rises (the walk's last resort).
-    pub const FLAT: Swing = Swing { toe_pitch: 0.0, lift_first: false };
+    pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0 };
+
+    /// The lift's phase σ at which the foot has risen `rise` of its height:
+    /// 16σ²(1−σ)² = rise on the way up.
+    fn rise_phase(&self) -> f64 {
+        0.5 * (1.0 - (1.0 - self.rise.clamp(0.0, 1.0).sqrt()).sqrt())
+    }
 }
+
+/// How far the swing foot rises before it moves, tried in order: a quarter of the lift, then
+/// (a leg that cannot lift its foot so far in place under a hip shifted over the other foot)
+/// a tenth, which still keeps it clear of the floor by most of a centimetre for the human
+/// (its lift is 8 cm); 0, moving as it rises, is the walk's last resort.
+pub(crate) const RISES_BEFORE_MOVING: [f64; 3] = [0.25, 0.1, 0.0];
 
 /// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
 /// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
 pub(crate) const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
-
-/// The lift's phase σ at which it reaches a quarter of its height: 16σ²(1−σ)² = ¼.
-const QUARTER_LIFT: f64 = 0.146_446_609_406_726_24; // (1 − 1/√2) / 2
 
 impl Step {
     /// [`Skill::instantiate`] with another swing (the walk's steps).
@@ -361,8 +372,9 @@ impl StepMotion {
     /// The foot's world pose at phase s.
     pub fn foot_pose(&self, s: f64) -> Pose {
         let sigma = minimum_jerk(s);
-        // Along the floor: with the whole lift, or only between its quarter heights.
-        let along = if self.swing.lift_first { minimum_jerk((sigma - QUARTER_LIFT) / (1.0 - 2.0 * QUARTER_LIFT)) } else { sigma };
+        // Along the floor: with the whole lift, or only above the height it rises first.
+        let start = self.swing.rise_phase();
+        let along = if start > 0.0 { minimum_jerk((sigma - start) / (1.0 - 2.0 * start)) } else { sigma };
         let mut p = self.f0.translation.lerp(self.f1.translation, along);
         // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
         p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);

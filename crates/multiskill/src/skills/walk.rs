@@ -15,17 +15,18 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::step::{Swing, TOE_PITCHES_DEG};
+use super::step::{Swing, RISES_BEFORE_MOVING, TOE_PITCHES_DEG};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
 
-/// The swings a walk's step tries, in order: lifted before it moves (no slide) at each toe
-/// pitch, then moving as it lifts (the step skill's own path) where the leg cannot lift first.
+/// The swings a walk's step tries, in order: lifted a quarter, then a tenth of its lift before
+/// it moves (no slide) at each toe pitch, then moving as it lifts where the leg cannot lift
+/// first.
 fn swings() -> impl Iterator<Item = Swing> {
-    [true, false].into_iter().flat_map(|lift_first| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), lift_first }))
+    RISES_BEFORE_MOVING.into_iter().flat_map(|rise| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), rise }))
 }
 
 /// The walk's settings, relative to the model where they are sizes.
@@ -434,12 +435,13 @@ impl Walk {
             let mut err = None;
             // The walking height first, then a little higher or lower; the weight on the
             // support sole's inner side, then nearer its middle (the swing leg's own mass
-            // moves the centre of mass while it swings); all that with the foot lifted before
-            // it moves first, and moving as it lifts only where none of it can.
-            // Turned halfway between the support sole and where the free one goes, then (a
-            // turning step whose landing the legs cannot reach so) all the way, or not at all.
-            let tries = [true, false].into_iter().flat_map(|lf| [0.5, 1.0, 0.0].into_iter().flat_map(move |turn| [0.0, 0.02, -0.02, 0.04, -0.04].map(move |k| (lf, turn, k))));
-            'tries: for (lift_first, turn, k) in tries {
+            // moves the centre of mass while it swings); the trunk turned halfway between the
+            // support sole and where the free one goes, then (a turning step whose landing
+            // the legs cannot reach so) all the way, or not at all; all that with the foot
+            // lifted a quarter before it moves first, then a tenth, and moving as it lifts
+            // only where none of it can.
+            let tries = RISES_BEFORE_MOVING.into_iter().flat_map(|rise| [0.5, 1.0, 0.0].into_iter().flat_map(move |turn| [0.0, 0.02, -0.02, 0.04, -0.04].map(move |k| (rise, turn, k))));
+            'tries: for (rise, turn, k) in tries {
                 if turn != 0.5 && v[2] == 0.0 {
                     continue; // a straight step: the same heading
                 }
@@ -462,7 +464,7 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for swing in swings().filter(|w| w.lift_first == lift_first) {
+                    for swing in swings().filter(|w| w.rise == rise) {
                         let step = self
                             .step
                             .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
