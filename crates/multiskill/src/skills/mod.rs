@@ -268,6 +268,7 @@ impl SkillFailure {
 /// What every motion has: its skill's name and parameter, its end postures and modes, its
 /// duration and length, and the model and IK it was made with (shared, so that it can be
 /// evaluated at any s later).
+#[derive(Clone)]
 pub struct MotionBase {
     pub skill: String,
     pub param: Param,

@@ -256,13 +256,14 @@ impl Skill for Step {
     /// the leg cannot lift it flat (a foot behind the body, a lowered hip), heel first with
     /// more and more toe pitch: the first swing whose IK solves throughout.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
+        // The parameter, the mode and the landing are the same whatever the swing: once.
+        let first = self.step_motion(ctx, state, p, Swing::FLAT)?;
         let mut failure = None;
         let lifted = RISES_BEFORE_MOVING.into_iter().filter(|&r| r > 0.0);
         for swing in lifted.flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise })) {
-            match self.instantiate_swing(ctx, state, p, swing).and_then(|m| super::solves_throughout(m.as_ref()).map(|_| m)) {
-                Ok(m) => return Ok(m),
-                // The parameter or the mode is wrong whatever the swing.
-                Err(e @ (SkillFailure::BadParam(_) | SkillFailure::NotApplicable(_))) => return Err(e),
+            let m = StepMotion { swing, ..first.clone() };
+            match super::solves_throughout(&m) {
+                Ok(()) => return Ok(Box::new(m)),
                 Err(e) => failure = Some(e),
             }
         }
@@ -307,6 +308,10 @@ pub(crate) const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 impl Step {
     /// [`Skill::instantiate`] with another swing (the walk's steps).
     pub fn instantiate_swing(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<Box<dyn Motion>, SkillFailure> {
+        Ok(Box::new(self.step_motion(ctx, state, p, swing)?))
+    }
+
+    fn step_motion(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<StepMotion, SkillFailure> {
         self.space.check(p)?;
         let Some((free, support)) = self.legs(state.mode) else {
             return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
@@ -333,7 +338,7 @@ impl Step {
         let duration = (length / (self.settings.foot_speed * l)).max(self.settings.min_duration);
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
-        Ok(Box::new(StepMotion {
+        Ok(StepMotion {
             base: MotionBase::from_state(ctx, self.name.clone(), p.clone(), state, q1, end_mode, duration, length),
             free,
             t_w_base,
@@ -348,11 +353,12 @@ impl Step {
             end_frame: h.limb(free).end_frame,
             swing,
             toe: DVec3::new(0.5 * h.limb(free).sole().x, 0.0, 0.0),
-        }))
+        })
     }
 }
 
 /// A step: the free foot from `f0` to `f1` (world) on a straight line plus a vertical arc.
+#[derive(Clone)]
 pub struct StepMotion {
     base: MotionBase,
     free: LimbName,
