@@ -70,11 +70,12 @@ HUMAN_WALKING = [p for p in WALKING if p.stem.startswith("human_")]
 
 def test_the_human_walks_to_targets_beyond_a_few_steps():
     # Every shipped human walking scene, 4 seeds each: solved in at least 3 of 4, by a plan
-    # that walks. Before the walk none of them was solved (docs/walking.md). Plans that are
-    # the walk alone as their mobility (the step skill's own short repositioning after a walk
-    # bends the trunk and moves its foot as it lifts) stay upright and, but for footsteps
-    # whose leg cannot lift first, do not slide: counted over all scenes.
-    walk_only = upright = no_slide = 0
+    # that walks. Before the walk none of them was solved (docs/walking.md). And the plans are
+    # ones a person would accept (issue 16), counted over all scenes: they end with the
+    # weight on both feet, the trunk upright while stepping (the walk's weight shifts and
+    # the step skill's own repositioning after a walk), and no swing foot sliding along the
+    # floor (but for a footstep whose leg can lift first neither a quarter nor a tenth).
+    plans = both_feet = upright = no_slide = 0
     for path in HUMAN_WALKING:
         scene = ms.Scene.load(path)
         h = scene.load_humanoid()
@@ -86,16 +87,16 @@ def test_the_human_walks_to_targets_beyond_a_few_steps():
             solved += 1
             names = [s["skill"] for s in p.skills]
             assert "walk" in names, (path.stem, names)
-            if all(n == "walk" or not n.startswith("step") for n in names):
-                q = p.quality()
-                walk_only += 1
-                upright += q["max_lean_stepping_deg"] <= 15.0
-                no_slide += q["max_swing_slide_mm"] <= 1.0
+            q = p.quality()
+            plans += 1
+            both_feet += q["ends_in_double_support"]
+            upright += q["max_lean_stepping_deg"] <= 15.0
+            no_slide += q["max_swing_slide_mm"] <= 1.0
         assert solved >= 3, f"{path.stem}: {solved} of 4 seeds solved"
-    n = 4 * len(HUMAN_WALKING)
-    assert walk_only >= n // 2, f"{walk_only} of {n} plans with no step but the walk's"
-    assert upright == walk_only
-    assert 4 * no_slide >= 3 * walk_only, f"{no_slide} of {walk_only} walks with no slide"
+    # >= 95 % of the plans in the issue's words.
+    assert 20 * both_feet >= 19 * plans, f"{both_feet} of {plans} plans end in ss"
+    assert upright == plans, f"{plans - upright} of {plans} plans lean over 15 deg while stepping"
+    assert 20 * no_slide >= 19 * plans, f"{no_slide} of {plans} plans with no slide"
 
 
 def test_a_walk_is_not_tried_where_a_step_will_do():

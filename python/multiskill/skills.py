@@ -9,10 +9,11 @@
     (True, 'ssff', True)
 
 - :func:`Reach` (manipulation, explorative): the palm to a world position (3,) or pose
-  (4, 4) on a straight line, minimum-jerk timing, IK at every sample.
+  (4, 4) on a straight line, minimum-jerk timing, IK at every sample; with the weight on
+  both feet (mode ``ss..``).
 - :func:`Step` (mobility): the free foot to ``[dx, dy, dyaw]`` in the support sole's frame
   (forward, sideways away from the support foot, turn); needs a free foot (mode ``fsff`` or
-  ``sfff``), which :func:`Balance` provides.
+  ``sfff``), which :func:`Balance` provides, and the trunk upright (``max_lean``).
 - :func:`Balance` (mobility): the root by ``[dz, dx, dy, yaw, pitch, roll]`` (heading frame;
   pitch > 0 bends forward), the feet held by leg IK; support follows the centre of mass.
 
@@ -43,7 +44,9 @@ class Step(Skill):
     """The stepping skill for the ``"left"`` or ``"right"`` foot, or ``"either"`` (the free
     one). Settings (keywords; defaults in ``Step().settings``): the step region ``forward``,
     ``backward``, ``max_width`` (leg lengths), ``gap`` (sole widths), ``max_turn`` (rad),
-    ``lift`` (leg lengths), ``foot_speed`` (leg lengths per s), ``min_duration`` (s)."""
+    ``lift`` (leg lengths), ``foot_speed`` (leg lengths per s), ``min_duration`` (s),
+    ``max_lean`` (rad: the most the trunk may lean from upright for a step to start; the step
+    holds it). The foot rises before it moves, heel first where the leg needs it."""
 
     def __new__(cls, foot: str = "either", **settings: float):
         return super().__new__(cls, "step", foot, settings)

@@ -224,6 +224,85 @@ fn step_lands_exactly_and_the_support_foot_holds() {
 }
 
 #[test]
+fn the_step_foot_rises_before_it_moves_and_comes_down_in_place() {
+    // Placements over the whole step region (a grid of forward, sideways and turn): every
+    // step the skill makes keeps its sole's centre from travelling along the floor while it is
+    // lower than a tenth of the lift (the least it rises before it moves); a toe pitch about
+    // the toe tip moves it by a fraction of a millimetre there.
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let st = on_right_foot(&ctx);
+        let step = Step::new(None, StepSettings::default());
+        let region = step.region(&ctx);
+        let lift = step.settings.lift * ctx.ik.chain(LimbName::LeftLeg).length();
+        let foot = h.frame("left_foot").unwrap();
+        let (mut tried, mut made) = (0, 0);
+        let mut q = vec![0.0; h.nq()];
+        for i in 0..5 {
+            for j in 0..3 {
+                for dyaw in [-0.2, 0.0, 0.2] {
+                    let dx = -0.8 * region.backward + (0.8 * region.backward + 0.9 * region.forward) * i as f64 / 4.0;
+                    let dy = region.min_width + 0.05 + (0.9 * region.max_width - region.min_width - 0.05).max(0.0) * j as f64 / 2.0;
+                    tried += 1;
+                    let Ok(m) = step.instantiate(&ctx, &st, &Param::new(&[dx, dy, dyaw])) else { continue };
+                    made += 1;
+                    let mut low_travel: f64 = 0.0;
+                    let mut prev: Option<DVec3> = None;
+                    for k in 0..=400 {
+                        m.eval(k as f64 / 400.0, &mut q).unwrap();
+                        let p = h.frame_pose(&h.fk(&q), foot).translation;
+                        if let Some(a) = prev {
+                            if a.z < 0.1 * lift && p.z < 0.1 * lift {
+                                low_travel += (p - a).truncate().length();
+                            }
+                        }
+                        prev = Some(p);
+                    }
+                    assert!(low_travel <= 0.01 * lift, "{model}: step {dx:.3} {dy:.3} {dyaw}: {low_travel} m along the floor below a tenth of the lift");
+                }
+            }
+        }
+        assert!(2 * made >= tried, "{model}: {made} of {tried} placements made a step");
+    }
+}
+
+#[test]
+fn a_weight_shift_onto_one_foot_straightens_a_bent_trunk() {
+    // From a trunk bent forward by 0.4 rad, the balance samples that free a foot (to step:
+    // a step starts only upright, `StepSettings::max_lean`) bring the trunk back towards
+    // upright, as far as one motion's range turns it (`min_pitch`). Before the weight shift
+    // straightened the trunk, it bent it further (0 of them straightened it).
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let bal = Balance::new(BalanceSettings::default());
+        let standing = state(&ctx, h.standing.clone());
+        let bend = bal.instantiate(&ctx, &standing, &Param::new(&[-0.02 * ctx.ik.chain(LimbName::LeftLeg).length(), 0.0, 0.0, 0.0, 0.4, 0.0])).unwrap();
+        let mut q = vec![0.0; h.nq()];
+        bend.eval(1.0, &mut q).unwrap();
+        let bent = state(&ctx, q.clone());
+        let lean0 = multiskill::skills::trunk_lean(h, &bent.q);
+        assert!(lean0 > 0.35, "{model}: bent by {lean0} rad");
+        // A goal far ahead, out of any balance motion's reach: no aimed samples.
+        let goal = Goal::position(frame_pos(h, &bent.q, "right_hand") + DVec3::new(5.0, 0.0, 0.0), Some(LimbName::RightArm));
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut freeing, mut straighter) = (0, 0);
+        for _ in 0..300 {
+            let Ok(m) = bal.instantiate(&ctx, &bent, &bal.sample(&ctx, &bent, &goal, &mut rng)) else { continue };
+            if m.end_mode().supporting_feet() == [true, true] {
+                continue;
+            }
+            freeing += 1;
+            m.eval(1.0, &mut q).unwrap();
+            straighter += (multiskill::skills::trunk_lean(h, &q) < lean0 - 0.1) as usize;
+        }
+        assert!(freeing >= 30, "{model}: {freeing} of 300 samples free a foot");
+        assert!(2 * straighter >= freeing, "{model}: {straighter} of {freeing} weight shifts onto one foot straighten the trunk");
+    }
+}
+
+#[test]
 fn balance_keeps_the_feet_and_switches_support_modes() {
     for model in ["human", "hoap3"] {
         let ctx = ctx(model);

@@ -1,7 +1,9 @@
 //! The stepping skill (paper §2.2): the free foot moves to a new placement on the floor on a
 //! straight line with a bell-shaped vertical lift, its yaw by slerp, leg IK at every sample;
 //! the rest of the body holds, and the body stays balanced on the support foot. Applicable
-//! only in single support (a foot is free: the balance skill frees it).
+//! only in single support (a foot is free: the balance skill frees it) with the trunk upright
+//! (`StepSettings::max_lean`). The foot rises before it moves along the floor and comes down
+//! in place (no slide), heel first where the leg needs it (`Swing`, issue 16).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
