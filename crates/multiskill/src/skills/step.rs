@@ -1,7 +1,9 @@
 //! The stepping skill (paper §2.2): the free foot moves to a new placement on the floor on a
 //! straight line with a bell-shaped vertical lift, its yaw by slerp, leg IK at every sample;
 //! the rest of the body holds, and the body stays balanced on the support foot. Applicable
-//! only in single support (a foot is free: the balance skill frees it).
+//! only in single support (a foot is free: the balance skill frees it) with the trunk upright
+//! (`StepSettings::max_lean`). The foot rises before it moves along the floor and comes down
+//! in place (no slide), heel first where the leg needs it (`Swing`, issue 16).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -34,9 +36,15 @@ pub struct StepSettings {
     /// depend on the size, so neither does it).
     pub foot_speed: f64,
     pub min_duration: f64,
+    /// Largest trunk lean (rad, from the standing trunk's vertical) a step starts from: a
+    /// person steps upright (the trunk pitches a few degrees in gait), and a body bent over
+    /// its support foot steps with its weight far from its hips. A body bent further
+    /// straightens first (the balance skill). The step holds the trunk, so this bounds the
+    /// lean throughout the step.
+    pub max_lean: f64,
 }
 
-super::named_settings!(StepSettings, reals: [forward, backward, max_width, gap, max_turn, lift, foot_speed, min_duration], counts: []);
+super::named_settings!(StepSettings, reals: [forward, backward, max_width, gap, max_turn, lift, foot_speed, min_duration, max_lean], counts: []);
 
 impl Default for StepSettings {
     fn default() -> Self {
@@ -49,6 +57,7 @@ impl Default for StepSettings {
             lift: 0.08,
             foot_speed: 0.62,
             min_duration: 0.4,
+            max_lean: 15f64.to_radians(),
         }
     }
 }
@@ -197,8 +206,9 @@ impl Skill for Step {
     fn param_space(&self) -> &ParamSpace {
         &self.space
     }
-    fn applicable(&self, _ctx: &Context, state: &State) -> bool {
-        self.legs(state.mode).is_some()
+    /// A foot free, the trunk upright (`StepSettings::max_lean`).
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        self.legs(state.mode).is_some() && super::trunk_lean(&ctx.humanoid, &state.q) <= self.settings.max_lean
     }
 
     /// The region is relative to the support foot, which a step does not move, and the free
@@ -244,8 +254,22 @@ impl Skill for Step {
         Param::new(&[0.0, min_width + 0.1 * l, 0.0])
     }
 
+    /// The foot lifted before it moves (no slide at lift-off or touch-down), flat, or where
+    /// the leg cannot lift it flat (a foot behind the body, a lowered hip), heel first with
+    /// more and more toe pitch: the first swing whose IK solves throughout.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
-        self.instantiate_swing(ctx, state, p, Swing::FLAT)
+        // The parameter, the mode and the landing are the same whatever the swing: once.
+        let first = self.step_motion(ctx, state, p, Swing::FLAT)?;
+        let mut failure = None;
+        let lifted = RISES_BEFORE_MOVING.into_iter().filter(|&r| r > 0.0);
+        for swing in lifted.flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise })) {
+            let m = StepMotion { swing, ..first.clone() };
+            match super::solves_throughout(&m) {
+                Ok(()) => return Ok(Box::new(m)),
+                Err(e) => failure = Some(e),
+            }
+        }
+        Err(failure.expect("at least one swing tried"))
     }
 }
 
@@ -256,22 +280,40 @@ pub struct Swing {
     /// first and the foot follows the shank, as a person's does, so that a swing under a
     /// lowered hip does not need more ankle dorsiflexion than the leg has (0: flat).
     pub toe_pitch: f64,
-    /// The foot rises a quarter of its lift before it moves along the floor, and comes down
-    /// the last quarter in place: no sliding at lift-off or touch-down.
-    pub lift_first: bool,
+    /// The fraction of its lift the foot rises before it moves along the floor, and comes
+    /// down in place at the end: no sliding at lift-off or touch-down (0: it moves as it
+    /// rises).
+    pub rise: f64,
 }
 
 impl Swing {
-    /// The step skill's own swing: flat, moving while it rises.
-    pub const FLAT: Swing = Swing { toe_pitch: 0.0, lift_first: false };
+    /// Flat, moving while it rises (the walk's last resort).
+    pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0 };
+
+    /// The lift's phase σ at which the foot has risen `rise` of its height:
+    /// 16σ²(1−σ)² = rise on the way up.
+    fn rise_phase(&self) -> f64 {
+        0.5 * (1.0 - (1.0 - self.rise.clamp(0.0, 1.0).sqrt()).sqrt())
+    }
 }
 
-/// The lift's phase σ at which it reaches a quarter of its height: 16σ²(1−σ)² = ¼.
-const QUARTER_LIFT: f64 = 0.146_446_609_406_726_24; // (1 − 1/√2) / 2
+/// How far the swing foot rises before it moves, tried in order: a quarter of the lift, then
+/// (a leg that cannot lift its foot so far in place under a hip shifted over the other foot)
+/// a tenth, which still keeps it clear of the floor by most of a centimetre for the human
+/// (its lift is 8 cm); 0, moving as it rises, is the walk's last resort.
+pub(crate) const RISES_BEFORE_MOVING: [f64; 3] = [0.25, 0.1, 0.0];
+
+/// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
+/// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
+pub(crate) const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 impl Step {
     /// [`Skill::instantiate`] with another swing (the walk's steps).
     pub fn instantiate_swing(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<Box<dyn Motion>, SkillFailure> {
+        Ok(Box::new(self.step_motion(ctx, state, p, swing)?))
+    }
+
+    fn step_motion(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<StepMotion, SkillFailure> {
         self.space.check(p)?;
         let Some((free, support)) = self.legs(state.mode) else {
             return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
@@ -298,7 +340,7 @@ impl Step {
         let duration = (length / (self.settings.foot_speed * l)).max(self.settings.min_duration);
         let end_mode = mode_of(ctx, &q1).unwrap_or(state.mode);
         let leg7 = matches!(chain.kind, IkKind::Leg7 | IkKind::Arm7);
-        Ok(Box::new(StepMotion {
+        Ok(StepMotion {
             base: MotionBase::from_state(ctx, self.name.clone(), p.clone(), state, q1, end_mode, duration, length),
             free,
             t_w_base,
@@ -313,11 +355,12 @@ impl Step {
             end_frame: h.limb(free).end_frame,
             swing,
             toe: DVec3::new(0.5 * h.limb(free).sole().x, 0.0, 0.0),
-        }))
+        })
     }
 }
 
 /// A step: the free foot from `f0` to `f1` (world) on a straight line plus a vertical arc.
+#[derive(Clone)]
 pub struct StepMotion {
     base: MotionBase,
     free: LimbName,
@@ -337,8 +380,9 @@ impl StepMotion {
     /// The foot's world pose at phase s.
     pub fn foot_pose(&self, s: f64) -> Pose {
         let sigma = minimum_jerk(s);
-        // Along the floor: with the whole lift, or only between its quarter heights.
-        let along = if self.swing.lift_first { minimum_jerk((sigma - QUARTER_LIFT) / (1.0 - 2.0 * QUARTER_LIFT)) } else { sigma };
+        // Along the floor: with the whole lift, or only above the height it rises first.
+        let start = self.swing.rise_phase();
+        let along = if start > 0.0 { minimum_jerk((sigma - start) / (1.0 - 2.0 * start)) } else { sigma };
         let mut p = self.f0.translation.lerp(self.f1.translation, along);
         // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
         p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
