@@ -195,16 +195,16 @@ def _unit(q: Sequence[float], field: str) -> None:
         raise _fail(field, f"expected a unit quaternion, its norm is {n!r}")
 
 
-def _mapping(x: Any, field: str, keys: Sequence[str]) -> Mapping[str, Any]:
+def _mapping(x: Any, field: str, keys: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
     if not isinstance(x, Mapping):
         raise _fail(field, f"expected an object, got {type(x).__name__}")
     prefix = f"{field}." if field else ""
     for k in keys:
         if k not in x:
             raise _fail(f"{prefix}{k}", "missing")
-    extra = sorted(str(k) for k in x if k not in keys)
+    extra = sorted(str(k) for k in x if k not in keys and k not in optional)
     if extra:
-        raise _fail(f"{prefix}{extra[0]}", f"unknown field (a version-{RECORD_VERSION} record has: {', '.join(keys)})")
+        raise _fail(f"{prefix}{extra[0]}", f"unknown field (a version-{RECORD_VERSION} record has: {', '.join([*keys, *optional])})")
     return x
 
 
@@ -243,9 +243,10 @@ def validate_record(d: Any) -> Dict[str, Any]:
         path: the palm's path [[x, y, z]...] (>= 2 points)
         attractors: reach parameters [[...]...] (each as long as start_param)
         stats {rrt_nodes, collision_checks, reach_checks (ints >= 0), time_s (>= 0)}
-        mobility {skills [str...], stance [x, y, yaw], steps [{skill, param}...]} (the plan's
-            skills; where the body stood when it reached, in the start's body frame; the
-            mobility motions' skills and parameters, start's body frame)
+        mobility {skills [str...], stance [x, y, yaw], steps [{skill, param, memo?}...]} (the
+            plan's skills; where the body stood when it reached, in the start's body frame; the
+            mobility motions' skills and parameters, start's body frame, and what a motion's
+            making searched for when it did: a walk's footsteps [foot 0|1, x, y, yaw]...)
     """
     if isinstance(d, (str, bytes)):
         raise _fail("", "expected a dict (parse JSON text first, or pass it to Memory.add)")
@@ -309,8 +310,13 @@ def validate_record(d: Any) -> Dict[str, Any]:
         raise _fail("mobility.steps", "expected a list of {skill, param}")
     steps = []
     for i, st in enumerate(mob["steps"]):
-        st = _mapping(st, f"mobility.steps[{i}]", ("skill", "param"))
-        steps.append({"skill": _string(st["skill"], f"mobility.steps[{i}].skill"), "param": _numbers(st["param"], f"mobility.steps[{i}].param", min_length=1)})
+        st = _mapping(st, f"mobility.steps[{i}]", ("skill", "param"), optional=("memo",))
+        step = {"skill": _string(st["skill"], f"mobility.steps[{i}].skill"), "param": _numbers(st["param"], f"mobility.steps[{i}].param", min_length=1)}
+        # What the motion's making searched for (a walk's footsteps, four numbers each), so
+        # that a replay skips the search; absent when there was none.
+        if "memo" in st:
+            step["memo"] = _numbers(st["memo"], f"mobility.steps[{i}].memo", min_length=1)
+        steps.append(step)
     return {
         "format": RECORD_FORMAT,
         "version": RECORD_VERSION,

@@ -480,6 +480,7 @@ impl PyPlanResult {
         d.set_item("landmarks_guided", s.landmarks_guided)?;
         d.set_item("landmarks_uniform", s.landmarks_uniform)?;
         d.set_item("hint_motions", s.hint_motions)?;
+        d.set_item("hint_memos", s.hint_memos)?;
         d.set_item("time_mobility", s.time_mobility.as_secs_f64())?;
         d.set_item("time_manipulation", s.time_manipulation.as_secs_f64())?;
         d.set_item("time_post", s.time_post.as_secs_f64())?;

@@ -68,11 +68,15 @@ pub struct Mobility {
     pub steps: Vec<MobilityStep>,
 }
 
-/// One remembered mobility motion.
+/// One remembered mobility motion: its skill, its parameter and its memo (what its making
+/// searched for, `Motion::memo`: a walk's footsteps; empty when none), both in the start's
+/// body frame. A record without `memo` reads as one with none.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MobilityStep {
     pub skill: String,
     pub param: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub memo: Vec<f64>,
 }
 
 /// One solved reaching task (docs/task-memory.md lists the fields and their frames).
@@ -276,7 +280,10 @@ pub fn record_of(problem: &Problem, result: &PlanResult, settings: &RecordSettin
         .iter()
         .map(|p| {
             let s = problem.skills.iter().find(|s| s.name() == p.skill() && s.kind() == SkillKind::Mobility)?;
-            Some(MobilityStep { skill: s.name().into(), param: s.relocate(p.motion.param(), &to_start)?.to_vec() })
+            let memo = p.motion.memo();
+            // A memo that cannot be moved is left out: the motion is then made afresh.
+            let memo = if memo.is_empty() { memo } else { s.relocate_memo(&memo, &to_start).unwrap_or_default() };
+            Some(MobilityStep { skill: s.name().into(), param: s.relocate(p.motion.param(), &to_start)?.to_vec(), memo })
         })
         .collect::<Option<Vec<_>>>()
         .unwrap_or_default();

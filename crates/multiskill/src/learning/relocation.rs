@@ -412,6 +412,7 @@ fn add_stats(total: &mut PlanStats, s: &PlanStats) {
     total.landmarks_guided += s.landmarks_guided;
     total.landmarks_uniform += s.landmarks_uniform;
     total.hint_motions += s.hint_motions;
+    total.hint_memos += s.hint_memos;
     total.time_mobility += s.time_mobility;
     total.time_manipulation += s.time_manipulation;
     total.time_post += s.time_post;

@@ -11,7 +11,7 @@ use super::similarity::TaskKey;
 use super::attractors::segment_valid;
 use crate::math::Pose;
 use crate::model::{Humanoid, LimbName};
-use crate::planner::Problem;
+use crate::planner::{HintMotion, Problem};
 use crate::skills::{write_root, Param, Resolution, Skill, SkillKind};
 
 /// What a query for `problem`'s task with one manipulation skill compares: the key, and
@@ -130,7 +130,8 @@ pub fn placed_path(record: &TaskRecord, start_q: &[f64]) -> (Vec<crate::math::DV
 /// A record's mobility motions placed at `problem`'s start (stance reuse): the problem's
 /// mobility hint. Empty when a remembered skill is not among the problem's or cannot be
 /// relocated.
-pub fn hint_of(problem: &Problem, record: &TaskRecord) -> Vec<(String, Param)> {
+/// A memo that cannot be relocated is dropped (the motion is then made afresh).
+pub fn hint_of(problem: &Problem, record: &TaskRecord) -> Vec<HintMotion> {
     let frame = body_frame(&problem.start.q);
     record
         .mobility
@@ -138,7 +139,8 @@ pub fn hint_of(problem: &Problem, record: &TaskRecord) -> Vec<(String, Param)> {
         .iter()
         .map(|st| {
             let s = problem.skills.iter().find(|s| s.name() == st.skill && s.kind() == SkillKind::Mobility)?;
-            Some((st.skill.clone(), s.relocate(&Param::new(&st.param), &frame)?))
+            let memo = if st.memo.is_empty() { Vec::new() } else { s.relocate_memo(&st.memo, &frame).unwrap_or_default() };
+            Some(HintMotion { skill: st.skill.clone(), param: s.relocate(&Param::new(&st.param), &frame)?, memo })
         })
         .collect::<Option<Vec<_>>>()
         .unwrap_or_default()

@@ -44,10 +44,20 @@ pub struct Problem {
     pub sampler: Arc<dyn LandmarkSampler>,
     /// Constraints every configuration of the plan must respect.
     pub constraints: Vec<Arc<dyn Constraint>>,
-    /// A chain of mobility motions to try first, by skill name and parameter (a remembered
-    /// task's, from a task memory: stance reuse). Empty: none. A planner may ignore it; one
-    /// that uses it must still return only valid plans.
-    pub mobility_hint: Vec<(String, Param)>,
+    /// A chain of mobility motions to try first (a remembered task's, from a task memory:
+    /// stance reuse). Empty: none. A planner may ignore it; one that uses it must still
+    /// return only valid plans.
+    pub mobility_hint: Vec<HintMotion>,
+}
+
+/// One motion of a mobility hint: the skill's name, its parameter, and the motion's memo
+/// ([`crate::skills::Motion::memo`]: what its making searched for, e.g. a walk's footsteps;
+/// empty when none), so that it is made again without that search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HintMotion {
+    pub skill: String,
+    pub param: Param,
+    pub memo: Vec<f64>,
 }
 
 impl Problem {
@@ -78,7 +88,7 @@ impl Problem {
         self
     }
 
-    pub fn with_mobility_hint(mut self, hint: Vec<(String, Param)>) -> Problem {
+    pub fn with_mobility_hint(mut self, hint: Vec<HintMotion>) -> Problem {
         self.mobility_hint = hint;
         self
     }
@@ -289,6 +299,9 @@ pub struct PlanStats {
     pub landmarks_uniform: usize,
     /// Motions of the problem's mobility hint that were valid and joined the tree.
     pub hint_motions: usize,
+    /// Of the hint's motions tried, those made again from their memo (a walk from its
+    /// remembered footsteps: no footstep search).
+    pub hint_memos: usize,
     /// Mobility skills: sampling, instantiating and checking motions, and each child's full
     /// validation when it is expanded.
     pub time_mobility: Duration,

@@ -317,6 +317,12 @@ pub trait Motion: Send + Sync {
     fn moving_limb(&self) -> Option<LimbName> {
         None
     }
+    /// What the motion's making searched for, flat (a walk's footsteps), so that the skill
+    /// can make the same motion again without the search ([`Skill::instantiate_memo`]; a task
+    /// memory keeps it). Empty: nothing was searched for, the parameter says it all.
+    fn memo(&self) -> Vec<f64> {
+        Vec::new()
+    }
 
     /// The configuration at phase `s`, written into `q` (length nq). No allocation.
     fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
@@ -516,6 +522,18 @@ pub trait Skill: Send + Sync {
     /// the skill's parameters cannot be moved so (the memory then does not guide it).
     fn relocate(&self, _p: &Param, _by: &Pose) -> Option<Param> {
         None
+    }
+    /// A motion's memo ([`Motion::memo`]) moved rigidly by `by`, as [`Skill::relocate`] moves
+    /// its parameter; `None` when it cannot be moved so. Default: none can.
+    fn relocate_memo(&self, _memo: &[f64], _by: &Pose) -> Option<Vec<f64>> {
+        None
+    }
+    /// The motion of parameter `p` made again from its `memo` (what an earlier making
+    /// searched for), skipping that search; it is checked as any motion the skill makes,
+    /// and refused (so that the caller instantiates afresh) when it does not hold here.
+    /// Default: the memo is not used.
+    fn instantiate_memo(&self, ctx: &Context, state: &State, p: &Param, _memo: &[f64]) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.instantiate(ctx, state, p)
     }
     /// A landmark drawn from a normal distribution of scale `sigma` (in the units of
     /// [`Skill::param_distance`]) around `p`: attractor-guided sampling. The default perturbs

@@ -83,6 +83,8 @@ pub struct Walk {
     balance: Balance,
     space: ParamSpace,
     floor: Mutex<Option<Floor>>,
+    /// Footstep searches run (`footstep_searches`).
+    searches: std::sync::atomic::AtomicUsize,
     /// The goal the walk is for, when it was made for one ([`Walk::for_goal`]): it then
     /// applies only in states from which that goal needs a walk.
     goal: Option<Goal>,
@@ -96,7 +98,7 @@ impl Walk {
         let big = 1e6;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace { params: vec![d("x", "m", -big, big), d("y", "m", -big, big), d("yaw", "rad", -pi, pi)] };
-        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), goal: None }
+        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), searches: Default::default(), goal: None }
     }
 
     /// A walk for one goal: applicable only from a stance the goal needs a walk from (see
@@ -120,8 +122,7 @@ impl Walk {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let region = self.step.region(ctx);
-        let sole_width = region.sole_half[0].y.min(region.sole_half[1].y) * 2.0;
-        let cell = sole_width / self.settings.cells_per_sole.max(1.0);
+        let cell = self.cell(&region);
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
@@ -134,6 +135,27 @@ impl Walk {
         let lattice = Arc::new(lattice);
         *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures });
         Some((map, lattice))
+    }
+
+    /// The floor map's and the lattice's cell, m: a sole's width over `cells_per_sole`.
+    fn cell(&self, region: &crate::footsteps::StepRegion) -> f64 {
+        let sole_width = region.sole_half[0].y.min(region.sole_half[1].y) * 2.0;
+        sole_width / self.settings.cells_per_sole.max(1.0)
+    }
+
+    /// The walking height's lowering for this model, without a floor map (a walk made from
+    /// its memo needs no map): the walking lattice's, remembered per model for the process.
+    /// `None` when the context's interrupt stopped its making.
+    fn gait_drop(&self, ctx: &Context) -> Option<f64> {
+        let region = self.step.region(ctx);
+        let cell = self.cell(&region);
+        self.walking_lattice_cached(ctx, Lattice::new(region, cell)).map(|(_, drop)| drop)
+    }
+
+    /// Footstep searches this walk has run (each a `Walk::instantiate` that got as far as
+    /// one): what a walk made from its memo skips.
+    pub fn footstep_searches(&self) -> usize {
+        self.searches.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The lattice's actions this body can walk: for each action and either foot, the step
@@ -410,14 +432,15 @@ impl Walk {
     /// When a footstep cannot be made after half of them or more were, the walk ends there
     /// (a partial walk: both feet down where it got to, the footsteps made counted in the
     /// result's second value); the planner walks on from there with another footstep plan.
-    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
+    /// `drop`: the walking height's lowering below standing, m.
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let stand_z = h.standing[2];
         let mut st = state.clone();
         let mut out: Vec<Box<dyn Motion>> = Vec::new();
         let mut made = 0;
-        let z = stand_z - self.walking_drop();
+        let z = stand_z - drop;
         // Each part is checked as the planner will check the walk (balance and collisions of
         // the body alone: the planner's own constraints come on top), so that one part that
         // fails is made again another way, not the whole walk thrown away.
@@ -578,6 +601,7 @@ impl Skill for Walk {
         if ctx.interrupt.interrupted() {
             return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
         }
+        self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let plan = self.footsteps(ctx, state, p).map_err(|e| {
             if e != NoPlan::Interrupted {
                 self.note_failure();
@@ -587,7 +611,66 @@ impl Skill for Walk {
         if plan.steps.is_empty() {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
-        let (parts, made) = self.motions(ctx, state, &plan)?;
+        self.walk_motion(ctx, state, p, plan, self.walking_drop())
+    }
+
+    /// Each footstep moved as the goal stance is (`relocate`).
+    fn relocate_memo(&self, memo: &[f64], by: &Pose) -> Option<Vec<f64>> {
+        let steps = footsteps_of_memo(memo)?;
+        let mut out = Vec::with_capacity(memo.len());
+        for f in steps {
+            let at = self.relocate(&Param::new(&[f.x, f.y, f.yaw]), by)?;
+            out.extend([if f.foot == Foot::Left { 0.0 } else { 1.0 }, at[0], at[1], at[2]]);
+        }
+        Some(out)
+    }
+
+    /// The walk along remembered footsteps (`memo`): no footstep search. Each footstep's step
+    /// and weight shift are made and checked as a searched walk's are (the step skill's
+    /// region from where the feet are, balance, collisions with this scene); a footstep that
+    /// cannot be made here refuses the memo, and the caller searches afresh.
+    fn instantiate_memo(&self, ctx: &Context, state: &State, p: &Param, memo: &[f64]) -> Result<Box<dyn Motion>, SkillFailure> {
+        self.space.check(p)?;
+        if state.mode != Mode::STANDING {
+            return Err(SkillFailure::NotApplicable(format!("a walk starts from double support (mode {})", state.mode)));
+        }
+        let steps = footsteps_of_memo(memo).ok_or_else(|| SkillFailure::BadParam("walk memo: expected [foot, x, y, yaw] per footstep".into()))?;
+        if steps.is_empty() {
+            return Err(SkillFailure::BadParam("walk memo: no footsteps".into()));
+        }
+        let drop = self.gait_drop(ctx).ok_or_else(|| SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()))?;
+        let n = steps.len();
+        let plan = FootstepPlan { steps, epsilon: f64::NAN, expansions: 0 };
+        let m = self.walk_motion(ctx, state, p, plan, drop)?;
+        if m.memo().len() != memo.len() {
+            // A remembered footstep could not be made here (the walk ended short of it).
+            return Err(SkillFailure::NotApplicable(format!("walk memo: only some of its {n} footsteps can be made here")));
+        }
+        Ok(m)
+    }
+}
+
+/// A walk memo's footsteps (`None` unless groups of four with a foot index 0 or 1).
+fn footsteps_of_memo(memo: &[f64]) -> Option<Vec<Footstep>> {
+    if memo.len() % 4 != 0 {
+        return None;
+    }
+    memo.chunks(4)
+        .map(|c| {
+            let foot = match c[0] {
+                f if f == 0.0 => Foot::Left,
+                f if f == 1.0 => Foot::Right,
+                _ => return None,
+            };
+            c.iter().all(|v| v.is_finite()).then_some(Footstep { foot, x: c[1], y: c[2], yaw: c[3] })
+        })
+        .collect()
+}
+
+impl Walk {
+    /// The walk of a footstep plan from `state` (its motions; `p` its goal stance).
+    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64) -> Result<Box<dyn Motion>, SkillFailure> {
+        let (parts, made) = self.motions(ctx, state, &plan, drop)?;
         let mut footsteps = plan.steps;
         footsteps.truncate(made);
         let end = parts.last().expect("a walk has parts").base().end.clone();
@@ -643,6 +726,10 @@ impl Motion for WalkMotion {
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         *out = self.frames;
         4
+    }
+    /// The footsteps made, `[foot (0 left, 1 right), x, y, yaw]` each.
+    fn memo(&self) -> Vec<f64> {
+        self.footsteps.iter().flat_map(|f| [if f.foot == Foot::Left { 0.0 } else { 1.0 }, f.x, f.y, f.yaw]).collect()
     }
     fn check_mode(&self, s: f64) -> Option<Mode> {
         if s >= 1.0 {

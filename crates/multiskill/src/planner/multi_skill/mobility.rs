@@ -54,19 +54,26 @@ impl Search<'_> {
     }
 
     /// The problem's mobility hint (a remembered chain of mobility motions) replayed from the
-    /// start: each motion that is valid at its end and middle becomes a child, as a sampled
-    /// one would, and the chain goes on from it; the first that is not ends the replay. The
-    /// chain's last state is queued ahead of everything (its reach is tried first); should
-    /// it fail, the state goes back with its ordinary priority and the search goes on.
+    /// start: each motion (made from its memo when it has one, the skill's search skipped;
+    /// afresh when that is refused) that is valid at its end and middle becomes a child, as a
+    /// sampled one would, and the chain goes on from it; the first that is not ends the
+    /// replay. The chain's last state is queued ahead of everything (its reach is tried
+    /// first); should it fail, the state goes back with its ordinary priority and the search
+    /// goes on. Its motions are checked in full when popped and certified as any.
     pub(super) fn replay_hint(&mut self) {
         let ctx = &self.problem.ctx;
         let mut x = 0;
         let mut q_mid = vec![0.0; self.problem.start.q.len()];
-        for (name, p) in &self.problem.mobility_hint {
-            let Some(k) = self.problem.skills.iter().position(|sk| sk.name() == name && sk.kind() == SkillKind::Mobility) else { break };
+        for hint in &self.problem.mobility_hint {
+            let Some(k) = self.problem.skills.iter().position(|sk| sk.name() == hint.skill && sk.kind() == SkillKind::Mobility) else { break };
             let state = self.tree.nodes[x].state.clone();
             self.stats.motions_tried += 1;
-            let Ok(m) = self.problem.skills[k].instantiate(ctx, &state, p) else { break };
+            let skill = &self.problem.skills[k];
+            let remade = if hint.memo.is_empty() { None } else { skill.instantiate_memo(ctx, &state, &hint.param, &hint.memo).ok() };
+            if remade.is_some() {
+                self.stats.hint_memos += 1;
+            }
+            let Some(m) = remade.or_else(|| skill.instantiate(ctx, &state, &hint.param).ok()) else { break };
             if !self.add_checked_child(x, k, &state, m, &mut q_mid) {
                 break;
             }
