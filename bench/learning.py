@@ -22,11 +22,13 @@ pre-filter and are scored, then refused), else of another model (hoap3_window: t
 window, whose tasks the pre-filter's model key already leaves out). The memory is not changed by the queries. Reach only (`mobility=False`):
 the families are reach tasks.
 
-Whole-body tasks (`--whole-body`, on by default): each shipped human scene whose plan steps
-or balances is learned once (seed 0), then planned from `--placements` placements elsewhere
-in the room (the whole scene moved and turned rigidly, 1-3 m away), seed 1000+i, from
-scratch and with the memory (its attractors and its stance: the remembered mobility motions
-replayed, `stats["hint_motions"]`).
+Whole-body tasks (on by default; `--no-whole-body`, `--whole-body-only`): each shipped human
+scene whose plan steps or balances, and each human walking scene (examples/walking/), is
+learned once (seed 0), then planned from `--placements` placements elsewhere in the room (the
+whole scene moved and turned rigidly, 1-3 m away), seed 1000+i, from scratch and with the
+memory (its attractors and its stance: the remembered mobility motions replayed,
+`stats["hint_motions"]`; a remembered walk made again from its footsteps, no footstep
+search, `stats["hint_memos"]`). Every solved plan is re-checked (`plan.recheck()`, untimed).
 
 Reported per family and way: success, median and p95 planning time (wall clock, the memory
 query included), median reach-search collision checks (`stats["reach_checks"]`), median RRT
@@ -77,7 +79,13 @@ def main() -> None:
     ap.add_argument("--families", nargs="*", default=None)
     ap.add_argument("--placements", type=int, default=10)
     ap.add_argument("--no-whole-body", action="store_true")
+    ap.add_argument("--whole-body-only", action="store_true", help="the whole-body part alone (results not written)")
     args = ap.parse_args()
+    if args.whole_body_only:
+        out = Path(tempfile.mkdtemp())
+        for r in whole_body(args, _runinfo.base_properties(), out):
+            print(r)
+        return
     info = _runinfo.base_properties()
     fams = args.families or ms.scenarios.families()
     tmp = tempfile.mkdtemp()
@@ -151,10 +159,24 @@ def main() -> None:
     lines += ["", "Targets (issue 14), per family, against scratch in this run:", ""] + targets(rows)
     lines += ["", "By variation kind (all families):", ""] + kinds
     if whole:
-        lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room (seeds 1000+).", "",
-                  "| scene | way | solved | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |", "|---|---|---|---|---|---|---|---|"]
+        lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room "
+                  f"(the whole scene, body, target and obstacles, moved 1-3 m and turned; seeds 1000+), from scratch and with the memory, time limit {args.time_limit} s. "
+                  "Time: the whole `ms.plan` call (the memory's query included); an unsolved plan counts its time (up to the limit). "
+                  "Re-checked: solved plans that pass `plan.recheck()` at the final resolution (not timed). "
+                  "Walks: plans with a walk; from memo: plans whose remembered walk was made again from its footsteps (no footstep search). "
+                  "time ×: scratch's median / this way's.", "",
+                  "| scene | way | solved | re-checked | walks / from memo | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in whole:
-            lines.append(f"| {r['scene']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.3f} | {r['expansions_median']:.0f} | {r['checks_median']:.0f} | {r['hints_median']:.0f} | {r['time_ratio']:.1f} |")
+            lines.append(f"| {r['scene']} | {r['way']} | {r['solved']}/{r['runs']} | {r['rechecked']} | {r['walks']} / {r['memo_walks']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.3f} | "
+                         f"{r['expansions_median']:.0f} | {r['checks_median']:.0f} | {r['hints_median']:.0f} | {r['time_ratio']:.1f} |")
+        walking = [r for r in whole if r["way"] == "memory" and r["scene"].startswith("walking/")]
+        if walking:
+            ratios = [r["time_ratio"] for r in walking]
+            per_scene = ", ".join(f"{r['scene'].split('/')[-1]} {r['time_ratio']:.1f}" for r in walking)
+            met = sum(x >= 10 for x in ratios)
+            lines += ["", f"Walking scenes, memory against scratch, time × per scene: {per_scene}; median {statistics.median(ratios):.1f}, "
+                      f"least {min(ratios):.1f} (≥ 10 on {met} of {len(ratios)} scenes)."]
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     print(text)
@@ -195,6 +217,9 @@ def by_kind(records) -> list:
 
 
 WHOLE_BODY_SCENES = ("table_reach", "book_shelf", "low_target", "human_obstacles", "human_marker")
+#: The human walking scenes (examples/walking/): targets across the room, a walk (a footstep
+#: search and its steps) from scratch; the memory replays the remembered walk's footsteps.
+WALKING_SCENES = tuple(f"walking/{p.stem}" for p in sorted((Path(__file__).resolve().parents[1] / "examples" / "walking").glob("human_*.toml")))
 
 
 def _placed(scene, rng):
@@ -215,7 +240,7 @@ def whole_body(args, info, out):
     rows = []
     tmp = tempfile.mkdtemp()
     with open(out / "learning.jsonl", "a") as log:
-        for name in WHOLE_BODY_SCENES:
+        for name in WHOLE_BODY_SCENES + WALKING_SCENES:
             scene = ms.Scene.load(Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml")
             mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
             first = ms.plan(h, scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True)
@@ -226,15 +251,21 @@ def whole_body(args, info, out):
                 for way, memory in (("scratch", None), ("memory", mem)):
                     t0 = time.perf_counter()
                     p = ms.plan(h, placed, seed=1000 + i, time_limit=args.time_limit, memory=memory)
-                    r = {"scene": name, "way": way, "placement": i, "solved": p.solved, "time_s": time.perf_counter() - t0,
+                    wall = time.perf_counter() - t0
+                    # Certified in the plan already; re-checked here too (not timed), at the
+                    # final resolution, so that a replayed plan is seen to hold.
+                    recheck_ok = p.solved and p.recheck() is None
+                    r = {"scene": name, "way": way, "placement": i, "solved": p.solved, "recheck_ok": recheck_ok, "time_s": wall,
                          "expansions": p.stats["expansions"], "reach_checks": p.stats["reach_checks"], "hints": p.stats["hint_motions"],
+                         "hint_memos": p.stats["hint_memos"], "skills": [s["skill"] for s in p.skills],
                          "learned_skills": [s["skill"] for s in first.skills], **info}
                     per[way].append(r)
                     log.write(json.dumps(r) + "\n")
             base = statistics.median(r["time_s"] for r in per["scratch"])
             for way, rs in per.items():
                 med = lambda k: statistics.median(r[k] for r in rs)  # noqa: E731
-                rows.append({"scene": name, "way": way, "runs": len(rs), "solved": sum(r["solved"] for r in rs), "time_median_s": med("time_s"),
+                rows.append({"scene": name, "way": way, "runs": len(rs), "solved": sum(r["solved"] for r in rs), "rechecked": sum(r["recheck_ok"] for r in rs),
+                             "walks": sum("walk" in r["skills"] for r in rs), "memo_walks": sum(r["hint_memos"] > 0 for r in rs), "time_median_s": med("time_s"),
                              "time_p95_s": float(np.percentile([r["time_s"] for r in rs], 95)), "expansions_median": med("expansions"),
                              "checks_median": med("reach_checks"), "hints_median": med("hints"), "time_ratio": base / med("time_s")})
             print(f"{name}: scratch {base*1e3:.1f} ms, memory {rows[-1]['time_median_s']*1e3:.1f} ms", flush=True)

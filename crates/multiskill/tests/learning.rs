@@ -244,3 +244,65 @@ fn a_remembered_whole_body_task_replays_its_stance_elsewhere_in_the_room() {
     }
     assert!(tried >= 4 && replayed * 6 >= tried * 5, "{replayed} of {tried} replayed in one expansion");
 }
+
+/// The problem of a walking scene with its own walk skill (so that its footstep searches can
+/// be counted): the default set, the walk made here.
+fn walking_problem(scene: Scene) -> (Problem, Arc<multiskill::skills::Walk>) {
+    use multiskill::skills::{StepSettings, Walk, WalkSettings};
+    let p = problem_in(scene);
+    let walk = Arc::new(Walk::for_goal(WalkSettings::default(), StepSettings::default(), &p.goal));
+    let skills = p.skills.iter().map(|s| if s.name() == "walk" { walk.clone() as Arc<dyn multiskill::skills::Skill> } else { s.clone() }).collect();
+    (p.with_skills(skills), walk)
+}
+
+#[test]
+fn a_remembered_walk_moved_with_its_scene_replays_without_a_footstep_search() {
+    // Every human walking scene, learned once, then planned moved and turned elsewhere with the
+    // record's hint: the walk is made again from its remembered footsteps (no footstep search),
+    // the plan certified like any, in one expansion.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/walking");
+    let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).filter(|n| n.starts_with("human_") && n.ends_with(".toml")).collect();
+    names.sort();
+    let by = Pose::from_parts(DVec3::new(1.7, -2.3, 0.0), DQuat::from_rotation_z(2.1));
+    let (mut walked, mut replayed) = (0, 0);
+    for name in &names {
+        let (here, _) = walking_problem(scene(&format!("walking/{name}")));
+        let r = solve(&here, PlannerSettings { seed: 0, time_limit: 20.0, ..Default::default() });
+        let Some(rec) = record_of(&here, &r, &RecordSettings::default(), None, None) else { continue };
+        let Some(walk_step) = rec.mobility.steps.iter().find(|s| s.skill == "walk") else { continue };
+        walked += 1;
+        assert!(!walk_step.memo.is_empty() && walk_step.memo.len() % 4 == 0, "{name}: the walk's footsteps are remembered");
+        let (there, walk) = walking_problem(moved(scene(&format!("walking/{name}")), &by));
+        let hint = learning::hint_of(&there, &rec);
+        assert_eq!(hint.len(), rec.mobility.steps.len(), "{name}: every step relocates");
+        let g = solve(&guided(&there, &rec).with_mobility_hint(hint), PlannerSettings { seed: 7, time_limit: 20.0, ..Default::default() });
+        assert_eq!(g.status, Status::Solved, "{name}");
+        if walk.footstep_searches() == 0 && g.stats.hint_memos == 1 && g.stats.hint_motions == rec.mobility.steps.len() && g.stats.expansions == 1 {
+            replayed += 1;
+        }
+    }
+    assert!(walked >= 6, "{walked} of {} walking scenes learned a walk", names.len());
+    assert!(replayed * 8 >= walked * 7, "{replayed} of {walked} remembered walks replayed with no footstep search, in one expansion");
+}
+
+#[test]
+fn a_walk_memo_that_does_not_fit_here_is_refused() {
+    // The remembered footsteps moved a metre off the body: the first step is out of the step
+    // region from where the feet are, so the memo is refused (the planner then walks afresh).
+    use multiskill::skills::Skill;
+    let (here, _) = walking_problem(scene("walking/human_pillar.toml"));
+    let r = solve(&here, PlannerSettings { seed: 0, time_limit: 20.0, ..Default::default() });
+    let rec = record_of(&here, &r, &RecordSettings::default(), None, None).expect("human_pillar is solved and remembered");
+    let st = rec.mobility.steps.iter().find(|s| s.skill == "walk").expect("a walk");
+    let (_, walk) = walking_problem(scene("walking/human_pillar.toml"));
+    let off = Pose::from_parts(DVec3::new(1.0, 0.0, 0.0), DQuat::IDENTITY);
+    let ctx = &here.ctx;
+    let frame = learning::body_frame(&here.start.q);
+    let p = walk.relocate(&Param::new(&st.param), &frame).unwrap();
+    let memo = walk.relocate_memo(&st.memo, &frame).unwrap();
+    assert!(walk.instantiate_memo(ctx, &here.start, &p, &memo).is_ok(), "the memo fits where it was made");
+    let moved_memo = walk.relocate_memo(&memo, &off).unwrap();
+    assert!(walk.instantiate_memo(ctx, &here.start, &p, &moved_memo).is_err());
+    assert!(walk.instantiate_memo(ctx, &here.start, &p, &[0.5, 1.0, 2.0, 0.0]).is_err(), "a foot index neither 0 nor 1");
+    assert_eq!(walk.footstep_searches(), 0);
+}

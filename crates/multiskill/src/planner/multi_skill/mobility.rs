@@ -61,6 +61,7 @@ impl Search<'_> {
     /// first); should it fail, the state goes back with its ordinary priority and the search
     /// goes on. Its motions are checked in full when popped and certified as any.
     pub(super) fn replay_hint(&mut self) {
+        let t = Instant::now();
         let ctx = &self.problem.ctx;
         let mut x = 0;
         let mut q_mid = vec![0.0; self.problem.start.q.len()];
@@ -84,6 +85,7 @@ impl Search<'_> {
             // Ahead of every priority (they are ≥ 0).
             self.tree.push(x, -1.0);
         }
+        self.stats.time_mobility += t.elapsed();
     }
 
     /// Makes `m` (of skill `k`, from `x`'s `state`) a child of `x` when it is valid at its
