@@ -5,7 +5,8 @@ from scratch, on the learning families (ms.scenarios, docs/scenarios.md), in one
     python bench/learning.py --queries 40 --train 20   # a shorter run
 
 Per family: a memory is filled by planning the base scene (seeds 0..S-1) and `--train` mixed
-variations (generator seed 1) from scratch with `learn=True`. Then `--queries` further mixed
+variations (generator seed 1) from scratch with `learn=True`, `--train-time-limit` (10 s,
+`multiskill learn`'s default) each. Then `--queries` further mixed
 variations (generator seed 2: obstacles moved, an obstacle added on the old path, the target
 moved, the scene placed elsewhere) are each planned, with the same seed, three ways:
 
@@ -76,6 +77,12 @@ def main() -> None:
     ap.add_argument("--train", type=int, default=20)
     ap.add_argument("--base-seeds", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=5.0)
+    # Filling the memory is offline work (`multiskill learn`); a training plan that runs out
+    # of time leaves no record, so its limit bounds what can be learnt. hoap3_window's base
+    # scene takes 3-4 s from scratch on an idle machine: under a 5 s limit, how many of its
+    # base plans were remembered (often none) depended on the machine's load. The default is
+    # `multiskill learn`'s own (10 s per plan).
+    ap.add_argument("--train-time-limit", type=float, default=10.0)
     ap.add_argument("--families", nargs="*", default=None)
     ap.add_argument("--placements", type=int, default=10)
     ap.add_argument("--no-whole-body", action="store_true")
@@ -90,16 +97,19 @@ def main() -> None:
     fams = args.families or ms.scenarios.families()
     tmp = tempfile.mkdtemp()
     memories = {}
+    remembered = {}
     for name in ms.scenarios.families():
         fam = ms.scenarios.family(name)
         h = fam.humanoid()
         mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
+        base_solved = 0
         for s in range(args.base_seeds):
-            ms.plan(h, fam.scene(), seed=s, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+            base_solved += ms.plan(h, fam.scene(), seed=s, time_limit=args.train_time_limit, memory=mem, learn=True, mobility=False).solved
         for v in fam.variations(args.train, seed=1, kind="mixed"):
-            ms.plan(h, v.scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+            ms.plan(h, v.scene, seed=0, time_limit=args.train_time_limit, memory=mem, learn=True, mobility=False)
         memories[name] = mem
-        print(f"{name}: {len(mem)} tasks remembered", flush=True)
+        remembered[name] = (len(mem), base_solved)
+        print(f"{name}: {len(mem)} tasks remembered ({base_solved} of {args.base_seeds} base plans)", flush=True)
     rows = []
     all_runs: list = []
     miss_memory: dict = {}
@@ -147,8 +157,10 @@ def main() -> None:
     lines = [
         "# bench/learning.py", "",
         ", ".join(f"{k}: {v}" for k, v in info.items()), "",
-        f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1); "
-        f"time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's. "
+        f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1), "
+        f"planned with learn=True under {args.train_time_limit} s each (solved ones are remembered: "
+        + ", ".join(f"{n} {k} tasks, {b} of {args.base_seeds} base plans" for n, (k, b) in remembered.items()) + "); "
+        f"queries' time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's. "
         f"The miss way's memory (nothing similar): " + ", ".join(f"{a}: {b}'s" for a, b in miss_memory.items()) + ".", "",
         "| family | way | solved | time median / p95 (s) | reach checks median | RRT nodes median | query median (ms) | time × | checks × | p95 / scratch |",
         "|---|---|---|---|---|---|---|---|---|---|",

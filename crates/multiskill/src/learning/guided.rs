@@ -5,8 +5,8 @@
 //! reverse. A landmark is a normal draw around the tree's current attractor whose scale σ
 //! starts at 0 (the attractor itself). While the tree's new nodes come nearer the attractor,
 //! σ stays; when an extension fails or brings nothing nearer, σ grows (first to `sigma0`,
-//! then by `growth`). A node within `reached` of the attractor moves the tree on to the next
-//! one, with σ back to 0; σ beyond `sigma_max` gives the attractor up (something blocks it)
+//! then by `growth`). A node on the attractor moves the tree on to the next one, with σ back
+//! to 0 (one within `reached` first draws the attractor once more, to land on it); σ beyond `sigma_max` gives the attractor up (something blocks it)
 //! and moves on too. Past the last attractor, or after `budget` guided draws, the tree draws
 //! uniformly: the search is then plain Algorithm 1, so a memory that misleads costs at most
 //! the budget.
@@ -30,8 +30,12 @@ pub struct GuideSettings {
     /// The largest σ before the attractor is given up (4 steps: wider, and the draws are as
     /// good as uniform ones over the arm's workspace).
     pub sigma_max: f64,
-    /// A node this near the attractor reaches it (half a step: the next extension would
-    /// overshoot it).
+    /// A node this near the attractor has nearly reached it (half a step). The tree then
+    /// draws the attractor once more: an extension from there lands on it (a steer ends on
+    /// a landmark within a step), and only the segments between the attractors themselves
+    /// were validated when the path was remembered; a tree that moves on from beside an
+    /// attractor cuts the corner, through what the remembered path went round (a hand in a
+    /// window frame). When it cannot land there, the near node is taken as reached.
     pub reached: f64,
     /// Guided draws per tree before it draws uniformly.
     pub budget: usize,
@@ -95,19 +99,27 @@ struct Follow {
     draws: usize,
     /// The last draw was guided (so its outcome is the guidance's to judge).
     last_guided: bool,
+    /// A node came within `reached` of the current attractor, not on it: one more draw of
+    /// the attractor itself to land on it.
+    near: bool,
 }
 
 impl Follow {
     fn new(attractors: Vec<Param>) -> Follow {
-        Follow { attractors, current: 0, sigma: 0.0, best: f64::INFINITY, draws: 0, last_guided: false }
+        Follow { attractors, current: 0, sigma: 0.0, best: f64::INFINITY, draws: 0, last_guided: false, near: false }
     }
 
     fn next_attractor(&mut self) {
         self.current += 1;
         self.sigma = 0.0;
         self.best = f64::INFINITY;
+        self.near = false;
     }
 }
+
+/// Within this many steps a grown node is on its attractor (the steer landed on it; float
+/// error only).
+const ON_ATTRACTOR: f64 = 1e-9;
 
 /// [`AttractorSampler`]'s stream for one search.
 struct GuidedStream {
@@ -145,8 +157,19 @@ impl LandmarkStream for GuidedStream {
             return;
         }
         let d = grown.map(|g| skill.param_distance(ctx, g, &f.attractors[f.current]));
+        if std::env::var_os("MS_TRACE_GUIDE").is_some() {
+            eprintln!("guide side {} att {}/{} d {:?} best {:.4} sigma {} step {:.4} grown {:?} att {:?}", index(side), f.current, f.attractors.len(), d, f.best, f.sigma, self.step, grown.map(|g| g.to_vec()), f.attractors[f.current].to_vec());
+        }
         match d {
-            Some(d) if d <= s.reached * self.step => f.next_attractor(),
+            Some(d) if d <= ON_ATTRACTOR * self.step => f.next_attractor(),
+            // Beside it after the one more draw (it could not land there): taken as reached.
+            _ if f.near => f.next_attractor(),
+            Some(d) if d <= s.reached * self.step => {
+                // Beside it: the attractor itself once more (σ = 0), from here.
+                f.near = true;
+                f.sigma = 0.0;
+                f.best = d;
+            }
             Some(d) if d < f.best - 1e-3 * self.step => f.best = d,
             _ => {
                 f.sigma = if f.sigma == 0.0 { s.sigma0 } else { f.sigma * s.growth };
