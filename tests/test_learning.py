@@ -150,3 +150,61 @@ def test_a_guided_plan_file_says_what_guided_it(tmp_path, human, complex_reach):
     p.save(tmp_path / "p.json")
     q = ms.Plan.load(tmp_path / "p.json")
     assert q.guided_by["id"] == 1 and q.memory_id == 2
+
+
+def _placed(scene, x, y, yaw_deg):
+    """The whole scene (body, target, obstacles) moved and turned rigidly on the floor."""
+    from multiskill.scenarios import _SceneDoc
+
+    d = _SceneDoc.of(scene)
+    a = np.radians(yaw_deg)
+    M = np.eye(4)
+    M[:2, :2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    M[:2, 3] = [x, y]
+    d.transform(M)
+    return ms.Scene.parse(d.toml())
+
+
+@pytest.mark.parametrize("name", ["human_pillar", "human_behind"])
+def test_a_remembered_walk_replays_elsewhere_without_a_footstep_search(tmp_path, human, name):
+    # A walking scene learned once; the record keeps the walk's footsteps. Planned again with
+    # the scene moved and turned elsewhere: the walk is made from those footsteps (no
+    # footstep search: hint_memos), the search takes one expansion (from scratch it samples
+    # walks, a footstep search each), and the plan is certified and re-checks.
+    scene = ms.Scene.load(f"examples/walking/{name}.toml")
+    mem = ms.Memory(tmp_path / "t.db")
+    first = ms.plan(human, scene, seed=0, memory=mem, learn=True, time_limit=20)
+    assert first.solved and "walk" in [s["skill"] for s in first.skills]
+    steps = mem.get(first.memory_id)["mobility"]["steps"]
+    walk = [s for s in steps if s["skill"] == "walk"]
+    assert walk and len(walk[0]["memo"]) % 4 == 0 and len(walk[0]["memo"]) >= 8
+    replayed = 0
+    placements = [(1.5, -2.0, 40.0), (-2.5, 0.5, -110.0), (0.8, 2.2, 175.0)]
+    for i, (x, y, yaw) in enumerate(placements):
+        placed = _placed(scene, x, y, yaw)
+        p = ms.plan(human, placed, seed=100 + i, memory=mem, time_limit=20)
+        assert p.solved and p.recheck() is None, (name, i)
+        s = p.stats
+        replayed += s["hint_memos"] == 1 and s["hint_motions"] == len(steps) and s["expansions"] == 1
+        scratch = ms.plan(human, placed, seed=100 + i, time_limit=20)
+        assert scratch.stats["hint_memos"] == 0 and scratch.stats["hint_motions"] == 0
+        if scratch.solved:
+            assert scratch.stats["motions_tried"] > s["motions_tried"], (name, i)
+    assert replayed >= 2, f"{replayed} of {len(placements)} replayed the remembered walk in one expansion"
+
+
+def test_a_walk_memo_is_checked_when_a_record_is_read(tmp_path):
+    from _memory_records import make_record
+    from multiskill.errors import TaskRecordError
+
+    r = make_record(0)
+    r["mobility"]["steps"] = [{"skill": "walk", "param": [1.0, 2.0, 0.5], "memo": [0.0, 1.0, 2.0, 0.5]}]
+    assert ms.memory.validate_record(r)["mobility"]["steps"][0]["memo"] == [0.0, 1.0, 2.0, 0.5]
+    r["mobility"]["steps"][0]["memo"] = [0.0, "x"]
+    with pytest.raises(TaskRecordError) as e:
+        ms.memory.validate_record(r)
+    assert e.value.field == "mobility.steps[0].memo[1]"
+    r["mobility"]["steps"][0] = {"skill": "walk", "param": [1.0], "memox": [1.0]}
+    with pytest.raises(TaskRecordError) as e:
+        ms.memory.validate_record(r)
+    assert e.value.field == "mobility.steps[0].memox"

@@ -157,9 +157,6 @@ impl LandmarkStream for GuidedStream {
             return;
         }
         let d = grown.map(|g| skill.param_distance(ctx, g, &f.attractors[f.current]));
-        if std::env::var_os("MS_TRACE_GUIDE").is_some() {
-            eprintln!("guide side {} att {}/{} d {:?} best {:.4} sigma {} step {:.4} grown {:?} att {:?}", index(side), f.current, f.attractors.len(), d, f.best, f.sigma, self.step, grown.map(|g| g.to_vec()), f.attractors[f.current].to_vec());
-        }
         match d {
             Some(d) if d <= ON_ATTRACTOR * self.step => f.next_attractor(),
             // Beside it after the one more draw (it could not land there): taken as reached.

@@ -223,10 +223,6 @@ impl ManipulationTrees {
             let target = skill.steer(ctx, &tree[near].landmark, &landmark, settings.rrt_step);
             let q_near = tree[near].q.clone();
             let grown = self.motion(ctx, skill, env.checker, settings, env.stats, &q_near, &target, false, env.stop);
-            if drawn && grown.is_none() && std::env::var_os("MS_TRACE_GUIDE").is_some() {
-                let why = skill.instantiate(ctx, &self.state(&q_near), &target).err().map(|e| e.to_string()).unwrap_or_else(|| "instantiated; end posture invalid".into());
-                eprintln!("extend {:?} from node {near} {:?} to {:?}: {why}", side, tree[near].landmark.to_vec(), target.to_vec());
-            }
             if drawn {
                 self.landmarks.outcome(ctx, skill, side, grown.as_ref().map(|_| &target));
             }
@@ -289,7 +285,6 @@ impl ManipulationTrees {
             if !self.start[i].edge_valid {
                 self.lazy.edges_validated += 1;
                 if let Err(f) = validate_motion_until(m.as_ref(), checker, &settings.reach_resolution, &[], &|| stop.interrupted()) {
-                    if std::env::var_os("MS_TRACE_GUIDE").is_some() { eprintln!("connect: start edge {i} invalid: {f} (landmark {:?})", self.start[i].landmark.to_vec()); }
                     if matches!(f, MotionFailure::Interrupted { .. }) {
                         return None; // out of time: the edge is neither valid nor cut
                     }
@@ -310,12 +305,7 @@ impl ManipulationTrees {
         while let Some(i) = n {
             let target = self.goal[i].landmark.clone();
             self.lazy.forward_motions += 1;
-            let got = self.motion(ctx, skill, checker, settings, stats, &q, &target, true, stop);
-            if got.is_none() && std::env::var_os("MS_TRACE_GUIDE").is_some() {
-                let why = skill.instantiate(ctx, &self.state(&q), &target).err().map(|e| e.to_string()).unwrap_or_else(|| "instantiated; end or motion invalid".into());
-                eprintln!("connect: forward into goal node {i} fails: {why} (to {:?})", target.to_vec());
-            }
-            let Some((m, end)) = got else {
+            let Some((m, end)) = self.motion(ctx, skill, checker, settings, stats, &q, &target, true, stop) else {
                 if stop.interrupted() {
                     return None; // the check may have been cut short: cut nothing off
                 }
