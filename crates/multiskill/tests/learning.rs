@@ -306,3 +306,36 @@ fn a_walk_memo_that_does_not_fit_here_is_refused() {
     assert!(walk.instantiate_memo(ctx, &here.start, &p, &[0.5, 1.0, 2.0, 0.0]).is_err(), "a foot index neither 0 nor 1");
     assert_eq!(walk.footstep_searches(), 0);
 }
+
+#[test]
+fn a_tree_beside_an_attractor_draws_it_once_more_to_land_on_it() {
+    // Three attractors a step apart. A node grown half a step short of the second is beside
+    // it: the next draw is the attractor itself (σ 0), not the third. Landing on it moves on;
+    // failing to (no node grown) takes the near node as reached and moves on too.
+    use multiskill::planner::{LandmarkSampler, TreeSide};
+    use rand::SeedableRng;
+    let p = problem_in(scene("complex_reach.toml"));
+    let ctx = &p.ctx;
+    let skill = p.skills.iter().find(|s| s.name() == "reach_right").unwrap().clone();
+    let frame = learning::body_frame(&p.start.q);
+    let step = 0.15;
+    let body = |x: f64| Param::new(&[0.3 + x, -0.2, 1.1, 0.5]);
+    let sampler = AttractorSampler::new("reach_right", vec![body(0.0), body(step), body(2.0 * step)], GuideSettings::default());
+    let placed = |x: f64| skill.relocate(&body(x), &frame).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    for land in [true, false] {
+        let mut s = sampler.stream(ctx, skill.as_ref(), &p.start, &p.goal, step);
+        let side = TreeSide::Start;
+        let d = s.draw(ctx, skill.as_ref(), side, &mut rng);
+        assert!(d.guided && skill.param_distance(ctx, &d.landmark, &placed(step)) < 1e-12, "the first draw is the second attractor itself");
+        let beside = placed(0.6 * step);
+        assert!(skill.param_distance(ctx, &beside, &placed(step)) <= 0.5 * step);
+        s.outcome(ctx, skill.as_ref(), side, Some(&beside));
+        let again = s.draw(ctx, skill.as_ref(), side, &mut rng);
+        assert!(skill.param_distance(ctx, &again.landmark, &placed(step)) < 1e-12, "beside it: the same attractor once more");
+        let landed = placed(step);
+        s.outcome(ctx, skill.as_ref(), side, if land { Some(&landed) } else { None });
+        let next = s.draw(ctx, skill.as_ref(), side, &mut rng);
+        assert!(skill.param_distance(ctx, &next.landmark, &placed(2.0 * step)) < 1e-12, "then the third (landed: {land})");
+    }
+}
