@@ -171,7 +171,7 @@ def main() -> None:
     lines += ["", "Targets (issue 14), per family, against scratch in this run:", ""] + targets(rows)
     lines += ["", "By variation kind (all families):", ""] + kinds
     if whole:
-        lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room "
+        lines += ["", f"Whole-body tasks: each scene learned once (seed 0, {args.train_time_limit} s), then planned from {args.placements} placements elsewhere in the room "
                   f"(the whole scene, body, target and obstacles, moved 1-3 m and turned; seeds 1000+), from scratch and with the memory, time limit {args.time_limit} s. "
                   "Time: the whole `ms.plan` call (the memory's query included); an unsolved plan counts its time (up to the limit). "
                   "Re-checked: solved plans that pass `plan.recheck()` at the final resolution (not timed). "
@@ -255,7 +255,7 @@ def whole_body(args, info, out):
         for name in WHOLE_BODY_SCENES + WALKING_SCENES:
             scene = ms.Scene.load(Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml")
             mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
-            first = ms.plan(h, scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True)
+            first = ms.plan(h, scene, seed=0, time_limit=args.train_time_limit, memory=mem, learn=True)
             rng = np.random.default_rng(5)
             per = {"scratch": [], "memory": []}
             for i in range(args.placements):
