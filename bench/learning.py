@@ -89,8 +89,8 @@ def main() -> None:
     ap.add_argument("--whole-body-only", action="store_true", help="the whole-body part alone (results not written)")
     args = ap.parse_args()
     if args.whole_body_only:
-        out = Path(tempfile.mkdtemp())
-        for r in whole_body(args, _runinfo.base_properties(), out):
+        # The whole-body part alone, its records appended to results/learning.jsonl.
+        for r in whole_body(args, _runinfo.base_properties(), Path(__file__).resolve().parent / "results"):
             print(r)
         return
     info = _runinfo.base_properties()
@@ -254,7 +254,7 @@ def whole_body(args, info, out):
     with open(out / "learning.jsonl", "a") as log:
         for name in WHOLE_BODY_SCENES + WALKING_SCENES:
             scene = ms.Scene.load(Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml")
-            mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
+            mem = ms.Memory(os.path.join(tmp, f"{name.replace('/', '_')}.db"))
             first = ms.plan(h, scene, seed=0, time_limit=args.train_time_limit, memory=mem, learn=True)
             rng = np.random.default_rng(5)
             per = {"scratch": [], "memory": []}
