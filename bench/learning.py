@@ -5,7 +5,8 @@ from scratch, on the learning families (ms.scenarios, docs/scenarios.md), in one
     python bench/learning.py --queries 40 --train 20   # a shorter run
 
 Per family: a memory is filled by planning the base scene (seeds 0..S-1) and `--train` mixed
-variations (generator seed 1) from scratch with `learn=True`. Then `--queries` further mixed
+variations (generator seed 1) from scratch with `learn=True`, `--train-time-limit` (10 s,
+`multiskill learn`'s default) each. Then `--queries` further mixed
 variations (generator seed 2: obstacles moved, an obstacle added on the old path, the target
 moved, the scene placed elsewhere) are each planned, with the same seed, three ways:
 
@@ -22,11 +23,13 @@ pre-filter and are scored, then refused), else of another model (hoap3_window: t
 window, whose tasks the pre-filter's model key already leaves out). The memory is not changed by the queries. Reach only (`mobility=False`):
 the families are reach tasks.
 
-Whole-body tasks (`--whole-body`, on by default): each shipped human scene whose plan steps
-or balances is learned once (seed 0), then planned from `--placements` placements elsewhere
-in the room (the whole scene moved and turned rigidly, 1-3 m away), seed 1000+i, from
-scratch and with the memory (its attractors and its stance: the remembered mobility motions
-replayed, `stats["hint_motions"]`).
+Whole-body tasks (on by default; `--no-whole-body`, `--whole-body-only`): each shipped human
+scene whose plan steps or balances, and each human walking scene (examples/walking/), is
+learned once (seed 0), then planned from `--placements` placements elsewhere in the room (the
+whole scene moved and turned rigidly, 1-3 m away), seed 1000+i, from scratch and with the
+memory (its attractors and its stance: the remembered mobility motions replayed,
+`stats["hint_motions"]`; a remembered walk made again from its footsteps, no footstep
+search, `stats["hint_memos"]`). Every solved plan is re-checked (`plan.recheck()`, untimed).
 
 Reported per family and way: success, median and p95 planning time (wall clock, the memory
 query included), median reach-search collision checks (`stats["reach_checks"]`), median RRT
@@ -74,24 +77,39 @@ def main() -> None:
     ap.add_argument("--train", type=int, default=20)
     ap.add_argument("--base-seeds", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=5.0)
+    # Filling the memory is offline work (`multiskill learn`); a training plan that runs out
+    # of time leaves no record, so its limit bounds what can be learnt. hoap3_window's base
+    # scene takes 3-4 s from scratch on an idle machine: under a 5 s limit, how many of its
+    # base plans were remembered (often none) depended on the machine's load. The default is
+    # `multiskill learn`'s own (10 s per plan).
+    ap.add_argument("--train-time-limit", type=float, default=10.0)
     ap.add_argument("--families", nargs="*", default=None)
     ap.add_argument("--placements", type=int, default=10)
     ap.add_argument("--no-whole-body", action="store_true")
+    ap.add_argument("--whole-body-only", action="store_true", help="the whole-body part alone (results not written)")
     args = ap.parse_args()
+    if args.whole_body_only:
+        # The whole-body part alone, its records appended to results/learning.jsonl.
+        for r in whole_body(args, _runinfo.base_properties(), Path(__file__).resolve().parent / "results"):
+            print(r)
+        return
     info = _runinfo.base_properties()
     fams = args.families or ms.scenarios.families()
     tmp = tempfile.mkdtemp()
     memories = {}
+    remembered = {}
     for name in ms.scenarios.families():
         fam = ms.scenarios.family(name)
         h = fam.humanoid()
         mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
+        base_solved = 0
         for s in range(args.base_seeds):
-            ms.plan(h, fam.scene(), seed=s, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+            base_solved += ms.plan(h, fam.scene(), seed=s, time_limit=args.train_time_limit, memory=mem, learn=True, mobility=False).solved
         for v in fam.variations(args.train, seed=1, kind="mixed"):
-            ms.plan(h, v.scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True, mobility=False)
+            ms.plan(h, v.scene, seed=0, time_limit=args.train_time_limit, memory=mem, learn=True, mobility=False)
         memories[name] = mem
-        print(f"{name}: {len(mem)} tasks remembered", flush=True)
+        remembered[name] = (len(mem), base_solved)
+        print(f"{name}: {len(mem)} tasks remembered ({base_solved} of {args.base_seeds} base plans)", flush=True)
     rows = []
     all_runs: list = []
     miss_memory: dict = {}
@@ -139,8 +157,10 @@ def main() -> None:
     lines = [
         "# bench/learning.py", "",
         ", ".join(f"{k}: {v}" for k, v in info.items()), "",
-        f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1); "
-        f"time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's. "
+        f"{args.queries} mixed variations per family (generator seed 2), memory of {args.base_seeds} base plans + {args.train} variations (seed 1), "
+        f"planned with learn=True under {args.train_time_limit} s each (solved ones are remembered: "
+        + ", ".join(f"{n} {k} tasks, {b} of {args.base_seeds} base plans" for n, (k, b) in remembered.items()) + "); "
+        f"queries' time limit {args.time_limit} s; reach only. Ratios: scratch's median / this way's (higher is better); p95 ratio: this way's / scratch's. "
         f"The miss way's memory (nothing similar): " + ", ".join(f"{a}: {b}'s" for a, b in miss_memory.items()) + ".", "",
         "| family | way | solved | time median / p95 (s) | reach checks median | RRT nodes median | query median (ms) | time × | checks × | p95 / scratch |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -151,10 +171,24 @@ def main() -> None:
     lines += ["", "Targets (issue 14), per family, against scratch in this run:", ""] + targets(rows)
     lines += ["", "By variation kind (all families):", ""] + kinds
     if whole:
-        lines += ["", f"Whole-body tasks: each scene learned once (seed 0), then planned from {args.placements} placements elsewhere in the room (seeds 1000+).", "",
-                  "| scene | way | solved | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |", "|---|---|---|---|---|---|---|---|"]
+        lines += ["", f"Whole-body tasks: each scene learned once (seed 0, {args.train_time_limit} s), then planned from {args.placements} placements elsewhere in the room "
+                  f"(the whole scene, body, target and obstacles, moved 1-3 m and turned; seeds 1000+), from scratch and with the memory, time limit {args.time_limit} s. "
+                  "Time: the whole `ms.plan` call (the memory's query included); an unsolved plan counts its time (up to the limit). "
+                  "Re-checked: solved plans that pass `plan.recheck()` at the final resolution (not timed). "
+                  "Walks: plans with a walk; from memo: plans whose remembered walk was made again from its footsteps (no footstep search). "
+                  "time ×: scratch's median / this way's.", "",
+                  "| scene | way | solved | re-checked | walks / from memo | time median / p95 (s) | expansions median | reach checks median | hint motions median | time × |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in whole:
-            lines.append(f"| {r['scene']} | {r['way']} | {r['solved']}/{r['runs']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.3f} | {r['expansions_median']:.0f} | {r['checks_median']:.0f} | {r['hints_median']:.0f} | {r['time_ratio']:.1f} |")
+            lines.append(f"| {r['scene']} | {r['way']} | {r['solved']}/{r['runs']} | {r['rechecked']} | {r['walks']} / {r['memo_walks']} | {r['time_median_s']:.3f} / {r['time_p95_s']:.3f} | "
+                         f"{r['expansions_median']:.0f} | {r['checks_median']:.0f} | {r['hints_median']:.0f} | {r['time_ratio']:.1f} |")
+        walking = [r for r in whole if r["way"] == "memory" and r["scene"].startswith("walking/")]
+        if walking:
+            ratios = [r["time_ratio"] for r in walking]
+            per_scene = ", ".join(f"{r['scene'].split('/')[-1]} {r['time_ratio']:.1f}" for r in walking)
+            met = sum(x >= 10 for x in ratios)
+            lines += ["", f"Walking scenes, memory against scratch, time × per scene: {per_scene}; median {statistics.median(ratios):.1f}, "
+                      f"least {min(ratios):.1f} (≥ 10 on {met} of {len(ratios)} scenes)."]
     text = "\n".join(lines) + "\n"
     (out / "learning.md").write_text(text)
     print(text)
@@ -195,6 +229,9 @@ def by_kind(records) -> list:
 
 
 WHOLE_BODY_SCENES = ("table_reach", "book_shelf", "low_target", "human_obstacles", "human_marker")
+#: The human walking scenes (examples/walking/): targets across the room, a walk (a footstep
+#: search and its steps) from scratch; the memory replays the remembered walk's footsteps.
+WALKING_SCENES = tuple(f"walking/{p.stem}" for p in sorted((Path(__file__).resolve().parents[1] / "examples" / "walking").glob("human_*.toml")))
 
 
 def _placed(scene, rng):
@@ -215,10 +252,10 @@ def whole_body(args, info, out):
     rows = []
     tmp = tempfile.mkdtemp()
     with open(out / "learning.jsonl", "a") as log:
-        for name in WHOLE_BODY_SCENES:
+        for name in WHOLE_BODY_SCENES + WALKING_SCENES:
             scene = ms.Scene.load(Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml")
-            mem = ms.Memory(os.path.join(tmp, f"{name}.db"))
-            first = ms.plan(h, scene, seed=0, time_limit=args.time_limit, memory=mem, learn=True)
+            mem = ms.Memory(os.path.join(tmp, f"{name.replace('/', '_')}.db"))
+            first = ms.plan(h, scene, seed=0, time_limit=args.train_time_limit, memory=mem, learn=True)
             rng = np.random.default_rng(5)
             per = {"scratch": [], "memory": []}
             for i in range(args.placements):
@@ -226,15 +263,21 @@ def whole_body(args, info, out):
                 for way, memory in (("scratch", None), ("memory", mem)):
                     t0 = time.perf_counter()
                     p = ms.plan(h, placed, seed=1000 + i, time_limit=args.time_limit, memory=memory)
-                    r = {"scene": name, "way": way, "placement": i, "solved": p.solved, "time_s": time.perf_counter() - t0,
+                    wall = time.perf_counter() - t0
+                    # Certified in the plan already; re-checked here too (not timed), at the
+                    # final resolution, so that a replayed plan is seen to hold.
+                    recheck_ok = p.solved and p.recheck() is None
+                    r = {"scene": name, "way": way, "placement": i, "solved": p.solved, "recheck_ok": recheck_ok, "time_s": wall,
                          "expansions": p.stats["expansions"], "reach_checks": p.stats["reach_checks"], "hints": p.stats["hint_motions"],
+                         "hint_memos": p.stats["hint_memos"], "skills": [s["skill"] for s in p.skills],
                          "learned_skills": [s["skill"] for s in first.skills], **info}
                     per[way].append(r)
                     log.write(json.dumps(r) + "\n")
             base = statistics.median(r["time_s"] for r in per["scratch"])
             for way, rs in per.items():
                 med = lambda k: statistics.median(r[k] for r in rs)  # noqa: E731
-                rows.append({"scene": name, "way": way, "runs": len(rs), "solved": sum(r["solved"] for r in rs), "time_median_s": med("time_s"),
+                rows.append({"scene": name, "way": way, "runs": len(rs), "solved": sum(r["solved"] for r in rs), "rechecked": sum(r["recheck_ok"] for r in rs),
+                             "walks": sum("walk" in r["skills"] for r in rs), "memo_walks": sum(r["hint_memos"] > 0 for r in rs), "time_median_s": med("time_s"),
                              "time_p95_s": float(np.percentile([r["time_s"] for r in rs], 95)), "expansions_median": med("expansions"),
                              "checks_median": med("reach_checks"), "hints_median": med("hints"), "time_ratio": base / med("time_s")})
             print(f"{name}: scratch {base*1e3:.1f} ms, memory {rows[-1]['time_median_s']*1e3:.1f} ms", flush=True)
