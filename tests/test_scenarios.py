@@ -366,7 +366,8 @@ def test_smaller_k1_recruits_more_mobility():
     counts = {}
     for k1 in (5, 200):
         mob = []
-        for seed in range(10):
+        # 30 seeds: the means differ by a fifth of a motion, which 10 seeds do not resolve.
+        for seed in range(30):
             r = _native._plan(h, scene, seed=seed, time_limit=10.0, settings={"k1": k1})
             assert r.status == "solved", (k1, seed, r.status)
             mob.append(sum(1 for k in r.skills if not k["skill"].startswith("reach_")))
