@@ -365,15 +365,22 @@ struct Moving {
     moves_feet: bool,
 }
 
+/// Per body, whether `limb`'s joints move it (the limb's bodies and all they carry).
+pub(crate) fn bodies_moved_by(h: &Humanoid, limb: LimbName) -> Vec<bool> {
+    let joints = &h.limb(limb).joints;
+    // Joint j moves body j + 1; bodies come after their parents.
+    let mut bodies = vec![false; h.bodies.len()];
+    for b in 0..h.bodies.len() {
+        let by_joint = b > 0 && joints.contains(&(b - 1));
+        bodies[b] = by_joint || h.bodies[b].parent.is_some_and(|p| bodies[p]);
+    }
+    bodies
+}
+
 impl Moving {
     fn new(h: &Humanoid, limb: LimbName) -> Moving {
         let joints = &h.limb(limb).joints;
-        // Joint j moves body j + 1; bodies come after their parents.
-        let mut bodies = vec![false; h.bodies.len()];
-        for b in 0..h.bodies.len() {
-            let by_joint = b > 0 && joints.contains(&(b - 1));
-            bodies[b] = by_joint || h.bodies[b].parent.is_some_and(|p| bodies[p]);
-        }
+        let bodies = bodies_moved_by(h, limb);
         let shapes: Vec<bool> = h.shapes.iter().map(|s| bodies[s.body]).collect();
         let pairs = h.self_collision_pairs.iter().copied().filter(|&(i, j)| shapes[i] || shapes[j]).collect();
         let body_list = (0..bodies.len()).filter(|&b| bodies[b]).collect();

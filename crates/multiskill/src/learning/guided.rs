@@ -6,8 +6,8 @@
 //! starts at 0 (the attractor itself). While the tree's new nodes come nearer the attractor,
 //! σ stays; when an extension fails or brings nothing nearer, σ grows (first to `sigma0`,
 //! then by `growth`). A node on the attractor moves the tree on to the next one, with σ back
-//! to 0 (one within `reached` first draws the attractor once more, to land on it); σ beyond `sigma_max` gives the attractor up (something blocks it)
-//! and moves on too. Past the last attractor, or after `budget` guided draws, the tree draws
+//! to 0 (one within `reached` first draws the attractor once more, to land on it); σ beyond
+//! `sigma_max` gives the attractor up (something blocks it) and moves on too. Past the last attractor, or after `budget` guided draws, the tree draws
 //! uniformly: the search is then plain Algorithm 1, so a memory that misleads costs at most
 //! the budget.
 

@@ -527,13 +527,8 @@ struct ArmLegPairs {
 
 impl ArmLegPairs {
     fn new(h: &Arc<Humanoid>) -> ArmLegPairs {
-        // Joint j moves body j + 1; bodies come after their parents (as validity's `Moving`).
         let moved_by = |limb: LimbName| {
-            let joints = &h.limb(limb).joints;
-            let mut bodies = vec![false; h.bodies.len()];
-            for b in 0..h.bodies.len() {
-                bodies[b] = (b > 0 && joints.contains(&(b - 1))) || h.bodies[b].parent.is_some_and(|p| bodies[p]);
-            }
+            let bodies = crate::validity::bodies_moved_by(h, limb);
             h.shapes.iter().map(|s| bodies[s.body]).collect::<Vec<bool>>()
         };
         let legs: Vec<bool> = moved_by(LimbName::LeftLeg).iter().zip(moved_by(LimbName::RightLeg)).map(|(a, b)| *a || b).collect();
@@ -553,8 +548,7 @@ impl ArmLegPairs {
 /// The root's turn (yaw, pitch, roll as the balance parameters take them) that brings the
 /// trunk (the arms' base body) upright: its standing vertical axis back to the vertical.
 fn upright_turn(h: &Humanoid, poses: &[Pose]) -> (f64, f64, f64) {
-    let frame = h.limb(LimbName::LeftArm).base_frame;
-    let up = h.frame_pose(poses, frame).rotation * (h.frame_pose_of(&h.standing, frame).rotation.inverse() * DVec3::Z);
+    let up = super::trunk_up(h, |frame| h.frame_pose(poses, frame));
     let r0 = poses[0].rotation;
     // In the world: the shortest turn of `up` onto the vertical; in the root's frame for the
     // parameters (relative to the current orientation).

@@ -637,8 +637,13 @@ pub(crate) fn solves_throughout(m: &dyn Motion) -> Result<(), SkillFailure> {
 /// vertical in the standing posture is turned from the vertical in `q` (what `plan.quality()`
 /// measures, relative to the model's own standing trunk).
 pub fn trunk_lean(h: &Humanoid, q: &[f64]) -> f64 {
+    trunk_up(h, |frame| h.frame_pose_of(q, frame)).z.clamp(-1.0, 1.0).acos()
+}
+
+/// The trunk's (the arms' base body's) axis that is vertical in the standing posture, in the
+/// world, given the world pose of a frame of the model (`frame_pose`).
+pub(crate) fn trunk_up(h: &Humanoid, frame_pose: impl FnOnce(usize) -> Pose) -> DVec3 {
     let frame = h.limb(LimbName::LeftArm).base_frame;
     let up_in_trunk = h.frame_pose_of(&h.standing, frame).rotation.inverse() * DVec3::Z;
-    let up = h.frame_pose_of(q, frame).rotation * up_in_trunk;
-    up.z.clamp(-1.0, 1.0).acos()
+    frame_pose(frame).rotation * up_in_trunk
 }

@@ -261,8 +261,7 @@ impl Skill for Step {
         // The parameter, the mode and the landing are the same whatever the swing: once.
         let first = self.step_motion(ctx, state, p, Swing::FLAT)?;
         let mut failure = None;
-        let lifted = RISES_BEFORE_MOVING.into_iter().filter(|&r| r > 0.0);
-        for swing in lifted.flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise })) {
+        for swing in Swing::tried().filter(|w| w.rise > 0.0) {
             let m = StepMotion { swing, ..first.clone() };
             match super::solves_throughout(&m) {
                 Ok(()) => return Ok(Box::new(m)),
@@ -290,6 +289,13 @@ impl Swing {
     /// Flat, moving while it rises (the walk's last resort).
     pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0 };
 
+    /// The swings a step tries, in order: lifted a quarter, then a tenth of its lift before
+    /// it moves, each flat and then heel first by more and more toe pitch; then moving as it
+    /// lifts (the walk's last resort).
+    pub(crate) fn tried() -> impl Iterator<Item = Swing> {
+        RISES_BEFORE_MOVING.into_iter().flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise }))
+    }
+
     /// The lift's phase σ at which the foot has risen `rise` of its height:
     /// 16σ²(1−σ)² = rise on the way up.
     fn rise_phase(&self) -> f64 {
@@ -305,7 +311,7 @@ pub(crate) const RISES_BEFORE_MOVING: [f64; 3] = [0.25, 0.1, 0.0];
 
 /// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
 /// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
-pub(crate) const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
+const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 impl Step {
     /// [`Skill::instantiate`] with another swing (the walk's steps).

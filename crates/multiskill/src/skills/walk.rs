@@ -15,19 +15,12 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::step::{Swing, RISES_BEFORE_MOVING, TOE_PITCHES_DEG};
+use super::step::{Swing, RISES_BEFORE_MOVING};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
-
-/// The swings a walk's step tries, in order: lifted a quarter, then a tenth of its lift before
-/// it moves (no slide) at each toe pitch, then moving as it lifts where the leg cannot lift
-/// first.
-fn swings() -> impl Iterator<Item = Swing> {
-    RISES_BEFORE_MOVING.into_iter().flat_map(|rise| TOE_PITCHES_DEG.iter().map(move |d| Swing { toe_pitch: d.to_radians(), rise }))
-}
 
 /// The walk's settings, relative to the model where they are sizes.
 #[derive(Debug, Clone, PartialEq)]
@@ -242,7 +235,7 @@ impl Walk {
         let mut mode = Mode::STANDING;
         mode.0[free.index()] = Contact::Free;
         let state = State { q, t: 0.0, mode };
-        swings().any(|swing| {
+        Swing::tried().any(|swing| {
             self.step
                 .instantiate_swing(ctx, &state, &Param::new(&v), swing)
                 .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
@@ -487,7 +480,7 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for swing in swings().filter(|w| w.rise == rise) {
+                    for swing in Swing::tried().filter(|w| w.rise == rise) {
                         let step = self
                             .step
                             .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
