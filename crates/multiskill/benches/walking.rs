@@ -25,6 +25,7 @@ fn status(r: &Result<multiskill::footsteps::FootstepPlan, NoPlan>) -> String {
         Ok(_) => "solved".into(),
         Err(NoPlan::GoalBlocked { .. }) => "goal_blocked".into(),
         Err(NoPlan::StartBlocked { .. }) => "start_blocked".into(),
+        Err(NoPlan::NoRoomAtGoal { .. }) => "no_room_at_goal".into(),
         Err(NoPlan::BoxedIn) => "boxed_in".into(),
         Err(NoPlan::Unreachable) => "unreachable".into(),
         Err(NoPlan::Budget { .. }) => "budget".into(),

@@ -126,6 +126,22 @@ mod tests {
     /// Within 1.5 ulp of libm's (itself within 1 ulp) around the whole circle, across the
     /// exponent range, at the sector splits; and libm's answers on zeros, infinities and NaN.
     #[test]
+    fn round_i64_is_round() {
+        let mut x = 0x2545F4914F6CDD1Du64;
+        let mut values = vec![0.5, -0.5, 1.5, -1.5, 2.5, 0.49999999999999994, -0.49999999999999994, 4503599627370495.5, 4503599627370497.0, 9.3e18, -9.3e18, 1e300, -1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -0.0];
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let scale = [1.0, 100.0, 1e6, 1e15][(x >> 60) as usize % 4];
+            values.push(((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * scale);
+        }
+        for v in values {
+            assert_eq!(round_i64(v), v.round() as i64, "{v}");
+        }
+    }
+
+    #[test]
     fn atan2_matches_libm() {
         let mut worst = 0.0f64;
         let mut check = |y: f64, x: f64| {
@@ -160,9 +176,28 @@ mod tests {
     }
 }
 
+/// `x.round() as i64` without the library call (`f64::round` is not an instruction on the
+/// baseline x86-64 target, and grid keys are a footstep search's inner loop): the same value,
+/// ties away from zero, for every finite `x` (below 2^52 the truncation and the fraction are
+/// exact, above it `x` is an integer); NaN gives 0 and the infinities saturate, as `as` does.
+pub fn round_i64(x: f64) -> i64 {
+    let t = x as i64;
+    let fraction = x - t as f64;
+    if fraction >= 0.5 {
+        t.saturating_add(1)
+    } else if fraction <= -0.5 {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 /// Whether two rectangles (centre, yaw, half extents) overlap (separating axes).
 pub fn rectangles_overlap(a: (DVec2, f64, DVec2), b: (DVec2, f64, DVec2)) -> bool {
-    let axes = |yaw: f64| [DVec2::new(yaw.cos(), yaw.sin()), DVec2::new(-yaw.sin(), yaw.cos())];
+    let axes = |yaw: f64| {
+        let (s, c) = (yaw.sin(), yaw.cos());
+        [DVec2::new(c, s), DVec2::new(-s, c)]
+    };
     let (aa, ba) = (axes(a.1), axes(b.1));
     let radius = |ax: DVec2, r: &(DVec2, f64, DVec2), rax: &[DVec2; 2]| r.2.x * ax.dot(rax[0]).abs() + r.2.y * ax.dot(rax[1]).abs();
     for ax in aa.iter().chain(ba.iter()) {

@@ -13,6 +13,7 @@ struct Setup {
     scene: Scene,
     map: FloorMap,
     lattice: Lattice,
+    stances: StanceMap,
 }
 
 fn human_ctx(scene: Scene) -> Context {
@@ -29,7 +30,8 @@ fn setup(scene: Scene, lo: DVec2, hi: DVec2) -> Setup {
     let cell = 2.0 * region.sole_half[0].y / 3.0;
     let map = FloorMap::new(&scene, &body, lo, hi, cell);
     let lattice = Lattice::new(region, map.cell);
-    Setup { scene, map, lattice }
+    let stances = StanceMap::new_until(&map, &lattice, &|| false).unwrap();
+    Setup { scene, map, lattice, stances }
 }
 
 fn boxed(name: &str, size: [f64; 3], at: [f64; 3]) -> Obstacle {
@@ -58,7 +60,7 @@ fn goal(x: f64, y: f64, yaw: f64, lat: &Lattice) -> StanceGoal {
 /// Every consecutive pair of a plan is inside the region, no sole meets an obstacle, and the
 /// plan ends in the goal stance.
 fn assert_valid(s: &Setup, start: (Footstep, Footstep), plan: &FootstepPlan, g: &StanceGoal) {
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let mut feet = [start.0, start.1];
     for f in &plan.steps {
         let support = feet[f.foot.other().index()];
@@ -91,7 +93,7 @@ fn lattice_has_forward_side_back_steps_and_turns_on_the_spot_all_in_the_region()
 #[test]
 fn a_free_walk_reaches_the_goal_with_valid_steps_in_about_the_fewest() {
     let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(5.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(2.5, 0.0, 0.0, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000).unwrap();
@@ -108,7 +110,7 @@ fn a_free_walk_reaches_the_goal_with_valid_steps_in_about_the_fewest() {
 #[test]
 fn turning_around_on_the_spot_and_backwards() {
     let s = setup(Scene::empty(), DVec2::splat(-2.0), DVec2::splat(2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(0.0, 0.0, std::f64::consts::PI, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -120,7 +122,7 @@ fn turning_around_on_the_spot_and_backwards() {
 fn a_pillar_is_walked_around_not_through() {
     let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
     let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(3.0, 0.0, 0.0, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -147,7 +149,7 @@ fn soles_are_tested_against_low_obstacles_at_foot_height_and_the_body_against_ta
 fn no_plan_says_why() {
     // The goal inside a table's grown footprint.
     let s = setup(scene_with(vec![boxed("table", [1.0, 1.0, 0.75], [2.0, 0.0, 0.375])]), DVec2::splat(-2.0), DVec2::splat(4.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 50_000).unwrap_err();
     assert_eq!(e, NoPlan::GoalBlocked { obstacle: Some("table".into()) });
@@ -160,7 +162,7 @@ fn no_plan_says_why() {
         boxed("w", [0.2, 2.4, 2.0], [1.9, 0.0, 1.0]),
     ];
     let s = setup(scene_with(walls), DVec2::splat(-2.0), DVec2::new(6.0, 3.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let e = p.plan(start.0, start.1, &goal(3.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
     assert_eq!(e, NoPlan::Unreachable);
     // Boxed in: the body stands free, but every sole placement meets a low rim.
@@ -171,16 +173,43 @@ fn no_plan_says_why() {
         boxed("w", [0.3, 1.0, 0.05], [-0.3, 0.0, 0.025]),
     ];
     let s = setup(scene_with(rim), DVec2::splat(-2.0), DVec2::splat(3.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
     assert_eq!(e, NoPlan::BoxedIn);
+}
+
+#[test]
+fn a_goal_with_no_room_for_a_stance_is_refused_before_the_search() {
+    // Two walls with a slot between them that the body's axis just fits along (a cell wide
+    // for it) but no stance facing along the slot does: its soles, side by side, would stand
+    // where the walls block the body, and a step's support sole must not. Before the goal
+    // was checked the search spent its whole budget on it (the walk's goal stance on
+    // human_obstacles, between a cabinet and a box).
+    let probe = setup(Scene::empty(), DVec2::splat(-1.0), DVec2::splat(1.0));
+    let r = probe.map.body().radius;
+    let half_gap = r + 0.5 * probe.map.cell;
+    let walls = vec![boxed("wall_left", [1.2, 1.0, 1.5], [2.0, half_gap + 0.5, 0.75]), boxed("wall_right", [1.2, 1.0, 1.5], [2.0, -half_gap - 0.5, 0.75])];
+    let s = setup(scene_with(walls), DVec2::new(-1.0, -3.0), DVec2::new(4.0, 3.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(2.0, 0.0, 0.0, &s.lattice);
+    assert!(s.map.body_free(g.mid), "the slot is free for the body's axis");
+    let e = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 100_000).unwrap_err();
+    assert!(matches!(&e, NoPlan::NoRoomAtGoal { obstacle: Some(o) } if o.starts_with("wall_")), "{e:?}");
+    assert!(e.to_string().contains("wall_"), "{e}");
+    // Facing across the slot, the soles stand along it: that goal is searched, and reached.
+    let across = goal(2.0, 0.0, std::f64::consts::FRAC_PI_2, &s.lattice);
+    match p.plan(start.0, start.1, &across, &ARA_EPSILONS, 100_000) {
+        Ok(plan) => assert_valid(&s, start, &plan, &across),
+        Err(e) => assert!(!matches!(e, NoPlan::NoRoomAtGoal { .. } | NoPlan::GoalBlocked { .. }), "{e:?}"),
+    }
 }
 
 #[test]
 fn the_same_problem_gives_the_same_footsteps() {
     let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.25, length: 2.0 }, Pose::from_parts(DVec3::new(1.2, 0.2, 1.0), DQuat::IDENTITY)).unwrap();
     let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
     let start = stance(0.0, 0.0, 0.3, 0.1);
     let g = goal(2.5, 0.5, -0.5, &s.lattice);
     let a = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -201,7 +230,7 @@ fn ara_is_within_its_bound_of_a_star_over_random_pillars() {
             })
             .collect();
         let s = setup(scene_with(obstacles), DVec2::new(-1.0, -2.0), DVec2::new(3.5, 2.0));
-        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice };
+        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
         let start = stance(0.0, 0.0, 0.0, 0.1);
         let g = goal(2.4, 0.0, 0.0, &s.lattice);
         let (Ok(a), Ok(r)) = (p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000), p.plan(start.0, start.1, &g, &[1.0], 100_000)) else {

@@ -250,7 +250,7 @@ fn a_remembered_whole_body_task_replays_its_stance_elsewhere_in_the_room() {
 fn walking_problem(scene: Scene) -> (Problem, Arc<multiskill::skills::Walk>) {
     use multiskill::skills::{StepSettings, Walk, WalkSettings};
     let p = problem_in(scene);
-    let walk = Arc::new(Walk::for_goal(WalkSettings::default(), StepSettings::default(), &p.goal));
+    let walk = Arc::new(Walk::for_task(WalkSettings::default(), StepSettings::default(), &p.goal, &p.start));
     let skills = p.skills.iter().map(|s| if s.name() == "walk" { walk.clone() as Arc<dyn multiskill::skills::Skill> } else { s.clone() }).collect();
     (p.with_skills(skills), walk)
 }

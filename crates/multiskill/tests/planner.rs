@@ -17,8 +17,8 @@ fn plan(ctx: &Context, skills: &[Arc<dyn Skill>], start: &State, task: &Task, se
     MultiSkill::new(settings.clone()).solve(&problem, stop)
 }
 
-fn default_skills(task: &Task) -> Vec<Arc<dyn Skill>> {
-    multiskill::skills::default_set(&Goal::from_task(task))
+fn default_skills(task: &Task, start: &State) -> Vec<Arc<dyn Skill>> {
+    multiskill::skills::default_set(&Goal::from_task(task), start)
 }
 
 
@@ -36,7 +36,7 @@ fn setup(scene: &str) -> (Context, State, Task) {
 #[test]
 fn the_same_seed_gives_the_same_plan_and_it_is_valid() {
     let (ctx, start, task) = setup("table_reach.toml");
-    let skills = default_skills(&task);
+    let skills = default_skills(&task, &start);
     for seed in 0..3 {
         let s = PlannerSettings { seed, ..Default::default() };
         let a = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
@@ -65,7 +65,7 @@ fn stop_conditions_end_the_search_with_their_status() {
     let (ctx, start, mut task) = setup("table_reach.toml");
     task.target = DVec3::new(30.0, 0.0, 1.0); // far away: a 30 m walk, then the reach
     task.hand = Hand::Right;
-    let skills = default_skills(&task);
+    let skills = default_skills(&task, &start);
     let t = Instant::now();
     let s = PlannerSettings { time_limit: 0.2, ..Default::default() };
     let r = plan(&ctx, &skills, &start, &task, &s, &StopCondition::none());
@@ -86,7 +86,7 @@ fn stop_conditions_end_the_search_with_their_status() {
 fn an_invalid_start_is_a_status() {
     let (ctx, mut start, task) = setup("table_reach.toml");
     start.q[2] += 0.3; // floating: no foot on the floor
-    let r = plan(&ctx, &default_skills(&task), &start, &task, &PlannerSettings::default(), &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&task, &start), &start, &task, &PlannerSettings::default(), &StopCondition::none());
     assert!(matches!(r.status, Status::InfeasibleStart(_)), "{:?}", r.status);
     assert!(r.skills.is_empty());
 }
@@ -95,14 +95,14 @@ fn an_invalid_start_is_a_status() {
 fn without_mobility_an_out_of_range_target_is_never_in_range() {
     let (ctx, start, task) = setup("table_reach.toml");
     let s = PlannerSettings { mobility: false, ..Default::default() };
-    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&task, &start), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::TargetNeverInRange, "the table target is beyond the arm from the start");
 }
 
 #[test]
 fn concurrent_reach_shortens_the_plan_and_stays_valid() {
     let (ctx, start, task) = setup("table_reach.toml");
-    let skills = default_skills(&task);
+    let skills = default_skills(&task, &start);
     let mut shorter = 0;
     for seed in 0..3 {
         let seq = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
@@ -208,12 +208,12 @@ impl multiskill::skills::Skill for Refusing {
     }
 }
 
-fn with_refusing_balance(task: &Task, refuse: usize) -> Vec<Arc<dyn Skill>> {
-    with_refusing_balance_counted(task, refuse, Default::default())
+fn with_refusing_balance(task: &Task, start: &State, refuse: usize) -> Vec<Arc<dyn Skill>> {
+    with_refusing_balance_counted(task, start, refuse, Default::default())
 }
 
-fn with_refusing_balance_counted(task: &Task, refuse: usize, calls: Arc<std::sync::atomic::AtomicUsize>) -> Vec<Arc<dyn Skill>> {
-    default_skills(task)
+fn with_refusing_balance_counted(task: &Task, start: &State, refuse: usize, calls: Arc<std::sync::atomic::AtomicUsize>) -> Vec<Arc<dyn Skill>> {
+    default_skills(task, start)
         .into_iter()
         .map(|s| -> Arc<dyn Skill> {
             if s.name() == "balance" {
@@ -232,20 +232,20 @@ fn a_state_whose_samples_are_all_refused_is_expanded_again() {
     // No refills: only the re-expansion of a barren state is at work.
     let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, refills: 0, ..Default::default() };
     // Every draw of the root's first expansion (k2 = 4) and of its next is refused.
-    let r = plan(&ctx, &with_refusing_balance(&task, 8), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance(&task, &start, 8), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::Solved, "{:?}", r.stats);
     assert!(r.stats.expansions >= 3, "the root was expanded {} times", r.stats.expansions);
     // Refused more often than the retries allow: a status, not a hang (1 + 4 retries).
-    let r = plan(&ctx, &with_refusing_balance(&task, 1_000_000), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance(&task, &start, 1_000_000), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::TargetNeverInRange);
     assert_eq!(r.stats.expansions, 5);
     // Refills: when Q runs dry every live state is expanded once more, 8 rounds by default.
     let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, ..Default::default() };
-    let r = plan(&ctx, &with_refusing_balance(&task, 1_000_000), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance(&task, &start, 1_000_000), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::TargetNeverInRange);
     assert_eq!(r.stats.expansions, 5 + s.refills);
     // Refused for longer than the retries, then no more: the refills carry the search on.
-    let r = plan(&ctx, &with_refusing_balance(&task, 4 * 7), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance(&task, &start, 4 * 7), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::Solved, "{:?}", r.stats);
 }
 
@@ -256,14 +256,14 @@ fn refused_draws_are_drawn_again_up_to_the_attempts() {
     // half of k2 is produced (2 more), and no re-expansion is needed.
     let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 3, max_expansions: 2, ..Default::default() };
     let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
-    let r = plan(&ctx, &with_refusing_balance_counted(&task, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance_counted(&task, &start, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
     assert!(r.stats.tree_states > 1, "no child after the refused draws: {:?}", r.stats);
     // The second expansion stops at its first draw (the expansion limit): 8 draws in all.
     assert_eq!(calls.load(std::sync::atomic::Ordering::Relaxed), 8, "{:?}", r.stats);
     // With one attempt, the same refusals leave the root barren: it is expanded again.
     let s = PlannerSettings { seed: 1, k2: 4, sample_attempts: 1, max_expansions: 3, ..Default::default() };
     let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
-    let r = plan(&ctx, &with_refusing_balance_counted(&task, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &with_refusing_balance_counted(&task, &start, 6, calls.clone()), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.stats.tree_states, 1 + 2, "{:?}", r.stats); // draws 7 and 8 of the second expansion
 }
 
@@ -271,7 +271,7 @@ fn refused_draws_are_drawn_again_up_to_the_attempts() {
 fn the_feet_alternate_and_balance_runs_at_most_twice() {
     for scene in ["human_marker.toml", "hoap3_marker.toml", "human_obstacles.toml", "table_reach.toml"] {
         let (ctx, start, task) = setup(scene);
-        let skills = default_skills(&task);
+        let skills = default_skills(&task, &start);
         let mut solved = 0;
         for seed in 0..20 {
             let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
@@ -299,7 +299,7 @@ fn the_feet_alternate_and_balance_runs_at_most_twice() {
 #[test]
 fn merged_balance_motions_shorten_the_plan_and_keep_it_continuous_and_valid() {
     let (ctx, start, task) = setup("table_reach.toml");
-    let skills = default_skills(&task);
+    let skills = default_skills(&task, &start);
     let fine = multiskill::skills::Resolution { max_travel: 0.003, max_joint: 0.3f64.to_radians() };
     let mut fewer = 0;
     for seed in 0..5 {
@@ -329,7 +329,7 @@ fn merged_balance_motions_shorten_the_plan_and_keep_it_continuous_and_valid() {
 fn an_oriented_task_ends_with_the_hand_turned_within_tolerance() {
     let (ctx, start, task) = setup("palm_down_reach.toml");
     let o = task.orientation.expect("the scene gives an orientation");
-    let skills = default_skills(&task);
+    let skills = default_skills(&task, &start);
     let h = &ctx.humanoid;
     let frame = h.limb(multiskill::LimbName::RightArm).end_frame;
     let mut solved = 0;
@@ -349,7 +349,7 @@ fn an_oriented_task_ends_with_the_hand_turned_within_tolerance() {
     assert!(solved >= 9, "{solved} of 10 seeds solved");
     // Without the orientation the hand ends anyhow: the orientation is what turned it.
     let free = Task { orientation: None, ..task.clone() };
-    let r = plan(&ctx, &default_skills(&free), &start, &free, &PlannerSettings::default(), &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&free, &start), &start, &free, &PlannerSettings::default(), &StopCondition::none());
     let mut q = start.q.clone();
     r.config_at(r.duration(), &mut q);
     assert!(multiskill::math::rotation_angle_between(o, h.frame_pose_of(&q, frame).rotation) > 10f64.to_radians());
@@ -361,16 +361,16 @@ fn an_orientation_out_of_the_arms_reach_is_a_status() {
     // (the scene's task is solved without one), the orientation never.
     let (ctx, start, mut task) = setup("hoap3_marker.toml");
     let s = PlannerSettings { max_expansions: 300, ..Default::default() };
-    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&task, &start), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::Solved);
     task.orientation = Some(multiskill::math::DQuat::from_rotation_x(1.0));
-    let r = plan(&ctx, &default_skills(&task), &start, &task, &s, &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&task, &start), &start, &task, &s, &StopCondition::none());
     assert_eq!(r.status, Status::OrientationOutOfReach, "{:?}", r.stats);
     assert!(r.skills.is_empty());
     // The human arm, turned so that the fingers point back at the body from in front of it.
     let (ctx, start, mut task) = setup("table_reach.toml");
     task.orientation = Some(multiskill::math::DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2));
-    let r = plan(&ctx, &default_skills(&task), &start, &task, &PlannerSettings { max_expansions: 200, ..Default::default() }, &StopCondition::none());
+    let r = plan(&ctx, &default_skills(&task, &start), &start, &task, &PlannerSettings { max_expansions: 200, ..Default::default() }, &StopCondition::none());
     assert!(matches!(r.status, Status::OrientationOutOfReach | Status::Solved), "{:?}", r.status);
     if r.status == Status::Solved {
         let mut q = start.q.clone();

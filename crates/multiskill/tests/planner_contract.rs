@@ -42,7 +42,7 @@ fn in_reach(scene: &str) -> Problem {
     let palm = h.frame_pose_of(&p.start.q, h.limb(LimbName::RightArm).end_frame).translation;
     let arm = p.ctx.ik.chain(LimbName::RightArm).length();
     p.goal = Goal::position(palm + DVec3::new(0.5, 0.0, 0.6) * arm, Some(LimbName::RightArm));
-    p.skills = default_set(&p.goal);
+    p.skills = default_set(&p.goal, &p.start);
     p
 }
 
@@ -234,7 +234,7 @@ fn a_skill_written_here_is_planned_with() {
     for scene in ["table_reach.toml", "hoap3_marker.toml"] {
         let mut problem = in_reach(scene);
         let mut skills: Vec<Arc<dyn Skill>> = vec![Arc::new(JointReach::new(&problem.ctx.humanoid))];
-        skills.extend(default_set(&problem.goal).into_iter().filter(|s| s.kind() == SkillKind::Mobility));
+        skills.extend(default_set(&problem.goal, &problem.start).into_iter().filter(|s| s.kind() == SkillKind::Mobility));
         problem.skills = skills;
         let planner = MultiSkill::default();
         contract(&planner, &problem);

@@ -10,7 +10,7 @@ use parry3d_f64::query;
 use parry3d_f64::shape::{Cuboid, Cylinder};
 
 use super::{BodyFootprint, Footstep};
-use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::math::{round_i64, DQuat, DVec2, DVec3, Pose};
 use crate::scene::Scene;
 
 /// The 16-connected neighbourhood: the 8 neighbours and the 8 knight's moves. Its paths are
@@ -107,8 +107,8 @@ impl FloorMap {
     /// The cell of a world point, if on the grid.
     pub fn cell_of(&self, p: DVec2) -> Option<(usize, usize)> {
         let f = (p - self.origin) / self.cell;
-        let (i, j) = (f.x.round(), f.y.round());
-        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then_some((i as usize, j as usize))
+        let (i, j) = (round_i64(f.x), round_i64(f.y));
+        (!f.is_nan() && i >= 0 && j >= 0 && (i as usize) < self.nx && (j as usize) < self.ny).then_some((i as usize, j as usize))
     }
 
     pub fn centre(&self, i: usize, j: usize) -> DVec2 {
@@ -142,11 +142,16 @@ impl FloorMap {
         let h = 0.5 * self.body.foot_clearance;
         let sole = Cuboid::new(DVec3::new(half.x, half.y, h));
         let r = half.length();
-        let pose = Pose::from_parts(DVec3::new(f.x, f.y, h), DQuat::from_rotation_z(f.yaw));
+        // The sole's pose only for an obstacle whose box is near (most placements have none).
+        let mut pose = None;
         self.foot_obstacles.iter().copied().find(|&k| {
             let o = &scene.obstacles[k];
             let outside = o.aabb.mins.x > f.x + r || o.aabb.maxs.x < f.x - r || o.aabb.mins.y > f.y + r || o.aabb.maxs.y < f.y - r;
-            !outside && query::intersection_test(&pose, &sole, &o.shape_pose, &*o.shape).map_or(true, |r| r.intersecting)
+            if outside {
+                return false;
+            }
+            let pose = pose.get_or_insert_with(|| Pose::from_parts(DVec3::new(f.x, f.y, h), DQuat::from_rotation_z(f.yaw)));
+            query::intersection_test(pose, &sole, &o.shape_pose, &*o.shape).map_or(true, |r| r.intersecting)
         })
     }
 
@@ -194,8 +199,15 @@ impl DistanceField {
     /// (`None`) when it says so: on a floor tens of metres long the field takes tens of
     /// milliseconds, and a planner's time limit covers it.
     pub fn new_until(map: &FloorMap, seeds: &[(DVec2, f64)], interrupted: &dyn Fn() -> bool) -> Option<DistanceField> {
-        let n = map.nx * map.ny;
         let free: Vec<bool> = map.blocked.iter().map(Option::is_none).collect();
+        DistanceField::over_until(map, free, seeds, interrupted)
+    }
+
+    /// [`DistanceField::new_until`] over the cells `free` says (one per map cell, row by
+    /// row) instead of the map's own free cells.
+    pub fn over_until(map: &FloorMap, free: Vec<bool>, seeds: &[(DVec2, f64)], interrupted: &dyn Fn() -> bool) -> Option<DistanceField> {
+        let n = map.nx * map.ny;
+        assert_eq!(free.len(), n, "one flag per map cell");
         let mut value = vec![f64::INFINITY; n];
         let mut open = BinaryHeap::new();
         for &(p, c) in seeds {
@@ -311,6 +323,101 @@ impl DistanceField {
         (0..self.nx * self.ny).filter(|&k| self.free[k] && self.value[k].is_finite()).map(|k| {
             (self.origin + DVec2::new((k % self.nx) as f64, (k / self.nx) as f64) * self.cell, self.value[k])
         })
+    }
+}
+
+/// Where the stances of a footstep plan can be on a floor map, for a lattice (made once per
+/// floor): a footstep search's field runs over these cells only. Every stance a plan passes
+/// through, but the first and the last, has both soles' centres on cells free for the body
+/// (each sole is the support of a step, which the body stands over while the other swings:
+/// `FootstepPlanner::successors`), and a step moves the stance's mid-point at most a stride:
+/// so every mid-point on the way is within half a stride of such a stance, or of the first or
+/// the last. A passage the body's axis fits through but no stance does (narrower than the
+/// feet's spacing, longer than a stride) is closed to the field: a search that would spend
+/// its whole budget behind it is answered at once.
+#[derive(Debug, Clone)]
+pub struct StanceMap {
+    /// Per cell: free for the body and within half a stride (over free cells) of a cell where
+    /// a stance stands.
+    on_the_way: Vec<bool>,
+    /// Half the lattice's stride, m.
+    half_stride: f64,
+    /// The soles' centre spacings tried: the narrowest, the middle and the widest.
+    widths: [f64; 3],
+}
+
+impl StanceMap {
+    /// The directions tried for a stance's feet about a cell: over a half turn (the feet are
+    /// symmetric about their mid-point), 5.6° apart, so that at a wide stance (half a metre)
+    /// the arc between two is under a human's cell (3 cm).
+    const DIRECTIONS: usize = 32;
+
+    /// The stance map of `map` for `lattice` (its feet's spacings and its stride); `None` when
+    /// `interrupted` stopped it.
+    pub fn new_until(map: &FloorMap, lattice: &super::Lattice, interrupted: &dyn Fn() -> bool) -> Option<StanceMap> {
+        let region = &lattice.region;
+        let widths = [region.min_width, 0.5 * (region.min_width + region.max_width), region.max_width];
+        let directions: Vec<DVec2> = (0..Self::DIRECTIONS).map(|k| DVec2::from_angle(std::f64::consts::PI * k as f64 / Self::DIRECTIONS as f64)).collect();
+        let mut stances = Vec::new();
+        for j in 0..map.ny {
+            for i in 0..map.nx {
+                let c = map.centre(i, j);
+                // Across a direction `d`: the soles side by side for a heading normal to it.
+                if map.body_free(c) && directions.iter().any(|&d| Self::feet_free(map, c, d, &widths) == 2) {
+                    stances.push((c, 0.0));
+                }
+            }
+        }
+        let half_stride = 0.5 * lattice.stride();
+        let field = DistanceField::new_until(map, &stances, interrupted)?;
+        // The grid's paths are longer than the straight sweep by up to its metric error, and
+        // a point is a cell's centre to within a cell.
+        let within = half_stride * (1.0 + GRID_METRIC_ERROR) + map.cell;
+        let on_the_way = field.free.iter().zip(&field.value).map(|(&free, &v)| free && v <= within).collect();
+        Some(StanceMap { on_the_way, half_stride, widths })
+    }
+
+    /// The most soles' centres free for the body, of two placed across `across` (a unit
+    /// vector) about `mid` at one of `widths`.
+    fn feet_free(map: &FloorMap, mid: DVec2, across: DVec2, widths: &[f64; 3]) -> usize {
+        let mut most = 0;
+        for &w in widths {
+            let o = 0.5 * w * across;
+            most = most.max(map.body_free(mid + o) as usize + map.body_free(mid - o) as usize);
+            if most == 2 {
+                break;
+            }
+        }
+        most
+    }
+
+    /// How many of a stance's soles can stand on cells free for the body (0, 1 or 2, at
+    /// the best of the lattice's spacings) when its mid-point is at `mid` and it faces `yaw`.
+    pub fn feet_free_at(&self, map: &FloorMap, mid: DVec2, yaw: f64) -> usize {
+        Self::feet_free(map, mid, DVec2::from_angle(yaw + std::f64::consts::FRAC_PI_2), &self.widths)
+    }
+
+    /// The cells a search's mid-points may pass from `start` to `goal`: those on the way,
+    /// and the cells free for the body within half a stride of either (the first and the
+    /// last stance need not have both soles on free cells).
+    pub fn mask(&self, map: &FloorMap, start: DVec2, goal: DVec2) -> Vec<bool> {
+        let mut mask = self.on_the_way.clone();
+        let r = self.half_stride + map.cell;
+        for p in [start, goal] {
+            let lo = ((p - DVec2::splat(r) - map.origin) / map.cell).floor();
+            let hi = ((p + DVec2::splat(r) - map.origin) / map.cell).ceil();
+            let (i0, j0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
+            let (i1, j1) = ((hi.x.max(0.0) as usize).min(map.nx - 1), (hi.y.max(0.0) as usize).min(map.ny - 1));
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let k = map.index(i, j);
+                    if map.blocked[k].is_none() && (map.centre(i, j) - p).length() <= r {
+                        mask[k] = true;
+                    }
+                }
+            }
+        }
+        mask
     }
 }
 

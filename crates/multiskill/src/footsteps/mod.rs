@@ -22,11 +22,12 @@ pub mod map;
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::math::{rectangles_overlap, DVec2, DVec3, Pose};
+use crate::math::{rectangles_overlap, round_i64, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::scene::Scene;
-pub use map::{DistanceField, FloorMap, GoalDistance, GRID_METRIC_ERROR};
+pub use map::{DistanceField, FloorMap, GoalDistance, StanceMap, GRID_METRIC_ERROR};
 
 /// Which foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -79,13 +80,24 @@ impl Footstep {
     /// The placement of `free` at `v = [dx, dy, dyaw]` in this sole's frame (`dy` away from
     /// it, the step skill's parameter convention).
     pub fn place(&self, free: Foot, v: [f64; 3]) -> Footstep {
-        let (s, c) = self.yaw.sin_cos();
+        self.place_in(self.frame(), free, v)
+    }
+    /// The sine and cosine of the heading: the sole's frame, computed once for the many
+    /// placements a search expansion makes from it.
+    fn frame(&self) -> (f64, f64) {
+        self.yaw.sin_cos()
+    }
+    /// [`Footstep::place`] in the frame `(sin, cos)` of this sole's heading.
+    fn place_in(&self, (s, c): (f64, f64), free: Foot, v: [f64; 3]) -> Footstep {
         let (dx, dy) = (v[0], free.side() * v[1]);
         Footstep { foot: free, x: self.x + c * dx - s * dy, y: self.y + s * dx + c * dy, yaw: wrap(self.yaw + v[2]) }
     }
     /// `other` in this sole's frame, as the step skill's `[dx, dy, dyaw]`.
     pub fn relative(&self, other: &Footstep) -> [f64; 3] {
-        let (s, c) = self.yaw.sin_cos();
+        self.relative_in(self.frame(), other)
+    }
+    /// [`Footstep::relative`] in the frame `(sin, cos)` of this sole's heading.
+    fn relative_in(&self, (s, c): (f64, f64), other: &Footstep) -> [f64; 3] {
         let d = other.position() - self.position();
         [c * d.x + s * d.y, other.foot.side() * (-s * d.x + c * d.y), wrap(other.yaw - self.yaw)]
     }
@@ -97,6 +109,10 @@ impl Footstep {
 
 /// An angle in (−π, π].
 pub fn wrap(a: f64) -> f64 {
+    // Most headings are already in [0, π], where the remainder below is `a` itself.
+    if (0.0..=std::f64::consts::PI).contains(&a) {
+        return a;
+    }
     let t = std::f64::consts::TAU;
     let r = a.rem_euclid(t);
     if r > std::f64::consts::PI {
@@ -234,7 +250,7 @@ impl Lattice {
 
     /// The grid state of a placement.
     fn key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
-        ((f.x / self.cell).round() as i64, (f.y / self.cell).round() as i64, (wrap(f.yaw) / self.yaw_bin).round() as i64, f.foot)
+        (round_i64(f.x / self.cell), round_i64(f.y / self.cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)
     }
 
     /// A placement snapped to the grid.
@@ -275,6 +291,10 @@ pub enum NoPlan {
     GoalBlocked { obstacle: Option<String> },
     /// The start stance itself is there.
     StartBlocked { obstacle: Option<String> },
+    /// No stance fits at the goal: at every mid-point and heading within its tolerances
+    /// both soles stand where that obstacle (grown by the body's radius; `None`: the map's
+    /// edge) blocks the body, and a step's support sole must not.
+    NoRoomAtGoal { obstacle: Option<String> },
     /// No sequence of free steps leads out from the start: obstacles at foot height all round.
     BoxedIn,
     /// The free floor around the start does not connect to the goal.
@@ -291,6 +311,7 @@ impl std::fmt::Display for NoPlan {
         match self {
             NoPlan::GoalBlocked { obstacle } => write!(f, "the goal stance is on or inside {} (grown by the body's radius)", name(obstacle)),
             NoPlan::StartBlocked { obstacle } => write!(f, "the start stance is inside {} (grown by the body's radius)", name(obstacle)),
+            NoPlan::NoRoomAtGoal { obstacle } => write!(f, "no stance fits at the goal: its soles would stand in {} (grown by the body's radius)", name(obstacle)),
             NoPlan::BoxedIn => write!(f, "boxed in: no sequence of free steps leads away from the start"),
             NoPlan::Unreachable => write!(f, "unreachable: no free floor connects the start to the goal"),
             NoPlan::Budget { expansions } => write!(f, "no footstep plan within {expansions} expansions"),
@@ -308,11 +329,14 @@ pub struct FootstepPlan {
     pub expansions: usize,
 }
 
-/// A footstep planner on one scene: the map, the lattice, and the scene for the sole tests.
+/// A footstep planner on one scene: the map, the lattice, where their stances can stand,
+/// and the scene for the sole tests.
 pub struct FootstepPlanner<'s> {
     pub scene: &'s Scene,
     pub map: &'s FloorMap,
     pub lattice: &'s Lattice,
+    /// Of `map` for `lattice` ([`StanceMap::new_until`]).
+    pub stances: &'s StanceMap,
 }
 
 struct Node {
@@ -342,6 +366,41 @@ impl Ord for Open {
 impl PartialOrd for Open {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
         Some(self.cmp(o))
+    }
+}
+
+/// A multiply-rotate hasher (rustc's FxHash scheme) for the search's grid keys, small
+/// integers made by the search itself: the default SipHash, built to resist keys chosen by
+/// an attacker, costs more than the lookup it serves.
+#[derive(Default)]
+struct GridHasher(u64);
+
+impl GridHasher {
+    fn add(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl Hasher for GridHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.add(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.add(x);
+    }
+    fn write_i64(&mut self, x: i64) {
+        self.add(x as u64);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.add(x as u64);
+    }
+    fn write_isize(&mut self, x: isize) {
+        self.add(x as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
     }
 }
 
@@ -377,10 +436,15 @@ impl FootstepPlanner<'_> {
         if let Some(o) = self.blocker_name(start_mid) {
             return Err(NoPlan::StartBlocked { obstacle: o });
         }
-        // The heuristic's field, rooted at the goal stance's mid-point.
-        let field = DistanceField::new_until(self.map, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
+        // The heuristic's field, rooted at the goal stance's mid-point, over the cells the
+        // stances' mid-points can pass.
+        let free = self.stances.mask(self.map, start_mid, goal.mid);
+        let field = DistanceField::over_until(self.map, free, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
         if self.is_goal(&left, &right, goal) {
             return Ok(FootstepPlan { steps: Vec::new(), epsilon: 1.0, expansions: 0 });
+        }
+        if let Some(obstacle) = self.no_room_at(goal) {
+            return Err(NoPlan::NoRoomAtGoal { obstacle });
         }
         if field.at(start_mid).is_infinite() {
             // No free floor connects them: boxed in when not even a first step is free.
@@ -395,7 +459,7 @@ impl FootstepPlanner<'_> {
             (d / stride).max(turn / self.lattice.region.max_turn)
         };
         let mut nodes: Vec<Node> = Vec::new();
-        let mut index: HashMap<(i64, i64, i64, Foot), usize> = HashMap::new();
+        let mut index: HashMap<(i64, i64, i64, Foot), usize, BuildHasherDefault<GridHasher>> = HashMap::default();
         let mut open = BinaryHeap::new();
         // Either foot may step first: two roots, each "just placed" with the other to move.
         for (placed, partner) in [(left, right), (right, left)] {
@@ -508,19 +572,41 @@ impl FootstepPlanner<'_> {
         Ok(FootstepPlan { steps, epsilon: eps, expansions })
     }
 
+    /// When no stance within the goal's tolerances has a sole on a cell free for the body
+    /// (the closing step's support needs one): the obstacle blocking the goal's own soles.
+    /// Mid-points on the cells within the position tolerance, headings at the goal's and at
+    /// both ends of its tolerance.
+    fn no_room_at(&self, goal: &StanceGoal) -> Option<Option<String>> {
+        let (map, r) = (self.map, goal.position_tolerance);
+        let yaws = [goal.yaw, goal.yaw - goal.yaw_tolerance, goal.yaw + goal.yaw_tolerance];
+        let n = (r / map.cell).floor() as i64;
+        for dj in -n..=n {
+            for di in -n..=n {
+                let mid = goal.mid + DVec2::new(di as f64, dj as f64) * map.cell;
+                if (mid - goal.mid).length() <= r && map.body_free(mid) && yaws.iter().any(|&y| self.stances.feet_free_at(map, mid, y) > 0) {
+                    return None;
+                }
+            }
+        }
+        let across = DVec2::from_angle(goal.yaw + std::f64::consts::FRAC_PI_2) * 0.5 * self.lattice.region.min_width;
+        Some(self.blocker_name(goal.mid + across).or_else(|| self.blocker_name(goal.mid - across)).flatten())
+    }
+
     /// The placements of `moving` from `support` on the lattice that are free: inside the
     /// region once snapped, the sole clear of the obstacles at foot height, the body's axis
     /// clear of their grown footprint on the way from the stance before to the one after.
     fn successors<'a>(&'a self, support: &'a Footstep, moving: &'a Footstep) -> impl Iterator<Item = Footstep> + 'a {
         let (mid0, _) = stance_of(support, moving);
-        self.lattice.actions.iter().filter_map(move |v| {
-            let next = self.lattice.snap(support.place(moving.foot, *v));
-            if !self.lattice.region.contains(moving.foot, support.relative(&next)) || self.map.sole_blocker(self.scene, &next).is_some() {
+        let frame = support.frame();
+        // While the foot swings the body stands over the support sole; after, between.
+        let actions: &[[f64; 3]] = if self.map.body_free(support.position()) { &self.lattice.actions } else { &[] };
+        actions.iter().filter_map(move |v| {
+            let next = self.lattice.snap(support.place_in(frame, moving.foot, *v));
+            if !self.lattice.region.contains(moving.foot, support.relative_in(frame, &next)) || self.map.sole_blocker(self.scene, &next).is_some() {
                 return None;
             }
-            // While the foot swings the body stands over the support sole; after, between.
             let (mid1, _) = stance_of(support, &next);
-            (self.map.body_free(support.position()) && self.map.body_sweep_free(mid0, mid1)).then_some(next)
+            self.map.body_sweep_free(mid0, mid1).then_some(next)
         })
     }
 
@@ -532,7 +618,8 @@ impl FootstepPlanner<'_> {
         if !self.is_goal(support, &close, goal) || !self.lattice.region.contains(moving.foot, support.relative(&close)) || self.map.sole_blocker(self.scene, &close).is_some() {
             return None;
         }
-        self.map.body_sweep_free(stance_of(support, moving).0, goal.mid).then_some(close)
+        // As every step: the body stands over the support while the foot swings.
+        (self.map.body_free(support.position()) && self.map.body_sweep_free(stance_of(support, moving).0, goal.mid)).then_some(close)
     }
 
     /// Whether two soles make the goal stance: the mid-point and heading within the
@@ -540,13 +627,13 @@ impl FootstepPlanner<'_> {
     /// sole, turned to each other by at most half the largest turn): a stance to stand in.
     pub fn is_goal(&self, a: &Footstep, b: &Footstep, goal: &StanceGoal) -> bool {
         let (mid, yaw) = stance_of(a, b);
+        if !((mid - goal.mid).length() <= goal.position_tolerance && wrap(yaw - goal.yaw).abs() <= goal.yaw_tolerance && wrap(b.yaw - a.yaw).abs() <= 0.5 * self.lattice.region.max_turn) {
+            return false;
+        }
         // Side by side in the stance's own frame (the same whichever sole is asked first).
         let ahead = DVec2::from_angle(-yaw).rotate(b.position() - a.position()).x;
         let half_sole = self.lattice.region.sole_half[a.foot.index()].x.min(self.lattice.region.sole_half[b.foot.index()].x);
-        (mid - goal.mid).length() <= goal.position_tolerance
-            && wrap(yaw - goal.yaw).abs() <= goal.yaw_tolerance
-            && ahead.abs() <= half_sole
-            && wrap(b.yaw - a.yaw).abs() <= 0.5 * self.lattice.region.max_turn
+        ahead.abs() <= half_sole
     }
 }
 

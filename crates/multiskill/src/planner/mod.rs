@@ -63,7 +63,7 @@ pub struct HintMotion {
 impl Problem {
     /// A problem with the default skill set for the goal's hand(s) and uniform sampling.
     pub fn new(ctx: Context, start: State, goal: Goal) -> Problem {
-        let skills = default_set(&goal);
+        let skills = default_set(&goal, &start);
         Problem { ctx, skills, start, goal, sampler: Arc::new(UniformSampler), constraints: Vec::new(), mobility_hint: Vec::new() }
     }
 

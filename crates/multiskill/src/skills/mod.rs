@@ -574,7 +574,7 @@ pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, Sk
 /// The default skill base (paper Fig. 3): a reach for each hand the goal allows, balance and
 /// step, each with its default settings, and the walk for targets beyond a few steps
 /// (docs/walking.md).
-pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
+pub fn default_set(goal: &Goal, start: &State) -> Vec<Arc<dyn Skill>> {
     let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
     for arm in [LimbName::RightArm, LimbName::LeftArm] {
         if goal.allows(arm) {
@@ -583,7 +583,7 @@ pub fn default_set(goal: &Goal) -> Vec<Arc<dyn Skill>> {
     }
     skills.push(Arc::new(Balance::new(BalanceSettings::default())));
     skills.push(Arc::new(Step::new(None, StepSettings::default())));
-    skills.push(Arc::new(Walk::for_goal(WalkSettings::default(), StepSettings::default(), goal)));
+    skills.push(Arc::new(Walk::for_task(WalkSettings::default(), StepSettings::default(), goal, start)));
     skills
 }
 

@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::step::{Swing, RISES_BEFORE_MOVING};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
-use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, ARA_EPSILONS};
+use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
@@ -51,13 +51,16 @@ struct Floor {
     key: (usize, usize),
     map: Arc<FloorMap>,
     lattice: Arc<Lattice>,
+    stances: Arc<StanceMap>,
     /// The field rooted at the last start stance asked about (its cell), for sampling.
     start_field: Option<((usize, usize), Arc<DistanceField>)>,
     /// The walking height's lowering below standing, m.
     drop: f64,
-    /// Footstep searches that found no plan on this floor: after `GIVE_UP_AFTER` the walk
-    /// is not tried again here (each failed search spends the whole budget).
-    failures: usize,
+    /// Walks that failed on this floor, in halves: a footstep search that found no plan
+    /// counts two, a plan whose footsteps could not be made one (another goal stance may
+    /// do). After `GIVE_UP_AFTER` whole failures the walk is not tried again here (each
+    /// spent a search).
+    half_failures: usize,
 }
 
 /// Failed footstep searches on one floor after which the walk gives up there (each spends
@@ -75,9 +78,10 @@ pub struct Walk {
     floor: Mutex<Option<Floor>>,
     /// Footstep searches run (`footstep_searches`).
     searches: std::sync::atomic::AtomicUsize,
-    /// The goal the walk is for, when it was made for one ([`Walk::for_goal`]): it then
-    /// applies only in states from which that goal needs a walk.
-    goal: Option<Goal>,
+    /// The goal the walk is for, and the root position of the task's start, when it was
+    /// made for a task ([`Walk::for_task`]): it then applies only when that goal needs a
+    /// walk from the start, and in the states that still need one.
+    task: Option<(Goal, DVec2)>,
 }
 
 impl Walk {
@@ -88,26 +92,30 @@ impl Walk {
         let big = 1e6;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace { params: vec![d("x", "m", -big, big), d("y", "m", -big, big), d("yaw", "rad", -pi, pi)] };
-        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), searches: Default::default(), goal: None }
+        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), searches: Default::default(), task: None }
     }
 
-    /// A walk for one goal: applicable only from a stance the goal needs a walk from (see
-    /// `needed`), so that in other states the planner does not even try it.
-    pub fn for_goal(settings: WalkSettings, step: StepSettings, goal: &Goal) -> Walk {
-        Walk { goal: Some(goal.clone()), ..Walk::new(settings, step) }
+    /// A walk for one task, from `start` to `goal`: applicable only if the goal needs a walk
+    /// from the start (see `needed`), and then only from a stance that still needs one, so
+    /// that elsewhere the planner does not even try it. A task that starts within short
+    /// repositioning of its target is the step and balance skills' throughout: the states
+    /// that stepped away from the target on the way are theirs to bring back, and a walk
+    /// tried from them costs a footstep search each.
+    pub fn for_task(settings: WalkSettings, step: StepSettings, goal: &Goal, start: &State) -> Walk {
+        Walk { task: Some((goal.clone(), DVec2::new(start.q[0], start.q[1]))), ..Walk::new(settings, step) }
     }
 
     fn leg_length(ctx: &Context) -> f64 {
         ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length())
     }
 
-    /// The floor map and lattice of the context's scene and model (made on first use).
-    /// `None` when the context's interrupt stopped the lattice's making (nothing is kept).
-    fn floor(&self, ctx: &Context, points: &[DVec2]) -> Option<(Arc<FloorMap>, Arc<Lattice>)> {
+    /// The floor map, lattice and stance map of the context's scene and model (made on first
+    /// use). `None` when the context's interrupt stopped their making (nothing is kept).
+    fn floor(&self, ctx: &Context, points: &[DVec2]) -> Option<(Arc<FloorMap>, Arc<Lattice>, Arc<StanceMap>)> {
         let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
         let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = guard.as_ref().filter(|f| f.key == key) {
-            return Some((f.map.clone(), f.lattice.clone()));
+            return Some((f.map.clone(), f.lattice.clone(), f.stances.clone()));
         }
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
@@ -121,17 +129,19 @@ impl Walk {
         // advance on the lattice at its own resolution (a snapped step moves it a cell or
         // none: the search only runs out of its budget): it does not walk, it steps.
         let stride = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max);
-        let failures = if stride < 2.0 * map.cell { GIVE_UP_AFTER } else { 0 };
+        let half_failures = if stride < 2.0 * lattice.cell { 2 * GIVE_UP_AFTER } else { 0 };
+        let stances = Arc::new(StanceMap::new_until(&map, &lattice, &|| ctx.interrupt.interrupted())?);
         let lattice = Arc::new(lattice);
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), start_field: None, drop, failures });
-        Some((map, lattice))
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures });
+        Some((map, lattice, stances))
     }
 
-    /// The floor map's and the lattice's cell, m: a sole's width over `cells_per_sole`.
+    /// The floor map's cell, m: a sole's width over `cells_per_sole`.
     fn cell(&self, region: &crate::footsteps::StepRegion) -> f64 {
         let sole_width = region.sole_half[0].y.min(region.sole_half[1].y) * 2.0;
         sole_width / self.settings.cells_per_sole.max(1.0)
     }
+
 
     /// The walking height's lowering for this model, without a floor map (a walk made from
     /// its memo needs no map): the walking lattice's, remembered per model for the process.
@@ -246,12 +256,12 @@ impl Walk {
     /// Whether footstep searches on this context's floor failed often enough to stop trying.
     fn given_up(&self, ctx: &Context) -> bool {
         let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
-        self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().is_some_and(|f| f.key == key && f.failures >= GIVE_UP_AFTER)
+        self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().is_some_and(|f| f.key == key && f.half_failures >= 2 * GIVE_UP_AFTER)
     }
 
-    fn note_failure(&self) {
+    fn note_failure(&self, halves: usize) {
         if let Some(f) = self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
-            f.failures += 1;
+            f.half_failures += halves;
         }
     }
 
@@ -261,7 +271,7 @@ impl Walk {
     }
 
     /// The field of the free floor connected to `from` (cached for the last start).
-    fn start_field(&self, ctx: &Context, map: &FloorMap, from: DVec2) -> Option<Arc<DistanceField>> {
+    fn start_field(&self, ctx: &Context, map: &FloorMap, stances: &StanceMap, from: DVec2) -> Option<Arc<DistanceField>> {
         let cell = map.cell_of(from)?;
         let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
         let f = guard.as_mut()?;
@@ -270,7 +280,9 @@ impl Walk {
                 return Some(field.clone());
             }
         }
-        let field = Arc::new(DistanceField::new_until(map, &[(from, 0.0)], &|| ctx.interrupt.interrupted())?);
+        // Over the cells a walk's stances can pass: a stance beyond a passage no stance fits
+        // through is not offered.
+        let field = Arc::new(DistanceField::over_until(map, stances.mask(map, from, from), &[(from, 0.0)], &|| ctx.interrupt.interrupted())?);
         f.start_field = Some((cell, field.clone()));
         Some(field)
     }
@@ -329,16 +341,17 @@ impl Walk {
     }
 
     /// The goal stance: a free floor cell connected to the start whose shoulder (facing the
-    /// target) is nearest the wanted distance from it, drawn among the nearly as good.
+    /// target) is nearest the wanted distance from it, drawn among the nearly as good, where
+    /// a stance facing the target has room for both soles.
     fn goal_stance(&self, ctx: &Context, state: &State, goal: &Goal, rng: &mut ChaCha8Rng) -> Option<[f64; 3]> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let target = goal.target.truncate();
-        let (map, _) = self.floor(ctx, &[mid, target])?;
+        let (map, _, stances) = self.floor(ctx, &[mid, target])?;
         if self.given_up(ctx) {
             return None;
         }
-        let field = self.start_field(ctx, &map, mid)?;
+        let field = self.start_field(ctx, &map, &stances, mid)?;
         let (shoulder, reach) = Walk::arm_offset(ctx, goal);
         let dz = goal.target.z - shoulder.z;
         let want_r = self.settings.reach_fraction * reach;
@@ -351,14 +364,27 @@ impl Walk {
             let s = c + DVec2::from_angle(yaw).rotate(shoulder.truncate());
             ((target - s).length() - want).abs()
         };
+        // Where a stance facing the target stands with both soles on cells free for the body.
+        let stands = |c: DVec2| {
+            let to = target - c;
+            stances.feet_free_at(&map, c, to.y.atan2(to.x)) == 2
+        };
         let mut best = f64::INFINITY;
         for (c, _) in field.free_cells() {
-            best = best.min(score(c));
+            let s = score(c);
+            if s < best && stands(c) {
+                best = s;
+            }
         }
         if !best.is_finite() {
             return None;
         }
-        let near: Vec<DVec2> = field.free_cells().map(|(c, _)| c).filter(|&c| score(c) <= best + 2.0 * map.cell).collect();
+        // Of the nearly as good, those about as near to walk to as the nearest (within a leg's
+        // length): the far side of a table reaches the target as well as the near one, but
+        // is the way round it.
+        let near: Vec<(DVec2, f64)> = field.free_cells().filter(|&(c, _)| score(c) <= best + 2.0 * map.cell && stands(c)).collect();
+        let nearest = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
+        let near: Vec<DVec2> = near.into_iter().filter(|&(_, d)| d <= nearest + Walk::leg_length(ctx)).map(|(c, _)| c).collect();
         let c = near[rng.random_range(0..near.len())];
         let to = target - c;
         Some([c.x, c.y, to.y.atan2(to.x)])
@@ -374,8 +400,8 @@ impl Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
-        let (map, lattice) = self.floor(ctx, &[mid, goal_mid]).ok_or(NoPlan::Interrupted)?;
-        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice };
+        let (map, lattice, stances) = self.floor(ctx, &[mid, goal_mid]).ok_or(NoPlan::Interrupted)?;
+        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice, stances: &stances };
         let goal = StanceGoal {
             mid: goal_mid,
             yaw: p[2],
@@ -552,16 +578,16 @@ impl Skill for Walk {
     fn param_space(&self) -> &ParamSpace {
         &self.space
     }
-    /// From double support; for a walk made for a goal, only where that goal needs a walk
-    /// and the floor has not been given up on.
+    /// From double support; for a walk made for a task, only when its goal needs a walk
+    /// from the task's start and from this state, and the floor has not been given up on.
     fn applicable(&self, ctx: &Context, state: &State) -> bool {
         if state.mode != Mode::STANDING {
             return false;
         }
-        let Some(goal) = &self.goal else {
+        let Some((goal, start)) = &self.task else {
             return true;
         };
-        self.needed(ctx, &state.q, goal) && !self.given_up(ctx)
+        self.needed(ctx, start.to_array().as_slice(), goal) && self.needed(ctx, &state.q, goal) && !self.given_up(ctx)
     }
 
     /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
@@ -592,7 +618,7 @@ impl Skill for Walk {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
         if self.given_up(ctx) {
-            return Err(SkillFailure::NotApplicable(format!("{GIVE_UP_AFTER} footstep searches on this floor found no plan")));
+            return Err(SkillFailure::NotApplicable(format!("the walks tried on this floor failed ({GIVE_UP_AFTER} footstep searches without a plan, or twice as many plans whose footsteps could not be made)")));
         }
         if ctx.interrupt.interrupted() {
             return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
@@ -600,14 +626,15 @@ impl Skill for Walk {
         self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let plan = self.footsteps(ctx, state, p).map_err(|e| {
             if e != NoPlan::Interrupted {
-                self.note_failure();
+                self.note_failure(2);
             }
             SkillFailure::NotApplicable(format!("no footstep plan: {e}"))
         })?;
         if plan.steps.is_empty() {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
-        self.walk_motion(ctx, state, p, plan, self.walking_drop())
+        // A plan whose footsteps cannot be made spent a search too: half a failure.
+        self.walk_motion(ctx, state, p, plan, self.walking_drop()).inspect_err(|_| self.note_failure(1))
     }
 
     /// Each footstep moved as the goal stance is (`relocate`).
