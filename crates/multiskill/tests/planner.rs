@@ -379,3 +379,27 @@ fn an_orientation_out_of_the_arms_reach_is_a_status() {
         assert!(multiskill::math::rotation_angle_between(task.orientation.unwrap(), hand.rotation) <= task.angular_tolerance);
     }
 }
+
+#[test]
+fn no_state_grows_its_reach_trees_past_its_share_of_a_refill_round() {
+    // complex_reach without mobility, one RRT extension per manipulation expansion: the
+    // start state alone, whose trees take a hundred growths or more to connect. With a share
+    // of `reach_rounds` growths per refill round the search ends once the rounds are spent
+    // (each pop beyond the share grows nothing), instead of growing the one state's trees on.
+    let (ctx, start, task) = setup("complex_reach.toml");
+    let skills = default_skills(&task, &start);
+    let (share, refills) = (5, 2);
+    // The pops: the growths, one that finds the share spent per round, the refills' own.
+    let most = share * (refills + 1) + 2 * (refills + 1);
+    let mut bites = 0;
+    for seed in 0..6 {
+        let base = PlannerSettings { seed, mobility: false, k1: 1, refills, ..Default::default() };
+        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { reach_rounds: share, ..base.clone() }, &StopCondition::none());
+        assert!(r.stats.expansions <= most, "seed {seed}: {} expansions, share {share} x {} rounds", r.stats.expansions, refills + 1);
+        assert!(matches!(r.status, Status::Solved | Status::Exhausted), "seed {seed}: {:?}", r.status);
+        let free = plan(&ctx, &skills, &start, &task, &base, &StopCondition::none());
+        assert_eq!(free.status, Status::Solved, "seed {seed}");
+        bites += (free.stats.expansions > most) as usize;
+    }
+    assert!(bites >= 4, "the unbounded search needed more than the share on {bites} of 6 seeds only: the test shows little");
+}

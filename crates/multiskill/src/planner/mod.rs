@@ -125,6 +125,12 @@ pub struct PlannerSettings {
     pub k2: usize,
     /// Rounds of one more expansion for every live state when Q runs dry (0: end there).
     pub refills: usize,
+    /// Manipulation expansions a state's reach trees get per refill round: then it waits
+    /// for Q to run dry of other states (a refill gives it as many again). Without it a
+    /// search whose mobility has nothing more to offer grows one state's trees until the time
+    /// limit (human_obstacles seed 16: 11,655 RRT nodes in 585 expansions, 3 s, never
+    /// connecting), where a refill's fresh mobility samples find the plan (in 0.4 s).
+    pub reach_rounds: usize,
     /// Most draws per mobility skill and expansion, × k2: beyond k2 draws only while fewer
     /// than k2 / 2 motions were produced (the skill refused the parameters).
     pub sample_attempts: usize,
@@ -186,6 +192,9 @@ impl Default for PlannerSettings {
             k2: 4,
             sample_attempts: 4,
             refills: 8,
+            // Well above any shipped scene's need (no plan of them changes at 100, seeds 0-29
+            // of the heavier ones): a bound on effort wasted on one state, not a tuning.
+            reach_rounds: 100,
             w_g: 8.0,
             // The sizes in the search's costs and steps, × the arm length: the values they had in
             // metres for the built-in human, so that its plans are unchanged, and at another

@@ -29,6 +29,12 @@ impl Search<'_> {
                 }
             }
         }
+        // Its share of this refill round spent: it waits for Q to run dry of other states.
+        if self.tree.nodes[x].reach_expansions >= self.settings.reach_rounds.saturating_mul(self.refill_round + 1) {
+            self.stats.time_manipulation += t.elapsed();
+            return Expansion::Nothing;
+        }
+        self.tree.nodes[x].reach_expansions += 1;
         let checks = self.checks();
         let (problem, settings) = (self.problem, self.settings);
         let skill = problem.skills[k].as_ref();

@@ -118,6 +118,8 @@ struct Search<'p> {
     /// The floor's distance field to the target (d_g's horizontal part), if any obstacle
     /// stands at the body's height.
     floor: Option<crate::footsteps::GoalDistance>,
+    /// Refill rounds done (Q ran dry that many times).
+    refill_round: usize,
 }
 
 impl<'p> Search<'p> {
@@ -137,6 +139,7 @@ impl<'p> Search<'p> {
             ever_in_range: false,
             orientation_missed: false,
             floor,
+            refill_round: 0,
         }
     }
 
@@ -153,14 +156,13 @@ impl<'p> Search<'p> {
     /// Pops and expands states until a solution, a stop condition, or Q runs dry for good.
     /// The solution is empty unless the status is `Solved`.
     fn run(&mut self) -> (Status, Solution) {
-        let mut refills = 0;
         loop {
             // Q ran dry (every state expanded, its children all refused or failed): each live
             // state gets one more expansion, with fresh samples, a bounded number of rounds;
             // otherwise a few unlucky draws end a search that more samples would finish.
-            if self.tree.queue_is_empty() && refills < self.settings.refills {
-                refills += 1;
-                self.refill(refills);
+            if self.tree.queue_is_empty() && self.refill_round < self.settings.refills {
+                self.refill_round += 1;
+                self.refill(self.refill_round);
             }
             let Some(x) = self.tree.pop() else { break };
             if let Some(s) = self.stop.check(self.stats.expansions) {

@@ -24,6 +24,9 @@ pub(super) struct Node {
     pub trees: Vec<Option<ManipulationTrees>>,
     /// RRT extensions spent from this state (the paper's n in w_e·n).
     pub spent: usize,
+    /// Manipulation expansions of this state (its trees grown), bounded per refill round
+    /// (`PlannerSettings::reach_rounds`).
+    pub reach_expansions: usize,
     /// Whether the motion from the parent has been validated. Mobility children are checked
     /// at their end and middle when generated and in full only when popped (lazy validation:
     /// most are never popped); the plan only ever contains validated motions.
@@ -72,7 +75,7 @@ impl Tree {
     #[allow(clippy::too_many_arguments)]
     fn node(&self, state: State, parent: Option<usize>, motion: Option<Arc<dyn Motion>>, skill: Option<usize>, cost: f64, depth_mobility: usize, validated: bool) -> Node {
         let trees = (0..self.n_skills).map(|_| None).collect();
-        Node { state, parent, motion, skill, cost, depth_mobility, trees, spent: 0, validated, dead: false, barren: 0 }
+        Node { state, parent, motion, skill, cost, depth_mobility, trees, spent: 0, reach_expansions: 0, validated, dead: false, barren: 0 }
     }
 
     /// Adds a child of `parent` reached by `motion` of skill `skill` (not validated yet) and
