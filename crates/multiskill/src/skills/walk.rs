@@ -78,6 +78,8 @@ pub struct Walk {
     floor: Mutex<Option<Floor>>,
     /// Footstep searches run (`footstep_searches`).
     searches: std::sync::atomic::AtomicUsize,
+    /// Whether the model (by address) walks at all (`Walk::walks`).
+    model_walks: Mutex<Option<(usize, bool)>>,
     /// The goal the walk is for, and the root position of the task's start, when it was
     /// made for a task ([`Walk::for_task`]): it then applies only when that goal needs a
     /// walk from the start, and in the states that still need one.
@@ -92,7 +94,7 @@ impl Walk {
         let big = 1e6;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
         let space = ParamSpace { params: vec![d("x", "m", -big, big), d("y", "m", -big, big), d("yaw", "rad", -pi, pi)] };
-        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), searches: Default::default(), task: None }
+        Walk { settings, step: Step::new(None, step), balance, space, floor: Mutex::new(None), searches: Default::default(), model_walks: Mutex::new(None), task: None }
     }
 
     /// A walk for one task, from `start` to `goal`: applicable only if the goal needs a walk
@@ -251,6 +253,29 @@ impl Walk {
                 .and_then(|m| solves_throughout(m.as_ref()).map(|_| m))
                 .is_ok_and(|m| super::validate_motion(m.as_ref(), checker, &super::Resolution::default()).is_ok())
         })
+    }
+
+    /// Whether the context's model walks at all: its walking lattice's longest forward step
+    /// covers two floor cells (see `floor`). Known from the model alone (its walking lattice
+    /// is remembered per model and process), so that a model that cannot walk (hoap3, see
+    /// docs/walking.md) costs no floor map per plan: 0.5 ms of hoap3_box's 2.7.
+    fn walks(&self, ctx: &Context) -> bool {
+        let model = Arc::as_ptr(&ctx.humanoid) as usize;
+        let mut known = self.model_walks.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((m, walks)) = *known {
+            if m == model {
+                return walks;
+            }
+        }
+        let region = self.step.region(ctx);
+        let cell = self.cell(&region);
+        // Not known when the interrupt stopped the walking lattice's making: not kept.
+        let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::new(region, cell)) else {
+            return false;
+        };
+        let walks = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max) >= 2.0 * cell;
+        *known = Some((model, walks));
+        walks
     }
 
     /// Whether footstep searches on this context's floor failed often enough to stop trying.
@@ -587,7 +612,7 @@ impl Skill for Walk {
         let Some((goal, start)) = &self.task else {
             return true;
         };
-        self.needed(ctx, start.to_array().as_slice(), goal) && self.needed(ctx, &state.q, goal) && !self.given_up(ctx)
+        self.needed(ctx, start.to_array().as_slice(), goal) && self.needed(ctx, &state.q, goal) && self.walks(ctx) && !self.given_up(ctx)
     }
 
     /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
@@ -598,7 +623,7 @@ impl Skill for Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, yaw) = stance_of(&l, &r);
         let here = Param::new(&[mid.x, mid.y, yaw]);
-        if !self.needed(ctx, &state.q, goal) || self.given_up(ctx) || ctx.interrupt.interrupted() {
+        if !self.needed(ctx, &state.q, goal) || !self.walks(ctx) || self.given_up(ctx) || ctx.interrupt.interrupted() {
             return here;
         }
         match self.goal_stance(ctx, state, goal, rng) {
