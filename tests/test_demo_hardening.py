@@ -181,6 +181,25 @@ def test_the_sample_bound_is_the_documented_one(tmp_path):
         ms.Demonstration.load(_csv(tmp_path / "out.csv", [0.0, (MAX_DEMO_SAMPLES + 10) / rate]), rate_hz=rate)
 
 
+@pytest.mark.parametrize("rate", [10.0, 240.0, 10000.0])
+@pytest.mark.parametrize("where", ["end", "middle"])
+def test_rows_repeating_a_time_load_as_finite_samples(tmp_path, rate, where):
+    # The long fuzz run (demo-tsv, 2026-12-24) found a recording whose last two rows had one
+    # time and different poses: the held-run rule kept both, and the resampling at 10 kHz
+    # divided 0 by 0 into a NaN last sample returned as loaded. In the middle, a repeated
+    # time followed by a long hold (a tracker's pause) did the same.
+    times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    pos = np.array([[0.01 * k, 0.0, 0.0] for k in range(len(times))])
+    if where == "end":
+        times[-1] = times[-2]
+    else:
+        times[3] = times[2]  # rows 2 and 3 at one time, then a hold of 3 periods and more
+        times[4:] = [t + 0.4 for t in times[4:]]
+    d = ms.Demonstration.load(_csv(tmp_path / "repeated.csv", times, pos), rate_hz=rate)
+    assert np.isfinite(d.positions).all() and np.isfinite(d.quaternions).all()
+    assert np.all(np.diff(d._updates()[0]) > 0), "the rows kept have increasing times"
+
+
 @pytest.mark.parametrize("x", [1001.0, -5e3, 1e300])
 def test_a_position_beyond_the_length_range_names_its_sample(tmp_path, x):
     # 1e300 m made the interpolation overflow into a NaN pose that was returned as loaded.

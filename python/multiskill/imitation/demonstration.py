@@ -149,7 +149,9 @@ class Demonstration:
             # slack keeps it on one side whatever the last bit of its times, as when scaled)
             long_run = (ends > starts) & (held_for > 3.0 * period * (1 + 1e-9))
             long_run[-1] = ends[-1] > starts[-1]  # the recording's end: hold to its last row
-            keep[ends[long_run]] = True
+            # (never a row at its run's first time: two rows at one time would make the
+            # interpolation between them 0 / 0, as a recording ending on a repeated time did)
+            keep[ends[long_run & (t[ends] > t[starts])]] = True
             repeated = int((~keep).sum())
             t, p, q = t[keep], p[keep], q[keep]
         if len(t) < 2:
