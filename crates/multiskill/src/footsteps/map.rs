@@ -360,6 +360,10 @@ impl StanceMap {
         let directions: Vec<DVec2> = (0..Self::DIRECTIONS).map(|k| DVec2::from_angle(std::f64::consts::PI * k as f64 / Self::DIRECTIONS as f64)).collect();
         let mut stances = Vec::new();
         for j in 0..map.ny {
+            // A row at a time: a floor of 2,000 x 2,000 cells takes tens of milliseconds.
+            if interrupted() {
+                return None;
+            }
             for i in 0..map.nx {
                 let c = map.centre(i, j);
                 // Across a direction `d`: the soles side by side for a heading normal to it.
