@@ -455,6 +455,11 @@ def mutate_json(doc: Any, c: Chooser) -> Any:
             times = 1 if grown else c.pick([1, 1, 1, 1, 1, 2, 100, 1000, 20000])
             grown = grown or times > 2
             parent[key:key] = [json.loads(json.dumps(parent[key]))] * times
+            if times > 2:
+                # The copies are one object: a later mutation inside one is inside all (a copy
+                # of the grown list put there made 20,000 x 20,000 elements, and the harness
+                # itself ran past the watchdog writing them). The growth is the last change.
+                break
         elif op == 5:  # nested deeper than any reader's recursion allows
             parent[key] = json.loads(deep_json(200))  # past serde_json's 128 levels, within Python's if c.below(2) else [parent[key]]
         elif op == 6 and isinstance(parent, dict):  # a key renamed
