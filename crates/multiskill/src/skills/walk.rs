@@ -131,7 +131,7 @@ impl Walk {
         // advance on the lattice at its own resolution (a snapped step moves it a cell or
         // none: the search only runs out of its budget): it does not walk, it steps.
         let stride = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max);
-        let half_failures = if stride < 2.0 * lattice.cell { 2 * GIVE_UP_AFTER } else { 0 };
+        let half_failures = if stride < 2.0 * map.cell { 2 * GIVE_UP_AFTER } else { 0 };
         let stances = Arc::new(StanceMap::new_until(&map, &lattice, &|| ctx.interrupt.interrupted())?);
         let lattice = Arc::new(lattice);
         *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures });
@@ -143,7 +143,6 @@ impl Walk {
         let sole_width = region.sole_half[0].y.min(region.sole_half[1].y) * 2.0;
         sole_width / self.settings.cells_per_sole.max(1.0)
     }
-
 
     /// The walking height's lowering for this model, without a floor map (a walk made from
     /// its memo needs no map): the walking lattice's, remembered per model for the process.
