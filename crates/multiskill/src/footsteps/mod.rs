@@ -436,16 +436,16 @@ impl FootstepPlanner<'_> {
         if let Some(o) = self.blocker_name(start_mid) {
             return Err(NoPlan::StartBlocked { obstacle: o });
         }
-        // The heuristic's field, rooted at the goal stance's mid-point, over the cells the
-        // stances' mid-points can pass.
-        let free = self.stances.mask(self.map, start_mid, goal.mid);
-        let field = DistanceField::over_until(self.map, free, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
         if self.is_goal(&left, &right, goal) {
             return Ok(FootstepPlan { steps: Vec::new(), epsilon: 1.0, expansions: 0 });
         }
         if let Some(obstacle) = self.no_room_at(goal) {
             return Err(NoPlan::NoRoomAtGoal { obstacle });
         }
+        // The heuristic's field, rooted at the goal stance's mid-point, over the cells the
+        // stances' mid-points can pass.
+        let free = self.stances.mask(self.map, start_mid, goal.mid);
+        let field = DistanceField::over_until(self.map, free, &[(goal.mid, 0.0)], interrupted).ok_or(NoPlan::Interrupted)?;
         if field.at(start_mid).is_infinite() {
             // No free floor connects them: boxed in when not even a first step is free.
             let first_step = [(left, right), (right, left)].iter().any(|(support, moving)| self.successors(support, moving).next().is_some());
