@@ -403,3 +403,26 @@ fn no_state_grows_its_reach_trees_past_its_share_of_a_refill_round() {
     }
     assert!(bites >= 4, "the unbounded search needed more than the share on {bites} of 6 seeds only: the test shows little");
 }
+
+#[test]
+fn a_walk_is_tried_only_for_a_target_that_needs_one_from_the_start() {
+    use multiskill::skills::{StepSettings, Walk, WalkSettings};
+    // human_obstacles' target is within the arm's reach plus two steps of the start: before
+    // the start counted, the states that had stepped away from it needed a walk and tried
+    // one (seeds 1 and 2: two footstep searches of 20,000 expansions each, most of their
+    // time). A target across the room needs one from the start.
+    for (scene, needs) in [("human_obstacles.toml", false), ("walking/human_across_room.toml", true)] {
+        let (ctx, start, task) = setup(scene);
+        let walk = Arc::new(Walk::for_task(WalkSettings::default(), StepSettings::default(), &Goal::from_task(&task), &start));
+        let skills: Vec<Arc<dyn Skill>> = default_skills(&task, &start).into_iter().map(|s| if s.name() == "walk" { walk.clone() as Arc<dyn Skill> } else { s }).collect();
+        for seed in 0..4 {
+            let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+            assert_eq!(r.status, Status::Solved, "{scene} seed {seed}");
+        }
+        if needs {
+            assert!(walk.footstep_searches() >= 1, "{scene}: no walk tried");
+        } else {
+            assert_eq!(walk.footstep_searches(), 0, "{scene}: a walk was tried");
+        }
+    }
+}
