@@ -381,27 +381,22 @@ fn an_orientation_out_of_the_arms_reach_is_a_status() {
 }
 
 #[test]
-fn no_state_grows_its_reach_trees_past_its_share_of_a_refill_round() {
+fn a_state_whose_reach_share_is_spent_waits_for_a_refill_and_then_grows_on() {
     // complex_reach without mobility, one RRT extension per manipulation expansion: the
     // start state alone, whose trees take a hundred growths or more to connect. With a share
-    // of `reach_rounds` growths per refill round the search ends once the rounds are spent
-    // (each pop beyond the share grows nothing), instead of growing the one state's trees on.
+    // of 5 growths per round the state waits after every 5 (a pop that grows nothing), Q runs
+    // dry, and a refill (not counted in `refills`) lets it grow on: the same growths in the
+    // same order, so the same trees and plan, and only the waiting pops more.
     let (ctx, start, task) = setup("complex_reach.toml");
     let skills = default_skills(&task, &start);
-    let (share, refills) = (5, 2);
-    // The pops: the growths, one that finds the share spent per round, the refills' own.
-    let most = share * (refills + 1) + 2 * (refills + 1);
-    let mut bites = 0;
-    for seed in 0..6 {
-        let base = PlannerSettings { seed, mobility: false, k1: 1, refills, ..Default::default() };
-        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { reach_rounds: share, ..base.clone() }, &StopCondition::none());
-        assert!(r.stats.expansions <= most, "seed {seed}: {} expansions, share {share} x {} rounds", r.stats.expansions, refills + 1);
-        assert!(matches!(r.status, Status::Solved | Status::Exhausted), "seed {seed}: {:?}", r.status);
-        let free = plan(&ctx, &skills, &start, &task, &base, &StopCondition::none());
-        assert_eq!(free.status, Status::Solved, "seed {seed}");
-        bites += (free.stats.expansions > most) as usize;
+    for seed in 0..4 {
+        let free = PlannerSettings { seed, mobility: false, k1: 1, refills: 0, ..Default::default() };
+        let shared = PlannerSettings { reach_rounds: 5, ..free.clone() };
+        let (a, b) = (plan(&ctx, &skills, &start, &task, &free, &StopCondition::none()), plan(&ctx, &skills, &start, &task, &shared, &StopCondition::none()));
+        assert_eq!((a.status, b.status), (Status::Solved, Status::Solved), "seed {seed}");
+        assert_eq!(a.stats.rrt_nodes, b.stats.rrt_nodes, "seed {seed}: the same growths");
+        assert!(b.stats.expansions > a.stats.expansions + a.stats.expansions / 10, "seed {seed}: {} pops with the share against {} without", b.stats.expansions, a.stats.expansions);
     }
-    assert!(bites >= 4, "the unbounded search needed more than the share on {bites} of 6 seeds only: the test shows little");
 }
 
 #[test]

@@ -126,7 +126,8 @@ pub struct PlannerSettings {
     /// Rounds of one more expansion for every live state when Q runs dry (0: end there).
     pub refills: usize,
     /// Manipulation expansions a state's reach trees get per refill round: then it waits
-    /// for Q to run dry of other states (a refill gives it as many again). Without it a
+    /// for Q to run dry of other states, and a refill (not counted in `refills`) gives it as
+    /// many again, with every live state's mobility sampled afresh. Without it a
     /// search whose mobility has nothing more to offer grows one state's trees until the time
     /// limit (human_obstacles seed 16: 11,655 RRT nodes in 585 expansions, 3 s, never
     /// connecting), where a refill's fresh mobility samples find the plan (in 0.4 s).

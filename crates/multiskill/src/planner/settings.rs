@@ -201,7 +201,7 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Count(s.sample_attempts as u64), |s, v| s.sample_attempts = count(v)),
     decl!("refills", Count, "", "rounds of one more expansion of every live state when Q runs dry (0: end there)",
         |s| SettingValue::Count(s.refills as u64), |s, v| s.refills = count(v)),
-    decl!("reach_rounds", PositiveCount, "", "manipulation expansions a state's reach trees get per refill round, then it waits for Q to run dry of other states",
+    decl!("reach_rounds", PositiveCount, "", "manipulation expansions a state's reach trees get per refill round, then it waits for Q to run dry of other states (such a refill is not counted in refills)",
         |s| SettingValue::Count(s.reach_rounds as u64), |s, v| s.reach_rounds = count(v)),
     decl!("w_g", Real, "m per m", "weight of the distance to go in the priority",
         |s| SettingValue::Real(s.w_g), |s, v| s.w_g = real(v)),

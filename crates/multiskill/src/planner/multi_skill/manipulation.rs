@@ -30,7 +30,8 @@ impl Search<'_> {
             }
         }
         // Its share of this refill round spent: it waits for Q to run dry of other states.
-        if self.tree.nodes[x].reach_expansions >= self.settings.reach_rounds.saturating_mul(self.refill_round + 1) {
+        if self.tree.nodes[x].reach_expansions >= self.settings.reach_rounds.saturating_mul(self.refill_round + self.reach_round + 1) {
+            self.reach_waiting = true;
             self.stats.time_manipulation += t.elapsed();
             return Expansion::Nothing;
         }

@@ -118,8 +118,12 @@ struct Search<'p> {
     /// The floor's distance field to the target (d_g's horizontal part), if any obstacle
     /// stands at the body's height.
     floor: Option<crate::footsteps::GoalDistance>,
-    /// Refill rounds done (Q ran dry that many times).
+    /// Refill rounds done: counted ones (`PlannerSettings::refills`), and those for states
+    /// that waited with their reach share spent (`reach_rounds`), not counted.
     refill_round: usize,
+    reach_round: usize,
+    /// Some state's reach share ran out since the last refill: it waits for one.
+    reach_waiting: bool,
 }
 
 impl<'p> Search<'p> {
@@ -140,6 +144,8 @@ impl<'p> Search<'p> {
             orientation_missed: false,
             floor,
             refill_round: 0,
+            reach_round: 0,
+            reach_waiting: false,
         }
     }
 
@@ -160,9 +166,16 @@ impl<'p> Search<'p> {
             // Q ran dry (every state expanded, its children all refused or failed): each live
             // state gets one more expansion, with fresh samples, a bounded number of rounds;
             // otherwise a few unlucky draws end a search that more samples would finish.
-            if self.tree.queue_is_empty() && self.refill_round < self.settings.refills {
-                self.refill_round += 1;
-                self.refill(self.refill_round);
+            // A state that waited with its reach share spent gets a round too, not counted:
+            // with the mobility search's fresh samples beside it (or alone, without mobility).
+            if self.tree.queue_is_empty() && (self.reach_waiting || self.refill_round < self.settings.refills) {
+                if self.reach_waiting {
+                    self.reach_round += 1;
+                } else {
+                    self.refill_round += 1;
+                }
+                self.reach_waiting = false;
+                self.refill(self.refill_round + self.reach_round);
             }
             let Some(x) = self.tree.pop() else { break };
             if let Some(s) = self.stop.check(self.stats.expansions) {
