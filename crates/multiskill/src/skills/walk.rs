@@ -130,8 +130,7 @@ impl Walk {
         // A body whose walkable forward steps are shorter than two of the map's cells cannot
         // advance on the lattice at its own resolution (a snapped step moves it a cell or
         // none: the search only runs out of its budget): it does not walk, it steps.
-        let stride = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max);
-        let half_failures = if stride < 2.0 * map.cell { 2 * GIVE_UP_AFTER } else { 0 };
+        let half_failures = if Walk::advances(&lattice, map.cell) { 0 } else { 2 * GIVE_UP_AFTER };
         let stances = Arc::new(StanceMap::new_until(&map, &lattice, &|| ctx.interrupt.interrupted())?);
         let lattice = Arc::new(lattice);
         *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures });
@@ -254,6 +253,11 @@ impl Walk {
         })
     }
 
+    /// Whether a lattice's longest forward step covers two cells of `cell` metres (see `floor`).
+    fn advances(lattice: &Lattice, cell: f64) -> bool {
+        lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max) >= 2.0 * cell
+    }
+
     /// Whether the context's model walks at all: its walking lattice's longest forward step
     /// covers two floor cells (see `floor`). Known from the model alone (its walking lattice
     /// is remembered per model and process), so that a model that cannot walk (hoap3, see
@@ -272,7 +276,7 @@ impl Walk {
         let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::new(region, cell)) else {
             return false;
         };
-        let walks = lattice.actions.iter().map(|a| a[0]).fold(0.0, f64::max) >= 2.0 * cell;
+        let walks = Walk::advances(&lattice, cell);
         *known = Some((model, walks));
         walks
     }
