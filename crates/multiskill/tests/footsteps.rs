@@ -251,3 +251,37 @@ fn ara_is_within_its_bound_of_a_star_over_random_pillars() {
     // Under its budget ARA* mostly ends within 1.15× (bench/walking.py measures the ratio).
     assert!(within * 4 >= compared * 3, "{within} of {compared} within 1.15× of A*");
 }
+
+/// The planner's distance to the goal (`GoalDistance`, as `floor_field` makes it for the
+/// human): a wall across the way with a gap the body fits through by a tenth of a cell, at
+/// eight offsets of the gap against the grid. Through the gap it is the straight distance
+/// (within the grid's error) at every offset, however the cells fall (the map blocks a cell only where the body meets the
+/// wall wherever in it the body stands); with the gap closed it is the way round the wall.
+#[test]
+fn the_distance_to_the_goal_passes_a_gap_the_body_fits_and_goes_round_a_closed_wall() {
+    let ctx = human_ctx(Scene::empty());
+    let h = &ctx.humanoid;
+    let leg = ctx.ik.chain(multiskill::LimbName::LeftLeg).length();
+    let reach = ctx.ik.chain(multiskill::LimbName::LeftArm).length();
+    let body = BodyFootprint::of(h, FOOT_BAND * leg, 0.0);
+    let cell = 0.5 * body.radius; // GoalDistance's grid
+    let wall_x = 1.0;
+    // The way crosses the wall at the gap's centre, aslant (a way along the gap's axis would
+    // meet no grown obstacle box, and need no field).
+    let (across, beyond) = (0.3, wall_x + 0.5 + reach + body.radius);
+    for k in 0..8 {
+        let centre = k as f64 / 8.0 * cell;
+        let gap = 2.0 * body.radius + 0.1 * cell;
+        let half = 0.5 * gap;
+        let wall = |name: &str, y0: f64, y1: f64| boxed(name, [0.2, y1 - y0, 2.0], [wall_x, 0.5 * (y0 + y1), 1.0]);
+        let scene = scene_with(vec![wall("left", centre + half, centre + half + 3.0), wall("right", centre - half - 3.0, centre - half)]);
+        let start = DVec2::new(0.0, centre + across);
+        let target = DVec3::new(beyond, centre + across - across * beyond / wall_x, 1.0);
+        let d = GoalDistance::new(&scene, &body, reach, start, target).expect("the wall stands in the way");
+        let straight = (target.truncate() - start).length();
+        assert_eq!(d.horizontal(start), straight, "gap at {centre:.3}: the gap counts as closed");
+        let closed = scene_with(vec![wall("wall", centre - 3.0, centre + 3.0)]);
+        let d = GoalDistance::new(&closed, &body, reach, start, target).expect("the wall stands in the way");
+        assert!(d.horizontal(start) > straight + 1.0, "closed at {centre:.3}: {} m, straight {straight} m", d.horizontal(start));
+    }
+}

@@ -421,3 +421,145 @@ fn a_walk_is_tried_only_for_a_target_that_needs_one_from_the_start() {
         }
     }
 }
+
+/// A mobility skill that makes another's motions, but breaks every other motion that moves
+/// the root by 10 cm or more (so that the search's 3 cm check has samples inside it) for
+/// 0 < s < ½, away from the two phases a child is checked at when made (its end and its
+/// middle): the body jumps a metre up there. Counts the motions made, those broken, those
+/// checked in full (evaluated at a phase other than ½, 1), and the motions made from a state
+/// below a broken one (the start of a motion whose start was the end of a broken one).
+struct BrokenInside {
+    inner: Arc<dyn Skill>,
+    counts: Arc<BrokenCounts>,
+}
+
+#[derive(Default)]
+struct BrokenCounts {
+    made: std::sync::atomic::AtomicUsize,
+    broken: std::sync::atomic::AtomicUsize,
+    checked_in_full: std::sync::atomic::AtomicUsize,
+    built_on_broken: std::sync::atomic::AtomicUsize,
+    /// Per motion made, by its end configuration (bits): its start's, and whether it is broken.
+    made_from: std::sync::Mutex<std::collections::HashMap<Vec<u64>, (Vec<u64>, bool)>>,
+}
+
+fn bits(q: &[f64]) -> Vec<u64> {
+    q.iter().map(|v| v.to_bits()).collect()
+}
+
+struct BrokenMotion {
+    inner: Box<dyn multiskill::skills::Motion>,
+    broken: bool,
+    checked: AtomicBool,
+    counts: Arc<BrokenCounts>,
+}
+
+impl multiskill::skills::Motion for BrokenMotion {
+    fn base(&self) -> &multiskill::skills::MotionBase {
+        self.inner.base()
+    }
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), multiskill::skills::SkillFailure> {
+        use std::sync::atomic::Ordering::Relaxed;
+        if s != 0.5 && !self.checked.swap(true, Relaxed) {
+            self.counts.checked_in_full.fetch_add(1, Relaxed);
+        }
+        self.inner.eval_inside(s, q)?;
+        if self.broken && s < 0.5 {
+            q[2] += 1.0;
+        }
+        Ok(())
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        self.inner.tracked_frames(out)
+    }
+    fn check_mode(&self, s: f64) -> Option<multiskill::validity::Mode> {
+        self.inner.check_mode(s)
+    }
+    fn moving_limb(&self) -> Option<multiskill::LimbName> {
+        self.inner.moving_limb()
+    }
+}
+
+impl multiskill::skills::Skill for BrokenInside {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn kind(&self) -> multiskill::skills::SkillKind {
+        self.inner.kind()
+    }
+    fn explorative(&self) -> bool {
+        self.inner.explorative()
+    }
+    fn repeat_rule(&self) -> multiskill::skills::RepeatRule {
+        self.inner.repeat_rule()
+    }
+    fn param_space(&self) -> &multiskill::skills::ParamSpace {
+        self.inner.param_space()
+    }
+    fn applicable(&self, ctx: &Context, state: &State) -> bool {
+        self.inner.applicable(ctx, state)
+    }
+    fn sample(&self, ctx: &Context, state: &State, goal: &multiskill::skills::Goal, rng: &mut rand_chacha::ChaCha8Rng) -> multiskill::skills::Param {
+        self.inner.sample(ctx, state, goal, rng)
+    }
+    fn instantiate(&self, ctx: &Context, state: &State, p: &multiskill::skills::Param) -> Result<Box<dyn multiskill::skills::Motion>, multiskill::skills::SkillFailure> {
+        use std::sync::atomic::Ordering::Relaxed;
+        let inner = self.inner.instantiate(ctx, state, p)?;
+        let c = &self.counts;
+        let n = c.made.fetch_add(1, Relaxed);
+        let b = inner.base();
+        let root_travel = (DVec3::from_slice(&b.end[0..3]) - DVec3::from_slice(&b.start[0..3])).length();
+        let broken = root_travel >= 0.1 && n.is_multiple_of(2);
+        if broken {
+            c.broken.fetch_add(1, Relaxed);
+        }
+        let mut made_from = c.made_from.lock().unwrap();
+        // This state's motion, and the one before it: a broken one two back means that the
+        // state this one starts from was expanded on a broken motion's state.
+        let before = made_from.get(&bits(&state.q)).and_then(|(start, _)| made_from.get(start));
+        if before.is_some_and(|&(_, was_broken)| was_broken) {
+            c.built_on_broken.fetch_add(1, Relaxed);
+        }
+        made_from.insert(bits(&b.end), (bits(&b.start), broken));
+        Ok(Box::new(BrokenMotion { inner, broken, checked: AtomicBool::new(false), counts: c.clone() }))
+    }
+}
+
+#[test]
+fn mobility_motions_are_checked_in_full_only_before_something_is_built_on_them() {
+    // human_obstacles needs two steps, and a balance motion before and after each.
+    let (ctx, start, task) = setup("human_obstacles.toml");
+    let mut solved = 0;
+    for seed in 0..4 {
+        let counts = Arc::new(BrokenCounts::default());
+        let skills: Vec<Arc<dyn Skill>> = default_skills(&task, &start)
+            .into_iter()
+            .map(|s| -> Arc<dyn Skill> {
+                if s.kind() == multiskill::skills::SkillKind::Mobility {
+                    Arc::new(BrokenInside { inner: s, counts: counts.clone() })
+                } else {
+                    s
+                }
+            })
+            .collect();
+        let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed, ..Default::default() }, &StopCondition::none());
+        let load = |c: &std::sync::atomic::AtomicUsize| c.load(std::sync::atomic::Ordering::Relaxed);
+        let (made, broken, checked_in_full, built_on_broken) = (load(&counts.made), load(&counts.broken), load(&counts.checked_in_full), load(&counts.built_on_broken));
+        if r.status != Status::Solved {
+            continue;
+        }
+        solved += 1;
+        assert!(broken > 0, "seed {seed}: no motion was broken: the test does not exercise the check");
+        // A broken motion's state may be expanded (its children made), but no state below it:
+        // the motion is checked in full first, and taken out with its subtree.
+        assert_eq!(built_on_broken, 0, "seed {seed}: motions made below a broken motion");
+        // Every broken motion that came in the way of a reach was caught by the search's own
+        // check, before the reach grew: none reached the final re-check, nor the plan.
+        assert_eq!(r.stats.recheck_failures, 0, "seed {seed}: {:?}", r.stats);
+        let mut checker = Checker::new(&ctx.humanoid, &ctx.scene);
+        r.recheck(&mut checker, &PlannerSettings::default().final_resolution).unwrap_or_else(|f| panic!("seed {seed}: {f:?}"));
+        // Lazy: most motions made are never checked in full (their states are never built on).
+        assert!(4 * checked_in_full < made, "seed {seed}: {checked_in_full} of {made} motions checked in full");
+    }
+    assert!(solved >= 3, "{solved}/4 seeds solved");
+}

@@ -3,6 +3,7 @@
 //! sole against the obstacles at foot height, and distance fields over the free cells
 //! (Dijkstra from seed points, 16-connected).
 
+use std::cell::{Cell, RefCell};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -22,6 +23,18 @@ const NEIGHBOURS: [(i32, i32); 16] = [
 
 /// The largest relative excess of a 16-connected grid path over the straight line.
 pub const GRID_METRIC_ERROR: f64 = 0.027;
+
+/// Which cells a [`FloorMap`] blocks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blocking {
+    /// Where the body, its axis at the cell's centre, meets an obstacle: the footstep
+    /// planner's test of where a body stands.
+    AtCentre,
+    /// Only where the body meets an obstacle wherever in the cell its axis stands: a passage
+    /// narrower than a cell stays open, so that distances over the free cells are never
+    /// longer than the body's true way round (a heuristic's map: `GoalDistance`).
+    Everywhere,
+}
 
 /// The floor grid.
 #[derive(Debug, Clone)]
@@ -43,8 +56,13 @@ pub struct FloorMap {
 impl FloorMap {
     /// The grid over `[lo, hi]` (world x, y) with cells of `cell` metres, blocked where a
     /// vertical cylinder of the body's radius, from its foot clearance to its top, meets an
-    /// obstacle.
+    /// obstacle ([`Blocking::AtCentre`]).
     pub fn new(scene: &Scene, body: &BodyFootprint, lo: DVec2, hi: DVec2, cell: f64) -> FloorMap {
+        FloorMap::with_blocking(scene, body, lo, hi, cell, Blocking::AtCentre)
+    }
+
+    /// [`FloorMap::new`] with the blocking rule `blocking`.
+    pub fn with_blocking(scene: &Scene, body: &BodyFootprint, lo: DVec2, hi: DVec2, cell: f64, blocking: Blocking) -> FloorMap {
         // Bounded: a scene kilometres wide still gets a grid a planner can hold.
         const MAX_CELLS_PER_SIDE: usize = 2000;
         let cell = cell.max((hi - lo).max_element() / MAX_CELLS_PER_SIDE as f64);
@@ -54,7 +72,13 @@ impl FloorMap {
         let band_lo = body.foot_clearance;
         let band_hi = body.height;
         let half = 0.5 * (band_hi - band_lo).max(1e-3);
-        let cylinder = Cylinder::new(half, body.radius);
+        // Blocked wherever the axis stands in the cell: the body at any point of the cell
+        // holds the body shrunk by the half diagonal at its centre.
+        let radius = match blocking {
+            Blocking::AtCentre => body.radius,
+            Blocking::Everywhere => (body.radius - std::f64::consts::FRAC_1_SQRT_2 * cell).max(1e-6),
+        };
+        let cylinder = Cylinder::new(half, radius);
         // parry's cylinder axis is its local y: turned onto the world z.
         let up = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
         for (k, o) in scene.obstacles.iter().enumerate() {
@@ -87,6 +111,11 @@ impl FloorMap {
     /// The map around a start and a target: their bounding box, every obstacle's, and a
     /// margin of `margin` metres on each side.
     pub fn around(scene: &Scene, body: &BodyFootprint, points: &[DVec2], margin: f64, cell: f64) -> FloorMap {
+        FloorMap::around_with(scene, body, points, margin, cell, Blocking::AtCentre)
+    }
+
+    /// [`FloorMap::around`] with the blocking rule `blocking`.
+    pub fn around_with(scene: &Scene, body: &BodyFootprint, points: &[DVec2], margin: f64, cell: f64, blocking: Blocking) -> FloorMap {
         let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         for p in points {
             lo = lo.min(*p);
@@ -97,7 +126,7 @@ impl FloorMap {
             lo = lo.min(DVec2::new(o.aabb.mins.x, o.aabb.mins.y));
             hi = hi.max(DVec2::new(o.aabb.maxs.x, o.aabb.maxs.y));
         }
-        FloorMap::new(scene, body, lo - DVec2::splat(margin), hi + DVec2::splat(margin), cell)
+        FloorMap::with_blocking(scene, body, lo - DVec2::splat(margin), hi + DVec2::splat(margin), cell, blocking)
     }
 
     pub fn body(&self) -> &BodyFootprint {
@@ -174,7 +203,7 @@ pub struct DistanceField {
     free: Vec<bool>,
 }
 
-#[derive(PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 struct Open(f64, usize);
 impl Eq for Open {}
 impl Ord for Open {
@@ -185,6 +214,106 @@ impl Ord for Open {
 impl PartialOrd for Open {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
         Some(self.cmp(o))
+    }
+}
+
+/// A [`DistanceField`]'s Dijkstra in progress: the field so far and its open cells. One
+/// search serves both kinds of cell: a free cell passes its value on to free neighbours
+/// (cutting no blocked corner) and to blocked ones, a blocked cell to blocked ones only; so
+/// free cells get their distance over free cells, and blocked cells the least of a free
+/// cell's plus the way in. A cell's value is final once no open cell is lower, so the search
+/// can stop early and resume where a value is asked for (`GoalDistance`).
+#[derive(Debug, Clone)]
+struct Frontier {
+    field: DistanceField,
+    open: BinaryHeap<Open>,
+    /// The 16 moves' lengths, m.
+    step: [f64; 16],
+    settled: usize,
+}
+
+impl Frontier {
+    fn new(map: &FloorMap, free: Vec<bool>, seeds: &[(DVec2, f64)]) -> Frontier {
+        let n = map.nx * map.ny;
+        assert_eq!(free.len(), n, "one flag per map cell");
+        let mut value = vec![f64::INFINITY; n];
+        let mut open = BinaryHeap::new();
+        for &(p, c) in seeds {
+            if let Some((i, j)) = map.cell_of(p) {
+                let k = map.index(i, j);
+                let v = c + (map.centre(i, j) - p).length();
+                if free[k] && v < value[k] {
+                    value[k] = v;
+                    open.push(Open(v, k));
+                }
+            }
+        }
+        let step = NEIGHBOURS.map(|(di, dj)| map.cell * ((di * di + dj * dj) as f64).sqrt());
+        let field = DistanceField { origin: map.origin, cell: map.cell, nx: map.nx, ny: map.ny, value, free };
+        Frontier { field, open, step, settled: 0 }
+    }
+
+    /// Whether cell `k`'s value is final: no open cell is lower.
+    fn is_final(&self, k: usize) -> bool {
+        self.open.peek().is_none_or(|top| self.field.value[k] <= top.0)
+    }
+
+    /// Settles cells until cell `k`'s value is final (`usize::MAX`: all of them); false when
+    /// `interrupted` said so (asked every 4096 cells settled).
+    fn settle(&mut self, k: usize, interrupted: &dyn Fn() -> bool) -> bool {
+        while k == usize::MAX || !self.is_final(k) {
+            let Some(Open(v, c)) = self.open.pop() else { break };
+            if v > self.field.value[c] {
+                continue;
+            }
+            self.settled += 1;
+            if self.settled.is_multiple_of(4096) && interrupted() {
+                return false;
+            }
+            self.relax(v, c);
+        }
+        true
+    }
+
+    /// Passes cell `c`'s final value `v` on to its neighbours.
+    fn relax(&mut self, v: f64, c: usize) {
+        let f = &mut self.field;
+        let (nx, ny) = (f.nx as i32, f.ny as i32);
+        let (i, j) = ((c % f.nx) as i32, (c / f.nx) as i32);
+        let from_free = f.free[c];
+        let at = |x: i32, y: i32| y as usize * f.nx + x as usize;
+        for (m, &(di, dj)) in NEIGHBOURS.iter().enumerate() {
+            let (a, b) = (i + di, j + dj);
+            if a < 0 || b < 0 || a >= nx || b >= ny {
+                continue;
+            }
+            let kk = at(a, b);
+            if f.free[kk] {
+                if !from_free {
+                    continue;
+                }
+                // Over free cells, a diagonal or a knight's move also needs the two cells it
+                // passes free, so that it cuts no blocked corner.
+                if di.abs() + dj.abs() > 1 {
+                    let (si, sj) = (di.signum(), dj.signum());
+                    let (side_a, side_b) = if di.abs() == 1 && dj.abs() == 1 {
+                        (at(i + si, j), at(i, j + sj))
+                    } else if di.abs() == 2 {
+                        (at(i + si, j), at(i + si, j + sj))
+                    } else {
+                        (at(i, j + sj), at(i + si, j + sj))
+                    };
+                    if !f.free[side_a] || !f.free[side_b] {
+                        continue;
+                    }
+                }
+            }
+            let nv = v + self.step[m];
+            if nv < f.value[kk] {
+                f.value[kk] = nv;
+                self.open.push(Open(nv, kk));
+            }
+        }
     }
 }
 
@@ -206,80 +335,19 @@ impl DistanceField {
     /// [`DistanceField::new_until`] over the cells `free` says (one per map cell, row by
     /// row) instead of the map's own free cells.
     pub fn over_until(map: &FloorMap, free: Vec<bool>, seeds: &[(DVec2, f64)], interrupted: &dyn Fn() -> bool) -> Option<DistanceField> {
-        let n = map.nx * map.ny;
-        assert_eq!(free.len(), n, "one flag per map cell");
-        let mut value = vec![f64::INFINITY; n];
-        let mut open = BinaryHeap::new();
-        for &(p, c) in seeds {
-            if let Some((i, j)) = map.cell_of(p) {
-                let k = map.index(i, j);
-                let v = c + (map.centre(i, j) - p).length();
-                if free[k] && v < value[k] {
-                    value[k] = v;
-                    open.push(Open(v, k));
-                }
-            }
-        }
-        let step: Vec<f64> = NEIGHBOURS.iter().map(|&(di, dj)| map.cell * ((di * di + dj * dj) as f64).sqrt()).collect();
-        let mut settled = 0usize;
-        let mut relax = |value: &mut Vec<f64>, open: &mut BinaryHeap<Open>, only_blocked: bool| -> bool {
-            while let Some(Open(v, k)) = open.pop() {
-                if v > value[k] {
-                    continue;
-                }
-                settled += 1;
-                if settled % 4096 == 0 && interrupted() {
-                    return false;
-                }
-                let (i, j) = ((k % map.nx) as i32, (k / map.nx) as i32);
-                for (m, &(di, dj)) in NEIGHBOURS.iter().enumerate() {
-                    let (a, b) = (i + di, j + dj);
-                    if a < 0 || b < 0 || a as usize >= map.nx || b as usize >= map.ny {
-                        continue;
-                    }
-                    let kk = b as usize * map.nx + a as usize;
-                    // Over free cells only; a knight's move also needs its two side cells
-                    // free, so that it cuts no blocked corner.
-                    if only_blocked == free[kk] {
-                        continue;
-                    }
-                    if !only_blocked && di.abs() + dj.abs() > 1 {
-                        let (si, sj) = (di.signum(), dj.signum());
-                        let at = |x: i32, y: i32| y as usize * map.nx + x as usize;
-                        // A diagonal's two side cells; a knight's move's two cells it passes.
-                        let (side_a, side_b) = if di.abs() == 1 && dj.abs() == 1 {
-                            (at(i + si, j), at(i, j + sj))
-                        } else if di.abs() == 2 {
-                            (at(i + si, j), at(i + si, j + sj))
-                        } else {
-                            (at(i, j + sj), at(i + si, j + sj))
-                        };
-                        if !free[side_a] || !free[side_b] {
-                            continue;
-                        }
-                    }
-                    let nv = v + step[m];
-                    if nv < value[kk] {
-                        value[kk] = nv;
-                        open.push(Open(nv, kk));
-                    }
-                }
-            }
-            true
-        };
-        if !relax(&mut value, &mut open, false) {
+        let mut frontier = Frontier::new(map, free, seeds);
+        frontier.settle(usize::MAX, interrupted).then_some(frontier.field)
+    }
+
+    /// The cells `at` and `connected` read for `p`: the four around it (`None` off the grid).
+    fn cells_around(&self, p: DVec2) -> Option<[usize; 4]> {
+        let f = (p - self.origin) / self.cell;
+        if !(f.x >= 0.0 && f.y >= 0.0) || f.x > (self.nx - 1) as f64 || f.y > (self.ny - 1) as f64 {
             return None;
         }
-        // Into the blocked cells, from the free cells' final values.
-        for (k, &v) in value.iter().enumerate() {
-            if free[k] && v.is_finite() {
-                open.push(Open(v, k));
-            }
-        }
-        if !relax(&mut value, &mut open, true) {
-            return None;
-        }
-        Some(DistanceField { origin: map.origin, cell: map.cell, nx: map.nx, ny: map.ny, value, free })
+        let (i, j) = ((f.x.floor() as usize).min(self.nx.saturating_sub(2)), (f.y.floor() as usize).min(self.ny.saturating_sub(2)));
+        let (i1, j1) = ((i + 1).min(self.nx - 1), (j + 1).min(self.ny - 1));
+        Some([j * self.nx + i, j * self.nx + i1, j1 * self.nx + i, j1 * self.nx + i1])
     }
 
     /// The field at a world point: bilinear between the four cells around it where all are
@@ -427,17 +495,36 @@ impl StanceMap {
 
 /// The multi-skill planner's distance to the goal over the floor (its d_g's horizontal part):
 /// the geodesic distance from a point to the target around the obstacles grown by the body's
-/// radius (a [`DistanceField`] on a grid of half the body's radius, rooted at the free cells
-/// within the body's radius plus the arm's reach of the target, each at its straight distance
-/// to it), where that is longer than the straight line by more than the grid's own error;
-/// the straight line elsewhere. So a state behind a pillar is as far as the way round it,
-/// and where nothing is in the way d_g is the paper's.
-#[derive(Debug, Clone)]
+/// radius (a [`DistanceField`] on a grid of half the body's radius, [`Blocking::Everywhere`],
+/// rooted at the free cells within the body's radius plus the arm's reach of the target, each
+/// at its straight distance to it), where that is longer than the straight line by more than
+/// the grid's own error; the straight line elsewhere. So a state behind a pillar is as far as
+/// the way round it, and where nothing is in the way d_g is the paper's.
+///
+/// The field is made as far as it is asked for: its Dijkstra stops once the cells around a
+/// point asked for are final and resumes from there for a farther one. A search that stays
+/// near the way from its start to the target (most do) settles only the cells closer to the
+/// target than it, not the whole map; the values are those of the whole field.
 pub struct GoalDistance {
-    field: DistanceField,
+    frontier: RefCell<Frontier>,
     target: DVec2,
     /// What the grid may add to a straight distance: its metric error and two cells.
     slack: f64,
+    /// Asked every 4096 cells settled; once it says so, the distance is the straight one.
+    interrupted: Box<dyn Fn() -> bool + Send + Sync>,
+    gave_up: Cell<bool>,
+}
+
+impl std::fmt::Debug for GoalDistance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let frontier = self.frontier.borrow();
+        f.debug_struct("GoalDistance")
+            .field("target", &self.target)
+            .field("cells", &(frontier.field.nx, frontier.field.ny))
+            .field("settled", &frontier.settled)
+            .field("gave_up", &self.gave_up.get())
+            .finish()
+    }
 }
 
 impl GoalDistance {
@@ -446,12 +533,13 @@ impl GoalDistance {
     /// reach short of the target (a box test; then the distance is the straight one, and no
     /// grid is made: most reaching tasks pay nothing for it).
     pub fn new(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3) -> Option<GoalDistance> {
-        GoalDistance::new_until(scene, body, reach, start, target, &|| false)
+        GoalDistance::new_until(scene, body, reach, start, target, Box::new(|| false))
     }
 
-    /// [`GoalDistance::new`] that gives up (`None`: the straight distance) when `interrupted`
-    /// says so while the field is made (a far goal's field is millions of cells).
-    pub fn new_until(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3, interrupted: &dyn Fn() -> bool) -> Option<GoalDistance> {
+    /// [`GoalDistance::new`] that gives up (the straight distance from then on) when
+    /// `interrupted` says so while the field is made (a far goal's field is millions of
+    /// cells).
+    pub fn new_until(scene: &Scene, body: &BodyFootprint, reach: f64, start: DVec2, target: DVec3, interrupted: Box<dyn Fn() -> bool + Send + Sync>) -> Option<GoalDistance> {
         let t = target.truncate();
         let d = (t - start).length();
         if d <= reach {
@@ -468,7 +556,7 @@ impl GoalDistance {
         }
         let margin = 2.0 * (body.radius + reach);
         let cell = 0.5 * body.radius;
-        let map = FloorMap::around(scene, body, &[start, t], margin, cell);
+        let map = FloorMap::around_with(scene, body, &[start, t], margin, cell, Blocking::Everywhere);
         let r = body.radius + reach;
         let n = (r / map.cell).ceil() as i64;
         let mut seeds = Vec::new();
@@ -486,19 +574,40 @@ impl GoalDistance {
                 }
             }
         }
-        let field = DistanceField::new_until(&map, &seeds, interrupted)?;
-        Some(GoalDistance { field, target: t, slack: 2.0 * map.cell })
+        let free = map.blocked.iter().map(Option::is_none).collect();
+        let frontier = RefCell::new(Frontier::new(&map, free, &seeds));
+        Some(GoalDistance { frontier, target: t, slack: 2.0 * map.cell, interrupted, gave_up: Cell::new(false) })
     }
 
     /// The horizontal distance from `p` to the target (see the type).
     pub fn horizontal(&self, p: DVec2) -> f64 {
         let straight = (self.target - p).length();
-        // Only from free floor: a body already against an obstacle (its axis inside the grown
-        // footprint, as at a table it reaches across) takes no detour.
-        if !self.field.connected(p) {
+        if self.gave_up.get() {
             return straight;
         }
-        let around = self.field.at(p);
+        let mut frontier = self.frontier.borrow_mut();
+        // Only from free floor: a body already against an obstacle (its axis inside the grown
+        // footprint, as at a table it reaches across) takes no detour.
+        let field = &frontier.field;
+        let f = (p - field.origin) / field.cell;
+        let (i, j) = (f.x.round(), f.y.round());
+        if !(i >= 0.0 && j >= 0.0) || i as usize >= field.nx || j as usize >= field.ny || !field.free[j as usize * field.nx + i as usize] {
+            return straight;
+        }
+        // The cells `connected` and `at` read, made final first.
+        let nearest = j as usize * field.nx + i as usize;
+        let around = field.cells_around(p);
+        for k in std::iter::once(nearest).chain(around.into_iter().flatten()) {
+            if !frontier.settle(k, &*self.interrupted) {
+                self.gave_up.set(true);
+                return straight;
+            }
+        }
+        let field = &frontier.field;
+        if !field.connected(p) {
+            return straight;
+        }
+        let around = field.at(p);
         if around > (1.0 + GRID_METRIC_ERROR) * straight + self.slack {
             around
         } else {
@@ -529,4 +638,44 @@ pub fn segment_meets_box(a: DVec2, b: DVec2, lo: DVec2, hi: DVec2) -> bool {
         }
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::obstacle::{Geometry, Obstacle};
+
+    fn scene() -> Scene {
+        let mut s = Scene::empty();
+        let at = |x: f64, y: f64, z: f64| Pose::from_parts(DVec3::new(x, y, z), DQuat::IDENTITY);
+        s.add_obstacle(Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, at(1.5, 0.2, 1.0)).unwrap()).unwrap();
+        s.add_obstacle(Obstacle::new("wall", Geometry::Box { size: DVec3::new(0.2, 2.0, 2.0) }, at(2.5, -1.5, 1.0)).unwrap()).unwrap();
+        s
+    }
+
+    /// The field made as far as it is asked for gives the values of the whole field, bit for
+    /// bit, whatever the order of the questions; a question near the target settles only part
+    /// of the map.
+    #[test]
+    fn the_lazy_field_is_the_whole_field() {
+        let body = BodyFootprint { sole_half: [DVec2::new(0.12, 0.05); 2], radius: 0.3, height: 1.8, foot_clearance: 0.1, sole_margin: 0.0 };
+        let (start, target) = (DVec2::new(0.0, 0.0), DVec3::new(4.0, 0.5, 1.0));
+        let make = || GoalDistance::new(&scene(), &body, 0.6, start, target).expect("the pillar stands in the way");
+        let (near_first, far_first, whole) = (make(), make(), make());
+        assert!(whole.frontier.borrow_mut().settle(usize::MAX, &|| false));
+        let all = whole.frontier.borrow().settled;
+        let points: Vec<DVec2> = (0..40).flat_map(|i| (0..20).map(move |j| DVec2::new(-1.0 + 0.17 * i as f64, -2.5 + 0.29 * j as f64))).collect();
+        near_first.horizontal(DVec2::new(3.5, 0.5));
+        assert!(near_first.frontier.borrow().settled < all / 4, "a question at the target settled {} of {all} cells", near_first.frontier.borrow().settled);
+        for (k, p) in points.iter().enumerate() {
+            // The other field is asked the same points in the reverse order.
+            far_first.horizontal(points[points.len() - 1 - k]);
+            assert_eq!(near_first.horizontal(*p).to_bits(), whole.horizontal(*p).to_bits(), "at {p}");
+        }
+        for p in points.iter().rev() {
+            assert_eq!(far_first.horizontal(*p).to_bits(), whole.horizontal(*p).to_bits(), "at {p}");
+        }
+        // Some point is behind the pillar: the field is in use.
+        assert!(points.iter().any(|p| whole.horizontal(*p) > (target.truncate() - *p).length() + 0.1));
+    }
 }

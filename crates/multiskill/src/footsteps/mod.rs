@@ -27,7 +27,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 use crate::math::{rectangles_overlap, round_i64, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::scene::Scene;
-pub use map::{DistanceField, FloorMap, GoalDistance, StanceMap, GRID_METRIC_ERROR};
+pub use map::{Blocking, DistanceField, FloorMap, GoalDistance, StanceMap, GRID_METRIC_ERROR};
 
 /// Which foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -15,19 +15,21 @@ impl Search<'_> {
     /// Expands `x` by manipulation skill `k`: its trees (made on first use, when the goal is
     /// in range from `state`) grow by k1 extensions.
     pub(super) fn expand_manipulation(&mut self, x: usize, k: usize, state: &State) -> Expansion {
-        let t = Instant::now();
+        let mut t = Instant::now();
         let checks = self.checks();
         self.stats.manipulation_expansions += 1;
         if self.tree.nodes[x].trees[k].is_none() {
             let trees = self.goal_trees(k, state);
             self.stats.reach_checks += self.checks() - checks;
-            match trees {
-                Some(trees) => self.tree.nodes[x].trees[k] = Some(trees),
-                None => {
-                    self.stats.time_manipulation += t.elapsed();
-                    return Expansion::Nothing;
-                }
+            self.stats.time_manipulation += t.elapsed();
+            let Some(trees) = trees else { return Expansion::Nothing };
+            // The chain that reached `x` is checked in full before a reach grows from it
+            // (mobility time and checks).
+            if !self.validate_chain(x) {
+                return Expansion::Dead;
             }
+            t = Instant::now();
+            self.tree.nodes[x].trees[k] = Some(trees);
         }
         // Its share of this refill round spent: it waits for Q to run dry of other states.
         if self.tree.nodes[x].reach_expansions >= self.settings.reach_rounds.saturating_mul(self.refill_round + self.reach_round + 1) {

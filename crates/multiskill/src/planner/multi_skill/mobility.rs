@@ -1,5 +1,6 @@
 //! Mobility expansion: k2 sampled motions of a mobility skill from a state, each a child of
-//! it when valid at its end and middle; a child's full validation waits until it is popped.
+//! it when valid at its end and middle; a motion's full validation waits until something is
+//! built on its state (a child expanded, a reach grown).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -12,19 +13,38 @@ use crate::skills::{validate_motion_until, MotionFailure, RepeatRule, SkillKind,
 const CHECKED_WHEN_MADE: [f64; 2] = [1.0, 0.5];
 
 impl Search<'_> {
-    /// The lazy validation of a popped child's motion (at the search resolution). An invalid
-    /// one is dropped, and its parent may sample again (as when all its samples fail), so
-    /// that the search does not run dry on bad draws.
-    pub(super) fn validate_popped(&mut self, x: usize) -> bool {
-        let m = self.tree.nodes[x].motion.clone().expect("a child has a motion");
+    /// The lazy validation of the chain of mobility motions that reached `x` (at the search
+    /// resolution), root first, each motion once: before anything is built on `x` (a child
+    /// of it expanded, a reach grown from it), so that no search is spent below a state its
+    /// chain cannot reach. A motion that fails takes its state and subtree out, and its
+    /// parent may sample again (as when all its samples fail), so that the search does not
+    /// run dry on bad draws. Motions are checked at their end and middle when made, so few
+    /// fail here; most states are leaves of the search, and their motions are never checked
+    /// in full (as the reaching search's edges, `rrt.rs`).
+    pub(super) fn validate_chain(&mut self, x: usize) -> bool {
         let t = Instant::now();
+        // The states up to the first validated one (all above it are), checked root first.
+        let mut chain = Vec::new();
+        let mut n = Some(x);
+        while let Some(i) = n.filter(|&i| !self.tree.nodes[i].validated) {
+            chain.push(i);
+            n = self.tree.nodes[i].parent;
+        }
+        let valid = chain.into_iter().rev().all(|i| self.validate_motion_of(i));
+        self.stats.time_mobility += t.elapsed();
+        valid
+    }
+
+    /// The full check of the motion that reached `x` (see [`Search::validate_chain`]).
+    fn validate_motion_of(&mut self, x: usize) -> bool {
+        let m = self.tree.nodes[x].motion.clone().expect("a child has a motion");
         let stop = &self.stop;
         let checked = validate_motion_until(m.as_ref(), &mut self.checker, &self.settings.resolution, &CHECKED_WHEN_MADE, &|| stop.interrupted());
-        self.stats.time_mobility += t.elapsed();
         if let Err(MotionFailure::Interrupted { .. }) = checked {
             return false; // out of time: the search ends at the next pop, nothing is learnt
         }
         if checked.is_err() {
+            self.tree.nodes[x].dead = true;
             let parent = self.tree.nodes[x].parent.expect("a child has a parent");
             if self.tree.nodes[parent].barren < BARREN_RETRIES {
                 self.tree.nodes[parent].barren += 1;
@@ -59,7 +79,7 @@ impl Search<'_> {
     /// sampled one would, and the chain goes on from it; the first that is not ends the
     /// replay. The chain's last state is queued ahead of everything (its reach is tried
     /// first); should it fail, the state goes back with its ordinary priority and the search
-    /// goes on. Its motions are checked in full when popped and certified as any.
+    /// goes on. Its motions are checked in full before a reach grows and certified as any.
     pub(super) fn replay_hint(&mut self) {
         let t = Instant::now();
         let ctx = &self.problem.ctx;

@@ -5,10 +5,12 @@
 //! from the target to the shoulders' mid-point, its horizontal part around the obstacles on
 //! the floor (`tree::goal_distance`); `n` the RRT nodes already spent from that
 //! state). Popping a state expands every applicable skill: a mobility skill by `k2` sampled
-//! motions, each valid one a child (`mobility.rs`); a manipulation skill, when the goal is in
-//! range, by a bidirectional RRT in its parameter space (one tree at the state, one at the
-//! goal posture, every extension a motion the skill itself produces) for `k1` extensions
-//! (`manipulation.rs`, `rrt.rs`). On failure the trees stay with the state, which goes back
+//! motions, each valid at its end and middle a child (`mobility.rs`); a manipulation skill,
+//! when the goal is in range, by a bidirectional RRT in its parameter space (one tree at the
+//! state, one at the goal posture, every extension a motion the skill itself produces) for
+//! `k1` extensions (`manipulation.rs`, `rrt.rs`). The mobility motions that reached a state
+//! are checked in full only before something is built on it (a child of it expanded, a reach
+//! grown from it): most states are leaves, never checked in full. On failure the trees stay with the state, which goes back
 //! into `Q` with its `n`; popping it again resumes the same trees. A connection is shortcut,
 //! merged and joined (`post.rs`) and certified (`certify.rs`) before it is returned.
 //!
@@ -129,7 +131,8 @@ struct Search<'p> {
 impl<'p> Search<'p> {
     fn new(problem: &'p Problem, settings: &'p PlannerSettings, stop: &StopCondition) -> Search<'p> {
         let stop = stop.clone().with_time_limit(settings.time_limit).with_max_expansions(settings.max_expansions);
-        let floor = tree::floor_field(&problem.ctx, &problem.start.q, problem.goal.target, &|| stop.interrupted());
+        let interrupt = stop.interrupt();
+        let floor = tree::floor_field(&problem.ctx, &problem.start.q, problem.goal.target, Box::new(move || interrupt.interrupted()));
         let f0 = settings.w_g * goal_distance(&problem.ctx, floor.as_ref(), &problem.start.q, problem.goal.target);
         Search {
             problem,
@@ -190,10 +193,15 @@ impl<'p> Search<'p> {
             if self.tree.in_dead_subtree(x) {
                 continue;
             }
-            self.stats.expansions += 1;
-            if !self.tree.nodes[x].validated && !self.validate_popped(x) {
-                continue;
+            // The motions that reached x's parent are checked in full before anything is built
+            // on them (before x is expanded): an invalid one takes its subtree out.
+            if let Some(parent) = self.tree.nodes[x].parent {
+                if !self.validate_chain(parent) {
+                    continue;
+                }
             }
+            self.stats.expansions += 1;
+            self.tree.nodes[x].expanded = true;
             if let Some(solution) = self.expand(x) {
                 return (Status::Solved, solution);
             }
@@ -208,11 +216,11 @@ impl<'p> Search<'p> {
         (status, Solution::default())
     }
 
-    /// Every live, validated state back into Q, `round` retries costlier.
+    /// Every live, expanded state back into Q, `round` retries costlier.
     fn refill(&mut self, round: usize) {
         for i in 0..self.tree.nodes.len() {
             let n = &self.tree.nodes[i];
-            if n.validated && !self.tree.in_dead_subtree(i) {
+            if n.expanded && !self.tree.in_dead_subtree(i) {
                 let f = self.priority(i, n.barren + round);
                 self.tree.push(i, f);
             }

@@ -28,9 +28,12 @@ pub(super) struct Node {
     /// (`PlannerSettings::reach_rounds`).
     pub reach_expansions: usize,
     /// Whether the motion from the parent has been validated. Mobility children are checked
-    /// at their end and middle when generated and in full only when popped (lazy validation:
-    /// most are never popped); the plan only ever contains validated motions.
+    /// at their end and middle when generated and in full only before something is built on
+    /// them: a child of theirs expanded, a reach grown from them (lazy validation: most are
+    /// leaves, never checked in full); the plan only ever contains validated motions.
     pub validated: bool,
+    /// Whether the state has been popped and expanded (a refill puts such states back).
+    pub expanded: bool,
     /// Its motion failed the final re-check: the state and its subtree are out of the search.
     pub dead: bool,
     /// Times this state went back into Q because its mobility samples failed: none was
@@ -75,7 +78,7 @@ impl Tree {
     #[allow(clippy::too_many_arguments)]
     fn node(&self, state: State, parent: Option<usize>, motion: Option<Arc<dyn Motion>>, skill: Option<usize>, cost: f64, depth_mobility: usize, validated: bool) -> Node {
         let trees = (0..self.n_skills).map(|_| None).collect();
-        Node { state, parent, motion, skill, cost, depth_mobility, trees, spent: 0, reach_expansions: 0, validated, dead: false, barren: 0 }
+        Node { state, parent, motion, skill, cost, depth_mobility, trees, spent: 0, reach_expansions: 0, validated, expanded: false, dead: false, barren: 0 }
     }
 
     /// Adds a child of `parent` reached by `motion` of skill `skill` (not validated yet) and
@@ -166,7 +169,7 @@ pub fn goal_distance(ctx: &Context, floor: Option<&GoalDistance>, q: &[f64], tar
 /// the longer arm's reach; `None` when no obstacle stands in the straight way.
 /// It gives up (the straight d_g) when `interrupted` says so: a far goal's field is
 /// millions of cells, and the planner's time limit covers it.
-pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3, interrupted: &dyn Fn() -> bool) -> Option<GoalDistance> {
+pub fn floor_field(ctx: &Context, start: &[f64], target: DVec3, interrupted: Box<dyn Fn() -> bool + Send + Sync>) -> Option<GoalDistance> {
     let h = &*ctx.humanoid;
     let leg = ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length());
     let reach = ctx.ik.chain(LimbName::LeftArm).length().max(ctx.ik.chain(LimbName::RightArm).length());
