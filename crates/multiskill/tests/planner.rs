@@ -170,6 +170,34 @@ fn the_lazy_reach_search_returns_only_validated_motions() {
     assert!(cut > 0, "no edge was ever found invalid: the test does not exercise the cut-off");
 }
 
+/// The `Skill` methods a test's wrapper skill hands to its `inner` skill unchanged (all but
+/// `instantiate`, which the wrapper changes).
+macro_rules! delegate_to_inner {
+    () => {
+        fn name(&self) -> &str {
+            self.inner.name()
+        }
+        fn kind(&self) -> multiskill::skills::SkillKind {
+            self.inner.kind()
+        }
+        fn explorative(&self) -> bool {
+            self.inner.explorative()
+        }
+        fn repeat_rule(&self) -> multiskill::skills::RepeatRule {
+            self.inner.repeat_rule()
+        }
+        fn param_space(&self) -> &multiskill::skills::ParamSpace {
+            self.inner.param_space()
+        }
+        fn applicable(&self, ctx: &Context, state: &State) -> bool {
+            self.inner.applicable(ctx, state)
+        }
+        fn sample(&self, ctx: &Context, state: &State, goal: &multiskill::skills::Goal, rng: &mut rand_chacha::ChaCha8Rng) -> multiskill::skills::Param {
+            self.inner.sample(ctx, state, goal, rng)
+        }
+    };
+}
+
 /// Balance that refuses its first `refuse` instantiations: a state whose mobility samples are
 /// all refused, as the root of some seeds once was.
 struct Refusing {
@@ -179,27 +207,7 @@ struct Refusing {
 }
 
 impl multiskill::skills::Skill for Refusing {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn kind(&self) -> multiskill::skills::SkillKind {
-        self.inner.kind()
-    }
-    fn explorative(&self) -> bool {
-        self.inner.explorative()
-    }
-    fn repeat_rule(&self) -> multiskill::skills::RepeatRule {
-        self.inner.repeat_rule()
-    }
-    fn param_space(&self) -> &multiskill::skills::ParamSpace {
-        self.inner.param_space()
-    }
-    fn applicable(&self, ctx: &Context, state: &State) -> bool {
-        self.inner.applicable(ctx, state)
-    }
-    fn sample(&self, ctx: &Context, state: &State, goal: &multiskill::skills::Goal, rng: &mut rand_chacha::ChaCha8Rng) -> multiskill::skills::Param {
-        self.inner.sample(ctx, state, goal, rng)
-    }
+    delegate_to_inner!();
     fn instantiate(&self, ctx: &Context, state: &State, p: &multiskill::skills::Param) -> Result<Box<dyn multiskill::skills::Motion>, multiskill::skills::SkillFailure> {
         if self.calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed) < self.refuse {
             return Err(multiskill::skills::SkillFailure::NotApplicable("refused by the test".into()));
@@ -481,27 +489,7 @@ impl multiskill::skills::Motion for BrokenMotion {
 }
 
 impl multiskill::skills::Skill for BrokenInside {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn kind(&self) -> multiskill::skills::SkillKind {
-        self.inner.kind()
-    }
-    fn explorative(&self) -> bool {
-        self.inner.explorative()
-    }
-    fn repeat_rule(&self) -> multiskill::skills::RepeatRule {
-        self.inner.repeat_rule()
-    }
-    fn param_space(&self) -> &multiskill::skills::ParamSpace {
-        self.inner.param_space()
-    }
-    fn applicable(&self, ctx: &Context, state: &State) -> bool {
-        self.inner.applicable(ctx, state)
-    }
-    fn sample(&self, ctx: &Context, state: &State, goal: &multiskill::skills::Goal, rng: &mut rand_chacha::ChaCha8Rng) -> multiskill::skills::Param {
-        self.inner.sample(ctx, state, goal, rng)
-    }
+    delegate_to_inner!();
     fn instantiate(&self, ctx: &Context, state: &State, p: &multiskill::skills::Param) -> Result<Box<dyn multiskill::skills::Motion>, multiskill::skills::SkillFailure> {
         use std::sync::atomic::Ordering::Relaxed;
         let inner = self.inner.instantiate(ctx, state, p)?;
