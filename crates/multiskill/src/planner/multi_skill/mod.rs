@@ -10,9 +10,10 @@
 //! state, one at the goal posture, every extension a motion the skill itself produces) for
 //! `k1` extensions (`manipulation.rs`, `rrt.rs`). The mobility motions that reached a state
 //! are checked in full only before something is built on it (a child of it expanded, a reach
-//! grown from it): most states are leaves, never checked in full. On failure the trees stay with the state, which goes back
-//! into `Q` with its `n`; popping it again resumes the same trees. A connection is shortcut,
-//! merged and joined (`post.rs`) and certified (`certify.rs`) before it is returned.
+//! grown from it): most states are leaves, never checked in full. On failure the trees stay
+//! with the state, which goes back into `Q` with its `n`; popping it again resumes the same
+//! trees. A connection is shortcut, merged and joined (`post.rs`) and certified
+//! (`certify.rs`) before it is returned.
 //!
 //! The planner names no skill: it sees skills only through [`crate::skills::Skill`] and
 //! [`crate::skills::Motion`], their kinds and their declared rules.

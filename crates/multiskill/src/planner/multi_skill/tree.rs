@@ -34,7 +34,8 @@ pub(super) struct Node {
     pub validated: bool,
     /// Whether the state has been popped and expanded (a refill puts such states back).
     pub expanded: bool,
-    /// Its motion failed the final re-check: the state and its subtree are out of the search.
+    /// Its motion failed its full check or the final re-check: the state and its subtree are
+    /// out of the search.
     pub dead: bool,
     /// Times this state went back into Q because its mobility samples failed: none was
     /// valid at its end, or a child's motion failed validation.
