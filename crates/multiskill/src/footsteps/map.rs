@@ -31,8 +31,9 @@ pub enum Blocking {
     /// planner's test of where a body stands.
     AtCentre,
     /// Only where the body meets an obstacle wherever in the cell its axis stands: a passage
-    /// narrower than a cell stays open, so that distances over the free cells are never
-    /// longer than the body's true way round (a heuristic's map: `GoalDistance`).
+    /// the body fits through stays open however the cells fall on it (and one up to 1.4
+    /// cells narrower than the body may too), so that the grid closes no way the body can
+    /// take (a heuristic's map: `GoalDistance`).
     Everywhere,
 }
 
