@@ -259,10 +259,10 @@ impl Frontier {
         self.open.peek().is_none_or(|top| self.field.value[k] <= top.0)
     }
 
-    /// Settles cells until cell `k`'s value is final (`usize::MAX`: all of them); false when
+    /// Settles cells until cell `k`'s value is final (`None`: all of them); false when
     /// `interrupted` said so (asked every 4096 cells settled).
-    fn settle(&mut self, k: usize, interrupted: &dyn Fn() -> bool) -> bool {
-        while k == usize::MAX || !self.is_final(k) {
+    fn settle(&mut self, k: Option<usize>, interrupted: &dyn Fn() -> bool) -> bool {
+        while k.is_none_or(|k| !self.is_final(k)) {
             let Some(Open(v, c)) = self.open.pop() else { break };
             if v > self.field.value[c] {
                 continue;
@@ -337,7 +337,7 @@ impl DistanceField {
     /// row) instead of the map's own free cells.
     pub fn over_until(map: &FloorMap, free: Vec<bool>, seeds: &[(DVec2, f64)], interrupted: &dyn Fn() -> bool) -> Option<DistanceField> {
         let mut frontier = Frontier::new(map, free, seeds);
-        frontier.settle(usize::MAX, interrupted).then_some(frontier.field)
+        frontier.settle(None, interrupted).then_some(frontier.field)
     }
 
     /// The cells `at` and `connected` read for `p`: the four around it (`None` off the grid).
@@ -378,13 +378,14 @@ impl DistanceField {
 
     /// Whether the cell at `p` is free for the body and reached from a seed over free cells.
     pub fn connected(&self, p: DVec2) -> bool {
+        self.nearest_cell(p).is_some_and(|k| self.free[k] && self.value[k].is_finite())
+    }
+
+    /// The cell whose centre is nearest `p`, if on the grid.
+    fn nearest_cell(&self, p: DVec2) -> Option<usize> {
         let f = (p - self.origin) / self.cell;
         let (i, j) = (f.x.round(), f.y.round());
-        if !(i >= 0.0 && j >= 0.0) || i as usize >= self.nx || j as usize >= self.ny {
-            return false;
-        }
-        let k = j as usize * self.nx + i as usize;
-        self.free[k] && self.value[k].is_finite()
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then(|| j as usize * self.nx + i as usize)
     }
 
     /// The free, connected cell centres, with their values.
@@ -590,22 +591,17 @@ impl GoalDistance {
         // Only from free floor: a body already against an obstacle (its axis inside the grown
         // footprint, as at a table it reaches across) takes no detour.
         let field = &frontier.field;
-        let f = (p - field.origin) / field.cell;
-        let (i, j) = (f.x.round(), f.y.round());
-        if !(i >= 0.0 && j >= 0.0) || i as usize >= field.nx || j as usize >= field.ny || !field.free[j as usize * field.nx + i as usize] {
-            return straight;
-        }
+        let Some(nearest) = field.nearest_cell(p).filter(|&k| field.free[k]) else { return straight };
         // The cells `connected` and `at` read, made final first.
-        let nearest = j as usize * field.nx + i as usize;
         let around = field.cells_around(p);
         for k in std::iter::once(nearest).chain(around.into_iter().flatten()) {
-            if !frontier.settle(k, &*self.interrupted) {
+            if !frontier.settle(Some(k), &*self.interrupted) {
                 self.gave_up.set(true);
                 return straight;
             }
         }
         let field = &frontier.field;
-        if !field.connected(p) {
+        if !field.value[nearest].is_finite() {
             return straight;
         }
         let around = field.at(p);
@@ -663,7 +659,7 @@ mod tests {
         let (start, target) = (DVec2::new(0.0, 0.0), DVec3::new(4.0, 0.5, 1.0));
         let make = || GoalDistance::new(&scene(), &body, 0.6, start, target).expect("the pillar stands in the way");
         let (near_first, far_first, whole) = (make(), make(), make());
-        assert!(whole.frontier.borrow_mut().settle(usize::MAX, &|| false));
+        assert!(whole.frontier.borrow_mut().settle(None, &|| false));
         let all = whole.frontier.borrow().settled;
         let points: Vec<DVec2> = (0..40).flat_map(|i| (0..20).map(move |j| DVec2::new(-1.0 + 0.17 * i as f64, -2.5 + 0.29 * j as f64))).collect();
         near_first.horizontal(DVec2::new(3.5, 0.5));
