@@ -516,3 +516,47 @@ fn target_param_makes_the_parameter_that_reaches_a_target() {
         }
     }
 }
+
+#[test]
+fn balance_does_not_aim_a_shoulder_that_has_the_target_in_reach_and_aims_only_where_the_legs_hold() {
+    // Beyond reach (1.2 reaches, low in front): the aimed samples are ones the legs can hold,
+    // so the skill refuses almost none of the samples (before: 77 of 300 for the human, 38
+    // for hoap3, whose hips stop deep bends). Within reach already (half a reach): no sample
+    // is aimed, and aiming there made near-copies of the start, the least bend that lands
+    // the shoulder nearest an aimed distance (before: 57 of 300 for the human). hoap3 makes
+    // such copies whatever the aim (about 64): its small soles hold the centre of mass back,
+    // undoing most of a random lean, so it is not counted there.
+    for model in ["human", "hoap3"] {
+        let ctx = ctx(model);
+        let h = &*ctx.humanoid;
+        let st = state(&ctx, h.standing.clone());
+        let chain = ctx.ik.chain(LimbName::RightArm);
+        let shoulder_and_reach = |q: &[f64]| chain.shoulder_in_world(&h.frame_pose_of(q, h.limb(LimbName::RightArm).base_frame)).unwrap();
+        let (s0, arm) = shoulder_and_reach(&st.q);
+        let dir = DVec3::new(1.0, 0.0, -1.0).normalize();
+        let bal = Balance::new(BalanceSettings::default());
+        let count = |at: f64| {
+            let goal = Goal::position(s0 + dir * (at * arm), Some(LimbName::RightArm));
+            let mut rng = ChaCha8Rng::seed_from_u64(11);
+            let (mut refused, mut copies) = (0, 0);
+            let mut q = vec![0.0; h.nq()];
+            for _ in 0..300 {
+                let Ok(m) = bal.instantiate(&ctx, &st, &bal.sample(&ctx, &st, &goal, &mut rng)) else {
+                    refused += 1;
+                    continue;
+                };
+                m.eval(1.0, &mut q).unwrap();
+                if m.end_mode().to_string() == "ssff" && (shoulder_and_reach(&q).0 - s0).length() < 0.05 * arm {
+                    copies += 1;
+                }
+            }
+            (refused, copies)
+        };
+        let (refused, _) = count(1.2);
+        assert!(refused <= 5, "{model}: {refused} of 300 samples refused");
+        if model == "human" {
+            let (_, copies) = count(0.5);
+            assert!(copies <= 25, "{model}: {copies} of 300 samples end where they started, on both feet");
+        }
+    }
+}

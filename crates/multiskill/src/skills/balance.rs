@@ -234,7 +234,11 @@ impl Balance {
     /// The arm to aim at the target (the task's hand, or the one whose shoulder is nearer)
     /// when a balance motion could bring its shoulder within reach: its shoulder centre is
     /// at most the arm's reach plus the most a balance motion moves it away (the root's
-    /// shift, plus the shoulder's distance from the root for the bend).
+    /// shift, plus the shoulder's distance from the root for the bend). None as well when a
+    /// shoulder has the target within `AIM_WITHIN` of its reach already: there, an aimed
+    /// sample is a state much like this one (a reach that fails here fails there too), and
+    /// on Romeo's table such near-copies took most of the search (300 ms mean over 60
+    /// seeds, against 90 ms without them).
     fn aim_arm(&self, ctx: &Context, poses: &[Pose], r0: Pose, goal: &Goal) -> Option<AimArm> {
         let h = &*ctx.humanoid;
         let arms = match goal.hand {
@@ -246,6 +250,10 @@ impl Balance {
             let Some((shoulder, reach)) = ctx.ik.chain(arm).shoulder_in_world(&h.frame_pose(poses, h.limb(arm).base_frame)) else { continue };
             let gain = self.settings.shift * Balance::leg_length(ctx) + (shoulder - r0.translation).length();
             let d = (goal.target - shoulder).length();
+            if d <= AIM_WITHIN * reach {
+                // Within reach already: a bend would only make a state like this one.
+                return None;
+            }
             if d <= reach + gain && best.as_ref().is_none_or(|b| d < (goal.target - b.shoulder).length()) {
                 best = Some(AimArm { shoulder, reach });
             }
@@ -257,9 +265,11 @@ impl Balance {
     /// from the target, where one exists on a small grid: turned towards the target, bent
     /// forward by one of nine pitches, shifted towards it by none, half or all of the range;
     /// each with the hips moved back as far as the centre of mass needs and the height fitted
-    /// to the legs. Of the candidates that bring the target within 95 % of the reach, the one
-    /// whose shoulder lands nearest that distance; None when there is none (then bending
-    /// towards a target that is still far only leads the search away from stepping).
+    /// to the legs. Of the candidates that bring the target within `AIM_WITHIN` of the reach,
+    /// the one whose shoulder lands nearest that distance, when the legs can hold the feet
+    /// under it (`NotHeld` otherwise: a small robot's hips and ankles stop many deep bends,
+    /// and a sample its legs refuse was a draw lost); `OutOfRange` when there is none (then
+    /// bending towards a target that is still far only leads the search away from stepping).
     /// (Random bends and shifts rarely bring the shoulder within reach of a target just
     /// beyond it, which is where a search for a reach spends its time.)
     ///
@@ -268,7 +278,18 @@ impl Balance {
     /// most calls come from states where no bend gets close, and the screen answers those for
     /// the cost of nine rotations.
     #[allow(clippy::too_many_arguments)]
-    fn aim_shoulder(&self, ctx: &Context, aim: &AimArm, r0: &Pose, heading: DQuat, support: &StartSupport, feet: Option<&[Pose; 2]>, target: DVec3, rng: &mut ChaCha8Rng) -> Option<[f64; 6]> {
+    fn aim_shoulder(
+        &self,
+        ctx: &Context,
+        aim: &AimArm,
+        r0: &Pose,
+        heading: DQuat,
+        support: &StartSupport,
+        feet: Option<&[Pose; 2]>,
+        target: DVec3,
+        rng: &mut ChaCha8Rng,
+        legs_hold: &mut dyn FnMut(&[f64; 6]) -> bool,
+    ) -> Aimed {
         const PITCHES: usize = 9;
         const SHIFTS: [f64; 3] = [0.0, 0.5, 1.0];
         let s = &self.settings;
@@ -295,7 +316,7 @@ impl Balance {
             })
         });
         if !near {
-            return None;
+            return Aimed::OutOfRange;
         }
         // The upper body turns with the root (the spine holds).
         let landing = |v: &[f64; 6]| (target - (Balance::target_root(r0, v) * r0.inverse()).transform_point(aim.shoulder)).length();
@@ -315,12 +336,38 @@ impl Balance {
                 }
                 let d = landing(&v);
                 let err = (d - want).abs();
-                if d <= 0.95 * aim.reach && best.is_none_or(|(e, _)| err < e) {
+                if d <= AIM_WITHIN * aim.reach && best.is_none_or(|(e, _)| err < e) {
                     best = Some((err, v));
                 }
             }
         }
-        best.map(|(_, v)| v)
+        // The legs must hold the feet under it: a deep bend can be beyond the hips' or the
+        // ankles' range (a small robot's are narrow), and only their IK tells.
+        match best {
+            None => Aimed::OutOfRange,
+            Some((_, v)) if legs_hold(&v) => Aimed::At(v),
+            Some(_) => Aimed::NotHeld,
+        }
+    }
+
+    /// The legs' joints in `q1` (`q`, the start, with the root at `r1`) that keep the feet
+    /// at `feet`, each from the start's orbit angle: the end posture's legs, with each seven-
+    /// joint leg's orbit angle at the start and at the end (`None` for other legs).
+    #[allow(clippy::type_complexity)]
+    fn solve_legs(ctx: &Context, q: &[f64], feet: &[Pose; 2], r1: &Pose, q1: &mut [f64]) -> Result<([Option<f64>; 2], [Option<f64>; 2]), SkillFailure> {
+        let h = &*ctx.humanoid;
+        let (mut psi0, mut psi1) = ([None; 2], [None; 2]);
+        q1.copy_from_slice(q);
+        write_root(q1, r1);
+        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            let seven = matches!(ctx.ik.chain(leg).kind, IkKind::Leg7);
+            psi0[k] = if seven { ctx.ik.orbit_angle(leg, q) } else { None };
+            let target = leg_target(h, q1, leg, &feet[k]);
+            let orbit = OrbitChoice::Intervals { preferred: psi0[k].unwrap_or(0.0) };
+            let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
+            psi1[k] = if seven { sol.psi } else { None };
+        }
+        Ok((psi0, psi1))
     }
 
     fn feet_on_floor(ctx: &Context, q: &[f64]) -> Result<[Pose; 2], SkillFailure> {
@@ -404,14 +451,20 @@ impl Skill for Balance {
         let root = Humanoid::root_pose(&state.q);
         let support = StartSupport::new(h, &poses, s.com_margin);
         let mut aim = self.aim_arm(ctx, &poses, r0, goal);
+        // Whether the legs' IK holds the feet for a sample, as `instantiate` solves them: an
+        // aimed sample they cannot hold is drawn again here rather than refused there.
+        let mut q1 = state.q.clone();
+        let mut legs_hold = |v: &[f64; 6]| feet.as_ref().is_none_or(|f| Balance::solve_legs(ctx, &state.q, f, &Balance::target_root(&root, v), &mut q1).is_ok());
         for _ in 0..32 {
             // Where the centre of mass should go, if anywhere in particular.
             let mut com_goal = None;
             let branch: f64 = rng.random();
             if let (Some(a), true) = (&aim, (1.0 / 3.0..5.0 / 6.0).contains(&branch)) {
-                match self.aim_shoulder(ctx, a, &r0, heading, &support, feet.as_ref(), goal.target, rng) {
-                    Some(v) => return Param::new(&v),
-                    None => aim = None, // out of a balance motion's range from here
+                match self.aim_shoulder(ctx, a, &r0, heading, &support, feet.as_ref(), goal.target, rng, &mut legs_hold) {
+                    Aimed::At(v) => return Param::new(&v),
+                    Aimed::OutOfRange => aim = None, // out of a balance motion's range from here
+                    // Not with this turn and height; another draw may be.
+                    Aimed::NotHeld => continue,
                 }
             }
             let v = if branch < 1.0 / 3.0 {
@@ -477,18 +530,8 @@ impl Skill for Balance {
         let h = &*ctx.humanoid;
         let r0 = Humanoid::root_pose(&state.q);
         let r1 = Balance::target_root(&r0, v);
-        let mut psi0 = [None; 2];
-        let mut psi1 = [None; 2];
         let mut q1 = state.q.clone();
-        write_root(&mut q1, &r1);
-        for (k, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
-            let seven = matches!(ctx.ik.chain(leg).kind, IkKind::Leg7);
-            psi0[k] = if seven { ctx.ik.orbit_angle(leg, &state.q) } else { None };
-            let target = leg_target(h, &q1, leg, &feet[k]);
-            let orbit = OrbitChoice::Intervals { preferred: psi0[k].unwrap_or(0.0) };
-            let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, &mut q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
-            psi1[k] = if seven { sol.psi } else { None };
-        }
+        let (psi0, psi1) = Balance::solve_legs(ctx, &state.q, &feet, &r1, &mut q1)?;
         let arms_moved = self.clear_arms(ctx, &r1, &mut q1);
         let travel = (r1.translation - r0.translation).length();
         let angle = crate::math::rotation_angle_between(r0.rotation, r1.rotation);
@@ -554,6 +597,20 @@ fn upright_turn(h: &Humanoid, poses: &[Pose]) -> (f64, f64, f64) {
     // parameters (relative to the current orientation).
     let turn = r0.inverse() * DQuat::from_rotation_arc(up.normalize(), DVec3::Z) * r0;
     turn.to_euler(glam::EulerRot::ZYX)
+}
+
+/// How far inside an arm's reach (× the reach) an aimed shoulder must bring the target; a
+/// shoulder that has it there already is not aimed (`Balance::aim_arm`).
+const AIM_WITHIN: f64 = 0.95;
+
+/// What aiming a shoulder at the target gave (`Balance::aim_shoulder`).
+enum Aimed {
+    /// A sample's parameters (`[dz, dx, dy, yaw, pitch, roll]`).
+    At([f64; 6]),
+    /// No candidate brings the target within reach: no balance motion does from here.
+    OutOfRange,
+    /// Some do, but the legs cannot hold the feet under the best of them.
+    NotHeld,
 }
 
 /// The arm a balance sample aims at the target: its shoulder centre now, and its reach.
