@@ -74,7 +74,8 @@ def test_the_human_walks_to_targets_beyond_a_few_steps():
     # ones a person would accept (issue 16), counted over all scenes: they end with the
     # weight on both feet, the trunk upright while stepping (the walk's weight shifts and
     # the step skill's own repositioning after a walk), and no swing foot sliding along the
-    # floor (but for a footstep whose leg can lift first neither a quarter nor a tenth).
+    # floor (every swing rises in place before it moves: a lower lift where the leg cannot
+    # raise its foot so high in place; before, such a footstep moved as it rose).
     plans = both_feet = upright = no_slide = 0
     for path in HUMAN_WALKING:
         scene = ms.Scene.load(path)
@@ -96,7 +97,7 @@ def test_the_human_walks_to_targets_beyond_a_few_steps():
     # >= 95 % of the plans in the issue's words.
     assert 20 * both_feet >= 19 * plans, f"{both_feet} of {plans} plans end in ss"
     assert upright == plans, f"{plans - upright} of {plans} plans lean over 15 deg while stepping"
-    assert 20 * no_slide >= 19 * plans, f"{no_slide} of {plans} plans with no slide"
+    assert no_slide == plans, f"{plans - no_slide} of {plans} plans slide a foot"
 
 
 def test_a_walk_is_not_tried_where_a_step_will_do():

@@ -261,7 +261,7 @@ impl Skill for Step {
         // The parameter, the mode and the landing are the same whatever the swing: once.
         let first = self.step_motion(ctx, state, p, Swing::FLAT)?;
         let mut failure = None;
-        for swing in Swing::tried().filter(|w| w.rise > 0.0) {
+        for swing in Swing::tried() {
             let m = StepMotion { swing, ..first.clone() };
             match super::solves_throughout(&m) {
                 Ok(()) => return Ok(Box::new(m)),
@@ -283,17 +283,20 @@ pub struct Swing {
     /// down in place at the end: no sliding at lift-off or touch-down (0: it moves as it
     /// rises).
     pub rise: f64,
+    /// The lift's height, as a fraction of the step's (`StepSettings::lift`): lower for a
+    /// leg that cannot raise its foot in place so high (a turn on the spot under a hip
+    /// shifted over the other foot).
+    pub height: f64,
 }
 
 impl Swing {
     /// Flat, moving while it rises (the walk's last resort).
-    pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0 };
+    pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0, height: 1.0 };
 
-    /// The swings a step tries, in order: lifted a quarter, then a tenth of its lift before
-    /// it moves, each flat and then heel first by more and more toe pitch; then moving as it
-    /// lifts (the walk's last resort).
+    /// The swings a step tries, in order: per entry of `LIFTS` (how high, how much of it in
+    /// place), flat and then heel first by more and more toe pitch.
     pub(crate) fn tried() -> impl Iterator<Item = Swing> {
-        RISES_BEFORE_MOVING.into_iter().flat_map(|rise| TOE_PITCHES_DEG.map(|d| Swing { toe_pitch: d.to_radians(), rise }))
+        LIFTS.into_iter().flat_map(|(height, rise)| TOE_PITCHES_DEG.map(move |d| Swing { toe_pitch: d.to_radians(), rise, height }))
     }
 
     /// The lift's phase σ at which the foot has risen `rise` of its height:
@@ -303,11 +306,13 @@ impl Swing {
     }
 }
 
-/// How far the swing foot rises before it moves, tried in order: a quarter of the lift, then
-/// (a leg that cannot lift its foot so far in place under a hip shifted over the other foot)
-/// a tenth, which still keeps it clear of the floor by most of a centimetre for the human
-/// (its lift is 8 cm); 0, moving as it rises, is the walk's last resort.
-pub(crate) const RISES_BEFORE_MOVING: [f64; 3] = [0.25, 0.1, 0.0];
+/// The lifts tried, in order, as (height × the step's lift, the fraction of it risen in place
+/// before the foot moves): the whole lift, a quarter of it in place, then (a leg that cannot
+/// lift its foot so far in place under a hip shifted over the other foot) a tenth, which
+/// still keeps it clear of the floor by most of a centimetre for the human (its lift is
+/// 8 cm); then lower lifts, a half and a quarter as high, risen in place an eighth of the
+/// whole lift (a turn on the spot under a lowered hip).
+pub(crate) const LIFTS: [(f64, f64); 4] = [(1.0, 0.25), (1.0, 0.1), (0.5, 0.25), (0.25, 0.5)];
 
 /// The swing foot's peak toe-down pitches tried per step, degrees, flat first: a person's foot
 /// leaves the floor heel first and pitches up to about 30-40° toes down early in the swing.
@@ -391,7 +396,7 @@ impl StepMotion {
         let along = if start > 0.0 { minimum_jerk((sigma - start) / (1.0 - 2.0 * start)) } else { sigma };
         let mut p = self.f0.translation.lerp(self.f1.translation, along);
         // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
-        p.z += self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
+        p.z += self.swing.height * self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
         let flat = Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, along));
         if self.swing.toe_pitch == 0.0 {
             return flat;

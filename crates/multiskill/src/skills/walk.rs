@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::step::{Swing, RISES_BEFORE_MOVING};
+use super::step::{Swing, LIFTS};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
@@ -507,11 +507,11 @@ impl Walk {
             // support sole's inner side, then nearer its middle (the swing leg's own mass
             // moves the centre of mass while it swings); the trunk turned halfway between the
             // support sole and where the free one goes, then (a turning step whose landing
-            // the legs cannot reach so) all the way, or not at all; all that with the foot
-            // lifted a quarter before it moves first, then a tenth, and moving as it lifts
-            // only where none of it can.
-            let tries = RISES_BEFORE_MOVING.into_iter().flat_map(|rise| [0.5, 1.0, 0.0].into_iter().flat_map(move |turn| [0.0, 0.02, -0.02, 0.04, -0.04].map(move |k| (rise, turn, k))));
-            'tries: for (rise, turn, k) in tries {
+            // the legs cannot reach so) all the way, or not at all; all that with each of the
+            // step's lifts in turn (`LIFTS`: the whole lift, then lower ones), the foot risen
+            // in place before it moves in every one.
+            let tries = LIFTS.into_iter().flat_map(|lift| [0.5, 1.0, 0.0].into_iter().flat_map(move |turn| [0.0, 0.02, -0.02, 0.04, -0.04].map(move |k| (lift, turn, k))));
+            'tries: for ((height, rise), turn, k) in tries {
                 if turn != 0.5 && v[2] == 0.0 {
                     continue; // a straight step: the same heading
                 }
@@ -534,7 +534,7 @@ impl Walk {
                         continue;
                     }
                     // Flat, then the heel lifting first by more and more (see Step's toe pitch).
-                    for swing in Swing::tried().filter(|w| w.rise == rise) {
+                    for swing in Swing::tried().filter(|w| (w.height, w.rise) == (height, rise)) {
                         let step = self
                             .step
                             .instantiate_swing(ctx, &mid, &Param::new(&v), swing)
