@@ -290,7 +290,9 @@ pub struct Swing {
 }
 
 impl Swing {
-    /// Flat, moving while it rises (the walk's last resort).
+    /// Flat, moving while it rises at the full lift. No step is made with it (every swing
+    /// `tried` rises in place first): `Step::instantiate` makes the landing with it once,
+    /// then tries the swings on that landing.
     pub const FLAT: Swing = Swing { toe_pitch: 0.0, rise: 0.0, height: 1.0 };
 
     /// The swings a step tries, in order: per entry of `LIFTS` (how high, how much of it in
