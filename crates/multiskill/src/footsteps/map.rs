@@ -340,7 +340,7 @@ impl DistanceField {
         frontier.settle(None, interrupted).then_some(frontier.field)
     }
 
-    /// The cells `at` and `connected` read for `p`: the four around it (`None` off the grid).
+    /// The four cells around `p` that `at` interpolates between (`None` off the grid).
     fn cells_around(&self, p: DVec2) -> Option<[usize; 4]> {
         let f = (p - self.origin) / self.cell;
         if !(f.x >= 0.0 && f.y >= 0.0) || f.x > (self.nx - 1) as f64 || f.y > (self.ny - 1) as f64 {
@@ -355,17 +355,15 @@ impl DistanceField {
     /// finite, else the nearest cell's value; infinite off the grid or where no seed is
     /// connected.
     pub fn at(&self, p: DVec2) -> f64 {
-        let f = (p - self.origin) / self.cell;
-        if !(f.x >= 0.0 && f.y >= 0.0) || f.x > (self.nx - 1) as f64 || f.y > (self.ny - 1) as f64 {
-            return f64::INFINITY;
-        }
-        let (i, j) = ((f.x.floor() as usize).min(self.nx.saturating_sub(2)), (f.y.floor() as usize).min(self.ny.saturating_sub(2)));
-        let (tx, ty) = (f.x - i as f64, f.y - j as f64);
+        let Some(cells) = self.cells_around(p) else { return f64::INFINITY };
         if self.nx < 2 || self.ny < 2 {
             return self.value[0];
         }
+        let f = (p - self.origin) / self.cell;
+        let (i, j) = (cells[0] % self.nx, cells[0] / self.nx);
+        let (tx, ty) = (f.x - i as f64, f.y - j as f64);
         let v = |a: usize, b: usize| self.value[b * self.nx + a];
-        let corners = [v(i, j), v(i + 1, j), v(i, j + 1), v(i + 1, j + 1)];
+        let corners = cells.map(|k| self.value[k]);
         if corners.iter().all(|c| c.is_finite()) {
             let lower = corners[0] + (corners[1] - corners[0]) * tx;
             let upper = corners[2] + (corners[3] - corners[2]) * tx;
