@@ -7,7 +7,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use multiskill::footsteps::NoPlan;
+use multiskill::footsteps::{NoPlan, ARA_EPSILONS};
 use multiskill::math::{DQuat, DVec3, Pose};
 use multiskill::obstacle::{Geometry, Obstacle};
 use multiskill::scene::Scene;
@@ -42,9 +42,11 @@ fn walk_case(scene_name: &str, ctx: &Context, state: &State, goal: &Goal, seed: 
     let p = walk.sample(ctx, state, goal, &mut rng);
     let setup_ms = t.elapsed().as_secs_f64() * 1e3;
     let t = Instant::now();
-    let ara = walk.footsteps(ctx, state, &p);
+    // The walk's search, counted solved only when it reaches the goal stance (the walk's own
+    // `footsteps` goes part of the way when the budget runs out).
+    let ara = walk.footsteps_with(ctx, state, &p, &ARA_EPSILONS, walk.settings.max_expansions);
     let plan_ms = t.elapsed().as_secs_f64() * 1e3;
-    let again = walk.footsteps(ctx, state, &p);
+    let again = walk.footsteps_with(ctx, state, &p, &ARA_EPSILONS, walk.settings.max_expansions);
     let mut rng2 = ChaCha8Rng::seed_from_u64(seed);
     let same = walk.sample(ctx, state, goal, &mut rng2) == p && again == ara;
     let t = Instant::now();

@@ -60,7 +60,7 @@ fn goal(x: f64, y: f64, yaw: f64, lat: &Lattice) -> StanceGoal {
 /// Every consecutive pair of a plan is inside the region, no sole meets an obstacle, and the
 /// plan ends in the goal stance.
 fn assert_valid(s: &Setup, start: (Footstep, Footstep), plan: &FootstepPlan, g: &StanceGoal) {
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let mut feet = [start.0, start.1];
     for f in &plan.steps {
         let support = feet[f.foot.other().index()];
@@ -93,7 +93,7 @@ fn lattice_has_forward_side_back_steps_and_turns_on_the_spot_all_in_the_region()
 #[test]
 fn a_free_walk_reaches_the_goal_with_valid_steps_in_about_the_fewest() {
     let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(5.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(2.5, 0.0, 0.0, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000).unwrap();
@@ -110,7 +110,7 @@ fn a_free_walk_reaches_the_goal_with_valid_steps_in_about_the_fewest() {
 #[test]
 fn turning_around_on_the_spot_and_backwards() {
     let s = setup(Scene::empty(), DVec2::splat(-2.0), DVec2::splat(2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(0.0, 0.0, std::f64::consts::PI, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -122,7 +122,7 @@ fn turning_around_on_the_spot_and_backwards() {
 fn a_pillar_is_walked_around_not_through() {
     let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
     let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(3.0, 0.0, 0.0, &s.lattice);
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -149,7 +149,7 @@ fn soles_are_tested_against_low_obstacles_at_foot_height_and_the_body_against_ta
 fn no_plan_says_why() {
     // The goal inside a table's grown footprint.
     let s = setup(scene_with(vec![boxed("table", [1.0, 1.0, 0.75], [2.0, 0.0, 0.375])]), DVec2::splat(-2.0), DVec2::splat(4.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 50_000).unwrap_err();
     assert_eq!(e, NoPlan::GoalBlocked { obstacle: Some("table".into()) });
@@ -162,7 +162,7 @@ fn no_plan_says_why() {
         boxed("w", [0.2, 2.4, 2.0], [1.9, 0.0, 1.0]),
     ];
     let s = setup(scene_with(walls), DVec2::splat(-2.0), DVec2::new(6.0, 3.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let e = p.plan(start.0, start.1, &goal(3.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
     assert_eq!(e, NoPlan::Unreachable);
     // Boxed in: the body stands free, but every sole placement meets a low rim.
@@ -173,7 +173,7 @@ fn no_plan_says_why() {
         boxed("w", [0.3, 1.0, 0.05], [-0.3, 0.0, 0.025]),
     ];
     let s = setup(scene_with(rim), DVec2::splat(-2.0), DVec2::splat(3.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let e = p.plan(start.0, start.1, &goal(2.0, 0.0, 0.0, &s.lattice), &ARA_EPSILONS, 100_000).unwrap_err();
     assert_eq!(e, NoPlan::BoxedIn);
 }
@@ -190,7 +190,7 @@ fn a_goal_with_no_room_for_a_stance_is_refused_before_the_search() {
     let half_gap = r + 0.5 * probe.map.cell;
     let walls = vec![boxed("wall_left", [1.2, 1.0, 1.5], [2.0, half_gap + 0.5, 0.75]), boxed("wall_right", [1.2, 1.0, 1.5], [2.0, -half_gap - 0.5, 0.75])];
     let s = setup(scene_with(walls), DVec2::new(-1.0, -3.0), DVec2::new(4.0, 3.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.0, 0.1);
     let g = goal(2.0, 0.0, 0.0, &s.lattice);
     assert!(s.map.body_free(g.mid), "the slot is free for the body's axis");
@@ -209,7 +209,7 @@ fn a_goal_with_no_room_for_a_stance_is_refused_before_the_search() {
 fn the_same_problem_gives_the_same_footsteps() {
     let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.25, length: 2.0 }, Pose::from_parts(DVec3::new(1.2, 0.2, 1.0), DQuat::IDENTITY)).unwrap();
     let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
-    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
     let start = stance(0.0, 0.0, 0.3, 0.1);
     let g = goal(2.5, 0.5, -0.5, &s.lattice);
     let a = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
@@ -230,7 +230,7 @@ fn ara_is_within_its_bound_of_a_star_over_random_pillars() {
             })
             .collect();
         let s = setup(scene_with(obstacles), DVec2::new(-1.0, -2.0), DVec2::new(3.5, 2.0));
-        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances };
+        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
         let start = stance(0.0, 0.0, 0.0, 0.1);
         let g = goal(2.4, 0.0, 0.0, &s.lattice);
         let (Ok(a), Ok(r)) = (p.plan(start.0, start.1, &g, &ARA_EPSILONS, 4000), p.plan(start.0, start.1, &g, &[1.0], 100_000)) else {

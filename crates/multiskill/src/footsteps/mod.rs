@@ -324,9 +324,18 @@ impl std::fmt::Display for NoPlan {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootstepPlan {
     pub steps: Vec<Footstep>,
-    /// The suboptimality bound the plan was proven under (1: optimal on the lattice).
+    /// The suboptimality bound the plan was proven under (1: optimal on the lattice; NaN for
+    /// a plan toward the goal that does not reach it, [`FootstepPlanner::plan_toward_until`]).
     pub epsilon: f64,
     pub expansions: usize,
+}
+
+/// What a search that ran out of its budget got nearest to the goal: the node of the least
+/// heuristic (the fewest steps' worth of floor left to walk), if any made progress.
+struct Nearest {
+    node: usize,
+    h: f64,
+    g: f64,
 }
 
 /// A footstep planner on one scene: the map, the lattice, where their stances can stand,
@@ -337,6 +346,9 @@ pub struct FootstepPlanner<'s> {
     pub lattice: &'s Lattice,
     /// Of `map` for `lattice` ([`StanceMap::new_until`]).
     pub stances: &'s StanceMap,
+    /// Steps not to take: `(support, placement)`, compared on the lattice's grid (a walk
+    /// re-planning round a footstep its legs could not make).
+    pub banned: &'s [(Footstep, Footstep)],
 }
 
 struct Node {
@@ -429,6 +441,22 @@ impl FootstepPlanner<'_> {
     /// [`FootstepPlanner::plan`] that asks `interrupted` every 64 expansions and gives up
     /// with [`NoPlan::Interrupted`] when it says so.
     pub fn plan_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
+        self.search(left, right, goal, epsilons, max_expansions, interrupted, false)
+    }
+
+    /// [`FootstepPlanner::plan_until`] that, when the budget runs out before any plan, returns
+    /// the way to the stance it got nearest the goal (by the heuristic: the least floor left
+    /// over the stride) instead of [`NoPlan::Budget`], if that stance is at least two steps'
+    /// worth nearer than the start. Its `epsilon` is NaN: it does not reach the goal. For a
+    /// walk that goes as far as it found the way and leaves the rest to the shorter skills
+    /// (or another walk from there), where a goal deep in a narrow pocket (a stance that fits
+    /// only side-on, reached only by side steps) defeats the field's heuristic.
+    pub fn plan_toward_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
+        self.search(left, right, goal, epsilons, max_expansions, interrupted, true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn search(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool, toward: bool) -> Result<FootstepPlan, NoPlan> {
         if let Some(o) = self.blocker_name(goal.mid) {
             return Err(NoPlan::GoalBlocked { obstacle: o });
         }
@@ -469,6 +497,9 @@ impl FootstepPlanner<'_> {
         }
         let mut best_goal: Option<usize> = None;
         let mut best: Option<(usize, f64)> = None;
+        // Nearest the goal so far, among the nodes expanded; a start root's h to beat by two.
+        let h_start = nodes[0].h.min(nodes[1].h);
+        let mut nearest: Option<Nearest> = None;
         let mut expansions = 0;
         let mut incons: Vec<usize> = Vec::new();
         'rounds: for (round, &eps) in epsilons.iter().enumerate() {
@@ -499,6 +530,9 @@ impl FootstepPlanner<'_> {
                 }
                 expansions += 1;
                 nodes[x].closed_in = round;
+                if toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) {
+                    nearest = Some(Nearest { node: x, h: nodes[x].h, g: nodes[x].g });
+                }
                 let (support, moving) = (nodes[x].step, nodes[x].partner);
                 let g = nodes[x].g;
                 // The closing step: the moving foot placed exactly where it makes the goal
@@ -558,8 +592,19 @@ impl FootstepPlanner<'_> {
         let Some((b, eps)) = best.or(best_goal.map(|b| (b, f64::INFINITY))) else {
             // The search ran out of states before its budget: every sequence of free steps
             // from the start stays enclosed (the body's floor connects, the feet's does not).
-            return Err(if expansions < max_expansions { NoPlan::BoxedIn } else { NoPlan::Budget { expansions } });
+            if expansions < max_expansions {
+                return Err(NoPlan::BoxedIn);
+            }
+            return match nearest {
+                Some(n) => Ok(FootstepPlan { steps: Self::steps_to(&nodes, n.node), epsilon: f64::NAN, expansions }),
+                None => Err(NoPlan::Budget { expansions }),
+            };
         };
+        Ok(FootstepPlan { steps: Self::steps_to(&nodes, b), epsilon: eps, expansions })
+    }
+
+    /// The placements from the roots to node `b`, in order.
+    fn steps_to(nodes: &[Node], b: usize) -> Vec<Footstep> {
         let mut steps = Vec::new();
         let mut k = Some(b);
         while let Some(i) = k {
@@ -569,7 +614,7 @@ impl FootstepPlanner<'_> {
             k = nodes[i].parent;
         }
         steps.reverse();
-        Ok(FootstepPlan { steps, epsilon: eps, expansions })
+        steps
     }
 
     /// When no stance within the goal's tolerances has a sole on a cell free for the body
@@ -602,7 +647,7 @@ impl FootstepPlanner<'_> {
         let actions: &[[f64; 3]] = if self.map.body_free(support.position()) { &self.lattice.actions } else { &[] };
         actions.iter().filter_map(move |v| {
             let next = self.lattice.snap(support.place_in(frame, moving.foot, *v));
-            if !self.lattice.region.contains(moving.foot, support.relative_in(frame, &next)) || self.map.sole_blocker(self.scene, &next).is_some() {
+            if !self.lattice.region.contains(moving.foot, support.relative_in(frame, &next)) || self.map.sole_blocker(self.scene, &next).is_some() || self.is_banned(support, &next) {
                 return None;
             }
             let (mid1, _) = stance_of(support, &next);
@@ -615,11 +660,16 @@ impl FootstepPlanner<'_> {
     fn closing_step(&self, support: &Footstep, moving: &Footstep, goal: &StanceGoal) -> Option<Footstep> {
         let p = 2.0 * goal.mid - support.position();
         let close = Footstep { foot: moving.foot, x: p.x, y: p.y, yaw: wrap(support.yaw + 2.0 * wrap(goal.yaw - support.yaw)) };
-        if !self.is_goal(support, &close, goal) || !self.lattice.region.contains(moving.foot, support.relative(&close)) || self.map.sole_blocker(self.scene, &close).is_some() {
+        if !self.is_goal(support, &close, goal) || !self.lattice.region.contains(moving.foot, support.relative(&close)) || self.map.sole_blocker(self.scene, &close).is_some() || self.is_banned(support, &close) {
             return None;
         }
         // As every step: the body stands over the support while the foot swings.
         (self.map.body_free(support.position()) && self.map.body_sweep_free(stance_of(support, moving).0, goal.mid)).then_some(close)
+    }
+
+    /// Whether placing `next` from `support` is a banned step (both on the lattice's grid).
+    fn is_banned(&self, support: &Footstep, next: &Footstep) -> bool {
+        self.banned.iter().any(|(s, n)| self.lattice.key(s) == self.lattice.key(support) && self.lattice.key(n) == self.lattice.key(next))
     }
 
     /// Whether two soles make the goal stance: the mid-point and heading within the

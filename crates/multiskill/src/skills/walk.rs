@@ -67,6 +67,13 @@ struct Floor {
 /// the whole budget; the step and balance skills remain).
 const GIVE_UP_AFTER: usize = 2;
 
+/// Footsteps a walk may re-plan round (each a search from where it got to, without the
+/// steps that could not be made) before it ends or fails.
+const MAX_REPAIRS: usize = 2;
+
+/// A footstep plan on from a state, without the steps given: a walk's repair.
+type Replan<'a> = dyn Fn(&State, &[(Footstep, Footstep)]) -> Option<Vec<Footstep>> + 'a;
+
 /// Walk to a goal stance.
 pub struct Walk {
     pub settings: WalkSettings,
@@ -418,18 +425,31 @@ impl Walk {
         Some([c.x, c.y, to.y.atan2(to.x)])
     }
 
-    /// The footstep plan from `state` to the stance `p` (ARA* under the walk's budget).
+    /// The footstep plan from `state` to the stance `p` (ARA* under the walk's budget), or,
+    /// when the budget runs out before one, the way toward it as far as the search got
+    /// (`FootstepPlanner::plan_toward_until`; its `epsilon` is NaN).
     pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
-        self.footsteps_with(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions)
+        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, true)
     }
 
-    /// [`Walk::footsteps`] with another ε schedule and budget (`&[1.0]`: the reference A*).
+    /// The footstep plan from `state` to the stance `p` with an ε schedule and budget
+    /// (`&[1.0]`: the reference A*); only a plan that reaches the goal.
     pub fn footsteps_with(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
+        self.footstep_search(ctx, state, p, epsilons, max_expansions, false)
+    }
+
+    fn footstep_search(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, toward: bool) -> Result<FootstepPlan, NoPlan> {
+        self.footstep_search_banned(ctx, state, p, epsilons, max_expansions, toward, &[])
+    }
+
+    /// [`Walk::footstep_search`] that does not take the steps `banned` (`(support, placement)`).
+    #[allow(clippy::too_many_arguments)]
+    fn footstep_search_banned(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, toward: bool, banned: &[(Footstep, Footstep)]) -> Result<FootstepPlan, NoPlan> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
         let (map, lattice, stances) = self.floor(ctx, &[mid, goal_mid]).ok_or(NoPlan::Interrupted)?;
-        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice, stances: &stances };
+        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice, stances: &stances, banned };
         let goal = StanceGoal {
             mid: goal_mid,
             yaw: p[2],
@@ -438,7 +458,12 @@ impl Walk {
             position_tolerance: lattice.region.forward / 6.0 + map.cell,
             yaw_tolerance: 0.5 * lattice.region.max_turn,
         };
-        planner.plan_until(l, r, &goal, epsilons, max_expansions, &|| ctx.interrupt.interrupted())
+        let interrupted = || ctx.interrupt.interrupted();
+        if toward {
+            planner.plan_toward_until(l, r, &goal, epsilons, max_expansions, &interrupted)
+        } else {
+            planner.plan_until(l, r, &goal, epsilons, max_expansions, &interrupted)
+        }
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
@@ -476,8 +501,11 @@ impl Walk {
     /// When a footstep cannot be made after half of them or more were, the walk ends there
     /// (a partial walk: both feet down where it got to, the footsteps made counted in the
     /// result's second value); the planner walks on from there with another footstep plan.
-    /// `drop`: the walking height's lowering below standing, m.
-    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64) -> Result<(Vec<Box<dyn Motion>>, usize), SkillFailure> {
+    /// `drop`: the walking height's lowering below standing, m. `replan`: a footstep plan on
+    /// from a state without the steps given (`(support, placement)`), for a footstep that
+    /// cannot be made (`None`: a remembered walk, whose footsteps are made as they are or not
+    /// at all). Returns the motions and the footsteps made.
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64, replan: Option<&Replan>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let stand_z = h.standing[2];
@@ -494,7 +522,11 @@ impl Walk {
             super::validate_motion(m, &mut checker, &res).map(|_| ()).map_err(|e| SkillFailure::NotApplicable(format!("a part of the walk fails its check: {e:?}")))
         };
         let margin = crate::validity::Options::default().balance_margin;
-        for (i, f) in plan.steps.iter().enumerate() {
+        let mut steps = plan.steps.clone();
+        let mut banned: Vec<(Footstep, Footstep)> = Vec::new();
+        let mut i = 0;
+        while i < steps.len() {
+            let f = &steps[i];
             if ctx.interrupt.interrupted() {
                 return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
             }
@@ -551,18 +583,31 @@ impl Walk {
                 }
             }
             let Some((shift, step)) = done else {
+                // Another way on from here without this step (the footstep search knows the
+                // legs' reach only step by step, in a straight gait: a step after a turn may
+                // land where the leg cannot reach), a few times per walk.
+                if let Some(replan) = replan.filter(|_| banned.len() < MAX_REPAIRS) {
+                    banned.push((support, *f));
+                    if let Some(on) = replan(&st, &banned) {
+                        steps.truncate(i);
+                        steps.extend(on);
+                        continue;
+                    }
+                }
                 // Half the way or more: walked on from there; less is not worth its cost.
-                if i >= 2 && 2 * i >= plan.steps.len() {
+                if i >= 2 && 2 * i >= steps.len() {
                     break;
                 }
                 let why = err.map_or_else(|| "no way found".to_string(), |e| e.to_string());
-                return Err(SkillFailure::NotApplicable(format!("footstep {} of {}: {why}", i + 1, plan.steps.len())));
+                return Err(SkillFailure::NotApplicable(format!("footstep {} of {}: {why}", i + 1, steps.len())));
             };
             made = i + 1;
             st = State { q: step.base().end.clone(), t: st.t + shift.duration() + step.duration(), mode: step.end_mode() };
             out.push(shift);
             out.push(step);
+            i += 1;
         }
+        steps.truncate(made);
         // Both feet: the centre of mass between the soles, upright, at the standing height.
         let [lf, rf] = Walk::feet(ctx, &st.q);
         let (mid, yaw) = stance_of(&lf, &rf);
@@ -576,7 +621,7 @@ impl Walk {
             }
         }
         out.push(back.map_err(|e| SkillFailure::NotApplicable(format!("the shift back to both feet: {e}")))?);
-        Ok((out, made))
+        Ok((out, steps))
     }
 }
 
@@ -661,8 +706,17 @@ impl Skill for Walk {
         if plan.steps.is_empty() {
             return Err(SkillFailure::NotApplicable("already at the goal stance".into()));
         }
-        // A plan whose footsteps cannot be made spent a search too: half a failure.
-        self.walk_motion(ctx, state, p, plan, self.walking_drop()).inspect_err(|_| self.note_failure(1))
+        // A plan whose footsteps cannot be made spent a search too, and so did one that
+        // goes only part of the way (the budget ran out first): half a failure each.
+        let toward = plan.epsilon.is_nan();
+        let replan = |from: &State, banned: &[(Footstep, Footstep)]| {
+            self.footstep_search_banned(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, true, banned).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
+        };
+        let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan));
+        if walk.is_err() || toward {
+            self.note_failure(1);
+        }
+        walk
     }
 
     /// Each footstep moved as the goal stance is (`relocate`).
@@ -692,7 +746,7 @@ impl Skill for Walk {
         let drop = self.gait_drop(ctx).ok_or_else(|| SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()))?;
         let n = steps.len();
         let plan = FootstepPlan { steps, epsilon: f64::NAN, expansions: 0 };
-        let m = self.walk_motion(ctx, state, p, plan, drop)?;
+        let m = self.walk_motion(ctx, state, p, plan, drop, None)?;
         if m.memo().len() != memo.len() {
             // A remembered footstep could not be made here (the walk ended short of it).
             return Err(SkillFailure::NotApplicable(format!("walk memo: only some of its {n} footsteps can be made here")));
@@ -720,10 +774,8 @@ fn footsteps_of_memo(memo: &[f64]) -> Option<Vec<Footstep>> {
 
 impl Walk {
     /// The walk of a footstep plan from `state` (its motions; `p` its goal stance).
-    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64) -> Result<Box<dyn Motion>, SkillFailure> {
-        let (parts, made) = self.motions(ctx, state, &plan, drop)?;
-        let mut footsteps = plan.steps;
-        footsteps.truncate(made);
+    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64, replan: Option<&Replan>) -> Result<Box<dyn Motion>, SkillFailure> {
+        let (parts, footsteps) = self.motions(ctx, state, &plan, drop, replan)?;
         let end = parts.last().expect("a walk has parts").base().end.clone();
         let duration: f64 = parts.iter().map(|m| m.duration()).sum();
         let length: f64 = parts.iter().map(|m| m.length()).sum();
