@@ -7,7 +7,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use multiskill::footsteps::{NoPlan, ARA_EPSILONS};
+use multiskill::footsteps::NoPlan;
 use multiskill::math::{DQuat, DVec3, Pose};
 use multiskill::obstacle::{Geometry, Obstacle};
 use multiskill::scene::Scene;
@@ -42,13 +42,15 @@ fn walk_case(scene_name: &str, ctx: &Context, state: &State, goal: &Goal, seed: 
     let p = walk.sample(ctx, state, goal, &mut rng);
     let setup_ms = t.elapsed().as_secs_f64() * 1e3;
     let t = Instant::now();
-    // The walk's search, counted solved only when it reaches the goal stance (the walk's own
-    // `footsteps` goes part of the way when the budget runs out).
-    let ara = walk.footsteps_with(ctx, state, &p, &ARA_EPSILONS, walk.settings.max_expansions);
+    // The walk's own search; a plan only part of the way (the budget ran out first: its ε
+    // is NaN) is counted as `toward`, not solved.
+    let ara = walk.footsteps(ctx, state, &p);
     let plan_ms = t.elapsed().as_secs_f64() * 1e3;
-    let again = walk.footsteps_with(ctx, state, &p, &ARA_EPSILONS, walk.settings.max_expansions);
+    let again = walk.footsteps(ctx, state, &p);
     let mut rng2 = ChaCha8Rng::seed_from_u64(seed);
-    let same = walk.sample(ctx, state, goal, &mut rng2) == p && again == ara;
+    let steps_of = |r: &Result<multiskill::footsteps::FootstepPlan, NoPlan>| r.as_ref().map(|a| a.steps.clone()).map_err(|e| e.clone());
+    let same = walk.sample(ctx, state, goal, &mut rng2) == p && steps_of(&again) == steps_of(&ara);
+    let ara = ara.and_then(|a| if a.epsilon.is_nan() { Err(NoPlan::Budget { expansions: a.expansions }) } else { Ok(a) });
     let t = Instant::now();
     let reference = walk.footsteps_with(ctx, state, &p, &[1.0], REFERENCE_BUDGET);
     let ref_ms = t.elapsed().as_secs_f64() * 1e3;

@@ -285,3 +285,76 @@ fn the_distance_to_the_goal_passes_a_gap_the_body_fits_and_goes_round_a_closed_w
         assert!(d.horizontal(start) > straight + 1.0, "closed at {centre:.3}: {} m, straight {straight} m", d.horizontal(start));
     }
 }
+
+/// A search that runs out of its budget before a plan, told to go toward the goal, returns
+/// the way to the stance it got nearest (valid steps, NaN ε, ending nearer the goal than the
+/// start); told nothing, it says `Budget`.
+#[test]
+fn out_of_budget_the_walk_search_goes_toward_the_goal_and_the_plain_one_says_budget() {
+    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
+    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let whole = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    let budget = whole.expansions.min(40) / 2;
+    assert!(matches!(p.plan(start.0, start.1, &g, &ARA_EPSILONS, budget), Err(NoPlan::Budget { .. })));
+    let toward = Ending { toward: true, improve_for: None };
+    let part = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, budget, toward, &|| false).unwrap();
+    assert!(part.epsilon.is_nan(), "a plan toward the goal claims ε = {}", part.epsilon);
+    assert!(!part.steps.is_empty() && part.steps.len() < whole.steps.len());
+    let mut feet = [start.0, start.1];
+    for f in &part.steps {
+        let v = feet[f.foot.other().index()].relative(f);
+        assert!(s.lattice.region.contains(f.foot, v) && s.map.sole_blocker(&s.scene, f).is_none(), "bad step {f:?}");
+        feet[f.foot.index()] = *f;
+    }
+    let (end, _) = stance_of(&feet[0], &feet[1]);
+    assert!((end - g.mid).length() < (DVec2::ZERO - g.mid).length() - 2.0 * s.lattice.region.forward, "ended at {end:?}");
+}
+
+/// Improving the first plan for as many expansions again as it took ends the search far
+/// short of proving it optimal, with a plan no worse than the first.
+#[test]
+fn the_walk_search_improves_its_first_plan_only_for_a_while() {
+    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
+    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let whole = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    let first = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, 50_000, Ending { toward: false, improve_for: Some(0.0) }, &|| false).unwrap();
+    let a_while = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, 50_000, Ending { toward: false, improve_for: Some(1.0) }, &|| false).unwrap();
+    assert_valid(&s, start, &first, &g);
+    assert_valid(&s, start, &a_while, &g);
+    assert!(a_while.expansions <= 2 * first.expansions + 1, "{} expansions after a first plan at {}", a_while.expansions, first.expansions);
+    assert!(4 * a_while.expansions < whole.expansions, "{} against {} for the whole schedule", a_while.expansions, whole.expansions);
+    assert!(a_while.steps.len() <= first.steps.len());
+}
+
+/// A banned step (support, placement) is not taken, and the plan round it is still valid.
+#[test]
+fn banned_steps_are_not_taken() {
+    let s = setup(Scene::empty(), DVec2::new(-1.0, -2.0), DVec2::new(5.0, 2.0));
+    let start = stance(0.0, 0.0, 0.0, 0.1);
+    let g = goal(2.0, 0.0, 0.0, &s.lattice);
+    let free = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
+    let plan = free.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    // Ban the plan's third step from the sole it was taken from.
+    let mut feet = [start.0, start.1];
+    for f in &plan.steps[..2] {
+        feet[f.foot.index()] = *f;
+    }
+    let third = plan.steps[2];
+    let banned = [(feet[third.foot.other().index()], third)];
+    let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &banned };
+    let again = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
+    assert_valid(&s, start, &again, &g);
+    let mut feet = [start.0, start.1];
+    for f in &again.steps {
+        let support = feet[f.foot.other().index()];
+        assert!(!(support == banned[0].0 && *f == banned[0].1), "took the banned step {f:?}");
+        feet[f.foot.index()] = *f;
+    }
+    assert_ne!(again.steps, plan.steps);
+}

@@ -330,6 +330,24 @@ pub struct FootstepPlan {
     pub expansions: usize,
 }
 
+/// How a search ends short of its budget or of a proven plan ([`FootstepPlanner::plan_anytime_until`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Ending {
+    /// When the budget runs out before any plan: the way to the stance the search got
+    /// nearest the goal (by the heuristic: the least floor left over the stride), if that is
+    /// at least two steps' worth nearer than the start, instead of [`NoPlan::Budget`]. Its
+    /// `epsilon` is NaN: it does not reach the goal. A walk goes as far as the way was found
+    /// and leaves the rest to the shorter skills (or another walk from there), where a goal
+    /// deep in a narrow pocket (a stance that fits only side-on, reached only by side steps)
+    /// defeats the field's heuristic.
+    pub toward: bool,
+    /// Once a first plan is found, the ε schedule improves it for at most this many times as
+    /// many expansions as the first plan took, then the best plan found is returned (with the
+    /// ε of the last round completed). The first plans come early (human_across_room's after
+    /// about 200 expansions); proving one within ε = 1 takes ten times as many and more.
+    pub improve_for: Option<f64>,
+}
+
 /// What a search that ran out of its budget got nearest to the goal: the node of the least
 /// heuristic (the fewest steps' worth of floor left to walk), if any made progress.
 struct Nearest {
@@ -441,22 +459,19 @@ impl FootstepPlanner<'_> {
     /// [`FootstepPlanner::plan`] that asks `interrupted` every 64 expansions and gives up
     /// with [`NoPlan::Interrupted`] when it says so.
     pub fn plan_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
-        self.search(left, right, goal, epsilons, max_expansions, interrupted, false)
+        self.search(left, right, goal, epsilons, max_expansions, interrupted, Ending::default())
     }
 
-    /// [`FootstepPlanner::plan_until`] that, when the budget runs out before any plan, returns
-    /// the way to the stance it got nearest the goal (by the heuristic: the least floor left
-    /// over the stride) instead of [`NoPlan::Budget`], if that stance is at least two steps'
-    /// worth nearer than the start. Its `epsilon` is NaN: it does not reach the goal. For a
-    /// walk that goes as far as it found the way and leaves the rest to the shorter skills
-    /// (or another walk from there), where a goal deep in a narrow pocket (a stance that fits
-    /// only side-on, reached only by side steps) defeats the field's heuristic.
-    pub fn plan_toward_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
-        self.search(left, right, goal, epsilons, max_expansions, interrupted, true)
+    /// [`FootstepPlanner::plan_until`] that ends as `ending` says: with the way toward the
+    /// goal when the budget runs out before any plan, and with the best plan found once the
+    /// first plan has been improved for a while. For the walk skill.
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan_anytime_until(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, ending: Ending, interrupted: &dyn Fn() -> bool) -> Result<FootstepPlan, NoPlan> {
+        self.search(left, right, goal, epsilons, max_expansions, interrupted, ending)
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn search(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool, toward: bool) -> Result<FootstepPlan, NoPlan> {
+    fn search(&self, left: Footstep, right: Footstep, goal: &StanceGoal, epsilons: &[f64], max_expansions: usize, interrupted: &dyn Fn() -> bool, ending: Ending) -> Result<FootstepPlan, NoPlan> {
         if let Some(o) = self.blocker_name(goal.mid) {
             return Err(NoPlan::GoalBlocked { obstacle: o });
         }
@@ -496,10 +511,14 @@ impl FootstepPlanner<'_> {
             open.push(Open { f: epsilons[0] * h, g: 0.0, node: nodes.len() - 1 });
         }
         let mut best_goal: Option<usize> = None;
-        let mut best: Option<(usize, f64)> = None;
+        // The ε of the last round that ran to its end with a plan: the best plan found since
+        // is no worse, so it holds for that one too.
+        let mut proven: Option<f64> = None;
         // Nearest the goal so far, among the nodes expanded; a start root's h to beat by two.
         let h_start = nodes[0].h.min(nodes[1].h);
         let mut nearest: Option<Nearest> = None;
+        // Expansions when the first plan was found.
+        let mut first_at: Option<usize> = None;
         let mut expansions = 0;
         let mut incons: Vec<usize> = Vec::new();
         'rounds: for (round, &eps) in epsilons.iter().enumerate() {
@@ -522,7 +541,7 @@ impl FootstepPlanner<'_> {
                 if n.closed_in == round || f > n.g + eps * n.h + 1e-12 {
                     continue; // stale entry
                 }
-                if expansions >= max_expansions {
+                if expansions >= max_expansions || first_at.zip(ending.improve_for).is_some_and(|(e1, k)| expansions as f64 >= e1 as f64 * (1.0 + k)) {
                     break 'rounds;
                 }
                 if expansions % 64 == 0 && interrupted() {
@@ -530,7 +549,7 @@ impl FootstepPlanner<'_> {
                 }
                 expansions += 1;
                 nodes[x].closed_in = round;
-                if toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) {
+                if ending.toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) {
                     nearest = Some(Nearest { node: x, h: nodes[x].h, g: nodes[x].g });
                 }
                 let (support, moving) = (nodes[x].step, nodes[x].partner);
@@ -544,6 +563,7 @@ impl FootstepPlanner<'_> {
                     if best_goal.is_none_or(|b| ng < nodes[b].g) {
                         nodes.push(Node { step: close, partner: support, parent: Some(x), g: ng, h: 0.0, closed_in: usize::MAX });
                         best_goal = Some(nodes.len() - 1);
+                        first_at.get_or_insert(expansions);
                     }
                 }
                 for next in self.successors(&support, &moving) {
@@ -553,6 +573,7 @@ impl FootstepPlanner<'_> {
                         if best_goal.is_none_or(|b| ng < nodes[b].g) {
                             nodes.push(Node { step: next, partner: support, parent: Some(x), g: ng, h: 0.0, closed_in: usize::MAX });
                             best_goal = Some(nodes.len() - 1);
+                            first_at.get_or_insert(expansions);
                         }
                         continue;
                     }
@@ -584,12 +605,12 @@ impl FootstepPlanner<'_> {
                     }
                 }
             }
-            if let Some(b) = best_goal {
+            if best_goal.is_some() {
                 // Proven within ε of the optimum when the round ran to its end.
-                best = Some((b, eps));
+                proven = Some(eps);
             }
         }
-        let Some((b, eps)) = best.or(best_goal.map(|b| (b, f64::INFINITY))) else {
+        let Some(b) = best_goal else {
             // The search ran out of states before its budget: every sequence of free steps
             // from the start stays enclosed (the body's floor connects, the feet's does not).
             if expansions < max_expansions {
@@ -600,7 +621,7 @@ impl FootstepPlanner<'_> {
                 None => Err(NoPlan::Budget { expansions }),
             };
         };
-        Ok(FootstepPlan { steps: Self::steps_to(&nodes, b), epsilon: eps, expansions })
+        Ok(FootstepPlan { steps: Self::steps_to(&nodes, b), epsilon: proven.unwrap_or(f64::INFINITY), expansions })
     }
 
     /// The placements from the roots to node `b`, in order.

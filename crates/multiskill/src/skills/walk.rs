@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::step::{Swing, LIFTS};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
-use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
+use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, Ending, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, LimbName};
 use crate::validity::{Contact, Mode};
@@ -29,6 +29,13 @@ pub struct WalkSettings {
     pub reach_fraction: f64,
     /// The footstep search's budget (lattice states expanded).
     pub max_expansions: usize,
+    /// Once the footstep search has a first plan, it improves it for at most this many times
+    /// as many expansions again ([`Ending::improve_for`]). Not longer: the better plans take
+    /// more of the longest steps, which the walking lattice checked only in a straight gait,
+    /// and after a turn the legs cannot make some of them; each such footstep costs the walk
+    /// a repair, a search of the whole budget. With 10, human_across_room's plans took 3-6x
+    /// as long as with 1 (4 seeds), for plans 4 steps shorter.
+    pub improve_for: f64,
     /// The floor map's margin around the start, the target and the obstacles, × the leg length.
     pub map_margin: f64,
     /// Floor cells per sole width (the map's and the lattice's resolution).
@@ -38,11 +45,11 @@ pub struct WalkSettings {
     pub max_drop: f64,
 }
 
-super::named_settings!(WalkSettings, reals: [reach_fraction, map_margin, cells_per_sole, max_drop], counts: [max_expansions]);
+super::named_settings!(WalkSettings, reals: [reach_fraction, improve_for, map_margin, cells_per_sole, max_drop], counts: [max_expansions]);
 
 impl Default for WalkSettings {
     fn default() -> Self {
-        WalkSettings { reach_fraction: 0.8, max_expansions: 20000, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
+        WalkSettings { reach_fraction: 0.8, max_expansions: 20000, improve_for: 1.0, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
     }
 }
 
@@ -425,26 +432,25 @@ impl Walk {
         Some([c.x, c.y, to.y.atan2(to.x)])
     }
 
-    /// The footstep plan from `state` to the stance `p` (ARA* under the walk's budget), or,
-    /// when the budget runs out before one, the way toward it as far as the search got
-    /// (`FootstepPlanner::plan_toward_until`; its `epsilon` is NaN).
+    /// The walk's footstep plan from `state` to the stance `p`: ARA* under the walk's budget,
+    /// its first plan improved for a while (`WalkSettings::improve_for`), or, when the budget
+    /// runs out before one, the way toward it as far as the search got (its `epsilon` NaN).
     pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
-        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, true)
+        let ending = Ending { toward: true, improve_for: Some(self.settings.improve_for) };
+        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[])
     }
 
     /// The footstep plan from `state` to the stance `p` with an ε schedule and budget
-    /// (`&[1.0]`: the reference A*); only a plan that reaches the goal.
+    /// (`&[1.0]`: the reference A*), improved while the budget lasts; only a plan that
+    /// reaches the goal.
     pub fn footsteps_with(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
-        self.footstep_search(ctx, state, p, epsilons, max_expansions, false)
+        self.footstep_search(ctx, state, p, epsilons, max_expansions, Ending::default(), &[])
     }
 
-    fn footstep_search(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, toward: bool) -> Result<FootstepPlan, NoPlan> {
-        self.footstep_search_banned(ctx, state, p, epsilons, max_expansions, toward, &[])
-    }
-
-    /// [`Walk::footstep_search`] that does not take the steps `banned` (`(support, placement)`).
+    /// A footstep search that ends as `ending` says and does not take the steps `banned`
+    /// (`(support, placement)`).
     #[allow(clippy::too_many_arguments)]
-    fn footstep_search_banned(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, toward: bool, banned: &[(Footstep, Footstep)]) -> Result<FootstepPlan, NoPlan> {
+    fn footstep_search(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, ending: Ending, banned: &[(Footstep, Footstep)]) -> Result<FootstepPlan, NoPlan> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
@@ -459,11 +465,7 @@ impl Walk {
             yaw_tolerance: 0.5 * lattice.region.max_turn,
         };
         let interrupted = || ctx.interrupt.interrupted();
-        if toward {
-            planner.plan_toward_until(l, r, &goal, epsilons, max_expansions, &interrupted)
-        } else {
-            planner.plan_until(l, r, &goal, epsilons, max_expansions, &interrupted)
-        }
+        planner.plan_anytime_until(l, r, &goal, epsilons, max_expansions, ending, &interrupted)
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
@@ -709,8 +711,12 @@ impl Skill for Walk {
         // A plan whose footsteps cannot be made spent a search too, and so did one that
         // goes only part of the way (the budget ran out first): half a failure each.
         let toward = plan.epsilon.is_nan();
+        // A repair is improved while the budget lasts: the first plans take the steps the
+        // leg IK checked only in a straight gait most readily (the widest, at turns), the
+        // better ones fewer of them.
         let replan = |from: &State, banned: &[(Footstep, Footstep)]| {
-            self.footstep_search_banned(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, true, banned).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
+            let ending = Ending { toward: true, improve_for: None };
+            self.footstep_search(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, ending, banned).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
         };
         let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan));
         if walk.is_err() || toward {
