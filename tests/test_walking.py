@@ -69,7 +69,7 @@ HUMAN_WALKING = [p for p in WALKING if p.stem.startswith("human_")]
 
 
 def test_the_human_walks_to_targets_beyond_a_few_steps():
-    # Every shipped human walking scene, 4 seeds each: solved in at least 3 of 4, by a plan
+    # Every shipped human walking scene, 4 seeds each: solved in all 4, by a plan
     # that walks. Before the walk none of them was solved (docs/walking.md). And the plans are
     # ones a person would accept (issue 16), counted over all scenes: they end with the
     # weight on both feet, the trunk upright while stepping (the walk's weight shifts and
@@ -93,11 +93,24 @@ def test_the_human_walks_to_targets_beyond_a_few_steps():
             both_feet += q["ends_in_double_support"]
             upright += q["max_lean_stepping_deg"] <= 15.0
             no_slide += q["max_swing_slide_mm"] <= 1.0
-        assert solved >= 3, f"{path.stem}: {solved} of 4 seeds solved"
+        assert solved == 4, f"{path.stem}: {solved} of 4 seeds solved"
     # >= 95 % of the plans in the issue's words.
     assert 20 * both_feet >= 19 * plans, f"{both_feet} of {plans} plans end in ss"
     assert upright == plans, f"{plans - upright} of {plans} plans lean over 15 deg while stepping"
     assert no_slide == plans, f"{plans - no_slide} of {plans} plans slide a foot"
+
+
+@pytest.mark.parametrize("name", ["human_clutter", "human_across_room"])
+def test_the_hardest_walks_are_solved_in_nearly_every_seed(name):
+    # The cluttered floor's goal stances in the pocket by the shelf (the footstep search ran
+    # out of its budget: 22 of 100 plans failed) and across the room's plans with a footstep
+    # the legs could not make (2 of 100): the walk now goes as far as its search found the
+    # way, and re-plans round a footstep it cannot make (docs/walking.md). 12 seeds: at
+    # least 11 (the build before solved 10 of these 12 on the cluttered floor).
+    scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
+    h = scene.load_humanoid()
+    solved = sum(ms.plan(h, scene, seed=seed, time_limit=10).solved for seed in range(12))
+    assert solved >= 11, f"{name}: {solved} of 12 seeds solved"
 
 
 def test_a_walk_is_not_tried_where_a_step_will_do():
