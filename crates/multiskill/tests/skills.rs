@@ -560,3 +560,34 @@ fn balance_does_not_aim_a_shoulder_that_has_the_target_in_reach_and_aims_only_wh
         }
     }
 }
+
+/// The walk's steps land with the leg's orbit (the knee's swivel about the hip-ankle axis)
+/// back at the standing posture's, where a walk's steps one after another otherwise let it
+/// drift with the turns (the planner's own step keeps the orbit the leg has: a motion from
+/// where it is). A swing leg turned 0.25 rad off its standing orbit: the walk's step
+/// (`instantiate_swing`) lands at the standing orbit, the planner's near the drifted one.
+#[test]
+fn the_walks_steps_land_at_the_standing_orbit_and_the_planners_keep_the_legs_own() {
+    let ctx = ctx("human");
+    let h = &*ctx.humanoid;
+    let st = on_right_foot(&ctx);
+    let leg = LimbName::LeftLeg;
+    let standing = ctx.ik.orbit_angle(leg, &h.standing).expect("the human's leg has an orbit");
+    // The same foot pose, the knee turned by 0.25 rad.
+    let mut q = st.q.clone();
+    let limb = h.limb(leg);
+    let poses = h.fk(&q);
+    let target = h.frame_pose(&poses, limb.base_frame).inverse() * h.frame_pose(&poses, limb.end_frame);
+    ctx.ik.solve(h, leg, &multiskill::ik::IkTarget::Pose(target), multiskill::ik::OrbitChoice::Fixed(standing + 0.25), &mut q).unwrap();
+    let drifted = state(&ctx, q);
+    assert!((ctx.ik.orbit_angle(leg, &drifted.q).unwrap() - standing - 0.25).abs() < 1e-6);
+    let sole = h.limb(leg).sole_size.unwrap();
+    let v = Param::new(&[0.25 * sole.x, sole.y + 0.03, 0.0]);
+    let step = Step::new(None, StepSettings::default());
+    let swing = multiskill::skills::Swing { toe_pitch: 0.0, rise: 0.25, height: 1.0 };
+    let walks = step.instantiate_swing(&ctx, &drifted, &v, swing).unwrap();
+    let plans = step.instantiate(&ctx, &drifted, &v).unwrap();
+    let end = |m: &dyn multiskill::skills::Motion| ctx.ik.orbit_angle(leg, &m.base().end).unwrap();
+    assert!((end(walks.as_ref()) - standing).abs() < 0.05, "walk's step landed at orbit {} (standing {standing})", end(walks.as_ref()));
+    assert!((end(plans.as_ref()) - standing).abs() > 0.15, "planner's step landed at orbit {} (standing {standing})", end(plans.as_ref()));
+}

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex, Weak};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
+use super::{interpolate_pose, minimum_jerk, mode_of, solve_sample, write_root, Context, Goal, Motion, MotionBase, OrbitPreference, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{DQuat, DVec2, DVec3, Pose};
 use crate::model::{Humanoid, IkKind, LimbName};
@@ -82,9 +82,18 @@ pub struct Balance {
     /// The model's arm-against-leg collision pairs and a workspace to test them in, made on
     /// first use (see [`Balance::clear_arms`]).
     arm_legs: Mutex<Option<ArmLegPairs>>,
+    /// The legs' preferred orbit ([`Balance::with_standing_orbits`]).
+    orbits: OrbitPreference,
 }
 
 impl Balance {
+    /// This balance skill with the legs' IK preferring the standing posture's orbits (the
+    /// walk's weight shifts, [`OrbitPreference::Standing`]).
+    pub(crate) fn with_standing_orbits(mut self) -> Balance {
+        self.orbits = OrbitPreference::Standing;
+        self
+    }
+
     pub fn new(settings: BalanceSettings) -> Balance {
         let pi = std::f64::consts::PI;
         // No size here: the region check (× the model's leg length) bounds the displacements.
@@ -100,7 +109,7 @@ impl Balance {
                 d("roll", "rad", -pi / 2.0, pi / 2.0),
             ],
         };
-        Balance { settings, space, arm_legs: Mutex::new(None) }
+        Balance { settings, space, arm_legs: Mutex::new(None), orbits: OrbitPreference::Current }
     }
 
     /// Moves out of the way each arm whose shapes meet a leg's at the end of a balance
@@ -354,7 +363,7 @@ impl Balance {
     /// at `feet`, each from the start's orbit angle: the end posture's legs, with each seven-
     /// joint leg's orbit angle at the start and at the end (`None` for other legs).
     #[allow(clippy::type_complexity)]
-    fn solve_legs(ctx: &Context, q: &[f64], feet: &[Pose; 2], r1: &Pose, q1: &mut [f64]) -> Result<([Option<f64>; 2], [Option<f64>; 2]), SkillFailure> {
+    fn solve_legs(ctx: &Context, q: &[f64], feet: &[Pose; 2], r1: &Pose, prefer: OrbitPreference, q1: &mut [f64]) -> Result<([Option<f64>; 2], [Option<f64>; 2]), SkillFailure> {
         let h = &*ctx.humanoid;
         let (mut psi0, mut psi1) = ([None; 2], [None; 2]);
         q1.copy_from_slice(q);
@@ -363,7 +372,8 @@ impl Balance {
             let seven = matches!(ctx.ik.chain(leg).kind, IkKind::Leg7);
             psi0[k] = if seven { ctx.ik.orbit_angle(leg, q) } else { None };
             let target = leg_target(h, q1, leg, &feet[k]);
-            let orbit = OrbitChoice::Intervals { preferred: psi0[k].unwrap_or(0.0) };
+            let preferred = if seven && prefer != OrbitPreference::Current { prefer.of(ctx, leg, q) } else { psi0[k] };
+            let orbit = OrbitChoice::Intervals { preferred: preferred.unwrap_or(0.0) };
             let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
             psi1[k] = if seven { sol.psi } else { None };
         }
@@ -454,7 +464,7 @@ impl Skill for Balance {
         // Whether the legs' IK holds the feet for a sample, as `instantiate` solves them: an
         // aimed sample they cannot hold is drawn again here rather than refused there.
         let mut q1 = state.q.clone();
-        let mut legs_hold = |v: &[f64; 6]| feet.as_ref().is_none_or(|f| Balance::solve_legs(ctx, &state.q, f, &Balance::target_root(&root, v), &mut q1).is_ok());
+        let mut legs_hold = |v: &[f64; 6]| feet.as_ref().is_none_or(|f| Balance::solve_legs(ctx, &state.q, f, &Balance::target_root(&root, v), self.orbits, &mut q1).is_ok());
         for _ in 0..32 {
             // Where the centre of mass should go, if anywhere in particular.
             let mut com_goal = None;
@@ -531,7 +541,7 @@ impl Skill for Balance {
         let r0 = Humanoid::root_pose(&state.q);
         let r1 = Balance::target_root(&r0, v);
         let mut q1 = state.q.clone();
-        let (psi0, psi1) = Balance::solve_legs(ctx, &state.q, &feet, &r1, &mut q1)?;
+        let (psi0, psi1) = Balance::solve_legs(ctx, &state.q, &feet, &r1, self.orbits, &mut q1)?;
         let arms_moved = self.clear_arms(ctx, &r1, &mut q1);
         let travel = (r1.translation - r0.translation).length();
         let angle = crate::math::rotation_angle_between(r0.rotation, r1.rotation);

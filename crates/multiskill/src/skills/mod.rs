@@ -625,6 +625,30 @@ pub(crate) fn seed_blend(h: &Humanoid, limb: LimbName, a: &[f64], b: &[f64], t: 
 
 /// Samples a motion's phases at the search's validation spacing (a twentieth): `Err` at the
 /// first one whose IK fails (a step mid-swing beyond the leg's limits).
+/// Which orbit angle (a 7-DoF leg's swivel about its hip-ankle axis) a leg's IK prefers
+/// among those its joint limits allow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum OrbitPreference {
+    /// The one it has now: motions continue from where the leg is.
+    #[default]
+    Current,
+    /// The standing posture's: a walk's steps and weight shifts. Step after step from the
+    /// current one, the orbit drifts with the turns (the knee turned in); after a turn a
+    /// swing then found no orbit within the limits mid-way, where the foot passes the support
+    /// leg, or the thighs met (docs/walking.md).
+    Standing,
+}
+
+impl OrbitPreference {
+    /// The preferred orbit angle of `leg` in `q` (`None`: not a 7-DoF leg).
+    pub(crate) fn of(self, ctx: &Context, leg: LimbName, q: &[f64]) -> Option<f64> {
+        match self {
+            OrbitPreference::Current => ctx.ik.orbit_angle(leg, q),
+            OrbitPreference::Standing => ctx.ik.orbit_angle(leg, &ctx.humanoid.standing).or_else(|| ctx.ik.orbit_angle(leg, q)),
+        }
+    }
+}
+
 pub(crate) fn solves_throughout(m: &dyn Motion) -> Result<(), SkillFailure> {
     let mut q = m.start().to_vec();
     for k in 1..20 {

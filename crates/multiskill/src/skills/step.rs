@@ -8,7 +8,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{minimum_jerk, mode_of, solve_sample, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
+use super::{minimum_jerk, mode_of, solve_sample, Context, Goal, Motion, MotionBase, OrbitPreference, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State};
 use crate::ik::{IkTarget, OrbitChoice};
 use crate::math::{rectangles_overlap, DQuat, DVec2, DVec3, Pose};
 use crate::model::{IkKind, LimbName};
@@ -259,7 +259,7 @@ impl Skill for Step {
     /// more and more toe pitch: the first swing whose IK solves throughout.
     fn instantiate(&self, ctx: &Context, state: &State, p: &Param) -> Result<Box<dyn Motion>, SkillFailure> {
         // The parameter, the mode and the landing are the same whatever the swing: once.
-        let first = self.step_motion(ctx, state, p, Swing::FLAT)?;
+        let first = self.step_motion(ctx, state, p, Swing::FLAT, OrbitPreference::Current)?;
         let mut failure = None;
         for swing in Swing::tried() {
             let m = StepMotion { swing, ..first.clone() };
@@ -321,12 +321,13 @@ pub(crate) const LIFTS: [(f64, f64); 4] = [(1.0, 0.25), (1.0, 0.1), (0.5, 0.25),
 const TOE_PITCHES_DEG: [f64; 4] = [0.0, 15.0, 30.0, 45.0];
 
 impl Step {
-    /// [`Skill::instantiate`] with another swing (the walk's steps).
+    /// [`Skill::instantiate`] with another swing (the walk's steps), the landing's leg IK
+    /// preferring the standing posture's orbit ([`OrbitPreference::Standing`]).
     pub fn instantiate_swing(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<Box<dyn Motion>, SkillFailure> {
-        Ok(Box::new(self.step_motion(ctx, state, p, swing)?))
+        Ok(Box::new(self.step_motion(ctx, state, p, swing, OrbitPreference::Standing)?))
     }
 
-    fn step_motion(&self, ctx: &Context, state: &State, p: &Param, swing: Swing) -> Result<StepMotion, SkillFailure> {
+    fn step_motion(&self, ctx: &Context, state: &State, p: &Param, swing: Swing, prefer: OrbitPreference) -> Result<StepMotion, SkillFailure> {
         self.space.check(p)?;
         let Some((free, support)) = self.legs(state.mode) else {
             return Err(SkillFailure::NotApplicable(format!("mode {} has no free foot to step with", state.mode)));
@@ -342,7 +343,8 @@ impl Step {
         let chain = ctx.ik.chain(free);
         let psi0 = ctx.ik.orbit_angle(free, &state.q);
         let mut q1 = state.q.clone();
-        let orbit = OrbitChoice::Intervals { preferred: psi0.unwrap_or(0.0) };
+        let preferred = if prefer == OrbitPreference::Current { psi0 } else { prefer.of(ctx, free, &state.q) };
+        let orbit = OrbitChoice::Intervals { preferred: preferred.unwrap_or(0.0) };
         let sol = ctx
             .ik
             .solve(h, free, &IkTarget::Pose(t_w_base.inverse() * f1), orbit, &mut q1)

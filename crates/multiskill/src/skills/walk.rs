@@ -75,8 +75,9 @@ struct Floor {
 const GIVE_UP_AFTER: usize = 2;
 
 /// Footsteps a walk may re-plan round (each a search from where it got to, without the
-/// steps that could not be made) before it ends or fails.
-const MAX_REPAIRS: usize = 2;
+/// steps that could not be made; a step back over the footstep before counts as one more)
+/// before it ends or fails.
+const MAX_REPAIRS: usize = 4;
 
 /// A footstep plan on from a state, without the steps given: a walk's repair.
 type Replan<'a> = dyn Fn(&State, &[(Footstep, Footstep)]) -> Option<Vec<Footstep>> + 'a;
@@ -103,7 +104,7 @@ pub struct Walk {
 impl Walk {
     pub fn new(settings: WalkSettings, step: StepSettings) -> Walk {
         let bs = BalanceSettings::default();
-        let balance = Balance::new(BalanceSettings { up: bs.down, max_repeat: 0, ..bs });
+        let balance = Balance::new(BalanceSettings { up: bs.down, max_repeat: 0, ..bs }).with_standing_orbits();
         let pi = std::f64::consts::PI;
         let big = 1e6;
         let d = |name, unit, lower, upper| ParamDecl { name, unit, lower, upper };
@@ -526,6 +527,9 @@ impl Walk {
         let margin = crate::validity::Options::default().balance_margin;
         let mut steps = plan.steps.clone();
         let mut banned: Vec<(Footstep, Footstep)> = Vec::new();
+        // Per footstep made: the state before it and its support (to step back over it).
+        let mut made_from: Vec<(State, Footstep)> = Vec::new();
+        let mut failed_at = None;
         let mut i = 0;
         while i < steps.len() {
             let f = &steps[i];
@@ -586,10 +590,22 @@ impl Walk {
             }
             let Some((shift, step)) = done else {
                 // Another way on from here without this step (the footstep search knows the
-                // legs' reach only step by step, in a straight gait: a step after a turn may
-                // land where the leg cannot reach), a few times per walk.
+                // legs only step by step, in a straight gait), a few times per walk. When the
+                // way found fails at the same footstep again, the sole it stands on is the
+                // dead end: the walk steps back over the footstep that put it there (its
+                // motions dropped) and plans again from before it, without that one either.
                 if let Some(replan) = replan.filter(|_| banned.len() < MAX_REPAIRS) {
                     banned.push((support, *f));
+                    if failed_at == Some(i) {
+                        if let Some((before, its_support)) = made_from.pop() {
+                            i -= 1;
+                            banned.push((its_support, steps[i]));
+                            out.truncate(2 * i);
+                            made = i;
+                            st = before;
+                        }
+                    }
+                    failed_at = Some(i);
                     if let Some(on) = replan(&st, &banned) {
                         steps.truncate(i);
                         steps.extend(on);
@@ -604,6 +620,7 @@ impl Walk {
                 return Err(SkillFailure::NotApplicable(format!("footstep {} of {}: {why}", i + 1, steps.len())));
             };
             made = i + 1;
+            made_from.push((st.clone(), support));
             st = State { q: step.base().end.clone(), t: st.t + shift.duration() + step.duration(), mode: step.end_mode() };
             out.push(shift);
             out.push(step);
