@@ -34,6 +34,12 @@ fn setup(scene: Scene, lo: DVec2, hi: DVec2) -> Setup {
     Setup { scene, map, lattice, stances }
 }
 
+/// A pillar of 0.3 m radius 1.5 m ahead on the way to a goal 3 m ahead.
+fn pillar_setup() -> Setup {
+    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
+    setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0))
+}
+
 fn boxed(name: &str, size: [f64; 3], at: [f64; 3]) -> Obstacle {
     Obstacle::new(name, Geometry::Box { size: DVec3::from_array(size) }, Pose::from_parts(DVec3::from_array(at), DQuat::IDENTITY)).unwrap()
 }
@@ -120,11 +126,9 @@ fn turning_around_on_the_spot_and_backwards() {
 
 #[test]
 fn a_pillar_is_walked_around_not_through() {
-    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
-    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let s = pillar_setup();
     let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
-    let start = stance(0.0, 0.0, 0.0, 0.1);
-    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let (start, g) = (stance(0.0, 0.0, 0.0, 0.1), goal(3.0, 0.0, 0.0, &s.lattice));
     let plan = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
     assert_valid(&s, start, &plan, &g);
     // Some sole passes beside the pillar, at least its radius plus a sole width off the line.
@@ -291,11 +295,9 @@ fn the_distance_to_the_goal_passes_a_gap_the_body_fits_and_goes_round_a_closed_w
 /// start); told nothing, it says `Budget`.
 #[test]
 fn out_of_budget_the_walk_search_goes_toward_the_goal_and_the_plain_one_says_budget() {
-    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
-    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let s = pillar_setup();
     let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
-    let start = stance(0.0, 0.0, 0.0, 0.1);
-    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let (start, g) = (stance(0.0, 0.0, 0.0, 0.1), goal(3.0, 0.0, 0.0, &s.lattice));
     let whole = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
     let budget = whole.expansions.min(40) / 2;
     assert!(matches!(p.plan(start.0, start.1, &g, &ARA_EPSILONS, budget), Err(NoPlan::Budget { .. })));
@@ -317,11 +319,9 @@ fn out_of_budget_the_walk_search_goes_toward_the_goal_and_the_plain_one_says_bud
 /// short of proving it optimal, with a plan no worse than the first.
 #[test]
 fn the_walk_search_improves_its_first_plan_only_for_a_while() {
-    let pillar = Obstacle::new("pillar", Geometry::Cylinder { radius: 0.3, length: 2.0 }, Pose::from_parts(DVec3::new(1.5, 0.0, 1.0), DQuat::IDENTITY)).unwrap();
-    let s = setup(scene_with(vec![pillar]), DVec2::new(-1.0, -2.0), DVec2::new(4.0, 2.0));
+    let s = pillar_setup();
     let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
-    let start = stance(0.0, 0.0, 0.0, 0.1);
-    let g = goal(3.0, 0.0, 0.0, &s.lattice);
+    let (start, g) = (stance(0.0, 0.0, 0.0, 0.1), goal(3.0, 0.0, 0.0, &s.lattice));
     let whole = p.plan(start.0, start.1, &g, &ARA_EPSILONS, 50_000).unwrap();
     let first = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, 50_000, Ending { toward: false, improve_for: Some(0.0) }, &|| false).unwrap();
     let a_while = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, 50_000, Ending { toward: false, improve_for: Some(1.0) }, &|| false).unwrap();

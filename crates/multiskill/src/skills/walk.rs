@@ -34,7 +34,8 @@ pub struct WalkSettings {
     /// more of the longest steps, which the walking lattice checked only in a straight gait,
     /// and after a turn the legs cannot make some of them; each such footstep costs the walk
     /// a repair, a search of the whole budget. With 10, human_across_room's plans took 3-6x
-    /// as long as with 1 (4 seeds), for plans 4 steps shorter.
+    /// as long as with 1 (4 seeds, before the walk preferred the standing orbits), for plans
+    /// 4 steps shorter.
     pub improve_for: f64,
     /// The floor map's margin around the start, the target and the obstacles, × the leg length.
     pub map_margin: f64,
@@ -501,9 +502,10 @@ impl Walk {
 
     /// The motions of a footstep plan from `state`: per footstep a weight shift onto the
     /// support sole and the step, then the shift back to both feet at the standing height.
-    /// When a footstep cannot be made after half of them or more were, the walk ends there
-    /// (a partial walk: both feet down where it got to, the footsteps made counted in the
-    /// result's second value); the planner walks on from there with another footstep plan.
+    /// A footstep that cannot be made is re-planned round (`replan`, up to `MAX_REPAIRS`);
+    /// when that fails too after half of the footsteps or more were made, the walk ends there
+    /// (a partial walk: both feet down where it got to); the planner walks on from there with
+    /// another footstep plan.
     /// `drop`: the walking height's lowering below standing, m. `replan`: a footstep plan on
     /// from a state without the steps given (`(support, placement)`), for a footstep that
     /// cannot be made (`None`: a remembered walk, whose footsteps are made as they are or not
