@@ -325,7 +325,7 @@ impl std::fmt::Display for NoPlan {
 pub struct FootstepPlan {
     pub steps: Vec<Footstep>,
     /// The suboptimality bound the plan was proven under (1: optimal on the lattice; NaN for
-    /// a plan toward the goal that does not reach it, [`FootstepPlanner::plan_toward_until`]).
+    /// a plan toward the goal that does not reach it, [`Ending::toward`]).
     pub epsilon: f64,
     pub expansions: usize,
 }

@@ -372,8 +372,7 @@ impl Balance {
             let seven = matches!(ctx.ik.chain(leg).kind, IkKind::Leg7);
             psi0[k] = if seven { ctx.ik.orbit_angle(leg, q) } else { None };
             let target = leg_target(h, q1, leg, &feet[k]);
-            let preferred = if seven && prefer != OrbitPreference::Current { prefer.of(ctx, leg, q) } else { psi0[k] };
-            let orbit = OrbitChoice::Intervals { preferred: preferred.unwrap_or(0.0) };
+            let orbit = OrbitChoice::Intervals { preferred: if seven { prefer.of(ctx, leg, psi0[k]) } else { None }.unwrap_or(0.0) };
             let sol = ctx.ik.solve(h, leg, &IkTarget::Pose(target), orbit, q1).map_err(|failure| SkillFailure::Ik { s: 1.0, failure })?;
             psi1[k] = if seven { sol.psi } else { None };
         }

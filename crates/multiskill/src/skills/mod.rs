@@ -640,11 +640,11 @@ pub(crate) enum OrbitPreference {
 }
 
 impl OrbitPreference {
-    /// The preferred orbit angle of `leg` in `q` (`None`: not a 7-DoF leg).
-    pub(crate) fn of(self, ctx: &Context, leg: LimbName, q: &[f64]) -> Option<f64> {
+    /// The preferred orbit angle of `leg`, given the one it has now (`None`: not a 7-DoF leg).
+    pub(crate) fn of(self, ctx: &Context, leg: LimbName, current: Option<f64>) -> Option<f64> {
         match self {
-            OrbitPreference::Current => ctx.ik.orbit_angle(leg, q),
-            OrbitPreference::Standing => ctx.ik.orbit_angle(leg, &ctx.humanoid.standing).or_else(|| ctx.ik.orbit_angle(leg, q)),
+            OrbitPreference::Current => current,
+            OrbitPreference::Standing => ctx.ik.orbit_angle(leg, &ctx.humanoid.standing).or(current),
         }
     }
 }

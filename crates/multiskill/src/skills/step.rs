@@ -343,8 +343,7 @@ impl Step {
         let chain = ctx.ik.chain(free);
         let psi0 = ctx.ik.orbit_angle(free, &state.q);
         let mut q1 = state.q.clone();
-        let preferred = if prefer == OrbitPreference::Current { psi0 } else { prefer.of(ctx, free, &state.q) };
-        let orbit = OrbitChoice::Intervals { preferred: preferred.unwrap_or(0.0) };
+        let orbit = OrbitChoice::Intervals { preferred: prefer.of(ctx, free, psi0).unwrap_or(0.0) };
         let sol = ctx
             .ik
             .solve(h, free, &IkTarget::Pose(t_w_base.inverse() * f1), orbit, &mut q1)
