@@ -2,7 +2,10 @@
 //! (examples/walking/) and on random pillar layouts, ARA* (the walk's schedule and budget)
 //! against A* with ε = 1 on the same lattice. One JSON object per line on stdout.
 //!
-//! cargo bench -p multiskill --bench walking -- [--seeds N] [--layouts N] SCENE.toml...
+//! cargo bench -p multiskill --bench walking -- [--seeds N] [--layouts N] [--plan-layouts SECONDS] SCENE.toml...
+//!
+//! `--plan-layouts S` also plans each layout's whole task (the multi-skill planner, default
+//! skills, a time limit of S seconds): `whole_status`, `whole_ms`, `whole_walks`.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -10,6 +13,7 @@ use std::time::Instant;
 use multiskill::footsteps::NoPlan;
 use multiskill::math::{DQuat, DVec3, Pose};
 use multiskill::obstacle::{Geometry, Obstacle};
+use multiskill::planner::{MultiSkill, Planner, PlannerSettings, Problem, StopCondition};
 use multiskill::scene::Scene;
 use multiskill::skills::{Context, Goal, Skill, State, StepSettings, Walk, WalkSettings};
 use multiskill::validity::Mode;
@@ -72,14 +76,25 @@ fn walk_case(scene_name: &str, ctx: &Context, state: &State, goal: &Goal, seed: 
     )
 }
 
+/// The whole task on a layout: the multi-skill planner with its default skills (the walk
+/// among them) under a time limit, seed 0. JSON fields to append to the layout's line.
+fn whole_plan(ctx: &Context, state: &State, goal: &Goal, seconds: f64) -> String {
+    let problem = Problem::new(ctx.clone(), state.clone(), goal.clone());
+    let t = Instant::now();
+    let result = MultiSkill::new(PlannerSettings::default()).solve(&problem, &StopCondition::none().with_time_limit(seconds));
+    let skills: Vec<&str> = result.skills.iter().map(|s| s.skill()).collect();
+    format!("\"whole_status\": \"{}\", \"whole_ms\": {:.1}, \"whole_walks\": {}", result.status.code(), t.elapsed().as_secs_f64() * 1e3, skills.iter().filter(|s| **s == "walk").count())
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
-    let (mut seeds, mut layouts, mut scenes) = (10u64, 100usize, Vec::new());
+    let (mut seeds, mut layouts, mut plan_seconds, mut scenes) = (10u64, 100usize, 0.0f64, Vec::new());
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--seeds" => seeds = it.next().and_then(|v| v.parse().ok()).expect("--seeds N"),
             "--layouts" => layouts = it.next().and_then(|v| v.parse().ok()).expect("--layouts N"),
+            "--plan-layouts" => plan_seconds = it.next().and_then(|v| v.parse().ok()).expect("--plan-layouts SECONDS"),
             path => scenes.push(path.to_string()),
         }
     }
@@ -113,6 +128,8 @@ fn main() {
         let q = h.standing.clone();
         let ctx = Context::new(h.clone(), Arc::new(scene)).unwrap();
         let state = State { q, t: 0.0, mode: Mode::STANDING };
-        println!("{}", walk_case("random_pillars", &ctx, &state, &goal, 0, Some(k)));
+        let case = walk_case("random_pillars", &ctx, &state, &goal, 0, Some(k));
+        let whole = (plan_seconds > 0.0).then(|| whole_plan(&ctx, &state, &goal, plan_seconds));
+        println!("{}", whole.map_or(case.clone(), |w| format!("{}, {w}}}", case.trim_end_matches('}'))));
     }
 }

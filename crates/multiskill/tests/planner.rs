@@ -430,6 +430,79 @@ fn a_walk_is_tried_only_for_a_target_that_needs_one_from_the_start() {
     }
 }
 
+/// A walk whose footstep search ran out of its budget goes toward the goal, and is then not
+/// tried again from the stance it started from (another goal stance's search from there
+/// would spend its budget the same way: before, four did, and spent the walk's give-up on
+/// the floor before the planner walked on from where the first ended). From its end it is.
+#[test]
+fn a_walk_that_went_part_of_the_way_is_not_tried_again_from_its_start() {
+    use multiskill::skills::{StepSettings, Walk, WalkSettings};
+    use rand::SeedableRng;
+    let (ctx, start, task) = setup("walking/human_across_room.toml");
+    let goal = Goal::from_task(&task);
+    // A budget too small for the way across the room.
+    let walk = Walk::for_task(WalkSettings { max_expansions: 100, ..Default::default() }, StepSettings::default(), &goal, &start);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    assert!(walk.applicable(&ctx, &start));
+    let p = walk.sample(&ctx, &start, &goal, &mut rng);
+    assert!(walk.footsteps(&ctx, &start, &p).expect("a way toward the goal").epsilon.is_nan(), "the search reached the goal: the budget is not too small");
+    let m = walk.instantiate(&ctx, &start, &p).expect("the walk toward the goal is made");
+    let end = State { q: m.base().end.clone(), t: 0.0, mode: m.base().end_mode };
+    let searches = walk.footstep_searches();
+    assert!(!walk.applicable(&ctx, &start), "the walk is tried again from its start");
+    let again = walk.sample(&ctx, &start, &goal, &mut rng);
+    assert!(walk.instantiate(&ctx, &start, &again).is_err(), "a second walk from the start was made");
+    assert_eq!(walk.footstep_searches(), searches, "a second walk from the start searched");
+    assert!(walk.applicable(&ctx, &end), "the walk is not tried from where the first ended");
+}
+
+/// A walk starts upright: from a state whose trunk is bent forward further than one weight
+/// shift straightens it (the balance's region: 15° back), as the planner's balance bends it
+/// for a reach, it is not tried (before, such walks failed at their first shift, each after
+/// a footstep search; straightening further there would lean the trunk beyond 15° while
+/// stepping). A bend within that is walked from.
+#[test]
+fn a_walk_starts_from_an_upright_trunk() {
+    use multiskill::skills::{BalanceSettings, StepSettings, Walk, WalkSettings};
+    use rand::SeedableRng;
+    let (ctx, start, task) = setup("walking/human_across_room.toml");
+    let goal = Goal::from_task(&task);
+    let walk = Walk::for_task(WalkSettings::default(), StepSettings::default(), &goal, &start);
+    let straightens = -BalanceSettings::default().min_pitch;
+    // The trunk bent forward: the root (the pelvis, which the whole upper body turns with)
+    // pitched about its own lateral axis, as the balance's positive pitch bends it.
+    let bent = |pitch: f64| {
+        let mut q = start.q.clone();
+        let root = multiskill::Humanoid::root_pose(&q);
+        q[3..7].copy_from_slice(&(root.rotation * multiskill::math::DQuat::from_rotation_y(pitch)).to_array());
+        State { q, ..start.clone() }
+    };
+    assert!(walk.applicable(&ctx, &start));
+    assert!(walk.applicable(&ctx, &bent(0.8 * straightens)), "a walk is not tried from a bend one shift straightens");
+    let far = bent(1.5 * straightens);
+    assert!(!walk.applicable(&ctx, &far), "a walk is tried from a bend of {:.2} rad", 1.5 * straightens);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let p = walk.sample(&ctx, &start, &goal, &mut rng);
+    assert!(walk.instantiate(&ctx, &far, &p).is_err());
+    assert_eq!(walk.footstep_searches(), 0, "the bent state's walk searched");
+}
+
+/// An expansion makes one walk (`Skill::motions_per_expansion`), where it makes k2 motions
+/// of the other mobility skills: each walk is a footstep search and tens of steps, and its
+/// goal stances are alike. A walk across the room, two expansions: at most a footstep search
+/// each (with k2 = 4 walks, the root's expansion alone made four).
+#[test]
+fn an_expansion_makes_one_walk() {
+    use multiskill::skills::{StepSettings, Walk, WalkSettings};
+    let (ctx, start, task) = setup("walking/human_across_room.toml");
+    let walk = Arc::new(Walk::for_task(WalkSettings::default(), StepSettings::default(), &Goal::from_task(&task), &start));
+    assert_eq!(walk.motions_per_expansion(4), 1);
+    let skills: Vec<Arc<dyn Skill>> = default_skills(&task, &start).into_iter().map(|s| if s.name() == "walk" { walk.clone() as Arc<dyn Skill> } else { s }).collect();
+    let r = plan(&ctx, &skills, &start, &task, &PlannerSettings { seed: 0, ..Default::default() }, &StopCondition::none().with_max_expansions(2));
+    assert!(r.stats.expansions <= 2, "{} expansions", r.stats.expansions);
+    assert!((1..=2).contains(&walk.footstep_searches()), "{} walks searched for in two expansions", walk.footstep_searches());
+}
+
 /// A mobility skill that makes another's motions, but breaks every other motion that moves
 /// the root by 10 cm or more (so that the search's 3 cm check has samples inside it) for
 /// 0 < s < ½, away from the two phases a child is checked at when made (its end and its

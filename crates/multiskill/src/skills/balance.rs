@@ -168,6 +168,11 @@ impl Balance {
         ctx.ik.chain(LimbName::LeftLeg).length().min(ctx.ik.chain(LimbName::RightLeg).length())
     }
 
+    /// Whether `p` is inside this balance's region (its ranges, at this model's size).
+    pub fn in_region(&self, ctx: &Context, p: &Param) -> bool {
+        self.check_region(ctx, p.as_slice()).is_ok()
+    }
+
     fn check_region(&self, ctx: &Context, v: &[f64]) -> Result<(), SkillFailure> {
         let s = &self.settings;
         let l = Balance::leg_length(ctx);

@@ -466,6 +466,12 @@ pub trait Skill: Send + Sync {
     fn repeat_rule(&self) -> RepeatRule {
         RepeatRule::Unbounded
     }
+    /// How many of this skill's motions a mobility expansion makes (the planner draws until
+    /// as many are made or its draws run out): the planner's k2, unless each motion costs a
+    /// search of its own and its samples differ little (the walk: one).
+    fn motions_per_expansion(&self, k2: usize) -> usize {
+        k2
+    }
     /// The parameter of this skill's motion from `from` to configuration `to`, when the
     /// skill can say (balance: the root's relative pose). The planner uses it to merge two
     /// consecutive motions of the skill into one. `None`: no merging.

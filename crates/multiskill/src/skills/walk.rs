@@ -69,6 +69,11 @@ struct Floor {
     /// do). After `GIVE_UP_AFTER` whole failures the walk is not tried again here (each
     /// spent a search).
     half_failures: usize,
+    /// The stances (the map cell of the mid-point, the heading in the lattice's yaw bins)
+    /// from which a walk went only part of the way: from there the planner walks on from
+    /// where that walk ended, and another goal stance's search from the same stance would
+    /// spend its budget the same way.
+    toward_from: Vec<(usize, usize, i64)>,
 }
 
 /// Failed footstep searches on one floor after which the walk gives up there (each spends
@@ -149,7 +154,7 @@ impl Walk {
         let half_failures = if Walk::advances(&lattice, map.cell) { 0 } else { 2 * GIVE_UP_AFTER };
         let stances = Arc::new(StanceMap::new_until(&map, &lattice, &|| ctx.interrupt.interrupted())?);
         let lattice = Arc::new(lattice);
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures });
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures, toward_from: Vec::new() });
         Some((map, lattice, stances))
     }
 
@@ -301,6 +306,30 @@ impl Walk {
     fn given_up(&self, ctx: &Context) -> bool {
         let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
         self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().is_some_and(|f| f.key == key && f.half_failures >= 2 * GIVE_UP_AFTER)
+    }
+
+    /// The key of `q`'s stance on this context's floor (see `Floor::toward_from`), if the
+    /// floor is made and the stance on it.
+    fn stance_key(f: &Floor, ctx: &Context, q: &[f64]) -> Option<(usize, usize, i64)> {
+        let [l, r] = Walk::feet(ctx, q);
+        let (mid, yaw) = stance_of(&l, &r);
+        let (i, j) = f.map.cell_of(mid)?;
+        Some((i, j, crate::math::round_i64(yaw / f.lattice.yaw_bin)))
+    }
+
+    /// Whether a walk from `q`'s stance went only part of the way (see `Floor::toward_from`).
+    fn walked_toward_from(&self, ctx: &Context, q: &[f64]) -> bool {
+        let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
+        let guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
+        guard.as_ref().filter(|f| f.key == key).is_some_and(|f| Walk::stance_key(f, ctx, q).is_some_and(|k| f.toward_from.contains(&k)))
+    }
+
+    fn note_toward_from(&self, ctx: &Context, q: &[f64]) {
+        if let Some(f) = self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_mut() {
+            if let Some(k) = Walk::stance_key(f, ctx, q) {
+                f.toward_from.push(k);
+            }
+        }
     }
 
     fn note_failure(&self, halves: usize) {
@@ -468,6 +497,20 @@ impl Walk {
         };
         let interrupted = || ctx.interrupt.interrupted();
         planner.plan_anytime_until(l, r, &goal, epsilons, max_expansions, ending, &interrupted)
+    }
+
+    /// Whether a walk can start from `st`: its first weight shift brings the trunk upright
+    /// (the standing root's tilt at the current heading), and one balance motion straightens
+    /// it only as far as the balance's region allows. A state the planner's balance bent for
+    /// a reach is not (its walks failed at their first shift, each after a footstep search).
+    fn starts_upright(&self, ctx: &Context, st: &State) -> bool {
+        let r0 = Humanoid::root_pose(&st.q);
+        let stand = Humanoid::root_pose(&ctx.humanoid.standing);
+        let (fwd, fwd0) = (r0.rotation * DVec3::X, stand.rotation * DVec3::X);
+        let upright = DQuat::from_rotation_z(fwd.y.atan2(fwd.x) - fwd0.y.atan2(fwd0.x)) * stand.rotation;
+        let mut q1 = st.q.clone();
+        super::write_root(&mut q1, &Pose::from_parts(r0.translation, upright.normalize()));
+        self.balance.param_between(ctx, st, &q1).is_some_and(|p| self.balance.in_region(ctx, &p))
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
@@ -666,6 +709,14 @@ impl Skill for Walk {
     }
     /// A walk that ended short of its goal stance (a footstep it could not make) is walked
     /// on by another from where it got to: a few in a row.
+    /// One walk per expansion: each is a footstep search and tens of steps solved and
+    /// checked, and its goal stances are alike (each a stance the reach is feasible from,
+    /// drawn among the nearly best): four of them from one state made three walks to
+    /// neighbouring stances where one served.
+    fn motions_per_expansion(&self, _k2: usize) -> usize {
+        1
+    }
+
     fn repeat_rule(&self) -> RepeatRule {
         RepeatRule::AtMost(3)
     }
@@ -681,7 +732,7 @@ impl Skill for Walk {
         let Some((goal, start)) = &self.task else {
             return true;
         };
-        self.needed(ctx, start.to_array().as_slice(), goal) && self.needed(ctx, &state.q, goal) && self.walks(ctx) && !self.given_up(ctx)
+        self.needed(ctx, start.to_array().as_slice(), goal) && self.needed(ctx, &state.q, goal) && self.walks(ctx) && !self.given_up(ctx) && !self.walked_toward_from(ctx, &state.q) && self.starts_upright(ctx, state)
     }
 
     /// A goal stance where the reach is feasible (see `goal_stance`), when the target needs
@@ -717,6 +768,12 @@ impl Skill for Walk {
         if ctx.interrupt.interrupted() {
             return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
         }
+        if self.walked_toward_from(ctx, &state.q) {
+            return Err(SkillFailure::NotApplicable("a walk from this stance went only part of the way: the plan walks on from where it ended".into()));
+        }
+        if !self.starts_upright(ctx, state) {
+            return Err(SkillFailure::NotApplicable("the trunk is bent further than one weight shift straightens it: a walk starts upright".into()));
+        }
         self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let plan = self.footsteps(ctx, state, p).map_err(|e| {
             if e != NoPlan::Interrupted {
@@ -740,6 +797,9 @@ impl Skill for Walk {
         let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan));
         if walk.is_err() || toward {
             self.note_failure(1);
+        }
+        if toward && walk.is_ok() {
+            self.note_toward_from(ctx, &state.q);
         }
         walk
     }

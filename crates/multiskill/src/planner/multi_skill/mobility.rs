@@ -146,8 +146,9 @@ impl Search<'_> {
         // everywhere widened the search for nothing.
         let (mut produced, mut children) = (0, 0);
         let mut q_mid = vec![0.0; state.q.len()];
-        for draw in 0..s.k2.saturating_mul(s.sample_attempts.max(1)) {
-            if (draw >= s.k2 && 2 * produced >= s.k2) || self.stop.check(self.stats.expansions).is_some() {
+        let k2 = skill.motions_per_expansion(s.k2).max(1);
+        for draw in 0..k2.saturating_mul(s.sample_attempts.max(1)) {
+            if (draw >= k2 && 2 * produced >= k2) || self.stop.check(self.stats.expansions).is_some() {
                 break;
             }
             let p = skill.sample(ctx, state, &self.problem.goal, &mut self.rng);
