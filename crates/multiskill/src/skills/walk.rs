@@ -707,8 +707,6 @@ impl Skill for Walk {
     fn explorative(&self) -> bool {
         false
     }
-    /// A walk that ended short of its goal stance (a footstep it could not make) is walked
-    /// on by another from where it got to: a few in a row.
     /// One walk per expansion: each is a footstep search and tens of steps solved and
     /// checked, and its goal stances are alike (each a stance the reach is feasible from,
     /// drawn among the nearly best): four of them from one state made three walks to
@@ -717,6 +715,8 @@ impl Skill for Walk {
         1
     }
 
+    /// A walk that ended short of its goal stance (a footstep it could not make) is walked
+    /// on by another from where it got to: a few in a row.
     fn repeat_rule(&self) -> RepeatRule {
         RepeatRule::AtMost(3)
     }
