@@ -203,7 +203,9 @@ def test_cli_batch_writes_lines_and_plan_files(tmp_path):
 def test_ctrl_c_of_multiskill_batch_leaves_valid_json_lines(tmp_path):
     out = tmp_path / "r.jsonl"
     # Its own process group, signalled as a terminal's Ctrl-C is: the workers get SIGINT too.
-    proc = subprocess.Popen([sys.executable, "-m", "multiskill", "batch", str(EXAMPLES / "human_obstacles.toml"), "--seeds", "0-499",
+    # 5,000 jobs (about half a minute of work): on a loaded machine the test's own polling can
+    # be starved for seconds, and 500 jobs once finished before the signal came.
+    proc = subprocess.Popen([sys.executable, "-m", "multiskill", "batch", str(EXAMPLES / "human_obstacles.toml"), "--seeds", "0-4999",
                              "--workers", "2", "--out", str(out), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     deadline = time.monotonic() + 120
@@ -216,7 +218,7 @@ def test_ctrl_c_of_multiskill_batch_leaves_valid_json_lines(tmp_path):
     text = out.read_text()
     assert text.endswith("\n")
     lines = [json.loads(x) for x in text.splitlines()]
-    assert 4 <= len(lines) < 500
+    assert 4 <= len(lines) < 5000
     assert len({x["index"] for x in lines}) == len(lines)
     time.sleep(0.5)
     for pid in {x["worker"] for x in lines}:  # the workers were stopped
