@@ -82,8 +82,8 @@ fn whole_plan(ctx: &Context, state: &State, goal: &Goal, seconds: f64) -> String
     let problem = Problem::new(ctx.clone(), state.clone(), goal.clone());
     let t = Instant::now();
     let result = MultiSkill::new(PlannerSettings::default()).solve(&problem, &StopCondition::none().with_time_limit(seconds));
-    let skills: Vec<&str> = result.skills.iter().map(|s| s.skill()).collect();
-    format!("\"whole_status\": \"{}\", \"whole_ms\": {:.1}, \"whole_walks\": {}", result.status.code(), t.elapsed().as_secs_f64() * 1e3, skills.iter().filter(|s| **s == "walk").count())
+    let walks = result.skills.iter().filter(|s| s.skill() == "walk").count();
+    format!("\"whole_status\": \"{}\", \"whole_ms\": {:.1}, \"whole_walks\": {walks}", result.status.code(), t.elapsed().as_secs_f64() * 1e3)
 }
 
 fn main() {
@@ -129,7 +129,10 @@ fn main() {
         let ctx = Context::new(h.clone(), Arc::new(scene)).unwrap();
         let state = State { q, t: 0.0, mode: Mode::STANDING };
         let case = walk_case("random_pillars", &ctx, &state, &goal, 0, Some(k));
-        let whole = (plan_seconds > 0.0).then(|| whole_plan(&ctx, &state, &goal, plan_seconds));
-        println!("{}", whole.map_or(case.clone(), |w| format!("{}, {w}}}", case.trim_end_matches('}'))));
+        if plan_seconds > 0.0 {
+            println!("{}, {}}}", case.trim_end_matches('}'), whole_plan(&ctx, &state, &goal, plan_seconds));
+        } else {
+            println!("{case}");
+        }
     }
 }

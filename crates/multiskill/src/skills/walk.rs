@@ -505,12 +505,19 @@ impl Walk {
     /// a reach is not (its walks failed at their first shift, each after a footstep search).
     fn starts_upright(&self, ctx: &Context, st: &State) -> bool {
         let r0 = Humanoid::root_pose(&st.q);
-        let stand = Humanoid::root_pose(&ctx.humanoid.standing);
-        let (fwd, fwd0) = (r0.rotation * DVec3::X, stand.rotation * DVec3::X);
-        let upright = DQuat::from_rotation_z(fwd.y.atan2(fwd.x) - fwd0.y.atan2(fwd0.x)) * stand.rotation;
+        let fwd = r0.rotation * DVec3::X;
         let mut q1 = st.q.clone();
-        super::write_root(&mut q1, &Pose::from_parts(r0.translation, upright.normalize()));
+        super::write_root(&mut q1, &Pose::from_parts(r0.translation, Walk::upright_root(ctx, fwd.y.atan2(fwd.x))));
         self.balance.param_between(ctx, st, &q1).is_some_and(|p| self.balance.in_region(ctx, &p))
+    }
+
+    /// The root's rotation upright and turned to `heading`: the standing root's own tilt
+    /// kept, only its heading changed (what a weight shift of the walk ends in).
+    fn upright_root(ctx: &Context, heading: f64) -> DQuat {
+        let stand = Humanoid::root_pose(&ctx.humanoid.standing);
+        let fwd = stand.rotation * DVec3::X;
+        let stand_tilt = DQuat::from_rotation_z(-fwd.y.atan2(fwd.x)) * stand.rotation;
+        (DQuat::from_rotation_z(heading) * stand_tilt).normalize()
     }
 
     /// A balance motion from `st` that puts the centre of mass over `over` (floor point),
@@ -519,11 +526,7 @@ impl Walk {
     fn shift(&self, ctx: &Context, st: &State, over: DVec2, heading: f64, z: f64) -> Result<Box<dyn Motion>, SkillFailure> {
         let h = &*ctx.humanoid;
         let r0 = Humanoid::root_pose(&st.q);
-        // The standing root's own tilt kept: only its heading changes.
-        let stand = Humanoid::root_pose(&h.standing);
-        let fwd = stand.rotation * DVec3::X;
-        let stand_tilt = DQuat::from_rotation_z(-fwd.y.atan2(fwd.x)) * stand.rotation;
-        let rot = (DQuat::from_rotation_z(heading) * stand_tilt).normalize();
+        let rot = Walk::upright_root(ctx, heading);
         let com0 = h.com(&h.fk(&st.q)).truncate();
         let mut root = DVec3::new(r0.translation.x, r0.translation.y, z) + (over - com0).extend(0.0);
         let mut q1 = st.q.clone();
