@@ -5,7 +5,10 @@
 //! goes through parry. A bounding-sphere test culls far pairs first.
 //!
 //! A [`Workspace`] holds the world poses of every body and shape for one configuration; it
-//! is filled once per check and allocates nothing after construction.
+//! is filled once per check and allocates nothing after construction but its two tables of
+//! separating directions (hull pairs; body shapes against obstacles), each sized once, on
+//! first use. Pairs GJK decides keep the direction it separated them by, so that the next
+//! check of a motion answers them with two support points while it still separates.
 
 use parry3d_f64::query;
 
@@ -101,6 +104,12 @@ pub struct Workspace {
     /// pair with two support points instead of a GJK run (see [`shapes_intersect_cached`]).
     /// Empty until the first hull pair is tested.
     pub separating: Vec<DVec3>,
+    /// The same for body shapes against obstacles, per (shape `i`, obstacle `k`) at
+    /// `i · obstacles + k`: a world direction from the shape towards the obstacle that
+    /// separated them when last tested, or zero (see [`shape_hits_obstacle_cached`]). A
+    /// direction is only a hint checked anew at every use, so one left from another obstacle
+    /// list is still sound. Sized on first use for the obstacle list it is given.
+    pub obstacle_separating: Vec<DVec3>,
 }
 
 impl Workspace {
@@ -113,6 +122,7 @@ impl Workspace {
             segments: vec![[DVec3::ZERO; 2]; n],
             bound_centers: vec![DVec3::ZERO; n],
             separating: Vec::new(),
+            obstacle_separating: Vec::new(),
         }
     }
 
@@ -425,11 +435,63 @@ pub fn shape_hits_obstacle(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle,
     }
 }
 
+/// [`shape_hits_obstacle`] (no clearance), answering from the direction that separated shape
+/// `i` from obstacle `k` the last time GJK ran on them (`ws.obstacle_separating`), when it
+/// still separates them by more than [`AXIS_GAP`]: a sufficient test, so the answer is
+/// always GJK's. Otherwise the test runs as in `shape_hits_obstacle` (the same culls, the
+/// same GJK start, the same answer) and GJK's separating direction is kept.
+///
+/// Why: a motion's checks at 5 mm see the same limb beside the same wall or table edge tens
+/// of times in a row; the GJK runs for the pairs the bounding sphere does not cull (a limb
+/// within its own length of a box; near a turned box, whose world box is larger, more)
+/// were a third of a remembered walk's certification.
+#[inline]
+pub fn shape_hits_obstacle_cached(h: &Humanoid, ws: &mut Workspace, i: usize, k: usize, o: &Obstacle, n_obstacles: usize) -> bool {
+    let s = &h.shapes[i];
+    let c = ws.bound_centers[i];
+    let r = s.bound_radius;
+    let clamped = c.clamp(o.aabb.mins, o.aabb.maxs);
+    if clamped.distance_squared(c) > r * r {
+        return false;
+    }
+    // Only the pairs parry's dispatcher gives GJK (not balls, not two boxes: their own
+    // tests); the others as before.
+    let gjk_pair = o.shape.as_ball().is_none() && s.shape.as_ball().is_none() && !(o.shape.as_cuboid().is_some() && s.shape.as_cuboid().is_some());
+    let (true, Some(ms), Some(mo)) = (gjk_pair, s.shape.as_support_map(), o.shape.as_support_map()) else {
+        return shape_hits_obstacle(h, ws, i, o, 0.0);
+    };
+    let slot = i * n_obstacles + k;
+    let (ps, po) = (ws.shape_poses[i], o.shape_pose);
+    // The gap between the shape's support in `d` and the obstacle's in `−d` (`d` world, unit).
+    let gap = |d: DVec3| d.dot(po.transform_point(mo.local_support_point(po.rotation.inverse() * -d))) - d.dot(ps.transform_point(ms.local_support_point(ps.rotation.inverse() * d)));
+    let d = ws.obstacle_separating[slot];
+    if d != DVec3::ZERO && gap(d) > AXIS_GAP {
+        return false;
+    }
+    // As the dispatcher calls it for two support maps (parry's `intersection_test`).
+    let pos12 = ps.inv_mul(&po);
+    let (hit, dir_local) = query::details::intersection_test_support_map_support_map_with_params(&pos12, ms, mo, &mut query::gjk::VoronoiSimplex::new(), None);
+    ws.obstacle_separating[slot] = DVec3::ZERO;
+    if !hit {
+        let d = (ps.rotation * dir_local).normalize_or_zero();
+        if d != DVec3::ZERO {
+            if gap(d) > AXIS_GAP {
+                ws.obstacle_separating[slot] = d;
+            } else if gap(-d) > AXIS_GAP {
+                ws.obstacle_separating[slot] = -d;
+            }
+        }
+    }
+    hit
+}
+
 /// The first (shape, obstacle index) in collision, skipping shapes for which `skip` is true.
+/// Without clearance, pairs GJK decides keep their separating directions in `ws`
+/// ([`shape_hits_obstacle_cached`]).
 #[inline]
 pub fn first_obstacle_collision(
     h: &Humanoid,
-    ws: &Workspace,
+    ws: &mut Workspace,
     obstacles: &[Obstacle],
     clearance: f64,
     mut skip: impl FnMut(usize) -> bool,
@@ -437,12 +499,18 @@ pub fn first_obstacle_collision(
     if obstacles.is_empty() {
         return None;
     }
+    let n = obstacles.len();
+    if clearance == 0.0 && ws.obstacle_separating.len() != h.shapes.len() * n {
+        // Once per checker (and obstacle count): no allocation per check.
+        ws.obstacle_separating = vec![DVec3::ZERO; h.shapes.len() * n];
+    }
     for i in 0..h.shapes.len() {
         if skip(i) {
             continue;
         }
         for (k, o) in obstacles.iter().enumerate() {
-            if shape_hits_obstacle(h, ws, i, o, clearance) {
+            let hit = if clearance == 0.0 { shape_hits_obstacle_cached(h, ws, i, k, o, n) } else { shape_hits_obstacle(h, ws, i, o, clearance) };
+            if hit {
                 return Some((i, k));
             }
         }

@@ -738,7 +738,7 @@ impl<'a> Checker<'a> {
         }
 
         if o.obstacles {
-            if let Some((i, k)) = first_obstacle_collision(h, &self.ws, &self.scene.obstacles, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
+            if let Some((i, k)) = first_obstacle_collision(h, &mut self.ws, &self.scene.obstacles, o.clearance, |i| moving.is_some_and(|m| !m.shapes[i])) {
                 return Err(Reason::ObstacleCollision { link: self.link_name(i), obstacle: self.scene.obstacles[k].name.clone() });
             }
         }
