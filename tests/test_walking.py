@@ -125,3 +125,40 @@ def test_a_walk_is_not_tried_where_a_step_will_do():
         assert a.status == b.status
         assert [s["skill"] for s in a.skills] == [s["skill"] for s in b.skills]
         assert a.stats["collision_checks"] == b.stats["collision_checks"]
+
+
+HOAP3_WALKING = [p for p in WALKING if p.stem.startswith("hoap3_")]
+
+
+def test_the_robot_walks_too():
+    # Every shipped hoap3 walking scene (the human's at the robot's size), 3 seeds each: all
+    # solved, and by plans that walk in all but hoap3_behind (its target is within the arm's
+    # reach plus two of hoap3's steps: turned round by the step skill). Before session 16
+    # hoap3 did not walk (its lattice kept one step width, its walks cost several times the
+    # way they went): 3 of 24 (docs/walking.md).
+    walked = set()
+    for path in HOAP3_WALKING:
+        scene = ms.Scene.load(path)
+        h = scene.load_humanoid()
+        for seed in range(3):
+            p = ms.plan(h, scene, seed=seed, time_limit=10)
+            assert p.solved, f"{path.stem} seed {seed}: {p.status}"
+            if "walk" in [s["skill"] for s in p.skills]:
+                walked.add(path.stem)
+    assert len(walked) >= len(HOAP3_WALKING) - 1, sorted(walked)
+
+
+def test_a_walk_is_not_tried_where_it_brings_the_body_no_nearer():
+    # hoap3_obstacles: no stance the floor lets hoap3's body stand in has the target within
+    # its arm's length (the post and the box beside the table's near side), and the nearest
+    # such stance is round the table, no two steps nearer the target than the start: the walk
+    # is not tried, and the plans are those of the skill base without it, seed for seed.
+    scene = ms.Scene.load(REPO / "examples" / "hoap3_obstacles.toml")
+    h = scene.load_humanoid()
+    base = [ms.skills.Reach("right"), ms.skills.Reach("left"), ms.skills.Balance(), ms.skills.Step()]
+    for seed in range(3):
+        a = ms.plan(h, scene, seed=seed)
+        b = ms.plan(h, scene, seed=seed, skills=base)
+        assert a.status == b.status == "solved"
+        assert [s["skill"] for s in a.skills] == [s["skill"] for s in b.skills]
+        assert a.stats["collision_checks"] == b.stats["collision_checks"]

@@ -358,3 +358,77 @@ fn banned_steps_are_not_taken() {
     }
     assert_ne!(again.steps, plan.steps);
 }
+
+/// A search toward the goal (out of budget) ends on a stance a walk can go on from: its last
+/// sole on a cell free for the body, so that the next search from there has successors (a
+/// stance whose last sole was placed in an obstacle's grown footprint had none from that
+/// sole: hoap3's next walks from such an end were `BoxedIn`, and the plan spent its time
+/// round it). Random layouts of tall boxes, budgets from a few expansions to a few hundred.
+#[test]
+fn a_walk_toward_the_goal_ends_where_another_can_start() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut toward, mut on_from) = (0, 0);
+    for layout in 0..12 {
+        let obstacles: Vec<Obstacle> = (0..5)
+            .map(|i| boxed(&format!("b{i}"), [rng.random_range(0.15..0.5), rng.random_range(0.15..0.5), 2.0], [rng.random_range(0.6..3.0), rng.random_range(-1.0..1.0), 1.0]))
+            .collect();
+        let s = setup(scene_with(obstacles), DVec2::new(-1.0, -2.5), DVec2::new(4.5, 2.5));
+        let p = FootstepPlanner { scene: &s.scene, map: &s.map, lattice: &s.lattice, stances: &s.stances, banned: &[] };
+        let start = stance(0.0, 0.0, 0.0, 0.1);
+        if !s.map.body_free(DVec2::ZERO) {
+            continue;
+        }
+        let g = goal(3.6, rng.random_range(-0.8..0.8), 0.0, &s.lattice);
+        for budget in [8, 16, 32, 64, 128, 256] {
+            let ending = Ending { toward: true, improve_for: None };
+            let Ok(part) = p.plan_anytime_until(start.0, start.1, &g, &ARA_EPSILONS, budget, ending, &|| false) else { continue };
+            if !part.epsilon.is_nan() {
+                continue; // a whole plan
+            }
+            toward += 1;
+            let last = *part.steps.last().expect("a plan toward the goal has steps");
+            assert!(s.map.body_free(last.position()), "layout {layout}, budget {budget}: the last sole {last:?} is in an obstacle's grown footprint");
+            let mut feet = [start.0, start.1];
+            for f in &part.steps {
+                feet[f.foot.index()] = *f;
+            }
+            match p.plan_anytime_until(feet[0], feet[1], &g, &ARA_EPSILONS, 4_000, ending, &|| false) {
+                Err(NoPlan::BoxedIn) => panic!("layout {layout}, budget {budget}: boxed in where the walk ended"),
+                _ => on_from += 1,
+            }
+        }
+    }
+    assert!(toward >= 20, "only {toward} searches ended toward the goal");
+    assert_eq!(on_from, toward);
+}
+
+/// The lattice's grid for a small body with large soles: hoap3's floor cell (a third of its
+/// 7.5 cm sole) is wider than its step region's lateral range leaves room for (its snap
+/// margins at both ends), so every action collapsed onto the widest step, which its ankles
+/// cannot walk. `Lattice::cell_for` divides the cell until the range holds a narrow, a middle
+/// and a wide step; the human's grid stays the floor's. Search states stay on the floor's grid
+/// (`with_state_cell`), so the finer placements cost no more states.
+#[test]
+fn a_small_body_with_large_soles_gets_a_lattice_fine_enough_for_its_step_widths() {
+    let widths = |lattice: &Lattice| {
+        let mut w: Vec<i64> = lattice.actions.iter().map(|a| (a[1] / lattice.cell).round() as i64).collect();
+        w.sort_unstable();
+        w.dedup();
+        w.len()
+    };
+    for (model, divided) in [("human", false), ("hoap3", true)] {
+        let ctx = Context::new(Arc::new(multiskill::Humanoid::builtin(model).unwrap()), Arc::new(Scene::empty())).unwrap();
+        let region = Step::new(None, StepSettings::default()).region(&ctx);
+        let floor_cell = 2.0 * region.sole_half[0].y / 3.0;
+        let cell = Lattice::cell_for(&region, floor_cell);
+        assert_eq!(cell < floor_cell, divided, "{model}: cell {cell} of the floor's {floor_cell}");
+        let on_floor = Lattice::new(region.clone(), floor_cell);
+        let fine = Lattice::new(region, cell).with_state_cell(floor_cell);
+        assert!(widths(&fine) >= 3, "{model}: {} step widths", widths(&fine));
+        if divided {
+            assert_eq!(widths(&on_floor), 1, "{model}: the floor's grid kept {} widths", widths(&on_floor));
+        }
+        assert_eq!(fine.state_cell, floor_cell);
+    }
+}

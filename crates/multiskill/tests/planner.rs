@@ -625,3 +625,41 @@ fn mobility_motions_are_checked_in_full_only_before_something_is_built_on_them()
     }
     assert!(solved >= 3, "{solved}/4 seeds solved");
 }
+
+/// A walk's edge cost (`Motion::length`) is how far the body went: the path of its stance's
+/// mid-point, half of each step's sole travel, as the goal distance it is weighed against
+/// measures. Not the gait's own motions (the lifts, the weight shifted from sole to sole
+/// each step): those cost a body of short steps (hoap3) several times the way walked, and its
+/// walks were left behind every lean near the start (hoap3_pillar, 0 of 3 seeds; 10 of 10
+/// with this cost). On the human across the room and on hoap3's pillar.
+#[test]
+fn a_walk_costs_the_way_the_body_went() {
+    use multiskill::skills::{StepSettings, Walk, WalkSettings};
+    use multiskill::LimbName;
+    use rand::SeedableRng;
+    for scene in ["walking/human_across_room.toml", "walking/hoap3_pillar.toml"] {
+        let (ctx, start, task) = setup(scene);
+        let goal = Goal::from_task(&task);
+        let walk = Walk::for_task(WalkSettings::default(), StepSettings::default(), &goal, &start);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let m = (0..4).find_map(|_| walk.instantiate(&ctx, &start, &walk.sample(&ctx, &start, &goal, &mut rng)).ok()).unwrap_or_else(|| panic!("{scene}: no walk"));
+        let h = &*ctx.humanoid;
+        let poses = h.fk(&start.q);
+        let mut at = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(&poses, h.limb(l).end_frame).translation.truncate());
+        let memo = m.memo();
+        let mut way = 0.0;
+        for f in memo.chunks(4) {
+            let (k, p) = (f[0] as usize, multiskill::math::DVec2::new(f[1], f[2]));
+            way += 0.5 * (p - at[k]).length();
+            at[k] = p;
+        }
+        assert!((m.length() - way).abs() < 1e-9, "{scene}: length {} against the stance's way {way}", m.length());
+        // The stance went at least the straight way from its start to its end.
+        let mid = |q: &[f64]| {
+            let p = h.fk(q);
+            let f = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(&p, h.limb(l).end_frame).translation.truncate());
+            0.5 * (f[0] + f[1])
+        };
+        assert!(m.length() >= (mid(&m.base().end) - mid(&start.q)).length() - 1e-9, "{scene}");
+    }
+}

@@ -208,9 +208,14 @@ pub struct Lattice {
     /// Placements of the free foot in the support foot's frame, `[dx, dy, dyaw]`, each inside
     /// the region after snapping to the grid.
     pub actions: Vec<[f64; 3]>,
-    /// State grid: position cell (m) and yaw bin (rad).
+    /// Placement grid: position cell (m) and yaw bin (rad).
     pub cell: f64,
     pub yaw_bin: f64,
+    /// State grid, m (a multiple of `cell`): placements in one of its cells, with the same
+    /// yaw bin and foot, are one search state. The first way to reach it stands unless a
+    /// cheaper one comes, which stands as a new node (the older one keeps its successors:
+    /// they were placed from it). `cell` itself for a lattice placed on the floor's grid.
+    pub state_cell: f64,
 }
 
 impl Lattice {
@@ -245,17 +250,36 @@ impl Lattice {
             }
         }
         actions.retain(|&v| region.contains(Foot::Left, v) && region.contains(Foot::Right, v));
-        Lattice { region, actions, cell, yaw_bin }
+        Lattice { region, actions, cell, yaw_bin, state_cell: cell }
     }
 
-    /// The grid state of a placement.
+    /// This lattice with its search states on a grid of `state_cell` metres (see the field).
+    pub fn with_state_cell(mut self, state_cell: f64) -> Lattice {
+        self.state_cell = state_cell.max(self.cell);
+        self
+    }
+
+    /// The lattice's grid for a floor of `floor_cell` metres: that cell, divided by the
+    /// smallest whole number that leaves room across the region's lateral range for the
+    /// snap margins (a cell's diagonal at each end, see `new`) and two cells more, so that
+    /// the lattice has a narrow, a middle and a wide step. A small body with large soles
+    /// (hoap3: a grid a third of a 7.5 cm sole, a 3.7 cm range) otherwise keeps one width
+    /// only, the widest, which its ankles cannot walk; the human's grid is the floor's.
+    pub fn cell_for(region: &StepRegion, floor_cell: f64) -> f64 {
+        let range = region.max_width - region.min_width;
+        let across = 2.0 + 2.0 * std::f64::consts::SQRT_2;
+        let n = (across * floor_cell / range.max(1e-9)).ceil().clamp(1.0, 8.0);
+        floor_cell / n
+    }
+
+    /// The search state of a placement (on the state grid).
     fn key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
-        (round_i64(f.x / self.cell), round_i64(f.y / self.cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)
+        (round_i64(f.x / self.state_cell), round_i64(f.y / self.state_cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)
     }
 
-    /// A placement snapped to the grid.
+    /// A placement snapped to the placement grid.
     fn snap(&self, f: Footstep) -> Footstep {
-        let (i, j, k, _) = self.key(&f);
+        let (i, j, k) = (round_i64(f.x / self.cell), round_i64(f.y / self.cell), round_i64(wrap(f.yaw) / self.yaw_bin));
         Footstep { foot: f.foot, x: i as f64 * self.cell, y: j as f64 * self.cell, yaw: wrap(k as f64 * self.yaw_bin) }
     }
 
@@ -549,7 +573,10 @@ impl FootstepPlanner<'_> {
                 }
                 expansions += 1;
                 nodes[x].closed_in = round;
-                if ending.toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) {
+                // Only a stance a walk can go on from (its last sole on a cell free for the
+                // body: a search from there has successors), so that a walk toward the goal
+                // ends where another can start.
+                if ending.toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) && self.map.body_free(nodes[x].step.position()) {
                     nearest = Some(Nearest { node: x, h: nodes[x].h, g: nodes[x].g });
                 }
                 let (support, moving) = (nodes[x].step, nodes[x].partner);
@@ -582,6 +609,15 @@ impl FootstepPlanner<'_> {
                     }
                     let key = self.lattice.key(&next);
                     let k = match index.get(&key) {
+                        Some(&k) if nodes[k].step != next => {
+                            // The same state placed elsewhere in its cell: a new node.
+                            if ng >= nodes[k].g {
+                                continue;
+                            }
+                            nodes.push(Node { step: next, partner: support, parent: Some(x), g: ng, h, closed_in: usize::MAX });
+                            index.insert(key, nodes.len() - 1);
+                            nodes.len() - 1
+                        }
                         Some(&k) => {
                             if ng >= nodes[k].g {
                                 continue;

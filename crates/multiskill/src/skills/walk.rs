@@ -147,7 +147,9 @@ impl Walk {
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
-        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region, map.cell))?;
+        // Steps placed on a grid fine enough for the lateral range; states on the floor's.
+        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region.clone(), Lattice::cell_for(&region, map.cell)))?;
+        let lattice = lattice.with_state_cell(map.cell);
         // A body whose walkable forward steps are shorter than two of the map's cells cannot
         // advance on the lattice at its own resolution (a snapped step moves it a cell or
         // none: the search only runs out of its budget): it does not walk, it steps.
@@ -169,7 +171,7 @@ impl Walk {
     /// `None` when the context's interrupt stopped its making.
     fn gait_drop(&self, ctx: &Context) -> Option<f64> {
         let region = self.step.region(ctx);
-        let cell = self.cell(&region);
+        let cell = Lattice::cell_for(&region, self.cell(&region));
         self.walking_lattice_cached(ctx, Lattice::new(region, cell)).map(|(_, drop)| drop)
     }
 
@@ -294,7 +296,7 @@ impl Walk {
         let region = self.step.region(ctx);
         let cell = self.cell(&region);
         // Not known when the interrupt stopped the walking lattice's making: not kept.
-        let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::new(region, cell)) else {
+        let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::new(region.clone(), Lattice::cell_for(&region, cell))) else {
             return false;
         };
         let walks = Walk::advances(&lattice, cell);
@@ -442,14 +444,27 @@ impl Walk {
             let to = target - c;
             stances.feet_free_at(&map, c, to.y.atan2(to.x)) == 2
         };
-        let mut best = f64::INFINITY;
+        let (mut best, mut best_c) = (f64::INFINITY, mid);
         for (c, _) in field.free_cells() {
             let s = score(c);
             if s < best && stands(c) {
-                best = s;
+                (best, best_c) = (s, c);
             }
         }
         if !best.is_finite() {
+            return None;
+        }
+        // A walk brings the target within reach. Where no stance the floor lets the body stand
+        // in has the shoulder within the arm's length of it horizontally (a target over a
+        // wide table, between obstacles the body's cylinder does not pass), the last of the
+        // way is the step and balance skills' (their feet go where the cylinder does not
+        // stand, the trunk leans), and a walk pays only as `needed` says with that stance for
+        // the reach: it brings the body more than two of the longest steps nearer. (Heights
+        // are theirs too: a low target is reached bending, from where the walk ends.)
+        let to = target - best_c;
+        let shoulder_at = best_c + DVec2::from_angle(to.y.atan2(to.x)).rotate(shoulder.truncate());
+        let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
+        if (target - shoulder_at).length() > reach && (target - mid).length() <= to.length() + two_steps {
             return None;
         }
         // Of the nearly as good, those about as near to walk to as the nearest (within a leg's
@@ -866,7 +881,17 @@ impl Walk {
         let (parts, footsteps) = self.motions(ctx, state, &plan, drop, replan)?;
         let end = parts.last().expect("a walk has parts").base().end.clone();
         let duration: f64 = parts.iter().map(|m| m.duration()).sum();
-        let length: f64 = parts.iter().map(|m| m.length()).sum();
+        // The planner's edge cost: how far the body went, the path of the stance's mid-point
+        // (half of each step's sole travel), as the goal distance it is weighed against
+        // measures; not the gait's own motions (the lifts and the weight shifted from sole to
+        // sole each step), which for a body of short steps cost several times the way walked
+        // and left its walks behind every lean near the start.
+        let mut at = Walk::feet(ctx, &state.q);
+        let length = footsteps.iter().map(|f| {
+            let d = (f.position() - at[f.foot.index()].position()).length();
+            at[f.foot.index()] = *f;
+            0.5 * d
+        }).sum();
         let end_mode = mode_of(ctx, &end).unwrap_or(state.mode);
         let mut bounds = Vec::with_capacity(parts.len() + 1);
         let mut t = 0.0;
