@@ -2,7 +2,7 @@
 skill base (the walk included) against the same planner without the walk (reach, balance and
 step only: the skill base before the walk), in the same run, seed by seed.
 
-    python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...]
+    python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with]
 
 Every scene of examples/walking/ (human and hoap3) is planned from seed 0 to N-1 both ways
 with `ms.plan(..., time_limit=T)`. Reported per scene and way: plans solved, planning time
@@ -45,7 +45,11 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--scenes", default="", help="comma-separated scene names (default: all of examples/walking/)")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--ways", default="with,without", help="with: the default skill base; without: no walk (default both)")
     args = ap.parse_args()
+    ways = [w.strip() for w in args.ways.split(",")]
+    if not ways or any(w not in ("with", "without") for w in ways):
+        ap.error(f"--ways: 'with', 'without' or both, comma-separated; got {args.ways!r}")
     paths = sorted((ROOT / "examples" / "walking").glob("*.toml"))
     if args.scenes:
         wanted = set(args.scenes.split(","))
@@ -61,7 +65,7 @@ def main() -> int:
         hand = scene.task.hand
         # Once, so that the walking lattice (made once per model and process) is not timed.
         ms.plan(h, scene, seed=0, time_limit=args.time_limit)
-        for way, skills in (("with walk", None), ("without walk", without_walk(hand))):
+        for way, skills in [(f"{w} walk", None if w == "with" else without_walk(hand)) for w in ways]:
             times, solved, ssff, lean, slide = [], 0, 0, [], []
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
