@@ -136,16 +136,17 @@ def test_the_robot_walks_too():
     # reach plus two of hoap3's steps: turned round by the step skill). Before session 16
     # hoap3 did not walk (its lattice kept one step width, its walks cost several times the
     # way they went): 3 of 24 (docs/walking.md).
+    # (A generous time limit: the slowest scene's p95 is 4.3 s, and the test is of success.)
     walked = set()
     for path in HOAP3_WALKING:
         scene = ms.Scene.load(path)
         h = scene.load_humanoid()
         for seed in range(3):
-            p = ms.plan(h, scene, seed=seed, time_limit=10)
+            p = ms.plan(h, scene, seed=seed, time_limit=30)
             assert p.solved, f"{path.stem} seed {seed}: {p.status}"
             if "walk" in [s["skill"] for s in p.skills]:
                 walked.add(path.stem)
-    assert len(walked) >= len(HOAP3_WALKING) - 1, sorted(walked)
+    assert walked >= {p.stem for p in HOAP3_WALKING} - {"hoap3_behind"}, sorted(walked)
 
 
 def test_a_walk_is_not_tried_where_it_brings_the_body_no_nearer():

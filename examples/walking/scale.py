@@ -64,8 +64,8 @@ def main() -> None:
         out = []
         obstacle = None
         for line in src.read_text().splitlines():
-            if line.startswith("[["):
-                obstacle = None
+            if line.startswith("["):
+                obstacle = None  # a new table: no obstacle's lengths until its name
             m = re.match(r"^name\s*=\s*\"(.+)\"$", line)
             if m:
                 obstacle = m.group(1)

@@ -368,7 +368,7 @@ fn banned_steps_are_not_taken() {
 fn a_walk_toward_the_goal_ends_where_another_can_start() {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let (mut toward, mut on_from) = (0, 0);
+    let mut toward = 0;
     for layout in 0..12 {
         let obstacles: Vec<Obstacle> = (0..5)
             .map(|i| boxed(&format!("b{i}"), [rng.random_range(0.15..0.5), rng.random_range(0.15..0.5), 2.0], [rng.random_range(0.6..3.0), rng.random_range(-1.0..1.0), 1.0]))
@@ -393,22 +393,20 @@ fn a_walk_toward_the_goal_ends_where_another_can_start() {
             for f in &part.steps {
                 feet[f.foot.index()] = *f;
             }
-            match p.plan_anytime_until(feet[0], feet[1], &g, &ARA_EPSILONS, 4_000, ending, &|| false) {
-                Err(NoPlan::BoxedIn) => panic!("layout {layout}, budget {budget}: boxed in where the walk ended"),
-                _ => on_from += 1,
-            }
+            let next = p.plan_anytime_until(feet[0], feet[1], &g, &ARA_EPSILONS, 4_000, ending, &|| false);
+            assert!(!matches!(next, Err(NoPlan::BoxedIn)), "layout {layout}, budget {budget}: boxed in where the walk ended");
         }
     }
     assert!(toward >= 20, "only {toward} searches ended toward the goal");
-    assert_eq!(on_from, toward);
 }
 
 /// The lattice's grid for a small body with large soles: hoap3's floor cell (a third of its
 /// 7.5 cm sole) is wider than its step region's lateral range leaves room for (its snap
 /// margins at both ends), so every action collapsed onto the widest step, which its ankles
 /// cannot walk. `Lattice::cell_for` divides the cell until the range holds a narrow, a middle
-/// and a wide step; the human's grid stays the floor's. Search states stay on the floor's grid
-/// (`with_state_cell`), so the finer placements cost no more states.
+/// and a wide step; the human's grid stays the floor's. Search states stay on a grid of the
+/// floor's cell (`with_state_cell`): a state cell holds one node unless a cheaper way into it
+/// comes, so the finer placements do not multiply the states.
 #[test]
 fn a_small_body_with_large_soles_gets_a_lattice_fine_enough_for_its_step_widths() {
     let widths = |lattice: &Lattice| {

@@ -215,6 +215,10 @@ pub struct Lattice {
     /// yaw bin and foot, are one search state. The first way to reach it stands unless a
     /// cheaper one comes, which stands as a new node (the older one keeps its successors:
     /// they were placed from it). `cell` itself for a lattice placed on the floor's grid.
+    /// Coarser, the search prunes as a hybrid A* does (a placement elsewhere in a reached
+    /// cell, not cheaper, is dropped with the successors only it had), so its ε bounds the
+    /// plan among the state grid's, not among every placement's: what hoap3's lattice (cells
+    /// a quarter of its floor's) trades for a search the size of the floor's grid.
     pub state_cell: f64,
 }
 
@@ -275,6 +279,11 @@ impl Lattice {
     /// The search state of a placement (on the state grid).
     fn key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
         (round_i64(f.x / self.state_cell), round_i64(f.y / self.state_cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)
+    }
+
+    /// A placement's cell on the placement grid (its yaw bin, its foot).
+    fn placement_key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
+        (round_i64(f.x / self.cell), round_i64(f.y / self.cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)
     }
 
     /// A placement snapped to the placement grid.
@@ -574,8 +583,8 @@ impl FootstepPlanner<'_> {
                 expansions += 1;
                 nodes[x].closed_in = round;
                 // Only a stance a walk can go on from (its last sole on a cell free for the
-                // body: a search from there has successors), so that a walk toward the goal
-                // ends where another can start.
+                // body: the next search's steps from that sole need it), so that a walk toward
+                // the goal ends where another can start.
                 if ending.toward && nodes[x].h <= h_start - 2.0 && nearest.as_ref().is_none_or(|n| (nodes[x].h, nodes[x].g) < (n.h, n.g)) && self.map.body_free(nodes[x].step.position()) {
                     nearest = Some(Nearest { node: x, h: nodes[x].h, g: nodes[x].g });
                 }
@@ -724,9 +733,12 @@ impl FootstepPlanner<'_> {
         (self.map.body_free(support.position()) && self.map.body_sweep_free(stance_of(support, moving).0, goal.mid)).then_some(close)
     }
 
-    /// Whether placing `next` from `support` is a banned step (both on the lattice's grid).
+    /// Whether placing `next` from `support` is a banned step (both on the placement grid: a
+    /// state cell holds several placements, the narrow, middle and wide steps among them, and
+    /// a step that could not be made bans only itself).
     fn is_banned(&self, support: &Footstep, next: &Footstep) -> bool {
-        self.banned.iter().any(|(s, n)| self.lattice.key(s) == self.lattice.key(support) && self.lattice.key(n) == self.lattice.key(next))
+        let at = |f: &Footstep| self.lattice.placement_key(f);
+        self.banned.iter().any(|(s, n)| at(s) == at(support) && at(n) == at(next))
     }
 
     /// Whether two soles make the goal stance: the mid-point and heading within the

@@ -147,7 +147,8 @@ impl Walk {
         // The swing foot rises to the step's lift; the sole keeps the step's gap from an obstacle.
         let body = BodyFootprint::of(h, self.step.settings.lift * l + region.gap, region.gap);
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
-        // Steps placed on a grid fine enough for the lateral range; states on the floor's.
+        // Steps placed on a grid fine enough for the lateral range; states on a grid of the
+        // floor's cell.
         let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region.clone(), Lattice::cell_for(&region, map.cell)))?;
         let lattice = lattice.with_state_cell(map.cell);
         // A body whose walkable forward steps are shorter than two of the map's cells cannot
@@ -461,11 +462,28 @@ impl Walk {
         // stand, the trunk leans), and a walk pays only as `needed` says with that stance for
         // the reach: it brings the body more than two of the longest steps nearer. (Heights
         // are theirs too: a low target is reached bending, from where the walk ends.)
-        let to = target - best_c;
-        let shoulder_at = best_c + DVec2::from_angle(to.y.atan2(to.x)).rotate(shoulder.truncate());
-        let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
-        if (target - shoulder_at).length() > reach && (target - mid).length() <= to.length() + two_steps {
-            return None;
+        // (The best-scored stance is checked first; only when it is out of reach are the others
+        // scanned: whether any is within reach, and how near the nearest stands.)
+        let out_of_reach = |c: DVec2| {
+            let to = target - c;
+            (target - (c + DVec2::from_angle(to.y.atan2(to.x)).rotate(shoulder.truncate()))).length() > reach
+        };
+        if out_of_reach(best_c) {
+            let (mut within, mut nearest) = (false, f64::INFINITY);
+            for (c, _) in field.free_cells() {
+                let (d, reachable) = ((target - c).length(), !out_of_reach(c));
+                if (reachable || d < nearest) && stands(c) {
+                    if reachable {
+                        within = true;
+                        break;
+                    }
+                    nearest = d;
+                }
+            }
+            let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
+            if !within && (target - mid).length() <= nearest + two_steps {
+                return None;
+            }
         }
         // Of the nearly as good, those about as near to walk to as the nearest (within a leg's
         // length): the far side of a table reaches the target as well as the near one, but
@@ -885,7 +903,10 @@ impl Walk {
         // (half of each step's sole travel), as the goal distance it is weighed against
         // measures; not the gait's own motions (the lifts and the weight shifted from sole to
         // sole each step), which for a body of short steps cost several times the way walked
-        // and left its walks behind every lean near the start.
+        // and left its walks behind every lean near the start. (A step of the step skill costs
+        // its sole's whole travel and lifts: the same footsteps cost less walked, and the
+        // search prefers a walk where one applies, as it should: the walk applies only where
+        // the target needs one.)
         let mut at = Walk::feet(ctx, &state.q);
         let length = footsteps.iter().map(|f| {
             let d = (f.position() - at[f.foot.index()].position()).length();
