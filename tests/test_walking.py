@@ -113,16 +113,21 @@ def test_the_hardest_walks_are_solved_in_nearly_every_seed(name):
     assert solved >= 11, f"{name}: {solved} of 12 seeds solved"
 
 
-def test_a_walk_is_not_tried_where_a_step_will_do():
-    # table_reach's target is within the arm's reach plus two steps: the plans are those of
-    # the skill base without the walk, seed for seed (same skills, same expansions).
-    scene = ms.Scene.load(REPO / "examples" / "table_reach.toml")
+@pytest.mark.parametrize("name", ["table_reach", "hoap3_obstacles"])
+def test_a_walk_is_not_tried_where_a_step_will_do(name):
+    # table_reach's target is within the arm's reach plus two steps. hoap3_obstacles' is not,
+    # but no stance the floor lets hoap3's body stand in has the target within its arm's
+    # length (the post and the box beside the table's near side), and the nearest such stance
+    # is round the table, no two steps nearer the target than the start. Either way the walk
+    # is not tried: the plans are those of the skill base without it, seed for seed (same
+    # skills, same collision checks).
+    scene = ms.Scene.load(REPO / "examples" / f"{name}.toml")
     h = scene.load_humanoid()
     base = [ms.skills.Reach("right"), ms.skills.Reach("left"), ms.skills.Balance(), ms.skills.Step()]
     for seed in range(3):
         a = ms.plan(h, scene, seed=seed)
         b = ms.plan(h, scene, seed=seed, skills=base)
-        assert a.status == b.status
+        assert a.status == b.status == "solved"
         assert [s["skill"] for s in a.skills] == [s["skill"] for s in b.skills]
         assert a.stats["collision_checks"] == b.stats["collision_checks"]
 
@@ -148,18 +153,3 @@ def test_the_robot_walks_too():
                 walked.add(path.stem)
     assert walked >= {p.stem for p in HOAP3_WALKING} - {"hoap3_behind"}, sorted(walked)
 
-
-def test_a_walk_is_not_tried_where_it_brings_the_body_no_nearer():
-    # hoap3_obstacles: no stance the floor lets hoap3's body stand in has the target within
-    # its arm's length (the post and the box beside the table's near side), and the nearest
-    # such stance is round the table, no two steps nearer the target than the start: the walk
-    # is not tried, and the plans are those of the skill base without it, seed for seed.
-    scene = ms.Scene.load(REPO / "examples" / "hoap3_obstacles.toml")
-    h = scene.load_humanoid()
-    base = [ms.skills.Reach("right"), ms.skills.Reach("left"), ms.skills.Balance(), ms.skills.Step()]
-    for seed in range(3):
-        a = ms.plan(h, scene, seed=seed)
-        b = ms.plan(h, scene, seed=seed, skills=base)
-        assert a.status == b.status == "solved"
-        assert [s["skill"] for s in a.skills] == [s["skill"] for s in b.skills]
-        assert a.stats["collision_checks"] == b.stats["collision_checks"]

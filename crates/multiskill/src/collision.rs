@@ -253,20 +253,26 @@ pub fn shapes_intersect_cached(h: &Humanoid, ws: &mut Workspace, i: usize, j: us
     let (pa, pb) = (ws.shape_poses[a], ws.shape_poses[b]);
     let pos12 = pa.inv_mul(&pb);
     let (hit, dir_local) = query::details::intersection_test_support_map_support_map_with_params(&pos12, ma, mb, &mut query::gjk::VoronoiSimplex::new(), None);
-    ws.separating[slot] = DVec3::ZERO;
-    if !hit {
-        // GJK's direction, in `a`'s frame; its sign is its own convention: keep the one that
-        // separates (from `a` towards `b`), if either does.
-        let d = (pa.rotation * dir_local).normalize_or_zero();
-        if d != DVec3::ZERO {
-            if gap_along(h, ws, a, b, d) > AXIS_GAP {
-                ws.separating[slot] = d;
-            } else if gap_along(h, ws, a, b, -d) > AXIS_GAP {
-                ws.separating[slot] = -d;
-            }
-        }
-    }
+    // GJK's direction, in `a`'s frame, kept from `a` towards `b` (see `kept_direction`).
+    ws.separating[slot] = if hit { DVec3::ZERO } else { kept_direction(pa.rotation * dir_local, |d| gap_along(h, ws, a, b, d)) };
     hit
+}
+
+/// Of a direction GJK found separating two shapes (world; its sign GJK's own convention),
+/// the sign whose `gap` (the second shape's support along it less the first's) is over
+/// [`AXIS_GAP`], or zero when neither is (keep nothing).
+#[inline]
+fn kept_direction(d: DVec3, gap: impl Fn(DVec3) -> f64) -> DVec3 {
+    let d = d.normalize_or_zero();
+    if d == DVec3::ZERO {
+        DVec3::ZERO
+    } else if gap(d) > AXIS_GAP {
+        d
+    } else if gap(-d) > AXIS_GAP {
+        -d
+    } else {
+        DVec3::ZERO
+    }
 }
 
 /// Whether two oriented boxes (a pose, the centre and half extents in its frame) overlap:
@@ -471,17 +477,7 @@ pub fn shape_hits_obstacle_cached(h: &Humanoid, ws: &mut Workspace, i: usize, k:
     // As the dispatcher calls it for two support maps (parry's `intersection_test`).
     let pos12 = ps.inv_mul(&po);
     let (hit, dir_local) = query::details::intersection_test_support_map_support_map_with_params(&pos12, ms, mo, &mut query::gjk::VoronoiSimplex::new(), None);
-    ws.obstacle_separating[slot] = DVec3::ZERO;
-    if !hit {
-        let d = (ps.rotation * dir_local).normalize_or_zero();
-        if d != DVec3::ZERO {
-            if gap(d) > AXIS_GAP {
-                ws.obstacle_separating[slot] = d;
-            } else if gap(-d) > AXIS_GAP {
-                ws.obstacle_separating[slot] = -d;
-            }
-        }
-    }
+    ws.obstacle_separating[slot] = if hit { DVec3::ZERO } else { kept_direction(ps.rotation * dir_local, gap) };
     hit
 }
 
