@@ -11,6 +11,7 @@
 //! check of a motion answers them with two support points while it still separates.
 
 use parry3d_f64::query;
+use parry3d_f64::shape::SupportMap;
 
 use crate::math::{DVec3, Pose};
 use crate::model::{Humanoid, ShapeKind, SkipReason, SkippedPair};
@@ -204,9 +205,15 @@ const AXIS_GAP: f64 = 1e-6;
 fn gap_along(h: &Humanoid, ws: &Workspace, i: usize, j: usize, d: DVec3) -> f64 {
     let (si, sj) = (&h.shapes[i], &h.shapes[j]);
     let (Some(mi), Some(mj)) = (si.shape.as_support_map(), sj.shape.as_support_map()) else { return f64::NEG_INFINITY };
-    let (pi, pj) = (&ws.shape_poses[i], &ws.shape_poses[j]);
-    let a = pi.transform_point(mi.local_support_point(pi.rotation.inverse() * d));
-    let b = pj.transform_point(mj.local_support_point(pj.rotation.inverse() * -d));
+    support_gap((&ws.shape_poses[i], mi), (&ws.shape_poses[j], mj), d)
+}
+
+/// The gap along world direction `d` (unit, from `a` towards `b`) between two placed support
+/// maps: `b`'s support in `−d` less `a`'s in `d` (negative: their projections overlap).
+#[inline]
+fn support_gap((pa, ma): (&Pose, &dyn SupportMap), (pb, mb): (&Pose, &dyn SupportMap), d: DVec3) -> f64 {
+    let a = pa.transform_point(ma.local_support_point(pa.rotation.inverse() * d));
+    let b = pb.transform_point(mb.local_support_point(pb.rotation.inverse() * -d));
     d.dot(b) - d.dot(a)
 }
 
@@ -413,15 +420,20 @@ pub fn first_self_collision(h: &Humanoid, ws: &Workspace) -> Option<(usize, usiz
     h.self_collision_pairs.iter().copied().find(|&(i, j)| shapes_intersect(h, ws, i, j))
 }
 
+/// Whether shape `i`'s bounding sphere, grown by `clearance`, clears obstacle `o`'s world box
+/// (tighter than sphere–sphere for slabs and tables): the cull before any exact test.
+#[inline]
+fn bound_clear_of(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle, clearance: f64) -> bool {
+    let c = ws.bound_centers[i];
+    let r = h.shapes[i].bound_radius + clearance;
+    c.clamp(o.aabb.mins, o.aabb.maxs).distance_squared(c) > r * r
+}
+
 /// Whether body shape `i` comes closer than `clearance` (≥ 0) to obstacle `o`.
 #[inline]
 pub fn shape_hits_obstacle(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle, clearance: f64) -> bool {
     let s = &h.shapes[i];
-    let c = ws.bound_centers[i];
-    let r = s.bound_radius + clearance;
-    // Sphere against the obstacle's box (tighter than sphere–sphere for slabs and tables).
-    let clamped = c.clamp(o.aabb.mins, o.aabb.maxs);
-    if clamped.distance_squared(c) > r * r {
+    if bound_clear_of(h, ws, i, o, clearance) {
         return false;
     }
     // A ball obstacle and a capsule: closed form.
@@ -454,10 +466,7 @@ pub fn shape_hits_obstacle(h: &Humanoid, ws: &Workspace, i: usize, o: &Obstacle,
 #[inline]
 pub fn shape_hits_obstacle_cached(h: &Humanoid, ws: &mut Workspace, i: usize, k: usize, o: &Obstacle, n_obstacles: usize) -> bool {
     let s = &h.shapes[i];
-    let c = ws.bound_centers[i];
-    let r = s.bound_radius;
-    let clamped = c.clamp(o.aabb.mins, o.aabb.maxs);
-    if clamped.distance_squared(c) > r * r {
+    if bound_clear_of(h, ws, i, o, 0.0) {
         return false;
     }
     // Only the pairs parry's dispatcher gives GJK (not balls, not two boxes: their own
@@ -468,8 +477,7 @@ pub fn shape_hits_obstacle_cached(h: &Humanoid, ws: &mut Workspace, i: usize, k:
     };
     let slot = i * n_obstacles + k;
     let (ps, po) = (ws.shape_poses[i], o.shape_pose);
-    // The gap between the shape's support in `d` and the obstacle's in `−d` (`d` world, unit).
-    let gap = |d: DVec3| d.dot(po.transform_point(mo.local_support_point(po.rotation.inverse() * -d))) - d.dot(ps.transform_point(ms.local_support_point(ps.rotation.inverse() * d)));
+    let gap = |d: DVec3| support_gap((&ps, ms), (&po, mo), d);
     let d = ws.obstacle_separating[slot];
     if d != DVec3::ZERO && gap(d) > AXIS_GAP {
         return false;

@@ -421,11 +421,11 @@ fn a_small_body_with_large_soles_gets_a_lattice_fine_enough_for_its_step_widths(
         let floor_cell = 2.0 * region.sole_half[0].y / 3.0;
         let cell = Lattice::cell_for(&region, floor_cell);
         assert_eq!(cell < floor_cell, divided, "{model}: cell {cell} of the floor's {floor_cell}");
-        let on_floor = Lattice::new(region.clone(), floor_cell);
-        let fine = Lattice::new(region, cell).with_state_cell(floor_cell);
+        let floor_grid = Lattice::new(region.clone(), floor_cell);
+        let fine = Lattice::on_floor(region, floor_cell);
         assert!(widths(&fine) >= 3, "{model}: {} step widths", widths(&fine));
         if divided {
-            assert_eq!(widths(&on_floor), 1, "{model}: the floor's grid kept {} widths", widths(&on_floor));
+            assert_eq!(widths(&floor_grid), 1, "{model}: the floor's grid kept {} widths", widths(&floor_grid));
         }
         assert_eq!(fine.state_cell, floor_cell);
     }

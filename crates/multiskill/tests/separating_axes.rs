@@ -9,6 +9,16 @@ use multiskill::Humanoid;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// One step of a random walk through the joint ranges: every joint moved by up to 1 % of its
+/// range (a motion's next sample), or 30 % (`jump`: a stale kept direction).
+fn step_joints(h: &Humanoid, q: &mut [f64], rng: &mut ChaCha8Rng, jump: bool) {
+    for (j, joint) in h.joints.iter().enumerate() {
+        let (lo, hi) = (joint.lower.max(-3.2), joint.upper.min(3.2));
+        let dv = if jump { rng.random_range(-0.3..0.3) } else { rng.random_range(-0.01..0.01) } * (hi - lo);
+        q[7 + j] = (q[7 + j] + dv).clamp(lo, hi);
+    }
+}
+
 /// Random walks through the joint ranges (small steps, as a motion's samples, with a jump
 /// now and then); every pair tested both ways at every configuration. Returns how many pair
 /// tests the kept direction answered, and how many pairs collided.
@@ -19,11 +29,7 @@ fn agree_along_walks(h: &Humanoid, seed: u64) -> (usize, usize) {
     let mut q = h.standing.clone();
     for step in 0..3000 {
         let jump = step % 300 == 0;
-        for (j, joint) in h.joints.iter().enumerate() {
-            let (lo, hi) = (joint.lower.max(-3.2), joint.upper.min(3.2));
-            let dv = if jump { rng.random_range(-0.3..0.3) } else { rng.random_range(-0.01..0.01) } * (hi - lo);
-            q[7 + j] = (q[7 + j] + dv).clamp(lo, hi);
-        }
+        step_joints(h, &mut q, &mut rng, jump);
         ws.update(h, &q);
         for &(a, b) in &h.self_collision_pairs {
             let had_axis = ws.separating.get(a * h.shapes.len() + b).is_some_and(|d| *d != multiskill::math::DVec3::ZERO);
@@ -110,11 +116,7 @@ fn kept_obstacle_directions_give_the_plain_answer() {
             let mut q = h.standing.clone();
             for step in 0..2000 {
                 let jump = step % 250 == 0;
-                for (j, joint) in h.joints.iter().enumerate() {
-                    let (lo, hi) = (joint.lower.max(-3.2), joint.upper.min(3.2));
-                    let dv = if jump { rng.random_range(-0.3..0.3) } else { rng.random_range(-0.01..0.01) } * (hi - lo);
-                    q[7 + j] = (q[7 + j] + dv).clamp(lo, hi);
-                }
+                step_joints(h, &mut q, &mut rng, jump);
                 for c in 0..2 {
                     q[c] += rng.random_range(-0.004..0.004) * scale;
                 }

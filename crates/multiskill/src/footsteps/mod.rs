@@ -263,6 +263,13 @@ impl Lattice {
         self
     }
 
+    /// The lattice of a step region on a floor of `floor_cell` metres: its placements on the
+    /// grid `cell_for` gives, its states on the floor's cell.
+    pub fn on_floor(region: StepRegion, floor_cell: f64) -> Lattice {
+        let cell = Lattice::cell_for(&region, floor_cell);
+        Lattice::new(region, cell).with_state_cell(floor_cell)
+    }
+
     /// The lattice's grid for a floor of `floor_cell` metres: that cell, divided by the
     /// smallest whole number that leaves room across the region's lateral range for the
     /// snap margins (a cell's diagonal at each end, see `new`) and two cells more, so that
@@ -288,7 +295,7 @@ impl Lattice {
 
     /// A placement snapped to the placement grid.
     fn snap(&self, f: Footstep) -> Footstep {
-        let (i, j, k) = (round_i64(f.x / self.cell), round_i64(f.y / self.cell), round_i64(wrap(f.yaw) / self.yaw_bin));
+        let (i, j, k, _) = self.placement_key(&f);
         Footstep { foot: f.foot, x: i as f64 * self.cell, y: j as f64 * self.cell, yaw: wrap(k as f64 * self.yaw_bin) }
     }
 

@@ -149,8 +149,7 @@ impl Walk {
         let map = Arc::new(FloorMap::around(&ctx.scene, &body, points, self.settings.map_margin * l, cell));
         // Steps placed on a grid fine enough for the lateral range; states on a grid of the
         // floor's cell.
-        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::new(region.clone(), Lattice::cell_for(&region, map.cell)))?;
-        let lattice = lattice.with_state_cell(map.cell);
+        let (lattice, drop) = self.walking_lattice_cached(ctx, Lattice::on_floor(region, map.cell))?;
         // A body whose walkable forward steps are shorter than two of the map's cells cannot
         // advance on the lattice at its own resolution (a snapped step moves it a cell or
         // none: the search only runs out of its budget): it does not walk, it steps.
@@ -172,8 +171,8 @@ impl Walk {
     /// `None` when the context's interrupt stopped its making.
     fn gait_drop(&self, ctx: &Context) -> Option<f64> {
         let region = self.step.region(ctx);
-        let cell = Lattice::cell_for(&region, self.cell(&region));
-        self.walking_lattice_cached(ctx, Lattice::new(region, cell)).map(|(_, drop)| drop)
+        let cell = self.cell(&region);
+        self.walking_lattice_cached(ctx, Lattice::on_floor(region, cell)).map(|(_, drop)| drop)
     }
 
     /// Footstep searches this walk has run (each a `Walk::instantiate` that got as far as
@@ -297,7 +296,7 @@ impl Walk {
         let region = self.step.region(ctx);
         let cell = self.cell(&region);
         // Not known when the interrupt stopped the walking lattice's making: not kept.
-        let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::new(region.clone(), Lattice::cell_for(&region, cell))) else {
+        let Some((lattice, _)) = self.walking_lattice_cached(ctx, Lattice::on_floor(region, cell)) else {
             return false;
         };
         let walks = Walk::advances(&lattice, cell);
@@ -434,12 +433,12 @@ impl Walk {
         // Horizontal distance from the shoulder to the target wanted: as near the sphere of
         // `want_r` as the height allows, never under the shoulder itself.
         let want = (want_r * want_r - dz * dz).max(0.0).sqrt().max(0.25 * reach);
-        let score = |c: DVec2| {
+        // The shoulder's distance from the target, for a stance at `c` facing it.
+        let shoulder_gap = |c: DVec2| {
             let to = target - c;
-            let yaw = to.y.atan2(to.x);
-            let s = c + DVec2::from_angle(yaw).rotate(shoulder.truncate());
-            ((target - s).length() - want).abs()
+            (target - (c + DVec2::from_angle(to.y.atan2(to.x)).rotate(shoulder.truncate()))).length()
         };
+        let score = |c: DVec2| (shoulder_gap(c) - want).abs();
         // Where a stance facing the target stands with both soles on cells free for the body.
         let stands = |c: DVec2| {
             let to = target - c;
@@ -464,10 +463,7 @@ impl Walk {
         // are theirs too: a low target is reached bending, from where the walk ends.)
         // (The best-scored stance is checked first; only when it is out of reach are the others
         // scanned: whether any is within reach, and how near the nearest stands.)
-        let out_of_reach = |c: DVec2| {
-            let to = target - c;
-            (target - (c + DVec2::from_angle(to.y.atan2(to.x)).rotate(shoulder.truncate()))).length() > reach
-        };
+        let out_of_reach = |c: DVec2| shoulder_gap(c) > reach;
         if out_of_reach(best_c) {
             let (mut within, mut nearest) = (false, f64::INFINITY);
             for (c, _) in field.free_cells() {
