@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import multiskill as ms
@@ -153,3 +154,51 @@ def test_the_robot_walks_too():
                 walked.add(path.stem)
     assert walked >= {p.stem for p in HOAP3_WALKING} - {"hoap3_behind"}, sorted(walked)
 
+
+
+def test_the_body_brings_its_arms_in_through_a_gap_they_do_not_pass_as_they_hang():
+    # human_narrow_gap: a closed room split by two cabinets 0.68 m apart, narrower than the
+    # body across its hanging hands (0.71 m). The walk brings the arms in (hands in front of
+    # the belly), passes, and lets them out at the far side; every sample of the plan is
+    # valid in the scene (the cabinets are checked against the real arms, not a cylinder).
+    # Against it: standing in the gap with the arms as they hang, the body meets a cabinet.
+    path = REPO / "examples" / "walking" / "human_narrow_gap.toml"
+    scene = ms.Scene.load(path)
+    h = scene.load_humanoid()
+    cabinets = [o for o in scene.obstacles if o["name"].startswith("cabinet_")]
+    gap_lo = max(o["position"][1] - o["size"][1] / 2 for o in cabinets if o["position"][1] < 0)
+    gap_hi = min(o["position"][1] + o["size"][1] / 2 for o in cabinets if o["position"][1] > 0)
+    x_lo = min(o["position"][0] - o["size"][0] / 2 for o in cabinets)
+    x_hi = max(o["position"][0] + o["size"][0] / 2 for o in cabinets)
+    stand = h.fk(h.standing())
+    hanging = abs(np.asarray(stand["l_hand"])[1, 3] - np.asarray(stand["r_hand"])[1, 3])
+    assert hanging > gap_hi - gap_lo
+    q = np.array(h.standing())
+    q[0], q[1] = 0.5 * (x_lo + x_hi), 0.5 * (gap_lo + gap_hi)
+    r = scene.check(h, q)
+    assert not r.valid and "cabinet" in r.reason, r.reason
+    solved = 0
+    for seed in range(4):
+        p = ms.plan(h, scene, seed=seed, time_limit=10)
+        if not p.solved:
+            continue
+        solved += 1
+        assert "walk" in [s["skill"] for s in p.skills]
+        tr = p.trajectory(fps=20)
+        passing = []
+        for q in tr.Q:
+            r = scene.check(h, q)
+            assert r.valid, (seed, r.reason)
+            poses = h.fk(q)
+            hands = [np.asarray(poses[f])[:3, 3] for f in ("l_hand", "r_hand")]
+            if any(x_lo <= hand[0] <= x_hi for hand in hands):
+                passing.append(hands)
+        assert passing, f"seed {seed}: the hands never pass between the cabinets"
+        # Between the cabinets the hands are in: closer together than hanging.
+        for l, r in passing:
+            assert abs(l[1] - r[1]) < gap_hi - gap_lo < hanging
+        # At the end they are out again (as they hang, the reaching arm apart).
+        end = h.fk(tr.Q[-1])
+        q0 = tr.Q[-1]
+        assert abs(np.asarray(end["l_hand"])[1, 3] - q0[1]) > 0.9 * hanging / 2
+    assert solved >= 3, f"{solved} of 4 seeds solved"

@@ -22,6 +22,12 @@ HERE = Path(__file__).resolve().parent
 LENGTH_KEYS = ("size", "position", "radius", "length", "target")
 # Per scene, the obstacles whose y (position or size) is the passage's width.
 PASSAGES = {"human_corridor.toml": ("wall_left", "wall_right", "end_wall")}
+# Human scenes without a hoap3 variant, and why (docs/walking.md, "Arms in").
+NO_VARIANT = {
+    # Scaled so (the gap by the half widths, the room's walls with it), hoap3 timed out in 3 of
+    # 3 seeds at 20 s: a scene of its own, not written yet.
+    "human_narrow_gap.toml",
+}
 # Per scene, the wall (facing -x) the target is reached against.
 REACHED_AGAINST = {"human_corridor.toml": "end_wall"}
 
@@ -50,7 +56,7 @@ def main() -> None:
     ratio = ms.Humanoid.builtin("hoap3").standing()[2] / ms.Humanoid.builtin("human").standing()[2]
     width_ratio = half_width("hoap3") / half_width("human")
     hand_ratio = hand_radius("hoap3") / hand_radius("human")
-    for src in sorted(HERE.glob("human_*.toml")):
+    for src in sorted(p for p in HERE.glob("human_*.toml") if p.name not in NO_VARIANT):
         wall_x = None
         if src.name in REACHED_AGAINST:
             # The wall's x: the target's, plus the gap to its face at the hands' scale, plus half its thickness.

@@ -183,19 +183,33 @@ impl BodyFootprint {
     /// pose give the radius (the farthest box corner from the vertical through the feet's
     /// mid-point) and the height; `foot_clearance` and `sole_margin` come from the step skill.
     pub fn of(h: &Humanoid, foot_clearance: f64, sole_margin: f64) -> BodyFootprint {
-        let poses = h.fk(&h.standing);
+        BodyFootprint::at(h, &h.standing, foot_clearance, sole_margin)
+    }
+
+    /// The footprint of the model in configuration `q` (its feet flat on the floor: the
+    /// standing one, or it with the arms in, `skills::ArmsIn`), as [`BodyFootprint::of`].
+    pub fn at(h: &Humanoid, q: &[f64], foot_clearance: f64, sole_margin: f64) -> BodyFootprint {
+        let poses = h.fk(q);
+        let height = h.shapes.iter().map(|s| s.shape.compute_aabb(&(poses[s.body] * s.placement)).maxs.z).fold(0.0, f64::max);
+        let radius = BodyFootprint::radius_at(h, q, |_| true);
+        let sole_half = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| 0.5 * h.limb(l).sole());
+        BodyFootprint { sole_half, radius, height, foot_clearance, sole_margin }
+    }
+
+    /// The radius of the vertical cylinder about the feet's mid-point that holds the world
+    /// boxes of the collision shapes of the bodies `of_body` accepts, in configuration `q`.
+    pub fn radius_at(h: &Humanoid, q: &[f64], of_body: impl Fn(usize) -> bool) -> f64 {
+        let poses = h.fk(q);
         let feet = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(&poses, h.limb(l).end_frame).translation);
         let axis = 0.5 * (feet[0] + feet[1]).truncate();
-        let (mut radius, mut height) = (0.0f64, 0.0f64);
-        for s in &h.shapes {
+        let mut radius = 0.0f64;
+        for s in h.shapes.iter().filter(|s| of_body(s.body)) {
             let aabb = s.shape.compute_aabb(&(poses[s.body] * s.placement));
-            height = height.max(aabb.maxs.z);
             for (x, y) in [(aabb.mins.x, aabb.mins.y), (aabb.mins.x, aabb.maxs.y), (aabb.maxs.x, aabb.mins.y), (aabb.maxs.x, aabb.maxs.y)] {
                 radius = radius.max((DVec2::new(x, y) - axis).length());
             }
         }
-        let sole_half = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| 0.5 * h.limb(l).sole());
-        BodyFootprint { sole_half, radius, height, foot_clearance, sole_margin }
+        radius
     }
 }
 

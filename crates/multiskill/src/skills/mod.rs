@@ -4,6 +4,7 @@
 //! The planner sees skills only through [`Skill`] and [`Motion`]: adding a skill (a walk, a
 //! two-hand reach, a kneel) adds a file here and touches nothing else.
 
+mod arms_in;
 mod balance;
 mod carry;
 mod reach;
@@ -11,6 +12,7 @@ mod step;
 pub mod validate;
 mod walk;
 
+pub use arms_in::{arms_motion, ArmsIn, ArmsMotion};
 pub use balance::{Balance, BalanceSettings};
 pub use carry::{Carry, CarryMotion, HandConstraint, HandConstraintCheck, HeldObject};
 pub use reach::{Reach, ReachSettings};

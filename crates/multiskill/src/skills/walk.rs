@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::arms_in::{arms_motion, ArmsIn};
 use super::step::{Swing, LIFTS};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, Ending, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
@@ -74,6 +75,28 @@ struct Floor {
     /// where that walk ended, and another goal stance's search from the same stance would
     /// spend its budget the same way.
     toward_from: Vec<(usize, usize, i64)>,
+    /// The points the map was made around (the arms-in map is made around the same).
+    points: Vec<DVec2>,
+    /// The floor as the body with its arms in sees it (`ArmsIn`): made the first time a goal
+    /// stance is wanted that the standing body cannot walk to; `Some(None)` when the model
+    /// has no arms-in posture that narrows it.
+    arms_in: Option<Option<ArmsInFloor>>,
+}
+
+/// The floor for the body with its arms in: its posture, the map of its narrower cylinder,
+/// the stances it can take there, and the field from the last start asked about.
+struct ArmsInFloor {
+    arms: Arc<ArmsIn>,
+    map: Arc<FloorMap>,
+    stances: Arc<StanceMap>,
+    start_field: Option<((usize, usize), Arc<DistanceField>)>,
+}
+
+/// A floor as one posture sees it: the map, its stances, the field from the start.
+struct FloorView {
+    map: Arc<FloorMap>,
+    stances: Arc<StanceMap>,
+    field: Arc<DistanceField>,
 }
 
 /// Failed footstep searches on one floor after which the walk gives up there (each spends
@@ -156,7 +179,7 @@ impl Walk {
         let half_failures = if Walk::advances(&lattice, map.cell) { 0 } else { 2 * GIVE_UP_AFTER };
         let stances = Arc::new(StanceMap::new_until(&map, &lattice, &|| ctx.interrupt.interrupted())?);
         let lattice = Arc::new(lattice);
-        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures, toward_from: Vec::new() });
+        *guard = Some(Floor { key, map: map.clone(), lattice: lattice.clone(), stances: stances.clone(), start_field: None, drop, half_failures, toward_from: Vec::new(), points: points.to_vec(), arms_in: None });
         Some((map, lattice, stances))
     }
 
@@ -345,12 +368,14 @@ impl Walk {
         self.floor.lock().unwrap_or_else(|e| e.into_inner()).as_ref().map_or(0.0, |f| f.drop)
     }
 
-    /// The field of the free floor connected to `from` (cached for the last start).
-    fn start_field(&self, ctx: &Context, map: &FloorMap, stances: &StanceMap, from: DVec2) -> Option<Arc<DistanceField>> {
+    /// The field of the free floor connected to `from` (cached for the last start), on the
+    /// standing floor or, `arms_in`, on the arms-in floor.
+    fn start_field_of(&self, ctx: &Context, arms_in: bool, map: &FloorMap, stances: &StanceMap, from: DVec2) -> Option<Arc<DistanceField>> {
         let cell = map.cell_of(from)?;
         let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
         let f = guard.as_mut()?;
-        if let Some((c, field)) = &f.start_field {
+        let slot = if arms_in { &mut f.arms_in.as_mut()?.as_mut()?.start_field } else { &mut f.start_field };
+        if let Some((c, field)) = slot {
             if *c == cell {
                 return Some(field.clone());
             }
@@ -358,8 +383,60 @@ impl Walk {
         // Over the cells a walk's stances can pass: a stance beyond a passage no stance fits
         // through is not offered.
         let field = Arc::new(DistanceField::over_until(map, stances.mask(map, from, from), &[(from, 0.0)], &|| ctx.interrupt.interrupted())?);
-        f.start_field = Some((cell, field.clone()));
+        *slot = Some((cell, field.clone()));
         Some(field)
+    }
+
+    /// The arms-in posture and the floor as the body with its arms in sees it (made on first
+    /// use, around the standing floor's points, which must be made): `None` when the model
+    /// has no arms-in posture that narrows it, or the interrupt stopped the making.
+    fn arms_in_floor(&self, ctx: &Context) -> Option<(Arc<ArmsIn>, Arc<FloorMap>, Arc<StanceMap>)> {
+        let key = (Arc::as_ptr(&ctx.scene) as usize, Arc::as_ptr(&ctx.humanoid) as usize);
+        let mut guard = self.floor.lock().unwrap_or_else(|e| e.into_inner());
+        let f = guard.as_mut().filter(|f| f.key == key)?;
+        if let Some(made) = &f.arms_in {
+            return made.as_ref().map(|a| (a.arms.clone(), a.map.clone(), a.stances.clone()));
+        }
+        let Some(arms) = ArmsIn::cached(&ctx.humanoid, &ctx.ik) else {
+            f.arms_in = Some(None);
+            return None;
+        };
+        let l = Walk::leg_length(ctx);
+        let region = self.step.region(ctx);
+        let body = BodyFootprint::at(&ctx.humanoid, &arms.q, self.step.settings.lift * l + region.gap, region.gap);
+        let map = Arc::new(FloorMap::around(&ctx.scene, &body, &f.points, self.settings.map_margin * l, self.cell(&region)));
+        let stances = Arc::new(StanceMap::new_until(&map, &f.lattice, &|| ctx.interrupt.interrupted())?);
+        f.arms_in = Some(Some(ArmsInFloor { arms: arms.clone(), map: map.clone(), stances: stances.clone(), start_field: None }));
+        Some((arms, map, stances))
+    }
+
+    /// The floor from `from` as the standing body (`arms_in` false) or the body with its arms
+    /// in sees it: its map, stances and field.
+    fn view(&self, ctx: &Context, arms_in: bool, from: DVec2, to: DVec2) -> Option<FloorView> {
+        let (map, _, stances) = self.floor(ctx, &[from, to])?;
+        let (map, stances) = if arms_in {
+            let (_, m, s) = self.arms_in_floor(ctx)?;
+            (m, s)
+        } else {
+            (map, stances)
+        };
+        let field = self.start_field_of(ctx, arms_in, &map, &stances, from)?;
+        Some(FloorView { map, stances, field })
+    }
+
+    /// The arms-in posture a walk from `state` to the stance `p` takes: where the standing
+    /// body's floor does not take it there (the stance not connected to the start, or no
+    /// room for both soles) and the arms-in floor does. `None`: the arms stay as they are.
+    fn arms_in_for(&self, ctx: &Context, state: &State, p: &[f64]) -> Option<Arc<ArmsIn>> {
+        let [l, r] = Walk::feet(ctx, &state.q);
+        let (mid, _) = stance_of(&l, &r);
+        let goal = DVec2::new(p[0], p[1]);
+        let reaches = |v: &FloorView| v.field.connected(goal) && v.stances.feet_free_at(&v.map, goal, p[2]) == 2;
+        if self.view(ctx, false, mid, goal).is_none_or(|v| reaches(&v)) {
+            return None;
+        }
+        let inside = self.view(ctx, true, mid, goal)?;
+        reaches(&inside).then(|| self.arms_in_floor(ctx).map(|(a, _, _)| a)).flatten()
     }
 
     /// Where a weight shift puts the centre of mass over the support sole: on its inner side
@@ -422,11 +499,11 @@ impl Walk {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let target = goal.target.truncate();
-        let (map, _, stances) = self.floor(ctx, &[mid, target])?;
+        self.floor(ctx, &[mid, target])?;
         if self.given_up(ctx) {
             return None;
         }
-        let field = self.start_field(ctx, &map, &stances, mid)?;
+        let standing = self.view(ctx, false, mid, target)?;
         let (shoulder, reach) = Walk::arm_offset(ctx, goal);
         let dz = goal.target.z - shoulder.z;
         let want_r = self.settings.reach_fraction * reach;
@@ -440,20 +517,20 @@ impl Walk {
         };
         let score = |c: DVec2| (shoulder_gap(c) - want).abs();
         // Where a stance facing the target stands with both soles on cells free for the body.
-        let stands = |c: DVec2| {
+        let stands = |v: &FloorView, c: DVec2| {
             let to = target - c;
-            stances.feet_free_at(&map, c, to.y.atan2(to.x)) == 2
+            v.stances.feet_free_at(&v.map, c, to.y.atan2(to.x)) == 2
         };
-        let (mut best, mut best_c) = (f64::INFINITY, mid);
-        for (c, _) in field.free_cells() {
-            let s = score(c);
-            if s < best && stands(c) {
-                (best, best_c) = (s, c);
+        let best_of = |v: &FloorView| {
+            let (mut best, mut best_c) = (f64::INFINITY, mid);
+            for (c, _) in v.field.free_cells() {
+                let s = score(c);
+                if s < best && stands(v, c) {
+                    (best, best_c) = (s, c);
+                }
             }
-        }
-        if !best.is_finite() {
-            return None;
-        }
+            (best, best_c)
+        };
         // A walk brings the target within reach. Where no stance the floor lets the body stand
         // in has the shoulder within the arm's length of it horizontally (a target over a
         // wide table, between obstacles the body's cylinder does not pass), the last of the
@@ -461,14 +538,13 @@ impl Walk {
         // stand, the trunk leans), and a walk pays only as `needed` says with that stance for
         // the reach: it brings the body more than two of the longest steps nearer. (Heights
         // are theirs too: a low target is reached bending, from where the walk ends.)
-        // (The best-scored stance is checked first; only when it is out of reach are the others
-        // scanned: whether any is within reach, and how near the nearest stands.)
+        // Whether any stance is within reach, and how near the nearest stands.
         let out_of_reach = |c: DVec2| shoulder_gap(c) > reach;
-        if out_of_reach(best_c) {
+        let within_of = |v: &FloorView| {
             let (mut within, mut nearest) = (false, f64::INFINITY);
-            for (c, _) in field.free_cells() {
+            for (c, _) in v.field.free_cells() {
                 let (d, reachable) = ((target - c).length(), !out_of_reach(c));
-                if (reachable || d < nearest) && stands(c) {
+                if (reachable || d < nearest) && stands(v, c) {
                     if reachable {
                         within = true;
                         break;
@@ -476,15 +552,40 @@ impl Walk {
                     nearest = d;
                 }
             }
-            let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
-            if !within && (target - mid).length() <= nearest + two_steps {
-                return None;
+            (within, nearest)
+        };
+        let (mut best, best_c) = best_of(&standing);
+        let mut view = standing;
+        // (The best-scored stance is checked first; only when it is out of reach are the others
+        // scanned.)
+        if !best.is_finite() || out_of_reach(best_c) {
+            let (within, nearest) = if best.is_finite() { within_of(&view) } else { (false, f64::INFINITY) };
+            if !within {
+                let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
+                // Where the standing body has no stance within reach, the body with its arms
+                // in may have one, beyond a passage its arms do not fit through as they hang:
+                // where that is more than two of the longest steps nearer the target than
+                // the standing body gets (not the few centimetres nearer a table's edge its
+                // narrower cylinder stands, which the step skill covers as well).
+                let nearest_of = |v: &FloorView| v.field.free_cells().filter(|&(c, _)| stands(v, c)).map(|(c, _)| (target - c).length()).fold(f64::INFINITY, f64::min);
+                let inside = self.view(ctx, true, mid, target).filter(|v| within_of(v).0 && nearest_of(v) + two_steps < nearest);
+                match inside {
+                    Some(v) => {
+                        best = best_of(&v).0;
+                        view = v;
+                    }
+                    None => {
+                        if !best.is_finite() || (target - mid).length() <= nearest + two_steps {
+                            return None;
+                        }
+                    }
+                }
             }
         }
         // Of the nearly as good, those about as near to walk to as the nearest (within a leg's
         // length): the far side of a table reaches the target as well as the near one, but
         // is the way round it.
-        let near: Vec<(DVec2, f64)> = field.free_cells().filter(|&(c, _)| score(c) <= best + 2.0 * map.cell && stands(c)).collect();
+        let near: Vec<(DVec2, f64)> = view.field.free_cells().filter(|&(c, _)| score(c) <= best + 2.0 * view.map.cell && stands(&view, c)).collect();
         let nearest = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
         let near: Vec<DVec2> = near.into_iter().filter(|&(_, d)| d <= nearest + Walk::leg_length(ctx)).map(|(c, _)| c).collect();
         let c = near[rng.random_range(0..near.len())];
@@ -497,24 +598,28 @@ impl Walk {
     /// runs out before one, the way toward it as far as the search got (its `epsilon` NaN).
     pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
         let ending = Ending { toward: true, improve_for: Some(self.settings.improve_for) };
-        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[])
+        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[], false)
     }
 
     /// The footstep plan from `state` to the stance `p` with an ε schedule and budget
     /// (`&[1.0]`: the reference A*), improved while the budget lasts; only a plan that
     /// reaches the goal.
     pub fn footsteps_with(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
-        self.footstep_search(ctx, state, p, epsilons, max_expansions, Ending::default(), &[])
+        self.footstep_search(ctx, state, p, epsilons, max_expansions, Ending::default(), &[], false)
     }
 
     /// A footstep search that ends as `ending` says and does not take the steps `banned`
     /// (`(support, placement)`).
     #[allow(clippy::too_many_arguments)]
-    fn footstep_search(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, ending: Ending, banned: &[(Footstep, Footstep)]) -> Result<FootstepPlan, NoPlan> {
+    fn footstep_search(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize, ending: Ending, banned: &[(Footstep, Footstep)], arms_in: bool) -> Result<FootstepPlan, NoPlan> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal_mid = DVec2::new(p[0], p[1]);
         let (map, lattice, stances) = self.floor(ctx, &[mid, goal_mid]).ok_or(NoPlan::Interrupted)?;
+        let (map, stances) = match arms_in {
+            true => self.arms_in_floor(ctx).map(|(_, m, s)| (m, s)).ok_or(NoPlan::Interrupted)?,
+            false => (map, stances),
+        };
         let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice, stances: &stances, banned };
         let goal = StanceGoal {
             mid: goal_mid,
@@ -585,7 +690,11 @@ impl Walk {
     /// from a state without the steps given (`(support, placement)`), for a footstep that
     /// cannot be made (`None`: a remembered walk, whose footsteps are made as they are or not
     /// at all). Returns the motions and the footsteps made.
-    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64, replan: Option<&Replan>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
+    /// `arms_in`: the posture the arms take before the first footstep (kept while walking);
+    /// a walk whose arms were in (so, or from the start) lets them out at the end where they
+    /// fit.
+    #[allow(clippy::too_many_arguments)]
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64, replan: Option<&Replan>, arms_in: Option<&ArmsIn>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let stand_z = h.standing[2];
@@ -602,6 +711,17 @@ impl Walk {
             super::validate_motion(m, &mut checker, &res).map(|_| ()).map_err(|e| SkillFailure::NotApplicable(format!("a part of the walk fails its check: {e:?}")))
         };
         let margin = crate::validity::Options::default().balance_margin;
+        // The arms in first, where they are not yet; out at the end if they were in.
+        let arms_were_in = arms_in.is_some_and(|a| a.holds(h, &st.q)) || ArmsIn::known(&ctx.humanoid).is_some_and(|a| a.holds(h, &st.q));
+        if let Some(a) = arms_in.filter(|a| !a.holds(h, &st.q)) {
+            let m = arms_motion(ctx, &st, &a.q, "arms in")?;
+            valid(m.as_ref()).map_err(|e| SkillFailure::NotApplicable(format!("bringing the arms in: {e}")))?;
+            st = State { q: m.base().end.clone(), t: st.t + m.duration(), mode: m.end_mode() };
+            out.push(m);
+        }
+        let let_out = arms_in.is_some() || arms_were_in;
+        // The parts before the footsteps' (two per footstep).
+        let lead = out.len();
         let mut steps = plan.steps.clone();
         let mut banned: Vec<(Footstep, Footstep)> = Vec::new();
         // Per footstep made: the state before it and its support (to step back over it).
@@ -677,7 +797,7 @@ impl Walk {
                         if let Some((before, its_support)) = made_from.pop() {
                             i -= 1;
                             banned.push((its_support, steps[i]));
-                            out.truncate(2 * i);
+                            out.truncate(lead + 2 * i);
                             made = i;
                             st = before;
                         }
@@ -717,6 +837,17 @@ impl Walk {
             }
         }
         out.push(back.map_err(|e| SkillFailure::NotApplicable(format!("the shift back to both feet: {e}")))?);
+        // The arms out again as they stand, where they fit here (else they stay in: the
+        // reach brings its arm out, and the next walk may take them through).
+        if let_out {
+            let last = out.last().expect("the shift back");
+            let st = State { q: last.base().end.clone(), t: 0.0, mode: last.end_mode() };
+            if let Ok(m) = arms_motion(ctx, &st, &h.standing, "arms out") {
+                if valid(m.as_ref()).is_ok() {
+                    out.push(m);
+                }
+            }
+        }
         Ok((out, steps))
     }
 }
@@ -807,7 +938,11 @@ impl Skill for Walk {
             return Err(SkillFailure::NotApplicable("the trunk is bent further than one weight shift straightens it: a walk starts upright".into()));
         }
         self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let plan = self.footsteps(ctx, state, p).map_err(|e| {
+        // The arms in for a walk the standing body's floor does not take where it goes.
+        let arms_in = self.arms_in_for(ctx, state, p);
+        let inside = arms_in.is_some();
+        let ending = Ending { toward: true, improve_for: Some(self.settings.improve_for) };
+        let plan = self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[], inside).map_err(|e| {
             if e != NoPlan::Interrupted {
                 self.note_failure(2);
             }
@@ -824,9 +959,9 @@ impl Skill for Walk {
         // better ones fewer of them.
         let replan = |from: &State, banned: &[(Footstep, Footstep)]| {
             let ending = Ending { toward: true, improve_for: None };
-            self.footstep_search(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, ending, banned).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
+            self.footstep_search(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, ending, banned, inside).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
         };
-        let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan));
+        let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan), arms_in);
         if walk.is_err() || toward {
             self.note_failure(1);
         }
@@ -838,8 +973,11 @@ impl Skill for Walk {
 
     /// Each footstep moved as the goal stance is (`relocate`).
     fn relocate_memo(&self, memo: &[f64], by: &Pose) -> Option<Vec<f64>> {
-        let steps = footsteps_of_memo(memo)?;
+        let (arms_in, steps) = footsteps_of_memo(memo)?;
         let mut out = Vec::with_capacity(memo.len());
+        if arms_in {
+            out.extend(ARMS_IN_MARK);
+        }
         for f in steps {
             let at = self.relocate(&Param::new(&[f.x, f.y, f.yaw]), by)?;
             out.extend([if f.foot == Foot::Left { 0.0 } else { 1.0 }, at[0], at[1], at[2]]);
@@ -856,14 +994,18 @@ impl Skill for Walk {
         if state.mode != Mode::STANDING {
             return Err(SkillFailure::NotApplicable(format!("a walk starts from double support (mode {})", state.mode)));
         }
-        let steps = footsteps_of_memo(memo).ok_or_else(|| SkillFailure::BadParam("walk memo: expected [foot, x, y, yaw] per footstep".into()))?;
+        let (arms_in, steps) = footsteps_of_memo(memo).ok_or_else(|| SkillFailure::BadParam("walk memo: expected [foot, x, y, yaw] per footstep (after [2, 0, 0, 0] for a walk with the arms in)".into()))?;
+        let arms_in = match arms_in {
+            true => Some(ArmsIn::cached(&ctx.humanoid, &ctx.ik).ok_or_else(|| SkillFailure::NotApplicable("walk memo: the arms in, but this model has no arms-in posture".into()))?),
+            false => None,
+        };
         if steps.is_empty() {
             return Err(SkillFailure::BadParam("walk memo: no footsteps".into()));
         }
         let drop = self.gait_drop(ctx).ok_or_else(|| SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()))?;
         let n = steps.len();
         let plan = FootstepPlan { steps, epsilon: f64::NAN, expansions: 0 };
-        let m = self.walk_motion(ctx, state, p, plan, drop, None)?;
+        let m = self.walk_motion(ctx, state, p, plan, drop, None, arms_in)?;
         if m.memo().len() != memo.len() {
             // A remembered footstep could not be made here (the walk ended short of it).
             return Err(SkillFailure::NotApplicable(format!("walk memo: only some of its {n} footsteps can be made here")));
@@ -872,12 +1014,18 @@ impl Skill for Walk {
     }
 }
 
-/// A walk memo's footsteps (`None` unless groups of four with a foot index 0 or 1).
-fn footsteps_of_memo(memo: &[f64]) -> Option<Vec<Footstep>> {
+/// The group a walk memo starts with when the walk brought the arms in.
+const ARMS_IN_MARK: [f64; 4] = [2.0, 0.0, 0.0, 0.0];
+
+/// A walk memo's arms (whether it starts with [`ARMS_IN_MARK`]) and footsteps (`None` unless
+/// groups of four with a foot index 0 or 1).
+fn footsteps_of_memo(memo: &[f64]) -> Option<(bool, Vec<Footstep>)> {
     if memo.len() % 4 != 0 {
         return None;
     }
-    memo.chunks(4)
+    let arms_in = memo.len() >= 4 && memo[..4] == ARMS_IN_MARK;
+    let memo = if arms_in { &memo[4..] } else { memo };
+    let steps: Option<Vec<Footstep>> = memo.chunks(4)
         .map(|c| {
             let foot = match c[0] {
                 f if f == 0.0 => Foot::Left,
@@ -886,13 +1034,16 @@ fn footsteps_of_memo(memo: &[f64]) -> Option<Vec<Footstep>> {
             };
             c.iter().all(|v| v.is_finite()).then_some(Footstep { foot, x: c[1], y: c[2], yaw: c[3] })
         })
-        .collect()
+        .collect();
+    Some((arms_in, steps?))
 }
 
 impl Walk {
     /// The walk of a footstep plan from `state` (its motions; `p` its goal stance).
-    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64, replan: Option<&Replan>) -> Result<Box<dyn Motion>, SkillFailure> {
-        let (parts, footsteps) = self.motions(ctx, state, &plan, drop, replan)?;
+    #[allow(clippy::too_many_arguments)]
+    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64, replan: Option<&Replan>, arms_in: Option<Arc<ArmsIn>>) -> Result<Box<dyn Motion>, SkillFailure> {
+        let (parts, footsteps) = self.motions(ctx, state, &plan, drop, replan, arms_in.as_deref())?;
+        let arms_in = arms_in.is_some_and(|a| !a.holds(&ctx.humanoid, &state.q));
         let end = parts.last().expect("a walk has parts").base().end.clone();
         let duration: f64 = parts.iter().map(|m| m.duration()).sum();
         // The planner's edge cost: how far the body went, the path of the stance's mid-point
@@ -925,6 +1076,7 @@ impl Walk {
             bounds,
             frames,
             footsteps,
+            arms_in,
         }))
     }
 }
@@ -937,6 +1089,8 @@ pub struct WalkMotion {
     bounds: Vec<f64>,
     frames: [usize; 4],
     pub footsteps: Vec<Footstep>,
+    /// Whether the walk brought the arms in before its first footstep.
+    pub arms_in: bool,
 }
 
 impl WalkMotion {
@@ -962,7 +1116,8 @@ impl Motion for WalkMotion {
     }
     /// The footsteps made, `[foot (0 left, 1 right), x, y, yaw]` each.
     fn memo(&self) -> Vec<f64> {
-        self.footsteps.iter().flat_map(|f| [if f.foot == Foot::Left { 0.0 } else { 1.0 }, f.x, f.y, f.yaw]).collect()
+        let mark = if self.arms_in { &ARMS_IN_MARK[..] } else { &[] };
+        mark.iter().copied().chain(self.footsteps.iter().flat_map(|f| [if f.foot == Foot::Left { 0.0 } else { 1.0 }, f.x, f.y, f.yaw])).collect()
     }
     fn check_mode(&self, s: f64) -> Option<Mode> {
         if s >= 1.0 {
