@@ -24,9 +24,13 @@ LENGTH_KEYS = ("size", "position", "radius", "length", "target")
 PASSAGES = {"human_corridor.toml": ("wall_left", "wall_right", "end_wall")}
 # Human scenes without a hoap3 variant, and why (docs/walking.md, "Arms in").
 NO_VARIANT = {
-    # Scaled so (the gap by the half widths, the room's walls with it), hoap3 timed out in 3 of
-    # 3 seeds at 20 s: a scene of its own, not written yet.
+    # The arms in narrow hoap3's cylinder by 1.5 cm of radius (0.146 m against 0.161), less
+    # than its floor map's cell (2.5 cm, a third of its sole's width): a gap that only the
+    # arms-in body passes leaves it no cell free for a sole. Scaled so (the gap by the half
+    # widths), hoap3 timed out in 3 of 3 seeds at 20 s. The human's gain is 4.5 cm (1.4 of its
+    # 3.3 cm cells).
     "human_narrow_gap.toml",
+    "human_squeeze.toml",
 }
 # Per scene, the wall (facing -x) the target is reached against.
 REACHED_AGAINST = {"human_corridor.toml": "end_wall"}

@@ -426,17 +426,37 @@ impl Walk {
 
     /// The arms-in posture a walk from `state` to the stance `p` takes: where the standing
     /// body's floor does not take it there (the stance not connected to the start, or no
-    /// room for both soles) and the arms-in floor does. `None`: the arms stay as they are.
+    /// room for both soles) and the arms-in floor does, or where the standing body's way goes
+    /// round (longer than the straight line by more than two of the longest steps) and the
+    /// arms-in floor's way is more than two of the longest steps shorter: a person squeezes
+    /// through a gap rather than walk round the room (the arms' motions in and out cost
+    /// about as long as one of the human's steps). `None`: the arms stay as they are.
     fn arms_in_for(&self, ctx: &Context, state: &State, p: &[f64]) -> Option<Arc<ArmsIn>> {
         let [l, r] = Walk::feet(ctx, &state.q);
         let (mid, _) = stance_of(&l, &r);
         let goal = DVec2::new(p[0], p[1]);
         let reaches = |v: &FloorView| v.field.connected(goal) && v.stances.feet_free_at(&v.map, goal, p[2]) == 2;
-        if self.view(ctx, false, mid, goal).is_none_or(|v| reaches(&v)) {
-            return None;
-        }
+        let standing = self.view(ctx, false, mid, goal)?;
+        let two_steps = Walk::two_steps(ctx, &self.step.settings);
+        let shorter_than = if reaches(&standing) {
+            let walked = standing.field.at(goal);
+            // Straight there (give or take two steps): no way in could be shorter, and the
+            // arms-in floor is not made.
+            if walked <= (goal - mid).length() + two_steps {
+                return None;
+            }
+            walked - two_steps
+        } else {
+            f64::INFINITY
+        };
         let inside = self.view(ctx, true, mid, goal)?;
-        reaches(&inside).then(|| self.arms_in_floor(ctx).map(|(a, _, _)| a)).flatten()
+        (reaches(&inside) && inside.field.at(goal) < shorter_than).then(|| self.arms_in_floor(ctx).map(|(a, _, _)| a)).flatten()
+    }
+
+    /// Two of the step region's longest steps, m: how much nearer (or shorter) a way must be
+    /// for the walk to take the arms in for it.
+    fn two_steps(ctx: &Context, step: &StepSettings) -> f64 {
+        2.0 * step.forward * Walk::leg_length(ctx)
     }
 
     /// Where a weight shift puts the centre of mass over the support sole: on its inner side
@@ -554,14 +574,15 @@ impl Walk {
             }
             (within, nearest)
         };
+        let two_steps = Walk::two_steps(ctx, &self.step.settings);
         let (mut best, best_c) = best_of(&standing);
         let mut view = standing;
+        let mut arms_in = false;
         // (The best-scored stance is checked first; only when it is out of reach are the others
         // scanned.)
         if !best.is_finite() || out_of_reach(best_c) {
             let (within, nearest) = if best.is_finite() { within_of(&view) } else { (false, f64::INFINITY) };
             if !within {
-                let two_steps = 2.0 * self.step.settings.forward * Walk::leg_length(ctx);
                 // Where the standing body has no stance within reach, the body with its arms
                 // in may have one, beyond a passage its arms do not fit through as they hang:
                 // where that is more than two of the longest steps nearer the target than
@@ -573,6 +594,7 @@ impl Walk {
                     Some(v) => {
                         best = best_of(&v).0;
                         view = v;
+                        arms_in = true;
                     }
                     None => {
                         if !best.is_finite() || (target - mid).length() <= nearest + two_steps {
@@ -585,8 +607,27 @@ impl Walk {
         // Of the nearly as good, those about as near to walk to as the nearest (within a leg's
         // length): the far side of a table reaches the target as well as the near one, but
         // is the way round it.
-        let near: Vec<(DVec2, f64)> = view.field.free_cells().filter(|&(c, _)| score(c) <= best + 2.0 * view.map.cell && stands(&view, c)).collect();
-        let nearest = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
+        let near_of = |v: &FloorView, best: f64| {
+            let near: Vec<(DVec2, f64)> = v.field.free_cells().filter(|&(c, _)| score(c) <= best + 2.0 * v.map.cell && stands(v, c)).collect();
+            let nearest = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
+            (near, nearest)
+        };
+        let (mut near, mut nearest) = near_of(&view, best);
+        // Where the standing body's way there goes round (longer than the straight line by
+        // more than two of the longest steps), the arms-in floor may have one through a gap
+        // more than two of the longest steps shorter (see `arms_in_for`).
+        let straight = near.iter().map(|&(c, _)| (c - mid).length()).fold(f64::INFINITY, f64::min);
+        if !arms_in && nearest > straight + two_steps {
+            if let Some(v) = self.view(ctx, true, mid, target) {
+                let (b, c) = best_of(&v);
+                if b.is_finite() && !out_of_reach(c) {
+                    let (n, d) = near_of(&v, b);
+                    if d + two_steps < nearest {
+                        (near, nearest) = (n, d);
+                    }
+                }
+            }
+        }
         let near: Vec<DVec2> = near.into_iter().filter(|&(_, d)| d <= nearest + Walk::leg_length(ctx)).map(|(c, _)| c).collect();
         let c = near[rng.random_range(0..near.len())];
         let to = target - c;
