@@ -637,16 +637,19 @@ impl Walk {
     /// The walk's footstep plan from `state` to the stance `p`: ARA* under the walk's budget,
     /// its first plan improved for a while (`WalkSettings::improve_for`), or, when the budget
     /// runs out before one, the way toward it as far as the search got (its `epsilon` NaN).
+    /// On the floor the walk would take (the arms-in floor where `Walk::arms_in_for` says).
     pub fn footsteps(&self, ctx: &Context, state: &State, p: &[f64]) -> Result<FootstepPlan, NoPlan> {
         let ending = Ending { toward: true, improve_for: Some(self.settings.improve_for) };
-        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[], false)
+        let inside = self.arms_in_for(ctx, state, p).is_some();
+        self.footstep_search(ctx, state, p, &ARA_EPSILONS, self.settings.max_expansions, ending, &[], inside)
     }
 
     /// The footstep plan from `state` to the stance `p` with an ε schedule and budget
     /// (`&[1.0]`: the reference A*), improved while the budget lasts; only a plan that
-    /// reaches the goal.
+    /// reaches the goal. On the floor `footsteps` searches.
     pub fn footsteps_with(&self, ctx: &Context, state: &State, p: &[f64], epsilons: &[f64], max_expansions: usize) -> Result<FootstepPlan, NoPlan> {
-        self.footstep_search(ctx, state, p, epsilons, max_expansions, Ending::default(), &[], false)
+        let inside = self.arms_in_for(ctx, state, p).is_some();
+        self.footstep_search(ctx, state, p, epsilons, max_expansions, Ending::default(), &[], inside)
     }
 
     /// A footstep search that ends as `ending` says and does not take the steps `banned`
