@@ -191,7 +191,7 @@ impl BodyFootprint {
     pub fn at(h: &Humanoid, q: &[f64], foot_clearance: f64, sole_margin: f64) -> BodyFootprint {
         let poses = h.fk(q);
         let height = h.shapes.iter().map(|s| s.shape.compute_aabb(&(poses[s.body] * s.placement)).maxs.z).fold(0.0, f64::max);
-        let radius = BodyFootprint::radius_at(h, q, |_| true);
+        let radius = BodyFootprint::radius_of(h, &poses, |_| true);
         let sole_half = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| 0.5 * h.limb(l).sole());
         BodyFootprint { sole_half, radius, height, foot_clearance, sole_margin }
     }
@@ -199,8 +199,12 @@ impl BodyFootprint {
     /// The radius of the vertical cylinder about the feet's mid-point that holds the world
     /// boxes of the collision shapes of the bodies `of_body` accepts, in configuration `q`.
     pub fn radius_at(h: &Humanoid, q: &[f64], of_body: impl Fn(usize) -> bool) -> f64 {
-        let poses = h.fk(q);
-        let feet = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(&poses, h.limb(l).end_frame).translation);
+        BodyFootprint::radius_of(h, &h.fk(q), of_body)
+    }
+
+    /// [`BodyFootprint::radius_at`] of the bodies' world poses `poses` (`Humanoid::fk`).
+    fn radius_of(h: &Humanoid, poses: &[Pose], of_body: impl Fn(usize) -> bool) -> f64 {
+        let feet = [LimbName::LeftLeg, LimbName::RightLeg].map(|l| h.frame_pose(poses, h.limb(l).end_frame).translation);
         let axis = 0.5 * (feet[0] + feet[1]).truncate();
         let mut radius = 0.0f64;
         for s in h.shapes.iter().filter(|s| of_body(s.body)) {

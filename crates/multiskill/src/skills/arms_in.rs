@@ -67,7 +67,7 @@ impl ArmsIn {
         let left = forward.perp();
         let hip_z = 0.5 * [LimbName::LeftLeg, LimbName::RightLeg].iter().map(|&l| h.frame_pose(&poses, h.limb(l).base_frame).translation.z).sum::<f64>();
         let standing_radius = BodyFootprint::radius_at(h, stand, |_| true);
-        // The body's cylinder without the arms: what bringing them in can come down to.
+        // Each posture alone (limits, self-collision, balance), in no scene.
         let empty = crate::scene::Scene::empty();
         let mut checker = crate::validity::Checker::new(h, &empty);
         let mut per_arm: Vec<Vec<(f64, Vec<f64>)>> = Vec::new();
@@ -76,7 +76,7 @@ impl ArmsIn {
             let limb = h.limb(arm);
             let t_w_base = h.frame_pose(&poses, limb.base_frame);
             let (shoulder, reach) = chain.centre_in_world(&t_w_base);
-            let moved = arm_bodies(h, arm);
+            let moved = crate::validity::bodies_moved_by(h, arm);
             let out = (shoulder.truncate() - axis).dot(left);
             let mut found: Vec<(f64, Vec<f64>)> = Vec::new();
             for &a in &AHEAD {
@@ -111,8 +111,7 @@ impl ArmsIn {
                     kept.push(c);
                 }
             }
-            let found = kept;
-            per_arm.push(found);
+            per_arm.push(kept);
         }
         // Both arms in together: the narrowest valid pair.
         let mut best: Option<(f64, Vec<f64>)> = None;
@@ -169,21 +168,6 @@ fn copy_arm(h: &Humanoid, arm: LimbName, from: &[f64], to: &mut [f64]) {
     for &j in &h.limb(arm).joints {
         to[ROOT_NQ + j] = from[ROOT_NQ + j];
     }
-}
-
-/// Which bodies an arm's joints move (the bodies of its joints and all below them).
-fn arm_bodies(h: &Humanoid, arm: LimbName) -> Vec<bool> {
-    let mut moved = vec![false; h.bodies.len()];
-    for &j in &h.limb(arm).joints {
-        moved[j + 1] = true;
-    }
-    // Parents come before their children in the merged tree.
-    for b in 0..h.bodies.len() {
-        if let Some(p) = h.bodies[b].parent {
-            moved[b] |= moved[p];
-        }
-    }
-    moved
 }
 
 /// Both arms from where they are in `state` to `arms` (a configuration whose arm joints are

@@ -756,14 +756,13 @@ impl Walk {
         };
         let margin = crate::validity::Options::default().balance_margin;
         // The arms in first, where they are not yet; out at the end if they were in.
-        let arms_were_in = arms_in.is_some_and(|a| a.holds(h, &st.q)) || ArmsIn::known(&ctx.humanoid).is_some_and(|a| a.holds(h, &st.q));
+        let let_out = arms_in.is_some() || ArmsIn::known(&ctx.humanoid).is_some_and(|a| a.holds(h, &st.q));
         if let Some(a) = arms_in.filter(|a| !a.holds(h, &st.q)) {
             let m = arms_motion(ctx, &st, &a.q, "arms in")?;
             valid(m.as_ref()).map_err(|e| SkillFailure::NotApplicable(format!("bringing the arms in: {e}")))?;
             st = State { q: m.base().end.clone(), t: st.t + m.duration(), mode: m.end_mode() };
             out.push(m);
         }
-        let let_out = arms_in.is_some() || arms_were_in;
         // The parts before the footsteps' (two per footstep).
         let lead = out.len();
         let mut steps = plan.steps.clone();
@@ -982,7 +981,7 @@ impl Skill for Walk {
             return Err(SkillFailure::NotApplicable("the trunk is bent further than one weight shift straightens it: a walk starts upright".into()));
         }
         self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        // The arms in for a walk the standing body's floor does not take where it goes.
+        // The arms in where `arms_in_for` says (no way, or a much shorter one, for the standing body).
         let arms_in = self.arms_in_for(ctx, state, p);
         let inside = arms_in.is_some();
         let ending = Ending { toward: true, improve_for: Some(self.settings.improve_for) };
