@@ -183,6 +183,10 @@ def plan(
         raise InvalidArgumentError(f"physics: {physics!r} is not one of None, 'check', 'slow'")
     if retrieval not in ("similarity", "start_goal", "none"):
         raise InvalidArgumentError(f"retrieval: {retrieval!r} is not one of similarity, start_goal, none")
+    if physics is not None and "dynamic_gait" not in merged:
+        # The gate checks the plan as an open-loop replay executes it; the dynamic gait needs
+        # a balance stabilizer that such a replay lacks (docs/physics.md): walk statically.
+        merged["dynamic_gait"] = False
     if learn and memory is None:
         raise InvalidArgumentError("learn: learning needs a memory (plan(..., memory=ms.Memory(path), learn=True))")
     relocation = scene.relocation if task is None and isinstance(scene, Scene) else None

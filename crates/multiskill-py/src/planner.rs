@@ -264,7 +264,11 @@ pub fn _plan(
         let task = task_from(py, scene, hand, target, orientation, orientation_rpy_deg, tolerance, angular_tolerance_deg)?;
         let cancel = Arc::new(AtomicBool::new(false));
         let constraint_error = Arc::new(Mutex::new(None));
+        let default_skills = skills.is_none();
         let mut problem = problem_from(py, h, scene, q, mode, &task, skills)?;
+        if default_skills && !settings.dynamic_gait {
+            problem = problem.with_gait(false);
+        }
         problem.constraints = constraints_from(py, constraints, &constraint_error, &cancel)?;
         if let Some(text) = guide {
             let record = TaskRecord::from_json(text).map_err(|e| invalid_argument(py, format!("guide: {e}")))?;

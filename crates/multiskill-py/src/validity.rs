@@ -133,8 +133,9 @@ fn details<'py>(py: Python<'py>, r: &Reason) -> PyResult<Bound<'py, PyDict>> {
             d.set_item("height", height)?;
             d.set_item("tilt", tilt)?;
         }
-        Reason::Unbalanced { com, signed_distance, margin } => {
+        Reason::Unbalanced { com, signed_distance, margin, zmp } => {
             d.set_item("com", (com.x, com.y))?;
+            d.set_item("point", if *zmp { "zmp" } else { "com" })?;
             d.set_item("signed_distance", signed_distance)?;
             d.set_item("margin", margin)?;
         }

@@ -196,9 +196,11 @@ pub enum Reason {
     NoSupport,
     /// A foot that should support is not flat on the floor (height, m; tilt, radians).
     FootNotOnFloor { foot: LimbName, height: f64, tilt: f64 },
-    /// Static balance fails: the COM ground projection `com` lies at `signed_distance` from
-    /// the support polygon's boundary (positive inside), less than `margin`.
-    Unbalanced { com: DVec2, signed_distance: f64, margin: f64 },
+    /// Balance fails: the COM ground projection `com` lies at `signed_distance` from the
+    /// support polygon's boundary (positive inside), less than `margin`. `zmp`: the point
+    /// tested is a dynamically balanced motion's zero-moment point (`Checker::set_balance_point`),
+    /// which `com` then holds.
+    Unbalanced { com: DVec2, signed_distance: f64, margin: f64, zmp: bool },
     /// A body link (or a free foot's sole, named `left_foot`/`right_foot`) reaches `depth`
     /// metres below the floor.
     FloorCollision { link: String, depth: f64 },
@@ -260,20 +262,14 @@ impl fmt::Display for Reason {
                 height * 1000.0,
                 tilt.to_degrees()
             ),
-            Reason::Unbalanced { com, signed_distance, margin } => {
+            Reason::Unbalanced { com, signed_distance, margin, zmp } => {
+                let what = if *zmp { "zero-moment point" } else { "centre of mass projection" };
                 if *signed_distance < 0.0 {
-                    write!(
-                        f,
-                        "unbalanced: the centre of mass projection ({:.3}, {:.3}) is {:.1} cm outside the support polygon (margin {:.1} cm)",
-                        com.x,
-                        com.y,
-                        -signed_distance * 100.0,
-                        margin * 100.0
-                    )
+                    write!(f, "unbalanced: the {what} ({:.3}, {:.3}) is {:.1} cm outside the support polygon (margin {:.1} cm)", com.x, com.y, -signed_distance * 100.0, margin * 100.0)
                 } else {
                     write!(
                         f,
-                        "unbalanced: the centre of mass projection ({:.3}, {:.3}) is only {:.1} cm inside the support polygon, less than the {:.1} cm margin",
+                        "unbalanced: the {what} ({:.3}, {:.3}) is only {:.1} cm inside the support polygon, less than the {:.1} cm margin",
                         com.x,
                         com.y,
                         signed_distance * 100.0,
@@ -345,6 +341,8 @@ pub struct Checker<'a> {
     /// supporting feet), reused while a one-limb check leaves the feet where they are.
     feet_cache: Option<[FootState; 2]>,
     hull_cache: Option<([bool; 2], [DVec2; 16], usize)>,
+    /// The point balance tests instead of the COM's projection (`set_balance_point`).
+    balance_point: Option<DVec2>,
     /// User constraints, tested last (none: the built-in tests alone, no extra cost).
     constraints: Vec<Arc<dyn Constraint>>,
 }
@@ -423,7 +421,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|s| (0..2u8).find(|&k| carried_by(s.body, foot_bodies[k as usize])))
             .collect();
-        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None, constraints: Vec::new() }
+        Checker { h, scene, options, ws: Workspace::new(h), feet, shape_foot, checks: 0, moving: [None, None, None, None], ws_q: vec![f64::NAN; h.nq()], feet_cache: None, hull_cache: None, balance_point: None, constraints: Vec::new() }
     }
 
     /// Adds user constraints, tested after the built-in tests (in the order given).
@@ -435,6 +433,13 @@ impl<'a> Checker<'a> {
     /// The user constraints in force.
     pub fn constraints(&self) -> &[Arc<dyn Constraint>] {
         &self.constraints
+    }
+
+    /// The floor point the next checks' balance test takes instead of the centre of mass's
+    /// projection (a dynamically balanced motion's zero-moment point, `Motion::balance_point`;
+    /// `None`: the centre of mass, static balance). Motion validation sets it per sample.
+    pub fn set_balance_point(&mut self, p: Option<DVec2>) {
+        self.balance_point = p;
     }
 
     /// The model checked.
@@ -697,10 +702,10 @@ impl<'a> Checker<'a> {
                 }
             };
             let o = &self.options;
-            let p = com.truncate();
+            let p = self.balance_point.unwrap_or(com.truncate());
             let sd = polygon_signed_distance(&hull[..m], p);
             if !(sd >= o.balance_margin) {
-                return Err(Reason::Unbalanced { com: p, signed_distance: sd, margin: o.balance_margin });
+                return Err(Reason::Unbalanced { com: p, signed_distance: sd, margin: o.balance_margin, zmp: self.balance_point.is_some() });
             }
         }
 

@@ -292,7 +292,7 @@ fn leaning_forward_loses_balance_by_the_right_distance() {
     assert!(com.x > sole_front, "the COM ({}) must be past the toes ({sole_front})", com.x);
     match c.check(&q) {
         Err(r @ Reason::Unbalanced { .. }) => {
-            let Reason::Unbalanced { signed_distance, margin, com: p } = r else { unreachable!() };
+            let Reason::Unbalanced { signed_distance, margin, com: p, .. } = r else { unreachable!() };
             assert!((signed_distance - (sole_front - com.x)).abs() < 1e-9, "{signed_distance} vs {}", sole_front - com.x);
             assert!((p.x - com.x).abs() < 1e-12);
             assert_eq!(margin, Options::default().balance_margin);

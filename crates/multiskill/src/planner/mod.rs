@@ -67,6 +67,14 @@ impl Problem {
         Problem { ctx, skills, start, goal, sampler: Arc::new(UniformSampler), constraints: Vec::new(), mobility_hint: Vec::new() }
     }
 
+    /// The problem with the default skill set again, its walk in the dynamic gait or not
+    /// ([`PlannerSettings::dynamic_gait`]).
+    pub fn with_gait(mut self, dynamic: bool) -> Problem {
+        let walk = crate::skills::WalkSettings { dynamic_gait: usize::from(dynamic), ..Default::default() };
+        self.skills = crate::skills::default_set_with(&self.goal, &self.start, walk);
+        self
+    }
+
     /// The length the planner's sizes are relative to: the longer arm's
     /// (`LimbChain::length`: shoulder centre to palm, straight), read from the model.
     pub fn arm_length(&self) -> f64 {
@@ -162,6 +170,11 @@ pub struct PlannerSettings {
     pub reach_resolution: Resolution,
     /// Shortcut the reach part of the plan (validated).
     pub shortcut: bool,
+    /// The default skill set's walk walks in the dynamic gait (`WalkSettings::dynamic_gait`);
+    /// false: statically, a weight shift and a step per footstep (what an open-loop replay
+    /// in physics can execute). Read where the problem's default skills are made
+    /// ([`Problem::with_gait`]).
+    pub dynamic_gait: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
     pub max_mobility: usize,
     /// Use the mobility skills at all (false: the reaching search alone, from the start).
@@ -219,6 +232,7 @@ impl Default for PlannerSettings {
             final_resolution: Resolution { max_travel: 0.005, max_joint: 0.5f64.to_radians() },
             reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },
             shortcut: true,
+            dynamic_gait: true,
             max_mobility: 12,
             mobility: true,
             merge_mobility: true,

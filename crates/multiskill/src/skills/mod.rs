@@ -7,6 +7,7 @@
 mod arms_in;
 mod balance;
 mod carry;
+mod gait;
 mod reach;
 mod step;
 pub mod validate;
@@ -14,11 +15,12 @@ mod walk;
 
 pub use arms_in::{arms_motion, ArmsIn, ArmsMotion};
 pub use balance::{Balance, BalanceSettings};
+pub use gait::{GaitMotion, GaitTiming};
 pub use carry::{Carry, CarryMotion, HandConstraint, HandConstraintCheck, HeldObject};
 pub use reach::{Reach, ReachSettings};
 pub use step::{Step, StepSettings, Swing};
 pub use walk::{Walk, WalkMotion, WalkSettings};
-pub use validate::{validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
+pub use validate::{check_sample, validate_motion, validate_motion_skipping, validate_motion_until, MotionCheck, MotionFailure, Resolution};
 
 use std::sync::Arc;
 
@@ -326,6 +328,12 @@ pub trait Motion: Send + Sync {
     fn memo(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// The floor point that must lie inside the support polygon at `s`, where it is not the
+    /// centre of mass's projection: a dynamically balanced motion's zero-moment point (the
+    /// walk's gait). `None`: static balance, the centre of mass.
+    fn balance_point(&self, _s: f64) -> Option<crate::math::DVec2> {
+        None
+    }
 
     /// The configuration at phase `s`, written into `q` (length nq). No allocation.
     fn eval(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
@@ -583,6 +591,11 @@ pub fn sample_motion(motion: &dyn Motion, n: usize) -> Result<Vec<f64>, (f64, Sk
 /// step, each with its default settings, and the walk for targets beyond a few steps
 /// (docs/walking.md).
 pub fn default_set(goal: &Goal, start: &State) -> Vec<Arc<dyn Skill>> {
+    default_set_with(goal, start, WalkSettings::default())
+}
+
+/// [`default_set`] with the walk's settings given.
+pub fn default_set_with(goal: &Goal, start: &State, walk: WalkSettings) -> Vec<Arc<dyn Skill>> {
     let mut skills: Vec<Arc<dyn Skill>> = Vec::new();
     for arm in [LimbName::RightArm, LimbName::LeftArm] {
         if goal.allows(arm) {
@@ -591,7 +604,7 @@ pub fn default_set(goal: &Goal, start: &State) -> Vec<Arc<dyn Skill>> {
     }
     skills.push(Arc::new(Balance::new(BalanceSettings::default())));
     skills.push(Arc::new(Step::new(None, StepSettings::default())));
-    skills.push(Arc::new(Walk::for_task(WalkSettings::default(), StepSettings::default(), goal, start)));
+    skills.push(Arc::new(Walk::for_task(walk, StepSettings::default(), goal, start)));
     skills
 }
 

@@ -393,23 +393,31 @@ pub struct StepMotion {
 impl StepMotion {
     /// The foot's world pose at phase s.
     pub fn foot_pose(&self, s: f64) -> Pose {
-        let sigma = minimum_jerk(s);
-        // Along the floor: with the whole lift, or only above the height it rises first.
-        let start = self.swing.rise_phase();
-        let along = if start > 0.0 { minimum_jerk((sigma - start) / (1.0 - 2.0 * start)) } else { sigma };
-        let mut p = self.f0.translation.lerp(self.f1.translation, along);
-        // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
-        p.z += self.swing.height * self.lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
-        let flat = Pose::from_parts(p, self.f0.rotation.slerp(self.f1.rotation, along));
-        if self.swing.toe_pitch == 0.0 {
-            return flat;
-        }
-        // Toes down about the toe tip, most a third of the way (27/4·σ(1−σ)², peak 1 at
-        // σ = ⅓): the heel rises first, and the foot lands flat (a double root at σ = 1).
-        let w = 6.75 * sigma * (1.0 - sigma) * (1.0 - sigma);
-        let about_toe = Pose::from_parts(self.toe, DQuat::IDENTITY) * Pose::from_parts(DVec3::ZERO, DQuat::from_rotation_y(self.swing.toe_pitch * w)) * Pose::from_parts(-self.toe, DQuat::IDENTITY);
-        flat * about_toe
+        swing_pose(&self.f0, &self.f1, self.lift, self.swing, self.toe, s)
     }
+}
+
+/// A swing foot's world pose at phase `s` of its swing from `f0` to `f1` (the step's, and the
+/// walk's dynamic gait's): it rises `swing.rise` of its lift in place, moves along the floor
+/// on a minimum-jerk profile under a bell-shaped lift of `swing.height × lift`, and comes down
+/// in place; with a toe pitch, the heel leaves first. `toe`: the toe tip in the sole frame.
+pub(crate) fn swing_pose(f0: &Pose, f1: &Pose, lift: f64, swing: Swing, toe: DVec3, s: f64) -> Pose {
+    let sigma = minimum_jerk(s);
+    // Along the floor: with the whole lift, or only above the height it rises first.
+    let start = swing.rise_phase();
+    let along = if start > 0.0 { minimum_jerk((sigma - start) / (1.0 - 2.0 * start)) } else { sigma };
+    let mut p = f0.translation.lerp(f1.translation, along);
+    // Bell-shaped lift: 16σ²(1−σ)², zero with zero slope at both ends, 1 at σ = ½.
+    p.z += swing.height * lift * 16.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma);
+    let flat = Pose::from_parts(p, f0.rotation.slerp(f1.rotation, along));
+    if swing.toe_pitch == 0.0 {
+        return flat;
+    }
+    // Toes down about the toe tip, most a third of the way (27/4·σ(1−σ)², peak 1 at
+    // σ = ⅓): the heel rises first, and the foot lands flat (a double root at σ = 1).
+    let w = 6.75 * sigma * (1.0 - sigma) * (1.0 - sigma);
+    let about_toe = Pose::from_parts(toe, DQuat::IDENTITY) * Pose::from_parts(DVec3::ZERO, DQuat::from_rotation_y(swing.toe_pitch * w)) * Pose::from_parts(-toe, DQuat::IDENTITY);
+    flat * about_toe
 }
 
 impl Motion for StepMotion {

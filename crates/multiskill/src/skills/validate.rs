@@ -97,6 +97,15 @@ const SCREEN_LEVELS: u32 = 3;
 const SCREEN_SPACING: f64 = 8.0;
 
 /// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
+/// Validity of `q`, `motion`'s configuration at phase `s`: in the motion's check mode, and
+/// with its balance point (the checker's own balance test again after).
+pub fn check_sample(checker: &mut Checker, motion: &dyn Motion, q: &[f64], s: f64) -> Result<(), crate::validity::Reason> {
+    checker.set_balance_point(motion.balance_point(s));
+    let r = checker.check_in_mode_opt(q, motion.check_mode(s));
+    checker.set_balance_point(None);
+    r
+}
+
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
     validate_motion_skipping(motion, checker, res, &[])
 }
@@ -135,9 +144,7 @@ pub fn validate_motion_until(
         positions(h, poses, &frames[..nf], out);
     };
     track(&q_prev, &mut p_prev, &mut poses);
-    checker
-        .check_in_mode_opt(&q_prev, motion.check_mode(0.0))
-        .map_err(|reason| MotionFailure::Invalid { s: 0.0, reason })?;
+    check_sample(checker, motion, &q_prev, 0.0).map_err(|reason| MotionFailure::Invalid { s: 0.0, reason })?;
     let mut samples = 1usize;
     // A motion that moves one limb only: once the start is valid, a sample that differs from
     // it only in that limb's joints (verified here) needs only what they move re-tested.
@@ -151,9 +158,12 @@ pub fn validate_motion_until(
     let start = motion.start();
     let check = |checker: &mut Checker, q: &[f64], s: f64| match limb {
         Some(l) if motion.check_mode(s) == motion.check_mode(0.0) && (0..nq).all(|k| !fixed[k] || q[k] == start[k]) => {
-            checker.check_moving_limb(q, motion.check_mode(s), l)
+            checker.set_balance_point(motion.balance_point(s));
+            let r = checker.check_moving_limb(q, motion.check_mode(s), l);
+            checker.set_balance_point(None);
+            r
         }
-        _ => checker.check_in_mode_opt(q, motion.check_mode(s)),
+        _ => check_sample(checker, motion, q, s),
     };
 
     // First step from the end points' difference; refined where the motion is faster.

@@ -16,6 +16,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::arms_in::{arms_motion, ArmsIn};
+use super::gait::{GaitMotion, GaitSpec, GaitTiming};
 use super::step::{Swing, LIFTS};
 use super::{mode_of, solves_throughout, Balance, BalanceSettings, Context, Goal, Motion, MotionBase, Param, ParamDecl, ParamSpace, RepeatRule, Skill, SkillFailure, SkillKind, State, Step, StepSettings};
 use crate::footsteps::{stance_of, wrap, BodyFootprint, DistanceField, Ending, FloorMap, Foot, Footstep, FootstepPlan, FootstepPlanner, Lattice, NoPlan, StanceGoal, StanceMap, ARA_EPSILONS};
@@ -45,13 +46,34 @@ pub struct WalkSettings {
     /// The walking height's largest lowering below standing, × the leg length (the lattice
     /// keeps the steps the free leg reaches from the root over the support sole there).
     pub max_drop: f64,
+    /// 1: the footsteps are walked in the dynamic gait (`GaitMotion`: the weight carried
+    /// from sole to sole, balanced by the zero-moment point), and statically (a weight shift
+    /// and a step per footstep) only where that cannot be made; 0: statically always.
+    pub dynamic_gait: usize,
+    /// The dynamic gait's single support, double support between steps, and first and last
+    /// transfer (from and to rest), × the cart-table time constant √(z_c / g) (`GaitTiming`).
+    pub gait_single: f64,
+    pub gait_double: f64,
+    pub gait_transfer: f64,
 }
 
-super::named_settings!(WalkSettings, reals: [reach_fraction, improve_for, map_margin, cells_per_sole, max_drop], counts: [max_expansions]);
+super::named_settings!(WalkSettings, reals: [reach_fraction, improve_for, map_margin, cells_per_sole, max_drop, gait_single, gait_double, gait_transfer], counts: [max_expansions, dynamic_gait]);
 
 impl Default for WalkSettings {
     fn default() -> Self {
-        WalkSettings { reach_fraction: 0.8, max_expansions: 20000, improve_for: 1.0, map_margin: 1.0, cells_per_sole: 3.0, max_drop: 0.1 }
+        let gait = GaitTiming::default();
+        WalkSettings {
+            reach_fraction: 0.8,
+            max_expansions: 20000,
+            improve_for: 1.0,
+            map_margin: 1.0,
+            cells_per_sole: 3.0,
+            max_drop: 0.1,
+            dynamic_gait: 1,
+            gait_single: gait.single,
+            gait_double: gait.double,
+            gait_transfer: gait.first,
+        }
     }
 }
 
@@ -102,6 +124,11 @@ struct FloorView {
 /// Failed footstep searches on one floor after which the walk gives up there (each spends
 /// the whole budget; the step and balance skills remain).
 const GIVE_UP_AFTER: usize = 2;
+
+/// The dynamic gait's walking heights tried below the static gait's, in steps of this × the
+/// leg length: with the centre of mass carried ahead of the support sole, the legs reach
+/// farther than over it.
+const GAIT_LOWERING: f64 = 0.02;
 
 /// Footsteps a walk may re-plan round (each a search from where it got to, without the
 /// steps that could not be made; a step back over the footstep before counts as one more)
@@ -763,6 +790,20 @@ impl Walk {
             st = State { q: m.base().end.clone(), t: st.t + m.duration(), mode: m.end_mode() };
             out.push(m);
         }
+        // The dynamic gait first: lowered to the walking height where the body stands, the
+        // footsteps walked, and up again (below); statically where it cannot be made.
+        if self.settings.dynamic_gait != 0 {
+            match self.dynamic_walk(ctx, &st, &plan.steps, z, &mut valid) {
+                Ok(parts) => {
+                    let end = parts.last().expect("the gait's parts").base();
+                    st = State { q: end.end.clone(), t: st.t + parts.iter().map(|m| m.duration()).sum::<f64>(), mode: end.end_mode };
+                    out.extend(parts);
+                    self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
+                    return Ok((out, plan.steps.clone()));
+                }
+                Err(_) => {} // the static gait below
+            }
+        }
         // The parts before the footsteps' (two per footstep).
         let lead = out.len();
         let mut steps = plan.steps.clone();
@@ -867,21 +908,28 @@ impl Walk {
             i += 1;
         }
         steps.truncate(made);
-        // Both feet: the centre of mass between the soles, upright, at the standing height.
+        self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
+        Ok((out, steps))
+    }
+
+    /// The walk's end, from `st` (both feet down at the walking height `z`): the centre of
+    /// mass between the soles, upright, as high as the legs reach up to standing; then, if
+    /// `let_out`, the arms out as they stand where they fit here (else they stay in: the
+    /// reach brings its arm out, and the next walk may take them through). Into `out`.
+    fn stand_up(&self, ctx: &Context, st: &State, z: f64, let_out: bool, valid: &mut dyn FnMut(&dyn Motion) -> Result<(), SkillFailure>, out: &mut Vec<Box<dyn Motion>>) -> Result<(), SkillFailure> {
+        let h = &*ctx.humanoid;
+        let stand_z = h.standing[2];
         let [lf, rf] = Walk::feet(ctx, &st.q);
         let (mid, yaw) = stance_of(&lf, &rf);
-        // As high as the legs reach from this stance, up to standing.
         let mut back = Err(SkillFailure::NotApplicable("no final shift".into()));
         for k in 0..=10 {
             let zk = stand_z - (stand_z - z).max(0.0) * k as f64 / 10.0;
-            back = self.shift(ctx, &st, mid, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m));
+            back = self.shift(ctx, st, mid, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m));
             if back.is_ok() {
                 break;
             }
         }
         out.push(back.map_err(|e| SkillFailure::NotApplicable(format!("the shift back to both feet: {e}")))?);
-        // The arms out again as they stand, where they fit here (else they stay in: the
-        // reach brings its arm out, and the next walk may take them through).
         if let_out {
             let last = out.last().expect("the shift back");
             let st = State { q: last.base().end.clone(), t: 0.0, mode: last.end_mode() };
@@ -891,7 +939,47 @@ impl Walk {
                 }
             }
         }
-        Ok((out, steps))
+        Ok(())
+    }
+
+    /// The footsteps walked in the dynamic gait from `st` (both feet down): a weight shift
+    /// that lowers the body to the walking height `z` where its centre of mass is, upright
+    /// and facing the stance's heading, then the gait (`GaitMotion`); each checked by `valid`.
+    fn dynamic_walk(&self, ctx: &Context, st: &State, steps: &[Footstep], z: f64, valid: &mut dyn FnMut(&dyn Motion) -> Result<(), SkillFailure>) -> Result<Vec<Box<dyn Motion>>, SkillFailure> {
+        let h = &*ctx.humanoid;
+        let l = Walk::leg_length(ctx);
+        let [lf, rf] = Walk::feet(ctx, &st.q);
+        let (_, yaw) = stance_of(&lf, &rf);
+        let com = h.com(&h.fk(&st.q)).truncate();
+        let s = &self.settings;
+        // The foot risen in place only as far as a slide would show (a tenth of the lift) and
+        // moved over the rest of the swing: the swing leg's momentum, which the body's
+        // balance answers for, grows with the square of its speed.
+        let mut swings: Vec<Swing> = Swing::tried().filter(|w| w.rise <= 0.1).collect();
+        swings.extend(Swing::tried().filter(|w| w.rise > 0.1));
+        let spec = GaitSpec {
+            timing: GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer },
+            lift: self.step.settings.lift * l,
+            swings: &swings,
+        };
+        let mut failure = SkillFailure::NotApplicable("no walking height".into());
+        for k in 0..4 {
+            let zk = z - GAIT_LOWERING * l * k as f64;
+            let lower = match self.shift(ctx, st, com, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m)) {
+                Ok(m) => m,
+                Err(e) => { failure = e; continue; }
+            };
+            let from = State { q: lower.base().end.clone(), t: st.t + lower.duration(), mode: lower.end_mode() };
+            if from.mode != Mode::STANDING {
+                failure = SkillFailure::NotApplicable(format!("the gait starts from double support (mode {})", from.mode));
+                continue;
+            }
+            match GaitMotion::new(ctx, &from, steps, &spec, Param::new(&[])).and_then(|g| valid(&g).map(|_| g)) {
+                Ok(gait) => return Ok(vec![lower, Box::new(gait)]),
+                Err(e) => failure = e,
+            }
+        }
+        Err(failure)
     }
 }
 
@@ -1168,5 +1256,12 @@ impl Motion for WalkMotion {
         }
         let (k, u) = self.part(s);
         self.parts[k].check_mode(u)
+    }
+    fn balance_point(&self, s: f64) -> Option<DVec2> {
+        if s >= 1.0 {
+            return None;
+        }
+        let (k, u) = self.part(s);
+        self.parts[k].balance_point(u)
     }
 }

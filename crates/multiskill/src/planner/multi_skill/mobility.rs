@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::{Search, BARREN_RETRIES};
-use crate::skills::{validate_motion_until, MotionFailure, RepeatRule, SkillKind, State};
+use crate::skills::{check_sample, validate_motion_until, MotionFailure, RepeatRule, SkillKind, State};
 
 /// The phases of a mobility motion checked when its child state is made: the end (the
 /// child's configuration; first) and the middle. Its full validation on expansion skips them.
@@ -117,10 +117,10 @@ impl Search<'_> {
         let s = self.settings;
         let mut q1 = vec![0.0; state.q.len()];
         let [end, mid] = CHECKED_WHEN_MADE;
-        if m.eval(end, &mut q1).is_err() || self.checker.check_in_mode_opt(&q1, m.check_mode(end)).is_err() {
+        if m.eval(end, &mut q1).is_err() || check_sample(&mut self.checker, m.as_ref(), &q1, end).is_err() {
             return false;
         }
-        if m.eval(mid, q_mid).is_err() || self.checker.check_in_mode_opt(q_mid, m.check_mode(mid)).is_err() {
+        if m.eval(mid, q_mid).is_err() || check_sample(&mut self.checker, m.as_ref(), q_mid, mid).is_err() {
             return false;
         }
         let cost = self.tree.nodes[x].cost + m.length() + s.w_skill;

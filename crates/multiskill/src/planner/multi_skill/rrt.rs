@@ -162,7 +162,7 @@ impl ManipulationTrees {
             validate_motion_until(m.as_ref(), checker, &settings.reach_resolution, &[], &|| stop.interrupted()).ok()?;
             stats.motions_valid += 1;
         } else {
-            checker.check_in_mode_opt(&end, m.check_mode(1.0)).ok()?;
+            crate::skills::check_sample(checker, m.as_ref(), &end, 1.0).ok()?;
         }
         Some((Arc::from(m), end))
     }

@@ -1,0 +1,517 @@
+//! The walk's dynamic gait (issue 16): a footstep plan walked as a person walks, the weight
+//! carried from sole to sole without stopping, instead of a statically balanced weight shift
+//! and step per footstep.
+//!
+//! The zero-moment point (ZMP) follows a reference that stays at the support sole's centre
+//! while the other foot swings and moves on to the next sole while both feet are down. The
+//! centre of mass follows from the cart-table model (Kajita et al., ICRA 2003):
+//! p = c − (z_c / g) c̈, written at the nodes of a grid of spacing `DT` as
+//! −a c_{k−1} + (1 + 2a) c_k − a c_{k+1} = p_k, a = z_c / (g DT²), with both ends given: one
+//! tridiagonal, diagonally dominant solve per horizontal axis (the Thomas algorithm). The
+//! reference starts with the ZMP held where the centre of mass stands (`LEAD_TC` time
+//! constants) and ends held at the final stance's mid-point (`SETTLE_TC`): the solution's
+//! departure from the reference decays as e^{−t/T_c} towards both ends, so the body starts
+//! and stops nearly at rest.
+//!
+//! The body at a time: the root upright at the walking height, turned halfway between the
+//! soles' headings, placed so that the whole-body centre of mass is on the solved one; the
+//! legs by their IK to the soles (the swing foot on the step skill's swing: risen in place,
+//! moved, set down in place); the arms and the trunk as they start. The root's offset from
+//! the centre of mass is fitted every `FIT_EVERY` nodes (a fixed-point iteration on the exact
+//! centre of mass) and interpolated between: a motion's evaluation solves the legs only.
+//!
+//! What validity checks against the support polygon is the motion's ZMP
+//! ([`Motion::balance_point`]), not the centre of mass: in single support the centre of mass
+//! is between the feet, and the body is balanced by its acceleration. The multi-body
+//! dynamics (the swing leg's momentum, which the cart-table model leaves out) are checked in
+//! physics (docs/physics.md: MuJoCo's inverse dynamics at the plan's own timing).
+
+use super::step::{swing_pose, Swing};
+use super::{write_root, Context, Motion, MotionBase, OrbitPreference, Param, SkillFailure, State};
+use crate::footsteps::{wrap, Foot, Footstep};
+use crate::ik::{IkTarget, OrbitChoice};
+use crate::math::{DQuat, DVec2, DVec3, Pose};
+use crate::model::LimbName;
+use crate::validity::{Contact, Mode};
+
+/// Gravity, m/s² (the cart-table model's).
+const GRAVITY: f64 = 9.81;
+
+/// The ZMP grid's spacing, s (largest: a span is a whole number of nodes).
+const DT: f64 = 0.01;
+
+/// The whole-body centre of mass is fitted every this many grid nodes (the root's offset
+/// from it changes smoothly, with the swing leg).
+const FIT_EVERY: usize = 4;
+
+/// The fit's iterations at most, and the centre-of-mass error at which it stops, m.
+const FIT_ITERATIONS: usize = 8;
+const FIT_TOLERANCE: f64 = 1e-4;
+
+/// The ZMP held where the centre of mass stands before the first transfer, and at the final
+/// mid-point after the last, in time constants: the solution's velocity at the ends is about
+/// e^{−LEAD_TC} and e^{−SETTLE_TC} of its speed in the walk.
+const LEAD_TC: f64 = 2.0;
+const SETTLE_TC: f64 = 3.0;
+
+/// The gait's timing, in the cart-table model's time constant T_c = √(z_c / g) (0.31 s for the
+/// human, 0.17 s for hoap3): a body of another size walks at its own pace (a pendulum's, as
+/// Froude scaling has it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitTiming {
+    /// Single support (the swing), × T_c.
+    pub single: f64,
+    /// Double support between two steps (the ZMP carried to the next sole), × T_c.
+    pub double: f64,
+    /// The first transfer (from between the feet to the first support sole) and the last
+    /// (to the final stance's mid-point), × T_c: from and to rest.
+    pub first: f64,
+}
+
+impl Default for GaitTiming {
+    /// The human's: a step (single and double support) of 0.65 s (a slow walk: 0.5-0.6 s is
+    /// usual), the swing 0.5 s.
+    fn default() -> Self {
+        GaitTiming { single: 1.6, double: 0.5, first: 1.0 }
+    }
+}
+
+/// One span of the walk: both feet down, or one swinging.
+#[derive(Debug, Clone, Copy)]
+enum Phase {
+    /// Both feet down; the ZMP carried from `from` to `to`.
+    Double { from: DVec2, to: DVec2 },
+    /// `swing` moves from `f0` to `f1` (flat on the floor at both ends) as `profile` has it;
+    /// the ZMP at the other sole's centre.
+    Single { swing: Foot, f0: Pose, f1: Pose, profile: Swing },
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Span {
+    t0: f64,
+    t1: f64,
+    /// The soles' poses at the span's start.
+    feet: [Pose; 2],
+    phase: Phase,
+}
+
+/// The yaw of a sole's pose.
+fn yaw_of(p: &Pose) -> f64 {
+    let fwd = p.rotation * DVec3::X;
+    fwd.y.atan2(fwd.x)
+}
+
+fn flat(f: &Footstep) -> Pose {
+    Pose::from_parts(DVec3::new(f.x, f.y, 0.0), DQuat::from_rotation_z(f.yaw))
+}
+
+/// The dynamic gait along footsteps: one motion from double support to double support at
+/// the final stance.
+pub struct GaitMotion {
+    base: MotionBase,
+    spans: Vec<Span>,
+    /// The root's position on the floor at each grid node.
+    roots: Vec<DVec2>,
+    /// The reference ZMP at each grid node.
+    zmp: Vec<DVec2>,
+    /// The root's height, and its tilt (the standing root's, heading removed).
+    z: f64,
+    tilt: DQuat,
+    /// Each leg's base frame in the root's frame (the joints between stay as they start).
+    base_in_root: [Pose; 2],
+    /// The 7-DoF legs' preferred orbit angles (the standing posture's).
+    psi: [Option<f64>; 2],
+    /// The swing's lift (m) and each sole's toe tip in its frame.
+    lift: f64,
+    toe: [DVec3; 2],
+    frames: [usize; 4],
+    /// The footsteps walked, in order.
+    pub footsteps: Vec<Footstep>,
+}
+
+/// What a gait is made from: the model's timing and swing.
+pub struct GaitSpec<'a> {
+    pub timing: GaitTiming,
+    /// The swing's peak lift, m.
+    pub lift: f64,
+    /// The swings tried for a step whose legs cannot make the first, in order.
+    pub swings: &'a [Swing],
+}
+
+impl GaitMotion {
+    /// The gait from `state` (both feet down, upright at the walking height, at rest) along
+    /// `steps`. `Err` when a leg cannot reach its sole at some time with any swing tried
+    /// (the walk then steps statically).
+    pub fn new(ctx: &Context, state: &State, steps: &[Footstep], spec: &GaitSpec, param: Param) -> Result<GaitMotion, SkillFailure> {
+        let h = &*ctx.humanoid;
+        if steps.is_empty() || spec.swings.is_empty() {
+            return Err(SkillFailure::NotApplicable("a gait needs footsteps and a swing".into()));
+        }
+        let poses = h.fk(&state.q);
+        let legs = [LimbName::LeftLeg, LimbName::RightLeg];
+        let mut feet = legs.map(|l| h.frame_pose(&poses, h.limb(l).end_frame));
+        let root = crate::model::Humanoid::root_pose(&state.q);
+        let base_in_root = legs.map(|l| root.inverse() * h.frame_pose(&poses, h.limb(l).base_frame));
+        let com = h.com(&poses);
+        let zc = com.z - feet[0].translation.z.min(feet[1].translation.z);
+        if !(zc > 0.0) {
+            return Err(SkillFailure::NotApplicable("the centre of mass is not above the soles".into()));
+        }
+        let tc = (zc / GRAVITY).sqrt();
+        let t = &spec.timing;
+        let fwd = root.rotation * DVec3::X;
+        let tilt = DQuat::from_rotation_z(-fwd.y.atan2(fwd.x)) * root.rotation;
+
+        // The spans: lead, first transfer, then per footstep its swing and a transfer.
+        let mut spans = Vec::with_capacity(2 * steps.len() + 3);
+        let mut at = 0.0;
+        let mut push = |spans: &mut Vec<Span>, len: f64, feet: [Pose; 2], phase: Phase| {
+            // Whole grid nodes, so that a span starts and ends on a node.
+            let len = (len / DT).round().max(1.0) * DT;
+            spans.push(Span { t0: at, t1: at + len, feet, phase });
+            at += len;
+        };
+        let c0 = com.truncate();
+        let centre = |p: &Pose| p.translation.truncate();
+        push(&mut spans, LEAD_TC * tc, feet, Phase::Double { from: c0, to: c0 });
+        push(&mut spans, t.first * tc, feet, Phase::Double { from: c0, to: centre(&feet[steps[0].foot.other().index()]) });
+        for (i, f) in steps.iter().enumerate() {
+            let (k, s) = (f.foot.index(), f.foot.other().index());
+            let f1 = flat(f);
+            push(&mut spans, t.single * tc, feet, Phase::Single { swing: f.foot, f0: feet[k], f1, profile: spec.swings[0] });
+            let support = centre(&feet[s]);
+            feet[k] = f1;
+            match steps.get(i + 1) {
+                Some(next) => {
+                    let to = centre(&feet[next.foot.other().index()]);
+                    push(&mut spans, t.double * tc, feet, Phase::Double { from: support, to });
+                }
+                None => {
+                    let mid = 0.5 * (centre(&feet[0]) + centre(&feet[1]));
+                    push(&mut spans, t.first * tc, feet, Phase::Double { from: support, to: mid });
+                    push(&mut spans, SETTLE_TC * tc, feet, Phase::Double { from: mid, to: mid });
+                }
+            }
+        }
+        let duration = at;
+        let n = (duration / DT).round() as usize;
+        let dt = duration / n as f64;
+
+        // The reference ZMP at the nodes, and the centre of mass it asks for.
+        let mut zmp = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            let tk = k as f64 * dt;
+            zmp.push(zmp_of(&spans[span_at(&spans, tk)], tk));
+        }
+        let c = cart_table(&zmp, c0, zmp[n], zc / (GRAVITY * dt * dt));
+
+        let psi = legs.map(|l| OrbitPreference::Standing.of(ctx, l, ctx.ik.orbit_angle(l, &state.q)));
+        let toe = legs.map(|l| DVec3::new(0.5 * h.limb(l).sole().x, 0.0, 0.0));
+        let frames = [LimbName::LeftLeg, LimbName::RightLeg, LimbName::LeftArm, LimbName::RightArm].map(|l| h.limb(l).end_frame);
+        let mut m = GaitMotion {
+            base: MotionBase::from_state(ctx, "walk".into(), param, state, state.q.clone(), state.mode, duration, 0.0),
+            spans,
+            roots: Vec::new(),
+            zmp,
+
+            z: root.translation.z,
+            tilt,
+            base_in_root,
+            psi,
+            lift: spec.lift,
+            toe,
+            frames,
+            footsteps: steps.to_vec(),
+        };
+
+        // The root's offset from the centre of mass, fitted at every FIT_EVERY-th node (and the
+        // last). The cart-table model leaves out the swing leg's angular momentum; the ZMP of
+        // the fitted body (point masses) is then computed, and the reference is moved by its
+        // error and the fit made again (once: Kajita's dynamics filter). What validity is
+        // given is the ZMP of the body finally fitted.
+        let mut fit_nodes: Vec<usize> = (0..=n).step_by(FIT_EVERY).collect();
+        if *fit_nodes.last().expect("node 0") != n {
+            fit_nodes.push(n);
+        }
+        let start_offset = root.translation.truncate() - c0;
+        let (_, masses) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
+        let filtered: Vec<DVec2> = m.zmp.iter().zip(&error).map(|(p, e)| *p - *e).collect();
+        let c = cart_table(&filtered, c0, filtered[n], zc / (GRAVITY * dt * dt));
+        let (offsets, masses) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
+        for (p, e) in m.zmp.iter_mut().zip(&error) {
+            *p += *e;
+        }
+        // The root at every node: the centre of mass plus the offset, interpolated between the
+        // fit nodes by Catmull-Rom (velocities continuous: the physics check differentiates
+        // the motion twice).
+        let mut roots = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            let j = fit_nodes.partition_point(|&f| f <= k).saturating_sub(1).min(fit_nodes.len() - 2);
+            let (a, b) = (fit_nodes[j], fit_nodes[j + 1]);
+            let u = (k - a) as f64 / (b - a) as f64;
+            let before = offsets[j.saturating_sub(1)];
+            let after = offsets[(j + 2).min(offsets.len() - 1)];
+            roots.push(c[k] + catmull_rom(before, offsets[j], offsets[j + 1], after, u));
+        }
+        m.roots = roots;
+        let mut end = state.q.clone();
+        m.pose_at(m.spans.len() - 1, duration, m.roots[n], &mut end)?;
+        m.base.end = end;
+        Ok(m)
+    }
+
+    /// The root's offset from the centre of mass `c` at the fit nodes, and the bodies' centres
+    /// of mass there (world; `h.bodies` per node). A node whose legs cannot be solved moves its
+    /// swing span to the next swing in `swings` and the fit goes back to that span's start;
+    /// `Err` when none is left (or the failing span is not a swing).
+    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<DVec3>), SkillFailure> {
+        let h = self.base.humanoid.clone();
+        let nb = h.bodies.len();
+        let mut offsets = vec![DVec2::ZERO; nodes.len()];
+        let mut masses = vec![DVec3::ZERO; nodes.len() * nb];
+        let mut q = state.q.clone();
+        let mut body = vec![Pose::IDENTITY; nb];
+        let mut tried = vec![0usize; self.spans.len()];
+        let mut offset = start_offset;
+        let mut j = 0;
+        while j < nodes.len() {
+            let k = nodes[j];
+            let tk = k as f64 * dt;
+            let si = span_at(&self.spans, tk);
+            let mut root_xy = c[k] + offset;
+            let mut solved = Ok(());
+            for _ in 0..FIT_ITERATIONS {
+                solved = self.pose_at(si, tk, root_xy, &mut q);
+                if solved.is_err() {
+                    break;
+                }
+                h.fk_into(&q, &mut body);
+                let err = c[k] - h.com(&body).truncate();
+                root_xy += err;
+                if err.length() < FIT_TOLERANCE {
+                    break;
+                }
+            }
+            if let Err(e) = solved {
+                // Another swing for a swing span (the feet do not move in the others).
+                if !matches!(self.spans[si].phase, Phase::Single { .. }) {
+                    return Err(e);
+                }
+                tried[si] += 1;
+                let Some(&next) = swings.get(tried[si]) else {
+                    return Err(e);
+                };
+                if let Phase::Single { profile, .. } = &mut self.spans[si].phase {
+                    *profile = next;
+                }
+                let start = self.spans[si].t0;
+                j = nodes.iter().position(|&k| k as f64 * dt >= start - 1e-9).unwrap_or(0);
+                offset = if j > 0 { offsets[j - 1] } else { start_offset };
+                q.copy_from_slice(&state.q);
+                continue;
+            }
+            offset = root_xy - c[k];
+            offsets[j] = offset;
+            for (b, out) in masses[j * nb..(j + 1) * nb].iter_mut().enumerate() {
+                *out = body[b].transform_point(h.bodies[b].com);
+            }
+            j += 1;
+        }
+        Ok((offsets, masses))
+    }
+
+    /// The soles' poses at time `t` of span `si`, and the root's heading (halfway between
+    /// theirs).
+    fn feet_at(&self, si: usize, t: f64) -> ([Pose; 2], f64) {
+        let sp = &self.spans[si];
+        let mut feet = sp.feet;
+        if let Phase::Single { swing, f0, f1, profile } = sp.phase {
+            let u = ((t - sp.t0) / (sp.t1 - sp.t0)).clamp(0.0, 1.0);
+            feet[swing.index()] = swing_pose(&f0, &f1, self.lift, profile, self.toe[swing.index()], u);
+        }
+        let (a, b) = (yaw_of(&feet[0]), yaw_of(&feet[1]));
+        (feet, wrap(a + 0.5 * wrap(b - a)))
+    }
+
+    /// Writes the configuration at time `t` of span `si` with the root at `root_xy` into `q`
+    /// (which holds the start, or a configuration near this one: the IK's seed).
+    fn pose_at(&self, si: usize, t: f64, root_xy: DVec2, q: &mut [f64]) -> Result<(), SkillFailure> {
+        let (feet, heading) = self.feet_at(si, t);
+        let root = Pose::from_parts(root_xy.extend(self.z), (DQuat::from_rotation_z(heading) * self.tilt).normalize());
+        write_root(q, &root);
+        let h = &*self.base.humanoid;
+        let s = t / self.base.duration;
+        for (i, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
+            let base = root * self.base_in_root[i];
+            let target = IkTarget::Pose(base.inverse() * feet[i]);
+            let psi = self.psi[i].unwrap_or(0.0);
+            if self.base.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi), q).is_err() {
+                self.base.ik.solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi }, q).map_err(|failure| SkillFailure::Ik { s, failure })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The span at phase `s` and its time.
+    fn at(&self, s: f64) -> (usize, f64) {
+        let t = s.clamp(0.0, 1.0) * self.base.duration;
+        (span_at(&self.spans, t), t)
+    }
+
+    /// The reference ZMP at phase `s` (interpolated between the grid's nodes).
+    pub fn zmp(&self, s: f64) -> DVec2 {
+        let (k, u) = self.node(s);
+        self.zmp[k].lerp(self.zmp[k + 1], u)
+    }
+
+    fn node(&self, s: f64) -> (usize, f64) {
+        let x = s.clamp(0.0, 1.0) * (self.roots.len() - 1) as f64;
+        let k = (x.floor() as usize).min(self.roots.len() - 2);
+        (k, x - k as f64)
+    }
+
+    /// When each footstep's swing starts and ends, s (the footsteps' order).
+    pub fn swing_times(&self) -> Vec<(f64, f64)> {
+        self.spans.iter().filter(|sp| matches!(sp.phase, Phase::Single { .. })).map(|sp| (sp.t0, sp.t1)).collect()
+    }
+}
+
+/// The ZMP of point masses at the bodies' centres (`masses`, per fit node), less the
+/// reference `zmp`, at every grid node (interpolated between the fit nodes; zero at the ends,
+/// where the body is at rest): p = Σ mᵢ((z̈ᵢ + g) xᵢ − ẍᵢ zᵢ) / Σ mᵢ(z̈ᵢ + g), by second
+/// differences over the fit nodes (the link inertias' own rotation left out).
+fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[DVec3], zmp: &[DVec2], dt: f64) -> Vec<DVec2> {
+    let nb = h.bodies.len();
+    let mut at_nodes = vec![DVec2::ZERO; nodes.len()];
+    for j in 1..nodes.len().saturating_sub(1) {
+        let (h1, h2) = ((nodes[j] - nodes[j - 1]) as f64 * dt, (nodes[j + 1] - nodes[j]) as f64 * dt);
+        let (mut num, mut den) = (DVec2::ZERO, 0.0);
+        for b in 0..nb {
+            let m = h.bodies[b].mass;
+            if m <= 0.0 {
+                continue;
+            }
+            let (x0, x1, x2) = (masses[(j - 1) * nb + b], masses[j * nb + b], masses[(j + 1) * nb + b]);
+            let acc = 2.0 * (h1 * x2 - (h1 + h2) * x1 + h2 * x0) / (h1 * h2 * (h1 + h2));
+            num += m * ((acc.z + GRAVITY) * x1.truncate() - acc.truncate() * x1.z);
+            den += m * (acc.z + GRAVITY);
+        }
+        at_nodes[j] = num / den - zmp[nodes[j]];
+    }
+    let mut out = Vec::with_capacity(zmp.len());
+    for k in 0..zmp.len() {
+        let j = nodes.partition_point(|&f| f <= k).saturating_sub(1).min(nodes.len() - 2);
+        let u = (k - nodes[j]) as f64 / (nodes[j + 1] - nodes[j]) as f64;
+        out.push(at_nodes[j].lerp(at_nodes[j + 1], u));
+    }
+    out
+}
+
+/// The Catmull-Rom spline through `p1` (u = 0) and `p2` (u = 1), its tangents from `p0` and `p3`.
+fn catmull_rom(p0: DVec2, p1: DVec2, p2: DVec2, p3: DVec2, u: f64) -> DVec2 {
+    let (u2, u3) = (u * u, u * u * u);
+    0.5 * (2.0 * p1 + (p2 - p0) * u + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * u2 + (3.0 * p1 - p0 - 3.0 * p2 + p3) * u3)
+}
+
+/// The span holding time `t` (the last for t at or past the end).
+fn span_at(spans: &[Span], t: f64) -> usize {
+    spans.partition_point(|sp| sp.t1 <= t).min(spans.len() - 1)
+}
+
+/// The reference ZMP of a span at time `t`.
+fn zmp_of(sp: &Span, t: f64) -> DVec2 {
+    match sp.phase {
+        Phase::Double { from, to } => from.lerp(to, ((t - sp.t0) / (sp.t1 - sp.t0)).clamp(0.0, 1.0)),
+        Phase::Single { swing, .. } => sp.feet[swing.other().index()].translation.truncate(),
+    }
+}
+
+/// The cart-table model's centre of mass for the ZMP `p` at the grid's nodes, with the ends
+/// `c0` and `cn`: −a c_{k−1} + (1 + 2a) c_k − a c_{k+1} = p_k at the interior nodes (a =
+/// z_c / (g Δt²)), by the Thomas algorithm (the system is diagonally dominant: stable without
+/// pivoting).
+fn cart_table(p: &[DVec2], c0: DVec2, cn: DVec2, a: f64) -> Vec<DVec2> {
+    let n = p.len() - 1;
+    let mut c = vec![DVec2::ZERO; n + 1];
+    c[0] = c0;
+    c[n] = cn;
+    if n < 2 {
+        return c;
+    }
+    let m = n - 1;
+    let diag = 1.0 + 2.0 * a;
+    let mut cp = vec![0.0; m];
+    let mut dp = vec![DVec2::ZERO; m];
+    for i in 0..m {
+        let k = i + 1;
+        let mut d = p[k];
+        if k == 1 {
+            d += a * c0;
+        }
+        if k == n - 1 {
+            d += a * cn;
+        }
+        let (prev_c, prev_d) = if i > 0 { (cp[i - 1], dp[i - 1]) } else { (0.0, DVec2::ZERO) };
+        let denom = diag + a * prev_c;
+        cp[i] = -a / denom;
+        dp[i] = (d + a * prev_d) / denom;
+    }
+    c[m] = dp[m - 1];
+    for i in (0..m - 1).rev() {
+        c[i + 1] = dp[i] - cp[i] * c[i + 2];
+    }
+    c
+}
+
+impl Motion for GaitMotion {
+    fn base(&self) -> &MotionBase {
+        &self.base
+    }
+    fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
+        let (si, t) = self.at(s);
+        let (k, u) = self.node(s);
+        self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), q)
+    }
+    fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
+        *out = self.frames;
+        4
+    }
+    /// Both feet down, or the swing foot free.
+    fn check_mode(&self, s: f64) -> Option<Mode> {
+        if s >= 1.0 {
+            return None;
+        }
+        let (si, _) = self.at(s);
+        Some(match self.spans[si].phase {
+            Phase::Double { .. } => self.base.start_mode,
+            Phase::Single { swing, .. } => self.base.start_mode.with(swing.leg(), Contact::Free),
+        })
+    }
+    /// The reference ZMP: what the centre of mass was solved to balance.
+    fn balance_point(&self, s: f64) -> Option<DVec2> {
+        (s < 1.0).then(|| self.zmp(s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cart-table solve's ZMP, recomputed from its centre of mass by the same finite
+    /// differences, is the reference at every interior node; and a constant reference gives a
+    /// body at rest there.
+    #[test]
+    fn the_cart_table_solve_balances_its_reference() {
+        let a = 0.9 / (GRAVITY * DT * DT);
+        let p: Vec<DVec2> = (0..=300).map(|k| DVec2::new(if (100..200).contains(&k) { 0.1 } else { 0.0 }, 0.02 * (k as f64 * 0.05).sin())).collect();
+        let c = cart_table(&p, p[0], p[300], a);
+        for k in 1..300 {
+            let zmp = c[k] - a * (c[k + 1] - 2.0 * c[k] + c[k - 1]);
+            assert!((zmp - p[k]).length() < 1e-9, "node {k}: {zmp} against {}", p[k]);
+        }
+        let still = cart_table(&vec![DVec2::new(0.3, -0.2); 50], DVec2::new(0.3, -0.2), DVec2::new(0.3, -0.2), a);
+        assert!(still.iter().all(|c| (*c - DVec2::new(0.3, -0.2)).length() < 1e-12));
+    }
+}
