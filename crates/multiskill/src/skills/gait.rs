@@ -45,8 +45,8 @@ const DT: f64 = 0.01;
 const FIT_EVERY: usize = 4;
 
 /// The fit's iterations at most, and the centre-of-mass error at which it stops, m.
-const FIT_ITERATIONS: usize = 8;
-const FIT_TOLERANCE: f64 = 1e-4;
+const FIT_ITERATIONS: usize = 12;
+const FIT_TOLERANCE: f64 = 1e-5;
 
 /// The ZMP held where the centre of mass stands before the first transfer, and at the final
 /// mid-point after the last, in time constants: the solution's velocity at the ends is about
@@ -82,8 +82,8 @@ enum Phase {
     /// Both feet down; the ZMP carried from `from` to `to`.
     Double { from: DVec2, to: DVec2 },
     /// `swing` moves from `f0` to `f1` (flat on the floor at both ends) as `profile` has it;
-    /// the ZMP at the other sole's centre.
-    Single { swing: Foot, f0: Pose, f1: Pose, profile: Swing },
+    /// the ZMP at `zmp`, on the other sole.
+    Single { swing: Foot, f0: Pose, f1: Pose, profile: Swing, zmp: DVec2 },
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -127,6 +127,12 @@ pub struct GaitMotion {
     frames: [usize; 4],
     /// The footsteps walked, in order.
     pub footsteps: Vec<Footstep>,
+    /// The legs' joint indices in q, and their values at each fit node (`fit_nodes`): the
+    /// IK's seed at a time is interpolated from them, so that every evaluation takes the
+    /// branch the fit took.
+    leg_joints: Vec<usize>,
+    seeds: Vec<f64>,
+    fit_nodes: Vec<usize>,
 }
 
 /// What a gait is made from: the model's timing and swing.
@@ -136,6 +142,9 @@ pub struct GaitSpec<'a> {
     pub lift: f64,
     /// The swings tried for a step whose legs cannot make the first, in order.
     pub swings: &'a [Swing],
+    /// Where on a support sole the ZMP is held: its centre (0) or this fraction of its half
+    /// width towards the other sole.
+    pub inward: f64,
 }
 
 impl GaitMotion {
@@ -172,21 +181,30 @@ impl GaitMotion {
             at += len;
         };
         let c0 = com.truncate();
-        let centre = |p: &Pose| p.translation.truncate();
+        // The ZMP's point on a support sole: its centre, moved `spec.inward` of its half width
+        // towards the other sole (less sway for a wide stance, less margin to the sole's edge).
+        let half_width = legs.map(|l| 0.5 * h.limb(l).sole().y);
+        let point = |feet: &[Pose; 2], k: usize| {
+            let c = feet[k].translation.truncate();
+            let side = (feet[k].rotation * DVec3::Y).truncate();
+            let toward = (feet[1 - k].translation.truncate() - c).dot(side).signum();
+            c + side * toward * spec.inward * half_width[k]
+        };
         push(&mut spans, LEAD_TC * tc, feet, Phase::Double { from: c0, to: c0 });
-        push(&mut spans, t.first * tc, feet, Phase::Double { from: c0, to: centre(&feet[steps[0].foot.other().index()]) });
+        push(&mut spans, t.first * tc, feet, Phase::Double { from: c0, to: point(&feet, steps[0].foot.other().index()) });
         for (i, f) in steps.iter().enumerate() {
             let (k, s) = (f.foot.index(), f.foot.other().index());
             let f1 = flat(f);
-            push(&mut spans, t.single * tc, feet, Phase::Single { swing: f.foot, f0: feet[k], f1, profile: spec.swings[0] });
-            let support = centre(&feet[s]);
+            let support = point(&feet, s);
+            push(&mut spans, t.single * tc, feet, Phase::Single { swing: f.foot, f0: feet[k], f1, profile: spec.swings[0], zmp: support });
             feet[k] = f1;
             match steps.get(i + 1) {
                 Some(next) => {
-                    let to = centre(&feet[next.foot.other().index()]);
+                    let to = point(&feet, next.foot.other().index());
                     push(&mut spans, t.double * tc, feet, Phase::Double { from: support, to });
                 }
                 None => {
+                    let centre = |p: &Pose| p.translation.truncate();
                     let mid = 0.5 * (centre(&feet[0]) + centre(&feet[1]));
                     push(&mut spans, t.first * tc, feet, Phase::Double { from: support, to: mid });
                     push(&mut spans, SETTLE_TC * tc, feet, Phase::Double { from: mid, to: mid });
@@ -222,6 +240,9 @@ impl GaitMotion {
             toe,
             frames,
             footsteps: steps.to_vec(),
+            leg_joints: legs.iter().flat_map(|&l| h.limb(l).joints.iter().map(|&j| crate::model::ROOT_NQ + j)).collect(),
+            seeds: Vec::new(),
+            fit_nodes: Vec::new(),
         };
 
         // The root's offset from the centre of mass, fitted at every FIT_EVERY-th node (and the
@@ -234,11 +255,11 @@ impl GaitMotion {
             fit_nodes.push(n);
         }
         let start_offset = root.translation.truncate() - c0;
-        let (_, masses) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        let (_, masses, _, _) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
         let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
         let filtered: Vec<DVec2> = m.zmp.iter().zip(&error).map(|(p, e)| *p - *e).collect();
         let c = cart_table(&filtered, c0, filtered[n], zc / (GRAVITY * dt * dt));
-        let (offsets, masses) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        let (offsets, masses, seeds, last) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
         let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
         for (p, e) in m.zmp.iter_mut().zip(&error) {
             *p += *e;
@@ -256,9 +277,9 @@ impl GaitMotion {
             roots.push(c[k] + catmull_rom(before, offsets[j], offsets[j + 1], after, u));
         }
         m.roots = roots;
-        let mut end = state.q.clone();
-        m.pose_at(m.spans.len() - 1, duration, m.roots[n], &mut end)?;
-        m.base.end = end;
+        m.seeds = seeds;
+        m.fit_nodes = fit_nodes;
+        m.base.end = last;
         Ok(m)
     }
 
@@ -266,11 +287,16 @@ impl GaitMotion {
     /// of mass there (world; `h.bodies` per node). A node whose legs cannot be solved moves its
     /// swing span to the next swing in `swings` and the fit goes back to that span's start;
     /// `Err` when none is left (or the failing span is not a swing).
-    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<DVec3>), SkillFailure> {
+    /// Also the legs' joints at each fit node (`leg_joints` per node), and the last node's
+    /// configuration.
+    #[allow(clippy::type_complexity)]
+    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<DVec3>, Vec<f64>, Vec<f64>), SkillFailure> {
         let h = self.base.humanoid.clone();
         let nb = h.bodies.len();
         let mut offsets = vec![DVec2::ZERO; nodes.len()];
         let mut masses = vec![DVec3::ZERO; nodes.len() * nb];
+        let nl = self.leg_joints.len();
+        let mut seeds = vec![0.0; nodes.len() * nl];
         let mut q = state.q.clone();
         let mut body = vec![Pose::IDENTITY; nb];
         let mut tried = vec![0usize; self.spans.len()];
@@ -294,9 +320,10 @@ impl GaitMotion {
                     break;
                 }
             }
-            if let Err(e) = solved {
-                // Another swing for a swing span (the feet do not move in the others).
-                if !matches!(self.spans[si].phase, Phase::Single { .. }) {
+            if let Err((leg, e)) = solved {
+                // Another swing where the swing leg failed (the feet do not move in the other
+                // spans, and another swing does not move the support leg).
+                if !matches!(self.spans[si].phase, Phase::Single { swing, .. } if swing.index() == leg) {
                     return Err(e);
                 }
                 tried[si] += 1;
@@ -317,9 +344,12 @@ impl GaitMotion {
             for (b, out) in masses[j * nb..(j + 1) * nb].iter_mut().enumerate() {
                 *out = body[b].transform_point(h.bodies[b].com);
             }
+            for (i, &k) in self.leg_joints.iter().enumerate() {
+                seeds[j * nl + i] = q[k];
+            }
             j += 1;
         }
-        Ok((offsets, masses))
+        Ok((offsets, masses, seeds, q))
     }
 
     /// The soles' poses at time `t` of span `si`, and the root's heading (halfway between
@@ -327,7 +357,7 @@ impl GaitMotion {
     fn feet_at(&self, si: usize, t: f64) -> ([Pose; 2], f64) {
         let sp = &self.spans[si];
         let mut feet = sp.feet;
-        if let Phase::Single { swing, f0, f1, profile } = sp.phase {
+        if let Phase::Single { swing, f0, f1, profile, .. } = sp.phase {
             let u = ((t - sp.t0) / (sp.t1 - sp.t0)).clamp(0.0, 1.0);
             feet[swing.index()] = swing_pose(&f0, &f1, self.lift, profile, self.toe[swing.index()], u);
         }
@@ -337,7 +367,8 @@ impl GaitMotion {
 
     /// Writes the configuration at time `t` of span `si` with the root at `root_xy` into `q`
     /// (which holds the start, or a configuration near this one: the IK's seed).
-    fn pose_at(&self, si: usize, t: f64, root_xy: DVec2, q: &mut [f64]) -> Result<(), SkillFailure> {
+    /// `Err`: the leg (0 left, 1 right) whose IK has no solution, and why.
+    fn pose_at(&self, si: usize, t: f64, root_xy: DVec2, q: &mut [f64]) -> Result<(), (usize, SkillFailure)> {
         let (feet, heading) = self.feet_at(si, t);
         let root = Pose::from_parts(root_xy.extend(self.z), (DQuat::from_rotation_z(heading) * self.tilt).normalize());
         write_root(q, &root);
@@ -348,7 +379,7 @@ impl GaitMotion {
             let target = IkTarget::Pose(base.inverse() * feet[i]);
             let psi = self.psi[i].unwrap_or(0.0);
             if self.base.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi), q).is_err() {
-                self.base.ik.solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi }, q).map_err(|failure| SkillFailure::Ik { s, failure })?;
+                self.base.ik.solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi }, q).map_err(|failure| (i, SkillFailure::Ik { s, failure }))?;
             }
         }
         Ok(())
@@ -424,7 +455,7 @@ fn span_at(spans: &[Span], t: f64) -> usize {
 fn zmp_of(sp: &Span, t: f64) -> DVec2 {
     match sp.phase {
         Phase::Double { from, to } => from.lerp(to, ((t - sp.t0) / (sp.t1 - sp.t0)).clamp(0.0, 1.0)),
-        Phase::Single { swing, .. } => sp.feet[swing.other().index()].translation.truncate(),
+        Phase::Single { zmp, .. } => zmp,
     }
 }
 
@@ -472,7 +503,15 @@ impl Motion for GaitMotion {
     fn eval_inside(&self, s: f64, q: &mut [f64]) -> Result<(), SkillFailure> {
         let (si, t) = self.at(s);
         let (k, u) = self.node(s);
-        self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), q)
+        // The seed: the fit's leg joints, interpolated between its nodes.
+        let nodes = &self.fit_nodes;
+        let j = nodes.partition_point(|&f| f <= k).saturating_sub(1).min(nodes.len() - 2);
+        let w = ((k as f64 + u) - nodes[j] as f64) / (nodes[j + 1] - nodes[j]) as f64;
+        let nl = self.leg_joints.len();
+        for (i, &qi) in self.leg_joints.iter().enumerate() {
+            q[qi] = self.seeds[j * nl + i] + w * (self.seeds[(j + 1) * nl + i] - self.seeds[j * nl + i]);
+        }
+        self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), q).map_err(|(_, e)| e)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         *out = self.frames;

@@ -125,9 +125,9 @@ struct FloorView {
 /// the whole budget; the step and balance skills remain).
 const GIVE_UP_AFTER: usize = 2;
 
-/// The dynamic gait's walking heights tried below the static gait's, in steps of this × the
-/// leg length: with the centre of mass carried ahead of the support sole, the legs reach
-/// farther than over it.
+/// The dynamic gait's walking heights tried about the static gait's, in steps of this × the
+/// leg length (lower first: with the centre of mass carried ahead of the support sole, the
+/// legs reach farther than over it).
 const GAIT_LOWERING: f64 = 0.02;
 
 /// Footsteps a walk may re-plan round (each a search from where it got to, without the
@@ -952,22 +952,52 @@ impl Walk {
         let (_, yaw) = stance_of(&lf, &rf);
         let com = h.com(&h.fk(&st.q)).truncate();
         let s = &self.settings;
-        // The foot risen in place only as far as a slide would show (a tenth of the lift) and
-        // moved over the rest of the swing: the swing leg's momentum, which the body's
-        // balance answers for, grows with the square of its speed.
-        let mut swings: Vec<Swing> = Swing::tried().filter(|w| w.rise <= 0.1).collect();
-        swings.extend(Swing::tried().filter(|w| w.rise > 0.1));
-        let spec = GaitSpec {
-            timing: GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer },
-            lift: self.step.settings.lift * l,
-            swings: &swings,
+        // The whole lift risen in place only a tenth of it first (8 mm for the human: more
+        // than the 5 mm a slide is measured within), so that the foot moves along the floor
+        // over most of the swing: the swing leg's momentum, which the body's balance answers
+        // for, grows with the square of the foot's speed. (Half the lift risen a quarter
+        // first had the foot move over less of the swing, and the multi-body ZMP went up to
+        // 11 cm outside the soles in MuJoCo's inverse dynamics, against 2.8 cm.)
+        let order = |w: &Swing| match (w.height, w.rise) {
+            (_, r) if r <= 0.1 => 0,
+            (hh, _) if hh == 0.5 => 1,
+            _ => 2,
         };
+        let mut swings: Vec<Swing> = Swing::tried().collect();
+        swings.sort_by_key(order);
         let mut failure = SkillFailure::NotApplicable("no walking height".into());
-        for k in 0..4 {
-            let zk = z - GAIT_LOWERING * l * k as f64;
-            let lower = match self.shift(ctx, st, com, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m)) {
+        // The ZMP at the soles' centres (the most margin for what the model leaves out), then
+        // halfway to their inner edges (less sway: a wide stance's hips over the soles less
+        // far); each at the walking height, lower, then higher (a stance whose legs cannot
+        // bend so far where it starts).
+        let stand_z = h.standing[2];
+        for (inward, k) in [0.0, 0.5].into_iter().flat_map(|w| [0.0, -1.0, -2.0, -3.0, 1.0, 2.0].map(move |k| (w, k))) {
+            let spec = GaitSpec {
+                timing: GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer },
+                lift: self.step.settings.lift * l,
+                swings: &swings,
+                inward,
+            };
+            let zk = (z + GAIT_LOWERING * l * k).min(stand_z);
+            // Lowered where the centre of mass is, or (legs that cannot bend so there) with
+            // the weight moved halfway or all the way over the first support sole, as the
+            // static gait's first shift does.
+            let support = [lf, rf][steps[0].foot.other().index()];
+            let over_support = Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin);
+            let lowered = [com, 0.5 * (com + over_support), over_support].into_iter().map(|over| self.shift(ctx, st, over, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m)));
+            let mut lower = Err(SkillFailure::NotApplicable("no lowering".into()));
+            for m in lowered {
+                lower = m;
+                if lower.is_ok() {
+                    break;
+                }
+            }
+            let lower = match lower {
                 Ok(m) => m,
-                Err(e) => { failure = e; continue; }
+                Err(e) => {
+                    failure = SkillFailure::NotApplicable(format!("lowering to the walking height: {e}"));
+                    continue;
+                }
             };
             let from = State { q: lower.base().end.clone(), t: st.t + lower.duration(), mode: lower.end_mode() };
             if from.mode != Mode::STANDING {
