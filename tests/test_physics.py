@@ -278,3 +278,83 @@ def test_cli_simulate(tmp_path):
     assert r.returncode == 2 and "--slowdown" in r.stderr
     r = run("--view", "--no-replay")
     assert r.returncode == 2 and "--view" in r.stderr
+
+
+def _zmp_outside(h, sim, plan, skill="walk", fps=100):
+    """Per sample of the plan's first `skill` motion: how far (m) the zero-moment point of
+    MuJoCo's inverse dynamics at the plan's own timing (the free joint's wrench, which the
+    floor must supply) lies outside the convex hull of the soles on the floor (negative
+    inside); and the same for the centre of mass's projection (static balance)."""
+    tr = plan.trajectory(fps)
+    Q, V, A = tr.Q, tr.v, tr.a
+    m = next(k for k in plan.skills if k["skill"] == skill)
+    legs = [h.limb_info(l) for l in ("left_leg", "right_leg")]
+
+    def outside(poly, p):
+        n = len(poly)
+        return max(np.dot(p - poly[i], np.array([poly[(i + 1) % n][1] - poly[i][1], poly[i][0] - poly[(i + 1) % n][0]]) / np.linalg.norm(poly[(i + 1) % n] - poly[i])) for i in range(n))
+
+    def hull(pts):
+        pts = sorted(map(tuple, pts))
+        cross = lambda o, a, b: (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])  # noqa: E731
+        lo, up = [], []
+        for p in pts:
+            while len(lo) >= 2 and cross(lo[-2], lo[-1], p) <= 0:
+                lo.pop()
+            lo.append(p)
+        for p in reversed(pts):
+            while len(up) >= 2 and cross(up[-2], up[-1], p) <= 0:
+                up.pop()
+            up.append(p)
+        return np.array(lo[:-1] + up[:-1])
+
+    zmp_out, com_out = [], []
+    for i in range(int(m["start_time"] * fps) + 1, int((m["start_time"] + m["duration"]) * fps) - 1):
+        q = Q[i]
+        w = sim.base_wrench(q, V[i], A[i])
+        force = w[:3]
+        x, y, z, s = q[3:7]
+        rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * s), 2 * (x * z + y * s)], [2 * (x * y + z * s), 1 - 2 * (x * x + z * z), 2 * (y * z - x * s)], [2 * (x * z - y * s), 2 * (y * z + x * s), 1 - 2 * (x * x + y * y)]])
+        torque = rot @ w[3:]  # the free joint's torque is in the root's frame, about its origin
+        r = q[:3]
+        zmp = np.array([r[0] - (torque[1] + r[2] * force[0]) / force[2], r[1] + (torque[0] - r[2] * force[1]) / force[2]])
+        corners = []
+        for leg in legs:
+            T = h.frame_pose(leg["end_frame"], q)
+            if T[2, 3] > 0.001:
+                continue
+            hx, hy = np.asarray(leg["sole_size"][:2]) / 2
+            corners += [(T @ np.array([sx * hx, sy * hy, 0.0, 1.0]))[:2] for sx in (1, -1) for sy in (1, -1)]
+        poly = hull(corners)
+        zmp_out.append(outside(poly, zmp))
+        com_out.append(outside(poly, np.asarray(h.com(q))[:2]))
+    return np.array(zmp_out), np.array(com_out)
+
+
+@pytest.mark.parametrize("name, static_too_fast", [("human_pillar", True), ("hoap3_pillar", False)])
+def test_the_dynamic_walk_is_balanced_in_mujocos_dynamics_where_the_static_one_is_not(name, static_too_fast):
+    # MuJoCo's inverse dynamics of the walk at its own timing: the zero-moment point of the
+    # wrench the floor must supply. In the dynamic gait it stays in the soles' hull but for
+    # a few samples at the swing's apex (the cart-table model and the point-mass dynamics
+    # filter leave the links' own inertia out), while the centre of mass leaves it (the
+    # body is balanced by its acceleration). The static gait at its own timing (each weight
+    # shift and step at its own speed) has it outside far more often and far further for
+    # the human: statically balanced, it is dynamically too fast (hoap3's is not: slower for
+    # its size, it stays inside).
+    from pathlib import Path
+
+    scene = ms.Scene.load(Path(__file__).resolve().parent.parent / "examples" / "walking" / f"{name}.toml")
+    h = scene.load_humanoid()
+    sim = Sim(h)
+    for seed in (0, 1):
+        dynamic = ms.plan(h, scene, seed=seed, time_limit=10)
+        static = ms.plan(h, scene, seed=seed, time_limit=10, dynamic_gait=False)
+        assert dynamic.solved and static.solved
+        zd, cd = _zmp_outside(h, sim, dynamic)
+        zs, _ = _zmp_outside(h, sim, static)
+        assert (cd > 0).mean() > 0.05, (seed, (cd > 0).mean())
+        assert (zd > 0).mean() < 0.03 and zd.max() < 0.04, (seed, (zd > 0).mean(), zd.max())
+        if static_too_fast:
+            assert (zs > 0).mean() > 3 * (zd > 0).mean() and zs.max() > 2 * zd.max(), (seed, (zs > 0).mean(), zs.max())
+        else:
+            assert zs.max() < 0.0, (seed, zs.max())

@@ -12,6 +12,9 @@ import multiskill as ms
 REPO = Path(__file__).resolve().parent.parent
 WALKING = sorted((REPO / "examples" / "walking").glob("*.toml"))
 HUMAN_SCENES = ["human_obstacles", "human_marker", "table_reach", "low_target"]
+#: Every check but static balance (a walk's samples are balanced by their zero-moment point,
+#: which the plan's own check, ``Plan.recheck``, tests).
+NO_BALANCE = {**ms.Scene.default_options(), "balance": False}
 
 
 def test_there_are_eight_walking_scenes_for_each_model():
@@ -184,10 +187,13 @@ def test_the_body_brings_its_arms_in_through_a_gap_they_do_not_pass_as_they_hang
             continue
         solved += 1
         assert "walk" in [s["skill"] for s in p.skills]
+        # The plan's own check (the walk balanced by its zero-moment point), and every sample
+        # against the cabinets as it is.
+        assert p.recheck() is None, (seed, p.recheck())
         tr = p.trajectory(fps=20)
         passing = []
         for q in tr.Q:
-            r = scene.check(h, q)
+            r = scene.check(h, q, options=NO_BALANCE)
             assert r.valid, (seed, r.reason)
             poses = h.fk(q)
             hands = [np.asarray(poses[f])[:3, 3] for f in ("l_hand", "r_hand")]
@@ -262,3 +268,38 @@ def test_the_body_squeezes_through_a_gap_rather_than_walk_round_the_room(tmp_pat
         squeezed += 1
         round_ += 1
     assert squeezed >= 2 and round_ >= 2, f"{squeezed} of 3 seeds compared"
+
+
+@pytest.mark.parametrize("name", ["human_pillar", "human_across_room", "hoap3_pillar", "hoap3_across_room"])
+def test_the_walk_carries_the_weight_from_sole_to_sole_at_a_walking_pace(name):
+    # The dynamic gait: while a foot swings the centre of mass is outside the support sole
+    # (held still there, the body would fall), yet the plan's own check, which balances the
+    # walk by its zero-moment point, passes, and so does every sample's check of everything
+    # but static balance. The same task walked statically (dynamic_gait=False: a weight shift
+    # and a step per footstep) takes over twice as long per step.
+    scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
+    h = scene.load_humanoid()
+    compared = 0
+    for seed in range(3):
+        p = ms.plan(h, scene, seed=seed, time_limit=10)
+        s = ms.plan(h, scene, seed=seed, time_limit=10, dynamic_gait=False)
+        if not (p.solved and s.solved):
+            continue
+        assert p.recheck() is None, (seed, p.recheck())
+        walk = next(k for k in p.skills if k["skill"] == "walk")
+        tr = p.trajectory(fps=50)
+        inside = (tr.times > walk["start_time"]) & (tr.times < walk["start_time"] + walk["duration"])
+        unbalanced = 0
+        for q in tr.Q[inside]:
+            assert scene.check(h, q, options=NO_BALANCE).valid
+            r = scene.check(h, q)
+            unbalanced += (not r.valid) and r.kind == "unbalanced"
+        assert unbalanced >= 0.1 * inside.sum(), (seed, unbalanced, inside.sum())
+        dynamic = next(k for k in p.quality()["steps"] if k["skill"] == "walk")
+        static = next(k for k in s.quality()["steps"] if k["skill"] == "walk")
+        assert dynamic["step_period_s"] < 0.5 * static["step_period_s"], (seed, dynamic, static)
+        if name.startswith("human"):
+            # A person's slow walk: 0.5-0.8 s per step.
+            assert 0.5 <= dynamic["step_period_s"] <= 0.8, (seed, dynamic)
+        compared += 1
+    assert compared >= 2, f"{compared} of 3 seeds compared"

@@ -12,7 +12,11 @@ test, from the plan's trajectory and its skill sequence.
 - ``max_swing_slide_mm``: per swing (a step, or each footstep of a walk: a foot's run of
   moving samples that leaves the floor band), the foot's horizontal travel while its sole is
   within ``floor_band_m`` (5 mm) of the floor, summed; the largest.
-- ``steps``: per stepping skill, its foot travel (m, horizontal) and duration (s).
+- ``steps``: per stepping skill, its foot travel (m, horizontal) and duration (s), and its
+  swings (each a foot's run of moving samples that leaves the floor band): how many
+  (``swings``), their median horizontal travel (``swing_length_m``) and duration
+  (``swing_s``), and the median time from one swing's start to the next's
+  (``step_period_s``, None with fewer than two): a walk's pace.
 """
 
 from __future__ import annotations
@@ -60,6 +64,7 @@ def plan_quality(plan, fps: float = 100.0, floor_band_m: float = FLOOR_BAND_M) -
         travel = np.linalg.norm(np.diff(feet[idx, :, :2], axis=0), axis=2)  # (n-1, 2 feet)
         low = (feet[idx[1:], :, 2] < floor_band_m) & (feet[idx[:-1], :, 2] < floor_band_m)
         moved = travel.sum(axis=0)
+        swings = []  # (start time, duration, horizontal travel)
         # Per swing: a foot's run of moving samples (a walk holds many, one per footstep)
         # that leaves the floor band somewhere; its slide is its travel within the band.
         for i in range(2):
@@ -75,8 +80,17 @@ def plan_quality(plan, fps: float = 100.0, floor_band_m: float = FLOOR_BAND_M) -
                 lifted = np.any(feet[idx[k:end + 1], i, 2] >= floor_band_m)
                 if lifted:
                     slide = max(slide, float(travel[k:end, i][low[k:end, i]].sum()))
+                    swings.append((float(times[idx[k]]), float(times[idx[end]] - times[idx[k]]), float(travel[k:end, i].sum())))
                 k = end
-        steps.append({"skill": s["skill"], "travel_m": float(moved.max()), "duration_s": float(s["duration"])})
+        swings.sort()
+        starts = [w[0] for w in swings]
+        steps.append({
+            "skill": s["skill"], "travel_m": float(moved.max()), "duration_s": float(s["duration"]),
+            "swings": len(swings),
+            "swing_length_m": float(np.median([w[2] for w in swings])) if swings else None,
+            "swing_s": float(np.median([w[1] for w in swings])) if swings else None,
+            "step_period_s": float(np.median(np.diff(starts))) if len(starts) >= 2 else None,
+        })
     final_mode = h.mode(Q[-1])
     return {
         "final_mode": final_mode,

@@ -231,7 +231,8 @@ class QuasiStaticReport:
     cop_margin: np.ndarray
     dynamic_cop_margin: np.ndarray
     #: Per sample, the largest factor by which the plan could be sped up and still pass there
-    #: (below 1: it has to be slowed down); 0 where even the static check fails.
+    #: (below 1: it has to be slowed down); 0 where even the static check fails, unless the
+    #: plan's own accelerations balance it there (a dynamic walk: then at least 1).
     max_speedup: np.ndarray
 
     @property
@@ -265,9 +266,21 @@ class QuasiStaticReport:
         }
 
 
+#: A sole can carry load when it is this close to the floor (m) and this flat (rad): the
+#: validity check's floor and tilt tolerances.
+CONTACT_HEIGHT = 1e-3
+CONTACT_TILT = math.radians(1.0)
+
+
 def _support_feet(h, q, feet: Sequence[Tuple[int, str]]) -> List[str]:
-    mode = h.mode(q)
-    return [frame for k, frame in feet if mode[k] == "s"]
+    """The soles flat on the floor: each can carry load, whichever the plan's mode leans on (a
+    dynamic walk's centre of mass is over one sole while both are down)."""
+    out = []
+    for _, frame in feet:
+        T = h.frame_pose(frame, q)
+        if abs(T[2, 3]) <= CONTACT_HEIGHT and T[2, 2] >= math.cos(CONTACT_TILT):
+            out.append(frame)
+    return out
 
 
 def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
@@ -302,7 +315,18 @@ def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
         out["cop"][i] = min((m for _, m in st.cop.values()), default=np.nan)
         out["dcop"][i] = min((m for _, m in dy.cop.values()), default=np.nan)
         if not st.passes():
+            # Not balanced at rest: 0, unless the plan's own accelerations balance it (a
+            # dynamic walk); then the fastest it may be played (slower is not safer there).
             out["speed"][i] = 0.0
+            if dy.passes():
+                a, b = 0.0, hi
+                for _ in range(SPEED_STEPS):
+                    mid = 0.5 * (a + b)
+                    if problem.solve(g + 2.0 ** (2 * mid) * dyn).passes():
+                        a = mid
+                    else:
+                        b = mid
+                out["speed"][i] = 2.0**a
         elif np.linalg.norm(dyn) <= 1e-12 * sim.mass * GRAVITY:
             out["speed"][i] = SPEED_RANGE[1]  # at rest: any speed
         else:
