@@ -1,14 +1,17 @@
 """Whole plans on the walking scenes (issue 16, docs/walking.md): the planner with its default
-skill base (the walk included) against the same planner without the walk (reach, balance and
-step only: the skill base before the walk), in the same run, seed by seed.
+skill base (the walk included, in its dynamic gait) against the same planner with the walk in
+the static gait (`dynamic_gait=False`: a weight shift and a step per footstep) and without the
+walk (reach, balance and step only: the skill base before the walk), in the same run, seed by
+seed.
 
-    python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with]
+    python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with,static]
 
 Every scene of examples/walking/ (human and hoap3) is planned from seed 0 to N-1 both ways
 with `ms.plan(..., time_limit=T)`. Reported per scene and way: plans solved, planning time
 median and 95th percentile (wall clock of `ms.plan`, the search's own time included), and the quality of the solved plans (`plan.quality()`): how many
 end in double support, the largest trunk lean while stepping, the largest swing-foot slide
-within 5 mm of the floor. Writes bench/results/walking_plans.jsonl (one line per scene and
+within 5 mm of the floor, the motion's median duration and the walk's median step period
+(one swing's start to the next's). Writes bench/results/walking_plans.jsonl (one line per scene and
 way, with the run's properties) and bench/results/walking_plans.md; prints the table.
 """
 
@@ -45,11 +48,11 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--scenes", default="", help="comma-separated scene names (default: all of examples/walking/)")
     ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--ways", default="with,without", help="with: the default skill base; without: no walk (default both)")
+    ap.add_argument("--ways", default="with,static,without", help="with: the default skill base; static: its walk in the static gait; without: no walk (default all three)")
     args = ap.parse_args()
     ways = [w.strip() for w in args.ways.split(",")]
-    if not ways or any(w not in ("with", "without") for w in ways):
-        ap.error(f"--ways: 'with', 'without' or both, comma-separated; got {args.ways!r}")
+    if not ways or any(w not in ("with", "static", "without") for w in ways):
+        ap.error(f"--ways: 'with', 'static', 'without', comma-separated; got {args.ways!r}")
     paths = sorted((ROOT / "examples" / "walking").glob("*.toml"))
     if args.scenes:
         wanted = set(args.scenes.split(","))
@@ -65,11 +68,14 @@ def main() -> int:
         hand = scene.task.hand
         # Once, so that the walking lattice (made once per model and process) is not timed.
         ms.plan(h, scene, seed=0, time_limit=args.time_limit)
-        for way, skills in [(f"{w} walk", None if w == "with" else without_walk(hand)) for w in ways]:
-            times, solved, ssff, lean, slide = [], 0, 0, [], []
+        names = {"with": "with walk", "static": "static walk", "without": "without walk"}
+        for way, w in [(names[w], w) for w in ways]:
+            skills = without_walk(hand) if w == "without" else None
+            settings = {"dynamic_gait": False} if w == "static" else {}
+            times, solved, ssff, lean, slide, motion, period = [], 0, 0, [], [], [], []
             for seed in range(args.seeds):
                 t0 = time.perf_counter()
-                plan = ms.plan(h, scene, seed=seed, time_limit=args.time_limit, skills=skills)
+                plan = ms.plan(h, scene, seed=seed, time_limit=args.time_limit, skills=skills, **settings)
                 times.append(time.perf_counter() - t0)
                 if not plan.solved:
                     continue
@@ -78,16 +84,21 @@ def main() -> int:
                 ssff += bool(q["ends_in_double_support"])
                 lean.append(q["max_lean_stepping_deg"] or 0.0)
                 slide.append(q["max_swing_slide_mm"] or 0.0)
+                motion.append(plan.duration)
+                period += [k["step_period_s"] for k in q["steps"] if k["skill"] == "walk" and k["step_period_s"] is not None]
             row = {
                 "scene": path.stem, "model": model, "way": way, "seeds": args.seeds, "solved": solved,
                 "time_median_s": statistics.median(times), "time_p95_s": pct(times, 0.95),
                 "ends_ssff": ssff, "max_lean_stepping_deg": max(lean) if lean else None,
                 "max_slide_mm": max(slide) if slide else None, "time_limit_s": args.time_limit,
+                "motion_median_s": statistics.median(motion) if motion else None,
+                "step_period_median_s": statistics.median(period) if period else None,
                 **props,
             }
             rows.append(row)
             print(f"{path.stem:22s} {way:13s} solved {solved:2d}/{args.seeds}  median {row['time_median_s'] * 1e3:7.0f} ms  "
-                  f"p95 {row['time_p95_s'] * 1e3:7.0f} ms  ssff {ssff}/{solved}  lean {row['max_lean_stepping_deg']}  slide {row['max_slide_mm']}",
+                  f"p95 {row['time_p95_s'] * 1e3:7.0f} ms  ssff {ssff}/{solved}  lean {row['max_lean_stepping_deg']}  slide {row['max_slide_mm']}  "
+                  f"motion {row['motion_median_s']} s  step period {row['step_period_median_s']} s",
                   flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "walking_plans.jsonl", "a") as f:
@@ -95,13 +106,14 @@ def main() -> int:
             f.write(json.dumps(r) + "\n")
     fmt = lambda x, d=0: "-" if x is None else f"{x:,.{d}f}"
     lines = [
-        "| scene | way | solved | time median / p95 (ms) | ends in ssff | max lean stepping (°) | max slide (mm) |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| scene | way | solved | time median / p95 (ms) | ends in ssff | max lean stepping (°) | max slide (mm) | motion median (s) | step period median (s) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['scene']} | {r['way']} | {r['solved']}/{r['seeds']} | {fmt(r['time_median_s'] * 1e3)} / {fmt(r['time_p95_s'] * 1e3)} | "
-            f"{r['ends_ssff']}/{r['solved']} | {fmt(r['max_lean_stepping_deg'], 1)} | {fmt(r['max_slide_mm'], 1)} |"
+            f"{r['ends_ssff']}/{r['solved']} | {fmt(r['max_lean_stepping_deg'], 1)} | {fmt(r['max_slide_mm'], 1)} | "
+            f"{fmt(r['motion_median_s'], 1)} | {fmt(r['step_period_median_s'], 2)} |"
         )
     lines.append("")
     lines.append(

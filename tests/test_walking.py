@@ -303,3 +303,42 @@ def test_the_walk_carries_the_weight_from_sole_to_sole_at_a_walking_pace(name):
             assert 0.5 <= dynamic["step_period_s"] <= 0.8, (seed, dynamic)
         compared += 1
     assert compared >= 2, f"{compared} of 3 seeds compared"
+
+
+def test_a_saved_walk_is_rechecked_by_the_zero_moment_points_it_stores(tmp_path):
+    # A plan file keeps the dynamic walk's zero-moment points (trajectory.zmp, null where a
+    # sample is balanced statically), and a loaded plan's recheck tests them in the support
+    # polygon: the file passes as saved, fails with one point moved off the soles, and fails
+    # without them (the walk is not statically balanced). A malformed field is refused by name.
+    import json
+
+    scene = ms.Scene.load(REPO / "examples" / "walking" / "human_pillar.toml")
+    h = scene.load_humanoid()
+    p = ms.plan(h, scene, seed=0, time_limit=10)
+    assert p.solved
+    path = tmp_path / "walk.json"
+    p.save(path)
+    data = json.loads(path.read_text())
+    zmp = data["trajectory"]["zmp"]
+    assert len(zmp) == len(data["trajectory"]["times"])
+    assert 0.2 * len(zmp) < sum(z is not None for z in zmp) < len(zmp)
+    assert ms.Plan.load(path).recheck() is None
+    i = next(k for k, z in enumerate(zmp) if z is not None)
+    moved = json.loads(path.read_text())
+    moved["trajectory"]["zmp"][i] = [zmp[i][0] + 1.0, zmp[i][1]]
+    (tmp_path / "moved.json").write_text(json.dumps(moved))
+    assert "zero-moment point" in ms.Plan.load(tmp_path / "moved.json").recheck()
+    bare = json.loads(path.read_text())
+    del bare["trajectory"]["zmp"]
+    (tmp_path / "bare.json").write_text(json.dumps(bare))
+    assert "unbalanced" in ms.Plan.load(tmp_path / "bare.json").recheck()
+    bad = json.loads(path.read_text())
+    bad["trajectory"]["zmp"] = bad["trajectory"]["zmp"][:-1]
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(ms.ParseError, match=r"bad\.json: trajectory\.zmp: expected one entry per time"):
+        ms.Plan.load(tmp_path / "bad.json")
+    # A plan without a walk stores none.
+    table = ms.Scene.load(REPO / "examples" / "table_reach.toml")
+    r = ms.plan(table.load_humanoid(), table, seed=0)
+    r.save(tmp_path / "reach.json")
+    assert "zmp" not in json.loads((tmp_path / "reach.json").read_text())["trajectory"]

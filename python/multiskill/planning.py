@@ -374,6 +374,8 @@ class Plan:
             tr = dict(d["trajectory"])
             tr["times"] = [t * factor for t in tr["times"]]
             tr["fps"] = tr["fps"] / factor
+            # A dynamic walk's zero-moment points hold at its own timing only.
+            tr.pop("zmp", None)
             d["trajectory"] = tr
         return Plan(d, self._h, self._scene, self._result)
 
@@ -451,10 +453,22 @@ class Plan:
         if self._result is not None:
             return self._result.recheck(self.humanoid, self.scene, resolution_m, resolution_deg)
         traj = self.trajectory()
+        h, scene = self.humanoid, self.scene
+        # A dynamic walk's samples are balanced by the zero-moment point the file stores for
+        # them (`trajectory.zmp`, docs/plan-format.md), in the support polygon of the soles on
+        # the floor by the balance margin; every other check as for any sample.
+        zmp = self._data["trajectory"].get("zmp") or [None] * len(traj.Q)
+        options = Scene.default_options()
+        no_balance, margin = {**options, "balance": False}, options["balance_margin"]
         for i, (t, q) in enumerate(zip(traj.times, traj.Q)):
-            r = self.scene.check(self.humanoid, q)
+            r = scene.check(h, q, options=no_balance) if zmp[i] is not None else scene.check(h, q)
             if not r.valid:
                 return f"sample {i} (t = {t:.3f} s): {r.reason}"
+            if zmp[i] is not None:
+                poly, _ = scene.support_polygon(h, q)
+                inside = _signed_distance(poly, zmp[i])
+                if not inside >= margin:
+                    return f"sample {i} (t = {t:.3f} s): unbalanced: the zero-moment point ({zmp[i][0]:.3f}, {zmp[i][1]:.3f}) is {100 * inside:.1f} cm inside the support polygon, less than the {100 * margin:.1f} cm margin"
         return None
 
     # --- files ------------------------------------------------------------------------------
@@ -473,7 +487,23 @@ class Plan:
         if self.solved:
             traj = self.trajectory(fps)
             d["trajectory"] = {"fps": fps, "times": traj.times.tolist(), "q": traj.Q.tolist()}
+            zmp = self._balance_points(fps)
+            if zmp is not None:
+                d["trajectory"]["zmp"] = zmp
         return d
+
+    def _balance_points(self, fps: float) -> Optional[List[Optional[List[float]]]]:
+        """Per sample of ``trajectory(fps)``: the zero-moment point balance was checked at
+        (a dynamic walk's), else None; None when no sample has one (or they are not known at
+        this rate, or the plan is slowed: they hold at its own timing)."""
+        if self.time_scale != 1.0:
+            return None
+        if self._result is not None:
+            zmp = [None if p is None else [float(p[0]), float(p[1])] for p in self._result.balance_points(fps)]
+        else:
+            tr = self._data.get("trajectory") or {}
+            zmp = tr.get("zmp") if abs(float(tr.get("fps", 0.0)) - fps) < 1e-12 else None
+        return zmp if zmp is not None and any(p is not None for p in zmp) else None
 
     def save(self, path: PathLike, fps: float = 60.0) -> None:
         """Writes the plan file (JSON, format ``multiskill.plan/1``) with the trajectory at ``fps``."""
@@ -622,6 +652,9 @@ def _check_plan(path: Path, d: Any) -> None:
         rows = tr["q"]
         if not isinstance(rows, list) or len(rows) != len(times) or not all(_numbers(row, nq) for row in rows):
             raise _parse_error(path, "trajectory.q", f"expected one row of {nq} finite numbers per time ({len(times)} rows)")
+        zmp = tr.get("zmp")
+        if zmp is not None and (not isinstance(zmp, list) or len(zmp) != len(times) or not all(p is None or _numbers(p, 2) for p in zmp)):
+            raise _parse_error(path, "trajectory.zmp", f"expected one entry per time ({len(times)}), each null or two finite numbers [x, y]")
         for i, row in enumerate(rows):
             # A written plan's root quaternions are unit to ~1e-12; one that is not was edited
             # or corrupted, and would be normalised quietly downstream.
@@ -659,3 +692,16 @@ def _load_model(m: Dict[str, Any]) -> Humanoid:
     if src.startswith("robot:"):
         return Humanoid.robot(src.split(":", 1)[1])
     return Humanoid.from_files(m["urdf"], m["limbs"])
+
+
+def _signed_distance(poly, p) -> float:
+    """The signed distance of floor point ``p`` to the counter-clockwise polygon ``poly``'s
+    boundary (positive inside; -inf for an empty polygon)."""
+    poly = np.asarray(poly, float)
+    if len(poly) < 3:
+        return float("-inf")
+    d = float("inf")
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        d = min(d, float(e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / float(np.hypot(*e)))
+    return d

@@ -518,6 +518,14 @@ impl PyPlanResult {
         Ok((vec1(py, t).into_any(), shaped(py, q.into_iter().flatten().collect(), &[n, nq])?))
     }
 
+    /// At the trajectory's times at ``fps``: the floor point balance was checked at where it
+    /// is not the centre of mass's projection (a dynamic walk's zero-moment point, (x, y)),
+    /// else None.
+    fn balance_points(&self, py: Python<'_>, fps: f64) -> PyResult<Vec<Option<(f64, f64)>>> {
+        self.inner.check_fps(fps).map_err(|m| invalid_argument(py, m))?;
+        Ok(self.inner.balance_points(fps).into_iter().map(|p| p.map(|p| (p.x, p.y))).collect())
+    }
+
     /// The RRT trees of the solving reach search as palm segments, (n, 2, 3).
     #[getter]
     fn rrt_edges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -443,6 +443,21 @@ impl PlanResult {
         let _ = last.motion.eval(1.0, q);
     }
 
+    /// The point balance is checked at, at time t, where it is not the centre of mass's
+    /// projection ([`Motion::balance_point`]: a dynamic walk's zero-moment point); `None`
+    /// elsewhere.
+    pub fn balance_point_at(&self, t: f64) -> Option<crate::math::DVec2> {
+        let s = self.skills.iter().find(|s| t <= s.start_time + s.duration())?;
+        s.motion.balance_point(((t - s.start_time) / s.duration()).clamp(0.0, 1.0))
+    }
+
+    /// [`PlanResult::balance_point_at`] at the times of [`PlanResult::trajectory`] at `fps`.
+    pub fn balance_points(&self, fps: f64) -> Vec<Option<crate::math::DVec2>> {
+        let total = self.duration();
+        let n = ((total * fps).ceil() as usize).max(1);
+        (0..=n).map(|k| self.balance_point_at((k as f64 / fps).min(total))).collect()
+    }
+
     /// The trajectory sampled at `fps` (both ends included): times and configurations.
     /// Whether [`PlanResult::trajectory`] may sample at `fps`: a finite rate in
     /// (0, [`MAX_FPS`]] giving at most [`MAX_TRAJECTORY_SAMPLES`] samples; else the sentence
