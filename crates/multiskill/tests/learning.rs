@@ -277,7 +277,10 @@ fn a_remembered_walk_moved_with_its_scene_replays_without_a_footstep_search() {
         assert_eq!(hint.len(), rec.mobility.steps.len(), "{name}: every step relocates");
         let g = solve(&guided(&there, &rec).with_mobility_hint(hint), PlannerSettings { seed: 7, time_limit: 20.0, ..Default::default() });
         assert_eq!(g.status, Status::Solved, "{name}");
-        if walk.footstep_searches() == 0 && g.stats.hint_memos == 1 && g.stats.hint_motions == rec.mobility.steps.len() && g.stats.expansions == 1 {
+        // Every remembered walk made from its memo (a plan may walk twice: on from where a
+        // walk toward the goal ended).
+        let walks = rec.mobility.steps.iter().filter(|s| !s.memo.is_empty()).count();
+        if walk.footstep_searches() == 0 && g.stats.hint_memos == walks && g.stats.hint_motions == rec.mobility.steps.len() && g.stats.expansions == 1 {
             replayed += 1;
         }
     }
