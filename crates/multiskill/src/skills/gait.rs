@@ -48,6 +48,10 @@ const FIT_EVERY: usize = 4;
 const FIT_ITERATIONS: usize = 12;
 const FIT_TOLERANCE: f64 = 1e-5;
 
+/// The dynamics filter's passes: each moves the reference by the fitted body's ZMP error
+/// (accumulated) and fits again.
+const FILTER_PASSES: usize = 2;
+
 /// The ZMP held where the centre of mass stands before the first transfer, and at the final
 /// mid-point after the last, in time constants: the solution's velocity at the ends is about
 /// e^{−LEAD_TC} and e^{−SETTLE_TC} of its speed in the walk.
@@ -133,6 +137,8 @@ pub struct GaitMotion {
     leg_joints: Vec<usize>,
     seeds: Vec<f64>,
     fit_nodes: Vec<usize>,
+    /// The legs' orbit angles at each fit node (the IK's preference between them).
+    fit_psi: Vec<[f64; 2]>,
 }
 
 /// What a gait is made from: the model's timing and swing.
@@ -243,23 +249,30 @@ impl GaitMotion {
             leg_joints: legs.iter().flat_map(|&l| h.limb(l).joints.iter().map(|&j| crate::model::ROOT_NQ + j)).collect(),
             seeds: Vec::new(),
             fit_nodes: Vec::new(),
+            fit_psi: Vec::new(),
         };
 
         // The root's offset from the centre of mass, fitted at every FIT_EVERY-th node (and the
         // last). The cart-table model leaves out the swing leg's angular momentum; the ZMP of
         // the fitted body (point masses) is then computed, and the reference is moved by its
-        // error and the fit made again (once: Kajita's dynamics filter). What validity is
+        // error and the fit made again (Kajita's dynamics filter, FILTER_PASSES times). What validity is
         // given is the ZMP of the body finally fitted.
         let mut fit_nodes: Vec<usize> = (0..=n).step_by(FIT_EVERY).collect();
         if *fit_nodes.last().expect("node 0") != n {
             fit_nodes.push(n);
         }
         let start_offset = root.translation.truncate() - c0;
-        let (_, masses, _, _) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
-        let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
-        let filtered: Vec<DVec2> = m.zmp.iter().zip(&error).map(|(p, e)| *p - *e).collect();
-        let c = cart_table(&filtered, c0, filtered[n], zc / (GRAVITY * dt * dt));
-        let (offsets, masses, seeds, last) = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        let (mut fitted, mut c) = (m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?, c);
+        let mut filtered = m.zmp.clone();
+        for _ in 0..FILTER_PASSES {
+            let error = zmp_error(h, &fit_nodes, &fitted.1, &m.zmp, dt);
+            for (f, e) in filtered.iter_mut().zip(&error) {
+                *f -= *e;
+            }
+            c = cart_table(&filtered, c0, filtered[n], zc / (GRAVITY * dt * dt));
+            fitted = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
+        }
+        let (offsets, masses, seeds, last) = fitted;
         let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
         for (p, e) in m.zmp.iter_mut().zip(&error) {
             *p += *e;
@@ -297,6 +310,13 @@ impl GaitMotion {
         let mut masses = vec![DVec3::ZERO; nodes.len() * nb];
         let nl = self.leg_joints.len();
         let mut seeds = vec![0.0; nodes.len() * nl];
+        // The orbit angles solved per node (the standing ones preferred): an evaluation
+        // between two nodes prefers theirs, interpolated, so that ψ varies smoothly (where the
+        // standing ψ is infeasible the nearest feasible one, taken afresh per evaluation, had
+        // kinks: spikes of acceleration, and of the ZMP, in a walk backwards).
+        let standing_psi = self.psi.map(|p| p.unwrap_or(0.0));
+        let mut psis = vec![standing_psi; nodes.len()];
+        let mut node_psi = standing_psi;
         let mut q = state.q.clone();
         let mut body = vec![Pose::IDENTITY; nb];
         let mut tried = vec![0usize; self.spans.len()];
@@ -309,7 +329,7 @@ impl GaitMotion {
             let mut root_xy = c[k] + offset;
             let mut solved = Ok(());
             for _ in 0..FIT_ITERATIONS {
-                solved = self.pose_at(si, tk, root_xy, &mut q);
+                solved = self.pose_at(si, tk, root_xy, standing_psi, &mut q).map(|psi| node_psi = psi);
                 if solved.is_err() {
                     break;
                 }
@@ -347,42 +367,55 @@ impl GaitMotion {
             for (i, &k) in self.leg_joints.iter().enumerate() {
                 seeds[j * nl + i] = q[k];
             }
+            psis[j] = node_psi;
             j += 1;
         }
+        self.fit_psi = psis;
         Ok((offsets, masses, seeds, q))
     }
 
-    /// The soles' poses at time `t` of span `si`, and the root's heading (halfway between
-    /// theirs).
+    /// The soles' poses at time `t` of span `si`, and the root's heading: halfway between the
+    /// soles' while both are down, and turned from the one to the next over the whole swing
+    /// (minimum jerk), not with the swing foot (which turns in the middle of its swing: the
+    /// trunk and arms turned so fast moved the ZMP out of the soles by up to 12 cm in a turn).
     fn feet_at(&self, si: usize, t: f64) -> ([Pose; 2], f64) {
         let sp = &self.spans[si];
         let mut feet = sp.feet;
+        let halfway = |a: &Pose, b: &Pose| {
+            let (a, b) = (yaw_of(a), yaw_of(b));
+            wrap(a + 0.5 * wrap(b - a))
+        };
         if let Phase::Single { swing, f0, f1, profile, .. } = sp.phase {
             let u = ((t - sp.t0) / (sp.t1 - sp.t0)).clamp(0.0, 1.0);
             feet[swing.index()] = swing_pose(&f0, &f1, self.lift, profile, self.toe[swing.index()], u);
+            let support = &sp.feet[swing.other().index()];
+            let (h0, h1) = (halfway(support, &f0), halfway(support, &f1));
+            return (feet, wrap(h0 + wrap(h1 - h0) * super::minimum_jerk(u)));
         }
-        let (a, b) = (yaw_of(&feet[0]), yaw_of(&feet[1]));
-        (feet, wrap(a + 0.5 * wrap(b - a)))
+        (feet, halfway(&feet[0], &feet[1]))
     }
 
     /// Writes the configuration at time `t` of span `si` with the root at `root_xy` into `q`
     /// (which holds the start, or a configuration near this one: the IK's seed).
     /// `Err`: the leg (0 left, 1 right) whose IK has no solution, and why.
-    fn pose_at(&self, si: usize, t: f64, root_xy: DVec2, q: &mut [f64]) -> Result<(), (usize, SkillFailure)> {
+    /// `psi`: the legs' preferred orbit angles (7-DoF legs), tried first; returns those solved.
+    fn pose_at(&self, si: usize, t: f64, root_xy: DVec2, psi: [f64; 2], q: &mut [f64]) -> Result<[f64; 2], (usize, SkillFailure)> {
         let (feet, heading) = self.feet_at(si, t);
         let root = Pose::from_parts(root_xy.extend(self.z), (DQuat::from_rotation_z(heading) * self.tilt).normalize());
         write_root(q, &root);
         let h = &*self.base.humanoid;
         let s = t / self.base.duration;
+        let mut solved = psi;
         for (i, leg) in [LimbName::LeftLeg, LimbName::RightLeg].into_iter().enumerate() {
             let base = root * self.base_in_root[i];
             let target = IkTarget::Pose(base.inverse() * feet[i]);
-            let psi = self.psi[i].unwrap_or(0.0);
-            if self.base.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi), q).is_err() {
-                self.base.ik.solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi }, q).map_err(|failure| (i, SkillFailure::Ik { s, failure }))?;
-            }
+            let sol = match self.base.ik.solve(h, leg, &target, OrbitChoice::Fixed(psi[i]), q) {
+                Ok(sol) => sol,
+                Err(_) => self.base.ik.solve(h, leg, &target, OrbitChoice::Intervals { preferred: psi[i] }, q).map_err(|failure| (i, SkillFailure::Ik { s, failure }))?,
+            };
+            solved[i] = sol.psi.unwrap_or(psi[i]);
         }
-        Ok(())
+        Ok(solved)
     }
 
     /// The span at phase `s` and its time.
@@ -511,7 +544,9 @@ impl Motion for GaitMotion {
         for (i, &qi) in self.leg_joints.iter().enumerate() {
             q[qi] = self.seeds[j * nl + i] + w * (self.seeds[(j + 1) * nl + i] - self.seeds[j * nl + i]);
         }
-        self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), q).map_err(|(_, e)| e)
+        let (a, b) = (self.fit_psi[j], self.fit_psi[j + 1]);
+        let psi = [0, 1].map(|i| a[i] + w * crate::ik::subproblems::wrap_angle(b[i] - a[i]));
+        self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), psi, q).map(|_| ()).map_err(|(_, e)| e)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
         *out = self.frames;

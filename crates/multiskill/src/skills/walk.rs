@@ -130,6 +130,10 @@ const GIVE_UP_AFTER: usize = 2;
 /// legs reach farther than over it).
 const GAIT_LOWERING: f64 = 0.02;
 
+/// The least a dynamic gait's swing foot rises in place before it moves along the floor, m:
+/// `plan.quality()`'s floor band (a foot that moves lower slides, issue 16).
+const SWING_CLEARANCE: f64 = 0.005;
+
 /// Footsteps a walk may re-plan round (each a search from where it got to, without the
 /// steps that could not be made; a step back over the footstep before counts as one more)
 /// before it ends or fails.
@@ -801,7 +805,7 @@ impl Walk {
                     self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
                     return Ok((out, plan.steps.clone()));
                 }
-                Err(_) => {} // the static gait below
+                Err(e) => { if std::env::var_os("MS_GAIT_DEBUG").is_some() { eprintln!("GAIT FAIL: {e}"); } } // the static gait below
             }
         }
         // The parts before the footsteps' (two per footstep).
@@ -952,19 +956,18 @@ impl Walk {
         let (_, yaw) = stance_of(&lf, &rf);
         let com = h.com(&h.fk(&st.q)).truncate();
         let s = &self.settings;
-        // The whole lift risen in place only a tenth of it first (8 mm for the human: more
-        // than the 5 mm a slide is measured within), so that the foot moves along the floor
-        // over most of the swing: the swing leg's momentum, which the body's balance answers
-        // for, grows with the square of the foot's speed. (Half the lift risen a quarter
-        // first had the foot move over less of the swing, and the multi-body ZMP went up to
-        // 11 cm outside the soles in MuJoCo's inverse dynamics, against 2.8 cm.)
-        let order = |w: &Swing| match (w.height, w.rise) {
-            (_, r) if r <= 0.1 => 0,
-            (hh, _) if hh == 0.5 => 1,
-            _ => 2,
-        };
+        // The foot risen in place as little as clears the floor band, so that it moves along
+        // the floor over most of the swing: the swing leg's momentum, which the body's balance
+        // answers for, grows with the square of the foot's speed. (The human's half lift risen
+        // a quarter first had the foot move over less of the swing, and the multi-body ZMP
+        // went up to 11 cm outside the soles in MuJoCo's inverse dynamics, against 2.8 cm.)
+        // Of the swings that rise in place at least `SWING_CLEARANCE`, the one that rises
+        // least first (then the rest, least first): the human's whole lift risen a tenth
+        // (8 mm), hoap3's a quarter (5 mm).
+        let lift = self.step.settings.lift * l;
+        let risen = |w: &Swing| w.rise * w.height * lift;
         let mut swings: Vec<Swing> = Swing::tried().collect();
-        swings.sort_by_key(order);
+        swings.sort_by(|a, b| (risen(a) < SWING_CLEARANCE).cmp(&(risen(b) < SWING_CLEARANCE)).then(risen(a).total_cmp(&risen(b))));
         let mut failure = SkillFailure::NotApplicable("no walking height".into());
         // The ZMP at the soles' centres (the most margin for what the model leaves out), then
         // halfway to their inner edges (less sway: a wide stance's hips over the soles less
@@ -972,6 +975,9 @@ impl Walk {
         // bend so far where it starts).
         let stand_z = h.standing[2];
         for (inward, k) in [0.0, 0.5].into_iter().flat_map(|w| [0.0, -1.0, -2.0, -3.0, 1.0, 2.0].map(move |k| (w, k))) {
+            if ctx.interrupt.interrupted() {
+                return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
+            }
             let spec = GaitSpec {
                 timing: GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer },
                 lift: self.step.settings.lift * l,
@@ -1006,7 +1012,10 @@ impl Walk {
             }
             match GaitMotion::new(ctx, &from, steps, &spec, Param::new(&[])).and_then(|g| valid(&g).map(|_| g)) {
                 Ok(gait) => return Ok(vec![lower, Box::new(gait)]),
-                Err(e) => failure = e,
+                Err(e) => {
+                    if std::env::var_os("MS_GAIT_DEBUG").is_some() { eprintln!("  attempt inward {inward} k {k}: {e}"); }
+                    failure = e
+                }
             }
         }
         Err(failure)
