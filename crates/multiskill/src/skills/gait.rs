@@ -169,7 +169,7 @@ impl GaitMotion {
         let base_in_root = legs.map(|l| root.inverse() * h.frame_pose(&poses, h.limb(l).base_frame));
         let com = h.com(&poses);
         let zc = com.z - feet[0].translation.z.min(feet[1].translation.z);
-        if !(zc > 0.0) {
+        if zc.is_nan() || zc <= 0.0 {
             return Err(SkillFailure::NotApplicable("the centre of mass is not above the soles".into()));
         }
         let tc = (zc / GRAVITY).sqrt();

@@ -797,15 +797,12 @@ impl Walk {
         // The dynamic gait first: lowered to the walking height where the body stands, the
         // footsteps walked, and up again (below); statically where it cannot be made.
         if self.settings.dynamic_gait != 0 {
-            match self.dynamic_walk(ctx, &st, &plan.steps, z, &mut valid) {
-                Ok(parts) => {
-                    let end = parts.last().expect("the gait's parts").base();
-                    st = State { q: end.end.clone(), t: st.t + parts.iter().map(|m| m.duration()).sum::<f64>(), mode: end.end_mode };
-                    out.extend(parts);
-                    self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
-                    return Ok((out, plan.steps.clone()));
-                }
-                Err(e) => { if std::env::var_os("MS_GAIT_DEBUG").is_some() { eprintln!("GAIT FAIL: {e}"); } } // the static gait below
+            if let Ok(parts) = self.dynamic_walk(ctx, &st, &plan.steps, z, &mut valid) {
+                let end = parts.last().expect("the gait's parts").base();
+                st = State { q: end.end.clone(), t: st.t + parts.iter().map(|m| m.duration()).sum::<f64>(), mode: end.end_mode };
+                out.extend(parts);
+                self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
+                return Ok((out, plan.steps.clone()));
             }
         }
         // The parts before the footsteps' (two per footstep).
@@ -1012,10 +1009,7 @@ impl Walk {
             }
             match GaitMotion::new(ctx, &from, steps, &spec, Param::new(&[])).and_then(|g| valid(&g).map(|_| g)) {
                 Ok(gait) => return Ok(vec![lower, Box::new(gait)]),
-                Err(e) => {
-                    if std::env::var_os("MS_GAIT_DEBUG").is_some() { eprintln!("  attempt inward {inward} k {k}: {e}"); }
-                    failure = e
-                }
+                Err(e) => failure = e,
             }
         }
         Err(failure)
