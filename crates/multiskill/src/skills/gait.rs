@@ -14,7 +14,8 @@
 //! and stops nearly at rest.
 //!
 //! The body at a time: the root upright at the walking height, turned halfway between the
-//! soles' headings, placed so that the whole-body centre of mass is on the solved one; the
+//! soles' headings (and over a swing from one such heading to the next), placed so that the
+//! whole-body centre of mass is on the solved one; the
 //! legs by their IK to the soles (the swing foot on the step skill's swing: risen in place,
 //! moved, set down in place); the arms and the trunk as they start. The root's offset from
 //! the centre of mass is fitted every `FIT_EVERY` nodes (a fixed-point iteration on the exact
@@ -22,9 +23,11 @@
 //!
 //! What validity checks against the support polygon is the motion's ZMP
 //! ([`Motion::balance_point`]), not the centre of mass: in single support the centre of mass
-//! is between the feet, and the body is balanced by its acceleration. The multi-body
-//! dynamics (the swing leg's momentum, which the cart-table model leaves out) are checked in
-//! physics (docs/physics.md: MuJoCo's inverse dynamics at the plan's own timing).
+//! is between the feet, and the body is balanced by its acceleration. The swing leg's
+//! momentum, which the cart-table model leaves out, is corrected by a dynamics filter on the
+//! bodies' point masses (`FILTER_PASSES`); what remains (the links' own inertia, what the fit
+//! nodes' spacing misses) shows in physics (docs/physics.md: MuJoCo's inverse dynamics at the
+//! plan's own timing).
 
 use super::step::{swing_pose, Swing};
 use super::{write_root, Context, Motion, MotionBase, OrbitPreference, Param, SkillFailure, State};
@@ -237,7 +240,6 @@ impl GaitMotion {
             spans,
             roots: Vec::new(),
             zmp,
-
             z: root.translation.z,
             tilt,
             base_in_root,
@@ -254,9 +256,9 @@ impl GaitMotion {
 
         // The root's offset from the centre of mass, fitted at every FIT_EVERY-th node (and the
         // last). The cart-table model leaves out the swing leg's angular momentum; the ZMP of
-        // the fitted body (point masses) is then computed, and the reference is moved by its
-        // error and the fit made again (Kajita's dynamics filter, FILTER_PASSES times). What validity is
-        // given is the ZMP of the body finally fitted.
+        // the fitted body (point masses) is then computed, the reference moved by its error
+        // and the fit made again (Kajita's dynamics filter, FILTER_PASSES times). Validity is
+        // given the ZMP of the body finally fitted.
         let mut fit_nodes: Vec<usize> = (0..=n).step_by(FIT_EVERY).collect();
         if *fit_nodes.last().expect("node 0") != n {
             fit_nodes.push(n);
