@@ -164,7 +164,13 @@ class Scene:
     def start(self, humanoid: Humanoid) -> _F64:
         """(nq,) the humanoid standing at the scene's placement."""
     def check(
-        self, humanoid: Humanoid, q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None
+        self,
+        humanoid: Humanoid,
+        q: _ArrayLike,
+        *,
+        mode: Optional[str] = None,
+        options: Optional[Dict[str, Union[bool, float]]] = None,
+        balance_point: Optional[_ArrayLike] = None,
     ) -> CheckResult: ...
     def check_batch(
         self, humanoid: Humanoid, Q: _ArrayLike, *, mode: Optional[str] = None, options: Optional[Dict[str, Union[bool, float]]] = None,

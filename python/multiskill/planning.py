@@ -453,22 +453,14 @@ class Plan:
         if self._result is not None:
             return self._result.recheck(self.humanoid, self.scene, resolution_m, resolution_deg)
         traj = self.trajectory()
-        h, scene = self.humanoid, self.scene
         # A dynamic walk's samples are balanced by the zero-moment point the file stores for
-        # them (`trajectory.zmp`, docs/plan-format.md), in the support polygon of the soles on
-        # the floor by the balance margin; every other check as for any sample.
+        # them (`trajectory.zmp`, docs/plan-format.md), which the check then tests instead of
+        # the centre of mass.
         zmp = self._data["trajectory"].get("zmp") or [None] * len(traj.Q)
-        options = Scene.default_options()
-        no_balance, margin = {**options, "balance": False}, options["balance_margin"]
         for i, (t, q) in enumerate(zip(traj.times, traj.Q)):
-            r = scene.check(h, q, options=no_balance) if zmp[i] is not None else scene.check(h, q)
+            r = self.scene.check(self.humanoid, q, balance_point=zmp[i])
             if not r.valid:
                 return f"sample {i} (t = {t:.3f} s): {r.reason}"
-            if zmp[i] is not None:
-                poly, _ = scene.support_polygon(h, q)
-                inside = _signed_distance(poly, zmp[i])
-                if not inside >= margin:
-                    return f"sample {i} (t = {t:.3f} s): unbalanced: the zero-moment point ({zmp[i][0]:.3f}, {zmp[i][1]:.3f}) is {100 * inside:.1f} cm inside the support polygon, less than the {100 * margin:.1f} cm margin"
         return None
 
     # --- files ------------------------------------------------------------------------------
@@ -692,16 +684,3 @@ def _load_model(m: Dict[str, Any]) -> Humanoid:
     if src.startswith("robot:"):
         return Humanoid.robot(src.split(":", 1)[1])
     return Humanoid.from_files(m["urdf"], m["limbs"])
-
-
-def _signed_distance(poly, p) -> float:
-    """The signed distance of floor point ``p`` to the counter-clockwise polygon ``poly``'s
-    boundary (positive inside; -inf for an empty polygon)."""
-    poly = np.asarray(poly, float)
-    if len(poly) < 3:
-        return float("-inf")
-    d = float("inf")
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-        e = b - a
-        d = min(d, float(e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / float(np.hypot(*e)))
-    return d

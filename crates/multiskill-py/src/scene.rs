@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use multiskill::scene::{Geometry, ModelRef, Scene};
 use multiskill::validity::{Checker, Options};
 
-use crate::arrays::{config, configs, pose4, rot3, shaped, vec1};
+use crate::arrays::{config, configs, pose4, rot3, shaped, vec1, vector};
 use crate::errors::{guard, invalid_argument, IntoPyResult};
 use crate::humanoid::PyHumanoid;
 use crate::parallel::{parse_threads, MIN_ROWS_PER_TASK};
@@ -218,8 +218,10 @@ impl PyScene {
     /// The validity of configuration ``q`` of ``humanoid`` in this scene. With ``mode``
     /// (``"ssff"``, ``"sfff"``...), its ``s`` feet must support and balance is over them
     /// alone; otherwise the feet flat on the floor support. ``options`` overrides checker
-    /// options by name (see ``Scene.default_options()``).
-    #[pyo3(signature = (humanoid, q, *, mode=None, options=None))]
+    /// options by name (see ``Scene.default_options()``). ``balance_point`` (x, y): the floor
+    /// point balance tests instead of the centre of mass's projection (a dynamic walk's
+    /// zero-moment point, as a plan file stores it).
+    #[pyo3(signature = (humanoid, q, *, mode=None, options=None, balance_point=None))]
     fn check<'py>(
         &self,
         py: Python<'py>,
@@ -227,13 +229,22 @@ impl PyScene {
         q: &Bound<'py, PyAny>,
         mode: Option<&str>,
         options: Option<&Bound<'py, PyDict>>,
+        balance_point: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<CheckResult> {
         let h = &*humanoid.get().inner;
         let q = config(q, "q", h.nq(), false)?;
         let mode = parse_mode(py, mode)?;
         let options = parse_options(py, options)?;
+        let balance_point = match balance_point {
+            Some(p) => match vector(p, "balance_point")?[..] {
+                [x, y] if x.is_finite() && y.is_finite() => Some(multiskill::math::DVec2::new(x, y)),
+                _ => return Err(invalid_argument(py, "balance_point: expected two finite numbers (x, y), m")),
+            },
+            None => None,
+        };
         guard(py, || {
             let mut checker = Checker::with_options(h, &self.inner, options);
+            checker.set_balance_point(balance_point);
             let result = match mode {
                 Some(m) => checker.check_in_mode(&q, m).map(|_| m),
                 None => checker.check_and_mode(&q),

@@ -283,6 +283,18 @@ def _support_feet(h, q, feet: Sequence[Tuple[int, str]]) -> List[str]:
     return out
 
 
+def _bisect(passes, a: float, b: float, steps: int) -> float:
+    """``steps`` halvings of [a, b], where ``passes(a)`` holds and ``passes(b)`` does not:
+    the last point found to pass."""
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        if passes(mid):
+            a = mid
+        else:
+            b = mid
+    return a
+
+
 def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
     """The quasi-static check at every sample of ``traj`` (a :class:`Trajectory`) played
     ``slowdown`` times slower, statically and with its velocities and accelerations (÷
@@ -307,6 +319,11 @@ def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
         dyn = (sim.base_wrench(q, V[i], A[i]) - g) / (slowdown * slowdown)
         st = problem.solve(g)
         dy = problem.solve(g + dyn)
+
+        def passes_at(log2_s: float, problem=problem, g=g, dyn=dyn) -> bool:
+            # Played 2**log2_s times faster: the wrench to balance is g + s² D.
+            return problem.solve(g + 2.0 ** (2 * log2_s) * dyn).passes()
+
         out["rf"][i], out["rt"][i] = st.residual_force, st.residual_torque
         out["drf"][i], out["drt"][i] = dy.residual_force, dy.residual_torque
         out["fm"][i] = np.nan if st.friction_margin is None else st.friction_margin
@@ -317,32 +334,17 @@ def check(sim, traj, slowdown: float = 1.0) -> QuasiStaticReport:
         if not st.passes():
             # Not balanced at rest: 0, unless the plan's own accelerations balance it (a
             # dynamic walk); then the fastest it may be played (slower is not safer there).
-            out["speed"][i] = 0.0
-            if dy.passes():
-                a, b = 0.0, hi
-                for _ in range(SPEED_STEPS):
-                    mid = 0.5 * (a + b)
-                    if problem.solve(g + 2.0 ** (2 * mid) * dyn).passes():
-                        a = mid
-                    else:
-                        b = mid
-                out["speed"][i] = 2.0**a
+            out["speed"][i] = 2.0 ** _bisect(passes_at, 0.0, hi, SPEED_STEPS) if dy.passes() else 0.0
         elif np.linalg.norm(dyn) <= 1e-12 * sim.mass * GRAVITY:
             out["speed"][i] = SPEED_RANGE[1]  # at rest: any speed
         else:
             # Bisection on log2(s): the wrench to balance is g + s² D.
             a, b = (0.0, hi) if dy.passes() else (lo, 0.0)
-            if b == hi and problem.solve(g + 2.0 ** (2 * hi) * dyn).passes():
+            if b == hi and passes_at(hi):
                 a = b
-            elif a == lo and not problem.solve(g + 2.0 ** (2 * lo) * dyn).passes():
+            elif a == lo and not passes_at(lo):
                 b = a
-            for _ in range(SPEED_STEPS if a != b else 0):
-                mid = 0.5 * (a + b)
-                if problem.solve(g + 2.0 ** (2 * mid) * dyn).passes():
-                    a = mid
-                else:
-                    b = mid
-            out["speed"][i] = 2.0**a
+            out["speed"][i] = 2.0 ** _bisect(passes_at, a, b, SPEED_STEPS if a != b else 0)
     return QuasiStaticReport(
         times=np.asarray(traj.times, dtype=float) * slowdown,
         support=support,

@@ -132,8 +132,6 @@ pub struct GaitMotion {
     lift: f64,
     toe: [DVec3; 2],
     frames: [usize; 4],
-    /// The footsteps walked, in order.
-    pub footsteps: Vec<Footstep>,
     /// The legs' joint indices in q, and their values at each fit node (`fit_nodes`): the
     /// IK's seed at a time is interpolated from them, so that every evaluation takes the
     /// branch the fit took.
@@ -247,7 +245,6 @@ impl GaitMotion {
             lift: spec.lift,
             toe,
             frames,
-            footsteps: steps.to_vec(),
             leg_joints: legs.iter().flat_map(|&l| h.limb(l).joints.iter().map(|&j| crate::model::ROOT_NQ + j)).collect(),
             seeds: Vec::new(),
             fit_nodes: Vec::new(),
@@ -436,11 +433,6 @@ impl GaitMotion {
         let x = s.clamp(0.0, 1.0) * (self.roots.len() - 1) as f64;
         let k = (x.floor() as usize).min(self.roots.len() - 2);
         (k, x - k as f64)
-    }
-
-    /// When each footstep's swing starts and ends, s (the footsteps' order).
-    pub fn swing_times(&self) -> Vec<(f64, f64)> {
-        self.spans.iter().filter(|sp| matches!(sp.phase, Phase::Single { .. })).map(|sp| (sp.t0, sp.t1)).collect()
     }
 }
 

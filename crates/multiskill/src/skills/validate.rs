@@ -96,16 +96,21 @@ const STEP_AIM: f64 = 0.9;
 const SCREEN_LEVELS: u32 = 3;
 const SCREEN_SPACING: f64 = 8.0;
 
-/// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 /// Validity of `q`, `motion`'s configuration at phase `s`: in the motion's check mode, and
 /// with its balance point (the checker's own balance test again after).
 pub fn check_sample(checker: &mut Checker, motion: &dyn Motion, q: &[f64], s: f64) -> Result<(), crate::validity::Reason> {
+    check_sample_with(checker, motion, s, |c| c.check_in_mode_opt(q, motion.check_mode(s)))
+}
+
+/// `check` run with `motion`'s balance point at `s` set on the checker, and cleared after.
+fn check_sample_with(checker: &mut Checker, motion: &dyn Motion, s: f64, check: impl FnOnce(&mut Checker) -> Result<(), crate::validity::Reason>) -> Result<(), crate::validity::Reason> {
     checker.set_balance_point(motion.balance_point(s));
-    let r = checker.check_in_mode_opt(q, motion.check_mode(s));
+    let r = check(checker);
     checker.set_balance_point(None);
     r
 }
 
+/// Checks `motion` at the resolution `res`; the first failure, or the number of samples.
 pub fn validate_motion(motion: &dyn Motion, checker: &mut Checker, res: &Resolution) -> Result<MotionCheck, MotionFailure> {
     validate_motion_skipping(motion, checker, res, &[])
 }
@@ -158,10 +163,7 @@ pub fn validate_motion_until(
     let start = motion.start();
     let check = |checker: &mut Checker, q: &[f64], s: f64| match limb {
         Some(l) if motion.check_mode(s) == motion.check_mode(0.0) && (0..nq).all(|k| !fixed[k] || q[k] == start[k]) => {
-            checker.set_balance_point(motion.balance_point(s));
-            let r = checker.check_moving_limb(q, motion.check_mode(s), l);
-            checker.set_balance_point(None);
-            r
+            check_sample_with(checker, motion, s, |c| c.check_moving_limb(q, motion.check_mode(s), l))
         }
         _ => check_sample(checker, motion, q, s),
     };

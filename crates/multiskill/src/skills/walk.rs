@@ -953,62 +953,60 @@ impl Walk {
         let (_, yaw) = stance_of(&lf, &rf);
         let com = h.com(&h.fk(&st.q)).truncate();
         let s = &self.settings;
-        // The foot risen in place as little as clears the floor band, so that it moves along
-        // the floor over most of the swing: the swing leg's momentum, which the body's balance
-        // answers for, grows with the square of the foot's speed. (The human's half lift risen
-        // a quarter first had the foot move over less of the swing, and the multi-body ZMP
-        // went up to 11 cm outside the soles in MuJoCo's inverse dynamics, against 2.8 cm.)
-        // Of the swings that rise in place at least `SWING_CLEARANCE`, the one that rises
-        // least first (then the rest, least first): the human's whole lift risen a tenth
-        // (8 mm), hoap3's a quarter (5 mm).
+        // The foot risen in place as little as clears the floor band (`SWING_CLEARANCE`;
+        // then the rest, least first): the human's whole lift risen a tenth (8 mm), hoap3's a
+        // quarter (5 mm). The foot then moves along the floor over most of the swing, and the
+        // swing leg's momentum, which the body's balance answers for, grows with the square
+        // of its speed. (The human's half lift risen a quarter first had the foot move over
+        // less of the swing, and the multi-body ZMP went up to 11 cm outside the soles in
+        // MuJoCo's inverse dynamics, against 2.8 cm.)
         let lift = self.step.settings.lift * l;
         let risen = |w: &Swing| w.rise * w.height * lift;
         let mut swings: Vec<Swing> = Swing::tried().collect();
         swings.sort_by(|a, b| (risen(a) < SWING_CLEARANCE).cmp(&(risen(b) < SWING_CLEARANCE)).then(risen(a).total_cmp(&risen(b))));
+        let timing = GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer };
+        // The lowering: where the centre of mass is, or (legs that cannot bend so there) with
+        // the weight moved halfway or all the way over the first support sole, as the static
+        // gait's first shift does. Made once per height, for both ZMP placements below.
+        let stand_z = h.standing[2];
+        let support = [lf, rf][steps[0].foot.other().index()];
+        let over_support = Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin);
+        let heights = [0.0, -1.0, -2.0, -3.0, 1.0, 2.0];
+        let mut lowered: Vec<Option<Result<Box<dyn Motion>, SkillFailure>>> = heights.iter().map(|_| None).collect();
         let mut failure = SkillFailure::NotApplicable("no walking height".into());
         // The ZMP at the soles' centres (the most margin for what the model leaves out), then
         // halfway to their inner edges (less sway: a wide stance's hips over the soles less
         // far); each at the walking height, lower, then higher (a stance whose legs cannot
         // bend so far where it starts).
-        let stand_z = h.standing[2];
-        for (inward, k) in [0.0, 0.5].into_iter().flat_map(|w| [0.0, -1.0, -2.0, -3.0, 1.0, 2.0].map(move |k| (w, k))) {
+        for (inward, i) in [0.0, 0.5].into_iter().flat_map(|w| (0..heights.len()).map(move |i| (w, i))) {
             if ctx.interrupt.interrupted() {
                 return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
             }
-            let spec = GaitSpec {
-                timing: GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer },
-                lift: self.step.settings.lift * l,
-                swings: &swings,
-                inward,
-            };
-            let zk = (z + GAIT_LOWERING * l * k).min(stand_z);
-            // Lowered where the centre of mass is, or (legs that cannot bend so there) with
-            // the weight moved halfway or all the way over the first support sole, as the
-            // static gait's first shift does.
-            let support = [lf, rf][steps[0].foot.other().index()];
-            let over_support = Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin);
-            let lowered = [com, 0.5 * (com + over_support), over_support].into_iter().map(|over| self.shift(ctx, st, over, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m)));
-            let mut lower = Err(SkillFailure::NotApplicable("no lowering".into()));
-            for m in lowered {
-                lower = m;
-                if lower.is_ok() {
-                    break;
+            let lower = lowered[i].get_or_insert_with(|| {
+                let zk = (z + GAIT_LOWERING * l * heights[i]).min(stand_z);
+                let mut lower = Err(SkillFailure::NotApplicable("no lowering".into()));
+                for over in [com, 0.5 * (com + over_support), over_support] {
+                    lower = self.shift(ctx, st, over, yaw, zk).and_then(|m| valid(m.as_ref()).map(|_| m));
+                    if lower.is_ok() {
+                        break;
+                    }
                 }
-            }
-            let lower = match lower {
-                Ok(m) => m,
+                lower.map_err(|e| SkillFailure::NotApplicable(format!("lowering to the walking height: {e}")))
+            });
+            let from = match lower {
+                Ok(m) => State { q: m.base().end.clone(), t: st.t + m.duration(), mode: m.end_mode() },
                 Err(e) => {
-                    failure = SkillFailure::NotApplicable(format!("lowering to the walking height: {e}"));
+                    failure = e.clone();
                     continue;
                 }
             };
-            let from = State { q: lower.base().end.clone(), t: st.t + lower.duration(), mode: lower.end_mode() };
             if from.mode != Mode::STANDING {
                 failure = SkillFailure::NotApplicable(format!("the gait starts from double support (mode {})", from.mode));
                 continue;
             }
+            let spec = GaitSpec { timing, lift, swings: &swings, inward };
             match GaitMotion::new(ctx, &from, steps, &spec, Param::new(&[])).and_then(|g| valid(&g).map(|_| g)) {
-                Ok(gait) => return Ok(vec![lower, Box::new(gait)]),
+                Ok(gait) => return Ok(vec![lowered[i].take().expect("made above").expect("valid above"), Box::new(gait)]),
                 Err(e) => failure = e,
             }
         }
