@@ -1,8 +1,9 @@
 """Whole plans on the walking scenes (issue 16, docs/walking.md): the planner with its default
 skill base (the walk included, in its dynamic gait) against the same planner with the walk in
-the static gait (`dynamic_gait=False`: a weight shift and a step per footstep) and without the
-walk (reach, balance and step only: the skill base before the walk), in the same run, seed by
-seed.
+the static gait (`dynamic_gait=False`: a weight shift and a step per footstep), in the
+footstep plan's steps (`long_steps=False`: its straight runs not walked in longer steps),
+and without the walk (reach, balance and step
+only: the skill base before the walk), in the same run, seed by seed.
 
     python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with,static]
 
@@ -37,6 +38,10 @@ def without_walk(task_hand: str):
     return [ms.skills.Reach(hand) for hand in hands] + [ms.skills.Balance(), ms.skills.Step()]
 
 
+# Each way's planner settings.
+WAYS = {"with": {}, "static": {"dynamic_gait": False}, "short": {"long_steps": False}, "without": {}}
+
+
 def pct(xs, q):
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))] if xs else float("nan")
@@ -48,11 +53,11 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--scenes", default="", help="comma-separated scene names (default: all of examples/walking/)")
     ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--ways", default="with,static,without", help="with: the default skill base; static: its walk in the static gait; without: no walk (default all three)")
+    ap.add_argument("--ways", default="with,static,without", help="with: the default skill base; static: its walk in the static gait; short: its walk in the footstep plan's steps (long_steps=False); without: no walk (default with,static,without)")
     args = ap.parse_args()
     ways = [w.strip() for w in args.ways.split(",")]
-    if not ways or any(w not in ("with", "static", "without") for w in ways):
-        ap.error(f"--ways: 'with', 'static', 'without', comma-separated; got {args.ways!r}")
+    if not ways or any(w not in WAYS for w in ways):
+        ap.error(f"--ways: {', '.join(repr(w) for w in WAYS)}, comma-separated; got {args.ways!r}")
     paths = sorted((ROOT / "examples" / "walking").glob("*.toml"))
     if args.scenes:
         wanted = set(args.scenes.split(","))
@@ -66,12 +71,13 @@ def main() -> int:
         model = h.name
         h = models.setdefault(model, h)
         hand = scene.task.hand
-        # Once, so that the walking lattice (made once per model and process) is not timed.
-        ms.plan(h, scene, seed=0, time_limit=args.time_limit)
-        names = {"with": "with walk", "static": "static walk", "without": "without walk"}
+        names = {"with": "with walk", "static": "static walk", "short": "short steps", "without": "without walk"}
         for way, w in [(names[w], w) for w in ways]:
             skills = without_walk(hand) if w == "without" else None
-            settings = {"dynamic_gait": False} if w == "static" else {}
+            settings = WAYS[w]
+            # Once, so that the walking lattices (made once per model, settings and process)
+            # are not timed.
+            ms.plan(h, scene, seed=0, time_limit=args.time_limit, skills=skills, **settings)
             times, solved, ssff, lean, slide, motion, period = [], 0, 0, [], [], [], []
             for seed in range(args.seeds):
                 t0 = time.perf_counter()

@@ -342,3 +342,28 @@ def test_a_saved_walk_is_rechecked_by_the_zero_moment_points_it_stores(tmp_path)
     r = ms.plan(table.load_humanoid(), table, seed=0)
     r.save(tmp_path / "reach.json")
     assert "zmp" not in json.loads((tmp_path / "reach.json").read_text())["trajectory"]
+
+
+@pytest.mark.parametrize("name", ["human_corridor", "hoap3_corridor"])
+def test_a_straight_walk_takes_the_longer_steps_of_the_dynamic_gait(name):
+    # Down a corridor the footstep plan is one straight run of the lattice's steps (the ones
+    # the static gait can take, the human's 0.2 m); the dynamic gait walks it in fewer, longer
+    # steps (long_steps, on by default), and the plan still passes its own check and ends on
+    # both feet. long_steps=False walks the plan's own steps.
+    scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
+    h = scene.load_humanoid()
+    shorter = 0
+    for seed in range(3):
+        long = ms.plan(h, scene, seed=seed, time_limit=10)
+        short = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=False)
+        assert long.solved and short.solved, (seed, long.status, short.status)
+        assert long.recheck() is None, (seed, long.recheck())
+        assert long.quality()["final_mode"] == "ssff"
+        a = next(k for k in long.quality()["steps"] if k["skill"] == "walk")
+        b = next(k for k in short.quality()["steps"] if k["skill"] == "walk")
+        assert a["step_period_s"] < 1.0, (seed, a)  # the dynamic gait's, not the static fallback's
+        if a["swings"] < b["swings"]:
+            assert a["swing_length_m"] > b["swing_length_m"], (seed, a, b)
+            assert a["duration_s"] < b["duration_s"], (seed, a, b)
+            shorter += 1
+    assert shorter >= 2, f"{shorter} of 3 seeds took fewer steps"

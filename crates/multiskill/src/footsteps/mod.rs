@@ -746,6 +746,17 @@ impl FootstepPlanner<'_> {
         })
     }
 
+    /// Whether placing `moving` at `next` from `support` is a free step: inside the region,
+    /// the sole clear of the obstacles at foot height, the body's axis clear of their grown
+    /// footprint from the stance before to the one after (the checks of `successors`, for a
+    /// placement off the lattice: a walk's steps made longer along a straight run).
+    pub fn step_free(&self, support: &Footstep, moving: &Footstep, next: &Footstep) -> bool {
+        self.lattice.region.contains(next.foot, support.relative(next))
+            && self.map.sole_blocker(self.scene, next).is_none()
+            && self.map.body_free(support.position())
+            && self.map.body_sweep_free(stance_of(support, moving).0, stance_of(support, next).0)
+    }
+
     /// The placement of `moving` that makes, with `support`, the goal stance exactly (its
     /// mid-point and heading), if it is a free step to stand in (see `is_goal`).
     fn closing_step(&self, support: &Footstep, moving: &Footstep, goal: &StanceGoal) -> Option<Footstep> {

@@ -68,9 +68,10 @@ impl Problem {
     }
 
     /// The problem with the default skill set again, its walk in the dynamic gait or not
-    /// ([`PlannerSettings::dynamic_gait`]).
-    pub fn with_gait(mut self, dynamic: bool) -> Problem {
-        let walk = crate::skills::WalkSettings { dynamic_gait: usize::from(dynamic), ..Default::default() };
+    /// ([`PlannerSettings::dynamic_gait`]), with the dynamic gait's long steps or not
+    /// ([`PlannerSettings::long_steps`]).
+    pub fn with_gait(mut self, dynamic: bool, long_steps: bool) -> Problem {
+        let walk = crate::skills::WalkSettings { dynamic_gait: usize::from(dynamic), long_steps: usize::from(long_steps), ..Default::default() };
         self.skills = crate::skills::default_set_with(&self.goal, &self.start, walk);
         self
     }
@@ -175,6 +176,10 @@ pub struct PlannerSettings {
     /// in physics can execute). Read where the problem's default skills are made
     /// ([`Problem::with_gait`]).
     pub dynamic_gait: bool,
+    /// The default skill set's walk, in the dynamic gait, walks the footstep plan's straight
+    /// runs in the longer steps that gait makes (`WalkSettings::long_steps`); false: the
+    /// plan's steps as they are. Read where `dynamic_gait` is.
+    pub long_steps: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
     pub max_mobility: usize,
     /// Use the mobility skills at all (false: the reaching search alone, from the start).
@@ -233,6 +238,7 @@ impl Default for PlannerSettings {
             reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },
             shortcut: true,
             dynamic_gait: true,
+            long_steps: true,
             max_mobility: 12,
             mobility: true,
             merge_mobility: true,

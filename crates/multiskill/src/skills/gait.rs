@@ -53,7 +53,7 @@ const FIT_TOLERANCE: f64 = 1e-5;
 
 /// The dynamics filter's passes: each moves the reference by the fitted body's ZMP error
 /// (accumulated) and fits again.
-const FILTER_PASSES: usize = 2;
+const FILTER_PASSES: usize = 3;
 
 /// The ZMP held where the centre of mass stands before the first transfer, and at the final
 /// mid-point after the last, in time constants: the solution's velocity at the ends is about
@@ -320,6 +320,8 @@ impl GaitMotion {
         let mut body = vec![Pose::IDENTITY; nb];
         let mut tried = vec![0usize; self.spans.len()];
         let mut offset = start_offset;
+        // How far the centre of mass moves with the root (see below).
+        let mut follow = 1.0f64;
         let mut j = 0;
         while j < nodes.len() {
             let k = nodes[j];
@@ -327,17 +329,29 @@ impl GaitMotion {
             let si = span_at(&self.spans, tk);
             let mut root_xy = c[k] + offset;
             let mut solved = Ok(());
+            let mut last: Option<(DVec2, DVec2)> = None;
             for _ in 0..FIT_ITERATIONS {
                 solved = self.pose_at(si, tk, root_xy, standing_psi, &mut q).map(|psi| node_psi = psi);
                 if solved.is_err() {
                     break;
                 }
                 h.fk_into(&q, &mut body);
-                let err = c[k] - h.com(&body).truncate();
-                root_xy += err;
+                let com = h.com(&body).truncate();
+                let err = c[k] - com;
                 if err.length() < FIT_TOLERANCE {
                     break;
                 }
+                // The centre of mass follows the root by a factor below one (the feet stay
+                // put, the legs move partly): the step is the error over that factor, measured
+                // between iterations (a secant; the first and the next node's reuse it).
+                if let Some((r0, c0)) = last {
+                    let dr = root_xy - r0;
+                    if dr.length_squared() > 1e-18 {
+                        follow = ((com - c0).dot(dr) / dr.length_squared()).clamp(0.3, 1.5);
+                    }
+                }
+                last = Some((root_xy, com));
+                root_xy += err / follow;
             }
             if let Err((leg, e)) = solved {
                 // Another swing where the swing leg failed (the feet do not move in the other

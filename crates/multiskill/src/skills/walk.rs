@@ -55,9 +55,13 @@ pub struct WalkSettings {
     pub gait_single: f64,
     pub gait_double: f64,
     pub gait_transfer: f64,
+    /// 1 (with the dynamic gait): the footstep plan's straight runs are walked in as few
+    /// steps as the dynamic gait makes (`Walk::lengthened`), longer than the lattice's,
+    /// which the static gait must walk (the human's 0.19 m); 0: the plan's steps as they are.
+    pub long_steps: usize,
 }
 
-super::named_settings!(WalkSettings, reals: [reach_fraction, improve_for, map_margin, cells_per_sole, max_drop, gait_single, gait_double, gait_transfer], counts: [max_expansions, dynamic_gait]);
+super::named_settings!(WalkSettings, reals: [reach_fraction, improve_for, map_margin, cells_per_sole, max_drop, gait_single, gait_double, gait_transfer], counts: [max_expansions, dynamic_gait, long_steps]);
 
 impl Default for WalkSettings {
     fn default() -> Self {
@@ -73,6 +77,7 @@ impl Default for WalkSettings {
             gait_single: gait.single,
             gait_double: gait.double,
             gait_transfer: gait.first,
+            long_steps: 1,
         }
     }
 }
@@ -141,6 +146,37 @@ const MAX_REPAIRS: usize = 4;
 
 /// A footstep plan on from a state, without the steps given: a walk's repair.
 type Replan<'a> = dyn Fn(&State, &[(Footstep, Footstep)]) -> Option<Vec<Footstep>> + 'a;
+
+/// Values that depend on the model, the step skill's settings and a key of reals alone (a
+/// lattice's actions), remembered for the process: per model while it lives, a few models
+/// at most.
+struct ModelMemo<T> {
+    entries: Mutex<Vec<(std::sync::Weak<Humanoid>, StepSettings, Vec<f64>, T)>>,
+}
+
+impl<T: Clone> ModelMemo<T> {
+    const fn new() -> Self {
+        ModelMemo { entries: Mutex::new(Vec::new()) }
+    }
+
+    /// The value remembered for `h`, `step` and `key`, or `make`'s (remembered when `Some`).
+    /// `make` runs without the lock: two threads may both make it, and both get the same.
+    fn get_or_make(&self, h: &Arc<Humanoid>, step: &StepSettings, key: &[f64], make: impl FnOnce() -> Option<T>) -> Option<T> {
+        let same = |e: &(std::sync::Weak<Humanoid>, StepSettings, Vec<f64>, T)| e.0.upgrade().is_some_and(|m| Arc::ptr_eq(&m, h)) && e.1 == *step && e.2 == key;
+        if let Some(e) = self.entries.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|e| same(e)) {
+            return Some(e.3.clone());
+        }
+        let value = make()?;
+        let mut guard = self.entries.lock().unwrap_or_else(|e| e.into_inner());
+        // Models dropped since are forgotten.
+        guard.retain(|e| e.0.strong_count() > 0);
+        if guard.len() >= 8 {
+            guard.remove(0);
+        }
+        guard.push((Arc::downgrade(h), step.clone(), key.to_vec(), value.clone()));
+        Some(value)
+    }
+}
 
 /// Walk to a goal stance.
 pub struct Walk {
@@ -275,25 +311,112 @@ impl Walk {
     /// depends on neither the scene nor the task, and costs tens of milliseconds (every
     /// action's gait step solved and checked at five heights).
     fn walking_lattice_cached(&self, ctx: &Context, lattice: Lattice) -> Option<(Lattice, f64)> {
-        type Entry = (std::sync::Weak<Humanoid>, StepSettings, [f64; 3], Vec<[f64; 3]>, f64);
-        static CACHE: std::sync::OnceLock<Mutex<Vec<Entry>>> = std::sync::OnceLock::new();
-        let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+        static MEMO: ModelMemo<(Vec<[f64; 3]>, f64)> = ModelMemo::new();
         let key = [self.settings.max_drop, self.settings.cells_per_sole, lattice.cell];
-        let same = |e: &Entry| e.0.upgrade().is_some_and(|h| Arc::ptr_eq(&h, &ctx.humanoid)) && e.1 == self.step.settings && e.2 == key;
-        if let Some(e) = cache.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|e| same(e)) {
-            let mut out = lattice;
-            out.actions = e.3.clone();
-            return Some((out, e.4));
-        }
-        let (out, drop) = self.walking_lattice(ctx, lattice)?;
-        let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
-        // Models dropped since are forgotten; a few models per process at most stay.
-        guard.retain(|e| e.0.strong_count() > 0);
-        if guard.len() >= 8 {
-            guard.remove(0);
-        }
-        guard.push((Arc::downgrade(&ctx.humanoid), self.step.settings.clone(), key, out.actions.clone(), drop));
-        Some((out, drop))
+        let (actions, drop) = MEMO.get_or_make(&ctx.humanoid, &self.step.settings, &key, || self.walking_lattice(ctx, lattice.clone()).map(|(l, d)| (l.actions, d)))?;
+        Some((Lattice { actions, ..lattice }, drop))
+    }
+
+    /// The dynamic gait's longest straight step (m) per lateral distance between the soles'
+    /// centres (m, increasing): for each of the walking lattice's but the widest (widened by
+    /// the grid's snap), its longest forward step, then longer ones up to the step region's reach in sixths of the rest,
+    /// while the dynamic gait walks them (`Walk::gait_walks`, from the body lowered to the
+    /// walking height or a little lower). Remembered per model and settings for the process
+    /// (each try is a gait made and checked: milliseconds). `None` when the context's
+    /// interrupt stopped it.
+    fn long_step_table(&self, ctx: &Context) -> Option<Vec<(f64, f64)>> {
+        static MEMO: ModelMemo<Vec<(f64, f64)>> = ModelMemo::new();
+        let region = self.step.region(ctx);
+        let cell = self.cell(&region);
+        let (walking, drop) = self.walking_lattice_cached(ctx, Lattice::on_floor(region.clone(), cell))?;
+        let s = &self.settings;
+        let key = [s.max_drop, s.cells_per_sole, cell, s.gait_single, s.gait_double, s.gait_transfer];
+        MEMO.get_or_make(&ctx.humanoid, &self.step.settings, &key, || {
+            let h = &*ctx.humanoid;
+            // The legs against each other and the gait's balance point; the scene is the
+            // walk's own check, where it is.
+            let bare = Context { scene: Arc::new(crate::scene::Scene::empty()), ..ctx.clone() };
+            let options = crate::validity::Options { obstacles: false, ..Default::default() };
+            let mut checker = crate::validity::Checker::with_options(h, &bare.scene, options);
+            let standing = State { q: h.standing.clone(), t: 0.0, mode: Mode::STANDING };
+            let com = h.com(&h.fk(&h.standing)).truncate();
+            let [lf, rf] = Walk::feet(ctx, &h.standing);
+            let l = Walk::leg_length(ctx);
+            // The walk's first two heights (`dynamic_walk`): a long step it makes lower.
+            let lowered: Vec<State> = [0.0, -0.5]
+                .iter()
+                .filter_map(|k| self.shift(&bare, &standing, com, stance_of(&lf, &rf).1, (h.standing[2] - drop + GAIT_LOWERING * l * k).min(h.standing[2])).ok())
+                .map(|m| State { q: m.base().end.clone(), t: 0.0, mode: m.end_mode() })
+                .filter(|st| st.mode == Mode::STANDING)
+                .collect();
+            // The walking lattice's lateral distances but the lattice's widest (stepping
+            // aside, not walking).
+            let widest = Lattice::on_floor(region.clone(), cell).actions.iter().map(|v| v[1]).fold(0.0, f64::max);
+            let mut widths: Vec<f64> = walking.actions.iter().map(|v| v[1]).filter(|&w| w < widest).collect();
+            widths.sort_by(f64::total_cmp);
+            widths.dedup();
+            // A plan's placements are snapped to the grid, up to half a cell's diagonal from
+            // the lattice's actions (`Lattice::new`): each width is tried that much wider.
+            let snap = 0.5 * std::f64::consts::SQRT_2 * Lattice::cell_for(&region, cell);
+            let mut table = Vec::new();
+            for w0 in widths {
+                let w = w0 + snap;
+                let mut longest = walking.actions.iter().filter(|v| v[1] == w0 && v[2] == 0.0).map(|v| v[0]).fold(0.0, f64::max);
+                let more = (region.forward - longest) / 6.0;
+                for _ in 0..6 {
+                    if ctx.interrupt.interrupted() {
+                        return None;
+                    }
+                    let dx = longest + more;
+                    if more <= 0.0 || !lowered.iter().any(|st| self.gait_walks(&bare, &mut checker, st, [dx, w, 0.0])) {
+                        break;
+                    }
+                    longest = dx;
+                }
+                table.push((w, longest));
+            }
+            Some(table)
+        })
+    }
+
+    /// Whether the dynamic gait walks action `v` from `lowered` (the body at rest at the
+    /// walking height, both feet down): four footsteps of it, the left foot first (the first
+    /// from the feet side by side, the rest from the action's mirror behind to it ahead, the
+    /// stride `gait_step_solves` tests the static gait's step over), the ZMP at the soles'
+    /// centres, checked by `checker`. The walk itself tries more (other heights and ZMP
+    /// placements): what passes here it makes.
+    fn gait_walks(&self, ctx: &Context, checker: &mut crate::validity::Checker, lowered: &State, v: [f64; 3]) -> bool {
+        let mut feet = Walk::feet(ctx, &lowered.q);
+        let mut free = Foot::Left;
+        let steps: Vec<Footstep> = (0..4)
+            .map(|_| {
+                let f = feet[free.other().index()].place(free, v);
+                feet[free.index()] = f;
+                free = free.other();
+                f
+            })
+            .collect();
+        let (timing, lift, swings) = self.gait_spec(ctx);
+        let spec = GaitSpec { timing, lift, swings: &swings, inward: 0.0 };
+        // The search's resolution: a screen (the walk is checked at its own).
+        let res = super::Resolution { max_travel: 0.03, max_joint: 3f64.to_radians() };
+        GaitMotion::new(ctx, lowered, &steps, &spec, Param::new(&[])).is_ok_and(|g| super::validate_motion(&g, checker, &res).is_ok())
+    }
+
+    /// The dynamic gait's timing, peak lift (m) and swings, in the order tried: risen in place
+    /// as little as clears the floor band (`SWING_CLEARANCE`; then the rest, least first):
+    /// the human's whole lift risen a tenth (8 mm), hoap3's a quarter (5 mm). The foot then
+    /// moves along the floor over most of the swing, and the swing leg's momentum, which the
+    /// body's balance answers for, grows with the square of its speed. (The human's half lift
+    /// risen a quarter first had the foot move over less of the swing, and the multi-body
+    /// ZMP went up to 11 cm outside the soles in MuJoCo's inverse dynamics, against 2.8 cm.)
+    fn gait_spec(&self, ctx: &Context) -> (GaitTiming, f64, Vec<Swing>) {
+        let s = &self.settings;
+        let lift = self.step.settings.lift * Walk::leg_length(ctx);
+        let risen = |w: &Swing| w.rise * w.height * lift;
+        let mut swings: Vec<Swing> = Swing::tried().collect();
+        swings.sort_by(|a, b| (risen(a) < SWING_CLEARANCE).cmp(&(risen(b) < SWING_CLEARANCE)).then(risen(a).total_cmp(&risen(b))));
+        (GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer }, lift, swings)
     }
 
     /// Whether the straight-gait step of `free` by action `v` solves at every phase (see
@@ -708,6 +831,117 @@ impl Walk {
         planner.plan_anytime_until(l, r, &goal, epsilons, max_expansions, ending, &interrupted)
     }
 
+    /// The footsteps `steps` (a plan from `state`, on the floor the walk takes: the arms-in
+    /// one if `arms_in`) with each straight run walked in fewer, longer steps, as the dynamic
+    /// gait makes them (`long_step_table`). A run: consecutive steps of alternate feet, each
+    /// forward from its support, keeping the heading both soles have, at one lateral
+    /// distance (to within the grid's snap). Its first step is kept (it brings its foot onto
+    /// the run's line); after it, each foot's placements are spaced evenly from where it
+    /// starts to where it ends the run, in the fewest steps of the same parity (the run ends on the same foot) that are each within
+    /// the table and a free step (`FootstepPlanner::step_free`): the steps a footstep search
+    /// on a lattice of the longer steps would take along a straight line, without its
+    /// weaker heuristic (the floor left over the longest stride), which expanded several
+    /// times as many states where the walk turns. `None` when no run is made shorter.
+    fn lengthened(&self, ctx: &Context, state: &State, steps: &[Footstep], arms_in: bool) -> Option<Vec<Footstep>> {
+        let table = self.long_step_table(ctx)?;
+        let start = Walk::feet(ctx, &state.q);
+        let (mid, _) = stance_of(&start[0], &start[1]);
+        let (map, lattice, stances) = self.floor(ctx, &[mid])?;
+        let (map, stances) = match arms_in {
+            true => self.arms_in_floor(ctx).map(|(_, m, s)| (m, s))?,
+            false => (map, stances),
+        };
+        let planner = FootstepPlanner { scene: &ctx.scene, map: &map, lattice: &lattice, stances: &stances, banned: &[] };
+        let longest_at = |w: f64| table.iter().find(|(tw, _)| *tw >= w - 1e-9).map(|&(_, d)| d);
+        // The soles before each step.
+        let mut before: Vec<[Footstep; 2]> = Vec::with_capacity(steps.len());
+        let mut feet = start;
+        for f in steps {
+            before.push(feet);
+            feet[f.foot.index()] = *f;
+        }
+        // The lateral distance of step `i` from its support; a run keeps it to within the
+        // grid's snap (a run whose steps alternate wide and narrow walks aslant of its
+        // heading, and longer steps would have to side-step the more).
+        let lateral = |i: usize| before[i][steps[i].foot.other().index()].relative(&steps[i])[1];
+        let snap = 0.5 * std::f64::consts::SQRT_2 * lattice.cell;
+        let straight = |i: usize| {
+            let (f, [was, support]) = (&steps[i], [before[i][steps[i].foot.index()], before[i][steps[i].foot.other().index()]]);
+            let v = support.relative(f);
+            v[0] > 0.0 && v[2].abs() < 1e-9 && wrap(was.yaw - support.yaw).abs() < 1e-9
+        };
+        let mut out: Vec<Footstep> = Vec::with_capacity(steps.len());
+        let mut i = 0;
+        while i < steps.len() {
+            if !straight(i) {
+                out.push(steps[i]);
+                i += 1;
+                continue;
+            }
+            let mut j = i;
+            while j + 1 < steps.len() && straight(j + 1) && steps[j + 1].foot != steps[j].foot && (lateral(j + 1) - lateral(j)).abs() <= 2.0 * snap {
+                j += 1;
+            }
+            // The run's first step as it is: it brings its foot from where it stood onto the
+            // run's line; the rest respaced.
+            out.push(steps[i]);
+            if j > i {
+                let run = &steps[i + 1..=j];
+                out.extend(Walk::respaced(run, &before[i + 1], &planner, &longest_at).unwrap_or_else(|| run.to_vec()));
+            }
+            i = j + 1;
+        }
+        (out.len() < steps.len()).then_some(out)
+    }
+
+    /// A straight run `run` (see `lengthened`) from the soles `from` in the fewest steps of
+    /// its parity, each within `longest_at` (the longest forward step at a lateral distance)
+    /// and free; `None` when no fewer do. Along the heading, the placements but the last are
+    /// spaced evenly from the first support to the other foot's end (each step as long as
+    /// the next), the last is the run's own; each placement is on its foot's line, from
+    /// where it starts the run to where it ends it.
+    fn respaced(run: &[Footstep], from: &[Footstep; 2], planner: &FootstepPlanner, longest_at: &dyn Fn(f64) -> Option<f64>) -> Option<Vec<Footstep>> {
+        let n = run.len();
+        let first = run[0].foot;
+        let last = run[n - 1];
+        let end = |foot: Foot| run.iter().rev().find(|f| f.foot == foot).copied().unwrap_or(from[foot.index()]);
+        let heading = DVec2::from_angle(last.yaw);
+        let along = |p: DVec2| p.dot(heading);
+        // The place of `foot` on its line where it is `x` along the heading.
+        let on_line = |foot: Foot, x: f64| {
+            let (a, b) = (from[foot.index()].position(), end(foot).position());
+            let span = along(b) - along(a);
+            let t = if span.abs() > 1e-9 { ((x - along(a)) / span).clamp(0.0, 1.0) } else { 1.0 };
+            a.lerp(b, t)
+        };
+        let s0 = along(from[first.other().index()].position());
+        let before_last = along(end(last.foot.other()).position());
+        let mut fewer = if n % 2 == 0 { 2 } else { 3 };
+        while fewer < n {
+            let mut feet = *from;
+            let mut out = Vec::with_capacity(fewer);
+            let mut ok = true;
+            for k in 1..=fewer {
+                let foot = if k % 2 == 1 { first } else { first.other() };
+                let p = if k == fewer { last.position() } else { on_line(foot, s0 + (before_last - s0) * k as f64 / (fewer - 1) as f64) };
+                let next = Footstep { foot, x: p.x, y: p.y, yaw: last.yaw };
+                let support = feet[foot.other().index()];
+                let v = support.relative(&next);
+                ok = longest_at(v[1]).is_some_and(|d| v[0] <= d + 1e-9) && planner.step_free(&support, &feet[foot.index()], &next);
+                if !ok {
+                    break;
+                }
+                feet[foot.index()] = next;
+                out.push(next);
+            }
+            if ok {
+                return Some(out);
+            }
+            fewer += 2;
+        }
+        None
+    }
+
     /// Whether a walk can start from `st`: its first weight shift brings the trunk upright
     /// (the standing root's tilt at the current heading), and one balance motion straightens
     /// it only as far as the balance's region allows. A state the planner's balance bent for
@@ -769,7 +1003,8 @@ impl Walk {
     /// a walk whose arms were in (so, or from the start) lets them out at the end where they
     /// fit.
     #[allow(clippy::too_many_arguments)]
-    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, drop: f64, replan: Option<&Replan>, arms_in: Option<&ArmsIn>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
+    #[allow(clippy::too_many_arguments)]
+    fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, long: Option<&[Footstep]>, drop: f64, replan: Option<&Replan>, arms_in: Option<&ArmsIn>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let stand_z = h.standing[2];
@@ -795,14 +1030,18 @@ impl Walk {
             out.push(m);
         }
         // The dynamic gait first: lowered to the walking height where the body stands, the
-        // footsteps walked, and up again (below); statically where it cannot be made.
+        // footsteps walked, and up again (below); the long steps (`lengthened`) first, at
+        // the walk's first two heights, then the plan's; statically where it cannot be made.
         if self.settings.dynamic_gait != 0 {
-            if let Ok(parts) = self.dynamic_walk(ctx, &st, &plan.steps, z, &mut valid) {
-                let end = parts.last().expect("the gait's parts").base();
-                st = State { q: end.end.clone(), t: st.t + parts.iter().map(|m| m.duration()).sum::<f64>(), mode: end.end_mode };
-                out.extend(parts);
-                self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
-                return Ok((out, plan.steps.clone()));
+            let tries = long.map(|l| (l, 2)).into_iter().chain([(plan.steps.as_slice(), usize::MAX)]);
+            for (steps, heights) in tries {
+                if let Ok(parts) = self.dynamic_walk(ctx, &st, steps, z, heights, &mut valid) {
+                    let end = parts.last().expect("the gait's parts").base();
+                    st = State { q: end.end.clone(), t: st.t + parts.iter().map(|m| m.duration()).sum::<f64>(), mode: end.end_mode };
+                    out.extend(parts);
+                    self.stand_up(ctx, &st, z, let_out, &mut valid, &mut out)?;
+                    return Ok((out, steps.to_vec()));
+                }
             }
         }
         // The parts before the footsteps' (two per footstep).
@@ -946,39 +1185,29 @@ impl Walk {
     /// The footsteps walked in the dynamic gait from `st` (both feet down): a weight shift
     /// that lowers the body to the walking height `z` where its centre of mass is, upright
     /// and facing the stance's heading, then the gait (`GaitMotion`); each checked by `valid`.
-    fn dynamic_walk(&self, ctx: &Context, st: &State, steps: &[Footstep], z: f64, valid: &mut dyn FnMut(&dyn Motion) -> Result<(), SkillFailure>) -> Result<Vec<Box<dyn Motion>>, SkillFailure> {
+    /// At most `tries` of the heights and ZMP placements below are tried.
+    #[allow(clippy::too_many_arguments)]
+    fn dynamic_walk(&self, ctx: &Context, st: &State, steps: &[Footstep], z: f64, tries: usize, valid: &mut dyn FnMut(&dyn Motion) -> Result<(), SkillFailure>) -> Result<Vec<Box<dyn Motion>>, SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
         let [lf, rf] = Walk::feet(ctx, &st.q);
         let (_, yaw) = stance_of(&lf, &rf);
         let com = h.com(&h.fk(&st.q)).truncate();
-        let s = &self.settings;
-        // The foot risen in place as little as clears the floor band (`SWING_CLEARANCE`;
-        // then the rest, least first): the human's whole lift risen a tenth (8 mm), hoap3's a
-        // quarter (5 mm). The foot then moves along the floor over most of the swing, and the
-        // swing leg's momentum, which the body's balance answers for, grows with the square
-        // of its speed. (The human's half lift risen a quarter first had the foot move over
-        // less of the swing, and the multi-body ZMP went up to 11 cm outside the soles in
-        // MuJoCo's inverse dynamics, against 2.8 cm.)
-        let lift = self.step.settings.lift * l;
-        let risen = |w: &Swing| w.rise * w.height * lift;
-        let mut swings: Vec<Swing> = Swing::tried().collect();
-        swings.sort_by(|a, b| (risen(a) < SWING_CLEARANCE).cmp(&(risen(b) < SWING_CLEARANCE)).then(risen(a).total_cmp(&risen(b))));
-        let timing = GaitTiming { single: s.gait_single, double: s.gait_double, first: s.gait_transfer };
+        let (timing, lift, swings) = self.gait_spec(ctx);
         // The lowering: where the centre of mass is, or (legs that cannot bend so there) with
         // the weight moved halfway or all the way over the first support sole, as the static
         // gait's first shift does. Made once per height, for both ZMP placements below.
         let stand_z = h.standing[2];
         let support = [lf, rf][steps[0].foot.other().index()];
         let over_support = Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin);
-        let heights = [0.0, -1.0, -2.0, -3.0, 1.0, 2.0];
+        let heights = [0.0, -0.5, -1.0, -2.0, -3.0, 1.0, 2.0];
         let mut lowered: Vec<Option<Result<Box<dyn Motion>, SkillFailure>>> = heights.iter().map(|_| None).collect();
         let mut failure = SkillFailure::NotApplicable("no walking height".into());
         // The ZMP at the soles' centres (the most margin for what the model leaves out), then
         // halfway to their inner edges (less sway: a wide stance's hips over the soles less
         // far); each at the walking height, lower, then higher (a stance whose legs cannot
         // bend so far where it starts).
-        for (inward, i) in [0.0, 0.5].into_iter().flat_map(|w| (0..heights.len()).map(move |i| (w, i))) {
+        for (inward, i) in [0.0, 0.5].into_iter().flat_map(|w| (0..heights.len()).map(move |i| (w, i))).take(tries) {
             if ctx.interrupt.interrupted() {
                 return Err(SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()));
             }
@@ -1123,7 +1352,8 @@ impl Skill for Walk {
             let ending = Ending { toward: true, improve_for: None };
             self.footstep_search(ctx, from, p.as_slice(), &ARA_EPSILONS, self.settings.max_expansions, ending, banned, inside).ok().filter(|plan| !plan.steps.is_empty()).map(|plan| plan.steps)
         };
-        let walk = self.walk_motion(ctx, state, p, plan, self.walking_drop(), Some(&replan), arms_in);
+        let long = (self.settings.dynamic_gait != 0 && self.settings.long_steps != 0).then(|| self.lengthened(ctx, state, &plan.steps, inside)).flatten();
+        let walk = self.walk_motion(ctx, state, p, plan, long.as_deref(), self.walking_drop(), Some(&replan), arms_in);
         if walk.is_err() || toward {
             self.note_failure(1);
         }
@@ -1167,7 +1397,7 @@ impl Skill for Walk {
         let drop = self.gait_drop(ctx).ok_or_else(|| SkillFailure::NotApplicable("the walk was stopped (time limit or cancel)".into()))?;
         let n = steps.len();
         let plan = FootstepPlan { steps, epsilon: f64::NAN, expansions: 0 };
-        let m = self.walk_motion(ctx, state, p, plan, drop, None, arms_in)?;
+        let m = self.walk_motion(ctx, state, p, plan, None, drop, None, arms_in)?;
         if m.memo().len() != memo.len() {
             // A remembered footstep could not be made here (the walk ended short of it).
             return Err(SkillFailure::NotApplicable(format!("walk memo: only some of its {n} footsteps can be made here")));
@@ -1203,8 +1433,8 @@ fn footsteps_of_memo(memo: &[f64]) -> Option<(bool, Vec<Footstep>)> {
 impl Walk {
     /// The walk of a footstep plan from `state` (its motions; `p` its goal stance).
     #[allow(clippy::too_many_arguments)]
-    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, drop: f64, replan: Option<&Replan>, arms_in: Option<Arc<ArmsIn>>) -> Result<Box<dyn Motion>, SkillFailure> {
-        let (parts, footsteps) = self.motions(ctx, state, &plan, drop, replan, arms_in.as_deref())?;
+    fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, long: Option<&[Footstep]>, drop: f64, replan: Option<&Replan>, arms_in: Option<Arc<ArmsIn>>) -> Result<Box<dyn Motion>, SkillFailure> {
+        let (parts, footsteps) = self.motions(ctx, state, &plan, long, drop, replan, arms_in.as_deref())?;
         let arms_in = arms_in.is_some_and(|a| !a.holds(&ctx.humanoid, &state.q));
         let end = parts.last().expect("a walk has parts").base().end.clone();
         let duration: f64 = parts.iter().map(|m| m.duration()).sum();
@@ -1294,5 +1524,51 @@ impl Motion for WalkMotion {
         }
         let (k, u) = self.part(s);
         self.parts[k].balance_point(u)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The human's footstep plan on an open floor, 12 of the step region's forward reaches
+    /// straight ahead, is one run of the lattice's steps; lengthened, it has fewer steps,
+    /// alternate feet, each within the dynamic gait's longest step at its lateral distance
+    /// and inside the step region, some longer than the lattice's, and the same final stance.
+    /// (hoap3's plan to the same place turns from side to side: its lattice's turning steps
+    /// advance as far as its straight ones, and no run is straight.)
+    #[test]
+    fn a_straight_run_is_walked_in_fewer_longer_steps() {
+        for model in ["human"] {
+            let h = Arc::new(Humanoid::builtin(model).unwrap());
+            let ctx = Context::new(h.clone(), Arc::new(crate::scene::Scene::empty())).unwrap();
+            let walk = Walk::new(WalkSettings::default(), StepSettings::default());
+            let state = State { q: h.standing.clone(), t: 0.0, mode: Mode::STANDING };
+            let [l, r] = Walk::feet(&ctx, &state.q);
+            let (mid, yaw) = stance_of(&l, &r);
+            let ahead = 12.0 * walk.step.region(&ctx).forward;
+            let plan = walk.footsteps(&ctx, &state, &[mid.x + ahead * yaw.cos(), mid.y + ahead * yaw.sin(), yaw]).unwrap();
+            let long = walk.lengthened(&ctx, &state, &plan.steps, false).expect("a straight plan is lengthened");
+            assert!(long.len() < plan.steps.len(), "{model}: {} steps, lengthened {}", plan.steps.len(), long.len());
+            let table = walk.long_step_table(&ctx).unwrap();
+            let region = walk.step.region(&ctx);
+            let longest_static = walk.walking_lattice_cached(&ctx, Lattice::on_floor(region.clone(), walk.cell(&region))).unwrap().0.actions.iter().map(|v| v[0]).fold(0.0, f64::max);
+            let mut feet = [l, r];
+            let mut longest = 0.0f64;
+            for (i, f) in long.iter().enumerate() {
+                if i > 0 {
+                    assert_ne!(f.foot, long[i - 1].foot, "{model}: step {i} by the same foot");
+                }
+                let v = feet[f.foot.other().index()].relative(f);
+                assert!(region.contains(f.foot, v), "{model}: step {i} {v:?} outside the region");
+                let allowed = table.iter().find(|(w, _)| *w >= v[1] - 1e-9).map(|&(_, d)| d).unwrap_or(longest_static);
+                assert!(v[0] <= allowed.max(longest_static) + 1e-9, "{model}: step {i} {v:?}, at most {allowed}");
+                longest = longest.max(v[0]);
+                feet[f.foot.index()] = *f;
+            }
+            assert!(longest > longest_static + 1e-9, "{model}: the longest step {longest} is the lattice's {longest_static}");
+            let n = plan.steps.len();
+            assert_eq!(&long[long.len() - 2..], &plan.steps[n - 2..], "{model}: the final stance moved");
+        }
     }
 }
