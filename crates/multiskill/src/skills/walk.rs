@@ -1,9 +1,11 @@
 //! The walking skill (issue 16, docs/walking.md): from double support, a footstep plan to a
-//! goal stance (`crate::footsteps`), executed as the step and balance skills' own motions —
-//! per footstep a weight shift (the centre of mass over the support sole, the trunk upright
-//! and turned halfway to the next sole) and a step of the free foot — and at the end a shift
-//! back to both feet, upright at the standing height. Each part is a statically balanced
-//! motion, as a step or a balance motion is on its own.
+//! goal stance (`crate::footsteps`), walked in the dynamic gait (`GaitMotion`: the weight
+//! carried from sole to sole, balanced by its zero-moment point), its straight runs in the
+//! longer steps that gait makes (`Walk::lengthened`). Where the gait cannot be made, the
+//! plan is walked statically, as the step and balance skills' own motions: per footstep a
+//! weight shift (the centre of mass over the support sole, the trunk upright and turned
+//! halfway to the next sole) and a step of the free foot, each statically balanced. At the
+//! end a shift back to both feet, upright at the standing height.
 //!
 //! Parameter `[x, y, yaw]`: the goal stance (the soles' mid-point on the floor and the
 //! heading). Sampling puts it where the reach is feasible: the nearest free floor (the
@@ -835,13 +837,17 @@ impl Walk {
     /// one if `arms_in`) with each straight run walked in fewer, longer steps, as the dynamic
     /// gait makes them (`long_step_table`). A run: consecutive steps of alternate feet, each
     /// forward from its support, keeping the heading both soles have, at one lateral
-    /// distance (to within the grid's snap). Its first step is kept (it brings its foot onto
-    /// the run's line); after it, each foot's placements are spaced evenly from where it
-    /// starts to where it ends the run, in the fewest steps of the same parity (the run ends on the same foot) that are each within
-    /// the table and a free step (`FootstepPlanner::step_free`): the steps a footstep search
-    /// on a lattice of the longer steps would take along a straight line, without its
-    /// weaker heuristic (the floor left over the longest stride), which expanded several
-    /// times as many states where the walk turns. `None` when no run is made shorter.
+    /// distance (to within the grid's snap: a run whose steps alternate wide and narrow walks
+    /// aslant of its heading, and longer steps would side-step the more). Its first step is
+    /// kept (it brings its foot onto the run's line); the rest are made again (`respaced`)
+    /// in the fewest steps of the same parity (the run ends on the same foot) that are each
+    /// within the table and a free step (`FootstepPlanner::step_free`).
+    ///
+    /// Why not a lattice of the longer steps: its footstep search's heuristic (the floor left
+    /// over the longest stride) is the weaker for them, and where the walk turns it expanded
+    /// three to five times as many states (human_behind: 12,000-17,000 against 3,400), and
+    /// its plans' turning and wide long steps the gait could not always make. `None` when no
+    /// run is made shorter.
     fn lengthened(&self, ctx: &Context, state: &State, steps: &[Footstep], arms_in: bool) -> Option<Vec<Footstep>> {
         let table = self.long_step_table(ctx)?;
         let start = Walk::feet(ctx, &state.q);
@@ -860,9 +866,7 @@ impl Walk {
             before.push(feet);
             feet[f.foot.index()] = *f;
         }
-        // The lateral distance of step `i` from its support; a run keeps it to within the
-        // grid's snap (a run whose steps alternate wide and narrow walks aslant of its
-        // heading, and longer steps would have to side-step the more).
+        // The lateral distance of step `i` from its support (a run keeps it, see above).
         let lateral = |i: usize| before[i][steps[i].foot.other().index()].relative(&steps[i])[1];
         let snap = 0.5 * std::f64::consts::SQRT_2 * lattice.cell;
         let straight = |i: usize| {
