@@ -345,17 +345,17 @@ def test_a_saved_walk_is_rechecked_by_the_zero_moment_points_it_stores(tmp_path)
 
 
 @pytest.mark.parametrize("name", ["human_corridor", "hoap3_corridor"])
-def test_a_straight_walk_takes_the_longer_steps_of_the_dynamic_gait(name):
+def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name):
     # Down a corridor the footstep plan is one straight run of the lattice's steps (the ones
-    # the static gait can take, the human's 0.2 m); the dynamic gait walks it in fewer, longer
-    # steps (long_steps, on by default), and the plan still passes its own check and ends on
-    # both feet. long_steps=False walks the plan's own steps.
+    # the static gait can take, the human's 0.2 m); with long_steps the dynamic gait walks it
+    # in fewer, longer steps, and the plan still passes its own check and ends on both feet.
+    # By default the plan's own steps are walked.
     scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
     h = scene.load_humanoid()
     shorter = 0
     for seed in range(3):
-        long = ms.plan(h, scene, seed=seed, time_limit=10)
-        short = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=False)
+        long = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=True)
+        short = ms.plan(h, scene, seed=seed, time_limit=10)
         assert long.solved and short.solved, (seed, long.status, short.status)
         assert long.recheck() is None, (seed, long.recheck())
         assert long.quality()["final_mode"] == "ssff"

@@ -229,7 +229,7 @@ pub static SETTINGS: &[SettingDecl] = &[
         |s| SettingValue::Flag(s.shortcut), |s, v| s.shortcut = flag(v)),
     decl!("dynamic_gait", Flag, "", "walk in the dynamic gait (false: statically, a weight shift and a step per footstep)",
         |s| SettingValue::Flag(s.dynamic_gait), |s, v| s.dynamic_gait = flag(v)),
-    decl!("long_steps", Flag, "", "the dynamic gait walks straight runs of footsteps in its longer steps (false: the footstep plan's steps)",
+    decl!("long_steps", Flag, "", "the dynamic gait walks straight runs of footsteps in its longer steps (false: the footstep plan's steps; docs/walking.md)",
         |s| SettingValue::Flag(s.long_steps), |s, v| s.long_steps = flag(v)),
     decl!("max_mobility", Count, "", "most mobility skills in one plan (0: no bound)",
         |s| SettingValue::Count(s.max_mobility as u64), |s, v| s.max_mobility = count(v)),

@@ -302,11 +302,11 @@ impl GaitMotion {
     /// Also the legs' joints at each fit node (`leg_joints` per node), and the last node's
     /// configuration.
     #[allow(clippy::type_complexity)]
-    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<DVec3>, Vec<f64>, Vec<f64>), SkillFailure> {
+    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<(DVec3, DQuat)>, Vec<f64>, Vec<f64>), SkillFailure> {
         let h = self.base.humanoid.clone();
         let nb = h.bodies.len();
         let mut offsets = vec![DVec2::ZERO; nodes.len()];
-        let mut masses = vec![DVec3::ZERO; nodes.len() * nb];
+        let mut masses = vec![(DVec3::ZERO, DQuat::IDENTITY); nodes.len() * nb];
         let nl = self.leg_joints.len();
         let mut seeds = vec![0.0; nodes.len() * nl];
         // The orbit angles solved per node (the standing ones preferred): an evaluation
@@ -375,7 +375,7 @@ impl GaitMotion {
             offset = root_xy - c[k];
             offsets[j] = offset;
             for (b, out) in masses[j * nb..(j + 1) * nb].iter_mut().enumerate() {
-                *out = body[b].transform_point(h.bodies[b].com);
+                *out = (body[b].transform_point(h.bodies[b].com), body[b].rotation);
             }
             for (i, &k) in self.leg_joints.iter().enumerate() {
                 seeds[j * nl + i] = q[k];
@@ -450,11 +450,15 @@ impl GaitMotion {
     }
 }
 
-/// The ZMP of point masses at the bodies' centres (`masses`, per fit node), less the
-/// reference `zmp`, at every grid node (interpolated between the fit nodes; zero at the ends,
-/// where the body is at rest): p = Σ mᵢ((z̈ᵢ + g) xᵢ − ẍᵢ zᵢ) / Σ mᵢ(z̈ᵢ + g), by second
-/// differences over the fit nodes (the link inertias' own rotation left out).
-fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[DVec3], zmp: &[DVec2], dt: f64) -> Vec<DVec2> {
+/// The ZMP of the bodies (`masses`: each one's centre of mass and rotation, per fit node),
+/// less the reference `zmp`, at every grid node (interpolated between the fit nodes; zero at
+/// the ends, where the body is at rest): p_x = (Σ mᵢ((z̈ᵢ + g) xᵢ − ẍᵢ zᵢ) − Σ L̇ᵢ,y) / Σ
+/// mᵢ(z̈ᵢ + g), p_y likewise with + L̇ᵢ,x, by differences over the fit nodes. Lᵢ = Iᵢ ωᵢ is
+/// the body's own angular momentum about its centre of mass (its inertia in world axes, its
+/// angular velocity from the rotation between nodes): the swing leg's links turn fast
+/// through a long step, and left out (point masses), the human's 0.3 m steps had MuJoCo's
+/// inverse-dynamics ZMP up to 9.6 cm outside the soles.
+fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[(DVec3, DQuat)], zmp: &[DVec2], dt: f64) -> Vec<DVec2> {
     let nb = h.bodies.len();
     let mut at_nodes = vec![DVec2::ZERO; nodes.len()];
     for j in 1..nodes.len().saturating_sub(1) {
@@ -465,10 +469,26 @@ fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[DVec3], zmp:
             if m <= 0.0 {
                 continue;
             }
-            let (x0, x1, x2) = (masses[(j - 1) * nb + b], masses[j * nb + b], masses[(j + 1) * nb + b]);
+            let ((x0, r0), (x1, r1), (x2, r2)) = (masses[(j - 1) * nb + b], masses[j * nb + b], masses[(j + 1) * nb + b]);
             let acc = 2.0 * (h1 * x2 - (h1 + h2) * x1 + h2 * x0) / (h1 * h2 * (h1 + h2));
             num += m * ((acc.z + GRAVITY) * x1.truncate() - acc.truncate() * x1.z);
             den += m * (acc.z + GRAVITY);
+            // The angular momentum half a step before and after the node, its rate between.
+            let inertia = h.bodies[b].inertia;
+            let world = |r: DQuat| {
+                let m = crate::math::DMat3::from_quat(r);
+                m * inertia * m.transpose()
+            };
+            let (i0, i1, i2) = (world(r0), world(r1), world(r2));
+            // The rotation from one node to the next, the short way round.
+            let turn = |a: DQuat, b: DQuat| {
+                let q = b * a.inverse();
+                if q.w < 0.0 { -q } else { q }.to_scaled_axis()
+            };
+            let before = 0.5 * (i0 + i1) * (turn(r0, r1) / h1);
+            let after = 0.5 * (i1 + i2) * (turn(r1, r2) / h2);
+            let rate = (after - before) / (0.5 * (h1 + h2));
+            num += DVec2::new(-rate.y, rate.x);
         }
         at_nodes[j] = num / den - zmp[nodes[j]];
     }

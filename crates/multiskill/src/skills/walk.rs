@@ -60,6 +60,9 @@ pub struct WalkSettings {
     /// 1 (with the dynamic gait): the footstep plan's straight runs are walked in as few
     /// steps as the dynamic gait makes (`Walk::lengthened`), longer than the lattice's,
     /// which the static gait must walk (the human's 0.19 m); 0: the plan's steps as they are.
+    /// Off by default: in MuJoCo's inverse dynamics the human's 0.32 m steps put the ZMP up
+    /// to 7 cm outside the soles for a sample at one phase of every step, where its 0.2 m
+    /// steps keep it 1.4 cm inside (docs/walking.md).
     pub long_steps: usize,
 }
 
@@ -79,7 +82,7 @@ impl Default for WalkSettings {
             gait_single: gait.single,
             gait_double: gait.double,
             gait_transfer: gait.first,
-            long_steps: 1,
+            long_steps: 0,
         }
     }
 }
@@ -321,11 +324,11 @@ impl Walk {
 
     /// The dynamic gait's longest straight step (m) per lateral distance between the soles'
     /// centres (m, increasing): for each of the walking lattice's but the widest (widened by
-    /// the grid's snap), its longest forward step, then longer ones up to the step region's reach in sixths of the rest,
-    /// while the dynamic gait walks them (`Walk::gait_walks`, from the body lowered to the
-    /// walking height or a little lower). Remembered per model and settings for the process
-    /// (each try is a gait made and checked: milliseconds). `None` when the context's
-    /// interrupt stopped it.
+    /// the grid's snap), its longest forward step, then longer ones up to the step region's
+    /// reach in sixths of the rest, while the dynamic gait walks them (`Walk::gait_walks`,
+    /// from the body lowered to the walking height or a little lower). Remembered per model
+    /// and settings for the process (each try is a gait made and checked: milliseconds).
+    /// `None` when the context's interrupt stopped it.
     fn long_step_table(&self, ctx: &Context) -> Option<Vec<(f64, f64)>> {
         static MEMO: ModelMemo<Vec<(f64, f64)>> = ModelMemo::new();
         let region = self.step.region(ctx);
