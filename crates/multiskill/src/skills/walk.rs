@@ -1002,7 +1002,8 @@ impl Walk {
     /// when that fails too after half of the footsteps or more were made, the walk ends there
     /// (a partial walk: both feet down where it got to); the planner walks on from there with
     /// another footstep plan.
-    /// `drop`: the walking height's lowering below standing, m. `replan`: a footstep plan on
+    /// `long`: the plan's footsteps lengthened (`lengthened`), walked first in the dynamic
+    /// gait. `drop`: the walking height's lowering below standing, m. `replan`: a footstep plan on
     /// from a state without the steps given (`(support, placement)`), for a footstep that
     /// cannot be made (`None`: a remembered walk, whose footsteps are made as they are or not
     /// at all). Returns the motions and the footsteps made.
@@ -1438,7 +1439,8 @@ fn footsteps_of_memo(memo: &[f64]) -> Option<(bool, Vec<Footstep>)> {
 }
 
 impl Walk {
-    /// The walk of a footstep plan from `state` (its motions; `p` its goal stance).
+    /// The walk of a footstep plan from `state` (its motions, `long` tried first as in
+    /// `motions`; `p` its goal stance).
     #[allow(clippy::too_many_arguments)]
     fn walk_motion(&self, ctx: &Context, state: &State, p: &Param, plan: FootstepPlan, long: Option<&[Footstep]>, drop: f64, replan: Option<&Replan>, arms_in: Option<Arc<ArmsIn>>) -> Result<Box<dyn Motion>, SkillFailure> {
         let (parts, footsteps) = self.motions(ctx, state, &plan, long, drop, replan, arms_in.as_deref())?;
