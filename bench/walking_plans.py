@@ -2,8 +2,8 @@
 skill base (the walk included, in its dynamic gait) against the same planner with the walk in
 the static gait (`dynamic_gait=False`: a weight shift and a step per footstep), with the
 footstep plan's straight runs walked in the dynamic gait's longer steps (`long_steps=True`),
-and without the walk (reach, balance and step
-only: the skill base before the walk), in the same run, seed by seed.
+and without the walk (reach, balance and step only: the skill base before the walk), in the
+same run, seed by seed.
 
     python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with,static]
 

@@ -301,6 +301,12 @@ impl Lattice {
         floor_cell / n
     }
 
+    /// How far a placement snapped to the placement grid can be from where its action put
+    /// it: half a cell's diagonal (`new` shrinks the region by twice this).
+    pub fn snap_reach(&self) -> f64 {
+        0.5 * std::f64::consts::SQRT_2 * self.cell
+    }
+
     /// The search state of a placement (on the state grid).
     fn key(&self, f: &Footstep) -> (i64, i64, i64, Foot) {
         (round_i64(f.x / self.state_cell), round_i64(f.y / self.state_cell), round_i64(wrap(f.yaw) / self.yaw_bin), f.foot)

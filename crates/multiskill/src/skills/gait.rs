@@ -18,15 +18,16 @@
 //! whole-body centre of mass is on the solved one; the
 //! legs by their IK to the soles (the swing foot on the step skill's swing: risen in place,
 //! moved, set down in place); the arms and the trunk as they start. The root's offset from
-//! the centre of mass is fitted every `FIT_EVERY` nodes (a fixed-point iteration on the exact
-//! centre of mass) and interpolated between: a motion's evaluation solves the legs only.
+//! the centre of mass is fitted every `FIT_EVERY` nodes (an iteration on the exact centre of
+//! mass, each step the error over how far the centre of mass followed the root: a secant)
+//! and interpolated between: a motion's evaluation solves the legs only.
 //!
 //! What validity checks against the support polygon is the motion's ZMP
 //! ([`Motion::balance_point`]), not the centre of mass: in single support the centre of mass
 //! is between the feet, and the body is balanced by its acceleration. The swing leg's
 //! momentum, which the cart-table model leaves out, is corrected by a dynamics filter on the
-//! bodies' point masses (`FILTER_PASSES`); what remains (the links' own inertia, what the fit
-//! nodes' spacing misses) shows in physics (docs/physics.md: MuJoCo's inverse dynamics at the
+//! bodies' masses and their own angular momentum (`FILTER_PASSES`); what remains (what the
+//! fit nodes' spacing misses) shows in physics (docs/physics.md: MuJoCo's inverse dynamics at the
 //! plan's own timing).
 
 use super::step::{swing_pose, Swing};
@@ -456,8 +457,8 @@ impl GaitMotion {
 /// mᵢ(z̈ᵢ + g), p_y likewise with + L̇ᵢ,x, by differences over the fit nodes. Lᵢ = Iᵢ ωᵢ is
 /// the body's own angular momentum about its centre of mass (its inertia in world axes, its
 /// angular velocity from the rotation between nodes): the swing leg's links turn fast
-/// through a long step, and left out (point masses), the human's 0.3 m steps had MuJoCo's
-/// inverse-dynamics ZMP up to 9.6 cm outside the soles.
+/// through a long step. Left out (point masses), the human's 0.32 m steps had MuJoCo's
+/// inverse-dynamics ZMP up to 9.6 cm outside the soles; with it, up to 7.4 cm.
 fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[(DVec3, DQuat)], zmp: &[DVec2], dt: f64) -> Vec<DVec2> {
     let nb = h.bodies.len();
     let mut at_nodes = vec![DVec2::ZERO; nodes.len()];

@@ -61,8 +61,8 @@ pub struct WalkSettings {
     /// steps as the dynamic gait makes (`Walk::lengthened`), longer than the lattice's,
     /// which the static gait must walk (the human's 0.19 m); 0: the plan's steps as they are.
     /// Off by default: in MuJoCo's inverse dynamics the human's 0.32 m steps put the ZMP up
-    /// to 7 cm outside the soles for a sample at one phase of every step, where its 0.2 m
-    /// steps keep it 1.4 cm inside (docs/walking.md).
+    /// to 7 cm outside the soles for a few samples at one phase of every step, where its
+    /// 0.2 m steps keep it 1.4 cm inside (docs/walking.md).
     pub long_steps: usize,
 }
 
@@ -140,6 +140,14 @@ const GIVE_UP_AFTER: usize = 2;
 /// legs reach farther than over it).
 const GAIT_LOWERING: f64 = 0.02;
 
+/// The dynamic gait's walking heights, tried in this order, × `GAIT_LOWERING` × the leg
+/// length about the static gait's.
+const GAIT_HEIGHTS: [f64; 7] = [0.0, -0.5, -1.0, -2.0, -3.0, 1.0, 2.0];
+
+/// How many of `GAIT_HEIGHTS` (first, with the ZMP at the soles' centres) the long steps are
+/// tried at, in the walk and in `Walk::long_step_table`: a long step the gait makes lower.
+const LONG_STEP_HEIGHTS: usize = 2;
+
 /// The least a dynamic gait's swing foot rises in place before it moves along the floor, m:
 /// `plan.quality()`'s floor band (a foot that moves lower slides, issue 16).
 const SWING_CLEARANCE: f64 = 0.005;
@@ -156,8 +164,11 @@ type Replan<'a> = dyn Fn(&State, &[(Footstep, Footstep)]) -> Option<Vec<Footstep
 /// lattice's actions), remembered for the process: per model while it lives, a few models
 /// at most.
 struct ModelMemo<T> {
-    entries: Mutex<Vec<(std::sync::Weak<Humanoid>, StepSettings, Vec<f64>, T)>>,
+    entries: Mutex<Vec<MemoEntry<T>>>,
 }
+
+/// A remembered value: the model (while it lives), the step settings and the key it is for.
+type MemoEntry<T> = (std::sync::Weak<Humanoid>, StepSettings, Vec<f64>, T);
 
 impl<T: Clone> ModelMemo<T> {
     const fn new() -> Self {
@@ -167,7 +178,7 @@ impl<T: Clone> ModelMemo<T> {
     /// The value remembered for `h`, `step` and `key`, or `make`'s (remembered when `Some`).
     /// `make` runs without the lock: two threads may both make it, and both get the same.
     fn get_or_make(&self, h: &Arc<Humanoid>, step: &StepSettings, key: &[f64], make: impl FnOnce() -> Option<T>) -> Option<T> {
-        let same = |e: &(std::sync::Weak<Humanoid>, StepSettings, Vec<f64>, T)| e.0.upgrade().is_some_and(|m| Arc::ptr_eq(&m, h)) && e.1 == *step && e.2 == key;
+        let same = |e: &MemoEntry<T>| e.0.upgrade().is_some_and(|m| Arc::ptr_eq(&m, h)) && e.1 == *step && e.2 == key;
         if let Some(e) = self.entries.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|e| same(e)) {
             return Some(e.3.clone());
         }
@@ -333,7 +344,8 @@ impl Walk {
         static MEMO: ModelMemo<Vec<(f64, f64)>> = ModelMemo::new();
         let region = self.step.region(ctx);
         let cell = self.cell(&region);
-        let (walking, drop) = self.walking_lattice_cached(ctx, Lattice::on_floor(region.clone(), cell))?;
+        let full = Lattice::on_floor(region.clone(), cell);
+        let (walking, drop) = self.walking_lattice_cached(ctx, full.clone())?;
         let s = &self.settings;
         let key = [s.max_drop, s.cells_per_sole, cell, s.gait_single, s.gait_double, s.gait_transfer];
         MEMO.get_or_make(&ctx.humanoid, &self.step.settings, &key, || {
@@ -347,8 +359,7 @@ impl Walk {
             let com = h.com(&h.fk(&h.standing)).truncate();
             let [lf, rf] = Walk::feet(ctx, &h.standing);
             let l = Walk::leg_length(ctx);
-            // The walk's first two heights (`dynamic_walk`): a long step it makes lower.
-            let lowered: Vec<State> = [0.0, -0.5]
+            let lowered: Vec<State> = GAIT_HEIGHTS[..LONG_STEP_HEIGHTS]
                 .iter()
                 .filter_map(|k| self.shift(&bare, &standing, com, stance_of(&lf, &rf).1, (h.standing[2] - drop + GAIT_LOWERING * l * k).min(h.standing[2])).ok())
                 .map(|m| State { q: m.base().end.clone(), t: 0.0, mode: m.end_mode() })
@@ -356,13 +367,13 @@ impl Walk {
                 .collect();
             // The walking lattice's lateral distances but the lattice's widest (stepping
             // aside, not walking).
-            let widest = Lattice::on_floor(region.clone(), cell).actions.iter().map(|v| v[1]).fold(0.0, f64::max);
+            let widest = full.actions.iter().map(|v| v[1]).fold(0.0, f64::max);
             let mut widths: Vec<f64> = walking.actions.iter().map(|v| v[1]).filter(|&w| w < widest).collect();
             widths.sort_by(f64::total_cmp);
             widths.dedup();
             // A plan's placements are snapped to the grid, up to half a cell's diagonal from
             // the lattice's actions (`Lattice::new`): each width is tried that much wider.
-            let snap = 0.5 * std::f64::consts::SQRT_2 * Lattice::cell_for(&region, cell);
+            let snap = full.snap_reach();
             let mut table = Vec::new();
             for w0 in widths {
                 let w = w0 + snap;
@@ -388,8 +399,8 @@ impl Walk {
     /// walking height, both feet down): four footsteps of it, the left foot first (the first
     /// from the feet side by side, the rest from the action's mirror behind to it ahead, the
     /// stride `gait_step_solves` tests the static gait's step over), the ZMP at the soles'
-    /// centres, checked by `checker`. The walk itself tries more (other heights and ZMP
-    /// placements): what passes here it makes.
+    /// centres, checked by `checker` at the search's resolution: a screen (the walk checks
+    /// what it makes at its own, and walks the plan's own steps where that fails).
     fn gait_walks(&self, ctx: &Context, checker: &mut crate::validity::Checker, lowered: &State, v: [f64; 3]) -> bool {
         let mut feet = Walk::feet(ctx, &lowered.q);
         let mut free = Foot::Left;
@@ -871,7 +882,7 @@ impl Walk {
         }
         // The lateral distance of step `i` from its support (a run keeps it, see above).
         let lateral = |i: usize| before[i][steps[i].foot.other().index()].relative(&steps[i])[1];
-        let snap = 0.5 * std::f64::consts::SQRT_2 * lattice.cell;
+        let snap = lattice.snap_reach();
         let straight = |i: usize| {
             let (f, [was, support]) = (&steps[i], [before[i][steps[i].foot.index()], before[i][steps[i].foot.other().index()]]);
             let v = support.relative(f);
@@ -923,7 +934,7 @@ impl Walk {
         };
         let s0 = along(from[first.other().index()].position());
         let before_last = along(end(last.foot.other()).position());
-        let mut fewer = if n % 2 == 0 { 2 } else { 3 };
+        let mut fewer = if n.is_multiple_of(2) { 2 } else { 3 };
         while fewer < n {
             let mut feet = *from;
             let mut out = Vec::with_capacity(fewer);
@@ -1011,7 +1022,6 @@ impl Walk {
     /// a walk whose arms were in (so, or from the start) lets them out at the end where they
     /// fit.
     #[allow(clippy::too_many_arguments)]
-    #[allow(clippy::too_many_arguments)]
     fn motions(&self, ctx: &Context, state: &State, plan: &FootstepPlan, long: Option<&[Footstep]>, drop: f64, replan: Option<&Replan>, arms_in: Option<&ArmsIn>) -> Result<(Vec<Box<dyn Motion>>, Vec<Footstep>), SkillFailure> {
         let h = &*ctx.humanoid;
         let l = Walk::leg_length(ctx);
@@ -1041,7 +1051,7 @@ impl Walk {
         // footsteps walked, and up again (below); the long steps (`lengthened`) first, at
         // the walk's first two heights, then the plan's; statically where it cannot be made.
         if self.settings.dynamic_gait != 0 {
-            let tries = long.map(|l| (l, 2)).into_iter().chain([(plan.steps.as_slice(), usize::MAX)]);
+            let tries = long.map(|l| (l, LONG_STEP_HEIGHTS)).into_iter().chain([(plan.steps.as_slice(), usize::MAX)]);
             for (steps, heights) in tries {
                 if let Ok(parts) = self.dynamic_walk(ctx, &st, steps, z, heights, &mut valid) {
                     let end = parts.last().expect("the gait's parts").base();
@@ -1208,7 +1218,7 @@ impl Walk {
         let stand_z = h.standing[2];
         let support = [lf, rf][steps[0].foot.other().index()];
         let over_support = Walk::weight_point(ctx, &support, 2.0 * crate::validity::Options::default().balance_margin);
-        let heights = [0.0, -0.5, -1.0, -2.0, -3.0, 1.0, 2.0];
+        let heights = GAIT_HEIGHTS;
         let mut lowered: Vec<Option<Result<Box<dyn Motion>, SkillFailure>>> = heights.iter().map(|_| None).collect();
         let mut failure = SkillFailure::NotApplicable("no walking height".into());
         // The ZMP at the soles' centres (the most margin for what the model leaves out), then
