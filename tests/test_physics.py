@@ -331,30 +331,35 @@ def _zmp_outside(h, sim, plan, skill="walk", fps=100):
     return np.array(zmp_out), np.array(com_out)
 
 
-@pytest.mark.parametrize("name, static_too_fast", [("human_pillar", True), ("hoap3_pillar", False)])
-def test_the_dynamic_walk_is_balanced_in_mujocos_dynamics_where_the_static_one_is_not(name, static_too_fast):
+@pytest.mark.parametrize(
+    "name, long_steps, static_too_fast",
+    [("human_pillar", False, True), ("human_behind", False, True), ("human_corridor", True, True), ("hoap3_pillar", False, False)],
+)
+def test_the_dynamic_walk_is_balanced_in_mujocos_dynamics_where_the_static_one_is_not(name, long_steps, static_too_fast):
     # MuJoCo's inverse dynamics of the walk at its own timing: the zero-moment point of the
-    # wrench the floor must supply. In the dynamic gait it stays in the soles' hull but for
-    # a few samples at the swing's apex (the cart-table model and the point-mass dynamics
-    # filter leave the links' own inertia out), while the centre of mass leaves it (the
-    # body is balanced by its acceleration). The static gait at its own timing (each weight
-    # shift and step at its own speed) has it outside far more often and far further for
-    # the human: statically balanced, it is dynamically too fast (hoap3's is not: slower for
-    # its size, it stays inside).
+    # wrench the floor must supply. In the dynamic gait it stays inside the soles' hull
+    # throughout, at least 5 mm from its edge (1 cm measured on every shipped human walk:
+    # docs/walking.md), in a turn on the spot (human_behind) and in the longer steps
+    # (long_steps) too, while the centre of mass leaves it (the body is balanced by its
+    # acceleration). The static gait at its own timing (each weight shift and step at its own
+    # speed) has it outside for the human: statically balanced, it is dynamically too fast
+    # (hoap3's is not: slower for its size, it stays inside).
     from pathlib import Path
 
     scene = ms.Scene.load(Path(__file__).resolve().parent.parent / "examples" / "walking" / f"{name}.toml")
     h = scene.load_humanoid()
     sim = Sim(h)
     for seed in (0, 1):
-        dynamic = ms.plan(h, scene, seed=seed, time_limit=10)
+        dynamic = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=long_steps)
         static = ms.plan(h, scene, seed=seed, time_limit=10, dynamic_gait=False)
         assert dynamic.solved and static.solved
+        walk = next(k for k in dynamic.quality()["steps"] if k["skill"] == "walk")
+        assert walk["step_period_s"] < 1.0, (seed, walk)  # the dynamic gait's, not the static fallback's
         zd, cd = _zmp_outside(h, sim, dynamic)
         zs, _ = _zmp_outside(h, sim, static)
         assert (cd > 0).mean() > 0.05, (seed, (cd > 0).mean())
-        assert (zd > 0).mean() < 0.03 and zd.max() < 0.04, (seed, (zd > 0).mean(), zd.max())
+        assert zd.max() < -0.005, (seed, (zd > 0).mean(), zd.max())
         if static_too_fast:
-            assert (zs > 0).mean() > 3 * (zd > 0).mean() and zs.max() > 2 * zd.max(), (seed, (zs > 0).mean(), zs.max())
+            assert (zs > 0).mean() > 0.01 and zs.max() > 0.02, (seed, (zs > 0).mean(), zs.max())
         else:
             assert zs.max() < 0.0, (seed, zs.max())

@@ -344,16 +344,18 @@ def test_a_saved_walk_is_rechecked_by_the_zero_moment_points_it_stores(tmp_path)
     assert "zmp" not in json.loads((tmp_path / "reach.json").read_text())["trajectory"]
 
 
-@pytest.mark.parametrize("name", ["human_corridor", "hoap3_corridor"])
-def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name):
+@pytest.mark.parametrize("name, seeds, at_least", [("human_corridor", 3, 2), ("hoap3_corridor", 6, 1)])
+def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name, seeds, at_least):
     # Down a corridor the footstep plan is one straight run of the lattice's steps (the ones
     # the static gait can take, the human's 0.2 m); with long_steps the dynamic gait walks it
     # in fewer, longer steps, and the plan still passes its own check and ends on both feet.
-    # By default the plan's own steps are walked.
+    # By default the plan's own steps are walked. hoap3's plans mostly turn from side to side
+    # (its lattice's turning steps advance as far as its straight ones: docs/walking.md), so
+    # fewer of its plans have a run to lengthen (2 of 10 seeds measured, the human's 10 of 10).
     scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
     h = scene.load_humanoid()
     shorter = 0
-    for seed in range(3):
+    for seed in range(seeds):
         long = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=True)
         short = ms.plan(h, scene, seed=seed, time_limit=10)
         assert long.solved and short.solved, (seed, long.status, short.status)
@@ -362,8 +364,9 @@ def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name):
         a = next(k for k in long.quality()["steps"] if k["skill"] == "walk")
         b = next(k for k in short.quality()["steps"] if k["skill"] == "walk")
         assert a["step_period_s"] < 1.0, (seed, a)  # the dynamic gait's, not the static fallback's
+        assert a["swings"] <= b["swings"], (seed, a, b)
         if a["swings"] < b["swings"]:
             assert a["swing_length_m"] > b["swing_length_m"], (seed, a, b)
             assert a["duration_s"] < b["duration_s"], (seed, a, b)
             shorter += 1
-    assert shorter >= 2, f"{shorter} of 3 seeds took fewer steps"
+    assert shorter >= at_least, f"{shorter} of {seeds} seeds took fewer steps"

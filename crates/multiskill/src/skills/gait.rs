@@ -18,17 +18,21 @@
 //! whole-body centre of mass is on the solved one; the
 //! legs by their IK to the soles (the swing foot on the step skill's swing: risen in place,
 //! moved, set down in place); the arms and the trunk as they start. The root's offset from
-//! the centre of mass is fitted every `FIT_EVERY` nodes (an iteration on the exact centre of
-//! mass, each step the error over how far the centre of mass followed the root: a secant)
-//! and interpolated between: a motion's evaluation solves the legs only.
+//! the centre of mass is fitted at nodes `FIT_NODES_PER_SWING` to a swing (an iteration on
+//! the exact centre of mass, each step the error over how far the centre of mass followed the
+//! root: a secant) and interpolated between: a motion's evaluation solves the legs only.
+//! The 7-DoF legs keep their standing orbit angle (knee swivel) where the joint limits allow
+//! it, and where not, swing away from it on a smooth envelope of the change needed
+//! (`swivel_envelope`).
 //!
 //! What validity checks against the support polygon is the motion's ZMP
 //! ([`Motion::balance_point`]), not the centre of mass: in single support the centre of mass
 //! is between the feet, and the body is balanced by its acceleration. The swing leg's
 //! momentum, which the cart-table model leaves out, is corrected by a dynamics filter on the
-//! bodies' masses and their own angular momentum (`FILTER_PASSES`); what remains (what the
-//! fit nodes' spacing misses) shows in physics (docs/physics.md: MuJoCo's inverse dynamics at the
-//! plan's own timing).
+//! bodies' masses and their own angular momentum, its passes relaxed (`relaxation`) until
+//! the fitted body's ZMP is within `FILTER_TOLERANCE` of the reference. MuJoCo's inverse
+//! dynamics at the plan's own timing (docs/walking.md) puts the ZMP at least 1 cm inside the
+//! soles throughout every shipped human walk.
 
 use super::step::{swing_pose, Swing};
 use super::{write_root, Context, Motion, MotionBase, OrbitPreference, Param, SkillFailure, State};
@@ -44,17 +48,36 @@ const GRAVITY: f64 = 9.81;
 /// The ZMP grid's spacing, s (largest: a span is a whole number of nodes).
 const DT: f64 = 0.01;
 
-/// The whole-body centre of mass is fitted every this many grid nodes (the root's offset
-/// from it changes smoothly, with the swing leg).
-const FIT_EVERY: usize = 4;
+/// The whole-body centre of mass is fitted at nodes spaced so that a swing holds at least
+/// this many (the root's offset from it, and the ZMP error the dynamics filter corrects, are
+/// interpolated between). The filter's second differences and the root's interpolation
+/// follow the swing leg's acceleration only on a grid this fine: with 12 per swing (every
+/// 40 ms for the human) MuJoCo's inverse dynamics put the ZMP up to 1 cm outside the soles
+/// in every walk, with 24 (20 ms) it stays 11 mm inside. Finer than the ZMP grid (`DT`) it
+/// cannot be.
+const FIT_NODES_PER_SWING: f64 = 24.0;
 
-/// The fit's iterations at most, and the centre-of-mass error at which it stops, m.
+/// The fit's iterations at most, and the centre-of-mass error at which it stops, m: twice it
+/// over the fit spacing squared is the noise in the filter's accelerations (2e-6 m at 20 ms:
+/// 0.01 m/s², a millimetre of the human's ZMP).
 const FIT_ITERATIONS: usize = 12;
-const FIT_TOLERANCE: f64 = 1e-5;
+const FIT_TOLERANCE: f64 = 2e-6;
 
-/// The dynamics filter's passes: each moves the reference by the fitted body's ZMP error
-/// (accumulated) and fits again.
-const FILTER_PASSES: usize = 3;
+/// The dynamics filter's passes at most: each moves the reference by the fitted body's ZMP
+/// error (accumulated, relaxed: `relaxation`) and fits again, until that error is below
+/// `FILTER_TOLERANCE` at every node. The human's walks take three to five.
+const FILTER_PASSES: usize = 6;
+
+/// The fitted body's ZMP error at which the filter stops, m: the ZMP validity checks is the
+/// fitted body's own whatever it is; this is how near the reference (the soles' centres) it
+/// is brought, a fifth of the balance margin.
+const FILTER_TOLERANCE: f64 = 2e-3;
+
+/// How long a leg's orbit angle takes to swing away from the standing one where that one is
+/// infeasible (and back), in the cart-table time constant (0.15 s for the human): a knee
+/// snapped onto its limit for a few tens of milliseconds put MuJoCo's ZMP 15 cm outside the
+/// soles in a turn.
+const SWIVEL_RAMP_TC: f64 = 0.5;
 
 /// The ZMP held where the centre of mass stands before the first transfer, and at the final
 /// mid-point after the last, in time constants: the solution's velocity at the ends is about
@@ -143,6 +166,21 @@ pub struct GaitMotion {
     fit_psi: Vec<[f64; 2]>,
 }
 
+/// The body fitted to a centre-of-mass path at the fit nodes (`GaitMotion::fit`).
+struct Fitted {
+    /// The root's offset from the centre of mass, per node.
+    offsets: Vec<DVec2>,
+    /// Each body's centre of mass (world) and orientation, `h.bodies` per node.
+    bodies: Vec<(DVec3, DQuat)>,
+    /// The legs' joints (`leg_joints`), per node.
+    seeds: Vec<f64>,
+    /// The last node's configuration.
+    end: Vec<f64>,
+    /// The legs' orbit angles per node: `fit_psi`'s where the legs can take them, else the
+    /// nearest they can.
+    psi: Vec<[f64; 2]>,
+}
+
 /// What a gait is made from: the model's timing and swing.
 pub struct GaitSpec<'a> {
     pub timing: GaitTiming,
@@ -229,7 +267,7 @@ impl GaitMotion {
             let tk = k as f64 * dt;
             zmp.push(zmp_of(&spans[span_at(&spans, tk)], tk));
         }
-        let c = cart_table(&zmp, c0, zmp[n], zc / (GRAVITY * dt * dt));
+        let mut c = cart_table(&zmp, c0, zmp[n], zc / (GRAVITY * dt * dt));
 
         let psi = legs.map(|l| OrbitPreference::Standing.of(ctx, l, ctx.ik.orbit_angle(l, &state.q)));
         let toe = legs.map(|l| DVec3::new(0.5 * h.limb(l).sole().x, 0.0, 0.0));
@@ -252,28 +290,72 @@ impl GaitMotion {
             fit_psi: Vec::new(),
         };
 
-        // The root's offset from the centre of mass, fitted at every FIT_EVERY-th node (and the
+        // The root's offset from the centre of mass, fitted at every `every`-th node (and the
         // last). The cart-table model leaves out the swing leg's angular momentum; the ZMP of
-        // the fitted body (point masses) is then computed, the reference moved by its error
-        // and the fit made again (Kajita's dynamics filter, FILTER_PASSES times). Validity is
-        // given the ZMP of the body finally fitted.
-        let mut fit_nodes: Vec<usize> = (0..=n).step_by(FIT_EVERY).collect();
+        // the fitted body is then computed, the reference moved by its error and the fit made
+        // again (Kajita's dynamics filter) until the error is within FILTER_TOLERANCE.
+        // Validity is given the ZMP of the body finally fitted.
+        let every = ((t.single * tc / FIT_NODES_PER_SWING) / dt).floor().max(1.0) as usize;
+        let mut fit_nodes: Vec<usize> = (0..=n).step_by(every).collect();
         if *fit_nodes.last().expect("node 0") != n {
             fit_nodes.push(n);
         }
         let start_offset = root.translation.truncate() - c0;
-        let (mut fitted, mut c) = (m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?, c);
+        // The legs' orbit angles: the standing ones where they are feasible; the first fit
+        // finds where they are not, and the later fits take a smooth envelope of the change
+        // needed there (`swivel_envelope`), so that the knees swing out and back in time
+        // rather than snapping to a limit and off it (a spike of the ZMP).
+        let standing = m.psi.map(|p| p.unwrap_or(0.0));
+        m.fit_psi = vec![standing; fit_nodes.len()];
+        let ramp = ((SWIVEL_RAMP_TC * tc) / (every as f64 * dt)).round().max(1.0) as usize;
+        let mut needed = vec![[0.0f64; 2]; fit_nodes.len()];
+        // Nodes whose preferred angles the legs could not take need that much change at least;
+        // true when some did.
+        let more_needed = |needed: &mut [[f64; 2]], preferred: &[[f64; 2]], solved: &[[f64; 2]]| {
+            let mut more = false;
+            for ((need, pref), solved) in needed.iter_mut().zip(preferred).zip(solved) {
+                for i in 0..2 {
+                    let (d, p) = (wrap(solved[i] - standing[i]), wrap(pref[i] - standing[i]));
+                    if (d - p).abs() > 1e-9 && d.abs() > need[i].abs() {
+                        need[i] = d;
+                        more = true;
+                    }
+                }
+            }
+            more
+        };
+        let mut fitted = m.fit(state, &fit_nodes, &c, start_offset, &[], spec.swings)?;
+        if more_needed(&mut needed, &m.fit_psi, &fitted.psi) {
+            m.fit_psi = swivel_envelope(&needed, standing, ramp);
+            fitted = m.fit(state, &fit_nodes, &c, start_offset, &[], spec.swings)?;
+        }
         let mut filtered = m.zmp.clone();
-        for _ in 0..FILTER_PASSES {
-            let error = zmp_error(h, &fit_nodes, &fitted.1, &m.zmp, dt);
+        let (mut omega, mut last_error) = (1.0, Vec::new());
+        let mut pass = 0;
+        let error = loop {
+            let error = zmp_error(h, &fit_nodes, &fitted.bodies, &m.zmp, dt);
+            if pass == FILTER_PASSES || error.iter().all(|e| e.length() < FILTER_TOLERANCE) {
+                break error;
+            }
+            if !last_error.is_empty() {
+                omega = relaxation(&error, &last_error, omega);
+            }
             for (f, e) in filtered.iter_mut().zip(&error) {
-                *f -= *e;
+                *f -= omega * *e;
+            }
+            if more_needed(&mut needed, &m.fit_psi, &fitted.psi) {
+                m.fit_psi = swivel_envelope(&needed, standing, ramp);
             }
             c = cart_table(&filtered, c0, filtered[n], zc / (GRAVITY * dt * dt));
-            fitted = m.fit(state, &fit_nodes, &c, dt, start_offset, spec.swings)?;
-        }
-        let (offsets, masses, seeds, last) = fitted;
-        let error = zmp_error(h, &fit_nodes, &masses, &m.zmp, dt);
+            // Each node's fit starts from the last pass's root offset there.
+            let warm = std::mem::take(&mut fitted.offsets);
+            fitted = m.fit(state, &fit_nodes, &c, start_offset, &warm, spec.swings)?;
+            last_error = error;
+            pass += 1;
+        };
+        // An evaluation between two fit nodes prefers the angles the legs took there.
+        let Fitted { offsets, seeds, end: last, psi, .. } = fitted;
+        m.fit_psi = psi;
         for (p, e) in m.zmp.iter_mut().zip(&error) {
             *p += *e;
         }
@@ -296,27 +378,25 @@ impl GaitMotion {
         Ok(m)
     }
 
-    /// The root's offset from the centre of mass `c` at the fit nodes, and the bodies' centres
-    /// of mass there (world; `h.bodies` per node). A node whose legs cannot be solved moves its
-    /// swing span to the next swing in `swings` and the fit goes back to that span's start;
-    /// `Err` when none is left (or the failing span is not a swing).
-    /// Also the legs' joints at each fit node (`leg_joints` per node), and the last node's
-    /// configuration.
-    #[allow(clippy::type_complexity)]
-    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], dt: f64, start_offset: DVec2, swings: &[Swing]) -> Result<(Vec<DVec2>, Vec<(DVec3, DQuat)>, Vec<f64>, Vec<f64>), SkillFailure> {
+    /// The body fitted to the centre of mass `c` at the fit nodes ([`Fitted`]), each node's
+    /// root offset iterated from `warm`'s (a last pass's) or else the node before's
+    /// (`start_offset` for the first). A node whose legs cannot be solved moves its swing span
+    /// to the next swing in `swings` and the fit goes back to that span's start; `Err` when
+    /// none is left (or the failing span is not a swing).
+    fn fit(&mut self, state: &State, nodes: &[usize], c: &[DVec2], start_offset: DVec2, warm: &[DVec2], swings: &[Swing]) -> Result<Fitted, SkillFailure> {
+        let dt = self.base.duration / (self.zmp.len() - 1) as f64;
         let h = self.base.humanoid.clone();
         let nb = h.bodies.len();
         let mut offsets = vec![DVec2::ZERO; nodes.len()];
         let mut masses = vec![(DVec3::ZERO, DQuat::IDENTITY); nodes.len() * nb];
         let nl = self.leg_joints.len();
         let mut seeds = vec![0.0; nodes.len() * nl];
-        // The orbit angles solved per node (the standing ones preferred): an evaluation
-        // between two nodes prefers theirs, interpolated, so that ψ varies smoothly (where the
-        // standing ψ is infeasible the nearest feasible one, taken afresh per evaluation, had
-        // kinks: spikes of acceleration, and of the ZMP, in a walk backwards).
-        let standing_psi = self.psi.map(|p| p.unwrap_or(0.0));
-        let mut psis = vec![standing_psi; nodes.len()];
-        let mut node_psi = standing_psi;
+        // The orbit angles solved per node (`fit_psi`'s preferred): an evaluation between two
+        // nodes prefers theirs, interpolated, so that ψ varies smoothly (where the preferred ψ
+        // is infeasible the nearest feasible one, taken afresh per evaluation, had kinks:
+        // spikes of acceleration, and of the ZMP, in a walk backwards).
+        let mut psis = self.fit_psi.clone();
+        let mut node_psi = psis[0];
         let mut q = state.q.clone();
         let mut body = vec![Pose::IDENTITY; nb];
         let mut tried = vec![0usize; self.spans.len()];
@@ -328,11 +408,11 @@ impl GaitMotion {
             let k = nodes[j];
             let tk = k as f64 * dt;
             let si = span_at(&self.spans, tk);
-            let mut root_xy = c[k] + offset;
+            let mut root_xy = c[k] + warm.get(j).copied().unwrap_or(offset);
             let mut solved = Ok(());
             let mut last: Option<(DVec2, DVec2)> = None;
             for _ in 0..FIT_ITERATIONS {
-                solved = self.pose_at(si, tk, root_xy, standing_psi, &mut q).map(|psi| node_psi = psi);
+                solved = self.pose_at(si, tk, root_xy, self.fit_psi[j], &mut q).map(|psi| node_psi = psi);
                 if solved.is_err() {
                     break;
                 }
@@ -384,8 +464,7 @@ impl GaitMotion {
             psis[j] = node_psi;
             j += 1;
         }
-        self.fit_psi = psis;
-        Ok((offsets, masses, seeds, q))
+        Ok(Fitted { offsets, bodies: masses, seeds, end: q, psi: psis })
     }
 
     /// The soles' poses at time `t` of span `si`, and the root's heading: halfway between the
@@ -502,6 +581,59 @@ fn zmp_error(h: &crate::model::Humanoid, nodes: &[usize], masses: &[(DVec3, DQua
     out
 }
 
+/// The factor the dynamics filter's next correction is scaled by, from its last two errors
+/// (`last` the one corrected by `omega`, `error` what was left): the body's ZMP follows the
+/// reference with a gain g that is not one (the swing leg's error overshoots: a first
+/// correction of 0.4 m left 0.2 m of the other sign in the human's corridor walk), measured
+/// as g = (1 − ⟨error, last⟩ / ⟨last, last⟩) / omega, and the next correction divided by it
+/// (kept within 0.3–3). The same walk went from 0.4 m to 1.4 mm in three passes, where
+/// corrections unscaled left 27 mm.
+fn relaxation(error: &[DVec2], last: &[DVec2], omega: f64) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (a, b) in error.iter().zip(last) {
+        num += a.dot(*b);
+        den += b.dot(*b);
+    }
+    let gain = (1.0 - num / den) / omega;
+    if den > 0.0 && gain > 0.0 {
+        (1.0 / gain).clamp(0.3, 3.0)
+    } else {
+        1.0
+    }
+}
+
+/// The legs' orbit angles at the fit nodes: `standing` changed by a smooth envelope of the
+/// changes `needed` (per node and leg, signed), at least as large as each, rising and falling
+/// over about `ramp` nodes either side. Per sign, the needed magnitudes are dilated by `ramp`
+/// nodes (a running maximum) and then averaged with triangular weights of the same reach:
+/// every value inside a node's window is at least its own need, so the average is too.
+fn swivel_envelope(needed: &[[f64; 2]], standing: [f64; 2], ramp: usize) -> Vec<[f64; 2]> {
+    let n = needed.len();
+    let window = |j: usize| j.saturating_sub(ramp)..(j + ramp + 1).min(n);
+    let mut out = vec![standing; n];
+    let mut dilated = vec![0.0; n];
+    for i in 0..2 {
+        for sign in [1.0, -1.0] {
+            for (j, d) in dilated.iter_mut().enumerate() {
+                *d = window(j).map(|k| (sign * needed[k][i]).max(0.0)).fold(0.0, f64::max);
+            }
+            if dilated.iter().all(|&d| d == 0.0) {
+                continue;
+            }
+            for (j, o) in out.iter_mut().enumerate() {
+                let (mut sum, mut weights) = (0.0, 0.0);
+                for k in window(j) {
+                    let w = (ramp + 1 - k.abs_diff(j)) as f64;
+                    sum += w * dilated[k];
+                    weights += w;
+                }
+                o[i] += sign * sum / weights;
+            }
+        }
+    }
+    out
+}
+
 /// The Catmull-Rom spline through `p1` (u = 0) and `p2` (u = 1), its tangents from `p0` and `p3`.
 fn catmull_rom(p0: DVec2, p1: DVec2, p2: DVec2, p3: DVec2, u: f64) -> DVec2 {
     let (u2, u3) = (u * u, u * u * u);
@@ -573,8 +705,12 @@ impl Motion for GaitMotion {
         for (i, &qi) in self.leg_joints.iter().enumerate() {
             q[qi] = self.seeds[j * nl + i] + w * (self.seeds[(j + 1) * nl + i] - self.seeds[j * nl + i]);
         }
-        let (a, b) = (self.fit_psi[j], self.fit_psi[j + 1]);
-        let psi = [0, 1].map(|i| a[i] + w * crate::ik::subproblems::wrap_angle(b[i] - a[i]));
+        // The orbit angles between the nodes on a Catmull-Rom spline (their rate continuous),
+        // each node's angle unwrapped next to the first's.
+        let p = &self.fit_psi;
+        let near = |k: usize| DVec2::new(p[j][0] + wrap(p[k][0] - p[j][0]), p[j][1] + wrap(p[k][1] - p[j][1]));
+        let spline = catmull_rom(near(j.saturating_sub(1)), near(j), near(j + 1), near((j + 2).min(p.len() - 1)), w);
+        let psi = [spline.x, spline.y];
         self.pose_at(si, t, self.roots[k].lerp(self.roots[k + 1], u), psi, q).map(|_| ()).map_err(|(_, e)| e)
     }
     fn tracked_frames(&self, out: &mut [usize; 4]) -> usize {
