@@ -1,8 +1,8 @@
 """Whole plans on the walking scenes (issue 16, docs/walking.md): the planner with its default
-skill base (the walk included, in its dynamic gait) against the same planner with the walk in
-the static gait (`dynamic_gait=False`: a weight shift and a step per footstep), with the
-footstep plan's straight runs walked in the dynamic gait's longer steps (`long_steps=True`),
-and without the walk (reach, balance and step only: the skill base before the walk), in the
+skill base (the walk included, in its dynamic gait, its straight runs in that gait's longer
+steps) against the same planner with the walk in the static gait (`dynamic_gait=False`: a
+weight shift and a step per footstep), with the footstep plan's own steps throughout
+(`long_steps=False`, the default until session 21), and without the walk (reach, balance and step only: the skill base before the walk), in the
 same run, seed by seed.
 
     python bench/walking_plans.py [--seeds 10] [--time-limit 5] [--scenes human_pillar,...] [--ways with,static]
@@ -39,7 +39,7 @@ def without_walk(task_hand: str):
 
 
 # Each way's planner settings.
-WAYS = {"with": {}, "static": {"dynamic_gait": False}, "long": {"long_steps": True}, "without": {}}
+WAYS = {"with": {}, "static": {"dynamic_gait": False}, "short": {"long_steps": False}, "without": {}}
 
 
 def pct(xs, q):
@@ -53,7 +53,7 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--scenes", default="", help="comma-separated scene names (default: all of examples/walking/)")
     ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--ways", default="with,static,without", help="with: the default skill base; static: its walk in the static gait; long: its walk with straight runs in the dynamic gait's longer steps (long_steps=True); without: no walk (default with,static,without)")
+    ap.add_argument("--ways", default="with,static,without", help="with: the default skill base; static: its walk in the static gait; short: its walk in the footstep plan's own steps (long_steps=False); without: no walk (default with,static,without)")
     args = ap.parse_args()
     ways = [w.strip() for w in args.ways.split(",")]
     if not ways or any(w not in WAYS for w in ways):
@@ -71,7 +71,7 @@ def main() -> int:
         model = h.name
         h = models.setdefault(model, h)
         hand = scene.task.hand
-        names = {"with": "with walk", "static": "static walk", "long": "long steps", "without": "without walk"}
+        names = {"with": "with walk", "static": "static walk", "short": "short steps", "without": "without walk"}
         for way, w in [(names[w], w) for w in ways]:
             skills = without_walk(hand) if w == "without" else None
             settings = WAYS[w]

@@ -347,17 +347,17 @@ def test_a_saved_walk_is_rechecked_by_the_zero_moment_points_it_stores(tmp_path)
 @pytest.mark.parametrize("name, seeds, at_least", [("human_corridor", 3, 2), ("hoap3_corridor", 6, 1)])
 def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name, seeds, at_least):
     # Down a corridor the footstep plan is one straight run of the lattice's steps (the ones
-    # the static gait can take, the human's 0.2 m); with long_steps the dynamic gait walks it
-    # in fewer, longer steps, and the plan still passes its own check and ends on both feet.
-    # By default the plan's own steps are walked. hoap3's plans mostly turn from side to side
+    # the static gait can take, the human's 0.2 m); by default (long_steps) the dynamic gait
+    # walks it in fewer, longer steps, and the plan still passes its own check and ends on
+    # both feet. With long_steps=False the plan's own steps are walked. hoap3's plans mostly turn from side to side
     # (its lattice's turning steps advance as far as its straight ones: docs/walking.md), so
     # fewer of its plans have a run to lengthen (2 of 10 seeds measured, the human's 10 of 10).
     scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
     h = scene.load_humanoid()
     shorter = 0
     for seed in range(seeds):
-        long = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=True)
-        short = ms.plan(h, scene, seed=seed, time_limit=10)
+        long = ms.plan(h, scene, seed=seed, time_limit=10)
+        short = ms.plan(h, scene, seed=seed, time_limit=10, long_steps=False)
         assert long.solved and short.solved, (seed, long.status, short.status)
         assert long.recheck() is None, (seed, long.recheck())
         assert long.quality()["final_mode"] == "ssff"

@@ -266,7 +266,7 @@ pub fn _plan(
         let constraint_error = Arc::new(Mutex::new(None));
         let default_skills = skills.is_none();
         let mut problem = problem_from(py, h, scene, q, mode, &task, skills)?;
-        if default_skills && (!settings.dynamic_gait || settings.long_steps) {
+        if default_skills && !(settings.dynamic_gait && settings.long_steps) {
             problem = problem.with_gait(settings.dynamic_gait, settings.long_steps);
         }
         problem.constraints = constraints_from(py, constraints, &constraint_error, &cancel)?;

@@ -177,7 +177,7 @@ pub struct PlannerSettings {
     /// ([`Problem::with_gait`]).
     pub dynamic_gait: bool,
     /// The default skill set's walk, in the dynamic gait, walks the footstep plan's straight
-    /// runs in the longer steps that gait makes (`WalkSettings::long_steps`, off by
+    /// runs in the longer steps that gait makes (`WalkSettings::long_steps`, on by
     /// default); false: the plan's steps as they are. Read where `dynamic_gait` is.
     pub long_steps: bool,
     /// Most mobility skills in one plan (bounds the tree depth), 0 = no bound.
@@ -238,7 +238,7 @@ impl Default for PlannerSettings {
             reach_resolution: Resolution { max_travel: 0.02, max_joint: 2f64.to_radians() },
             shortcut: true,
             dynamic_gait: true,
-            long_steps: false,
+            long_steps: true,
             max_mobility: 12,
             mobility: true,
             merge_mobility: true,

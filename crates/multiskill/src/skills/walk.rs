@@ -60,9 +60,10 @@ pub struct WalkSettings {
     /// 1 (with the dynamic gait): the footstep plan's straight runs are walked in as few
     /// steps as the dynamic gait makes (`Walk::lengthened`), longer than the lattice's,
     /// which the static gait must walk (the human's 0.19 m); 0: the plan's steps as they are.
-    /// Off by default: in MuJoCo's inverse dynamics the human's 0.32 m steps put the ZMP up
-    /// to 7 cm outside the soles for a few samples at one phase of every step, where its
-    /// 0.2 m steps keep it 1.4 cm inside (docs/walking.md).
+    /// On by default since session 21, when MuJoCo's inverse dynamics kept the ZMP of the
+    /// human's 0.32 m steps 1 cm inside the soles (session 20's gait had it up to 7 cm
+    /// outside: docs/walking.md). The first walk with it in a process finds the longest steps
+    /// (`long_step_table`, once per model: about 0.15 s for the human).
     pub long_steps: usize,
 }
 
@@ -82,7 +83,7 @@ impl Default for WalkSettings {
             gait_single: gait.single,
             gait_double: gait.double,
             gait_transfer: gait.first,
-            long_steps: 0,
+            long_steps: 1,
         }
     }
 }
