@@ -65,7 +65,7 @@ const FIT_TOLERANCE: f64 = 2e-6;
 
 /// The dynamics filter's passes at most: each moves the reference by the fitted body's ZMP
 /// error (accumulated, relaxed: `relaxation`) and fits again, until that error is below
-/// `FILTER_TOLERANCE` at every node. The human's walks take three to five.
+/// `FILTER_TOLERANCE` at every node (the human's corridor walk takes three).
 const FILTER_PASSES: usize = 6;
 
 /// The fitted body's ZMP error at which the filter stops, m: the ZMP validity checks is the
@@ -594,8 +594,11 @@ fn relaxation(error: &[DVec2], last: &[DVec2], omega: f64) -> f64 {
         num += a.dot(*b);
         den += b.dot(*b);
     }
+    if den <= 0.0 {
+        return 1.0;
+    }
     let gain = (1.0 - num / den) / omega;
-    if den > 0.0 && gain > 0.0 {
+    if gain > 0.0 {
         (1.0 / gain).clamp(0.3, 3.0)
     } else {
         1.0
@@ -752,5 +755,50 @@ mod tests {
         }
         let still = cart_table(&vec![DVec2::new(0.3, -0.2); 50], DVec2::new(0.3, -0.2), DVec2::new(0.3, -0.2), a);
         assert!(still.iter().all(|c| (*c - DVec2::new(0.3, -0.2)).length() < 1e-12));
+    }
+
+    /// The swivel envelope holds every node's need (with its sign, per leg), is the standing
+    /// angle more than `ramp` nodes from any need, and changes from node to node by at most
+    /// the largest need over the ramp (no snap), where the needs themselves jump.
+    #[test]
+    fn the_swivel_envelope_covers_each_need_smoothly() {
+        let standing = [0.1, -0.2];
+        let mut needed = vec![[0.0; 2]; 60];
+        for (j, n) in needed.iter_mut().enumerate().take(30).skip(20) {
+            n[0] = -0.09 + 0.002 * j as f64;
+        }
+        needed[45][1] = 0.05;
+        let ramp = 4;
+        let env = swivel_envelope(&needed, standing, ramp);
+        for (j, (e, n)) in env.iter().zip(&needed).enumerate() {
+            for i in 0..2 {
+                let d = e[i] - standing[i];
+                assert!(n[i] == 0.0 || d * n[i].signum() >= n[i].abs() - 1e-12, "node {j} leg {i}: {d} against {}", n[i]);
+                let near = (j.saturating_sub(ramp)..(j + ramp + 1).min(60)).any(|k| needed[k][i] != 0.0);
+                let reach = (j.saturating_sub(2 * ramp)..(j + 2 * ramp + 1).min(60)).any(|k| needed[k][i] != 0.0);
+                assert!(reach || d == 0.0, "node {j} leg {i}: {d} far from any need");
+                assert!(near || d.abs() < 0.09, "node {j} leg {i}");
+            }
+        }
+        for w in env.windows(2) {
+            for i in 0..2 {
+                assert!((w[1][i] - w[0][i]).abs() <= 0.09 / (ramp as f64 + 1.0) + 1e-12, "{:?}", w);
+            }
+        }
+    }
+
+    /// A filter whose ZMP follows its reference with gain g: the relaxation measured from two
+    /// errors is 1/g, and the next correction leaves nothing.
+    #[test]
+    fn the_relaxation_is_the_inverse_of_the_measured_gain() {
+        for g in [0.5, 0.8, 1.5] {
+            let e0: Vec<DVec2> = (0..20).map(|k| DVec2::new((k as f64).sin(), 0.3 * (k as f64).cos())).collect();
+            // Corrected by omega = 1, what is left is (1 - g) of it.
+            let e1: Vec<DVec2> = e0.iter().map(|e| (1.0 - g) * *e).collect();
+            let omega = relaxation(&e1, &e0, 1.0);
+            assert!((omega - 1.0 / g).abs() < 1e-12, "{g}: {omega}");
+            assert!(e1.iter().all(|e| ((1.0 - g * omega) * *e).length() < 1e-12));
+        }
+        assert_eq!(relaxation(&[DVec2::ZERO], &[DVec2::ZERO], 1.0), 1.0);
     }
 }
