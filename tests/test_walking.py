@@ -349,9 +349,10 @@ def test_a_straight_walk_can_take_the_longer_steps_of_the_dynamic_gait(name, see
     # Down a corridor the footstep plan is one straight run of the lattice's steps (the ones
     # the static gait can take, the human's 0.2 m); by default (long_steps) the dynamic gait
     # walks it in fewer, longer steps, and the plan still passes its own check and ends on
-    # both feet. With long_steps=False the plan's own steps are walked. hoap3's plans mostly turn from side to side
-    # (its lattice's turning steps advance as far as its straight ones: docs/walking.md), so
-    # fewer of its plans have a run to lengthen (2 of 10 seeds measured, the human's 10 of 10).
+    # both feet. With long_steps=False the plan's own steps are walked. hoap3's plans mostly
+    # turn from side to side (its lattice's turning steps advance as far as its straight ones:
+    # docs/walking.md), so fewer of its plans have a run to lengthen (2 of seeds 0-9 measured,
+    # the human's 10 of 10).
     scene = ms.Scene.load(REPO / "examples" / "walking" / f"{name}.toml")
     h = scene.load_humanoid()
     shorter = 0

@@ -30,7 +30,7 @@
 //! is between the feet, and the body is balanced by its acceleration. The swing leg's
 //! momentum, which the cart-table model leaves out, is corrected by a dynamics filter on the
 //! bodies' masses and their own angular momentum, its passes relaxed (`relaxation`) until
-//! the fitted body's ZMP is within `FILTER_TOLERANCE` of the reference. MuJoCo's inverse
+//! the fitted body's ZMP is within `FILTER_TOLERANCE` of the balance margin of the reference. MuJoCo's inverse
 //! dynamics at the plan's own timing (docs/walking.md) puts the ZMP at least 1 cm inside the
 //! soles throughout every shipped human walk.
 
@@ -53,8 +53,8 @@ const DT: f64 = 0.01;
 /// interpolated between). The filter's second differences and the root's interpolation
 /// follow the swing leg's acceleration only on a grid this fine: with 12 per swing (every
 /// 40 ms for the human) MuJoCo's inverse dynamics put the ZMP up to 1 cm outside the soles
-/// in every walk, with 24 (20 ms) it stays 11 mm inside. Finer than the ZMP grid (`DT`) it
-/// cannot be.
+/// in most walks, with 24 (20 ms) it stayed 11 mm inside in all but the turn round (where the
+/// knee's swivel was the rest: `swivel_envelope`). Finer than the ZMP grid (`DT`) it cannot be.
 const FIT_NODES_PER_SWING: f64 = 24.0;
 
 /// The fit's iterations at most, and the centre-of-mass error at which it stops, m: twice it
@@ -65,13 +65,15 @@ const FIT_TOLERANCE: f64 = 2e-6;
 
 /// The dynamics filter's passes at most: each moves the reference by the fitted body's ZMP
 /// error (accumulated, relaxed: `relaxation`) and fits again, until that error is below
-/// `FILTER_TOLERANCE` at every node (the human's corridor walk takes three).
+/// `FILTER_TOLERANCE` of the balance margin at every node (the human's corridor walk takes
+/// three).
 const FILTER_PASSES: usize = 6;
 
-/// The fitted body's ZMP error at which the filter stops, m: the ZMP validity checks is the
+/// The fitted body's ZMP error at which the filter stops, as a fraction of the balance margin
+/// (`validity::Options::balance_margin`: 2 mm of its 1 cm): the ZMP validity checks is the
 /// fitted body's own whatever it is; this is how near the reference (the soles' centres) it
-/// is brought, a fifth of the balance margin.
-const FILTER_TOLERANCE: f64 = 2e-3;
+/// is brought.
+const FILTER_TOLERANCE: f64 = 0.2;
 
 /// How long a leg's orbit angle takes to swing away from the standing one where that one is
 /// infeasible (and back), in the cart-table time constant (0.15 s for the human): a knee
@@ -293,7 +295,7 @@ impl GaitMotion {
         // The root's offset from the centre of mass, fitted at every `every`-th node (and the
         // last). The cart-table model leaves out the swing leg's angular momentum; the ZMP of
         // the fitted body is then computed, the reference moved by its error and the fit made
-        // again (Kajita's dynamics filter) until the error is within FILTER_TOLERANCE.
+        // again (Kajita's dynamics filter) until the error is within `tolerance`.
         // Validity is given the ZMP of the body finally fitted.
         let every = ((t.single * tc / FIT_NODES_PER_SWING) / dt).floor().max(1.0) as usize;
         let mut fit_nodes: Vec<usize> = (0..=n).step_by(every).collect();
@@ -329,12 +331,13 @@ impl GaitMotion {
             m.fit_psi = swivel_envelope(&needed, standing, ramp);
             fitted = m.fit(state, &fit_nodes, &c, start_offset, &[], spec.swings)?;
         }
+        let tolerance = FILTER_TOLERANCE * crate::validity::Options::default().balance_margin;
         let mut filtered = m.zmp.clone();
         let (mut omega, mut last_error) = (1.0, Vec::new());
         let mut pass = 0;
         let error = loop {
             let error = zmp_error(h, &fit_nodes, &fitted.bodies, &m.zmp, dt);
-            if pass == FILTER_PASSES || error.iter().all(|e| e.length() < FILTER_TOLERANCE) {
+            if pass == FILTER_PASSES || error.iter().all(|e| e.length() < tolerance) {
                 break error;
             }
             if !last_error.is_empty() {
